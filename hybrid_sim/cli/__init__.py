@@ -1,0 +1,42 @@
+"""``hybrid-sim`` command line: one subcommand per module in this package.
+
+Each subcommand module defines ``add_arguments(parser)`` and ``main(args) -> int``. Modules are
+imported lazily so that, e.g., ``hybrid-sim analyze`` never imports rclpy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# subcommand -> (module, one-line help)
+SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    "demo": ("hybrid_sim.cli.demo", "run the ROS graph in lockstep over a drive cycle and print a summary"),
+    "run": ("hybrid_sim.cli.run", "run a drive cycle (headless, without ROS, with --headless)"),
+    "analyze": ("hybrid_sim.cli.analyze", "summarise a recorded bag (table, --json, --report DIR)"),
+    "replay": ("hybrid_sim.cli.replay", "republish a bag's messages on their topics"),
+    "export": ("hybrid_sim.cli.export", "export a bag's topics to CSV files"),
+    "bag": ("hybrid_sim.cli.bag", "bag maintenance (repair)"),
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = argparse.ArgumentParser(prog="hybrid-sim", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, (_, help_text) in SUBCOMMANDS.items():
+        sub.add_parser(name, help=help_text, add_help=False)
+    if not argv or argv[0] not in SUBCOMMANDS:
+        parser.parse_args(argv or ["--help"])
+        return 2
+    name = argv[0]
+    module = importlib.import_module(SUBCOMMANDS[name][0])
+    sub_parser = argparse.ArgumentParser(prog=f"hybrid-sim {name}", description=SUBCOMMANDS[name][1])
+    module.add_arguments(sub_parser)
+    args = sub_parser.parse_args(argv[1:])
+    return int(module.main(args) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,39 @@
+"""The simulator's topic contract: names, message types and joint names, shared by every node,
+the headless runner, the recorder and the analysis. Pure Python (no rclpy).
+
+Types are written the way rosbag2 names them (``pkg/msg/Type``).
+"""
+
+from __future__ import annotations
+
+# Members of the power-split gear set in the order of JointState.name on JOINT_STATES.
+JOINT_NAMES: tuple[str, ...] = ("engine", "planet", "mg1", "mg2", "wheel")
+
+# Names accepted in TORQUE_CMD's JointState.name. Efforts: engine, mg1, mg2 in N·m (signed, positive
+# = motoring in the positive direction of rotation); brake = friction brake torque at the wheels,
+# N·m, >= 0 (total of all wheels); mg1_lock = sun-gear lock request, 1.0 engaged / 0.0 released.
+COMMAND_NAMES: tuple[str, ...] = ("engine", "mg1", "mg2", "brake", "mg1_lock")
+
+JOINT_STATES = "/powertrain/joint_states"
+BATTERY = "/powertrain/battery"
+ODOMETRY = "/powertrain/odometry"
+FUEL = "/powertrain/fuel"
+DIAGNOSTICS = "/powertrain/diagnostics"
+TORQUE_CMD = "/powertrain/torque_cmd"
+CLOCK = "/clock"
+REGIME = "/controller/regime"
+TARGET_SPEED = "/controller/target_speed"
+DEMAND = "/controller/demand"
+
+TOPIC_TYPES: dict[str, str] = {
+    JOINT_STATES: "sensor_msgs/msg/JointState",
+    BATTERY: "sensor_msgs/msg/BatteryState",
+    ODOMETRY: "nav_msgs/msg/Odometry",
+    FUEL: "geometry_msgs/msg/Vector3Stamped",
+    DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+    TORQUE_CMD: "sensor_msgs/msg/JointState",
+    CLOCK: "rosgraph_msgs/msg/Clock",
+    REGIME: "std_msgs/msg/String",
+    TARGET_SPEED: "geometry_msgs/msg/TwistStamped",
+    DEMAND: "geometry_msgs/msg/WrenchStamped",
+}
