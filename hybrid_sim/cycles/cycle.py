@@ -1,0 +1,193 @@
+"""The :class:`Cycle` speed trace, the CSV loader with validation, and the synthetic scenarios."""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+KMH = 1.0 / 3.6  # m/s per km/h
+
+# shipped name -> file in hybrid_sim/cycles/data
+_SHIPPED: dict[str, str] = {
+    "udds": "udds.csv",
+    "hwfet": "hwfet.csv",
+    "nedc": "nedc.csv",
+    "wltc": "wltc_class3b.csv",
+    "wltc_class3b": "wltc_class3b.csv",
+}
+CYCLE_NAMES: tuple[str, ...] = ("udds", "hwfet", "nedc", "wltc")
+SCENARIO_NAMES: tuple[str, ...] = ("accel_0_100", "cruise_120", "reverse")
+
+
+class CycleError(ValueError):
+    """A drive cycle could not be loaded or is invalid; the message names the problem."""
+
+
+@dataclass(frozen=True, eq=False)
+class Cycle:
+    """A target speed trace, linearly interpolated between its samples.
+
+    ``time_s`` strictly increasing from >= 0 (s); ``speed_mps`` target speed (m/s), negative only
+    for a reverse manoeuvre. ``full_demand`` marks a scenario in which the driver asks for the
+    maximum wheel torque while below the target (the full-throttle acceleration).
+    """
+
+    name: str
+    time_s: np.ndarray
+    speed_mps: np.ndarray
+    full_demand: bool = False
+    _slope: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        t = np.array(self.time_s, dtype=float)
+        v = np.array(self.speed_mps, dtype=float)
+        _validate(t, v, self.name, allow_negative_speed=True)
+        t.setflags(write=False)
+        v.setflags(write=False)
+        slope = np.diff(v) / np.diff(t)
+        slope.setflags(write=False)
+        object.__setattr__(self, "time_s", t)
+        object.__setattr__(self, "speed_mps", v)
+        object.__setattr__(self, "_slope", slope)
+
+    @property
+    def duration_s(self) -> float:
+        """Time of the last sample, s."""
+        return float(self.time_s[-1])
+
+    @property
+    def distance_m(self) -> float:
+        """Trapezoid integral of the trace (signed: reverse counts negative), m."""
+        t, v = self.time_s, self.speed_mps
+        return float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(t)))
+
+    @property
+    def max_speed_mps(self) -> float:
+        return float(np.max(np.abs(self.speed_mps)))
+
+    def speed_at(self, t_s: float) -> float:
+        """Target speed at ``t_s`` (m/s); held at the end values outside the trace."""
+        return float(np.interp(t_s, self.time_s, self.speed_mps))
+
+    def accel_at(self, t_s: float) -> float:
+        """Slope of the linearly interpolated trace at ``t_s`` (m/s²): the segment that starts at
+        or before ``t_s``; 0 outside the trace."""
+        t = self.time_s
+        if t_s < t[0] or t_s >= t[-1]:
+            return 0.0
+        k = int(np.searchsorted(t, t_s, side="right")) - 1
+        return float(self._slope[k])
+
+    def window(self, start_s: float, end_s: float) -> Cycle:
+        """The part of the trace between ``start_s`` and ``end_s``, re-based to start at 0 s."""
+        if not (0.0 <= start_s < end_s):
+            raise CycleError(f"window {start_s}..{end_s} s is empty or negative")
+        t, v = self.time_s, self.speed_mps
+        inner = (t > start_s) & (t < end_s)
+        tt = np.concatenate(([start_s], t[inner], [min(end_s, self.duration_s)]))
+        vv = np.array([self.speed_at(x) for x in tt])
+        if tt[-1] <= tt[0]:
+            raise CycleError(f"window {start_s}..{end_s} s lies beyond the cycle's {self.duration_s} s")
+        return Cycle(f"{self.name}[{start_s:g}:{end_s:g}]", tt - start_s, vv, self.full_demand)
+
+
+def _validate(t: np.ndarray, v: np.ndarray, name: str, *, allow_negative_speed: bool) -> None:
+    if t.ndim != 1 or t.shape != v.shape:
+        raise CycleError(f"{name}: time_s and speed_mps must be 1-D arrays of the same length")
+    if t.size < 2:
+        raise CycleError(f"{name}: needs at least 2 samples, got {t.size}")
+    for label, arr in (("time_s", t), ("speed_mps", v)):
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise CycleError(f"{name}: {label} is not finite (NaN/inf) at sample {bad[0]}")
+    if t[0] < 0.0:
+        raise CycleError(f"{name}: negative time_s {t[0]:g} at sample 0")
+    dt = np.diff(t)
+    bad = np.flatnonzero(dt <= 0.0)
+    if bad.size:
+        k = int(bad[0]) + 1
+        raise CycleError(f"{name}: time_s not strictly increasing at sample {k} ({t[k - 1]:g} -> {t[k]:g})")
+    if not allow_negative_speed:
+        bad = np.flatnonzero(v < 0.0)
+        if bad.size:
+            raise CycleError(f"{name}: negative speed_mps {v[bad[0]]:g} at sample {bad[0]}")
+
+
+def _read_csv(text: str, name: str) -> Cycle:
+    rows = list(csv.reader(text.splitlines()))
+    rows = [r for r in rows if r and any(c.strip() for c in r)]
+    if not rows:
+        raise CycleError(f"{name}: empty file")
+    header = [c.strip() for c in rows[0]]
+    missing = [c for c in ("time_s", "speed_mps") if c not in header]
+    if missing:
+        raise CycleError(f"{name}: missing column(s) {', '.join(missing)} (header is {','.join(header)!r})")
+    it, iv = header.index("time_s"), header.index("speed_mps")
+    t = np.empty(len(rows) - 1)
+    v = np.empty(len(rows) - 1)
+    for k, row in enumerate(rows[1:]):
+        line = k + 2
+        try:
+            t[k] = float(row[it])
+            v[k] = float(row[iv])
+        except (ValueError, IndexError):
+            raise CycleError(f"{name}: line {line}: not a number pair: {','.join(row)!r}") from None
+        if math.isnan(t[k]) or math.isnan(v[k]):
+            raise CycleError(f"{name}: line {line}: NaN value")
+        if v[k] < 0.0:
+            raise CycleError(f"{name}: line {line}: negative speed_mps {v[k]:g}")
+        if t[k] < 0.0:
+            raise CycleError(f"{name}: line {line}: negative time_s {t[k]:g}")
+        if k and t[k] <= t[k - 1]:
+            raise CycleError(f"{name}: line {line}: time_s not strictly increasing ({t[k - 1]:g} -> {t[k]:g})")
+    _validate(t, v, name, allow_negative_speed=False)
+    return Cycle(name, t, v)
+
+
+def scenario(name: str) -> Cycle:
+    """A synthetic scenario exercising regimes the cycles do not (speeds in m/s, times in s).
+
+    - ``accel_0_100``: 2 s at rest, then a target step to 100 km/h held 25 s (the driver at full
+      demand: maximum power), then a 2 m/s² stop.
+    - ``cruise_120``: 0 -> 120 km/h at 1.2 m/s², 60 s at 120 km/h (MG1 locked), 2 m/s² stop.
+    - ``reverse``: backs up at 2.5 m/s (9 km/h) for 6 s and stops (negative target speed).
+    """
+    v100, v120 = 100.0 * KMH, 120.0 * KMH
+    if name == "accel_0_100":
+        pts = [(0, 0), (2, 0), (2.01, v100), (27, v100), (27 + v100 / 2.0, 0), (34 + v100 / 2.0, 0)]
+        full = True
+    elif name == "cruise_120":
+        t1 = 2 + v120 / 1.2
+        pts = [(0, 0), (2, 0), (t1, v120), (t1 + 60, v120), (t1 + 60 + v120 / 2.0, 0), (t1 + 63 + v120 / 2.0, 0)]
+        full = False
+    elif name == "reverse":
+        pts = [(0, 0), (2, 0), (5, -2.5), (11, -2.5), (14, 0), (17, 0)]
+        full = False
+    else:
+        raise CycleError(f"unknown scenario {name!r} (known: {', '.join(SCENARIO_NAMES)})")
+    t, v = zip(*pts)
+    return Cycle(name, np.array(t, float), np.array(v, float), full_demand=full)
+
+
+def load_cycle(name_or_path: str | Path) -> Cycle:
+    """Load a shipped cycle or scenario by name, or a CSV file (``time_s,speed_mps`` header)."""
+    key = str(name_or_path)
+    if key in SCENARIO_NAMES:
+        return scenario(key)
+    if key in _SHIPPED:
+        text = resources.files("hybrid_sim.cycles").joinpath("data", _SHIPPED[key]).read_text()
+        return _read_csv(text, "wltc" if key == "wltc_class3b" else key)
+    path = Path(name_or_path)
+    if not path.exists():
+        known = ", ".join(CYCLE_NAMES + SCENARIO_NAMES)
+        raise CycleError(f"no such cycle or file: {key!r} (shipped: {known})")
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CycleError(f"cannot read cycle file {key!r}: {exc.__class__.__name__}") from None
+    return _read_csv(text, path.stem)
