@@ -1,0 +1,207 @@
+"""DDS isolation for every process of this project that talks ROS 2 (tests, demo, benchmarks).
+
+Two protections, used together whenever possible:
+
+1. a private network namespace with only loopback up (``unshare -n``): nothing can leave the
+   machine even if a profile is missed;
+2. the packaged SHM-only Fast DDS profile (``hybrid_sim/dds/shm_only.xml``) through
+   ``FASTRTPS_DEFAULT_PROFILES_FILE``: the participant opens no UDP/TCP socket at all;
+
+plus a random ``ROS_DOMAIN_ID`` (1..100) per run, because shared-memory segments in ``/dev/shm`` are
+visible across network namespaces and concurrent runs must not see each other.
+
+Usage::
+
+    python -m hybrid_sim.isolation CMD [ARGS...]     # re-exec CMD isolated, exit code passed through
+
+``isolated_env()`` gives the environment for such a run, ``assert_isolated()`` refuses (raises
+``IsolationError``) when the current process has neither protection. Pure Python, no rclpy.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+__all__ = [
+    "IsolationError",
+    "PROFILE_PATH",
+    "assert_isolated",
+    "in_private_netns",
+    "isolated_env",
+    "isolation_status",
+    "main",
+    "non_loopback_interfaces",
+    "shm_only_profile_active",
+    "unshare_available",
+]
+
+PROFILE_PATH: Path = Path(__file__).resolve().parent / "dds" / "shm_only.xml"
+"""The packaged SHM-only Fast DDS participant profile."""
+
+PROFILE_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"  # Fast DDS 2.x (Jazzy) reads only this name
+DOMAIN_ENV = "ROS_DOMAIN_ID"
+NETNS_SCRIPT = 'ip link set lo up; exec "$@"'
+
+_FASTDDS_NS = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
+
+
+class IsolationError(RuntimeError):
+    """The current process is not protected from touching the network through DDS."""
+
+
+def isolated_env(base: Mapping[str, str] | None = None) -> dict[str, str]:
+    """Return the environment for an isolated ROS 2 run, built from ``base`` (default ``os.environ``).
+
+    - ``FASTRTPS_DEFAULT_PROFILES_FILE`` = the packaged SHM-only profile (always overridden);
+    - ``ROS_DOMAIN_ID`` = random 1..100 unless already set (so children of one run share it);
+    - ``RMW_IMPLEMENTATION`` = ``rmw_fastrtps_cpp`` unless set (the profile is a Fast DDS profile);
+    - ``ROS_AUTOMATIC_DISCOVERY_RANGE`` = ``LOCALHOST`` unless set (belt and braces);
+    - ``AMENT_PREFIX_PATH`` includes ``sys.prefix`` (the PyPI wheels install their ament index there).
+    """
+    env = dict(os.environ if base is None else base)
+    env[PROFILE_ENV] = str(PROFILE_PATH)
+    if not env.get(DOMAIN_ENV, "").strip():
+        env[DOMAIN_ENV] = str(random.SystemRandom().randint(1, 100))
+    env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    prefixes = [p for p in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    if sys.prefix not in prefixes:
+        prefixes.append(sys.prefix)
+    env["AMENT_PREFIX_PATH"] = os.pathsep.join(prefixes)
+    return env
+
+
+def non_loopback_interfaces() -> list[str]:
+    """Network interfaces of the current process's network namespace other than ``lo``.
+
+    Read from ``/proc/self/net/dev`` (per network namespace). ``/sys/class/net`` is NOT used: it
+    shows the namespace of whoever mounted sysfs, i.e. the host's interfaces inside ``unshare -n``.
+    Falls back to ``ip -o link`` when /proc is unavailable.
+    """
+    try:
+        lines = Path("/proc/self/net/dev").read_text().splitlines()[2:]
+        names = [line.split(":", 1)[0].strip() for line in lines if ":" in line]
+    except OSError:
+        ip = shutil.which("ip")
+        if ip is None:
+            raise IsolationError("cannot list network interfaces: no /proc/self/net/dev and no `ip`") from None
+        out = subprocess.run([ip, "-o", "link"], capture_output=True, text=True, check=True).stdout
+        names = [line.split(":")[1].strip().split("@")[0] for line in out.splitlines() if line.count(":") >= 2]
+    return [n for n in names if n != "lo"]
+
+
+def in_private_netns() -> bool:
+    """True if the process is in a network namespace with no interface other than loopback."""
+    return not non_loopback_interfaces()
+
+
+def shm_only_profile_active(env: Mapping[str, str] | None = None) -> bool:
+    """True if ``FASTRTPS_DEFAULT_PROFILES_FILE`` names a readable profile whose default participant
+    uses only SHM transports and disables the builtin (UDP) transports."""
+    env = os.environ if env is None else env
+    path = env.get(PROFILE_ENV, "")
+    if not path:
+        return False
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError):
+        return False
+
+    def find_all(node: ET.Element, tag: str) -> list[ET.Element]:
+        return node.findall(f".//{_FASTDDS_NS}{tag}") + node.findall(f".//{tag}")
+
+    kinds = {}
+    for desc in find_all(root, "transport_descriptor"):
+        tid = next(iter(find_all(desc, "transport_id")), None)
+        typ = next(iter(find_all(desc, "type")), None)
+        if tid is not None and typ is not None:
+            kinds[(tid.text or "").strip()] = (typ.text or "").strip()
+    for part in find_all(root, "participant"):
+        if part.get("is_default_profile") != "true":
+            continue
+        builtin = next(iter(find_all(part, "useBuiltinTransports")), None)
+        if builtin is None or (builtin.text or "").strip().lower() != "false":
+            return False
+        used = [(t.text or "").strip() for t in find_all(part, "transport_id")]
+        return bool(used) and all(kinds.get(t) == "SHM" for t in used)
+    return False
+
+
+def isolation_status() -> dict[str, object]:
+    """What protects this process: ``{"netns": bool, "shm_profile": bool, "domain_id": str|None}``."""
+    return {
+        "netns": in_private_netns(),
+        "shm_profile": shm_only_profile_active(),
+        "domain_id": os.environ.get(DOMAIN_ENV),
+    }
+
+
+def assert_isolated() -> dict[str, object]:
+    """Raise ``IsolationError`` unless the process is in a private network namespace or the SHM-only
+    profile is active. Call before ``rclpy.init``. Returns ``isolation_status()``."""
+    status = isolation_status()
+    if not (status["netns"] or status["shm_profile"]):
+        raise IsolationError(
+            "refusing to start rclpy: not in a private network namespace (interfaces: "
+            f"{', '.join(non_loopback_interfaces())}) and {PROFILE_ENV} is not an SHM-only profile "
+            f"({os.environ.get(PROFILE_ENV)!r}); run under `python -m hybrid_sim.isolation CMD...` "
+            "(e.g. `bash tools/test`)"
+        )
+    return status
+
+
+def unshare_available() -> bool:
+    """True if ``unshare -n`` works here (needs privileges or user namespaces)."""
+    exe = shutil.which("unshare")
+    if exe is None:
+        return False
+    try:
+        return subprocess.run([exe, "-n", "true"], capture_output=True, timeout=10).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
+def isolated_command(cmd: Sequence[str]) -> list[str]:
+    """The argv that runs ``cmd`` in a fresh network namespace with loopback up."""
+    return ["unshare", "-n", "sh", "-c", NETNS_SCRIPT, "sh", *cmd]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Re-exec ``argv`` isolated (does not return on success)."""
+    cmd = list(sys.argv[1:] if argv is None else argv)
+    if cmd and cmd[0] == "--":
+        cmd = cmd[1:]
+    if not cmd or cmd[0] in ("-h", "--help"):
+        print(__doc__.split("\n\n")[0] + "\n\nusage: python -m hybrid_sim.isolation CMD [ARGS...]", file=sys.stderr)
+        return 2
+    env = isolated_env()
+    if in_private_netns():
+        argv_exec = cmd  # already inside a private namespace (nested call): only set the env
+    elif unshare_available():
+        argv_exec = isolated_command(cmd)
+    else:
+        print(
+            "hybrid_sim.isolation: WARNING: `unshare -n` is not available here; running with the "
+            "SHM-only DDS profile only (no private network namespace)",
+            file=sys.stderr,
+        )
+        argv_exec = cmd
+    sys.stdout.flush()
+    sys.stderr.flush()
+    try:
+        os.execvpe(argv_exec[0], argv_exec, env)
+    except OSError as exc:
+        print(f"hybrid_sim.isolation: cannot run {argv_exec[0]!r}: {exc.strerror}", file=sys.stderr)
+        return 127
+    return 0  # not reached
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,102 @@
+"""The project's own DDS isolation: packaged SHM-only profile, isolated env, the refusal check and the
+``python -m hybrid_sim.isolation`` wrapper. No rclpy here."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hybrid_sim import isolation
+from hybrid_sim.isolation import IsolationError, assert_isolated, isolated_env, shm_only_profile_active
+
+UDP_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor><transport_id>udp</transport_id><type>UDPv4</type></transport_descriptor>
+  </transport_descriptors>
+  <participant profile_name="p" is_default_profile="true">
+    <rtps><userTransports><transport_id>udp</transport_id></userTransports>
+    <useBuiltinTransports>false</useBuiltinTransports></rtps>
+  </participant>
+</profiles>
+"""
+
+
+def test_packaged_profile_is_inside_the_package_and_shm_only() -> None:
+    assert isolation.PROFILE_PATH.is_file()
+    assert isolation.PROFILE_PATH.parent.parent == Path(isolation.__file__).resolve().parent
+    assert shm_only_profile_active({"FASTRTPS_DEFAULT_PROFILES_FILE": str(isolation.PROFILE_PATH)})
+
+
+def test_profile_check_rejects_udp_missing_and_unset_profiles(tmp_path: Path) -> None:
+    udp = tmp_path / "udp.xml"
+    udp.write_text(UDP_PROFILE)
+    assert not shm_only_profile_active({"FASTRTPS_DEFAULT_PROFILES_FILE": str(udp)})
+    builtin_on = tmp_path / "builtin.xml"
+    builtin_on.write_text(isolation.PROFILE_PATH.read_text().replace(">false<", ">true<"))
+    assert not shm_only_profile_active({"FASTRTPS_DEFAULT_PROFILES_FILE": str(builtin_on)})
+    assert not shm_only_profile_active({"FASTRTPS_DEFAULT_PROFILES_FILE": str(tmp_path / "missing.xml")})
+    assert not shm_only_profile_active({})
+
+
+def test_isolated_env_sets_profile_domain_and_ament_prefix() -> None:
+    env = isolated_env({"PATH": "/usr/bin", "FASTRTPS_DEFAULT_PROFILES_FILE": "/elsewhere.xml"})
+    assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(isolation.PROFILE_PATH)
+    assert 1 <= int(env["ROS_DOMAIN_ID"]) <= 100
+    assert sys.prefix in env["AMENT_PREFIX_PATH"].split(os.pathsep)
+    assert env["PATH"] == "/usr/bin"
+    kept = isolated_env({"ROS_DOMAIN_ID": "42", "AMENT_PREFIX_PATH": "/opt/ros/jazzy"})
+    assert kept["ROS_DOMAIN_ID"] == "42"
+    assert kept["AMENT_PREFIX_PATH"].split(os.pathsep) == ["/opt/ros/jazzy", sys.prefix]
+    domains = {isolated_env({})["ROS_DOMAIN_ID"] for _ in range(50)}
+    assert len(domains) > 5  # random per run
+
+
+def test_assert_isolated_refuses_without_netns_and_profile(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(isolation, "non_loopback_interfaces", lambda: ["eth0"])
+    monkeypatch.delenv("FASTRTPS_DEFAULT_PROFILES_FILE", raising=False)
+    with pytest.raises(IsolationError, match="refusing to start rclpy.*eth0"):
+        assert_isolated()
+    # the profile alone is enough
+    monkeypatch.setenv("FASTRTPS_DEFAULT_PROFILES_FILE", str(isolation.PROFILE_PATH))
+    assert assert_isolated()["shm_profile"] is True
+    # the namespace alone is enough
+    monkeypatch.setattr(isolation, "non_loopback_interfaces", lambda: [])
+    monkeypatch.delenv("FASTRTPS_DEFAULT_PROFILES_FILE")
+    assert assert_isolated()["netns"] is True
+
+
+PROBE = (
+    "import json, os, sys; from hybrid_sim.isolation import isolation_status; "
+    "s = isolation_status(); s['profile'] = os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE'); "
+    "print(json.dumps(s)); sys.exit(int(sys.argv[1]))"
+)
+
+
+@pytest.mark.parametrize("code", [0, 3])
+def test_cli_runs_command_isolated_and_passes_exit_code(code: int) -> None:
+    env = {k: v for k, v in os.environ.items() if k not in ("ROS_DOMAIN_ID", "FASTRTPS_DEFAULT_PROFILES_FILE")}
+    proc = subprocess.run(
+        [sys.executable, "-m", "hybrid_sim.isolation", sys.executable, "-c", PROBE, str(code)],
+        capture_output=True, text=True, timeout=60, env=env,
+    )
+    assert proc.returncode == code, proc.stderr
+    status = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert status["shm_profile"] is True
+    assert status["profile"] == str(isolation.PROFILE_PATH)
+    assert 1 <= int(status["domain_id"]) <= 100
+    if isolation.unshare_available() or isolation.in_private_netns():
+        assert status["netns"] is True
+    else:
+        assert "WARNING" in proc.stderr
+
+
+def test_cli_without_command_is_a_usage_error() -> None:
+    proc = subprocess.run([sys.executable, "-m", "hybrid_sim.isolation"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert "usage" in proc.stderr
