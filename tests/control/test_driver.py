@@ -1,0 +1,79 @@
+"""The driver on a step and a ramp, against a point-mass car (m dv/dt = T/r - F_road)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hybrid_sim.control.driver import Driver, DriverParams
+
+M, R, DT = 1500.0, 0.3, 0.01
+
+
+def road(v):
+    return (0.01 * M * 9.81 * np.sign(v) if v else 0.0) + 0.5 * 1.2 * 0.6 * v * abs(v)
+
+
+def simulate(target, accel, t_end, torque_max=1e9, params=DriverParams(lookahead_s=0.0)):
+    d = Driver(params, mass_eq_kg=M, wheel_radius_m=R, road_load_n=road, dt_s=DT)
+    v, vs, ts = 0.0, [], []
+    for k in range(int(round(t_end / DT))):
+        t = k * DT
+        out = d.update(v, target(t), target(t), accel(t))
+        tq = min(out.wheel_torque_nm, torque_max)
+        d.report_saturation(high=tq < out.wheel_torque_nm - 1.0, low=False)
+        for _ in range(10):  # 1 ms plant steps, command held
+            v += (tq / R - road(v)) / M * (DT / 10)
+        vs.append(v)
+        ts.append(t + DT)
+    return np.array(ts), np.array(vs), d
+
+
+def test_step_settles_without_steady_state_error():
+    t, v, _ = simulate(lambda t: 10.0, lambda t: 0.0, 60.0)
+    assert v.max() < 10.0 * 1.02            # overshoot under 2 %
+    assert abs(v[t > 50.0] - 10.0).max() < 0.01   # integral action removes the steady error
+    k90 = np.argmax(v > 9.0)
+    assert 0.5 < t[k90] < 5.0                # reaches 90 % in a few seconds
+
+
+def test_ramp_is_followed_with_feedforward():
+    ramp = lambda t: min(1.0 * t, 20.0)  # noqa: E731
+    acc = lambda t: 1.0 if t < 20.0 else 0.0  # noqa: E731
+    t, v, _ = simulate(ramp, acc, 30.0)
+    err = np.array([ramp(x) for x in t]) - v
+    assert abs(err).max() < 0.05             # feedforward road load + m a: tiny error on the ramp
+    assert abs(err[t > 25]).max() < 0.01
+
+
+def test_ramp_without_feedforward_lags_more():
+    """The same ramp with the acceleration feedforward withheld: the error is much larger, which
+    shows the feedforward is doing the work in the test above."""
+    ramp = lambda t: min(1.0 * t, 20.0)  # noqa: E731
+    t, v, _ = simulate(ramp, lambda t: 0.0, 20.0)
+    err = np.array([ramp(x) for x in t]) - v
+    assert abs(err).max() > 0.3
+
+
+def test_anti_windup_limits_overshoot_after_saturation():
+    # torque limited to 600 N·m: the car cannot follow a step to 20 m/s for a long time
+    t, v, d = simulate(lambda t: 20.0, lambda t: 0.0, 60.0, torque_max=600.0)
+    assert v.max() < 20.0 * 1.03
+    assert abs(d.integral_m) <= DriverParams().integral_limit_m
+
+
+def test_hold_at_rest_with_zero_target():
+    d = Driver(DriverParams(), mass_eq_kg=M, wheel_radius_m=R, road_load_n=road, dt_s=DT)
+    out = d.update(0.0, 0.0, 0.0, 0.0)
+    assert out.hold and out.wheel_torque_nm == 0.0 and d.integral_m == 0.0
+
+
+def test_braking_demand():
+    d = Driver(DriverParams(), mass_eq_kg=M, wheel_radius_m=R, road_load_n=road, dt_s=DT)
+    out = d.update(10.0, 8.0, 8.0, -2.0)
+    assert out.wheel_torque_nm < 0.0 and out.brake_demand_nm == pytest.approx(-out.wheel_torque_nm)
+
+
+def test_params_validated():
+    with pytest.raises(ValueError, match="kp_per_s"):
+        Driver(DriverParams(kp_per_s=-1.0), mass_eq_kg=M, wheel_radius_m=R, road_load_n=road, dt_s=DT)
