@@ -1,0 +1,254 @@
+"""Components of the power-split powertrain: gear set, engine, electric machines, battery, vehicle.
+
+Each component is a frozen dataclass of validated SI parameters with the small pure functions the
+integrator and the controllers need (limits, losses, fuel). Torques are signed: positive = motoring
+in the positive direction of rotation of the shaft it acts on. Speeds in rad/s, powers in W.
+
+Pure Python on floats: these functions run several times per 1 ms step, so they avoid numpy's
+per-call overhead.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from dataclasses import dataclass
+
+GRAVITY_MPS2 = 9.80665
+
+
+def interp(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:
+    """Piecewise-linear interpolation of the table (xs, ys) at x, held constant outside it."""
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    k = bisect_right(xs, x)
+    x0, x1 = xs[k - 1], xs[k]
+    return ys[k - 1] + (ys[k] - ys[k - 1]) * (x - x0) / (x1 - x0)
+
+
+@dataclass(frozen=True)
+class GearSet:
+    """Planetary power-split device and the drive line to the wheels.
+
+    Members (paper's numbering): 1 carrier (engine), 2 planet pinions (all of them together,
+    erratum 6), 3 sun (MG1), 4 ring (output, MG2 through ``mg2_ratio``).
+    """
+
+    sun_teeth: int  # z3
+    planet_teeth: int  # z2
+    ring_teeth: int  # z4
+    carrier_inertia_kgm2: float  # carrier alone; the engine's inertia is added in the mass matrix
+    planet_inertia_kgm2: float  # J2, all pinions about their own axes
+    planet_mass_kg: float  # m2, all pinions
+    planet_orbit_radius_m: float  # R2
+    sun_inertia_kgm2: float  # sun gear alone (MG1 rotor added in the mass matrix)
+    ring_inertia_kgm2: float  # ring gear and output shaft alone (MG2 rotor added, reflected)
+    mg2_ratio: float  # MG2 shaft speed / ring speed (1 for Gen 2, 3.118 for Gen 4)
+    final_ratio: float  # i_t = i0·i1·i2, ring speed / wheel speed (erratum 2)
+
+    @property
+    def i(self) -> float:
+        """i = z4 / z3, eq. (3)."""
+        return self.ring_teeth / self.sun_teeth
+
+    @property
+    def i24(self) -> float:
+        """i24 = z4 / z2, eq. (5)."""
+        return self.ring_teeth / self.planet_teeth
+
+    def omega_sun(self, omega_carrier: float, omega_ring: float) -> float:
+        """Sun (MG1) speed, rad/s, eq. (4): ω3 = ω1(1 + i) − i·ω4."""
+        i = self.i
+        return omega_carrier * (1.0 + i) - i * omega_ring
+
+    def omega_planet(self, omega_carrier: float, omega_ring: float) -> float:
+        """Planet pinion absolute speed, rad/s, eq. (6): ω2 = ω1(1 − i24) + i24·ω4."""
+        i24 = self.i24
+        return omega_carrier * (1.0 - i24) + i24 * omega_ring
+
+    def omega_carrier_for(self, omega_sun: float, omega_ring: float) -> float:
+        """Carrier (engine) speed, rad/s, that gives the sun speed ω3 at ring speed ω4 (eq. 4 solved)."""
+        i = self.i
+        return (omega_sun + i * omega_ring) / (1.0 + i)
+
+
+@dataclass(frozen=True)
+class Engine:
+    """Spark-ignition engine on the carrier.
+
+    Fuel use follows a Willans-type model with a load penalty (fitted to the sourced best BSFC):
+    fuel power P_f = ω·(T + T_f(ω)) / η_i + k·ω·T², with friction torque
+    T_f(ω) = c0 + c1·|ω| + c2·ω². The friction torque is also the drag torque when not fuelled.
+    The best efficiency at speed ω is at T* = sqrt(T_f / (k·η_i)).
+    """
+
+    inertia_kgm2: float
+    max_torque_speed_rad_s: tuple[float, ...]
+    max_torque_nm_table: tuple[float, ...]
+    firing_speed_rad_s: float  # fuel is injected only from this speed up (cranked by MG1)
+    min_running_speed_rad_s: float  # a fuelled engine below this speed stalls (fuel cut)
+    max_speed_rad_s: float  # fuel cut above this speed
+    indicated_efficiency: float  # η_i
+    friction_nm: float  # c0
+    friction_nm_per_rad_s: float  # c1
+    friction_nm_per_rad_s2: float  # c2
+    load_penalty_per_nm: float  # k, 1/(N·m)
+    fuel_lhv_j_per_kg: float
+    fuel_density_kg_per_l: float
+    hold_capacity_nm: float  # static friction torque that holds a stopped engine (carrier lock)
+    one_way_clutch: bool  # forbids ω1 < 0 (reaction unbounded in the positive direction)
+
+    def max_torque_nm(self, omega_rad_s: float) -> float:
+        """Full-load brake torque, N·m, at engine speed ω (0 outside the running range)."""
+        if omega_rad_s < self.min_running_speed_rad_s or omega_rad_s > self.max_speed_rad_s:
+            return 0.0
+        return interp(omega_rad_s, self.max_torque_speed_rad_s, self.max_torque_nm_table)
+
+    def friction_torque_nm(self, omega_rad_s: float) -> float:
+        """Magnitude of the friction (motoring drag) torque T_f(ω), N·m, ≥ 0."""
+        w = abs(omega_rad_s)
+        return self.friction_nm + w * (self.friction_nm_per_rad_s + w * self.friction_nm_per_rad_s2)
+
+    def fuel_power_w(self, omega_rad_s: float, torque_nm: float) -> float:
+        """Fuel chemical power, W, of a fuelled engine delivering torque_nm at ω (Willans + load penalty)."""
+        w = omega_rad_s
+        return w * (torque_nm + self.friction_torque_nm(w)) / self.indicated_efficiency + (
+            self.load_penalty_per_nm * w * torque_nm * torque_nm
+        )
+
+    def fuel_rate_g_per_s(self, omega_rad_s: float, torque_nm: float) -> float:
+        """Fuel mass rate, g/s, of a fuelled engine at (ω, T)."""
+        return 1000.0 * self.fuel_power_w(omega_rad_s, torque_nm) / self.fuel_lhv_j_per_kg
+
+    def bsfc_g_per_kwh(self, omega_rad_s: float, torque_nm: float) -> float:
+        """Brake-specific fuel consumption, g/kWh, at (ω, T > 0)."""
+        return 3.6e6 * self.fuel_rate_g_per_s(omega_rad_s, torque_nm) / (omega_rad_s * torque_nm)
+
+    def best_efficiency_torque_nm(self, omega_rad_s: float) -> float:
+        """Torque of best efficiency at speed ω, N·m, limited to full load: T* = sqrt(T_f/(k·η_i))."""
+        t_star = math.sqrt(
+            self.friction_torque_nm(omega_rad_s) / (self.load_penalty_per_nm * self.indicated_efficiency)
+        )
+        return min(t_star, self.max_torque_nm(omega_rad_s))
+
+
+@dataclass(frozen=True)
+class ElectricMachine:
+    """Permanent-magnet motor/generator with its inverter.
+
+    Envelope: |T| ≤ min(max_torque, max_power/|ω|); no torque that accelerates it beyond max_speed.
+    Losses P_loss = k_cu·T² + k_p·|T·ω| (copper and speed-proportional losses; both vanish at zero
+    torque), so electrical power P_e = T·ω + P_loss holds in both motor and generator quadrants.
+    """
+
+    inertia_kgm2: float
+    max_torque_nm: float
+    max_power_w: float
+    max_speed_rad_s: float
+    copper_loss_w_per_nm2: float
+    proportional_loss: float  # fraction of |mechanical power|
+
+    def torque_limits_nm(self, omega_rad_s: float) -> tuple[float, float]:
+        """(min, max) shaft torque, N·m, available at speed ω."""
+        w = abs(omega_rad_s)
+        t_max = self.max_torque_nm
+        if w * t_max > self.max_power_w:
+            t_max = self.max_power_w / w
+        lo, hi = -t_max, t_max
+        if omega_rad_s >= self.max_speed_rad_s:
+            hi = min(hi, 0.0)
+        elif omega_rad_s <= -self.max_speed_rad_s:
+            lo = max(lo, 0.0)
+        return lo, hi
+
+    def loss_w(self, omega_rad_s: float, torque_nm: float) -> float:
+        """Machine + inverter losses, W, ≥ 0."""
+        return self.copper_loss_w_per_nm2 * torque_nm * torque_nm + self.proportional_loss * abs(
+            torque_nm * omega_rad_s
+        )
+
+    def electric_power_w(self, omega_rad_s: float, torque_nm: float) -> float:
+        """Electrical power drawn from the DC bus, W (negative when generating)."""
+        return torque_nm * omega_rad_s + self.loss_w(omega_rad_s, torque_nm)
+
+
+@dataclass(frozen=True)
+class Battery:
+    """High-voltage battery: OCV(SOC) table, internal resistance (charge/discharge), limits."""
+
+    capacity_ah: float
+    ocv_soc: tuple[float, ...]
+    ocv_v_table: tuple[float, ...]
+    resistance_discharge_ohm: float
+    resistance_charge_ohm: float
+    max_discharge_power_w: float  # at the terminals
+    max_charge_power_w: float  # at the terminals, positive number
+    soc_min: float
+    soc_max: float
+    aux_load_w: float  # auxiliary (12 V DC/DC, accessories) load on the bus
+
+    @property
+    def capacity_c(self) -> float:
+        """Capacity in coulombs."""
+        return self.capacity_ah * 3600.0
+
+    def ocv_v(self, soc: float) -> float:
+        """Open-circuit voltage, V, at state of charge soc (0–1)."""
+        return interp(soc, self.ocv_soc, self.ocv_v_table)
+
+    def power_limits_w(self, soc: float) -> tuple[float, float]:
+        """(min, max) terminal power, W (negative = charging), allowed at soc; zero beyond the window."""
+        p_min = -self.max_charge_power_w if soc < self.soc_max else 0.0
+        p_max = self.max_discharge_power_w if soc > self.soc_min else 0.0
+        return p_min, p_max
+
+    def current_a(self, soc: float, terminal_power_w: float) -> float:
+        """Current, A (positive = discharge), that delivers terminal_power_w: P = V_oc·I − R·I².
+
+        Beyond the maximum deliverable power V_oc²/(4R) the current at that maximum is returned.
+        """
+        v = self.ocv_v(soc)
+        r = self.resistance_discharge_ohm if terminal_power_w > 0.0 else self.resistance_charge_ohm
+        disc = v * v - 4.0 * r * terminal_power_w
+        if disc < 0.0:
+            disc = 0.0
+        return 2.0 * terminal_power_w / (v + math.sqrt(disc))
+
+    def resistance_ohm(self, current_a: float) -> float:
+        """Internal resistance, Ω, for the direction of the current."""
+        return self.resistance_discharge_ohm if current_a > 0.0 else self.resistance_charge_ohm
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """The car body and its road loads (paper eq. 21, corrected: errata 1 and 4)."""
+
+    mass_kg: float
+    wheel_radius_m: float  # rolling radius r_r
+    rolling_coefficient: float  # f
+    drag_coefficient: float  # c_x
+    frontal_area_m2: float  # A
+    air_density_kg_m3: float  # ρ
+    grade_rad: float  # α, positive uphill
+    front_wheel_inertia_kgm2: float  # J_RF, one wheel with its brake and half-shaft
+    rear_wheel_inertia_kgm2: float  # J_RS, one wheel
+    max_brake_torque_nm: float  # all friction brakes together, at the wheels
+
+    def rolling_force_n(self) -> float:
+        """Magnitude of the rolling resistance while moving, N: f·m·g·cos α."""
+        return self.rolling_coefficient * self.mass_kg * GRAVITY_MPS2 * math.cos(self.grade_rad)
+
+    def grade_force_n(self) -> float:
+        """Grade force, N, resisting forward motion: m·g·sin α."""
+        return self.mass_kg * GRAVITY_MPS2 * math.sin(self.grade_rad)
+
+    def aero_force_n(self, speed_mps: float) -> float:
+        """Aerodynamic drag resisting forward motion, N: ½·ρ·c_x·A·v·|v| (erratum 1: no factor 3)."""
+        return 0.5 * self.air_density_kg_m3 * self.drag_coefficient * self.frontal_area_m2 * speed_mps * abs(speed_mps)
+
+    def road_load_n(self, speed_mps: float) -> float:
+        """Steady road load resisting forward motion at speed v, N (rolling opposing motion, zero at rest)."""
+        roll = math.copysign(self.rolling_force_n(), speed_mps) if speed_mps != 0.0 else 0.0
+        return roll + self.aero_force_n(speed_mps) + self.grade_force_n()

@@ -1,0 +1,334 @@
+"""Vehicle parameter sets: loading from YAML and validating once, with errors naming the parameter.
+
+A parameter file has sections ``gear``, ``engine``, ``mg1``, ``mg2``, ``battery``, ``vehicle``,
+``locks``; every leaf is ``{value, unit, source}``. The unit must be the one the schema expects
+(a guard against a value entered in rpm or kW), and the source says where the value comes from or
+that it is assumed. Two sets ship in the package: ``prius_gen2`` (default) and ``prius_gen4``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import yaml
+
+from .components import Battery, ElectricMachine, Engine, GearSet, Vehicle
+from .errors import ParameterError
+
+SHIPPED_VEHICLES: tuple[str, ...] = ("prius_gen2", "prius_gen4")
+DEFAULT_VEHICLE = "prius_gen2"
+
+
+class ParameterWarning(UserWarning):
+    """A parameter set is usable but suspicious (e.g. z4 ≠ z3 + 2·z2)."""
+
+
+@dataclass(frozen=True)
+class Locks:
+    """Capacities of the commanded locks."""
+
+    mg1_lock_capacity_nm: float  # sun-gear lock ("MG1 blocked"), torque at the sun
+
+
+@dataclass(frozen=True)
+class MassMatrix:
+    """Coefficients of the kinetic energy T = ½(A ω1² − 2B ω1ω4 + C ω4²), eq. (30), kg·m².
+
+    Built with the engine and MG1/MG2 rotor inertias, MG2 reflected through its reduction, and the
+    car's mass and wheel inertias reflected through the single total ratio i_t (erratum 2).
+    """
+
+    a: float
+    b: float
+    c: float
+
+    @property
+    def determinant(self) -> float:
+        """AC − B², kg²·m⁴; must be positive (positive-definite kinetic energy)."""
+        return self.a * self.c - self.b * self.b
+
+
+@dataclass(frozen=True)
+class Params:
+    """A validated vehicle parameter set (immutable)."""
+
+    name: str
+    description: str
+    gear: GearSet
+    engine: Engine
+    mg1: ElectricMachine
+    mg2: ElectricMachine
+    battery: Battery
+    vehicle: Vehicle
+    locks: Locks
+    mass: MassMatrix
+    source_path: str
+
+
+# Validators: (predicate, text of the requirement)
+Check = tuple[Callable[[Any], bool], str]
+POSITIVE: Check = (lambda v: v > 0.0, "must be > 0")
+NON_NEGATIVE: Check = (lambda v: v >= 0.0, "must be >= 0")
+FRACTION: Check = (lambda v: 0.0 <= v <= 1.0, "must be within [0, 1]")
+EFFICIENCY: Check = (lambda v: 0.0 < v <= 1.0, "must be within (0, 1]")
+TEETH: Check = (lambda v: float(v).is_integer() and v >= 1, "must be a positive whole number of teeth")
+BOOL: Check = (lambda v: isinstance(v, bool), "must be true or false")
+GRADE: Check = (lambda v: abs(v) < math.pi / 4, "must be within ±0.785 rad (±100 %)")
+
+# section -> field -> (unit, check)
+SCHEMA: dict[str, dict[str, tuple[str, Check | None]]] = {
+    "gear": {
+        "sun_teeth": ("1", TEETH),
+        "planet_teeth": ("1", TEETH),
+        "ring_teeth": ("1", TEETH),
+        "carrier_inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
+        "planet_inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
+        "planet_mass_kg": ("kg", NON_NEGATIVE),
+        "planet_orbit_radius_m": ("m", NON_NEGATIVE),
+        "sun_inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
+        "ring_inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
+        "mg2_ratio": ("1", POSITIVE),
+        "final_ratio": ("1", POSITIVE),
+    },
+    "engine": {
+        "inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
+        "max_torque_curve": ("rad/s -> N*m", None),
+        "firing_speed_rad_s": ("rad/s", POSITIVE),
+        "min_running_speed_rad_s": ("rad/s", POSITIVE),
+        "max_speed_rad_s": ("rad/s", POSITIVE),
+        "indicated_efficiency": ("1", EFFICIENCY),
+        "friction_nm": ("N*m", NON_NEGATIVE),
+        "friction_nm_per_rad_s": ("N*m*s/rad", NON_NEGATIVE),
+        "friction_nm_per_rad_s2": ("N*m*s^2/rad^2", NON_NEGATIVE),
+        "load_penalty_per_nm": ("1/(N*m)", POSITIVE),
+        "fuel_lhv_j_per_kg": ("J/kg", POSITIVE),
+        "fuel_density_kg_per_l": ("kg/L", POSITIVE),
+        "hold_capacity_nm": ("N*m", NON_NEGATIVE),
+        "one_way_clutch": ("bool", BOOL),
+    },
+    "mg1": {},
+    "mg2": {},
+    "battery": {
+        "capacity_ah": ("A*h", POSITIVE),
+        "ocv_curve": ("1 -> V", None),
+        "resistance_discharge_ohm": ("ohm", POSITIVE),
+        "resistance_charge_ohm": ("ohm", POSITIVE),
+        "max_discharge_power_w": ("W", POSITIVE),
+        "max_charge_power_w": ("W", POSITIVE),
+        "soc_min": ("1", FRACTION),
+        "soc_max": ("1", FRACTION),
+        "aux_load_w": ("W", NON_NEGATIVE),
+    },
+    "vehicle": {
+        "mass_kg": ("kg", POSITIVE),
+        "wheel_radius_m": ("m", POSITIVE),
+        "rolling_coefficient": ("1", NON_NEGATIVE),
+        "drag_coefficient": ("1", NON_NEGATIVE),
+        "frontal_area_m2": ("m^2", NON_NEGATIVE),
+        "air_density_kg_m3": ("kg/m^3", NON_NEGATIVE),
+        "grade_rad": ("rad", GRADE),
+        "front_wheel_inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
+        "rear_wheel_inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
+        "max_brake_torque_nm": ("N*m", NON_NEGATIVE),
+    },
+    "locks": {"mg1_lock_capacity_nm": ("N*m", NON_NEGATIVE)},
+}
+_MACHINE_SCHEMA: dict[str, tuple[str, Check | None]] = {
+    "inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
+    "max_torque_nm": ("N*m", POSITIVE),
+    "max_power_w": ("W", POSITIVE),
+    "max_speed_rad_s": ("rad/s", POSITIVE),
+    "copper_loss_w_per_nm2": ("W/(N*m)^2", NON_NEGATIVE),
+    "proportional_loss": ("1", (lambda v: 0.0 <= v < 1.0, "must be within [0, 1)")),
+}
+SCHEMA["mg1"] = dict(_MACHINE_SCHEMA)
+SCHEMA["mg2"] = dict(_MACHINE_SCHEMA)
+
+
+def vehicle_path(name: str) -> Path:
+    """Path of a shipped parameter set."""
+    return Path(str(resources.files("hybrid_sim.model") / "vehicles" / f"{name}.yaml"))
+
+
+def load_params(name_or_path: str | Path = DEFAULT_VEHICLE) -> Params:
+    """Load and validate a parameter set: a shipped name (``prius_gen2``, ``prius_gen4``) or a YAML path.
+
+    Raises :class:`ParameterError` naming the first bad parameter and its value.
+    """
+    text_name = str(name_or_path)
+    if text_name in SHIPPED_VEHICLES:
+        path = vehicle_path(text_name)
+    else:
+        path = Path(text_name)
+        if not path.is_file():
+            raise ParameterError(
+                f"vehicle {text_name!r}: not a shipped parameter set ({', '.join(SHIPPED_VEHICLES)}) "
+                "nor an existing YAML file"
+            )
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"{path}: not valid YAML ({exc})") from None
+    return params_from_mapping(raw, source_path=str(path))
+
+
+def params_from_mapping(raw: Any, source_path: str = "<mapping>") -> Params:
+    """Validate a parameter mapping (the parsed YAML) and build :class:`Params`."""
+    where = source_path
+    if not isinstance(raw, Mapping):
+        raise ParameterError(f"{where}: a parameter file must be a mapping of sections")
+    values: dict[str, dict[str, Any]] = {}
+    for section, schema in SCHEMA.items():
+        sec = raw.get(section)
+        if not isinstance(sec, Mapping):
+            raise ParameterError(f"{where}: section '{section}' is missing")
+        unknown = sorted(set(sec) - set(schema))
+        if unknown:
+            raise ParameterError(f"{where}: unknown parameter '{section}.{unknown[0]}'")
+        values[section] = {}
+        for key, (unit, check) in schema.items():
+            values[section][key] = _leaf(sec, section, key, unit, check, where)
+    return _build(raw, values, where)
+
+
+def _leaf(sec: Mapping[str, Any], section: str, key: str, unit: str, check: Check | None, where: str) -> Any:
+    full = f"{section}.{key}"
+    if key not in sec:
+        raise ParameterError(f"{where}: parameter '{full}' is missing")
+    leaf = sec[key]
+    if not isinstance(leaf, Mapping) or "value" not in leaf:
+        raise ParameterError(f"{where}: parameter '{full}' must be a mapping with value, unit and source")
+    if leaf.get("unit") != unit:
+        raise ParameterError(f"{where}: parameter '{full}' must be given in '{unit}', not {leaf.get('unit')!r}")
+    if not str(leaf.get("source", "")).strip():
+        raise ParameterError(f"{where}: parameter '{full}' has no source (write 'assumed' if it is)")
+    value = leaf["value"]
+    if check is None:
+        return value
+    if check is BOOL:
+        if not isinstance(value, bool):
+            raise ParameterError(f"{where}: parameter '{full}' = {value!r} must be true or false")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ParameterError(f"{where}: parameter '{full}' = {value!r} must be a finite number")
+    predicate, requirement = check
+    if not predicate(value):
+        raise ParameterError(f"{where}: parameter '{full}' = {value!r} {requirement}")
+    return int(value) if check is TEETH else float(value)
+
+
+def _table(value: Any, full: str, x_key: str, y_key: str, where: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    if not isinstance(value, Mapping) or x_key not in value or y_key not in value:
+        raise ParameterError(f"{where}: parameter '{full}' must be a table with '{x_key}' and '{y_key}'")
+    try:
+        xs = tuple(float(x) for x in value[x_key])
+        ys = tuple(float(y) for y in value[y_key])
+    except (TypeError, ValueError):
+        raise ParameterError(f"{where}: parameter '{full}' must hold lists of numbers") from None
+    if len(xs) < 2 or len(xs) != len(ys):
+        raise ParameterError(f"{where}: parameter '{full}' needs two or more points and equal lengths")
+    if not all(math.isfinite(v) for v in xs + ys):
+        raise ParameterError(f"{where}: parameter '{full}' holds a non-finite number")
+    if any(b <= a for a, b in zip(xs, xs[1:])):
+        raise ParameterError(f"{where}: parameter '{full}.{x_key}' = {list(xs)} must increase strictly")
+    if any(y < 0.0 for y in ys):
+        raise ParameterError(f"{where}: parameter '{full}.{y_key}' = {list(ys)} must be >= 0")
+    return xs, ys
+
+
+def _build(raw: Mapping[str, Any], values: dict[str, dict[str, Any]], where: str) -> Params:
+    g = values["gear"]
+    if g["ring_teeth"] <= g["sun_teeth"]:
+        raise ParameterError(
+            f"{where}: parameter 'gear.ring_teeth' = {g['ring_teeth']} must exceed 'gear.sun_teeth' = {g['sun_teeth']}"
+        )
+    if g["ring_teeth"] != g["sun_teeth"] + 2 * g["planet_teeth"]:
+        warnings.warn(
+            f"{where}: gear teeth z4 = {g['ring_teeth']} differ from z3 + 2·z2 = "
+            f"{g['sun_teeth'] + 2 * g['planet_teeth']} (profile-shifted gears?)",
+            ParameterWarning,
+            stacklevel=3,
+        )
+    gear = GearSet(**g)
+
+    e = dict(values["engine"])
+    speeds, torques = _table(e.pop("max_torque_curve"), "engine.max_torque_curve", "speed_rad_s", "torque_nm", where)
+    if not e["min_running_speed_rad_s"] <= e["firing_speed_rad_s"] < e["max_speed_rad_s"]:
+        raise ParameterError(
+            f"{where}: engine speeds must satisfy min_running_speed_rad_s ({e['min_running_speed_rad_s']}) <= "
+            f"firing_speed_rad_s ({e['firing_speed_rad_s']}) < max_speed_rad_s ({e['max_speed_rad_s']})"
+        )
+    if e["hold_capacity_nm"] < e["friction_nm"]:
+        raise ParameterError(
+            f"{where}: parameter 'engine.hold_capacity_nm' = {e['hold_capacity_nm']} must be >= the kinetic "
+            f"friction at rest 'engine.friction_nm' = {e['friction_nm']} (static friction >= kinetic)"
+        )
+    engine = Engine(max_torque_speed_rad_s=speeds, max_torque_nm_table=torques, **e)
+
+    mg1 = ElectricMachine(**values["mg1"])
+    mg2 = ElectricMachine(**values["mg2"])
+
+    b = dict(values["battery"])
+    socs, volts = _table(b.pop("ocv_curve"), "battery.ocv_curve", "soc", "voltage_v", where)
+    if socs[0] > 0.0 or socs[-1] < 1.0:
+        raise ParameterError(f"{where}: parameter 'battery.ocv_curve.soc' = {list(socs)} must span [0, 1]")
+    if min(volts) <= 0.0:
+        raise ParameterError(f"{where}: parameter 'battery.ocv_curve.voltage_v' = {list(volts)} must be > 0")
+    if not b["soc_min"] < b["soc_max"]:
+        raise ParameterError(
+            f"{where}: parameter 'battery.soc_min' = {b['soc_min']} must be below 'battery.soc_max' = {b['soc_max']}"
+        )
+    battery = Battery(ocv_soc=socs, ocv_v_table=volts, **b)
+
+    vehicle = Vehicle(**values["vehicle"])
+    locks = Locks(**values["locks"])
+    mass = mass_matrix(gear, engine, mg1, mg2, vehicle)
+    if not mass.determinant > 0.0 or not mass.a > 0.0:
+        raise ParameterError(
+            f"{where}: mass matrix not positive definite: A = {mass.a:.6g}, AC − B² = {mass.determinant:.6g} "
+            "(check the inertias in 'gear', 'engine', 'mg1', 'mg2', 'vehicle')"
+        )
+    name = str(raw.get("name", Path(where).stem))
+    return Params(
+        name=name,
+        description=str(raw.get("description", "")),
+        gear=gear,
+        engine=engine,
+        mg1=mg1,
+        mg2=mg2,
+        battery=battery,
+        vehicle=vehicle,
+        locks=locks,
+        mass=mass,
+        source_path=where,
+    )
+
+
+def mass_matrix(gear: GearSet, engine: Engine, mg1: ElectricMachine, mg2: ElectricMachine, vehicle: Vehicle) -> MassMatrix:
+    """A, B, C of eq. (30) with i_t for i0 (erratum 2) and MG2 reflected through its reduction."""
+    i, i24 = gear.i, gear.i24
+    j1 = gear.carrier_inertia_kgm2 + engine.inertia_kgm2
+    j2 = gear.planet_inertia_kgm2
+    j3 = gear.sun_inertia_kgm2 + mg1.inertia_kgm2
+    j4 = gear.ring_inertia_kgm2 + mg2.inertia_kgm2 * gear.mg2_ratio**2
+    it = gear.final_ratio
+    r = vehicle.wheel_radius_m
+    wheels = 2.0 * (vehicle.front_wheel_inertia_kgm2 + vehicle.rear_wheel_inertia_kgm2)
+    a = j1 + j2 * (1.0 - i24) ** 2 + gear.planet_mass_kg * gear.planet_orbit_radius_m**2 + j3 * (1.0 + i) ** 2
+    b = -j2 * i24 * (1.0 - i24) + j3 * i * (1.0 + i)
+    c = j2 * i24**2 + j3 * i**2 + j4 + vehicle.mass_kg * r * r / it**2 + wheels / it**2
+    return MassMatrix(a=a, b=b, c=c)
+
+
+def params_to_mapping(params: Params) -> dict[str, dict[str, Any]]:
+    """Plain values of a parameter set by section (for reports and for writing YAML back)."""
+    out: dict[str, dict[str, Any]] = {}
+    for section in ("gear", "engine", "mg1", "mg2", "battery", "vehicle", "locks"):
+        obj = getattr(params, section)
+        out[section] = {f.name: getattr(obj, f.name) for f in fields(obj)}
+    return out
