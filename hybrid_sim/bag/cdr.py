@@ -1,0 +1,158 @@
+"""CDR encoding of messages for the bag writer, without hand-written CDR.
+
+Three kinds of input are accepted:
+
+* ``bytes``/``bytearray``/``memoryview``: already serialized CDR (what a raw subscription gets),
+  stored unchanged;
+* rclpy message objects: serialized with ``rclpy.serialization.serialize_message``;
+* plain nested dicts in the rosidl shape (``{"header": {"stamp": {"sec", "nanosec"}, "frame_id"}}``):
+  encoded with ``mcap_ros2``'s encoder built from the type's shipped message definition
+  (``backend="auto"``/``"mcap_ros2"``), or converted to the rclpy class and serialized by rclpy
+  (``backend="rclpy"``).
+
+Why dicts default to ``mcap_ros2``: rclpy/Fast-CDR leaves alignment padding bytes uninitialized and
+may append alignment bytes after a trailing empty sequence of 8-byte elements, so its output is not
+reproducible byte for byte between runs; ``mcap_ros2`` writes zero padding. Both are valid XCDR1 and
+decode to the same message (``tests/bag/test_cdr.py`` checks this both ways). rclpy is imported
+lazily, so this module works without ROS.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+from collections.abc import Mapping
+from typing import Any
+
+from hybrid_sim.bag import msgdefs
+from hybrid_sim.bag.errors import MessageEncodeError
+
+__all__ = [
+    "BACKENDS",
+    "rclpy_available",
+    "message_class",
+    "dict_to_rclpy",
+    "encode",
+    "source_stamp_ns",
+]
+
+BACKENDS = ("auto", "mcap_ros2", "rclpy")
+
+
+@functools.lru_cache(maxsize=1)
+def rclpy_available() -> bool:
+    try:
+        importlib.import_module("rclpy.serialization")
+    except ImportError:
+        return False
+    return True
+
+
+@functools.lru_cache(maxsize=None)
+def message_class(type_name: str) -> type:
+    """The rclpy message class of ``pkg/msg/Type`` (needs the ROS message packages)."""
+    pkg, namespace, name = msgdefs.split_type_name(type_name)
+    try:
+        module = importlib.import_module(f"{pkg}.{namespace}")
+        return getattr(module, name)
+    except (ImportError, AttributeError) as exc:
+        raise MessageEncodeError(f"no Python message class for {type_name!r}: {exc}") from None
+
+
+def _set_fields(msg: Any, values: Mapping[str, Any], path: str) -> None:
+    fields = msg.get_fields_and_field_types()
+    for key, value in values.items():
+        if key not in fields:
+            raise MessageEncodeError(f"{path or type(msg).__name__}: unknown field {key!r} (fields: {sorted(fields)})")
+        current = getattr(msg, key)
+        if isinstance(value, Mapping):
+            _set_fields(current, value, f"{path}.{key}" if path else key)
+        elif isinstance(value, (list, tuple)) and value and isinstance(value[0], Mapping):
+            field_type = fields[key]
+            elem_type = field_type.split("<", 1)[1].rstrip(">").split(",")[0] if "<" in field_type else field_type.split("[")[0]
+            elem_cls = message_class(elem_type if "/msg/" in elem_type else elem_type.replace("/", "/msg/", 1))
+            items = []
+            for i, item in enumerate(value):
+                element = elem_cls()
+                _set_fields(element, item, f"{path}.{key}[{i}]" if path else f"{key}[{i}]")
+                items.append(element)
+            setattr(msg, key, items)
+        else:
+            try:
+                setattr(msg, key, value)
+            except (TypeError, ValueError, AssertionError) as exc:
+                raise MessageEncodeError(f"field {path + '.' if path else ''}{key} = {value!r}: {exc}") from None
+
+
+def dict_to_rclpy(type_name: str, values: Mapping[str, Any]) -> Any:
+    """Build an rclpy message of ``type_name`` from a rosidl-shaped nested dict."""
+    msg = message_class(type_name)()
+    _set_fields(msg, values, "")
+    return msg
+
+
+@functools.lru_cache(maxsize=None)
+def _mcap_ros2_encoder(type_name: str):
+    from mcap_ros2._dynamic import serialize_dynamic
+
+    return serialize_dynamic(type_name, msgdefs.full_text(type_name))[type_name]
+
+
+def encode(type_name: str, message: Any, backend: str = "auto") -> bytes:
+    """CDR bytes of ``message`` (bytes, rclpy object or dict) as type ``type_name``."""
+    if backend not in BACKENDS:
+        raise ValueError(f"CDR backend must be one of {BACKENDS}, got {backend!r}")
+    if isinstance(message, (bytes, bytearray, memoryview)):
+        data = bytes(message)
+        if len(data) < 4:
+            raise MessageEncodeError(f"{type_name}: serialized message of {len(data)} bytes is shorter than a CDR header")
+        return data
+    if isinstance(message, Mapping):
+        if backend == "rclpy":
+            if not rclpy_available():
+                raise MessageEncodeError("CDR backend 'rclpy' requested but rclpy is not importable")
+            message = dict_to_rclpy(type_name, message)
+        else:
+            try:
+                return bytes(_mcap_ros2_encoder(type_name)(message))
+            except MessageEncodeError:
+                raise
+            except Exception as exc:  # mcap_ros2 raises plain exceptions on bad field values
+                raise MessageEncodeError(f"cannot encode a dict as {type_name}: {type(exc).__name__}: {exc}") from None
+    if hasattr(type(message), "get_fields_and_field_types"):
+        if not rclpy_available():
+            raise MessageEncodeError(f"an rclpy message ({type(message).__name__}) needs rclpy to serialize")
+        from rclpy.serialization import serialize_message
+
+        try:
+            return serialize_message(message)
+        except Exception as exc:
+            raise MessageEncodeError(f"rclpy could not serialize {type(message).__name__}: {exc}") from None
+    raise MessageEncodeError(
+        f"cannot encode a {type(message).__name__} as {type_name}: pass bytes, an rclpy message or a dict"
+    )
+
+
+def _get(obj: Any, key: str) -> Any:
+    if isinstance(obj, Mapping):
+        return obj.get(key)
+    return getattr(obj, key, None)
+
+
+def _time_ns(stamp: Any) -> int | None:
+    if stamp is None:
+        return None
+    sec, nanosec = _get(stamp, "sec"), _get(stamp, "nanosec")
+    if sec is None or nanosec is None:
+        return None
+    return int(sec) * 1_000_000_000 + int(nanosec)
+
+
+def source_stamp_ns(message: Any) -> int | None:
+    """The source time of a dict or rclpy message: ``header.stamp``, or ``clock`` of a Clock."""
+    if isinstance(message, (bytes, bytearray, memoryview)):
+        return None
+    header = _get(message, "header")
+    if header is not None:
+        return _time_ns(_get(header, "stamp"))
+    return _time_ns(_get(message, "clock"))

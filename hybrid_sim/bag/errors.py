@@ -1,0 +1,46 @@
+"""Errors of the bag package. Every message names the file, the offset or the topic involved."""
+
+from __future__ import annotations
+
+__all__ = [
+    "BagError",
+    "BagWriteError",
+    "BagReadError",
+    "BagRepairError",
+    "DefinitionNotFoundError",
+    "UnknownTopicError",
+    "MessageEncodeError",
+    "DiskFullError",
+]
+
+
+class BagError(Exception):
+    """Base class of every error raised by :mod:`hybrid_sim.bag`."""
+
+
+class BagWriteError(BagError):
+    """A bag could not be created or written (e.g. the folder already exists)."""
+
+
+class DiskFullError(BagWriteError):
+    """The file system refused a write (ENOSPC/EDQUOT); what was written before stays readable."""
+
+
+class BagReadError(BagError):
+    """A bag folder or MCAP file could not be read (missing, not MCAP, corrupt at an offset)."""
+
+
+class BagRepairError(BagError):
+    """A truncated MCAP file could not be repaired."""
+
+
+class DefinitionNotFoundError(BagError):
+    """No message definition (.msg file or shipped msg_defs entry) exists for a type."""
+
+
+class UnknownTopicError(BagWriteError):
+    """A message was written to a topic that has not been added and has no known type."""
+
+
+class MessageEncodeError(BagWriteError):
+    """A message (object, dict or bytes) could not be encoded as CDR for its topic's type."""

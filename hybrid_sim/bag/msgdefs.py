@@ -1,0 +1,199 @@
+"""Message definitions as rosbag2 (Jazzy) stores them in a bag's schemas.
+
+rosbag2's ``LocalMessageDefinitionSource::get_full_text`` (rosbag2_cpp) builds the ``ros2msg``
+schema text of a type as:
+
+* the type's own ``.msg`` file, verbatim (comments, blank lines and the final newline included);
+* then, depth first, for each dependency in the *sorted* set of field types that file names (a
+  type without a package is in the file's own package; primitives are skipped), if it has not
+  been emitted yet: ``"\\n"``, a line of exactly 80 ``=``, a line ``MSG: pkg/Type`` (the name as
+  written in the field, without ``/msg/``), then that dependency's full text built the same way.
+
+Field types are found with rosbag2's regular expression, so dependencies are exactly the ones
+rosbag2 finds. This module builds that text from installed ``.msg`` files (for
+``tools/gen_msg_defs.py`` and the test that the shipped ``msg_defs/`` match the installed ROS) and
+loads the shipped files, so a bag is the same whether or not ``.msg`` files exist at run time.
+Pure Python, no rclpy.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import re
+import sys
+import sysconfig
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+from hybrid_sim.bag.errors import DefinitionNotFoundError
+
+__all__ = [
+    "SEPARATOR",
+    "PRIMITIVE_TYPES",
+    "split_type_name",
+    "parse_msg_dependencies",
+    "share_prefixes",
+    "find_msg_file",
+    "build_full_text",
+    "installed_full_text",
+    "installed_type_hash",
+    "definition_file_name",
+    "msg_defs_dirs",
+    "shipped_full_text",
+    "full_text",
+]
+
+SEPARATOR = "=" * 80
+
+# rosbag2_cpp local_message_definition_source.cpp: MSG_FIELD_TYPE_REGEX and PRIMITIVE_TYPES.
+_MSG_FIELD_TYPE_RE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
+PRIMITIVE_TYPES = frozenset(
+    {
+        "bool", "byte", "char", "float32", "float64", "int8", "uint8",
+        "int16", "uint16", "int32", "uint32", "int64", "uint64", "string",
+    }
+)
+_NAME = r"[a-zA-Z][a-zA-Z0-9_]*"
+_TYPE_RE = re.compile(rf"^({_NAME})/(?:({_NAME})/)?({_NAME})$")
+
+# Where the shipped definitions are installed (pyproject data-files) below a prefix.
+_SHARE_SUBDIR = Path("share") / "hybrid_sim" / "msg_defs"
+
+
+def split_type_name(type_name: str) -> tuple[str, str, str]:
+    """``'pkg/msg/Type'`` or ``'pkg/Type'`` -> ``(pkg, 'msg', Type)``; ValueError names the input."""
+    match = _TYPE_RE.match(type_name)
+    if not match:
+        raise ValueError(f"not a ROS message type name (pkg/msg/Type): {type_name!r}")
+    pkg, namespace, name = match.groups()
+    return pkg, namespace or "msg", name
+
+
+def parse_msg_dependencies(text: str, package_context: str) -> list[str]:
+    """The non-primitive field types of a ``.msg`` text, as rosbag2 finds them, sorted."""
+    deps: set[str] = set()
+    for match in _MSG_FIELD_TYPE_RE.finditer(text):
+        field_type = match.group(1)
+        if field_type in PRIMITIVE_TYPES:
+            continue
+        deps.add(field_type if "/" in field_type else f"{package_context}/{field_type}")
+    return sorted(deps)  # std::set<std::string> order: byte-wise, like Python's str order
+
+
+def share_prefixes() -> list[Path]:
+    """Install prefixes to search for ``share/<pkg>``: ``$AMENT_PREFIX_PATH`` then ``sys.prefix``."""
+    prefixes = [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    for extra in (sys.prefix, sys.base_prefix):
+        if Path(extra) not in prefixes:
+            prefixes.append(Path(extra))
+    return prefixes
+
+
+def find_msg_file(type_name: str, prefixes: Iterable[Path] | None = None) -> Path:
+    """The installed ``share/<pkg>/<ns>/<Type>.msg`` of a type (first prefix that has it)."""
+    pkg, namespace, name = split_type_name(type_name)
+    searched = []
+    for prefix in share_prefixes() if prefixes is None else prefixes:
+        candidate = Path(prefix) / "share" / pkg / namespace / f"{name}.msg"
+        if candidate.is_file():
+            return candidate
+        searched.append(str(candidate))
+    raise DefinitionNotFoundError(
+        f"no .msg file for {type_name!r}; looked in: {', '.join(searched) or '(no prefixes)'}"
+    )
+
+
+def build_full_text(root_type: str, load_text: Callable[[str], str]) -> str:
+    """rosbag2's concatenated ``ros2msg`` definition of ``root_type``.
+
+    ``load_text(type_name)`` returns the verbatim ``.msg`` text of ``pkg/Type`` or ``pkg/msg/Type``.
+    """
+    seen: set[str] = set()
+
+    def append_recursive(type_name: str, depth: int) -> str:
+        if depth <= 0:
+            raise DefinitionNotFoundError(f"recursion too deep resolving the definition of {root_type!r}")
+        pkg, _, _ = split_type_name(type_name)
+        text = load_text(type_name)
+        result = text
+        for dep in parse_msg_dependencies(text, pkg):
+            if dep not in seen:
+                seen.add(dep)
+                result += "\n" + SEPARATOR + "\n" + f"MSG: {dep}\n" + append_recursive(dep, depth - 1)
+        return result
+
+    return append_recursive(root_type, 50)
+
+
+def _read_verbatim(path: Path) -> str:
+    return path.read_bytes().decode("utf-8")
+
+
+def installed_full_text(type_name: str, prefixes: Iterable[Path] | None = None) -> str:
+    """The concatenated definition built from the installed ``.msg`` files (what rosbag2 writes)."""
+    prefix_list = None if prefixes is None else list(prefixes)
+    return build_full_text(type_name, lambda t: _read_verbatim(find_msg_file(t, prefix_list)))
+
+
+def installed_type_hash(type_name: str, prefixes: Iterable[Path] | None = None) -> str:
+    """The ``RIHS01_…`` hash of a type from its installed ``share/<pkg>/msg/<Type>.json``."""
+    pkg, namespace, name = split_type_name(type_name)
+    msg_file = find_msg_file(type_name, prefixes)
+    json_file = msg_file.with_suffix(".json")
+    try:
+        data = json.loads(json_file.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise DefinitionNotFoundError(f"cannot read type description {json_file}: {exc}") from None
+    wanted = f"{pkg}/{namespace}/{name}"
+    for entry in data.get("type_hashes", []):
+        if entry.get("type_name") == wanted:
+            return str(entry["hash_string"])
+    raise DefinitionNotFoundError(f"{json_file} has no type hash for {wanted!r}")
+
+
+def definition_file_name(type_name: str) -> str:
+    """File name of a type in ``msg_defs/``: ``sensor_msgs/msg/JointState`` -> ``sensor_msgs__msg__JointState.msg``."""
+    pkg, namespace, name = split_type_name(type_name)
+    return f"{pkg}__{namespace}__{name}.msg"
+
+
+def msg_defs_dirs() -> list[Path]:
+    """Candidate ``msg_defs`` folders, in search order.
+
+    1. the checkout's top-level ``msg_defs/`` (editable installs, running from the source tree);
+    2. ``<prefix>/share/hybrid_sim/msg_defs`` for ``sys.prefix``, the user scheme and every
+       ``$AMENT_PREFIX_PATH`` entry (``pip install .`` and colcon put the data files there).
+    """
+    dirs = [Path(__file__).resolve().parents[2] / "msg_defs"]
+    prefixes = [Path(sys.prefix)]
+    try:
+        prefixes.append(Path(sysconfig.get_path("data", f"{os.name}_user")))
+    except KeyError:  # pragma: no cover - platform without a user scheme
+        pass
+    prefixes += [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    dirs += [prefix / _SHARE_SUBDIR for prefix in prefixes]
+    return dirs
+
+
+@functools.lru_cache(maxsize=None)
+def shipped_full_text(type_name: str) -> str:
+    """The shipped concatenated definition of a type (``msg_defs/<pkg>__msg__<Type>.msg``)."""
+    file_name = definition_file_name(type_name)
+    for directory in msg_defs_dirs():
+        candidate = directory / file_name
+        if candidate.is_file():
+            return _read_verbatim(candidate)
+    raise DefinitionNotFoundError(
+        f"no shipped definition {file_name} for {type_name!r}; looked in: "
+        + ", ".join(str(d) for d in msg_defs_dirs())
+    )
+
+
+def full_text(type_name: str) -> str:
+    """The definition to put in a bag: the shipped one, else one built from installed ``.msg`` files."""
+    try:
+        return shipped_full_text(type_name)
+    except DefinitionNotFoundError:
+        return installed_full_text(type_name)

@@ -1,0 +1,431 @@
+"""Write rosbag2 (Jazzy, metadata version 9) bags with the MCAP storage, without ROS.
+
+A bag is a folder ``<bag_dir>/`` holding ``<name>_0.mcap`` (``name`` = the folder's name) and,
+once closed, ``metadata.yaml``. The MCAP file follows rosbag2_storage_mcap's conventions:
+
+* header profile ``ros2``; the library string names this writer (``hybrid_sim <version>;
+  mcap-python <version>``) the way rosbag2's names ``libmcap``;
+* one schema per type, named ``pkg/msg/Type``, encoding ``ros2msg``, its data the concatenated
+  definition rosbag2 builds (shipped in ``msg_defs/``);
+* one channel per topic, message encoding ``cdr``, metadata ``offered_qos_profiles`` (YAML, the
+  v9 list form) and ``topic_type_hash`` (``RIHS01_…``);
+* messages with log time = receive time, publish time = source time (header stamp), ns;
+* a ``rosbag2`` metadata record (``serialized_metadata``) right after opening and again before
+  closing, like rosbag2's SequentialWriter;
+* chunked, compressed (zstd by default, or lz4/none), with message indexes, chunk indexes,
+  statistics and summary offsets.
+
+Crash safety: a chunk is closed and written through to the kernel when it holds
+``chunk_duration_s`` (≤ 1 s) of log time or has been open that long on the wall clock
+(:meth:`BagWriter.flush_if_due`, called by the recorder from a timer), so a SIGKILL loses at most
+the open chunk; :mod:`hybrid_sim.bag.repair` rebuilds the summary and ``metadata.yaml``. A full disk
+raises :class:`DiskFullError` once, truncates the file back to the last complete record and turns
+the writer off; what was written before stays readable (and repairable).
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+from mcap.writer import CompressionType, IndexType
+from mcap.writer import Writer as McapWriter
+
+from hybrid_sim import topics as topic_contract
+from hybrid_sim.bag import cdr, msgdefs
+from hybrid_sim.bag.errors import BagWriteError, DiskFullError, UnknownTopicError
+from hybrid_sim.bag.metadata import (
+    BagMetadata,
+    QosProfile,
+    TopicInfo,
+    serialize_qos_profiles,
+    write_metadata_yaml,
+)
+from hybrid_sim.bag.type_hashes import TYPE_HASHES
+
+__all__ = [
+    "BagWriter",
+    "MAX_CHUNK_DURATION_S",
+    "PROFILE",
+    "SCHEMA_ENCODING",
+    "MESSAGE_ENCODING",
+    "default_offered_qos",
+    "type_hash",
+    "library_string",
+    "mcap_file_name",
+    "flush_chunk",
+]
+
+PROFILE = "ros2"
+SCHEMA_ENCODING = "ros2msg"
+MESSAGE_ENCODING = "cdr"
+METADATA_RECORD = "rosbag2"
+MAX_CHUNK_DURATION_S = 1.0
+DEFAULT_CHUNK_SIZE = 768 * 1024  # libmcap's default chunk size, which rosbag2 uses
+_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+
+
+def flush_chunk(mcap_writer: McapWriter) -> None:
+    """Close the open chunk of an ``mcap`` Writer and write it out (``Writer.flush`` in mcap >= 1.6;
+    the same private step on older releases)."""
+    flush = getattr(mcap_writer, "flush", None)
+    if flush is not None:
+        flush()
+    else:  # pragma: no cover - mcap < 1.6
+        mcap_writer._Writer__finalize_chunk()  # type: ignore[attr-defined]
+
+
+def _dist_version(name: str) -> str:
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def library_string() -> str:
+    return f"hybrid_sim {_dist_version('hybrid_sim')}; mcap-python {_dist_version('mcap')}"
+
+
+def mcap_file_name(bag_dir: str | os.PathLike[str]) -> str:
+    """rosbag2's name of the first storage file: ``<folder name>_0.mcap``."""
+    return f"{Path(bag_dir).name}_0.mcap"
+
+
+def default_offered_qos(topic: str) -> list[QosProfile]:
+    """The QoS the simulator's publishers offer on ``topic``, as ``ros2 bag record`` records it
+    from the graph (history unknown, depth 0): reliable everywhere, transient-local for the
+    latched regime topic (see ``hybrid_sim/nodes/qos.py``)."""
+    durability = "transient_local" if topic == topic_contract.REGIME else "volatile"
+    return [QosProfile(reliability="reliable", durability=durability)]
+
+
+def type_hash(type_name: str) -> str:
+    """RIHS01 hash of a type: the shipped table, else the installed type description, else ``""``."""
+    if type_name in TYPE_HASHES:
+        return TYPE_HASHES[type_name]
+    try:
+        return msgdefs.installed_type_hash(type_name)
+    except Exception:  # noqa: BLE001 - no description installed: rosbag2 would record "" as well
+        return ""
+
+
+class _Sink:
+    """Unbuffered output for the MCAP writer: every write goes straight to the kernel (so a
+    SIGKILL cannot lose a chunk that was already handed over), ENOSPC/EDQUOT become
+    :class:`DiskFullError`, and the offset of the last complete write is remembered."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        try:
+            self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        except OSError as exc:
+            raise BagWriteError(f"cannot create {path}: {exc.strerror or exc}") from None
+        self.offset = 0
+        self.good_offset = 0
+
+    def write(self, data: bytes) -> int:
+        view = memoryview(data)
+        written = 0
+        while written < len(view):
+            try:
+                n = os.write(self._fd, view[written:])
+            except OSError as exc:
+                if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+                    raise DiskFullError(
+                        f"disk full writing {self.path} at offset {self.offset + written}: "
+                        f"{exc.strerror}; data up to offset {self.good_offset} is intact"
+                    ) from None
+                raise BagWriteError(f"cannot write {self.path} at offset {self.offset + written}: {exc.strerror or exc}") from None
+            written += n
+        self.offset += written
+        self.good_offset = self.offset
+        return written
+
+    def tell(self) -> int:
+        return self.offset
+
+    def flush(self) -> None:
+        """Nothing is buffered in user space."""
+
+    def truncate_to_good(self) -> None:
+        try:
+            os.ftruncate(self._fd, self.good_offset)
+        except OSError:
+            pass
+        self.offset = self.good_offset
+
+    def close(self) -> None:
+        if self._fd >= 0:
+            os.close(self._fd)
+            self._fd = -1
+
+
+@dataclass
+class _Topic:
+    info: TopicInfo
+    channel_id: int
+
+
+class BagWriter:
+    """Write one rosbag2 bag folder (see the module docstring for the conventions).
+
+    ``BagWriter(bag_dir, storage='mcap', compression='zstd', chunk_duration_s=0.5)``; then
+    :meth:`add_topic` (optional for the simulator's own topics), :meth:`write` for each message,
+    and :meth:`close` (or use it as a context manager). ``cdr_backend`` chooses how dicts are
+    encoded (see :mod:`hybrid_sim.bag.cdr`).
+    """
+
+    def __init__(
+        self,
+        bag_dir: str | os.PathLike[str],
+        *,
+        storage: str = "mcap",
+        compression: str = "zstd",
+        chunk_duration_s: float = 0.5,
+        chunk_size_bytes: int = DEFAULT_CHUNK_SIZE,
+        cdr_backend: str = "auto",
+        custom_data: Mapping[str, str] | None = None,
+        ros_distro: str | None = None,
+    ) -> None:
+        if storage != "mcap":
+            raise BagWriteError(f"storage {storage!r} is not supported (only 'mcap')")
+        if compression not in _COMPRESSION:
+            raise BagWriteError(f"compression must be one of {sorted(_COMPRESSION)}, got {compression!r}")
+        if not (0.0 < float(chunk_duration_s) <= MAX_CHUNK_DURATION_S):
+            raise BagWriteError(f"chunk_duration_s must be in (0, {MAX_CHUNK_DURATION_S}] s, got {chunk_duration_s!r}")
+        if chunk_size_bytes <= 0:
+            raise BagWriteError(f"chunk_size_bytes must be > 0, got {chunk_size_bytes!r}")
+        if cdr_backend not in cdr.BACKENDS:
+            raise BagWriteError(f"cdr_backend must be one of {cdr.BACKENDS}, got {cdr_backend!r}")
+        self.bag_dir = Path(bag_dir)
+        if self.bag_dir.exists():
+            raise BagWriteError(f"bag directory already exists ({self.bag_dir}), can't overwrite an existing bag")
+        try:
+            self.bag_dir.mkdir(parents=True)
+        except OSError as exc:
+            raise BagWriteError(f"cannot create bag directory {self.bag_dir}: {exc.strerror or exc}") from None
+        self.mcap_path = self.bag_dir / mcap_file_name(self.bag_dir)
+        self.chunk_duration_ns = int(round(float(chunk_duration_s) * 1e9))
+        self._chunk_duration_s = float(chunk_duration_s)
+        self._cdr_backend = cdr_backend
+        self.metadata = BagMetadata(relative_file_paths=[self.mcap_path.name], custom_data=dict(custom_data or {}))
+        if ros_distro is not None:
+            self.metadata.ros_distro = ros_distro
+        self._topics: dict[str, _Topic] = {}
+        self._schemas: dict[str, int] = {}
+        self._chunk_messages = 0
+        self._chunk_first_log_ns = 0
+        self._chunk_opened_s = 0.0
+        self._failed: BagWriteError | None = None
+        self._closed = False
+        self.dropped_messages = 0
+        self._sink = _Sink(self.mcap_path)
+        self._mcap = McapWriter(
+            self._sink,  # type: ignore[arg-type]  # duck-typed stream: write/tell/flush
+            chunk_size=int(chunk_size_bytes),
+            compression=_COMPRESSION[compression],
+            index_types=IndexType.ALL,
+            repeat_channels=True,
+            repeat_schemas=True,
+            use_chunking=True,
+            use_statistics=True,
+            use_summary_offsets=True,
+            enable_crcs=True,
+        )
+        self._guard(lambda: (self._mcap.start(profile=PROFILE, library=library_string()), self._write_metadata_record()))
+
+    # --- state ---------------------------------------------------------------------------------
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    @property
+    def failed(self) -> BagWriteError | None:
+        """The write error that turned this writer off (e.g. :class:`DiskFullError`), or None."""
+        return self._failed
+
+    @property
+    def message_count(self) -> int:
+        return self.metadata.message_count
+
+    def topic_names(self) -> list[str]:
+        return list(self._topics)
+
+    def _guard(self, action):
+        if self._failed is not None:
+            raise self._failed
+        try:
+            return action()
+        except BagWriteError as exc:
+            self._failed = exc
+            self._sink.truncate_to_good()
+            raise
+
+    def _write_metadata_record(self) -> None:
+        self._mcap.add_metadata(METADATA_RECORD, {"serialized_metadata": self.metadata.serialized()})
+
+    # --- topics --------------------------------------------------------------------------------
+    def add_topic(
+        self,
+        topic: str,
+        type_name: str | None = None,
+        *,
+        offered_qos: Sequence[QosProfile] | None = None,
+        type_description_hash: str | None = None,
+        definition: str | None = None,
+    ) -> None:
+        """Create a topic (schema + channel). ``type_name`` defaults to the topic contract's type;
+        the QoS to :func:`default_offered_qos`, the hash to :func:`type_hash`, the definition to the
+        shipped ``msg_defs`` one. Adding an existing topic with the same type does nothing."""
+        self._check_open()
+        if not topic.startswith("/"):
+            raise BagWriteError(f"topic name must be absolute, got {topic!r}")
+        if type_name is None:
+            if topic not in topic_contract.TOPIC_TYPES:
+                raise UnknownTopicError(f"topic {topic!r} is not in hybrid_sim.topics.TOPIC_TYPES; pass its type")
+            type_name = topic_contract.TOPIC_TYPES[topic]
+        msgdefs.split_type_name(type_name)
+        if topic in self._topics:
+            existing = self._topics[topic].info.type
+            if existing != type_name:
+                raise BagWriteError(f"topic {topic!r} already added with type {existing!r}, not {type_name!r}")
+            return
+        qos = list(default_offered_qos(topic) if offered_qos is None else offered_qos)
+        hash_string = type_hash(type_name) if type_description_hash is None else type_description_hash
+        info = TopicInfo(name=topic, type=type_name, offered_qos_profiles=qos, type_description_hash=hash_string)
+
+        def register() -> int:
+            if type_name not in self._schemas:
+                text = msgdefs.full_text(type_name) if definition is None else definition
+                self._schemas[type_name] = self._mcap.register_schema(
+                    name=type_name, encoding=SCHEMA_ENCODING, data=text.encode("utf-8")
+                )
+            return self._mcap.register_channel(
+                topic=topic,
+                message_encoding=MESSAGE_ENCODING,
+                schema_id=self._schemas[type_name],
+                metadata={
+                    "offered_qos_profiles": serialize_qos_profiles(qos),
+                    "topic_type_hash": hash_string,
+                },
+            )
+
+        channel_id = self._guard(register)
+        self._topics[topic] = _Topic(info=info, channel_id=channel_id)
+        self.metadata.topics.append(info)
+
+    # --- messages ------------------------------------------------------------------------------
+    def write(
+        self,
+        topic: str,
+        message: Any,
+        *,
+        log_time_ns: int,
+        publish_time_ns: int | None = None,
+        sequence: int = 0,
+    ) -> None:
+        """Append one message. ``message``: CDR bytes, an rclpy message or a rosidl-shaped dict.
+        ``log_time_ns``: receive time (ROS clock, ns); ``publish_time_ns``: source time, by default
+        the message's ``header.stamp`` (or a Clock's ``clock``), else ``log_time_ns``."""
+        self._check_open()
+        if self._failed is not None:
+            self.dropped_messages += 1
+            raise self._failed
+        if topic not in self._topics:
+            if isinstance(message, (bytes, bytearray, memoryview)) and topic not in topic_contract.TOPIC_TYPES:
+                raise UnknownTopicError(f"topic {topic!r} was not added; call add_topic(topic, type) first")
+            self.add_topic(topic)
+        log_time_ns = int(log_time_ns)
+        if log_time_ns < 0:
+            raise BagWriteError(f"log_time_ns must be >= 0, got {log_time_ns} on {topic}")
+        entry = self._topics[topic]
+        data = cdr.encode(entry.info.type, message, self._cdr_backend)
+        if publish_time_ns is None:
+            publish_time_ns = cdr.source_stamp_ns(message)
+            if publish_time_ns is None:
+                publish_time_ns = log_time_ns
+        if self._chunk_messages and self._chunk_due(log_time_ns):
+            self.flush()
+
+        def add() -> None:
+            self._mcap.add_message(
+                channel_id=entry.channel_id,
+                log_time=log_time_ns,
+                data=data,
+                publish_time=int(publish_time_ns),
+                sequence=int(sequence),
+            )
+
+        self._guard(add)
+        if self._chunk_messages == 0:
+            self._chunk_first_log_ns = log_time_ns
+            self._chunk_opened_s = time.monotonic()
+        self._chunk_messages += 1
+        entry.info.message_count += 1
+        self.metadata.observe(log_time_ns)
+
+    def _chunk_due(self, log_time_ns: int) -> bool:
+        return (
+            abs(log_time_ns - self._chunk_first_log_ns) >= self.chunk_duration_ns
+            or time.monotonic() - self._chunk_opened_s >= self._chunk_duration_s
+        )
+
+    def flush(self) -> None:
+        """Close the open chunk (if it has messages) and hand it to the kernel."""
+        self._check_open()
+        if self._chunk_messages == 0:
+            return
+        self._guard(lambda: flush_chunk(self._mcap))
+        self._chunk_messages = 0
+
+    def flush_if_due(self) -> bool:
+        """Flush when the open chunk has been open ``chunk_duration_s`` of wall time; call this
+        periodically when messages may stop arriving. Returns True if a chunk was written."""
+        if self._closed or self._failed is not None or self._chunk_messages == 0:
+            return False
+        if time.monotonic() - self._chunk_opened_s >= self._chunk_duration_s:
+            self.flush()
+            return True
+        return False
+
+    # --- closing -------------------------------------------------------------------------------
+    def close(self) -> BagMetadata:
+        """Finish the MCAP file (last chunk, metadata record, summary, footer) and write
+        ``metadata.yaml``. After a write failure the file is left as it was (readable up to the last
+        complete chunk; run ``hybrid-sim bag repair``) and the error is raised again."""
+        if self._closed:
+            return self.metadata
+        self._closed = True
+        if self._failed is None:
+            try:
+                if self._chunk_messages:
+                    flush_chunk(self._mcap)
+                self._write_metadata_record()
+                self._mcap.finish()
+            except BagWriteError as exc:
+                self._failed = exc
+                self._sink.truncate_to_good()
+        self._sink.close()
+        if self._failed is not None:
+            raise self._failed
+        try:
+            write_metadata_yaml(self.bag_dir, self.metadata)
+        except OSError as exc:
+            raise BagWriteError(f"cannot write {self.bag_dir / 'metadata.yaml'}: {exc.strerror or exc}") from None
+        return self.metadata
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise BagWriteError(f"bag {self.bag_dir} is already closed")
+
+    def __enter__(self) -> BagWriter:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close()
