@@ -163,17 +163,24 @@ def msg_defs_dirs() -> list[Path]:
     """Candidate ``msg_defs`` folders, in search order.
 
     1. the checkout's top-level ``msg_defs/`` (editable installs, running from the source tree);
-    2. ``<prefix>/share/hybrid_sim/msg_defs`` for ``sys.prefix``, the user scheme and every
-       ``$AMENT_PREFIX_PATH`` entry (``pip install .`` and colcon put the data files there).
+    2. ``<prefix>/share/hybrid_sim/msg_defs`` for the prefix this package is installed in, then
+       ``sys.prefix``, the user scheme and every ``$AMENT_PREFIX_PATH`` entry (``pip install .``,
+       ``pip install --prefix`` and colcon put the data files there).
     """
-    dirs = [Path(__file__).resolve().parents[2] / "msg_defs"]
-    prefixes = [Path(sys.prefix)]
+    here = Path(__file__).resolve()
+    dirs = [here.parents[2] / "msg_defs"]
+    prefixes = []
+    if len(here.parents) > 5:  # <prefix>/lib/pythonX.Y/site-packages/hybrid_sim/bag/msgdefs.py
+        prefixes.append(here.parents[5])
+    prefixes.append(Path(sys.prefix))
     try:
         prefixes.append(Path(sysconfig.get_path("data", f"{os.name}_user")))
     except KeyError:  # pragma: no cover - platform without a user scheme
         pass
     prefixes += [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
-    dirs += [prefix / _SHARE_SUBDIR for prefix in prefixes]
+    for prefix in prefixes:
+        if prefix / _SHARE_SUBDIR not in dirs:
+            dirs.append(prefix / _SHARE_SUBDIR)
     return dirs
 
 

@@ -1,0 +1,297 @@
+"""``recorder``: record the simulator's topics into a rosbag2 MCAP bag (``ros2 run hybrid_sim recorder``).
+
+Raw (serialized) subscriptions, one per topic; each message is written unchanged with
+
+* log time = receive time on the node's ROS clock (sim time when ``use_sim_time`` is true),
+* publish time = the message's source time: ``header.stamp`` for stamped types, ``clock`` for
+  ``rosgraph_msgs/Clock`` (read by deserializing only that leading field with rclpy), else the
+  receive time.
+
+A topic enters the bag when its first message arrives, with the QoS profiles its publishers offer
+and their type hash as the ROS graph reports them (what ``ros2 bag record`` stores). Subscriptions
+use a QoS compatible with all publishers (reliable / transient-local when all offer it, like
+rosbag2's ``adapt_request_to_offers``); before a publisher is seen, the topic contract's QoS.
+
+Parameters (all read-only): ``bag_dir`` (folder for bags, default ``bags``), ``name`` (bag folder
+name, default ``rosbag2_YYYY_MM_DD-HH_MM_SS``), ``topics`` (list; default: every topic of
+``hybrid_sim.topics.TOPIC_TYPES``), ``topics_regex`` (record every graph topic whose name fully
+matches; combined with ``topics``), ``compression`` (``zstd``/``lz4``/``none``), ``chunk_duration_s``
+(≤ 1 s of data per chunk), ``discovery_period_s``.
+
+SIGINT/SIGTERM finish the bag (summary, indexes, metadata.yaml). A full disk is logged as an error,
+the node keeps running (new messages are dropped and counted), and everything written before stays
+readable (``hybrid-sim bag repair`` completes it).
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rclpy.utilities import remove_ros_args
+
+from hybrid_sim import topics as contract
+from hybrid_sim.bag import cdr
+from hybrid_sim.bag.errors import BagError, DiskFullError
+from hybrid_sim.bag.metadata import INFINITE_NS, QosProfile
+from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offered_qos, type_hash
+
+__all__ = ["RecorderNode", "main", "qos_from_rclpy", "subscription_qos"]
+
+_DEPTH = 100  # queue per topic: a 100 Hz lockstep burst is never dropped
+
+
+def _policy_name(value: object) -> str:
+    name = getattr(value, "name", str(value)).lower()
+    return {"system_default": "system_default"}.get(name, name)
+
+
+def _duration_ns(value: object) -> int:
+    ns = getattr(value, "nanoseconds", None)
+    if ns is None:
+        return INFINITE_NS
+    ns = int(ns)
+    return INFINITE_NS if ns >= INFINITE_NS or ns < 0 else ns
+
+
+def qos_from_rclpy(profile: QoSProfile) -> QosProfile:
+    """An offered profile from the graph as rosbag2 v9 writes it."""
+    return QosProfile(
+        history=_policy_name(profile.history),
+        depth=int(profile.depth),
+        reliability=_policy_name(profile.reliability),
+        durability=_policy_name(profile.durability),
+        deadline_ns=_duration_ns(profile.deadline),
+        lifespan_ns=_duration_ns(profile.lifespan),
+        liveliness=_policy_name(profile.liveliness),
+        liveliness_lease_duration_ns=_duration_ns(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
+    )
+
+
+def subscription_qos(topic: str, offered: list[QoSProfile]) -> QoSProfile:
+    """A request compatible with every offer (rosbag2's rule); the contract's QoS if none yet."""
+    if offered:
+        reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
+        latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
+    else:
+        reliable, latched = True, topic == contract.REGIME
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
+class _StampReader:
+    """Source time from raw CDR: deserialize only the leading ``std_msgs/Header`` (or the leading
+    ``builtin_interfaces/Time`` of a Clock) with rclpy; CDR of a message starts with its first field."""
+
+    def __init__(self, msg_cls: type) -> None:
+        fields = list(msg_cls.get_fields_and_field_types().items())
+        self._cls = None
+        self._is_header = False
+        if fields and fields[0][1] == "std_msgs/Header":
+            from std_msgs.msg import Header
+
+            self._cls, self._is_header = Header, True
+        elif fields and fields[0][1] == "builtin_interfaces/Time":
+            from builtin_interfaces.msg import Time
+
+            self._cls = Time
+
+    def __call__(self, data: bytes) -> int | None:
+        if self._cls is None:
+            return None
+        try:
+            lead = deserialize_message(data, self._cls)
+        except Exception:  # noqa: BLE001 - a malformed message: fall back to the receive time
+            return None
+        stamp = lead.stamp if self._is_header else lead
+        return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+class RecorderNode(Node):
+    def __init__(self) -> None:
+        super().__init__("recorder")
+        ro = {"read_only": True}
+        self.declare_parameter("bag_dir", "bags", ParameterDescriptor(description="folder that receives the bag folder", **ro))
+        self.declare_parameter("name", "", ParameterDescriptor(description="bag folder name (default rosbag2_<date>-<time>)", **ro))
+        self.declare_parameter(
+            "topics", [""], ParameterDescriptor(description="topics to record (default: all of the simulator's)", **ro)
+        )
+        self.declare_parameter("topics_regex", "", ParameterDescriptor(description="also record graph topics fully matching this regex", **ro))
+        self.declare_parameter("compression", "zstd", ParameterDescriptor(description="MCAP chunk compression: zstd, lz4 or none", **ro))
+        self.declare_parameter(
+            "chunk_duration_s", 0.5, ParameterDescriptor(description=f"max data per chunk, s (<= {MAX_CHUNK_DURATION_S})", **ro)
+        )
+        self.declare_parameter("discovery_period_s", 0.5, ParameterDescriptor(description="graph discovery / flush period, s", **ro))
+
+        name = self.get_parameter("name").value or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
+        if "/" in name or name in (".", ".."):
+            raise ValueError(f"parameter name must be a plain folder name, got {name!r}")
+        wanted = [t for t in self.get_parameter("topics").value if t]
+        regex_text = self.get_parameter("topics_regex").value
+        try:
+            self._regex = re.compile(regex_text) if regex_text else None
+        except re.error as exc:
+            raise ValueError(f"parameter topics_regex {regex_text!r} is not a valid regex: {exc}") from None
+        if not wanted and self._regex is None:
+            wanted = list(contract.TOPIC_TYPES)
+        for topic in wanted:
+            if not topic.startswith("/"):
+                raise ValueError(f"parameter topics: {topic!r} is not an absolute topic name")
+        period = float(self.get_parameter("discovery_period_s").value)
+        if not period > 0:
+            raise ValueError(f"parameter discovery_period_s must be > 0, got {period}")
+
+        self.bag_path = Path(self.get_parameter("bag_dir").value) / name
+        self.writer = BagWriter(
+            self.bag_path,
+            compression=str(self.get_parameter("compression").value),
+            chunk_duration_s=float(self.get_parameter("chunk_duration_s").value),
+        )
+        self._pending = list(wanted)  # topics not subscribed yet (type unknown until seen)
+        self._subs: dict[str, object] = {}
+        self._types: dict[str, str] = {}
+        self._stamp: dict[str, _StampReader] = {}
+        self.received = 0
+        self.dropped = 0
+        self._disk_full_logged = False
+        self._discover()
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = self.create_timer(period, self._on_timer, clock=steady)
+        self.get_logger().info(f"recording to {self.bag_path} ({', '.join(wanted) or '-'}; regex {regex_text or '-'})")
+
+    # --- subscriptions -------------------------------------------------------------------------
+    def _graph_type(self, topic: str) -> str | None:
+        for name, types in self.get_topic_names_and_types():
+            if name == topic and types:
+                return types[0]
+        return None
+
+    def _discover(self) -> None:
+        candidates = list(self._pending)
+        if self._regex is not None:
+            candidates += [n for n, _ in self.get_topic_names_and_types() if self._regex.fullmatch(n) and n not in self._subs]
+        for topic in dict.fromkeys(candidates):
+            if topic in self._subs:
+                continue
+            type_name = contract.TOPIC_TYPES.get(topic) or self._graph_type(topic)
+            if type_name is None:
+                continue  # not on the graph yet: try again at the next discovery
+            try:
+                msg_cls = cdr.message_class(type_name)
+            except BagError as exc:
+                self.get_logger().error(f"cannot record {topic}: {exc}")
+                self._pending = [t for t in self._pending if t != topic]
+                continue
+            offered = [i.qos_profile for i in self.get_publishers_info_by_topic(topic)]
+            self._types[topic] = type_name
+            self._stamp[topic] = _StampReader(msg_cls)
+            self._subs[topic] = self.create_subscription(
+                msg_cls, topic, lambda data, t=topic: self._on_message(t, data), subscription_qos(topic, offered), raw=True
+            )
+            self._pending = [t for t in self._pending if t != topic]
+            self.get_logger().debug(f"subscribed to {topic} [{type_name}]")
+
+    def _ensure_bag_topic(self, topic: str) -> None:
+        if topic in self.writer.topic_names():
+            return
+        type_name = self._types[topic]
+        infos = self.get_publishers_info_by_topic(topic)
+        offered = [qos_from_rclpy(i.qos_profile) for i in infos] or default_offered_qos(topic)
+        hashes = {str(i.topic_type_hash) for i in infos} - {"INVALID", ""}
+        hash_string = sorted(hashes)[0] if len(hashes) == 1 else type_hash(type_name)
+        self.writer.add_topic(topic, type_name, offered_qos=offered, type_description_hash=hash_string)
+
+    # --- callbacks -----------------------------------------------------------------------------
+    def _on_message(self, topic: str, data: bytes) -> None:
+        log_time_ns = self.get_clock().now().nanoseconds
+        self.received += 1
+        if self.writer.failed is not None:
+            self.dropped += 1
+            return
+        publish_time_ns = self._stamp[topic](data)
+        try:
+            self._ensure_bag_topic(topic)
+            self.writer.write(topic, data, log_time_ns=log_time_ns, publish_time_ns=publish_time_ns)
+        except DiskFullError as exc:
+            self.dropped += 1
+            if not self._disk_full_logged:
+                self._disk_full_logged = True
+                self.get_logger().error(
+                    f"{exc}. Recording stopped, the node keeps running; messages until now are kept in "
+                    f"{self.writer.mcap_path} — free space, stop the recorder and run `hybrid-sim bag repair {self.bag_path}`"
+                )
+        except BagError as exc:
+            self.dropped += 1
+            self.get_logger().error(f"message on {topic} not recorded: {exc}", throttle_duration_sec=5.0)
+
+    def _on_timer(self) -> None:
+        try:
+            self.writer.flush_if_due()
+        except DiskFullError as exc:
+            if not self._disk_full_logged:
+                self._disk_full_logged = True
+                self.get_logger().error(f"{exc}. Recording stopped, the node keeps running.")
+        except BagError as exc:
+            self.get_logger().error(f"flush failed: {exc}", throttle_duration_sec=5.0)
+        if self._pending or self._regex is not None:
+            self._discover()
+
+    def close(self) -> None:
+        """Finish the bag (idempotent)."""
+        if self.writer.closed:
+            return
+        # After SIGINT/SIGTERM the context is shut down: log without the node (no /rosout).
+        logger = rclpy.logging.get_logger("recorder")
+        try:
+            meta = self.writer.close()
+            logger.info(f"bag closed: {meta.message_count} messages in {self.bag_path}")
+        except BagError as exc:
+            logger.error(f"bag could not be finished: {exc}; run `hybrid-sim bag repair {self.bag_path}`")
+        if self.dropped:
+            logger.warning(f"{self.dropped} received messages were not recorded")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console script ``recorder``. Exit 0 on SIGINT/SIGTERM (bag finished), 2 on bad parameters."""
+    argv = list(sys.argv if argv is None else argv)
+    remove_ros_args(argv)
+    rclpy.init(args=argv)
+    node = None
+    executor = SingleThreadedExecutor()
+    code = 0
+    try:
+        try:
+            node = RecorderNode()
+        except (ValueError, BagError) as exc:
+            rclpy.logging.get_logger("recorder").fatal(f"cannot start: {exc}")
+            return 2
+        executor.add_node(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
