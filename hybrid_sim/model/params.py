@@ -155,10 +155,12 @@ def vehicle_path(name: str) -> Path:
     return Path(str(resources.files("hybrid_sim.model") / "vehicles" / f"{name}.yaml"))
 
 
-def load_params(name_or_path: str | Path = DEFAULT_VEHICLE) -> Params:
+def load_params(name_or_path: str | Path = DEFAULT_VEHICLE, overrides: Mapping[str, Any] | None = None) -> Params:
     """Load and validate a parameter set: a shipped name (``prius_gen2``, ``prius_gen4``) or a YAML path.
 
-    Raises :class:`ParameterError` naming the first bad parameter and its value.
+    ``overrides`` maps dotted names to new values, e.g. ``{"vehicle.mass_kg": 1500.0}`` (for
+    sweeps and tests); they are validated like the file. Raises :class:`ParameterError` naming the
+    first bad parameter and its value.
     """
     text_name = str(name_or_path)
     if text_name in SHIPPED_VEHICLES:
@@ -174,7 +176,25 @@ def load_params(name_or_path: str | Path = DEFAULT_VEHICLE) -> Params:
         raw = yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as exc:
         raise ParameterError(f"{path}: not valid YAML ({exc})") from None
+    if overrides:
+        raw = apply_overrides(raw, overrides)
     return params_from_mapping(raw, source_path=str(path))
+
+
+def apply_overrides(raw: Any, overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """A copy of the parsed parameter mapping with dotted-name values replaced (source: 'override')."""
+    import copy
+
+    if not isinstance(raw, Mapping):
+        raise ParameterError("a parameter file must be a mapping of sections")
+    out = copy.deepcopy(dict(raw))
+    for dotted, value in overrides.items():
+        section, _, key = str(dotted).partition(".")
+        sec = out.get(section)
+        if not isinstance(sec, dict) or key not in sec or not isinstance(sec[key], dict):
+            raise ParameterError(f"override: unknown parameter '{dotted}'")
+        sec[key] = {**sec[key], "value": value, "source": "override"}
+    return out
 
 
 def params_from_mapping(raw: Any, source_path: str = "<mapping>") -> Params:
@@ -284,6 +304,13 @@ def _build(raw: Mapping[str, Any], values: dict[str, dict[str, Any]], where: str
             f"{where}: parameter 'battery.soc_min' = {b['soc_min']} must be below 'battery.soc_max' = {b['soc_max']}"
         )
     battery = Battery(ocv_soc=socs, ocv_v_table=volts, **b)
+    v_low = battery.ocv_v(battery.soc_min)
+    p_deliverable = v_low * v_low / (4.0 * battery.resistance_discharge_ohm)
+    if battery.max_discharge_power_w >= p_deliverable:
+        raise ParameterError(
+            f"{where}: parameter 'battery.max_discharge_power_w' = {battery.max_discharge_power_w} exceeds what the "
+            f"battery can deliver at soc_min, V_oc²/(4R) = {p_deliverable:.0f} W (check 'battery.resistance_discharge_ohm')"
+        )
 
     vehicle = Vehicle(**values["vehicle"])
     locks = Locks(**values["locks"])

@@ -108,7 +108,8 @@ class Command:
 class State:
     """Powertrain state after a step. Speeds rad/s, angles rad, torques N·m, SI elsewhere."""
 
-    t_s: float
+    t_s: float  # = steps · dt (no accumulated round-off)
+    steps: int  # steps integrated since reset
     omega_engine: float  # ω1, carrier
     omega_planet: float  # ω2, eq. (6)
     omega_mg1: float  # ω3, sun, eq. (4)
@@ -224,7 +225,7 @@ class Powertrain:
                 raise ModelError(f"reset: {name} = {value!r} must be a finite number")
         if not 0.0 <= soc <= 1.0:
             raise ModelError(f"reset: soc = {soc!r} must be within [0, 1]")
-        self._t = 0.0
+        self._steps = 0
         self._theta1 = 0.0
         self._theta4 = 0.0
         self._w1 = float(omega_engine)
@@ -380,7 +381,7 @@ class Powertrain:
                 break
         self._theta1, self._theta4, self._w1, self._w4, self._soc = y[0], y[1], y[2], y[3], min(max(y[4], 0.0), 1.0)
         self._acc = y[5:]
-        self._t += self.dt_s
+        self._steps += 1
         return (engine_nm, mg1_nm, mg2_nm, brake_nm), caps, clamped
 
     def _capacities(self, brake_nm: float, lock: bool) -> tuple[tuple[float, float] | None, ...]:
@@ -644,7 +645,8 @@ class Powertrain:
         ledger = {key: ledger[key] for key in LEDGER_KEYS}
         th1, th4 = self._theta1, self._theta4
         return State(
-            t_s=self._t,
+            t_s=self._steps * self.dt_s,
+            steps=self._steps,
             omega_engine=w1,
             omega_planet=w1 * (1.0 - i24) + i24 * w4,
             omega_mg1=w3,
