@@ -1,0 +1,46 @@
+"""Analysis of recorded runs: read any rosbag2 MCAP bag with the simulator's topics (no ROS graph,
+no rclpy), load the topics into numpy arrays and compute the run's figures. Pure core.
+
+>>> from hybrid_sim.analysis import analyze_bag
+>>> result = analyze_bag("bags/sample")          # AnalysisResult
+>>> result.fuel_l_per_100km, result.to_json_dict()["regime_time_s"]
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .errors import AnalysisError
+from .metrics import (
+    GASOLINE_DENSITY_KG_L,
+    GASOLINE_LHV_J_KG,
+    SOC_CORRECTION_EFFICIENCY,
+    AnalysisResult,
+    compute,
+)
+from .series import RunData, Series, load_run
+
+__all__ = [
+    "AnalysisError",
+    "AnalysisResult",
+    "GASOLINE_DENSITY_KG_L",
+    "GASOLINE_LHV_J_KG",
+    "RunData",
+    "SOC_CORRECTION_EFFICIENCY",
+    "Series",
+    "analyze_bag",
+    "analyze_run",
+    "compute",
+    "load_run",
+]
+
+
+def analyze_run(path: Path | str) -> tuple[AnalysisResult, RunData]:
+    """Load the bag at ``path`` and compute its figures; returns (result, the loaded series)."""
+    run = load_run(path)
+    return compute(run), run
+
+
+def analyze_bag(path: Path | str) -> AnalysisResult:
+    """The figures of the bag at ``path`` (a rosbag2 folder or a bare .mcap). Raises AnalysisError."""
+    return analyze_run(path)[0]

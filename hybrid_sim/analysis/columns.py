@@ -1,0 +1,378 @@
+"""Columnar decoding of CDR messages: whole topics into numpy arrays, driven by the bag's schemas.
+
+Decoding every message with ``mcap_ros2``'s per-message decoder costs ~15–60 µs a message, too slow
+for an hour of 100 Hz data on half a dozen topics. Most of the simulator's messages have a fixed
+*shape*: the same strings (joint names, frame ids) and sequence lengths in every message, only the
+numbers change. For a given shape every numeric field sits at the same byte offset, so whole columns
+can be read with numpy at once.
+
+For each distinct shape (a *template*):
+
+1. its layout is computed from the schema in the bag (the definition parsed by ``mcap_ros2``'s own
+   parser), walking the template's bytes with the CDR rules ``mcap_ros2`` decodes with: alignment
+   relative to the 4-byte encapsulation header, u32 length prefixes for strings and sequences;
+2. the layout is **verified** against ``mcap_ros2.decoder.DecoderFactory``'s decoding of the same
+   template (every number and string must be equal), so a layout bug cannot go unnoticed;
+3. every message of the same length whose *structural* bytes (encapsulation header, length prefixes,
+   string contents) equal the template's has the same layout; its numbers are read by offset.
+
+Messages whose shape changes every time (e.g. diagnostics carrying numbers as strings) produce many
+templates; after ``max_templates`` the rest is left to the caller (``Columnar.leftover``), which
+decodes those messages one by one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .bagfile import RawTopic
+from .errors import AnalysisError
+
+__all__ = ["Columnar", "Layout", "LayoutError", "Leaf", "Segment", "decode_columns", "decoder_for", "flatten_message",
+           "get_path", "layout_of"]
+
+_PRIM = {
+    "bool": ("u1", 1), "byte": ("u1", 1), "char": ("i1", 1), "int8": ("i1", 1), "uint8": ("u1", 1),
+    "int16": ("i2", 2), "uint16": ("u2", 2), "int32": ("i4", 4), "uint32": ("u4", 4),
+    "int64": ("i8", 8), "uint64": ("u8", 8), "float32": ("f4", 4), "float64": ("f8", 8),
+}
+
+
+class LayoutError(Exception):
+    """A template could not be laid out or did not verify against the reference decoder."""
+
+
+@dataclass(frozen=True)
+class Leaf:
+    path: str
+    dtype: str  # numpy kind+size without byte order, e.g. "f8"
+    offset: int  # byte offset of the first element in the payload
+    count: int  # number of elements (1 for a scalar)
+    is_array: bool
+    is_bool: bool
+
+
+@dataclass
+class Layout:
+    leaves: list[Leaf]
+    strings: dict[str, Any]  # path -> str or list[str] (constant for this template)
+    struct_pos: np.ndarray  # byte positions that define the shape
+    little_endian: bool
+    length: int
+
+
+@dataclass
+class Segment:
+    """Messages of one template: their indices (into the topic), constant strings and numeric columns."""
+
+    indices: np.ndarray
+    strings: dict[str, Any]
+    columns: dict[str, np.ndarray]  # path -> (n,) for scalars, (n, count) for arrays
+
+
+@dataclass
+class Columnar:
+    segments: list[Segment]
+    leftover: np.ndarray  # indices not covered by any template (decode them one by one)
+    n: int
+
+    def column(self, path: str, dtype=np.float64, fill=np.nan) -> np.ndarray | None:
+        """One scalar column over all messages (``fill`` where a segment lacks it); None if absent."""
+        out = None
+        for seg in self.segments:
+            col = seg.columns.get(path)
+            if col is None or col.ndim != 1:
+                continue
+            if out is None:
+                out = np.full(self.n, fill, dtype=dtype)
+            out[seg.indices] = col
+        return out
+
+
+# ------------------------------------------------------------------ schema handling
+
+
+def decoder_for(raw: RawTopic) -> Callable[[bytes], Any]:
+    """The ``mcap_ros2`` decoder for a topic's schema (raises AnalysisError if it cannot be built)."""
+    from mcap.records import Schema
+    from mcap_ros2.decoder import DecoderFactory
+
+    ch = raw.channel
+    try:
+        dec = DecoderFactory().decoder_for(
+            ch.message_encoding, Schema(id=1, name=ch.type_name, encoding=ch.schema_encoding, data=ch.schema_data))
+    except Exception as exc:  # the vendored parser raises assorted exception types
+        raise AnalysisError(f"{ch.topic}: cannot parse the schema of {ch.type_name} ({exc})") from None
+    if dec is None:
+        raise AnalysisError(f"{ch.topic}: no ROS 2 decoder for encoding {ch.message_encoding}/{ch.schema_encoding}")
+    return dec
+
+
+def _msgdefs(type_name: str, schema_text: str) -> dict[str, Any]:
+    """Parsed message definitions, built exactly as ``mcap_ros2.generate_dynamic`` builds them."""
+    from mcap_ros2 import _dynamic
+
+    defs: dict[str, Any] = {
+        "builtin_interfaces/Time": _dynamic.TimeDefinition,
+        "builtin_interfaces/Duration": _dynamic.TimeDefinition,
+    }
+
+    def handle(cur: str, short: str, msgdef: Any) -> None:
+        defs[cur] = msgdef
+        defs[short] = msgdef
+
+    _dynamic._for_each_msgdef(type_name, schema_text, handle)
+    return defs
+
+
+class _Walker:
+    def __init__(self, data: bytes, defs: dict[str, Any]):
+        if len(data) < 4:
+            raise LayoutError("payload shorter than the CDR header")
+        self.data = data
+        self.off = 4
+        self.le = bool(data[1] & 1)
+        self.defs = defs
+        self.leaves: list[Leaf] = []
+        self.strings: dict[str, Any] = {}
+        self.struct: list[int] = [0, 1, 2, 3]
+
+    def align(self, size: int) -> None:
+        r = (self.off - 4) % size
+        if r:
+            self.off += size - r
+
+    def u32(self) -> int:
+        self.align(4)
+        if self.off + 4 > len(self.data):
+            raise LayoutError("length prefix beyond the payload")
+        v = int.from_bytes(self.data[self.off : self.off + 4], "little" if self.le else "big")
+        self.struct.extend(range(self.off, self.off + 4))
+        self.off += 4
+        return v
+
+    def string(self) -> str:
+        n = self.u32()
+        if self.off + n > len(self.data):
+            raise LayoutError("string beyond the payload")
+        self.struct.extend(range(self.off, self.off + n))
+        s = self.data[self.off : self.off + n - 1].decode("utf-8") if n > 1 else ""
+        self.off += n
+        return s
+
+    def message(self, msgdef: Any, prefix: str) -> None:
+        if len(msgdef.fields) == 0:
+            self.off += 1  # the uint8 ROS 2 adds to empty structures
+        for fld in msgdef.fields:
+            ft = fld.type
+            path = f"{prefix}{fld.name}"
+            if not ft.is_primitive_type():
+                nested = self.defs.get(f"{ft.pkg_name}/{ft.type}")
+                if nested is None:
+                    raise LayoutError(f"no definition for {ft.pkg_name}/{ft.type}")
+                if ft.is_array:
+                    n = ft.array_size if ft.is_fixed_size_array() and ft.array_size is not None else self.u32()
+                    for k in range(n):
+                        self.message(nested, f"{path}[{k}].")
+                else:
+                    self.message(nested, f"{path}.")
+                continue
+            if ft.type in ("string", "wstring"):
+                if ft.type == "wstring":
+                    raise LayoutError("wstring is not supported")
+                if ft.is_array:
+                    n = ft.array_size if ft.is_fixed_size_array() and ft.array_size is not None else self.u32()
+                    self.strings[path] = [self.string() for _ in range(n)]
+                else:
+                    self.strings[path] = self.string()
+                continue
+            if ft.type not in _PRIM:
+                raise LayoutError(f"unsupported primitive {ft.type}")
+            dt, size = _PRIM[ft.type]
+            if ft.is_array:
+                n = ft.array_size if ft.is_fixed_size_array() and ft.array_size is not None else self.u32()
+                if n and size > 1:
+                    self.align(size)
+                start = self.off
+                self.off += n * size
+                self.leaves.append(Leaf(path, dt, start, n, True, ft.type == "bool"))
+            else:
+                self.align(size)
+                self.leaves.append(Leaf(path, dt, self.off, 1, False, ft.type == "bool"))
+                self.off += size
+            if self.off > len(self.data):
+                raise LayoutError("field beyond the payload")
+
+
+def _np_dtype(leaf: Leaf, little: bool) -> np.dtype:
+    return np.dtype(("<" if little else ">") + leaf.dtype)
+
+
+def get_path(obj: Any, path: str) -> Any:
+    """``get_path(msg, "status[0].values[1].value")``: follow attribute names and [k] indices."""
+    cur = obj
+    for part in path.split("."):
+        name, _, rest = part.partition("[")
+        cur = getattr(cur, name)
+        while rest:
+            k, _, rest = rest.partition("]")
+            cur = cur[int(k)]
+            rest = rest[1:] if rest.startswith("[") else rest
+    return cur
+
+
+def _same(a: Any, b: Any) -> bool:
+    a = np.asarray(a if not isinstance(a, (bytes, bytearray)) else list(a), dtype=float)
+    b = np.asarray(b if not isinstance(b, (bytes, bytearray)) else list(b), dtype=float)
+    if a.shape != b.shape:
+        return False
+    return bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
+
+
+def layout_of(data: bytes, defs: dict[str, Any], type_name: str, decoder: Callable[[bytes], Any]) -> Layout:
+    """Lay out one template and verify it against the reference decoder."""
+    root = defs.get(type_name)
+    if root is None:
+        raise LayoutError(f"no definition for {type_name}")
+    w = _Walker(data, defs)
+    try:
+        w.message(root, "")
+    except (UnicodeDecodeError, IndexError, ValueError) as exc:
+        raise LayoutError(str(exc)) from None
+    lay = Layout(leaves=w.leaves, strings=w.strings, struct_pos=np.asarray(sorted(set(w.struct)), dtype=np.int64),
+                 little_endian=w.le, length=len(data))
+    try:
+        ref = decoder(data)
+    except Exception as exc:  # the reference decoder raises assorted exception types
+        raise LayoutError(f"reference decoder failed: {exc}") from None
+    buf = np.frombuffer(data, dtype=np.uint8)
+    for leaf in lay.leaves:
+        dt = _np_dtype(leaf, lay.little_endian)
+        vals = buf[leaf.offset : leaf.offset + leaf.count * dt.itemsize].view(dt)
+        want = get_path(ref, leaf.path)
+        got: Any = vals if leaf.is_array else vals[0]
+        if leaf.is_bool:
+            got = got != 0
+        if not _same(got, want):
+            raise LayoutError(f"field {leaf.path}: layout {got!r} != decoder {want!r}")
+    for path, val in lay.strings.items():
+        want = get_path(ref, path)
+        if list(want) != val if isinstance(val, list) else want != val:
+            raise LayoutError(f"field {path}: layout {val!r} != decoder {want!r}")
+    return lay
+
+
+# ------------------------------------------------------------------ bulk decoding
+
+
+def _rows(raw: RawTopic, idx: np.ndarray, length: int) -> np.ndarray | None:
+    """A zero-copy (n, length) view of messages ``idx`` when they lie back to back in the buffer."""
+    if idx.size == 0:
+        return None
+    st = raw.starts[idx]
+    s0 = int(st[0])
+    if idx.size == 1 or np.all(np.diff(st) == length):
+        return raw.buffer[s0 : s0 + idx.size * length].reshape(idx.size, length)
+    return None
+
+
+def _gather(raw: RawTopic, idx: np.ndarray, rows: np.ndarray | None, pos: np.ndarray) -> np.ndarray:
+    if rows is not None:
+        return rows[:, pos]
+    return raw.buffer[raw.starts[idx][:, None] + pos[None, :]]
+
+
+def _span(raw: RawTopic, idx: np.ndarray, rows: np.ndarray | None, start: int, nbytes: int) -> np.ndarray:
+    if rows is not None:
+        return np.ascontiguousarray(rows[:, start : start + nbytes])
+    return raw.buffer[raw.starts[idx][:, None] + np.arange(start, start + nbytes)[None, :]]
+
+
+def decode_columns(raw: RawTopic, fields: Sequence[str] | None = None, *, max_templates: int = 64,
+                   decoder: Callable[[bytes], Any] | None = None) -> Columnar:
+    """Decode a topic's numeric fields into columns (see the module docstring).
+
+    ``fields``: path prefixes to extract (e.g. ``("header.stamp", "velocity")``); default all.
+    Raises AnalysisError if the schema cannot be parsed. Templates that fail to lay out or verify are
+    left over (``Columnar.leftover``) for per-message decoding.
+    """
+    n = len(raw)
+    if n == 0:
+        return Columnar([], np.zeros(0, np.int64), 0)
+    decoder = decoder or decoder_for(raw)
+    try:
+        defs = _msgdefs(raw.type_name, raw.channel.schema_data.decode("utf-8"))
+    except Exception:  # no usable private parser: everything is decoded one by one
+        return Columnar([], np.arange(n), n)
+
+    def wanted(path: str) -> bool:
+        if fields is None:
+            return True
+        return any(path == f or path.startswith(f + ".") or path.startswith(f + "[") for f in fields)
+
+    done = np.zeros(n, dtype=bool)
+    skipped = np.zeros(n, dtype=bool)
+    segments: list[Segment] = []
+    lengths = raw.lengths
+    while len(segments) < max_templates:
+        pending = np.flatnonzero(~(done | skipped))
+        if pending.size == 0:
+            break
+        i0 = int(pending[0])
+        tmpl = raw.message_bytes(i0)
+        length = len(tmpl)
+        try:
+            lay = layout_of(tmpl, defs, raw.type_name, decoder)
+        except LayoutError:
+            skipped[i0] = True  # decoded one by one by the caller
+            continue
+        cand = pending[lengths[pending] == length]
+        rows = _rows(raw, cand, length)
+        tb = np.frombuffer(tmpl, dtype=np.uint8)
+        ok = np.all(_gather(raw, cand, rows, lay.struct_pos) == tb[lay.struct_pos], axis=1)
+        match = cand[ok]
+        if not ok.all():
+            rows = _rows(raw, match, length)
+        cols: dict[str, np.ndarray] = {}
+        for leaf in lay.leaves:
+            if not wanted(leaf.path):
+                continue
+            dt = _np_dtype(leaf, lay.little_endian)
+            nbytes = leaf.count * dt.itemsize
+            vals = _span(raw, match, rows, leaf.offset, nbytes).view(dt).reshape(match.size, leaf.count)
+            vals = vals.astype(dt.newbyteorder("=")) if not dt.isnative else vals
+            if leaf.is_bool:
+                vals = vals != 0
+            cols[leaf.path] = vals if leaf.is_array else vals[:, 0]
+        strings = {p: v for p, v in lay.strings.items() if wanted(p)}
+        segments.append(Segment(indices=match, strings=strings, columns=cols))
+        done[match] = True
+    leftover = np.flatnonzero(~done)
+    return Columnar(segments, leftover, n)
+
+
+def flatten_message(msg: Any, prefix: str = "") -> dict[str, Any]:
+    """Flatten a decoded message into ``{"a.b[2].c": value}`` (numbers, strings; bytes as lists)."""
+    out: dict[str, Any] = {}
+    slots = getattr(type(msg), "__slots__", None)
+    names = list(slots) if slots else list(vars(msg))
+    for name in names:
+        val = getattr(msg, name)
+        path = f"{prefix}{name}"
+        if hasattr(val, "__slots__") or hasattr(val, "__dict__") and not isinstance(val, (str, bytes)):
+            out.update(flatten_message(val, path + "."))
+        elif isinstance(val, (list, tuple, bytes, bytearray, np.ndarray)):
+            items = list(val)
+            if items and (hasattr(items[0], "__slots__") or hasattr(items[0], "__dict__")):
+                for k, it in enumerate(items):
+                    out.update(flatten_message(it, f"{path}[{k}]."))
+            else:
+                for k, it in enumerate(items):
+                    out[f"{path}[{k}]"] = it
+        else:
+            out[path] = val
+    return out

@@ -1,0 +1,391 @@
+"""The figures of a recorded run (:class:`AnalysisResult`), computed from :class:`RunData`.
+
+Definitions (see docs/analysis.md): every figure that needs a topic the bag lacks is ``None``
+("unavailable", ``null`` in JSON), never a crash.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .series import RunData
+
+__all__ = [
+    "AnalysisResult",
+    "GASOLINE_DENSITY_KG_L",
+    "GASOLINE_LHV_J_KG",
+    "SOC_CORRECTION_EFFICIENCY",
+    "compute",
+    "gear_from_bag",
+]
+
+GASOLINE_DENSITY_KG_L = 0.745
+"""Gasoline density (EPA test fuel), kg/L, used when the bag does not say otherwise (the fuel
+topic's g/L ratio, then the vehicle's parameters, take precedence)."""
+
+GASOLINE_LHV_J_KG = 43.0e6
+"""Lower heating value of gasoline, J/kg (used when the vehicle's parameters are unknown)."""
+
+SOC_CORRECTION_EFFICIENCY = 0.30
+"""Fuel-to-battery efficiency for the SOC correction: the fuel that would have been burnt to put the
+battery's net energy change back, = engine (≈0.36 at a good operating point) × MG1 generating and
+inverter (≈0.90) × battery charging (≈0.95) ≈ 0.30."""
+
+METRES_PER_MILE = 1609.344
+LITRES_PER_US_GALLON = 3.785411784
+
+
+@dataclass
+class AnalysisResult:
+    """The summary of one bag. SI units; SOC as a fraction 0–1; None = unavailable."""
+
+    bag: str
+    duration_s: float | None = None
+    distance_m: float | None = None
+    fuel_g: float | None = None
+    fuel_l: float | None = None
+    fuel_l_per_100km: float | None = None
+    mpg_us: float | None = None
+    fuel_density_kg_l: float | None = None
+    fuel_density_source: str | None = None
+    soc_start: float | None = None
+    soc_end: float | None = None
+    battery_energy_change_j: float | None = None  # net energy drawn from the battery (> 0 = discharged)
+    battery_energy_source: str | None = None  # "ledger" (battery_chemical_j) or "soc" (ΔSOC·Ah·V)
+    fuel_soc_corrected_g: float | None = None
+    fuel_soc_corrected_l_per_100km: float | None = None
+    mpg_us_soc_corrected: float | None = None
+    energy_j: dict[str, float] | None = None  # by component (see docs)
+    ledger_j: dict[str, float] | None = None  # every ledger entry, change over the bag
+    energy_residual_rel: float | None = None
+    regime_time_s: dict[str, float] | None = None
+    regime_share: dict[str, float] | None = None
+    regime_count: dict[str, int] | None = None
+    speed_error_max_mps: float | None = None
+    speed_error_rms_mps: float | None = None
+    speed_error_mean_mps: float | None = None
+    kinematic_residual_max_rad_s: float | None = None
+    kinematic_residual_rms_rad_s: float | None = None
+    gear_ratio_i: float | None = None
+    final_ratio: float | None = None
+    gear_ratio_source: str | None = None  # "vehicle:<name>", "diagnostics", "least_squares"
+    vehicle: str | None = None
+    loop_period_mean_s: float | None = None
+    loop_period_std_s: float | None = None
+    loop_period_min_s: float | None = None
+    loop_period_max_s: float | None = None
+    log_period_mean_s: float | None = None
+    log_period_std_s: float | None = None
+    log_period_max_s: float | None = None
+    loop_overruns: int | None = None
+    loop_steps: int | None = None
+    loop_mode: str | None = None
+    message_counts: dict[str, int] = field(default_factory=dict)
+    unavailable: dict[str, str] = field(default_factory=dict)  # figure -> why
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict (non-finite floats become None)."""
+
+        def clean(v: Any) -> Any:
+            if isinstance(v, float):
+                return v if math.isfinite(v) else None
+            if isinstance(v, dict):
+                return {k: clean(x) for k, x in v.items()}
+            if isinstance(v, (list, tuple)):
+                return [clean(x) for x in v]
+            if isinstance(v, (np.floating,)):
+                return clean(float(v))
+            if isinstance(v, (np.integer,)):
+                return int(v)
+            return v
+
+        return clean(asdict(self))
+
+
+def _f(x: Any) -> float:
+    return float(x)
+
+
+def _vehicle_name(run: RunData) -> str | None:
+    for _, statuses in run.diagnostics:
+        for name in ("powertrain/params", "powertrain/vehicle"):
+            st = statuses.get(name)
+            if st and st.get("vehicle"):
+                return st["vehicle"]
+    meta = run.metadata or {}
+    custom = meta.get("custom_data") or {}
+    if isinstance(custom, dict):
+        for key in ("hybrid_sim/vehicle", "hybrid_sim.vehicle", "vehicle"):
+            if custom.get(key):
+                return str(custom[key])
+    return None
+
+
+def _load_vehicle(name: str | None):
+    if not name:
+        return None
+    try:
+        import warnings
+
+        from hybrid_sim.model import load_params
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # parameter plausibility warnings are the model's business
+            return load_params(name)
+    except Exception:  # unknown vehicle name or a model error: figures fall back to the bag's data
+        return None
+
+
+def gear_from_bag(run: RunData) -> tuple[float | None, float | None, str | None]:
+    """(i, i_t, source) published in the bag: a diagnostics status "powertrain/params" with keys
+    ``gear_ratio`` (i = z4/z3) and ``final_ratio``/``final_drive`` (i_t), or the vehicle named there
+    or in the bag's metadata custom_data, loaded with ``hybrid_sim.model.load_params``."""
+    for _, statuses in run.diagnostics:
+        st = statuses.get("powertrain/params")
+        if st and "gear_ratio" in st:
+            try:
+                i = float(st["gear_ratio"])
+                it = st.get("final_ratio", st.get("final_drive"))
+                return i, (float(it) if it is not None else None), "diagnostics"
+            except ValueError:
+                break
+    name = _vehicle_name(run)
+    p = _load_vehicle(name)
+    if p is not None:
+        return float(p.gear.i), float(p.gear.final_ratio), f"vehicle:{name}"
+    return None, None, None
+
+
+def _least_squares_gear(w1: np.ndarray, w3: np.ndarray, ww: np.ndarray) -> tuple[float | None, float | None, np.ndarray]:
+    """Fit ω3 = (1+i)·ω1 − (i·i_t)·ω_wheel (eq. 4 with ω4 = i_t·ω_wheel) by least squares, trimmed once:
+    samples with a residual above 10× the median absolute residual (at least 1e-9 rad/s) are dropped
+    and the fit repeated, so a few bad samples do not bias i. Returns (i, i_t, residuals); i and i_t
+    are None when the data cannot identify them (e.g. the engine never turned)."""
+    A = np.column_stack([w1, -ww])
+    b = w3
+    coef, *_ = np.linalg.lstsq(A, b, rcond=None)
+    r = b - A @ coef
+    thr = max(10.0 * float(np.median(np.abs(r))), 1e-9)
+    keep = np.abs(r) <= thr
+    if 2 <= keep.sum() < r.size:
+        coef, *_ = np.linalg.lstsq(A[keep], b[keep], rcond=None)
+        r = b - A @ coef
+    sv = np.linalg.svd(A[keep] if keep.sum() >= 2 else A, compute_uv=False)
+    alpha, beta = float(coef[0]), float(coef[1])
+    identifiable = sv.size == 2 and sv[0] > 0 and sv[1] / sv[0] > 1e-9
+    if not identifiable:
+        return None, None, r
+    i = alpha - 1.0
+    it = beta / i if abs(i) > 1e-12 else None
+    return i, it, r
+
+
+def _regimes(run: RunData, end_s: float) -> tuple[dict[str, float], dict[str, int]]:
+    times: dict[str, float] = {}
+    counts: dict[str, int] = {}
+    t = run.regime_t_s
+    names = run.regime_names or []
+    prev = None
+    for k, name in enumerate(names):
+        start = max(float(t[k]), 0.0)
+        stop = float(t[k + 1]) if k + 1 < len(names) else end_s
+        stop = min(max(stop, start), end_s) if end_s >= start else start
+        times[name] = times.get(name, 0.0) + (stop - start)
+        if name != prev:
+            counts[name] = counts.get(name, 0) + 1
+        prev = name
+    return times, counts
+
+
+def _ledger(run: RunData) -> tuple[dict[str, float], dict[str, float]] | None:
+    first = last = None
+    for _, statuses in run.diagnostics:
+        st = statuses.get("powertrain/ledger")
+        if st:
+            vals = {}
+            for k, v in st.items():
+                try:
+                    vals[k] = float(v)
+                except ValueError:
+                    continue
+            if first is None:
+                first = vals
+            last = vals
+    if first is None or last is None:
+        return None
+    return first, last
+
+
+def compute(run: RunData) -> AnalysisResult:
+    """All figures of :class:`AnalysisResult` from a loaded run."""
+    res = AnalysisResult(bag=str(run.path), message_counts=dict(run.message_counts))
+    na = res.unavailable
+    p = _load_vehicle(_vehicle_name(run))
+    res.vehicle = p.name if p is not None else _vehicle_name(run)
+
+    # duration: first to last stamp of the state topics
+    spans = [s for s in (run.joints, run.odometry, run.battery, run.fuel) if s is not None and len(s)]
+    if spans:
+        res.duration_s = _f(max(s.t_s[-1] for s in spans) - min(s.t_s[0] for s in spans))
+    else:
+        na["duration_s"] = "no state topics"
+    end_s = res.duration_s if res.duration_s is not None else 0.0
+
+    if run.odometry is not None:
+        d = run.odometry["distance_m"]
+        res.distance_m = _f(d[-1] - d[0])
+    else:
+        na["distance_m"] = "no /powertrain/odometry"
+
+    if run.fuel is not None:
+        fg = run.fuel["fuel_g"]
+        fl = run.fuel["fuel_l"]
+        res.fuel_g = _f(fg[-1] - fg[0])
+        dl = float(fl[-1] - fl[0])
+        if dl > 0 and res.fuel_g > 0:
+            res.fuel_density_kg_l, res.fuel_density_source = res.fuel_g / dl / 1000.0, "bag (fuel g / L)"
+        elif p is not None:
+            res.fuel_density_kg_l, res.fuel_density_source = float(p.engine.fuel_density_kg_per_l), f"vehicle:{p.name}"
+        else:
+            res.fuel_density_kg_l, res.fuel_density_source = GASOLINE_DENSITY_KG_L, "default"
+        res.fuel_l = res.fuel_g / (res.fuel_density_kg_l * 1000.0)
+        if res.distance_m is not None and res.distance_m > 0:
+            res.fuel_l_per_100km = res.fuel_l / (res.distance_m / 100_000.0)
+            res.mpg_us = (res.distance_m / METRES_PER_MILE) / (res.fuel_l / LITRES_PER_US_GALLON) if res.fuel_l > 0 else None
+            if res.mpg_us is None:
+                na["mpg_us"] = "no fuel used (infinite)"
+        else:
+            na["fuel_l_per_100km"] = na["mpg_us"] = "no distance travelled"
+    else:
+        na["fuel_g"] = "no /powertrain/fuel"
+
+    if run.battery is not None:
+        soc = run.battery["soc"]
+        res.soc_start, res.soc_end = _f(soc[0]), _f(soc[-1])
+    else:
+        na["soc_start"] = na["soc_end"] = "no /powertrain/battery"
+
+    # energy ledger: change over the bag (the ledger accumulates since the model's reset)
+    led = _ledger(run)
+    if led is not None:
+        first, last = led
+        delta = {k: last[k] - first.get(k, 0.0) for k in last}
+        if "kinetic_j" in last:
+            delta["kinetic_j"] = last["kinetic_j"]  # a state, not an accumulator: its value at the end
+        res.ledger_j = delta
+        g = lambda *ks: sum(delta.get(k, 0.0) for k in ks) if any(k in delta for k in ks) else None  # noqa: E731
+        energy = {
+            "fuel": g("fuel_chemical_j"),
+            "engine": g("engine_shaft_j"),
+            "mg1": g("mg1_shaft_j"),
+            "mg1_electric": g("mg1_electric_j"),
+            "mg2": g("mg2_shaft_j"),
+            "mg2_electric": g("mg2_electric_j"),
+            "battery": g("battery_chemical_j"),
+            "battery_terminal": g("battery_terminal_j"),
+            "road_loads": g("rolling_j", "aero_j", "grade_j"),
+            "brakes": g("brake_j"),
+            "losses": g("engine_loss_j", "mg1_loss_j", "mg2_loss_j", "battery_loss_j", "lock_friction_j"),
+            "aux": g("aux_load_j"),
+            "kinetic_change": g("kinetic_change_j"),
+            "residual": g("residual_j"),
+        }
+        res.energy_j = {k: v for k, v in energy.items() if v is not None}
+        if "residual_j" in delta:
+            scale_keys = ("engine_shaft_j", "mg1_shaft_j", "mg2_shaft_j", "rolling_j", "aero_j", "grade_j",
+                          "brake_j", "lock_friction_j", "kinetic_change_j")
+            scale = sum(abs(delta.get(k, 0.0)) for k in scale_keys)
+            if scale == 0.0:  # a ledger without the mechanical terms: relative to the energy sources
+                scale = abs(delta.get("fuel_chemical_j", 0.0)) + abs(delta.get("battery_chemical_j", 0.0))
+            res.energy_residual_rel = abs(delta["residual_j"]) / scale if scale > 0 else 0.0
+        else:
+            na["energy_residual_rel"] = "the ledger has no residual_j entry"
+    else:
+        na["energy_j"] = na["energy_residual_rel"] = "no powertrain/ledger in /powertrain/diagnostics"
+
+    # SOC-corrected fuel
+    lhv = float(p.engine.fuel_lhv_j_per_kg) if p is not None else GASOLINE_LHV_J_KG
+    if res.ledger_j is not None and "battery_chemical_j" in res.ledger_j:
+        res.battery_energy_change_j, res.battery_energy_source = res.ledger_j["battery_chemical_j"], "ledger"
+    elif run.battery is not None and res.soc_start is not None:
+        cap = run.battery["capacity_ah"]
+        cap_ah = float(np.nanmedian(cap)) if np.any(np.isfinite(cap)) else float("nan")
+        v_mean = float(np.nanmean(run.battery["voltage_v"]))
+        if math.isfinite(cap_ah) and cap_ah > 0 and math.isfinite(v_mean):
+            res.battery_energy_change_j = (res.soc_start - res.soc_end) * cap_ah * 3600.0 * v_mean
+            res.battery_energy_source = "soc"
+    if res.fuel_g is not None and res.battery_energy_change_j is not None:
+        res.fuel_soc_corrected_g = res.fuel_g + 1000.0 * res.battery_energy_change_j / (SOC_CORRECTION_EFFICIENCY * lhv)
+        if res.distance_m and res.distance_m > 0 and res.fuel_density_kg_l:
+            lc = res.fuel_soc_corrected_g / (res.fuel_density_kg_l * 1000.0)
+            res.fuel_soc_corrected_l_per_100km = lc / (res.distance_m / 100_000.0)
+            res.mpg_us_soc_corrected = (res.distance_m / METRES_PER_MILE) / (lc / LITRES_PER_US_GALLON) if lc > 0 else None
+    else:
+        na["fuel_soc_corrected_g"] = "needs fuel and the battery (ledger or SOC, capacity, voltage)"
+
+    # regimes
+    if run.regime_names:
+        times, counts = _regimes(run, end_s)
+        res.regime_time_s, res.regime_count = times, counts
+        res.regime_share = {k: (v / end_s if end_s > 0 else 0.0) for k, v in times.items()}
+    else:
+        na["regime_time_s"] = "no /controller/regime"
+
+    # speed tracking: odometry speed vs the target, target held (zero-order) at the odometry stamps
+    if run.odometry is not None and run.target is not None:
+        ts, v = run.odometry.stamp_ns, run.odometry["speed_mps"]
+        tt, vt = run.target.stamp_ns, run.target["speed_mps"]
+        k = np.searchsorted(tt, ts, side="right") - 1
+        ok = k >= 0
+        if ok.any():
+            e = v[ok] - vt[k[ok]]
+            res.speed_error_max_mps = _f(np.max(np.abs(e)))
+            res.speed_error_rms_mps = _f(np.sqrt(np.mean(e * e)))
+            res.speed_error_mean_mps = _f(np.mean(e))
+    else:
+        na["speed_error_max_mps"] = na["speed_error_rms_mps"] = "needs /powertrain/odometry and /controller/target_speed"
+
+    # kinematic residual of eq. (4) from the recorded shaft speeds
+    j = run.joints
+    if j is not None and all(f"velocity.{n}" in j.fields for n in ("engine", "mg1", "wheel")):
+        w1, w3, ww = j["velocity.engine"], j["velocity.mg1"], j["velocity.wheel"]
+        ok = np.isfinite(w1) & np.isfinite(w3) & np.isfinite(ww)
+        w1, w3, ww = w1[ok], w3[ok], ww[ok]
+        i, it, src = gear_from_bag(run)
+        if i is not None and it is not None:
+            r = w3 - (w1 * (1.0 + i) - i * it * ww)
+        else:
+            i, it, r = _least_squares_gear(w1, w3, ww)
+            src = "least_squares"
+        res.gear_ratio_i, res.final_ratio, res.gear_ratio_source = i, it, src
+        if r.size:
+            res.kinematic_residual_max_rad_s = _f(np.max(np.abs(r)))
+            res.kinematic_residual_rms_rad_s = _f(np.sqrt(np.mean(r * r)))
+    else:
+        na["kinematic_residual_max_rad_s"] = "needs /powertrain/joint_states with engine, mg1, wheel velocities"
+
+    # loop timing
+    if j is not None and len(j) > 1:
+        per = np.diff(j.stamp_ns) / 1e9
+        lp = np.diff(j.log_ns) / 1e9
+        res.loop_period_mean_s, res.loop_period_std_s = _f(per.mean()), _f(per.std())
+        res.loop_period_min_s, res.loop_period_max_s = _f(per.min()), _f(per.max())
+        res.log_period_mean_s, res.log_period_std_s, res.log_period_max_s = _f(lp.mean()), _f(lp.std()), _f(lp.max())
+    loop = None
+    for _, statuses in run.diagnostics:
+        if "powertrain/loop" in statuses:
+            loop = statuses["powertrain/loop"]
+    if loop is not None:
+        for key, attr in (("overruns", "loop_overruns"), ("steps", "loop_steps")):
+            try:
+                setattr(res, attr, int(float(loop[key])))
+            except (KeyError, ValueError):
+                pass
+        res.loop_mode = loop.get("mode")
+    else:
+        na["loop_overruns"] = "no powertrain/loop in /powertrain/diagnostics"
+    return res

@@ -1,0 +1,295 @@
+"""``--report DIR``: PNG plots (matplotlib, Agg backend) and one self-contained HTML page.
+
+Files written to DIR:
+
+- ``speed.png``       vehicle speed and target speed over time
+- ``shafts.png``      shaft speeds of all members (engine/carrier, planet, MG1/sun, MG2, wheel)
+- ``torques.png``     applied torques (JointState effort) and, if recorded, the commanded torques
+- ``battery.png``     SOC, current (BatteryState sign: negative = discharging) and voltage
+- ``regimes.png``     the regime timeline as coloured bands, with the speed
+- ``engine_map.png``  engine operating points over the BSFC map of the bag's vehicle (points only
+                      when the vehicle is unknown)
+- ``energy.png``      energy by component from the ledger
+- ``report.html``     the summary table, the JSON figures and every plot embedded as base64
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+from pathlib import Path
+
+import numpy as np
+
+from hybrid_sim import topics as T
+
+from .errors import AnalysisError
+from .metrics import AnalysisResult, _load_vehicle, _vehicle_name, compute
+from .series import RunData, load_run
+
+__all__ = ["PLOTS", "write_report"]
+
+PLOTS = ("speed", "shafts", "torques", "battery", "regimes", "engine_map", "energy")
+MAX_POINTS = 20_000  # per line: longer series are decimated by a stride for plotting
+
+
+def _dec(*arrays: np.ndarray) -> list[np.ndarray]:
+    n = arrays[0].size
+    step = max(1, n // MAX_POINTS)
+    return [a[::step] for a in arrays]
+
+
+def _figure(nrows: int = 1, height: float = 4.0):
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(nrows, 1, figsize=(10, height * nrows if nrows > 1 else height), sharex=nrows > 1,
+                             squeeze=False)
+    return plt, fig, [a[0] for a in axes]
+
+
+def _save(plt, fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def _no_data(ax, what: str) -> None:
+    ax.text(0.5, 0.5, f"no data: {what}", ha="center", va="center", transform=ax.transAxes, color="0.4")
+
+
+def plot_speed(run: RunData, path: Path) -> Path:
+    plt, fig, (ax,) = _figure()
+    if run.odometry is not None:
+        t, v = _dec(run.odometry.t_s, run.odometry["speed_mps"])
+        ax.plot(t, v * 3.6, label="speed", lw=1.2)
+    if run.target is not None:
+        t, v = _dec(run.target.t_s, run.target["speed_mps"])
+        ax.plot(t, v * 3.6, label="target", lw=1.0, ls="--")
+    if run.odometry is None and run.target is None:
+        _no_data(ax, f"{T.ODOMETRY}, {T.TARGET_SPEED}")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("speed [km/h]")
+    ax.set_title("Vehicle speed and target")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best")
+    return _save(plt, fig, path)
+
+
+def plot_shafts(run: RunData, path: Path) -> Path:
+    plt, fig, (ax,) = _figure()
+    j = run.joints
+    if j is not None:
+        for name in run.joint_names:
+            key = f"velocity.{name}"
+            if key in j.fields:
+                t, w = _dec(j.t_s, j[key])
+                ax.plot(t, w * 60.0 / (2 * np.pi), label=name, lw=1.0)
+        ax.legend(loc="best")
+    else:
+        _no_data(ax, T.JOINT_STATES)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("shaft speed [rpm]")
+    ax.set_title("Shaft speeds of the members")
+    ax.grid(alpha=0.3)
+    return _save(plt, fig, path)
+
+
+def plot_torques(run: RunData, path: Path) -> Path:
+    plt, fig, (ax,) = _figure()
+    j = run.joints
+    any_line = False
+    if j is not None:
+        for name in run.joint_names:
+            key = f"effort.{name}"
+            if key in j.fields and np.any(j[key][np.isfinite(j[key])] != 0):
+                t, m = _dec(j.t_s, j[key])
+                ax.plot(t, m, label=f"{name} (applied)", lw=1.0)
+                any_line = True
+    c = run.torque_cmd
+    if c is not None:
+        for name in ("engine", "mg1", "mg2", "brake"):
+            key = f"effort.{name}"
+            if key in c.fields and np.any(c[key][np.isfinite(c[key])] != 0):
+                t, m = _dec(c.t_s, c[key])
+                ax.plot(t, m, ls=":", lw=0.9, label=f"{name} (command)")
+                any_line = True
+    if any_line:
+        ax.legend(loc="best", fontsize=8, ncol=2)
+    else:
+        _no_data(ax, T.JOINT_STATES)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("torque [N·m]")
+    ax.set_title("Torques (wheel: friction brake torque, signed)")
+    ax.grid(alpha=0.3)
+    return _save(plt, fig, path)
+
+
+def plot_battery(run: RunData, path: Path) -> Path:
+    plt, fig, axes = _figure(3, 2.4)
+    b = run.battery
+    if b is not None:
+        t, soc, cur, volt = _dec(b.t_s, b["soc"], b["current_a"], b["voltage_v"])
+        axes[0].plot(t, soc, color="tab:green")
+        axes[1].plot(t, cur, color="tab:red")
+        axes[2].plot(t, volt, color="tab:blue")
+    else:
+        for ax in axes:
+            _no_data(ax, T.BATTERY)
+    axes[0].set_ylabel("SOC [-]")
+    axes[1].set_ylabel("current [A]\n(< 0 discharging)")
+    axes[2].set_ylabel("voltage [V]")
+    axes[2].set_xlabel("time [s]")
+    axes[0].set_title("Traction battery")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    return _save(plt, fig, path)
+
+
+def regime_intervals(run: RunData, end_s: float) -> list[tuple[float, float, str]]:
+    out = []
+    names = run.regime_names or []
+    for k, name in enumerate(names):
+        start = max(float(run.regime_t_s[k]), 0.0)
+        stop = float(run.regime_t_s[k + 1]) if k + 1 < len(names) else end_s
+        if stop > start:
+            out.append((start, stop, name))
+    return out
+
+
+def plot_regimes(run: RunData, res: AnalysisResult, path: Path) -> Path:
+    plt, fig, (ax,) = _figure(height=3.2)
+    end_s = res.duration_s or 0.0
+    iv = regime_intervals(run, end_s)
+    names = sorted({n for _, _, n in iv})
+    cmap = plt.get_cmap("tab10")
+    colours = {n: cmap(k % 10) for k, n in enumerate(names)}
+    for a, b, n in iv:
+        ax.axvspan(a, b, color=colours[n], alpha=0.35, lw=0)
+    if run.odometry is not None:
+        t, v = _dec(run.odometry.t_s, run.odometry["speed_mps"])
+        ax.plot(t, v * 3.6, color="k", lw=1.0, label="speed")
+    if not iv:
+        _no_data(ax, T.REGIME)
+    from matplotlib.patches import Patch
+
+    handles = [Patch(color=colours[n], alpha=0.5, label=n) for n in names]
+    if handles:
+        ax.legend(handles=handles, loc="upper right", fontsize=8, ncol=min(len(handles), 6))
+    ax.set_xlim(0, max(end_s, 1e-9))
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("speed [km/h]")
+    ax.set_title("Regime timeline")
+    return _save(plt, fig, path)
+
+
+def plot_engine_map(run: RunData, path: Path) -> Path:
+    plt, fig, (ax,) = _figure(height=5.0)
+    p = _load_vehicle(_vehicle_name(run))
+    if p is not None:
+        e = p.engine
+        w = np.linspace(e.min_running_speed_rad_s, e.max_speed_rad_s, 80)
+        tmax = np.array([e.max_torque_nm(x) for x in w])
+        tq = np.linspace(1.0, float(tmax.max()), 60)
+        W, TQ = np.meshgrid(w, tq)
+        bsfc = np.vectorize(e.bsfc_g_per_kwh)(W, TQ)
+        bsfc = np.where(TQ <= np.interp(W, w, tmax), bsfc, np.nan)
+        levels = np.nanpercentile(bsfc, [1, 5, 10, 20, 35, 50, 70, 90])
+        levels = np.unique(np.round(levels))
+        cs = ax.contour(W * 60 / (2 * np.pi), TQ, bsfc, levels=levels, cmap="viridis_r", linewidths=0.8)
+        ax.clabel(cs, fmt="%d", fontsize=7)
+        ax.plot(w * 60 / (2 * np.pi), tmax, color="k", lw=1.5, label="full load")
+        ax.set_title(f"Engine operating points over the BSFC map [g/kWh] ({p.name})")
+    else:
+        ax.set_title("Engine operating points (vehicle unknown: no fuel map)")
+    j = run.joints
+    if j is not None and "velocity.engine" in j.fields and "effort.engine" in j.fields:
+        w1, m1 = j["velocity.engine"], j["effort.engine"]
+        on = np.isfinite(w1) & np.isfinite(m1) & (w1 > 1.0) & (m1 > 0.0)
+        if on.any():
+            x, y = _dec(w1[on], m1[on])
+            ax.scatter(x * 60 / (2 * np.pi), y, s=4, alpha=0.4, color="tab:red", label="operating points")
+    ax.set_xlabel("engine speed [rpm]")
+    ax.set_ylabel("engine torque [N·m]")
+    ax.grid(alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="lower right")
+    return _save(plt, fig, path)
+
+
+def plot_energy(res: AnalysisResult, path: Path) -> Path:
+    plt, fig, (ax,) = _figure(height=4.5)
+    if res.energy_j:
+        items = [(k, v) for k, v in res.energy_j.items()]
+        labels = [k for k, _ in items]
+        vals = np.array([v for _, v in items]) / 1e3
+        colours = ["tab:green" if v >= 0 else "tab:red" for v in vals]
+        ax.barh(labels, vals, color=colours)
+        ax.invert_yaxis()
+        for k, v in enumerate(vals):
+            ax.text(v, k, f" {v:.1f}", va="center", ha="left" if v >= 0 else "right", fontsize=8)
+        ax.axvline(0, color="k", lw=0.8)
+    else:
+        _no_data(ax, "powertrain/ledger")
+    ax.set_xlabel("energy over the run [kJ]")
+    ax.set_title("Energy by component (ledger)")
+    ax.grid(alpha=0.3, axis="x")
+    return _save(plt, fig, path)
+
+
+def _html(res: AnalysisResult, images: dict[str, Path]) -> str:
+    from hybrid_sim.cli.analyze import format_summary
+
+    rows = []
+    for line in format_summary(res).splitlines():
+        key, _, val = line.partition("  ")
+        rows.append(f"<tr><th>{html.escape(key.strip())}</th><td>{html.escape(val.strip())}</td></tr>")
+    imgs = []
+    for name, p in images.items():
+        b64 = base64.b64encode(p.read_bytes()).decode("ascii")
+        imgs.append(f'<h2>{html.escape(name)}</h2>\n<img alt="{html.escape(name)}" src="data:image/png;base64,{b64}">')
+    js = html.escape(json.dumps(res.to_json_dict(), indent=2))
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>hybrid_sim run report</title>
+<style>body{{font-family:sans-serif;max-width:1040px;margin:auto;padding:1em}}
+table{{border-collapse:collapse}}th,td{{text-align:left;padding:2px 10px;border-bottom:1px solid #ddd;vertical-align:top}}
+img{{max-width:100%}}pre{{background:#f6f6f6;padding:8px;overflow:auto;font-size:12px}}</style></head>
+<body><h1>hybrid_sim run report</h1>
+<p>{html.escape(res.bag)}</p>
+<table>
+{chr(10).join(rows)}
+</table>
+{chr(10).join(imgs)}
+<h2>JSON</h2><pre>{js}</pre>
+</body></html>
+"""
+
+
+def write_report(bag_or_run: RunData | str | Path, out_dir: str | Path, result: AnalysisResult | None = None) -> Path:
+    """Write the plots and ``report.html`` for a bag (or a loaded run) to ``out_dir``; returns the HTML path."""
+    if isinstance(bag_or_run, RunData):
+        run = bag_or_run
+    else:
+        run = load_run(bag_or_run, extra_topics=(T.TORQUE_CMD, T.DEMAND))
+    res = result if result is not None else compute(run)
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise AnalysisError(f"{out}: cannot create the report folder ({exc.strerror})") from None
+    images = {
+        "speed": plot_speed(run, out / "speed.png"),
+        "shafts": plot_shafts(run, out / "shafts.png"),
+        "torques": plot_torques(run, out / "torques.png"),
+        "battery": plot_battery(run, out / "battery.png"),
+        "regimes": plot_regimes(run, res, out / "regimes.png"),
+        "engine_map": plot_engine_map(run, out / "engine_map.png"),
+        "energy": plot_energy(res, out / "energy.png"),
+    }
+    page = out / "report.html"
+    page.write_text(_html(res, images), encoding="utf-8")
+    return page

@@ -1,0 +1,271 @@
+"""The simulator's topics of a bag as numpy time series (:class:`RunData`).
+
+Time axis: every series has ``t_s``, seconds relative to the run's start ``t0`` (the first header
+stamp of the state topics). Stamped topics use their header stamp (sim time); unstamped topics
+(``/controller/regime``) use the log time, shifted onto the stamp clock by the median offset
+(log − stamp) of ``/powertrain/joint_states`` (zero when the recorder logged sim time; the wall-clock
+offset when a foreign recorder did not). When a stamped topic has all-zero stamps its log times
+are used instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hybrid_sim import topics as T
+
+from .bagfile import BagContents, RawTopic, read_bag
+from .columns import Columnar, decode_columns, decoder_for
+from .errors import AnalysisError
+
+__all__ = ["DIAGNOSTICS_SAMPLE_PERIOD_S", "RunData", "Series", "load_run"]
+
+DIAGNOSTICS_SAMPLE_PERIOD_S = 10.0
+"""Diagnostics carry their numbers as strings (slow to decode: ~0.3 ms a message); the analysis decodes
+one message per 10 s of log time plus the first and the last (the ledger and the loop counters are
+cumulative, so the totals need only the first and the last)."""
+
+ANALYSIS_TOPICS = (T.JOINT_STATES, T.BATTERY, T.ODOMETRY, T.FUEL, T.DIAGNOSTICS, T.REGIME, T.TARGET_SPEED)
+"""The topics the analysis reads; ``load_run(path, extra_topics=...)`` adds torque_cmd / demand."""
+
+
+@dataclass
+class Series:
+    """One topic as arrays: ``t_s`` (relative seconds), ``stamp_ns``/``log_ns`` (absolute) and fields."""
+
+    topic: str
+    t_s: np.ndarray
+    stamp_ns: np.ndarray
+    log_ns: np.ndarray
+    fields: dict[str, np.ndarray]
+
+    def __len__(self) -> int:
+        return int(self.t_s.size)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.fields[name]
+
+
+@dataclass
+class RunData:
+    """Everything the analysis needs from a bag, as arrays (any member may be None: topic missing)."""
+
+    path: Path
+    t0_ns: int
+    joints: Series | None  # fields "position.<joint>", "velocity.<joint>", "effort.<joint>"
+    joint_names: tuple[str, ...]
+    battery: Series | None  # voltage_v, current_a (BatteryState sign: < 0 discharging), soc, charge_ah, capacity_ah
+    odometry: Series | None  # distance_m, speed_mps
+    fuel: Series | None  # fuel_g, fuel_rate_g_s, fuel_l
+    target: Series | None  # speed_mps
+    demand: Series | None  # wheel_torque_nm, brake_nm
+    torque_cmd: Series | None  # "effort.<name>"
+    regime_t_s: np.ndarray | None
+    regime_names: list[str] | None
+    diagnostics: list[tuple[float, dict[str, dict[str, str]]]]  # (t_s, {status name: {key: value}}), sampled
+    diagnostics_count: int
+    message_counts: dict[str, int]
+    topic_types: dict[str, str]
+    metadata: dict | None
+    log_offset_ns: int = 0
+    stamp_periods: dict[str, np.ndarray] = field(default_factory=dict)  # topic -> stamp diffs (s)
+    log_periods: dict[str, np.ndarray] = field(default_factory=dict)  # topic -> log-time diffs (s)
+
+
+def _stamps(col: Columnar, raw: RawTopic, prefix: str = "header.stamp") -> np.ndarray:
+    sec = col.column(f"{prefix}.sec", dtype=np.int64, fill=0)
+    nsec = col.column(f"{prefix}.nanosec", dtype=np.int64, fill=0)
+    if sec is None or nsec is None or (not np.any(sec) and not np.any(nsec)):
+        return raw.log_time_ns.copy()
+    return sec * 1_000_000_000 + nsec
+
+
+def _decode_leftover(raw: RawTopic, col: Columnar, getters: dict[str, Any],
+                     out: dict[str, np.ndarray], stamp: np.ndarray) -> None:
+    """Decode the messages no template covered, one by one, into ``out`` and ``stamp``."""
+    if col.leftover.size == 0:
+        return
+    dec = decoder_for(raw)
+    for i in col.leftover.tolist():
+        m = dec(raw.message_bytes(i))
+        st = getattr(getattr(m, "header", None), "stamp", None)
+        if st is not None:
+            stamp[i] = int(st.sec) * 1_000_000_000 + int(st.nanosec)
+        for name, get in getters.items():
+            try:
+                out[name][i] = float(get(m))
+            except (AttributeError, TypeError, ValueError, IndexError):
+                out[name][i] = np.nan
+
+
+def _scalar_series(raw: RawTopic, spec: dict[str, str]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Stamps and the named scalar fields (``{out name: message path}``) of a stamped topic."""
+    from .columns import get_path
+
+    col = decode_columns(raw, fields=("header.stamp", *spec.values()))
+    stamp = _stamps(col, raw)
+    out = {}
+    for name, path in spec.items():
+        c = col.column(path)
+        out[name] = c if c is not None else np.full(len(raw), np.nan)
+    _decode_leftover(raw, col, {n: (lambda m, p=p: get_path(m, p)) for n, p in spec.items()}, out, stamp)
+    return stamp, out
+
+
+def _named_series(raw: RawTopic, arrays: tuple[str, ...]) -> tuple[np.ndarray, dict[str, np.ndarray], list[str]]:
+    """JointState-like topics: per-name columns ``"<array>.<name>"`` (names may differ per message)."""
+    col = decode_columns(raw, fields=("header.stamp", *arrays, "name"))
+    stamp = _stamps(col, raw)
+    n = len(raw)
+    out: dict[str, np.ndarray] = {}
+    names: list[str] = []
+
+    def put(key: str, idx, values) -> None:
+        if key not in out:
+            out[key] = np.full(n, np.nan)
+        out[key][idx] = values
+
+    for seg in col.segments:
+        seg_names = seg.strings.get("name", [])
+        for nm in seg_names:
+            if nm not in names:
+                names.append(nm)
+        for arr in arrays:
+            vals = seg.columns.get(arr)
+            if vals is None:
+                continue
+            for j, nm in enumerate(seg_names[: vals.shape[1]]):
+                put(f"{arr}.{nm}", seg.indices, vals[:, j])
+    if col.leftover.size:
+        dec = decoder_for(raw)
+        for i in col.leftover.tolist():
+            m = dec(raw.message_bytes(i))
+            stamp[i] = int(m.header.stamp.sec) * 1_000_000_000 + int(m.header.stamp.nanosec)
+            for nm in m.name:
+                if nm not in names:
+                    names.append(nm)
+            for arr in arrays:
+                vals = list(getattr(m, arr))
+                for j, nm in enumerate(list(m.name)[: len(vals)]):
+                    put(f"{arr}.{nm}", i, float(vals[j]))
+    return stamp, out, names
+
+
+def _parse_diagnostics(raw: RawTopic) -> list[tuple[int, dict[str, dict[str, str]]]]:
+    dec = decoder_for(raw)
+    out = []
+    for i in range(len(raw)):
+        try:
+            m = dec(raw.message_bytes(i))
+        except Exception as exc:  # the reference decoder raises assorted exception types
+            raise AnalysisError(f"{raw.topic}: message {i} cannot be decoded ({exc})") from None
+        st = int(m.header.stamp.sec) * 1_000_000_000 + int(m.header.stamp.nanosec)
+        if st == 0:
+            st = int(raw.log_time_ns[i])
+        statuses = {s.name: {kv.key: kv.value for kv in s.values} for s in m.status}
+        out.append((st, statuses))
+    return out
+
+
+def _check_type(bag: BagContents, topic: str) -> RawTopic | None:
+    raw = bag.topics.get(topic)
+    if raw is None or len(raw) == 0:
+        return None
+    want = T.TOPIC_TYPES[topic]
+    if raw.type_name != want:
+        raise AnalysisError(f"{bag.path}: topic {topic} has type {raw.type_name}, expected {want}")
+    return raw
+
+
+def load_run(path: Path | str, extra_topics: tuple[str, ...] = ()) -> RunData:
+    """Read a bag and return its simulator topics as :class:`RunData` (raises AnalysisError).
+
+    ``extra_topics``: also load these of ``/powertrain/torque_cmd`` and ``/controller/demand``
+    (the summary does not need them; the report plots them).
+    """
+    bag = read_bag(path, topics=ANALYSIS_TOPICS + tuple(extra_topics),
+                   sample_period_s={T.DIAGNOSTICS: DIAGNOSTICS_SAMPLE_PERIOD_S})
+    stamps: dict[str, np.ndarray] = {}
+    data: dict[str, dict[str, np.ndarray]] = {}
+    logs: dict[str, np.ndarray] = {}
+    joint_names: list[str] = []
+    specs = {
+        T.BATTERY: {"voltage_v": "voltage", "current_a": "current", "soc": "percentage", "charge_ah": "charge",
+                    "capacity_ah": "capacity"},
+        T.ODOMETRY: {"distance_m": "pose.pose.position.x", "speed_mps": "twist.twist.linear.x"},
+        T.FUEL: {"fuel_g": "vector.x", "fuel_rate_g_s": "vector.y", "fuel_l": "vector.z"},
+        T.TARGET_SPEED: {"speed_mps": "twist.linear.x"},
+        T.DEMAND: {"wheel_torque_nm": "wrench.torque.y", "brake_nm": "wrench.force.x"},
+    }
+    for topic, spec in specs.items():
+        raw = _check_type(bag, topic)
+        if raw is not None:
+            stamps[topic], data[topic] = _scalar_series(raw, spec)
+            logs[topic] = raw.log_time_ns
+    for topic, arrays in ((T.JOINT_STATES, ("position", "velocity", "effort")), (T.TORQUE_CMD, ("effort",))):
+        raw = _check_type(bag, topic)
+        if raw is not None:
+            stamps[topic], data[topic], names = _named_series(raw, arrays)
+            logs[topic] = raw.log_time_ns
+            if topic == T.JOINT_STATES:
+                joint_names = names
+    diag_raw = _check_type(bag, T.DIAGNOSTICS)
+    diags = _parse_diagnostics(diag_raw) if diag_raw is not None else []
+
+    state_topics = [t for t in (T.JOINT_STATES, T.ODOMETRY, T.BATTERY, T.FUEL) if t in stamps]
+    if not state_topics and not diags:
+        present = ", ".join(sorted(bag.all_topics)) or "none"
+        raise AnalysisError(f"{bag.path}: no simulator state topics in this bag (topics: {present})")
+    ref = state_topics[0] if state_topics else None
+    t0 = int(min(stamps[t][0] for t in state_topics)) if state_topics else int(diags[0][0])
+    log_offset = int(np.median(logs[ref] - stamps[ref])) if ref is not None else 0
+
+    def series(topic: str) -> Series | None:
+        if topic not in stamps:
+            return None
+        st = stamps[topic]
+        o = np.argsort(st, kind="stable")
+        if np.any(o != np.arange(o.size)):
+            st = st[o]
+            data[topic] = {k: v[o] for k, v in data[topic].items()}
+            logs[topic] = logs[topic][o]
+        return Series(topic, (st - t0) / 1e9, st, logs[topic], data[topic])
+
+    regime_t = regime_names = None
+    reg_raw = _check_type(bag, T.REGIME)
+    if reg_raw is not None:
+        col = decode_columns(reg_raw)
+        names_arr: list[str | None] = [None] * len(reg_raw)
+        for seg in col.segments:
+            for i in seg.indices.tolist():
+                names_arr[i] = seg.strings.get("data", "")
+        if col.leftover.size:
+            dec = decoder_for(reg_raw)
+            for i in col.leftover.tolist():
+                names_arr[i] = dec(reg_raw.message_bytes(i)).data
+        regime_t = (reg_raw.log_time_ns - log_offset - t0) / 1e9
+        regime_names = [str(x) for x in names_arr]
+
+    run = RunData(
+        path=Path(path), t0_ns=t0,
+        joints=series(T.JOINT_STATES), joint_names=tuple(joint_names),
+        battery=series(T.BATTERY), odometry=series(T.ODOMETRY), fuel=series(T.FUEL),
+        target=series(T.TARGET_SPEED), demand=series(T.DEMAND), torque_cmd=series(T.TORQUE_CMD),
+        regime_t_s=regime_t, regime_names=regime_names,
+        diagnostics=[((st - t0) / 1e9, s) for st, s in diags],
+        diagnostics_count=bag.message_counts.get(T.DIAGNOSTICS, 0),
+        message_counts=dict(bag.message_counts),
+        topic_types={t: c.type_name for t, c in bag.all_topics.items()},
+        metadata=bag.metadata, log_offset_ns=log_offset,
+    )
+    for topic in stamps:
+        s = getattr(run, {T.JOINT_STATES: "joints", T.BATTERY: "battery", T.ODOMETRY: "odometry", T.FUEL: "fuel",
+                          T.TARGET_SPEED: "target", T.DEMAND: "demand", T.TORQUE_CMD: "torque_cmd"}[topic])
+        if s is not None and len(s) > 1:
+            run.stamp_periods[topic] = np.diff(s.stamp_ns) / 1e9
+            run.log_periods[topic] = np.diff(np.sort(s.log_ns)) / 1e9
+    return run
