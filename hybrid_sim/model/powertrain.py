@@ -327,35 +327,32 @@ class Powertrain:
         """Scale the machine torques that push the bus power beyond the battery's limits (aux is always served)."""
         p = self.params
         bat = p.battery
-
-        def bus(k_motor: float, k_gen: float) -> float:
-            total = bat.aux_load_w
-            for mach, w, t in ((p.mg1, w3, t3), (p.mg2, w_mg2, t_mg2)):
-                pe = mach.electric_power_w(w, t)
-                scale = k_motor if pe > 0.0 else k_gen
-                total += mach.electric_power_w(w, t * scale)
-            return total
-
         p_min, p_max = bat.power_limits_w(self._soc)
-        p_bus = bus(1.0, 1.0)
+        p_bus = bat.aux_load_w + p.mg1.electric_power_w(w3, t3) + p.mg2.electric_power_w(w_mg2, t_mg2)
         if p_min <= p_bus <= p_max:
             return t3, t_mg2, False
-        lo_k, hi_k = 0.0, 1.0
         over = p_bus > p_max
+        machines = ((p.mg1, w3, t3), (p.mg2, w_mg2, t_mg2))
+        # scale only the machines that push the bus power past the violated limit (motoring when over)
+        scalable = [(mach.electric_power_w(w, t) > 0.0) == over and t != 0.0 for mach, w, t in machines]
+
+        def bus(scale: float) -> float:
+            total = bat.aux_load_w
+            for (mach, w, t), s in zip(machines, scalable):
+                total += mach.electric_power_w(w, t * scale if s else t)
+            return total
+
+        lo_k, hi_k = 0.0, 1.0
         for _ in range(40):
             mid = 0.5 * (lo_k + hi_k)
-            value = bus(mid, 1.0) if over else bus(1.0, mid)
+            value = bus(mid)
             if (value > p_max) if over else (value < p_min):
                 hi_k = mid
             else:
                 lo_k = mid
-        k = lo_k
-
-        def scaled(mach, w: float, t: float) -> float:
-            pe = mach.electric_power_w(w, t)
-            return t * k if (pe > 0.0) == over and pe != 0.0 else t
-
-        return scaled(p.mg1, w3, t3), scaled(p.mg2, w_mg2, t_mg2), True
+        t3_out = t3 * lo_k if scalable[0] else t3
+        t_mg2_out = t_mg2 * lo_k if scalable[1] else t_mg2
+        return t3_out, t_mg2_out, True
 
     def _one_step(self, c: Command):
         engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, clamped = self._applied_torques(c)
@@ -406,7 +403,9 @@ class Powertrain:
 
     def _slip_directions(self, w1: float, w4: float) -> tuple[int, int, int]:
         """Direction of slip of each element at (ω1, ω4); held constant over an integration interval."""
-        return tuple(_direction(self._slip_speed(k, w1, w4), self._dirs[k]) for k in (ENGINE, SUN, WHEEL))
+        dirs = self._dirs
+        w3 = (1.0 + self._i) * w1 - self._i * w4
+        return _direction(w1, dirs[0]), _direction(w3, dirs[1]), _direction(w4, dirs[2])
 
     def _generalized_forces(self, w1: float, w4: float, engine_nm: float, mg1_nm: float, mg2_nm: float,
                             fuelled: bool, caps, stuck: tuple[int, ...], dirs) -> tuple[float, float, float]:
@@ -478,69 +477,96 @@ class Powertrain:
         return tuple(stuck)
 
     def _make_derivative(self, y0, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, caps, stuck):
-        """dy/dt for y = [θ1, θ4, ω1, ω4, SOC, accumulators...] with the contact set and slip directions of y0 held."""
+        """Rates at (ω1, ω4) with the contact set, slip directions and OCV of y0 held over the interval.
+
+        Returns a function of (ω1, ω4) giving (θ̈1, θ̈4, dSOC/dt, then the ledger powers in the order
+        of ``_ACC``). It inlines eq. (28)/(32) of :meth:`_generalized_forces` for speed; a test
+        checks both agree.
+        """
         p = self.params
         dirs = self._slip_directions(y0[2], y0[3])
         eng, mg1, mg2, bat, veh = p.engine, p.mg1, p.mg2, p.battery, p.vehicle
         i, k, it, r = self._i, self._k, self._it, self._r
+        one_i = 1.0 + i
         rolling_n = veh.rolling_force_n()
         grade_n = veh.grade_force_n()
+        aero_c = 0.5 * veh.air_density_kg_m3 * veh.drag_coefficient * veh.frontal_area_m2
         aux = bat.aux_load_w
-        capacity_c = bat.capacity_c
+        inv_capacity_c = 1.0 / bat.capacity_c
         # OCV held at its value at the start of the interval (SOC moves by ~1e-7 per step)
         ocv = bat.ocv_v(y0[4])
+        ocv2 = ocv * ocv
         r_dis, r_chg = bat.resistance_discharge_ohm, bat.resistance_charge_ohm
-        lhv_per_g = eng.fuel_lhv_j_per_kg / 1000.0
+        inv_lhv_g = 1000.0 / eng.fuel_lhv_j_per_kg
+        inv_eta = 1.0 / eng.indicated_efficiency
+        c0, c1, c2 = eng.friction_nm, eng.friction_nm_per_rad_s, eng.friction_nm_per_rad_s2
+        load_term = eng.load_penalty_per_nm * engine_nm * engine_nm
+        engine_slipping = not fuelled and ENGINE not in stuck
+        d_engine = dirs[ENGINE] if engine_slipping else 0
         sun_slipping = caps[SUN] is not None and SUN not in stuck
-        sun_cap = caps[SUN][1] if sun_slipping else 0.0
+        sun_friction_nm = dirs[SUN] * caps[SUN][1] if sun_slipping else 0.0
         wheel_slipping = WHEEL not in stuck
         d_wheel = dirs[WHEEL] if wheel_slipping else 0
-        d_sun = dirs[SUN]
-        forces = self._generalized_forces
-        indep = self._independent(stuck)
-        (p11, p12, p21, p22), _ = self._solvers[indep]
+        wheel_friction = d_wheel * caps[WHEEL][1]
+        m3 = mg1_nm - sun_friction_nm
+        q1_const = (engine_nm if fuelled else 0.0) + one_i * m3
+        q4_const = k * mg2_nm - i * m3 - r / it * grade_n - wheel_friction
+        v_per_w4 = r / it
+        drag_to_q4 = r / it
+        (p11, p12, p21, p22), _ = self._solvers[self._independent(stuck)]
+        kcu1, kp1 = mg1.copper_loss_w_per_nm2 * mg1_nm * mg1_nm, mg1.proportional_loss * abs(mg1_nm)
+        kcu2, kp2 = mg2.copper_loss_w_per_nm2 * mg2_nm * mg2_nm, mg2.proportional_loss * abs(mg2_nm)
+        brake_per_v = brake_nm / r
 
-        def deriv(y):
-            w1, w4 = y[2], y[3]
-            q1, q4, m1 = forces(w1, w4, engine_nm, mg1_nm, mg2_nm, fuelled, caps, stuck, dirs)
-            a1 = p11 * q1 + p12 * q4
-            a4 = p21 * q1 + p22 * q4
-            w3 = (1.0 + i) * w1 - i * w4
+        def rates(w1, w4):
+            v = w4 * v_per_w4
+            aero_n = aero_c * v * abs(v)
+            if d_engine:
+                aw1 = abs(w1)
+                m1 = -d_engine * (c0 + aw1 * (c1 + aw1 * c2))
+            else:
+                m1 = engine_nm if fuelled else 0.0
+            q1 = q1_const + (m1 if d_engine else 0.0)
+            q4 = q4_const - drag_to_q4 * aero_n
+            w3 = one_i * w1 - i * w4
             w_mg2 = k * w4
-            v = w4 / it * r
-            pe1 = mg1.electric_power_w(w3, mg1_nm)
-            pe2 = mg2.electric_power_w(w_mg2, mg2_nm)
+            pm1 = mg1_nm * w3
+            pm2 = mg2_nm * w_mg2
+            pe1 = pm1 + kcu1 + kp1 * abs(w3)
+            pe2 = pm2 + kcu2 + kp2 * abs(w_mg2)
             p_bus = pe1 + pe2 + aux
             r_int = r_dis if p_bus > 0.0 else r_chg
-            disc = ocv * ocv - 4.0 * r_int * p_bus
+            disc = ocv2 - 4.0 * r_int * p_bus
             current = 2.0 * p_bus / (ocv + math.sqrt(disc if disc > 0.0 else 0.0))
-            fuel_w = eng.fuel_power_w(w1, engine_nm) if fuelled else 0.0
+            if fuelled:
+                aw1 = abs(w1)
+                fuel_w = w1 * (engine_nm + c0 + aw1 * (c1 + aw1 * c2)) * inv_eta + load_term * w1
+            else:
+                fuel_w = 0.0
             speed = d_wheel * v  # |v| while slipping in direction d_wheel
-            return [
-                w1,
-                w4,
-                a1,
-                a4,
-                -current / capacity_c,
+            return (
+                p11 * q1 + p12 * q4,
+                p21 * q1 + p22 * q4,
+                -current * inv_capacity_c,
                 fuel_w,
                 m1 * w1,
-                mg1_nm * w3,
+                pm1,
                 pe1,
-                mg2_nm * w_mg2,
+                pm2,
                 pe2,
                 ocv * current,
                 r_int * current * current,
                 aux,
                 rolling_n * speed,
-                veh.aero_force_n(v) * v,
+                aero_n * v,
                 grade_n * v,
-                brake_nm * speed / r,
-                sun_cap * d_sun * w3,
+                brake_per_v * speed,
+                sun_friction_nm * w3,
                 speed,
-                fuel_w / lhv_per_g,
-            ]
+                fuel_w * inv_lhv_g,
+            )
 
-        return deriv
+        return rates
 
     def _first_crossing(self, y0, y1, stuck, fuelled, caps) -> int | None:
         """The slipping element whose slip speed reaches zero first inside the step, if any."""
@@ -695,14 +721,27 @@ def _direction(speed: float, held_dir: int) -> int:
     return held_dir
 
 
-def _rk4(deriv, y, h: float):
-    """One classical Runge–Kutta step of size h for dy/dt = deriv(y) (autonomous within the step)."""
-    k1 = deriv(y)
-    y2 = [a + 0.5 * h * b for a, b in zip(y, k1)]
-    k2 = deriv(y2)
-    y3 = [a + 0.5 * h * b for a, b in zip(y, k2)]
-    k3 = deriv(y3)
-    y4 = [a + h * b for a, b in zip(y, k3)]
-    k4 = deriv(y4)
+def _rk4(rates, y, h: float):
+    """One classical Runge–Kutta step of size h for y = [θ1, θ4, ω1, ω4, SOC, accumulators...].
+
+    ``rates(ω1, ω4)`` gives (θ̈1, θ̈4, then the rates of y[4:]); θ̇ = ω. Only ω enters the rates
+    (the OCV is held over the interval), so the stages carry two numbers.
+    """
+    w1, w4 = y[2], y[3]
+    hh = 0.5 * h
+    k1 = rates(w1, w4)
+    w1b, w4b = w1 + hh * k1[0], w4 + hh * k1[1]
+    k2 = rates(w1b, w4b)
+    w1c, w4c = w1 + hh * k2[0], w4 + hh * k2[1]
+    k3 = rates(w1c, w4c)
+    w1d, w4d = w1 + h * k3[0], w4 + h * k3[1]
+    k4 = rates(w1d, w4d)
     h6 = h / 6.0
-    return [a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4)]
+    out = [
+        y[0] + h6 * (w1 + 2.0 * (w1b + w1c) + w1d),
+        y[1] + h6 * (w4 + 2.0 * (w4b + w4c) + w4d),
+        w1 + h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
+        w4 + h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+    ]
+    out.extend(a + h6 * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(y[4:], k1[2:], k2[2:], k3[2:], k4[2:]))
+    return out

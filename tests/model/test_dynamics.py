@@ -107,3 +107,27 @@ def test_fuelled_engine_spins_up_and_burns_fuel(gen2):
     expected_rate = gen2.engine.fuel_rate_g_per_s(s.omega_engine, 60.0)
     assert s.fuel_rate_g_per_s == pytest.approx(expected_rate, rel=1e-12)
     assert ledger_residual_rel(s.ledger) < 1e-9
+
+
+@pytest.mark.parametrize(
+    "speed_mps, omega_engine, cmd",
+    [
+        (10.0, 200.0, Command(50.0, -15.0, 30.0)),
+        (25.0, 0.0, Command(0.0, 0.0, -40.0, brake_nm=500.0)),
+        (5.0, 40.0, Command(0.0, 20.0, 60.0, mg1_lock=True)),
+        (-3.0, 0.0, Command(0.0, 0.0, -80.0)),
+    ],
+)
+def test_inlined_rates_agree_with_generalized_forces_of_eq_28(gen2, speed_mps, omega_engine, cmd):
+    pt = Powertrain(gen2, dt_s=1e-3)
+    pt.reset(speed_mps=speed_mps, soc=0.6, omega_engine=omega_engine)
+    engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, _ = pt._applied_torques(cmd)
+    pt._fuelled = fuelled
+    caps = pt._capacities(brake_nm, cmd.mg1_lock)
+    y = [0.0, 0.0, pt._w1, pt._w4, pt._soc] + pt._acc
+    stuck = pt._resolve_contacts(y, engine_nm, mg1_nm, mg2_nm, fuelled, caps)
+    rates = pt._make_derivative(y, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, caps, stuck)
+    a1, a4, _ = pt._solve(y[2], y[3], engine_nm, mg1_nm, mg2_nm, fuelled, caps, stuck)
+    got = rates(y[2], y[3])
+    assert got[0] == pytest.approx(a1, rel=1e-12, abs=1e-12)
+    assert got[1] == pytest.approx(a4, rel=1e-12, abs=1e-12)

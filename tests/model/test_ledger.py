@@ -31,6 +31,7 @@ def _drive(pt, duration_s, grade_controller=None):
     return s
 
 
+@pytest.mark.slow
 def test_full_ledger_closes_over_twenty_minutes_with_all_losses(make_params):
     p = make_params(**{"vehicle.grade_rad": math.atan(0.01)})
     pt = Powertrain(p, dt_s=1e-3)
