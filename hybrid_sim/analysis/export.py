@@ -1,0 +1,127 @@
+"""Export a bag's topics to CSV: one file per topic, one row per message, flattened fields.
+
+Columns: ``log_time_ns``, ``publish_time_ns``, then every field of the message flattened to a path
+(``header.stamp.sec``, ``pose.pose.position.x``, ``velocity[2]``, ``status[0].values[1].value``),
+in definition order. Floats are written with ``repr`` (round-trip exact). File names: the topic
+without its leading ``/``, remaining ``/`` replaced by ``__`` (``powertrain__joint_states.csv``).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .bagfile import RawTopic, read_bag
+from .columns import decode_columns, decoder_for, flatten_message
+from .errors import AnalysisError
+
+__all__ = ["csv_name", "export_csv"]
+
+
+def csv_name(topic: str) -> str:
+    return topic.strip("/").replace("/", "__") + ".csv"
+
+
+def _expand(seg_strings: dict[str, Any], seg_cols: dict[str, np.ndarray]) -> tuple[list[str], list[Any]]:
+    """Column names and per-column values (constant or array) of one template segment."""
+    names: list[str] = []
+    values: list[Any] = []
+    for path, val in seg_strings.items():
+        if isinstance(val, list):
+            for k, s in enumerate(val):
+                names.append(f"{path}[{k}]")
+                values.append(s)
+        else:
+            names.append(path)
+            values.append(val)
+    for path, col in seg_cols.items():
+        if col.ndim == 1:
+            names.append(path)
+            values.append(col)
+        else:
+            for k in range(col.shape[1]):
+                names.append(f"{path}[{k}]")
+                values.append(col[:, k])
+    return names, values
+
+
+def _fmt(v: Any) -> Any:
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, (bytes, bytearray)):
+        return v.hex()
+    return v
+
+
+def _topic_rows(raw: RawTopic) -> tuple[list[str], list[list[Any]]]:
+    n = len(raw)
+    per_msg: list[dict[str, Any] | None] = [None] * n
+    order: dict[str, None] = {}
+    col = decode_columns(raw)
+    seg_data = []
+    for seg in col.segments:
+        names, values = _expand(seg.strings, seg.columns)
+        # field order as in the definition: rebuild from the template's flattened decode
+        for nm in names:
+            order.setdefault(nm, None)
+        seg_data.append((seg.indices, names, values))
+    if col.leftover.size:
+        dec = decoder_for(raw)
+        for i in col.leftover.tolist():
+            flat = flatten_message(dec(raw.message_bytes(i)))
+            per_msg[i] = flat
+            for nm in flat:
+                order.setdefault(nm, None)
+    columns = list(order)
+    index = {c: k for k, c in enumerate(columns)}
+    rows: list[list[Any]] = [[""] * len(columns) for _ in range(n)]
+    for idx, names, values in seg_data:
+        for nm, val in zip(names, values):
+            k = index[nm]
+            if isinstance(val, np.ndarray):
+                lst = val.tolist()
+                for r, v in zip(idx.tolist(), lst):
+                    rows[r][k] = _fmt(v)
+            else:
+                for r in idx.tolist():
+                    rows[r][k] = val
+    for i, flat in enumerate(per_msg):
+        if flat is not None:
+            for nm, v in flat.items():
+                rows[i][index[nm]] = _fmt(v)
+    return columns, rows
+
+
+def _definition_order(raw: RawTopic, columns: list[str]) -> list[str]:
+    """Order the columns as the message definition does (a decoded first message gives the order)."""
+    if len(raw) == 0:
+        return columns
+    first = list(flatten_message(decoder_for(raw)(raw.message_bytes(0))))
+    rank = {c: k for k, c in enumerate(first)}
+    return sorted(columns, key=lambda c: (rank.get(c, len(rank)), columns.index(c)))
+
+
+def export_csv(bag: str | Path, out_dir: str | Path, topics: list[str] | None = None) -> dict[str, Path]:
+    """Write one CSV per topic of ``bag`` into ``out_dir``; returns topic -> file. Raises AnalysisError."""
+    contents = read_bag(bag, topics=topics)
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise AnalysisError(f"{out}: cannot create the export folder ({exc.strerror})") from None
+    written: dict[str, Path] = {}
+    for topic, raw in sorted(contents.topics.items()):
+        columns, rows = _topic_rows(raw)
+        ordered = _definition_order(raw, columns)
+        perm = [columns.index(c) for c in ordered]
+        path = out / csv_name(topic)
+        with open(path, "w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(["log_time_ns", "publish_time_ns", *ordered])
+            for i, row in enumerate(rows):
+                w.writerow([int(raw.log_time_ns[i]), int(raw.publish_time_ns[i]), *(row[k] for k in perm)])
+        written[topic] = path
+    return written

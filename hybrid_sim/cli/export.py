@@ -1,0 +1,38 @@
+"""``hybrid-sim export BAG --csv DIR [--topic T ...]``: one CSV per topic (flattened fields).
+
+Exit status: 0 on success, 2 when the bag cannot be read (one-line error on stderr, no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["add_arguments", "main"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("bag", help="rosbag2 bag folder (metadata.yaml + .mcap) or a bare .mcap file")
+    parser.add_argument("--csv", metavar="DIR", required=True, help="folder for the CSV files (created)")
+    parser.add_argument("--topic", action="append", metavar="TOPIC",
+                        help="export only this topic (repeatable); default: every topic")
+
+
+def main(args: argparse.Namespace) -> int:
+    from hybrid_sim.analysis import AnalysisError
+    from hybrid_sim.analysis.export import export_csv
+
+    try:
+        written = export_csv(args.bag, args.csv, topics=args.topic)
+    except AnalysisError as exc:
+        print(f"hybrid-sim export: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"hybrid-sim export: error: {exc.filename or args.csv}: {exc.strerror}", file=sys.stderr)
+        return 2
+    if not written:
+        print(f"hybrid-sim export: error: {args.bag}: no topics to export", file=sys.stderr)
+        return 2
+    for topic, path in written.items():
+        print(f"{topic} -> {path}")
+    return 0

@@ -1,0 +1,41 @@
+"""``hybrid-sim replay BAG [--rate R] [--clock]``: republish a bag's messages on their topics with
+their recorded timing (no rosbag2 needed). Runs an rclpy node: use it inside the project's DDS
+isolation (``python -m hybrid_sim.isolation hybrid-sim replay ...``) when testing.
+
+Exit status: 0 on success, 2 when the bag cannot be read or the arguments are bad.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["add_arguments", "main"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("bag", help="rosbag2 bag folder (metadata.yaml + .mcap) or a bare .mcap file")
+    parser.add_argument("--rate", type=float, default=1.0, help="playback rate factor (default 1.0 = recorded timing)")
+    parser.add_argument("--clock", action="store_true", help="publish /clock from the recorded log times")
+    parser.add_argument("--topic", action="append", metavar="TOPIC", help="replay only this topic (repeatable)")
+    parser.add_argument("--wait-subscribers", type=float, default=0.0, metavar="S",
+                        help="wait up to S seconds for a subscriber on every topic before starting")
+
+
+def main(args: argparse.Namespace) -> int:
+    from hybrid_sim.analysis import AnalysisError
+
+    if not args.rate > 0:
+        print(f"hybrid-sim replay: error: --rate must be > 0, got {args.rate}", file=sys.stderr)
+        return 2
+    try:
+        from hybrid_sim.nodes.replay_node import replay  # rclpy only here
+
+        sent = replay(args.bag, rate=args.rate, clock=args.clock, topics=args.topic,
+                      wait_subscribers_s=args.wait_subscribers,
+                      log=lambda m: print(m, file=sys.stderr))
+    except AnalysisError as exc:
+        print(f"hybrid-sim replay: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"replayed {sent} messages")
+    return 0

@@ -1,0 +1,124 @@
+"""Replay a bag onto its topics with the recorded timing (``hybrid-sim replay``), for machines
+without rosbag2. Publishes the recorded serialized payloads as they are (``Publisher.publish(bytes)``),
+so nothing is decoded or re-encoded. Time base: the messages' log times; message k goes out at
+``start + (log_k − log_0) / rate`` on the wall (monotonic) clock. With ``clock=True`` the node
+publishes ``/clock`` = the log time of each message before sending it (the bag's own ``/clock``
+messages are then not replayed).
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from hybrid_sim import topics as T
+from hybrid_sim.analysis.replay import QosSpec, Schedule, build_schedule
+
+__all__ = ["ReplayNode", "message_type", "replay"]
+
+
+def message_type(type_name: str):
+    """``pkg/msg/Type`` -> the installed rosidl class (ImportError/AttributeError if not installed)."""
+    pkg, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def _profile(q: QosSpec) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=max(q.depth, 1),
+        reliability=ReliabilityPolicy.RELIABLE if q.reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if q.transient_local else DurabilityPolicy.VOLATILE,
+    )
+
+
+class ReplayNode:
+    """Owns the rclpy node and one publisher per replayed topic."""
+
+    def __init__(self, schedule: Schedule, context=None, clock: bool = False, log: Callable[[str], None] = print):
+        self.schedule = schedule
+        self.node = rclpy.create_node("hybrid_sim_replay", context=context)
+        self.publishers: list = []
+        self.skipped: list[str] = []
+        for topic, type_name, q in zip(schedule.topics, schedule.types, schedule.qos):
+            try:
+                cls = message_type(type_name)
+            except (ImportError, AttributeError, ValueError):
+                self.publishers.append(None)
+                self.skipped.append(topic)
+                log(f"replay: {topic}: type {type_name} is not installed, not replayed")
+                continue
+            self.publishers.append(self.node.create_publisher(cls, topic, _profile(q)))
+        self.clock_pub = None
+        if clock:
+            from rosgraph_msgs.msg import Clock
+
+            self.clock_pub = self.node.create_publisher(
+                Clock, T.CLOCK, QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+            self._clock_msg = Clock()
+
+    def wait_for_subscribers(self, timeout_s: float) -> bool:
+        """Wait until every publisher has a subscriber (or the timeout): for tests and pipelines."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if all(p is None or p.get_subscription_count() > 0 for p in self.publishers):
+                return True
+            time.sleep(0.02)
+        return False
+
+    def run(self, rate: float = 1.0) -> int:
+        """Publish every message at its recorded time (scaled by ``1/rate``); returns the count sent."""
+        s = self.schedule
+        if len(s) == 0:
+            return 0
+        t0_log = int(s.log_ns[0])
+        start = time.monotonic()
+        sent = 0
+        last_clock = None
+        for k in range(len(s)):
+            pub = self.publishers[int(s.topic_index[k])]
+            if pub is None:
+                continue
+            due = start + (int(s.log_ns[k]) - t0_log) / 1e9 / rate
+            delay = due - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            if self.clock_pub is not None and s.log_ns[k] != last_clock:
+                last_clock = int(s.log_ns[k])
+                self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(last_clock, 1_000_000_000)
+                self.clock_pub.publish(self._clock_msg)
+            pub.publish(s.payload(k))
+            sent += 1
+        return sent
+
+    def destroy(self) -> None:
+        self.node.destroy_node()
+
+
+def replay(bag: str | Path, rate: float = 1.0, clock: bool = False, topics: list[str] | None = None,
+           wait_subscribers_s: float = 0.0, linger_s: float = 0.5, log: Callable[[str], None] = print) -> int:
+    """Replay ``bag`` (see the module docstring); returns the number of messages published."""
+    if not rate > 0:
+        raise ValueError(f"rate must be > 0, got {rate}")
+    schedule = build_schedule(bag, topics=topics, skip=(T.CLOCK,) if clock else ())
+    rclpy.init()
+    node = None
+    sent = 0
+    try:
+        node = ReplayNode(schedule, clock=clock, log=log)
+        if wait_subscribers_s > 0:
+            node.wait_for_subscribers(wait_subscribers_s)
+        sent = node.run(rate)
+        time.sleep(linger_s)  # let reliable writers deliver the last messages before shutdown
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy()
+        rclpy.try_shutdown()
+    return sent
