@@ -33,6 +33,7 @@ __all__ = [
     "message_class",
     "dict_to_rclpy",
     "encode",
+    "validate_dict",
     "source_stamp_ns",
 ]
 
@@ -78,6 +79,10 @@ def _set_fields(msg: Any, values: Mapping[str, Any], path: str) -> None:
                 items.append(element)
             setattr(msg, key, items)
         else:
+            if fields[key] == "octet" and isinstance(value, int):
+                value = bytes([value])  # rosidl `byte` is bytes of length 1 in rclpy, an int in dicts
+            elif fields[key].startswith("sequence<octet") and isinstance(value, (list, tuple)):
+                value = [bytes([v]) if isinstance(v, int) else v for v in value]
             try:
                 setattr(msg, key, value)
             except (TypeError, ValueError, AssertionError) as exc:
@@ -89,6 +94,68 @@ def dict_to_rclpy(type_name: str, values: Mapping[str, Any]) -> Any:
     msg = message_class(type_name)()
     _set_fields(msg, values, "")
     return msg
+
+
+_INT_TYPES = {"byte", "char", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64", "uint64"}
+_FLOAT_TYPES = {"float32", "float64"}
+
+
+@functools.lru_cache(maxsize=None)
+def _msgdefs(type_name: str) -> dict[str, Any]:
+    """``pkg/Type`` -> parsed MessageSpecification of every type in the definition (mcap_ros2's parser)."""
+    from mcap_ros2._dynamic import _for_each_msgdef
+
+    specs: dict[str, Any] = {}
+    _for_each_msgdef(type_name, msgdefs.full_text(type_name), lambda _full, short, spec: specs.setdefault(short, spec))
+    return specs
+
+
+def _check_value(field_type: Any, value: Any, where: str, specs: dict[str, Any]) -> None:
+    base = field_type.type
+    if field_type.is_primitive_type():
+        if base == "string" or base == "wstring":
+            ok = isinstance(value, str)
+        elif base == "bool":
+            ok = isinstance(value, (bool, int))
+        elif base in _INT_TYPES:
+            ok = isinstance(value, (int, bytes)) and not isinstance(value, bool) or hasattr(value, "__index__")
+        elif base in _FLOAT_TYPES:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) or hasattr(value, "__float__")
+        else:
+            ok = True
+        if not ok:
+            raise MessageEncodeError(f"{where}: {type(value).__name__} {value!r} is not a valid {base}")
+        return
+    spec = specs.get(f"{field_type.pkg_name}/{base}")
+    if spec is None or not isinstance(value, Mapping):
+        raise MessageEncodeError(f"{where}: expected a dict for {field_type.pkg_name}/{base}, got {type(value).__name__}")
+    _check_dict(spec, value, where, specs)
+
+
+def _check_dict(spec: Any, values: Mapping[str, Any], where: str, specs: dict[str, Any]) -> None:
+    fields = {f.name: f.type for f in spec.fields}
+    for key, value in values.items():
+        if key not in fields:
+            raise MessageEncodeError(f"{where or spec.msg_name}: unknown field {key!r} (fields: {sorted(fields)})")
+        field_type = fields[key]
+        path = f"{where}.{key}" if where else key
+        if field_type.is_array:
+            if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__"):
+                raise MessageEncodeError(f"{path}: expected a list for {field_type}, got {type(value).__name__}")
+            if field_type.array_size is not None and not field_type.is_upper_bound and len(value) != field_type.array_size:
+                raise MessageEncodeError(f"{path}: expected {field_type.array_size} elements, got {len(value)}")
+            for i, item in enumerate(value):
+                _check_value(field_type, item, f"{path}[{i}]", specs)
+        else:
+            _check_value(field_type, value, path, specs)
+
+
+def validate_dict(type_name: str, values: Mapping[str, Any]) -> None:
+    """Raise :class:`MessageEncodeError` naming the field if ``values`` does not fit ``type_name``
+    (unknown field, wrong kind of value, wrong fixed array length). Missing fields take defaults."""
+    pkg, _, name = msgdefs.split_type_name(type_name)
+    specs = _msgdefs(type_name)
+    _check_dict(specs[f"{pkg}/{name}"], values, "", specs)
 
 
 @functools.lru_cache(maxsize=None)
@@ -113,6 +180,7 @@ def encode(type_name: str, message: Any, backend: str = "auto") -> bytes:
                 raise MessageEncodeError("CDR backend 'rclpy' requested but rclpy is not importable")
             message = dict_to_rclpy(type_name, message)
         else:
+            validate_dict(type_name, message)
             try:
                 return bytes(_mcap_ros2_encoder(type_name)(message))
             except MessageEncodeError:

@@ -1,0 +1,131 @@
+"""CDR from rclpy's serialize_message and from mcap_ros2's encoder (the no-ROS fallback).
+
+Measured here (rclpy 7.1 / Fast-CDR 2.2): the two agree on every value byte, but rclpy leaves
+alignment padding uninitialized (different garbage per process) and may add alignment bytes after a
+trailing empty sequence of 8-byte elements, so the buffers are not identical; mcap_ros2 writes zero
+padding. The tests pin exactly that: byte-identical where no padding occurs, otherwise identical
+on every non-padding byte (positions where the two differ are zero in mcap_ros2's output and lie
+only in padding or after its end), and each side decodes the other's bytes to the same message.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import pytest
+
+from hybrid_sim.bag import cdr, msgdefs
+from hybrid_sim.topics import TOPIC_TYPES
+
+from bag_samples import period_messages
+
+rclpy_serialization = pytest.importorskip("rclpy.serialization")
+from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
+
+
+def _samples() -> list[tuple[str, str, dict[str, Any]]]:
+    out = []
+    for k in (0, 40, 41):
+        for topic, msg, _ in period_messages(k):
+            out.append((topic, TOPIC_TYPES[topic], msg))
+    return out
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return (math.isnan(a) and math.isnan(b)) or a == b
+    return a == b
+
+
+def _assert_fields_equal(decoded: Any, expected: Any, path: str = "") -> None:
+    if isinstance(expected, dict):
+        for key, value in expected.items():
+            _assert_fields_equal(getattr(decoded, key), value, f"{path}.{key}")
+    elif isinstance(expected, list):
+        got = list(decoded)
+        assert len(got) == len(expected), path
+        for i, (g, e) in enumerate(zip(got, expected)):
+            _assert_fields_equal(g, e, f"{path}[{i}]")
+    elif isinstance(decoded, bytes) and isinstance(expected, int):  # rclpy's `byte` fields
+        assert decoded == bytes([expected]), path
+    elif isinstance(expected, float):
+        assert _same(float(decoded), expected) or abs(float(decoded) - expected) <= 1e-6 * max(1.0, abs(expected)), path
+    else:
+        assert decoded == expected, (path, decoded, expected)
+
+
+@pytest.mark.parametrize("topic,type_name,msg", _samples(), ids=lambda x: x if isinstance(x, str) else "")
+def test_rclpy_and_mcap_ros2_bytes_agree_except_padding(topic: str, type_name: str, msg: dict[str, Any]) -> None:
+    via_rclpy = cdr.encode(type_name, msg, backend="rclpy")
+    via_mcap = cdr.encode(type_name, msg, backend="mcap_ros2")
+    assert via_rclpy[:4] == via_mcap[:4] == b"\x00\x01\x00\x00"  # CDR little endian, no options
+    assert len(via_rclpy) >= len(via_mcap)
+    differing = [i for i in range(len(via_mcap)) if via_rclpy[i] != via_mcap[i]]
+    assert all(via_mcap[i] == 0 for i in differing), (topic, differing)
+
+
+@pytest.mark.parametrize("topic,type_name,msg", _samples(), ids=lambda x: x if isinstance(x, str) else "")
+def test_each_side_decodes_the_others_bytes(topic: str, type_name: str, msg: dict[str, Any]) -> None:
+    from mcap.records import Schema
+    from mcap_ros2.decoder import DecoderFactory
+
+    cls = cdr.message_class(type_name)
+    via_rclpy = cdr.encode(type_name, msg, backend="rclpy")
+    via_mcap = cdr.encode(type_name, msg, backend="mcap_ros2")
+    _assert_fields_equal(deserialize_message(via_mcap, cls), msg)
+    schema = Schema(id=1, name=type_name, encoding="ros2msg", data=msgdefs.shipped_full_text(type_name).encode())
+    decode = DecoderFactory().decoder_for("cdr", schema)
+    _assert_fields_equal(decode(via_rclpy), msg)
+    _assert_fields_equal(decode(via_mcap), msg)
+
+
+@pytest.mark.parametrize("type_name,msg", [
+    ("std_msgs/msg/String", {"data": "hybrid"}),
+    ("std_msgs/msg/String", {"data": ""}),
+    ("rosgraph_msgs/msg/Clock", {"clock": {"sec": 12, "nanosec": 345}}),
+    ("geometry_msgs/msg/Vector3Stamped", {"header": {"stamp": {"sec": 1, "nanosec": 2}, "frame_id": "abc"},
+                                          "vector": {"x": 1.0, "y": -2.0, "z": 3.5}}),
+])
+def test_identical_bytes_when_no_padding_is_involved(type_name: str, msg: dict[str, Any]) -> None:
+    assert cdr.encode(type_name, msg, backend="rclpy") == cdr.encode(type_name, msg, backend="mcap_ros2")
+
+
+def test_rclpy_message_objects_are_serialized_by_rclpy() -> None:
+    from std_msgs.msg import String
+
+    obj = String(data="regen")
+    assert cdr.encode("std_msgs/msg/String", obj) == serialize_message(obj)
+
+
+def test_auto_backend_gives_reproducible_bytes_for_dicts() -> None:
+    _, msg, _ = period_messages(3)[4]  # joint_states: has padding
+    a = cdr.encode("sensor_msgs/msg/JointState", msg)
+    b = cdr.encode("sensor_msgs/msg/JointState", dict(msg))
+    assert a == b == cdr.encode("sensor_msgs/msg/JointState", msg, backend="mcap_ros2")
+
+
+def test_bad_inputs_name_the_problem() -> None:
+    from hybrid_sim.bag.errors import MessageEncodeError
+
+    with pytest.raises(MessageEncodeError, match="unknown field 'nope'"):
+        cdr.encode("std_msgs/msg/String", {"nope": 1}, backend="rclpy")
+    with pytest.raises(MessageEncodeError, match="data: int 5 is not a valid string"):
+        cdr.encode("std_msgs/msg/String", {"data": 5})
+    with pytest.raises(MessageEncodeError, match=r"unknown field 'vectr'"):
+        cdr.encode("geometry_msgs/msg/Vector3Stamped", {"vectr": {"x": 1.0}})
+    with pytest.raises(MessageEncodeError, match=r"pose\.covariance: expected 36 elements, got 3"):
+        cdr.encode("nav_msgs/msg/Odometry", {"pose": {"covariance": [0.0] * 3}})
+    with pytest.raises(MessageEncodeError, match=r"name: expected a list"):
+        cdr.encode("sensor_msgs/msg/JointState", {"name": "engine"})
+    with pytest.raises(MessageEncodeError, match="cannot encode a int"):
+        cdr.encode("std_msgs/msg/String", 5)
+    with pytest.raises(MessageEncodeError, match="shorter than a CDR header"):
+        cdr.encode("std_msgs/msg/String", b"\x00")
+
+
+def test_source_stamp_from_header_or_clock() -> None:
+    assert cdr.source_stamp_ns({"header": {"stamp": {"sec": 2, "nanosec": 5}, "frame_id": ""}}) == 2_000_000_005
+    assert cdr.source_stamp_ns({"clock": {"sec": 1, "nanosec": 0}}) == 1_000_000_000
+    assert cdr.source_stamp_ns({"data": "ev"}) is None
+    assert cdr.source_stamp_ns(b"\x00\x01\x00\x00") is None

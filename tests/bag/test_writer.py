@@ -1,0 +1,220 @@
+"""BagWriter: round trip, rosbag2 Jazzy conventions in the MCAP file and metadata.yaml, errors."""
+
+from __future__ import annotations
+
+import errno
+from pathlib import Path
+
+import pytest
+import yaml
+from bag_samples import PERIOD_NS, message_stream
+from mcap.reader import make_reader
+
+from hybrid_sim import topics as T
+from hybrid_sim.bag import cdr, msgdefs
+from hybrid_sim.bag.errors import BagWriteError, DiskFullError, UnknownTopicError
+from hybrid_sim.bag.metadata import QosProfile, parse_qos_profiles
+from hybrid_sim.bag.reader import iter_messages, read_bag_info
+from hybrid_sim.bag.type_hashes import TYPE_HASHES
+from hybrid_sim.bag.writer import BagWriter
+
+
+def _write(bag: Path, periods: int = 300, **kwargs) -> list[tuple[str, bytes, int, int]]:
+    """Write the sample stream; return what was written as (topic, cdr bytes, log, publish)."""
+    written = []
+    with BagWriter(bag, **kwargs) as writer:
+        for i, (topic, msg, stamp_ns) in enumerate(message_stream(periods)):
+            data = cdr.encode(T.TOPIC_TYPES[topic], msg)
+            log_ns = stamp_ns + 1000 + i  # receive time a little after the stamp
+            writer.write(topic, data if i % 2 else msg, log_time_ns=log_ns,
+                         publish_time_ns=stamp_ns if i % 2 else None)
+            has_stamp = topic != T.REGIME or i % 2  # a String has no stamp: publish time = log time
+            written.append((topic, data, log_ns, stamp_ns if has_stamp else log_ns))
+    return written
+
+
+def test_round_trip_count_order_payload_and_times(tmp_path: Path) -> None:
+    bag = tmp_path / "run"
+    written = _write(bag)
+    read = list(iter_messages(bag))
+    assert len(read) == len(written) == 300 * 9 + 8  # 9 topics per period, regime every 40th
+    assert [(m.topic, m.data, m.log_time_ns, m.publish_time_ns) for m in read] == written
+    assert [m.type for m in read] == [T.TOPIC_TYPES[w[0]] for w in written]
+    # decoded values survive: the 3rd period's joint velocities
+    js = [m for m in read if m.topic == T.JOINT_STATES][3]
+    assert list(js.message.name) == list(T.JOINT_NAMES)
+    assert js.message.header.stamp.nanosec == 3 * PERIOD_NS
+
+
+def test_mcap_follows_rosbag2_storage_mcap_conventions(tmp_path: Path) -> None:
+    bag = tmp_path / "conv"
+    _write(bag, periods=50)
+    mcap_path = bag / "conv_0.mcap"
+    assert sorted(p.name for p in bag.iterdir()) == ["conv_0.mcap", "metadata.yaml"]
+    with open(mcap_path, "rb") as f:
+        reader = make_reader(f)
+        header = reader.get_header()
+        summary = reader.get_summary()
+        metadata = list(reader.iter_metadata())
+    assert header.profile == "ros2"
+    assert header.library.startswith("hybrid_sim ")
+    assert {s.name for s in summary.schemas.values()} == set(T.TOPIC_TYPES.values())
+    for schema in summary.schemas.values():
+        assert schema.encoding == "ros2msg"
+        assert schema.data.decode() == msgdefs.shipped_full_text(schema.name)
+    assert {c.topic for c in summary.channels.values()} == set(T.TOPIC_TYPES)
+    for channel in summary.channels.values():
+        schema = summary.schemas[channel.schema_id]
+        assert channel.message_encoding == "cdr"
+        assert set(channel.metadata) == {"offered_qos_profiles", "topic_type_hash"}
+        assert channel.metadata["topic_type_hash"] == TYPE_HASHES[schema.name]
+        qos = parse_qos_profiles(channel.metadata["offered_qos_profiles"])
+        durability = "transient_local" if channel.topic == T.REGIME else "volatile"
+        assert qos == [QosProfile(reliability="reliable", durability=durability)]
+        assert channel.metadata["offered_qos_profiles"].startswith("- history: unknown\n  depth: 0\n")
+    # chunked, compressed, indexed; statistics right
+    assert summary.statistics.message_count == 50 * 9 + 2
+    assert summary.statistics.chunk_count == len(summary.chunk_indexes) >= 1
+    assert all(ci.compression == "zstd" for ci in summary.chunk_indexes)
+    assert all(ci.message_index_length > 0 for ci in summary.chunk_indexes)
+    # a rosbag2 metadata record at the start (empty bag) and one before the summary (final)
+    assert [m.name for m in metadata] == ["rosbag2", "rosbag2"]
+    first, last = (yaml.safe_load(m.metadata["serialized_metadata"]) for m in metadata)
+    assert first["message_count"] == 0 and first["topics_with_message_count"] == []
+    assert last["message_count"] == 452 and last["version"] == 9
+    assert last == yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+
+
+def test_chunks_hold_at_most_chunk_duration_of_data(tmp_path: Path) -> None:
+    bag = tmp_path / "chunks"
+    _write(bag, periods=300, chunk_duration_s=0.25)
+    with open(bag / "chunks_0.mcap", "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    spans = [c.message_end_time - c.message_start_time for c in chunks]
+    assert len(chunks) >= 12  # 3 s of data / 0.25 s
+    assert max(spans) < 250_000_000
+
+
+def test_metadata_yaml_has_every_field_jazzy_writes(tmp_path: Path) -> None:
+    bag = tmp_path / "meta"
+    written = _write(bag, periods=20)
+    text = (bag / "metadata.yaml").read_text()
+    node = yaml.safe_load(text)["rosbag2_bagfile_information"]
+    assert list(node) == ["version", "storage_identifier", "duration", "starting_time", "message_count",
+                          "topics_with_message_count", "compression_format", "compression_mode",
+                          "relative_file_paths", "files", "custom_data", "ros_distro"]
+    start, end = written[0][2], max(w[2] for w in written)
+    assert node["version"] == 9 and node["storage_identifier"] == "mcap"
+    assert node["starting_time"] == {"nanoseconds_since_epoch": start}
+    assert node["duration"] == {"nanoseconds": end - start}
+    assert node["message_count"] == len(written)
+    assert node["relative_file_paths"] == ["meta_0.mcap"]
+    assert node["files"] == [{"path": "meta_0.mcap", "starting_time": {"nanoseconds_since_epoch": start},
+                              "duration": {"nanoseconds": end - start}, "message_count": len(written)}]
+    assert node["compression_format"] == "" and node["compression_mode"] == ""
+    assert node["custom_data"] is None and node["ros_distro"] == "jazzy"
+    topics = {t["topic_metadata"]["name"]: t for t in node["topics_with_message_count"]}
+    assert topics[T.JOINT_STATES]["message_count"] == 20
+    assert topics[T.REGIME]["message_count"] == 1
+    tm = topics[T.BATTERY]["topic_metadata"]
+    assert list(tm) == ["name", "type", "serialization_format", "offered_qos_profiles", "type_description_hash"]
+    assert tm["type_description_hash"] == TYPE_HASHES["sensor_msgs/msg/BatteryState"]
+    assert tm["offered_qos_profiles"][0]["deadline"] == {"sec": 9223372036, "nsec": 854775807}
+    # yaml-cpp layout: sequences indented under their key, quoted empty strings
+    assert "  topics_with_message_count:\n    - topic_metadata:\n        name: " in text
+    assert '  compression_format: ""\n' in text and "  custom_data: ~\n" in text
+
+
+def test_lz4_and_uncompressed_bags_read_back(tmp_path: Path) -> None:
+    for compression in ("lz4", "none"):
+        bag = tmp_path / compression
+        written = _write(bag, periods=30, compression=compression)
+        assert [m.data for m in iter_messages(bag)] == [w[1] for w in written]
+        with open(bag / f"{compression}_0.mcap", "rb") as f:
+            chunks = make_reader(f).get_summary().chunk_indexes
+        assert {c.compression for c in chunks} == {"lz4" if compression == "lz4" else ""}
+
+
+def test_rclpy_messages_are_accepted_with_their_stamp_as_publish_time(tmp_path: Path) -> None:
+    pytest.importorskip("rclpy")
+    from sensor_msgs.msg import JointState
+
+    msg = JointState()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 4, 250
+    msg.name, msg.velocity = ["engine"], [12.5]
+    with BagWriter(tmp_path / "obj") as writer:
+        writer.write(T.JOINT_STATES, msg, log_time_ns=5_000_000_000)
+    (read,) = iter_messages(tmp_path / "obj")
+    assert read.publish_time_ns == 4_000_000_250 and read.log_time_ns == 5_000_000_000
+    assert list(read.message.velocity) == [12.5]
+
+
+def test_foreign_topic_needs_a_type_and_bad_arguments_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(BagWriteError, match="chunk_duration_s must be in"):
+        BagWriter(tmp_path / "a", chunk_duration_s=2.0)
+    with pytest.raises(BagWriteError, match="compression must be one of"):
+        BagWriter(tmp_path / "b", compression="gzip")
+    (tmp_path / "exists").mkdir()
+    with pytest.raises(BagWriteError, match="already exists"):
+        BagWriter(tmp_path / "exists")
+    with BagWriter(tmp_path / "c") as writer:
+        with pytest.raises(UnknownTopicError, match="'/other' was not added"):
+            writer.write("/other", b"\x00\x01\x00\x00\x00\x00\x00\x00", log_time_ns=1)
+        writer.add_topic("/other", "std_msgs/msg/String")
+        writer.write("/other", {"data": "x"}, log_time_ns=2)
+        with pytest.raises(BagWriteError, match="already added with type"):
+            writer.add_topic("/other", "sensor_msgs/msg/JointState")
+        with pytest.raises(BagWriteError, match="log_time_ns must be >= 0"):
+            writer.write("/other", {"data": "x"}, log_time_ns=-1)
+    assert read_bag_info(tmp_path / "c").message_counts == {"/other": 1}
+    with pytest.raises(BagWriteError, match="already closed"):
+        writer.write("/other", {"data": "y"}, log_time_ns=3)
+
+
+def test_disk_full_keeps_what_was_written_and_stops_writing(tmp_path: Path, monkeypatch) -> None:
+    """ENOSPC after ~1.5 chunks: the writer raises DiskFullError once, truncates the partial record,
+    refuses further messages; the file reads (truncated) up to the last complete chunk, repair
+    completes it."""
+    import os as os_module
+
+    import hybrid_sim.bag.writer as writer_module
+    from hybrid_sim.bag.repair import repair_bag
+
+    real_write = os_module.write
+    budget = {"left": None}
+
+    def limited_write(fd, data):
+        if budget["left"] is not None:
+            if len(data) > budget["left"]:
+                budget["left"] = 0
+                raise OSError(errno.ENOSPC, "No space left on device")
+            budget["left"] -= len(data)
+        return real_write(fd, data)
+
+    monkeypatch.setattr(writer_module.os, "write", limited_write)
+    bag = tmp_path / "full"
+    writer = BagWriter(bag, chunk_duration_s=0.1)
+    accepted = 0
+    error = None
+    for topic, msg, stamp_ns in message_stream(100):
+        if accepted == 200 and budget["left"] is None:
+            budget["left"] = 3000  # about one more chunk fits
+        try:
+            writer.write(topic, msg, log_time_ns=stamp_ns)
+            accepted += 1
+        except DiskFullError as exc:
+            error = exc
+            break
+    assert error is not None and "disk full writing" in str(error) and "full_0.mcap" in str(error)
+    with pytest.raises(DiskFullError):
+        writer.write(T.CLOCK, {"clock": {"sec": 9, "nanosec": 0}}, log_time_ns=9)
+    assert writer.dropped_messages == 1
+    with pytest.raises(DiskFullError):
+        writer.close()
+    monkeypatch.setattr(writer_module.os, "write", real_write)
+    assert os_module.path.getsize(bag / "full_0.mcap") == writer._sink.good_offset
+    kept = list(iter_messages(bag, allow_truncated=True))
+    assert 200 <= len(kept) <= accepted
+    result = repair_bag(bag)
+    assert result.messages == len(kept)
+    assert [m.data for m in iter_messages(bag)] == [m.data for m in kept]
