@@ -285,8 +285,8 @@ def _channel_info(channel, schema) -> ChannelInfo:
     )
 
 
-def _read_file(path: Path, want: set[str] | None, accs: dict[str, _Accumulator],
-               infos: dict[str, ChannelInfo], counts: dict[str, int], sample: dict[str, int]) -> None:
+def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, ChannelInfo],
+               counts: dict[str, int], sample: dict[str, int], columnar: dict) -> None:
     from mcap.exceptions import McapError
     from mcap.reader import NonSeekingReader, SeekingReader
     from mcap.records import Chunk
@@ -328,7 +328,13 @@ def _read_file(path: Path, want: set[str] | None, accs: dict[str, _Accumulator],
                 return None
             if want is not None and info.topic not in want:
                 return None
-            accs.setdefault(info.topic, _Accumulator(sample.get(info.topic)))
+            if info.topic not in accs:
+                if info.topic in columnar:
+                    from .columns import ColumnAccumulator
+
+                    accs[info.topic] = ColumnAccumulator(info, columnar[info.topic])
+                else:
+                    accs[info.topic] = _Accumulator(sample.get(info.topic))
             return info.topic
 
         if summary is None or not summary.chunk_indexes:
@@ -392,11 +398,15 @@ def _read_file(path: Path, want: set[str] | None, accs: dict[str, _Accumulator],
 
 
 def read_bag(path: Path | str, topics: Iterable[str] | None = None,
-             sample_period_s: dict[str, float] | None = None) -> BagContents:
+             sample_period_s: dict[str, float] | None = None,
+             columnar: dict[str, tuple[str, ...] | None] | None = None) -> BagContents:
     """Read the messages of ``topics`` (default: all CDR topics) of the bag at ``path``.
 
     ``sample_period_s``: topics of which only a time sample is kept (the first message of every
     period of log time, the first and the last message), e.g. diagnostics for the analysis.
+    ``columnar``: topics decoded into columns while reading (``{topic: field prefixes or None}``): their
+    entries in ``BagContents.topics`` are :class:`~hybrid_sim.analysis.columns.ColumnTopic` (no
+    payload copies; the fastest path for long bags).
 
     Raises :class:`AnalysisError` (one line naming the file) for a missing, empty, non-MCAP,
     non-``ros2``-profile, truncated or corrupt file.
@@ -404,12 +414,12 @@ def read_bag(path: Path | str, topics: Iterable[str] | None = None,
     path = Path(path)
     files, meta = find_mcap_files(path)
     want = set(topics) if topics is not None else None
-    accs: dict[str, _Accumulator] = {}
+    accs: dict = {}
     infos: dict[str, ChannelInfo] = {}
     counts: dict[str, int] = {}
     sample = {t: max(1, int(p * 1e9)) for t, p in (sample_period_s or {}).items()}
     for f in files:
-        _read_file(f, want, accs, infos, counts, sample)
+        _read_file(f, want, accs, infos, counts, sample, dict(columnar or {}))
     raw = {topic: acc.finish(infos[topic]) for topic, acc in accs.items()}
     for topic, rt in raw.items():
         counts[topic] = rt.total_count

@@ -32,8 +32,8 @@ import numpy as np
 from .bagfile import RawTopic
 from .errors import AnalysisError
 
-__all__ = ["Columnar", "Layout", "LayoutError", "Leaf", "Segment", "decode_columns", "decoder_for", "flatten_message",
-           "get_path", "layout_of"]
+__all__ = ["ColumnAccumulator", "ColumnTopic", "Columnar", "Layout", "LayoutError", "Leaf", "Segment", "decode_columns", "decoder_for", "flatten_message",
+           "get_path", "layout_of", "SchemaCache"]
 
 _PRIM = {
     "bool": ("u1", 1), "byte": ("u1", 1), "char": ("i1", 1), "int8": ("i1", 1), "uint8": ("u1", 1),
@@ -63,6 +63,7 @@ class Layout:
     struct_pos: np.ndarray  # byte positions that define the shape
     little_endian: bool
     length: int
+    struct_values: np.ndarray | None = None  # the template's bytes at struct_pos
 
 
 @dataclass
@@ -243,8 +244,9 @@ def layout_of(data: bytes, defs: dict[str, Any], type_name: str, decoder: Callab
         w.message(root, "")
     except (UnicodeDecodeError, IndexError, ValueError) as exc:
         raise LayoutError(str(exc)) from None
-    lay = Layout(leaves=w.leaves, strings=w.strings, struct_pos=np.asarray(sorted(set(w.struct)), dtype=np.int64),
-                 little_endian=w.le, length=len(data))
+    pos = np.asarray(sorted(set(w.struct)), dtype=np.int64)
+    lay = Layout(leaves=w.leaves, strings=w.strings, struct_pos=pos, little_endian=w.le, length=len(data),
+                 struct_values=np.frombuffer(data, dtype=np.uint8)[pos].copy())
     try:
         ref = decoder(data)
     except Exception as exc:  # the reference decoder raises assorted exception types
@@ -292,21 +294,33 @@ def _span(raw: RawTopic, idx: np.ndarray, rows: np.ndarray | None, start: int, n
     return raw.buffer[raw.starts[idx][:, None] + np.arange(start, start + nbytes)[None, :]]
 
 
+class SchemaCache:
+    """Parsed definitions, the reference decoder and the verified layouts of one topic, reused across
+    calls (the reader decodes a topic chunk by chunk)."""
+
+    def __init__(self, raw: RawTopic) -> None:
+        self.decoder = decoder_for(raw)
+        try:
+            self.defs: dict[str, Any] | None = _msgdefs(raw.type_name, raw.channel.schema_data.decode("utf-8"))
+        except Exception:  # no usable private parser: everything is decoded one by one
+            self.defs = None
+        self.layouts: dict[int, list[Layout]] = {}
+
+
 def decode_columns(raw: RawTopic, fields: Sequence[str] | None = None, *, max_templates: int = 64,
-                   decoder: Callable[[bytes], Any] | None = None) -> Columnar:
+                   cache: SchemaCache | None = None) -> Columnar:
     """Decode a topic's numeric fields into columns (see the module docstring).
 
     ``fields``: path prefixes to extract (e.g. ``("header.stamp", "velocity")``); default all.
-    Raises AnalysisError if the schema cannot be parsed. Templates that fail to lay out or verify are
-    left over (``Columnar.leftover``) for per-message decoding.
+    ``cache``: reuse parsed schemas and verified layouts (per topic). Raises AnalysisError if the
+    schema cannot be parsed. Templates that fail to lay out or verify are left over
+    (``Columnar.leftover``) for per-message decoding.
     """
     n = len(raw)
     if n == 0:
         return Columnar([], np.zeros(0, np.int64), 0)
-    decoder = decoder or decoder_for(raw)
-    try:
-        defs = _msgdefs(raw.type_name, raw.channel.schema_data.decode("utf-8"))
-    except Exception:  # no usable private parser: everything is decoded one by one
+    cache = cache or SchemaCache(raw)
+    if cache.defs is None:
         return Columnar([], np.arange(n), n)
 
     def wanted(path: str) -> bool:
@@ -323,17 +337,24 @@ def decode_columns(raw: RawTopic, fields: Sequence[str] | None = None, *, max_te
         if pending.size == 0:
             break
         i0 = int(pending[0])
-        tmpl = raw.message_bytes(i0)
-        length = len(tmpl)
-        try:
-            lay = layout_of(tmpl, defs, raw.type_name, decoder)
-        except LayoutError:
-            skipped[i0] = True  # decoded one by one by the caller
-            continue
+        length = int(lengths[i0])
         cand = pending[lengths[pending] == length]
         rows = _rows(raw, cand, length)
-        tb = np.frombuffer(tmpl, dtype=np.uint8)
-        ok = np.all(_gather(raw, cand, rows, lay.struct_pos) == tb[lay.struct_pos], axis=1)
+        lay = ok = None
+        for known in cache.layouts.get(length, ()):
+            test = np.all(_gather(raw, cand, rows, known.struct_pos) == known.struct_values, axis=1)
+            if test[0]:
+                lay, ok = known, test
+                break
+        if lay is None:
+            tmpl = raw.message_bytes(i0)
+            try:
+                lay = layout_of(tmpl, cache.defs, raw.type_name, cache.decoder)
+            except LayoutError:
+                skipped[i0] = True  # decoded one by one by the caller
+                continue
+            cache.layouts.setdefault(length, []).append(lay)
+            ok = np.all(_gather(raw, cand, rows, lay.struct_pos) == lay.struct_values, axis=1)
         match = cand[ok]
         if not ok.all():
             rows = _rows(raw, match, length)
@@ -353,6 +374,99 @@ def decode_columns(raw: RawTopic, fields: Sequence[str] | None = None, *, max_te
         done[match] = True
     leftover = np.flatnonzero(~done)
     return Columnar(segments, leftover, n)
+
+
+class ColumnTopic:
+    """A topic decoded into columns while reading (chunk by chunk, payloads never copied).
+
+    Duck-types the parts of :class:`RawTopic` the loaders use: ``channel``, ``type_name``, ``topic``,
+    ``log_time_ns``, ``publish_time_ns``, ``len()`` and ``message_bytes(i)`` (for left-over messages
+    only), plus ``columnar`` (global, log-time-ordered indices).
+    """
+
+    def __init__(self, channel, log, pub, columnar: Columnar, leftover_bytes: dict[int, bytes], total: int):
+        self.channel = channel
+        self.log_time_ns = log
+        self.publish_time_ns = pub
+        self.columnar = columnar
+        self._leftover = leftover_bytes
+        self.total_count = total
+        self.sampled = False
+
+    @property
+    def topic(self) -> str:
+        return self.channel.topic
+
+    @property
+    def type_name(self) -> str:
+        return self.channel.type_name
+
+    def __len__(self) -> int:
+        return int(self.log_time_ns.size)
+
+    def message_bytes(self, i: int) -> bytes:
+        try:
+            return self._leftover[int(i)]
+        except KeyError:
+            raise IndexError(f"{self.topic}: message {i} was decoded into columns, its bytes are not kept") from None
+
+
+class ColumnAccumulator:
+    """Reader sink: decodes each chunk's messages of a topic into columns right away."""
+
+    def __init__(self, channel, fields: Sequence[str] | None) -> None:
+        self.channel = channel
+        self.fields = tuple(fields) if fields is not None else None
+        self.cache: SchemaCache | None = None
+        self.parts: list[tuple[Columnar, int]] = []
+        self.log: list[np.ndarray] = []
+        self.pub: list[np.ndarray] = []
+        self.leftover: dict[int, bytes] = {}
+        self.n = 0
+
+    def _add(self, view: RawTopic) -> None:
+        if self.cache is None:
+            self.cache = SchemaCache(view)
+        col = decode_columns(view, self.fields, max_templates=16, cache=self.cache)
+        for i in col.leftover.tolist():
+            self.leftover[self.n + i] = view.message_bytes(i)
+        self.parts.append((col, self.n))
+        self.log.append(view.log_time_ns)
+        self.pub.append(view.publish_time_ns)
+        self.n += len(view)
+
+    def add_records(self, data: bytes, log: np.ndarray, pub: np.ndarray, lengths: np.ndarray,
+                    starts: np.ndarray) -> None:
+        if log.size == 0:
+            return
+        buf = np.frombuffer(data, dtype=np.uint8)
+        self._add(RawTopic(channel=self.channel, log_time_ns=log, publish_time_ns=pub, buffer=buf,
+                           starts=starts, lengths=lengths))
+
+    def add_messages(self, msgs: list[tuple[int, int, bytes]]) -> None:
+        if not msgs:
+            return
+        lengths = np.array([len(m[2]) for m in msgs], dtype=np.int64)
+        starts = np.zeros(lengths.size, dtype=np.int64)
+        np.cumsum(lengths[:-1], out=starts[1:])
+        buf = np.frombuffer(b"".join(m[2] for m in msgs), dtype=np.uint8)
+        self._add(RawTopic(channel=self.channel, log_time_ns=np.array([m[0] for m in msgs], dtype=np.int64),
+                           publish_time_ns=np.array([m[1] for m in msgs], dtype=np.int64), buffer=buf,
+                           starts=starts, lengths=lengths))
+
+    def finish(self, channel) -> ColumnTopic:
+        log = np.concatenate(self.log) if self.log else np.zeros(0, np.int64)
+        pub = np.concatenate(self.pub) if self.pub else np.zeros(0, np.int64)
+        order = np.argsort(log, kind="stable")
+        inverse = np.empty_like(order)
+        inverse[order] = np.arange(order.size)
+        segments = []
+        for col, base in self.parts:
+            for seg in col.segments:
+                segments.append(Segment(indices=inverse[base + seg.indices], strings=seg.strings, columns=seg.columns))
+        leftover = {int(inverse[i]): b for i, b in self.leftover.items()}
+        columnar = Columnar(segments, np.array(sorted(leftover), dtype=np.int64), int(log.size))
+        return ColumnTopic(channel, log[order], pub[order], columnar, leftover, int(log.size))
 
 
 def flatten_message(msg: Any, prefix: str = "") -> dict[str, Any]:

@@ -19,7 +19,7 @@ import numpy as np
 from hybrid_sim import topics as T
 
 from .bagfile import BagContents, RawTopic, read_bag
-from .columns import Columnar, decode_columns, decoder_for
+from .columns import Columnar, ColumnTopic, decode_columns, decoder_for
 from .errors import AnalysisError
 
 __all__ = ["DIAGNOSTICS_SAMPLE_PERIOD_S", "RunData", "Series", "load_run"]
@@ -106,7 +106,7 @@ def _scalar_series(raw: RawTopic, spec: dict[str, str]) -> tuple[np.ndarray, dic
     """Stamps and the named scalar fields (``{out name: message path}``) of a stamped topic."""
     from .columns import get_path
 
-    col = decode_columns(raw, fields=("header.stamp", *spec.values()))
+    col = raw.columnar if isinstance(raw, ColumnTopic) else decode_columns(raw, fields=("header.stamp", *spec.values()))
     stamp = _stamps(col, raw)
     out = {}
     for name, path in spec.items():
@@ -118,7 +118,7 @@ def _scalar_series(raw: RawTopic, spec: dict[str, str]) -> tuple[np.ndarray, dic
 
 def _named_series(raw: RawTopic, arrays: tuple[str, ...]) -> tuple[np.ndarray, dict[str, np.ndarray], list[str]]:
     """JointState-like topics: per-name columns ``"<array>.<name>"`` (names may differ per message)."""
-    col = decode_columns(raw, fields=("header.stamp", *arrays, "name"))
+    col = raw.columnar if isinstance(raw, ColumnTopic) else decode_columns(raw, fields=("header.stamp", *arrays, "name"))
     stamp = _stamps(col, raw)
     n = len(raw)
     out: dict[str, np.ndarray] = {}
@@ -187,12 +187,6 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = ()) -> RunData:
     ``extra_topics``: also load these of ``/powertrain/torque_cmd`` and ``/controller/demand``
     (the summary does not need them; the report plots them).
     """
-    bag = read_bag(path, topics=ANALYSIS_TOPICS + tuple(extra_topics),
-                   sample_period_s={T.DIAGNOSTICS: DIAGNOSTICS_SAMPLE_PERIOD_S})
-    stamps: dict[str, np.ndarray] = {}
-    data: dict[str, dict[str, np.ndarray]] = {}
-    logs: dict[str, np.ndarray] = {}
-    joint_names: list[str] = []
     specs = {
         T.BATTERY: {"voltage_v": "voltage", "current_a": "current", "soc": "percentage", "charge_ah": "charge",
                     "capacity_ah": "capacity"},
@@ -201,12 +195,21 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = ()) -> RunData:
         T.TARGET_SPEED: {"speed_mps": "twist.linear.x"},
         T.DEMAND: {"wheel_torque_nm": "wrench.torque.y", "brake_nm": "wrench.force.x"},
     }
+    named = {T.JOINT_STATES: ("position", "velocity", "effort"), T.TORQUE_CMD: ("effort",)}
+    columnar = {t: ("header.stamp", *spec.values()) for t, spec in specs.items()}
+    columnar.update({t: ("header.stamp", "name", *arrays) for t, arrays in named.items()})
+    bag = read_bag(path, topics=ANALYSIS_TOPICS + tuple(extra_topics),
+                   sample_period_s={T.DIAGNOSTICS: DIAGNOSTICS_SAMPLE_PERIOD_S}, columnar=columnar)
+    stamps: dict[str, np.ndarray] = {}
+    data: dict[str, dict[str, np.ndarray]] = {}
+    logs: dict[str, np.ndarray] = {}
+    joint_names: list[str] = []
     for topic, spec in specs.items():
         raw = _check_type(bag, topic)
         if raw is not None:
             stamps[topic], data[topic] = _scalar_series(raw, spec)
             logs[topic] = raw.log_time_ns
-    for topic, arrays in ((T.JOINT_STATES, ("position", "velocity", "effort")), (T.TORQUE_CMD, ("effort",))):
+    for topic, arrays in named.items():
         raw = _check_type(bag, topic)
         if raw is not None:
             stamps[topic], data[topic], names = _named_series(raw, arrays)
