@@ -23,7 +23,7 @@ class DriverParams:
     ki_per_s2: float = 0.15          # integral gain, (m/s²)/(m)
     integral_limit_m: float = 3.0    # clamp on the integrated speed error, m
     integral_zone_mps: float = 1.0   # integrate only while |error| is below this (no windup on steps)
-    lookahead_s: float = 0.3         # the target is read this far ahead (compensates the lag)
+    lookahead_s: float = 0.15        # the target is read this far ahead (compensates the lag)
     stop_speed_mps: float = 0.05     # below this with a zero target the car is held at rest
     hold_brake_nm: float = 1500.0    # brake torque holding the car at rest, N·m at the wheels (assumed)
 

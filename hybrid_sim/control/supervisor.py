@@ -51,8 +51,12 @@ class SupervisorParams:
                                                     # fraction of its full load
     max_power_enter_w: float = 45000.0              # maximum power above this engine request ...
     max_power_exit_w: float = 32000.0               # ... and back to power split below this
-    regen_enter_torque_nm: float = -30.0            # braking demand below this wheel torque ...
-    regen_exit_torque_nm: float = 20.0              # ... and propulsion again above this one
+    regen_enter_torque_nm: float = -60.0            # braking demand below this wheel torque ...
+    regen_exit_torque_nm: float = 60.0              # ... and propulsion again above this one
+    regen_min_dwell_s: float = 1.0                  # regen lasts at least this (MG2 serves small
+                                                    # propulsion demands meanwhile)
+    start_abort_torque_nm: float = -300.0           # an engine start is abandoned only for braking
+                                                    # harder than this
     reverse_speed_mps: float = -0.05                # a target below this is a reverse manoeuvre
     min_dwell_s: float = 2.0
 
@@ -72,7 +76,9 @@ class SupervisorParams:
         for lo, hi in pairs:
             if not getattr(self, lo) < getattr(self, hi):
                 raise ValueError(f"supervisor parameter {lo} must be below {hi} (hysteresis)")
-        if self.min_dwell_s < 0 or self.engine_start_timeout_s <= 0:
+        if self.start_abort_torque_nm > self.regen_enter_torque_nm:
+            raise ValueError("supervisor parameter start_abort_torque_nm must be at or below regen_enter_torque_nm")
+        if self.min_dwell_s < 0 or self.regen_min_dwell_s < 0 or self.engine_start_timeout_s <= 0:
             raise ValueError("supervisor parameters min_dwell_s >= 0 and engine_start_timeout_s > 0 required")
 
 
@@ -129,7 +135,7 @@ def next_regime(
         return Regime.EV_LAUNCH
 
     if current is Regime.ENGINE_START:
-        if braking:
+        if demand.wheel_torque_nm < sp.start_abort_torque_nm and v > 0.0:
             return Regime.REGEN_BRAKING
         if engine_spinning:
             return Regime.MAX_POWER if demand.full_demand or demand.engine_power_request_w > sp.max_power_enter_w else Regime.POWER_SPLIT
@@ -157,7 +163,7 @@ def next_regime(
         return Regime.POWER_SPLIT
 
     if current is Regime.REGEN_BRAKING:
-        if not propelling:
+        if not propelling or (dwell_s < sp.regen_min_dwell_s and v > 0.5):
             return Regime.REGEN_BRAKING if v > 0.0 or demand.target_speed_mps > 0.0 else Regime.EV_LAUNCH
         if engine_needed(obs, demand, sp, engine_on=engine_spinning):
             return Regime.POWER_SPLIT if engine_spinning else Regime.ENGINE_START

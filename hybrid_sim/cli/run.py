@@ -1,0 +1,125 @@
+"""``hybrid-sim run``: run a drive cycle with the model and the controller.
+
+With ``--headless`` everything runs in this process without ROS (physics at 1 kHz, control at
+100 Hz, exactly as the lockstep ROS graph). Without it the ROS graph is needed: use
+``hybrid-sim demo``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--cycle", default="udds",
+                        help="shipped cycle (udds, hwfet, nedc, wltc), scenario (accel_0_100, cruise_120, "
+                             "reverse) or a CSV path with columns time_s,speed_mps (default: udds)")
+    parser.add_argument("--vehicle", default="prius_gen2",
+                        help="shipped parameter set (prius_gen2, prius_gen4) or a YAML path (default: prius_gen2)")
+    parser.add_argument("--headless", action="store_true", help="run in-process without ROS")
+    parser.add_argument("--out", metavar="DIR", help="write the run as a rosbag2 MCAP bag folder DIR")
+    parser.add_argument("--soc-balance", action="store_true",
+                        help="re-run until |ΔSOC| < 0.5 %% (or correct the fuel) and report SOC-balanced economy")
+    parser.add_argument("--soc0", type=float, default=None, help="initial SOC 0..1 (default: the controller's target)")
+    parser.add_argument("--window", nargs=2, type=float, metavar=("START_S", "END_S"),
+                        help="run only this part of the cycle (re-based to start at 0 s)")
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
+
+
+def _fail(msg: str) -> int:
+    print(f"hybrid-sim run: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def main(args: argparse.Namespace) -> int:
+    if not args.headless:
+        print("hybrid-sim run: without --headless this needs the ROS graph; use `hybrid-sim demo` for the "
+              "lockstep ROS run, or add --headless to run in-process.", file=sys.stderr)
+        return 2
+    from hybrid_sim.cycles import CycleError, load_cycle
+    from hybrid_sim.headless import format_summary, run_headless, soc_balanced
+    from hybrid_sim.model import ModelError, load_params
+
+    if args.soc0 is not None and not (0.0 < args.soc0 < 1.0):
+        return _fail(f"--soc0 must be between 0 and 1, got {args.soc0}")
+    try:
+        cycle = load_cycle(args.cycle)
+        if args.window:
+            cycle = cycle.window(*args.window)
+    except CycleError as exc:
+        return _fail(str(exc))
+    try:
+        params = load_params(args.vehicle)
+    except ModelError as exc:
+        return _fail(str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__)
+    except (OSError, ValueError) as exc:
+        return _fail(f"cannot load vehicle {args.vehicle!r}: {exc}")
+    if args.out and args.soc_balance:
+        return _fail("--out and --soc-balance cannot be combined (the bag records one run)")
+
+    def progress(t: float, dur: float) -> None:
+        if not args.quiet and not args.json:
+            print(f"\r  {t:7.1f} / {dur:.0f} s", end="", file=sys.stderr, flush=True)
+
+    writer = None
+    if args.out:
+        from hybrid_sim.bag.errors import BagError
+
+        try:
+            writer = _open_writer(Path(args.out), params)
+        except BagError as exc:
+            return _fail(str(exc))
+    try:
+        sink = writer.write if writer is not None else None
+        if args.soc_balance:
+            result = soc_balanced(params, cycle, progress=progress)
+        else:
+            result = run_headless(params, cycle, soc0=args.soc0, sink=sink, progress=progress)
+    except ModelError as exc:
+        return _fail(str(exc).splitlines()[0])
+    finally:
+        if writer is not None:
+            writer.close()
+    if not args.quiet and not args.json:
+        print("", file=sys.stderr)
+    s = result.summary
+    if args.json:
+        print(json.dumps(_jsonable(s), sort_keys=True))
+    else:
+        print(format_summary(s))
+        print(f"wall time          {result.wall_s:.1f} s")
+        if args.out:
+            print(f"bag                {args.out}")
+    return 0
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+class _BagSink:
+    """Adapter from the runner's (topic, stamp_ns, dict) messages to the bag engineer's writer."""
+
+    def __init__(self, writer) -> None:
+        self.w = writer
+
+    def write(self, topic: str, stamp_ns: int, msg) -> None:
+        self.w.write(topic, msg, log_time_ns=stamp_ns)
+
+    def close(self) -> None:
+        self.w.close()
+
+
+def _open_writer(out: Path, params):
+    from hybrid_sim.bag.writer import BagWriter
+
+    return _BagSink(BagWriter(out))

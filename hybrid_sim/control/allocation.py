@@ -1,0 +1,298 @@
+"""Per-regime torque allocation, from the steady-state torque balance of the gear set.
+
+Signed torques (positive = motoring in the positive direction), the paper's members: M1 engine on
+the carrier, M3 MG1 on the sun, M4 MG2 on the ring (``mg2_ratio`` × its shaft torque). With
+Q1 = M1 + (1+i)·M3 and Q4 = M4 − i·M3 (eq. 11), holding the carrier steady (Q1 = 0) gives
+
+    M3 = −M1/(1+i)      (MG1 reacts the engine)
+    ring torque from the engine = −i·M3 = M1·i/(1+i)
+    M4 = T_ring − M1·i/(1+i)   (MG2 fills the rest)
+
+A carrier speed loop adds (Q1_loop)/(1+i) to M3 so MG1 also sets the engine speed; MG2 compensates
+whatever MG1 puts on the ring (M4 = T_ring + i·M3), so the wheels get the driver's torque.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from hybrid_sim.control.energy import EnergyManager
+from hybrid_sim.control.observation import Observation
+from hybrid_sim.control.regimes import Regime
+
+
+def steady_state_split(engine_nm: float, ring_demand_nm: float, i: float) -> tuple[float, float]:
+    """(M3 MG1 torque, M4 ring torque from MG2), N·m, that hold the carrier steady with the engine
+    at ``engine_nm`` and deliver ``ring_demand_nm`` at the ring."""
+    m3 = -engine_nm / (1.0 + i)
+    return m3, ring_demand_nm + i * m3
+
+
+@dataclass(frozen=True)
+class AllocationParams:
+    """Allocation parameters (declared; defaults assumed)."""
+
+    engine_speed_kp_per_s: float = 6.0        # carrier speed loop: Q1 = J_c (kp e + ki ∫e)
+    engine_speed_ki_per_s2: float = 8.0
+    crank_accel_rad_s2: float = 250.0         # engine start: carrier acceleration asked of MG1
+    engine_accel_max_rad_s2: float = 120.0    # running engine: speed changes asked of MG1 at most this fast
+    crank_overshoot: float = 1.15             # crank to this multiple of the firing speed
+    spin_down_kp_per_s: float = 4.0           # a stopping engine is pulled down by MG1
+    engine_stopped_rad_s: float = 3.0         # below this an unfuelled engine is left to its hold
+    lock_sync_rad_s: float = 4.0              # engage the sun lock when |omega_MG1| is below this
+    regen_full_speed_mps: float = 2.5         # full regeneration above this speed ...
+    regen_zero_speed_mps: float = 0.8         # ... none below this one (friction takes over)
+
+    def validate(self) -> None:
+        for name in self.__dataclass_fields__:
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"allocation parameter {name} must be finite and >= 0, got {v!r}")
+        if self.regen_zero_speed_mps >= self.regen_full_speed_mps:
+            raise ValueError("allocation parameter regen_zero_speed_mps must be below regen_full_speed_mps")
+
+
+@dataclass(frozen=True)
+class Allocation:
+    """The actuator commands of one control period (shaft torques N·m, as ``hybrid_sim.model.Command``)."""
+
+    engine_nm: float
+    mg1_nm: float
+    mg2_nm: float                 # at the MG2 shaft (before its reduction)
+    brake_nm: float               # friction brake at the wheels, >= 0
+    mg1_lock: bool
+    engine_speed_target_rad_s: float
+    wheel_torque_nm: float        # what reaches the wheels in steady state (drive minus friction brake)
+    regen_wheel_nm: float         # the electric share of braking, N·m at the wheels (>= 0)
+    bus_power_w: float            # estimated battery terminal power
+
+
+class Allocator:
+    """Holds the plant constants and the state of the carrier speed loop."""
+
+    def __init__(self, p, energy: EnergyManager, params: AllocationParams) -> None:
+        params.validate()
+        self.a = params
+        self.em = energy
+        g = p.gear
+        self.i = g.i
+        self.k2 = g.mg2_ratio
+        self.it = g.final_ratio
+        self.lock_ratio = g.i / (1.0 + g.i)
+        self.eng = p.engine
+        self.mg1 = p.mg1
+        self.mg2 = p.mg2
+        i, i24 = g.i, g.i24
+        # carrier-side inertia with the ring held: engine + carrier + pinions + sun/MG1 reflected
+        self.j_carrier = (
+            p.engine.inertia_kgm2
+            + g.carrier_inertia_kgm2
+            + g.planet_inertia_kgm2 * (1.0 - i24) ** 2
+            + g.planet_mass_kg * g.planet_orbit_radius_m**2
+            + (g.sun_inertia_kgm2 + p.mg1.inertia_kgm2) * (1.0 + i) ** 2
+        )
+        self.integral = 0.0
+        self.lock_engaged = False
+        self._last_speeds: tuple[float, float] | None = None
+        self._pred_speeds: tuple[float, float] | None = None
+        self.max_brake_nm = p.vehicle.max_brake_torque_nm
+
+    def reset_loop(self) -> None:
+        self.integral = 0.0
+
+    # -- pieces ------------------------------------------------------------------------------
+    def _speed_loop(self, target: float, omega: float, dt: float, integrate: bool = True) -> float:
+        a = self.a
+        e = target - omega
+        if integrate:
+            self.integral += e * dt
+            lim = 200.0 / max(a.engine_speed_ki_per_s2, 1e-9)  # |ki ∫e| <= 200 rad/s²
+            self.integral = min(lim, max(-lim, self.integral))
+        return self.j_carrier * (a.engine_speed_kp_per_s * e + a.engine_speed_ki_per_s2 * self.integral)
+
+    def _mg1(self, omega_mg1: float, m3: float) -> tuple[float, bool]:
+        lo, hi = self.em.mg_limits(self.mg1, omega_mg1)
+        c = min(hi, max(lo, m3))
+        return c, c != m3
+
+    def predict(self, obs: Observation) -> None:
+        """Remember the machine speeds; the next period's battery check also uses the speeds
+        extrapolated one period ahead (the plant checks its limits every physics step)."""
+        prev = self._last_speeds
+        self._last_speeds = (obs.omega_mg1, obs.omega_mg2)
+        if prev is None:
+            self._pred_speeds = self._last_speeds
+        else:
+            self._pred_speeds = (2.0 * obs.omega_mg1 - prev[0], 2.0 * obs.omega_mg2 - prev[1])
+
+    def _mg2_and_battery(self, obs: Observation, soc: float, m3: float, m4_ring: float) -> tuple[float, float]:
+        """MG2 shaft torque from the wanted ring torque, within MG2 and battery limits (at the
+        present speeds and those predicted for the end of the period); bus power."""
+        lo, hi = self.em.mg_limits(self.mg2, obs.omega_mg2)
+        m2 = min(hi, max(lo, m4_ring / self.k2))
+        blo, bhi = self.em.battery_limits_w(soc)
+        bus = self.em.bus_power_w(obs.omega_mg1, m3, obs.omega_mg2, m2)
+        for w1, w2 in ((obs.omega_mg1, obs.omega_mg2), self._pred_speeds or (obs.omega_mg1, obs.omega_mg2)):
+            b = self.em.bus_power_w(w1, m3, w2, m2)
+            if b > bhi or b < blo:
+                m2 = self.em.mg2_torque_for_bus_power(bhi if b > bhi else blo, w1, m3, w2, m2)
+        bus = self.em.bus_power_w(obs.omega_mg1, m3, obs.omega_mg2, m2)
+        return m2, bus
+
+    def _fit_battery(self, obs: Observation, m3: float, t_ring: float) -> tuple[float, float, float]:
+        """(m3, m2, bus): MG2 within limits and the battery; if MG1 alone still drives the bus
+        beyond the battery's limits, MG1's torque is scaled toward 0 (bisection)."""
+        m2, bus = self._mg2_and_battery(obs, obs.soc, m3, t_ring + self.i * m3)
+        blo, bhi = self.em.battery_limits_w(obs.soc)
+        if blo <= bus <= bhi or m3 == 0.0:
+            return m3, m2, bus
+        lo, hi = 0.0, 1.0
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            _, b = self._mg2_and_battery(obs, obs.soc, m3 * mid, t_ring + self.i * m3 * mid)
+            if blo <= b <= bhi:
+                lo = mid
+            else:
+                hi = mid
+        m3 *= lo
+        m2, bus = self._mg2_and_battery(obs, obs.soc, m3, t_ring + self.i * m3)
+        return m3, m2, bus
+
+    def _regen_fade(self, speed: float) -> float:
+        a = self.a
+        s = abs(speed)
+        if s >= a.regen_full_speed_mps:
+            return 1.0
+        if s <= a.regen_zero_speed_mps:
+            return 0.0
+        return (s - a.regen_zero_speed_mps) / (a.regen_full_speed_mps - a.regen_zero_speed_mps)
+
+    # -- regimes -----------------------------------------------------------------------------
+    def electric(self, regime: Regime, obs: Observation, wheel_nm: float, hold: bool, hold_brake_nm: float, dt: float) -> Allocation:
+        """EV_LAUNCH, REGEN_BRAKING, REVERSE: engine unfuelled and stopped (pulled down by MG1 if it
+        still turns, or kept at the lowest speed that keeps MG1 within its speed limit), MG1 free,
+        MG2 propels or regenerates, friction brakes blend in beyond the regeneration limits, at
+        low speed and to hold the car at rest."""
+        a = self.a
+        omega_ring = obs.omega_mg2 / self.k2
+        floor, _ = self.em.engine_speed_window(omega_ring)
+        floor = max(0.0, (self.i * omega_ring - self.mg1.max_speed_rad_s * self.em.p.mg1_speed_margin) / (1.0 + self.i))
+        m3 = 0.0
+        w_e = obs.omega_engine
+        if floor > 0.0 or w_e > a.engine_stopped_rad_s:
+            target = floor
+            q1 = self.j_carrier * a.spin_down_kp_per_s * (target - w_e) if floor == 0.0 else self._speed_loop(target, w_e, dt)
+            m3, _ = self._mg1(obs.omega_mg1, (q1 + self.eng.friction_torque_nm(w_e)) / (1.0 + self.i))
+        else:
+            self.reset_loop()
+        t_ring = wheel_nm / self.it
+        brake = 0.0
+        regen = 0.0
+        v = obs.speed_mps
+        forward = regime is not Regime.REVERSE
+        if hold:
+            brake = hold_brake_nm
+            t_ring = 0.0
+        elif forward and wheel_nm < 0.0:
+            # braking: the electric share, limited by MG2, the battery (below) and the low-speed fade
+            lo, _ = self.em.mg_limits(self.mg2, obs.omega_mg2)
+            t_ring = max(t_ring, lo * self.k2 * self._regen_fade(v))
+        elif not forward and wheel_nm > 0.0 and v < 0.0:
+            _, hi = self.em.mg_limits(self.mg2, obs.omega_mg2)
+            t_ring = min(t_ring, hi * self.k2 * self._regen_fade(v))
+        m3, m2, bus = self._fit_battery(obs, m3, t_ring)
+        ring_out = m2 * self.k2 - self.i * m3
+        delivered = ring_out * self.it
+        if not hold:
+            if forward and wheel_nm < 0.0:
+                regen = max(0.0, -delivered)
+                brake = min(self.max_brake_nm, max(0.0, delivered - wheel_nm))
+            elif not forward and wheel_nm > 0.0 and v < 0.0:
+                regen = max(0.0, delivered)
+                brake = min(self.max_brake_nm, max(0.0, wheel_nm - delivered))
+        wheel_out = delivered - brake if (forward or v >= 0.0) else delivered + brake
+        return Allocation(0.0, m3, m2, brake, False, floor, wheel_out, regen, bus)
+
+    def engine_start(self, obs: Observation, wheel_nm: float, hold: bool, hold_brake_nm: float, dt: float) -> Allocation:
+        """ENGINE_START: MG1 cranks the unfuelled engine to above its firing speed while MG2 keeps
+        propelling and compensates MG1's reaction on the ring (fuel comes on in the next regime)."""
+        a = self.a
+        w_e = obs.omega_engine
+        target = self.eng.firing_speed_rad_s * a.crank_overshoot
+        q1 = self.j_carrier * min(a.crank_accel_rad_s2, max(-a.crank_accel_rad_s2, 20.0 * (target - w_e)))
+        m3, _ = self._mg1(obs.omega_mg1, (q1 + self.eng.friction_torque_nm(w_e) + (self.eng.hold_capacity_nm if w_e < 1.0 else 0.0)) / (1.0 + self.i))
+        t_ring = 0.0 if hold else wheel_nm / self.it
+        m3, m2, bus = self._fit_battery(obs, m3, t_ring)
+        delivered = (m2 * self.k2 - self.i * m3) * self.it
+        brake = hold_brake_nm if hold else (min(self.max_brake_nm, max(0.0, delivered - wheel_nm)) if wheel_nm < 0.0 else 0.0)
+        return Allocation(0.0, m3, m2, brake, False, target, delivered - brake, 0.0, bus)
+
+    def engine_on(self, regime: Regime, obs: Observation, wheel_nm: float, engine_power_w: float, hold: bool, hold_brake_nm: float, dt: float) -> Allocation:
+        """POWER_SPLIT, MAX_POWER and MG1_LOCKED. Engine at its operating point (best-efficiency
+        line for the requested power; maximum power; or the locked speed), MG1 reacts it and sets the
+        engine speed (or is locked), MG2 fills the rest."""
+        a = self.a
+        em = self.em
+        omega_ring = obs.omega_mg2 / self.k2
+        w_e = obs.omega_engine
+        fired = w_e >= self.eng.firing_speed_rad_s
+        t_ring = 0.0 if hold else wheel_nm / self.it
+        lock = False
+        if regime is Regime.MAX_POWER:
+            w_t, t_e = em.max_power_point(omega_ring)
+        elif regime is Regime.MG1_LOCKED:
+            w_t = self.lock_ratio * omega_ring
+            if self.lock_engaged or abs(obs.omega_mg1) < a.lock_sync_rad_s:
+                self.lock_engaged = True
+                lock = True
+            t_e = min(max(engine_power_w, 0.0) / max(w_e, 1.0), self.eng.max_torque_nm(w_e) * em.p.limit_margin)
+        else:
+            w_t, t_e = em.operating_point(engine_power_w, omega_ring)
+        if regime is not Regime.MG1_LOCKED:
+            self.lock_engaged = False
+        if fired:
+            t_e = min(t_e, self.eng.max_torque_nm(w_e) * em.p.limit_margin)
+            if not lock:
+                t_e = min(t_e, em.engine_torque_cap_nm(w_e, omega_ring))
+        t_e_eff = t_e if fired else 0.0
+        blo, bhi = em.battery_limits_w(obs.soc)
+        battery_limited = False
+        for _ in range(4):
+            if lock:
+                m3 = 0.0
+                m4_ring = t_ring - t_e_eff * self.lock_ratio
+                self.reset_loop()
+            else:
+                q1 = self._speed_loop(w_t, w_e, dt, integrate=False)
+                q_max = self.j_carrier * a.engine_accel_max_rad_s2
+                q1 = min(q_max, max(-q_max, q1))
+                m3_want = (q1 - t_e_eff) / (1.0 + self.i)
+                m3, clipped = self._mg1(obs.omega_mg1, m3_want)
+                m4_ring = t_ring + self.i * m3
+            m2, bus = self._mg2_and_battery(obs, obs.soc, m3, m4_ring)
+            if blo * 0.999 <= bus <= bhi * 1.001 + 1e-6 or w_e <= 0.0:
+                break
+            if not lock and m3 != 0.0:
+                # beyond the battery's limits with MG2 already limited: MG1 takes less torque
+                # (bisection toward 0, MG2 following), and the engine torque drops so that the
+                # carrier balance keeps the (limited) speed-loop torque: the engine does not run away
+                m3, m2, bus = self._fit_battery(obs, m3, t_ring)
+                m4_ring = t_ring + self.i * m3
+                t_e_eff = t_e = max(0.0, min(t_e_eff, q1 - (1.0 + self.i) * m3))
+                battery_limited = True
+                break
+            if t_e_eff <= 0.0:
+                break
+            # locked: take the excess off the engine
+            t_e_eff = max(0.0, t_e_eff - (blo - bus) / w_e)
+            t_e = t_e_eff
+        if not lock:
+            # integrate the speed loop once, with anti-windup on MG1's limits
+            e = w_t - w_e
+            if not battery_limited and (not clipped or (e > 0.0) != (m3_want > m3)):
+                self._speed_loop(w_t, w_e, dt, integrate=True)
+        ring_out = m2 * self.k2 + (t_e_eff * self.lock_ratio if lock else -self.i * m3)
+        delivered = ring_out * self.it
+        brake = hold_brake_nm if hold else (min(self.max_brake_nm, max(0.0, delivered - wheel_nm)) if wheel_nm < 0.0 else 0.0)
+        return Allocation(t_e, m3, m2, brake, lock, w_t, delivered - brake, 0.0, bus)

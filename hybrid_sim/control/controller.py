@@ -1,0 +1,183 @@
+"""The supervisory controller: driver + supervisor + energy management + allocation.
+
+``Controller(params, cycle, settings).command(observation) -> (Command, ControllerOutput)`` is
+called once per control period with the observation built from the state at t; the command is held
+until the next period. The ROS node and the headless runner call exactly this code, with
+observations built by the same pure function (``observation_from_fields``), so both give identical
+command sequences.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from hybrid_sim.control.allocation import Allocation, AllocationParams, Allocator
+from hybrid_sim.control.driver import Driver, DriverOutput, DriverParams
+from hybrid_sim.control.energy import EnergyManager, EnergyParams
+from hybrid_sim.control.observation import Observation
+from hybrid_sim.control.regimes import Regime
+from hybrid_sim.control.supervisor import Demand, PlantFacts, SupervisorParams, next_regime
+from hybrid_sim.cycles import Cycle
+
+
+class ControlError(ValueError):
+    """Invalid controller settings; the message names the setting."""
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """All controller parameters (each group is a frozen dataclass of declared parameters)."""
+
+    control_rate_hz: float = 100.0
+    driver: DriverParams = field(default_factory=DriverParams)
+    supervisor: SupervisorParams = field(default_factory=SupervisorParams)
+    energy: EnergyParams = field(default_factory=EnergyParams)
+    allocation: AllocationParams = field(default_factory=AllocationParams)
+
+    def validate(self) -> None:
+        if not (self.control_rate_hz > 0.0):
+            raise ControlError(f"control_rate_hz must be > 0, got {self.control_rate_hz!r}")
+        try:
+            self.driver.validate()
+            self.supervisor.validate()
+            self.energy.validate()
+            self.allocation.validate()
+        except ValueError as exc:
+            raise ControlError(str(exc)) from None
+
+
+@dataclass(frozen=True)
+class ControllerOutput:
+    """What the controller decided at one control instant (published on /controller/*)."""
+
+    t_s: float
+    regime: Regime
+    regime_changed: bool
+    target_speed_mps: float
+    wheel_torque_demand_nm: float      # the driver's signed demand at the wheels
+    friction_brake_demand_nm: float    # the friction share of braking (commanded brake), >= 0
+    regen_wheel_nm: float
+    engine_power_request_w: float
+    engine_speed_target_rad_s: float
+    bus_power_w: float
+    done: bool
+
+
+class Controller:
+    """Supervisory controller for one parameter set ``params`` following ``cycle``."""
+
+    def __init__(self, params, cycle: Cycle, settings: ControllerSettings | None = None) -> None:
+        self.settings = settings or ControllerSettings()
+        self.settings.validate()
+        s = self.settings
+        self.params = params
+        self.cycle = cycle
+        self.dt = 1.0 / s.control_rate_hz
+        v = params.vehicle
+        g = params.gear
+        self.r = v.wheel_radius_m
+        # equivalent mass: the car plus wheel and powertrain inertias reflected to the wheels
+        ring_j = g.ring_inertia_kgm2 + params.mg2.inertia_kgm2 * g.mg2_ratio**2 + g.sun_inertia_kgm2 * g.i**2 + params.mg1.inertia_kgm2 * g.i**2
+        j_wheels = 2.0 * (v.front_wheel_inertia_kgm2 + v.rear_wheel_inertia_kgm2) + ring_j * g.final_ratio**2
+        self.mass_eq_kg = v.mass_kg + j_wheels / self.r**2
+        self.driver = Driver(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r, road_load_n=v.road_load_n, dt_s=self.dt)
+        self.energy = EnergyManager(params, s.energy)
+        self.alloc = Allocator(params, self.energy, s.allocation)
+        self.facts = PlantFacts(
+            firing_speed_rad_s=params.engine.firing_speed_rad_s,
+            lock_ratio=g.i / (1.0 + g.i),
+            mg2_ratio=g.mg2_ratio,
+            engine_max_torque=params.engine.max_torque_nm,
+        )
+        self.regime = Regime.EV_LAUNCH
+        self._p_engine: float | None = None
+        self._entered_s: float | None = None
+        self._command_cls = None
+
+    @property
+    def wheel_radius_m(self) -> float:
+        return self.r
+
+    def done(self, t_s: float) -> bool:
+        return t_s >= self.cycle.duration_s - 1e-9
+
+    def _command(self, a: Allocation):
+        if self._command_cls is None:
+            from hybrid_sim.model import Command
+
+            self._command_cls = Command
+        return self._command_cls(
+            engine_nm=a.engine_nm, mg1_nm=a.mg1_nm, mg2_nm=a.mg2_nm, brake_nm=a.brake_nm, mg1_lock=a.mg1_lock
+        )
+
+    def demand(self, obs: Observation, d: DriverOutput) -> Demand:
+        """The supervisor's input: the driver's demand and the energy manager's power request."""
+        wheel_w = d.wheel_torque_nm * obs.speed_mps / self.r
+        p_charge = self.energy.charge_power_w(obs.soc)
+        loss = self.settings.energy.drivetrain_loss_fraction
+        p_req = max(wheel_w, 0.0) * (1.0 + loss) + p_charge + self.params.battery.aux_load_w
+        return Demand(d.target_speed_mps, d.ref_accel_mps2, d.wheel_torque_nm, wheel_w, p_req, self.cycle.full_demand and d.ref_speed_mps > obs.speed_mps + 0.5)
+
+    def command(self, obs: Observation):
+        """The command for the period starting at ``obs.t_s``, and what was decided."""
+        t = obs.t_s
+        if self._entered_s is None:
+            self._entered_s = t
+        cyc = self.cycle
+        s = self.settings
+        t_ref = t + s.driver.lookahead_s
+        d = self.driver.update(obs.speed_mps, cyc.speed_at(t), cyc.speed_at(t_ref), cyc.accel_at(t_ref))
+        if cyc.full_demand and d.ref_speed_mps > obs.speed_mps + 0.5 and not d.hold:
+            d = DriverOutput(d.target_speed_mps, d.ref_speed_mps, d.ref_accel_mps2, 1e5, d.feedforward_nm, False)
+        dem = self.demand(obs, d)
+        new = next_regime(self.regime, obs, dem, (s.supervisor, self.facts), t - self._entered_s)
+        changed = new is not self.regime
+        if changed:
+            self.regime = new
+            self._entered_s = t
+            self.alloc.reset_loop()
+        hb = s.driver.hold_brake_nm
+        r = self.regime
+        if r not in (Regime.POWER_SPLIT, Regime.MG1_LOCKED, Regime.MAX_POWER):
+            self._p_engine = None
+        self.alloc.predict(obs)
+        if r in (Regime.EV_LAUNCH, Regime.REGEN_BRAKING, Regime.REVERSE):
+            a = self.alloc.electric(r, obs, d.wheel_torque_nm, d.hold, hb, self.dt)
+        elif r is Regime.ENGINE_START:
+            a = self.alloc.engine_start(obs, d.wheel_torque_nm, d.hold, hb, self.dt)
+        else:
+            # the engine follows a low-pass filtered power request (no speed hunting on pedal noise)
+            p_req = max(dem.engine_power_request_w, s.energy.engine_min_power_w)
+            if changed and self._p_engine is None:
+                self._p_engine = s.energy.engine_min_power_w
+            prev = p_req if self._p_engine is None else self._p_engine
+            tau = s.energy.engine_power_tau_s if p_req > prev else s.energy.engine_power_tau_down_s
+            k = min(1.0, self.dt / tau) if tau > 0 else 1.0
+            self._p_engine = prev + k * (p_req - prev)
+            # never more than the wheels plus what the battery may absorb (charge limit, SOC window)
+            blo, _ = self.energy.battery_limits_w(obs.soc)
+            p_cap = max(dem.wheel_power_w, 0.0) + 0.5 * (-blo)
+            self._p_engine = min(self._p_engine, max(p_cap, 0.0))
+            p_e = self._p_engine if r is not Regime.MAX_POWER else p_req
+            a = self.alloc.engine_on(r, obs, d.wheel_torque_nm, p_e, d.hold, hb, self.dt)
+        if r is not Regime.MG1_LOCKED:
+            self.alloc.lock_engaged = False
+        tol = 1.0
+        self.driver.report_saturation(
+            high=d.wheel_torque_nm > 0.0 and a.wheel_torque_nm < d.wheel_torque_nm - tol,
+            low=d.wheel_torque_nm < 0.0 and a.wheel_torque_nm > d.wheel_torque_nm + tol,
+        )
+        out = ControllerOutput(
+            t_s=t,
+            regime=r,
+            regime_changed=changed,
+            target_speed_mps=d.target_speed_mps,
+            wheel_torque_demand_nm=min(d.wheel_torque_nm, 1e5),
+            friction_brake_demand_nm=a.brake_nm,
+            regen_wheel_nm=a.regen_wheel_nm,
+            engine_power_request_w=dem.engine_power_request_w,
+            engine_speed_target_rad_s=a.engine_speed_target_rad_s,
+            bus_power_w=a.bus_power_w,
+            done=self.done(t),
+        )
+        return self._command(a), out

@@ -1,0 +1,163 @@
+"""Energy management: engine operating points on the best-efficiency line of the fuel map,
+charge-sustaining SOC control around a target, and the machine and battery limits that every
+command respects before it leaves the controller.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class EnergyParams:
+    """Energy-management parameters (declared; defaults assumed and calibrated, see docs/control.md)."""
+
+    soc_target: float = 0.60                 # charge-sustaining target (Prius window centred near 60 %)
+    soc_gain_w: float = 150000.0             # charge power per unit SOC error, W (5 % -> 7.5 kW)
+    charge_power_max_w: float = 8000.0       # SOC controller output limit, W
+    engine_min_power_w: float = 6000.0       # a running engine is loaded at least this much (efficiency)
+    engine_power_tau_s: float = 0.5          # low-pass time constant of a rising engine power request, s
+    engine_power_tau_down_s: float = 0.1     # ... and of a falling one (the battery absorbs the lag)
+    drivetrain_loss_fraction: float = 0.08   # request margin for the electric path losses
+    limit_margin: float = 0.98               # commands stay at or below this fraction of each limit
+    mg1_speed_margin: float = 0.95           # engine speeds keep |MG1| below this fraction of its max
+
+    def validate(self) -> None:
+        if not (0.0 < self.soc_target < 1.0):
+            raise ValueError(f"energy parameter soc_target must be in (0, 1), got {self.soc_target!r}")
+        for name in ("soc_gain_w", "charge_power_max_w", "engine_min_power_w", "engine_power_tau_s", "engine_power_tau_down_s", "drivetrain_loss_fraction"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"energy parameter {name} must be finite and >= 0, got {v!r}")
+        if not (0.5 < self.limit_margin <= 1.0 and 0.5 < self.mg1_speed_margin <= 1.0):
+            raise ValueError("energy parameters limit_margin and mg1_speed_margin must be in (0.5, 1]")
+
+
+class EnergyManager:
+    """Operating points and limits for one parameter set ``p`` (a ``hybrid_sim.model`` parameter set)."""
+
+    def __init__(self, p, params: EnergyParams) -> None:
+        params.validate()
+        self.p = params
+        self.eng = p.engine
+        self.gear = p.gear
+        self.mg1 = p.mg1
+        self.mg2 = p.mg2
+        self.bat = p.battery
+        self.i = p.gear.i
+        e = p.engine
+        w_lo = max(e.min_running_speed_rad_s, e.firing_speed_rad_s) * 1.05
+        w_hi = e.max_speed_rad_s * 0.98
+        self.omega_run_min = w_lo
+        self.omega_run_max = w_hi
+        ws = np.linspace(w_lo, w_hi, 160)
+        tmax = np.array([e.max_torque_nm(w) for w in ws])
+        self.max_power_w = float(np.max(ws * tmax))
+        k_max = int(np.argmax(ws * tmax))
+        self.max_power_omega = float(ws[k_max])
+        # best-efficiency line: for each power, the speed that burns the least fuel
+        powers = np.linspace(0.0, self.max_power_w, 121)
+        best_w = []
+        for pw in powers:
+            if pw <= 0.0:
+                best_w.append(w_lo)
+                continue
+            tq = pw / ws
+            ok = tq <= tmax * 0.999
+            fuel = np.array([e.fuel_power_w(w, t) for w, t in zip(ws, tq)])
+            fuel[~ok] = np.inf
+            best_w.append(float(ws[int(np.argmin(fuel))]) if np.isfinite(fuel).any() else self.max_power_omega)
+        # make the line monotonic in speed (a smooth, well-behaved set point)
+        self.line_power_w = tuple(float(x) for x in powers)
+        self.line_omega = tuple(float(x) for x in np.maximum.accumulate(np.array(best_w)))
+
+    # ---- engine operating points -------------------------------------------------------------
+    def engine_speed_window(self, omega_ring: float) -> tuple[float, float]:
+        """Engine speeds (rad/s) that keep MG1 within its speed limit at this ring speed and the
+        engine within its running range."""
+        i = self.i
+        w3 = self.mg1.max_speed_rad_s * self.p.mg1_speed_margin
+        lo = (i * omega_ring - w3) / (1.0 + i)
+        hi = (i * omega_ring + w3) / (1.0 + i)
+        return max(lo, self.omega_run_min), min(hi, self.omega_run_max)
+
+    def engine_torque_cap_nm(self, omega_engine: float, omega_ring: float) -> float:
+        """Largest engine torque at this speed that the engine gives (full load, with margin) and
+        MG1 can react at the sun speed it implies (M3 = -M1/(1+i) within MG1's envelope)."""
+        w3 = self.gear.omega_sun(omega_engine, omega_ring)
+        lo, _ = self.mg_limits(self.mg1, w3)
+        return min(self.eng.max_torque_nm(omega_engine) * self.p.limit_margin, -(1.0 + self.i) * lo)
+
+    def operating_point(self, power_w: float, omega_ring: float) -> tuple[float, float]:
+        """(engine speed rad/s, engine torque N·m) on the best-efficiency line for ``power_w``,
+        shifted into the speed window allowed by MG1 at this ring speed; the torque is capped to
+        what the engine gives and MG1 can react there."""
+        pw = min(max(power_w, 0.0), self.max_power_w)
+        w = float(np.interp(pw, self.line_power_w, self.line_omega))
+        lo, hi = self.engine_speed_window(omega_ring)
+        if lo <= hi:
+            w = min(max(w, lo), hi)
+        t = pw / w if w > 0.0 else 0.0
+        return w, min(t, self.engine_torque_cap_nm(w, omega_ring))
+
+    def max_power_point(self, omega_ring: float) -> tuple[float, float]:
+        """(speed, torque) of the largest engine power reachable at this ring speed (engine full
+        load, MG1 speed window and MG1 reaction torque)."""
+        lo, hi = self.engine_speed_window(omega_ring)
+        if lo > hi:
+            w = self.max_power_omega
+            return w, self.engine_torque_cap_nm(w, omega_ring)
+        best = (0.0, lo, 0.0)
+        for k in range(25):
+            w = lo + (hi - lo) * k / 24.0
+            t = self.engine_torque_cap_nm(w, omega_ring)
+            if t * w > best[0]:
+                best = (t * w, w, t)
+        return best[1], best[2]
+
+    # ---- charge sustaining -------------------------------------------------------------------
+    def charge_power_w(self, soc: float) -> float:
+        """Battery charge power asked of the engine, W (negative = discharge allowed)."""
+        p = self.p
+        return min(p.charge_power_max_w, max(-p.charge_power_max_w, p.soc_gain_w * (p.soc_target - soc)))
+
+    # ---- limits -------------------------------------------------------------------------------
+    def mg_limits(self, machine, omega: float) -> tuple[float, float]:
+        lo, hi = machine.torque_limits_nm(omega)
+        m = self.p.limit_margin
+        return lo * m, hi * m
+
+    def battery_limits_w(self, soc: float) -> tuple[float, float]:
+        """(min, max) bus power, W, the controller allows (negative = charging); margins applied."""
+        lo, hi = self.bat.power_limits_w(soc)
+        m = self.p.limit_margin
+        return lo * m, hi * m
+
+    def bus_power_w(self, omega_mg1: float, mg1_nm: float, omega_mg2: float, mg2_nm: float) -> float:
+        """Battery terminal power, W, for these machine torques (aux load included)."""
+        return (
+            self.mg1.electric_power_w(omega_mg1, mg1_nm)
+            + self.mg2.electric_power_w(omega_mg2, mg2_nm)
+            + self.bat.aux_load_w
+        )
+
+    def mg2_torque_for_bus_power(self, target_w: float, omega_mg1: float, mg1_nm: float, omega_mg2: float, mg2_nm: float) -> float:
+        """The MG2 torque nearest ``mg2_nm`` (same sign side) at which the bus power equals ``target_w``
+        (bisection on the monotonic P_e(T) of MG2)."""
+        fixed = self.mg1.electric_power_w(omega_mg1, mg1_nm) + self.bat.aux_load_w
+        lo, hi = (0.0, mg2_nm) if mg2_nm >= 0.0 else (mg2_nm, 0.0)
+        f = lambda t: fixed + self.mg2.electric_power_w(omega_mg2, t) - target_w  # noqa: E731
+        flo, fhi = f(lo), f(hi)
+        if flo * fhi > 0.0:
+            return lo if abs(flo) < abs(fhi) else hi
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            fm = f(mid)
+            if (fm > 0.0) == (fhi > 0.0):
+                hi, fhi = mid, fm
+            else:
+                lo, flo = mid, fm
+        return lo if abs(flo) <= abs(fhi) else hi

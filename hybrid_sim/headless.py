@@ -1,0 +1,288 @@
+"""Headless runs: the model and the controller in one process, without ROS, exactly as the lockstep
+ROS graph runs them (physics at ``rate_hz``, the command computed from the state at t through the
+same message dicts and observation builder, held for rate_hz/control_rate_hz steps).
+
+>>> from hybrid_sim.headless import run_headless
+>>> r = run_headless("prius_gen4", "udds")           # doctest: +SKIP
+>>> r.summary["mpg_us"]                               # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hybrid_sim import topics
+from hybrid_sim.control.controller import Controller, ControllerSettings
+from hybrid_sim.control.observation import observation_from_messages
+from hybrid_sim.control.outputs import command_efforts, command_message, demand_message, regime_message, target_speed_message
+from hybrid_sim.control.regimes import Regime
+from hybrid_sim.cycles import Cycle, load_cycle
+
+LITRES_PER_US_GALLON = 3.785411784
+METRES_PER_MILE = 1609.344
+
+# a message sink: (topic, stamp_ns, message dict) -> None
+Sink = Callable[[str, int, dict[str, Any]], None]
+
+
+@dataclass
+class RunResult:
+    """A finished run: the summary (a flat dict of numbers), time series at the control rate and the
+    command sequence (for comparisons with a ROS run)."""
+
+    vehicle: str
+    cycle: str
+    summary: dict[str, Any]
+    series: dict[str, np.ndarray] = field(repr=False)
+    commands: list[tuple[int, tuple[float, ...]]] = field(repr=False)
+    regimes: list[str] = field(repr=False)
+    wall_s: float = 0.0
+
+
+def _resolve(vehicle, cycle):
+    from hybrid_sim.model import load_params
+
+    p = load_params(vehicle) if isinstance(vehicle, (str, Path)) else vehicle
+    c = load_cycle(cycle) if isinstance(cycle, (str, Path)) else cycle
+    return p, c
+
+
+def run_headless(
+    vehicle: Any = "prius_gen2",
+    cycle: Cycle | str | Path = "udds",
+    *,
+    settings: ControllerSettings | None = None,
+    soc0: float | None = None,
+    rate_hz: float = 1000.0,
+    control_rate_hz: float = 100.0,
+    sink: Sink | None = None,
+    progress: Callable[[float, float], None] | None = None,
+) -> RunResult:
+    """Run ``cycle`` with ``vehicle`` (a name, a YAML path or a loaded parameter set).
+
+    ``soc0``: initial SOC (default: the controller's SOC target). ``sink`` receives every message
+    (the powertrain topics and the controller's) for a bag. ``progress(t_s, duration_s)`` is called
+    about once per simulated 10 s.
+    """
+    from hybrid_sim.messages import battery_message, joint_state_message, state_messages
+    from hybrid_sim.model import Powertrain
+
+    p, c = _resolve(vehicle, cycle)
+    base = settings or ControllerSettings()
+    if base.control_rate_hz != control_rate_hz:
+        from dataclasses import replace
+
+        base = replace(base, control_rate_hz=control_rate_hz)
+    ctrl = Controller(p, c, base)
+    ratio = rate_hz / control_rate_hz
+    n_sub = int(round(ratio))
+    if n_sub < 1 or abs(ratio - n_sub) > 1e-9:
+        raise ValueError(f"rate_hz {rate_hz} must be a whole multiple of control_rate_hz {control_rate_hz}")
+    dt_ns = int(round(1e9 / rate_hz))
+    pt = Powertrain(p, dt_s=dt_ns * 1e-9)
+    soc_init = base.energy.soc_target if soc0 is None else soc0
+    s = pt.reset(speed_mps=0.0, soc=soc_init)
+    r = ctrl.wheel_radius_m
+
+    cols: dict[str, list[float]] = {k: [] for k in (
+        "t_s", "speed_mps", "target_mps", "soc", "fuel_g", "distance_m", "omega_engine", "omega_mg1",
+        "omega_mg2", "engine_nm", "mg1_nm", "mg2_nm", "brake_nm", "battery_power_w", "wheel_demand_nm",
+        "saturated")}
+    regimes: list[str] = []
+    commands: list[tuple[int, tuple[float, ...]]] = []
+    clamped: Counter[str] = Counter()
+    lim = _Limits(p)
+    steps = 0
+    wall0 = time.perf_counter()
+    next_progress = 0.0
+    last_regime: str | None = None
+    while True:
+        stamp_ns = steps * dt_ns
+        if sink is not None:
+            msgs = state_messages(s, p, stamp_ns)
+            js, bat = msgs[topics.JOINT_STATES], msgs[topics.BATTERY]
+        else:  # the same builders state_messages uses, without the topics nobody reads
+            js, bat = joint_state_message(s, stamp_ns), battery_message(s, p, stamp_ns)
+        obs = observation_from_messages(js, bat, r)
+        cmd, out = ctrl.command(obs)
+        eff = tuple(command_efforts(cmd))
+        commands.append((stamp_ns, eff))
+        regimes.append(out.regime.value)
+        if sink is not None:
+            for topic, m in msgs.items():
+                sink(topic, stamp_ns, m)
+            if out.regime.value != last_regime:
+                sink(topics.REGIME, stamp_ns, regime_message(out))
+            sink(topics.TARGET_SPEED, stamp_ns, target_speed_message(out, stamp_ns))
+            sink(topics.DEMAND, stamp_ns, demand_message(out, stamp_ns))
+            sink(topics.TORQUE_CMD, stamp_ns, command_message(cmd, stamp_ns))
+        last_regime = out.regime.value
+        _append(cols, s, out, ctrl)
+        if progress is not None and s.t_s >= next_progress:
+            progress(s.t_s, c.duration_s)
+            next_progress += 10.0
+        if out.done:
+            break
+        s = pt.advance(cmd, n_sub)  # exactly what the powertrain node's loop does each period
+        steps += n_sub
+        lim.check(s)
+        for name in s.clamped:
+            clamped[name] += 1
+    wall = time.perf_counter() - wall0
+    series = {k: np.asarray(v) for k, v in cols.items()}
+    summary = summarize(p, c, series, regimes, 1.0 / control_rate_hz)
+    summary["clamped_steps"] = dict(clamped)
+    summary["limit_ratio_max"] = lim.ratios
+    summary["wall_s"] = wall
+    return RunResult(p.name, c.name, summary, series, commands, regimes, wall)
+
+
+def _append(cols, s, out, ctrl) -> None:
+    cols["t_s"].append(s.t_s)
+    cols["speed_mps"].append(s.speed_mps)
+    cols["target_mps"].append(out.target_speed_mps)
+    cols["soc"].append(s.soc)
+    cols["fuel_g"].append(s.fuel_g)
+    cols["distance_m"].append(s.distance_m)
+    cols["omega_engine"].append(s.omega_engine)
+    cols["omega_mg1"].append(s.omega_mg1)
+    cols["omega_mg2"].append(s.omega_mg2)
+    cols["engine_nm"].append(s.engine_nm)
+    cols["mg1_nm"].append(s.mg1_nm)
+    cols["mg2_nm"].append(s.mg2_nm)
+    cols["brake_nm"].append(s.brake_nm)
+    cols["battery_power_w"].append(s.battery_voltage_v * s.battery_current_a)
+    cols["wheel_demand_nm"].append(out.wheel_torque_demand_nm)
+    cols["saturated"].append(1.0 if ctrl.driver._sat_high else 0.0)
+
+
+class _Limits:
+    """Largest ratio value/limit seen over a run, for each hard limit (1.0 = at the limit)."""
+
+    def __init__(self, p) -> None:
+        self.p = p
+        self.ratios: dict[str, float] = {k: 0.0 for k in (
+            "mg1_speed", "mg2_speed", "engine_speed", "mg1_torque", "mg2_torque", "battery_discharge",
+            "battery_charge", "soc_low", "soc_high")}
+
+    def check(self, s) -> None:
+        p, r = self.p, self.ratios
+        r["mg1_speed"] = max(r["mg1_speed"], abs(s.omega_mg1) / p.mg1.max_speed_rad_s)
+        r["mg2_speed"] = max(r["mg2_speed"], abs(s.omega_mg2) / p.mg2.max_speed_rad_s)
+        r["engine_speed"] = max(r["engine_speed"], abs(s.omega_engine) / p.engine.max_speed_rad_s)
+        r["mg1_torque"] = max(r["mg1_torque"], abs(s.mg1_nm) / p.mg1.max_torque_nm)
+        r["mg2_torque"] = max(r["mg2_torque"], abs(s.mg2_nm) / p.mg2.max_torque_nm)
+        pw = s.battery_voltage_v * s.battery_current_a
+        if pw > 0:
+            r["battery_discharge"] = max(r["battery_discharge"], pw / p.battery.max_discharge_power_w)
+        else:
+            r["battery_charge"] = max(r["battery_charge"], -pw / p.battery.max_charge_power_w)
+        # SOC window: 1.0 means at the bound, > 1 beyond it
+        b = p.battery
+        r["soc_low"] = max(r["soc_low"], (1.0 - s.soc) / (1.0 - b.soc_min))
+        r["soc_high"] = max(r["soc_high"], s.soc / b.soc_max)
+
+
+def summarize(p, c: Cycle, series: dict[str, np.ndarray], regimes: list[str], dt_s: float) -> dict[str, Any]:
+    """Distance, fuel (g, L/100 km, US mpg), SOC start/end, time per regime, speed error, transitions."""
+    dist = float(series["distance_m"][-1])
+    fuel_g = float(series["fuel_g"][-1])
+    litres = fuel_g / (p.engine.fuel_density_kg_per_l * 1000.0)
+    l100 = 100.0 * litres / (abs(dist) / 1000.0) if dist != 0.0 else math.inf
+    mpg = (abs(dist) / METRES_PER_MILE) / (litres / LITRES_PER_US_GALLON) if litres > 0 else math.inf
+    err = series["target_mps"] - series["speed_mps"]
+    sat = series["saturated"] > 0.5
+    # "where physically able": not while the powertrain is at its limits, nor 3 s after
+    able = ~sat
+    k = int(round(3.0 / dt_s))
+    for idx in np.flatnonzero(sat):
+        able[idx: idx + k] = False
+    counts = Counter(regimes)
+    transitions = sum(1 for a, b in zip(regimes, regimes[1:]) if a != b)
+    return {
+        "vehicle": p.name,
+        "cycle": c.name,
+        "duration_s": float(series["t_s"][-1]),
+        "distance_m": dist,
+        "fuel_g": fuel_g,
+        "fuel_l": litres,
+        "fuel_l_per_100km": l100,
+        "mpg_us": mpg,
+        "soc_start": float(series["soc"][0]),
+        "soc_end": float(series["soc"][-1]),
+        "regime_time_s": {rg.value: counts.get(rg.value, 0) * dt_s for rg in Regime},
+        "transitions": transitions,
+        "speed_error_max_mps": float(np.max(np.abs(err))),
+        "speed_error_rms_mps": float(np.sqrt(np.mean(err**2))),
+        "speed_error_max_able_mps": float(np.max(np.abs(err[able]))) if able.any() else 0.0,
+        "limited_time_s": float(np.sum(sat) * dt_s),
+    }
+
+
+def soc_balanced(
+    vehicle: Any,
+    cycle: Any,
+    *,
+    settings: ControllerSettings | None = None,
+    tol: float = 0.005,
+    max_runs: int = 4,
+    **kw: Any,
+) -> RunResult:
+    """Re-run from the previous run's final SOC until |ΔSOC| < ``tol``; if that does not converge
+    within ``max_runs``, correct the fuel by the battery energy change (at the engine's best
+    efficiency through the electric path). The summary says which: ``soc_balance`` = "iterated" /
+    "corrected"."""
+    p, c = _resolve(vehicle, cycle)
+    st = settings or ControllerSettings()
+    soc0 = st.energy.soc_target
+    res = None
+    for n in range(1, max_runs + 1):
+        res = run_headless(p, c, settings=st, soc0=soc0, **kw)
+        dsoc = res.summary["soc_end"] - res.summary["soc_start"]
+        res.summary["soc_runs"] = n
+        if abs(dsoc) < tol:
+            res.summary["soc_balance"] = "iterated"
+            res.summary["fuel_g_corrected"] = res.summary["fuel_g"]
+            break
+        soc0 = res.summary["soc_end"]
+    else:
+        res.summary["soc_balance"] = "corrected"
+        dsoc = res.summary["soc_end"] - res.summary["soc_start"]
+        e_j = dsoc * p.battery.capacity_c * p.battery.ocv_v(0.5 * (res.summary["soc_end"] + res.summary["soc_start"]))
+        eta = 0.35 * 0.85  # engine best efficiency x electric path (assumed)
+        res.summary["fuel_g_corrected"] = res.summary["fuel_g"] - 1000.0 * e_j / (eta * p.engine.fuel_lhv_j_per_kg)
+    s = res.summary
+    litres = s["fuel_g_corrected"] / (p.engine.fuel_density_kg_per_l * 1000.0)
+    s["fuel_l_per_100km"] = 100.0 * litres / (s["distance_m"] / 1000.0)
+    s["mpg_us"] = (s["distance_m"] / METRES_PER_MILE) / (litres / LITRES_PER_US_GALLON)
+    return res
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """The summary as an aligned text table."""
+    lines = [
+        f"vehicle            {s['vehicle']}",
+        f"cycle              {s['cycle']}  ({s['duration_s']:.0f} s)",
+        f"distance           {s['distance_m'] / 1000:.3f} km ({s['distance_m'] / METRES_PER_MILE:.3f} mi)",
+        f"fuel               {s['fuel_g']:.1f} g"
+        + (f"  (SOC-balanced: {s['fuel_g_corrected']:.1f} g, {s['soc_balance']}, {s['soc_runs']} run(s))" if "soc_balance" in s else ""),
+        f"fuel economy       {s['fuel_l_per_100km']:.3f} L/100 km   {s['mpg_us']:.2f} mpg (US)",
+        f"SOC start / end    {s['soc_start'] * 100:.2f} % / {s['soc_end'] * 100:.2f} %",
+        f"speed error        max {s['speed_error_max_mps']:.3f} m/s, RMS {s['speed_error_rms_mps']:.3f} m/s"
+        f" (max where able {s['speed_error_max_able_mps']:.3f} m/s; at limits {s['limited_time_s']:.1f} s)",
+        f"transitions        {s['transitions']}",
+        "time per regime",
+    ]
+    for name, t in s["regime_time_s"].items():
+        lines.append(f"  {name:<16} {t:8.1f} s")
+    if s.get("clamped_steps"):
+        lines.append(f"clamped by plant   {s['clamped_steps']}")
+    return "\n".join(lines)

@@ -1,0 +1,218 @@
+"""Each regime's torque allocation against the steady-state torque balance of the gear set
+(Q1 = M1 + (1+i) M3 = 0, ring torque = M4 - i M3), and the limits every command respects."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from hybrid_sim.control.allocation import AllocationParams, Allocator, steady_state_split
+from hybrid_sim.control.energy import EnergyManager, EnergyParams
+from hybrid_sim.control.observation import Observation
+from hybrid_sim.control.regimes import Regime
+
+warnings.simplefilter("ignore")
+from hybrid_sim.model import load_params  # noqa: E402
+
+DT = 0.01
+
+
+@pytest.fixture(scope="module", params=["prius_gen2", "prius_gen4"])
+def plant(request):
+    p = load_params(request.param)
+    em = EnergyManager(p, EnergyParams())
+    return p, em
+
+
+def make_obs(p, v_mps, omega_engine, soc=0.6):
+    g = p.gear
+    w4 = v_mps / p.vehicle.wheel_radius_m * g.final_ratio
+    w3 = g.omega_sun(omega_engine, w4)
+    return Observation(0, omega_engine, g.omega_planet(omega_engine, w4), w3, w4 * g.mg2_ratio, w4 / g.final_ratio,
+                       0.0, 0.0, 0.0, 0.0, v_mps, soc, 201.6, 0.0)
+
+
+def ring_torque(p, a, locked=False):
+    g = p.gear
+    eng = a.engine_nm * g.i / (1 + g.i) if locked else 0.0
+    return a.mg2_nm * g.mg2_ratio - (0.0 if locked else g.i * a.mg1_nm) + eng
+
+
+def test_steady_state_split_numbers():
+    m3, m4 = steady_state_split(100.0, 300.0, 2.6)
+    assert m3 == pytest.approx(-100.0 / 3.6)
+    assert -2.6 * m3 == pytest.approx(100.0 * 2.6 / 3.6)        # engine torque reaching the ring
+    assert m4 - 2.6 * m3 == pytest.approx(300.0)                # MG2 fills the rest
+    assert 100.0 + 3.6 * m3 == pytest.approx(0.0)               # carrier balance Q1 = 0
+
+
+def test_power_split_steady_state_balance(plant):
+    p, em = plant
+    al = Allocator(p, em, AllocationParams())
+    v, wheel_nm, p_e = 20.0, 300.0, 15000.0
+    w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
+    w_t, t_e = em.operating_point(p_e, w4)
+    obs = make_obs(p, v, w_t)                    # engine already at its target speed
+    a = al.engine_on(Regime.POWER_SPLIT, obs, wheel_nm, p_e, False, 0.0, DT)
+    i = p.gear.i
+    assert a.engine_nm == pytest.approx(t_e) and t_e > 0
+    assert a.mg1_nm == pytest.approx(-t_e / (1 + i), rel=1e-9)        # MG1 reacts the engine
+    assert a.engine_nm + (1 + i) * a.mg1_nm == pytest.approx(0.0, abs=1e-9)
+    assert ring_torque(p, a) * p.gear.final_ratio == pytest.approx(wheel_nm, rel=1e-9)
+    assert a.brake_nm == 0.0 and not a.mg1_lock
+    # engine best-efficiency point: P = T ω
+    assert a.engine_nm * w_t == pytest.approx(p_e, rel=1e-6)
+
+
+def test_power_split_speed_loop_moves_engine_toward_target(plant):
+    p, em = plant
+    al = Allocator(p, em, AllocationParams())
+    v, p_e = 20.0, 15000.0
+    w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
+    w_t, _ = em.operating_point(p_e, w4)
+    slow = al.engine_on(Regime.POWER_SPLIT, make_obs(p, v, w_t - 30.0), 300.0, p_e, False, 0.0, DT)
+    al.reset_loop()
+    fast = al.engine_on(Regime.POWER_SPLIT, make_obs(p, v, w_t + 30.0), 300.0, p_e, False, 0.0, DT)
+    i = p.gear.i
+    assert slow.engine_nm + (1 + i) * slow.mg1_nm > 0.0        # net carrier torque accelerates
+    assert fast.engine_nm + (1 + i) * fast.mg1_nm < 0.0        # ... or decelerates the engine
+
+
+def test_mg1_locked_balance(plant):
+    p, em = plant
+    al = Allocator(p, em, AllocationParams())
+    g = p.gear
+    v, wheel_nm, p_e = 33.3, 300.0, 22000.0
+    w4 = v / p.vehicle.wheel_radius_m * g.final_ratio
+    w_lock = g.i * w4 / (1 + g.i)
+    obs = make_obs(p, v, w_lock)
+    assert abs(obs.omega_mg1) < 1e-9                          # ω1 (1+i) = i ω4
+    a = al.engine_on(Regime.MG1_LOCKED, obs, wheel_nm, p_e, False, 0.0, DT)
+    assert a.mg1_lock and a.mg1_nm == 0.0
+    assert a.engine_nm == pytest.approx(p_e / w_lock, rel=1e-9)
+    assert ring_torque(p, a, locked=True) * g.final_ratio == pytest.approx(wheel_nm, rel=1e-6)
+
+
+def test_mg1_lock_waits_for_synchronous_speed(plant):
+    p, em = plant
+    al = Allocator(p, em, AllocationParams())
+    g = p.gear
+    v = 33.3
+    w4 = v / p.vehicle.wheel_radius_m * g.final_ratio
+    a = al.engine_on(Regime.MG1_LOCKED, make_obs(p, v, g.i * w4 / (1 + g.i) + 40.0), 500.0, 20000.0, False, 0.0, DT)
+    assert not a.mg1_lock                                       # MG1 still turning: sync first
+    assert a.engine_speed_target_rad_s == pytest.approx(g.i * w4 / (1 + g.i))
+
+
+def test_max_power_uses_engine_full_load(plant):
+    p, em = plant
+    al = Allocator(p, em, AllocationParams())
+    v = 15.0
+    w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
+    w_t, t_e = em.max_power_point(w4)
+    a = al.engine_on(Regime.MAX_POWER, make_obs(p, v, w_t), 5000.0, 1e5, False, 0.0, DT)
+    assert a.engine_nm == pytest.approx(t_e)
+    # no other engine speed in MG1's window gives more power that MG1 can react
+    lo_w, hi_w = em.engine_speed_window(w4)
+    for w in np.linspace(lo_w, hi_w, 50):
+        assert em.engine_torque_cap_nm(w, w4) * w <= t_e * w_t * 1.01
+    assert t_e * w_t > 0.6 * em.max_power_w
+    # MG1 reacts the engine (steady state), and MG2 and the battery give what they can on top
+    assert a.engine_nm + (1 + p.gear.i) * a.mg1_nm == pytest.approx(0.0, abs=1e-6)
+    lo, hi = p.mg2.torque_limits_nm(make_obs(p, v, w_t).omega_mg2)
+    assert a.mg2_nm > 0.0
+    assert a.mg2_nm >= 0.95 * hi or a.bus_power_w >= 0.95 * em.battery_limits_w(0.6)[1]
+
+
+def test_ev_launch_mg2_only(plant):
+    p, em = plant
+    al = Allocator(p, em, AllocationParams())
+    obs = make_obs(p, 5.0, 0.0)
+    a = al.electric(Regime.EV_LAUNCH, obs, 800.0, False, 1500.0, DT)
+    assert a.engine_nm == 0.0 and a.mg1_nm == 0.0 and a.brake_nm == 0.0   # engine held, MG1 free
+    assert a.mg2_nm * p.gear.mg2_ratio * p.gear.final_ratio == pytest.approx(800.0)
+    assert obs.omega_mg1 == pytest.approx(-p.gear.i * obs.omega_mg2 / p.gear.mg2_ratio)  # ω3 = -i ω4
+
+
+def test_ev_pulls_a_spinning_engine_down_and_mg2_compensates(plant):
+    p, em = plant
+    al = Allocator(p, em, AllocationParams())
+    a = al.electric(Regime.EV_LAUNCH, make_obs(p, 10.0, 150.0), 400.0, False, 1500.0, DT)
+    assert a.engine_nm == 0.0 and a.mg1_nm < 0.0                # MG1 decelerates the carrier
+    assert ring_torque(p, a) * p.gear.final_ratio == pytest.approx(400.0, rel=1e-6)
+
+
+def test_regen_blending(plant):
+    p, em = plant
+    al = Allocator(p, em, AllocationParams())
+    g = p.gear
+    # moderate braking at speed: all electric
+    a = al.electric(Regime.REGEN_BRAKING, make_obs(p, 15.0, 0.0), -300.0, False, 1500.0, DT)
+    assert a.mg2_nm < 0.0 and a.brake_nm == pytest.approx(0.0, abs=1e-9)
+    assert a.regen_wheel_nm == pytest.approx(300.0, rel=1e-6)
+    # hard braking: friction takes what MG2 and the battery cannot
+    a = al.electric(Regime.REGEN_BRAKING, make_obs(p, 15.0, 0.0), -3000.0, False, 1500.0, DT)
+    assert a.brake_nm > 0.0 and a.regen_wheel_nm + a.brake_nm == pytest.approx(3000.0, rel=1e-6)
+    assert a.bus_power_w >= em.battery_limits_w(0.6)[0] - 1.0
+    # low speed: friction only
+    a = al.electric(Regime.REGEN_BRAKING, make_obs(p, 0.5, 0.0), -500.0, False, 1500.0, DT)
+    assert a.mg2_nm == pytest.approx(0.0, abs=1e-9) and a.brake_nm == pytest.approx(500.0)
+    # at rest: held by the brake
+    a = al.electric(Regime.REGEN_BRAKING, make_obs(p, 0.0, 0.0), 0.0, True, 1500.0, DT)
+    assert a.brake_nm == 1500.0 and a.mg2_nm == 0.0
+    # full battery: no regeneration
+    a = al.electric(Regime.REGEN_BRAKING, make_obs(p, 15.0, 0.0, soc=p.battery.soc_max + 0.01), -300.0, False, 1500.0, DT)
+    assert a.mg2_nm * g.mg2_ratio * g.final_ratio > -300.0 * 0.1 and a.brake_nm > 250.0
+
+
+def test_reverse_mg2_backwards(plant):
+    p, em = plant
+    al = Allocator(p, em, AllocationParams())
+    a = al.electric(Regime.REVERSE, make_obs(p, -1.0, 0.0), -400.0, False, 1500.0, DT)
+    assert a.engine_nm == 0.0 and a.mg1_nm == 0.0 and a.mg2_nm < 0.0
+    assert a.mg2_nm * p.gear.mg2_ratio * p.gear.final_ratio == pytest.approx(-400.0)
+
+
+def test_engine_start_cranks_with_mg1_and_mg2_compensates(plant):
+    p, em = plant
+    al = Allocator(p, em, AllocationParams())
+    a = al.engine_start(make_obs(p, 10.0, 0.0), 300.0, False, 1500.0, DT)
+    assert a.engine_nm == 0.0                                    # no fuel while cranking
+    assert (1 + p.gear.i) * a.mg1_nm > p.engine.hold_capacity_nm  # breaks the engine loose
+    assert ring_torque(p, a) * p.gear.final_ratio == pytest.approx(300.0, rel=1e-6)
+    # near the firing speed the cranking torque eases off
+    b = al.engine_start(make_obs(p, 10.0, p.engine.firing_speed_rad_s * 1.15), 300.0, False, 1500.0, DT)
+    assert abs(b.mg1_nm) < abs(a.mg1_nm)
+
+
+def test_commands_within_limits_for_random_states(plant):
+    p, em = plant
+    rng = np.random.default_rng(7)
+    al = Allocator(p, em, AllocationParams())
+    for _ in range(400):
+        v = rng.uniform(0.0, 38.0)
+        w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
+        lo_w, hi_w = em.engine_speed_window(w4)
+        we = rng.uniform(max(lo_w, 0.0), max(hi_w, lo_w + 1.0))
+        soc = rng.uniform(0.3, 0.9)
+        obs = make_obs(p, v, we, soc)
+        regime = rng.choice([Regime.POWER_SPLIT, Regime.MAX_POWER, Regime.EV_LAUNCH, Regime.REGEN_BRAKING, Regime.ENGINE_START])
+        wheel = rng.uniform(-4000.0, 4000.0)
+        if regime in (Regime.POWER_SPLIT, Regime.MAX_POWER):
+            a = al.engine_on(regime, obs, wheel, rng.uniform(0, 60000.0), False, 0.0, DT)
+        elif regime is Regime.ENGINE_START:
+            a = al.engine_start(obs, wheel, False, 0.0, DT)
+        else:
+            a = al.electric(regime, obs, wheel, False, 0.0, DT)
+        lo, hi = p.mg1.torque_limits_nm(obs.omega_mg1)
+        assert lo - 1e-9 <= a.mg1_nm <= hi + 1e-9
+        lo, hi = p.mg2.torque_limits_nm(obs.omega_mg2)
+        assert lo - 1e-9 <= a.mg2_nm <= hi + 1e-9
+        assert 0.0 <= a.engine_nm <= p.engine.max_torque_nm(we) + 1e-9 or (a.engine_nm >= 0 and we < p.engine.firing_speed_rad_s)
+        blo, bhi = p.battery.power_limits_w(soc)
+        bus = em.bus_power_w(obs.omega_mg1, a.mg1_nm, obs.omega_mg2, a.mg2_nm)
+        # the aux load is served whatever the SOC: at the SOC floor the bus may still draw it
+        assert blo - 1.0 <= bus <= max(bhi, p.battery.aux_load_w) + 1.0
+        assert 0.0 <= a.brake_nm <= p.vehicle.max_brake_torque_nm
