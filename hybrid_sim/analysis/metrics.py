@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -74,6 +75,7 @@ class AnalysisResult:
     final_ratio: float | None = None
     gear_ratio_source: str | None = None  # "vehicle:<name>", "diagnostics", "least_squares"
     vehicle: str | None = None
+    vehicle_source: str | None = None  # "bag" (named in it) or "gear ratios" (inferred, see docs)
     loop_period_mean_s: float | None = None
     loop_period_std_s: float | None = None
     loop_period_min_s: float | None = None
@@ -160,6 +162,28 @@ def gear_from_bag(run: RunData) -> tuple[float | None, float | None, str | None]
     return None, None, None
 
 
+def shipped_vehicles() -> list[str]:
+    """Names of the vehicle parameter sets shipped with hybrid_sim.model."""
+    import hybrid_sim.model as model
+
+    folder = Path(model.__file__).resolve().parent / "vehicles"
+    return sorted(p.stem for p in folder.glob("*.yaml"))
+
+
+def infer_vehicle(i: float | None, i_t: float | None, rel_tol: float = 1e-6):
+    """The shipped vehicle whose (i, i_t) equal the estimated ones (to ``rel_tol``), if exactly one does."""
+    if i is None or i_t is None:
+        return None
+    found = []
+    for name in shipped_vehicles():
+        p = _load_vehicle(name)
+        if p is None:
+            continue
+        if abs(p.gear.i - i) <= rel_tol * abs(p.gear.i) and abs(p.gear.final_ratio - i_t) <= rel_tol * abs(p.gear.final_ratio):
+            found.append(p)
+    return found[0] if len(found) == 1 else None
+
+
 def _least_squares_gear(w1: np.ndarray, w3: np.ndarray, ww: np.ndarray) -> tuple[float | None, float | None, np.ndarray]:
     """Fit ω3 = (1+i)·ω1 − (i·i_t)·ω_wheel (eq. 4 with ω4 = i_t·ω_wheel) by least squares, trimmed once:
     samples with a residual above 10× the median absolute residual (at least 1e-9 rad/s) are dropped
@@ -224,8 +248,35 @@ def compute(run: RunData) -> AnalysisResult:
     """All figures of :class:`AnalysisResult` from a loaded run."""
     res = AnalysisResult(bag=str(run.path), message_counts=dict(run.message_counts))
     na = res.unavailable
-    p = _load_vehicle(_vehicle_name(run))
-    res.vehicle = p.name if p is not None else _vehicle_name(run)
+    named = _vehicle_name(run)
+    p = _load_vehicle(named)
+    res.vehicle = p.name if p is not None else named
+    res.vehicle_source = "bag" if named else None
+
+    # kinematic residual of eq. (4) from the recorded shaft speeds
+    j = run.joints
+    if j is not None and all(f"velocity.{n}" in j.fields for n in ("engine", "mg1", "wheel")):
+        w1, w3, ww = j["velocity.engine"], j["velocity.mg1"], j["velocity.wheel"]
+        ok = np.isfinite(w1) & np.isfinite(w3) & np.isfinite(ww)
+        w1, w3, ww = w1[ok], w3[ok], ww[ok]
+        i, it, src = gear_from_bag(run)
+        if i is not None and it is not None:
+            r = w3 - (w1 * (1.0 + i) - i * it * ww)
+        else:
+            i, it, r = _least_squares_gear(w1, w3, ww)
+            src = "least_squares"
+        res.gear_ratio_i, res.final_ratio, res.gear_ratio_source = i, it, src
+        if p is None and src == "least_squares":
+            p = infer_vehicle(i, it)
+            if p is not None:
+                res.vehicle, res.vehicle_source = p.name, "gear ratios"
+        if r.size:
+            res.kinematic_residual_max_rad_s = _f(np.max(np.abs(r)))
+            res.kinematic_residual_rms_rad_s = _f(np.sqrt(np.mean(r * r)))
+    else:
+        na["kinematic_residual_max_rad_s"] = "needs /powertrain/joint_states with engine, mg1, wheel velocities"
+
+
 
     # duration: first to last stamp of the state topics
     spans = [s for s in (run.joints, run.odometry, run.battery, run.fuel) if s is not None and len(s)]
@@ -348,25 +399,6 @@ def compute(run: RunData) -> AnalysisResult:
             res.speed_error_mean_mps = _f(np.mean(e))
     else:
         na["speed_error_max_mps"] = na["speed_error_rms_mps"] = "needs /powertrain/odometry and /controller/target_speed"
-
-    # kinematic residual of eq. (4) from the recorded shaft speeds
-    j = run.joints
-    if j is not None and all(f"velocity.{n}" in j.fields for n in ("engine", "mg1", "wheel")):
-        w1, w3, ww = j["velocity.engine"], j["velocity.mg1"], j["velocity.wheel"]
-        ok = np.isfinite(w1) & np.isfinite(w3) & np.isfinite(ww)
-        w1, w3, ww = w1[ok], w3[ok], ww[ok]
-        i, it, src = gear_from_bag(run)
-        if i is not None and it is not None:
-            r = w3 - (w1 * (1.0 + i) - i * it * ww)
-        else:
-            i, it, r = _least_squares_gear(w1, w3, ww)
-            src = "least_squares"
-        res.gear_ratio_i, res.final_ratio, res.gear_ratio_source = i, it, src
-        if r.size:
-            res.kinematic_residual_max_rad_s = _f(np.max(np.abs(r)))
-            res.kinematic_residual_rms_rad_s = _f(np.sqrt(np.mean(r * r)))
-    else:
-        na["kinematic_residual_max_rad_s"] = "needs /powertrain/joint_states with engine, mg1, wheel velocities"
 
     # loop timing
     if j is not None and len(j) > 1:

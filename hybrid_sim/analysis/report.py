@@ -25,7 +25,7 @@ import numpy as np
 from hybrid_sim import topics as T
 
 from .errors import AnalysisError
-from .metrics import AnalysisResult, _load_vehicle, _vehicle_name, compute
+from .metrics import AnalysisResult, _load_vehicle, compute
 from .series import RunData, load_run
 
 __all__ = ["PLOTS", "write_report"]
@@ -100,32 +100,31 @@ def plot_shafts(run: RunData, path: Path) -> Path:
 
 
 def plot_torques(run: RunData, path: Path) -> Path:
-    plt, fig, (ax,) = _figure()
+    plt, fig, (ax, axb) = _figure(2, 3.0)
     j = run.joints
-    any_line = False
-    if j is not None:
-        for name in run.joint_names:
-            key = f"effort.{name}"
-            if key in j.fields and np.any(j[key][np.isfinite(j[key])] != 0):
-                t, m = _dec(j.t_s, j[key])
-                ax.plot(t, m, label=f"{name} (applied)", lw=1.0)
-                any_line = True
     c = run.torque_cmd
-    if c is not None:
-        for name in ("engine", "mg1", "mg2", "brake"):
+    lines = [0, 0]
+    for k, (target, names) in enumerate(((ax, ("engine", "mg1", "mg2")), (axb, ("wheel", "brake")))):
+        for name in names:
             key = f"effort.{name}"
-            if key in c.fields and np.any(c[key][np.isfinite(c[key])] != 0):
+            if j is not None and key in j.fields:
+                t, m = _dec(j.t_s, j[key])
+                target.plot(t, m, lw=1.0, label=f"{name} (applied)")
+                lines[k] += 1
+            if c is not None and key in c.fields:
                 t, m = _dec(c.t_s, c[key])
-                ax.plot(t, m, ls=":", lw=0.9, label=f"{name} (command)")
-                any_line = True
-    if any_line:
-        ax.legend(loc="best", fontsize=8, ncol=2)
-    else:
-        _no_data(ax, T.JOINT_STATES)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("torque [N·m]")
-    ax.set_title("Torques (wheel: friction brake torque, signed)")
-    ax.grid(alpha=0.3)
+                target.plot(t, m, ls=":", lw=1.0, label=f"{name} (command)")
+                lines[k] += 1
+    for k, target in enumerate((ax, axb)):
+        if lines[k]:
+            target.legend(loc="best", fontsize=8, ncol=2)
+        else:
+            _no_data(target, T.JOINT_STATES)
+        target.grid(alpha=0.3)
+    ax.set_ylabel("machine torque [N·m]")
+    ax.set_title("Torques: engine (carrier), MG1 (sun), MG2 (its shaft); brakes at the wheels")
+    axb.set_ylabel("brake torque [N·m]\n(wheel: signed, applied)")
+    axb.set_xlabel("time [s]")
     return _save(plt, fig, path)
 
 
@@ -187,9 +186,9 @@ def plot_regimes(run: RunData, res: AnalysisResult, path: Path) -> Path:
     return _save(plt, fig, path)
 
 
-def plot_engine_map(run: RunData, path: Path) -> Path:
+def plot_engine_map(run: RunData, res: AnalysisResult, path: Path) -> Path:
     plt, fig, (ax,) = _figure(height=5.0)
-    p = _load_vehicle(_vehicle_name(run))
+    p = _load_vehicle(res.vehicle)
     if p is not None:
         e = p.engine
         w = np.linspace(e.min_running_speed_rad_s, e.max_speed_rad_s, 80)
@@ -198,8 +197,8 @@ def plot_engine_map(run: RunData, path: Path) -> Path:
         W, TQ = np.meshgrid(w, tq)
         bsfc = np.vectorize(e.bsfc_g_per_kwh)(W, TQ)
         bsfc = np.where(TQ <= np.interp(W, w, tmax), bsfc, np.nan)
-        levels = np.nanpercentile(bsfc, [1, 5, 10, 20, 35, 50, 70, 90])
-        levels = np.unique(np.round(levels))
+        best = float(np.nanmin(bsfc))
+        levels = np.round(best * np.array([1.01, 1.03, 1.06, 1.1, 1.2, 1.35, 1.6, 2.0, 3.0]))
         cs = ax.contour(W * 60 / (2 * np.pi), TQ, bsfc, levels=levels, cmap="viridis_r", linewidths=0.8)
         ax.clabel(cs, fmt="%d", fontsize=7)
         ax.plot(w * 60 / (2 * np.pi), tmax, color="k", lw=1.5, label="full load")
@@ -287,7 +286,7 @@ def write_report(bag_or_run: RunData | str | Path, out_dir: str | Path, result: 
         "torques": plot_torques(run, out / "torques.png"),
         "battery": plot_battery(run, out / "battery.png"),
         "regimes": plot_regimes(run, res, out / "regimes.png"),
-        "engine_map": plot_engine_map(run, out / "engine_map.png"),
+        "engine_map": plot_engine_map(run, res, out / "engine_map.png"),
         "energy": plot_energy(res, out / "energy.png"),
     }
     page = out / "report.html"
