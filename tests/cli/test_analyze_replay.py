@@ -29,8 +29,6 @@ def test_replay_republishes_the_bag(tmp_path, start_process, rclpy_context):
     from sensor_msgs.msg import BatteryState, JointState
     from std_msgs.msg import String
 
-    from conftest import executable
-
     bag = tmp_path / "small"
     exp = write_synthetic_bag(bag, duration_s=2.0, topics=TOPICS)
     n_js = exp.counts[T.JOINT_STATES]
@@ -47,7 +45,8 @@ def test_replay_republishes_the_bag(tmp_path, start_process, rclpy_context):
     node.create_subscription(Clock, T.CLOCK, lambda m: got[T.CLOCK].append(m.clock.sec * NS + m.clock.nanosec), rel)
     try:
         rate = 2.0
-        proc = start_process([executable("hybrid-sim"), "replay", str(bag), "--rate", str(rate), "--clock",
+        cli = [sys.executable, "-c", "import sys; from hybrid_sim.cli import main; sys.exit(main())"]
+        proc = start_process([*cli, "replay", str(bag), "--rate", str(rate), "--clock",
                               "--wait-subscribers", "20"], name="replay")
         deadline = time.monotonic() + 60.0
         while time.monotonic() < deadline and (len(got[T.JOINT_STATES]) < n_js or proc.returncode is None):
