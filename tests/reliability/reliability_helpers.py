@@ -1,0 +1,122 @@
+"""Shared helpers of the fault-injection tests (tests/reliability): CLI runs with a timeout and the
+"one clean error line, no traceback" check, bad vehicle files, and the ROS graph's argv."""
+
+from __future__ import annotations
+
+import copy
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any, Callable
+
+import yaml
+
+from hybrid_sim.isolation import isolated_env
+from hybrid_sim.model.params import vehicle_path
+
+REPO = Path(__file__).resolve().parents[2]
+NS = 1_000_000_000
+PERIOD_NS = 10_000_000  # default publish_rate_hz = 100
+
+
+def bin_path(name: str) -> str:
+    """A console script of this project next to the running interpreter (the venv), else on PATH."""
+    candidate = Path(sys.executable).parent / name
+    if candidate.is_file():
+        return str(candidate)
+    import shutil
+
+    found = shutil.which(name)
+    if found is None:
+        raise FileNotFoundError(f"console script {name!r} not found next to {sys.executable} nor on PATH")
+    return found
+
+
+def run_cli(argv: list[str], timeout_s: float = 60.0, env: dict[str, str] | None = None,
+            cwd: Path | None = None) -> subprocess.CompletedProcess:
+    """Run a command (list argv) to completion with a hard timeout; text output captured."""
+    return subprocess.run(argv, capture_output=True, text=True, timeout=timeout_s, env=env, cwd=cwd,
+                          stdin=subprocess.DEVNULL)
+
+
+def hybrid_sim(*args: str, timeout_s: float = 60.0, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    return run_cli([bin_path("hybrid-sim"), *args], timeout_s=timeout_s, env=env)
+
+
+def error_lines(stderr: str) -> list[str]:
+    """stderr without Python warnings (ParameterWarning of the shipped set and its source line)."""
+    out = []
+    skip_next = False
+    for line in stderr.splitlines():
+        if skip_next:
+            skip_next = False
+            continue
+        if "Warning:" in line and ".py:" in line:
+            skip_next = True  # the warnings module prints the source line after the message
+            continue
+        if line.strip():
+            out.append(line)
+    return out
+
+
+def assert_clean_error(proc: subprocess.CompletedProcess, *needles: str, code: int | None = 2) -> str:
+    """The process failed with ``code`` (any non-zero if None), no traceback anywhere, and one
+    error line that contains every needle. Returns that line."""
+    both = proc.stdout + proc.stderr
+    assert "Traceback" not in both, f"traceback in output:\n{both[-3000:]}"
+    if code is None:
+        assert proc.returncode != 0, f"exit 0, expected failure:\n{both[-2000:]}"
+    else:
+        assert proc.returncode == code, f"exit {proc.returncode}, expected {code}:\n{both[-2000:]}"
+    lines = [ln for ln in error_lines(proc.stderr)]
+    hits = [ln for ln in lines if all(n in ln for n in needles)]
+    assert hits, f"no stderr line contains {needles!r}; stderr:\n{proc.stderr[-2000:]}"
+    return hits[0]
+
+
+def shipped_vehicle(name: str = "prius_gen2") -> dict[str, Any]:
+    return yaml.safe_load(vehicle_path(name).read_text(encoding="utf-8"))
+
+
+def bad_vehicle(tmp_path: Path, label: str, mutate: Callable[[dict[str, Any]], None],
+                base: str = "prius_gen2") -> Path:
+    """Write a copy of a shipped vehicle file with ``mutate`` applied to its parsed mapping."""
+    raw = copy.deepcopy(shipped_vehicle(base))
+    mutate(raw)
+    path = tmp_path / f"{label}.yaml"
+    path.write_text(yaml.safe_dump(raw, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def set_value(section: str, key: str, value: Any) -> Callable[[dict[str, Any]], None]:
+    def mutate(raw: dict[str, Any]) -> None:
+        raw[section][key]["value"] = value
+    return mutate
+
+
+def ros_env(extra: dict[str, str] | None = None) -> dict[str, str]:
+    """The isolated environment of a ROS child process (same ROS_DOMAIN_ID as this session)."""
+    env = isolated_env()
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    env["PYTHONWARNINGS"] = "ignore::UserWarning"
+    if extra:
+        env.update(extra)
+    return env
+
+
+def ros_argv(exe: str, **params: Any) -> list[str]:
+    argv = [bin_path(exe), "--ros-args"]
+    for key, value in params.items():
+        if isinstance(value, bool):
+            value = "true" if value else "false"
+        argv += ["-p", f"{key}:={value}"]
+    return argv
+
+
+def write_cycle(path: Path, points: list[tuple[float, float]]) -> Path:
+    path.write_text("time_s,speed_mps\n" + "".join(f"{t},{v}\n" for t, v in points), encoding="utf-8")
+    return path
+
+
+SHORT_CYCLE = [(0.0, 0.0), (1.0, 0.0), (4.0, 6.0), (6.0, 6.0), (8.0, 0.0), (9.0, 0.0)]
