@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -101,9 +102,8 @@ def publisher(rclpy_context):
 
 
 def _recorder(start_process, bag_dir: Path, name: str, *extra: str, argv_prefix: list[str] | None = None):
-    from conftest import executable  # tests/conftest.py (the ROS-infra fixtures)
-
-    argv = [executable("recorder"), "--ros-args", "-p", f"bag_dir:={bag_dir}", "-p", f"name:={name}",
+    # the recorder's own module as a process (the console script `recorder` runs the same main())
+    argv = [sys.executable, "-m", "hybrid_sim.nodes.recorder_node", "--ros-args", "-p", f"bag_dir:={bag_dir}", "-p", f"name:={name}",
             "-p", "chunk_duration_s:=0.2", "-p", "discovery_period_s:=0.1", *extra]
     return start_process((argv_prefix or []) + argv, name="recorder")
 
@@ -217,3 +217,27 @@ def test_disk_full_is_logged_node_keeps_running_written_data_kept(start_process,
     assert got == [d for t, d in _expected(publisher.sent, {T.JOINT_STATES})][: len(got)]
     assert rec.stop(signal.SIGTERM, timeout_s=15) == 0
     assert "bag could not be finished" in rec.log_path.read_text()
+
+
+def test_topics_regex_records_only_matching_topics(start_process, publisher, tmp_path: Path) -> None:
+    rec = _recorder(start_process, tmp_path, "regex", "-p", "topics_regex:=/powertrain/.*")
+    publisher.wait_for_subscribers([T.JOINT_STATES, T.BATTERY])  # found on the graph by regex
+    time.sleep(0.5)
+    publisher.run_periods(0, 50)
+    time.sleep(0.3)
+    assert publisher.node.count_subscribers(T.CLOCK) == 0
+    assert rec.stop(signal.SIGTERM, timeout_s=15) == 0
+    read = list(iter_messages(tmp_path / "regex"))
+    assert {m.topic for m in read} == {T.JOINT_STATES, T.BATTERY}
+    for topic in (T.JOINT_STATES, T.BATTERY):
+        assert [m.data for m in read if m.topic == topic] == [d for _, d in _expected(publisher.sent, {topic})]
+
+
+def test_bad_parameters_exit_2_with_a_clear_message(start_process, tmp_path: Path) -> None:
+    (tmp_path / "taken").mkdir()
+    rec = _recorder(start_process, tmp_path, "taken")
+    assert rec.wait(timeout_s=20) == 2
+    assert "already exists" in rec.log_path.read_text()
+    rec = _recorder(start_process, tmp_path, "x", "-p", "chunk_duration_s:=3.0")
+    assert rec.wait(timeout_s=20) == 2
+    assert "chunk_duration_s must be in" in rec.log_path.read_text()
