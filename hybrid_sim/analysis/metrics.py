@@ -83,6 +83,7 @@ class AnalysisResult:
     log_period_mean_s: float | None = None
     log_period_std_s: float | None = None
     log_period_max_s: float | None = None
+    publish_periods: dict[str, dict[str, float]] | None = None  # topic -> mean/std/min/max of stamp diffs, s
     loop_overruns: int | None = None
     loop_steps: int | None = None
     loop_mode: str | None = None
@@ -407,6 +408,10 @@ def compute(run: RunData) -> AnalysisResult:
         res.loop_period_mean_s, res.loop_period_std_s = _f(per.mean()), _f(per.std())
         res.loop_period_min_s, res.loop_period_max_s = _f(per.min()), _f(per.max())
         res.log_period_mean_s, res.log_period_std_s, res.log_period_max_s = _f(lp.mean()), _f(lp.std()), _f(lp.max())
+    if run.stamp_periods:
+        res.publish_periods = {
+            t: {"mean_s": _f(d.mean()), "std_s": _f(d.std()), "min_s": _f(d.min()), "max_s": _f(d.max()), "count": int(d.size + 1)}
+            for t, d in sorted(run.stamp_periods.items()) if d.size}
     loop = None
     for _, statuses in run.diagnostics:
         if "powertrain/loop" in statuses:
