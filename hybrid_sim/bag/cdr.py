@@ -98,6 +98,8 @@ def dict_to_rclpy(type_name: str, values: Mapping[str, Any]) -> Any:
 
 _INT_TYPES = {"byte", "char", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64", "uint64"}
 _FLOAT_TYPES = {"float32", "float64"}
+_FLOATISH = frozenset({float, int})
+_INTISH = frozenset({int})
 
 
 @functools.lru_cache(maxsize=None)
@@ -144,15 +146,80 @@ def _check_dict(spec: Any, values: Mapping[str, Any], where: str, specs: dict[st
                 raise MessageEncodeError(f"{path}: expected a list for {field_type}, got {type(value).__name__}")
             if field_type.array_size is not None and not field_type.is_upper_bound and len(value) != field_type.array_size:
                 raise MessageEncodeError(f"{path}: expected {field_type.array_size} elements, got {len(value)}")
+            base = field_type.type
+            if field_type.is_primitive_type() and (base in _FLOAT_TYPES or base in _INT_TYPES):
+                # fast path for numeric arrays (covariances, joint vectors): one pass over the types
+                number_types = _FLOATISH if base in _FLOAT_TYPES else _INTISH
+                if all(type(item) in number_types for item in value):
+                    continue
             for i, item in enumerate(value):
                 _check_value(field_type, item, f"{path}[{i}]", specs)
         else:
             _check_value(field_type, value, path, specs)
 
 
+def _allowed_types(base: str) -> frozenset:
+    if base in ("string", "wstring"):
+        return frozenset({str})
+    if base == "bool":
+        return frozenset({bool})
+    if base in ("byte", "char"):
+        return frozenset({int, bytes})
+    if base in _INT_TYPES:
+        return frozenset({int})
+    return frozenset({float, int})
+
+
+def _compile(spec: Any, specs: dict[str, Any]) -> Any:
+    """A fast yes/no check of a dict against ``spec`` (plain Python types only)."""
+    checkers: dict[str, Any] = {}
+    for f in spec.fields:
+        t = f.type
+        if t.is_primitive_type():
+            allowed = _allowed_types(t.type)
+
+            def elem(v, a=allowed):
+                return type(v) in a
+        else:
+            sub = _compile(specs[f"{t.pkg_name}/{t.type}"], specs)
+
+            def elem(v, s=sub):
+                return type(v) is dict and s(v)
+        if t.is_array:
+            size = t.array_size if (t.array_size is not None and not t.is_upper_bound) else None
+
+            def check_array(v, e=elem, n=size):
+                return type(v) in (list, tuple) and (n is None or len(v) == n) and all(map(e, v))
+
+            checkers[f.name] = check_array
+        else:
+            checkers[f.name] = elem
+
+    def check(values: Mapping[str, Any]) -> bool:
+        for key, value in values.items():
+            checker = checkers.get(key)
+            if checker is None or not checker(value):
+                return False
+        return True
+
+    return check
+
+
+@functools.lru_cache(maxsize=None)
+def _fast_validator(type_name: str) -> Any:
+    pkg, _, name = msgdefs.split_type_name(type_name)
+    specs = _msgdefs(type_name)
+    return _compile(specs[f"{pkg}/{name}"], specs)
+
+
 def validate_dict(type_name: str, values: Mapping[str, Any]) -> None:
     """Raise :class:`MessageEncodeError` naming the field if ``values`` does not fit ``type_name``
-    (unknown field, wrong kind of value, wrong fixed array length). Missing fields take defaults."""
+    (unknown field, wrong kind of value, wrong fixed array length). Missing fields take defaults.
+
+    A compiled check accepts the plain-Python case quickly; anything it does not accept (an error,
+    or e.g. numpy scalars) goes through the detailed check, which names the offending field."""
+    if _fast_validator(type_name)(values):
+        return
     pkg, _, name = msgdefs.split_type_name(type_name)
     specs = _msgdefs(type_name)
     _check_dict(specs[f"{pkg}/{name}"], values, "", specs)
