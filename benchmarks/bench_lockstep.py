@@ -1,0 +1,231 @@
+#!/usr/bin/env python3
+"""A whole UDDS in lockstep over ROS 2: powertrain (1 kHz physics, 100 Hz publication, lockstep),
+controller (100 Hz) and recorder, each in its own process (the deployment of launch/sim.launch.py).
+Prints the real-time factor and the ratio of the achieved control-period rate to the raw rclpy
+round-trip rate measured in the same run (bench_roundtrip.measure, same transport and message type).
+
+    python benchmarks/bench_lockstep.py             # whole UDDS (1369 s simulated, minutes of wall)
+    python benchmarks/bench_lockstep.py --quick     # first 120 s of UDDS
+    python benchmarks/bench_lockstep.py --composed  # also the composed deployment, if it exists
+
+Targets (issue 7): >= 25x real time, >= 0.8 of the round-trip ceiling.
+
+The wall time is taken from the bag (receive times of the first and last /powertrain/joint_states,
+so process start-up and discovery are not counted); the outer wall time is printed too. Everything
+runs under ``python -m hybrid_sim.isolation`` (the script re-execs itself through it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import child_env, ensure_isolated, machine, stop_process  # noqa: E402
+
+from hybrid_sim import topics  # noqa: E402
+
+
+def _module_exists(mod: str) -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec(mod) is not None
+
+
+PROFILE_DIR: Path | None = None  # --profile: run every node under cProfile, write <dir>/<module>.prof
+
+
+def node_cmd(module: str, params: dict[str, object]) -> list[str]:
+    argv = [sys.executable, "-m", module, "--ros-args"]
+    if PROFILE_DIR is not None:
+        argv[1:1] = ["-m", "cProfile", "-o", str(PROFILE_DIR / f"{module.rsplit('.', 1)[-1]}.prof")]
+    for k, v in params.items():
+        argv += ["-p", f"{k}:={v}"]
+    return argv
+
+
+def write_cycle(tmp: Path, window_s: float | None) -> str:
+    if window_s is None:
+        return "udds"
+    from hybrid_sim.cycles import load_cycle
+
+    c = load_cycle("udds").window(0.0, window_s)
+    path = tmp / f"udds_{int(window_s)}s.csv"
+    with open(path, "w") as f:
+        f.write("time_s,speed_mps\n")
+        for t, v in zip(c.time_s, c.speed_mps):
+            f.write(f"{float(t)!r},{max(float(v), 0.0)!r}\n")
+    return str(path)
+
+
+def bag_timing(bag: Path) -> dict:
+    """Receive-time span and counts of the lockstep run recorded in ``bag``."""
+    from hybrid_sim.bag.reader import iter_messages
+
+    first = last = None
+    n_js = n_cmd = 0
+    stamps = []
+    for m in iter_messages(bag, topics=[topics.JOINT_STATES, topics.TORQUE_CMD], decode=False):
+        if m.topic == topics.JOINT_STATES:
+            n_js += 1
+            first = m.log_time_ns if first is None else first
+            last = m.log_time_ns
+            stamps.append(m.publish_time_ns)
+        else:
+            n_cmd += 1
+    return {"states": n_js, "commands": n_cmd, "wall_s": (last - first) * 1e-9 if n_js > 1 else float("nan"),
+            "sim_s": (stamps[-1] - stamps[0]) * 1e-9 if n_js > 1 else float("nan"), "first_log_ns": first}
+
+
+def cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a live process (from /proc/<pid>/stat)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return float("nan")
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def wait_with_rusage(proc: subprocess.Popen, timeout_s: float, watch: dict[str, int], samples: list) -> float:
+    """Wait for ``proc`` to exit (polling), set its returncode; return its CPU seconds (rusage).
+    Meanwhile append (wall ns, {name: CPU s}) samples of the ``watch`` processes every 0.1 s."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        samples.append((time.time_ns(), {k: cpu_s(pid) for k, pid in watch.items()}))
+        pid, status, ru = os.wait4(proc.pid, os.WNOHANG)
+        if pid == proc.pid:
+            proc.returncode = os.waitstatus_to_exitcode(status)
+            return ru.ru_utime + ru.ru_stime
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"lockstep run did not finish within {timeout_s} s")
+        time.sleep(0.1)
+
+
+def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: float) -> dict:
+    env = child_env()
+    name = f"lockstep_{'composed' if composed else 'separate'}_{os.getpid()}"
+    rec = subprocess.Popen(node_cmd("hybrid_sim.nodes.recorder_node",
+                                    {"bag_dir": tmp, "name": name, "discovery_period_s": 0.2}),
+                           env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    procs = [rec]
+    common = {"vehicle": vehicle}
+    pt_params = {**common, "mode": "lockstep", "lockstep_start_subscribers": 2, "lockstep_timeout_s": 5.0}
+    ctrl_params = {**common, "cycle": cycle, "exit_when_done": True, "progress_period_s": 0.0}
+    t0 = time.monotonic()
+    try:
+        log = open(tmp / f"{name}.log", "w+")
+        if composed:
+            argv = [sys.executable, "-m", "hybrid_sim.nodes.composed", "--ros-args"]
+            for k, v in pt_params.items():
+                argv += ["-p", f"powertrain:{k}:={v}"]
+            for k, v in ctrl_params.items():
+                argv += ["-p", f"controller:{k}:={v}"]
+            main = subprocess.Popen(argv, env=env, start_new_session=True, stdout=log, stderr=subprocess.STDOUT)
+            procs.append(main)
+            waiter, others = main, {"recorder": rec}
+        else:
+            ctrl = subprocess.Popen(node_cmd("hybrid_sim.nodes.controller_node", ctrl_params), env=env,
+                                    start_new_session=True, stdout=log, stderr=subprocess.STDOUT)
+            pt = subprocess.Popen(node_cmd("hybrid_sim.nodes.powertrain_node", pt_params), env=env,
+                                  start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            procs += [ctrl, pt]
+            waiter, others = ctrl, {"powertrain": pt, "recorder": rec}
+        cpu = {}
+        samples: list = []
+        wname = "composed" if composed else "controller"
+        watch = {wname: waiter.pid, **{k: p.pid for k, p in others.items()}}
+        cpu[wname] = wait_with_rusage(waiter, timeout_s, watch, samples)
+        for k, p in others.items():
+            cpu[k] = cpu_s(p.pid)
+        outer = time.monotonic() - t0
+        if waiter.returncode != 0:
+            log.seek(0)
+            raise RuntimeError(f"{'composed' if composed else 'controller'} exited {waiter.returncode}: {log.read()[-2000:]}")
+    finally:
+        for p in reversed(procs):
+            stop_process(p)
+    timing = bag_timing(tmp / name)
+    timing["outer_wall_s"] = outer
+    # CPU spent during the lockstep run only: minus each process's CPU when the first state was
+    # received (start-up, imports and discovery excluded)
+    at_start = {}
+    for wall_ns, values in samples:
+        if wall_ns <= timing["first_log_ns"]:
+            at_start = values
+    timing["cpu_s"] = {k: v - at_start.get(k, 0.0) for k, v in cpu.items()}
+    return timing
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="first 120 s of UDDS")
+    ap.add_argument("--window-s", type=float, default=None, help="first N s of UDDS instead of the whole cycle")
+    ap.add_argument("--vehicle", default="prius_gen2")
+    ap.add_argument("--composed", action="store_true", help="also run hybrid_sim.nodes.composed (both nodes, one process)")
+    ap.add_argument("--roundtrips", type=int, default=None)
+    ap.add_argument("--keep", action="store_true", help="keep the bag folder")
+    ap.add_argument("--profile", action="store_true",
+                    help="run each node under cProfile (slower) and print its hot paths; use with --window-s")
+    args = ap.parse_args(argv)
+    ensure_isolated()
+    import bench_roundtrip
+
+    missing = [m for m in ("hybrid_sim.nodes.powertrain_node", "hybrid_sim.nodes.controller_node",
+                           "hybrid_sim.nodes.recorder_node") if not _module_exists(m)]
+    if missing:
+        print(f"bench_lockstep: cannot run, missing node module(s): {', '.join(missing)}")
+        return 3
+    window = args.window_s if args.window_s else (120.0 if args.quick else None)
+    n_rt = args.roundtrips or (500 if args.quick else 3000)
+    print("# bench_lockstep: powertrain (lockstep, 1 kHz / 100 Hz) + controller (100 Hz) + recorder, separate processes")
+    print(f"# machine: {machine()}")
+    ceilings = {k: bench_roundtrip._measure_in_child(k, n_rt) for k in ("events", "default")}
+    for r in ceilings.values():
+        print("ceiling  " + bench_roundtrip.format_result(r), flush=True)
+    ceiling = max(r["rate_hz"] for r in ceilings.values())
+    tmp = Path(tempfile.mkdtemp(prefix="bench_lockstep_"))
+    if args.profile:
+        global PROFILE_DIR
+        PROFILE_DIR = tmp
+    cycle = write_cycle(tmp, window)
+    runs = [False] + ([True] if args.composed else [])
+    for composed in runs:
+        if composed and not _module_exists("hybrid_sim.nodes.composed"):
+            print("composed: hybrid_sim.nodes.composed does not exist: not measured")
+            continue
+        label = "composed (powertrain+controller, 1 process)" if composed else "separate processes"
+        budget = 3 * 3600.0 if window is None else max(600.0, window * 5)
+        r = run_graph(tmp, cycle, args.vehicle, composed, budget)
+        rate = r["sim_s"] * 100.0 / r["wall_s"]  # control periods (publish_rate_hz 100) per wall second
+        rtf = r["sim_s"] / r["wall_s"]
+        print(f"{label}: {r['sim_s']:.1f} s simulated in {r['wall_s']:.2f} s wall (outer {r['outer_wall_s']:.1f} s): "
+              f"REAL-TIME FACTOR {rtf:.1f}x (target >= 25); {rate:.0f} control periods/s = "
+              f"{rate / ceiling:.2f} of the round-trip ceiling {ceiling:.0f}/s (target >= 0.8); "
+              f"{r['states']} states, {r['commands']} commands recorded of {int(round(r['sim_s'] * 100)) + 1} periods", flush=True)
+        print("  CPU s per process during the run (start-up excluded): " + ", ".join(f"{k} {v:.1f} s ({v / r['wall_s'] * 100:.0f} % of the run's wall)"
+              for k, v in r["cpu_s"].items()) + f"; per control period: " + ", ".join(
+              f"{k} {v / (r['sim_s'] * 100) * 1e6:.0f} us" for k, v in r["cpu_s"].items()), flush=True)
+    if args.profile:
+        import pstats
+
+        for prof in sorted(tmp.glob("*.prof")):
+            print(f"\n# cProfile of {prof.stem} (tottime, top 15)")
+            pstats.Stats(str(prof)).strip_dirs().sort_stats("tottime").print_stats(15)
+    after = bench_roundtrip._measure_in_child("events", n_rt)
+    print("ceiling again (after)  " + bench_roundtrip.format_result(after))
+    if not args.keep:
+        import shutil
+
+        shutil.rmtree(tmp, ignore_errors=True)
+    else:
+        print(f"# bags kept in {tmp}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
