@@ -165,6 +165,7 @@ class RecorderNode(Node):
         self._subs: dict[str, object] = {}
         self._types: dict[str, str] = {}
         self._stamp: dict[str, _StampReader] = {}
+        self._in_bag: set[str] = set()
         self.received = 0
         self.dropped = 0
         self._disk_full_logged = False
@@ -206,7 +207,7 @@ class RecorderNode(Node):
             self.get_logger().debug(f"subscribed to {topic} [{type_name}]")
 
     def _ensure_bag_topic(self, topic: str) -> None:
-        if topic in self.writer.topic_names():
+        if topic in self._in_bag:
             return
         type_name = self._types[topic]
         infos = self.get_publishers_info_by_topic(topic)
@@ -214,6 +215,7 @@ class RecorderNode(Node):
         hashes = {str(i.topic_type_hash) for i in infos} - {"INVALID", ""}
         hash_string = sorted(hashes)[0] if len(hashes) == 1 else type_hash(type_name)
         self.writer.add_topic(topic, type_name, offered_qos=offered, type_description_hash=hash_string)
+        self._in_bag.add(topic)
 
     # --- callbacks -----------------------------------------------------------------------------
     def _on_message(self, topic: str, data: bytes) -> None:
