@@ -1,14 +1,13 @@
 # ROS 2 parameter file for the hybrid_sim graph with the Toyota Prius Gen 2 parameter set.
 # Used by launch/sim.launch.py and `hybrid-sim demo --vehicle prius_gen2`:
-#   ros2 run hybrid_sim powertrain --ros-args --params-file config/prius_gen2.yaml
-# Parameters under /** apply to every node of the graph; node-name sections to that node only.
+#   ros2 run hybrid_sim powertrain --ros-args --params-file config/prius_gen2.yaml -p mode:=realtime
+# Everything is under /** (every node of the graph reads what it declares): a later -p on the
+# command line then overrides a value here (a node-name section would win over -p).
 # The powertrain parameters are documented in docs/ros.md (units in the names).
 /**:
   ros__parameters:
     vehicle: prius_gen2          # model parameter set: shipped name or path to a vehicle YAML file
-
-powertrain:
-  ros__parameters:
+    # powertrain node
     mode: lockstep             # realtime | lockstep
     rate_hz: 1000              # integration rate, Hz (nominal dt = 1/rate_hz)
     publish_rate_hz: 100       # state publication / control rate, Hz (divides rate_hz)

@@ -28,9 +28,12 @@ def ros_isolated() -> dict[str, object]:
     """Assert (before any rclpy use) that this process is in a private network namespace or uses the
     SHM-only DDS profile; fail the test otherwise. Returns the isolation status."""
     try:
-        return assert_isolated()
+        status = assert_isolated()
     except IsolationError as exc:
         pytest.fail(str(exc), pytrace=False)
+    # this process and the children it starts must share one (random) domain
+    os.environ.setdefault("ROS_DOMAIN_ID", isolated_env()["ROS_DOMAIN_ID"])
+    return status
 
 
 @pytest.fixture

@@ -92,6 +92,6 @@ def test_param_file_is_a_ros_parameter_file_for_its_vehicle(vehicle: str) -> Non
     assert data["/**"]["ros__parameters"]["vehicle"] == vehicle
     for section in data.values():
         assert set(section) == {"ros__parameters"}
-    powertrain = data["powertrain"]["ros__parameters"]
+    powertrain = data["/**"]["ros__parameters"]
     assert powertrain["mode"] in ("realtime", "lockstep")
     assert powertrain["rate_hz"] % powertrain["publish_rate_hz"] == 0

@@ -13,7 +13,7 @@ venv="${HYBRID_SIM_VENV:-$root/.venv}"
 python="${PYTHON:-python3}"
 stamp="$venv/.bootstrap-stamp"
 
-want="$(cd "$root" && cat pyproject.toml setup.py | sha256sum | cut -d' ' -f1) $("$python" -c 'import sys; print(sys.version.split()[0])')"
+want="$root $(cd "$root" && cat pyproject.toml setup.py | sha256sum | cut -d' ' -f1) $("$python" -c 'import sys; print(sys.version.split()[0])')"
 
 if [ -x "$venv/bin/python" ] && "$venv/bin/python" -c 'import sys' 2>/dev/null \
         && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
@@ -26,11 +26,20 @@ if ! [ -x "$venv/bin/python" ] || ! "$venv/bin/python" -c 'import sys' 2>/dev/nu
     echo "bootstrap: creating $venv with $("$python" --version 2>&1)" >&2
     rm -rf "$venv"
     "$python" -m venv "$venv"
-    "$venv/bin/python" -m pip install --quiet --upgrade pip 'setuptools>=64' wheel >&2
 fi
+log="$venv/bootstrap.log"
+pip_install() {
+    if ! "$venv/bin/python" -m pip install "$@" >>"$log" 2>&1; then
+        tail -n 40 "$log" >&2
+        echo "bootstrap: pip install $* failed (full log: $log)" >&2
+        exit 1
+    fi
+}
 echo "bootstrap: installing hybrid_sim[ros,test] into $venv (about a minute the first time)" >&2
 rm -f "$stamp"
-"$venv/bin/python" -m pip install --quiet -e "$root[ros,test]" >&2
+: >"$log"
+pip_install --upgrade pip 'setuptools>=64' wheel
+pip_install -e "$root[ros,test]"
 "$venv/bin/python" -c 'import hybrid_sim, rclpy' >&2
 echo "$want" > "$stamp"
 echo "bootstrap: done" >&2

@@ -1,0 +1,264 @@
+"""Plain-dict messages of the powertrain topics, and validation of torque commands. Pure (no rclpy).
+
+One code path for live and headless bags: the powertrain node fills its rclpy messages from these
+dicts (``hybrid_sim.nodes.messages.fill_message``), the headless runner and the bag writer
+serialize the same dicts (``mcap_ros2`` accepts nested dicts). The dicts have the shape rosidl
+messages have: field names as in the ``.msg`` definitions, nested messages as dicts, arrays as
+lists, ``header = {"stamp": {"sec", "nanosec"}, "frame_id"}``; ``byte`` fields (DiagnosticStatus
+level) as ``int``.
+
+Field meanings, units and signs are documented in ``docs/topics.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from hybrid_sim import topics
+from hybrid_sim.model import Command, State
+from hybrid_sim.model.errors import CommandError
+
+__all__ = [
+    "BATTERY_FRAME",
+    "CommandError",
+    "ODOM_CHILD_FRAME",
+    "ODOM_FRAME",
+    "clock_message",
+    "parse_torque_command",
+    "stamp",
+    "stamp_ns_of",
+    "state_messages",
+    "wheel_effort_nm",
+]
+
+ODOM_FRAME = "odom"
+ODOM_CHILD_FRAME = "base_link"
+BATTERY_FRAME = "traction_battery"
+POWERTRAIN_FRAME = ""  # JointState, fuel and diagnostics carry no spatial frame
+
+# sensor_msgs/BatteryState constants
+_STATUS_CHARGING, _STATUS_DISCHARGING, _STATUS_NOT_CHARGING = 1, 2, 3
+_HEALTH_GOOD = 1
+_TECHNOLOGY = {"nimh": 1, "lion": 2, "li-ion": 2, "liion": 2}
+# diagnostic_msgs/DiagnosticStatus levels
+DIAG_OK, DIAG_WARN, DIAG_ERROR = 0, 1, 2
+_ZERO_COV = [0.0] * 36
+_IDLE_CURRENT_A = 1e-6  # |current| below this: NOT_CHARGING
+
+
+def stamp(stamp_ns: int) -> dict[str, int]:
+    """``builtin_interfaces/Time`` as a dict from integer nanoseconds (>= 0)."""
+    stamp_ns = int(stamp_ns)
+    if stamp_ns < 0:
+        raise ValueError(f"stamp_ns must be >= 0, got {stamp_ns}")
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    return {"sec": sec, "nanosec": nanosec}
+
+
+def stamp_ns_of(time: Mapping[str, int] | Any) -> int:
+    """Integer nanoseconds of a ``builtin_interfaces/Time`` dict or message."""
+    if isinstance(time, Mapping):
+        return int(time["sec"]) * 1_000_000_000 + int(time["nanosec"])
+    return int(time.sec) * 1_000_000_000 + int(time.nanosec)
+
+
+def _header(stamp_ns: int, frame_id: str = POWERTRAIN_FRAME) -> dict[str, Any]:
+    return {"stamp": stamp(stamp_ns), "frame_id": frame_id}
+
+
+def _vec(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> dict[str, float]:
+    return {"x": float(x), "y": float(y), "z": float(z)}
+
+
+def wheel_effort_nm(state: State) -> float:
+    """Signed friction-brake torque acting on the wheel shaft, N·m (JointState effort of ``wheel``).
+
+    Opposes the motion: ``-brake_nm`` when rolling forward, ``+brake_nm`` backward; when the brake
+    holds the car at rest it is the holding (reaction) torque the brake actually exerts.
+    """
+    if state.wheel_held:
+        return float(state.brake_reaction_nm)
+    brake = float(state.brake_nm)
+    if state.omega_wheel > 0.0 and brake:
+        return -brake
+    if state.omega_wheel < 0.0 and brake:
+        return brake
+    return 0.0
+
+
+def joint_state_message(state: State, stamp_ns: int) -> dict[str, Any]:
+    return {
+        "header": _header(stamp_ns),
+        "name": list(topics.JOINT_NAMES),
+        "position": [float(state.theta_engine), float(state.theta_planet), float(state.theta_mg1),
+                     float(state.theta_mg2), float(state.theta_wheel)],
+        "velocity": [float(state.omega_engine), float(state.omega_planet), float(state.omega_mg1),
+                     float(state.omega_mg2), float(state.omega_wheel)],
+        "effort": [float(state.engine_nm), 0.0, float(state.mg1_nm), float(state.mg2_nm), wheel_effort_nm(state)],
+    }
+
+
+def battery_message(state: State, params: Any, stamp_ns: int) -> dict[str, Any]:
+    capacity_ah = float(params.battery.capacity_ah)
+    discharge_a = float(state.battery_current_a)  # model: positive = discharge
+    if discharge_a > _IDLE_CURRENT_A:
+        status = _STATUS_DISCHARGING
+    elif discharge_a < -_IDLE_CURRENT_A:
+        status = _STATUS_CHARGING
+    else:
+        status = _STATUS_NOT_CHARGING
+    chemistry = str(getattr(params.battery, "chemistry", "") or "").lower()
+    return {
+        "header": _header(stamp_ns, BATTERY_FRAME),
+        "voltage": float(state.battery_voltage_v),
+        "temperature": math.nan,
+        "current": -discharge_a,  # BatteryState: negative while discharging
+        "charge": float(state.soc) * capacity_ah,
+        "capacity": capacity_ah,
+        "design_capacity": capacity_ah,
+        "percentage": float(state.soc),
+        "power_supply_status": status,
+        "power_supply_health": _HEALTH_GOOD,
+        "power_supply_technology": _TECHNOLOGY.get(chemistry, 0),
+        "present": True,
+        "cell_voltage": [],
+        "cell_temperature": [],
+        "location": "traction",
+        "serial_number": "",
+    }
+
+
+def odometry_message(state: State, stamp_ns: int) -> dict[str, Any]:
+    return {
+        "header": _header(stamp_ns, ODOM_FRAME),
+        "child_frame_id": ODOM_CHILD_FRAME,
+        "pose": {
+            "pose": {"position": _vec(state.distance_m), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
+            "covariance": list(_ZERO_COV),
+        },
+        "twist": {"twist": {"linear": _vec(state.speed_mps), "angular": _vec()}, "covariance": list(_ZERO_COV)},
+    }
+
+
+def fuel_message(state: State, params: Any, stamp_ns: int) -> dict[str, Any]:
+    density_g_per_l = float(params.engine.fuel_density_kg_per_l) * 1000.0
+    return {
+        "header": _header(stamp_ns),
+        "vector": _vec(state.fuel_g, state.fuel_rate_g_per_s, float(state.fuel_g) / density_g_per_l),
+    }
+
+
+def _kv(key: str, value: Any) -> dict[str, str]:
+    if isinstance(value, bool):
+        text = "true" if value else "false"
+    elif isinstance(value, float):
+        text = repr(value)
+    else:
+        text = str(value)
+    return {"key": str(key), "value": text}
+
+
+def _status(level: int, name: str, message: str, values: Sequence[dict[str, str]]) -> dict[str, Any]:
+    return {"level": int(level), "name": name, "message": message, "hardware_id": "powertrain",
+            "values": list(values)}
+
+
+def diagnostics_message(state: State, stamp_ns: int, diagnostics: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """DiagnosticArray with the statuses ``powertrain/ledger``, ``powertrain/loop``, ``powertrain/limits``.
+
+    ``diagnostics``: loop statistics of the producer (e.g. ``mode``, ``steps``, ``overruns``,
+    ``rejected_commands``, ``safe_state``...), published as the values of ``powertrain/loop``; the
+    level is WARN when ``overruns`` > 0 or ``safe_state`` is true.
+    """
+    loop = dict(diagnostics or {})
+    ledger = [_kv(k, float(v)) for k, v in state.ledger.items()]
+    loop_level = DIAG_WARN if (int(loop.get("overruns", 0) or 0) > 0 or bool(loop.get("safe_state", False))) else DIAG_OK
+    loop_msg = "safe state (command timeout)" if loop.get("safe_state") else ("overruns" if loop_level else "ok")
+    clamped = tuple(state.clamped)
+    limits = [
+        _kv("clamped", ",".join(clamped)),
+        _kv("engine_nm", float(state.engine_nm)),
+        _kv("mg1_nm", float(state.mg1_nm)),
+        _kv("mg2_nm", float(state.mg2_nm)),
+        _kv("brake_nm", float(state.brake_nm)),
+        _kv("engine_fuelled", bool(state.engine_fuelled)),
+        _kv("engine_held", bool(state.engine_held)),
+        _kv("mg1_locked", bool(state.mg1_locked)),
+        _kv("wheel_held", bool(state.wheel_held)),
+        _kv("engine_hold_reaction_nm", float(state.engine_hold_reaction_nm)),
+        _kv("mg1_lock_reaction_nm", float(state.mg1_lock_reaction_nm)),
+        _kv("brake_reaction_nm", float(state.brake_reaction_nm)),
+    ]
+    return {
+        "header": _header(stamp_ns),
+        "status": [
+            _status(DIAG_OK, "powertrain/ledger", "energy ledger, J since reset", ledger),
+            _status(loop_level, "powertrain/loop", loop_msg, [_kv(k, v) for k, v in loop.items()]),
+            _status(DIAG_WARN if clamped else DIAG_OK, "powertrain/limits",
+                    ("clamped: " + ",".join(clamped)) if clamped else "within limits", limits),
+        ],
+    }
+
+
+def state_messages(state: State, params: Any, stamp_ns: int,
+                   diagnostics: Mapping[str, Any] | None = None) -> dict[str, dict[str, Any]]:
+    """All powertrain state topics for one state, as plain dicts, in the lockstep publication order
+    (battery, odometry, fuel, diagnostics, then joint_states last). ``stamp_ns``: sim time, int ns."""
+    return {
+        topics.BATTERY: battery_message(state, params, stamp_ns),
+        topics.ODOMETRY: odometry_message(state, stamp_ns),
+        topics.FUEL: fuel_message(state, params, stamp_ns),
+        topics.DIAGNOSTICS: diagnostics_message(state, stamp_ns, diagnostics),
+        topics.JOINT_STATES: joint_state_message(state, stamp_ns),
+    }
+
+
+def clock_message(stamp_ns: int) -> dict[str, Any]:
+    """``rosgraph_msgs/Clock`` as a dict."""
+    return {"clock": stamp(stamp_ns)}
+
+
+def parse_torque_command(names: Sequence[str], efforts: Sequence[float],
+                         default: Command | None = None) -> Command:
+    """Validate a ``/powertrain/torque_cmd`` JointState (its ``name`` and ``effort``) into a Command.
+
+    Names ⊂ ``topics.COMMAND_NAMES``; a name left out takes its value from ``default`` (all zero,
+    brake released, MG1 lock released if not given). Raises ``CommandError`` naming the problem:
+    empty command, length mismatch, unknown or duplicate name, non-finite effort, negative brake,
+    ``mg1_lock`` other than 0.0/1.0. Limits are not checked here (the model clamps and reports).
+    """
+    names = list(names)
+    efforts = list(efforts)
+    if not names:
+        raise CommandError("torque command names no joint (empty name array)")
+    if len(names) != len(efforts):
+        raise CommandError(f"torque command length mismatch: {len(names)} names but {len(efforts)} efforts")
+    seen: set[str] = set()
+    values: dict[str, float] = {}
+    for name, effort in zip(names, efforts):
+        if name not in topics.COMMAND_NAMES:
+            raise CommandError(f"torque command has unknown name {name!r} (allowed: {', '.join(topics.COMMAND_NAMES)})")
+        if name in seen:
+            raise CommandError(f"torque command names {name!r} twice")
+        seen.add(name)
+        try:
+            value = float(effort)
+        except (TypeError, ValueError):
+            raise CommandError(f"torque command effort for {name!r} is not a number: {effort!r}") from None
+        if not math.isfinite(value):
+            raise CommandError(f"torque command effort for {name!r} is not finite: {value!r}")
+        values[name] = value
+    if values.get("brake", 0.0) < 0.0:
+        raise CommandError(f"torque command brake must be >= 0 N·m at the wheels, got {values['brake']!r}")
+    if "mg1_lock" in values and values["mg1_lock"] not in (0.0, 1.0):
+        raise CommandError(f"torque command mg1_lock must be 1.0 (engaged) or 0.0 (released), got {values['mg1_lock']!r}")
+    base = default if default is not None else Command(engine_nm=0.0, mg1_nm=0.0, mg2_nm=0.0, brake_nm=0.0, mg1_lock=False)
+    return Command(
+        engine_nm=values.get("engine", base.engine_nm),
+        mg1_nm=values.get("mg1", base.mg1_nm),
+        mg2_nm=values.get("mg2", base.mg2_nm),
+        brake_nm=values.get("brake", base.brake_nm),
+        mg1_lock=(values["mg1_lock"] == 1.0) if "mg1_lock" in values else bool(base.mg1_lock),
+    )

@@ -1,0 +1,96 @@
+"""Build rclpy messages from the plain dicts of :mod:`hybrid_sim.messages` (one code path for live
+topics and headless bags) and convert back.
+
+``fill_message(msg, data)`` sets every field named in ``data`` (recursively; nested messages as
+dicts, sequences of messages as lists of dicts, ``byte`` fields from ``int``) and raises
+``MessageFieldError`` naming the field when a key is not a field of the message.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Mapping
+from functools import lru_cache
+from typing import Any
+
+from rosidl_parser.definition import AbstractNestedType, NamespacedType
+
+__all__ = ["MessageFieldError", "fill_message", "message_class", "to_dict"]
+
+
+class MessageFieldError(KeyError):
+    """A dict names a field the message type does not have (or gives a bad value for one)."""
+
+    def __str__(self) -> str:  # KeyError would repr() the message
+        return str(self.args[0])
+
+
+def message_class(type_name: str) -> type:
+    """``pkg/msg/Type`` (or ``pkg/Type``) -> the rosidl Python class."""
+    parts = type_name.split("/")
+    if len(parts) == 2:
+        parts = [parts[0], "msg", parts[1]]
+    pkg, kind, name = parts
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+@lru_cache(maxsize=None)
+def _plan(cls: type) -> dict[str, tuple[str, type | None]]:
+    """field -> (kind, element class): kind in {'plain', 'octet', 'msg', 'msg_seq'}."""
+    plan: dict[str, tuple[str, type | None]] = {}
+    for (field, type_text), slot in zip(cls.get_fields_and_field_types().items(), cls.SLOT_TYPES):
+        if isinstance(slot, NamespacedType):
+            plan[field] = ("msg", None)
+        elif isinstance(slot, AbstractNestedType) and isinstance(slot.value_type, NamespacedType):
+            vt = slot.value_type
+            element = getattr(importlib.import_module(".".join(vt.namespaces)), vt.name)
+            plan[field] = ("msg_seq", element)
+        elif type_text == "octet":
+            plan[field] = ("octet", None)
+        else:
+            plan[field] = ("plain", None)
+    return plan
+
+
+def fill_message(msg: Any, data: Mapping[str, Any]) -> Any:
+    """Set the fields of the rclpy message ``msg`` from ``data``; returns ``msg``."""
+    plan = _plan(type(msg))
+    for field, value in data.items():
+        try:
+            kind, element = plan[field]
+        except KeyError:
+            raise MessageFieldError(f"{type(msg).__name__} has no field {field!r}") from None
+        try:
+            if kind == "msg":
+                fill_message(getattr(msg, field), value)
+            elif kind == "msg_seq":
+                setattr(msg, field, [fill_message(element(), item) for item in value])
+            elif kind == "octet":
+                setattr(msg, field, bytes([int(value)]) if isinstance(value, int) else value)
+            else:
+                setattr(msg, field, value)
+        except MessageFieldError:
+            raise
+        except (AssertionError, TypeError, ValueError) as exc:
+            raise MessageFieldError(f"{type(msg).__name__}.{field}: bad value {value!r} ({exc})") from None
+    return msg
+
+
+def to_dict(msg: Any) -> dict[str, Any]:
+    """The plain-dict form of an rclpy message (inverse of ``fill_message``; arrays as lists)."""
+    out: dict[str, Any] = {}
+    for field, (kind, _) in _plan(type(msg)).items():
+        value = getattr(msg, field)
+        if kind == "msg":
+            out[field] = to_dict(value)
+        elif kind == "msg_seq":
+            out[field] = [to_dict(v) for v in value]
+        elif kind == "octet":
+            out[field] = value[0] if isinstance(value, (bytes, bytearray)) else int(value)
+        elif hasattr(value, "tolist"):
+            out[field] = value.tolist()
+        elif not isinstance(value, (str, bytes)) and hasattr(value, "__len__"):
+            out[field] = list(value)
+        else:
+            out[field] = value
+    return out

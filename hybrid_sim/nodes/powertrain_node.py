@@ -1,0 +1,344 @@
+"""``powertrain`` node: the model behind ROS 2 topics, at a fixed rate, in ``realtime`` or ``lockstep``.
+
+    ros2 run hybrid_sim powertrain --ros-args -p mode:=lockstep -p vehicle:=prius_gen4
+
+Publishes the state topics of :mod:`hybrid_sim.topics` (built by :mod:`hybrid_sim.messages`, the same
+dicts the headless runner records) and ``/clock`` (the node owns sim time in both modes), subscribes
+to ``/powertrain/torque_cmd``. Services: ``~/reset`` (Trigger), ``~/pause`` (SetBool), ``~/step``
+(Trigger, one control period while paused). Parameters, protocol and QoS: docs/ros.md.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException, ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.utilities import remove_ros_args
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import SetBool, Trigger
+
+from hybrid_sim import topics
+from hybrid_sim.messages import clock_message, stamp_ns_of, state_messages
+from hybrid_sim.model import Powertrain, load_params
+from hybrid_sim.model.errors import ModelError
+from hybrid_sim.nodes import qos
+from hybrid_sim.nodes.messages import fill_message, message_class
+from hybrid_sim.nodes.powertrain_loop import MODES, LoopConfig, LoopConfigError, PowertrainLoop
+
+__all__ = ["ConfigError", "PARAMETERS", "PowertrainNode", "main"]
+
+WARN_THROTTLE_S = 1.0
+MAX_LAG_PERIODS = 100  # realtime: further behind than this -> resynchronise instead of catching up
+
+
+class ConfigError(ValueError):
+    """The node's parameters are invalid; the message names the parameter and its value."""
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str
+    default: Any
+    description: str
+    unit: str = ""
+    read_only: bool = False
+    range: tuple[float, float] | None = None
+    constraints: str = ""
+
+
+PARAMETERS: tuple[Param, ...] = (
+    Param("vehicle", "prius_gen2", "vehicle parameter set: shipped name (prius_gen2, prius_gen4) or path to a YAML file",
+          read_only=True),
+    Param("mode", "realtime", "realtime: paced by the wall clock; lockstep: waits for the answering command",
+          read_only=True, constraints="one of: " + ", ".join(MODES)),
+    Param("rate_hz", 1000, "integration rate (nominal dt = 1/rate_hz)", "Hz", True, (1, 1_000_000),
+          "must divide 1e9"),
+    Param("publish_rate_hz", 100, "state publication and control rate", "Hz", True, (1, 10_000),
+          "must divide rate_hz"),
+    Param("real_time_factor", 1.0, "realtime mode: sim seconds per wall second", "1", False, (0.01, 1000.0)),
+    Param("cmd_timeout_s", 0.5, "sim time without a good command before the safe state (0 disables)", "s",
+          False, (0.0, 3600.0)),
+    Param("lockstep_timeout_s", 2.0, "lockstep: wall time to wait for the answering command before "
+          "integrating the period with the held command", "s", False, (0.001, 3600.0)),
+    Param("lockstep_start_subscribers", 1, "lockstep: joint_states subscriptions (besides a torque_cmd "
+          "publisher) to wait for before publishing the first state", "1", True, (0, 1000)),
+    Param("initial_speed_mps", 0.0, "vehicle speed at start and after ~/reset", "m/s", False, (-70.0, 70.0)),
+    Param("initial_soc", 0.6, "battery state of charge at start and after ~/reset", "1", False, (0.0, 1.0)),
+    Param("publish_clock", True, "publish /clock with the sim time", read_only=True),
+)
+
+
+def _descriptor(p: Param) -> ParameterDescriptor:
+    kinds = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
+             float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
+    text = p.description + (f" [{p.unit}]" if p.unit else "")
+    d = ParameterDescriptor(name=p.name, type=kinds[type(p.default)], description=text, read_only=p.read_only,
+                            additional_constraints=p.constraints)
+    if p.range is not None and isinstance(p.default, int) and not isinstance(p.default, bool):
+        d.integer_range = [IntegerRange(from_value=int(p.range[0]), to_value=int(p.range[1]), step=1)]
+    elif p.range is not None and isinstance(p.default, float):
+        d.floating_point_range = [FloatingPointRange(from_value=float(p.range[0]), to_value=float(p.range[1]), step=0.0)]
+    return d
+
+
+class PowertrainNode(Node):
+    """Adapter between the pure loop (:class:`PowertrainLoop`) and ROS 2."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("powertrain", **kwargs)
+        values = self._declare_parameters()
+        self.loop, self.real_time_factor, self.lockstep_timeout_s = self._build(values)
+        self.start_subscribers = int(values["lockstep_start_subscribers"])
+        self.publish_clock = bool(values["publish_clock"])
+        self.paused = False
+        self.pending_answer = False
+        self.started = False  # lockstep: first state published
+        self._resume_pacing = False  # realtime: restart the deadlines after a pause
+        self.last_publish_wall = time.monotonic()
+
+        self._state_pubs = {name: self.create_publisher(message_class(topics.TOPIC_TYPES[name]), name, qos.STATE)
+                            for name in (topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.DIAGNOSTICS,
+                                         topics.JOINT_STATES)}
+        self._state_msgs = {name: message_class(topics.TOPIC_TYPES[name])() for name in self._state_pubs}
+        self._clock_pub = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK) if self.publish_clock else None
+        self._clock_msg = Clock()
+        self.create_subscription(message_class(topics.TOPIC_TYPES[topics.TORQUE_CMD]), topics.TORQUE_CMD,
+                                 self._on_command, qos.COMMAND)
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        self.create_service(SetBool, "~/pause", self._on_pause)
+        self.create_service(Trigger, "~/step", self._on_step)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        c = self.loop.config
+        self.get_logger().info(
+            f"{self.loop.params.name}: mode {c.mode}, {c.rate_hz} Hz integration, {c.publish_rate_hz} Hz publication, "
+            f"cmd_timeout_s {c.cmd_timeout_s}")
+
+    # --------------------------------------------------------------- parameters (validated once)
+    def _declare_parameters(self) -> dict[str, Any]:
+        values: dict[str, Any] = {}
+        for p in PARAMETERS:
+            try:
+                values[p.name] = self.declare_parameter(p.name, p.default, _descriptor(p)).value
+            except InvalidParameterTypeException as exc:
+                raise ConfigError(f"parameter {p.name}: wrong type ({exc}); expected {type(p.default).__name__}") from None
+            except (InvalidParameterValueException, ParameterException) as exc:
+                raise ConfigError(f"parameter {p.name}: invalid value ({exc})") from None
+        return values
+
+    def _build(self, values: dict[str, Any]) -> tuple[PowertrainLoop, float, float]:
+        try:
+            config = LoopConfig(mode=values["mode"], rate_hz=values["rate_hz"], publish_rate_hz=values["publish_rate_hz"],
+                                cmd_timeout_s=values["cmd_timeout_s"], initial_speed_mps=values["initial_speed_mps"],
+                                initial_soc=values["initial_soc"])
+        except LoopConfigError as exc:
+            raise ConfigError(f"parameter {exc}") from None
+        try:
+            params = load_params(values["vehicle"])
+            model = Powertrain(params, dt_s=config.dt_s)
+            loop = PowertrainLoop(model, config)
+        except ModelError as exc:
+            raise ConfigError(f"parameter vehicle = {values['vehicle']!r}: {exc}") from None
+        return loop, float(values["real_time_factor"]), float(values["lockstep_timeout_s"])
+
+    def _on_set_parameters(self, params: list) -> SetParametersResult:
+        updates: dict[str, Any] = {}
+        for p in params:
+            if p.name in ("cmd_timeout_s", "initial_speed_mps", "initial_soc", "real_time_factor", "lockstep_timeout_s"):
+                updates[p.name] = float(p.value)
+        c = self.loop.config
+        try:
+            new = LoopConfig(mode=c.mode, rate_hz=c.rate_hz, publish_rate_hz=c.publish_rate_hz,
+                             cmd_timeout_s=updates.get("cmd_timeout_s", c.cmd_timeout_s),
+                             initial_speed_mps=updates.get("initial_speed_mps", c.initial_speed_mps),
+                             initial_soc=updates.get("initial_soc", c.initial_soc))
+        except LoopConfigError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.loop.config = new
+        self.real_time_factor = updates.get("real_time_factor", self.real_time_factor)
+        self.lockstep_timeout_s = updates.get("lockstep_timeout_s", self.lockstep_timeout_s)
+        return SetParametersResult(successful=True)
+
+    # --------------------------------------------------------------- publication
+    def publish_state(self) -> None:
+        loop = self.loop
+        stamp_ns = loop.stamp_ns
+        if self._clock_pub is not None:
+            self._clock_pub.publish(fill_message(self._clock_msg, clock_message(stamp_ns)))
+        for name, data in state_messages(loop.state, loop.params, stamp_ns, loop.diagnostics()).items():
+            self._state_pubs[name].publish(fill_message(self._state_msgs[name], data))
+        self.last_publish_wall = time.monotonic()
+
+    def advance_and_publish(self) -> None:
+        _, entered_safe = self.loop.advance_period()
+        if entered_safe:
+            self.get_logger().warning(
+                f"no good torque command for more than cmd_timeout_s = {self.loop.config.cmd_timeout_s} s of sim time: "
+                "safe state (motor torques 0, fuel cut, brake if stopped)")
+        if not all(math.isfinite(v) for v in (self.loop.state.omega_engine, self.loop.state.omega_ring)):
+            raise ModelError(f"non-finite state at t = {self.loop.t_s} s")
+        self.publish_state()
+
+    # --------------------------------------------------------------- callbacks
+    def _on_command(self, msg: Any) -> None:
+        outcome = self.loop.offer_command(msg.name, msg.effort, stamp_ns_of(msg.header.stamp))
+        if outcome.warn_once:
+            self.get_logger().warning(outcome.warn_once)
+        if not outcome.accepted:
+            self.get_logger().warning(
+                f"torque command rejected: {outcome.problem} (rejected {self.loop.rejected_commands}, "
+                f"stale {self.loop.stale_commands})", throttle_duration_sec=WARN_THROTTLE_S)
+            return
+        if outcome.answers and self.started:
+            if self.paused:
+                self.pending_answer = True
+            else:
+                self.advance_and_publish()  # lockstep: the integration is driven from here
+
+    def _on_reset(self, request: Any, response: Any) -> Any:
+        self.loop.reset()
+        self.pending_answer = False
+        if self.started or self.loop.config.mode == "realtime":
+            self.publish_state()
+        response.success = True
+        response.message = f"reset to initial conditions at sim time {self.loop.t_s:.6f} s"
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_pause(self, request: Any, response: Any) -> Any:
+        was = self.paused
+        self.paused = bool(request.data)
+        if was and not self.paused:
+            self._resume_pacing = True
+            if self.pending_answer:
+                self.pending_answer = False
+                self.advance_and_publish()
+        response.success = True
+        response.message = "paused" if self.paused else "running"
+        return response
+
+    def _on_step(self, request: Any, response: Any) -> Any:
+        if not self.paused:
+            response.success = False
+            response.message = "~/step works only while paused (call ~/pause with data: true first)"
+            return response
+        self.pending_answer = False
+        self.advance_and_publish()
+        response.success = True
+        response.message = f"stepped to sim time {self.loop.t_s:.6f} s"
+        return response
+
+    # --------------------------------------------------------------- loops
+    def run_lockstep(self, executor: Any) -> None:
+        """Wait for the graph, publish t = 0, then let the command callback drive; advance on a
+        lockstep timeout so a dead controller cannot hang the node."""
+        log = self.get_logger()
+        log.info(f"lockstep: waiting for a {topics.TORQUE_CMD} publisher and {self.start_subscribers} "
+                 f"{topics.JOINT_STATES} subscriber(s)")
+        while rclpy.ok() and not (self.count_publishers(topics.TORQUE_CMD) >= 1
+                                  and self.count_subscribers(topics.JOINT_STATES) >= self.start_subscribers):
+            executor.spin_once(timeout_sec=0.05)
+        self.started = True
+        log.info("lockstep: graph ready, publishing the first state")
+        self.publish_state()
+        while rclpy.ok():
+            remaining = self.last_publish_wall + self.lockstep_timeout_s - time.monotonic()
+            if remaining > 0.0:
+                executor.spin_once(timeout_sec=remaining)
+                continue
+            if self.paused:
+                self.last_publish_wall = time.monotonic()
+                continue
+            self.loop.lockstep_timeouts += 1
+            log.warning(f"lockstep: no command answered the state at {self.loop.t_s:.3f} s within "
+                        f"lockstep_timeout_s = {self.lockstep_timeout_s} s: integrating with the held command "
+                        f"({self.loop.lockstep_timeouts} timeouts)", throttle_duration_sec=WARN_THROTTLE_S)
+            self.advance_and_publish()
+
+    def run_realtime(self, executor: Any) -> None:
+        """Deadline loop against the monotonic wall clock: one control period per
+        1/(publish_rate_hz · real_time_factor) s; a period that starts a full period late is an overrun
+        (the loop catches up, or resynchronises beyond MAX_LAG_PERIODS)."""
+        self.started = True
+        self.publish_state()
+        next_deadline = time.monotonic() + self._period_wall()
+        self._resume_pacing = False
+        while rclpy.ok():
+            now = time.monotonic()
+            if self._resume_pacing:
+                self._resume_pacing = False
+                next_deadline = now + self._period_wall()
+            if now < next_deadline:
+                executor.spin_once(timeout_sec=next_deadline - now)
+                continue
+            period = self._period_wall()
+            if self.paused:
+                next_deadline = now + period
+                continue
+            lateness = now - next_deadline
+            if lateness > period:
+                self.loop.overruns += 1
+                self.get_logger().warning(
+                    f"realtime overrun: period started {lateness * 1e3:.1f} ms late ({self.loop.overruns} overruns)",
+                    throttle_duration_sec=WARN_THROTTLE_S)
+            if lateness > MAX_LAG_PERIODS * period:
+                next_deadline = now  # resynchronise instead of a long catch-up burst
+            self.advance_and_publish()
+            next_deadline += period
+
+    def _period_wall(self) -> float:
+        return 1.0 / (self.loop.config.publish_rate_hz * self.real_time_factor)
+
+
+def _make_executor() -> Any:
+    try:
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    except ImportError:  # pragma: no cover - older rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console script ``powertrain``. Exit 0 on SIGINT/SIGTERM, 2 on invalid parameters."""
+    argv = list(sys.argv if argv is None else argv)
+    remove_ros_args(argv)  # no own CLI options: everything is a ROS parameter
+    rclpy.init(args=argv)
+    node = None
+    executor = None
+    code = 0
+    try:
+        try:
+            node = PowertrainNode()
+        except ConfigError as exc:
+            rclpy.logging.get_logger("powertrain").fatal(f"invalid parameters: {exc}")
+            return 2
+        executor = _make_executor()
+        executor.add_node(node)
+        if node.loop.config.mode == "lockstep":
+            node.run_lockstep(executor)
+        else:
+            node.run_realtime(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ModelError as exc:
+        rclpy.logging.get_logger("powertrain").fatal(f"model error: {exc}")
+        code = 1
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
