@@ -93,6 +93,7 @@ class Allocator:
             + (g.sun_inertia_kgm2 + p.mg1.inertia_kgm2) * (1.0 + i) ** 2
         )
         self.integral = 0.0
+        self.w_ref: float | None = None
         self.lock_engaged = False
         self._last_speeds: tuple[float, float] | None = None
         self._pred_speeds: tuple[float, float] | None = None
@@ -100,6 +101,19 @@ class Allocator:
 
     def reset_loop(self) -> None:
         self.integral = 0.0
+        self.w_ref = None
+
+    def _reference(self, target: float, w_e: float, window: tuple[float, float], dt: float) -> tuple[float, float]:
+        """Engine speed reference ramped toward ``target`` at most engine_accel_max_rad_s2 and kept
+        inside MG1's speed window; returns (reference, its rate of change)."""
+        a = self.a.engine_accel_max_rad_s2
+        old = w_e if self.w_ref is None else self.w_ref
+        new = old + min(a * dt, max(-a * dt, target - old))
+        lo, hi = window
+        if lo <= hi:
+            new = min(max(new, lo), hi)
+        self.w_ref = new
+        return new, (new - old) / dt
 
     # -- pieces ------------------------------------------------------------------------------
     def _speed_loop(self, target: float, omega: float, dt: float, integrate: bool = True) -> float:
@@ -111,8 +125,18 @@ class Allocator:
             self.integral = min(lim, max(-lim, self.integral))
         return self.j_carrier * (a.engine_speed_kp_per_s * e + a.engine_speed_ki_per_s2 * self.integral)
 
+    def _limits(self, machine, omega: float, predicted: float | None) -> tuple[float, float]:
+        """Torque limits valid over the coming period: at the present and the predicted speed."""
+        lo, hi = self.em.mg_limits(machine, omega)
+        if predicted is not None:
+            lo2, hi2 = self.em.mg_limits(machine, predicted)
+            lo, hi = max(lo, lo2), min(hi, hi2)
+            if lo > hi:
+                lo = hi = 0.0
+        return lo, hi
+
     def _mg1(self, omega_mg1: float, m3: float) -> tuple[float, bool]:
-        lo, hi = self.em.mg_limits(self.mg1, omega_mg1)
+        lo, hi = self._limits(self.mg1, omega_mg1, self._pred_speeds[0] if self._pred_speeds else None)
         c = min(hi, max(lo, m3))
         return c, c != m3
 
@@ -129,7 +153,7 @@ class Allocator:
     def _mg2_and_battery(self, obs: Observation, soc: float, m3: float, m4_ring: float) -> tuple[float, float]:
         """MG2 shaft torque from the wanted ring torque, within MG2 and battery limits (at the
         present speeds and those predicted for the end of the period); bus power."""
-        lo, hi = self.em.mg_limits(self.mg2, obs.omega_mg2)
+        lo, hi = self._limits(self.mg2, obs.omega_mg2, self._pred_speeds[1] if self._pred_speeds else None)
         m2 = min(hi, max(lo, m4_ring / self.k2))
         blo, bhi = self.em.battery_limits_w(soc)
         bus = self.em.bus_power_w(obs.omega_mg1, m3, obs.omega_mg2, m2)
@@ -145,6 +169,7 @@ class Allocator:
         beyond the battery's limits, MG1's torque is scaled toward 0 (bisection)."""
         m2, bus = self._mg2_and_battery(obs, obs.soc, m3, t_ring + self.i * m3)
         blo, bhi = self.em.battery_limits_w(obs.soc)
+        blo, bhi = blo - 1.0, bhi + 1.0  # 1 W tolerance: MG2's bisection lands on the limit itself
         if blo <= bus <= bhi or m3 == 0.0:
             return m3, m2, bus
         lo, hi = 0.0, 1.0
@@ -176,13 +201,18 @@ class Allocator:
         low speed and to hold the car at rest."""
         a = self.a
         omega_ring = obs.omega_mg2 / self.k2
-        floor, _ = self.em.engine_speed_window(omega_ring)
         floor = max(0.0, (self.i * omega_ring - self.mg1.max_speed_rad_s * self.em.p.mg1_speed_margin) / (1.0 + self.i))
+        if floor > 0.0:
+            floor += 10.0  # keep clear of MG1's speed limit
         m3 = 0.0
         w_e = obs.omega_engine
         if floor > 0.0 or w_e > a.engine_stopped_rad_s:
             target = floor
-            q1 = self.j_carrier * a.spin_down_kp_per_s * (target - w_e) if floor == 0.0 else self._speed_loop(target, w_e, dt)
+            # proportional only (no integral to wind up while the engine coasts down to the target)
+            gain = a.spin_down_kp_per_s if floor == 0.0 else a.engine_speed_kp_per_s
+            q1 = self.j_carrier * gain * (target - w_e)
+            q_max = self.j_carrier * a.engine_accel_max_rad_s2
+            q1 = min(q_max, max(-q_max, q1))
             m3, _ = self._mg1(obs.omega_mg1, (q1 + self.eng.friction_torque_nm(w_e)) / (1.0 + self.i))
         else:
             self.reset_loop()
@@ -264,9 +294,14 @@ class Allocator:
                 m4_ring = t_ring - t_e_eff * self.lock_ratio
                 self.reset_loop()
             else:
-                q1 = self._speed_loop(w_t, w_e, dt, integrate=False)
-                q_max = self.j_carrier * a.engine_accel_max_rad_s2
+                w_ref, dw_ref = self._reference(w_t, w_e, em.engine_speed_window(omega_ring), dt)
+                q1 = self.j_carrier * dw_ref + self._speed_loop(w_ref, w_e, dt, integrate=False)
+                q_max = self.j_carrier * 2.0 * a.engine_accel_max_rad_s2
                 q1 = min(q_max, max(-q_max, q1))
+                # MG1 near its speed limit: pull the engine back whatever the loop says
+                w_hi = (self.i * omega_ring + self.mg1.max_speed_rad_s * 0.985) / (1.0 + self.i)
+                if w_e > w_hi:
+                    q1 = min(q1, -self.j_carrier * a.engine_accel_max_rad_s2)
                 m3_want = (q1 - t_e_eff) / (1.0 + self.i)
                 m3, clipped = self._mg1(obs.omega_mg1, m3_want)
                 m4_ring = t_ring + self.i * m3
@@ -289,9 +324,9 @@ class Allocator:
             t_e = t_e_eff
         if not lock:
             # integrate the speed loop once, with anti-windup on MG1's limits
-            e = w_t - w_e
+            e = w_ref - w_e
             if not battery_limited and (not clipped or (e > 0.0) != (m3_want > m3)):
-                self._speed_loop(w_t, w_e, dt, integrate=True)
+                self._speed_loop(w_ref, w_e, dt, integrate=True)
         ring_out = m2 * self.k2 + (t_e_eff * self.lock_ratio if lock else -self.i * m3)
         delivered = ring_out * self.it
         brake = hold_brake_nm if hold else (min(self.max_brake_nm, max(0.0, delivered - wheel_nm)) if wheel_nm < 0.0 else 0.0)

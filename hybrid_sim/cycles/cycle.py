@@ -87,12 +87,13 @@ class Cycle:
         """The part of the trace between ``start_s`` and ``end_s``, re-based to start at 0 s."""
         if not (0.0 <= start_s < end_s):
             raise CycleError(f"window {start_s}..{end_s} s is empty or negative")
-        t, v = self.time_s, self.speed_mps
-        inner = (t > start_s) & (t < end_s)
-        tt = np.concatenate(([start_s], t[inner], [min(end_s, self.duration_s)]))
-        vv = np.array([self.speed_at(x) for x in tt])
-        if tt[-1] <= tt[0]:
+        t = self.time_s
+        end = min(end_s, self.duration_s)
+        if end <= start_s:
             raise CycleError(f"window {start_s}..{end_s} s lies beyond the cycle's {self.duration_s} s")
+        inner = (t > start_s) & (t < end)
+        tt = np.concatenate(([start_s], t[inner], [end]))
+        vv = np.array([self.speed_at(x) for x in tt])
         return Cycle(f"{self.name}[{start_s:g}:{end_s:g}]", tt - start_s, vv, self.full_demand)
 
 

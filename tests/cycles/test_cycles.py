@@ -56,6 +56,10 @@ def test_window_rebases_time_and_keeps_shape():
     w = c.window(100.0, 200.0)
     assert w.time_s[0] == 0.0 and w.duration_s == 100.0
     assert w.speed_at(40.0) == pytest.approx(c.speed_at(140.0))
+    tail = c.window(1300.0, 5000.0)  # clipped to the end of the cycle
+    assert tail.duration_s == pytest.approx(69.0)
+    with pytest.raises(CycleError, match="beyond"):
+        c.window(2000.0, 3000.0)
 
 
 @pytest.mark.parametrize("name", SCENARIO_NAMES)
