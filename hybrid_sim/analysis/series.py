@@ -2,9 +2,9 @@
 
 Time axis: every series has ``t_s``, seconds relative to the run's start ``t0`` (the first header
 stamp of the state topics). Stamped topics use their header stamp (sim time); unstamped topics
-(``/controller/regime``) use the log time, shifted onto the stamp clock by the median offset
-(log − stamp) of ``/powertrain/joint_states`` (zero when the recorder logged sim time; the wall-clock
-offset when a foreign recorder did not). When a stamped topic has all-zero stamps its log times
+(``/controller/regime``) use the log time mapped onto the stamp clock through
+``/powertrain/joint_states``: the stamp of the latest joint state logged at or before it (robust to a
+recorder clock that lags and to wall-clock log times at any replay rate). When a stamped topic has all-zero stamps its log times
 are used instead.
 """
 
@@ -171,6 +171,23 @@ def _parse_diagnostics(raw: RawTopic) -> list[tuple[int, dict[str, dict[str, str
     return out
 
 
+def _log_to_stamp(log_ns: np.ndarray, ref_log: np.ndarray | None, ref_stamp: np.ndarray | None,
+                  offset_ns: int) -> np.ndarray:
+    """Map log times of an unstamped topic onto the stamp clock through a stamped reference topic
+    recorded by the same recorder: the stamp of the latest reference message logged at or before
+    (so a recorder clock that lags, or a wall clock at any replay rate, cancels out). Before the
+    first reference message: the median offset (log − stamp)."""
+    if ref_log is None or ref_stamp is None or ref_log.size == 0:
+        return log_ns - offset_ns
+    o = np.argsort(ref_log, kind="stable")
+    rl, rs = ref_log[o], ref_stamp[o]
+    k = np.searchsorted(rl, log_ns, side="right") - 1
+    out = log_ns - offset_ns
+    ok = k >= 0
+    out[ok] = rs[k[ok]]
+    return out
+
+
 def _check_type(bag: BagContents, topic: str) -> RawTopic | None:
     raw = bag.topics.get(topic)
     if raw is None or len(raw) == 0:
@@ -250,7 +267,7 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = ()) -> RunData:
             dec = decoder_for(reg_raw)
             for i in col.leftover.tolist():
                 names_arr[i] = dec(reg_raw.message_bytes(i)).data
-        regime_t = (reg_raw.log_time_ns - log_offset - t0) / 1e9
+        regime_t = (_log_to_stamp(reg_raw.log_time_ns, logs.get(ref), stamps.get(ref), log_offset) - t0) / 1e9
         regime_names = [str(x) for x in names_arr]
 
     run = RunData(
