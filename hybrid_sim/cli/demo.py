@@ -1,0 +1,260 @@
+"""``hybrid-sim demo``: run the ROS 2 graph (powertrain in lockstep, controller, recorder) over a drive
+cycle, show the progress, and print the analysis of the recorded bag.
+
+Each node is its own process (the console scripts, as ``ros2 run`` would start them) in its own
+process group, with the project's isolated environment (SHM-only DDS profile, one random
+``ROS_DOMAIN_ID`` for the run; run the demo under ``python -m hybrid_sim.isolation`` — as
+``bash tools/demo`` does — for the private network namespace too). The demo waits for the
+controller to finish the cycle, then stops the recorder and the powertrain with SIGINT to their
+groups (the recorder closes the bag), and summarises the bag with :mod:`hybrid_sim.analysis`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import IO
+
+from hybrid_sim.isolation import in_private_netns, isolated_env
+
+__all__ = ["add_arguments", "main", "find_param_file", "DemoError"]
+
+PROGRESS_RE = re.compile(r"t\s*=\s*([0-9.]+)\s*/\s*([0-9.]+)\s*s")
+STOP_TIMEOUT_S = 20.0
+
+
+class DemoError(RuntimeError):
+    """The demo graph could not run (a node missing or failing); the message says which."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--cycle", default="udds",
+                        help="drive cycle: shipped name (udds, hwfet, nedc, wltc, ...) or CSV path (default: udds)")
+    parser.add_argument("--vehicle", default="prius_gen2",
+                        help="vehicle parameter set: prius_gen2, prius_gen4 or a YAML path (default: prius_gen2)")
+    parser.add_argument("--out", default="bags", type=Path, help="folder receiving the bag (default: bags)")
+    parser.add_argument("--name", default="", help="bag folder name (default: demo_<cycle>_<vehicle>_<time>)")
+    parser.add_argument("--timeout-s", type=float, default=0.0,
+                        help="wall-clock limit for the whole run, s (default: 10 x the cycle duration + 120 s)")
+    parser.add_argument("--no-summary", action="store_true", help="do not analyse the bag at the end")
+
+
+def find_param_file(vehicle: str) -> Path | None:
+    """``config/<vehicle>.yaml``: in the source tree (editable install), then the installed share
+    directory (pip / colcon), then the ament index. None for a vehicle without a shipped file."""
+    name = f"{vehicle}.yaml"
+    candidates = [Path(__file__).resolve().parents[2] / "config" / name,
+                  Path(sys.prefix) / "share" / "hybrid_sim" / "config" / name]
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    try:
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+
+        try:
+            candidate = Path(get_package_share_directory("hybrid_sim")) / "config" / name
+        except PackageNotFoundError:
+            return None
+        return candidate if candidate.is_file() else None
+    except ImportError:
+        return None
+
+
+def _executable(name: str) -> str:
+    for candidate in (Path(sys.executable).parent / name, shutil.which(name)):
+        if candidate and Path(candidate).is_file() and os.access(candidate, os.X_OK):
+            return str(candidate)
+    raise DemoError(f"executable {name!r} not found next to {sys.executable} nor on PATH "
+                    "(install the package: pip install -e '.[ros]')")
+
+
+class _Proc:
+    """A node process in its own process group; output to a log file (controller: also parsed)."""
+
+    def __init__(self, name: str, argv: list[str], env: dict[str, str], log_path: Path, pipe: bool = False) -> None:
+        self.name = name
+        self.log_path = log_path
+        self._log = open(log_path, "w", buffering=1)  # noqa: SIM115 - closed in close()
+        self.proc = subprocess.Popen(argv, env=env, stdin=subprocess.DEVNULL, start_new_session=True,
+                                     stdout=subprocess.PIPE if pipe else self._log, stderr=subprocess.STDOUT,
+                                     text=True, bufsize=1)
+
+    def poll(self) -> int | None:
+        return self.proc.poll()
+
+    def interrupt(self, timeout_s: float = STOP_TIMEOUT_S) -> int:
+        """SIGINT to the group, then SIGKILL if it does not end in time."""
+        if self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, signal.SIGINT)
+                self.proc.wait(timeout=timeout_s)
+            except ProcessLookupError:
+                pass
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait(timeout=5.0)
+        return self.proc.wait()
+
+    def tail(self, lines: int = 15) -> str:
+        try:
+            return "\n".join(self.log_path.read_text(errors="replace").splitlines()[-lines:])
+        except OSError:
+            return ""
+
+    def close(self) -> None:
+        self._log.close()
+
+
+class _Progress:
+    """A one-line progress bar (stderr); on a non-terminal, a line every 10 %."""
+
+    def __init__(self, label: str, total_s: float, stream: IO[str] = sys.stderr) -> None:
+        self.label, self.total_s, self.stream = label, max(total_s, 1e-9), stream
+        self.tty = stream.isatty()
+        self.t0 = time.monotonic()
+        self._last_decile = -1
+
+    def update(self, t_s: float) -> None:
+        frac = min(max(t_s / self.total_s, 0.0), 1.0)
+        wall = time.monotonic() - self.t0
+        speed = t_s / wall if wall > 0 else 0.0
+        if self.tty:
+            bar = "#" * int(frac * 30)
+            self.stream.write(f"\r{self.label} [{bar:<30}] {frac * 100:5.1f} %  t = {t_s:7.1f} s  ({speed:4.1f}x real time)")
+            self.stream.flush()
+        elif int(frac * 10) > self._last_decile:
+            self._last_decile = int(frac * 10)
+            self.stream.write(f"{self.label}: {frac * 100:5.1f} %  t = {t_s:7.1f} / {self.total_s:.0f} s  "
+                              f"({speed:.1f}x real time)\n")
+            self.stream.flush()
+
+    def done(self) -> None:
+        if self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _cycle_duration_s(cycle: str) -> float:
+    try:
+        from hybrid_sim.cycles import load_cycle
+
+        return float(load_cycle(cycle).duration_s)
+    except Exception as exc:  # noqa: BLE001 - reported as a clear demo error
+        raise DemoError(f"--cycle {cycle!r}: {exc}") from None
+
+
+def _follow_controller(proc: _Proc, progress: _Progress, state: dict) -> None:
+    assert proc.proc.stdout is not None
+    for line in proc.proc.stdout:
+        proc._log.write(line)
+        m = PROGRESS_RE.search(line)
+        if m:
+            state["t_s"] = float(m.group(1))
+            progress.update(state["t_s"])
+        if " done at t = " in line:
+            m2 = re.search(r"done at t = ([0-9.]+)", line)
+            if m2:
+                state["t_s"] = float(m2.group(1))
+                progress.update(state["t_s"])
+            state["done"] = True
+
+
+def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
+    """Start the graph, wait for the controller, stop the rest. Returns (bag path, sim s, wall s)."""
+    duration_s = _cycle_duration_s(args.cycle)
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    name = args.name or f"demo_{Path(args.cycle).stem}_{Path(args.vehicle).stem}_{stamp}"
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    bag = out / name
+    if bag.exists():
+        raise DemoError(f"bag folder {bag} exists already (choose another --name)")
+    logs = out / f"{name}.logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    env = isolated_env()  # one domain id for every node of this run
+    env["PYTHONUNBUFFERED"] = "1"
+    params_file = find_param_file(args.vehicle)
+    common = ["--ros-args"] + (["--params-file", str(params_file)] if params_file else [])
+    common += ["-p", f"vehicle:={args.vehicle}"]
+    timeout_s = args.timeout_s or (10.0 * duration_s + 120.0)
+
+    procs: list[_Proc] = []
+    t_start = time.monotonic()
+    state = {"t_s": 0.0, "done": False}
+    try:
+        procs.append(_Proc("recorder", [_executable("recorder"), "--ros-args", "-p", f"bag_dir:={out}",
+                                        "-p", f"name:={name}", "-p", "use_sim_time:=true"],
+                           env, logs / "recorder.log"))
+        procs.append(_Proc("powertrain", [_executable("powertrain"), *common, "-p", "mode:=lockstep",
+                                          "-p", "lockstep_start_subscribers:=2"],
+                           env, logs / "powertrain.log"))
+        controller = _Proc("controller", [_executable("controller"), *common, "-p", f"cycle:={args.cycle}",
+                                          "-p", "exit_when_done:=true",
+                                          "-p", f"progress_period_s:={max(duration_s / 200.0, 0.5)}"],
+                           env, logs / "controller.log", pipe=True)
+        procs.append(controller)
+        progress = _Progress(f"demo {Path(args.cycle).stem}", duration_s)
+        follower = threading.Thread(target=_follow_controller, args=(controller, progress, state), daemon=True)
+        follower.start()
+        while controller.poll() is None:
+            for p in procs[:2]:
+                if p.poll() is not None:
+                    raise DemoError(f"{p.name} exited with code {p.poll()} during the run:\n{p.tail()}")
+            if time.monotonic() - t_start > timeout_s:
+                raise DemoError(f"the run took longer than {timeout_s:.0f} s (--timeout-s); stopped at "
+                                f"t = {state['t_s']:.1f} s of {duration_s:.0f} s")
+            time.sleep(0.1)
+        follower.join(timeout=5.0)
+        progress.done()
+        if controller.poll() != 0:
+            raise DemoError(f"controller exited with code {controller.poll()}:\n{controller.tail()}")
+    finally:
+        wall_s = time.monotonic() - t_start
+        for p in reversed(procs):
+            if p.name != "controller":
+                p.interrupt()
+            elif p.poll() is None:
+                p.interrupt()
+        for p in procs:
+            p.close()
+    rec = next(p for p in procs if p.name == "recorder")
+    if rec.poll() not in (0, None):
+        raise DemoError(f"recorder exited with code {rec.poll()}:\n{rec.tail()}")
+    return bag, state["t_s"] or duration_s, wall_s
+
+
+def main(args: argparse.Namespace) -> int:
+    if not in_private_netns():
+        print("hybrid-sim demo: note: not in a private network namespace; the nodes use the SHM-only DDS "
+              "profile (run `bash tools/demo` or `python -m hybrid_sim.isolation hybrid-sim demo` for both)",
+              file=sys.stderr)
+    try:
+        bag, sim_s, wall_s = run_graph(args)
+    except DemoError as exc:
+        print(f"hybrid-sim demo: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"demo: {sim_s:.1f} s of {args.cycle} simulated in {wall_s:.1f} s wall "
+          f"({sim_s / wall_s if wall_s else 0.0:.1f}x real time); bag: {bag}")
+    if args.no_summary:
+        return 0
+    try:
+        from hybrid_sim.analysis import analyze_bag
+        from hybrid_sim.cli.analyze import format_summary
+    except ImportError as exc:
+        print(f"demo: no summary: the analysis is not available ({exc}); the bag is at {bag}", file=sys.stderr)
+        return 0
+    try:
+        print(format_summary(analyze_bag(bag)))
+    except Exception as exc:  # noqa: BLE001 - the run itself succeeded; say why there is no table
+        print(f"demo: the bag {bag} could not be analysed: {exc}", file=sys.stderr)
+        return 1
+    return 0
