@@ -20,28 +20,58 @@ NS = 1_000_000_000
 PERIOD_NS = 10_000_000  # default publish_rate_hz = 100
 
 
-def bin_path(name: str) -> str:
-    """A console script of this project next to the running interpreter (the venv), else on PATH."""
-    candidate = Path(sys.executable).parent / name
-    if candidate.is_file():
-        return str(candidate)
-    import shutil
+# console script -> the code it runs. The tests start the same entry points through the running
+# interpreter with the checkout on PYTHONPATH, so that they do not depend on the console scripts of a
+# shared venv (which other engineers' packaging tests reinstall while the suite runs).
+ENTRY_POINTS = {
+    "hybrid-sim": "hybrid_sim.cli",
+    "powertrain": "hybrid_sim.nodes.powertrain_node",
+    "controller": "hybrid_sim.nodes.controller_node",
+    "recorder": "hybrid_sim.nodes.recorder_node",
+}
 
-    found = shutil.which(name)
-    if found is None:
-        raise FileNotFoundError(f"console script {name!r} not found next to {sys.executable} nor on PATH")
-    return found
+
+def bin_path(name: str) -> list[str]:
+    """argv prefix that runs console script ``name`` (its ``main()``, exit code passed through)."""
+    module = ENTRY_POINTS[name]
+    return [sys.executable, "-c", f"import sys; from {module} import main; sys.exit(main())"]
+
+
+def child_env(base: dict[str, str] | None = None) -> dict[str, str]:
+    env = dict(os.environ if base is None else base)
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), *[p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]])
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    return env
 
 
 def run_cli(argv: list[str], timeout_s: float = 60.0, env: dict[str, str] | None = None,
             cwd: Path | None = None) -> subprocess.CompletedProcess:
     """Run a command (list argv) to completion with a hard timeout; text output captured."""
-    return subprocess.run(argv, capture_output=True, text=True, timeout=timeout_s, env=env, cwd=cwd,
+    return subprocess.run(argv, capture_output=True, text=True, timeout=timeout_s, env=child_env(env), cwd=cwd,
                           stdin=subprocess.DEVNULL)
 
 
 def hybrid_sim(*args: str, timeout_s: float = 60.0, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
-    return run_cli([bin_path("hybrid-sim"), *args], timeout_s=timeout_s, env=env)
+    return run_cli([*bin_path("hybrid-sim"), *args], timeout_s=timeout_s, env=env)
+
+
+def run_all(commands: dict[str, list[str]], timeout_s: float, env: dict[str, str] | None = None
+            ) -> dict[str, subprocess.CompletedProcess]:
+    """Start every command at once (they are short) and collect them, each with the same timeout."""
+    procs = {k: subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                 stdin=subprocess.DEVNULL, env=child_env(env), start_new_session=True)
+             for k, argv in commands.items()}
+    out = {}
+    try:
+        for k, p in procs.items():
+            stdout, stderr = p.communicate(timeout=timeout_s)
+            out[k] = subprocess.CompletedProcess(p.args, p.returncode, stdout, stderr)
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    return out
 
 
 def error_lines(stderr: str) -> list[str]:
@@ -97,8 +127,7 @@ def set_value(section: str, key: str, value: Any) -> Callable[[dict[str, Any]], 
 
 def ros_env(extra: dict[str, str] | None = None) -> dict[str, str]:
     """The isolated environment of a ROS child process (same ROS_DOMAIN_ID as this session)."""
-    env = isolated_env()
-    env.setdefault("PYTHONUNBUFFERED", "1")
+    env = child_env(isolated_env())
     env["PYTHONWARNINGS"] = "ignore::UserWarning"
     if extra:
         env.update(extra)
@@ -106,7 +135,7 @@ def ros_env(extra: dict[str, str] | None = None) -> dict[str, str]:
 
 
 def ros_argv(exe: str, **params: Any) -> list[str]:
-    argv = [bin_path(exe), "--ros-args"]
+    argv = [*bin_path(exe), "--ros-args"]
     for key, value in params.items():
         if isinstance(value, bool):
             value = "true" if value else "false"

@@ -19,6 +19,7 @@ from reliability_helpers import (
     assert_clean_error,
     bad_vehicle,
     bin_path,
+    run_all,
     hybrid_sim,
     ros_argv,
     ros_env,
@@ -215,29 +216,11 @@ def test_unreadable_cycle_files(bad_csvs: dict[str, Path], tmp_path: Path) -> No
 
 
 # ------------------------------------------------------------------------------- the CLIs
-def _popen_all(commands: dict[str, list[str]], timeout_s: float, env=None) -> dict[str, subprocess.CompletedProcess]:
-    """Start every command at once (they are short) and collect them; each has the same timeout."""
-    procs = {k: subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                 stdin=subprocess.DEVNULL, env=env, start_new_session=True)
-             for k, argv in commands.items()}
-    out = {}
-    try:
-        for k, p in procs.items():
-            stdout, stderr = p.communicate(timeout=timeout_s)
-            out[k] = subprocess.CompletedProcess(p.args, p.returncode, stdout, stderr)
-    finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.kill()
-                p.wait()
-    return out
-
-
 def test_headless_cli_rejects_bad_vehicles(bad_files: dict[str, Path], short_cycle: Path) -> None:
     exe = bin_path("hybrid-sim")
-    commands = {label: [exe, "run", "--headless", "--quiet", "--cycle", str(short_cycle), "--vehicle", str(bad_files[label])]
+    commands = {label: [*exe, "run", "--headless", "--quiet", "--cycle", str(short_cycle), "--vehicle", str(bad_files[label])]
                 for label in PROCESS_CASES + ("not_mapping", "invalid_yaml")}
-    results = _popen_all(commands, timeout_s=120.0)
+    results = run_all(commands, timeout_s=120.0)
     for label in PROCESS_CASES:
         line = assert_clean_error(results[label], "hybrid-sim run: error:", *CASES[label][1])
         assert line.startswith("hybrid-sim run: error:")
@@ -250,7 +233,7 @@ def test_headless_cli_bad_arguments_and_cycles(bad_csvs: dict[str, Path], short_
     existing = tmp_path / "exists"
     existing.mkdir()
     (existing / "metadata.yaml").write_text("x")
-    run = [exe, "run", "--headless", "--quiet"]
+    run = [*exe, "run", "--headless", "--quiet"]
     commands = {
         "soc0_high": run + ["--cycle", str(short_cycle), "--soc0", "1.5"],
         "soc0_text": run + ["--cycle", str(short_cycle), "--soc0", "abc"],
@@ -260,14 +243,14 @@ def test_headless_cli_bad_arguments_and_cycles(bad_csvs: dict[str, Path], short_
         "unknown_vehicle": run + ["--cycle", str(short_cycle), "--vehicle", "prius_gen9"],
         "out_and_balance": run + ["--cycle", str(short_cycle), "--out", str(tmp_path / "b"), "--soc-balance"],
         "out_exists": run + ["--cycle", str(short_cycle), "--out", str(existing)],
-        "unknown_option": [exe, "run", "--headless", "--frobnicate"],
-        "unknown_command": [exe, "frobnicate"],
-        "no_headless": [exe, "run", "--cycle", str(short_cycle)],
-        "analyze_no_bag": [exe, "analyze"],
-        "export_no_csv": [exe, "export", str(tmp_path)],
+        "unknown_option": [*exe, "run", "--headless", "--frobnicate"],
+        "unknown_command": [*exe, "frobnicate"],
+        "no_headless": [*exe, "run", "--cycle", str(short_cycle)],
+        "analyze_no_bag": [*exe, "analyze"],
+        "export_no_csv": [*exe, "export", str(tmp_path)],
         **{f"csv_{k}": run + ["--cycle", str(p)] for k, p in bad_csvs.items()},
     }
-    results = _popen_all(commands, timeout_s=120.0)
+    results = run_all(commands, timeout_s=120.0)
     assert_clean_error(results["soc0_high"], "--soc0", "1.5")
     assert_clean_error(results["soc0_text"], "--soc0", "'abc'")  # argparse: usage + one error line
     assert_clean_error(results["window_empty"], "window 5.0..2.0")
@@ -306,7 +289,7 @@ def test_powertrain_node_refuses_bad_configuration(ros_isolated, bad_files: dict
         commands[label] = ros_argv("powertrain", **params)
     commands["controller_bad_vehicle"] = ros_argv("controller", vehicle=str(bad_files["negative_engine_inertia"]),
                                                   cycle=str(short_cycle))
-    results = _popen_all(commands, timeout_s=90.0, env=env)
+    results = run_all(commands, timeout_s=90.0, env=env)
     for label in ("negative_engine_inertia", "mass_matrix_singular", "soc_window_inverted", "fractional_teeth"):
         line = assert_clean_error(results[f"vehicle_{label}"], "invalid parameters", *CASES[label][1])
         assert "parameter vehicle" in line
