@@ -114,3 +114,33 @@ def test_analysis_core_imports_without_rclpy():
             "assert 'rclpy' not in sys.modules, 'rclpy imported'")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
+
+
+def test_big_endian_cdr_is_decoded(tmp_path):
+    """CDR allows big-endian payloads (encapsulation kind 0x00 0x00); a foreign writer may use them."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    OD = ts.types["nav_msgs/msg/Odometry"]
+    t = ts.types
+    path = tmp_path / "be"
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        c = w.add_connection(T.ODOMETRY, "nav_msgs/msg/Odometry", typestore=ts)
+        for k in range(30):
+            msg = OD(header=t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](sec=k, nanosec=0), frame_id="odom"),
+                     child_frame_id="base_link",
+                     pose=t["geometry_msgs/msg/PoseWithCovariance"](
+                         pose=t["geometry_msgs/msg/Pose"](position=t["geometry_msgs/msg/Point"](x=2.5 * k, y=0.0, z=0.0),
+                                                          orientation=t["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)),
+                         covariance=np.zeros(36)),
+                     twist=t["geometry_msgs/msg/TwistWithCovariance"](
+                         twist=t["geometry_msgs/msg/Twist"](linear=t["geometry_msgs/msg/Vector3"](x=2.5, y=0.0, z=0.0),
+                                                            angular=t["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0)),
+                         covariance=np.zeros(36)))
+            data = ts.serialize_cdr(msg, "nav_msgs/msg/Odometry", little_endian=False)
+            assert bytes(data[:2]) == b"\x00\x00"
+            w.write(c, k * 10**9, data)
+    res = analyze_bag(path)
+    assert res.distance_m == pytest.approx(2.5 * 29, rel=1e-12)
+    assert res.duration_s == pytest.approx(29.0, rel=1e-12)
