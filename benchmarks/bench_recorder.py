@@ -1,0 +1,165 @@
+#!/usr/bin/env python3
+"""Sustained sensor_msgs/JointState messages per second written by the recorder node with no loss
+(published count = recorded count), target >= 20,000 msg/s.
+
+A publisher process sends /powertrain/joint_states (5 joints, the graph's STATE QoS: reliable,
+keep-last 10) in stages of increasing rate, each for ``--stage-s`` seconds with a pause between
+stages; the recorder (``hybrid_sim.nodes.recorder_node``, zstd, its defaults) records only that
+topic. The bag is read afterwards and every stage's recorded count compared with its published
+count (the stage is in header.stamp.sec, the sequence in nanosec).
+
+    python benchmarks/bench_recorder.py             # stages 1k..40k msg/s, 5 s each
+    python benchmarks/bench_recorder.py --quick     # 2 s each
+
+The publisher sends pre-serialized CDR bytes (``Publisher.publish(bytes)``) so that it is not the
+bottleneck; the achieved publish rate of each stage is printed beside the target. Runs under
+``python -m hybrid_sim.isolation``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import child_env, ensure_isolated, machine, stop_process  # noqa: E402
+
+from hybrid_sim import topics  # noqa: E402
+
+DEFAULT_RATES = (1000, 2000, 5000, 10000, 20000, 40000)
+
+
+def publisher_main(rates: list[int], stage_s: float, pause_s: float) -> int:
+    """Child: publish the stages, print one JSON line per stage (published count, achieved rate)."""
+    import rclpy
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+
+    from hybrid_sim.nodes import qos
+
+    rclpy.init()
+    node = rclpy.create_node("bench_publisher")
+    pub = node.create_publisher(JointState, topics.JOINT_STATES, qos.STATE)
+    deadline = time.monotonic() + 30.0
+    while pub.get_subscription_count() < 1:
+        if time.monotonic() > deadline:
+            print(json.dumps({"error": "recorder not discovered in 30 s"}), flush=True)
+            return 1
+        time.sleep(0.05)
+    time.sleep(1.0)
+    msg = JointState()
+    msg.name = list(topics.JOINT_NAMES)
+    msg.position = [0.1, 0.2, 0.3, 0.4, 0.5]
+    msg.velocity = [10.0, 20.0, 30.0, 40.0, 50.0]
+    msg.effort = [1.0, 0.0, 3.0, 4.0, 5.0]
+    # pre-serialize: only the stamp changes; build bytes per message cheaply by serializing a
+    # template per stage and patching the 8 stamp bytes (CDR header 4 bytes, then sec, nanosec)
+    import struct
+
+    try:
+        for stage, rate in enumerate(rates, start=1):
+            msg.header.stamp.sec = stage
+            msg.header.stamp.nanosec = 0
+            template = bytearray(serialize_message(msg))
+            n_total = int(rate * stage_s)
+            batch = max(1, rate // 1000)
+            period = batch / rate
+            sent = 0
+            t0 = time.perf_counter()
+            next_t = t0
+            while sent < n_total:
+                for _ in range(min(batch, n_total - sent)):
+                    struct.pack_into("<I", template, 8, sent)
+                    pub.publish(bytes(template))
+                    sent += 1
+                next_t += period
+                delay = next_t - time.perf_counter()
+                if delay > 0:
+                    time.sleep(delay)
+            took = time.perf_counter() - t0
+            print(json.dumps({"stage": stage, "rate": rate, "published": sent, "achieved": sent / took}), flush=True)
+            time.sleep(pause_s)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--rates", default=",".join(map(str, DEFAULT_RATES)))
+    ap.add_argument("--stage-s", type=float, default=None)
+    ap.add_argument("--pause-s", type=float, default=2.0)
+    ap.add_argument("--compression", default="zstd")
+    ap.add_argument("--publisher", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    ensure_isolated()
+    rates = [int(x) for x in args.rates.split(",")]
+    stage_s = args.stage_s or (2.0 if args.quick else 5.0)
+    if args.publisher:
+        return publisher_main(rates, stage_s, args.pause_s)
+    print("# bench_recorder: JointState on /powertrain/joint_states (STATE QoS) -> recorder node (MCAP, "
+          f"{args.compression}), stages of {stage_s:g} s")
+    print(f"# machine: {machine()}")
+    tmp = Path(tempfile.mkdtemp(prefix="bench_recorder_"))
+    name = f"rec_{os.getpid()}"
+    env = child_env()
+    rec = subprocess.Popen([sys.executable, "-m", "hybrid_sim.nodes.recorder_node", "--ros-args",
+                            "-p", f"bag_dir:={tmp}", "-p", f"name:={name}", "-p", f"compression:={args.compression}",
+                            "-p", f"topics:=['{topics.JOINT_STATES}']"],
+                           env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    results = []
+    try:
+        pub = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--publisher", "--rates", args.rates,
+                              "--stage-s", str(stage_s), "--pause-s", str(args.pause_s)],
+                             env=env, capture_output=True, text=True, timeout=60 + len(rates) * (stage_s * 3 + args.pause_s))
+        for line in pub.stdout.splitlines():
+            if line.startswith("{"):
+                results.append(json.loads(line))
+        if not results or "error" in results[0]:
+            print(f"publisher failed: {pub.stdout[-1000:]} {pub.stderr[-2000:]}")
+            return 1
+        time.sleep(1.0)
+    finally:
+        code = stop_process(rec, timeout=60)
+    err = rec.stderr.read() if rec.stderr else ""
+    from hybrid_sim.bag.reader import iter_messages
+
+    counts: dict[int, int] = {}
+    dup = 0
+    seen: set[tuple[int, int]] = set()
+    import struct
+
+    for m in iter_messages(tmp / name, topics=[topics.JOINT_STATES], decode=False):
+        sec, nsec = struct.unpack_from("<iI", m.data, 4)
+        if (sec, nsec) in seen:
+            dup += 1
+        seen.add((sec, nsec))
+        counts[sec] = counts.get(sec, 0) + 1
+    print(f"{'target/s':>9} {'published/s':>12} {'published':>10} {'recorded':>9} {'lost':>7}  verdict")
+    best = 0
+    for r in results:
+        got = counts.get(r["stage"], 0)
+        lost = r["published"] - got
+        ok = lost == 0
+        if ok:
+            best = max(best, r["achieved"])
+        print(f"{r['rate']:9d} {r['achieved']:12.0f} {r['published']:10d} {got:9d} {lost:7d}  {'no loss' if ok else 'LOSS'}")
+    print(f"SUSTAINED without loss: {best:.0f} msg/s (target >= 20,000); recorder exit {code}, duplicates {dup}")
+    if "not recorded" in err or "error" in err.lower():
+        print("# recorder stderr: " + err.strip()[-500:])
+    import shutil
+
+    shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
