@@ -7,8 +7,9 @@ Raw (serialized) subscriptions, one per topic; each message is written unchanged
   ``rosgraph_msgs/Clock`` (read by deserializing only that leading field with rclpy), else the
   receive time.
 
-A topic enters the bag when its first message arrives, with the QoS profiles its publishers offer
-and their type hash as the ROS graph reports them (what ``ros2 bag record`` stores). Subscriptions
+A topic enters the bag once a publisher is seen (at the next discovery tick, or with its first
+message), with the QoS profiles its publishers offer and their type hash as the ROS graph reports
+them (what ``ros2 bag record`` stores). Subscriptions
 use a QoS compatible with all publishers (reliable / transient-local when all offer it, like
 rosbag2's ``adapt_request_to_offers``); before a publisher is seen, the topic contract's QoS.
 
@@ -241,6 +242,8 @@ class RecorderNode(Node):
             self.get_logger().error(f"message on {topic} not recorded: {exc}", throttle_duration_sec=5.0)
 
     def _on_timer(self) -> None:
+        if not self.context.ok():
+            return
         try:
             self.writer.flush_if_due()
         except DiskFullError as exc:
@@ -251,6 +254,13 @@ class RecorderNode(Node):
             self.get_logger().error(f"flush failed: {exc}", throttle_duration_sec=5.0)
         if self._pending or self._regex is not None:
             self._discover()
+        # like rosbag2, a topic with publishers enters the bag even before its first message
+        for topic in self._subs:
+            if topic not in self._in_bag and self.writer.failed is None and self.get_publishers_info_by_topic(topic):
+                try:
+                    self._ensure_bag_topic(topic)
+                except BagError as exc:
+                    self.get_logger().error(f"cannot add {topic} to the bag: {exc}", throttle_duration_sec=5.0)
 
     def close(self) -> None:
         """Finish the bag (idempotent)."""
@@ -283,7 +293,12 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         executor.add_node(node)
         while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except Exception:
+                if rclpy.ok():
+                    raise
+                break  # SIGINT/SIGTERM shut the context down while a callback ran: just finish
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

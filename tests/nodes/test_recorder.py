@@ -158,7 +158,8 @@ def test_sigterm_finishes_a_complete_bag_with_the_published_payloads(start_proce
     assert meta.message_count == 601
     node = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert node["version"] == 9 and node["files"][0]["path"] == "term_0.mcap"
-    assert "bag closed: 601 messages" in rec.log_path.read_text()  # output() needs the log still open
+    log = rec.log_path.read_text()  # (NodeProcess.output() fails once the process is stopped)
+    assert "bag closed: 601 messages" in log and "Traceback" not in log
 
 
 def test_sigkill_leaves_a_bag_readable_to_the_last_chunk_and_repair_completes_it(start_process, publisher, tmp_path: Path) -> None:
