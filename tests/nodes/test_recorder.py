@@ -220,14 +220,15 @@ def test_disk_full_is_logged_node_keeps_running_written_data_kept(start_process,
     assert "bag could not be finished" in rec.log_path.read_text()
 
 
-def test_topics_regex_records_only_matching_topics(start_process, publisher, tmp_path: Path) -> None:
+def test_topics_regex_records_only_matching_topics_and_sigint_finishes(start_process, publisher, tmp_path: Path) -> None:
     rec = _recorder(start_process, tmp_path, "regex", "-p", "topics_regex:=/powertrain/.*")
     publisher.wait_for_subscribers([T.JOINT_STATES, T.BATTERY])  # found on the graph by regex
     time.sleep(0.5)
     publisher.run_periods(0, 50)
     time.sleep(0.3)
     assert publisher.node.count_subscribers(T.CLOCK) == 0
-    assert rec.stop(signal.SIGTERM, timeout_s=15) == 0
+    assert rec.stop(signal.SIGINT, timeout_s=15) == 0  # SIGINT finishes the bag like SIGTERM
+    assert (tmp_path / "regex" / "metadata.yaml").is_file() and read_bag_info(tmp_path / "regex").complete
     read = list(iter_messages(tmp_path / "regex"))
     assert {m.topic for m in read} == {T.JOINT_STATES, T.BATTERY}
     for topic in (T.JOINT_STATES, T.BATTERY):
