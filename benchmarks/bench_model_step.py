@@ -36,8 +36,8 @@ from hybrid_sim.model import Command, Powertrain, load_params  # noqa: E402
 REGIMES = (
     ("ev", dict(speed_mps=10.0, soc=0.6), Command(0.0, 0.0, 100.0, 0.0),
      "EV drive: engine held at 0 (one stuck constraint), MG2 motoring, battery discharging"),
-    ("power_split", dict(speed_mps=15.0, soc=0.6, omega_engine=200.0), Command(60.0, -25.0, 20.0, 0.0),
-     "engine fuelled ~1900 rpm, MG1 reacting, MG2 assisting: no constraint, fuel integrated"),
+    ("power_split", dict(speed_mps=15.0, soc=0.6, omega_engine=200.0), Command(60.0, -16.0, 20.0, 0.0),
+     "engine fuelled ~2000 rpm, MG1 reacting, MG2 assisting: no constraint, fuel integrated"),
     ("braking", dict(speed_mps=15.0, soc=0.6), Command(0.0, 0.0, -100.0, 600.0),
      "regenerative + friction braking, engine held, battery charging"),
     ("standstill", dict(speed_mps=0.0, soc=0.6), Command(0.0, 0.0, 0.0, 300.0),
