@@ -102,6 +102,7 @@ class PowertrainNode(Node):
         self.pending_answer = False
         self.started = False  # lockstep: first state published
         self._resume_pacing = False  # realtime: restart the deadlines after a pause
+        self._idle_logged = False  # lockstep: waiting because no controller is connected
         self.last_publish_wall = time.monotonic()
 
         self._state_pubs = {name: self.create_publisher(message_class(topics.TOPIC_TYPES[name]), name, qos.STATE)
@@ -255,6 +256,17 @@ class PowertrainNode(Node):
                 continue
             if self.paused:
                 self.last_publish_wall = time.monotonic()
+                continue
+            if self.count_publishers(topics.TORQUE_CMD) == 0:
+                # the controller has left (not hung): sim time waits for the next one
+                if not self._idle_logged:
+                    log.info(f"lockstep: no {topics.TORQUE_CMD} publisher: waiting at t = {self.loop.t_s:.3f} s")
+                    self._idle_logged = True
+                self.last_publish_wall = time.monotonic()
+                continue
+            if self._idle_logged:
+                self._idle_logged = False
+                self.publish_state()  # a new controller: offer the current state again
                 continue
             self.loop.lockstep_timeouts += 1
             log.warning(f"lockstep: no command answered the state at {self.loop.t_s:.3f} s within "

@@ -6,12 +6,12 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 # Powertrain state (joint_states, battery, odometry, fuel, diagnostics): RELIABLE so that a
 # lockstep controller and the recorder see every control period (a lost message would stall
-# lockstep or leave a hole in the bag); depth 100: a reliable KEEP_LAST writer drops its oldest
+# lockstep or leave a hole in the bag); depth 1000: a reliable KEEP_LAST writer drops its oldest
 # unacknowledged sample when the history is full, so the depth is the slack a slow subscriber (the
 # recorder, while the graph runs at several times real time in lockstep) has before it loses data;
-# 100 periods = 1 s of sim time, a few hundred kB. VOLATILE: late joiners get the next period.
+# 1000 periods = 10 s of sim time, a few MB at most. VOLATILE: late joiners get the next period.
 STATE = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=100,
+    history=HistoryPolicy.KEEP_LAST, depth=1000,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
 )
 

@@ -157,7 +157,7 @@ def test_realtime_publishes_at_publish_rate_without_overruns(client, start_proce
     stamps = [s["stamp_ns"] for s in states]
     assert all(b - a == PERIOD_NS for a, b in zip(stamps, stamps[1:])), "a period was skipped"
     last = client.diags[max(client.diags)]
-    assert last["overruns"] == "0", last
+    assert last["overruns"] == "0", (last, [l for l in proc.output().splitlines() if "overrun" in l])
     assert last["mode"] == "realtime"
 
 
