@@ -4,8 +4,8 @@ Raw (serialized) subscriptions, one per topic; each message is written unchanged
 
 * log time = receive time on the node's ROS clock (sim time when ``use_sim_time`` is true),
 * publish time = the message's source time: ``header.stamp`` for stamped types, ``clock`` for
-  ``rosgraph_msgs/Clock`` (read by deserializing only that leading field with rclpy), else the
-  receive time.
+  ``rosgraph_msgs/Clock`` (read by deserializing only the leading ``builtin_interfaces/Time`` of
+  the CDR with rclpy), else the receive time.
 
 A topic enters the bag once a publisher is seen (at the next discovery tick, or with its first
 message), with the QoS profiles its publishers offer and their type hash as the ROS graph reports
@@ -95,30 +95,27 @@ def subscription_qos(topic: str, offered: list[QoSProfile]) -> QoSProfile:
 
 
 class _StampReader:
-    """Source time from raw CDR: deserialize only the leading ``std_msgs/Header`` (or the leading
-    ``builtin_interfaces/Time`` of a Clock) with rclpy; CDR of a message starts with its first field."""
+    """Source time from raw CDR, with rclpy: the CDR of a message starts with its first field, so
+    for a type whose first field is ``std_msgs/Header header`` (its first field: ``stamp``) or a
+    ``builtin_interfaces/Time`` (Clock), the buffer's prefix *is* a serialized
+    ``builtin_interfaces/Time``; deserializing only that (8.5 µs) instead of the Header with its
+    frame_id (15 µs) or the whole message keeps the recorder's per-message cost low."""
 
     def __init__(self, msg_cls: type) -> None:
-        fields = list(msg_cls.get_fields_and_field_types().items())
-        self._cls = None
-        self._is_header = False
-        if fields and fields[0][1] == "std_msgs/Header":
-            from std_msgs.msg import Header
-
-            self._cls, self._is_header = Header, True
-        elif fields and fields[0][1] == "builtin_interfaces/Time":
+        fields = list(msg_cls.get_fields_and_field_types().values())
+        self._time_cls = None
+        if fields and fields[0] in ("std_msgs/Header", "builtin_interfaces/Time"):
             from builtin_interfaces.msg import Time
 
-            self._cls = Time
+            self._time_cls = Time
 
     def __call__(self, data: bytes) -> int | None:
-        if self._cls is None:
+        if self._time_cls is None:
             return None
         try:
-            lead = deserialize_message(data, self._cls)
+            stamp = deserialize_message(data, self._time_cls)
         except Exception:  # noqa: BLE001 - a malformed message: fall back to the receive time
             return None
-        stamp = lead.stamp if self._is_header else lead
         return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
@@ -277,13 +274,24 @@ class RecorderNode(Node):
             logger.warning(f"{self.dropped} received messages were not recorded")
 
 
+def _make_executor():
+    """rclpy's EventsExecutor (C++ event queue): several times less overhead per message than the
+    SingleThreadedExecutor, which matters for a node that handles every message of the graph.
+    Driven with ``spin_once`` (its ``spin()`` dispatches nothing in rclpy 7.1)."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:  # pragma: no cover - older rclpy
+        return SingleThreadedExecutor()
+    return EventsExecutor()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console script ``recorder``. Exit 0 on SIGINT/SIGTERM (bag finished), 2 on bad parameters."""
     argv = list(sys.argv if argv is None else argv)
     remove_ros_args(argv)
     rclpy.init(args=argv)
     node = None
-    executor = SingleThreadedExecutor()
+    executor = _make_executor()
     code = 0
     try:
         try:
