@@ -35,7 +35,7 @@ from hybrid_sim import topics  # noqa: E402
 DEFAULT_RATES = (1000, 2000, 5000, 10000, 20000, 40000)
 
 
-def publisher_main(rates: list[int], stage_s: float, pause_s: float) -> int:
+def publisher_main(rates: list[int], stage_s: float, pause_s: float, depth: int) -> int:
     """Child: publish the stages, print one JSON line per stage (published count, achieved rate)."""
     import rclpy
     from rclpy.serialization import serialize_message
@@ -45,7 +45,13 @@ def publisher_main(rates: list[int], stage_s: float, pause_s: float) -> int:
 
     rclpy.init()
     node = rclpy.create_node("bench_publisher")
-    pub = node.create_publisher(JointState, topics.JOINT_STATES, qos.STATE)
+    profile = qos.STATE
+    if depth != profile.depth:  # --pub-depth: same profile, deeper writer history
+        from rclpy.qos import QoSProfile
+
+        profile = QoSProfile(history=qos.STATE.history, depth=depth, reliability=qos.STATE.reliability,
+                             durability=qos.STATE.durability)
+    pub = node.create_publisher(JointState, topics.JOINT_STATES, profile)
     deadline = time.monotonic() + 30.0
     while pub.get_subscription_count() < 1:
         if time.monotonic() > deadline:
@@ -98,27 +104,35 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--stage-s", type=float, default=None)
     ap.add_argument("--pause-s", type=float, default=2.0)
     ap.add_argument("--compression", default="zstd")
+    ap.add_argument("--executor", choices=("node", "events"), default="node",
+                    help="node: the recorder's own main() (SingleThreadedExecutor); events: the same node class "
+                         "spun by EventsExecutor (benchmarks/experiments/recorder_events.py)")
+    ap.add_argument("--pub-depth", type=int, default=10,
+                    help="publisher history depth (10 = the graph's STATE QoS; larger separates recorder "
+                         "throughput from writer-side overwrites)")
     ap.add_argument("--publisher", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     ensure_isolated()
     rates = [int(x) for x in args.rates.split(",")]
     stage_s = args.stage_s or (2.0 if args.quick else 5.0)
     if args.publisher:
-        return publisher_main(rates, stage_s, args.pause_s)
+        return publisher_main(rates, stage_s, args.pause_s, args.pub_depth)
     print("# bench_recorder: JointState on /powertrain/joint_states (STATE QoS) -> recorder node (MCAP, "
-          f"{args.compression}), stages of {stage_s:g} s")
+          f"{args.compression}, executor {args.executor}), publisher depth {args.pub_depth}, stages of {stage_s:g} s")
     print(f"# machine: {machine()}")
     tmp = Path(tempfile.mkdtemp(prefix="bench_recorder_"))
     name = f"rec_{os.getpid()}"
     env = child_env()
-    rec = subprocess.Popen([sys.executable, "-m", "hybrid_sim.nodes.recorder_node", "--ros-args",
+    rec_cmd = ([sys.executable, "-m", "hybrid_sim.nodes.recorder_node"] if args.executor == "node" else
+               [sys.executable, str(Path(__file__).resolve().parent / "experiments" / "recorder_events.py")])
+    rec = subprocess.Popen([*rec_cmd, "--ros-args",
                             "-p", f"bag_dir:={tmp}", "-p", f"name:={name}", "-p", f"compression:={args.compression}",
                             "-p", f"topics:=['{topics.JOINT_STATES}']"],
                            env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     results = []
     try:
         pub = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--publisher", "--rates", args.rates,
-                              "--stage-s", str(stage_s), "--pause-s", str(args.pause_s)],
+                              "--stage-s", str(stage_s), "--pause-s", str(args.pause_s), "--pub-depth", str(args.pub_depth)],
                              env=env, capture_output=True, text=True, timeout=60 + len(rates) * (stage_s * 3 + args.pause_s))
         for line in pub.stdout.splitlines():
             if line.startswith("{"):
