@@ -207,6 +207,15 @@ def summarize(p, c: Cycle, series: dict[str, np.ndarray], regimes: list[str], dt
         able[idx: idx + k] = False
     counts = Counter(regimes)
     transitions = sum(1 for a, b in zip(regimes, regimes[1:]) if a != b)
+    # stays: (regime, duration) of each uninterrupted run of one regime
+    stays: list[tuple[str, float]] = []
+    for rg in regimes:
+        if stays and stays[-1][0] == rg:
+            stays[-1] = (rg, stays[-1][1] + dt_s)
+        else:
+            stays.append((rg, dt_s))
+    inner = stays[1:-1]  # the first and last stays are cut by the run's ends
+    short = sum(1 for rg, d in inner if d < 1.0 and rg != Regime.ENGINE_START.value)
     return {
         "vehicle": p.name,
         "cycle": c.name,
@@ -220,6 +229,8 @@ def summarize(p, c: Cycle, series: dict[str, np.ndarray], regimes: list[str], dt
         "soc_end": float(series["soc"][-1]),
         "regime_time_s": {rg.value: counts.get(rg.value, 0) * dt_s for rg in Regime},
         "transitions": transitions,
+        "engine_starts": sum(1 for a, b in zip(regimes, regimes[1:]) if b == Regime.ENGINE_START.value and a != b),
+        "short_stays": short,  # stays under 1 s (engine start excepted): regime chatter
         "speed_error_max_mps": float(np.max(np.abs(err))),
         "speed_error_rms_mps": float(np.sqrt(np.mean(err**2))),
         "speed_error_max_able_mps": float(np.max(np.abs(err[able]))) if able.any() else 0.0,
@@ -278,7 +289,7 @@ def format_summary(s: dict[str, Any]) -> str:
         f"SOC start / end    {s['soc_start'] * 100:.2f} % / {s['soc_end'] * 100:.2f} %",
         f"speed error        max {s['speed_error_max_mps']:.3f} m/s, RMS {s['speed_error_rms_mps']:.3f} m/s"
         f" (max where able {s['speed_error_max_able_mps']:.3f} m/s; at limits {s['limited_time_s']:.1f} s)",
-        f"transitions        {s['transitions']}",
+        f"transitions        {s['transitions']} ({s['engine_starts']} engine starts, {s['short_stays']} stays under 1 s)",
         "time per regime",
     ]
     for name, t in s["regime_time_s"].items():

@@ -1,0 +1,206 @@
+"""``ros2 run hybrid_sim controller``: the supervisory controller as a ROS 2 node.
+
+Subscribes to ``/powertrain/joint_states`` and ``/powertrain/battery``; when it holds both with the
+same stamp it builds the observation (``observation_from_messages``, the same pure function the
+headless runner uses), asks :class:`hybrid_sim.control.Controller` for the command, and publishes
+``/powertrain/torque_cmd`` stamped with that state's stamp, plus ``/controller/target_speed``,
+``/controller/demand`` and, on every change, ``/controller/regime`` (transient-local, depth 1).
+
+Parameters (all declared with descriptors): ``vehicle``, ``cycle`` (shipped name or CSV path),
+``control_rate_hz``, ``soc_target``, ``exit_when_done``, ``progress_period_s``, ``command_log``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import replace
+
+import rclpy
+from geometry_msgs.msg import TwistStamped, WrenchStamped
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import BatteryState, JointState
+from std_msgs.msg import String
+
+from hybrid_sim import topics
+from hybrid_sim.control.controller import ControlError, Controller, ControllerSettings
+from hybrid_sim.control.observation import observation_from_messages
+from hybrid_sim.control.outputs import COMMAND_ORDER, command_efforts
+from hybrid_sim.cycles import CycleError, load_cycle
+
+# State and commands: reliable, keep the last few (lockstep must not lose a state or a command).
+STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+# The regime is latched: a late subscriber gets the current one.
+REGIME_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _qos(name: str, fallback: QoSProfile) -> QoSProfile:
+    """The ROS-infra engineer's named profile from hybrid_sim.nodes.qos when it exists."""
+    try:
+        from hybrid_sim.nodes import qos as q
+
+        return getattr(q, name)
+    except (ImportError, AttributeError):
+        return fallback
+
+
+class ControllerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("controller")
+        ro = dict(read_only=True)
+        self.declare_parameter("vehicle", "prius_gen2", ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING, description="parameter set: shipped name or YAML path", **ro))
+        self.declare_parameter("cycle", "udds", ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING,
+            description="drive cycle: udds, hwfet, nedc, wltc, accel_0_100, cruise_120, reverse, or a CSV path", **ro))
+        self.declare_parameter("control_rate_hz", 100.0, ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE, description="control rate, Hz (= the powertrain's publish_rate_hz)",
+            floating_point_range=[FloatingPointRange(from_value=1.0, to_value=1000.0)], **ro))
+        self.declare_parameter("soc_target", 0.60, ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE, description="charge-sustaining SOC target, 0..1",
+            floating_point_range=[FloatingPointRange(from_value=0.05, to_value=0.95)], **ro))
+        self.declare_parameter("exit_when_done", True, ParameterDescriptor(
+            type=ParameterType.PARAMETER_BOOL, description="exit with code 0 when the cycle is over"))
+        self.declare_parameter("progress_period_s", 60.0, ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE, description="sim seconds between progress lines (0: none)"))
+        self.declare_parameter("command_log", "", ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING,
+            description="if set, a file receiving one line per command: stamp_ns and the efforts (repr)", **ro))
+
+        from hybrid_sim.model import load_params
+
+        gp = self.get_parameter
+        self.params = load_params(gp("vehicle").value)
+        self.cycle = load_cycle(gp("cycle").value)
+        base = ControllerSettings(control_rate_hz=float(gp("control_rate_hz").value))
+        settings = replace(base, energy=replace(base.energy, soc_target=float(gp("soc_target").value)))
+        self.controller = Controller(self.params, self.cycle, settings)
+        self.exit_when_done = bool(gp("exit_when_done").value)
+        self.progress_period_s = float(gp("progress_period_s").value)
+        path = str(gp("command_log").value)
+        self._log = open(path, "w") if path else None  # noqa: SIM115 - closed in close()
+        self._period_ns = int(round(1e9 / settings.control_rate_hz))
+        self._next_ns: int | None = None
+        self._joint: dict[int, JointState] = {}
+        self._battery: dict[int, BatteryState] = {}
+        self._last_regime: str | None = None
+        self._next_progress_s = 0.0
+        self.finished = False
+        self.commands = 0
+
+        state_qos = _qos("STATE", STATE_QOS)
+        self.pub_cmd = self.create_publisher(JointState, topics.TORQUE_CMD, _qos("COMMAND", STATE_QOS))
+        self.pub_regime = self.create_publisher(String, topics.REGIME, _qos("LATCHED", REGIME_QOS))
+        self.pub_target = self.create_publisher(TwistStamped, topics.TARGET_SPEED, state_qos)
+        self.pub_demand = self.create_publisher(WrenchStamped, topics.DEMAND, state_qos)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint, state_qos)
+        self.create_subscription(BatteryState, topics.BATTERY, self._on_battery, state_qos)
+        self.get_logger().info(
+            f"controller: vehicle {self.params.name}, cycle {self.cycle.name} ({self.cycle.duration_s:.0f} s), "
+            f"{settings.control_rate_hz:g} Hz")
+
+    @staticmethod
+    def _stamp(msg) -> int:
+        return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+    def _on_joint(self, msg: JointState) -> None:
+        self._joint[self._stamp(msg)] = msg
+        self._try(self._stamp(msg))
+
+    def _on_battery(self, msg: BatteryState) -> None:
+        self._battery[self._stamp(msg)] = msg
+        self._try(self._stamp(msg))
+
+    def _try(self, stamp_ns: int) -> None:
+        if self.finished or stamp_ns not in self._joint or stamp_ns not in self._battery:
+            return
+        joint, battery = self._joint.pop(stamp_ns), self._battery.pop(stamp_ns)
+        for d in (self._joint, self._battery):  # forget older unmatched halves
+            for k in [k for k in d if k < stamp_ns]:
+                del d[k]
+        if self._next_ns is not None and stamp_ns < self._next_ns:
+            return  # faster than control_rate_hz: act on every n-th state only
+        self._next_ns = stamp_ns + self._period_ns - self._period_ns // 100
+        try:
+            obs = observation_from_messages(joint, battery, self.controller.wheel_radius_m)
+        except ValueError as exc:
+            self.get_logger().warning(f"ignoring state at {stamp_ns} ns: {exc}", throttle_duration_sec=5.0)
+            return
+        cmd, out = self.controller.command(obs)
+        self._publish(cmd, out, joint.header.stamp, stamp_ns)
+        if self.progress_period_s > 0 and out.t_s >= self._next_progress_s:
+            self._next_progress_s += self.progress_period_s
+            print(f"controller: t = {out.t_s:7.1f} / {self.cycle.duration_s:.0f} s, {out.regime.value}, "
+                  f"v = {obs.speed_mps:5.2f} m/s (target {out.target_speed_mps:5.2f}), SOC {obs.soc * 100:5.1f} %",
+                  flush=True)
+        if out.done:
+            self.finished = True
+            print(f"controller: cycle {self.cycle.name} done at t = {out.t_s:.2f} s after {self.commands} commands",
+                  flush=True)
+
+    def _publish(self, cmd, out, stamp, stamp_ns: int) -> None:
+        efforts = command_efforts(cmd)
+        m = JointState()
+        m.header.stamp = stamp
+        m.name = list(COMMAND_ORDER)
+        m.effort = efforts
+        self.pub_cmd.publish(m)
+        self.commands += 1
+        if self._log is not None:
+            self._log.write(f"{stamp_ns}," + ",".join(repr(e) for e in efforts) + "\n")
+        if out.regime.value != self._last_regime:
+            self._last_regime = out.regime.value
+            self.pub_regime.publish(String(data=out.regime.value))
+        t = TwistStamped()
+        t.header.stamp = stamp
+        t.twist.linear.x = float(out.target_speed_mps)
+        self.pub_target.publish(t)
+        w = WrenchStamped()
+        w.header.stamp = stamp
+        w.wrench.torque.y = float(out.wheel_torque_demand_nm)
+        w.wrench.force.x = float(out.friction_brake_demand_nm)
+        self.pub_demand.publish(w)
+
+    def close(self) -> None:
+        if self._log is not None:
+            self._log.close()
+            self._log = None
+
+
+def main(argv: list[str] | None = None) -> int:
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    node = None
+    executor = SingleThreadedExecutor()
+    code = 0
+    try:
+        try:
+            node = ControllerNode()
+        except (CycleError, ControlError, ValueError, OSError) as exc:
+            print(f"controller: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+            return 2
+        executor.add_node(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+            if node.finished and node.exit_when_done:
+                # let the last messages go out before leaving
+                for _ in range(5):
+                    executor.spin_once(timeout_sec=0.02)
+                break
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

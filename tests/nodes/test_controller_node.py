@@ -1,0 +1,143 @@
+"""The controller node against the powertrain node, both as separate processes (their console
+scripts), isolated: a lockstep run over a short cycle window gives exactly the headless command
+sequence; the regime, target and demand topics are published; the node exits 0 when the cycle is
+done. And the example external controller drives the powertrain with our controller off."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hybrid_sim import topics
+from hybrid_sim.cycles import load_cycle
+
+pytestmark = pytest.mark.ros
+
+REPO = Path(__file__).resolve().parents[2]
+WINDOW_S = 36.0  # UDDS 0-36 s: EV launch, engine start, power split, regenerative braking
+
+
+def ros_argv(exe: str, **params) -> list[str]:
+    from conftest import executable
+
+    argv = [executable(exe), "--ros-args"]
+    for key, value in params.items():
+        argv += ["-p", f"{key}:={value}"]
+    return argv
+
+
+def write_window(path: Path, t0: float, t1: float) -> Path:
+    c = load_cycle("udds").window(t0, t1)
+    path.write_text("time_s,speed_mps\n" + "".join(f"{float(t)!r},{float(v)!r}\n" for t, v in zip(c.time_s, c.speed_mps)))
+    return path
+
+
+class Listener:
+    """In-test node recording the controller's topics."""
+
+    def __init__(self, context) -> None:
+        import rclpy
+        from geometry_msgs.msg import TwistStamped, WrenchStamped
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from std_msgs.msg import String
+
+        self.node = rclpy.create_node("controller_test_listener", context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        rel = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.regimes: list[str] = []
+        self.targets: list[float] = []
+        self.demands: list[tuple[float, float]] = []
+        self.node.create_subscription(String, topics.REGIME, lambda m: self.regimes.append(m.data), latched)
+        self.node.create_subscription(TwistStamped, topics.TARGET_SPEED, lambda m: self.targets.append(m.twist.linear.x), rel)
+        self.node.create_subscription(WrenchStamped, topics.DEMAND,
+                                      lambda m: self.demands.append((m.wrench.torque.y, m.wrench.force.x)), rel)
+
+    def spin_while(self, proc, timeout_s: float) -> None:
+        end = time.monotonic() + timeout_s
+        while proc.poll() is None and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+        for _ in range(20):
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def read_log(path: Path) -> list[tuple[int, tuple[float, ...]]]:
+    out = []
+    for line in path.read_text().splitlines():
+        stamp, *eff = line.split(",")
+        out.append((int(stamp), tuple(float(e) for e in eff)))
+    return out
+
+
+def test_lockstep_ros_run_equals_headless(start_process, rclpy_context, tmp_path: Path) -> None:
+    from hybrid_sim.headless import run_headless
+
+    cycle = write_window(tmp_path / "window.csv", 0.0, WINDOW_S)
+    log = tmp_path / "commands.csv"
+    listener = Listener(rclpy_context)
+    try:
+        pt = start_process(ros_argv("powertrain", mode="lockstep", vehicle="prius_gen2", lockstep_timeout_s=10.0,
+                                    lockstep_start_subscribers=1), name="powertrain")
+        ctl = start_process(ros_argv("controller", vehicle="prius_gen2", cycle=str(cycle), command_log=str(log),
+                                     exit_when_done=True, progress_period_s=10.0), name="controller")
+        listener.spin_while(ctl.proc, timeout_s=240.0)
+        rc = ctl.proc.poll()
+        assert rc == 0, f"controller exit {rc}:\n{ctl.output()[-3000:]}\npowertrain:\n{pt.output()[-2000:]}"
+    finally:
+        listener.close()
+    out = ctl.output()
+    assert "controller: t =" in out and re.search(r"cycle window done at t = 36\.00 s", out), out[-2000:]
+
+    ros = read_log(log)
+    headless = run_headless("prius_gen2", load_cycle(cycle))
+    assert len(ros) == len(headless.commands) == int(WINDOW_S * 100) + 1
+    first_diff = next((k for k, (a, b) in enumerate(zip(ros, headless.commands)) if a != b), None)
+    assert first_diff is None, f"first difference at period {first_diff}: ROS {ros[first_diff]} vs headless {headless.commands[first_diff]}"
+
+    # the regime topic carried every change, in order (latched, published on change)
+    changes = [r for k, r in enumerate(headless.regimes) if k == 0 or r != headless.regimes[k - 1]]
+    assert listener.regimes == changes
+    assert {"EV_LAUNCH", "ENGINE_START", "POWER_SPLIT", "REGEN_BRAKING"} <= set(changes)
+    # target speed and demand: one per command (the listener may join a few periods late), the
+    # target is the trace
+    n = len(listener.targets)
+    assert len(ros) - 100 <= n <= len(ros) and len(listener.demands) == n
+    np.testing.assert_allclose(listener.targets, headless.series["target_mps"][len(ros) - n:], atol=1e-12)
+    assert max(d[0] for d in listener.demands) > 300.0 and max(d[1] for d in listener.demands) >= 0.0
+
+
+def test_controller_refuses_a_bad_cycle_with_one_line(start_process, tmp_path: Path) -> None:
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time_s,speed_mps\n0,0\n1,-3\n")
+    proc = start_process(ros_argv("controller", cycle=str(bad)), name="controller")
+    assert proc.wait(timeout_s=60.0) == 2
+    out = proc.output()
+    assert "controller: error: bad: line 3: negative speed_mps" in out and "Traceback" not in out
+
+
+def test_external_controller_example_drives_the_powertrain(start_process, tmp_path: Path) -> None:
+    pt = start_process(ros_argv("powertrain", mode="lockstep", vehicle="prius_gen2", lockstep_timeout_s=10.0),
+                       name="powertrain")
+    ext = start_process([sys.executable, str(REPO / "examples" / "external_controller.py"), "--target", "5.0",
+                         "--duration", "15"], name="external")
+    try:
+        rc = ext.wait(timeout_s=180.0)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"external controller did not finish:\n{ext.output()[-2000:]}\n{pt.output()[-2000:]}")
+    out = ext.output()
+    assert rc == 0, out[-2000:]
+    speed = float(re.search(r"done, speed ([-0-9.]+) m/s", out).group(1))
+    assert speed == pytest.approx(5.0, abs=0.2)  # P control with road-load feedforward: close to the target
+    assert pt.returncode is None  # the powertrain keeps running for the next controller
