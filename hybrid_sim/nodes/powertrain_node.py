@@ -73,6 +73,8 @@ PARAMETERS: tuple[Param, ...] = (
     Param("initial_speed_mps", 0.0, "vehicle speed at start and after ~/reset", "m/s", False, (-70.0, 70.0)),
     Param("initial_soc", 0.6, "battery state of charge at start and after ~/reset", "1", False, (0.0, 1.0)),
     Param("publish_clock", True, "publish /clock with the sim time", read_only=True),
+    Param("diagnostics_decimation", 1, "publish /powertrain/diagnostics every N-th control period (the "
+          "largest message: ~85 % of the publication cost)", "1", True, (1, 100_000)),
 )
 
 
@@ -98,6 +100,7 @@ class PowertrainNode(Node):
         self.loop, self.real_time_factor, self.lockstep_timeout_s = self._build(values)
         self.start_subscribers = int(values["lockstep_start_subscribers"])
         self.publish_clock = bool(values["publish_clock"])
+        self.diagnostics_decimation = int(values["diagnostics_decimation"])
         self.paused = False
         self.pending_answer = False
         self.started = False  # lockstep: first state published
@@ -173,7 +176,10 @@ class PowertrainNode(Node):
         stamp_ns = loop.stamp_ns
         if self._clock_pub is not None:
             self._clock_pub.publish(fill_message(self._clock_msg, clock_message(stamp_ns)))
+        with_diagnostics = loop.period_index % self.diagnostics_decimation == 0
         for name, data in state_messages(loop.state, loop.params, stamp_ns, loop.diagnostics()).items():
+            if name == topics.DIAGNOSTICS and not with_diagnostics:
+                continue
             self._state_pubs[name].publish(fill_message(self._state_msgs[name], data))
         self.last_publish_wall = time.monotonic()
 

@@ -309,3 +309,14 @@ def test_signal_ends_the_node_cleanly(client, start_process, sig) -> None:
     proc.signal_group(sig)
     assert proc.wait(timeout_s=10.0) == 0, proc.output()
     assert "Traceback" not in proc.output()
+
+
+def test_diagnostics_decimation_publishes_every_nth_period(client, start_process) -> None:
+    proc = start_process(powertrain_argv(mode="lockstep", diagnostics_decimation=5), name="powertrain")
+    for k in range(12):
+        _wait_state(client, k * PERIOD_NS, proc, timeout_s=20.0 if k == 0 else 5.0)
+        client.command(["mg2"], [40.0], k * PERIOD_NS)
+    _wait_state(client, 12 * PERIOD_NS, proc)
+    client.spin_until(lambda: False, 0.2)
+    assert sorted(client.diags) == [0, 5 * PERIOD_NS, 10 * PERIOD_NS]
+    assert [s["stamp_ns"] for s in client.states] == [k * PERIOD_NS for k in range(13)]
