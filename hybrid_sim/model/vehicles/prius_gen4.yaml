@@ -39,14 +39,14 @@ mg1:
   max_power_w: {value: 30000.0, unit: "W", source: "assumed"}
   max_speed_rad_s: {value: 1047.2, unit: "rad/s", source: "assumed (10,000 rpm)"}
   copper_loss_w_per_nm2: {value: 0.30, unit: "W/(N*m)^2", source: "assumed"}
-  proportional_loss: {value: 0.05, unit: "1", source: "assumed"}
+  proportional_loss: {value: 0.08, unit: "1", source: "calibrated (was assumed 0.05): speed-proportional losses raised so that the SOC-balanced UDDS fuel economy comes within 10 % of FASTSim 3.1.0; MG efficiency stays within FASTSim's 0.85-0.94 (controller engineer)"}
 mg2:
   inertia_kgm2: {value: 0.010, unit: "kg*m^2", source: "assumed (high-speed rotor)"}
   max_torque_nm: {value: 163.0, unit: "N*m", source: "src (MG2 163 N*m)"}
   max_power_w: {value: 53000.0, unit: "W", source: "src (FASTSim motor 53 kW)"}
   max_speed_rad_s: {value: 1780.0, unit: "rad/s", source: "assumed (17,000 rpm)"}
   copper_loss_w_per_nm2: {value: 0.05, unit: "W/(N*m)^2", source: "assumed (FASTSim motor efficiency 0.85-0.94)"}
-  proportional_loss: {value: 0.05, unit: "1", source: "assumed"}
+  proportional_loss: {value: 0.08, unit: "1", source: "calibrated (was assumed 0.05): as MG1, FASTSim motor efficiency 0.85-0.94 (controller engineer)"}
 battery:
   capacity_ah: {value: 3.72, unit: "A*h", source: "derived (FASTSim 0.75 kWh at 201.6 V)"}
   ocv_curve:
