@@ -145,28 +145,37 @@ class _Accumulator:
         self.period = sample_period_ns
         self.last_bucket: int | None = None
         self.seen = 0  # messages seen (kept or not)
+        self.tail: tuple[int, int, bytes] | None = None  # the latest message seen (sampled topics)
+        self.tail_kept = False
 
     def _sample(self, log: np.ndarray) -> np.ndarray:
-        """Indices to keep: the first message of each sample period, and each chunk's last message."""
+        """Indices (into time-sorted ``log``) to keep: the first message of each sample period."""
         bucket = log // self.period
         prev = np.empty_like(bucket)
         prev[0] = -1 if self.last_bucket is None else self.last_bucket
         prev[1:] = bucket[:-1]
         keep = bucket != prev
-        keep[-1] = True
         self.last_bucket = int(bucket[-1])
         return np.flatnonzero(keep)
+
+    def _note_tail(self, log: int, pub: int, data: bytes, kept: bool) -> None:
+        if self.tail is None or log >= self.tail[0]:
+            self.tail, self.tail_kept = (log, pub, data), kept
 
     def add_records(self, data: bytes, log: np.ndarray, pub: np.ndarray, lengths: np.ndarray,
                     starts: np.ndarray) -> None:
         if log.size == 0:
             return
         self.seen += log.size
+        mv = memoryview(data)
         if self.period:
             order = np.argsort(log, kind="stable")
-            keep = order[self._sample(log[order])]
+            sel = self._sample(log[order])
+            keep = order[sel]
+            j = int(order[-1])
+            self._note_tail(int(log[j]), int(pub[j]), bytes(mv[int(starts[j]) : int(starts[j]) + int(lengths[j])]),
+                            bool(sel.size and sel[-1] == order.size - 1))
             log, pub, lengths, starts = log[keep], pub[keep], lengths[keep], starts[keep]
-        mv = memoryview(data)
         self.blobs.append(b"".join([mv[s : s + n] for s, n in zip(starts.tolist(), lengths.tolist())]))
         self.log.append(log)
         self.pub.append(pub)
@@ -179,6 +188,7 @@ class _Accumulator:
         if self.period:
             msgs = sorted(msgs, key=lambda m: m[0])
             keep = self._sample(np.array([m[0] for m in msgs], dtype=np.int64))
+            self._note_tail(*msgs[-1], kept=bool(keep.size and keep[-1] == len(msgs) - 1))
             msgs = [msgs[k] for k in keep]
         self.log.append(np.array([m[0] for m in msgs], dtype=np.int64))
         self.pub.append(np.array([m[1] for m in msgs], dtype=np.int64))
@@ -186,6 +196,12 @@ class _Accumulator:
         self.blobs.append(b"".join(m[2] for m in msgs))
 
     def finish(self, channel: ChannelInfo) -> RawTopic:
+        if self.tail is not None and not self.tail_kept:  # sampled topics always keep their last message
+            lg, pb, data = self.tail
+            self.log.append(np.array([lg], dtype=np.int64))
+            self.pub.append(np.array([pb], dtype=np.int64))
+            self.lengths.append(np.array([len(data)], dtype=np.int64))
+            self.blobs.append(data)
         log = np.concatenate(self.log) if self.log else np.zeros(0, np.int64)
         pub = np.concatenate(self.pub) if self.pub else np.zeros(0, np.int64)
         lengths = np.concatenate(self.lengths) if self.lengths else np.zeros(0, np.int64)

@@ -305,6 +305,7 @@ class SchemaCache:
         except Exception:  # no usable private parser: everything is decoded one by one
             self.defs = None
         self.layouts: dict[int, list[Layout]] = {}
+        self.selected: dict[tuple[int, tuple[str, ...] | None], tuple[list[Leaf], dict[str, Any]]] = {}
 
 
 def decode_columns(raw: RawTopic, fields: Sequence[str] | None = None, *, max_templates: int = 64,
@@ -358,10 +359,13 @@ def decode_columns(raw: RawTopic, fields: Sequence[str] | None = None, *, max_te
         match = cand[ok]
         if not ok.all():
             rows = _rows(raw, match, length)
+        key = (id(lay), tuple(fields) if fields is not None else None)
+        sel = cache.selected.get(key)
+        if sel is None:
+            sel = cache.selected[key] = ([leaf for leaf in lay.leaves if wanted(leaf.path)],
+                                         {p: v for p, v in lay.strings.items() if wanted(p)})
         cols: dict[str, np.ndarray] = {}
-        for leaf in lay.leaves:
-            if not wanted(leaf.path):
-                continue
+        for leaf in sel[0]:
             dt = _np_dtype(leaf, lay.little_endian)
             nbytes = leaf.count * dt.itemsize
             vals = _span(raw, match, rows, leaf.offset, nbytes).view(dt).reshape(match.size, leaf.count)
@@ -369,8 +373,7 @@ def decode_columns(raw: RawTopic, fields: Sequence[str] | None = None, *, max_te
             if leaf.is_bool:
                 vals = vals != 0
             cols[leaf.path] = vals if leaf.is_array else vals[:, 0]
-        strings = {p: v for p, v in lay.strings.items() if wanted(p)}
-        segments.append(Segment(indices=match, strings=strings, columns=cols))
+        segments.append(Segment(indices=match, strings=sel[1], columns=cols))
         done[match] = True
     leftover = np.flatnonzero(~done)
     return Columnar(segments, leftover, n)
