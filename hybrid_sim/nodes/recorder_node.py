@@ -35,6 +35,7 @@ import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.task import Future
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -48,7 +49,7 @@ from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offer
 
 __all__ = ["RecorderNode", "main", "qos_from_rclpy", "subscription_qos"]
 
-_DEPTH = 100  # queue per topic: a 100 Hz lockstep burst is never dropped
+_DEPTH = 1000  # reader queue per topic: absorbs ~50 ms of a 20 kmsg/s burst while the recorder is descheduled
 
 
 def _policy_name(value: object) -> str:
@@ -300,9 +301,12 @@ def main(argv: list[str] | None = None) -> int:
             rclpy.logging.get_logger("recorder").fatal(f"cannot start: {exc}")
             return 2
         executor.add_node(node)
+        # Spin in C++ until shutdown: a future nobody completes; SIGINT/SIGTERM shut the context
+        # down, which ends the spin (per-message Python loop overhead avoided).
+        never = Future()
         while rclpy.ok():
             try:
-                executor.spin_once(timeout_sec=0.1)
+                executor.spin_until_future_complete(never, timeout_sec=1.0)
             except Exception:
                 if rclpy.ok():
                     raise
