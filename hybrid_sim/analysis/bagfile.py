@@ -106,6 +106,11 @@ def find_mcap_files(path: Path | str) -> tuple[list[Path], dict | None]:
         storage = info.get("storage_identifier", "mcap")
         if storage != "mcap":
             raise AnalysisError(f"{meta_path}: storage '{storage}' is not supported (only 'mcap')")
+        mode = str(info.get("compression_mode") or "").upper()
+        if mode in ("FILE", "MESSAGE"):
+            raise AnalysisError(
+                f"{meta_path}: rosbag2 compression_mode {mode} ({info.get('compression_format') or '?'}) is not "
+                "supported; decompress the bag first (e.g. 'ros2 bag convert'), chunk compression inside MCAP is")
         rel = info.get("relative_file_paths") or [f["path"] for f in info.get("files") or []]
         files = [path / r for r in rel]
         missing = [str(f) for f in files if not f.is_file()]

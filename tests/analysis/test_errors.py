@@ -133,3 +133,18 @@ def test_topic_with_the_wrong_type(tmp_path):
     with pytest.raises(AnalysisError) as ei:
         analyze_bag(path)
     assert "has type std_msgs/msg/String, expected nav_msgs/msg/Odometry" in _one_line(ei.value)
+
+
+@pytest.mark.parametrize("mode", ["FILE", "MESSAGE"])
+def test_rosbag2_file_or_message_compression_is_refused_clearly(small, tmp_path, mode):
+    import yaml
+
+    bag = tmp_path / "compressed"
+    shutil.copytree(small, bag)
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())
+    meta["rosbag2_bagfile_information"]["compression_mode"] = mode
+    meta["rosbag2_bagfile_information"]["compression_format"] = "zstd"
+    (bag / "metadata.yaml").write_text(yaml.safe_dump(meta))
+    with pytest.raises(AnalysisError) as ei:
+        analyze_bag(bag)
+    assert f"compression_mode {mode}" in _one_line(ei.value)
