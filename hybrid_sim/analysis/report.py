@@ -178,11 +178,12 @@ def plot_regimes(run: RunData, res: AnalysisResult, path: Path) -> Path:
 
     handles = [Patch(color=colours[n], alpha=0.5, label=n) for n in names]
     if handles:
-        ax.legend(handles=handles, loc="upper right", fontsize=8, ncol=min(len(handles), 6))
+        ax.legend(handles=handles, loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=8,
+                  ncol=min(len(handles), 6), frameon=False)
     ax.set_xlim(0, max(end_s, 1e-9))
     ax.set_xlabel("time [s]")
     ax.set_ylabel("speed [km/h]")
-    ax.set_title("Regime timeline")
+    ax.set_title("Regime timeline", loc="left")
     return _save(plt, fig, path)
 
 
