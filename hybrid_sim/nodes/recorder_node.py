@@ -42,9 +42,10 @@ from rclpy.serialization import deserialize_message
 from rclpy.utilities import remove_ros_args
 
 from hybrid_sim import topics as contract
-from hybrid_sim.bag import cdr
+from hybrid_sim.bag import cdr, msgdefs
 from hybrid_sim.bag.errors import BagError, DiskFullError
 from hybrid_sim.bag.metadata import INFINITE_NS, QosProfile
+from hybrid_sim.bag.type_hashes import TYPE_HASHES
 from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offered_qos, type_hash
 
 __all__ = ["RecorderNode", "main", "qos_from_rclpy", "subscription_qos"]
@@ -213,7 +214,21 @@ class RecorderNode(Node):
         offered = [qos_from_rclpy(i.qos_profile) for i in infos] or default_offered_qos(topic)
         hashes = {str(i.topic_type_hash) for i in infos} - {"INVALID", ""}
         hash_string = sorted(hashes)[0] if len(hashes) == 1 else type_hash(type_name)
-        self.writer.add_topic(topic, type_name, offered_qos=offered, type_description_hash=hash_string)
+        definition = None
+        shipped_hash = TYPE_HASHES.get(type_name)
+        if shipped_hash is not None and hash_string != shipped_hash:
+            # the publishers use another version of the type than msg_defs/ describes: store the
+            # installed definition (what rosbag2 would), so schema and CDR agree
+            try:
+                definition = msgdefs.installed_full_text(type_name)
+            except BagError:
+                definition = None
+            self.get_logger().warning(
+                f"{topic}: publishers' type hash {hash_string} differs from the shipped {shipped_hash}; "
+                f"storing the {'installed' if definition else 'shipped'} definition of {type_name}"
+            )
+        self.writer.add_topic(topic, type_name, offered_qos=offered, type_description_hash=hash_string,
+                              definition=definition)
         self._in_bag.add(topic)
 
     # --- callbacks -----------------------------------------------------------------------------
