@@ -104,3 +104,19 @@ def test_missing_definition_names_the_type_and_where_it_looked(tmp_path: Path) -
         msgdefs.installed_full_text("nope_msgs/msg/Gone", prefixes=[tmp_path])
     with pytest.raises(ValueError, match="not a ROS message type name"):
         msgdefs.split_type_name("JointState")
+
+
+def test_matches_rosbag2s_own_expectation_for_its_test_fixture(tmp_path: Path) -> None:
+    """rosbag2_cpp's test_local_message_definition_source (can_find_msg_deps) expects exactly this
+    text for rosbag2_test_msgdefs/ComplexMsg (``BasicMsg b``) with BasicMsg = ``float32 c``."""
+    prefix = _tree(tmp_path, {
+        "rosbag2_test_msgdefs/msg/ComplexMsg.msg": "rosbag2_test_msgdefs/BasicMsg b\n",
+        "rosbag2_test_msgdefs/msg/BasicMsg.msg": "float32 c\n",
+    })
+    assert msgdefs.installed_full_text("rosbag2_test_msgdefs/ComplexMsg", prefixes=[prefix]) == (
+        "rosbag2_test_msgdefs/BasicMsg b\n"
+        "\n"
+        "================================================================================\n"
+        "MSG: rosbag2_test_msgdefs/BasicMsg\n"
+        "float32 c\n"
+    )
