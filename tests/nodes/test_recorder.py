@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from hybrid_sim import topics as T
-from hybrid_sim.bag.metadata import read_metadata_yaml
+from hybrid_sim.bag.metadata import INFINITE_NS, read_metadata_yaml
 from hybrid_sim.bag.reader import iter_messages, read_bag_info
 from hybrid_sim.bag.repair import repair_bag
 from hybrid_sim.bag.type_hashes import TYPE_HASHES
@@ -153,6 +153,9 @@ def test_sigterm_finishes_a_complete_bag_with_the_published_payloads(start_proce
         assert topic.type_description_hash == TYPE_HASHES[topic.type]
         assert len(topic.offered_qos_profiles) == 1
         profile = topic.offered_qos_profiles[0]
+        # as the graph reports it (and `ros2 bag record` stores it): history unknown, depth 0
+        assert (profile.history, profile.depth) == ("unknown", 0)
+        assert profile.deadline_ns == INFINITE_NS and profile.liveliness == "automatic"
         assert profile.reliability == "reliable"
         assert profile.durability == ("transient_local" if topic.name == T.REGIME else "volatile")
     assert meta.message_count == 601
