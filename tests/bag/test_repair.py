@@ -169,7 +169,7 @@ def test_sigkill_of_a_writing_process_leaves_a_bag_readable_to_the_last_chunk(tm
         proc.wait(timeout=10)
     assert not (bag / "metadata.yaml").exists()
     kept = list(iter_messages(bag, allow_truncated=True))
-    assert len(kept) > 2000
+    assert len(kept) >= 1800  # chunks of 0.2 s (180 messages) complete before "running" was printed
     # what survived is exactly the beginning of the stream, in order
     expected = list(message_stream(len(kept) // 9 + 2))[: len(kept)]
     assert [(m.topic, m.publish_time_ns) for m in kept] == [(t, s) for t, _, s in expected]
