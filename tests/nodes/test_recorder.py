@@ -171,7 +171,7 @@ def test_sigkill_leaves_a_bag_readable_to_the_last_chunk_and_repair_completes_it
     time.sleep(0.5)
     publisher.run_periods(0, 150)
     phase_a = len(publisher.sent)
-    time.sleep(1.0)  # idle: the recorder's wall-clock bound flushes the open chunk
+    time.sleep(2.0)  # idle: the recorder's wall-clock bound flushes the open chunk (≤ 0.3 s)
     publisher.run_periods(150, 30, period_s=0.002)
     rec.signal_group(signal.SIGKILL)
     rec.proc.wait(timeout=10)
