@@ -149,3 +149,69 @@ def write_cycle(path: Path, points: list[tuple[float, float]]) -> Path:
 
 
 SHORT_CYCLE = [(0.0, 0.0), (1.0, 0.0), (4.0, 6.0), (6.0, 6.0), (8.0, 0.0), (9.0, 0.0)]
+
+
+class GraphProbe:
+    """An in-test rclpy node watching the powertrain: joint_states (stamp, velocity, effort, wall
+    time), the ``powertrain/loop`` and ``powertrain/limits`` diagnostics, and the torque commands."""
+
+    def __init__(self, context, name: str = "reliability_probe") -> None:
+        import time
+
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.experimental import EventsExecutor
+        from sensor_msgs.msg import JointState
+
+        from hybrid_sim import topics
+        from hybrid_sim.nodes import qos
+
+        self._time = time
+        self.node = rclpy.create_node(name, context=context)
+        self.executor = EventsExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.states: list[tuple[int, float, list[float], list[float]]] = []  # stamp, wall, velocity, effort
+        self.diags: list[tuple[int, float, dict[str, str]]] = []  # stamp, wall, loop values + limits.*
+        self.commands: list[tuple[int, float]] = []  # stamp, wall
+        self.node.create_subscription(JointState, topics.JOINT_STATES, self._on_state, qos.STATE)
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.STATE)
+        self.node.create_subscription(JointState, topics.TORQUE_CMD, self._on_cmd, qos.COMMAND)
+
+    def _on_state(self, msg) -> None:
+        self.states.append((msg.header.stamp.sec * NS + msg.header.stamp.nanosec, self._time.monotonic(),
+                            list(msg.velocity), list(msg.effort)))
+
+    def _on_diag(self, msg) -> None:
+        values: dict[str, str] = {}
+        for status in msg.status:
+            if status.name == "powertrain/loop":
+                values.update({kv.key: kv.value for kv in status.values})
+            elif status.name == "powertrain/limits":
+                values.update({"limits." + kv.key: kv.value for kv in status.values})
+            elif status.name == "powertrain/ledger":
+                values.update({"ledger." + kv.key: kv.value for kv in status.values})
+        self.diags.append((msg.header.stamp.sec * NS + msg.header.stamp.nanosec, self._time.monotonic(), values))
+
+    def _on_cmd(self, msg) -> None:
+        self.commands.append((msg.header.stamp.sec * NS + msg.header.stamp.nanosec, self._time.monotonic()))
+
+    def spin(self, seconds: float) -> None:
+        end = self._time.monotonic() + seconds
+        while self._time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=max(0.0, min(0.01, end - self._time.monotonic())))
+
+    def spin_until(self, predicate, timeout_s: float) -> bool:
+        end = self._time.monotonic() + timeout_s
+        while self._time.monotonic() < end:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.01)
+        return bool(predicate())
+
+    @property
+    def last_stamp_ns(self) -> int:
+        return self.states[-1][0] if self.states else -1
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
