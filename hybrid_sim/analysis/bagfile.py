@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -87,6 +87,7 @@ class BagContents:
     topics: dict[str, RawTopic]
     all_topics: dict[str, ChannelInfo]  # every topic in the bag, read or not
     message_counts: dict[str, int]  # every topic in the bag -> message count (from the summary if known)
+    truncated_files: list[Path] = field(default_factory=list)  # read without a summary (allow_truncated)
 
 
 def find_mcap_files(path: Path | str) -> tuple[list[Path], dict | None]:
@@ -306,8 +307,82 @@ def _channel_info(channel, schema) -> ChannelInfo:
     )
 
 
+def _chunk_meta_records(data: bytes):
+    """Schema and Channel records inside a decompressed chunk (parsed with mcap's record classes)."""
+    import io
+
+    from mcap.data_stream import ReadDataStream
+    from mcap.records import Channel, Schema
+
+    out = []
+    end = len(data)
+    pos = 0
+    while pos + 9 <= end:
+        op, length = struct.unpack_from("<BQ", data, pos)
+        if op in (0x03, 0x04):
+            body = ReadDataStream(io.BytesIO(data[pos + 9 : pos + 9 + length]))
+            out.append(Schema.read(body) if op == 0x03 else Channel.read(body))
+        pos += 9 + length
+    return out
+
+
+def _read_truncated(f, path: Path, register, accs: dict, counts: dict[str, int]) -> None:
+    """Read a file without a valid summary (e.g. the recorder was killed) up to its last complete
+    record, with mcap's StreamReader (chunks emitted whole, then handled like indexed chunks)."""
+    from mcap.records import Channel, Chunk, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    schemas: dict[int, object] = {}
+    channels: dict[int, object] = {}
+    wanted: dict[int, str] = {}
+    loose: dict[str, list[tuple[int, int, bytes]]] = {}
+
+    def add_channel(ch) -> None:
+        if ch.id in channels:
+            return
+        channels[ch.id] = ch
+        topic = register(ch, schemas.get(ch.schema_id))
+        if topic is not None:
+            wanted[ch.id] = topic
+
+    f.seek(0)
+    try:
+        for rec in StreamReader(f, emit_chunks=True).records:
+            if isinstance(rec, Schema):
+                schemas[rec.id] = rec
+            elif isinstance(rec, Channel):
+                add_channel(rec)
+            elif isinstance(rec, Message):
+                ch = channels.get(rec.channel_id)
+                if ch is not None:
+                    counts[ch.topic] = counts.get(ch.topic, 0) + 1
+                    if rec.channel_id in wanted:
+                        loose.setdefault(wanted[rec.channel_id], []).append(
+                            (rec.log_time, rec.publish_time, bytes(rec.data)))
+            elif isinstance(rec, Chunk):
+                data = _decompress(rec.compression, rec.data, rec.uncompressed_size)
+                for meta in _chunk_meta_records(data):
+                    if isinstance(meta, Schema):
+                        schemas[meta.id] = meta
+                    else:
+                        add_channel(meta)
+                found = _scan_chunk(data, wanted)
+                buf = np.frombuffer(data, dtype=np.uint8)
+                for topic, p in found.items():
+                    if p.size:
+                        lengths = _gather_u64(buf, p + 1).astype(np.int64) - _MSG_HEADER
+                        accs[topic].add_records(data, _gather_u64(buf, p + 15).astype(np.int64),
+                                                _gather_u64(buf, p + 23).astype(np.int64), lengths,
+                                                p + 9 + _MSG_HEADER)
+    except Exception:  # noqa: BLE001 - the end of the readable part: whatever the damaged tail raises
+        pass
+    for topic, msgs in loose.items():
+        accs[topic].add_messages(msgs)
+
+
 def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, ChannelInfo],
-               counts: dict[str, int], sample: dict[str, int], columnar: dict) -> None:
+               counts: dict[str, int], sample: dict[str, int], columnar: dict,
+               allow_truncated: bool = False) -> bool:
     from mcap.exceptions import McapError
     from mcap.reader import NonSeekingReader, SeekingReader
     from mcap.records import Chunk
@@ -331,12 +406,15 @@ def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, C
             raise AnalysisError(f"{path}: corrupt MCAP header ({type(exc).__name__})") from None
         if header.profile != "ros2":
             raise AnalysisError(f"{path}: MCAP profile '{header.profile}' is not 'ros2' (not a rosbag2 MCAP file)")
+        truncated = False
         try:
             summary = reader.get_summary()
         except (McapError, struct.error, ValueError, EOFError, OSError) as exc:
-            raise AnalysisError(
-                f"{path}: truncated or corrupt MCAP (no valid footer/summary: {type(exc).__name__}); "
-                "'hybrid-sim bag repair' can rebuild it") from None
+            if not allow_truncated:
+                raise AnalysisError(
+                    f"{path}: truncated or corrupt MCAP (no valid footer/summary: {type(exc).__name__}); "
+                    "'hybrid-sim bag repair' can rebuild it (or read it as it is with --allow-truncated)") from None
+            summary, truncated = None, True
 
         def register(channel, schema) -> str | None:
             info = _channel_info(channel, schema)
@@ -358,6 +436,9 @@ def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, C
                     accs[info.topic] = _Accumulator(sample.get(info.topic))
             return info.topic
 
+        if truncated:
+            _read_truncated(f, path, register, accs, counts)
+            return True
         if summary is None or not summary.chunk_indexes:
             # No index: stream through the file with mcap's reader (slower, per-message Python).
             f.seek(0)
@@ -375,7 +456,7 @@ def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, C
                 raise AnalysisError(f"{path}: truncated or corrupt MCAP ({type(exc).__name__})") from None
             for topic, msgs in per_topic.items():
                 accs[topic].add_messages(msgs)
-            return
+            return False
 
         wanted: dict[int, str] = {}
         for cid, channel in summary.channels.items():
@@ -389,7 +470,7 @@ def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, C
                 if ch is not None:
                     counts[ch.topic] = counts.get(ch.topic, 0) + n
         if not wanted:
-            return
+            return False
         for ci in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
             if ci.message_index_offsets and not any(c in wanted for c in ci.message_index_offsets):
                 continue  # the chunk index says: none of our channels in this chunk
@@ -416,11 +497,13 @@ def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, C
                 log = _gather_u64(buf, p + 15).astype(np.int64)
                 pub = _gather_u64(buf, p + 23).astype(np.int64)
                 accs[topic].add_records(data, log, pub, lengths, p + 9 + _MSG_HEADER)
+    return False
 
 
 def read_bag(path: Path | str, topics: Iterable[str] | None = None,
              sample_period_s: dict[str, float] | None = None,
-             columnar: dict[str, tuple[str, ...] | None] | None = None) -> BagContents:
+             columnar: dict[str, tuple[str, ...] | None] | None = None,
+             allow_truncated: bool = False) -> BagContents:
     """Read the messages of ``topics`` (default: all CDR topics) of the bag at ``path``.
 
     ``sample_period_s``: topics of which only a time sample is kept (the first message of every
@@ -428,6 +511,8 @@ def read_bag(path: Path | str, topics: Iterable[str] | None = None,
     ``columnar``: topics decoded into columns while reading (``{topic: field prefixes or None}``): their
     entries in ``BagContents.topics`` are :class:`~hybrid_sim.analysis.columns.ColumnTopic` (no
     payload copies; the fastest path for long bags).
+    ``allow_truncated``: read a file without a valid summary (recorder killed) up to its last complete
+    chunk instead of refusing it.
 
     Raises :class:`AnalysisError` (one line naming the file) for a missing, empty, non-MCAP,
     non-``ros2``-profile, truncated or corrupt file.
@@ -439,10 +524,12 @@ def read_bag(path: Path | str, topics: Iterable[str] | None = None,
     infos: dict[str, ChannelInfo] = {}
     counts: dict[str, int] = {}
     sample = {t: max(1, int(p * 1e9)) for t, p in (sample_period_s or {}).items()}
+    truncated_files = []
     for f in files:
-        _read_file(f, want, accs, infos, counts, sample, dict(columnar or {}))
+        if _read_file(f, want, accs, infos, counts, sample, dict(columnar or {}), allow_truncated):
+            truncated_files.append(f)
     raw = {topic: acc.finish(infos[topic]) for topic, acc in accs.items()}
     for topic, rt in raw.items():
         counts[topic] = rt.total_count
     return BagContents(path=path, files=files, metadata=meta, topics=raw, all_topics=infos,
-                       message_counts=counts)
+                       message_counts=counts, truncated_files=truncated_files)

@@ -104,9 +104,10 @@ def _definition_order(raw: RawTopic, columns: list[str]) -> list[str]:
     return sorted(columns, key=lambda c: (rank.get(c, len(rank)), columns.index(c)))
 
 
-def export_csv(bag: str | Path, out_dir: str | Path, topics: list[str] | None = None) -> dict[str, Path]:
+def export_csv(bag: str | Path, out_dir: str | Path, topics: list[str] | None = None,
+               allow_truncated: bool = False) -> dict[str, Path]:
     """Write one CSV per topic of ``bag`` into ``out_dir``; returns topic -> file. Raises AnalysisError."""
-    contents = read_bag(bag, topics=topics)
+    contents = read_bag(bag, topics=topics, allow_truncated=allow_truncated)
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)

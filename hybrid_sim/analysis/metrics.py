@@ -87,6 +87,7 @@ class AnalysisResult:
     loop_overruns: int | None = None
     loop_steps: int | None = None
     loop_mode: str | None = None
+    truncated: bool = False  # read with allow_truncated from a file without a summary
     message_counts: dict[str, int] = field(default_factory=dict)
     unavailable: dict[str, str] = field(default_factory=dict)  # figure -> why
 
@@ -247,7 +248,7 @@ def _ledger(run: RunData) -> tuple[dict[str, float], dict[str, float]] | None:
 
 def compute(run: RunData) -> AnalysisResult:
     """All figures of :class:`AnalysisResult` from a loaded run."""
-    res = AnalysisResult(bag=str(run.path), message_counts=dict(run.message_counts))
+    res = AnalysisResult(bag=str(run.path), message_counts=dict(run.message_counts), truncated=run.truncated)
     na = res.unavailable
     named = _vehicle_name(run)
     p = _load_vehicle(named)

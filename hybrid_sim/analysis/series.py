@@ -72,6 +72,7 @@ class RunData:
     topic_types: dict[str, str]
     metadata: dict | None
     log_offset_ns: int = 0
+    truncated: bool = False  # a file had no summary and was read up to its last complete chunk
     stamp_periods: dict[str, np.ndarray] = field(default_factory=dict)  # topic -> stamp diffs (s)
     log_periods: dict[str, np.ndarray] = field(default_factory=dict)  # topic -> log-time diffs (s)
 
@@ -198,11 +199,12 @@ def _check_type(bag: BagContents, topic: str) -> RawTopic | None:
     return raw
 
 
-def load_run(path: Path | str, extra_topics: tuple[str, ...] = ()) -> RunData:
+def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncated: bool = False) -> RunData:
     """Read a bag and return its simulator topics as :class:`RunData` (raises AnalysisError).
 
     ``extra_topics``: also load these of ``/powertrain/torque_cmd`` and ``/controller/demand``
-    (the summary does not need them; the report plots them).
+    (the summary does not need them; the report plots them). ``allow_truncated``: read a file
+    without a summary (recorder killed) up to its last complete chunk instead of refusing it.
     """
     specs = {
         T.BATTERY: {"voltage_v": "voltage", "current_a": "current", "soc": "percentage", "charge_ah": "charge",
@@ -216,7 +218,8 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = ()) -> RunData:
     columnar = {t: ("header.stamp", *spec.values()) for t, spec in specs.items()}
     columnar.update({t: ("header.stamp", "name", *arrays) for t, arrays in named.items()})
     bag = read_bag(path, topics=ANALYSIS_TOPICS + tuple(extra_topics),
-                   sample_period_s={T.DIAGNOSTICS: DIAGNOSTICS_SAMPLE_PERIOD_S}, columnar=columnar)
+                   sample_period_s={T.DIAGNOSTICS: DIAGNOSTICS_SAMPLE_PERIOD_S}, columnar=columnar,
+                   allow_truncated=allow_truncated)
     stamps: dict[str, np.ndarray] = {}
     data: dict[str, dict[str, np.ndarray]] = {}
     logs: dict[str, np.ndarray] = {}
@@ -280,7 +283,7 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = ()) -> RunData:
         diagnostics_count=bag.message_counts.get(T.DIAGNOSTICS, 0),
         message_counts=dict(bag.message_counts),
         topic_types={t: c.type_name for t, c in bag.all_topics.items()},
-        metadata=bag.metadata, log_offset_ns=log_offset,
+        metadata=bag.metadata, log_offset_ns=log_offset, truncated=bool(bag.truncated_files),
     )
     for topic in stamps:
         s = getattr(run, {T.JOINT_STATES: "joints", T.BATTERY: "battery", T.ODOMETRY: "odometry", T.FUEL: "fuel",

@@ -16,6 +16,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("bag", help="rosbag2 bag folder (metadata.yaml + .mcap) or a bare .mcap file")
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     parser.add_argument("--report", metavar="DIR", help="write PNG plots and a self-contained report.html to DIR")
+    parser.add_argument("--allow-truncated", action="store_true",
+                        help="analyse a bag without a summary (recorder killed) up to its last complete chunk")
 
 
 def _num(v, fmt: str = ".3f", unit: str = "") -> str:
@@ -76,7 +78,7 @@ def main(args: argparse.Namespace) -> int:
 
     try:
         extra = (topics.TORQUE_CMD, topics.DEMAND) if args.report else ()
-        run = load_run(args.bag, extra_topics=extra)
+        run = load_run(args.bag, extra_topics=extra, allow_truncated=args.allow_truncated)
         res = compute(run)
         report_path = None
         if args.report:
@@ -89,6 +91,9 @@ def main(args: argparse.Namespace) -> int:
     except OSError as exc:
         print(f"hybrid-sim analyze: error: {exc.filename or args.bag}: {exc.strerror}", file=sys.stderr)
         return 2
+    if res.truncated:
+        print(f"hybrid-sim analyze: warning: {args.bag}: truncated file read up to its last complete chunk",
+              file=sys.stderr)
     if args.json:
         print(json.dumps(res.to_json_dict(), indent=2, sort_keys=False))
     else:

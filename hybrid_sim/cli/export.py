@@ -16,6 +16,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--csv", metavar="DIR", required=True, help="folder for the CSV files (created)")
     parser.add_argument("--topic", action="append", metavar="TOPIC",
                         help="export only this topic (repeatable); default: every topic")
+    parser.add_argument("--allow-truncated", action="store_true",
+                        help="export a bag without a summary (recorder killed) up to its last complete chunk")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -23,7 +25,7 @@ def main(args: argparse.Namespace) -> int:
     from hybrid_sim.analysis.export import export_csv
 
     try:
-        written = export_csv(args.bag, args.csv, topics=args.topic)
+        written = export_csv(args.bag, args.csv, topics=args.topic, allow_truncated=args.allow_truncated)
     except AnalysisError as exc:
         print(f"hybrid-sim export: error: {exc}", file=sys.stderr)
         return 2

@@ -148,3 +148,31 @@ def test_rosbag2_file_or_message_compression_is_refused_clearly(small, tmp_path,
     with pytest.raises(AnalysisError) as ei:
         analyze_bag(bag)
     assert f"compression_mode {mode}" in _one_line(ei.value)
+
+
+def test_allow_truncated_reads_up_to_the_last_complete_chunk(tmp_path):
+    """A file cut in the middle (recorder killed): refused by default, analysed up to its last
+    complete chunk with allow_truncated; the figures equal the profile at the last readable sample."""
+    import sys
+    from pathlib import Path
+
+    import numpy as np
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from synthetic_bag import speed_profile, write_synthetic_bag
+
+    bag = tmp_path / "long"
+    exp = write_synthetic_bag(bag, duration_s=40.0, t0_s=0.0)
+    data = _mcap_of(bag).read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: int(len(data) * 0.6)])
+    with pytest.raises(AnalysisError, match="allow-truncated"):
+        analyze_bag(cut)
+    res = analyze_bag(cut, allow_truncated=True)
+    assert res.truncated
+    assert 5.0 < res.duration_s < 0.7 * exp.duration_s
+    _, dist = speed_profile(np.array([res.duration_s]), 40.0, 15.0)
+    assert res.distance_m == pytest.approx(float(dist[0]), rel=1e-9)
+    assert res.fuel_g == pytest.approx(1.5 * res.duration_s, rel=1e-9)
+    assert res.kinematic_residual_max_rad_s < 1e-9
+    assert not analyze_bag(bag, allow_truncated=True).truncated

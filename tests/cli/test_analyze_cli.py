@@ -117,3 +117,17 @@ def test_export_csv(bag, tmp_path, capsys):
 def test_export_error(tmp_path):
     p = subprocess.run([*CLI, "export", str(tmp_path / "none"), "--csv", str(tmp_path / "o")], capture_output=True, text=True)
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
+
+
+def test_allow_truncated_flag(bag, tmp_path):
+    path, _ = bag
+    data = next(path.glob("*.mcap")).read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: int(len(data) * 0.7)])
+    p = subprocess.run([*CLI, "analyze", str(cut), "--json"], capture_output=True, text=True)
+    assert p.returncode == 2 and "--allow-truncated" in p.stderr
+    p = subprocess.run([*CLI, "analyze", str(cut), "--json", "--allow-truncated"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    d = json.loads(p.stdout)
+    assert d["truncated"] is True and 0 < d["duration_s"] < 8.0
+    assert "truncated file read up to its last complete chunk" in p.stderr
