@@ -139,6 +139,7 @@ def run_headless(
     wall = time.perf_counter() - wall0
     series = {k: np.asarray(v) for k, v in cols.items()}
     summary = summarize(p, c, series, regimes, 1.0 / control_rate_hz)
+    summary["ledger_j"] = {k: float(v) for k, v in s.ledger.items()}
     summary["clamped_steps"] = dict(clamped)
     summary["limit_ratio_max"] = lim.ratios
     summary["wall_s"] = wall
@@ -266,15 +267,35 @@ def soc_balanced(
         soc0 = res.summary["soc_end"]
     else:
         res.summary["soc_balance"] = "corrected"
-        dsoc = res.summary["soc_end"] - res.summary["soc_start"]
-        e_j = dsoc * p.battery.capacity_c * p.battery.ocv_v(0.5 * (res.summary["soc_end"] + res.summary["soc_start"]))
-        eta = 0.35 * 0.85  # engine best efficiency x electric path (assumed)
-        res.summary["fuel_g_corrected"] = res.summary["fuel_g"] - 1000.0 * e_j / (eta * p.engine.fuel_lhv_j_per_kg)
+        res.summary["fuel_g_corrected"] = soc_corrected_fuel_g(p, res.summary)
     s = res.summary
     litres = s["fuel_g_corrected"] / (p.engine.fuel_density_kg_per_l * 1000.0)
     s["fuel_l_per_100km"] = 100.0 * litres / (s["distance_m"] / 1000.0)
     s["mpg_us"] = (s["distance_m"] / METRES_PER_MILE) / (litres / LITRES_PER_US_GALLON)
     return res
+
+
+ELECTRIC_PATH_EFFICIENCY = 0.90  # engine shaft -> MG1 -> battery (assumed, for the SOC correction)
+
+
+def soc_corrected_fuel_g(p, summary: dict[str, Any]) -> float:
+    """Fuel corrected for the battery's energy change (an explicit SOC correction): the energy the
+    battery gained (lost) is charged (credited) at the run's own average engine efficiency
+    (engine shaft work / fuel energy from the ledger) through the electric path."""
+    s0, s1 = summary["soc_start"], summary["soc_end"]
+    e_j = (s1 - s0) * p.battery.capacity_c * p.battery.ocv_v(0.5 * (s0 + s1))  # > 0: battery gained
+    led = summary.get("ledger_j", {})
+    fuel_j = led.get("fuel_chemical_j", 0.0)
+    eta = led.get("engine_shaft_j", 0.0) / fuel_j if fuel_j > 0 else 0.35
+    eta = min(max(eta, 0.2), 0.45)
+    return summary["fuel_g"] - 1000.0 * e_j / (eta * ELECTRIC_PATH_EFFICIENCY * p.engine.fuel_lhv_j_per_kg)
+
+
+def economy(p, summary: dict[str, Any], fuel_g: float) -> tuple[float, float]:
+    """(L/100 km, US mpg) for ``fuel_g`` over the run's distance."""
+    litres = fuel_g / (p.engine.fuel_density_kg_per_l * 1000.0)
+    km = abs(summary["distance_m"]) / 1000.0
+    return 100.0 * litres / km, (km * 1000.0 / METRES_PER_MILE) / (litres / LITRES_PER_US_GALLON)
 
 
 def format_summary(s: dict[str, Any]) -> str:

@@ -22,6 +22,7 @@ class EnergyParams:
     engine_power_tau_s: float = 0.5          # low-pass time constant of a rising engine power request, s
     engine_power_tau_down_s: float = 0.1     # ... and of a falling one (the battery absorbs the lag)
     drivetrain_loss_fraction: float = 0.08   # request margin for the electric path losses
+    soc_taper: float = 0.01                  # battery limits taper to zero over this SOC at the window's edges
     limit_margin: float = 0.98               # commands stay at or below this fraction of each limit
     mg1_speed_margin: float = 0.95           # engine speeds keep |MG1| below this fraction of its max
 
@@ -131,10 +132,18 @@ class EnergyManager:
         return lo * m, hi * m
 
     def battery_limits_w(self, soc: float) -> tuple[float, float]:
-        """(min, max) bus power, W, the controller allows (negative = charging); margins applied."""
-        lo, hi = self.bat.power_limits_w(soc)
+        """(min, max) bus power, W, the controller allows (negative = charging); margins applied,
+        and tapered to zero over the last ``soc_taper`` of the SOC window so that the window is
+        never crossed within a control period (the plant's limit drops to zero beyond it)."""
+        b = self.bat
         m = self.p.limit_margin
-        return lo * m, hi * m
+        w = self.p.soc_taper
+        lo, hi = -b.max_charge_power_w * m, b.max_discharge_power_w * m
+        if w > 0.0:
+            lo *= min(1.0, max(0.0, (b.soc_max - soc) / w))
+            hi *= min(1.0, max(0.0, (soc - b.soc_min) / w))
+        plo, phi = b.power_limits_w(soc)
+        return max(lo, plo), min(hi, phi)
 
     def bus_power_w(self, omega_mg1: float, mg1_nm: float, omega_mg2: float, mg2_nm: float) -> float:
         """Battery terminal power, W, for these machine torques (aux load included)."""

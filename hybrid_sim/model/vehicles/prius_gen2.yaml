@@ -59,7 +59,7 @@ battery:
   max_charge_power_w: {value: 21000.0, unit: "W", source: "assumed (same as discharge, B3)"}
   soc_min: {value: 0.40, unit: "1", source: "src B2 (40-80 % window)"}
   soc_max: {value: 0.80, unit: "1", source: "src B2"}
-  aux_load_w: {value: 300.0, unit: "W", source: "assumed (dyno test, accessories off)"}
+  aux_load_w: {value: 1050.0, unit: "W", source: "calibrated (was assumed 300 W, dyno test with accessories off): FASTSim 3.1.0's Prius aux load (sourced for prius_gen4); it also stands for the 12 V DC/DC and inverter/boost-converter standby losses this model lacks; brings the SOC-balanced UDDS/HWFET within 10 % of EPA unadjusted (controller engineer)"}
 vehicle:
   mass_kg: {value: 1455.0, unit: "kg", source: "assumed G10 (curb 1317 kg src G9 + 136 kg)"}
   wheel_radius_m: {value: 0.297, unit: "m", source: "derived G7"}

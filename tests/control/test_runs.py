@@ -1,0 +1,126 @@
+"""Whole runs, headless: fuel economy against the references (one full UDDS per vehicle, HWFET for
+the Gen 4), tracking, limits, every regime visited, bounded transitions, the engine start sequence.
+
+The full-cycle runs take about a minute each (1 kHz physics in pure Python): marked ``slow``.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from hybrid_sim.control.regimes import Regime
+from hybrid_sim.headless import economy, run_headless, soc_corrected_fuel_g
+
+warnings.simplefilter("ignore")
+from hybrid_sim.model import load_params  # noqa: E402
+
+TRACK_MPS = 0.894  # ±2 mph
+FASTSIM_GEN4 = {"udds": 3.710, "hwfet": 3.350}   # L/100 km, FASTSim 3.1.0, SOC-balanced
+EPA_GEN2_MPG = {"udds": 66.7, "hwfet": 65.4}      # EPA unadjusted, 2004-09 Prius
+
+
+_RUNS: dict[tuple[str, str], object] = {}
+
+
+def run(vehicle: str, cycle: str):
+    key = (vehicle, cycle)
+    if key not in _RUNS:
+        _RUNS[key] = run_headless(vehicle, cycle)
+    return _RUNS[key]
+
+
+def corrected_l100(vehicle: str, cycle: str) -> float:
+    r = run(vehicle, cycle)
+    p = load_params(vehicle)
+    l100, _ = economy(p, r.summary, soc_corrected_fuel_g(p, r.summary))
+    return l100
+
+
+def check_common(r, *, max_transitions_per_min: float = 12.0) -> None:
+    s = r.summary
+    assert s["clamped_steps"] == {}, "the plant had to clamp a command"
+    for name, ratio in s["limit_ratio_max"].items():
+        assert ratio <= 1.0, f"limit {name} exceeded: {ratio:.4f}"
+    assert s["speed_error_max_able_mps"] <= TRACK_MPS
+    assert s["short_stays"] <= 3
+    assert s["transitions"] <= max_transitions_per_min * s["duration_s"] / 60.0
+    # the engine is only fuelled after MG1 has cranked it: every entry into an engine-on regime
+    # comes from ENGINE_START or from regen with the engine still spinning above its firing speed
+    p = load_params(s["vehicle"])
+    rg, we = r.regimes, r.series["omega_engine"]
+    on = {Regime.POWER_SPLIT.value, Regime.MG1_LOCKED.value, Regime.MAX_POWER.value}
+    for k in range(1, len(rg)):
+        if rg[k] in on and rg[k - 1] not in on:
+            assert rg[k - 1] == Regime.ENGINE_START.value or we[k] >= p.engine.firing_speed_rad_s
+        if rg[k] == Regime.ENGINE_START.value:
+            assert r.commands[k][1][0] == 0.0  # no fuel while cranking
+
+
+@pytest.mark.slow
+def test_gen4_udds_within_10_percent_of_fastsim():
+    r = run("prius_gen4", "udds")
+    s = r.summary
+    assert abs(s["soc_end"] - s["soc_start"]) < 0.03  # charge sustaining: the correction stays small
+    l100 = corrected_l100("prius_gen4", "udds")
+    assert l100 == pytest.approx(FASTSIM_GEN4["udds"], rel=0.10)
+    check_common(r)
+    assert s["distance_m"] == pytest.approx(11990.2, rel=0.005)
+
+
+@pytest.mark.slow
+def test_gen4_hwfet_within_10_percent_of_fastsim():
+    r = run("prius_gen4", "hwfet")
+    assert corrected_l100("prius_gen4", "hwfet") == pytest.approx(FASTSIM_GEN4["hwfet"], rel=0.10)
+    check_common(r)
+
+
+@pytest.mark.slow
+def test_gen2_udds_against_epa():
+    r = run("prius_gen2", "udds")
+    p = load_params("prius_gen2")
+    _, mpg = economy(p, r.summary, soc_corrected_fuel_g(p, r.summary))
+    # EPA's 66.7 mpg is the FTP (with its cold start); a hot UDDS is somewhat better
+    assert 0.95 * EPA_GEN2_MPG["udds"] <= mpg <= 1.20 * EPA_GEN2_MPG["udds"]
+    check_common(r)
+
+
+@pytest.mark.parametrize("vehicle", ["prius_gen2", "prius_gen4"])
+def test_scenarios_visit_their_regimes(vehicle):
+    seen: set[str] = set()
+    for name, regime in (("accel_0_100", Regime.MAX_POWER), ("cruise_120", Regime.MG1_LOCKED), ("reverse", Regime.REVERSE)):
+        r = run(vehicle, name)
+        assert r.summary["regime_time_s"][regime.value] > 2.0, name
+        check_common(r)
+        seen |= set(r.regimes)
+    assert seen == {rg.value for rg in Regime}  # every regime across the scenarios
+
+
+@pytest.mark.parametrize("vehicle", ["prius_gen2", "prius_gen4"])
+def test_full_throttle_0_100(vehicle):
+    r = run(vehicle, "accel_0_100")
+    t, v = r.series["t_s"], r.series["speed_mps"]
+    t100 = t[np.argmax(v >= 100 / 3.6)] - 2.0  # the demand steps up at 2 s
+    assert 8.0 < t100 < 16.0
+
+
+@pytest.mark.parametrize("vehicle", ["prius_gen2", "prius_gen4"])
+def test_cruise_120_locks_mg1_and_holds_speed(vehicle):
+    r = run(vehicle, "cruise_120")
+    rg = np.array(r.regimes)
+    t, v = r.series["t_s"], r.series["speed_mps"]
+    locked = np.flatnonzero(rg == Regime.MG1_LOCKED.value)
+    w3 = np.abs(r.series["omega_mg1"][locked])
+    k_sync = int(np.argmax(w3 < 4.0))  # MG1 is first brought to rest (synchronised), then locked
+    assert w3[k_sync] < 4.0 and k_sync * 0.01 < 5.0
+    assert np.all(w3[k_sync + 10:] < 1e-6)  # the sun stands still while locked
+    assert r.commands[locked[k_sync + 10]][1][4] == 1.0  # mg1_lock commanded
+    assert np.all(np.abs(v[locked] - 120 / 3.6) < TRACK_MPS)
+
+
+def test_reverse_backs_up():
+    r = run("prius_gen2", "reverse")
+    assert r.series["speed_mps"].min() == pytest.approx(-2.5, abs=0.3)
+    assert r.summary["fuel_g"] == 0.0
