@@ -70,3 +70,21 @@ def test_sample_report_renders(tmp_path, result):
         assert data[:8] == b"\x89PNG\r\n\x1a\n"
         w, h = struct.unpack(">II", data[16:24])
         assert w >= 600 and h >= 250 and len(data) > 10_000, name
+
+
+def test_truncated_sample_reads_to_its_last_chunk(tmp_path):
+    """This project's writer bounds chunks in time: a cut file is readable up to its last complete
+    chunk with allow_truncated, and what is read equals the full bag's data up to that time."""
+    import numpy as np
+
+    from hybrid_sim.analysis import load_run
+
+    data = next(BAG.glob("*.mcap")).read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: int(len(data) * 0.6)])
+    part = load_run(cut, allow_truncated=True)
+    full = load_run(BAG)
+    assert part.truncated and 2.0 < part.odometry.t_s[-1] < 0.8 * full.odometry.t_s[-1]
+    n = len(part.odometry)
+    np.testing.assert_array_equal(part.odometry["distance_m"], full.odometry["distance_m"][:n])
+    np.testing.assert_array_equal(part.joints["velocity.mg1"], full.joints["velocity.mg1"][: len(part.joints)])
