@@ -262,7 +262,9 @@ def compute(run: RunData) -> AnalysisResult:
         ok = np.isfinite(w1) & np.isfinite(w3) & np.isfinite(ww)
         w1, w3, ww = w1[ok], w3[ok], ww[ok]
         i, it, src = gear_from_bag(run)
-        if i is not None and it is not None:
+        if w1.size == 0:
+            r = w1
+        elif i is not None and it is not None:
             r = w3 - (w1 * (1.0 + i) - i * it * ww)
         else:
             i, it, r = _least_squares_gear(w1, w3, ww)
@@ -277,8 +279,6 @@ def compute(run: RunData) -> AnalysisResult:
             res.kinematic_residual_rms_rad_s = _f(np.sqrt(np.mean(r * r)))
     else:
         na["kinematic_residual_max_rad_s"] = "needs /powertrain/joint_states with engine, mg1, wheel velocities"
-
-
 
     # duration: first to last stamp of the state topics
     spans = [s for s in (run.joints, run.odometry, run.battery, run.fuel) if s is not None and len(s)]

@@ -244,7 +244,7 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncat
         present = ", ".join(sorted(bag.all_topics)) or "none"
         raise AnalysisError(f"{bag.path}: no simulator state topics in this bag (topics: {present})")
     ref = state_topics[0] if state_topics else None
-    t0 = int(min(stamps[t][0] for t in state_topics)) if state_topics else int(diags[0][0])
+    t0 = int(min(stamps[t].min() for t in state_topics)) if state_topics else int(min(d[0] for d in diags))
     log_offset = int(np.median(logs[ref] - stamps[ref])) if ref is not None else 0
 
     def series(topic: str) -> Series | None:
