@@ -24,8 +24,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import load_now, machine  # noqa: E402
 
 
-def _one(task: tuple[str, float, float]) -> tuple[float, float, float, int]:
-    """One headless run: (simulated s, wall s, fuel g, worker pid)."""
+def _one(task: tuple[str, float, float]) -> tuple[float, float, float, int, float]:
+    """One headless run: (simulated s, wall s, fuel g, worker pid, CPU s of the run)."""
     warnings.filterwarnings("ignore", message=".*profile-shifted.*")
     from hybrid_sim.cycles import load_cycle
     from hybrid_sim.headless import run_headless
@@ -37,8 +37,10 @@ def _one(task: tuple[str, float, float]) -> tuple[float, float, float, int]:
     if window_s < c.duration_s:
         c = c.window(0.0, window_s)
     t0 = time.perf_counter()
+    c0 = time.process_time()
     r = run_headless(p, c)
-    return r.summary["duration_s"], time.perf_counter() - t0, r.summary["fuel_g"], os.getpid()
+    return (r.summary["duration_s"], time.perf_counter() - t0, r.summary["fuel_g"], os.getpid(),
+            time.process_time() - c0)
 
 
 def run_batch(tasks, workers: int) -> tuple[float, float, list]:
@@ -72,9 +74,11 @@ def main(argv: list[str] | None = None) -> int:
         thr = sim / wall
         base = base or thr
         per_run = sorted(r[1] for r in res)
+        cpu_share = sum(r[4] for r in res) / sum(r[1] for r in res)
         print(f"workers {w}: {sim:.0f} s simulated in {wall:.1f} s wall = {thr:.1f} sim s / wall s "
               f"(scaling {thr / base:.2f}x vs 1 worker; per-run wall {per_run[0]:.1f}..{per_run[-1]:.1f} s; "
-              f"load avg at start {load0})", flush=True)
+              f"CPU/wall of the runs {cpu_share:.2f} (1.00 = each worker had a core); load avg at start {load0})",
+              flush=True)
     fuels = ", ".join(f"{r[2]:.1f}" for r in res)
     print(f"# fuel g per run (mass sweep): {fuels}")
     return 0
