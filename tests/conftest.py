@@ -59,6 +59,13 @@ def executable(name: str) -> str:
     raise FileNotFoundError(f"executable {name!r} not found next to {sys.executable} nor on PATH")
 
 
+@pytest.fixture(scope="session")
+def find_executable():
+    """``find_executable(name) -> path`` of a console script of this project (tests import no
+    helpers from conftest: several conftest modules share that name)."""
+    return executable
+
+
 class NodeProcess:
     """A child process in its own session/process group, with its output captured to a file."""
 

@@ -21,6 +21,11 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException, ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+
+try:  # the error rcl raises when publishing on a context a signal has just shut down
+    from rclpy._rclpy_pybind11 import RCLError as _RCLError
+except ImportError:  # pragma: no cover - other rclpy builds
+    _RCLError = RuntimeError
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
@@ -346,6 +351,10 @@ def main(argv: list[str] | None = None) -> int:
             node.run_realtime(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except _RCLError:
+        if rclpy.ok():
+            raise
+        # SIGINT/SIGTERM shut the context down while a message was being published: clean exit
     except ModelError as exc:
         rclpy.logging.get_logger("powertrain").fatal(f"model error: {exc}")
         code = 1

@@ -12,10 +12,8 @@ import pytest
 pytestmark = pytest.mark.ros
 
 
-def test_demo_runs_the_graph_and_prints_the_summary(ros_isolated, tmp_path: Path) -> None:
-    from conftest import executable
-
-    proc = subprocess.run([executable("hybrid-sim"), "demo", "--cycle", "reverse", "--out", str(tmp_path),
+def test_demo_runs_the_graph_and_prints_the_summary(ros_isolated, find_executable, tmp_path: Path) -> None:
+    proc = subprocess.run([find_executable("hybrid-sim"), "demo", "--cycle", "reverse", "--out", str(tmp_path),
                            "--name", "run", "--timeout-s", "150"],
                           capture_output=True, text=True, timeout=180, start_new_session=True)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]

@@ -86,10 +86,17 @@ def client(rclpy_context):
     c.close()
 
 
-def powertrain_argv(**params) -> list[str]:
-    from conftest import executable
+POWERTRAIN: list[str] = []  # path of the console script, set by the autouse fixture below
 
-    argv = [executable("powertrain"), "--ros-args"]
+
+@pytest.fixture(autouse=True)
+def _powertrain_executable(find_executable) -> None:
+    if not POWERTRAIN:
+        POWERTRAIN.append(find_executable("powertrain"))
+
+
+def powertrain_argv(**params) -> list[str]:
+    argv = [POWERTRAIN[0], "--ros-args"]
     for key, value in params.items():
         argv += ["-p", f"{key}:={value}"]
     return argv
