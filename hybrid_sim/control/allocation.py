@@ -288,20 +288,21 @@ class Allocator:
         t_e_eff = t_e if fired else 0.0
         blo, bhi = em.battery_limits_w(obs.soc)
         battery_limited = False
+        if not lock:
+            w_ref, dw_ref = self._reference(w_t, w_e, em.engine_speed_window(omega_ring), dt)
+            q1 = self.j_carrier * dw_ref + self._speed_loop(w_ref, w_e, dt, integrate=False)
+            q_max = self.j_carrier * 2.0 * a.engine_accel_max_rad_s2
+            q1 = min(q_max, max(-q_max, q1))
+            # MG1 near its speed limit: pull the engine back whatever the loop says
+            w_hi = (self.i * omega_ring + self.mg1.max_speed_rad_s * 0.985) / (1.0 + self.i)
+            if w_e > w_hi:
+                q1 = min(q1, -self.j_carrier * a.engine_accel_max_rad_s2)
         for _ in range(4):
             if lock:
                 m3 = 0.0
                 m4_ring = t_ring - t_e_eff * self.lock_ratio
                 self.reset_loop()
             else:
-                w_ref, dw_ref = self._reference(w_t, w_e, em.engine_speed_window(omega_ring), dt)
-                q1 = self.j_carrier * dw_ref + self._speed_loop(w_ref, w_e, dt, integrate=False)
-                q_max = self.j_carrier * 2.0 * a.engine_accel_max_rad_s2
-                q1 = min(q_max, max(-q_max, q1))
-                # MG1 near its speed limit: pull the engine back whatever the loop says
-                w_hi = (self.i * omega_ring + self.mg1.max_speed_rad_s * 0.985) / (1.0 + self.i)
-                if w_e > w_hi:
-                    q1 = min(q1, -self.j_carrier * a.engine_accel_max_rad_s2)
                 m3_want = (q1 - t_e_eff) / (1.0 + self.i)
                 m3, clipped = self._mg1(obs.omega_mg1, m3_want)
                 m4_ring = t_ring + self.i * m3
@@ -317,10 +318,12 @@ class Allocator:
                 t_e_eff = t_e = max(0.0, min(t_e_eff, q1 - (1.0 + self.i) * m3))
                 battery_limited = True
                 break
-            if t_e_eff <= 0.0:
-                break
-            # locked: take the excess off the engine
-            t_e_eff = max(0.0, t_e_eff - (blo - bus) / w_e)
+            # locked (or MG1 idle): the engine takes up what the battery cannot
+            if bus < blo:
+                t_e_eff = max(0.0, t_e_eff - (blo - bus) / w_e)
+            else:
+                t_e_eff = min(self.eng.max_torque_nm(w_e) * em.p.limit_margin if fired else 0.0,
+                              t_e_eff + (bus - bhi) / w_e)
             t_e = t_e_eff
         if not lock:
             # integrate the speed loop once, with anti-windup on MG1's limits
