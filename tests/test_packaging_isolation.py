@@ -100,3 +100,20 @@ def test_cli_without_command_is_a_usage_error() -> None:
     proc = subprocess.run([sys.executable, "-m", "hybrid_sim.isolation"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     assert "usage" in proc.stderr
+
+
+@pytest.mark.parametrize("netns, unshare", [(False, True), (False, False), (True, True)])
+def test_cli_chooses_namespace_or_profile_only(monkeypatch: pytest.MonkeyPatch, capsys, netns: bool, unshare: bool) -> None:
+    calls = []
+    monkeypatch.setattr(isolation, "in_private_netns", lambda: netns)
+    monkeypatch.setattr(isolation, "unshare_available", lambda: unshare)
+    monkeypatch.setattr(isolation.os, "execvpe", lambda file, argv, env: calls.append((file, argv, env)))
+    isolation.main(["python", "-c", "pass"])
+    (file, argv, env), = calls
+    assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(isolation.PROFILE_PATH)
+    if not netns and unshare:
+        assert argv == ["unshare", "-n", "sh", "-c", 'ip link set lo up; exec "$@"', "sh", "python", "-c", "pass"]
+    else:
+        assert argv == ["python", "-c", "pass"]
+    warned = "WARNING" in capsys.readouterr().err
+    assert warned == (not netns and not unshare)
