@@ -128,7 +128,10 @@ def _can_build_without_isolation() -> bool:
 def test_pip_install_dot_into_a_prefix(tmp_path: Path) -> None:
     src = _copy_source(tmp_path)
     target = tmp_path / "prefix"
-    cmd = [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--prefix", str(target), str(src)]
+    # --ignore-installed: without it pip first UNINSTALLS the project from the running venv (the
+    # editable install with its console scripts), breaking every later test that starts a node
+    cmd = [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--ignore-installed",
+           "--prefix", str(target), str(src)]
     if _can_build_without_isolation():
         cmd.insert(4, "--no-build-isolation")
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
@@ -140,3 +143,4 @@ def test_pip_install_dot_into_a_prefix(tmp_path: Path) -> None:
     assert (target / "share" / "ament_index" / "resource_index" / "packages" / "hybrid_sim").is_file()
     for exe in EXECUTABLES:
         assert (target / "bin" / exe).is_file(), f"pip install . did not install the console script {exe}"
+        assert (BIN / exe).is_file(), f"pip install --prefix removed {exe} from the test venv"
