@@ -73,8 +73,8 @@ PARAMETERS: tuple[Param, ...] = (
           False, (0.0, 3600.0)),
     Param("lockstep_timeout_s", 2.0, "lockstep: wall time to wait for the answering command before "
           "integrating the period with the held command", "s", False, (0.001, 3600.0)),
-    Param("lockstep_start_subscribers", 1, "lockstep: joint_states subscriptions (besides a torque_cmd "
-          "publisher) to wait for before publishing the first state", "1", True, (0, 1000)),
+    Param("lockstep_start_subscribers", 1, "lockstep: joint_states subscriptions to wait for (with a torque_cmd "
+          "publisher and, if > 0, a battery subscription) before publishing the first state", "1", True, (0, 1000)),
     Param("initial_speed_mps", 0.0, "vehicle speed at start and after ~/reset", "m/s", False, (-70.0, 70.0)),
     Param("initial_soc", 0.6, "battery state of charge at start and after ~/reset", "1", False, (0.0, 1.0)),
     Param("publish_clock", True, "publish /clock with the sim time", read_only=True),
@@ -255,7 +255,8 @@ class PowertrainNode(Node):
         log.info(f"lockstep: waiting for a {topics.TORQUE_CMD} publisher and {self.start_subscribers} "
                  f"{topics.JOINT_STATES} subscriber(s)")
         while rclpy.ok() and not (self.count_publishers(topics.TORQUE_CMD) >= 1
-                                  and self.count_subscribers(topics.JOINT_STATES) >= self.start_subscribers):
+                                  and self.count_subscribers(topics.JOINT_STATES) >= self.start_subscribers
+                                  and self.count_subscribers(topics.BATTERY) >= min(self.start_subscribers, 1)):
             executor.spin_once(timeout_sec=0.05)
         self.started = True
         log.info("lockstep: graph ready, publishing the first state")

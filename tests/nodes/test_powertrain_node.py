@@ -42,6 +42,11 @@ class Client:
         self.diags: dict[int, dict[str, str]] = {}
         self.node.create_subscription(JointState, topics.JOINT_STATES, self._on_state, qos.STATE)
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.STATE)
+        from sensor_msgs.msg import BatteryState
+
+        self.batteries: list[int] = []  # stamps; a lockstep powertrain waits for a battery subscriber too
+        self.node.create_subscription(BatteryState, topics.BATTERY, lambda m: self.batteries.append(
+            m.header.stamp.sec * NS + m.header.stamp.nanosec), qos.STATE)
 
     def _on_state(self, msg) -> None:
         self.states.append({
@@ -127,6 +132,8 @@ def test_lockstep_joint_velocities_match_offline_model(client, start_process) ->
     last = _wait_state(client, periods * PERIOD_NS, proc)
     received.append(last)
     assert received[0]["name"] == list(topics.JOINT_NAMES)
+    # battery comes with every state, same stamp, published before joint_states
+    assert client.batteries[: periods + 1] == [k * PERIOD_NS for k in range(periods + 1)]
 
     pt = Powertrain(load_params("prius_gen2"), dt_s=1e-3)
     offline = [pt.reset(speed_mps=0.0, soc=0.6)]
