@@ -16,18 +16,19 @@ STATE = QoSProfile(
 )
 
 # Torque command: RELIABLE (in lockstep the answering command must arrive or the graph waits for
-# lockstep_timeout_s); depth 10 keeps a burst from an external controller, the node applies the
-# newest valid one. Compatible with the default QoS of a `ros2 topic pub` publisher.
+# lockstep_timeout_s); depth 100: the recorder is a second, slower reader of the controller's
+# commands (with 10 a whole UDDS bag lacked ~0.4 % of them); the powertrain handles each in order,
+# the newest valid one wins. Compatible with a `ros2 topic pub` publisher (reliable, volatile).
 COMMAND = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=10,
+    history=HistoryPolicy.KEEP_LAST, depth=100,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
 )
 
-# /clock: like rclpy's own clock subscription (depth 1, best-effort would be lossy in lockstep where
-# every tick matters to time-sensitive subscribers): RELIABLE, KEEP_LAST 1, VOLATILE — a subscriber
-# only ever needs the latest time. rclpy's sim-time subscription (QoSProfile(depth=1), reliable) matches.
+# /clock: RELIABLE, VOLATILE, matching rclpy's own sim-time subscription (reliable, depth 1: a
+# clock subscriber only needs the latest time). Writer depth 100 so that the recorder, a slower
+# reader, still gets every tick (with depth 1 a whole UDDS bag lacked ~0.5 % of them).
 CLOCK = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=1,
+    history=HistoryPolicy.KEEP_LAST, depth=100,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
 )
 
