@@ -24,7 +24,7 @@ COMMAND = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
 )
 
-# /clock: RELIABLE, VOLATILE, matching rclpy's own sim-time subscription (reliable, depth 1: a
+# /clock: RELIABLE, VOLATILE; serves rclpy's own sim-time subscription (best-effort, depth 1: a
 # clock subscriber only needs the latest time). Writer depth 100 so that the recorder, a slower
 # reader, still gets every tick (with depth 1 a whole UDDS bag lacked ~0.5 % of them).
 CLOCK = QoSProfile(
