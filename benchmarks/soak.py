@@ -8,7 +8,7 @@ message loss in the bag (count vs the periods of the run), and the energy-ledger
 Runs itself under the project's DDS isolation (``python -m hybrid_sim.isolation``) when it is not
 already isolated. Prints a report and exits 1 when a criterion fails: RSS growth > 10 % (any
 process, after the first 25 % of the run), any missing period after the first second on a topic
-whose QoS keeps every message (startup is reported apart, and /clock, KEEP_LAST 1, too: see
+whose QoS history is >= 100 deep (startup losses and shallower topics are reported apart: see
 RELIABILITY.md), or an energy residual drifting (relative closure in the last
 half > 10x the first half and > 1e-9). The CI variant (tests/reliability/test_soak.py) calls
 :func:`run_soak` with a short duration.
@@ -38,9 +38,17 @@ ANSWER_TOPICS = ("/powertrain/torque_cmd", "/controller/target_speed", "/control
 STARTUP_S = 1.0  # losses before this sim time are counted apart (graph start, not a soak effect)
 RSS_GROWTH_MAX = 0.10
 DRAIN_S = 3.0  # wall time the recorder gets to write its backlog after the powertrain stopped
-# /clock is published KEEP_LAST 1 (hybrid_sim.nodes.qos.CLOCK): a subscriber that lags loses
-# ticks by design, so its losses are reported but do not fail the soak
-LOSSLESS_TOPICS = tuple(t for t in STATE_TOPICS + ANSWER_TOPICS if t != "/clock")
+LOSSLESS_DEPTH = 100  # a publisher history this deep gives a lagging recorder 1 s of slack at 100 Hz
+
+
+def lossless_topics() -> tuple[str, ...]:
+    """Topics whose QoS (hybrid_sim.nodes.qos) keeps >= LOSSLESS_DEPTH messages: the bag must hold
+    every one of their periods. With a shallower history (e.g. /clock at depth 1, torque_cmd at 10
+    before they were raised to 100) a recorder that lags on a loaded machine loses messages."""
+    from hybrid_sim.nodes import qos
+
+    depth = {"/clock": qos.CLOCK.depth, "/powertrain/torque_cmd": qos.COMMAND.depth}
+    return tuple(t for t in STATE_TOPICS + ANSWER_TOPICS if depth.get(t, qos.STATE.depth) >= LOSSLESS_DEPTH)
 
 
 def _entry(module: str) -> list[str]:
@@ -188,7 +196,13 @@ def _figures(bag: Path, sim_s: float, samples: dict, run_wall_s: float, controll
         have = set(ts)
         want = range(0, expected * PERIOD_NS, PERIOD_NS)
         missing = [t for t in want if t not in have]
-        loss[topic] = {"count": len(ts), "duplicates": len(ts) - len(have),
+        ranges: list[list[float]] = []
+        for t in missing:
+            if ranges and t - ranges[-1][1] * NS <= PERIOD_NS * 1.5:
+                ranges[-1][1] = t / NS
+            else:
+                ranges.append([t / NS, t / NS])
+        loss[topic] = {"count": len(ts), "duplicates": len(ts) - len(have), "missing_ranges_s": ranges[:10],
                        "missing_startup": sum(t < STARTUP_S * NS for t in missing),
                        "missing_after_startup": sum(t >= STARTUP_S * NS for t in missing)}
     half = len(residuals) // 2
@@ -204,11 +218,13 @@ def _figures(bag: Path, sim_s: float, samples: dict, run_wall_s: float, controll
         "controller_exit": controller_rc, "exit_codes": codes,
     }
     problems = []
+    lossless = lossless_topics()
+    fig["lossless_topics"] = list(lossless)
     for label, g in rss.items():
         if g.get("growth") is not None and g["growth"] > RSS_GROWTH_MAX:
             problems.append(f"{label} RSS grew {100 * g['growth']:.1f} % after warm-up")
     for topic, l in loss.items():
-        if topic in LOSSLESS_TOPICS and (l["missing_after_startup"] or l["duplicates"]):
+        if topic in lossless and (l["missing_after_startup"] or l["duplicates"]):
             problems.append(f"{topic}: {l['missing_after_startup']} periods missing after {STARTUP_S} s, "
                             f"{l['duplicates']} duplicates")
     if second > max(10 * first, 1e-9):
@@ -224,7 +240,8 @@ def _figures(bag: Path, sim_s: float, samples: dict, run_wall_s: float, controll
                 f"end {g['end_kb'] / 1024:.1f} MiB: growth {100 * g['growth']:+.2f} % (peak {100 * g['peak_growth']:+.2f} %)")
     for topic, l in loss.items():
         log(f"  {topic:<26} {l['count']:>8} / {expected} (missing: startup {l['missing_startup']}, "
-            f"after {l['missing_after_startup']}; duplicates {l['duplicates']})")
+            f"after {l['missing_after_startup']}; duplicates {l['duplicates']})"
+            + (f" at {[(round(a, 2), round(b, 2)) for a, b in l['missing_ranges_s']]} s" if l["missing_ranges_s"] else ""))
     log(f"  ledger residual (rel): first half max {first:.2e}, second half max {second:.2e}, "
         f"end {fig['ledger_residual_rel_end']:.2e} ({len(residuals)} samples)")
     log("  OK" if not problems else "  PROBLEMS: " + "; ".join(problems))

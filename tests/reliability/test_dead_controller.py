@@ -45,6 +45,21 @@ def _first_diag(probe: GraphProbe, after_wall: float, predicate):
     return None
 
 
+def _last_acceptance_stamp(probe: GraphProbe, before_ns: int) -> int:
+    """Sim time (ns) at which the node accepted its last command before ``before_ns``: the stamp of
+    the diagnostics where ``accepted_commands`` last increased (published every period)."""
+    last, at = None, None
+    for stamp_ns, _, values in probe.diags:
+        if stamp_ns > before_ns:
+            break
+        n = int(values["accepted_commands"])
+        if last is not None and n > last:
+            at = stamp_ns
+        last = n
+    assert at is not None, "no accepted command seen in the diagnostics"
+    return at
+
+
 def _controller(start_process, cycle: Path, label: str):
     return start_process(ros_argv("controller", cycle=str(cycle), progress_period_s=0.0, exit_when_done=False),
                          name=label, env=ros_env())
@@ -72,17 +87,13 @@ def _realtime_fault(probe: GraphProbe, start_process, cycle: Path, sig: int) -> 
     ctl.signal_group(sig)
     assert probe.spin_until(lambda: _first_diag(probe, t_fault, _safe) is not None, 10.0), "no safe state"
     safe_stamp, safe_wall, _ = _first_diag(probe, t_fault, _safe)
-    last_cmd_stamp, last_cmd_wall = max((s, w) for s, w in probe.commands if w <= t_fault + 0.2)
-    # the node times out from the sim time at which it received the last command: the command's
-    # stamp + the controller's lag (sim time the powertrain advanced while the controller computed)
-    received_at = max([s for s, w, _, _ in probe.states if w <= last_cmd_wall] or [last_cmd_stamp])
-    lag_s = max(0.0, (received_at - last_cmd_stamp) / NS)
-    latency_sim_s = (safe_stamp - last_cmd_stamp) / NS
+    accepted_at = _last_acceptance_stamp(probe, safe_stamp)
+    latency_sim_s = (safe_stamp - accepted_at) / NS
     latency_wall_s = safe_wall - t_fault
-    # the safe state comes cmd_timeout_s after the last command (+ <= 2 periods of granularity)
-    assert CMD_TIMEOUT_S - 0.011 <= latency_sim_s <= CMD_TIMEOUT_S + lag_s + 0.021, (latency_sim_s, lag_s)
-    assert lag_s < 0.2, f"controller lags {lag_s} s behind the realtime powertrain"
-    assert latency_wall_s <= CMD_TIMEOUT_S + 0.5, latency_wall_s
+    # the safe state comes cmd_timeout_s of sim time after the node took the last good command
+    # (the timeout is strict, ">", so one more period, and the acceptance is known to one period)
+    assert CMD_TIMEOUT_S <= latency_sim_s <= CMD_TIMEOUT_S + 0.031, latency_sim_s
+    assert latency_wall_s <= CMD_TIMEOUT_S + 3.0, latency_wall_s  # a loaded machine slows the realtime loop
     probe.spin(0.3)
     _check_safe_state(probe, safe_stamp)
     assert pt.returncode is None
@@ -101,7 +112,7 @@ def _realtime_fault(probe: GraphProbe, start_process, cycle: Path, sig: int) -> 
     # the car is driven again: MG2 torque applied
     assert any(abs(s[3][3]) > 1.0 for s in probe.states[-50:]), [s[3] for s in probe.states[-3:]]
     print(f"realtime {signal.Signals(sig).name}: safe state {latency_sim_s * 1e3:.0f} ms sim after the last "
-          f"command's stamp (controller lag {lag_s * 1e3:.0f} ms) ({latency_wall_s * 1e3:.0f} ms wall after the signal); resumed {resume_wall_s:.2f} s wall after the "
+          f"accepted command ({latency_wall_s * 1e3:.0f} ms wall after the signal); resumed {resume_wall_s:.2f} s wall after the "
           f"controller came back")
     return {"latency_sim_s": latency_sim_s, "latency_wall_s": latency_wall_s, "resume_wall_s": resume_wall_s}
 

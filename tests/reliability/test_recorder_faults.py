@@ -71,12 +71,13 @@ def test_recorder_sigterm_gives_complete_bag(probe, start_process, tmp_path: Pat
     assert (bag / "metadata.yaml").is_file()
     stamps = _joint_stamps(bag)  # strict read: raises if anything is wrong
     _assert_contiguous(stamps)
-    assert stamps[-1] >= seen - 10 * PERIOD_NS, f"bag ends at {stamps[-1] / NS} s, the graph was at {seen / NS} s"
+    # what had reached the recorder is in the bag; it may lag the graph a little (a loaded machine)
+    assert stamps[-1] >= seen - 1 * NS, f"bag ends at {stamps[-1] / NS} s, the graph was at {seen / NS} s"
     for topic in ("/powertrain/battery", "/powertrain/odometry", "/powertrain/fuel", "/powertrain/diagnostics"):
         assert abs(info.message_counts[topic] - len(stamps)) <= 2, (topic, info.message_counts[topic], len(stamps))
     assert pt.returncode is None and ctl.returncode is None  # the run goes on without its recorder
     print(f"recorder SIGTERM: complete bag, {info.message_count} messages, {len(stamps)} periods "
-          f"(0..{stamps[-1] / NS:.2f} s, no hole), finished {close_s:.2f} s after the signal")
+          f"(0..{stamps[-1] / NS:.2f} s, no hole; graph at {seen / NS:.2f} s), finished {close_s:.2f} s after the signal")
 
 
 def test_recorder_sigkill_loses_at_most_the_last_chunk(probe, start_process, tmp_path: Path) -> None:

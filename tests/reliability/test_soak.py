@@ -1,8 +1,9 @@
 """Soak, CI variant: 60 s of sim time of the lockstep graph (powertrain + controller + recorder)
 through ``benchmarks/soak.py`` (the 2-hour run is manual: ``python benchmarks/soak.py``). Every
-process's RSS grows <= 10 % after warm-up, the bag holds every period of every state and answer
-topic after the first second (the start is reported apart: open bug in RELIABILITY.md; /clock is
-KEEP_LAST 1 and may lose a tick), the bag is complete, and the energy ledger's relative residual does not drift."""
+process's RSS grows <= 10 % after warm-up, the bag holds every period of every topic whose QoS
+history is >= 100 deep after the first second (the start is reported apart: open bug in
+RELIABILITY.md; with depth 1 (/clock) or 10 (torque_cmd) a recorder lagging on a loaded machine lost
+~5 % of them, which is why those profiles went to 100), the bag is complete, and the energy ledger's relative residual does not drift."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ SIM_S = 60.0
 def test_soak_short(ros_isolated, tmp_path: Path) -> None:
     sys.path.insert(0, str(REPO / "benchmarks"))
     try:
-        from soak import LOSSLESS_TOPICS, RSS_GROWTH_MAX, run_soak
+        from soak import RSS_GROWTH_MAX, lossless_topics, run_soak
     finally:
         sys.path.remove(str(REPO / "benchmarks"))
     fig = run_soak(SIM_S, tmp_path / "soak", wall_limit_s=180.0, sample_period_s=0.5)
@@ -30,12 +31,14 @@ def test_soak_short(ros_isolated, tmp_path: Path) -> None:
     for label, g in fig["rss"].items():
         assert g["growth"] is not None, (label, g)  # sampled
         assert g["growth"] <= RSS_GROWTH_MAX, (label, g)
-    for topic in LOSSLESS_TOPICS:
+    lossless = lossless_topics()
+    assert "/powertrain/joint_states" in lossless
+    for topic in lossless:
         loss = fig["loss"][topic]
         assert loss["missing_after_startup"] == 0 and loss["duplicates"] == 0, (topic, loss)
         assert loss["count"] >= fig["expected_periods"] - 100, (topic, loss)
-    clock = fig["loss"]["/clock"]
-    assert clock["count"] >= 0.9 * fig["expected_periods"], clock  # KEEP_LAST 1: a few ticks may go
+    for topic in set(fig["loss"]) - set(lossless):  # a shallow QoS history (reported, see RELIABILITY.md)
+        print(f"soak {topic} (QoS depth < 100): {fig['loss'][topic]}")
     assert fig["ledger_residual_rel_end"] < 1e-6
     assert fig["ledger_residual_rel_second_half_max"] <= max(10 * fig["ledger_residual_rel_first_half_max"], 1e-9)
     assert fig["ledger_samples"] >= SIM_S / 0.1 * 0.9  # diagnostics every 10th period
