@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Micro-experiment: how fast could the 1 ms model step be if its hot path (the RK4 of the rates of
 ``Powertrain._make_derivative`` with the contact set, slip directions and OCV held over the step,
-plus the machine torque limits) were compiled with numba, and what is the floor of the same minimal
-loop in pure Python?
+plus the machine torque limits) were compiled with numba, what is the floor of the same minimal
+loop in pure Python, and what would a 2-stage integrator (Heun) cost and deviate from RK4?
 
 The kernel below re-implements, line by line, ``rates()`` / ``_rk4()`` / the constants of
 ``_make_derivative`` and ``_applied_torques``'s machine limits, for a fixed contact set (no events:
@@ -157,7 +157,33 @@ def make_kernel(jit):
                 y[3] = 0.0
         return y
 
-    return advance
+    @jit
+    def advance_heun(y, c, eng_nm, mg1_cmd, mg2_cmd, h, n, soc_tab, ocv_tab):
+        """The same with Heun's 2-stage method (2 rate evaluations per step instead of 4)."""
+        k1 = np.empty(19)
+        k2 = np.empty(19)
+        i, k = c[0], c[1]
+        for _ in range(n):
+            w1, w4 = y[2], y[3]
+            mg1_nm = clamp_machine(mg1_cmd, (1.0 + i) * w1 - i * w4, c[30], c[31])
+            mg2_nm = clamp_machine(mg2_cmd, k * w4, c[32], c[33])
+            ocv = np.interp(y[4], soc_tab, ocv_tab)
+            rates(w1, w4, c, eng_nm, mg1_nm, mg2_nm, ocv, k1)
+            w1e, w4e = w1 + h * k1[0], w4 + h * k1[1]
+            rates(w1e, w4e, c, eng_nm, mg1_nm, mg2_nm, ocv, k2)
+            y[0] += 0.5 * h * (w1 + w1e)
+            y[1] += 0.5 * h * (w4 + w4e)
+            y[2] = w1 + 0.5 * h * (k1[0] + k2[0])
+            y[3] = w4 + 0.5 * h * (k1[1] + k2[1])
+            for j in range(2, 19):
+                y[j + 2] += 0.5 * h * (k1[j] + k2[j])
+            if c[34] > 0.5:
+                y[2] = 0.0
+            if c[35] > 0.5:
+                y[3] = 0.0
+        return y
+
+    return advance, advance_heun
 
 
 CASES = (
@@ -176,8 +202,8 @@ def main() -> int:
     p = load_params("prius_gen2")
     soc_tab = np.array(p.battery.ocv_soc, float)
     ocv_tab = np.array(p.battery.ocv_v_table, float)
-    adv_nb = make_kernel(numba.njit(cache=False, fastmath=False))
-    adv_py = make_kernel(lambda f: f)
+    adv_nb, heun_nb = make_kernel(numba.njit(cache=False, fastmath=False))
+    adv_py, _ = make_kernel(lambda f: f)
     steps = 2000
     for name, reset_kw, cmd, stuck, dirs in CASES:
         pt = Powertrain(p, dt_s=1e-3)
@@ -186,6 +212,7 @@ def main() -> int:
         y0 = np.array([pt._theta1, pt._theta4, pt._w1, pt._w4, pt._soc] + list(pt._acc), float)
         eng_nm = cmd.engine_nm if cmd.engine_nm > 0 else 0.0
         adv_nb(y0.copy(), c, eng_nm, cmd.mg1_nm, cmd.mg2_nm, 1e-3, 10, soc_tab, ocv_tab)  # compile
+        heun_nb(y0.copy(), c, eng_nm, cmd.mg1_nm, cmd.mg2_nm, 1e-3, 10, soc_tab, ocv_tab)
         # each timing: best of 5 repetitions (this machine is shared; the best is the least disturbed)
         def best(fn, reps=5):
             out = []
@@ -213,7 +240,14 @@ def main() -> int:
             for _ in range(steps // 10):
                 adv_py(y, c, eng_nm, cmd.mg1_nm, cmd.mg2_nm, 1e-3, 10, soc_tab, ocv_tab)
 
+        def run_heun_batch():
+            heun_nb(y0.copy(), c, eng_nm, cmd.mg1_nm, cmd.mg2_nm, 1e-3, steps, soc_tab, ocv_tab)
+
         t_model, t_nb, t_nb_batch, t_py = best(run_model), best(run_nb_10), best(run_nb_batch), best(run_py, 3)
+        t_heun = best(run_heun_batch)
+        y_rk4 = adv_nb(y0.copy(), c, eng_nm, cmd.mg1_nm, cmd.mg2_nm, 1e-3, steps, soc_tab, ocv_tab)
+        y_heun = heun_nb(y0.copy(), c, eng_nm, cmd.mg1_nm, cmd.mg2_nm, 1e-3, steps, soc_tab, ocv_tab)
+        heun_dev = max(abs(a - b) / max(1e-9, abs(a)) for a, b in zip(y_rk4[2:], y_heun[2:]) if abs(a) > 1e-6)
         pt.reset(**reset_kw)
         for _ in range(steps // 10):
             s = pt.advance(cmd, 10)
@@ -227,6 +261,8 @@ def main() -> int:
               f"numba, called per 10 steps {t_nb * 1e6:6.3f} us | numba, {steps} steps in one call {t_nb_batch * 1e9:6.0f} ns "
               f"| speed-up per 10-step call (best of 5 each) {t_model / t_nb:5.0f}x | max rel. diff vs model after {steps} steps {rel:.1e} "
               f"(clamped: {s.clamped or 'none'})")
+        print(f"{'':<12} Heun (2 rate evaluations per step), numba, {steps} steps in one call {t_heun * 1e9:6.0f} ns/step; "
+              f"largest relative deviation from RK4 over the state and the 16 accumulators after {steps} steps: {heun_dev:.1e}")
     return 0
 
 
