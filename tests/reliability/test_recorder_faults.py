@@ -155,3 +155,35 @@ def test_recorder_disk_full(probe, start_process, tmp_path: Path) -> None:
     print(f"recorder disk full: error logged once, run went on ({(probe.last_stamp_ns - full_at) / NS:.1f} s sim after), "
           f"{size} bytes kept = {len(stamps)} periods (0..{stamps[-1] / NS:.2f} s, no hole), repaired; "
           f"exit code {rc}")
+
+
+def test_recorder_file_size_limit(probe, start_process, tmp_path: Path) -> None:
+    """The recorder under a 200 kB file-size limit (``prlimit --fsize``: EFBIG, Python ignores
+    SIGXFSZ): one clear error, the recorder and the run go on, what was written stays readable."""
+    if shutil.which("prlimit") is None:
+        pytest.fail("needs prlimit (util-linux)", pytrace=False)
+    limit = 200_000
+    argv = ["prlimit", f"--fsize={limit}", *ros_argv("recorder", bag_dir=str(tmp_path / "bags"), name="run")]
+    rec, ctl, pt = _graph(start_process, tmp_path, recorder_argv=argv)
+    assert probe.spin_until(lambda: "File too large" in rec.output() or rec.returncode is not None
+                            or pt.returncode is not None, 90.0), rec.output()[-2000:]
+    assert rec.returncode is None, f"recorder exited at the size limit:\n{rec.output()[-2000:]}"
+    at = probe.last_stamp_ns
+    probe.spin(2.0)
+    assert rec.returncode is None and pt.returncode is None and probe.last_stamp_ns > at + NS // 2
+    errors = [ln for ln in rec.output().splitlines() if "File too large" in ln]
+    assert len(errors) == 1, errors
+    rc = rec.stop()
+    log = rec.log_path.read_text(errors="replace")
+    assert "Traceback" not in log, log[-3000:]
+    bag = tmp_path / "bags" / "run"
+    (mcap,) = bag.glob("*.mcap")
+    size = mcap.stat().st_size
+    assert size <= limit
+    stamps = _joint_stamps(bag, allow_truncated=True)
+    _assert_contiguous(stamps)
+    rep = hybrid_sim("bag", "repair", str(bag), timeout_s=120.0)
+    assert rep.returncode == 0, rep.stderr
+    assert _joint_stamps(bag) == stamps
+    print(f"recorder file-size limit: {errors[0].split('] ')[-1][:160]}; {size} bytes kept = "
+          f"{len(stamps)} periods, repaired; exit code {rc}")
