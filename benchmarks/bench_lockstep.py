@@ -106,7 +106,8 @@ def wait_with_rusage(proc: subprocess.Popen, timeout_s: float, watch: dict[str, 
         time.sleep(0.1)
 
 
-def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: float) -> dict:
+def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: float,
+              pt_extra: dict[str, str] | None = None) -> dict:
     env = child_env()
     name = f"lockstep_{'composed' if composed else 'separate'}_{os.getpid()}"
     rec = subprocess.Popen(node_cmd("hybrid_sim.nodes.recorder_node",
@@ -114,7 +115,8 @@ def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: fl
                            env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     procs = [rec]
     common = {"vehicle": vehicle}
-    pt_params = {**common, "mode": "lockstep", "lockstep_start_subscribers": 2, "lockstep_timeout_s": 5.0}
+    pt_params = {**common, "mode": "lockstep", "lockstep_start_subscribers": 2, "lockstep_timeout_s": 5.0,
+                 **(pt_extra or {})}
     ctrl_params = {**common, "cycle": cycle, "exit_when_done": True, "progress_period_s": 0.0}
     t0 = time.monotonic()
     try:
@@ -169,6 +171,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--composed", action="store_true", help="also run hybrid_sim.nodes.composed (both nodes, one process)")
     ap.add_argument("--roundtrips", type=int, default=None)
     ap.add_argument("--keep", action="store_true", help="keep the bag folder")
+    ap.add_argument("--pt-param", action="append", default=[], metavar="NAME:=VALUE",
+                    help="extra powertrain parameter (repeatable), e.g. diagnostics_decimation:=10")
     ap.add_argument("--profile", action="store_true",
                     help="run each node under cProfile (slower) and print its hot paths; use with --window-s")
     args = ap.parse_args(argv)
@@ -182,7 +186,8 @@ def main(argv: list[str] | None = None) -> int:
         return 3
     window = args.window_s if args.window_s else (120.0 if args.quick else None)
     n_rt = args.roundtrips or (500 if args.quick else 3000)
-    print("# bench_lockstep: powertrain (lockstep, 1 kHz / 100 Hz) + controller (100 Hz) + recorder, separate processes")
+    print("# bench_lockstep: powertrain (lockstep, 1 kHz / 100 Hz) + controller (100 Hz) + recorder, separate processes"
+          + (f"; powertrain {' '.join(args.pt_param)}" if args.pt_param else ""))
     print(f"# machine: {machine()}")
     ceilings = {k: bench_roundtrip._measure_in_child(k, n_rt) for k in ("events", "default")}
     for r in ceilings.values():
@@ -200,7 +205,8 @@ def main(argv: list[str] | None = None) -> int:
             continue
         label = "composed (powertrain+controller, 1 process)" if composed else "separate processes"
         budget = 3 * 3600.0 if window is None else max(600.0, window * 5)
-        r = run_graph(tmp, cycle, args.vehicle, composed, budget)
+        extra = dict(kv.split(":=", 1) for kv in args.pt_param)
+        r = run_graph(tmp, cycle, args.vehicle, composed, budget, extra)
         rate = r["sim_s"] * 100.0 / r["wall_s"]  # control periods (publish_rate_hz 100) per wall second
         rtf = r["sim_s"] / r["wall_s"]
         print(f"{label}: {r['sim_s']:.1f} s simulated in {r['wall_s']:.2f} s wall (outer {r['outer_wall_s']:.1f} s): "
