@@ -372,3 +372,54 @@ def _storm(client: FuzzClient, start_process, corpus) -> None:
     assert "torque command rejected" in log and "zero stamp" in log
     # throttled: at most ~1 rejection warning per second of the storm (plus slack)
     assert log.count("torque command rejected") <= storm_wall / 1.0 + 5
+
+
+@pytest.mark.ros
+def test_lockstep_node_ignores_bad_answers(corpus, rclpy_context, start_process) -> None:
+    """Lockstep: for each state the client sends rejected commands (from the corpus) carrying the
+    state's own stamp, and valid ones with a wrong stamp, then one valid answer. The node advances
+    exactly one period per valid answer (a bad message never counts as the answer, none hangs it),
+    stays finite, and counts every rejection."""
+    client = FuzzClient(rclpy_context)
+    try:
+        # names with a NUL are left out: rclpy cuts a string at NUL in transit ("brake\x00" arrives
+        # as "brake", a valid name), so such a message legitimately answers the state
+        bad = [(n, e) for burst in corpus for n, e, _ in burst if oracle(n, e) is not None
+               and not any("\x00" in x for x in n)]
+        good = [(n, e) for burst in corpus for n, e, _ in burst if oracle(n, e) is None and "mg1_lock" not in n]
+        proc = start_process(ros_argv("powertrain", mode="lockstep", lockstep_timeout_s=30.0,
+                                      lockstep_start_subscribers=1), name="powertrain", env=ros_env())
+        assert client.spin_until(lambda: client.states >= 1 or proc.returncode is not None, 30.0), proc.output()[-2000:]
+        periods, per_state = 150, 6
+        sent_bad = sent_stale = 0
+        t0 = time.monotonic()
+        for k in range(periods):
+            stamp_ns = k * 10_000_000
+            assert client.spin_until(lambda: client.last_stamp_ns == stamp_ns, 10.0), (k, client.last_stamp_ns)
+            for j in range(per_state):
+                names, efforts = bad[(k * per_state + j) % len(bad)]
+                client.send(names, efforts, stamp_ns)
+                sent_bad += 1
+            n, e = good[k % len(good)]
+            client.send(n, e, stamp_ns + 10_000_000)  # a valid command answering no state
+            client.send(n, e, max(0, stamp_ns - 10_000_000))
+            sent_stale += 2
+            client.spin(0.003)
+            assert client.last_stamp_ns == stamp_ns, (f"the node advanced on a bad message at period {k}: "
+                                                      f"{[bad[(k * per_state + j) % len(bad)] for j in range(per_state)]} {client.loop}")
+            client.send(["mg2", "engine"], [60.0, 0.0], stamp_ns)
+        assert client.spin_until(lambda: client.last_stamp_ns == periods * 10_000_000, 10.0)
+        client.spin(0.3)
+        wall = time.monotonic() - t0
+        assert proc.returncode is None
+        assert not client.nonfinite, client.nonfinite[:3]
+        loop = client.loop
+        assert int(loop["accepted_commands"]) == periods, loop
+        assert int(loop["rejected_commands"]) + int(loop["stale_commands"]) >= 0.9 * (sent_bad + sent_stale), loop
+        assert int(loop["lockstep_timeouts"]) == 0, loop
+        assert client.last_velocity[4] > 0.0  # the valid answers drove the car
+        print(f"lockstep bad answers: {periods} periods, {sent_bad} rejected-by-rule + {sent_stale} wrong-stamp messages "
+              f"(node: rejected {loop['rejected_commands']}, stale {loop['stale_commands']}, accepted "
+              f"{loop['accepted_commands']}), no advance on a bad one, {wall:.1f} s")
+    finally:
+        client.close()
