@@ -16,7 +16,7 @@ import sys
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import BatteryState, JointState
 
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -24,9 +24,13 @@ QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 class External(Node):
     def __init__(self, a):
         super().__init__("external_controller")
-        self.a, self.done, self.speed = a, False, 0.0
+        self.a, self.done, self.speed, self.soc = a, False, 0.0, float("nan")
         self.pub = self.create_publisher(JointState, "/powertrain/torque_cmd", QOS)
         self.create_subscription(JointState, "/powertrain/joint_states", self.on_state, QOS)
+        self.create_subscription(BatteryState, "/powertrain/battery", self.on_battery, QOS)
+
+    def on_battery(self, msg):
+        self.soc = msg.percentage  # SOC 0..1 (the powertrain publishes it before joint_states)
 
     def on_state(self, msg):
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
@@ -51,7 +55,7 @@ def main():
     try:
         while rclpy.ok() and not node.done:
             rclpy.spin_once(node, timeout_sec=0.5)
-        print(f"external_controller: done, speed {node.speed:.3f} m/s", flush=True)
+        print(f"external_controller: done, speed {node.speed:.3f} m/s, SOC {node.soc:.4f}", flush=True)
     except KeyboardInterrupt:
         pass
     finally:

@@ -57,9 +57,11 @@ class Listener:
         self.targets: list[float] = []
         self.demands: list[tuple[float, float]] = []
         self.node.create_subscription(String, topics.REGIME, lambda m: self.regimes.append(m.data), latched)
-        self.node.create_subscription(TwistStamped, topics.TARGET_SPEED, lambda m: self.targets.append(m.twist.linear.x), rel)
+        ns = lambda m: m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec  # noqa: E731
+        self.node.create_subscription(TwistStamped, topics.TARGET_SPEED,
+                                      lambda m: self.targets.append((ns(m), m.twist.linear.x)), rel)
         self.node.create_subscription(WrenchStamped, topics.DEMAND,
-                                      lambda m: self.demands.append((m.wrench.torque.y, m.wrench.force.x)), rel)
+                                      lambda m: self.demands.append((ns(m), m.wrench.torque.y, m.wrench.force.x)), rel)
 
     def spin_while(self, proc, timeout_s: float) -> None:
         end = time.monotonic() + timeout_s
@@ -110,12 +112,14 @@ def test_lockstep_ros_run_equals_headless(start_process, rclpy_context, tmp_path
     changes = [r for k, r in enumerate(headless.regimes) if k == 0 or r != headless.regimes[k - 1]]
     assert listener.regimes == changes
     assert {"EV_LAUNCH", "ENGINE_START", "POWER_SPLIT", "REGEN_BRAKING"} <= set(changes)
-    # target speed and demand: one per command (the listener may join a few periods late), the
-    # target is the trace
-    n = len(listener.targets)
-    assert len(ros) - 100 <= n <= len(ros) and len(listener.demands) == n
-    np.testing.assert_allclose(listener.targets, headless.series["target_mps"][len(ros) - n:], atol=1e-12)
-    assert max(d[0] for d in listener.demands) > 300.0 and max(d[1] for d in listener.demands) >= 0.0
+    # target speed and demand: one per command, stamped with the state they answer (a listener on
+    # a loaded machine may miss some: volatile, keep-last); the target is the trace at that stamp
+    assert len(listener.targets) >= 0.8 * len(ros) and len(listener.demands) >= 0.8 * len(ros)
+    stamps = [c[0] for c in headless.commands]
+    index = {st: k for k, st in enumerate(stamps)}
+    for st, v in listener.targets:
+        assert v == pytest.approx(headless.series["target_mps"][index[st]], abs=1e-12)
+    assert max(d[1] for d in listener.demands) > 300.0 and min(d[2] for d in listener.demands) >= 0.0
 
 
 def test_controller_refuses_a_bad_cycle_with_one_line(start_process, tmp_path: Path) -> None:
@@ -138,6 +142,8 @@ def test_external_controller_example_drives_the_powertrain(start_process, tmp_pa
         pytest.fail(f"external controller did not finish:\n{ext.output()[-2000:]}\n{pt.output()[-2000:]}")
     out = ext.output()
     assert rc == 0, out[-2000:]
-    speed = float(re.search(r"done, speed ([-0-9.]+) m/s", out).group(1))
+    m = re.search(r"done, speed ([-0-9.]+) m/s, SOC ([0-9.]+)", out)
+    speed, soc = float(m.group(1)), float(m.group(2))
     assert speed == pytest.approx(5.0, abs=0.2)  # P control with road-load feedforward: close to the target
+    assert 0.55 < soc < 0.6  # MG2 drew on the battery (from 0.6)
     assert pt.returncode is None  # the powertrain keeps running for the next controller
