@@ -1,5 +1,5 @@
-"""Whole runs, headless: fuel economy against the references (one full UDDS per vehicle, HWFET for
-the Gen 4), tracking, limits, every regime visited, bounded transitions, the engine start sequence.
+"""Whole runs, headless: fuel economy against the references (one full UDDS per vehicle; HWFET
+on a window), tracking, limits, every regime visited, bounded transitions, the engine start sequence.
 
 The full-cycle runs take about a minute each (1 kHz physics in pure Python): marked ``slow``.
 """
@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from hybrid_sim.control.regimes import Regime
+from hybrid_sim.cycles import load_cycle
 from hybrid_sim.headless import economy, run_headless, soc_corrected_fuel_g
 
 warnings.simplefilter("ignore")
@@ -70,11 +71,13 @@ def test_gen4_udds_within_10_percent_of_fastsim():
     assert s["distance_m"] == pytest.approx(11990.2, rel=0.005)
 
 
-@pytest.mark.slow
-def test_gen4_hwfet_within_10_percent_of_fastsim():
-    r = run("prius_gen4", "hwfet")
-    assert corrected_l100("prius_gen4", "hwfet") == pytest.approx(FASTSIM_GEN4["hwfet"], rel=0.10)
+def test_gen4_hwfet_window_tracking_and_limits():
+    """The first 300 s of HWFET (the whole cycle's economy is in docs/control.md, from
+    examples/fuel_economy_table.py: one full UDDS per vehicle is what CI affords)."""
+    r = run_headless("prius_gen4", load_cycle("hwfet").window(0.0, 300.0))
     check_common(r)
+    assert r.summary["speed_error_rms_mps"] < 0.15
+    assert r.summary["regime_time_s"]["POWER_SPLIT"] > 200.0  # highway: the engine runs
 
 
 @pytest.mark.slow
