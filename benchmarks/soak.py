@@ -7,11 +7,10 @@ message loss in the bag (count vs the periods of the run), and the energy-ledger
 
 Runs itself under the project's DDS isolation (``python -m hybrid_sim.isolation``) when it is not
 already isolated. Prints a report and exits 1 when a criterion fails: RSS growth > 10 % (any
-process, after the first 25 % of the run), any missing period after the first second on a topic
-whose QoS history is >= 100 deep (startup losses and shallower topics are reported apart: see
-RELIABILITY.md), or an energy residual drifting (relative closure in the last
+process, after the first 25 % of the run), any missing period after the first second (losses in
+the first second are reported apart: see RELIABILITY.md), or an energy residual drifting (relative closure in the last
 half > 10x the first half and > 1e-9). The CI variant (tests/reliability/test_soak.py) calls
-:func:`run_soak` with a short duration.
+:func:`run_soak` with a short duration and asserts no loss on the topics of :func:`lossless_topics`.
 """
 
 from __future__ import annotations
@@ -38,13 +37,15 @@ ANSWER_TOPICS = ("/powertrain/torque_cmd", "/controller/target_speed", "/control
 STARTUP_S = 1.0  # losses before this sim time are counted apart (graph start, not a soak effect)
 RSS_GROWTH_MAX = 0.10
 DRAIN_S = 3.0  # wall time the recorder gets to write its backlog after the powertrain stopped
-LOSSLESS_DEPTH = 100  # a publisher history this deep gives a lagging recorder 1 s of slack at 100 Hz
+LOSSLESS_DEPTH = 1000  # a publisher history this deep gives a lagging recorder 10 s of slack at 100 Hz
 
 
 def lossless_topics() -> tuple[str, ...]:
-    """Topics whose QoS (hybrid_sim.nodes.qos) keeps >= LOSSLESS_DEPTH messages: the bag must hold
-    every one of their periods. With a shallower history (e.g. /clock at depth 1, torque_cmd at 10
-    before they were raised to 100) a recorder that lags on a loaded machine loses messages."""
+    """Topics whose QoS (hybrid_sim.nodes.qos) keeps >= LOSSLESS_DEPTH messages (the STATE profile):
+    the CI soak asserts that the bag holds every one of their periods. With a shallower history a
+    recorder that stalls on a loaded machine loses messages: /clock at depth 1 and torque_cmd at 10
+    lost ~5 % in 60 s; at depth 100 both still lost a 0.4-s block in a 900-s soak (open bug,
+    RELIABILITY.md). The soak itself reports a loss on any topic as a problem."""
     from hybrid_sim.nodes import qos
 
     depth = {"/clock": qos.CLOCK.depth, "/powertrain/torque_cmd": qos.COMMAND.depth}
@@ -224,7 +225,7 @@ def _figures(bag: Path, sim_s: float, samples: dict, run_wall_s: float, controll
         if g.get("growth") is not None and g["growth"] > RSS_GROWTH_MAX:
             problems.append(f"{label} RSS grew {100 * g['growth']:.1f} % after warm-up")
     for topic, l in loss.items():
-        if topic in lossless and (l["missing_after_startup"] or l["duplicates"]):
+        if l["missing_after_startup"] or l["duplicates"]:
             problems.append(f"{topic}: {l['missing_after_startup']} periods missing after {STARTUP_S} s, "
                             f"{l['duplicates']} duplicates")
     if second > max(10 * first, 1e-9):

@@ -6,7 +6,6 @@ divide, bad node parameters, bad CLI arguments and bad cycle CSVs get one-line e
 from __future__ import annotations
 
 import math
-import subprocess
 from pathlib import Path
 from typing import Any, Callable
 
