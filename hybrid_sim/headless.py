@@ -72,7 +72,7 @@ def run_headless(
     (the powertrain topics and the controller's) for a bag. ``progress(t_s, duration_s)`` is called
     about once per simulated 10 s.
     """
-    from hybrid_sim.messages import battery_message, joint_state_message, state_messages
+    from hybrid_sim.messages import battery_message, clock_message, joint_state_message, state_messages
     from hybrid_sim.model import Powertrain
 
     p, c = _resolve(vehicle, cycle)
@@ -107,7 +107,7 @@ def run_headless(
     while True:
         stamp_ns = steps * dt_ns
         if sink is not None:
-            msgs = state_messages(s, p, stamp_ns)
+            msgs = state_messages(s, p, stamp_ns, {"mode": "headless", "steps": steps, "overruns": 0})
             js, bat = msgs[topics.JOINT_STATES], msgs[topics.BATTERY]
         else:  # the same builders state_messages uses, without the topics nobody reads
             js, bat = joint_state_message(s, stamp_ns), battery_message(s, p, stamp_ns)
@@ -117,6 +117,7 @@ def run_headless(
         commands.append((stamp_ns, eff))
         regimes.append(out.regime.value)
         if sink is not None:
+            sink(topics.CLOCK, stamp_ns, clock_message(stamp_ns))  # the lockstep powertrain owns sim time
             for topic, m in msgs.items():
                 sink(topic, stamp_ns, m)
             if out.regime.value != last_regime:

@@ -51,7 +51,7 @@ def test_headless_out_writes_a_bag(tmp_path: Path):
         for _schema, channel, _msg in make_reader(f).iter_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
     n = 25 * 100 + 1  # one state set and one command per control period
-    for topic in ("/powertrain/joint_states", "/powertrain/battery", "/powertrain/torque_cmd",
+    for topic in ("/clock", "/powertrain/joint_states", "/powertrain/battery", "/powertrain/torque_cmd",
                   "/controller/target_speed", "/controller/demand"):
         assert counts[topic] == n, topic
     assert 1 <= counts["/controller/regime"] < 10  # published on change only
