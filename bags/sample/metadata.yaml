@@ -5,8 +5,30 @@ rosbag2_bagfile_information:
     nanoseconds: 10300000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 8254
+  message_count: 9285
   topics_with_message_count:
+    - topic_metadata:
+        name: /clock
+        type: rosgraph_msgs/msg/Clock
+        serialization_format: cdr
+        offered_qos_profiles:
+          - history: unknown
+            depth: 0
+            reliability: reliable
+            durability: volatile
+            deadline:
+              sec: 9223372036
+              nsec: 854775807
+            lifespan:
+              sec: 9223372036
+              nsec: 854775807
+            liveliness: automatic
+            liveliness_lease_duration:
+              sec: 9223372036
+              nsec: 854775807
+            avoid_ros_namespace_conventions: false
+        type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
+      message_count: 1031
     - topic_metadata:
         name: /powertrain/battery
         type: sensor_msgs/msg/BatteryState
@@ -215,6 +237,6 @@ rosbag2_bagfile_information:
         nanoseconds_since_epoch: 0
       duration:
         nanoseconds: 10300000000
-      message_count: 8254
+      message_count: 9285
   custom_data: ~
   ros_distro: jazzy

@@ -54,6 +54,16 @@ def test_tracking_and_regimes_equal_the_run(result):
     assert sum(result.regime_time_s.values()) == pytest.approx(result.duration_s, abs=1e-9)
 
 
+def test_ledger_equals_the_models(result):
+    """Energy by component: the recorded ledger's change over the bag is the model's ledger."""
+    want = EXPECTED.get("ledger_j")
+    assert want, "the run printed no ledger_j (regenerate with make_sample_bag.py)"
+    for key, value in want.items():
+        assert result.ledger_j[key] == pytest.approx(value, rel=1e-9, abs=1e-6), key
+    assert result.energy_j["fuel"] == pytest.approx(want["fuel_chemical_j"], rel=1e-12)
+    assert result.energy_j["road_loads"] == pytest.approx(want["rolling_j"] + want["aero_j"] + want["grade_j"], rel=1e-12)
+
+
 def test_physics_checks(result):
     assert result.kinematic_residual_max_rad_s <= 1e-6
     assert result.gear_ratio_i == pytest.approx(78 / 30, rel=1e-9)
