@@ -70,6 +70,8 @@ def test_physics_checks(result):
     assert result.vehicle == "prius_gen2"
     assert result.energy_residual_rel < 1e-9
     assert result.loop_period_mean_s == pytest.approx(PERIOD_S, rel=1e-9)
+    assert result.loop_mode == "headless" and result.loop_overruns == 0
+    assert result.loop_steps == round(EXPECTED["duration_s"] / PERIOD_S) * 10  # 1 kHz physics
 
 
 def test_sample_report_renders(tmp_path, result):
