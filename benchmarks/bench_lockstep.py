@@ -107,9 +107,9 @@ def wait_with_rusage(proc: subprocess.Popen, timeout_s: float, watch: dict[str, 
 
 
 def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: float,
-              pt_extra: dict[str, str] | None = None) -> dict:
+              pt_extra: dict[str, str] | None = None, controller: str = "node") -> dict:
     env = child_env()
-    name = f"lockstep_{'composed' if composed else 'separate'}_{os.getpid()}"
+    name = f"lockstep_{'composed' if composed else 'separate'}_{controller}_{os.getpid()}"
     rec = subprocess.Popen(node_cmd("hybrid_sim.nodes.recorder_node",
                                     {"bag_dir": tmp, "name": name, "discovery_period_s": 0.2}),
                            env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -131,7 +131,11 @@ def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: fl
             procs.append(main)
             waiter, others = main, {"recorder": rec}
         else:
-            ctrl = subprocess.Popen(node_cmd("hybrid_sim.nodes.controller_node", ctrl_params), env=env,
+            cmd = node_cmd("hybrid_sim.nodes.controller_node", ctrl_params)
+            if controller == "events":  # the same node class on EventsExecutor (experiments/controller_events.py)
+                i = cmd.index("hybrid_sim.nodes.controller_node")
+                cmd[i - 1:i + 1] = [str(Path(__file__).resolve().parent / "experiments" / "controller_events.py")]
+            ctrl = subprocess.Popen(cmd, env=env,
                                     start_new_session=True, stdout=log, stderr=subprocess.STDOUT)
             pt = subprocess.Popen(node_cmd("hybrid_sim.nodes.powertrain_node", pt_params), env=env,
                                   start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -171,6 +175,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--composed", action="store_true", help="also run hybrid_sim.nodes.composed (both nodes, one process)")
     ap.add_argument("--roundtrips", type=int, default=None)
     ap.add_argument("--keep", action="store_true", help="keep the bag folder")
+    ap.add_argument("--controller", default="node", choices=("node", "events", "both"),
+                    help="separate processes: the controller's own main() (node), the same node class on "
+                         "EventsExecutor (events, experiments/controller_events.py), or both one after the other")
     ap.add_argument("--pt-param", action="append", default=[], metavar="NAME:=VALUE",
                     help="extra powertrain parameter (repeatable), e.g. diagnostics_decimation:=10")
     ap.add_argument("--profile", action="store_true",
@@ -198,15 +205,17 @@ def main(argv: list[str] | None = None) -> int:
         global PROFILE_DIR
         PROFILE_DIR = tmp
     cycle = write_cycle(tmp, window)
-    runs = [False] + ([True] if args.composed else [])
-    for composed in runs:
+    kinds = ["node", "events"] if args.controller == "both" else [args.controller]
+    runs = [(False, k) for k in kinds] + ([(True, "node")] if args.composed else [])
+    for composed, ctrl_kind in runs:
         if composed and not _module_exists("hybrid_sim.nodes.composed"):
             print("composed: hybrid_sim.nodes.composed does not exist: not measured")
             continue
-        label = "composed (powertrain+controller, 1 process)" if composed else "separate processes"
+        label = ("composed (powertrain+controller, 1 process)" if composed else
+                 "separate processes" + (", controller on EventsExecutor" if ctrl_kind == "events" else ""))
         budget = 3 * 3600.0 if window is None else max(600.0, window * 5)
         extra = dict(kv.split(":=", 1) for kv in args.pt_param)
-        r = run_graph(tmp, cycle, args.vehicle, composed, budget, extra)
+        r = run_graph(tmp, cycle, args.vehicle, composed, budget, extra, ctrl_kind)
         rate = r["sim_s"] * 100.0 / r["wall_s"]  # control periods (publish_rate_hz 100) per wall second
         rtf = r["sim_s"] / r["wall_s"]
         print(f"{label}: {r['sim_s']:.1f} s simulated in {r['wall_s']:.2f} s wall (outer {r['outer_wall_s']:.1f} s): "
