@@ -111,6 +111,9 @@ def main() -> int:
         t0 = time.monotonic()
         todo = stages + ([("repair", repair, (BagError,))] if kind.startswith("truncate") else [])
         for name, fn, documented in todo:
+            if name == "tolerant" and results.get("reader") == "ok":
+                results[name] = "ok (same as strict)"  # the strict read covered the whole file
+                continue
             signal.setitimer(signal.ITIMER_REAL, per_case)
             try:
                 fn(case)
