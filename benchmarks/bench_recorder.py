@@ -3,7 +3,7 @@
 (published count = recorded count), target >= 20,000 msg/s.
 
 A publisher process sends /powertrain/joint_states (5 joints, the graph's STATE QoS: reliable,
-keep-last 10) in stages of increasing rate, each for ``--stage-s`` seconds with a pause between
+keep-last, depth from hybrid_sim.nodes.qos or --pub-depth) in stages of increasing rate, each for ``--stage-s`` seconds with a pause between
 stages; the recorder (``hybrid_sim.nodes.recorder_node``, zstd, its defaults) records only that
 topic. The bag is read afterwards and every stage's recorded count compared with its published
 count (the stage is in header.stamp.sec, the sequence in nanosec).
@@ -35,6 +35,12 @@ from hybrid_sim import topics  # noqa: E402
 DEFAULT_RATES = (1000, 2000, 5000, 10000, 20000, 40000)
 
 
+def _state_depth() -> int:
+    from hybrid_sim.nodes import qos
+
+    return qos.STATE.depth
+
+
 def publisher_main(rates: list[int], stage_s: float, pause_s: float, depth: int) -> int:
     """Child: publish the stages, print one JSON line per stage (published count, achieved rate)."""
     import rclpy
@@ -46,7 +52,7 @@ def publisher_main(rates: list[int], stage_s: float, pause_s: float, depth: int)
     rclpy.init()
     node = rclpy.create_node("bench_publisher")
     profile = qos.STATE
-    if depth != profile.depth:  # --pub-depth: same profile, deeper writer history
+    if depth and depth != profile.depth:  # --pub-depth: same profile, another writer history depth
         from rclpy.qos import QoSProfile
 
         profile = QoSProfile(history=qos.STATE.history, depth=depth, reliability=qos.STATE.reliability,
@@ -105,10 +111,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pause-s", type=float, default=2.0)
     ap.add_argument("--compression", default="zstd")
     ap.add_argument("--executor", choices=("node", "events"), default="node",
-                    help="node: the recorder's own main() (SingleThreadedExecutor); events: the same node class "
+                    help="node: the recorder node's own main(); events: the same node class "
                          "spun by EventsExecutor (benchmarks/experiments/recorder_events.py)")
-    ap.add_argument("--pub-depth", type=int, default=10,
-                    help="publisher history depth (10 = the graph's STATE QoS; larger separates recorder "
+    ap.add_argument("--pub-depth", type=int, default=0,
+                    help="publisher history depth (0 = the graph STATE QoS depth; larger separates recorder "
                          "throughput from writer-side overwrites)")
     ap.add_argument("--publisher", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -118,7 +124,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.publisher:
         return publisher_main(rates, stage_s, args.pause_s, args.pub_depth)
     print("# bench_recorder: JointState on /powertrain/joint_states (STATE QoS) -> recorder node (MCAP, "
-          f"{args.compression}, executor {args.executor}), publisher depth {args.pub_depth}, stages of {stage_s:g} s")
+          f"{args.compression}, executor {args.executor}), publisher depth {args.pub_depth or _state_depth()}, "
+          f"stages of {stage_s:g} s")
     print(f"# machine: {machine()}")
     tmp = Path(tempfile.mkdtemp(prefix="bench_recorder_"))
     name = f"rec_{os.getpid()}"

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Raw rclpy round trips between two processes: ping (sensor_msgs/JointState, 5 joints, the shape
 of /powertrain/joint_states) -> echo process -> pong (JointState, the shape of a torque command),
-SHM-only transport, the graph's QoS (reliable, keep-last 10). Default executor
+SHM-only transport, the graph's STATE QoS (``hybrid_sim.nodes.qos.STATE``: reliable, keep-last). Default executor
 (SingleThreadedExecutor) vs ``rclpy.experimental.EventsExecutor``, same executor on both sides.
 
 This is the ceiling of a lockstep graph that exchanges one state and one command per control period.
@@ -173,7 +173,10 @@ def main(argv: list[str] | None = None) -> int:
 
         print(json.dumps(measure(args.one, n)), flush=True)
         return 0
-    print("# bench_roundtrip: two processes, JointState ping/pong, SHM-only Fast DDS, reliable keep-last 10")
+    from hybrid_sim.nodes import qos
+
+    print(f"# bench_roundtrip: two processes, JointState ping/pong, SHM-only Fast DDS, the graph's STATE QoS "
+          f"(reliable, keep-last {qos.STATE.depth})")
     print(f"# machine: {machine()}")
     for kind in args.executors.split(","):
         print(format_result(_measure_in_child(kind, n)), flush=True)
