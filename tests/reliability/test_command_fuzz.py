@@ -315,8 +315,8 @@ def _storm(client: FuzzClient, start_process, corpus) -> None:
     assert client.spin_until(lambda: client.pub.get_subscription_count() >= 1, 10.0)
     sent = {"n": 0, "big": 0, "small": 0}
 
-    # bursts of 6..10 (the node's command queue is 10 deep: none lost by design); every 8th burst is
-    # sent 4 times back to back (40 messages: overflows the queue, DDS drops the oldest, allowed)
+    # bursts of 6..10; every 8th burst is sent 4 times back to back (40 messages: with a 10-deep
+    # command queue DDS drops the oldest, which is allowed; qos.COMMAND is 100 deep since 2d2eb99)
     def storm() -> None:
         for k, burst in enumerate(corpus):
             big = k % 8 == 0
@@ -362,8 +362,8 @@ def _storm(client: FuzzClient, start_process, corpus) -> None:
           f"cmd_timeouts {loop['cmd_timeouts']}; clamped seen {sorted(client.clamped)}; "
           f"{log.count('torque command rejected')} throttled rejection warnings; states {client.states}")
     assert sent["n"] >= NODE_MESSAGES_MIN
-    # the node takes what its 10-deep queue holds; on a loaded machine it drains slower (measured:
-    # 9.5k of 14.5k on a quiet machine, 5.2k under a load average of 9), never too few to matter
+    # the node takes what its queue holds; on a loaded machine it drains slower (measured with a
+    # 10-deep queue: 9.5k of 14.5k quiet, 5.2k under a load average of 9; 100-deep: 12.5k)
     assert received >= 3000, f"node saw only {received} of {sent['n']} commands"
     assert int(loop["rejected_commands"]) > 1000 and int(loop["stale_commands"]) > 100
     for words in ("not finite", "unknown name", "length mismatch", "twice", "stale stamp"):
