@@ -265,10 +265,11 @@ def test_safe_state_holds_a_stopped_car_with_the_brake(client, start_process) ->
     proc = start_process(powertrain_argv(mode="realtime", cmd_timeout_s=0.05), name="powertrain")
     assert client.spin_until(lambda: any(d.get("safe_state") == "true" for d in client.diags.values())
                              or proc.returncode is not None, 20.0), proc.output()
-    t = min(t for t, d in client.diags.items() if d.get("safe_state") == "true")
     # the period that starts more than 0.05 s after the last command (none: t = 0) is integrated in
-    # the safe state: it starts at 0.06 s, the first state showing it is stamped 0.07 s
-    assert t == 7 * PERIOD_NS
+    # the safe state: it starts at 0.06 s, the first state showing it is stamped 0.07 s (in realtime
+    # the node does not wait for this client, which may miss the first states: check what it got)
+    assert all((d.get("safe_state") == "true") == (t >= 7 * PERIOD_NS) for t, d in client.diags.items() if "safe_state" in d)
+    t = min(t for t, d in client.diags.items() if d.get("safe_state") == "true")
     assert float(client.diags[t]["limits.brake_nm"]) > 0.0
     assert client.diags[t]["limits.wheel_held"] == "true"
 
