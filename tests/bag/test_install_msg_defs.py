@@ -29,7 +29,8 @@ def test_pip_install_ships_msg_defs_and_the_installed_package_finds_them(tmp_pat
     src = tmp_path / "src"
     shutil.copytree(REPO, src, ignore=IGNORE)
     prefix = tmp_path / "prefix"
-    cmd = [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--prefix", str(prefix), str(src)]
+    # --ignore-installed: without it pip uninstalls the project from the running test venv first
+    cmd = [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--ignore-installed", "--prefix", str(prefix), str(src)]
     if importlib.util.find_spec("wheel") is not None:  # setuptools < 70.1 needs it without isolation
         cmd.insert(4, "--no-build-isolation")
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
