@@ -253,6 +253,12 @@ class Allocator:
         q1 = self.j_carrier * min(a.crank_accel_rad_s2, max(-a.crank_accel_rad_s2, 20.0 * (target - w_e)))
         m3, _ = self._mg1(obs.omega_mg1, (q1 + self.eng.friction_torque_nm(w_e) + (self.eng.hold_capacity_nm if w_e < 1.0 else 0.0)) / (1.0 + self.i))
         t_ring = 0.0 if hold else wheel_nm / self.it
+        # the sun accelerates with the carrier while cranking: check the battery at the sun speed
+        # the crank reaches by the end of the period (the extrapolation from the last period does
+        # not know the crank has begun)
+        if self._pred_speeds is not None:
+            w3_end = obs.omega_mg1 + 2.0 * (1.0 + self.i) * a.crank_accel_rad_s2 * dt  # 2x: breakaway
+            self._pred_speeds = (w3_end, self._pred_speeds[1])
         m3, m2, bus = self._fit_battery(obs, m3, t_ring)
         delivered = (m2 * self.k2 - self.i * m3) * self.it
         brake = hold_brake_nm if hold else (min(self.max_brake_nm, max(0.0, delivered - wheel_nm)) if wheel_nm < 0.0 else 0.0)
