@@ -48,6 +48,8 @@ PROFILE_PATH: Path = Path(__file__).resolve().parent / "dds" / "shm_only.xml"
 PROFILE_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"  # Fast DDS 2.x (Jazzy) reads only this name
 DOMAIN_ENV = "ROS_DOMAIN_ID"
 NETNS_SCRIPT = 'ip link set lo up; exec "$@"'
+# Variables that make rmw_fastrtps override the profile's transports (UDP sockets appear).
+DEFEATING_ENV = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS")
 
 _FASTDDS_NS = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
 
@@ -62,7 +64,9 @@ def isolated_env(base: Mapping[str, str] | None = None) -> dict[str, str]:
     - ``FASTRTPS_DEFAULT_PROFILES_FILE`` = the packaged SHM-only profile (always overridden);
     - ``ROS_DOMAIN_ID`` = random 1..100 unless already set (so children of one run share it);
     - ``RMW_IMPLEMENTATION`` = ``rmw_fastrtps_cpp`` unless set (the profile is a Fast DDS profile);
-    - ``ROS_AUTOMATIC_DISCOVERY_RANGE`` = ``LOCALHOST`` unless set (belt and braces);
+    - ``ROS_AUTOMATIC_DISCOVERY_RANGE`` and ``ROS_STATIC_PEERS`` removed: with either set, rmw_fastrtps
+      configures the participant's transports itself and opens UDP sockets despite the SHM-only
+      profile (measured: ``LOCALHOST`` opens 4 UDP sockets on 0.0.0.0);
     - ``AMENT_PREFIX_PATH`` includes ``sys.prefix`` (the PyPI wheels install their ament index there).
     """
     env = dict(os.environ if base is None else base)
@@ -70,7 +74,8 @@ def isolated_env(base: Mapping[str, str] | None = None) -> dict[str, str]:
     if not env.get(DOMAIN_ENV, "").strip():
         env[DOMAIN_ENV] = str(random.SystemRandom().randint(1, 100))
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
-    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    for name in DEFEATING_ENV:
+        env.pop(name, None)
     prefixes = [p for p in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
     if sys.prefix not in prefixes:
         prefixes.append(sys.prefix)
@@ -104,10 +109,11 @@ def in_private_netns() -> bool:
 
 def shm_only_profile_active(env: Mapping[str, str] | None = None) -> bool:
     """True if ``FASTRTPS_DEFAULT_PROFILES_FILE`` names a readable profile whose default participant
-    uses only SHM transports and disables the builtin (UDP) transports."""
+    uses only SHM transports and disables the builtin (UDP) transports, and no variable that
+    overrides the profile's transports (``DEFEATING_ENV``) is set."""
     env = os.environ if env is None else env
     path = env.get(PROFILE_ENV, "")
-    if not path:
+    if not path or any(env.get(name) for name in DEFEATING_ENV):
         return False
     try:
         root = ET.parse(path).getroot()

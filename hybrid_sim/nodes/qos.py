@@ -16,19 +16,21 @@ STATE = QoSProfile(
 )
 
 # Torque command: RELIABLE (in lockstep the answering command must arrive or the graph waits for
-# lockstep_timeout_s); depth 100: the recorder is a second, slower reader of the controller's
-# commands (with 10 a whole UDDS bag lacked ~0.4 % of them); the powertrain handles each in order,
+# lockstep_timeout_s); depth 1000 like the state: the recorder is a second, slower reader of the
+# controller's commands (with 10 a UDDS bag lacked ~0.4 % of them, with 100 a 1-hour soak still lost
+# 248 in three blocks); the powertrain handles each in order,
 # the newest valid one wins. Compatible with a `ros2 topic pub` publisher (reliable, volatile).
 COMMAND = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=100,
+    history=HistoryPolicy.KEEP_LAST, depth=1000,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
 )
 
 # /clock: RELIABLE, VOLATILE; serves rclpy's own sim-time subscription (best-effort, depth 1: a
-# clock subscriber only needs the latest time). Writer depth 100 so that the recorder, a slower
-# reader, still gets every tick (with depth 1 a whole UDDS bag lacked ~0.5 % of them).
+# clock subscriber only needs the latest time). Writer depth 1000 so that the recorder, a slower
+# reader, still gets every tick (with depth 1 a whole UDDS bag lacked ~0.5 % of them, with 100 a
+# 1-hour soak still lost 243).
 CLOCK = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=100,
+    history=HistoryPolicy.KEEP_LAST, depth=1000,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
 )
 

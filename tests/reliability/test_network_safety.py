@@ -4,10 +4,10 @@ on a non-loopback address: their network namespace has no interface besides ``lo
 bound to a specific non-loopback address, so the wildcard (0.0.0.0) sockets they do hold are
 reachable through loopback only.
 
-Open bug (RELIABILITY.md, tests/reliability/repro/check_shm_only_sockets.py): the SHM-only DDS
-profile alone does NOT keep the participants off UDP, because ``isolated_env()`` sets
-``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, which makes rmw_fastrtps add a UDP transport: each
-participant binds 4 UDP sockets on 0.0.0.0. Only the private network namespace contains them.
+Both protections hold on their own: the namespace has only ``lo``, and with the SHM-only profile
+the participants open no TCP/UDP socket at all. (``isolated_env()`` once set
+``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, which made rmw_fastrtps add a UDP transport, 4 sockets
+on 0.0.0.0 per participant; it now removes that variable: tests/reliability/repro/check_shm_only_sockets.py.)
 
 Sockets are attributed to a process through its ``/proc/<pid>/fd`` socket inodes, matched against
 ``/proc/<pid>/net/{tcp,tcp6,udp,udp6}`` (per network namespace)."""
@@ -101,8 +101,8 @@ def test_simulator_processes_hold_no_network_sockets(rclpy_context, start_proces
         bad = {k: [s for s in v if specific_non_loopback(s)] for k, v in report.items()}
         assert not any(bad.values()), f"sockets on non-loopback addresses: {bad}"
         counts = {k: len(v) for k, v in report.items()}
-        wildcard = {k: sum(ipaddress.ip_address(s["local"]).is_unspecified for s in v) for k, v in report.items()}
-        print(f"network safety: inet sockets per process {counts} (wildcard-bound {wildcard}), all reachable only "
-              f"through the namespace's interfaces {_interfaces(os.getpid())}")
+        # SHM-only transport: no participant opens any TCP/UDP socket, wildcard-bound or not
+        assert all(n == 0 for n in counts.values()), f"inet sockets per process: {report}"
+        print(f"network safety: inet sockets per process {counts}; interfaces {_interfaces(os.getpid())}")
     finally:
         probe.close()
