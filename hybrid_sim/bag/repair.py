@@ -80,6 +80,10 @@ def repair_bag(
     with open(mcap_path, "rb") as handle:
         for _ in iter_records(handle, state, validate_crcs=True):
             pass
+    if state.header is not None and state.header.profile != "ros2":
+        raise BagRepairError(
+            f"{mcap_path}: MCAP profile {state.header.profile!r} is not 'ros2': not a rosbag2 bag, nothing was written"
+        )
     was_complete = state.complete
     rewrite = force or not was_complete
     problem = state.problem

@@ -117,7 +117,7 @@ def type_hash(type_name: str) -> str:
 
 class _Sink:
     """Unbuffered output for the MCAP writer: every write goes straight to the kernel (so a
-    SIGKILL cannot lose a chunk that was already handed over), ENOSPC/EDQUOT become
+    SIGKILL cannot lose a chunk that was already handed over), ENOSPC/EDQUOT/EFBIG (file size limit) become
     :class:`DiskFullError`, and the offset of the last complete write is remembered."""
 
     def __init__(self, path: Path) -> None:
@@ -136,7 +136,7 @@ class _Sink:
             try:
                 n = os.write(self._fd, view[written:])
             except OSError as exc:
-                if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+                if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
                     raise DiskFullError(
                         f"disk full writing {self.path} at offset {self.offset + written}: "
                         f"{exc.strerror}; data up to offset {self.good_offset} is intact"

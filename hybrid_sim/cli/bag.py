@@ -77,4 +77,4 @@ def main(args: argparse.Namespace) -> int:
         return _repair(args) if args.action == "repair" else _info(args)
     except BagError as exc:
         print(f"hybrid-sim bag {args.action}: error: {exc}", file=sys.stderr)
-        return 1
+        return 2

@@ -137,7 +137,7 @@ def test_info_and_cli_on_a_truncated_bag(complete_bag: Path, tmp_path: Path) -> 
     assert not info.complete and info.message_count == count and end <= info.good_offset <= end + 10
     assert main(["bag", "repair", str(bag)]) == 0
     assert read_bag_info(bag).complete
-    assert main(["bag", "info", str(tmp_path / "missing")]) == 1
+    assert main(["bag", "info", str(tmp_path / "missing")]) == 2
 
 
 _WRITER_SCRIPT = textwrap.dedent("""

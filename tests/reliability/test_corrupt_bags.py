@@ -114,12 +114,12 @@ def test_analyze_and_export_reject_corrupt_bags(corrupt: dict[str, Path], tmp_pa
 
 
 def test_bag_repair_on_corrupt_inputs(corrupt: dict[str, Path], tmp_path: Path) -> None:
-    """``hybrid-sim bag repair``: unrecoverable inputs get a one-line error and a non-zero exit (the
-    command uses exit 1 for bag errors); a truncated bag is repaired and then analyses cleanly."""
+    """``hybrid-sim bag repair``: unrecoverable inputs (and a non-rosbag2 MCAP) get a one-line error
+    and exit 2, writing nothing; a truncated bag is repaired and then analyses cleanly."""
     work = tmp_path / "work"
     work.mkdir()
     copies = {}
-    for label in ("empty", "text", "zeros", "empty_dir", "nonexistent", "truncated_mid"):
+    for label in ("empty", "text", "zeros", "empty_dir", "nonexistent", "wrong_profile", "truncated_mid"):
         src = corrupt[label]
         dst = work / src.name
         if src.is_dir():
@@ -129,11 +129,14 @@ def test_bag_repair_on_corrupt_inputs(corrupt: dict[str, Path], tmp_path: Path) 
         copies[label] = dst
     exe = bin_path("hybrid-sim")
     results = run_all({k: [*exe, "bag", "repair", str(p)] for k, p in copies.items()}, timeout_s=120.0)
-    assert_clean_error(results["empty"], "hybrid-sim bag repair: error:", "no MCAP header", code=None)
-    assert_clean_error(results["text"], "hybrid-sim bag repair: error:", "invalid magic", code=None)
-    assert_clean_error(results["zeros"], "hybrid-sim bag repair: error:", "no MCAP header", code=None)
-    assert_clean_error(results["empty_dir"], "hybrid-sim bag repair: error:", "no .mcap file", code=None)
-    assert_clean_error(results["nonexistent"], "hybrid-sim bag repair: error:", "no bag at", code=None)
+    assert_clean_error(results["empty"], "hybrid-sim bag repair: error:", "no MCAP header", code=2)
+    assert_clean_error(results["text"], "hybrid-sim bag repair: error:", "invalid magic", code=2)
+    assert_clean_error(results["zeros"], "hybrid-sim bag repair: error:", "no MCAP header", code=2)
+    assert_clean_error(results["empty_dir"], "hybrid-sim bag repair: error:", "no .mcap file", code=2)
+    assert_clean_error(results["nonexistent"], "hybrid-sim bag repair: error:", "no bag at", code=2)
+    assert_clean_error(results["wrong_profile"], "hybrid-sim bag repair: error:", "is not 'ros2'", code=2)
+    assert copies["wrong_profile"].read_bytes() == corrupt["wrong_profile"].read_bytes()  # left untouched
+    assert not list(work.glob("wrong_profile.mcap.*"))  # no backup or temporary file either
     rep = results["truncated_mid"]
     assert rep.returncode == 0 and "Traceback" not in rep.stderr, rep.stderr
     assert "repaired:" in rep.stdout
