@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .errors import AnalysisError
+from .errors import AnalysisError, reraise_corrupt
 from .metrics import (
     GASOLINE_DENSITY_KG_L,
     GASOLINE_LHV_J_KG,
@@ -35,6 +35,7 @@ __all__ = [
 ]
 
 
+@reraise_corrupt
 def analyze_run(path: Path | str, allow_truncated: bool = False) -> tuple[AnalysisResult, RunData]:
     """Load the bag at ``path`` and compute its figures; returns (result, the loaded series)."""
     run = load_run(path, allow_truncated=allow_truncated)

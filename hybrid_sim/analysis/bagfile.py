@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .errors import AnalysisError
+from .errors import AnalysisError, reraise_corrupt
 
 __all__ = ["BagContents", "ChannelInfo", "RawTopic", "find_mcap_files", "read_bag"]
 
@@ -500,6 +500,7 @@ def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, C
     return False
 
 
+@reraise_corrupt
 def read_bag(path: Path | str, topics: Iterable[str] | None = None,
              sample_period_s: dict[str, float] | None = None,
              columnar: dict[str, tuple[str, ...] | None] | None = None,

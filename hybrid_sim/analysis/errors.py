@@ -2,8 +2,43 @@
 
 from __future__ import annotations
 
-__all__ = ["AnalysisError"]
+__all__ = ["AnalysisError", "DECODE_ERRORS", "reraise_corrupt"]
 
 
 class AnalysisError(Exception):
     """A bag cannot be read or analysed; the message (one line) names the file and what is wrong."""
+
+
+# What decoding a damaged file can raise from deep inside numpy, struct, mcap or mcap_ros2: a corrupt
+# bag must surface as one AnalysisError naming the file, never as a traceback.
+DECODE_ERRORS: tuple[type[BaseException], ...] = (
+    ValueError,
+    KeyError,
+    IndexError,
+    AttributeError,
+    TypeError,
+    UnicodeDecodeError,
+    MemoryError,
+    OverflowError,
+    EOFError,
+    __import__("struct").error,
+)
+
+
+def reraise_corrupt(func):
+    """Decorate a reader taking the bag path first: turn a decoding failure into AnalysisError."""
+    import functools
+
+    @functools.wraps(func)
+    def wrapper(path, *args, **kwargs):
+        try:
+            return func(path, *args, **kwargs)
+        except AnalysisError:
+            raise
+        except DECODE_ERRORS as exc:
+            detail = str(exc).splitlines()[0][:200] if str(exc) else ""
+            raise AnalysisError(
+                f"{path}: corrupt or undecodable data ({type(exc).__name__}{': ' + detail if detail else ''})"
+            ) from None
+
+    return wrapper

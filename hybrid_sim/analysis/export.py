@@ -16,7 +16,7 @@ import numpy as np
 
 from .bagfile import RawTopic, read_bag
 from .columns import decode_columns, decoder_for, flatten_message
-from .errors import AnalysisError
+from .errors import AnalysisError, reraise_corrupt
 
 __all__ = ["csv_name", "export_csv"]
 
@@ -104,6 +104,7 @@ def _definition_order(raw: RawTopic, columns: list[str]) -> list[str]:
     return sorted(columns, key=lambda c: (rank.get(c, len(rank)), columns.index(c)))
 
 
+@reraise_corrupt
 def export_csv(bag: str | Path, out_dir: str | Path, topics: list[str] | None = None,
                allow_truncated: bool = False) -> dict[str, Path]:
     """Write one CSV per topic of ``bag`` into ``out_dir``; returns topic -> file. Raises AnalysisError."""

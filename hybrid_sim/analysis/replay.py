@@ -4,6 +4,8 @@ part is :mod:`hybrid_sim.nodes.replay_node`."""
 
 from __future__ import annotations
 
+from .errors import reraise_corrupt
+
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -70,6 +72,7 @@ def offered_qos(metadata_text: str | None, topic: str = "") -> QosSpec:
     return QosSpec(reliable=reliable, transient_local=transient, depth=max(1, depth))
 
 
+@reraise_corrupt
 def build_schedule(path: str | Path, topics: list[str] | None = None, skip: tuple[str, ...] = ()) -> Schedule:
     """Read the bag and merge its topics (all, or ``topics``; minus ``skip``) into log-time order."""
     bag = read_bag(path, topics=topics)

@@ -20,7 +20,7 @@ from hybrid_sim import topics as T
 
 from .bagfile import BagContents, RawTopic, read_bag
 from .columns import Columnar, ColumnTopic, decode_columns, decoder_for
-from .errors import AnalysisError
+from .errors import AnalysisError, reraise_corrupt
 
 __all__ = ["DIAGNOSTICS_SAMPLE_PERIOD_S", "RunData", "Series", "load_run"]
 
@@ -199,6 +199,7 @@ def _check_type(bag: BagContents, topic: str) -> RawTopic | None:
     return raw
 
 
+@reraise_corrupt
 def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncated: bool = False) -> RunData:
     """Read a bag and return its simulator topics as :class:`RunData` (raises AnalysisError).
 

@@ -7,6 +7,7 @@ truncations) of a small bag never hangs or crashes the bag reader, ``read_bag_in
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -185,3 +186,22 @@ def test_bag_package_survives_mutation_fuzz(small_bag: Path, tmp_path: Path) -> 
     assert outcomes.get("reader:ok", 0) > 20
     assert sum(v for k, v in outcomes.items() if k.startswith("reader:") and not k.endswith(":ok")) > 10
     assert max(r["wall_s"] for r in records) < 4 * FUZZ_PER_CASE_TIMEOUT_S
+
+
+REPRO = Path(__file__).resolve().parent / "repro"
+
+
+@pytest.mark.parametrize("mutant", sorted(p.name for p in REPRO.glob("*.mcap")))
+def test_saved_fuzz_mutants_give_one_analysis_error(mutant: str, tmp_path: Path) -> None:
+    """Byte-flip mutants that once crashed the analysis deep in numpy/struct/mcap_ros2 (AttributeError,
+    MemoryError, struct.error, UnicodeDecodeError, ValueError) now raise AnalysisError naming the file."""
+    from hybrid_sim.analysis import AnalysisError, analyze_run
+    from hybrid_sim.analysis.export import export_csv
+
+    path = REPRO / mutant
+    with pytest.raises(AnalysisError, match=re.escape(str(path))):
+        analyze_run(path)
+    try:  # export decodes less than the analysis: it may succeed, but only AnalysisError may escape
+        export_csv(path, tmp_path / "csv")
+    except AnalysisError as exc:
+        assert str(path) in str(exc)
