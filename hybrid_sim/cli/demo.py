@@ -215,10 +215,10 @@ def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
                                         "-p", f"name:={name}", "-p", "use_sim_time:=true"],
                            env, logs / "recorder.log"))
         procs.append(_Proc("powertrain", [_executable("powertrain"), *common, "-p", "mode:=lockstep",
-                                          "-p", "lockstep_start_subscribers:=2"],
+                                          "-p", "lockstep_start_subscribers:=2", "-p", "lockstep_start_recorders:=1"],
                            env, logs / "powertrain.log"))
         controller = _Proc("controller", [_executable("controller"), *common, "-p", f"cycle:={args.cycle}",
-                                          "-p", "exit_when_done:=true",
+                                          "-p", "exit_when_done:=true", "-p", "start_subscribers:=1",
                                           "-p", f"progress_period_s:={max(duration_s / 200.0, 0.5)}"],
                            env, logs / "controller.log", pipe=True)
         procs.append(controller)

@@ -18,7 +18,7 @@ from dataclasses import replace
 
 import rclpy
 from geometry_msgs.msg import TwistStamped, WrenchStamped
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -68,6 +68,11 @@ class ControllerNode(Node):
             type=ParameterType.PARAMETER_BOOL, description="exit with code 0 when the cycle is over"))
         self.declare_parameter("progress_period_s", 60.0, ParameterDescriptor(
             type=ParameterType.PARAMETER_DOUBLE, description="sim seconds between progress lines (0: none)"))
+        self.declare_parameter("start_subscribers", 0, ParameterDescriptor(
+            type=ParameterType.PARAMETER_INTEGER,
+            description="before the first command, wait until every controller topic has this many subscribers "
+                        "besides the powertrain (the demo sets 1 for its recorder, so the bag has them from t = 0)",
+            integer_range=[IntegerRange(from_value=0, to_value=100, step=1)], **ro))
         self.declare_parameter("command_log", "", ParameterDescriptor(
             type=ParameterType.PARAMETER_STRING,
             description="if set, a file receiving one line per command: stamp_ns and the efforts (repr)", **ro))
@@ -92,12 +97,16 @@ class ControllerNode(Node):
         self._next_progress_s = 0.0
         self.finished = False
         self.commands = 0
+        self._start_subscribers = int(gp("start_subscribers").value)
+        self._started = self._start_subscribers == 0
+        self._pending_ns: int | None = None
 
         state_qos = _qos("STATE", STATE_QOS)
         self.pub_cmd = self.create_publisher(JointState, topics.TORQUE_CMD, _qos("COMMAND", STATE_QOS))
         self.pub_regime = self.create_publisher(String, topics.REGIME, _qos("LATCHED", REGIME_QOS))
         self.pub_target = self.create_publisher(TwistStamped, topics.TARGET_SPEED, state_qos)
         self.pub_demand = self.create_publisher(WrenchStamped, topics.DEMAND, state_qos)
+        self._start_timer = None if self._started else self.create_timer(0.01, self._retry_start)
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint, state_qos)
         self.create_subscription(BatteryState, topics.BATTERY, self._on_battery, state_qos)
         self.get_logger().info(
@@ -116,8 +125,24 @@ class ControllerNode(Node):
         self._battery[self._stamp(msg)] = msg
         self._try(self._stamp(msg))
 
+    def _subscribers_ready(self) -> bool:
+        """True once every publisher has the subscribers ``start_subscribers`` asks for."""
+        n = self._start_subscribers
+        return (self.pub_cmd.get_subscription_count() >= n + 1
+                and all(p.get_subscription_count() >= n for p in (self.pub_regime, self.pub_target, self.pub_demand)))
+
+    def _retry_start(self) -> None:
+        if self._subscribers_ready():
+            self._started = True
+            self._start_timer.cancel()
+            if self._pending_ns is not None:
+                self._try(self._pending_ns)
+
     def _try(self, stamp_ns: int) -> None:
         if self.finished or stamp_ns not in self._joint or stamp_ns not in self._battery:
+            return
+        if not self._started:  # answer this state once the recorder is connected (see start_subscribers)
+            self._pending_ns = stamp_ns
             return
         joint, battery = self._joint.pop(stamp_ns), self._battery.pop(stamp_ns)
         for d in (self._joint, self._battery):  # forget older unmatched halves

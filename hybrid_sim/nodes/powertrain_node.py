@@ -75,6 +75,9 @@ PARAMETERS: tuple[Param, ...] = (
           "integrating the period with the held command", "s", False, (0.001, 3600.0)),
     Param("lockstep_start_subscribers", 1, "lockstep: joint_states subscriptions to wait for (with a torque_cmd "
           "publisher and, if > 0, a battery subscription) before publishing the first state", "1", True, (0, 1000)),
+    Param("lockstep_start_recorders", 0, "lockstep: matched subscriptions every published topic (the state "
+          "topics and /clock) must have before the first state, e.g. 1 for a recorder so the bag starts at "
+          "t = 0", "1", True, (0, 1000)),
     Param("initial_speed_mps", 0.0, "vehicle speed at start and after ~/reset", "m/s", False, (-70.0, 70.0)),
     Param("initial_soc", 0.6, "battery state of charge at start and after ~/reset", "1", False, (0.0, 1.0)),
     Param("publish_clock", True, "publish /clock with the sim time", read_only=True),
@@ -104,6 +107,7 @@ class PowertrainNode(Node):
         values = self._declare_parameters()
         self.loop, self.real_time_factor, self.lockstep_timeout_s = self._build(values)
         self.start_subscribers = int(values["lockstep_start_subscribers"])
+        self.start_recorders = int(values["lockstep_start_recorders"])
         self.publish_clock = bool(values["publish_clock"])
         self.diagnostics_decimation = int(values["diagnostics_decimation"])
         self.paused = False
@@ -254,9 +258,11 @@ class PowertrainNode(Node):
         log = self.get_logger()
         log.info(f"lockstep: waiting for a {topics.TORQUE_CMD} publisher and {self.start_subscribers} "
                  f"{topics.JOINT_STATES} subscriber(s)")
+        publishers = [*self._state_pubs.values(), *([self._clock_pub] if self._clock_pub is not None else [])]
         while rclpy.ok() and not (self.count_publishers(topics.TORQUE_CMD) >= 1
                                   and self.count_subscribers(topics.JOINT_STATES) >= self.start_subscribers
-                                  and self.count_subscribers(topics.BATTERY) >= min(self.start_subscribers, 1)):
+                                  and self.count_subscribers(topics.BATTERY) >= min(self.start_subscribers, 1)
+                                  and all(p.get_subscription_count() >= self.start_recorders for p in publishers)):
             executor.spin_once(timeout_sec=0.05)
         self.started = True
         log.info("lockstep: graph ready, publishing the first state")

@@ -21,14 +21,19 @@ def test_demo_runs_the_graph_and_prints_the_summary(ros_isolated, find_executabl
     assert (tmp_path / "run" / "metadata.yaml").is_file()
 
     # the bag spans the whole run: the t = 0 state to the state after the last command (17.01 s);
-    # stamps strictly increasing. (Completeness - 1702 states - depends on the recorder keeping up
-    # with the graph: see docs/ros.md, QoS.)
+    # stamps strictly increasing; complete: the start handshake (lockstep_start_recorders,
+    # start_subscribers) lets the recorder match every publisher before t = 0, and the QoS depth of
+    # 1000 covers its lag.
     stamps = _joint_state_stamps(tmp_path / "run")
     assert stamps[0] == 0 and stamps[-1] == 17_010_000_000, (stamps[:3], stamps[-3:])
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
     assert all((s - stamps[0]) % 10_000_000 == 0 for s in stamps)  # on the 100 Hz control grid
     counts = _message_counts(tmp_path / "run")
-    assert counts["/powertrain/joint_states"] == len(stamps) <= 1702
+    assert counts["/powertrain/joint_states"] == len(stamps) == 1702
+    for topic in ("/clock", "/powertrain/battery", "/powertrain/odometry", "/powertrain/fuel", "/powertrain/diagnostics"):
+        assert counts[topic] == 1702, (topic, counts)
+    for topic in ("/powertrain/torque_cmd", "/controller/target_speed", "/controller/demand"):
+        assert counts[topic] == 1701, (topic, counts)  # one answer per state but the last
     # the summary table of the analysis was printed
     assert "ledger closure" in proc.stdout and "/powertrain/joint_states" in proc.stdout
     assert "100.0 %" in proc.stderr  # progress (non-tty: a line per 10 %)
