@@ -19,7 +19,7 @@ from dataclasses import replace
 import rclpy
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import BatteryState, JointState
@@ -197,10 +197,18 @@ class ControllerNode(Node):
             self._log = None
 
 
+def _make_executor():
+    from hybrid_sim.nodes.powertrain_node import _make_executor as make
+
+    return make()
+
+
 def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=argv if argv is not None else sys.argv)
     node = None
-    executor = SingleThreadedExecutor()
+    # EventsExecutor: measured 42 % less CPU per lockstep period than SingleThreadedExecutor
+    # (docs/performance.md); it must be driven with spin_once (its spin() dispatches nothing here)
+    executor = _make_executor()
     code = 0
     try:
         try:
