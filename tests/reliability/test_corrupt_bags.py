@@ -162,8 +162,8 @@ def test_bag_package_survives_mutation_fuzz(small_bag: Path, tmp_path: Path) -> 
     """200 mutants of the small bag through the bag reader (decoding every message; strict, and
     tolerating truncation), read_bag_info and (truncations) repair_bag: only BagError subclasses, no hang
     (10 s per stage), no interpreter crash. The analysis stage runs too; it must not hang or
-    crash the interpreter (its exception classes are checked by the repro script, see
-    RELIABILITY.md: open bug)."""
+    crash the interpreter (its exception class is asserted on the saved mutants of bug 1 in
+    test_saved_fuzz_mutants_give_one_analysis_error; RELIABILITY.md)."""
     t0 = time.monotonic()
     proc = subprocess.run(
         [sys.executable, str(HERE / "bag_fuzz_worker.py"), str(small_bag), str(tmp_path / "fuzz"), "20261213",

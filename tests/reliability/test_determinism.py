@@ -85,7 +85,7 @@ def test_lockstep_graph_runs_are_identical(ros_isolated, start_process, tmp_path
         bags.append(tmp_path / "bags" / f"run{k}")
     a, b = (_payloads(bag, until_ns=CYCLE_END_NS, decoded=True) for bag in bags)
     # The graph's start is not covered by lockstep: the recorder can miss the first message(s) of a
-    # topic other than joint_states (e.g. /clock at t = 0: open bug, see RELIABILITY.md). Compare the
+    # topic other than joint_states (e.g. /clock at t = 0 when the recorder is not yet matched: RELIABILITY.md bug 3; this test starts the nodes by hand, without the demo's start handshake). Compare the
     # runs on the periods both bags hold, which must be nearly all of them.
     missing = {}
     for topic in a:

@@ -1,9 +1,8 @@
 """Soak, CI variant: 60 s of sim time of the lockstep graph (powertrain + controller + recorder)
 through ``benchmarks/soak.py`` (the 2-hour run is manual: ``python benchmarks/soak.py``). Every
 process's RSS grows <= 10 % after warm-up, the bag holds every period of every topic whose QoS
-history is >= 1000 deep (the STATE profile) after the first second (the start is reported apart;
-/clock and torque_cmd, 100 deep, are reported, not asserted: a recorder stalling on a loaded machine
-still loses a block of them, open bug in RELIABILITY.md), the bag is complete, and the energy ledger's relative residual does not drift."""
+history is >= 1000 deep (since the fix of RELIABILITY.md bug 4 that is every topic, /clock and
+torque_cmd included) after the first second (the start is reported apart), the bag is complete, and the energy ledger's relative residual does not drift."""
 
 from __future__ import annotations
 
