@@ -137,8 +137,9 @@ class _Sink:
                 n = os.write(self._fd, view[written:])
             except OSError as exc:
                 if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
+                    what = "file size limit reached" if exc.errno == errno.EFBIG else "disk full"
                     raise DiskFullError(
-                        f"disk full writing {self.path} at offset {self.offset + written}: "
+                        f"{what} writing {self.path} at offset {self.offset + written}: "
                         f"{exc.strerror}; data up to offset {self.good_offset} is intact"
                     ) from None
                 raise BagWriteError(f"cannot write {self.path} at offset {self.offset + written}: {exc.strerror or exc}") from None

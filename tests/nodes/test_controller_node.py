@@ -23,13 +23,17 @@ REPO = Path(__file__).resolve().parents[2]
 WINDOW_S = 36.0  # UDDS 0-36 s: EV launch, engine start, power split, regenerative braking
 
 
-def ros_argv(exe: str, **params) -> list[str]:
-    from conftest import executable
+@pytest.fixture
+def ros_argv(find_executable):
+    """ros_argv(exe, **params) -> argv of a console script with ``-p key:=value`` parameters."""
 
-    argv = [executable(exe), "--ros-args"]
-    for key, value in params.items():
-        argv += ["-p", f"{key}:={value}"]
-    return argv
+    def make(exe: str, **params) -> list[str]:
+        argv = [find_executable(exe), "--ros-args"]
+        for key, value in params.items():
+            argv += ["-p", f"{key}:={value}"]
+        return argv
+
+    return make
 
 
 def write_window(path: Path, t0: float, t1: float) -> Path:
@@ -83,7 +87,7 @@ def read_log(path: Path) -> list[tuple[int, tuple[float, ...]]]:
     return out
 
 
-def test_lockstep_ros_run_equals_headless(start_process, rclpy_context, tmp_path: Path) -> None:
+def test_lockstep_ros_run_equals_headless(start_process, rclpy_context, ros_argv, tmp_path: Path) -> None:
     from hybrid_sim.headless import run_headless
 
     cycle = write_window(tmp_path / "window.csv", 0.0, WINDOW_S)
@@ -122,7 +126,7 @@ def test_lockstep_ros_run_equals_headless(start_process, rclpy_context, tmp_path
     assert max(d[1] for d in listener.demands) > 300.0 and min(d[2] for d in listener.demands) >= 0.0
 
 
-def test_controller_refuses_a_bad_cycle_with_one_line(start_process, tmp_path: Path) -> None:
+def test_controller_refuses_a_bad_cycle_with_one_line(start_process, ros_argv, tmp_path: Path) -> None:
     bad = tmp_path / "bad.csv"
     bad.write_text("time_s,speed_mps\n0,0\n1,-3\n")
     proc = start_process(ros_argv("controller", cycle=str(bad)), name="controller")
@@ -131,7 +135,7 @@ def test_controller_refuses_a_bad_cycle_with_one_line(start_process, tmp_path: P
     assert "controller: error: bad: line 3: negative speed_mps" in out and "Traceback" not in out
 
 
-def test_external_controller_example_drives_the_powertrain(start_process, tmp_path: Path) -> None:
+def test_external_controller_example_drives_the_powertrain(start_process, ros_argv, tmp_path: Path) -> None:
     pt = start_process(ros_argv("powertrain", mode="lockstep", vehicle="prius_gen2", lockstep_timeout_s=10.0),
                        name="powertrain")
     ext = start_process([sys.executable, str(REPO / "examples" / "external_controller.py"), "--target", "5.0",

@@ -120,7 +120,9 @@ def test_recorder_disk_full(probe, start_process, tmp_path: Path) -> None:
     small = tmp_path / "small"
     small.mkdir()
     out = tmp_path / "out"
-    rec_argv = ros_argv("recorder", bag_dir=str(small), name="run")
+    # short chunks (0.1 s of data), so that several complete chunks fit the 256 kB whatever the
+    # graph's speed: the bound on the bytes kept below then tests that only the open chunk is lost
+    rec_argv = ros_argv("recorder", bag_dir=str(small), name="run", chunk_duration_s=0.1)
     script = ('mount -t tmpfs -o size=256k tmpfs "$0" || exit 97; "$@"; rc=$?; '
               f'cp -a "$0/run" "{out}" ; exit $rc')
     argv = ["unshare", "-m", "--propagation", "private", "sh", "-c", script, str(small), *rec_argv]
@@ -158,11 +160,13 @@ def test_recorder_disk_full(probe, start_process, tmp_path: Path) -> None:
 
 
 def test_recorder_file_size_limit(probe, start_process, tmp_path: Path) -> None:
-    """The recorder under a 200 kB file-size limit (``prlimit --fsize``: EFBIG, Python ignores
-    SIGXFSZ): one clear error, the recorder and the run go on, what was written stays readable."""
+    """The recorder under a 1 MB file-size limit (``prlimit --fsize``: EFBIG, Python ignores
+    SIGXFSZ): one clear error, the recorder and the run go on, what was written stays readable.
+    (The limit must exceed Fast DDS's 512 KiB shared-memory segment, which the SHM-only participant
+    creates at start: at 200 kB the participant itself cannot be created.)"""
     if shutil.which("prlimit") is None:
         pytest.fail("needs prlimit (util-linux)", pytrace=False)
-    limit = 200_000
+    limit = 1_000_000
     argv = ["prlimit", f"--fsize={limit}", *ros_argv("recorder", bag_dir=str(tmp_path / "bags"), name="run")]
     rec, ctl, pt = _graph(start_process, tmp_path, recorder_argv=argv)
     assert probe.spin_until(lambda: "File too large" in rec.output() or rec.returncode is not None
