@@ -5,6 +5,8 @@ are not, because the rmw serializer leaves alignment padding uninitialized — s
 
 from __future__ import annotations
 
+import os
+
 import struct
 import time
 from collections import defaultdict
@@ -68,15 +70,19 @@ def test_lockstep_graph_runs_are_identical(ros_isolated, start_process, tmp_path
     cycle = write_cycle(tmp_path / "short.csv", SHORT_CYCLE)
     bags = []
     walls = []
+    base_domain = int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
     for k in (1, 2):
+        # each run in a domain of its own: nothing left over from the other run or an earlier test
+        # (a participant lingers in discovery until its lease expires) can join or change the QoS
+        env = ros_env({"ROS_DOMAIN_ID": str((base_domain + 37 * k) % 100 + 1)})
         rec = start_process(ros_argv("recorder", bag_dir=str(tmp_path / "bags"), name=f"run{k}"), name=f"rec{k}",
-                            env=ros_env())
-        ctl = start_process(ros_argv("controller", cycle=str(cycle), progress_period_s=0.0), name=f"ctl{k}",
-                            env=ros_env())
+                            env=env)
+        ctl = start_process(ros_argv("controller", cycle=str(cycle), progress_period_s=0.0, start_subscribers=1),
+                            name=f"ctl{k}", env=env)
         time.sleep(2.0)  # the recorder matches the controller's publishers before t = 0 (see RELIABILITY.md)
         t0 = time.monotonic()
-        pt = start_process(ros_argv("powertrain", mode="lockstep", lockstep_start_subscribers=2), name=f"pt{k}",
-                           env=ros_env())
+        pt = start_process(ros_argv("powertrain", mode="lockstep", lockstep_start_subscribers=2,
+                                    lockstep_start_recorders=1), name=f"pt{k}", env=env)
         assert ctl.wait(120.0) == 0, ctl.output()[-2000:]  # exits when the cycle is done
         walls.append(time.monotonic() - t0)
         assert "lockstep: no command answered" not in pt.output(), "a lockstep timeout would make the runs differ"
@@ -84,9 +90,9 @@ def test_lockstep_graph_runs_are_identical(ros_isolated, start_process, tmp_path
         pt.stop()
         bags.append(tmp_path / "bags" / f"run{k}")
     a, b = (_payloads(bag, until_ns=CYCLE_END_NS, decoded=True) for bag in bags)
-    # The graph's start is not covered by lockstep: the recorder can miss the first message(s) of a
-    # topic other than joint_states (e.g. /clock at t = 0 when the recorder is not yet matched: RELIABILITY.md bug 3; this test starts the nodes by hand, without the demo's start handshake). Compare the
-    # runs on the periods both bags hold, which must be nearly all of them.
+    # With the start handshake (lockstep_start_recorders, start_subscribers: RELIABILITY.md bug 3)
+    # the bags are complete from t = 0 (measured: nothing missing); the comparison still runs on
+    # the periods both bags hold, which must be nearly all of them.
     missing = {}
     for topic in a:
         if topic == "/controller/regime":
