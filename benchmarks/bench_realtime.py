@@ -91,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
             inner()
 
         node.advance_and_publish = timed
-        ex = ptn._make_executor()
+        from hybrid_sim.nodes.executor import make_executor
+        ex = make_executor()
         ex.add_node(node)
         cpu0 = time.process_time()
         try:

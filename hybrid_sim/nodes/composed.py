@@ -23,23 +23,13 @@ from rclpy.executors import ExternalShutdownException
 from hybrid_sim.model.errors import ModelError
 from hybrid_sim.nodes.controller_node import ControllerNode
 from hybrid_sim.nodes.powertrain_node import ConfigError, PowertrainNode
+from hybrid_sim.nodes.executor import make_executor
 
 __all__ = ["main"]
 
 
 class _CycleDone(Exception):
     """Raised out of the executor once the controller has finished its cycle."""
-
-
-def _make_executor():
-    try:
-        from rclpy.experimental import EventsExecutor
-
-        return EventsExecutor()
-    except ImportError:  # pragma: no cover - older rclpy
-        from rclpy.executors import SingleThreadedExecutor
-
-        return SingleThreadedExecutor()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -64,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
                     raise _CycleDone
 
             controller._try = try_then_stop
-        executor = _make_executor()
+        executor = make_executor()
         executor.add_node(powertrain)
         executor.add_node(controller)
         if powertrain.loop.config.mode == "lockstep":

@@ -30,6 +30,7 @@ from hybrid_sim.control.controller import ControlError, Controller, ControllerSe
 from hybrid_sim.control.observation import observation_from_messages
 from hybrid_sim.control.outputs import COMMAND_ORDER, command_efforts
 from hybrid_sim.cycles import CycleError, load_cycle
+from hybrid_sim.nodes.executor import make_executor
 
 # State and commands: reliable, keep the last few (lockstep must not lose a state or a command).
 STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
@@ -197,18 +198,10 @@ class ControllerNode(Node):
             self._log = None
 
 
-def _make_executor():
-    from hybrid_sim.nodes.powertrain_node import _make_executor as make
-
-    return make()
-
-
 def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=argv if argv is not None else sys.argv)
     node = None
-    # EventsExecutor: measured 42 % less CPU per lockstep period than SingleThreadedExecutor
-    # (docs/performance.md); it must be driven with spin_once (its spin() dispatches nothing here)
-    executor = _make_executor()
+    executor = make_executor()
     code = 0
     try:
         try:

@@ -37,6 +37,7 @@ from hybrid_sim.model.errors import ModelError
 from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.messages import fill_message, message_class
 from hybrid_sim.nodes.powertrain_loop import MODES, LoopConfig, LoopConfigError, PowertrainLoop
+from hybrid_sim.nodes.executor import make_executor
 
 __all__ = ["ConfigError", "PARAMETERS", "PowertrainNode", "main"]
 
@@ -327,15 +328,6 @@ class PowertrainNode(Node):
         return 1.0 / (self.loop.config.publish_rate_hz * self.real_time_factor)
 
 
-def _make_executor() -> Any:
-    try:
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor()
-    except ImportError:  # pragma: no cover - older rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        return SingleThreadedExecutor()
-
-
 def main(argv: list[str] | None = None) -> int:
     """Console script ``powertrain``. Exit 0 on SIGINT/SIGTERM, 2 on invalid parameters."""
     argv = list(sys.argv if argv is None else argv)
@@ -350,7 +342,7 @@ def main(argv: list[str] | None = None) -> int:
         except ConfigError as exc:
             rclpy.logging.get_logger("powertrain").fatal(f"invalid parameters: {exc}")
             return 2
-        executor = _make_executor()
+        executor = make_executor()
         executor.add_node(node)
         if node.loop.config.mode == "lockstep":
             node.run_lockstep(executor)

@@ -34,7 +34,7 @@ from pathlib import Path
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.task import Future
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -47,6 +47,7 @@ from hybrid_sim.bag.errors import BagError, DiskFullError
 from hybrid_sim.bag.metadata import INFINITE_NS, QosProfile
 from hybrid_sim.bag.type_hashes import TYPE_HASHES
 from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offered_qos, type_hash
+from hybrid_sim.nodes.executor import make_executor
 
 __all__ = ["RecorderNode", "main", "qos_from_rclpy", "subscription_qos"]
 
@@ -290,24 +291,13 @@ class RecorderNode(Node):
             logger.warning(f"{self.dropped} received messages were not recorded")
 
 
-def _make_executor():
-    """rclpy's EventsExecutor (C++ event queue): several times less overhead per message than the
-    SingleThreadedExecutor, which matters for a node that handles every message of the graph.
-    Driven with ``spin_once`` (its ``spin()`` dispatches nothing in rclpy 7.1)."""
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:  # pragma: no cover - older rclpy
-        return SingleThreadedExecutor()
-    return EventsExecutor()
-
-
 def main(argv: list[str] | None = None) -> int:
     """Console script ``recorder``. Exit 0 on SIGINT/SIGTERM (bag finished), 2 on bad parameters."""
     argv = list(sys.argv if argv is None else argv)
     remove_ros_args(argv)
     rclpy.init(args=argv)
     node = None
-    executor = _make_executor()
+    executor = make_executor()
     code = 0
     try:
         try:
