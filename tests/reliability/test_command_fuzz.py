@@ -402,8 +402,10 @@ def test_lockstep_node_ignores_bad_answers(corpus, rclpy_context, start_process)
                 sent_bad += 1
             n, e = good[k % len(good)]
             client.send(n, e, stamp_ns + 10_000_000)  # a valid command answering no state
-            client.send(n, e, max(0, stamp_ns - 10_000_000))
-            sent_stale += 2
+            sent_stale += 1
+            if k > 0:  # at k = 0 a "previous period" stamp would be 0: the state's own, a true answer
+                client.send(n, e, stamp_ns - 10_000_000)
+                sent_stale += 1
             client.spin(0.003)
             assert client.last_stamp_ns == stamp_ns, (f"the node advanced on a bad message at period {k}: "
                                                       f"{[bad[(k * per_state + j) % len(bad)] for j in range(per_state)]} {client.loop}")
