@@ -122,6 +122,15 @@ def _wait_state(client: Client, stamp_ns: int, proc, timeout_s: float = 10.0) ->
     return next(s for s in client.states if s["stamp_ns"] == stamp_ns)
 
 
+def _wait_command_path(client: Client, proc) -> None:
+    """Wait until the node's torque_cmd subscription has matched this client's publisher.
+
+    A lockstep node with a short lockstep_timeout_s would otherwise time out on the first
+    command, sent while discovery of the command topic is still going on, and count it stale."""
+    ok = client.spin_until(lambda: client.pub.get_subscription_count() >= 1 or proc.returncode is not None, 20.0)
+    assert proc.returncode is None and ok, f"torque_cmd never matched:\n{proc.output()[-3000:]}"
+
+
 def mg2_profile(k: int) -> float:
     return 120.0 + 80.0 * math.sin(0.15 * k)
 
@@ -210,9 +219,11 @@ def test_bad_commands_are_rejected_and_last_good_command_kept(client, start_proc
     proc = start_process(powertrain_argv(mode="lockstep", lockstep_timeout_s=0.3, cmd_timeout_s=5.0), name="powertrain")
     good_mg2 = 90.0
     _wait_state(client, 0, proc, timeout_s=20.0)
+    _wait_command_path(client, proc)
     client.command(["mg2"], [good_mg2], 0)
     t = PERIOD_NS
-    _wait_state(client, t, proc)
+    first = _wait_state(client, t, proc)
+    assert first["effort"][3] == pytest.approx(good_mg2), (first, client.diags.get(t))  # the good command landed
     rejected = 0
     for label, names, efforts, words in BAD_COMMANDS:
         client.command(names, efforts, t)
@@ -241,11 +252,16 @@ def test_bad_commands_are_rejected_and_last_good_command_kept(client, start_proc
 def test_silence_beyond_cmd_timeout_enters_safe_state(client, start_process) -> None:
     proc = start_process(powertrain_argv(mode="lockstep", lockstep_timeout_s=0.05, cmd_timeout_s=0.1), name="powertrain")
     _wait_state(client, 0, proc, timeout_s=20.0)
+    _wait_command_path(client, proc)
     for k in range(20):  # drive off with MG2 and a fuelled-engine request
         client.command(["mg2", "engine"], [150.0, 50.0], k * PERIOD_NS)
         _wait_state(client, (k + 1) * PERIOD_NS, proc)
-    t_last = 20 * PERIOD_NS
-    assert client.diags[t_last]["safe_state"] == "false"
+    assert client.diags[20 * PERIOD_NS]["safe_state"] == "false"
+    # a command that arrived after the 0.05 s lockstep timeout on a loaded machine is stale and not
+    # applied: measure the silence from the state that answered the last accepted command
+    accepted = int(client.diags[20 * PERIOD_NS]["accepted_commands"])
+    assert accepted >= 15, client.diags[20 * PERIOD_NS]
+    t_last = min(t for t, d in client.diags.items() if d.get("accepted_commands") == str(accepted))
     # silence: the node advances on lockstep timeouts; after 0.1 s of sim time -> safe state
     end = t_last + 15 * PERIOD_NS
     state = _wait_state(client, end, proc, timeout_s=10.0)
