@@ -7,6 +7,11 @@ messages have: field names as in the ``.msg`` definitions, nested messages as di
 lists, ``header = {"stamp": {"sec", "nanosec"}, "frame_id"}``; ``byte`` fields (DiagnosticStatus
 level) as ``int``.
 
+The values of each message are computed once, by the ``*_values``/``diagnostic_statuses`` helpers
+below; the dict builders and the powertrain node's CDR encoder
+(``hybrid_sim.nodes.messages.StateEncoder``, which writes the bytes directly, without dicts) both
+take them from there, so the live topics and the headless bags carry the same values.
+
 Field meanings, units and signs are documented in ``docs/topics.md``.
 """
 
@@ -25,7 +30,11 @@ __all__ = [
     "CommandError",
     "ODOM_CHILD_FRAME",
     "ODOM_FRAME",
+    "battery_values",
     "clock_message",
+    "diagnostic_statuses",
+    "fuel_vector",
+    "joint_arrays",
     "parse_torque_command",
     "stamp",
     "stamp_ns_of",
@@ -37,10 +46,15 @@ ODOM_FRAME = "odom"
 ODOM_CHILD_FRAME = "base_link"
 BATTERY_FRAME = "traction_battery"
 POWERTRAIN_FRAME = ""  # JointState, fuel and diagnostics carry no spatial frame
+BATTERY_LOCATION = "traction"
+HARDWARE_ID = "powertrain"  # DiagnosticStatus.hardware_id
+LEDGER_STATUS, LOOP_STATUS, LIMITS_STATUS = "powertrain/ledger", "powertrain/loop", "powertrain/limits"
+LEDGER_MESSAGE = "energy ledger, J since reset"
 
 # sensor_msgs/BatteryState constants
 _STATUS_CHARGING, _STATUS_DISCHARGING, _STATUS_NOT_CHARGING = 1, 2, 3
 _HEALTH_GOOD = 1
+BATTERY_HEALTH = _HEALTH_GOOD  # power_supply_health published (GOOD)
 _TECHNOLOGY = {"nimh": 1, "lion": 2, "li-ion": 2, "liion": 2}
 # diagnostic_msgs/DiagnosticStatus levels
 DIAG_OK, DIAG_WARN, DIAG_ERROR = 0, 1, 2
@@ -88,19 +102,31 @@ def wheel_effort_nm(state: State) -> float:
     return 0.0
 
 
+def joint_arrays(state: State) -> tuple[list[float], list[float], list[float]]:
+    """JointState ``position``, ``velocity``, ``effort`` in the order of ``topics.JOINT_NAMES``."""
+    return (
+        [float(state.theta_engine), float(state.theta_planet), float(state.theta_mg1),
+         float(state.theta_mg2), float(state.theta_wheel)],
+        [float(state.omega_engine), float(state.omega_planet), float(state.omega_mg1),
+         float(state.omega_mg2), float(state.omega_wheel)],
+        [float(state.engine_nm), 0.0, float(state.mg1_nm), float(state.mg2_nm), wheel_effort_nm(state)],
+    )
+
+
 def joint_state_message(state: State, stamp_ns: int) -> dict[str, Any]:
+    position, velocity, effort = joint_arrays(state)
     return {
         "header": _header(stamp_ns),
         "name": list(topics.JOINT_NAMES),
-        "position": [float(state.theta_engine), float(state.theta_planet), float(state.theta_mg1),
-                     float(state.theta_mg2), float(state.theta_wheel)],
-        "velocity": [float(state.omega_engine), float(state.omega_planet), float(state.omega_mg1),
-                     float(state.omega_mg2), float(state.omega_wheel)],
-        "effort": [float(state.engine_nm), 0.0, float(state.mg1_nm), float(state.mg2_nm), wheel_effort_nm(state)],
+        "position": position,
+        "velocity": velocity,
+        "effort": effort,
     }
 
 
-def battery_message(state: State, params: Any, stamp_ns: int) -> dict[str, Any]:
+def battery_values(state: State, params: Any) -> tuple[float, float, float, float, float, int, int]:
+    """The varying BatteryState fields: ``(voltage, current, charge, capacity, percentage,
+    power_supply_status, power_supply_technology)`` (``design_capacity`` = ``capacity``)."""
     capacity_ah = float(params.battery.capacity_ah)
     discharge_a = float(state.battery_current_a)  # model: positive = discharge
     if discharge_a > _IDLE_CURRENT_A:
@@ -110,22 +136,30 @@ def battery_message(state: State, params: Any, stamp_ns: int) -> dict[str, Any]:
     else:
         status = _STATUS_NOT_CHARGING
     chemistry = str(getattr(params.battery, "chemistry", "") or "").lower()
+    soc = float(state.soc)
+    # BatteryState current: negative while discharging
+    return (float(state.battery_voltage_v), -discharge_a, soc * capacity_ah, capacity_ah, soc, status,
+            _TECHNOLOGY.get(chemistry, 0))
+
+
+def battery_message(state: State, params: Any, stamp_ns: int) -> dict[str, Any]:
+    voltage, current, charge, capacity_ah, percentage, status, technology = battery_values(state, params)
     return {
         "header": _header(stamp_ns, BATTERY_FRAME),
-        "voltage": float(state.battery_voltage_v),
+        "voltage": voltage,
         "temperature": math.nan,
-        "current": -discharge_a,  # BatteryState: negative while discharging
-        "charge": float(state.soc) * capacity_ah,
+        "current": current,
+        "charge": charge,
         "capacity": capacity_ah,
         "design_capacity": capacity_ah,
-        "percentage": float(state.soc),
+        "percentage": percentage,
         "power_supply_status": status,
-        "power_supply_health": _HEALTH_GOOD,
-        "power_supply_technology": _TECHNOLOGY.get(chemistry, 0),
+        "power_supply_health": BATTERY_HEALTH,
+        "power_supply_technology": technology,
         "present": True,
         "cell_voltage": [],
         "cell_temperature": [],
-        "location": "traction",
+        "location": BATTERY_LOCATION,
         "serial_number": "",
     }
 
@@ -142,27 +176,60 @@ def odometry_message(state: State, stamp_ns: int) -> dict[str, Any]:
     }
 
 
-def fuel_message(state: State, params: Any, stamp_ns: int) -> dict[str, Any]:
+def fuel_vector(state: State, params: Any) -> tuple[float, float, float]:
+    """``/powertrain/fuel`` vector: (fuel used g, fuel rate g/s, fuel used L)."""
     density_g_per_l = float(params.engine.fuel_density_kg_per_l) * 1000.0
-    return {
-        "header": _header(stamp_ns),
-        "vector": _vec(state.fuel_g, state.fuel_rate_g_per_s, float(state.fuel_g) / density_g_per_l),
-    }
+    return float(state.fuel_g), float(state.fuel_rate_g_per_s), float(state.fuel_g) / density_g_per_l
 
 
-def _kv(key: str, value: Any) -> dict[str, str]:
+def fuel_message(state: State, params: Any, stamp_ns: int) -> dict[str, Any]:
+    x, y, z = fuel_vector(state, params)
+    return {"header": _header(stamp_ns), "vector": {"x": x, "y": y, "z": z}}
+
+
+def value_text(value: Any) -> str:
+    """KeyValue text of a diagnostic value: ``true``/``false``, ``repr`` of a float (round-trips
+    exactly), ``str`` otherwise."""
     if isinstance(value, bool):
-        text = "true" if value else "false"
-    elif isinstance(value, float):
-        text = repr(value)
-    else:
-        text = str(value)
-    return {"key": str(key), "value": text}
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
 
 
-def _status(level: int, name: str, message: str, values: Sequence[dict[str, str]]) -> dict[str, Any]:
-    return {"level": int(level), "name": name, "message": message, "hardware_id": "powertrain",
-            "values": list(values)}
+def _bool_text(value: Any) -> str:
+    return "true" if value else "false"
+
+
+def diagnostic_statuses(state: State, diagnostics: Mapping[str, Any] | None = None
+                        ) -> list[tuple[int, str, str, list[tuple[str, str]]]]:
+    """The three DiagnosticStatus of ``/powertrain/diagnostics`` as ``(level, name, message,
+    [(key, value text), ...])``, hardware_id ``HARDWARE_ID`` (see ``diagnostics_message``)."""
+    loop = diagnostics or {}
+    ledger = [(str(k), repr(float(v))) for k, v in state.ledger.items()]
+    loop_level = DIAG_WARN if (int(loop.get("overruns", 0) or 0) > 0 or bool(loop.get("safe_state", False))) else DIAG_OK
+    loop_msg = "safe state (command timeout)" if loop.get("safe_state") else ("overruns" if loop_level else "ok")
+    clamped = tuple(state.clamped)
+    limits = [
+        ("clamped", ",".join(clamped)),
+        ("engine_nm", repr(float(state.engine_nm))),
+        ("mg1_nm", repr(float(state.mg1_nm))),
+        ("mg2_nm", repr(float(state.mg2_nm))),
+        ("brake_nm", repr(float(state.brake_nm))),
+        ("engine_fuelled", _bool_text(state.engine_fuelled)),
+        ("engine_held", _bool_text(state.engine_held)),
+        ("mg1_locked", _bool_text(state.mg1_locked)),
+        ("wheel_held", _bool_text(state.wheel_held)),
+        ("engine_hold_reaction_nm", repr(float(state.engine_hold_reaction_nm))),
+        ("mg1_lock_reaction_nm", repr(float(state.mg1_lock_reaction_nm))),
+        ("brake_reaction_nm", repr(float(state.brake_reaction_nm))),
+    ]
+    return [
+        (DIAG_OK, LEDGER_STATUS, LEDGER_MESSAGE, ledger),
+        (loop_level, LOOP_STATUS, loop_msg, [(str(k), value_text(v)) for k, v in loop.items()]),
+        (DIAG_WARN if clamped else DIAG_OK, LIMITS_STATUS,
+         ("clamped: " + ",".join(clamped)) if clamped else "within limits", limits),
+    ]
 
 
 def diagnostics_message(state: State, stamp_ns: int, diagnostics: Mapping[str, Any] | None = None) -> dict[str, Any]:
@@ -172,32 +239,12 @@ def diagnostics_message(state: State, stamp_ns: int, diagnostics: Mapping[str, A
     ``rejected_commands``, ``safe_state``...), published as the values of ``powertrain/loop``; the
     level is WARN when ``overruns`` > 0 or ``safe_state`` is true.
     """
-    loop = dict(diagnostics or {})
-    ledger = [_kv(k, float(v)) for k, v in state.ledger.items()]
-    loop_level = DIAG_WARN if (int(loop.get("overruns", 0) or 0) > 0 or bool(loop.get("safe_state", False))) else DIAG_OK
-    loop_msg = "safe state (command timeout)" if loop.get("safe_state") else ("overruns" if loop_level else "ok")
-    clamped = tuple(state.clamped)
-    limits = [
-        _kv("clamped", ",".join(clamped)),
-        _kv("engine_nm", float(state.engine_nm)),
-        _kv("mg1_nm", float(state.mg1_nm)),
-        _kv("mg2_nm", float(state.mg2_nm)),
-        _kv("brake_nm", float(state.brake_nm)),
-        _kv("engine_fuelled", bool(state.engine_fuelled)),
-        _kv("engine_held", bool(state.engine_held)),
-        _kv("mg1_locked", bool(state.mg1_locked)),
-        _kv("wheel_held", bool(state.wheel_held)),
-        _kv("engine_hold_reaction_nm", float(state.engine_hold_reaction_nm)),
-        _kv("mg1_lock_reaction_nm", float(state.mg1_lock_reaction_nm)),
-        _kv("brake_reaction_nm", float(state.brake_reaction_nm)),
-    ]
     return {
         "header": _header(stamp_ns),
         "status": [
-            _status(DIAG_OK, "powertrain/ledger", "energy ledger, J since reset", ledger),
-            _status(loop_level, "powertrain/loop", loop_msg, [_kv(k, v) for k, v in loop.items()]),
-            _status(DIAG_WARN if clamped else DIAG_OK, "powertrain/limits",
-                    ("clamped: " + ",".join(clamped)) if clamped else "within limits", limits),
+            {"level": int(level), "name": name, "message": message, "hardware_id": HARDWARE_ID,
+             "values": [{"key": k, "value": v} for k, v in values]}
+            for level, name, message, values in diagnostic_statuses(state, diagnostics)
         ],
     }
 

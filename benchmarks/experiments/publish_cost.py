@@ -1,14 +1,23 @@
 #!/usr/bin/env python3
-"""Micro-experiment: what one lockstep period of the powertrain node costs besides the model —
-building the state dicts (``hybrid_sim.messages.state_messages``), filling the rclpy messages
-(``hybrid_sim.nodes.messages.fill_message``) and ``publish()`` of each topic — and what the
-alternatives would cost: publishing pre-encoded CDR bytes (``hybrid_sim.bag.cdr.encode`` of the same
-dicts), and decimating diagnostics/odometry/fuel.
+"""Micro-experiment: what one lockstep period of the powertrain node costs besides the model, for
+three ways of producing the 6 messages of a period, A/B/C in the same run (the order of the three
+rotates every period, so none is systematically first):
 
-One subscriber process (taking every message, EventsExecutor) is attached to every topic so that the
-publish cost includes the SHM delivery, as in the graph. Runs under ``python -m hybrid_sim.isolation``.
+* ``dicts``: the node's path until 2026-12-13 12:30 — the state dicts
+  (``hybrid_sim.messages.state_messages``), ``hybrid_sim.nodes.messages.fill_message`` into
+  preallocated rclpy messages, ``publish(msg)`` (rclpy converts the Python message to C and
+  serializes it);
+* ``cdr.encode``: the same dicts encoded by the bag's generic encoder (``hybrid_sim.bag.cdr``),
+  ``publish(bytes)``;
+* ``StateEncoder`` (the node's path now): ``hybrid_sim.nodes.messages.StateEncoder`` writes the CDR
+  straight from the State into a per-topic template, ``publish(bytes)``.
 
-    python benchmarks/experiments/publish_cost.py [--n 2000]
+Each path's bytes are checked to decode to the same message as the ``dicts`` path (every
+``--check-every`` periods). One subscriber process (taking every message, EventsExecutor) is attached
+to every topic so that the publish cost includes the SHM delivery, as in the graph. Runs under
+``python -m hybrid_sim.isolation``.
+
+    python benchmarks/experiments/publish_cost.py [--n 2000] [--check-every 100]
 """
 
 from __future__ import annotations
@@ -59,19 +68,23 @@ def sink_main() -> int:
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=2000)
+    ap.add_argument("--check-every", type=int, default=100, help="compare the decoded messages every N periods")
     ap.add_argument("--sink", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     ensure_isolated()
     if args.sink:
         return sink_main()
+    import statistics
+
     import rclpy
+    from rclpy.serialization import deserialize_message, serialize_message
 
     from hybrid_sim import topics
     from hybrid_sim.bag import cdr
     from hybrid_sim.messages import clock_message, state_messages
     from hybrid_sim.model import Command, Powertrain, load_params
     from hybrid_sim.nodes import qos
-    from hybrid_sim.nodes.messages import fill_message, message_class
+    from hybrid_sim.nodes.messages import StateEncoder, fill_message, message_class, to_dict
     from hybrid_sim.nodes.powertrain_loop import LoopConfig, PowertrainLoop
 
     sink = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--sink"], env=child_env(),
@@ -79,9 +92,10 @@ def main() -> int:
     rclpy.init()
     node = rclpy.create_node("bench_pub")
     all_topics = (topics.CLOCK,) + STATE_TOPICS
-    pubs = {t: node.create_publisher(message_class(topics.TOPIC_TYPES[t]), t,
-                                     qos.CLOCK if t == topics.CLOCK else qos.STATE) for t in all_topics}
-    msgs = {t: message_class(topics.TOPIC_TYPES[t])() for t in all_topics}
+    classes = {t: message_class(topics.TOPIC_TYPES[t]) for t in all_topics}
+    pubs = {t: node.create_publisher(classes[t], t, qos.CLOCK if t == topics.CLOCK else qos.STATE)
+            for t in all_topics}
+    msgs = {t: classes[t]() for t in all_topics}
     deadline = time.monotonic() + 30
     while any(p.get_subscription_count() < 1 for p in pubs.values()) and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -89,54 +103,121 @@ def main() -> int:
     p = load_params("prius_gen2")
     loop = PowertrainLoop(Powertrain(p, dt_s=1e-3), LoopConfig(mode="lockstep"))
     loop.model.reset(speed_mps=10.0)
+    enc = StateEncoder(p)
     cmd = Command(0.0, 0.0, 50.0)
     n = args.n
-    acc = {"model advance (10 steps)": 0.0, "state_messages (dicts)": 0.0}
-    per_topic_fill = {t: 0.0 for t in all_topics}
-    per_topic_pub = {t: 0.0 for t in all_topics}
-    per_topic_enc = {t: 0.0 for t in all_topics}
-    per_topic_raw = {t: 0.0 for t in all_topics}
     pc = time.perf_counter
+    paths = ("dicts", "cdr.encode", "StateEncoder")
+    # per path: build time (dicts / encode) and publish time per topic, and the period totals
+    build = {a: {t: 0.0 for t in all_topics} for a in paths}
+    publish = {a: {t: 0.0 for t in all_topics} for a in paths}
+    totals: dict[str, list[float]] = {a: [] for a in paths}
+    model_s = 0.0
+    checked = 0
+
+    def run_dicts(state, stamp_ns, diag, out):
+        t0 = pc()
+        data = {topics.CLOCK: clock_message(stamp_ns)}
+        data.update(state_messages(state, p, stamp_ns, diag))
+        t1 = pc()
+        share = (t1 - t0) / len(all_topics)  # the dicts are built together: spread evenly
+        for t in all_topics:
+            a = pc()
+            m = fill_message(msgs[t], data[t])
+            b = pc()
+            pubs[t].publish(m)
+            c = pc()
+            build["dicts"][t] += share + b - a
+            publish["dicts"][t] += c - b
+        elapsed = pc() - t0
+        if out is not None:  # the messages still hold this period's values (outside the timing)
+            out.update((t, serialize_message(msgs[t])) for t in all_topics)
+        return elapsed
+
+    def run_cdr(state, stamp_ns, diag, out):
+        t0 = pc()
+        data = {topics.CLOCK: clock_message(stamp_ns)}
+        data.update(state_messages(state, p, stamp_ns, diag))
+        t1 = pc()
+        share = (t1 - t0) / len(all_topics)
+        for t in all_topics:
+            a = pc()
+            raw = cdr.encode(topics.TOPIC_TYPES[t], data[t])
+            b = pc()
+            pubs[t].publish(raw)
+            c = pc()
+            build["cdr.encode"][t] += share + b - a
+            publish["cdr.encode"][t] += c - b
+            if out is not None:
+                out[t] = raw
+        return pc() - t0
+
+    encoders = {
+        topics.CLOCK: lambda state, stamp_ns, diag: enc.clock(stamp_ns),
+        topics.BATTERY: lambda state, stamp_ns, diag: enc.battery(state, stamp_ns),
+        topics.ODOMETRY: lambda state, stamp_ns, diag: enc.odometry(state, stamp_ns),
+        topics.FUEL: lambda state, stamp_ns, diag: enc.fuel(state, stamp_ns),
+        topics.DIAGNOSTICS: lambda state, stamp_ns, diag: enc.diagnostics(state, stamp_ns, diag),
+        topics.JOINT_STATES: lambda state, stamp_ns, diag: enc.joint_states(state, stamp_ns),
+    }
+
+    def run_encoder(state, stamp_ns, diag, out):
+        t0 = pc()
+        for t in all_topics:
+            a = pc()
+            raw = encoders[t](state, stamp_ns, diag)
+            b = pc()
+            pubs[t].publish(raw)
+            c = pc()
+            build["StateEncoder"][t] += b - a
+            publish["StateEncoder"][t] += c - b
+            if out is not None:
+                out[t] = raw
+        return pc() - t0
+
+    runners = {"dicts": run_dicts, "cdr.encode": run_cdr, "StateEncoder": run_encoder}
     try:
         for k in range(n):
             t0 = pc()
             state = loop.model.advance(cmd, 10)
-            t1 = pc()
-            data = {topics.CLOCK: clock_message(k * 10_000_000)}
-            data.update(state_messages(state, p, k * 10_000_000, loop.diagnostics()))
-            t2 = pc()
-            acc["model advance (10 steps)"] += t1 - t0
-            acc["state_messages (dicts)"] += t2 - t1
-            for t in all_topics:
-                a = pc()
-                m = fill_message(msgs[t], data[t])
-                b = pc()
-                pubs[t].publish(m)
-                c = pc()
-                raw = cdr.encode(topics.TOPIC_TYPES[t], data[t])
-                d = pc()
-                pubs[t].publish(raw)
-                e = pc()
-                per_topic_fill[t] += b - a
-                per_topic_pub[t] += c - b
-                per_topic_enc[t] += d - c
-                per_topic_raw[t] += e - d
+            loop.period_index += 1
+            loop.steps += 10
+            model_s += pc() - t0
+            stamp_ns = k * 10_000_000
+            diag = loop.diagnostics()
+            check = args.check_every > 0 and k % args.check_every == 0
+            outs = {}
+            for i in range(len(paths)):
+                a = paths[(k + i) % len(paths)]
+                outs[a] = {} if check else None
+                totals[a].append(runners[a](state, stamp_ns, diag, outs[a]))
+            if check:
+                for t in all_topics:
+                    ref = to_dict(deserialize_message(outs["dicts"][t], classes[t]))
+                    for a in paths[1:]:
+                        got = to_dict(deserialize_message(outs[a][t], classes[t]))
+                        if repr(got) != repr(ref):  # repr: NaN (battery temperature) compares equal
+                            raise SystemExit(f"{a} differs from the dicts path on {t} at period {k}")
+                checked += 1
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
         stop_process(sink)
     us = 1e6 / n
     print(f"# publish_cost: {n} periods, 1 subscriber per topic (SHM), machine: {machine()}")
-    for k, v in acc.items():
-        print(f"{k:<28} {v * us:8.1f} us per period")
-    print(f"{'topic':<26} {'fill_message':>12} {'publish(msg)':>13} {'cdr.encode':>11} {'publish(bytes)':>15}  (us per period)")
+    print(f"model advance (10 steps): {model_s * us:.1f} us per period; decoded messages of the 3 paths "
+          f"identical in {checked} checked periods")
+    print(f"{'topic':<26}" + "".join(f" {a + ' build':>19} {'publish':>8}" for a in paths) + "  (us per period, mean)")
     for t in all_topics:
-        print(f"{t:<26} {per_topic_fill[t] * us:12.1f} {per_topic_pub[t] * us:13.1f} {per_topic_enc[t] * us:11.1f} "
-              f"{per_topic_raw[t] * us:15.1f}")
-    tot_now = sum(per_topic_fill.values()) + sum(per_topic_pub.values())
-    tot_raw = sum(per_topic_enc.values()) + sum(per_topic_raw.values())
-    print(f"{'total of the 6 topics':<26} now (fill + publish) {tot_now * us:.1f} us; with pre-encoded CDR "
-          f"(encode + publish bytes) {tot_raw * us:.1f} us per period")
+        print(f"{t:<26}" + "".join(f" {build[a][t] * us:19.1f} {publish[a][t] * us:8.1f}" for a in paths))
+    print(f"{'sum of the 6 topics':<26}" + "".join(
+        f" {sum(build[a].values()) * us:19.1f} {sum(publish[a].values()) * us:8.1f}" for a in paths))
+    med = {a: statistics.median(totals[a]) * 1e6 for a in paths}
+    mean = {a: statistics.fmean(totals[a]) * 1e6 for a in paths}
+    print("per period, build + publish of the 6 topics: " + "; ".join(
+        f"{a} median {med[a]:.1f} us (mean {mean[a]:.1f})" for a in paths))
+    print(f"ratio StateEncoder / dicts: median {med['StateEncoder'] / med['dicts']:.3f}, "
+          f"mean {mean['StateEncoder'] / mean['dicts']:.3f}")
     return 0
 
 

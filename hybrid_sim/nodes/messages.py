@@ -4,18 +4,40 @@ topics and headless bags) and convert back.
 ``fill_message(msg, data)`` sets every field named in ``data`` (recursively; nested messages as
 dicts, sequences of messages as lists of dicts, ``byte`` fields from ``int``) and raises
 ``MessageFieldError`` naming the field when a key is not a field of the message.
+
+``StateEncoder`` writes the powertrain's state topics straight from a ``State`` into serialized
+CDR (``Publisher.publish(bytes)``), with the values of the same ``hybrid_sim.messages`` helpers the
+dicts are built from: the same messages as ``fill_message`` of the dicts would give, for a fraction
+of the CPU (no dicts, no Python message objects, no rclpy Python-to-C conversion; measured in
+``benchmarks/experiments/publish_cost.py``).
 """
 
 from __future__ import annotations
 
 import importlib
+import struct
 from collections.abc import Mapping
 from functools import lru_cache
 from typing import Any
 
 from rosidl_parser.definition import AbstractNestedType, NamespacedType
 
-__all__ = ["MessageFieldError", "fill_message", "message_class", "to_dict"]
+from hybrid_sim import topics
+from hybrid_sim.messages import (
+    BATTERY_FRAME,
+    BATTERY_HEALTH,
+    BATTERY_LOCATION,
+    HARDWARE_ID,
+    ODOM_CHILD_FRAME,
+    ODOM_FRAME,
+    POWERTRAIN_FRAME,
+    battery_values,
+    diagnostic_statuses,
+    fuel_vector,
+    joint_arrays,
+)
+
+__all__ = ["MessageFieldError", "StateEncoder", "fill_message", "message_class", "to_dict"]
 
 
 class MessageFieldError(KeyError):
@@ -94,3 +116,223 @@ def to_dict(msg: Any) -> dict[str, Any]:
         else:
             out[field] = value
     return out
+
+
+# --------------------------------------------------------------------------- serialized CDR
+# XCDR1 (plain CDR), little endian, as rmw_fastrtps serializes ROS 2 messages: a 4-byte
+# encapsulation header (0x0001 = CDR_LE, options 0), then the fields in definition order, each
+# primitive aligned to its size relative to the end of the header; strings are a uint32 length
+# that counts the terminating NUL, the UTF-8 bytes and the NUL; sequences a uint32 count, then the
+# elements; fixed arrays just the elements. Padding bytes are written as zeros (rclpy leaves them
+# uninitialised, so its bytes are not reproducible; a reader ignores them).
+_ENCAPSULATION = b"\x00\x01\x00\x00"
+_U32 = struct.Struct("<I").pack
+_STAMP = struct.Struct("<iI")
+_ZEROS = tuple(bytes(n) for n in range(8))
+_NS_PER_S = 1_000_000_000
+
+
+class _Template:
+    """A fixed-layout message: the constant bytes, and the offsets of the variable fields."""
+
+    def __init__(self) -> None:
+        self.body = bytearray()
+
+    def _align(self, n: int) -> None:
+        self.body += bytes(-len(self.body) % n)
+
+    def pack(self, fmt: str, align: int, *values: Any) -> None:
+        self._align(align)
+        self.body += struct.pack("<" + fmt, *values)
+
+    def string(self, text: str) -> None:
+        data = text.encode() + b"\0"
+        self.pack("I", 4, len(data))
+        self.body += data
+
+    def slot(self, fmt: str, align: int) -> tuple[int, Any]:
+        """Reserve a variable field; returns (offset in the serialized bytes, bound pack_into)."""
+        self._align(align)
+        offset = len(self.body) + len(_ENCAPSULATION)
+        packer = struct.Struct("<" + fmt)
+        self.body += bytes(packer.size)
+        return offset, packer.pack_into
+
+    def done(self) -> bytes:
+        return _ENCAPSULATION + bytes(self.body)
+
+
+def _sec_nanosec(stamp_ns: int) -> tuple[int, int]:
+    stamp_ns = int(stamp_ns)
+    if stamp_ns < 0:
+        raise ValueError(f"stamp_ns must be >= 0, got {stamp_ns}")
+    return divmod(stamp_ns, _NS_PER_S)
+
+
+def _string(data: bytes) -> bytes:
+    """A CDR string (starting 4-aligned), without trailing padding."""
+    return _U32(len(data) + 1) + data + b"\0"
+
+
+def _padded_string(data: bytes) -> bytes:
+    """A CDR string (starting 4-aligned) followed by the padding that aligns the next uint32."""
+    return _U32(len(data) + 1) + data + _ZEROS[4 - (len(data) & 3)]
+
+
+class StateEncoder:
+    """Serialized messages of the powertrain topics for ``Publisher.publish(bytes)``.
+
+    Each method returns the CDR of the message that ``fill_message`` would build from the
+    corresponding ``hybrid_sim.messages`` dict (same fields, same values, same stamp; float32
+    fields rounded as rclpy rounds them): ``clock``, ``battery``, ``odometry``, ``fuel``,
+    ``diagnostics``, ``joint_states``. The fixed parts (frame ids, joint names, constant fields,
+    zero covariances, sequence counts) are laid out once here; per call only the varying fields
+    are packed into a copy of that template. ``tests/nodes/test_powertrain_messages.py`` checks
+    the bytes against rclpy's serialization of the filled messages.
+    """
+
+    def __init__(self, params: Any) -> None:
+        self.params = params
+        # rosgraph_msgs/Clock
+        t = _Template()
+        self._clock_stamp = t.slot("iI", 4)
+        self._clock = t.done()
+        # sensor_msgs/JointState
+        t = _Template()
+        self._js_stamp = t.slot("iI", 4)
+        t.string(POWERTRAIN_FRAME)
+        names = topics.JOINT_NAMES
+        n = len(names)
+        t.pack("I", 4, n)
+        for name in names:
+            t.string(name)
+        self._js_arrays = []
+        for _ in range(3):  # position, velocity, effort
+            t.pack("I", 4, n)
+            self._js_arrays.append(t.slot(f"{n}d", 8))
+        self._js = t.done()
+        # sensor_msgs/BatteryState
+        t = _Template()
+        self._bat_stamp = t.slot("iI", 4)
+        t.string(BATTERY_FRAME)
+        # voltage, temperature (NaN), current, charge, capacity, design_capacity, percentage
+        self._bat_floats = t.slot("7f", 4)
+        # power_supply_status, power_supply_health, power_supply_technology, present
+        self._bat_bytes = t.slot("BBB?", 1)
+        t.pack("I", 4, 0)  # cell_voltage
+        t.pack("I", 4, 0)  # cell_temperature
+        t.string(BATTERY_LOCATION)
+        t.string("")  # serial_number
+        self._bat = t.done()
+        # nav_msgs/Odometry
+        t = _Template()
+        self._odo_stamp = t.slot("iI", 4)
+        t.string(ODOM_FRAME)
+        t.string(ODOM_CHILD_FRAME)
+        self._odo_x = t.slot("d", 8)  # pose.pose.position.x (distance)
+        t.pack("2d", 8, 0.0, 0.0)
+        t.pack("4d", 8, 0.0, 0.0, 0.0, 1.0)  # orientation
+        t.pack("36d", 8, *([0.0] * 36))  # pose covariance
+        self._odo_v = t.slot("d", 8)  # twist.twist.linear.x (speed)
+        t.pack("5d", 8, *([0.0] * 5))  # linear y, z, angular
+        t.pack("36d", 8, *([0.0] * 36))  # twist covariance
+        self._odo = t.done()
+        # geometry_msgs/Vector3Stamped
+        t = _Template()
+        self._fuel_stamp = t.slot("iI", 4)
+        t.string(POWERTRAIN_FRAME)
+        self._fuel_vec = t.slot("3d", 8)
+        self._fuel = t.done()
+        # diagnostic_msgs/DiagnosticArray: variable-length strings, encoded per call; the header
+        # and the status count are constant but for the stamp
+        t = _Template()
+        self._diag_stamp = t.slot("iI", 4)
+        t.string(POWERTRAIN_FRAME)
+        self._diag_head = t
+        self._diag_heads: dict[int, bytes] = {}
+        self._hardware_id = _padded_string(HARDWARE_ID.encode())
+        self._keys: dict[str, bytes] = {}
+
+    # ------------------------------------------------------------------ fixed layouts
+    def clock(self, stamp_ns: int) -> bytes:
+        buf = bytearray(self._clock)
+        offset, pack = self._clock_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        return bytes(buf)
+
+    def joint_states(self, state: Any, stamp_ns: int) -> bytes:
+        buf = bytearray(self._js)
+        offset, pack = self._js_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        for (offset, pack), values in zip(self._js_arrays, joint_arrays(state)):
+            pack(buf, offset, *values)
+        return bytes(buf)
+
+    def battery(self, state: Any, stamp_ns: int) -> bytes:
+        voltage, current, charge, capacity, percentage, status, technology = battery_values(state, self.params)
+        buf = bytearray(self._bat)
+        offset, pack = self._bat_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        offset, pack = self._bat_floats
+        pack(buf, offset, voltage, _NAN, current, charge, capacity, capacity, percentage)
+        offset, pack = self._bat_bytes
+        pack(buf, offset, status, BATTERY_HEALTH, technology, True)
+        return bytes(buf)
+
+    def odometry(self, state: Any, stamp_ns: int) -> bytes:
+        buf = bytearray(self._odo)
+        offset, pack = self._odo_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        offset, pack = self._odo_x
+        pack(buf, offset, float(state.distance_m))
+        offset, pack = self._odo_v
+        pack(buf, offset, float(state.speed_mps))
+        return bytes(buf)
+
+    def fuel(self, state: Any, stamp_ns: int) -> bytes:
+        buf = bytearray(self._fuel)
+        offset, pack = self._fuel_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        offset, pack = self._fuel_vec
+        pack(buf, offset, *fuel_vector(state, self.params))
+        return bytes(buf)
+
+    # ------------------------------------------------------------------ diagnostics
+    def _key(self, key: str) -> bytes:
+        data = self._keys.get(key)
+        if data is None:
+            data = self._keys[key] = _padded_string(key.encode())
+        return data
+
+    def diagnostics(self, state: Any, stamp_ns: int, diagnostics: Mapping[str, Any] | None = None) -> bytes:
+        statuses = diagnostic_statuses(state, diagnostics)
+        head = self._diag_heads.get(len(statuses))
+        if head is None:
+            t = self._diag_head
+            body = bytearray(t.body)
+            body += bytes(-len(body) % 4) + _U32(len(statuses))
+            head = self._diag_heads[len(statuses)] = _ENCAPSULATION + bytes(body)
+        buf = bytearray(head)
+        offset, pack = self._diag_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        parts = [bytes(buf)]
+        size = len(buf) - len(_ENCAPSULATION)  # offset in the CDR body
+        key = self._key
+        for level, name, message, values in statuses:
+            # level (octet), then name, message, hardware_id, values: all 4-aligned from here on
+            head = _LEVELS[level] + _ZEROS[-(size + 1) & 3]
+            status = [head, _padded_string(name.encode()), _padded_string(message.encode()), self._hardware_id,
+                      _U32(len(values))]
+            for k, v in values:
+                status.append(key(k))
+                status.append(_padded_string(v.encode()))
+            if values:  # no padding after the last string: the next status starts with its level byte
+                status[-1] = _string(values[-1][1].encode())
+            chunk = b"".join(status)
+            parts.append(chunk)
+            size += len(chunk)
+        return b"".join(parts)
+
+
+_NAN = float("nan")
+_LEVELS = tuple(bytes([level]) for level in range(256))

@@ -2,8 +2,9 @@
 
     ros2 run hybrid_sim powertrain --ros-args -p mode:=lockstep -p vehicle:=prius_gen4
 
-Publishes the state topics of :mod:`hybrid_sim.topics` (built by :mod:`hybrid_sim.messages`, the same
-dicts the headless runner records) and ``/clock`` (the node owns sim time in both modes), subscribes
+Publishes the state topics of :mod:`hybrid_sim.topics` (the values of :mod:`hybrid_sim.messages`, the
+same the headless runner records, serialized directly by
+:class:`~hybrid_sim.nodes.messages.StateEncoder`) and ``/clock`` (the node owns sim time in both modes), subscribes
 to ``/powertrain/torque_cmd``. Services: ``~/reset`` (Trigger), ``~/pause`` (SetBool), ``~/step``
 (Trigger, one control period while paused). Parameters, protocol and QoS: docs/ros.md.
 """
@@ -31,11 +32,11 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
 from hybrid_sim import topics
-from hybrid_sim.messages import clock_message, stamp_ns_of, state_messages
+from hybrid_sim.messages import stamp_ns_of
 from hybrid_sim.model import Powertrain, load_params
 from hybrid_sim.model.errors import ModelError
 from hybrid_sim.nodes import qos
-from hybrid_sim.nodes.messages import fill_message, message_class
+from hybrid_sim.nodes.messages import StateEncoder, message_class
 from hybrid_sim.nodes.powertrain_loop import MODES, LoopConfig, LoopConfigError, PowertrainLoop
 from hybrid_sim.nodes.executor import make_executor
 
@@ -121,9 +122,8 @@ class PowertrainNode(Node):
         self._state_pubs = {name: self.create_publisher(message_class(topics.TOPIC_TYPES[name]), name, qos.STATE)
                             for name in (topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.DIAGNOSTICS,
                                          topics.JOINT_STATES)}
-        self._state_msgs = {name: message_class(topics.TOPIC_TYPES[name])() for name in self._state_pubs}
+        self._encoder = StateEncoder(self.loop.params)
         self._clock_pub = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK) if self.publish_clock else None
-        self._clock_msg = Clock()
         self.create_subscription(message_class(topics.TOPIC_TYPES[topics.TORQUE_CMD]), topics.TORQUE_CMD,
                                  self._on_command, qos.COMMAND)
         self.create_service(Trigger, "~/reset", self._on_reset)
@@ -182,15 +182,24 @@ class PowertrainNode(Node):
 
     # --------------------------------------------------------------- publication
     def publish_state(self) -> None:
+        """/clock, then battery, odometry, fuel, diagnostics (every diagnostics_decimation-th period)
+        and joint_states last, all stamped with the sim time of the current state. The messages are
+        published as serialized CDR (StateEncoder: the messages fill_message would build from
+        hybrid_sim.messages.state_messages, at ~0.4 of the CPU); rclpy's publish is synchronous, so
+        nothing is shared between periods but the constant templates."""
         loop = self.loop
         stamp_ns = loop.stamp_ns
+        state = loop.state
+        enc = self._encoder
+        pubs = self._state_pubs
         if self._clock_pub is not None:
-            self._clock_pub.publish(fill_message(self._clock_msg, clock_message(stamp_ns)))
-        with_diagnostics = loop.period_index % self.diagnostics_decimation == 0
-        for name, data in state_messages(loop.state, loop.params, stamp_ns, loop.diagnostics()).items():
-            if name == topics.DIAGNOSTICS and not with_diagnostics:
-                continue
-            self._state_pubs[name].publish(fill_message(self._state_msgs[name], data))
+            self._clock_pub.publish(enc.clock(stamp_ns))
+        pubs[topics.BATTERY].publish(enc.battery(state, stamp_ns))
+        pubs[topics.ODOMETRY].publish(enc.odometry(state, stamp_ns))
+        pubs[topics.FUEL].publish(enc.fuel(state, stamp_ns))
+        if loop.period_index % self.diagnostics_decimation == 0:  # nothing formatted when skipped
+            pubs[topics.DIAGNOSTICS].publish(enc.diagnostics(state, stamp_ns, loop.diagnostics()))
+        pubs[topics.JOINT_STATES].publish(enc.joint_states(state, stamp_ns))
         self.last_publish_wall = time.monotonic()
 
     def advance_and_publish(self) -> None:
