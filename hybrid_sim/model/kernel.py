@@ -1,0 +1,592 @@
+"""The 1 ms step of :class:`~hybrid_sim.model.powertrain.Powertrain`: one implementation, compiled.
+
+Every equation the integrator evaluates lives here once, as plain functions on floats and flat
+arrays: the applied-torque limits, the contact (stick/slip) resolution with its reactions, the
+rates of eq. (28)/(32) with the ledger powers, classical RK4, and the zero-crossing events
+(regula falsi and the impulse snap). When numba is importable they are compiled with
+``numba.njit(cache=True)`` (about 200× faster than CPython on this code); otherwise, or with
+``HYBRID_SIM_JIT=0`` in the environment, the very same functions run as Python. Both give the same
+floats: the functions use only IEEE operations in a fixed order (no fastmath, no reassociation),
+and ``py_min`` / ``py_max`` reproduce Python's ``min`` / ``max`` tie rules.
+
+Data layout (built by ``Powertrain``; see ``pack_params``):
+    P      float[N_P]      constants of the car (indices ``P_*`` below), SI units
+    S      float[8·10]     per set of stuck elements (bit mask: 1 engine, 2 sun, 4 wheel):
+                           q̈ = [[S0, S1], [S2, S3]]·Q and λ_k = S[4+2k]·Q1 + S[5+2k]·Q4 (Gauss)
+    tables engine full-load torque (speed rad/s → N·m) and OCV (SOC → V)
+    Y      float[4][N_Y]   row 0 = the state [θ1, θ4, ω1, ω4, SOC, ledger accumulators…],
+                           rows 1–3 scratch
+    dirs   int[3]          release direction of each friction element while its slip speed is 0
+    flags  int[1]          engine fuelled in the last step (0/1)
+    wk     float[4·N_R]    RK4 stage rates;  c float[N_C]: the constants of one interval
+    out    float[16]       applied torques [0:4] (engine, MG1, MG2 N·m, brake N·m),
+                           reactions [4:7] (engine N·m on the carrier, sun N·m, wheels N·m)
+
+With numba the arrays are numpy arrays; without it, Python lists (much faster to index in CPython).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+ENGINE, SUN, WHEEL = 0, 1, 2
+# A slip speed this small (rad/s) counts as zero: the element may stick.
+ZERO_SLIP_RAD_S = 1e-9
+MAX_EVENTS_PER_STEP = 8
+
+# clamp bits returned by ``advance`` (names in powertrain.CLAMP_NAMES)
+CLAMP_ENGINE, CLAMP_MG1, CLAMP_MG2, CLAMP_BRAKE, CLAMP_BATTERY = 1, 2, 4, 8, 16
+
+N_ACC = 16  # ledger accumulators (powertrain._ACC)
+N_Y = 5 + N_ACC  # θ1, θ4, ω1, ω4, SOC, accumulators
+N_R = N_Y - 2  # rates: θ̈1, θ̈4, dSOC/dt, accumulator rates
+N_OUT = 16
+
+# ---- P: constants of the car
+P_I = 0  # i = z4/z3
+P_ONE_I = 1  # 1 + i
+P_K = 2  # MG2 reduction
+P_IT = 3  # final ratio i_t
+P_R = 4  # wheel radius, m
+P_R_IT = 5  # r / i_t, m
+P_DT = 6  # nominal step, s
+P_E_MIN_RUN = 7  # engine: min running speed, rad/s
+P_E_MAX_SPEED = 8
+P_E_FIRING = 9
+P_E_C0 = 10  # friction c0, N·m
+P_E_C1 = 11  # c1, N·m/(rad/s)
+P_E_C2 = 12  # c2, N·m/(rad/s)²
+P_E_INV_ETA = 13  # 1/η_i
+P_E_LOAD_PENALTY = 14  # 1/(N·m)
+P_E_INV_LHV_G = 15  # 1000/LHV, g/J
+P_E_HOLD_LO = 16  # engine hold reaction bounds, N·m
+P_E_HOLD_HI = 17
+P_M1 = 18  # MG1 block: max torque N·m, max power W, max speed rad/s, k_cu W/(N·m)², k_p
+P_M2 = 23  # MG2 block, same layout
+M_MAX_T, M_MAX_P, M_MAX_SPEED, M_KCU, M_KP = 0, 1, 2, 3, 4
+P_B_AUX = 28  # battery: aux load W
+P_B_INV_CAP = 29  # 1/capacity, 1/C
+P_B_R_DIS = 30  # Ω
+P_B_R_CHG = 31
+P_B_P_DIS = 32  # max discharge power, W
+P_B_P_CHG = 33  # max charge power, W (positive)
+P_B_SOC_MIN = 34
+P_B_SOC_MAX = 35
+P_V_ROLLING = 36  # rolling force magnitude, N
+P_V_GRADE = 37  # grade force, N
+P_V_AERO = 38  # ½ρc_xA, kg/m
+P_V_MAX_BRAKE = 39  # N·m
+P_SUN_CAP = 40  # sun lock capacity, N·m
+P_SNAP = 41  # per element k: (M⁻¹g)_0, (M⁻¹g)_1, g·M⁻¹g at P_SNAP + 3k
+N_P = P_SNAP + 9
+
+# ---- c: the constants of one integration interval (contact set, slip directions, OCV held)
+C_Q1, C_Q4, C_P11, C_P12, C_P21, C_P22 = 0, 1, 2, 3, 4, 5
+C_D_ENGINE, C_FUELLED, C_ENGINE_NM, C_MG1_NM, C_MG2_NM = 6, 7, 8, 9, 10
+C_KCU1, C_KP1, C_KCU2, C_KP2, C_OCV, C_OCV2 = 11, 12, 13, 14, 15, 16
+C_LOAD_TERM, C_SUN_FRICTION, C_D_WHEEL, C_WHEEL_CAP, C_BRAKE_PER_V = 17, 18, 19, 20, 21
+N_C = 22
+
+
+def jit_enabled() -> bool:
+    """True when the kernel runs compiled (numba importable and HYBRID_SIM_JIT not 0)."""
+    return _JIT
+
+
+def _compile(fn):
+    return _njit(cache=True)(fn) if _JIT else fn
+
+
+_JIT = os.environ.get("HYBRID_SIM_JIT", "1").strip().lower() not in ("0", "false", "no", "off")
+if _JIT:
+    try:
+        from numba import njit as _njit
+    except ImportError:  # the same functions then run as Python
+        _JIT = False
+
+
+@_compile
+def py_min(a, b):
+    """Python's two-argument ``min`` (returns a on ties, so the sign of zero matches)."""
+    return b if b < a else a
+
+
+@_compile
+def py_max(a, b):
+    """Python's two-argument ``max``."""
+    return b if b > a else a
+
+
+@_compile
+def interp(x, xs, ys):
+    """Piecewise-linear table lookup, held constant outside; the arithmetic of components.interp."""
+    n = len(xs)
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[n - 1]:
+        return ys[n - 1]
+    lo, hi = 0, n
+    while lo < hi:  # bisect_right
+        mid = (lo + hi) // 2
+        if x < xs[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    x0, x1 = xs[lo - 1], xs[lo]
+    return ys[lo - 1] + (ys[lo] - ys[lo - 1]) * (x - x0) / (x1 - x0)
+
+
+@_compile
+def engine_friction_nm(P, omega_rad_s):
+    """Friction (drag) torque magnitude T_f(ω) = c0 + c1|ω| + c2ω², N·m."""
+    w = abs(omega_rad_s)
+    return P[P_E_C0] + w * (P[P_E_C1] + w * P[P_E_C2])
+
+
+@_compile
+def machine_limits_nm(P, block, omega_rad_s):
+    """(min, max) torque, N·m, of the machine at P[block:] at shaft speed ω: torque, power, speed limits."""
+    w = abs(omega_rad_s)
+    t_max = P[block + M_MAX_T]
+    if w * t_max > P[block + M_MAX_P]:
+        t_max = P[block + M_MAX_P] / w
+    lo, hi = -t_max, t_max
+    if omega_rad_s >= P[block + M_MAX_SPEED]:
+        hi = py_min(hi, 0.0)
+    elif omega_rad_s <= -P[block + M_MAX_SPEED]:
+        lo = py_max(lo, 0.0)
+    return lo, hi
+
+
+@_compile
+def machine_electric_w(P, block, omega_rad_s, torque_nm):
+    """Electrical power drawn from the bus, W: T·ω + k_cu·T² + k_p·|T·ω| (components.ElectricMachine)."""
+    return torque_nm * omega_rad_s + (
+        P[block + M_KCU] * torque_nm * torque_nm + P[block + M_KP] * abs(torque_nm * omega_rad_s))
+
+
+@_compile
+def battery_limited(P, soc, w3, w_mg2, t3, t_mg2):
+    """Scale the machine torques that push the bus power beyond the battery's power limits.
+
+    Returns (MG1 N·m, MG2 N·m, limited). The auxiliary load is always served; only the machines
+    pushing past the violated limit are scaled (by bisection on one common factor)."""
+    p_min = -P[P_B_P_CHG] if soc < P[P_B_SOC_MAX] else 0.0
+    p_max = P[P_B_P_DIS] if soc > P[P_B_SOC_MIN] else 0.0
+    e1 = machine_electric_w(P, P_M1, w3, t3)
+    e2 = machine_electric_w(P, P_M2, w_mg2, t_mg2)
+    p_bus = P[P_B_AUX] + e1 + e2
+    if p_min <= p_bus <= p_max:
+        return t3, t_mg2, False
+    over = p_bus > p_max
+    scale1 = (e1 > 0.0) == over and t3 != 0.0
+    scale2 = (e2 > 0.0) == over and t_mg2 != 0.0
+    lo_k, hi_k = 0.0, 1.0
+    for _ in range(40):
+        mid = 0.5 * (lo_k + hi_k)
+        value = P[P_B_AUX]
+        value += machine_electric_w(P, P_M1, w3, t3 * mid if scale1 else t3)
+        value += machine_electric_w(P, P_M2, w_mg2, t_mg2 * mid if scale2 else t_mg2)
+        if (value > p_max) if over else (value < p_min):
+            hi_k = mid
+        else:
+            lo_k = mid
+    return (t3 * lo_k if scale1 else t3), (t_mg2 * lo_k if scale2 else t_mg2), True
+
+
+@_compile
+def applied_torques(P, eng_w, eng_t, y, was_fuelled, engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, out):
+    """Torques applied over the coming step after the engine, machine, brake and battery limits.
+
+    Writes out[0:4] = engine N·m (0 when not fuelled), MG1 N·m, MG2 N·m, brake N·m; returns
+    (fuelled, clamp bits). Fuel flows when engine_cmd > 0 within the running range and the engine
+    already fires or turns at or above its firing speed."""
+    w1, w4, soc = y[2], y[3], y[4]
+    clamp = 0
+    if engine_cmd > 0.0 and P[P_E_MIN_RUN] <= w1 <= P[P_E_MAX_SPEED] and (was_fuelled or w1 >= P[P_E_FIRING]):
+        fuelled = True
+        engine_nm = py_min(engine_cmd, interp(w1, eng_w, eng_t))
+        if engine_nm < engine_cmd:
+            clamp |= CLAMP_ENGINE
+    else:
+        fuelled = False
+        engine_nm = 0.0
+        if engine_cmd > 0.0 and w1 > P[P_E_MAX_SPEED]:
+            clamp |= CLAMP_ENGINE
+    w3 = P[P_ONE_I] * w1 - P[P_I] * w4
+    w_mg2 = P[P_K] * w4
+    lo, hi = machine_limits_nm(P, P_M1, w3)
+    mg1_nm = py_min(py_max(mg1_cmd, lo), hi)
+    if mg1_nm != mg1_cmd:
+        clamp |= CLAMP_MG1
+    lo, hi = machine_limits_nm(P, P_M2, w_mg2)
+    mg2_nm = py_min(py_max(mg2_cmd, lo), hi)
+    if mg2_nm != mg2_cmd:
+        clamp |= CLAMP_MG2
+    brake_nm = py_min(py_max(brake_cmd, 0.0), P[P_V_MAX_BRAKE])
+    if brake_nm != brake_cmd:
+        clamp |= CLAMP_BRAKE
+    mg1_nm, mg2_nm, limited = battery_limited(P, soc, w3, w_mg2, mg1_nm, mg2_nm)
+    if limited:
+        clamp |= CLAMP_BATTERY
+    out[0], out[1], out[2], out[3] = engine_nm, mg1_nm, mg2_nm, brake_nm
+    return fuelled, clamp
+
+
+@_compile
+def wheel_capacity(P, brake_nm):
+    """Holding capacity of the wheels as a generalized torque at the ring, N·m: (brake + f·m·g·r)/i_t."""
+    return (brake_nm + P[P_V_ROLLING] * P[P_R]) / P[P_IT]
+
+
+@_compile
+def can_stick(k, lock):
+    """Whether element k has a friction element at all (the sun only while the lock is engaged)."""
+    return k != SUN or lock
+
+
+@_compile
+def reaction_bounds(P, k, cap_w):
+    """(lo, hi) reaction bounds of element k: engine hold (one-way clutch: hi = ∞), sun lock, wheels."""
+    if k == ENGINE:
+        return P[P_E_HOLD_LO], P[P_E_HOLD_HI]
+    if k == SUN:
+        return -P[P_SUN_CAP], P[P_SUN_CAP]
+    return -cap_w, cap_w
+
+
+@_compile
+def slip_speed(P, k, w1, w4):
+    """Slip speed of element k, rad/s: ω1 (engine), ω3 (sun, eq. 4), ω4 (wheels, at the ring)."""
+    if k == ENGINE:
+        return w1
+    if k == SUN:
+        return P[P_ONE_I] * w1 - P[P_I] * w4
+    return w4
+
+
+@_compile
+def direction(speed, held_dir):
+    """Sign of a slip speed, or the release direction while the speed is (numerically) zero."""
+    if held_dir != 0 and abs(speed) <= ZERO_SLIP_RAD_S:
+        return held_dir
+    if speed > 0.0:
+        return 1
+    if speed < 0.0:
+        return -1
+    return held_dir
+
+
+@_compile
+def independent(mask):
+    """Drop the redundant constraint: all three stuck = engine and wheels stuck (both DOF locked)."""
+    return 5 if mask == 7 else mask
+
+
+@_compile
+def generalized_forces(P, w1, w4, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, mask, d0, d1, d2):
+    """Q1, Q4 of eq. (28), corrected, with the Coulomb friction of slipping elements; also M1 applied.
+
+    Q1 = M1 + (1 + i)·M3,  Q4 = k·M_mg2 − i·M3 − (r/i_t)·(F_aero + F_grade) + τ_wheel.
+    d0, d1, d2 are the slip directions (frozen over an interval: a sign change is an event)."""
+    i = P[P_I]
+    if fuelled:
+        m1 = engine_nm
+    elif mask & 1:
+        m1 = 0.0
+    else:
+        m1 = -d0 * engine_friction_nm(P, w1)
+    m3 = mg1_nm
+    if lock and not mask & 2:
+        m3 -= d1 * P[P_SUN_CAP]
+    v = w4 / P[P_IT] * P[P_R]
+    aero_n = P[P_V_AERO] * v * abs(v)
+    q4 = P[P_K] * mg2_nm - i * m3 - P[P_R] / P[P_IT] * (aero_n + P[P_V_GRADE])
+    if not mask & 4:
+        q4 -= d2 * cap_w
+    return m1 + (1.0 + i) * m3, q4, m1
+
+
+@_compile
+def solve(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, mask, out):
+    """Accelerations (θ̈1, θ̈4) with the elements of ``mask`` stuck; reactions λ into out[8:11]."""
+    w1, w4 = y[2], y[3]
+    w3 = P[P_ONE_I] * w1 - P[P_I] * w4
+    d0, d1, d2 = direction(w1, dirs[0]), direction(w3, dirs[1]), direction(w4, dirs[2])
+    q1, q4, _ = generalized_forces(P, w1, w4, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, mask, d0, d1, d2)
+    base = 10 * independent(mask)
+    for k in range(3):
+        if independent(mask) & (1 << k):
+            out[8 + k] = S[base + 4 + 2 * k] * q1 + S[base + 5 + 2 * k] * q4
+        else:
+            out[8 + k] = 0.0
+    return S[base] * q1 + S[base + 1] * q4, S[base + 2] * q1 + S[base + 3] * q4
+
+
+@_compile
+def resolve_contacts(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, out):
+    """Stick every element at zero slip speed whose holding reaction is within capacity; returns the mask.
+
+    Elements whose required reaction exceeds capacity are released one at a time (largest excess
+    first) and slip in the direction the net torque drives them (kept in dirs until their speed
+    leaves zero). Directions of elements that are clearly slipping are cleared."""
+    w1, w4 = y[2], y[3]
+    mask = 0
+    for k in range(3):
+        zero = abs(slip_speed(P, k, w1, w4)) <= ZERO_SLIP_RAD_S
+        if can_stick(k, lock) and not (k == ENGINE and fuelled) and zero:
+            mask |= 1 << k
+        if not zero:
+            dirs[k] = 0
+    while mask != 0:
+        solve(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, mask, out)
+        worst, worst_excess = -1, 0.0
+        for k in range(3):
+            if independent(mask) & (1 << k):
+                lo, hi = reaction_bounds(P, k, cap_w)
+                value = out[8 + k]
+                excess = value - hi if value > hi else (lo - value if value < lo else 0.0)
+                if excess > worst_excess + 1e-12:
+                    worst, worst_excess = k, excess
+        if worst < 0:
+            break
+        mask &= ~(1 << worst)
+        dirs[worst] = -1 if out[8 + worst] > 0.0 else 1
+    return mask
+
+
+@_compile
+def interval_constants(P, S, ocv_s, ocv_v, y0, dirs, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, lock, cap_w, mask, c):
+    """The constants of the rates over one interval from y0: contact set, slip directions and OCV held
+    (the OCV at the interval's start: SOC moves by ~1e-7 per step)."""
+    i = P[P_I]
+    w1, w4 = y0[2], y0[3]
+    w3 = P[P_ONE_I] * w1 - P[P_I] * w4
+    d0, d1, d2 = direction(w1, dirs[0]), direction(w3, dirs[1]), direction(w4, dirs[2])
+    ocv = interp(y0[4], ocv_s, ocv_v)
+    d_engine = d0 if (not fuelled and not mask & 1) else 0
+    sun_friction_nm = d1 * P[P_SUN_CAP] if (lock and not mask & 2) else 0.0
+    d_wheel = d2 if not mask & 4 else 0
+    m3 = mg1_nm - sun_friction_nm
+    base = 10 * independent(mask)
+    c[C_Q1] = (engine_nm if fuelled else 0.0) + P[P_ONE_I] * m3
+    c[C_Q4] = P[P_K] * mg2_nm - i * m3 - P[P_R_IT] * P[P_V_GRADE] - d_wheel * cap_w
+    c[C_P11], c[C_P12], c[C_P21], c[C_P22] = S[base], S[base + 1], S[base + 2], S[base + 3]
+    c[C_D_ENGINE] = d_engine
+    c[C_FUELLED] = 1.0 if fuelled else 0.0
+    c[C_ENGINE_NM], c[C_MG1_NM], c[C_MG2_NM] = engine_nm, mg1_nm, mg2_nm
+    c[C_KCU1] = P[P_M1 + M_KCU] * mg1_nm * mg1_nm
+    c[C_KP1] = P[P_M1 + M_KP] * abs(mg1_nm)
+    c[C_KCU2] = P[P_M2 + M_KCU] * mg2_nm * mg2_nm
+    c[C_KP2] = P[P_M2 + M_KP] * abs(mg2_nm)
+    c[C_OCV], c[C_OCV2] = ocv, ocv * ocv
+    c[C_LOAD_TERM] = P[P_E_LOAD_PENALTY] * engine_nm * engine_nm
+    c[C_SUN_FRICTION] = sun_friction_nm
+    c[C_D_WHEEL] = d_wheel
+    c[C_WHEEL_CAP] = cap_w
+    c[C_BRAKE_PER_V] = brake_nm / P[P_R]
+
+
+@_compile
+def rates(P, c, w1, w4, out, o):
+    """Rates at (ω1, ω4) into out[o:o+N_R]: θ̈1, θ̈4 (eq. 32 with the contact set of c), dSOC/dt,
+    then the ledger powers in the order of powertrain._ACC (W, m/s for distance, g/s for fuel).
+
+    Inlines eq. (28) of ``generalized_forces`` with the interval constants (a test checks both agree)."""
+    i = P[P_I]
+    v = w4 * P[P_R_IT]
+    aero_n = P[P_V_AERO] * v * abs(v)
+    d_engine = c[C_D_ENGINE]
+    fuelled = c[C_FUELLED] != 0.0
+    engine_nm = c[C_ENGINE_NM]
+    c0, c1, c2 = P[P_E_C0], P[P_E_C1], P[P_E_C2]
+    if d_engine != 0.0:
+        aw1 = abs(w1)
+        m1 = -d_engine * (c0 + aw1 * (c1 + aw1 * c2))
+    else:
+        m1 = engine_nm if fuelled else 0.0
+    q1 = c[C_Q1] + (m1 if d_engine != 0.0 else 0.0)
+    q4 = c[C_Q4] - P[P_R_IT] * aero_n
+    w3 = P[P_ONE_I] * w1 - i * w4
+    w_mg2 = P[P_K] * w4
+    pm1 = c[C_MG1_NM] * w3
+    pm2 = c[C_MG2_NM] * w_mg2
+    pe1 = pm1 + c[C_KCU1] + c[C_KP1] * abs(w3)
+    pe2 = pm2 + c[C_KCU2] + c[C_KP2] * abs(w_mg2)
+    aux = P[P_B_AUX]
+    p_bus = pe1 + pe2 + aux
+    r_int = P[P_B_R_DIS] if p_bus > 0.0 else P[P_B_R_CHG]
+    ocv = c[C_OCV]
+    disc = c[C_OCV2] - 4.0 * r_int * p_bus
+    current = 2.0 * p_bus / (ocv + math.sqrt(disc if disc > 0.0 else 0.0))
+    if fuelled:
+        aw1 = abs(w1)
+        fuel_w = w1 * (engine_nm + c0 + aw1 * (c1 + aw1 * c2)) * P[P_E_INV_ETA] + c[C_LOAD_TERM] * w1
+    else:
+        fuel_w = 0.0
+    speed = c[C_D_WHEEL] * v  # |v| while slipping in direction d_wheel
+    out[o] = c[C_P11] * q1 + c[C_P12] * q4
+    out[o + 1] = c[C_P21] * q1 + c[C_P22] * q4
+    out[o + 2] = -current * P[P_B_INV_CAP]
+    out[o + 3] = fuel_w  # fuel_chemical
+    out[o + 4] = m1 * w1  # engine_shaft
+    out[o + 5] = pm1  # mg1_shaft
+    out[o + 6] = pe1  # mg1_electric
+    out[o + 7] = pm2  # mg2_shaft
+    out[o + 8] = pe2  # mg2_electric
+    out[o + 9] = ocv * current  # battery_chemical
+    out[o + 10] = r_int * current * current  # battery_loss
+    out[o + 11] = aux
+    out[o + 12] = P[P_V_ROLLING] * speed
+    out[o + 13] = aero_n * v
+    out[o + 14] = P[P_V_GRADE] * v
+    out[o + 15] = c[C_BRAKE_PER_V] * speed
+    out[o + 16] = c[C_SUN_FRICTION] * w3  # lock_friction
+    out[o + 17] = speed  # distance
+    out[o + 18] = fuel_w * P[P_E_INV_LHV_G]  # fuel_g
+
+
+@_compile
+def rk4(P, c, y, h, wk, y_out):
+    """One classical Runge–Kutta step of size h from y into y_out (the rates depend on ω only)."""
+    w1, w4 = y[2], y[3]
+    hh = 0.5 * h
+    rates(P, c, w1, w4, wk, 0)
+    w1b, w4b = w1 + hh * wk[0], w4 + hh * wk[1]
+    rates(P, c, w1b, w4b, wk, N_R)
+    w1c, w4c = w1 + hh * wk[N_R], w4 + hh * wk[N_R + 1]
+    rates(P, c, w1c, w4c, wk, 2 * N_R)
+    w1d, w4d = w1 + h * wk[2 * N_R], w4 + h * wk[2 * N_R + 1]
+    rates(P, c, w1d, w4d, wk, 3 * N_R)
+    h6 = h / 6.0
+    y_out[0] = y[0] + h6 * (w1 + 2.0 * (w1b + w1c) + w1d)
+    y_out[1] = y[1] + h6 * (w4 + 2.0 * (w4b + w4c) + w4d)
+    y_out[2] = w1 + h6 * (wk[0] + 2.0 * (wk[N_R] + wk[2 * N_R]) + wk[3 * N_R])
+    y_out[3] = w4 + h6 * (wk[1] + 2.0 * (wk[N_R + 1] + wk[2 * N_R + 1]) + wk[3 * N_R + 1])
+    for j in range(4, N_Y):
+        r = j - 2
+        y_out[j] = y[j] + h6 * (wk[r] + 2.0 * (wk[N_R + r] + wk[2 * N_R + r]) + wk[3 * N_R + r])
+
+
+@_compile
+def enforce(P, y, mask):
+    """Remove round-off from the speeds of stuck elements (exact constraints)."""
+    if mask & 1:
+        y[2] = 0.0
+    if mask & 4:
+        y[3] = 0.0
+    if mask & 2 and not mask & 1:
+        y[2] = P[P_I] * y[3] / (1.0 + P[P_I])
+
+
+@_compile
+def first_crossing(P, y0, y1, dirs, mask, fuelled, lock):
+    """The slipping element whose slip speed reaches zero first inside the interval, or -1."""
+    best, best_frac = -1, 2.0
+    for k in range(3):
+        if mask & (1 << k) or not can_stick(k, lock) or (k == ENGINE and fuelled):
+            continue
+        s0 = slip_speed(P, k, y0[2], y0[3])
+        s1 = slip_speed(P, k, y1[2], y1[3])
+        d = direction(s0, dirs[k])
+        if d == 0 or d * s1 > 0.0:
+            continue
+        frac = s0 / (s0 - s1) if s0 != s1 else 0.0
+        if frac < best_frac:
+            best, best_frac = k, frac
+    return best
+
+
+@_compile
+def locate(P, c, y0, h_total, k, dirs, wk, y_tmp):
+    """Time into the interval, s, at which element k's slip speed reaches zero (regula falsi)."""
+    s0 = slip_speed(P, k, y0[2], y0[3])
+    d = direction(s0, dirs[k])
+    lo, f_lo = 0.0, d * s0
+    rk4(P, c, y0, h_total, wk, y_tmp)
+    hi, f_hi = h_total, d * slip_speed(P, k, y_tmp[2], y_tmp[3])
+    h = hi
+    for _ in range(30):
+        if f_lo <= 0.0:
+            return lo
+        h = lo + (hi - lo) * f_lo / (f_lo - f_hi) if f_lo != f_hi else hi
+        rk4(P, c, y0, h, wk, y_tmp)
+        f_h = d * slip_speed(P, k, y_tmp[2], y_tmp[3])
+        if abs(f_h) < 1e-12 or (hi - lo) < 1e-12:
+            return h
+        if f_h > 0.0:
+            lo, f_lo = h, f_h
+        else:
+            hi, f_hi = h, f_h
+    return h
+
+
+@_compile
+def snap(P, y, k, dirs):
+    """Set element k's slip speed to zero by the smallest impulse along M⁻¹gᵀ (a round-off sized change)."""
+    s = slip_speed(P, k, y[2], y[3])
+    base = P_SNAP + 3 * k
+    mu = -s / P[base + 2]
+    y[2] += mu * P[base]
+    y[3] += mu * P[base + 1]
+    enforce(P, y, 1 << k)
+    dirs[k] = 0
+
+
+@_compile
+def one_step(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, lock, Y, dirs, flags, wk, c, out):
+    """Integrate one nominal step dt of the state Y[0] with the command held; returns the clamp bits.
+
+    Integrates to the first zero crossing of a slip speed, sticks or releases there, and goes on
+    with the rest of the step (at most MAX_EVENTS_PER_STEP events)."""
+    y, y_end, y_tmp = Y[0], Y[1], Y[2]
+    fuelled, clamp = applied_torques(P, eng_w, eng_t, y, flags[0] != 0, engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, out)
+    flags[0] = 1 if fuelled else 0
+    engine_nm, mg1_nm, mg2_nm, brake_nm = out[0], out[1], out[2], out[3]
+    cap_w = wheel_capacity(P, brake_nm)
+    remaining = P[P_DT]
+    for event in range(MAX_EVENTS_PER_STEP + 1):
+        mask = resolve_contacts(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, out)
+        interval_constants(P, S, ocv_s, ocv_v, y, dirs, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, lock, cap_w, mask, c)
+        rk4(P, c, y, remaining, wk, y_end)
+        enforce(P, y_end, mask)
+        k = first_crossing(P, y, y_end, dirs, mask, fuelled, lock)
+        if k < 0 or event == MAX_EVENTS_PER_STEP:
+            for j in range(N_Y):
+                y[j] = y_end[j]
+            break
+        h = locate(P, c, y, remaining, k, dirs, wk, y_tmp)
+        rk4(P, c, y, h, wk, y_tmp)
+        snap(P, y_tmp, k, dirs)
+        for j in range(N_Y):
+            y[j] = y_tmp[j]
+        remaining -= h
+        if remaining <= 1e-15:
+            break
+    y[4] = py_min(py_max(y[4], 0.0), 1.0)
+    return clamp
+
+
+@_compile
+def settle(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, lock, out):
+    """Contact set and reactions at the state y with the applied torques: reactions into out[4:7]
+    (engine N·m on the carrier, sun N·m, wheels N·m = ring reaction · i_t); returns the stuck mask."""
+    cap_w = wheel_capacity(P, brake_nm)
+    mask = resolve_contacts(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, out)
+    solve(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, mask, out)
+    out[4], out[5], out[6] = out[8], out[9], out[10] * P[P_IT]
+    return mask
+
+
+@_compile
+def advance(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, lock, steps, Y, dirs, flags, wk, c, out):
+    """Integrate ``steps`` steps with the command held, then settle the contacts at the final state.
+
+    Returns clamp bits | stuck mask << 8; applied torques in out[0:4], reactions in out[4:7]."""
+    clamp = 0
+    for _ in range(steps):
+        clamp |= one_step(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, lock,
+                          Y, dirs, flags, wk, c, out)
+    mask = settle(P, S, Y[0], dirs, out[0], out[1], out[2], out[3], flags[0] != 0, lock, out)
+    return clamp | (mask << 8)
