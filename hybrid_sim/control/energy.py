@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hybrid_sim.cycles.interp import interp_scalar, segment_slopes
+
 
 @dataclass(frozen=True)
 class EnergyParams:
@@ -74,6 +76,7 @@ class EnergyManager:
         # make the line monotonic in speed (a smooth, well-behaved set point)
         self.line_power_w = tuple(float(x) for x in powers)
         self.line_omega = tuple(float(x) for x in np.maximum.accumulate(np.array(best_w)))
+        self._line_slopes = segment_slopes(self.line_power_w, self.line_omega)
 
     # ---- engine operating points -------------------------------------------------------------
     def engine_speed_window(self, omega_ring: float) -> tuple[float, float]:
@@ -97,7 +100,7 @@ class EnergyManager:
         shifted into the speed window allowed by MG1 at this ring speed; the torque is capped to
         what the engine gives and MG1 can react there."""
         pw = min(max(power_w, 0.0), self.max_power_w)
-        w = float(np.interp(pw, self.line_power_w, self.line_omega))
+        w = interp_scalar(pw, self.line_power_w, self.line_omega, self._line_slopes)  # = numpy.interp
         lo, hi = self.engine_speed_window(omega_ring)
         if lo <= hi:
             w = min(max(w, lo), hi)

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import csv
 import math
+from bisect import bisect_right
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
+
+from hybrid_sim.cycles.interp import interp_scalar, segment_slopes
 
 KMH = 1.0 / 3.6  # m/s per km/h
 
@@ -41,7 +44,11 @@ class Cycle:
     time_s: np.ndarray
     speed_mps: np.ndarray
     full_demand: bool = False
-    _slope: np.ndarray = field(init=False, repr=False)
+    # the trace and its segment slopes as Python floats for the per-period lookups (numpy's
+    # per-call overhead is larger than the lookup itself)
+    _t: tuple[float, ...] = field(init=False, repr=False)
+    _v: tuple[float, ...] = field(init=False, repr=False)
+    _slopes: tuple[float, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         t = np.array(self.time_s, dtype=float)
@@ -49,16 +56,16 @@ class Cycle:
         _validate(t, v, self.name, allow_negative_speed=True)
         t.setflags(write=False)
         v.setflags(write=False)
-        slope = np.diff(v) / np.diff(t)
-        slope.setflags(write=False)
         object.__setattr__(self, "time_s", t)
         object.__setattr__(self, "speed_mps", v)
-        object.__setattr__(self, "_slope", slope)
+        object.__setattr__(self, "_t", tuple(t.tolist()))
+        object.__setattr__(self, "_v", tuple(v.tolist()))
+        object.__setattr__(self, "_slopes", segment_slopes(self._t, self._v))
 
     @property
     def duration_s(self) -> float:
         """Time of the last sample, s."""
-        return float(self.time_s[-1])
+        return self._t[-1]
 
     @property
     def distance_m(self) -> float:
@@ -71,17 +78,17 @@ class Cycle:
         return float(np.max(np.abs(self.speed_mps)))
 
     def speed_at(self, t_s: float) -> float:
-        """Target speed at ``t_s`` (m/s); held at the end values outside the trace."""
-        return float(np.interp(t_s, self.time_s, self.speed_mps))
+        """Target speed at ``t_s`` (m/s); held at the end values outside the trace (the value of
+        ``numpy.interp``, bit for bit)."""
+        return interp_scalar(t_s, self._t, self._v, self._slopes)
 
     def accel_at(self, t_s: float) -> float:
         """Slope of the linearly interpolated trace at ``t_s`` (m/s²): the segment that starts at
         or before ``t_s``; 0 outside the trace."""
-        t = self.time_s
+        t = self._t
         if t_s < t[0] or t_s >= t[-1]:
             return 0.0
-        k = int(np.searchsorted(t, t_s, side="right")) - 1
-        return float(self._slope[k])
+        return self._slopes[bisect_right(t, t_s) - 1]
 
     def window(self, start_s: float, end_s: float) -> Cycle:
         """The part of the trace between ``start_s`` and ``end_s``, re-based to start at 0 s."""
