@@ -98,6 +98,12 @@ def _compile(fn):
     return _njit(cache=True)(fn) if _JIT else fn
 
 
+def _compile_inline(fn):
+    """Compiled and inlined into its callers (small functions called per RK4 stage: a real call
+    would pass and reference-count array arguments, several times the cost of the body)."""
+    return _njit(cache=True, inline="always")(fn) if _JIT else fn
+
+
 _JIT = os.environ.get("HYBRID_SIM_JIT", "1").strip().lower() not in ("0", "false", "no", "off")
 if _JIT:
     try:
@@ -106,19 +112,19 @@ if _JIT:
         _JIT = False
 
 
-@_compile
+@_compile_inline
 def py_min(a, b):
     """Python's two-argument ``min`` (returns a on ties, so the sign of zero matches)."""
     return b if b < a else a
 
 
-@_compile
+@_compile_inline
 def py_max(a, b):
     """Python's two-argument ``max``."""
     return b if b > a else a
 
 
-@_compile
+@_compile_inline
 def interp(x, xs, ys):
     """Piecewise-linear table lookup, held constant outside; the arithmetic of components.interp."""
     n = len(xs)
@@ -137,14 +143,14 @@ def interp(x, xs, ys):
     return ys[lo - 1] + (ys[lo] - ys[lo - 1]) * (x - x0) / (x1 - x0)
 
 
-@_compile
+@_compile_inline
 def engine_friction_nm(P, omega_rad_s):
     """Friction (drag) torque magnitude T_f(ω) = c0 + c1|ω| + c2ω², N·m."""
     w = abs(omega_rad_s)
     return P[P_E_C0] + w * (P[P_E_C1] + w * P[P_E_C2])
 
 
-@_compile
+@_compile_inline
 def machine_limits_nm(P, block, omega_rad_s):
     """(min, max) torque, N·m, of the machine at P[block:] at shaft speed ω: torque, power, speed limits."""
     w = abs(omega_rad_s)
@@ -159,7 +165,7 @@ def machine_limits_nm(P, block, omega_rad_s):
     return lo, hi
 
 
-@_compile
+@_compile_inline
 def machine_electric_w(P, block, omega_rad_s, torque_nm):
     """Electrical power drawn from the bus, W: T·ω + k_cu·T² + k_p·|T·ω| (components.ElectricMachine)."""
     return torque_nm * omega_rad_s + (
@@ -234,19 +240,19 @@ def applied_torques(P, eng_w, eng_t, y, was_fuelled, engine_cmd, mg1_cmd, mg2_cm
     return fuelled, clamp
 
 
-@_compile
+@_compile_inline
 def wheel_capacity(P, brake_nm):
     """Holding capacity of the wheels as a generalized torque at the ring, N·m: (brake + f·m·g·r)/i_t."""
     return (brake_nm + P[P_V_ROLLING] * P[P_R]) / P[P_IT]
 
 
-@_compile
+@_compile_inline
 def can_stick(k, lock):
     """Whether element k has a friction element at all (the sun only while the lock is engaged)."""
     return k != SUN or lock
 
 
-@_compile
+@_compile_inline
 def reaction_bounds(P, k, cap_w):
     """(lo, hi) reaction bounds of element k: engine hold (one-way clutch: hi = ∞), sun lock, wheels."""
     if k == ENGINE:
@@ -256,7 +262,7 @@ def reaction_bounds(P, k, cap_w):
     return -cap_w, cap_w
 
 
-@_compile
+@_compile_inline
 def slip_speed(P, k, w1, w4):
     """Slip speed of element k, rad/s: ω1 (engine), ω3 (sun, eq. 4), ω4 (wheels, at the ring)."""
     if k == ENGINE:
@@ -266,7 +272,7 @@ def slip_speed(P, k, w1, w4):
     return w4
 
 
-@_compile
+@_compile_inline
 def direction(speed, held_dir):
     """Sign of a slip speed, or the release direction while the speed is (numerically) zero."""
     if held_dir != 0 and abs(speed) <= ZERO_SLIP_RAD_S:
@@ -278,7 +284,7 @@ def direction(speed, held_dir):
     return held_dir
 
 
-@_compile
+@_compile_inline
 def independent(mask):
     """Drop the redundant constraint: all three stuck = engine and wheels stuck (both DOF locked)."""
     return 5 if mask == 7 else mask
@@ -388,7 +394,7 @@ def interval_constants(P, S, ocv_s, ocv_v, y0, dirs, engine_nm, mg1_nm, mg2_nm, 
     c[C_BRAKE_PER_V] = brake_nm / P[P_R]
 
 
-@_compile
+@_compile_inline
 def rates(P, c, w1, w4, out, o):
     """Rates at (ω1, ω4) into out[o:o+N_R]: θ̈1, θ̈4 (eq. 32 with the contact set of c), dSOC/dt,
     then the ledger powers in the order of powertrain._ACC (W, m/s for distance, g/s for fuel).
@@ -469,7 +475,7 @@ def rk4(P, c, y, h, wk, y_out):
         y_out[j] = y[j] + h6 * (wk[r] + 2.0 * (wk[N_R + r] + wk[2 * N_R + r]) + wk[3 * N_R + r])
 
 
-@_compile
+@_compile_inline
 def enforce(P, y, mask):
     """Remove round-off from the speeds of stuck elements (exact constraints)."""
     if mask & 1:

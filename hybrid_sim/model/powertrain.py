@@ -206,7 +206,7 @@ class Powertrain:
             np.array([1.0 + self._i, -self._i]),
             np.array([0.0, 1.0]),
         )
-        jit = kernel.jit_enabled()
+        jit = self._jit = kernel.jit_enabled()
         # numpy arrays for the compiled kernel, Python lists (faster to index) for the interpreted one
         def pack(values, dtype=float):
             array = np.asarray(values, dtype=dtype)
@@ -357,11 +357,17 @@ class Powertrain:
 
     # ------------------------------------------------------------------ output
     def _make_state(self, command, applied, clamped, stuck_mask, reactions) -> State:
+        """The State after a step from the kernel's buffers (Python floats only).
+
+        Built once per ``advance`` call, so it is written for speed: plain locals, one dict for
+        the ledger, and the frozen dataclass filled through its ``__dict__`` (it has no
+        ``__post_init__``; every field is set here)."""
         p = self.params
         i, i24, k, it, r = self._i, self._i24, self._k, self._it, self._r
-        y = self._Y[0]
-        th1, th4, w1, w4, soc = (float(v) for v in y[:5])
-        acc = dict(zip(_ACC, (float(v) for v in y[5:])))
+        values = self._Y[0].tolist() if self._jit else list(self._Y[0])
+        th1, th4, w1, w4, soc = values[:5]
+        (fuel_chemical, engine_shaft, mg1_shaft, mg1_electric, mg2_shaft, mg2_electric, battery_chemical,
+         battery_loss, aux_load, rolling, aero, grade, brake, lock_friction, distance, fuel_g) = values[5:]
         engine_nm, mg1_nm, mg2_nm, brake_nm = (float(v) for v in applied)
         fuelled = bool(self._flags[0])
         w3 = (1.0 + i) * w1 - i * w4
@@ -375,22 +381,38 @@ class Powertrain:
         volts = ocv - bat.resistance_ohm(current) * current
         fuel_rate = p.engine.fuel_rate_g_per_s(w1, engine_nm) if fuelled else 0.0
         ke = self.kinetic_energy_j(w1, w4)
-        ledger = {key: acc[key] for key in _ACC if key.endswith("_j")}
-        ledger["engine_loss_j"] = acc["fuel_chemical_j"] - acc["engine_shaft_j"]
-        ledger["mg1_loss_j"] = acc["mg1_electric_j"] - acc["mg1_shaft_j"]
-        ledger["mg2_loss_j"] = acc["mg2_electric_j"] - acc["mg2_shaft_j"]
-        ledger["battery_terminal_j"] = acc["mg1_electric_j"] + acc["mg2_electric_j"] + acc["aux_load_j"]
-        ledger["kinetic_j"] = ke
-        ledger["kinetic_change_j"] = ke - self._ke0
-        sources = acc["fuel_chemical_j"] + acc["battery_chemical_j"]
-        sinks = (
-            ledger["engine_loss_j"] + ledger["mg1_loss_j"] + ledger["mg2_loss_j"] + acc["battery_loss_j"]
-            + acc["aux_load_j"] + acc["rolling_j"] + acc["aero_j"] + acc["grade_j"] + acc["brake_j"]
-            + acc["lock_friction_j"]
-        )
-        ledger["residual_j"] = sources - sinks - ledger["kinetic_change_j"]
-        ledger = {key: ledger[key] for key in LEDGER_KEYS}
-        return State(
+        engine_loss = fuel_chemical - engine_shaft
+        mg1_loss = mg1_electric - mg1_shaft
+        mg2_loss = mg2_electric - mg2_shaft
+        kinetic_change = ke - self._ke0
+        sources = fuel_chemical + battery_chemical
+        sinks = (engine_loss + mg1_loss + mg2_loss + battery_loss + aux_load + rolling + aero + grade + brake
+                 + lock_friction)
+        ledger = {  # in the order of LEDGER_KEYS
+            "fuel_chemical_j": fuel_chemical,
+            "engine_shaft_j": engine_shaft,
+            "engine_loss_j": engine_loss,
+            "mg1_shaft_j": mg1_shaft,
+            "mg1_electric_j": mg1_electric,
+            "mg1_loss_j": mg1_loss,
+            "mg2_shaft_j": mg2_shaft,
+            "mg2_electric_j": mg2_electric,
+            "mg2_loss_j": mg2_loss,
+            "battery_chemical_j": battery_chemical,
+            "battery_terminal_j": mg1_electric + mg2_electric + aux_load,
+            "battery_loss_j": battery_loss,
+            "aux_load_j": aux_load,
+            "rolling_j": rolling,
+            "aero_j": aero,
+            "grade_j": grade,
+            "brake_j": brake,
+            "lock_friction_j": lock_friction,
+            "kinetic_j": ke,
+            "kinetic_change_j": kinetic_change,
+            "residual_j": sources - sinks - kinetic_change,
+        }
+        state = object.__new__(State)
+        state.__dict__.update(
             t_s=self._steps * self.dt_s,
             steps=self._steps,
             omega_engine=w1,
@@ -409,9 +431,9 @@ class Powertrain:
             mg2_nm=mg2_nm,
             brake_nm=brake_nm,
             speed_mps=w4 / it * r,
-            distance_m=acc["distance_m"],
+            distance_m=distance,
             soc=soc,
-            fuel_g=acc["fuel_g"],
+            fuel_g=fuel_g,
             fuel_rate_g_per_s=fuel_rate,
             battery_voltage_v=volts,
             battery_current_a=current,
@@ -428,3 +450,4 @@ class Powertrain:
             clamped=clamped,
             ledger=ledger,
         )
+        return state
