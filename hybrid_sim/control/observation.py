@@ -8,6 +8,7 @@ nanosecond stamp.
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -16,14 +17,24 @@ import numpy as np
 from hybrid_sim.topics import JOINT_NAMES
 
 
+_FLOAT32 = struct.Struct("f")
+
+
 def f32(x: float) -> float:
     """``x`` rounded to the nearest float32, as a Python float (what a float32 message field holds)."""
-    return float(np.float32(x))
+    try:
+        return _FLOAT32.unpack(_FLOAT32.pack(x))[0]  # the same rounding as numpy, 3x cheaper
+    except OverflowError:  # finite beyond float32's range: numpy's answer (inf)
+        with np.errstate(over="ignore"):
+            return float(np.float32(x))
 
 
 def stamp_ns_from_seconds(t_s: float) -> int:
     """Integer nanoseconds of a sim time in seconds (rounded, as the powertrain stamps its messages)."""
     return int(round(t_s * 1e9))
+
+
+_JOINT_INDEX = tuple(range(len(JOINT_NAMES)))
 
 
 @dataclass(frozen=True)
@@ -69,53 +80,73 @@ def observation_from_fields(
     """Build the observation from a JointState (names, velocity, effort) and a BatteryState
     (``percentage`` = SOC 0..1, ``voltage`` V, ``current`` A negative when discharging, as the
     message defines it). Battery fields are rounded to float32 here whatever their source."""
-    idx = {n: k for k, n in enumerate(names)}
-    missing = [n for n in JOINT_NAMES if n not in idx]
-    if missing:
-        raise ValueError(f"joint_states lacks joint(s) {', '.join(missing)}")
-    vel = {n: float(velocity[idx[n]]) for n in JOINT_NAMES}
-    eff = {n: float(effort[idx[n]]) if len(effort) > idx[n] else 0.0 for n in JOINT_NAMES}
+    if tuple(names) == JOINT_NAMES:  # the powertrain's order
+        i_engine, i_planet, i_mg1, i_mg2, i_wheel = _JOINT_INDEX
+    else:
+        idx = {n: k for k, n in enumerate(names)}
+        missing = [n for n in JOINT_NAMES if n not in idx]
+        if missing:
+            raise ValueError(f"joint_states lacks joint(s) {', '.join(missing)}")
+        i_engine, i_planet, i_mg1, i_mg2, i_wheel = (idx[n] for n in JOINT_NAMES)
+    n_effort = len(effort)  # a JointState may leave effort empty (or short): 0 N·m
+    omega_wheel = float(velocity[i_wheel])
     return Observation(
         stamp_ns=int(stamp_ns),
-        omega_engine=vel["engine"],
-        omega_planet=vel["planet"],
-        omega_mg1=vel["mg1"],
-        omega_mg2=vel["mg2"],
-        omega_wheel=vel["wheel"],
-        engine_nm=eff["engine"],
-        mg1_nm=eff["mg1"],
-        mg2_nm=eff["mg2"],
-        brake_nm=eff["wheel"],
-        speed_mps=vel["wheel"] * wheel_radius_m,
+        omega_engine=float(velocity[i_engine]),
+        omega_planet=float(velocity[i_planet]),
+        omega_mg1=float(velocity[i_mg1]),
+        omega_mg2=float(velocity[i_mg2]),
+        omega_wheel=omega_wheel,
+        engine_nm=float(effort[i_engine]) if i_engine < n_effort else 0.0,
+        mg1_nm=float(effort[i_mg1]) if i_mg1 < n_effort else 0.0,
+        mg2_nm=float(effort[i_mg2]) if i_mg2 < n_effort else 0.0,
+        brake_nm=float(effort[i_wheel]) if i_wheel < n_effort else 0.0,
+        speed_mps=omega_wheel * wheel_radius_m,
         soc=f32(percentage),
         battery_voltage_v=f32(voltage),
         battery_current_a=-f32(current),
     )
 
 
+_JOINT_STATE_FIELDS = ("header", "name", "velocity", "effort")
+_BATTERY_FIELDS = ("header", "percentage", "voltage", "current")
+
+
 def _get(msg, name: str):
     return msg[name] if isinstance(msg, dict) else getattr(msg, name)
 
 
-def _stamp_ns(msg) -> int:
-    st = _get(_get(msg, "header"), "stamp")
-    return int(_get(st, "sec")) * 1_000_000_000 + int(_get(st, "nanosec"))
+def _fields(msg, names: tuple[str, ...]) -> dict:
+    """The fields ``names`` of an rclpy message (or a dict), the header's stamp as a dict."""
+    out = {n: _get(msg, n) for n in names}
+    st = _get(out["header"], "stamp")
+    out["header"] = {"stamp": {"sec": _get(st, "sec"), "nanosec": _get(st, "nanosec")}}
+    return out
+
+
+def _stamp_ns(msg: dict) -> int:
+    st = msg["header"]["stamp"]
+    return int(st["sec"]) * 1_000_000_000 + int(st["nanosec"])
 
 
 def observation_from_messages(joint_states, battery, wheel_radius_m: float) -> Observation:
     """Build the observation from a JointState and a BatteryState with the same stamp, given as
     rclpy messages or as the plain dicts of ``hybrid_sim.messages.state_messages`` (the headless
     runner). Raises ValueError if the stamps differ."""
-    stamp_ns = _stamp_ns(joint_states)
-    if _stamp_ns(battery) != stamp_ns:
-        raise ValueError(f"joint_states stamp {stamp_ns} ns differs from battery stamp {_stamp_ns(battery)} ns")
+    if isinstance(joint_states, dict) and isinstance(battery, dict):  # headless: read the dicts directly
+        js, bat = joint_states, battery
+    else:
+        js, bat = _fields(joint_states, _JOINT_STATE_FIELDS), _fields(battery, _BATTERY_FIELDS)
+    stamp_ns = _stamp_ns(js)
+    if _stamp_ns(bat) != stamp_ns:
+        raise ValueError(f"joint_states stamp {stamp_ns} ns differs from battery stamp {_stamp_ns(bat)} ns")
     return observation_from_fields(
         stamp_ns=stamp_ns,
-        names=list(_get(joint_states, "name")),
-        velocity=list(_get(joint_states, "velocity")),
-        effort=list(_get(joint_states, "effort")),
-        percentage=float(_get(battery, "percentage")),
-        voltage=float(_get(battery, "voltage")),
-        current=float(_get(battery, "current")),
+        names=js["name"],
+        velocity=js["velocity"],
+        effort=js["effort"],
+        percentage=float(bat["percentage"]),
+        voltage=float(bat["voltage"]),
+        current=float(bat["current"]),
         wheel_radius_m=wheel_radius_m,
     )
