@@ -1,0 +1,96 @@
+"""Realtime scheduling of the calling thread: SCHED_FIFO priority, CPU affinity, locked memory.
+
+What ros2_control and other realtime ROS loops do on Linux, for the powertrain's realtime loop:
+a SCHED_FIFO priority so the loop preempts ordinary processes the moment its deadline comes, an
+optional CPU set (e.g. a core kept free of other work), and ``mlockall`` so no page fault stalls a
+period. Each needs privileges (root, CAP_SYS_NICE / an ``rtprio`` limit, CAP_IPC_LOCK / a
+``memlock`` limit); a request that cannot be granted raises :class:`RealtimeSetupError` naming the
+parameter and the fix, instead of running silently without it.
+
+The priority applies to the calling thread only (Linux semantics of ``sched_setscheduler(0, …)``):
+the DDS threads rclpy started keep ordinary scheduling. The kernel's RT throttling (by default
+95 % of each second) keeps a runaway FIFO thread from freezing the machine.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+from dataclasses import dataclass
+
+__all__ = ["RealtimeSettings", "RealtimeSetupError", "apply_realtime", "parse_cpus"]
+
+_MCL_CURRENT, _MCL_FUTURE = 1, 2
+
+
+class RealtimeSetupError(OSError):
+    """A realtime scheduling request was refused by the OS; the message names the parameter."""
+
+
+@dataclass(frozen=True)
+class RealtimeSettings:
+    """priority: SCHED_FIFO priority 1–99, 0 = ordinary scheduling; cpus: CPU numbers to run on
+    (empty = no change); lock_memory: lock current and future pages in RAM."""
+
+    priority: int = 0
+    cpus: tuple[int, ...] = ()
+    lock_memory: bool = False
+
+    @property
+    def requested(self) -> bool:
+        return bool(self.priority or self.cpus or self.lock_memory)
+
+
+def parse_cpus(text: str, parameter: str = "realtime_cpus") -> tuple[int, ...]:
+    """'1' or '0,1' or '2-3' → CPU numbers; '' → (). Raises ValueError naming the parameter."""
+    cpus: list[int] = []
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        try:
+            if "-" in part:
+                lo, hi = (int(x) for x in part.split("-", 1))
+                if hi < lo:
+                    raise ValueError
+                cpus.extend(range(lo, hi + 1))
+            else:
+                cpus.append(int(part))
+        except ValueError:
+            raise ValueError(f"{parameter} = {text!r}: {part!r} is not a CPU number or range like 2-3") from None
+    if any(c < 0 for c in cpus):
+        raise ValueError(f"{parameter} = {text!r}: CPU numbers are >= 0")
+    available = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else set(range(os.cpu_count() or 1))
+    missing = sorted(set(cpus) - set(available))
+    if missing:
+        raise ValueError(f"{parameter} = {text!r}: CPU {missing} not available to this process "
+                         f"(available: {sorted(available)})")
+    return tuple(sorted(set(cpus)))
+
+
+def apply_realtime(settings: RealtimeSettings) -> list[str]:
+    """Apply the settings to the calling thread; returns what was applied, for the log."""
+    applied: list[str] = []
+    if settings.cpus:
+        try:
+            os.sched_setaffinity(0, settings.cpus)
+        except OSError as exc:
+            raise RealtimeSetupError(exc.errno, f"realtime_cpus {list(settings.cpus)}: {exc.strerror}") from None
+        applied.append(f"CPU affinity {list(settings.cpus)}")
+    if settings.priority:
+        if not 1 <= settings.priority <= 99:
+            raise ValueError(f"realtime_priority = {settings.priority}: must be 0 (off) or 1–99")
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(settings.priority))
+        except PermissionError as exc:
+            raise RealtimeSetupError(exc.errno, f"realtime_priority {settings.priority}: SCHED_FIFO refused "
+                                     "(needs root, CAP_SYS_NICE or an rtprio limit: ulimit -r)") from None
+        applied.append(f"SCHED_FIFO priority {settings.priority}")
+    if settings.lock_memory:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or None, use_errno=True)
+        if libc.mlockall(_MCL_CURRENT | _MCL_FUTURE) != 0:
+            errno = ctypes.get_errno()
+            raise RealtimeSetupError(errno, f"realtime_lock_memory: mlockall failed: {os.strerror(errno)} "
+                                     "(needs CAP_IPC_LOCK or a memlock limit: ulimit -l)")
+        applied.append("memory locked (mlockall)")
+    return applied
