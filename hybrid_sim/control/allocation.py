@@ -153,15 +153,21 @@ class Allocator:
     def _mg2_and_battery(self, obs: Observation, soc: float, m3: float, m4_ring: float) -> tuple[float, float]:
         """MG2 shaft torque from the wanted ring torque, within MG2 and battery limits (at the
         present speeds and those predicted for the end of the period); bus power."""
+        em = self.em
         lo, hi = self._limits(self.mg2, obs.omega_mg2, self._pred_speeds[1] if self._pred_speeds else None)
         m2 = min(hi, max(lo, m4_ring / self.k2))
-        blo, bhi = self.em.battery_limits_w(soc)
-        bus = self.em.bus_power_w(obs.omega_mg1, m3, obs.omega_mg2, m2)
-        for w1, w2 in ((obs.omega_mg1, obs.omega_mg2), self._pred_speeds or (obs.omega_mg1, obs.omega_mg2)):
-            b = self.em.bus_power_w(w1, m3, w2, m2)
+        blo, bhi = em.battery_limits_w(soc)
+        now = (obs.omega_mg1, obs.omega_mg2)
+        bus = None  # at the present speeds with the final m2
+        for w1, w2 in (now, self._pred_speeds or now):
+            b = em.bus_power_w(w1, m3, w2, m2)
             if b > bhi or b < blo:
-                m2 = self.em.mg2_torque_for_bus_power(bhi if b > bhi else blo, w1, m3, w2, m2)
-        bus = self.em.bus_power_w(obs.omega_mg1, m3, obs.omega_mg2, m2)
+                m2 = em.mg2_torque_for_bus_power(bhi if b > bhi else blo, w1, m3, w2, m2)
+                bus = None
+            elif bus is None and (w1, w2) is now:
+                bus = b
+        if bus is None:
+            bus = em.bus_power_w(obs.omega_mg1, m3, obs.omega_mg2, m2)
         return m2, bus
 
     def _fit_battery(self, obs: Observation, m3: float, t_ring: float) -> tuple[float, float, float]:

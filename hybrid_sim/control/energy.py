@@ -77,6 +77,9 @@ class EnergyManager:
         self.line_power_w = tuple(float(x) for x in powers)
         self.line_omega = tuple(float(x) for x in np.maximum.accumulate(np.array(best_w)))
         self._line_slopes = segment_slopes(self.line_power_w, self.line_omega)
+        # the last battery_limits_w answer (its inputs are soc and frozen parameters: never stale)
+        self._battery_limits_soc = math.nan
+        self._battery_limits = (0.0, 0.0)
 
     # ---- engine operating points -------------------------------------------------------------
     def engine_speed_window(self, omega_ring: float) -> tuple[float, float]:
@@ -138,6 +141,8 @@ class EnergyManager:
         """(min, max) bus power, W, the controller allows (negative = charging); margins applied,
         and tapered to zero over the last ``soc_taper`` of the SOC window so that the window is
         never crossed within a control period (the plant's limit drops to zero beyond it)."""
+        if soc == self._battery_limits_soc:  # a pure function of soc, asked several times per period
+            return self._battery_limits
         b = self.bat
         m = self.p.limit_margin
         w = self.p.soc_taper
@@ -146,7 +151,8 @@ class EnergyManager:
             lo *= min(1.0, max(0.0, (b.soc_max - soc) / w))
             hi *= min(1.0, max(0.0, (soc - b.soc_min) / w))
         plo, phi = b.power_limits_w(soc)
-        return max(lo, plo), min(hi, phi)
+        self._battery_limits_soc, self._battery_limits = soc, (max(lo, plo), min(hi, phi))
+        return self._battery_limits
 
     def bus_power_w(self, omega_mg1: float, mg1_nm: float, omega_mg2: float, mg2_nm: float) -> float:
         """Battery terminal power, W, for these machine torques (aux load included)."""
