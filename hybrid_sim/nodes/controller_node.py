@@ -20,6 +20,7 @@ import rclpy
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.executors import ExternalShutdownException
+from rclpy.task import Future
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import BatteryState, JointState
@@ -97,6 +98,7 @@ class ControllerNode(Node):
         self._last_regime: str | None = None
         self._next_progress_s = 0.0
         self.finished = False
+        self.done = Future()  # completed once the cycle is over
         self.commands = 0
         self._start_subscribers = int(gp("start_subscribers").value)
         self._started = self._start_subscribers == 0
@@ -166,6 +168,7 @@ class ControllerNode(Node):
                   flush=True)
         if out.done:
             self.finished = True
+            self.done.set_result(True)
             print(f"controller: cycle {self.cycle.name} done at t = {out.t_s:.2f} s after {self.commands} commands",
                   flush=True)
 
@@ -210,13 +213,20 @@ def main(argv: list[str] | None = None) -> int:
             print(f"controller: error: {str(exc).splitlines()[0]}", file=sys.stderr)
             return 2
         executor.add_node(node)
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-            if node.finished and node.exit_when_done:
-                # let the last messages go out before leaving
-                for _ in range(5):
-                    executor.spin_once(timeout_sec=0.02)
-                break
+        # Spin in C++ until the cycle is done (or SIGINT/SIGTERM shut the context down): one
+        # spin_until_future_complete instead of a spin_once per message, whose fixed cost in the
+        # EventsExecutor (~30-40 us of CPU per call) was paid twice per control period.
+        until = node.done if node.exit_when_done else Future()  # the latter never completes
+        while rclpy.ok() and not until.done():
+            try:
+                executor.spin_until_future_complete(until, timeout_sec=1.0)
+            except Exception:
+                if rclpy.ok():
+                    raise
+                break  # SIGINT/SIGTERM shut the context down while a callback ran
+        if node.finished and node.exit_when_done and rclpy.ok():
+            for _ in range(5):  # let the last messages go out before leaving
+                executor.spin_once(timeout_sec=0.02)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

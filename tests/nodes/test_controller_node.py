@@ -55,8 +55,10 @@ class Listener:
         self.node = rclpy.create_node("controller_test_listener", context=context)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        rel = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        # deep reader queues: the lockstep graph outruns this Python listener (a whole 36 s window
+        # is 3 601 messages per topic); depth 1 on the regime topic lost changes that came close together
+        latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        rel = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
         self.regimes: list[str] = []
         self.targets: list[float] = []
         self.demands: list[tuple[float, float]] = []
