@@ -92,10 +92,8 @@ def run_headless(
     s = pt.reset(speed_mps=0.0, soc=soc_init)
     r = ctrl.wheel_radius_m
 
-    cols: dict[str, list[float]] = {k: [] for k in (
-        "t_s", "speed_mps", "target_mps", "soc", "fuel_g", "distance_m", "omega_engine", "omega_mg1",
-        "omega_mg2", "engine_nm", "mg1_nm", "mg2_nm", "brake_nm", "battery_power_w", "wheel_demand_nm",
-        "saturated")}
+    cols: dict[str, list[float]] = {k: [] for k in SERIES_KEYS}
+    col_appends = tuple(cols[k].append for k in SERIES_KEYS)
     regimes: list[str] = []
     commands: list[tuple[int, tuple[float, ...]]] = []
     clamped: Counter[str] = Counter()
@@ -115,18 +113,19 @@ def run_headless(
         cmd, out = ctrl.command(obs)
         eff = tuple(command_efforts(cmd))
         commands.append((stamp_ns, eff))
-        regimes.append(out.regime.value)
+        regime = out.regime.value
+        regimes.append(regime)
         if sink is not None:
             sink(topics.CLOCK, stamp_ns, clock_message(stamp_ns))  # the lockstep powertrain owns sim time
             for topic, m in msgs.items():
                 sink(topic, stamp_ns, m)
-            if out.regime.value != last_regime:
+            if regime != last_regime:
                 sink(topics.REGIME, stamp_ns, regime_message(out))
             sink(topics.TARGET_SPEED, stamp_ns, target_speed_message(out, stamp_ns))
             sink(topics.DEMAND, stamp_ns, demand_message(out, stamp_ns))
             sink(topics.TORQUE_CMD, stamp_ns, command_message(cmd, stamp_ns))
-        last_regime = out.regime.value
-        _append(cols, s, out, ctrl)
+        last_regime = regime
+        _append(col_appends, s, out, ctrl)
         if progress is not None and s.t_s >= next_progress:
             progress(s.t_s, c.duration_s)
             next_progress += 10.0
@@ -135,8 +134,8 @@ def run_headless(
         s = pt.advance(cmd, n_sub)  # exactly what the powertrain node's loop does each period
         steps += n_sub
         lim.check(s)
-        for name in s.clamped:
-            clamped[name] += 1
+        if s.clamped:
+            clamped.update(s.clamped)
     wall = time.perf_counter() - wall0
     series = {k: np.asarray(v) for k, v in cols.items()}
     summary = summarize(p, c, series, regimes, 1.0 / control_rate_hz)
@@ -147,50 +146,65 @@ def run_headless(
     return RunResult(p.name, c.name, summary, series, commands, regimes, wall)
 
 
-def _append(cols, s, out, ctrl) -> None:
-    cols["t_s"].append(s.t_s)
-    cols["speed_mps"].append(s.speed_mps)
-    cols["target_mps"].append(out.target_speed_mps)
-    cols["soc"].append(s.soc)
-    cols["fuel_g"].append(s.fuel_g)
-    cols["distance_m"].append(s.distance_m)
-    cols["omega_engine"].append(s.omega_engine)
-    cols["omega_mg1"].append(s.omega_mg1)
-    cols["omega_mg2"].append(s.omega_mg2)
-    cols["engine_nm"].append(s.engine_nm)
-    cols["mg1_nm"].append(s.mg1_nm)
-    cols["mg2_nm"].append(s.mg2_nm)
-    cols["brake_nm"].append(s.brake_nm)
-    cols["battery_power_w"].append(s.battery_voltage_v * s.battery_current_a)
-    cols["wheel_demand_nm"].append(out.wheel_torque_demand_nm)
-    cols["saturated"].append(1.0 if ctrl.driver._sat_high else 0.0)
+SERIES_KEYS: tuple[str, ...] = (
+    "t_s", "speed_mps", "target_mps", "soc", "fuel_g", "distance_m", "omega_engine", "omega_mg1",
+    "omega_mg2", "engine_nm", "mg1_nm", "mg2_nm", "brake_nm", "battery_power_w", "wheel_demand_nm",
+    "saturated")
+
+
+def _append(col_appends, s, out, ctrl) -> None:
+    """Append the values of SERIES_KEYS at one control instant to their columns (float lists:
+    rows of tuples would be containers the garbage collector keeps scanning)."""
+    (t_s, speed, target, soc, fuel, distance, omega_engine, omega_mg1, omega_mg2, engine_nm, mg1_nm,
+     mg2_nm, brake_nm, battery_power, wheel_demand, saturated) = col_appends
+    t_s(s.t_s)
+    speed(s.speed_mps)
+    target(out.target_speed_mps)
+    soc(s.soc)
+    fuel(s.fuel_g)
+    distance(s.distance_m)
+    omega_engine(s.omega_engine)
+    omega_mg1(s.omega_mg1)
+    omega_mg2(s.omega_mg2)
+    engine_nm(s.engine_nm)
+    mg1_nm(s.mg1_nm)
+    mg2_nm(s.mg2_nm)
+    brake_nm(s.brake_nm)
+    battery_power(s.battery_voltage_v * s.battery_current_a)
+    wheel_demand(out.wheel_torque_demand_nm)
+    saturated(1.0 if ctrl.driver._sat_high else 0.0)
 
 
 class _Limits:
     """Largest ratio value/limit seen over a run, for each hard limit (1.0 = at the limit)."""
 
     def __init__(self, p) -> None:
-        self.p = p
         self.ratios: dict[str, float] = {k: 0.0 for k in (
             "mg1_speed", "mg2_speed", "engine_speed", "mg1_torque", "mg2_torque", "battery_discharge",
             "battery_charge", "soc_low", "soc_high")}
+        b = p.battery
+        self._mg1_speed, self._mg2_speed = p.mg1.max_speed_rad_s, p.mg2.max_speed_rad_s
+        self._engine_speed = p.engine.max_speed_rad_s
+        self._mg1_torque, self._mg2_torque = p.mg1.max_torque_nm, p.mg2.max_torque_nm
+        self._discharge_w, self._charge_w = b.max_discharge_power_w, b.max_charge_power_w
+        self._soc_low_span, self._soc_max = 1.0 - b.soc_min, b.soc_max
 
     def check(self, s) -> None:
-        p, r = self.p, self.ratios
-        r["mg1_speed"] = max(r["mg1_speed"], abs(s.omega_mg1) / p.mg1.max_speed_rad_s)
-        r["mg2_speed"] = max(r["mg2_speed"], abs(s.omega_mg2) / p.mg2.max_speed_rad_s)
-        r["engine_speed"] = max(r["engine_speed"], abs(s.omega_engine) / p.engine.max_speed_rad_s)
-        r["mg1_torque"] = max(r["mg1_torque"], abs(s.mg1_nm) / p.mg1.max_torque_nm)
-        r["mg2_torque"] = max(r["mg2_torque"], abs(s.mg2_nm) / p.mg2.max_torque_nm)
+        r = self.ratios
         pw = s.battery_voltage_v * s.battery_current_a
-        if pw > 0:
-            r["battery_discharge"] = max(r["battery_discharge"], pw / p.battery.max_discharge_power_w)
-        else:
-            r["battery_charge"] = max(r["battery_charge"], -pw / p.battery.max_charge_power_w)
         # SOC window: 1.0 means at the bound, > 1 beyond it
-        b = p.battery
-        r["soc_low"] = max(r["soc_low"], (1.0 - s.soc) / (1.0 - b.soc_min))
-        r["soc_high"] = max(r["soc_high"], s.soc / b.soc_max)
+        for key, ratio in (
+            ("mg1_speed", abs(s.omega_mg1) / self._mg1_speed),
+            ("mg2_speed", abs(s.omega_mg2) / self._mg2_speed),
+            ("engine_speed", abs(s.omega_engine) / self._engine_speed),
+            ("mg1_torque", abs(s.mg1_nm) / self._mg1_torque),
+            ("mg2_torque", abs(s.mg2_nm) / self._mg2_torque),
+            ("battery_discharge", pw / self._discharge_w) if pw > 0 else ("battery_charge", -pw / self._charge_w),
+            ("soc_low", (1.0 - s.soc) / self._soc_low_span),
+            ("soc_high", s.soc / self._soc_max),
+        ):
+            if ratio > r[key]:  # = max(r[key], ratio), NaN ignored as max() does
+                r[key] = ratio
 
 
 def summarize(p, c: Cycle, series: dict[str, np.ndarray], regimes: list[str], dt_s: float) -> dict[str, Any]:
