@@ -107,9 +107,9 @@ def wait_with_rusage(proc: subprocess.Popen, timeout_s: float, watch: dict[str, 
 
 
 def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: float,
-              pt_extra: dict[str, str] | None = None, controller: str = "node") -> dict:
+              pt_extra: dict[str, str] | None = None, controller: str = "node", transport: str = "direct") -> dict:
     env = child_env()
-    name = f"lockstep_{'composed' if composed else 'separate'}_{controller}_{os.getpid()}"
+    name = f"lockstep_{'composed_' + transport if composed else 'separate'}_{controller}_{os.getpid()}"
     rec = subprocess.Popen(node_cmd("hybrid_sim.nodes.recorder_node",
                                     {"bag_dir": tmp, "name": name, "discovery_period_s": 0.2}),
                            env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -122,10 +122,12 @@ def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: fl
     try:
         log = open(tmp / f"{name}.log", "w+")
         if composed:
-            argv = [sys.executable, "-m", "hybrid_sim.nodes.composed", "--ros-args"]
-            for k, v in pt_params.items():
+            argv = [sys.executable, "-m", "hybrid_sim.nodes.composed", "--transport", transport, "--ros-args"]
+            # the recorder on every topic before t = 0 (the direct transport has no controller
+            # subscription for lockstep_start_subscribers to count)
+            for k, v in {**pt_params, "lockstep_start_recorders": 1}.items():
                 argv += ["-p", f"powertrain:{k}:={v}"]
-            for k, v in ctrl_params.items():
+            for k, v in {**ctrl_params, "start_subscribers": 1}.items():
                 argv += ["-p", f"controller:{k}:={v}"]
             main = subprocess.Popen(argv, env=env, start_new_session=True, stdout=log, stderr=subprocess.STDOUT)
             procs.append(main)
@@ -173,6 +175,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--window-s", type=float, default=None, help="first N s of UDDS instead of the whole cycle")
     ap.add_argument("--vehicle", default="prius_gen2")
     ap.add_argument("--composed", action="store_true", help="also run hybrid_sim.nodes.composed (both nodes, one process)")
+    ap.add_argument("--composed-transport", default="direct", choices=("direct", "dds", "both"),
+                    help="the composed deployment's transport between its two nodes (see hybrid_sim/nodes/composed.py)")
     ap.add_argument("--roundtrips", type=int, default=None)
     ap.add_argument("--keep", action="store_true", help="keep the bag folder")
     ap.add_argument("--controller", default="node", choices=("node", "events", "both"),
@@ -206,16 +210,17 @@ def main(argv: list[str] | None = None) -> int:
         PROFILE_DIR = tmp
     cycle = write_cycle(tmp, window)
     kinds = ["node", "events"] if args.controller == "both" else [args.controller]
-    runs = [(False, k) for k in kinds] + ([(True, "node")] if args.composed else [])
-    for composed, ctrl_kind in runs:
+    transports = ["direct", "dds"] if args.composed_transport == "both" else [args.composed_transport]
+    runs = [(False, k, "") for k in kinds] + ([(True, "node", t) for t in transports] if args.composed else [])
+    for composed, ctrl_kind, transport in runs:
         if composed and not _module_exists("hybrid_sim.nodes.composed"):
             print("composed: hybrid_sim.nodes.composed does not exist: not measured")
             continue
-        label = ("composed (powertrain+controller, 1 process)" if composed else
+        label = (f"composed (powertrain+controller, 1 process, {transport} transport)" if composed else
                  "separate processes" + (", controller on EventsExecutor" if ctrl_kind == "events" else ""))
         budget = 3 * 3600.0 if window is None else max(600.0, window * 5)
         extra = dict(kv.split(":=", 1) for kv in args.pt_param)
-        r = run_graph(tmp, cycle, args.vehicle, composed, budget, extra, ctrl_kind)
+        r = run_graph(tmp, cycle, args.vehicle, composed, budget, extra, ctrl_kind, transport or "direct")
         rate = r["sim_s"] * 100.0 / r["wall_s"]  # control periods (publish_rate_hz 100) per wall second
         rtf = r["sim_s"] / r["wall_s"]
         print(f"{label}: {r['sim_s']:.1f} s simulated in {r['wall_s']:.2f} s wall (outer {r['outer_wall_s']:.1f} s): "

@@ -17,6 +17,7 @@ bench_lockstep.py for the ceiling in the same run.
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import time
@@ -112,6 +113,7 @@ def measure(kind: str, n: int, warmup: int = 100) -> dict:
         for i in range(warmup + n):
             if i == warmup:
                 t_start = time.perf_counter()
+                cpu_start, echo_cpu_start = time.process_time(), _cpu_s(child.pid)
             stamp = i + 1
             msg.header.stamp.sec = 0
             msg.header.stamp.nanosec = stamp
@@ -129,6 +131,7 @@ def measure(kind: str, n: int, warmup: int = 100) -> dict:
             if i >= warmup:
                 lat.append(time.perf_counter() - t0)
         total = time.perf_counter() - t_start
+        cpu_ping, cpu_echo = time.process_time() - cpu_start, _cpu_s(child.pid) - echo_cpu_start
     finally:
         ex.shutdown()
         node.destroy_node()
@@ -136,12 +139,21 @@ def measure(kind: str, n: int, warmup: int = 100) -> dict:
         stop_process(child)
     return {"executor": kind, "n": n, "rate_hz": n / total, "p50_us": median(lat) * 1e6,
             "p90_us": percentile(lat, 90) * 1e6, "p99_us": percentile(lat, 99) * 1e6,
-            "max_us": max(lat) * 1e6, "lost": lost}
+            "max_us": max(lat) * 1e6, "lost": lost,
+            "cpu_ping_us": cpu_ping / n * 1e6, "cpu_echo_us": cpu_echo / n * 1e6}
+
+
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process pid so far (/proc, clock ticks)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def format_result(r: dict) -> str:
     return (f"{r['executor']:<8} {r['rate_hz']:8.0f} round trips/s  p50 {r['p50_us']:6.0f} us  "
-            f"p90 {r['p90_us']:6.0f}  p99 {r['p99_us']:6.0f}  max {r['max_us']:7.0f}  (n={r['n']}, lost {r['lost']})")
+            f"p90 {r['p90_us']:6.0f}  p99 {r['p99_us']:6.0f}  max {r['max_us']:7.0f}  (n={r['n']}, lost {r['lost']}); "
+            f"CPU per round trip: ping {r['cpu_ping_us']:.0f} us (publish + spin_once + take), "
+            f"echo {r['cpu_echo_us']:.0f} us (take + publish)")
 
 
 def _measure_in_child(kind: str, n: int) -> dict:

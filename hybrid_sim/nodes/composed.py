@@ -1,50 +1,129 @@
 """Composed deployment: the powertrain and the controller nodes in one process, on one executor.
 
-    python -m hybrid_sim.nodes.composed --ros-args -p powertrain:mode:=lockstep -p controller:cycle:=udds
+    python -m hybrid_sim.nodes.composed [--transport direct|dds] --ros-args \
+        -p powertrain:mode:=lockstep -p controller:cycle:=udds
 
-The two nodes are the unmodified :class:`~hybrid_sim.nodes.powertrain_node.PowertrainNode` and
-:class:`~hybrid_sim.nodes.controller_node.ControllerNode`; they still talk over their topics (rclpy
-has no intra-process transport, so the messages go through the same SHM DDS path), but one
-``rclpy.experimental.EventsExecutor`` dispatches both, so a lockstep period costs no process switch
-and the controller is spun by the faster executor. The recorder and other tools see the same graph.
+The two nodes are :class:`~hybrid_sim.nodes.powertrain_node.PowertrainNode` and
+:class:`~hybrid_sim.nodes.controller_node.ControllerNode`. Between them:
+
+* ``--transport direct`` (default, lockstep only): the in-process path, what rclcpp's intra-process
+  communication does for composed C++ nodes. Each state goes from the powertrain to the controller
+  as a call (the same message dicts the headless runner hands it), and the command back into the
+  powertrain loop; every topic is still published over DDS for the recorder and any other
+  subscriber, so the graph and the bag are the same as with separate processes. This saves the
+  three DDS takes per control period (joint_states and battery by the controller, torque_cmd by
+  the powertrain), the executor dispatches and the process hops. The powertrain's torque_cmd
+  subscription is removed (the controller in this process is the one controller); services and
+  parameters are served between periods (``SPIN_EVERY_PERIODS``).
+* ``--transport dds`` (and always in realtime mode): the two nodes talk over their topics through
+  the SHM DDS path (rclpy has no intra-process transport), dispatched by one
+  ``rclpy.experimental.EventsExecutor``.
+
 Parameters are given per node (``-p powertrain:NAME:=V``, ``-p controller:NAME:=V``); see
-docs/performance.md for when this beats separate processes.
-
-With the controller's ``exit_when_done`` (default true) the process exits 0 once the cycle is over.
+docs/performance.md for the figures. With the controller's ``exit_when_done`` (default true) the
+process exits 0 once the cycle is over.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.utilities import remove_ros_args
+
+from hybrid_sim import topics
+from hybrid_sim.control.outputs import COMMAND_ORDER
+from hybrid_sim.messages import battery_message, joint_state_message
 
 from hybrid_sim.model.errors import ModelError
 from hybrid_sim.nodes.controller_node import ControllerNode
 from hybrid_sim.nodes.powertrain_node import ConfigError, PowertrainNode
 from hybrid_sim.nodes.executor import make_executor
 
-__all__ = ["main"]
+__all__ = ["SPIN_EVERY_PERIODS", "main", "run_direct"]
 
 
 class _CycleDone(Exception):
     """Raised out of the executor once the controller has finished its cycle."""
 
 
+# in the direct transport, the executor is spun once every this many control periods (services,
+# parameter changes); a spin costs ~30 us of CPU, a period ~0.3 ms
+SPIN_EVERY_PERIODS = 10
+
+
+def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor) -> None:
+    """Lockstep with the in-process path: answer each state by a call, integrate, publish (see the
+    module docstring). Returns when the cycle is done or the context is shut down."""
+    loop = powertrain.loop
+    publishers = [*powertrain._state_pubs.values(), *([powertrain._clock_pub] if powertrain._clock_pub else [])]
+    log = powertrain.get_logger()
+    log.info(f"composed (direct): waiting for {powertrain.start_recorders} subscriber(s) on every topic")
+    while rclpy.ok() and not (all(p.get_subscription_count() >= powertrain.start_recorders for p in publishers)
+                              and controller._subscribers_ready()):
+        executor.spin_once(timeout_sec=0.05)
+    powertrain.started = True
+    powertrain.publish_state()
+    answered_ns = None
+    periods = 0
+    while rclpy.ok():
+        stamp_ns = loop.stamp_ns
+        if answered_ns != stamp_ns:
+            answered_ns = stamp_ns
+            state = loop.state
+            joint = joint_state_message(state, stamp_ns)
+            battery = battery_message(state, loop.params, stamp_ns)
+            if controller.answer(joint, battery, stamp_ns):
+                outcome = loop.offer_command(COMMAND_ORDER, controller.last_efforts, stamp_ns)
+                if not outcome.accepted:  # our own controller's command: a bug, not bad input
+                    raise RuntimeError(f"composed: the controller's command was refused: {outcome.problem}")
+            if controller.finished:
+                return
+        if powertrain.paused:  # ~/step advances from within the spin; the new state is answered above
+            executor.spin_once(timeout_sec=0.05)
+            continue
+        powertrain.advance_and_publish()
+        periods += 1
+        if periods % SPIN_EVERY_PERIODS == 0:
+            executor.spin_once(timeout_sec=0.0)
+
+
+def _transport(argv: list[str]) -> str:
+    parser = argparse.ArgumentParser(prog="python -m hybrid_sim.nodes.composed",
+                                     description="powertrain + controller in one process")
+    parser.add_argument("--transport", choices=("direct", "dds"), default="direct",
+                        help="lockstep: states and commands by calls in-process (direct, default) or over DDS")
+    return parser.parse_args(remove_ros_args(argv)[1:]).transport
+
+
 def main(argv: list[str] | None = None) -> int:
     """Exit 0 when the cycle is done (or on SIGINT/SIGTERM), 2 on invalid parameters, 1 on a model error."""
     argv = list(sys.argv if argv is None else argv)
+    transport = _transport(argv)
     rclpy.init(args=argv)
     powertrain = controller = executor = None
     code = 0
     try:
         try:
             powertrain = PowertrainNode()
-            controller = ControllerNode()
+            direct = transport == "direct" and powertrain.loop.config.mode == "lockstep"
+            controller = ControllerNode(subscribe_states=not direct)
         except (ConfigError, ValueError, OSError) as exc:
             print(f"composed: invalid parameters: {str(exc).splitlines()[0]}", file=sys.stderr)
             return 2
+        if direct:
+            for sub in list(powertrain.subscriptions):  # the one controller is in this process
+                if sub.topic_name == topics.TORQUE_CMD:
+                    powertrain.destroy_subscription(sub)
+            executor = make_executor()
+            executor.add_node(powertrain)
+            executor.add_node(controller)
+            run_direct(powertrain, controller, executor)
+            while rclpy.ok() and not controller.exit_when_done:  # stay on the graph until shut down
+                executor.spin_once(timeout_sec=0.1)
+            return code
         if controller.exit_when_done:
             inner = controller._try
 
@@ -68,6 +147,10 @@ def main(argv: list[str] | None = None) -> int:
     except ModelError as exc:
         print(f"composed: model error: {exc}", file=sys.stderr)
         code = 1
+    except Exception:
+        if rclpy.ok():
+            raise
+        # SIGINT/SIGTERM shut the context down while a message was being published: clean exit
     finally:
         if executor is not None:
             executor.shutdown()

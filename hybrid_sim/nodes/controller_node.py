@@ -17,6 +17,7 @@ import sys
 from dataclasses import replace
 
 import rclpy
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.executors import ExternalShutdownException
@@ -52,7 +53,11 @@ def _qos(name: str, fallback: QoSProfile) -> QoSProfile:
 
 
 class ControllerNode(Node):
-    def __init__(self) -> None:
+    """Adapter between the pure :class:`Controller` and ROS 2. ``subscribe_states=False`` (the
+    composed deployment's in-process path) leaves out the state subscriptions: states are then
+    handed in with :meth:`answer`."""
+
+    def __init__(self, subscribe_states: bool = True) -> None:
         super().__init__("controller")
         ro = dict(read_only=True)
         self.declare_parameter("vehicle", "prius_gen2", ParameterDescriptor(
@@ -100,8 +105,10 @@ class ControllerNode(Node):
         self.finished = False
         self.done = Future()  # completed once the cycle is over
         self.commands = 0
+        self.last_efforts: list[float] | None = None
         self._start_subscribers = int(gp("start_subscribers").value)
         self._started = self._start_subscribers == 0
+        self._command_readers = 1 if subscribe_states else 0  # the powertrain reads torque_cmd over DDS
         self._pending_ns: int | None = None
 
         state_qos = _qos("STATE", STATE_QOS)
@@ -110,8 +117,9 @@ class ControllerNode(Node):
         self.pub_target = self.create_publisher(TwistStamped, topics.TARGET_SPEED, state_qos)
         self.pub_demand = self.create_publisher(WrenchStamped, topics.DEMAND, state_qos)
         self._start_timer = None if self._started else self.create_timer(0.01, self._retry_start)
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint, state_qos)
-        self.create_subscription(BatteryState, topics.BATTERY, self._on_battery, state_qos)
+        if subscribe_states:
+            self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint, state_qos)
+            self.create_subscription(BatteryState, topics.BATTERY, self._on_battery, state_qos)
         self.get_logger().info(
             f"controller: vehicle {self.params.name}, cycle {self.cycle.name} ({self.cycle.duration_s:.0f} s), "
             f"{settings.control_rate_hz:g} Hz")
@@ -131,7 +139,7 @@ class ControllerNode(Node):
     def _subscribers_ready(self) -> bool:
         """True once every publisher has the subscribers ``start_subscribers`` asks for."""
         n = self._start_subscribers
-        return (self.pub_cmd.get_subscription_count() >= n + 1
+        return (self.pub_cmd.get_subscription_count() >= n + self._command_readers
                 and all(p.get_subscription_count() >= n for p in (self.pub_regime, self.pub_target, self.pub_demand)))
 
     def _retry_start(self) -> None:
@@ -151,16 +159,28 @@ class ControllerNode(Node):
         for d in (self._joint, self._battery):  # forget older unmatched halves
             for k in [k for k in d if k < stamp_ns]:
                 del d[k]
+        self._answer(joint, battery, stamp_ns, joint.header.stamp)
+
+    def answer(self, joint, battery, stamp_ns: int) -> bool:
+        """Answer a state handed in directly (the composed deployment's in-process path) instead of
+        received on the topics: ``joint``/``battery`` are JointState/BatteryState messages or the
+        dicts of :mod:`hybrid_sim.messages`. Publishes the command and the controller topics as
+        usual; returns whether a command was published (``last_efforts`` holds it)."""
+        if self.finished:
+            return False
+        return self._answer(joint, battery, stamp_ns, Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000))
+
+    def _answer(self, joint, battery, stamp_ns: int, header_stamp) -> bool:
         if self._next_ns is not None and stamp_ns < self._next_ns:
-            return  # faster than control_rate_hz: act on every n-th state only
+            return False  # faster than control_rate_hz: act on every n-th state only
         self._next_ns = stamp_ns + self._period_ns - self._period_ns // 100
         try:
             obs = observation_from_messages(joint, battery, self.controller.wheel_radius_m)
         except ValueError as exc:
             self.get_logger().warning(f"ignoring state at {stamp_ns} ns: {exc}", throttle_duration_sec=5.0)
-            return
+            return False
         cmd, out = self.controller.command(obs)
-        self._publish(cmd, out, joint.header.stamp, stamp_ns)
+        self._publish(cmd, out, header_stamp, stamp_ns)
         if self.progress_period_s > 0 and out.t_s >= self._next_progress_s:
             self._next_progress_s += self.progress_period_s
             print(f"controller: t = {out.t_s:7.1f} / {self.cycle.duration_s:.0f} s, {out.regime.value}, "
@@ -171,9 +191,11 @@ class ControllerNode(Node):
             self.done.set_result(True)
             print(f"controller: cycle {self.cycle.name} done at t = {out.t_s:.2f} s after {self.commands} commands",
                   flush=True)
+        return True
 
     def _publish(self, cmd, out, stamp, stamp_ns: int) -> None:
         efforts = command_efforts(cmd)
+        self.last_efforts = efforts
         m = JointState()
         m.header.stamp = stamp
         m.name = list(COMMAND_ORDER)
