@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from hybrid_sim.control.energy import EnergyManager
 from hybrid_sim.control.observation import Observation
@@ -53,8 +54,7 @@ class AllocationParams:
             raise ValueError("allocation parameter regen_zero_speed_mps must be below regen_full_speed_mps")
 
 
-@dataclass(frozen=True)
-class Allocation:
+class Allocation(NamedTuple):  # immutable; built every control period (cheaper than a frozen dataclass)
     """The actuator commands of one control period (shaft torques N·m, as ``hybrid_sim.model.Command``)."""
 
     engine_nm: float

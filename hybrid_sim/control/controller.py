@@ -10,6 +10,7 @@ command sequences.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from hybrid_sim.control.allocation import Allocation, AllocationParams, Allocator
 from hybrid_sim.control.driver import Driver, DriverOutput, DriverParams
@@ -46,8 +47,7 @@ class ControllerSettings:
             raise ControlError(str(exc)) from None
 
 
-@dataclass(frozen=True)
-class ControllerOutput:
+class ControllerOutput(NamedTuple):  # immutable; built every control period (cheaper than a frozen dataclass)
     """What the controller decided at one control instant (published on /controller/*)."""
 
     t_s: float

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 
 @dataclass(frozen=True)
@@ -34,8 +35,7 @@ class DriverParams:
                 raise ValueError(f"driver parameter {name} must be finite and >= 0, got {v!r}")
 
 
-@dataclass(frozen=True)
-class DriverOutput:
+class DriverOutput(NamedTuple):  # immutable; built every control period (cheaper than a frozen dataclass)
     """One driver decision. Torques in N·m at the wheels (axle)."""
 
     target_speed_mps: float     # the trace at t (what tracking is measured against)

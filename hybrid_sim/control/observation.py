@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -37,8 +37,7 @@ def stamp_ns_from_seconds(t_s: float) -> int:
 _JOINT_INDEX = tuple(range(len(JOINT_NAMES)))
 
 
-@dataclass(frozen=True)
-class Observation:
+class Observation(NamedTuple):  # immutable; built every control period (cheaper than a frozen dataclass)
     """State of the powertrain at one control instant (SI units).
 
     Speeds in rad/s, torques (applied efforts) in N·m, ``speed_mps`` = ``omega_wheel`` × wheel

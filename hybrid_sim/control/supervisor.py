@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from typing import NamedTuple
 
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.regimes import ENGINE_ON, Regime
@@ -17,8 +18,7 @@ from hybrid_sim.control.regimes import ENGINE_ON, Regime
 KMH = 1.0 / 3.6
 
 
-@dataclass(frozen=True)
-class Demand:
+class Demand(NamedTuple):  # immutable; built every control period (cheaper than a frozen dataclass)
     """What the driver and the energy manager ask for at one control instant (SI units)."""
 
     target_speed_mps: float
