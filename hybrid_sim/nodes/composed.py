@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -52,6 +53,8 @@ class _CycleDone(Exception):
 # in the direct transport, the executor is spun once every this many control periods (services,
 # parameter changes); a spin costs ~30 us of CPU, a period ~0.3 ms
 SPIN_EVERY_PERIODS = 10
+# wall time the start handshake waits after the subscriber counts are met, s
+HANDSHAKE_SETTLE_S = 0.5
 
 
 def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor) -> None:
@@ -64,6 +67,12 @@ def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor)
     while rclpy.ok() and not (all(p.get_subscription_count() >= powertrain.start_recorders for p in publishers)
                               and controller._subscribers_ready()):
         executor.spin_once(timeout_sec=0.05)
+    if powertrain.start_recorders or controller._start_subscribers:
+        # a writer counts a reader as matched before that reader has matched the writer; a volatile
+        # reader drops what was written before its side matched (measured: the first ~30 states)
+        settle_end = time.monotonic() + HANDSHAKE_SETTLE_S
+        while rclpy.ok() and time.monotonic() < settle_end:
+            executor.spin_once(timeout_sec=0.05)
     powertrain.started = True
     powertrain.publish_state()
     answered_ns = None
