@@ -121,13 +121,12 @@ def to_dict(msg: Any) -> dict[str, Any]:
 # --------------------------------------------------------------------------- serialized CDR
 # XCDR1 (plain CDR), little endian, as rmw_fastrtps serializes ROS 2 messages: a 4-byte
 # encapsulation header (0x0001 = CDR_LE, options 0), then the fields in definition order, each
-# primitive aligned to its size relative to the end of the header; strings are a uint32 length
-# that counts the terminating NUL, the UTF-8 bytes and the NUL; sequences a uint32 count, then the
-# elements; fixed arrays just the elements. Padding bytes are written as zeros (rclpy leaves them
-# uninitialised, so its bytes are not reproducible; a reader ignores them).
+# primitive aligned to its size relative to the end of the header; a string is a uint32 byte
+# count (terminating NUL included), the UTF-8 bytes and the NUL; a sequence a uint32 count, then
+# the elements; a fixed array just the elements. Padding bytes are written as zeros (rclpy leaves
+# them uninitialised, so its bytes are not reproducible; a reader ignores them).
 _ENCAPSULATION = b"\x00\x01\x00\x00"
 _U32 = struct.Struct("<I").pack
-_STAMP = struct.Struct("<iI")
 _ZEROS = tuple(bytes(n) for n in range(8))
 _NS_PER_S = 1_000_000_000
 
@@ -177,6 +176,18 @@ def _string(data: bytes) -> bytes:
 def _padded_string(data: bytes) -> bytes:
     """A CDR string (starting 4-aligned) followed by the padding that aligns the next uint32."""
     return _U32(len(data) + 1) + data + _ZEROS[4 - (len(data) & 3)]
+
+
+class _Memo(dict):
+    """A dict that computes a missing value with ``function(key)`` and keeps it (unless it raises)."""
+
+    def __init__(self, function: Any) -> None:
+        super().__init__()
+        self._function = function
+
+    def __missing__(self, key: Any) -> Any:
+        value = self[key] = self._function(key)
+        return value
 
 
 class StateEncoder:
@@ -251,7 +262,9 @@ class StateEncoder:
         self._diag_head = t
         self._diag_heads: dict[int, bytes] = {}
         self._hardware_id = _padded_string(HARDWARE_ID.encode())
-        self._keys: dict[str, bytes] = {}
+        self._hardware_id_text = _ascii_key_text(HARDWARE_ID)
+        self._keys = _Memo(lambda key: _padded_string(key.encode()))  # KeyValue.key -> CDR string
+        self._key_texts = _Memo(_ascii_key_text)  # the same as latin-1 text (ASCII keys)
 
     # ------------------------------------------------------------------ fixed layouts
     def clock(self, stamp_ns: int) -> bytes:
@@ -298,33 +311,60 @@ class StateEncoder:
         return bytes(buf)
 
     # ------------------------------------------------------------------ diagnostics
-    def _key(self, key: str) -> bytes:
-        data = self._keys.get(key)
-        if data is None:
-            data = self._keys[key] = _padded_string(key.encode())
-        return data
-
     def diagnostics(self, state: Any, stamp_ns: int, diagnostics: Mapping[str, Any] | None = None) -> bytes:
         statuses = diagnostic_statuses(state, diagnostics)
         head = self._diag_heads.get(len(statuses))
         if head is None:
-            t = self._diag_head
-            body = bytearray(t.body)
+            body = bytearray(self._diag_head.body)
             body += bytes(-len(body) % 4) + _U32(len(statuses))
             head = self._diag_heads[len(statuses)] = _ENCAPSULATION + bytes(body)
         buf = bytearray(head)
         offset, pack = self._diag_stamp
         pack(buf, offset, *_sec_nanosec(stamp_ns))
-        parts = [bytes(buf)]
         size = len(buf) - len(_ENCAPSULATION)  # offset in the CDR body
-        key = self._key
+        try:
+            body = self._statuses_ascii(statuses, size)
+        except _NotAscii:
+            body = self._statuses_utf8(statuses, size)
+        return bytes(buf) + body
+
+    def _statuses_ascii(self, statuses: list, size: int) -> bytes:
+        """The DiagnosticStatus array when every string is ASCII (the usual case: float reprs, ints,
+        names): built as one latin-1 ``str`` (length prefixes as characters 0-255) and encoded once
+        (the 47 KeyValues: ~13 instead of ~18 us for bytes string by string). Raises _NotAscii
+        otherwise."""
+        u32 = _U32_TEXT
+        key = self._key_texts
+        parts = []
         for level, name, message, values in statuses:
-            # level (octet), then name, message, hardware_id, values: all 4-aligned from here on
-            head = _LEVELS[level] + _ZEROS[-(size + 1) & 3]
-            status = [head, _padded_string(name.encode()), _padded_string(message.encode()), self._hardware_id,
-                      _U32(len(values))]
+            if not (name.isascii() and message.isascii()):
+                raise _NotAscii
+            # level (octet), then name, message, hardware_id, the count and the KeyValues, each
+            # 4-aligned: every string is followed by its NUL and the padding to the next uint32 ...
+            chunk = [chr(level), _PAD_TEXT[-(size + 1) & 3],
+                     u32[len(name) + 1], name, _NUL_PAD_TEXT[len(name) & 3],
+                     u32[len(message) + 1], message, _NUL_PAD_TEXT[len(message) & 3],
+                     self._hardware_id_text, u32[len(values)]]
             for k, v in values:
-                status.append(key(k))
+                if not v.isascii():
+                    raise _NotAscii
+                n = len(v)
+                chunk += (key[k], u32[n + 1], v, _NUL_PAD_TEXT[n & 3])
+            text = "".join(chunk)
+            if values:  # ... but the last: the next status starts with its level byte, unaligned
+                text = text[:len(text) - 3 + (len(values[-1][1]) & 3)]
+            parts.append(text)
+            size += len(text)
+        return "".join(parts).encode("latin-1")
+
+    def _statuses_utf8(self, statuses: list, size: int) -> bytes:
+        """The DiagnosticStatus array, any strings (UTF-8), bytes string by string."""
+        parts = []
+        for level, name, message, values in statuses:
+            status = [_LEVELS[level] + _ZEROS[-(size + 1) & 3], _padded_string(name.encode()),
+                      _padded_string(message.encode()), self._hardware_id, _U32(len(values))]
+            for k, v in values:
+                status.append(self._keys[k])
                 status.append(_padded_string(v.encode()))
             if values:  # no padding after the last string: the next status starts with its level byte
                 status[-1] = _string(values[-1][1].encode())
@@ -334,5 +374,18 @@ class StateEncoder:
         return b"".join(parts)
 
 
+class _NotAscii(Exception):
+    """A diagnostic string is not ASCII: encode the statuses as UTF-8 bytes instead."""
+
+
+def _ascii_key_text(key: str) -> str:
+    if not key.isascii():
+        raise _NotAscii
+    return _padded_string(key.encode()).decode("latin-1")
+
+
 _NAN = float("nan")
 _LEVELS = tuple(bytes([level]) for level in range(256))
+_U32_TEXT = _Memo(lambda n: _U32(n).decode("latin-1"))  # uint32 as 4 latin-1 characters
+_PAD_TEXT = ("", "\0", "\0\0", "\0\0\0")
+_NUL_PAD_TEXT = ("\0\0\0\0", "\0\0\0", "\0\0", "\0")  # after a string of n bytes: [n & 3]

@@ -212,7 +212,9 @@ def test_state_encoder_bytes_are_the_messages_of_the_dicts() -> None:
     states = _encoder_states()
     clamped = sum(1 for _, s, _, _ in states if s.clamped)
     held = sum(1 for _, s, _, _ in states if s.wheel_held or s.mg1_locked)
+    non_ascii = sum(1 for _, _, _, d in states if not d["last_problem"].isascii())
     assert clamped and held  # the variants the diagnostics and wheel effort depend on are covered
+    assert 0 < non_ascii < len(states)  # both diagnostics encodings (ASCII text, UTF-8 bytes)
     encoders = {}
     for params, state, stamp_ns, loop_diag in states:
         enc = encoders.setdefault(params.name, StateEncoder(params))
