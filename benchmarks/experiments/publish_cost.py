@@ -3,7 +3,7 @@
 three ways of producing the 6 messages of a period, A/B/C in the same run (the order of the three
 rotates every period, so none is systematically first):
 
-* ``dicts``: the node's path until 2026-12-13 12:30 — the state dicts
+* ``dicts``: the node's path before commit 13d037f — the state dicts
   (``hybrid_sim.messages.state_messages``), ``hybrid_sim.nodes.messages.fill_message`` into
   preallocated rclpy messages, ``publish(msg)`` (rclpy converts the Python message to C and
   serializes it);
