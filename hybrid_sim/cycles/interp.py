@@ -21,9 +21,10 @@ def segment_slopes(xs: Sequence[float], ys: Sequence[float]) -> tuple[float, ...
 
 def interp_scalar(x: float, xs: Sequence[float], ys: Sequence[float], slopes: Sequence[float]) -> float:
     """``float(numpy.interp(x, xs, ys))`` for a scalar ``x``; ``xs`` increasing (at least 2
-    samples), ``slopes = segment_slopes(xs, ys)``."""
+    samples), ``slopes = segment_slopes(xs, ys)``. Returns a Python float (also for a numpy ``x``)."""
+    x = float(x)
     if x != x:  # NaN
-        return float(x)
+        return x
     if x < xs[0]:
         return ys[0]
     n = len(xs)
