@@ -41,6 +41,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--vehicle", default="prius_gen2")
     ap.add_argument("--no-recorder", action="store_true")
     ap.add_argument("--no-controller", action="store_true")
+    ap.add_argument("--realtime-priority", type=int, default=0,
+                    help="SCHED_FIFO priority 1-99 for the loop thread (hybrid_sim.nodes.realtime; 0 = ordinary)")
+    ap.add_argument("--cpus", default="", help="CPU list for the loop thread, e.g. 1 (default: unchanged)")
+    ap.add_argument("--lock-memory", action="store_true", help="mlockall before the loop")
+    ap.add_argument("--gc-freeze", action="store_true", help="gc.freeze() before the loop (start-up objects leave the collector)")
     args = ap.parse_args(argv)
     ensure_isolated()
     duration = args.duration_s or (10.0 if args.quick else 60.0)
@@ -94,6 +99,17 @@ def main(argv: list[str] | None = None) -> int:
         from hybrid_sim.nodes.executor import make_executor
         ex = make_executor()
         ex.add_node(node)
+        from hybrid_sim.nodes.realtime import RealtimeSettings, apply_realtime, parse_cpus
+
+        applied = apply_realtime(RealtimeSettings(priority=args.realtime_priority, cpus=parse_cpus(args.cpus, "--cpus"),
+                                                  lock_memory=args.lock_memory))
+        if args.gc_freeze:
+            import gc
+
+            gc.collect()
+            gc.freeze()
+            applied.append(f"gc.freeze() ({gc.get_freeze_count()} objects)")
+        print(f"# loop thread: {', '.join(applied) or 'ordinary scheduling'}", flush=True)
         cpu0 = time.process_time()
         try:
             node.run_realtime(ex)
@@ -125,6 +141,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{sum(p > nominal + 1e-3 for p in periods)} (target 0); "
           f"start lateness vs the ideal schedule: p50 {percentile(late, 50):.0f} us, p99 {percentile(late, 99):.0f} us, "
           f"max {max(late):.0f} us")
+    worst = sorted(range(len(periods)), key=lambda k: -abs(periods[k] - nominal))[:8]
+    print("worst periods (index: ms): " + ", ".join(f"{k}: {periods[k] * 1e3:.2f}" for k in sorted(worst)))
     return 0
 
 

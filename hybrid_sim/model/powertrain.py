@@ -224,6 +224,16 @@ class Powertrain:
         self._cbuf = pack(np.zeros(kernel.N_C))
         self._out = pack(np.zeros(kernel.N_OUT))
         self.reset()
+        if jit:
+            self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Load the compiled kernel now (from numba's cache, or compile it) with one step on copies
+        of the buffers: a realtime loop must not stall ~0.5 s at its first period."""
+        eng_w, eng_t, ocv_s, ocv_v = self._tables
+        kernel.advance(self._P, self._S, eng_w, eng_t, ocv_s, ocv_v, 0.0, 0.0, 0.0, 0.0, False, 1,
+                       self._Y.copy(), self._dirs.copy(), self._flags.copy(), self._wk.copy(), self._cbuf.copy(),
+                       self._out.copy())
 
     # ------------------------------------------------------------------ set-up
     def _pack_params(self) -> list[float]:
