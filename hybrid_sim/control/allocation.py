@@ -279,6 +279,7 @@ class Allocator:
         omega_ring = obs.omega_mg2 / self.k2
         w_e = obs.omega_engine
         fired = w_e >= self.eng.firing_speed_rad_s
+        t_full = self.eng.max_torque_nm(w_e) * em.p.limit_margin  # full load now, with margin
         t_ring = 0.0 if hold else wheel_nm / self.it
         lock = False
         if regime is Regime.MAX_POWER:
@@ -288,13 +289,13 @@ class Allocator:
             if self.lock_engaged or abs(obs.omega_mg1) < a.lock_sync_rad_s:
                 self.lock_engaged = True
                 lock = True
-            t_e = min(max(engine_power_w, 0.0) / max(w_e, 1.0), self.eng.max_torque_nm(w_e) * em.p.limit_margin)
+            t_e = min(max(engine_power_w, 0.0) / max(w_e, 1.0), t_full)
         else:
             w_t, t_e = em.operating_point(engine_power_w, omega_ring)
         if regime is not Regime.MG1_LOCKED:
             self.lock_engaged = False
         if fired:
-            t_e = min(t_e, self.eng.max_torque_nm(w_e) * em.p.limit_margin)
+            t_e = min(t_e, t_full)
             if not lock:
                 t_e = min(t_e, em.engine_torque_cap_nm(w_e, omega_ring))
         t_e_eff = t_e if fired else 0.0
@@ -334,7 +335,7 @@ class Allocator:
             if bus < blo:
                 t_e_eff = max(0.0, t_e_eff - (blo - bus) / w_e)
             else:
-                t_e_eff = min(self.eng.max_torque_nm(w_e) * em.p.limit_margin if fired else 0.0,
+                t_e_eff = min(t_full if fired else 0.0,
                               t_e_eff + (bus - bhi) / w_e)
             t_e = t_e_eff
         if not lock:

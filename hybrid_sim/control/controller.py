@@ -16,7 +16,7 @@ from hybrid_sim.control.allocation import Allocation, AllocationParams, Allocato
 from hybrid_sim.control.driver import Driver, DriverOutput, DriverParams
 from hybrid_sim.control.energy import EnergyManager, EnergyParams
 from hybrid_sim.control.observation import Observation
-from hybrid_sim.control.regimes import Regime
+from hybrid_sim.control.regimes import ENGINE_OFF, ENGINE_ON, Regime
 from hybrid_sim.control.supervisor import Demand, PlantFacts, SupervisorParams, next_regime
 from hybrid_sim.cycles import Cycle
 
@@ -138,10 +138,10 @@ class Controller:
             self.alloc.reset_loop()
         hb = s.driver.hold_brake_nm
         r = self.regime
-        if r not in (Regime.POWER_SPLIT, Regime.MG1_LOCKED, Regime.MAX_POWER):
+        if r not in ENGINE_ON:
             self._p_engine = None
         self.alloc.predict(obs)
-        if r in (Regime.EV_LAUNCH, Regime.REGEN_BRAKING, Regime.REVERSE):
+        if r in ENGINE_OFF:
             a = self.alloc.electric(r, obs, d.wheel_torque_nm, d.hold, hb, self.dt)
         elif r is Regime.ENGINE_START:
             a = self.alloc.engine_start(obs, d.wheel_torque_nm, d.hold, hb, self.dt)

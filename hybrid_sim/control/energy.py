@@ -94,9 +94,9 @@ class EnergyManager:
     def engine_torque_cap_nm(self, omega_engine: float, omega_ring: float) -> float:
         """Largest engine torque at this speed that the engine gives (full load, with margin) and
         MG1 can react at the sun speed it implies (M3 = -M1/(1+i) within MG1's envelope)."""
-        w3 = self.gear.omega_sun(omega_engine, omega_ring)
-        lo, _ = self.mg_limits(self.mg1, w3)
-        return min(self.eng.max_torque_nm(omega_engine) * self.p.limit_margin, -(1.0 + self.i) * lo)
+        m = self.p.limit_margin
+        lo = self.mg1.torque_limits_nm(self.gear.omega_sun(omega_engine, omega_ring))[0] * m  # as mg_limits
+        return min(self.eng.max_torque_nm(omega_engine) * m, -(1.0 + self.i) * lo)
 
     def operating_point(self, power_w: float, omega_ring: float) -> tuple[float, float]:
         """(engine speed rad/s, engine torque N·m) on the best-efficiency line for ``power_w``,
@@ -117,13 +117,14 @@ class EnergyManager:
         if lo > hi:
             w = self.max_power_omega
             return w, self.engine_torque_cap_nm(w, omega_ring)
-        best = (0.0, lo, 0.0)
+        best_p, best_w, best_t = 0.0, lo, 0.0
+        cap = self.engine_torque_cap_nm
         for k in range(25):
             w = lo + (hi - lo) * k / 24.0
-            t = self.engine_torque_cap_nm(w, omega_ring)
-            if t * w > best[0]:
-                best = (t * w, w, t)
-        return best[1], best[2]
+            t = cap(w, omega_ring)
+            if t * w > best_p:
+                best_p, best_w, best_t = t * w, w, t
+        return best_w, best_t
 
     # ---- charge sustaining -------------------------------------------------------------------
     def charge_power_w(self, soc: float) -> float:
