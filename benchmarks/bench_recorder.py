@@ -28,17 +28,84 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import child_env, ensure_isolated, machine, stop_process  # noqa: E402
+from _common import child_env, ensure_isolated, load_now, machine, stop_process  # noqa: E402
 
 from hybrid_sim import topics  # noqa: E402
 
 DEFAULT_RATES = (1000, 2000, 5000, 10000, 20000, 40000)
+_TICK_S = 1.0 / os.sysconf("SC_CLK_TCK")
+
+
+def thread_cpu(pid: int) -> dict[str, list[float]]:
+    """CPU seconds (user + system), context switches (voluntary, involuntary) and seconds spent
+    runnable but waiting for a CPU (``schedstat``) of every thread of ``pid``, summed by thread
+    name (``/proc/<pid>/task``)."""
+    out: dict[str, list[float]] = {}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            stat = (task / "stat").read_text()
+            status = (task / "status").read_text()
+            sched = (task / "schedstat").read_text().split()
+        except OSError:
+            continue  # the thread ended meanwhile
+        comm = stat[stat.index("(") + 1:stat.rindex(")")]
+        fields = stat[stat.rindex(")") + 2:].split()
+        cpu = (int(fields[11]) + int(fields[12])) * _TICK_S
+        vol = invol = 0
+        for line in status.splitlines():
+            if line.startswith("voluntary_ctxt_switches"):
+                vol = int(line.split()[1])
+            elif line.startswith("nonvoluntary_ctxt_switches"):
+                invol = int(line.split()[1])
+        acc = out.setdefault("main" if task.name == str(pid) else comm, [0.0, 0, 0, 0.0])
+        acc[0] += cpu
+        acc[1] += vol
+        acc[2] += invol
+        acc[3] += int(sched[1]) * 1e-9
+    return out
 
 
 def _state_depth() -> int:
     from hybrid_sim.nodes import qos
 
     return qos.STATE.depth
+
+
+def shm_profile_variant(dest: Path, port_queue_capacity: int = 0, segment_size: int = 0) -> Path:
+    """A copy of the packaged SHM-only Fast DDS profile (still SHM only, builtin transports off) with
+    another ``port_queue_capacity`` (descriptors a receiving port holds, default 512) and/or
+    ``segment_size`` (a participant's send segment, default 512 KiB) of its SHM transport."""
+    from hybrid_sim.isolation import PROFILE_PATH, shm_only_profile_active
+
+    text = PROFILE_PATH.read_text()
+    extra = ""
+    if segment_size:
+        extra += f"<segment_size>{segment_size}</segment_size>"
+    if port_queue_capacity:
+        extra += f"<port_queue_capacity>{port_queue_capacity}</port_queue_capacity>"
+    marker = "<type>SHM</type>"
+    assert marker in text, "unexpected profile layout"
+    dest.write_text(text.replace(marker, marker + extra, 1))
+    if not shm_only_profile_active({"FASTRTPS_DEFAULT_PROFILES_FILE": str(dest)}):
+        raise RuntimeError(f"profile variant {dest} is not SHM-only")
+    return dest
+
+
+def _gaps(received: set[int], published: int) -> str:
+    """Where a stage lost messages: the runs of missing sequence numbers (how long each hole is
+    tells whether a queue of a known depth overflowed or single messages went missing)."""
+    runs = []
+    start = None
+    for seq in range(published + 1):
+        missing = seq < published and seq not in received
+        if missing and start is None:
+            start = seq
+        elif not missing and start is not None:
+            runs.append((start, seq - start))
+            start = None
+    sizes = sorted(n for _, n in runs)
+    shown = ", ".join(f"{n}@{s}" for s, n in runs[:6]) + (" ..." if len(runs) > 6 else "")
+    return f"{len(runs)} holes (sizes min/median/max {sizes[0]}/{sizes[len(sizes) // 2]}/{sizes[-1]}): {shown}" if runs else ""
 
 
 def publisher_main(rates: list[int], stage_s: float, pause_s: float, depth: int) -> int:
@@ -83,6 +150,7 @@ def publisher_main(rates: list[int], stage_s: float, pause_s: float, depth: int)
             batch = max(1, rate // 1000)
             period = batch / rate
             sent = 0
+            c0 = time.process_time()
             t0 = time.perf_counter()
             next_t = t0
             while sent < n_total:
@@ -95,7 +163,9 @@ def publisher_main(rates: list[int], stage_s: float, pause_s: float, depth: int)
                 if delay > 0:
                     time.sleep(delay)
             took = time.perf_counter() - t0
-            print(json.dumps({"stage": stage, "rate": rate, "published": sent, "achieved": sent / took}), flush=True)
+            cpu_s = time.process_time() - c0
+            print(json.dumps({"stage": stage, "rate": rate, "published": sent, "achieved": sent / took, "cpu_s": cpu_s}),
+                  flush=True)
             time.sleep(pause_s)
     finally:
         node.destroy_node()
@@ -116,6 +186,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pub-depth", type=int, default=0,
                     help="publisher history depth (0 = the graph STATE QoS depth; larger separates recorder "
                          "throughput from writer-side overwrites)")
+    ap.add_argument("--recorder-port-queue", type=int, default=0,
+                    help="experiment: the recorder's SHM port_queue_capacity (profile variant, still SHM only; default 512)")
+    ap.add_argument("--pub-segment", type=int, default=0,
+                    help="experiment: the publisher's SHM segment_size in bytes (profile variant; default 512 KiB)")
     ap.add_argument("--publisher", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     ensure_isolated()
@@ -130,17 +204,29 @@ def main(argv: list[str] | None = None) -> int:
     tmp = Path(tempfile.mkdtemp(prefix="bench_recorder_"))
     name = f"rec_{os.getpid()}"
     env = child_env()
+    rec_env, pub_env = dict(env), dict(env)
+    from hybrid_sim.isolation import PROFILE_ENV
+
+    if args.recorder_port_queue:
+        rec_env[PROFILE_ENV] = str(shm_profile_variant(tmp / "recorder_profile.xml", port_queue_capacity=args.recorder_port_queue))
+        print(f"# recorder SHM port_queue_capacity {args.recorder_port_queue}")
+    if args.pub_segment:
+        pub_env[PROFILE_ENV] = str(shm_profile_variant(tmp / "publisher_profile.xml", segment_size=args.pub_segment))
+        print(f"# publisher SHM segment_size {args.pub_segment}")
     rec_cmd = ([sys.executable, "-m", "hybrid_sim.nodes.recorder_node"] if args.executor == "node" else
                [sys.executable, str(Path(__file__).resolve().parent / "experiments" / "recorder_events.py")])
     rec = subprocess.Popen([*rec_cmd, "--ros-args",
                             "-p", f"bag_dir:={tmp}", "-p", f"name:={name}", "-p", f"compression:={args.compression}",
                             "-p", f"topics:=['{topics.JOINT_STATES}']"],
-                           env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                           env=rec_env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     results = []
+    cpu_before = cpu_after = None
     try:
+        time.sleep(1.0)  # the recorder's start-up CPU is not counted
+        cpu_before = thread_cpu(rec.pid) if rec.poll() is None else None
         pub = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--publisher", "--rates", args.rates,
                               "--stage-s", str(stage_s), "--pause-s", str(args.pause_s), "--pub-depth", str(args.pub_depth)],
-                             env=env, capture_output=True, text=True, timeout=60 + len(rates) * (stage_s * 3 + args.pause_s))
+                             env=pub_env, capture_output=True, text=True, timeout=60 + len(rates) * (stage_s * 3 + args.pause_s))
         for line in pub.stdout.splitlines():
             if line.startswith("{"):
                 results.append(json.loads(line))
@@ -148,12 +234,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"publisher failed: {pub.stdout[-1000:]} {pub.stderr[-2000:]}")
             return 1
         time.sleep(1.0)
+        cpu_after = thread_cpu(rec.pid) if rec.poll() is None else None
     finally:
         code = stop_process(rec, timeout=60)
     err = rec.stderr.read() if rec.stderr else ""
     from hybrid_sim.bag.reader import iter_messages
 
     counts: dict[int, int] = {}
+    seqs: dict[int, set[int]] = {}
     dup = 0
     seen: set[tuple[int, int]] = set()
     import struct
@@ -164,6 +252,7 @@ def main(argv: list[str] | None = None) -> int:
             dup += 1
         seen.add((sec, nsec))
         counts[sec] = counts.get(sec, 0) + 1
+        seqs.setdefault(sec, set()).add(nsec)
     print(f"{'target/s':>9} {'published/s':>12} {'published':>10} {'recorded':>9} {'lost':>7}  verdict")
     best = 0
     for r in results:
@@ -172,8 +261,26 @@ def main(argv: list[str] | None = None) -> int:
         ok = lost == 0
         if ok:
             best = max(best, r["achieved"])
-        print(f"{r['rate']:9d} {r['achieved']:12.0f} {r['published']:10d} {got:9d} {lost:7d}  {'no loss' if ok else 'LOSS'}")
+        print(f"{r['rate']:9d} {r['achieved']:12.0f} {r['published']:10d} {got:9d} {lost:7d}  {'no loss' if ok else 'LOSS'}"
+              + ("" if ok else "  " + _gaps(seqs.get(r["stage"], set()), r["published"])))
     print(f"SUSTAINED without loss: {best:.0f} msg/s (target >= 20,000); recorder exit {code}, duplicates {dup}")
+    recorded = sum(counts.values())
+    stages_s = sum(r["published"] / r["achieved"] for r in results)
+    if cpu_before is not None and cpu_after is not None and recorded:
+        total = sum(v[0] for v in cpu_after.values()) - sum(v[0] for v in cpu_before.values())
+        print(f"recorder CPU during the stages: {total:.2f} s = {total / recorded * 1e6:.1f} us per recorded message "
+              f"({recorded} messages); by thread: CPU us/msg, voluntary / involuntary context switches per msg, "
+              f"time runnable but waiting for a CPU (s, over {stages_s:.0f} s of stages):")
+        for name, (cpu, vol, invol, wait) in sorted(cpu_after.items(), key=lambda kv: -kv[1][0]):
+            b = cpu_before.get(name, [0.0, 0, 0, 0.0])
+            if cpu - b[0] > 0 or vol - b[1] > 0:
+                print(f"    {name:16s} {(cpu - b[0]) / recorded * 1e6:7.1f} us  {(vol - b[1]) / recorded:6.2f} / "
+                      f"{(invol - b[2]) / recorded:5.2f}  waited {wait - b[3]:6.2f} s")
+    pub_cpu = sum(r.get("cpu_s", 0.0) for r in results)
+    if pub_cpu:
+        print(f"publisher CPU: {pub_cpu / sum(r['published'] for r in results) * 1e6:.1f} us per published message "
+              f"(by stage: {', '.join(format(r['cpu_s'] / r['published'] * 1e6, '.0f') for r in results)})")
+    print(f"# load average at the end: {load_now()}")
     if "not recorded" in err or "error" in err.lower():
         print("# recorder stderr: " + err.strip()[-500:])
     import shutil

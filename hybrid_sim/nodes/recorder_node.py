@@ -4,8 +4,8 @@ Raw (serialized) subscriptions, one per topic; each message is written unchanged
 
 * log time = receive time on the node's ROS clock (sim time when ``use_sim_time`` is true),
 * publish time = the message's source time: ``header.stamp`` for stamped types, ``clock`` for
-  ``rosgraph_msgs/Clock`` (read by deserializing only the leading ``builtin_interfaces/Time`` of
-  the CDR with rclpy), else the receive time.
+  ``rosgraph_msgs/Clock`` (the leading ``builtin_interfaces/Time`` of the CDR, read with
+  ``struct``), else (and for a malformed buffer or a negative stamp) the receive time.
 
 A topic enters the bag once a publisher is seen (at the next discovery tick, or with its first
 message), with the QoS profiles its publishers offer and their type hash as the ROS graph reports
@@ -26,7 +26,9 @@ readable (``hybrid-sim bag repair`` completes it).
 
 from __future__ import annotations
 
+import functools
 import re
+import struct
 import sys
 import time
 from pathlib import Path
@@ -97,29 +99,50 @@ def subscription_qos(topic: str, offered: list[QoSProfile]) -> QoSProfile:
     )
 
 
+_TIME_LE = struct.Struct("<iI").unpack_from
+_TIME_BE = struct.Struct(">iI").unpack_from
+
+
 class _StampReader:
-    """Source time from raw CDR, with rclpy: the CDR of a message starts with its first field, so
-    for a type whose first field is ``std_msgs/Header header`` (its first field: ``stamp``) or a
-    ``builtin_interfaces/Time`` (Clock), the buffer's prefix *is* a serialized
-    ``builtin_interfaces/Time``; deserializing only that (8.5 µs) instead of the Header with its
-    frame_id (15 µs) or the whole message keeps the recorder's per-message cost low."""
+    """Source time from raw CDR: the CDR of a message starts with its first field, so for a type
+    whose first field is ``std_msgs/Header header`` (its first field: ``stamp``) or a
+    ``builtin_interfaces/Time`` (Clock), the 8 bytes after the 4-byte encapsulation header are
+    ``int32 sec, uint32 nanosec``, little-endian when the representation identifier (bytes 0-1) is
+    CDR_LE/CDR2_LE, big-endian for CDR_BE/CDR2_BE (0.13 µs with ``struct`` against 3-7 µs for
+    ``deserialize_message(data, Time)``). Another representation (parameter lists, delimited
+    XCDR2) is deserialized by rclpy as before; a short or malformed buffer, or a negative time,
+    gives None (the receive time is used)."""
 
     def __init__(self, msg_cls: type) -> None:
         fields = list(msg_cls.get_fields_and_field_types().values())
-        self._time_cls = None
-        if fields and fields[0] in ("std_msgs/Header", "builtin_interfaces/Time"):
-            from builtin_interfaces.msg import Time
-
-            self._time_cls = Time
+        self.stamped = bool(fields) and fields[0] in ("std_msgs/Header", "builtin_interfaces/Time")
 
     def __call__(self, data: bytes) -> int | None:
-        if self._time_cls is None:
+        if not self.stamped:
             return None
         try:
-            stamp = deserialize_message(data, self._time_cls)
+            kind = data[1] if data[0] == 0 else -1
+            if kind == 1 or kind == 7:  # CDR_LE, CDR2_LE (plain: same layout of the leading fields)
+                sec, nanosec = _TIME_LE(data, 4)
+            elif kind == 0 or kind == 6:  # CDR_BE, CDR2_BE
+                sec, nanosec = _TIME_BE(data, 4)
+            else:
+                return self._slow(data)
+        except (IndexError, struct.error):  # shorter than header + Time
+            return None
+        ns = sec * 1_000_000_000 + nanosec
+        return ns if ns >= 0 else None
+
+    @staticmethod
+    def _slow(data: bytes) -> int | None:
+        from builtin_interfaces.msg import Time
+
+        try:
+            stamp = deserialize_message(data, Time)
         except Exception:  # noqa: BLE001 - a malformed message: fall back to the receive time
             return None
-        return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+        ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+        return ns if ns >= 0 else None
 
 
 class RecorderNode(Node):
@@ -170,6 +193,9 @@ class RecorderNode(Node):
         self.received = 0
         self.dropped = 0
         self._disk_full_logged = False
+        # receive time: the node's ROS clock (sim time when use_sim_time is set) read through its
+        # handle, 0.8 µs instead of 6 µs for get_clock().now() (which builds a Time each call)
+        self._clock_handle = self.get_clock().handle
         self._discover()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(period, self._on_timer, clock=steady)
@@ -201,9 +227,8 @@ class RecorderNode(Node):
             offered = [i.qos_profile for i in self.get_publishers_info_by_topic(topic)]
             self._types[topic] = type_name
             self._stamp[topic] = _StampReader(msg_cls)
-            self._subs[topic] = self.create_subscription(
-                msg_cls, topic, lambda data, t=topic: self._on_message(t, data), subscription_qos(topic, offered), raw=True
-            )
+            callback = functools.partial(self._on_message, topic, self._stamp[topic])
+            self._subs[topic] = self.create_subscription(msg_cls, topic, callback, subscription_qos(topic, offered), raw=True)
             self._pending = [t for t in self._pending if t != topic]
             self.get_logger().debug(f"subscribed to {topic} [{type_name}]")
 
@@ -233,16 +258,17 @@ class RecorderNode(Node):
         self._in_bag.add(topic)
 
     # --- callbacks -----------------------------------------------------------------------------
-    def _on_message(self, topic: str, data: bytes) -> None:
-        log_time_ns = self.get_clock().now().nanoseconds
+    def _on_message(self, topic: str, stamp: _StampReader, data: bytes) -> None:
+        log_time_ns = self._clock_handle.get_now().nanoseconds
         self.received += 1
-        if self.writer.failed is not None:
+        writer = self.writer
+        if writer.failed is not None:
             self.dropped += 1
             return
-        publish_time_ns = self._stamp[topic](data)
         try:
-            self._ensure_bag_topic(topic)
-            self.writer.write(topic, data, log_time_ns=log_time_ns, publish_time_ns=publish_time_ns)
+            if topic not in self._in_bag:
+                self._ensure_bag_topic(topic)
+            writer.write_serialized(topic, data, log_time_ns, stamp(data))
         except DiskFullError as exc:
             self.dropped += 1
             if not self._disk_full_logged:

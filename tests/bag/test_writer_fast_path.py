@@ -1,0 +1,96 @@
+"""BagWriter's buffered message path writes the same file, byte for byte, as one mcap
+``Writer.add_message`` per message (the path it replaces), in every situation that touches chunks:
+size-based and time-based chunk ends, explicit flushes, a topic added in the middle of a chunk,
+log times going backwards, several channels, every compression."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from bag_samples import message_stream
+
+from hybrid_sim import topics as T
+from hybrid_sim.bag import cdr, writer as writer_mod
+from hybrid_sim.bag.errors import BagWriteError, UnknownTopicError
+from hybrid_sim.bag.reader import iter_messages
+from hybrid_sim.bag.writer import BagWriter
+
+LATE = "/late/topic"
+
+
+class _FrozenClock:
+    """time.monotonic for the writer: constant, so wall-clock chunk ends cannot differ between
+    the two runs; log-time chunk ends (chunk_duration_s) still happen."""
+
+    @staticmethod
+    def monotonic() -> float:
+        return 1000.0
+
+
+def _write_scenario(bag: Path, *, compression: str, chunk_size_bytes: int) -> int:
+    count = 0
+    with BagWriter(bag, compression=compression, chunk_size_bytes=chunk_size_bytes, chunk_duration_s=0.25) as w:
+        for i, (topic, msg, stamp_ns) in enumerate(message_stream(120)):
+            data = cdr.encode(T.TOPIC_TYPES[topic], msg)
+            # log times mostly increasing, every 7th a little in the past (reordered delivery)
+            log_ns = 10_000_000 + stamp_ns + 1000 + i - (3_000_000 if i % 7 == 0 else 0)
+            if i % 3 == 0:
+                w.write(topic, msg, log_time_ns=log_ns)  # dict, stamp read from it
+            elif i % 3 == 1:
+                w.write(topic, data, log_time_ns=log_ns, publish_time_ns=stamp_ns, sequence=i)
+            else:
+                if topic not in w.topic_names():
+                    w.add_topic(topic)
+                w.write_serialized(topic, data, log_ns, stamp_ns if i % 2 else None)
+            count += 1
+            if i == 333:
+                # a topic discovered late: its channel record lands in the middle of a chunk
+                w.add_topic(LATE, "std_msgs/msg/String")
+            if i > 333 and i % 5 == 0:
+                w.write(LATE, {"data": f"late {i}"}, log_time_ns=log_ns)
+                count += 1
+            if i == 500:
+                w.flush()
+    return count
+
+
+@pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
+@pytest.mark.parametrize("chunk_size_bytes", [2048, 768 * 1024])
+def test_buffered_path_writes_the_same_bytes_as_add_message(tmp_path: Path, monkeypatch, compression: str,
+                                                            chunk_size_bytes: int) -> None:
+    monkeypatch.setattr(writer_mod, "time", _FrozenClock)
+    probe = BagWriter(tmp_path / "probe")
+    assert probe._builder is not None  # the installed mcap has the internals the fast path needs
+    probe.close()
+    files = {}
+    for fast in (True, False):
+        monkeypatch.setattr(writer_mod, "_USE_FAST_PATH", fast)
+        bag = tmp_path / ("fast" if fast else "slow") / "b"
+        n = _write_scenario(bag, compression=compression, chunk_size_bytes=chunk_size_bytes)
+        files[fast] = ((bag / "b_0.mcap").read_bytes(), (bag / "metadata.yaml").read_text())
+        assert len(list(iter_messages(bag))) == n
+    assert files[True][1] == files[False][1]
+    assert files[True][0] == files[False][0]
+    if chunk_size_bytes == 2048:  # the scenario really ended chunks by size (many chunks)
+        from mcap.reader import make_reader
+
+        with open(tmp_path / "fast" / "b" / "b_0.mcap", "rb") as f:
+            assert len(make_reader(f).get_summary().chunk_indexes) > 50
+
+
+def test_write_serialized_checks_its_input(tmp_path: Path) -> None:
+    with BagWriter(tmp_path / "b") as w:
+        with pytest.raises(UnknownTopicError, match="was not added"):
+            w.write_serialized(T.JOINT_STATES, b"\x00\x01\x00\x00" + bytes(8), 5)
+        w.add_topic(T.JOINT_STATES)
+        with pytest.raises(BagWriteError, match="shorter than a CDR header"):
+            w.write_serialized(T.JOINT_STATES, b"\x00\x01", 5)
+        with pytest.raises(BagWriteError, match="log_time_ns must be >= 0"):
+            w.write_serialized(T.JOINT_STATES, b"\x00\x01\x00\x00", -1)
+        with pytest.raises(BagWriteError, match="publish_time_ns must be in"):
+            w.write_serialized(T.JOINT_STATES, b"\x00\x01\x00\x00", 5, -3)
+        w.write_serialized(T.JOINT_STATES, b"\x00\x01\x00\x00", 5, None)
+        assert w.message_count == 1  # the rejected ones were not counted, the writer still works
+    (m,) = list(iter_messages(tmp_path / "b", decode=False))
+    assert (m.log_time_ns, m.publish_time_ns) == (5, 5)
