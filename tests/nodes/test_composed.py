@@ -81,10 +81,12 @@ def test_direct_transport_publishes_the_graph_and_serves_pause_step_and_sigint(s
     node.create_subscription(JointState, topics.TORQUE_CMD, lambda m: commands.append(ns(m)), qos.COMMAND)
     from hybrid_sim.nodes.messages import message_class
 
-    for topic in (topics.CLOCK, topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.DIAGNOSTICS):
-        # like a recorder: the handshake (lockstep_start_recorders) waits for a reader on every topic
+    for topic in (topics.CLOCK, topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.DIAGNOSTICS,
+                  topics.REGIME, topics.TARGET_SPEED, topics.DEMAND):
+        # like a recorder: the handshake (lockstep_start_recorders, the controller's start_subscribers)
+        # waits for a reader on every topic
         node.create_subscription(message_class(topics.TOPIC_TYPES[topic]), topic, lambda m: None,
-                                 qos.CLOCK if topic == topics.CLOCK else qos.STATE, raw=True)
+                                 {topics.CLOCK: qos.CLOCK, topics.REGIME: qos.LATCHED}.get(topic, qos.STATE), raw=True)
     pause = node.create_client(SetBool, "/powertrain/pause")
     step = node.create_client(Trigger, "/powertrain/step")
 
@@ -103,10 +105,11 @@ def test_direct_transport_publishes_the_graph_and_serves_pause_step_and_sigint(s
     try:
         # the whole UDDS: it cannot finish during the test; the handshake waits for this client
         proc = start_process(composed_argv("direct", powertrain__mode="lockstep", powertrain__lockstep_start_recorders=1,
-                                           controller__cycle="udds", controller__progress_period_s=0.0),
+                                           controller__cycle="udds", controller__progress_period_s=0.0,
+                                           controller__start_subscribers=1),
                              name="composed_direct")
         assert spin_until(lambda: len(stamps) > 50 or proc.returncode is not None, 60.0), proc.output()[-3000:]
-        assert stamps[0] == 0  # the handshake waited for this subscriber: the first state was seen
+        assert stamps[0] == 0 and commands[0] == 0  # the handshake waited for this client: nothing missed
         assert call(pause, SetBool.Request(data=True)).success
         spin_until(lambda: False, 0.3)
         frozen = stamps[-1]
@@ -118,7 +121,7 @@ def test_direct_transport_publishes_the_graph_and_serves_pause_step_and_sigint(s
         assert spin_until(lambda: stamps[-1] > frozen + 50 * 10_000_000, 10.0)
         # every state was published once, in order, and every command answers a state
         assert all(b - a == 10_000_000 for a, b in zip(stamps, stamps[1:])), "a state was skipped or repeated"
-        assert set(commands) <= set(stamps) and len(commands) >= len(stamps) - 5
+        assert commands == stamps[:len(commands)] and len(commands) >= len(stamps) - 1  # one answer per state
         proc.proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout_s=30.0) == 0, proc.output()[-3000:]
         assert "Traceback" not in proc.output()
