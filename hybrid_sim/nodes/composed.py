@@ -122,6 +122,11 @@ def main(argv: list[str] | None = None) -> int:
         except (ConfigError, ValueError, OSError) as exc:
             print(f"composed: invalid parameters: {str(exc).splitlines()[0]}", file=sys.stderr)
             return 2
+        try:
+            powertrain.apply_realtime()  # the realtime_* parameters, for the thread running both nodes
+        except ConfigError as exc:
+            print(f"composed: invalid parameters: {str(exc).splitlines()[0]}", file=sys.stderr)
+            return 2
         if direct:
             for sub in list(powertrain.subscriptions):  # the one controller is in this process
                 if sub.topic_name == topics.TORQUE_CMD:

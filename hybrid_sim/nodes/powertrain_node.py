@@ -39,6 +39,7 @@ from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.messages import StateEncoder, message_class
 from hybrid_sim.nodes.powertrain_loop import MODES, LoopConfig, LoopConfigError, PowertrainLoop
 from hybrid_sim.nodes.executor import make_executor
+from hybrid_sim.nodes.realtime import RealtimeSettings, RealtimeSetupError, apply_realtime, parse_cpus
 
 __all__ = ["ConfigError", "PARAMETERS", "PowertrainNode", "main"]
 
@@ -85,6 +86,12 @@ PARAMETERS: tuple[Param, ...] = (
     Param("publish_clock", True, "publish /clock with the sim time", read_only=True),
     Param("diagnostics_decimation", 1, "publish /powertrain/diagnostics every N-th control period (the "
           "largest message: ~85 % of the publication cost)", "1", True, (1, 100_000)),
+    Param("realtime_priority", 0, "SCHED_FIFO priority of the loop thread (0 = ordinary scheduling); needs root, "
+          "CAP_SYS_NICE or an rtprio limit", "1", True, (0, 99)),
+    Param("realtime_cpu", -1, "CPU the loop thread is pinned to, e.g. a core kept free of other work (-1 = "
+          "unchanged)", "1", True, (-1, 4095), "a CPU available to the process"),
+    Param("realtime_lock_memory", False, "lock the process's memory (mlockall) before the loop starts; needs "
+          "CAP_IPC_LOCK or a memlock limit", read_only=True),
 )
 
 
@@ -101,6 +108,10 @@ def _descriptor(p: Param) -> ParameterDescriptor:
     return d
 
 
+def _realtime_cpus(cpu: int) -> tuple[int, ...]:
+    return () if cpu < 0 else parse_cpus(str(cpu), "realtime_cpu")
+
+
 class PowertrainNode(Node):
     """Adapter between the pure loop (:class:`PowertrainLoop`) and ROS 2."""
 
@@ -112,6 +123,13 @@ class PowertrainNode(Node):
         self.start_recorders = int(values["lockstep_start_recorders"])
         self.publish_clock = bool(values["publish_clock"])
         self.diagnostics_decimation = int(values["diagnostics_decimation"])
+        try:
+            self.realtime = RealtimeSettings(priority=int(values["realtime_priority"]),
+                                             cpus=_realtime_cpus(int(values["realtime_cpu"])),
+                                             lock_memory=bool(values["realtime_lock_memory"]))
+        except ValueError as exc:
+            raise ConfigError(f"parameter {exc}") from None
+        self._realtime_applied = False
         self.paused = False
         self.pending_answer = False
         self.started = False  # lockstep: first state published
@@ -262,9 +280,21 @@ class PowertrainNode(Node):
         return response
 
     # --------------------------------------------------------------- loops
+    def apply_realtime(self) -> None:
+        """Apply the realtime_* parameters to the calling (loop) thread; a refusal is a ConfigError."""
+        if not self.realtime.requested or self._realtime_applied:
+            return
+        try:
+            applied = apply_realtime(self.realtime)
+        except (RealtimeSetupError, ValueError) as exc:
+            raise ConfigError(f"parameter {exc}") from None
+        self._realtime_applied = True
+        self.get_logger().info(f"loop thread: {', '.join(applied)}")
+
     def run_lockstep(self, executor: Any) -> None:
         """Wait for the graph, publish t = 0, then let the command callback drive; advance on a
         lockstep timeout so a dead controller cannot hang the node."""
+        self.apply_realtime()
         log = self.get_logger()
         log.info(f"lockstep: waiting for a {topics.TORQUE_CMD} publisher and {self.start_subscribers} "
                  f"{topics.JOINT_STATES} subscriber(s)")
@@ -306,6 +336,7 @@ class PowertrainNode(Node):
         """Deadline loop against the monotonic wall clock: one control period per
         1/(publish_rate_hz · real_time_factor) s; a period that starts a full period late is an overrun
         (the loop catches up, or resynchronises beyond MAX_LAG_PERIODS)."""
+        self.apply_realtime()
         self.started = True
         self.publish_state()
         next_deadline = time.monotonic() + self._period_wall()
@@ -353,6 +384,11 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         executor = make_executor()
         executor.add_node(node)
+        try:
+            node.apply_realtime()
+        except ConfigError as exc:
+            rclpy.logging.get_logger("powertrain").fatal(f"invalid parameters: {exc}")
+            return 2
         if node.loop.config.mode == "lockstep":
             node.run_lockstep(executor)
         else:

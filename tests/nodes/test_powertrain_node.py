@@ -347,11 +347,32 @@ def test_services_pause_step_reset(client, start_process, rclpy_context) -> None
     ({"mode": "fast"}, "mode = 'fast' must be one of"),
     ({"vehicle": "prius_gen9"}, "vehicle = 'prius_gen9'"),
     ({"rate_hz": "1000.5"}, "rate_hz"),
+    ({"realtime_cpu": 4000}, "realtime_cpu = '4000': CPU [4000] not available to this process"),
+    ({"realtime_priority": 120}, "realtime_priority"),
 ])
 def test_invalid_parameters_stop_the_node_with_a_clear_error(start_process, params, words) -> None:
     proc = start_process(powertrain_argv(**params), name="powertrain")
     assert proc.wait(timeout_s=30.0) == 2, proc.output()
     assert words in proc.output()
+
+
+def test_realtime_parameters_schedule_the_loop_thread(client, start_process) -> None:
+    """realtime_priority / realtime_cpu reach the loop thread (seen from outside the process), or,
+    where the OS refuses them, the node exits 2 naming the parameter."""
+    import os
+
+    cpu = min(os.sched_getaffinity(0))
+    proc = start_process(powertrain_argv(mode="realtime", realtime_priority=10, realtime_cpu=cpu),
+                         name="powertrain")
+    started = client.spin_until(lambda: len(client.states) > 3 or proc.returncode is not None, 20.0)
+    if proc.returncode is not None:  # an unprivileged user: refused by name
+        assert proc.returncode == 2 and "realtime_priority 10: SCHED_FIFO refused" in proc.output(), proc.output()
+        return
+    assert started, proc.output()
+    assert f"loop thread: CPU affinity [{cpu}], SCHED_FIFO priority 10" in proc.output()
+    pid = proc.proc.pid  # the loop runs in the main thread, whose thread id is the pid
+    assert os.sched_getscheduler(pid) == os.SCHED_FIFO and os.sched_getparam(pid).sched_priority == 10
+    assert os.sched_getaffinity(pid) == {cpu}
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
