@@ -41,6 +41,7 @@ from hybrid_sim.messages import battery_message, joint_state_message
 from hybrid_sim.model.errors import ModelError
 from hybrid_sim.nodes.controller_node import ControllerNode
 from hybrid_sim.nodes.powertrain_node import ConfigError, PowertrainNode
+from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.executor import make_executor
 
 __all__ = ["SPIN_EVERY_PERIODS", "main", "run_direct"]
@@ -53,8 +54,6 @@ class _CycleDone(Exception):
 # in the direct transport, the executor is spun once every this many control periods (services,
 # parameter changes); a spin costs ~30 us of CPU, a period ~0.3 ms
 SPIN_EVERY_PERIODS = 10
-# wall time the start handshake waits after the subscriber counts are met, s
-HANDSHAKE_SETTLE_S = 0.5
 
 
 def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor) -> None:
@@ -68,9 +67,7 @@ def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor)
                               and controller._subscribers_ready()):
         executor.spin_once(timeout_sec=0.05)
     if powertrain.start_recorders or controller._start_subscribers:
-        # a writer counts a reader as matched before that reader has matched the writer; a volatile
-        # reader drops what was written before its side matched (measured: the first ~30 states)
-        settle_end = time.monotonic() + HANDSHAKE_SETTLE_S
+        settle_end = time.monotonic() + qos.HANDSHAKE_SETTLE_S  # see its comment
         while rclpy.ok() and time.monotonic() < settle_end:
             executor.spin_once(timeout_sec=0.05)
     powertrain.started = True

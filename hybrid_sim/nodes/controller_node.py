@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from dataclasses import replace
 
 import rclpy
@@ -32,6 +33,7 @@ from hybrid_sim.control.controller import ControlError, Controller, ControllerSe
 from hybrid_sim.control.observation import observation_from_messages
 from hybrid_sim.control.outputs import COMMAND_ORDER, command_efforts
 from hybrid_sim.cycles import CycleError, load_cycle
+from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.executor import make_executor
 
 # State and commands: reliable, keep the last few (lockstep must not lose a state or a command).
@@ -108,6 +110,7 @@ class ControllerNode(Node):
         self.last_efforts: list[float] | None = None
         self._start_subscribers = int(gp("start_subscribers").value)
         self._started = self._start_subscribers == 0
+        self._ready_since: float | None = None
         self._command_readers = 1 if subscribe_states else 0  # the powertrain reads torque_cmd over DDS
         self._pending_ns: int | None = None
 
@@ -143,7 +146,11 @@ class ControllerNode(Node):
                 and all(p.get_subscription_count() >= n for p in (self.pub_regime, self.pub_target, self.pub_demand)))
 
     def _retry_start(self) -> None:
-        if self._subscribers_ready():
+        if self._ready_since is None:
+            if self._subscribers_ready():
+                self._ready_since = time.monotonic()
+            return
+        if time.monotonic() - self._ready_since >= qos.HANDSHAKE_SETTLE_S:  # the readers' side of the matching
             self._started = True
             self._start_timer.cancel()
             if self._pending_ns is not None:

@@ -304,6 +304,10 @@ class PowertrainNode(Node):
                                   and self.count_subscribers(topics.BATTERY) >= min(self.start_subscribers, 1)
                                   and all(p.get_subscription_count() >= self.start_recorders for p in publishers)):
             executor.spin_once(timeout_sec=0.05)
+        if self.start_subscribers or self.start_recorders:
+            settle_end = time.monotonic() + qos.HANDSHAKE_SETTLE_S  # the readers' side of the matching
+            while rclpy.ok() and time.monotonic() < settle_end:
+                executor.spin_once(timeout_sec=0.05)
         self.started = True
         log.info("lockstep: graph ready, publishing the first state")
         self.publish_state()

@@ -40,3 +40,10 @@ LATCHED = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=1,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
+
+# Start handshakes (lockstep_start_*, the controller's start_subscribers) count the readers a
+# writer has matched, but a writer matches a reader before that reader has matched the writer, and
+# a VOLATILE reader drops what was written before its own side matched (measured: the first 14-30
+# messages of a fast lockstep run). The handshakes wait this long, s, after the counts are met.
+HANDSHAKE_SETTLE_S = 0.5
+

@@ -144,9 +144,15 @@ def test_lockstep_dead_controller_does_not_hang(probe, start_process, cycle, sig
     assert got_safe, f"no safe state; last stamp {probe.last_stamp_ns / NS} s\n{pt.output()[-2000:]}"
     safe_stamp, safe_wall, _ = _first_diag(probe, t_fault, _safe)
     periods = (safe_stamp - stamp_before) // PERIOD_NS
-    wall = safe_wall - t_fault
     assert periods >= int(CMD_TIMEOUT_S / 0.01) - 2, periods  # sim time advanced by about cmd_timeout_s
-    per_period_s = wall / max(periods, 1)
+    # the pace without a controller, from the periods integrated on a lockstep timeout (the graph runs
+    # several times real time: commands already in flight at the fault still answer a few periods)
+    counts = [(st, w, int(v["lockstep_timeouts"])) for st, w, v in probe.diags if "lockstep_timeouts" in v]
+    before = max((n for _, w, n in counts if w < t_fault), default=0)
+    first = next(x for x in counts if x[1] >= t_fault and x[2] > before and x[0] <= safe_stamp)
+    timed_out = safe_stamp // PERIOD_NS - first[0] // PERIOD_NS
+    assert timed_out >= int(CMD_TIMEOUT_S / 0.01) // 2, (timed_out, first)
+    per_period_s = (safe_wall - first[1]) / timed_out
     assert per_period_s <= 4 * lockstep_timeout_s, f"{per_period_s} s per period without a controller"
     assert per_period_s >= 0.8 * lockstep_timeout_s, f"{per_period_s} s per period: not waiting for commands?"
     assert "lockstep: no command answered" in pt.output()
@@ -174,7 +180,7 @@ def test_lockstep_dead_controller_does_not_hang(probe, start_process, cycle, sig
         f"{timeouts - timeouts_0} lockstep timeouts in {periods_after} periods after the controller came back"
     assert rate > 1.0 / lockstep_timeout_s, f"{rate:.0f} periods/s after the controller came back"
     assert pt.returncode is None
-    print(f"lockstep {signal.Signals(sig).name}: {periods} periods in {wall:.2f} s wall to the safe state "
+    print(f"lockstep {signal.Signals(sig).name}: {periods} periods in {safe_wall - t_fault:.2f} s wall to the safe state "
           f"({per_period_s * 1e3:.0f} ms/period, lockstep_timeout_s {lockstep_timeout_s}); resumed "
           f"{back_wall - t_back:.2f} s after the controller came back, then {rate:.0f} periods/s; "
           f"{timeouts - timeouts_0} lockstep timeouts in the {periods_after} periods after; {timeouts} timeouts in all")
