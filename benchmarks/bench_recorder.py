@@ -104,7 +104,7 @@ def _gaps(received: set[int], published: int) -> str:
             runs.append((start, seq - start))
             start = None
     sizes = sorted(n for _, n in runs)
-    shown = ", ".join(f"{n}@{s}" for s, n in runs[:6]) + (" ..." if len(runs) > 6 else "")
+    shown = ", ".join(f"{n}@{s}" for s, n in runs[:12]) + (" ..." if len(runs) > 12 else "")
     return f"{len(runs)} holes (sizes min/median/max {sizes[0]}/{sizes[len(sizes) // 2]}/{sizes[-1]}): {shown}" if runs else ""
 
 
@@ -186,6 +186,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pub-depth", type=int, default=0,
                     help="publisher history depth (0 = the graph STATE QoS depth; larger separates recorder "
                          "throughput from writer-side overwrites)")
+    ap.add_argument("--recorder-depth", type=int, default=0,
+                    help="the recorder's queue_depth parameter (reader queue per topic; 0 = its default)")
     ap.add_argument("--recorder-port-queue", type=int, default=0,
                     help="experiment: the recorder's SHM port_queue_capacity (profile variant, still SHM only; default 512)")
     ap.add_argument("--pub-segment", type=int, default=0,
@@ -198,7 +200,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.publisher:
         return publisher_main(rates, stage_s, args.pause_s, args.pub_depth)
     print("# bench_recorder: JointState on /powertrain/joint_states (STATE QoS) -> recorder node (MCAP, "
-          f"{args.compression}, executor {args.executor}), publisher depth {args.pub_depth or _state_depth()}, "
+          f"{args.compression}, executor {args.executor}, queue_depth {args.recorder_depth or 'default'}), "
+          f"publisher depth {args.pub_depth or _state_depth()}, "
           f"stages of {stage_s:g} s")
     print(f"# machine: {machine()}")
     tmp = Path(tempfile.mkdtemp(prefix="bench_recorder_"))
@@ -217,7 +220,8 @@ def main(argv: list[str] | None = None) -> int:
                [sys.executable, str(Path(__file__).resolve().parent / "experiments" / "recorder_events.py")])
     rec = subprocess.Popen([*rec_cmd, "--ros-args",
                             "-p", f"bag_dir:={tmp}", "-p", f"name:={name}", "-p", f"compression:={args.compression}",
-                            "-p", f"topics:=['{topics.JOINT_STATES}']"],
+                            "-p", f"topics:=['{topics.JOINT_STATES}']",
+                            *(["-p", f"queue_depth:={args.recorder_depth}"] if args.recorder_depth else [])],
                            env=rec_env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     results = []
     cpu_before = cpu_after = None
@@ -246,7 +250,14 @@ def main(argv: list[str] | None = None) -> int:
     seen: set[tuple[int, int]] = set()
     import struct
 
-    for m in iter_messages(tmp / name, topics=[topics.JOINT_STATES], decode=False):
+    from hybrid_sim.bag.errors import BagReadError
+
+    try:
+        messages = list(iter_messages(tmp / name, topics=[topics.JOINT_STATES], decode=False))
+    except BagReadError as exc:
+        print(f"# BAG NOT FINISHED ({exc}); recorder exit {code}; its stderr ends: {err.strip()[-1500:]}")
+        messages = list(iter_messages(tmp / name, topics=[topics.JOINT_STATES], decode=False, allow_truncated=True))
+    for m in messages:
         sec, nsec = struct.unpack_from("<iI", m.data, 4)
         if (sec, nsec) in seen:
             dup += 1
@@ -281,6 +292,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"publisher CPU: {pub_cpu / sum(r['published'] for r in results) * 1e6:.1f} us per published message "
               f"(by stage: {', '.join(format(r['cpu_s'] / r['published'] * 1e6, '.0f') for r in results)})")
     print(f"# load average at the end: {load_now()}")
+    for line in err.splitlines():
+        if "lost in the middleware" in line:
+            print("# recorder: " + line.split("]: ", 1)[-1])
     if "not recorded" in err or "error" in err.lower():
         print("# recorder stderr: " + err.strip()[-500:])
     import shutil

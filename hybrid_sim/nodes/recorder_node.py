@@ -17,7 +17,8 @@ Parameters (all read-only): ``bag_dir`` (folder for bags, default ``bags``), ``n
 name, default ``rosbag2_YYYY_MM_DD-HH_MM_SS``), ``topics`` (list; default: every topic of
 ``hybrid_sim.topics.TOPIC_TYPES``), ``topics_regex`` (record every graph topic whose name fully
 matches; combined with ``topics``), ``compression`` (``zstd``/``lz4``/``none``), ``chunk_duration_s``
-(≤ 1 s of data per chunk), ``discovery_period_s``.
+(≤ 1 s of data per chunk), ``discovery_period_s``, ``queue_depth`` (reader queue per topic, default
+20 000 messages).
 
 SIGINT/SIGTERM finish the bag (summary, indexes, metadata.yaml). A full disk is logged as an error,
 the node keeps running (new messages are dropped and counted), and everything written before stays
@@ -53,7 +54,12 @@ from hybrid_sim.nodes.executor import make_executor
 
 __all__ = ["RecorderNode", "main", "qos_from_rclpy", "subscription_qos"]
 
-_DEPTH = 1000  # reader queue per topic: absorbs ~50 ms of a 20 kmsg/s burst while the recorder is descheduled
+# Reader queue per topic (KEEP_LAST depth): absorbs ~1 s of a 20 kmsg/s stream while the recorder
+# is descheduled on a loaded machine. Measured (bench_recorder, 5 s at 20 000 JointState/s, load
+# 2-4, 3 runs each): depth 1000 lost 478 / 2 643 / 2 040 messages in holes of up to ~1 600 (the
+# queue overwritten while the node waited for a CPU), depth 20 000 lost 2 / 0 / 2 (single messages).
+# Fast DDS allocates the history as it fills: no memory is used until the node lags.
+_DEPTH = 20000
 
 
 def _policy_name(value: object) -> str:
@@ -84,8 +90,9 @@ def qos_from_rclpy(profile: QoSProfile) -> QosProfile:
     )
 
 
-def subscription_qos(topic: str, offered: list[QoSProfile]) -> QoSProfile:
-    """A request compatible with every offer (rosbag2's rule); the contract's QoS if none yet."""
+def subscription_qos(topic: str, offered: list[QoSProfile], depth: int = _DEPTH) -> QoSProfile:
+    """A request compatible with every offer (rosbag2's rule); the contract's QoS if none yet;
+    KEEP_LAST ``depth`` (the reader queue)."""
     if offered:
         reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
         latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
@@ -93,7 +100,7 @@ def subscription_qos(topic: str, offered: list[QoSProfile]) -> QoSProfile:
         reliable, latched = True, topic == contract.REGIME
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
-        depth=_DEPTH,
+        depth=depth,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
@@ -160,6 +167,9 @@ class RecorderNode(Node):
             "chunk_duration_s", 0.5, ParameterDescriptor(description=f"max data per chunk, s (<= {MAX_CHUNK_DURATION_S})", **ro)
         )
         self.declare_parameter("discovery_period_s", 0.5, ParameterDescriptor(description="graph discovery / flush period, s", **ro))
+        self.declare_parameter(
+            "queue_depth", _DEPTH, ParameterDescriptor(description="reader queue per topic (KEEP_LAST depth), messages", **ro)
+        )
 
         name = self.get_parameter("name").value or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
         if "/" in name or name in (".", ".."):
@@ -178,6 +188,9 @@ class RecorderNode(Node):
         period = float(self.get_parameter("discovery_period_s").value)
         if not period > 0:
             raise ValueError(f"parameter discovery_period_s must be > 0, got {period}")
+        self._depth = self.get_parameter("queue_depth").value
+        if not isinstance(self._depth, int) or isinstance(self._depth, bool) or self._depth < 1:
+            raise ValueError(f"parameter queue_depth must be an integer >= 1, got {self._depth!r}")
 
         self.bag_path = Path(self.get_parameter("bag_dir").value) / name
         self.writer = BagWriter(
@@ -228,7 +241,7 @@ class RecorderNode(Node):
             self._types[topic] = type_name
             self._stamp[topic] = _StampReader(msg_cls)
             callback = functools.partial(self._on_message, topic, self._stamp[topic])
-            self._subs[topic] = self.create_subscription(msg_cls, topic, callback, subscription_qos(topic, offered), raw=True)
+            self._subs[topic] = self.create_subscription(msg_cls, topic, callback, subscription_qos(topic, offered, self._depth), raw=True)
             self._pending = [t for t in self._pending if t != topic]
             self.get_logger().debug(f"subscribed to {topic} [{type_name}]")
 

@@ -246,3 +246,6 @@ def test_bad_parameters_exit_2_with_a_clear_message(start_process, tmp_path: Pat
     rec = _recorder(start_process, tmp_path, "x", "-p", "chunk_duration_s:=3.0")
     assert rec.wait(timeout_s=20) == 2
     assert "chunk_duration_s must be in" in rec.log_path.read_text()
+    rec = _recorder(start_process, tmp_path, "qd", "-p", "queue_depth:=0")
+    assert rec.wait(timeout_s=20) == 2
+    assert "queue_depth must be an integer >= 1, got 0" in rec.log_path.read_text()
