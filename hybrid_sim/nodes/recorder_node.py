@@ -153,8 +153,8 @@ class _StampReader:
 
 
 class RecorderNode(Node):
-    def __init__(self) -> None:
-        super().__init__("recorder")
+    def __init__(self, *, context=None) -> None:  # noqa: ANN001 - rclpy.context.Context
+        super().__init__("recorder", context=context)
         ro = {"read_only": True}
         self.declare_parameter("bag_dir", "bags", ParameterDescriptor(description="folder that receives the bag folder", **ro))
         self.declare_parameter("name", "", ParameterDescriptor(description="bag folder name (default rosbag2_<date>-<time>)", **ro))
@@ -315,6 +315,44 @@ class RecorderNode(Node):
                 except BagError as exc:
                     self.get_logger().error(f"cannot add {topic} to the bag: {exc}", throttle_duration_sec=5.0)
 
+    def drain(self, max_s: float = 5.0) -> int:
+        """Record the messages still queued in the subscriptions when the spin stopped (SIGINT /
+        SIGTERM): they reached the recorder before the stop, so they belong in the bag. Taken
+        directly from each subscription (the executor is shut down); only those whose DDS reception
+        time is before this call (the publishers may still be running: the first later one of a
+        topic ends its drain and is not recorded, so every topic stops at the same instant), for at
+        most ``max_s`` in all. Returns how many were recorded."""
+        deadline = time.monotonic() + max_s
+        cutoff_ns = time.time_ns()  # DDS reception times are system time
+        taken = 0
+        quiet_passes = 0
+        done: set[str] = set()
+        while quiet_passes < 2 and time.monotonic() < deadline and len(done) < len(self._subs):
+            got = 0
+            for topic, sub in list(self._subs.items()):
+                if topic in done:
+                    continue
+                stamp = self._stamp[topic]
+                try:
+                    with sub.handle:
+                        while time.monotonic() < deadline:
+                            msg_info = sub.handle.take_message(sub.msg_type, True)
+                            if msg_info is None:
+                                break
+                            if msg_info[1].get("received_timestamp", 0) > cutoff_ns:
+                                done.add(topic)  # arrived after the stop: the topic is drained
+                                break
+                            self._on_message(topic, stamp, msg_info[0])
+                            got += 1
+                except Exception as exc:  # noqa: BLE001 - the middleware refuses after shutdown: keep what we have
+                    done.add(topic)
+                    rclpy.logging.get_logger("recorder").info(f"{topic}: queue not drained ({exc})")
+            taken += got
+            quiet_passes = 0 if got else quiet_passes + 1
+            if quiet_passes == 1:
+                time.sleep(0.05)  # samples received before the stop may still be on their way into the queues
+        return taken
+
     def close(self) -> None:
         """Finish the bag (idempotent)."""
         if self.writer.closed:
@@ -345,12 +383,12 @@ def main(argv: list[str] | None = None) -> int:
             rclpy.logging.get_logger("recorder").fatal(f"cannot start: {exc}")
             return 2
         executor.add_node(node)
-        # Spin in C++ until shutdown: a future nobody completes; SIGINT/SIGTERM shut the context
-        # down, which ends the spin (per-message Python loop overhead avoided).
-        never = Future()
+        # Spin in C++ until shutdown: a future nobody completes (a fresh one per call: each call
+        # adds a done-callback to it); SIGINT/SIGTERM shut the context down, which ends the spin
+        # (per-message Python loop overhead avoided).
         while rclpy.ok():
             try:
-                executor.spin_until_future_complete(never, timeout_sec=1.0)
+                executor.spin_until_future_complete(Future(), timeout_sec=1.0)
             except Exception:
                 if rclpy.ok():
                     raise
@@ -360,6 +398,9 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         executor.shutdown()
         if node is not None:
+            drained = node.drain()
+            if drained:
+                rclpy.logging.get_logger("recorder").info(f"recorded {drained} messages still queued at the stop")
             node.close()
             node.destroy_node()
         rclpy.try_shutdown()
