@@ -29,6 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import child_env, ensure_isolated, machine, stop_process  # noqa: E402
 
 from hybrid_sim import topics  # noqa: E402
+from hybrid_sim.bag.watch import wait_until_quiet  # noqa: E402
 
 
 def _module_exists(mod: str) -> bool:
@@ -106,23 +107,6 @@ def wait_with_rusage(proc: subprocess.Popen, timeout_s: float, watch: dict[str, 
         time.sleep(0.1)
 
 
-def _bag_bytes(bag: Path) -> int:
-    return sum(f.stat().st_size for f in bag.glob("*")) if bag.is_dir() else 0
-
-
-def _wait_until_quiet(bag: Path, quiet_s: float, limit_s: float) -> None:
-    """Wait until the bag's files have not grown for quiet_s (at most limit_s)."""
-    deadline = time.monotonic() + limit_s
-    size, since = _bag_bytes(bag), time.monotonic()
-    while time.monotonic() < deadline:
-        time.sleep(0.1)
-        now_size = _bag_bytes(bag)
-        if now_size != size:
-            size, since = now_size, time.monotonic()
-        elif time.monotonic() - since >= quiet_s:
-            return
-
-
 def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: float,
               pt_extra: dict[str, str] | None = None, controller: str = "node", transport: str = "direct") -> dict:
     env = child_env()
@@ -168,7 +152,7 @@ def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: fl
         outer = time.monotonic() - t0
         # the recorder may lag behind the graph: let it drain (nothing new is published) before
         # SIGINT closes the bag, as hybrid-sim demo does; its draining CPU counts for the run
-        _wait_until_quiet(tmp / name, quiet_s=1.0, limit_s=120.0)
+        wait_until_quiet(tmp / name, quiet_s=1.0, limit_s=120.0)
         for k, p in others.items():
             cpu[k] = cpu_s(p.pid)
         if waiter.returncode != 0:

@@ -23,6 +23,7 @@ _EXPORTS = {
     "BagReadError": "hybrid_sim.bag.errors",
     "BagWriteError": "hybrid_sim.bag.errors",
     "DiskFullError": "hybrid_sim.bag.errors",
+    "wait_until_quiet": "hybrid_sim.bag.watch",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 from typing import IO
 
+from hybrid_sim.bag.watch import wait_until_quiet
 from hybrid_sim.isolation import in_private_netns, isolated_env
 
 __all__ = ["add_arguments", "main", "find_param_file", "DemoError"]
@@ -168,26 +169,6 @@ def _follow_controller(proc: _Proc, progress: _Progress, state: dict) -> None:
             state["done"] = True
 
 
-def _bag_size(bag: Path) -> int:
-    try:
-        return sum(f.stat().st_size for f in bag.glob("*.mcap"))
-    except OSError:
-        return -1
-
-
-def _wait_until_quiet(bag: Path, quiet_s: float, limit_s: float) -> None:
-    """Wait until the bag's files have not grown for quiet_s (at most limit_s)."""
-    deadline = time.monotonic() + limit_s
-    size, since = _bag_size(bag), time.monotonic()
-    while time.monotonic() < deadline:
-        time.sleep(0.1)
-        now_size = _bag_size(bag)
-        if now_size != size:
-            size, since = now_size, time.monotonic()
-        elif time.monotonic() - since >= quiet_s:
-            return
-
-
 def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
     """Start the graph, wait for the controller, stop the rest. Returns (bag path, sim s, wall s)."""
     duration_s = _cycle_duration_s(args.cycle)
@@ -239,7 +220,7 @@ def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
             raise DemoError(f"controller exited with code {controller.poll()}:\n{controller.tail()}")
         # the recorder may lag behind the graph: let it drain (the powertrain waits without a
         # controller, so nothing new arrives) before SIGINT closes the bag
-        _wait_until_quiet(bag, quiet_s=1.5, limit_s=120.0)
+        wait_until_quiet(bag, quiet_s=1.5, limit_s=120.0)
     finally:
         wall_s = time.monotonic() - t_start
         for p in reversed(procs):

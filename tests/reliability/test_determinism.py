@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from hybrid_sim.bag.reader import iter_messages
+from hybrid_sim.bag.watch import wait_until_quiet
 from reliability_helpers import NS, SHORT_CYCLE, hybrid_sim, ros_argv, ros_env, write_cycle
 
 CYCLE_END_NS = int(SHORT_CYCLE[-1][0] * NS)
@@ -44,23 +45,6 @@ def _payloads(bag: Path, until_ns: int | None = None, decoded: bool = False) -> 
         out[m.topic].append((m.publish_time_ns if m.topic != "/controller/regime" else 0,
                              plain(m.message) if decoded else m.data))
     return dict(out)
-
-
-def _wait_until_quiet(bag: Path, quiet_s: float = 1.5, limit_s: float = 60.0) -> None:
-    """Wait until the bag's files have not grown for quiet_s (nothing new is published once the
-    controller has exited: the powertrain waits), as ``hybrid-sim demo`` does before SIGINT."""
-    def size() -> int:
-        return sum(f.stat().st_size for f in bag.glob("*")) if bag.is_dir() else 0
-
-    deadline = time.monotonic() + limit_s
-    last, since = size(), time.monotonic()
-    while time.monotonic() < deadline:
-        time.sleep(0.1)
-        now = size()
-        if now != last:
-            last, since = now, time.monotonic()
-        elif time.monotonic() - since >= quiet_s:
-            return
 
 
 def _compare(a: dict, b: dict) -> None:
@@ -103,7 +87,7 @@ def test_lockstep_graph_runs_are_identical(ros_isolated, start_process, tmp_path
         assert ctl.wait(120.0) == 0, ctl.output()[-2000:]  # exits when the cycle is done
         walls.append(time.monotonic() - t0)
         assert "lockstep: no command answered" not in pt.output(), "a lockstep timeout would make the runs differ"
-        _wait_until_quiet(tmp_path / "bags" / f"run{k}")  # the recorder may lag the graph: let it drain
+        wait_until_quiet(tmp_path / "bags" / f"run{k}")  # the recorder may lag the graph: let it drain
         rec.stop()
         pt.stop()
         bags.append(tmp_path / "bags" / f"run{k}")
