@@ -12,7 +12,6 @@ Parameters (all declared with descriptors): ``vehicle``, ``cycle`` (shipped name
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from dataclasses import replace
@@ -34,7 +33,7 @@ from hybrid_sim.control.observation import observation_from_messages
 from hybrid_sim.control.outputs import COMMAND_ORDER, command_efforts
 from hybrid_sim.cycles import CycleError, load_cycle
 from hybrid_sim.nodes import qos
-from hybrid_sim.nodes.executor import make_executor
+from hybrid_sim.nodes.executor import make_executor, spin_until
 
 # State and commands: reliable, keep the last few (lockstep must not lose a state or a command).
 STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
@@ -242,17 +241,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"controller: error: {str(exc).splitlines()[0]}", file=sys.stderr)
             return 2
         executor.add_node(node)
-        # Spin in C++ until the cycle is done (or SIGINT/SIGTERM shut the context down): one
-        # spin_until_future_complete instead of a spin_once per message, whose fixed cost in the
-        # EventsExecutor (~30-40 us of CPU per call) was paid twice per control period.
-        until = node.done if node.exit_when_done else Future()  # the latter never completes
-        while rclpy.ok() and not until.done():
-            try:
-                executor.spin_until_future_complete(until, timeout_sec=1.0)
-            except Exception:
-                if rclpy.ok():
-                    raise
-                break  # SIGINT/SIGTERM shut the context down while a callback ran
+        spin_until(executor, node.done if node.exit_when_done else None)
         if node.finished and node.exit_when_done and rclpy.ok():
             for _ in range(5):  # let the last messages go out before leaving
                 executor.spin_once(timeout_sec=0.02)

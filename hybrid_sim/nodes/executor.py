@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import rclpy
+from rclpy.task import Future
+
 
 def make_executor() -> Any:
     """rclpy's EventsExecutor (C++ event queue): measured several times less overhead per message and
@@ -20,3 +23,18 @@ def make_executor() -> Any:
 
         return SingleThreadedExecutor()
     return EventsExecutor()
+
+
+def spin_until(executor: Any, done: Future | None = None, poll_s: float = 1.0) -> None:
+    """Dispatch in C++ until ``done`` completes (``None``: until shutdown) or SIGINT/SIGTERM shut the
+    context down: one ``spin_until_future_complete`` per ``poll_s`` instead of a Python loop step
+    per message (EventsExecutor's ``spin_once`` costs ~30-40 µs of CPU per call). A signal that
+    arrives while a callback runs ends the spin quietly."""
+    while rclpy.ok() and not (done is not None and done.done()):
+        try:
+            # a fresh future when there is none to wait for: each call adds a done-callback to it
+            executor.spin_until_future_complete(done if done is not None else Future(), timeout_sec=poll_s)
+        except Exception:
+            if rclpy.ok():
+                raise
+            return
