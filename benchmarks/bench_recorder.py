@@ -71,7 +71,7 @@ def _state_depth() -> int:
     return qos.STATE.depth
 
 
-def shm_profile_variant(dest: Path, port_queue_capacity: int = 0, segment_size: int = 0) -> Path:
+def shm_profile_variant(dest: Path, port_queue_capacity: int = 0, segment_size: int = 0, heartbeat_ms: float = 0) -> Path:
     """A copy of the packaged SHM-only Fast DDS profile (still SHM only, builtin transports off) with
     another ``port_queue_capacity`` (descriptors a receiving port holds, default 512) and/or
     ``segment_size`` (a participant's send segment, default 512 KiB) of its SHM transport."""
@@ -85,7 +85,13 @@ def shm_profile_variant(dest: Path, port_queue_capacity: int = 0, segment_size: 
         extra += f"<port_queue_capacity>{port_queue_capacity}</port_queue_capacity>"
     marker = "<type>SHM</type>"
     assert marker in text, "unexpected profile layout"
-    dest.write_text(text.replace(marker, marker + extra, 1))
+    text = text.replace(marker, marker + extra, 1)
+    if heartbeat_ms:  # default data writer profile: reliable heartbeat period (Fast DDS default 3 s)
+        sec, nsec = divmod(int(heartbeat_ms * 1e6), 1_000_000_000)
+        writer = ('<data_writer profile_name="bench_writer" is_default_profile="true"><times><heartbeatPeriod>'
+                  f'<sec>{sec}</sec><nanosec>{nsec}</nanosec></heartbeatPeriod></times></data_writer>')
+        text = text.replace("</profiles>", writer + "</profiles>", 1)
+    dest.write_text(text)
     if not shm_only_profile_active({"FASTRTPS_DEFAULT_PROFILES_FILE": str(dest)}):
         raise RuntimeError(f"profile variant {dest} is not SHM-only")
     return dest
@@ -192,6 +198,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="experiment: the recorder's SHM port_queue_capacity (profile variant, still SHM only; default 512)")
     ap.add_argument("--pub-segment", type=int, default=0,
                     help="experiment: the publisher's SHM segment_size in bytes (profile variant; default 512 KiB)")
+    ap.add_argument("--pub-heartbeat-ms", type=float, default=0,
+                    help="experiment: the publisher's reliable heartbeat period, ms (profile variant; Fast DDS default 3000)")
     ap.add_argument("--publisher", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     ensure_isolated()
@@ -213,9 +221,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.recorder_port_queue:
         rec_env[PROFILE_ENV] = str(shm_profile_variant(tmp / "recorder_profile.xml", port_queue_capacity=args.recorder_port_queue))
         print(f"# recorder SHM port_queue_capacity {args.recorder_port_queue}")
-    if args.pub_segment:
-        pub_env[PROFILE_ENV] = str(shm_profile_variant(tmp / "publisher_profile.xml", segment_size=args.pub_segment))
-        print(f"# publisher SHM segment_size {args.pub_segment}")
+    if args.pub_segment or args.pub_heartbeat_ms:
+        pub_env[PROFILE_ENV] = str(shm_profile_variant(tmp / "publisher_profile.xml", segment_size=args.pub_segment,
+                                                       heartbeat_ms=args.pub_heartbeat_ms))
+        print(f"# publisher SHM segment_size {args.pub_segment or 'default'}, heartbeat period "
+              f"{args.pub_heartbeat_ms or 'default'} ms")
     rec_cmd = ([sys.executable, "-m", "hybrid_sim.nodes.recorder_node"] if args.executor == "node" else
                [sys.executable, str(Path(__file__).resolve().parent / "experiments" / "recorder_events.py")])
     rec = subprocess.Popen([*rec_cmd, "--ros-args",
