@@ -38,7 +38,6 @@ import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
-from rclpy.task import Future
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -50,7 +49,7 @@ from hybrid_sim.bag.errors import BagError, DiskFullError
 from hybrid_sim.bag.metadata import INFINITE_NS, QosProfile
 from hybrid_sim.bag.type_hashes import TYPE_HASHES
 from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offered_qos, type_hash
-from hybrid_sim.nodes.executor import make_executor
+from hybrid_sim.nodes.executor import make_executor, spin_until
 
 __all__ = ["RecorderNode", "main", "qos_from_rclpy", "subscription_qos"]
 
@@ -383,16 +382,7 @@ def main(argv: list[str] | None = None) -> int:
             rclpy.logging.get_logger("recorder").fatal(f"cannot start: {exc}")
             return 2
         executor.add_node(node)
-        # Spin in C++ until shutdown: a future nobody completes (a fresh one per call: each call
-        # adds a done-callback to it); SIGINT/SIGTERM shut the context down, which ends the spin
-        # (per-message Python loop overhead avoided).
-        while rclpy.ok():
-            try:
-                executor.spin_until_future_complete(Future(), timeout_sec=1.0)
-            except Exception:
-                if rclpy.ok():
-                    raise
-                break  # SIGINT/SIGTERM shut the context down while a callback ran: just finish
+        spin_until(executor)  # in C++ until SIGINT/SIGTERM shut the context down
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
