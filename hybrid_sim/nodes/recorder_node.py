@@ -20,7 +20,8 @@ matches; combined with ``topics``), ``compression`` (``zstd``/``lz4``/``none``),
 (≤ 1 s of data per chunk), ``discovery_period_s``, ``queue_depth`` (reader queue per topic, default
 20 000 messages).
 
-SIGINT/SIGTERM finish the bag (summary, indexes, metadata.yaml). A full disk is logged as an error,
+SIGINT/SIGTERM finish the bag (summary, indexes, metadata.yaml) after recording what is still
+queued in the subscriptions (received before the signal; :meth:`RecorderNode.drain`). A full disk is logged as an error,
 the node keeps running (new messages are dropped and counted), and everything written before stays
 readable (``hybrid-sim bag repair`` completes it).
 """
