@@ -8,7 +8,7 @@ stages; the recorder (``hybrid_sim.nodes.recorder_node``, zstd, its defaults) re
 topic. The bag is read afterwards and every stage's recorded count compared with its published
 count (the stage is in header.stamp.sec, the sequence in nanosec).
 
-    python benchmarks/bench_recorder.py             # stages 1k..40k msg/s, 5 s each
+    python benchmarks/bench_recorder.py             # stages 1k..40k msg/s (15k, 25k, 30k too), 5 s each
     python benchmarks/bench_recorder.py --quick     # 2 s each
 
 The publisher sends pre-serialized CDR bytes (``Publisher.publish(bytes)``) so that it is not the
@@ -32,7 +32,7 @@ from _common import child_env, ensure_isolated, load_now, machine, stop_process 
 
 from hybrid_sim import topics  # noqa: E402
 
-DEFAULT_RATES = (1000, 2000, 5000, 10000, 20000, 40000)
+DEFAULT_RATES = (1000, 2000, 5000, 10000, 15000, 20000, 25000, 30000, 40000)
 _TICK_S = 1.0 / os.sysconf("SC_CLK_TCK")
 
 
@@ -275,16 +275,22 @@ def main(argv: list[str] | None = None) -> int:
         counts[sec] = counts.get(sec, 0) + 1
         seqs.setdefault(sec, set()).add(nsec)
     print(f"{'target/s':>9} {'published/s':>12} {'published':>10} {'recorded':>9} {'lost':>7}  verdict")
-    best = 0
+    best = 0  # highest lossless stage
+    sustained = 0  # highest stage with no loss there and at every lower stage
+    clean_so_far = True
     for r in results:
         got = counts.get(r["stage"], 0)
         lost = r["published"] - got
         ok = lost == 0
         if ok:
             best = max(best, r["achieved"])
+        clean_so_far = clean_so_far and ok
+        if clean_so_far:
+            sustained = max(sustained, r["achieved"])
         print(f"{r['rate']:9d} {r['achieved']:12.0f} {r['published']:10d} {got:9d} {lost:7d}  {'no loss' if ok else 'LOSS'}"
               + ("" if ok else "  " + _gaps(seqs.get(r["stage"], set()), r["published"])))
-    print(f"SUSTAINED without loss: {best:.0f} msg/s (target >= 20,000); recorder exit {code}, duplicates {dup}")
+    print(f"SUSTAINED without loss: {sustained:.0f} msg/s (no loss at it and every lower stage; target >= 20,000); "
+          f"highest lossless stage {best:.0f} msg/s; recorder exit {code}, duplicates {dup}")
     recorded = sum(counts.values())
     stages_s = sum(r["published"] / r["achieved"] for r in results)
     if cpu_before is not None and cpu_after is not None and recorded:
