@@ -41,6 +41,9 @@ def _module_exists(mod: str) -> bool:
 PROFILE_DIR: Path | None = None  # --profile: run every node under cProfile, write <dir>/<module>.prof
 
 
+RECORDER_SCRIPT = ""  # set by --recorder-script
+
+
 def node_cmd(module: str, params: dict[str, object]) -> list[str]:
     argv = [sys.executable, "-m", module, "--ros-args"]
     if PROFILE_DIR is not None:
@@ -111,8 +114,11 @@ def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: fl
               pt_extra: dict[str, str] | None = None, controller: str = "node", transport: str = "direct") -> dict:
     env = child_env()
     name = f"lockstep_{'composed_' + transport if composed else 'separate'}_{controller}_{os.getpid()}"
-    rec = subprocess.Popen(node_cmd("hybrid_sim.nodes.recorder_node",
-                                    {"bag_dir": tmp, "name": name, "discovery_period_s": 0.2}),
+    rec_cmd = node_cmd("hybrid_sim.nodes.recorder_node", {"bag_dir": tmp, "name": name, "discovery_period_s": 0.2})
+    if RECORDER_SCRIPT:  # an experiment's variant of the recorder (--recorder-script)
+        i = rec_cmd.index("hybrid_sim.nodes.recorder_node")
+        rec_cmd[i - 1:i + 1] = [RECORDER_SCRIPT]
+    rec = subprocess.Popen(rec_cmd,
                            env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     procs = [rec]
     common = {"vehicle": vehicle}
@@ -188,10 +194,14 @@ def main(argv: list[str] | None = None) -> int:
                          "EventsExecutor (events, experiments/controller_events.py), or both one after the other")
     ap.add_argument("--pt-param", action="append", default=[], metavar="NAME:=VALUE",
                     help="extra powertrain parameter (repeatable), e.g. diagnostics_decimation:=10")
+    ap.add_argument("--recorder-script", default="", metavar="PATH",
+                    help="experiments: run this script instead of the recorder node (same ROS arguments)")
     ap.add_argument("--profile", action="store_true",
                     help="run each node under cProfile (slower) and print its hot paths; use with --window-s")
     args = ap.parse_args(argv)
     ensure_isolated()
+    global RECORDER_SCRIPT
+    RECORDER_SCRIPT = args.recorder_script
     import bench_roundtrip
 
     missing = [m for m in ("hybrid_sim.nodes.powertrain_node", "hybrid_sim.nodes.controller_node",

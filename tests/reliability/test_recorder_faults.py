@@ -71,8 +71,15 @@ def test_recorder_sigterm_gives_complete_bag(probe, start_process, tmp_path: Pat
     assert (bag / "metadata.yaml").is_file()
     stamps = _joint_stamps(bag)  # strict read: raises if anything is wrong
     _assert_contiguous(stamps)
-    # what had reached the recorder is in the bag; it may lag the graph a little (a loaded machine)
-    assert stamps[-1] >= seen - 1 * NS, f"bag ends at {stamps[-1] / NS} s, the graph was at {seen / NS} s"
+    # what had reached the recorder is in the bag (it drains its queue at SIGTERM); the recorder
+    # may lag the graph: up to 1.5 s of wall time, i.e. 1.5 s × the graph's real-time factor of sim
+    # time (the lockstep graph runs several times real time; measured lags: 0.1 s wall on a quiet
+    # machine, 0.54 s with two CPU hogs beside the graph)
+    recent = [(st, w) for st, w, _ in probe.diags if w >= t0 - 1.5]
+    speed = max(1.0, (recent[-1][0] - recent[0][0]) / NS / max(recent[-1][1] - recent[0][1], 1e-3)) if len(recent) > 1 else 1.0
+    allowed_ns = int(max(1.0, 1.5 * speed) * NS)
+    assert stamps[-1] >= seen - allowed_ns, (f"bag ends at {stamps[-1] / NS} s, the graph was at {seen / NS} s "
+                                             f"({speed:.1f}x real time)")
     for topic in ("/powertrain/battery", "/powertrain/odometry", "/powertrain/fuel", "/powertrain/diagnostics"):
         assert abs(info.message_counts[topic] - len(stamps)) <= 2, (topic, info.message_counts[topic], len(stamps))
     assert pt.returncode is None and ctl.returncode is None  # the run goes on without its recorder
