@@ -23,7 +23,6 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.executors import ExternalShutdownException
 from rclpy.task import Future
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import String
 
@@ -34,24 +33,6 @@ from hybrid_sim.control.outputs import COMMAND_ORDER, command_efforts
 from hybrid_sim.cycles import CycleError, load_cycle
 from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.executor import make_executor, spin_until
-
-# State and commands: reliable, keep the last few (lockstep must not lose a state or a command).
-STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
-# The regime is latched: a late subscriber gets the current one.
-REGIME_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def _qos(name: str, fallback: QoSProfile) -> QoSProfile:
-    """The ROS-infra engineer's named profile from hybrid_sim.nodes.qos when it exists."""
-    try:
-        from hybrid_sim.nodes import qos as q
-
-        return getattr(q, name)
-    except (ImportError, AttributeError):
-        return fallback
-
 
 class ControllerNode(Node):
     """Adapter between the pure :class:`Controller` and ROS 2. ``subscribe_states=False`` (the
@@ -113,9 +94,9 @@ class ControllerNode(Node):
         self._command_readers = 1 if subscribe_states else 0  # the powertrain reads torque_cmd over DDS
         self._pending_ns: int | None = None
 
-        state_qos = _qos("STATE", STATE_QOS)
-        self.pub_cmd = self.create_publisher(JointState, topics.TORQUE_CMD, _qos("COMMAND", STATE_QOS))
-        self.pub_regime = self.create_publisher(String, topics.REGIME, _qos("LATCHED", REGIME_QOS))
+        state_qos = qos.STATE
+        self.pub_cmd = self.create_publisher(JointState, topics.TORQUE_CMD, qos.COMMAND)
+        self.pub_regime = self.create_publisher(String, topics.REGIME, qos.LATCHED)
         self.pub_target = self.create_publisher(TwistStamped, topics.TARGET_SPEED, state_qos)
         self.pub_demand = self.create_publisher(WrenchStamped, topics.DEMAND, state_qos)
         self._start_timer = None if self._started else self.create_timer(0.01, self._retry_start)
