@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -41,7 +40,6 @@ from hybrid_sim.messages import battery_message, joint_state_message
 from hybrid_sim.model.errors import ModelError
 from hybrid_sim.nodes.controller_node import ControllerNode
 from hybrid_sim.nodes.powertrain_node import ConfigError, PowertrainNode
-from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.executor import make_executor
 
 __all__ = ["SPIN_EVERY_PERIODS", "main", "run_direct"]
@@ -60,16 +58,9 @@ def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor)
     """Lockstep with the in-process path: answer each state by a call, integrate, publish (see the
     module docstring). Returns when the cycle is done or the context is shut down."""
     loop = powertrain.loop
-    publishers = [*powertrain._state_pubs.values(), *([powertrain._clock_pub] if powertrain._clock_pub else [])]
-    log = powertrain.get_logger()
-    log.info(f"composed (direct): waiting for {powertrain.start_recorders} subscriber(s) on every topic")
-    while rclpy.ok() and not (all(p.get_subscription_count() >= powertrain.start_recorders for p in publishers)
-                              and controller._subscribers_ready()):
-        executor.spin_once(timeout_sec=0.05)
-    if powertrain.start_recorders or controller._start_subscribers:
-        settle_end = time.monotonic() + qos.HANDSHAKE_SETTLE_S  # see its comment
-        while rclpy.ok() and time.monotonic() < settle_end:
-            executor.spin_once(timeout_sec=0.05)
+    powertrain.get_logger().info(
+        f"composed (direct): waiting for {powertrain.start_recorders} subscriber(s) on every topic")
+    powertrain.wait_for_graph(executor, controller._subscribers_ready, settle=controller._start_subscribers > 0)
     powertrain.started = True
     powertrain.publish_state()
     answered_ns = None

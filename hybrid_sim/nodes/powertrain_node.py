@@ -15,7 +15,7 @@ import math
 import sys
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
@@ -291,6 +291,20 @@ class PowertrainNode(Node):
         self._realtime_applied = True
         self.get_logger().info(f"loop thread: {', '.join(applied)}")
 
+    def wait_for_graph(self, executor: Any, peers_ready: Callable[[], bool], settle: bool) -> None:
+        """The lockstep start handshake: spin until ``peers_ready()`` (the answering side) holds and
+        every topic this node publishes has ``lockstep_start_recorders`` readers; then, if anything
+        was waited for (``settle`` or recorders), ``qos.HANDSHAKE_SETTLE_S`` more for the readers'
+        side of the matching."""
+        publishers = [*self._state_pubs.values(), *([self._clock_pub] if self._clock_pub is not None else [])]
+        while rclpy.ok() and not (peers_ready()
+                                  and all(p.get_subscription_count() >= self.start_recorders for p in publishers)):
+            executor.spin_once(timeout_sec=0.05)
+        if settle or self.start_recorders:
+            settle_end = time.monotonic() + qos.HANDSHAKE_SETTLE_S
+            while rclpy.ok() and time.monotonic() < settle_end:
+                executor.spin_once(timeout_sec=0.05)
+
     def run_lockstep(self, executor: Any) -> None:
         """Wait for the graph, publish t = 0, then let the command callback drive; advance on a
         lockstep timeout so a dead controller cannot hang the node."""
@@ -298,16 +312,12 @@ class PowertrainNode(Node):
         log = self.get_logger()
         log.info(f"lockstep: waiting for a {topics.TORQUE_CMD} publisher and {self.start_subscribers} "
                  f"{topics.JOINT_STATES} subscriber(s)")
-        publishers = [*self._state_pubs.values(), *([self._clock_pub] if self._clock_pub is not None else [])]
-        while rclpy.ok() and not (self.count_publishers(topics.TORQUE_CMD) >= 1
-                                  and self.count_subscribers(topics.JOINT_STATES) >= self.start_subscribers
-                                  and self.count_subscribers(topics.BATTERY) >= min(self.start_subscribers, 1)
-                                  and all(p.get_subscription_count() >= self.start_recorders for p in publishers)):
-            executor.spin_once(timeout_sec=0.05)
-        if self.start_subscribers or self.start_recorders:
-            settle_end = time.monotonic() + qos.HANDSHAKE_SETTLE_S  # the readers' side of the matching
-            while rclpy.ok() and time.monotonic() < settle_end:
-                executor.spin_once(timeout_sec=0.05)
+        self.wait_for_graph(
+            executor,
+            lambda: (self.count_publishers(topics.TORQUE_CMD) >= 1
+                     and self.count_subscribers(topics.JOINT_STATES) >= self.start_subscribers
+                     and self.count_subscribers(topics.BATTERY) >= min(self.start_subscribers, 1)),
+            settle=self.start_subscribers > 0)
         self.started = True
         log.info("lockstep: graph ready, publishing the first state")
         self.publish_state()
