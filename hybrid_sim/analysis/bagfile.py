@@ -15,6 +15,7 @@ columnar decoder in :mod:`hybrid_sim.analysis.columns`. Messages are in log-time
 
 from __future__ import annotations
 
+import os
 import struct
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -99,10 +100,19 @@ def find_mcap_files(path: Path | str) -> tuple[list[Path], dict | None]:
         return [path], None
     meta_path = path / "metadata.yaml"
     if meta_path.is_file():
+        from hybrid_sim.bag.errors import BagReadError
+        from hybrid_sim.bag.metadata import BagMetadata, resolve_bag_files
+        from hybrid_sim.safe_yaml import YamlError, load_yaml_file
+
         try:
-            meta = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
+            meta = load_yaml_file(meta_path)
             info = meta["rosbag2_bagfile_information"]
-        except (yaml.YAMLError, KeyError, TypeError, UnicodeDecodeError) as exc:
+            BagMetadata.from_node(info)  # the shape, checked once
+        except YamlError as exc:
+            raise AnalysisError(f"not a rosbag2 metadata file: {exc}") from None
+        except BagReadError as exc:
+            raise AnalysisError(f"{meta_path}: not a rosbag2 metadata file: {exc}") from None
+        except (KeyError, TypeError) as exc:
             raise AnalysisError(f"{meta_path}: not a rosbag2 metadata file ({type(exc).__name__})") from None
         storage = info.get("storage_identifier", "mcap")
         if storage != "mcap":
@@ -112,8 +122,11 @@ def find_mcap_files(path: Path | str) -> tuple[list[Path], dict | None]:
             raise AnalysisError(
                 f"{meta_path}: rosbag2 compression_mode {mode} ({info.get('compression_format') or '?'}) is not "
                 "supported; decompress the bag first (e.g. 'ros2 bag convert'), chunk compression inside MCAP is")
-        rel = info.get("relative_file_paths") or [f["path"] for f in info.get("files") or []]
-        files = [path / r for r in rel]
+        rel = info.get("relative_file_paths") or [f.get("path") if isinstance(f, dict) else f for f in info.get("files") or []]
+        try:
+            files = resolve_bag_files(path, rel)
+        except BagReadError as exc:
+            raise AnalysisError(str(exc)) from None
         missing = [str(f) for f in files if not f.is_file()]
         if missing:
             raise AnalysisError(f"{meta_path}: listed file(s) missing: {', '.join(missing)}")
@@ -126,18 +139,15 @@ def find_mcap_files(path: Path | str) -> tuple[list[Path], dict | None]:
     return files, None
 
 
-def _decompress(compression: str, data: bytes, size: int) -> bytes:
-    if compression == "":
-        return data
-    if compression == "zstd":
-        import zstandard
+def _decompress(chunk, file_size: int) -> bytes:
+    """The chunk's records, decompressed within the cap of :mod:`hybrid_sim.bag.limits`."""
+    from hybrid_sim.bag.errors import BagReadError
+    from hybrid_sim.bag.limits import decompress_chunk
 
-        return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
-    if compression == "lz4":
-        import lz4.frame
-
-        return lz4.frame.decompress(data)
-    raise AnalysisError(f"unsupported chunk compression '{compression}'")
+    try:
+        return decompress_chunk(chunk, file_size, validate_crc=False)
+    except BagReadError as exc:
+        raise AnalysisError(f"corrupt chunk: {exc}") from None
 
 
 class _Accumulator:
@@ -326,9 +336,10 @@ def _chunk_meta_records(data: bytes):
     return out
 
 
-def _read_truncated(f, path: Path, register, accs: dict, counts: dict[str, int]) -> None:
+def _read_truncated(f, path: Path, register, accs: dict, counts: dict[str, int], strict: bool = False) -> None:
     """Read a file without a valid summary (e.g. the recorder was killed) up to its last complete
-    record, with mcap's StreamReader (chunks emitted whole, then handled like indexed chunks)."""
+    record, with mcap's StreamReader (chunks emitted whole, then handled like indexed chunks).
+    ``strict``: a damaged record is an :class:`AnalysisError` instead of the end of the data."""
     from mcap.records import Channel, Chunk, Message, Schema
     from mcap.stream_reader import StreamReader
 
@@ -360,22 +371,25 @@ def _read_truncated(f, path: Path, register, accs: dict, counts: dict[str, int])
                         loose.setdefault(wanted[rec.channel_id], []).append(
                             (rec.log_time, rec.publish_time, bytes(rec.data)))
             elif isinstance(rec, Chunk):
-                data = _decompress(rec.compression, rec.data, rec.uncompressed_size)
+                data = _decompress(rec, os.fstat(f.fileno()).st_size)
                 for meta in _chunk_meta_records(data):
                     if isinstance(meta, Schema):
                         schemas[meta.id] = meta
                     else:
                         add_channel(meta)
-                found = _scan_chunk(data, wanted)
+                found = _scan_chunk(data, {cid: ch.topic for cid, ch in channels.items()})
                 buf = np.frombuffer(data, dtype=np.uint8)
+                wanted_topics = set(wanted.values())
                 for topic, p in found.items():
-                    if p.size:
+                    counts[topic] = counts.get(topic, 0) + int(p.size)
+                    if p.size and topic in wanted_topics:
                         lengths = _gather_u64(buf, p + 1).astype(np.int64) - _MSG_HEADER
                         accs[topic].add_records(data, _gather_u64(buf, p + 15).astype(np.int64),
                                                 _gather_u64(buf, p + 23).astype(np.int64), lengths,
                                                 p + 9 + _MSG_HEADER)
-    except Exception:  # noqa: BLE001 - the end of the readable part: whatever the damaged tail raises
-        pass
+    except Exception as exc:  # noqa: BLE001 - the end of the readable part: whatever the damaged tail raises
+        if strict:
+            raise AnalysisError(f"{path}: truncated or corrupt MCAP ({type(exc).__name__})") from None
     for topic, msgs in loose.items():
         accs[topic].add_messages(msgs)
 
@@ -440,22 +454,8 @@ def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, C
             _read_truncated(f, path, register, accs, counts)
             return True
         if summary is None or not summary.chunk_indexes:
-            # No index: stream through the file with mcap's reader (slower, per-message Python).
-            f.seek(0)
-            per_topic: dict[str, list[tuple[int, int, bytes]]] = {}
-            try:
-                for schema, channel, message in NonSeekingReader(f).iter_messages(log_time_order=False):
-                    topic = channel.topic
-                    if topic not in infos:
-                        register(channel, schema)
-                    counts[topic] = counts.get(topic, 0) + 1
-                    if topic in accs:
-                        per_topic.setdefault(topic, []).append(
-                            (message.log_time, message.publish_time, bytes(message.data)))
-            except (McapError, struct.error, ValueError, EOFError) as exc:
-                raise AnalysisError(f"{path}: truncated or corrupt MCAP ({type(exc).__name__})") from None
-            for topic, msgs in per_topic.items():
-                accs[topic].add_messages(msgs)
+            # No index: stream through the file (chunk by chunk, decompression capped).
+            _read_truncated(f, path, register, accs, counts, strict=True)
             return False
 
         wanted: dict[int, str] = {}
@@ -477,7 +477,7 @@ def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, C
             try:
                 f.seek(ci.chunk_start_offset + 1 + 8)
                 chunk = Chunk.read(ReadDataStream(f))
-                data = _decompress(chunk.compression, chunk.data, chunk.uncompressed_size)
+                data = _decompress(chunk, size)
             except AnalysisError as exc:
                 raise AnalysisError(f"{path}: {exc}") from None
             except Exception as exc:  # mcap, zstandard and lz4 raise assorted types for damaged data

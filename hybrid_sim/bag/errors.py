@@ -7,6 +7,7 @@ __all__ = [
     "BagWriteError",
     "BagReadError",
     "BagRepairError",
+    "BagPathError",
     "DefinitionNotFoundError",
     "UnknownTopicError",
     "MessageEncodeError",
@@ -28,6 +29,10 @@ class DiskFullError(BagWriteError):
 
 class BagReadError(BagError):
     """A bag folder or MCAP file could not be read (missing, not MCAP, corrupt at an offset)."""
+
+
+class BagPathError(BagReadError):
+    """A file path taken from a bag (metadata.yaml) is not contained in the bag folder, or is listed twice."""
 
 
 class BagRepairError(BagError):

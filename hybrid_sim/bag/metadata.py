@@ -17,9 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from hybrid_sim.bag.errors import BagReadError
+from hybrid_sim.bag.errors import BagPathError, BagReadError
+from hybrid_sim.safe_yaml import YamlError, bounded_repr, load_yaml, load_yaml_file
 
 __all__ = [
     "METADATA_VERSION",
@@ -33,6 +32,7 @@ __all__ = [
     "parse_qos_profiles",
     "write_metadata_yaml",
     "read_metadata_yaml",
+    "resolve_bag_files",
 ]
 
 METADATA_VERSION = 9
@@ -121,8 +121,8 @@ _PLAIN_RE = re.compile(r"^[A-Za-z0-9_/][A-Za-z0-9_./ \-]*$")
 def _reads_back_as_string(text: str) -> bool:
     """True if ``text`` written plain parses back as the same string (not a number, bool, null)."""
     try:
-        return yaml.safe_load(text) == text
-    except yaml.YAMLError:
+        return load_yaml(text) == text
+    except YamlError:
         return False
 
 
@@ -198,10 +198,22 @@ def parse_qos_profiles(text: str) -> list[QosProfile]:
     """Inverse of :func:`serialize_qos_profiles` (also accepts an empty string)."""
     if not text.strip():
         return []
-    nodes = yaml.safe_load(text)
+    try:
+        nodes = load_yaml(text, "offered_qos_profiles")
+    except YamlError as exc:
+        raise BagReadError(str(exc)) from None
     if not isinstance(nodes, list):
-        raise BagReadError(f"offered_qos_profiles is not a YAML list: {text[:80]!r}")
-    return [QosProfile.from_node(n) for n in nodes]
+        raise BagReadError(f"offered_qos_profiles is not a YAML list: {bounded_repr(text)}")
+    return [_qos_profile(n) for n in nodes]
+
+
+def _qos_profile(node: Any) -> QosProfile:
+    if not isinstance(node, Mapping):
+        raise BagReadError(f"an offered QoS profile is not a mapping: {bounded_repr(node)}")
+    try:
+        return QosProfile.from_node(node)
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise BagReadError(f"an offered QoS profile has a bad field ({type(exc).__name__})") from None
 
 
 # --- BagMetadata -------------------------------------------------------------------------------
@@ -290,34 +302,73 @@ class BagMetadata:
         return emit_yaml({"rosbag2_bagfile_information": self.to_node()})
 
     @classmethod
-    def from_node(cls, node: Mapping[str, Any]) -> BagMetadata:
-        try:
-            topics = [
+    def from_node(cls, node: Any) -> BagMetadata:
+        """Build from the parsed ``rosbag2_bagfile_information`` mapping; a wrong shape is one
+        :class:`BagReadError` naming the field (values are never formatted in full)."""
+        node = _mapping(node, "rosbag2_bagfile_information")
+        topics = []
+        for i, entry in enumerate(_list(node.get("topics_with_message_count"), "topics_with_message_count")):
+            where = f"topics_with_message_count[{i}]"
+            entry = _mapping(entry, where)
+            tm = _mapping(entry.get("topic_metadata"), where + ".topic_metadata")
+            topics.append(
                 TopicInfo(
-                    name=t["topic_metadata"]["name"],
-                    type=t["topic_metadata"]["type"],
-                    serialization_format=t["topic_metadata"].get("serialization_format", "cdr"),
-                    offered_qos_profiles=_qos_from_yaml_value(t["topic_metadata"].get("offered_qos_profiles")),
-                    type_description_hash=t["topic_metadata"].get("type_description_hash") or "",
-                    message_count=int(t.get("message_count", 0)),
+                    name=_string(tm.get("name"), where + ".topic_metadata.name"),
+                    type=_string(tm.get("type"), where + ".topic_metadata.type"),
+                    serialization_format=_string(tm.get("serialization_format", "cdr"), where + ".serialization_format"),
+                    offered_qos_profiles=_qos_from_yaml_value(tm.get("offered_qos_profiles")),
+                    type_description_hash=_string(tm.get("type_description_hash") or "", where + ".type_description_hash"),
+                    message_count=_integer(entry.get("message_count", 0), where + ".message_count"),
                 )
-                for t in node.get("topics_with_message_count") or []
-            ]
-            return cls(
-                relative_file_paths=list(node.get("relative_file_paths") or []),
-                topics=topics,
-                starting_time_ns=int(node["starting_time"]["nanoseconds_since_epoch"]),
-                duration_ns=int(node["duration"]["nanoseconds"]),
-                message_count=int(node["message_count"]),
-                storage_identifier=str(node.get("storage_identifier", "")),
-                compression_format=str(node.get("compression_format") or ""),
-                compression_mode=str(node.get("compression_mode") or ""),
-                custom_data={str(k): str(v) for k, v in (node.get("custom_data") or {}).items()},
-                ros_distro=str(node.get("ros_distro") or ""),
-                version=int(node["version"]),
             )
-        except (KeyError, TypeError, ValueError) as exc:
-            raise BagReadError(f"rosbag2 metadata is missing or has a bad field: {exc!r}") from None
+        paths = [_string(p, f"relative_file_paths[{i}]") for i, p in enumerate(_list(node.get("relative_file_paths"), "relative_file_paths"))]
+        custom = node.get("custom_data")
+        custom = {} if custom is None else _mapping(custom, "custom_data")
+        return cls(
+            relative_file_paths=paths,
+            topics=topics,
+            starting_time_ns=_integer(_mapping(node.get("starting_time"), "starting_time").get("nanoseconds_since_epoch"), "starting_time.nanoseconds_since_epoch"),
+            duration_ns=_integer(_mapping(node.get("duration"), "duration").get("nanoseconds"), "duration.nanoseconds"),
+            message_count=_integer(node.get("message_count"), "message_count"),
+            storage_identifier=_string(node.get("storage_identifier", ""), "storage_identifier"),
+            compression_format=_string(node.get("compression_format") or "", "compression_format"),
+            compression_mode=_string(node.get("compression_mode") or "", "compression_mode"),
+            custom_data={_string(k, "custom_data key"): _scalar_text(v, f"custom_data[{bounded_repr(k, 40)}]") for k, v in custom.items()},
+            ros_distro=_string(node.get("ros_distro") or "", "ros_distro"),
+            version=_integer(node.get("version"), "version"),
+        )
+
+
+def _mapping(value: Any, where: str) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise BagReadError(f"rosbag2 metadata field {where} must be a mapping, not {bounded_repr(value, 40)}")
+    return value
+
+
+def _list(value: Any, where: str) -> list[Any]:
+    if value is None:
+        return []
+    if not isinstance(value, list):
+        raise BagReadError(f"rosbag2 metadata field {where} must be a list, not {bounded_repr(value, 40)}")
+    return value
+
+
+def _string(value: Any, where: str) -> str:
+    if not isinstance(value, str):
+        raise BagReadError(f"rosbag2 metadata field {where} must be a string, not {bounded_repr(value, 40)}")
+    return value
+
+
+def _scalar_text(value: Any, where: str) -> str:
+    if isinstance(value, (Mapping, list)):
+        raise BagReadError(f"rosbag2 metadata field {where} must be a scalar, not {bounded_repr(value, 40)}")
+    return str(value)
+
+
+def _integer(value: Any, where: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise BagReadError(f"rosbag2 metadata field {where} must be an integer, not {bounded_repr(value, 40)}")
+    return value
 
 
 def _qos_from_yaml_value(value: Any) -> list[QosProfile]:
@@ -325,32 +376,71 @@ def _qos_from_yaml_value(value: Any) -> list[QosProfile]:
         return []
     if isinstance(value, str):  # metadata version <= 8 stored the list as a YAML string
         return parse_qos_profiles(value)
-    return [QosProfile.from_node(n) for n in value]
+    if not isinstance(value, list):
+        raise BagReadError(f"rosbag2 metadata field offered_qos_profiles must be a list, not {bounded_repr(value, 40)}")
+    return [_qos_profile(n) for n in value]
 
 
 def write_metadata_yaml(bag_dir: str | os.PathLike[str], metadata: BagMetadata) -> Path:
-    """Write ``<bag_dir>/metadata.yaml`` atomically (temporary file, fsync, rename)."""
+    """Write ``<bag_dir>/metadata.yaml`` atomically (temporary file, fsync, rename; the temporary
+    file is removed when any step fails)."""
     path = Path(bag_dir) / METADATA_FILE
     tmp = path.with_name(METADATA_FILE + ".tmp")
-    with open(tmp, "w", encoding="utf-8", newline="\n") as handle:
-        handle.write(metadata.metadata_yaml())
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "w", encoding="utf-8", newline="\n") as handle:
+            handle.write(metadata.metadata_yaml())
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return path
 
 
 def read_metadata_yaml(bag_dir: str | os.PathLike[str]) -> BagMetadata:
+    """Parse ``<bag_dir>/metadata.yaml`` (bounded YAML, validated shape; one-line :class:`BagReadError`)."""
     path = Path(bag_dir) / METADATA_FILE
     try:
-        node = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise BagReadError(f"cannot read {path}: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise BagReadError(f"{path} is not valid YAML: {exc}") from None
+        node = load_yaml_file(path)
+    except YamlError as exc:
+        raise BagReadError(str(exc)) from None
     if not isinstance(node, Mapping) or "rosbag2_bagfile_information" not in node:
         raise BagReadError(f"{path} has no rosbag2_bagfile_information")
-    return BagMetadata.from_node(node["rosbag2_bagfile_information"])
+    try:
+        return BagMetadata.from_node(node["rosbag2_bagfile_information"])
+    except BagReadError as exc:
+        raise BagReadError(f"{path}: {exc}") from None
+
+
+def resolve_bag_files(bag_dir: str | os.PathLike[str], relative_paths: Sequence[Any]) -> list[Path]:
+    """The files a bag's metadata lists, each proven to lie inside ``bag_dir``.
+
+    Refused (:class:`BagReadError`, one line): a path that is not a non-empty string, an absolute
+    path, a ``..`` component, a path whose real location (symlinks followed) is outside the real
+    bag folder, and a file listed twice (which would count its messages twice).
+    """
+    folder = Path(bag_dir)
+    real_folder = folder.resolve()
+    out: list[Path] = []
+    seen: set[Path] = set()
+    for entry in relative_paths:
+        shown = bounded_repr(entry, 200)
+        if not isinstance(entry, str) or not entry or "\0" in entry:
+            raise BagPathError(f"{folder / METADATA_FILE}: listed file {shown} is not a file name")
+        rel = Path(entry)
+        if rel.is_absolute():
+            raise BagPathError(f"{folder / METADATA_FILE}: listed file {shown} is an absolute path; a bag's files must be inside the bag folder")
+        if ".." in rel.parts:
+            raise BagPathError(f"{folder / METADATA_FILE}: listed file {shown} leaves the bag folder (..)")
+        real = (folder / rel).resolve()
+        if real_folder not in real.parents:
+            raise BagPathError(f"{folder / METADATA_FILE}: listed file {shown} resolves outside the bag folder (symlink)")
+        if real in seen:
+            raise BagPathError(f"{folder / METADATA_FILE}: file {shown} is listed twice")
+        seen.add(real)
+        out.append(folder / rel)
+    return out
 
 
 def topic_infos_by_name(topics: Sequence[TopicInfo]) -> dict[str, TopicInfo]:

@@ -17,13 +17,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-import yaml
 from mcap.exceptions import RecordLengthLimitExceeded
 from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.stream_reader import StreamReader
 
 from hybrid_sim.bag.errors import BagReadError
-from hybrid_sim.bag.metadata import METADATA_FILE, BagMetadata, read_metadata_yaml
+from hybrid_sim.bag.limits import chunk_records
+from hybrid_sim.bag.metadata import METADATA_FILE, BagMetadata, read_metadata_yaml, resolve_bag_files
+from hybrid_sim.safe_yaml import YamlError, load_yaml
 
 __all__ = [
     "BagMessage",
@@ -62,22 +63,20 @@ class ScanState:
 
 
 def resolve_mcap_path(path: str | os.PathLike[str]) -> Path:
-    """The MCAP file of a bag folder (``relative_file_paths[0]`` of metadata.yaml, else the one
-    ``*.mcap`` file), or ``path`` itself when it is a file."""
+    """The MCAP file of a bag folder (``relative_file_paths[0]`` of metadata.yaml, contained in the
+    folder, else the one ``*.mcap`` file), or ``path`` itself when it is a file."""
     p = Path(path)
     if p.is_file():
         return p
     if not p.is_dir():
         raise BagReadError(f"no bag at {p}: not a folder or a file")
     if (p / METADATA_FILE).is_file():
-        try:
-            meta = read_metadata_yaml(p)
-            if meta.relative_file_paths and (p / meta.relative_file_paths[0]).is_file():
-                if len(meta.relative_file_paths) > 1:
-                    raise BagReadError(f"{p}: split bags ({len(meta.relative_file_paths)} files) are not supported")
-                return p / meta.relative_file_paths[0]
-        except BagReadError:
-            raise
+        meta = read_metadata_yaml(p)
+        files = resolve_bag_files(p, meta.relative_file_paths)
+        if len(files) > 1:
+            raise BagReadError(f"{p}: split bags ({len(files)} files) are not supported")
+        if files and files[0].is_file():
+            return files[0]
     candidates = sorted(p.glob("*.mcap"))
     if len(candidates) == 1:
         return candidates[0]
@@ -136,9 +135,9 @@ def iter_records(handle: IO[bytes], state: ScanState, *, validate_crcs: bool = T
             return
         if isinstance(record, Chunk):
             try:
-                inner = breakup_chunk(record, validate_crc=validate_crcs and record.uncompressed_crc != 0)
-            except Exception as exc:  # noqa: BLE001 - CRC mismatch, bad compression stream
-                state.problem = f"corrupt chunk at offset {start}: {type(exc).__name__}: {exc}"
+                inner = chunk_records(record, state.file_size, validate_crc=validate_crcs)
+            except BagReadError as exc:
+                state.problem = f"corrupt chunk at offset {start}: {exc}"
                 return
             state.chunks += 1
             state.good_offset = handle.tell()
@@ -280,8 +279,8 @@ def read_bag_info(path: str | os.PathLike[str]) -> BagInfo:
                 end = record.log_time if end is None else max(end, record.log_time)
             elif isinstance(record, Metadata) and record.name == "rosbag2":
                 try:
-                    record_meta = yaml.safe_load(record.metadata.get("serialized_metadata", "")) or None
-                except yaml.YAMLError:
+                    record_meta = load_yaml(record.metadata.get("serialized_metadata", ""), "rosbag2 metadata record") or None
+                except YamlError:
                     record_meta = None
     folder = mcap_path.parent
     meta_yaml = read_metadata_yaml(folder) if (folder / METADATA_FILE).is_file() else None

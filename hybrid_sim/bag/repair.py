@@ -1,39 +1,53 @@
-"""Rebuild a bag cut short by a crash (SIGKILL, power loss, full disk).
+"""Rebuild a damaged bag (SIGKILL, power loss, full disk, flipped bytes) without losing what reads.
 
-``repair_bag(path)`` walks the MCAP file record by record (:func:`hybrid_sim.bag.reader.iter_records`),
-keeps everything up to the last complete chunk (CRC-checked when the chunk has a CRC) and writes a
-new, complete file with the ``mcap`` library: same header profile, schemas, channels (ids, topic
-metadata) and messages (log/publish times, sequence, bytes), fresh chunks, message and chunk
-indexes, statistics, summary and a final ``rosbag2`` metadata record; then ``metadata.yaml``, built
-from what the file holds (QoS and type hashes from the channel metadata). The original is kept as
-``<file>.orig`` unless ``keep_original=False``. A complete file only gets its ``metadata.yaml``
-rewritten (``force=True`` rewrites the file as well).
+``repair_bag(path)`` salvages every record that verifies (:mod:`hybrid_sim.bag.salvage`: every
+chunk that decompresses and matches its CRC, past any corrupt one, through the summary's chunk
+index when it is readable and a resynchronising scan otherwise) and writes a new, complete file
+with the ``mcap`` library: same header profile, schemas, channels (topic metadata) and messages
+(log/publish times, sequence, bytes) in file order, fresh chunks, indexes, statistics, summary and a
+final ``rosbag2`` metadata record; then ``metadata.yaml``, built from what the file holds (QoS and
+type hashes from the channel metadata, ``custom_data`` from the last ``rosbag2`` record). The result
+lists every dropped byte range with its offsets and reason.
+
+What it touches:
+
+- only files inside the bag folder: the MCAP file listed in ``metadata.yaml`` must lie in the
+  folder (:func:`hybrid_sim.bag.metadata.resolve_bag_files`), and a symlinked MCAP file is refused;
+- the original is kept as ``<file>.orig`` (then ``.orig.1``, ``.orig.2``...: an existing backup is
+  never overwritten; the backup is a hard link made with ``link(2)``, which cannot replace a file),
+  and so is a ``metadata.yaml`` whose content changes, unless ``keep_original=False``;
+- new content is written to temporary files in the folder (``mkstemp``), fsynced, and renamed over
+  the originals only when everything is written; on any error (full disk, read-only file system,
+  a signal) the temporary files are removed and nothing is changed.
+
+A complete file only gets its ``metadata.yaml`` rewritten (``force=True`` rewrites the file too).
 """
 
 from __future__ import annotations
 
+import errno
 import os
-from dataclasses import dataclass
+import tempfile
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-import yaml
-from mcap.records import Channel, Message, Metadata, Schema
+from mcap.records import Channel, Header, Message, Metadata, Schema
 from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
-from hybrid_sim.bag.errors import BagError, BagRepairError
-from hybrid_sim.bag.metadata import (
-    BagMetadata,
-    TopicInfo,
-    parse_qos_profiles,
-    write_metadata_yaml,
-)
-from hybrid_sim.bag.reader import ScanState, iter_records, resolve_mcap_path
+from hybrid_sim.bag.errors import BagError, BagPathError, BagReadError, BagRepairError
+from hybrid_sim.bag.metadata import METADATA_FILE, BagMetadata, TopicInfo, parse_qos_profiles
+from hybrid_sim.bag.reader import resolve_mcap_path
+from hybrid_sim.bag.salvage import DroppedRegion, SalvageReport, open_mapped, salvage_records
 from hybrid_sim.bag.writer import flush_chunk
+from hybrid_sim.safe_yaml import YamlError, load_yaml
 
-__all__ = ["RepairResult", "repair_bag"]
+__all__ = ["MAX_BACKUPS", "RepairResult", "repair_bag"]
 
 _CHUNK_DURATION_NS = 500_000_000
+MAX_BACKUPS = 100
+"""Numbered backups ``.orig``, ``.orig.1`` ... ``.orig.99``; beyond that repair refuses."""
 
 
 @dataclass
@@ -41,17 +55,211 @@ class RepairResult:
     mcap_path: Path
     was_complete: bool
     rewritten: bool
-    problem: str | None  # why the original file was incomplete
+    problem: str | None  # why the original file was incomplete (the first dropped region)
     original_size: int
-    kept_bytes: int  # end of the last complete record in the original
     messages: int
-    chunks_read: int
+    chunks_read: int  # chunks salvaged from the original
     backup_path: Path | None
     metadata: BagMetadata
+    dropped: list[DroppedRegion] = field(default_factory=list)
+    orphan_messages: int = 0  # messages whose channel was lost with a damaged chunk
+    metadata_backup_path: Path | None = None
+    summary_message_count: int | None = None  # what the original summary said, when readable
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def dropped_bytes(self) -> int:
+        return sum(d.size for d in self.dropped)
 
 
 def _compression_of(name: str) -> CompressionType:
     return {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4}.get(name, CompressionType.NONE)
+
+
+def _locate(path: str | os.PathLike[str]) -> tuple[Path, Path, list[str]]:
+    """(bag folder, MCAP file inside it, notes). A metadata.yaml that cannot be parsed is rebuilt
+    from the folder's one ``*.mcap`` file; one that lists a file outside the folder is refused."""
+    p = Path(path)
+    notes: list[str] = []
+    if p.is_file() or p.is_symlink():
+        mcap_path = p
+    else:
+        try:
+            mcap_path = resolve_mcap_path(p)
+        except BagPathError:
+            raise
+        except BagReadError as exc:
+            candidates = sorted(p.glob("*.mcap")) if p.is_dir() else []
+            if len(candidates) != 1 or not (p / METADATA_FILE).is_file():
+                raise
+            mcap_path = candidates[0]
+            notes.append(f"metadata.yaml was unreadable ({exc}); rebuilt from {mcap_path.name}")
+    if mcap_path.is_symlink():
+        raise BagPathError(f"{mcap_path} is a symlink; repair only rewrites regular files inside the bag folder")
+    if not mcap_path.is_file():
+        raise BagRepairError(f"{mcap_path}: not a regular file")
+    return mcap_path.parent, mcap_path, notes
+
+
+def _carried_metadata(record: Metadata | None, meta: BagMetadata) -> None:
+    """Distro, compression and custom data of the last ``rosbag2`` record, when it is well formed."""
+    if record is None:
+        return
+    try:
+        node = load_yaml(record.metadata.get("serialized_metadata", ""), "rosbag2 metadata record")
+    except YamlError:
+        return
+    if not isinstance(node, dict):
+        return
+    for key in ("ros_distro", "compression_format", "compression_mode"):
+        value = node.get(key)
+        if isinstance(value, str) and value:
+            setattr(meta, key, value)
+    custom = node.get("custom_data")
+    if isinstance(custom, dict):
+        meta.custom_data = {str(k): str(v) for k, v in custom.items() if isinstance(v, (str, int, float, bool))}
+
+
+class _Rebuild:
+    """State of one salvage pass: what was seen, and (when writing) the new file."""
+
+    def __init__(self, mcap_name: str, report: SalvageReport, writer: McapWriter | None) -> None:
+        self.report = report
+        self.writer = writer
+        self.schemas: dict[int, Schema] = {}
+        self.channels: dict[int, Channel] = {}
+        self.schema_ids: dict[int, int] = {}
+        self.channel_ids: dict[int, int] = {}
+        self.topics: dict[str, TopicInfo] = {}
+        self.meta = BagMetadata(relative_file_paths=[mcap_name])
+        self.rosbag2_record: Metadata | None = None
+        self.other_metadata: list[Metadata] = []
+        self.messages = 0
+        self.orphans = 0
+        self.chunk_first: int | None = None
+
+    def _channel(self, channel_id: int) -> Channel | None:
+        channel = self.channels.get(channel_id) or self.report.summary_channels.get(channel_id)
+        if channel is None:
+            return None
+        if channel_id not in self.channels:
+            self.channels[channel_id] = channel
+        schema = self.schemas.get(channel.schema_id) or self.report.summary_schemas.get(channel.schema_id)
+        if channel.topic not in self.topics:
+            try:
+                qos = parse_qos_profiles(channel.metadata.get("offered_qos_profiles", ""))
+            except BagError:
+                qos = []
+            info = TopicInfo(
+                name=channel.topic,
+                type=schema.name if schema else "",
+                offered_qos_profiles=qos,
+                type_description_hash=channel.metadata.get("topic_type_hash", ""),
+                serialization_format=channel.message_encoding,
+            )
+            self.topics[channel.topic] = info
+            self.meta.topics.append(info)
+        if self.writer is not None and channel_id not in self.channel_ids:
+            schema_id = 0
+            if schema is not None:
+                if schema.id not in self.schema_ids:
+                    self.schema_ids[schema.id] = self.writer.register_schema(schema.name, schema.encoding, schema.data)
+                schema_id = self.schema_ids[schema.id]
+            self.channel_ids[channel_id] = self.writer.register_channel(
+                channel.topic, channel.message_encoding, schema_id, dict(channel.metadata)
+            )
+        return channel
+
+    def add(self, record: Any) -> None:
+        if isinstance(record, Schema):
+            self.schemas.setdefault(record.id, record)
+        elif isinstance(record, Channel):
+            self.channels.setdefault(record.id, record)
+        elif isinstance(record, Message):
+            channel = self._channel(record.channel_id)
+            if channel is None:
+                self.orphans += 1  # its channel was lost with a damaged chunk and the summary
+                return
+            self.topics[channel.topic].message_count += 1
+            self.meta.observe(record.log_time)
+            self.messages += 1
+            if self.writer is not None:
+                if self.chunk_first is not None and abs(record.log_time - self.chunk_first) >= _CHUNK_DURATION_NS:
+                    flush_chunk(self.writer)
+                    self.chunk_first = None
+                self.writer.add_message(
+                    self.channel_ids[record.channel_id], record.log_time, record.data, record.publish_time, record.sequence
+                )
+                if self.chunk_first is None:
+                    self.chunk_first = record.log_time
+        elif isinstance(record, Metadata):
+            if record.name == "rosbag2":
+                self.rosbag2_record = record
+            else:
+                self.other_metadata.append(record)
+
+    def finish(self) -> None:
+        _carried_metadata(self.rosbag2_record, self.meta)
+        if self.writer is not None:
+            for md in self.other_metadata:
+                self.writer.add_metadata(md.name, dict(md.metadata))
+            self.writer.add_metadata("rosbag2", {"serialized_metadata": self.meta.serialized()})
+            self.writer.finish()
+
+
+def _salvage_pass(mm: Any, mcap_name: str, out: Any | None, compression: str) -> _Rebuild:
+    report = SalvageReport()
+    records = salvage_records(mm, report)
+    header = next(records)
+    assert isinstance(header, Header)
+    if header.profile != "ros2":
+        raise BagRepairError(f"MCAP profile {header.profile[:40]!r} is not 'ros2': not a rosbag2 bag, nothing was written")
+    writer = None
+    if out is not None:
+        writer = McapWriter(out, compression=_compression_of(compression), index_types=IndexType.ALL)
+        writer.start(profile=header.profile, library=header.library)
+    state = _Rebuild(mcap_name, report, writer)
+    for record in records:
+        state.add(record)
+    state.finish()
+    return state
+
+
+def _link_backup(path: Path) -> Path:
+    """Hard-link ``path`` to the first free ``<path>.orig[.N]``; never replaces an existing file."""
+    for n in range(MAX_BACKUPS):
+        backup = path.with_name(path.name + (".orig" if n == 0 else f".orig.{n}"))
+        try:
+            os.link(path, backup)
+            return backup
+        except FileExistsError:
+            continue
+        except OSError as exc:
+            if exc.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.EXDEV, errno.EMLINK):
+                raise
+            if backup.exists() or backup.is_symlink():
+                continue
+            fd = os.open(backup, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)  # no hard links here: copy
+            with os.fdopen(fd, "wb") as dst, open(path, "rb") as src:
+                while block := src.read(1 << 20):
+                    dst.write(block)
+                dst.flush()
+                os.fsync(dst.fileno())
+            return backup
+    raise BagRepairError(f"{path}: {MAX_BACKUPS} backups exist already ({path.name}.orig ...); remove some, nothing was changed")
+
+
+def _temporary(folder: Path, name: str) -> tuple[int, Path]:
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".repair.tmp", dir=folder)
+    except OSError as exc:
+        raise BagRepairError(f"cannot write in the bag folder {folder}: {exc.strerror or exc}; nothing was changed") from None
+    return fd, Path(tmp)
+
+
+def _write_error(folder: Path, exc: OSError) -> BagRepairError:
+    what = "no space left on the device" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else (exc.strerror or str(exc))
+    return BagRepairError(f"cannot write the repaired bag in {folder}: {what}; nothing was changed (temporary files removed)")
 
 
 def repair_bag(
@@ -62,136 +270,80 @@ def repair_bag(
     compression: str = "zstd",
 ) -> RepairResult:
     """Repair the bag at ``path`` (folder or ``.mcap`` file); see the module docstring."""
-    mcap_path = resolve_mcap_path(path)
-    bag_dir = mcap_path.parent
-    state = ScanState(mcap_path)
-    tmp_path = mcap_path.with_name(mcap_path.name + ".repair.tmp")
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
-    channel_map: dict[int, int] = {}
-    schema_map: dict[int, int] = {}
-    topics: dict[str, TopicInfo] = {}
-    meta = BagMetadata(relative_file_paths=[mcap_path.name])
-    record_meta: dict | None = None
-    other_metadata: list[Metadata] = []
-    messages = 0
-
-    # First pass: is the file complete? (cheap enough; a complete file needs no rewrite)
-    with open(mcap_path, "rb") as handle:
-        for _ in iter_records(handle, state, validate_crcs=True):
-            pass
-    if state.header is not None and state.header.profile != "ros2":
-        raise BagRepairError(
-            f"{mcap_path}: MCAP profile {state.header.profile!r} is not 'ros2': not a rosbag2 bag, nothing was written"
-        )
-    was_complete = state.complete
-    rewrite = force or not was_complete
-    problem = state.problem
-
-    out = None
-    writer: McapWriter | None = None
-    if rewrite:
-        try:
-            out = open(tmp_path, "wb")
-        except OSError as exc:
-            raise BagRepairError(f"cannot create {tmp_path}: {exc.strerror or exc}") from None
-    chunk_first: int | None = None
-    state2 = ScanState(mcap_path)
+    bag_dir, mcap_path, notes = _locate(path)
     try:
-        with open(mcap_path, "rb") as handle:
-            for record in iter_records(handle, state2, validate_crcs=True):
-                if state2.header is not None and writer is None and out is not None:
-                    writer = McapWriter(out, compression=_compression_of(compression), index_types=IndexType.ALL)
-                    writer.start(profile=state2.header.profile, library=state2.header.library)
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                    if writer is not None and record.id not in schema_map:
-                        schema_map[record.id] = writer.register_schema(record.name, record.encoding, record.data)
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                    schema = schemas.get(record.schema_id)
-                    if record.topic not in topics:
-                        try:
-                            qos = parse_qos_profiles(record.metadata.get("offered_qos_profiles", ""))
-                        except (BagError, yaml.YAMLError):
-                            qos = []
-                        info = TopicInfo(
-                            name=record.topic,
-                            type=schema.name if schema else "",
-                            offered_qos_profiles=qos,
-                            type_description_hash=record.metadata.get("topic_type_hash", ""),
-                            serialization_format=record.message_encoding,
-                        )
-                        topics[record.topic] = info
-                        meta.topics.append(info)
-                    if writer is not None and record.id not in channel_map:
-                        channel_map[record.id] = writer.register_channel(
-                            record.topic,
-                            record.message_encoding,
-                            schema_map.get(record.schema_id, 0),
-                            dict(record.metadata),
-                        )
-                elif isinstance(record, Message):
-                    channel = channels.get(record.channel_id)
-                    if channel is None:
-                        continue  # its channel was in the lost part: cannot be interpreted
-                    topics[channel.topic].message_count += 1
-                    meta.observe(record.log_time)
-                    messages += 1
-                    if writer is not None:
-                        if chunk_first is not None and abs(record.log_time - chunk_first) >= _CHUNK_DURATION_NS:
-                            flush_chunk(writer)
-                            chunk_first = None
-                        writer.add_message(
-                            channel_map[record.channel_id], record.log_time, record.data, record.publish_time, record.sequence
-                        )
-                        if chunk_first is None:
-                            chunk_first = record.log_time
-                elif isinstance(record, Metadata):
-                    if record.name == "rosbag2":
-                        try:
-                            record_meta = yaml.safe_load(record.metadata.get("serialized_metadata", "")) or None
-                        except yaml.YAMLError:
-                            record_meta = None
-                    else:
-                        other_metadata.append(record)
-        if state2.header is None:
-            raise BagRepairError(f"{mcap_path}: no MCAP header could be read ({state2.problem or 'empty file'})")
-        # Carry over what rosbag2 itself knew (distro, custom data) from its last metadata record.
-        if isinstance(record_meta, dict):
-            meta.ros_distro = str(record_meta.get("ros_distro") or meta.ros_distro)
-            meta.custom_data = {str(k): str(v) for k, v in (record_meta.get("custom_data") or {}).items()}
-            meta.compression_format = str(record_meta.get("compression_format") or "")
-            meta.compression_mode = str(record_meta.get("compression_mode") or "")
-        if writer is not None:
-            for md in other_metadata:
-                writer.add_metadata(md.name, dict(md.metadata))
-            writer.add_metadata("rosbag2", {"serialized_metadata": meta.serialized()})
-            writer.finish()
-    except BaseException:
-        if out is not None:
-            out.close()
-            tmp_path.unlink(missing_ok=True)
-        raise
-    backup = None
-    if out is not None:
-        out.flush()
-        os.fsync(out.fileno())
-        out.close()
-        if keep_original:
-            backup = mcap_path.with_name(mcap_path.name + ".orig")
-            os.replace(mcap_path, backup)
-        os.replace(tmp_path, mcap_path)
-    write_metadata_yaml(bag_dir, meta)
+        mm = open_mapped(mcap_path)
+    except OSError as exc:
+        raise BagRepairError(f"cannot read {mcap_path}: {exc.strerror or exc}") from None
+    temporaries: list[Path] = []
+    try:
+        try:
+            first = _salvage_pass(mm, mcap_path.name, None, compression)
+        except BagReadError as exc:
+            raise BagRepairError(f"{mcap_path}: {exc}; nothing was written") from None
+        report = first.report
+        was_complete = report.complete and first.orphans == 0
+        rewrite = force or not was_complete
+        state = first
+        try:
+            if rewrite:
+                fd, tmp = _temporary(bag_dir, mcap_path.name)
+                temporaries.append(tmp)
+                with os.fdopen(fd, "wb") as out:
+                    state = _salvage_pass(mm, mcap_path.name, out, compression)
+                    out.flush()
+                    os.fsync(out.fileno())
+            text = state.meta.metadata_yaml()
+            meta_path = bag_dir / METADATA_FILE
+            try:
+                old_text: bytes | None = meta_path.read_bytes() if meta_path.is_file() else None
+            except OSError:
+                old_text = None
+            meta_tmp = None
+            if old_text != text.encode("utf-8"):
+                fd, meta_tmp = _temporary(bag_dir, METADATA_FILE)
+                temporaries.append(meta_tmp)
+                with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
+                    handle.write(text)
+                    handle.flush()
+                    os.fsync(handle.fileno())
+            backup = meta_backup = None
+            if keep_original and meta_tmp is not None and old_text is not None and not meta_path.is_symlink():
+                meta_backup = _link_backup(meta_path)
+            if rewrite:
+                if keep_original:
+                    backup = _link_backup(mcap_path)
+                os.replace(temporaries[0], mcap_path)
+            if meta_tmp is not None:
+                os.replace(meta_tmp, meta_path)
+            temporaries.clear()
+        except OSError as exc:
+            raise _write_error(bag_dir, exc) from None
+    finally:
+        for tmp in temporaries:
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+        if hasattr(mm, "close"):
+            try:
+                mm.close()
+            except BufferError:
+                pass  # a record still references the mapping; it is unmapped when collected
+    dropped = list(report.dropped)
     return RepairResult(
         mcap_path=mcap_path,
         was_complete=was_complete,
         rewritten=rewrite,
-        problem=problem,
-        original_size=state.file_size,
-        kept_bytes=state.good_offset,
-        messages=messages,
-        chunks_read=state.chunks,
+        problem=dropped[0].reason if dropped else (None if report.complete else "no footer or summary"),
+        original_size=report.file_size,
+        messages=state.messages,
+        chunks_read=report.chunks,
         backup_path=backup,
-        metadata=meta,
+        metadata=state.meta,
+        dropped=dropped,
+        orphan_messages=state.orphans,
+        metadata_backup_path=meta_backup,
+        summary_message_count=report.summary_message_count,
+        notes=notes,
     )

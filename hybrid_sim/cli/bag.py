@@ -17,7 +17,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
     rep = sub.add_parser("repair", help="rebuild the summary, indexes and metadata.yaml of a bag cut short by a crash")
     rep.add_argument("bag", help="bag folder or .mcap file")
-    rep.add_argument("--no-backup", action="store_true", help="do not keep the original file as <file>.orig")
+    rep.add_argument("--no-backup", action="store_true", help="do not keep the original file as <file>.orig (numbered .orig.N when one exists)")
     rep.add_argument("--force", action="store_true", help="rewrite the file even if it is complete")
     info = sub.add_parser("info", help="print what a bag holds")
     info.add_argument("bag", help="bag folder or .mcap file")
@@ -28,15 +28,25 @@ def _repair(args: argparse.Namespace) -> int:
     from hybrid_sim.bag.repair import repair_bag
 
     result = repair_bag(args.bag, keep_original=not args.no_backup, force=args.force)
+    for note in result.notes:
+        print(f"note: {note}")
     if result.was_complete and not result.rewritten:
         print(f"{result.mcap_path}: complete ({result.messages} messages); metadata.yaml rewritten")
         return 0
-    lost = result.original_size - result.kept_bytes
+    expected = f" of {result.summary_message_count} in the original summary" if result.summary_message_count else ""
     print(f"{result.mcap_path}: {'rewritten' if result.was_complete else 'repaired'}: "
-          f"{result.messages} messages in {result.chunks_read} complete chunks kept, "
-          f"{lost} trailing bytes dropped ({result.problem or 'complete file'})")
+          f"{result.messages} messages{expected} kept from {result.chunks_read} chunks; "
+          f"{len(result.dropped)} damaged region(s), {result.dropped_bytes} bytes dropped")
+    for region in result.dropped:
+        lost = sum(region.lost_messages.values())
+        lost_text = f", {lost} messages by its index" if lost else ""
+        print(f"  dropped bytes {region.start}-{region.end} ({region.size} bytes{lost_text}): {region.reason}")
+    if result.orphan_messages:
+        print(f"  {result.orphan_messages} messages dropped: their channel record was lost")
     if result.backup_path is not None:
         print(f"original kept as {result.backup_path}")
+    if result.metadata_backup_path is not None:
+        print(f"previous metadata.yaml kept as {result.metadata_backup_path}")
     print(f"wrote {result.mcap_path.parent / 'metadata.yaml'}")
     return 0
 

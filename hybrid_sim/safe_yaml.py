@@ -1,0 +1,170 @@
+"""The one YAML loader of the project, bounded for untrusted input.
+
+Every YAML the project reads (vehicle parameter files, bag ``metadata.yaml`` and the MCAP
+``rosbag2`` record, QoS strings, sweep specs) goes through :func:`load_yaml`:
+
+- safe tags only (``yaml.SafeLoader`` semantics, libyaml when available);
+- at most ``max_bytes`` of text (default :data:`MAX_YAML_BYTES`);
+- aliases are allowed, but the document *as expanded* may hold at most ``max_nodes`` nodes
+  (default :data:`MAX_YAML_NODES`), counted on the composed node graph before anything is
+  constructed: a "billion laughs" bomb of a few kB is refused in microseconds; a recursive alias is
+  refused;
+- YAML 1.2 numbers: ``1_0`` is the string ``"1_0"``, not 10 (PyYAML's YAML 1.1 resolver accepts
+  ``_`` in numbers and sexagesimal ``1:30``).
+
+Errors are :class:`YamlError` (a ``ValueError``) with one line that names the source and never
+formats the document's values; :func:`bounded_repr` is the helper for error messages elsewhere
+that must show a value of unknown size. Pure Python, no rclpy.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+__all__ = ["MAX_YAML_BYTES", "MAX_YAML_NODES", "YamlError", "bounded_repr", "load_yaml", "load_yaml_file"]
+
+MAX_YAML_BYTES = 4 << 20
+"""Largest YAML text accepted (4 MiB; the project's own files are below 50 kB)."""
+
+MAX_YAML_NODES = 100_000
+"""Largest document accepted, in nodes after alias expansion."""
+
+_REPR_LIMIT = 80
+
+_BaseLoader: type = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class YamlError(ValueError):
+    """A YAML text was refused: too large, too many expanded nodes, recursive, or not valid YAML."""
+
+
+def bounded_repr(value: Any, limit: int = _REPR_LIMIT) -> str:
+    """``repr(value)`` cut to ``limit`` characters, without formatting more than needed.
+
+    Containers are summarised by type and length (their repr can be unbounded); strings and
+    bytes are cut before ``repr``.
+    """
+    if isinstance(value, (str, bytes)):
+        text = repr(value[:limit])
+        return text if len(value) <= limit else f"{text[:limit]}... ({len(value)} characters)"
+    if isinstance(value, (list, tuple, dict, set, frozenset)):
+        return f"<{type(value).__name__} of {len(value)} items>"
+    if isinstance(value, (bool, int, float)) or value is None:
+        text = repr(value)
+        return text if len(text) <= limit else text[:limit] + "..."
+    return f"<{type(value).__name__}>"
+
+
+class _Loader(_BaseLoader):  # type: ignore[misc, valid-type]
+    """Safe loader with YAML 1.2-style int/float resolution (no ``_`` digit separators, no base 60)."""
+
+
+_Loader.yaml_implicit_resolvers = {
+    key: [(tag, regexp) for tag, regexp in resolvers if tag not in ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float")]
+    for key, resolvers in _BaseLoader.yaml_implicit_resolvers.items()
+}
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:int",
+    re.compile(r"^(?:[-+]?0b[01]+|[-+]?0[0-7]+|[-+]?(?:0|[1-9][0-9]*)|[-+]?0x[0-9a-fA-F]+)$"),
+    list("-+0123456789"),
+)
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(
+        r"^(?:[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
+    ),
+    list("-+0123456789."),
+)
+
+
+def _expanded_size(root: yaml.Node, max_nodes: int, what: str) -> int:
+    """Nodes of the document with every alias expanded (memoised over the shared node graph)."""
+    sizes: dict[int, int] = {}
+    on_path: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if done:
+            on_path.discard(key)
+            if isinstance(node, yaml.MappingNode):
+                total = 1 + sum(sizes[id(k)] + sizes[id(v)] for k, v in node.value)
+            elif isinstance(node, yaml.SequenceNode):
+                total = 1 + sum(sizes[id(v)] for v in node.value)
+            else:
+                total = 1
+            if total > max_nodes:
+                raise YamlError(f"{what}: YAML expands to more than {max_nodes} nodes (alias bomb?); refused")
+            sizes[key] = total
+            continue
+        if key in sizes:
+            continue
+        if key in on_path:
+            raise YamlError(f"{what}: YAML holds a recursive alias; refused")
+        on_path.add(key)
+        stack.append((node, True))
+        if isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                stack.extend(((v, False), (k, False)))
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend((v, False) for v in node.value)
+    return sizes[id(root)]
+
+
+def _one_line(exc: yaml.YAMLError) -> str:
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or type(exc).__name__
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+    return f"{str(problem)[:_REPR_LIMIT]}{where}"
+
+
+def load_yaml(
+    text: str | bytes,
+    what: str = "<yaml>",
+    *,
+    max_bytes: int = MAX_YAML_BYTES,
+    max_nodes: int = MAX_YAML_NODES,
+) -> Any:
+    """Parse one YAML document within the limits (see the module docstring); ``what`` names it in errors."""
+    if isinstance(text, bytes):
+        if len(text) > max_bytes:
+            raise YamlError(f"{what}: {len(text)} bytes of YAML, over the limit of {max_bytes}")
+        try:
+            text = text.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise YamlError(f"{what}: not UTF-8 text (byte {exc.start})") from None
+    if len(text) > max_bytes:
+        raise YamlError(f"{what}: {len(text)} characters of YAML, over the limit of {max_bytes}")
+    loader = _Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _expanded_size(node, max_nodes, what)
+        return loader.construct_document(node)
+    except yaml.YAMLError as exc:
+        raise YamlError(f"{what}: not valid YAML ({_one_line(exc)})") from None
+    except RecursionError:
+        raise YamlError(f"{what}: YAML nested too deeply") from None
+    finally:
+        loader.dispose()
+
+
+def load_yaml_file(path: str | os.PathLike[str], *, max_bytes: int = MAX_YAML_BYTES, max_nodes: int = MAX_YAML_NODES) -> Any:
+    """:func:`load_yaml` of a regular file, reading at most ``max_bytes + 1`` bytes of it."""
+    p = Path(path)
+    try:
+        if not p.is_file():
+            raise YamlError(f"{p}: not a regular file")
+        with open(p, "rb") as handle:
+            data = handle.read(max_bytes + 1)
+    except OSError as exc:
+        raise YamlError(f"{p}: cannot read ({exc.strerror or type(exc).__name__})") from None
+    if len(data) > max_bytes:
+        raise YamlError(f"{p}: larger than the YAML limit of {max_bytes} bytes")
+    return load_yaml(data, str(p), max_bytes=max_bytes, max_nodes=max_nodes)
