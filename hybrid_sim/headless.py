@@ -1,6 +1,6 @@
 """Headless runs: the model and the controller in one process, without ROS, exactly as the lockstep
-ROS graph runs them (physics at ``rate_hz``, the command computed from the state at t through the
-same message dicts and observation builder, held for rate_hz/control_rate_hz steps).
+ROS graph runs them (physics steps of ``dt_s``, the command computed from the state at t through the
+same message dicts and observation builder, held for one control period of whole steps).
 
 >>> from hybrid_sim.headless import run_headless
 >>> r = run_headless("prius_gen4", "udds")           # doctest: +SKIP
@@ -28,6 +28,14 @@ from hybrid_sim.cycles import Cycle, load_cycle
 
 LITRES_PER_US_GALLON = 3.785411784
 METRES_PER_MILE = 1609.344
+
+DEFAULT_DT_S = 0.001
+"""The physics step of headless runs, s: the powertrain node's 1 kHz. A coarser step (``--dt``, down
+to one step per control period) is licensed by tests/sim/test_dt.py: the plant has no compliant
+shafts, so 10 ms changes fuel, SOC and the regime sequence by < 0.01 % on every shipped cycle."""
+
+MIN_DT_S = 1e-5
+"""The finest step accepted, s (bounds the cost of a run: 100 000 steps per simulated second)."""
 
 # a message sink: (topic, stamp_ns, message dict) -> None
 Sink = Callable[[str, int, dict[str, Any]], None]
@@ -61,14 +69,15 @@ def run_headless(
     *,
     settings: ControllerSettings | None = None,
     soc0: float | None = None,
-    rate_hz: float = 1000.0,
+    dt_s: float = DEFAULT_DT_S,
     control_rate_hz: float = 100.0,
     sink: Sink | None = None,
     progress: Callable[[float, float], None] | None = None,
 ) -> RunResult:
     """Run ``cycle`` with ``vehicle`` (a name, a YAML path or a loaded parameter set).
 
-    ``soc0``: initial SOC (default: the controller's SOC target). ``sink`` receives every message
+    ``soc0``: initial SOC (default: the controller's SOC target). ``dt_s``: the physics step, a whole
+    fraction of the control period (:func:`steps_per_period`). ``sink`` receives every message
     (the powertrain topics and the controller's) for a bag. ``progress(t_s, duration_s)`` is called
     about once per simulated 10 s.
     """
@@ -81,12 +90,9 @@ def run_headless(
         from dataclasses import replace
 
         base = replace(base, control_rate_hz=control_rate_hz)
+    n_sub = steps_per_period(dt_s, control_rate_hz)
     ctrl = Controller(p, c, base)
-    ratio = rate_hz / control_rate_hz
-    n_sub = int(round(ratio))
-    if n_sub < 1 or abs(ratio - n_sub) > 1e-9:
-        raise ValueError(f"rate_hz {rate_hz} must be a whole multiple of control_rate_hz {control_rate_hz}")
-    dt_ns = int(round(1e9 / rate_hz))
+    dt_ns = int(round(dt_s * 1e9))
     pt = Powertrain(p, dt_s=dt_ns * 1e-9)
     soc_init = base.energy.soc_target if soc0 is None else soc0
     s = pt.reset(speed_mps=0.0, soc=soc_init)
@@ -142,8 +148,23 @@ def run_headless(
     summary["ledger_j"] = {k: float(v) for k, v in s.ledger.items()}
     summary["clamped_steps"] = dict(clamped)
     summary["limit_ratio_max"] = lim.ratios
+    summary["dt_s"] = dt_s
     summary["wall_s"] = wall
     return RunResult(p.name, c.name, summary, series, commands, regimes, wall)
+
+
+def steps_per_period(dt_s: float, control_rate_hz: float = 100.0) -> int:
+    """Physics steps of ``dt_s`` per control period; ValueError unless the period is a whole number
+    (>= 1) of steps of at least MIN_DT_S and of a whole number of nanoseconds (the stamps)."""
+    period_s = 1.0 / control_rate_hz
+    if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and MIN_DT_S <= dt_s <= period_s * (1 + 1e-12)):
+        raise ValueError(f"dt {dt_s!r} s must be between {MIN_DT_S:g} s and the control period {period_s:g} s")
+    ratio = period_s / dt_s
+    n_sub = int(round(ratio))
+    dt_ns = dt_s * 1e9
+    if abs(ratio - n_sub) > 1e-9 * n_sub or abs(dt_ns - round(dt_ns)) > 1e-6:
+        raise ValueError(f"dt {dt_s!r} s must divide the control period {period_s:g} s into whole steps of whole ns")
+    return n_sub
 
 
 SERIES_KEYS: tuple[str, ...] = (

@@ -1,7 +1,8 @@
 """``hybrid-sim run``: run a drive cycle with the model and the controller.
 
 With ``--headless`` everything runs in this process without ROS (physics at 1 kHz, control at
-100 Hz, exactly as the lockstep ROS graph). Without it the ROS graph is needed: use
+100 Hz, exactly as the lockstep ROS graph; ``--dt 0.01`` for batch work: one physics step per control
+period). Without it the ROS graph is needed: use
 ``hybrid-sim demo``.
 """
 
@@ -25,6 +26,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--soc-balance", action="store_true",
                         help="re-run until |ΔSOC| < 0.5 %% (or correct the fuel) and report SOC-balanced economy")
     parser.add_argument("--soc0", type=float, default=None, help="initial SOC 0..1 (default: the controller's target)")
+    parser.add_argument("--dt", type=float, default=None, metavar="SECONDS",
+                        help="physics step of the headless run, a whole fraction of the 10 ms control period "
+                             "(default 0.001, as the powertrain node; 0.01 for batch work)")
     parser.add_argument("--window", nargs=2, type=float, metavar=("START_S", "END_S"),
                         help="run only this part of the cycle (re-based to start at 0 s)")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
@@ -47,6 +51,15 @@ def main(args: argparse.Namespace) -> int:
 
     if args.soc0 is not None and not (0.0 < args.soc0 < 1.0):
         return _fail(f"--soc0 must be between 0 and 1, got {args.soc0}")
+    step = {}
+    if args.dt is not None:
+        from hybrid_sim.headless import steps_per_period
+
+        try:
+            steps_per_period(args.dt)
+        except ValueError as exc:
+            return _fail(f"--dt: {exc}")
+        step = {"dt_s": args.dt}
     try:
         cycle = load_cycle(args.cycle)
         if args.window:
@@ -77,9 +90,9 @@ def main(args: argparse.Namespace) -> int:
     try:
         sink = writer.write if writer is not None else None
         if args.soc_balance:
-            result = soc_balanced(params, cycle, progress=progress)
+            result = soc_balanced(params, cycle, progress=progress, **step)
         else:
-            result = run_headless(params, cycle, soc0=args.soc0, sink=sink, progress=progress)
+            result = run_headless(params, cycle, soc0=args.soc0, sink=sink, progress=progress, **step)
     except ModelError as exc:
         return _fail(str(exc).splitlines()[0])
     finally:
