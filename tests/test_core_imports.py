@@ -13,6 +13,7 @@ CORE_MODULES = [
     "hybrid_sim.topics",
     "hybrid_sim.messages",
     "hybrid_sim.headless",
+    "hybrid_sim.sweep",
 ]
 
 PROBE = """

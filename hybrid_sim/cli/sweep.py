@@ -1,0 +1,78 @@
+"""``hybrid-sim sweep SPEC.yaml --out DIR``: one headless run per point of a sweep spec on Dask
+distributed, one row per point in DIR/results.parquet and DIR/results.csv, and a plot.
+
+The default cluster is embedded (a ``distributed.LocalCluster`` of one worker process per core,
+started and stopped here); ``--scheduler ADDRESS`` uses an existing one (``dask scheduler`` plus
+``dask worker`` processes). Re-running with the same ``--out`` skips the points already there.
+Exit status: 0 when every point ran (failed points are rows with their error), 1 when some points
+failed, 2 for a bad spec or option, 130 when interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("spec", help="sweep spec YAML (grid and/or points; see examples/sweep.yaml)")
+    parser.add_argument("--out", metavar="DIR", required=True,
+                        help="output folder: results.parquet, results.csv, the plot, points/ (resume)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="address of an existing Dask scheduler, e.g. tcp://127.0.0.1:8786 (default: an "
+                             "embedded LocalCluster)")
+    parser.add_argument("--workers", type=int, metavar="N",
+                        help="worker processes of the embedded cluster (default: one per core)")
+    parser.add_argument("--bag", action="store_true", help="record a bag per point under DIR/bags")
+    parser.add_argument("--retry-failed", action="store_true", help="re-run the stored points that failed")
+    parser.add_argument("--plot", metavar="FIGURE", help="the figure to plot (default: the spec's, else fuel_l_per_100km)")
+    parser.add_argument("--x", metavar="INPUT", help="the input on the plot's x axis (default: the first swept)")
+    parser.add_argument("--by", metavar="INPUT", help="one line per value of this input")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _fail(msg: str) -> int:
+    print(f"hybrid-sim sweep: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def main(args: argparse.Namespace) -> int:
+    from hybrid_sim.sweep.runner import default_plot, run_sweep
+    from hybrid_sim.sweep.spec import SpecError, load_spec, parse_plot
+
+    if args.workers is not None and args.workers < 1:
+        return _fail(f"--workers must be >= 1, got {args.workers}")
+    if args.workers is not None and args.scheduler:
+        return _fail("--workers is for the embedded cluster; an external cluster has the workers it has")
+    try:
+        spec = load_spec(args.spec)
+        plot = None
+        if args.plot or args.x or args.by:
+            base = spec.plot or default_plot(spec)
+            plot = parse_plot({"figure": args.plot or (base.figure if base else "fuel_l_per_100km"),
+                               "x": args.x or (base.x if base else None),
+                               "by": args.by if args.by else (base.by if base and not args.x else None)}, spec)
+    except SpecError as exc:
+        return _fail(str(exc))
+    try:
+        outcome = run_sweep(spec, args.out, scheduler=args.scheduler, workers=args.workers,
+                            progress=not args.quiet, retry_failed=args.retry_failed, bag=args.bag or None, plot=plot)
+    except OSError as exc:
+        return _fail(f"{exc.filename or args.out}: {exc.strerror or exc}")
+    except TimeoutError as exc:
+        return _fail(f"scheduler {args.scheduler}: {exc}")
+    n = len(spec.points)
+    ran = f"{outcome.ran} run on {outcome.workers} workers in {outcome.wall_s:.1f} s" if outcome.ran else "none run"
+    print(f"points   {n} ({ran}, {outcome.skipped} already in {args.out})")
+    print(f"failed   {outcome.errors}")
+    for row in outcome.rows:
+        if row["status"] != "ok":
+            print(f"  point {row['index']}: {row['error']}")
+    if outcome.parquet is not None:
+        print(f"table    {outcome.parquet}  ({outcome.csv.name})")
+    if outcome.plot is not None:
+        print(f"plot     {outcome.plot}")
+    if outcome.interrupted:
+        print(f"interrupted: {len(outcome.missing)} points not run (re-run the same command to go on)", file=sys.stderr)
+        return 130
+    return 1 if outcome.errors else 0

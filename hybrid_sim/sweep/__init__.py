@@ -1,0 +1,15 @@
+"""Parameter sweeps: a spec (grid or list over vehicles, cycles, strategies, initial SOC, the
+physics step and vehicle parameters by dotted key) expanded into points, one headless run per point
+on Dask distributed, one table row per point (Parquet and CSV) and a plot. ROS-free.
+
+>>> from hybrid_sim.sweep import load_spec, run_sweep      # doctest: +SKIP
+>>> outcome = run_sweep(load_spec("examples/sweep.yaml"), "/tmp/sweep")   # doctest: +SKIP
+"""
+
+from hybrid_sim.sweep.point import figures, run_point
+from hybrid_sim.sweep.runner import SweepOutcome, run_sweep
+from hybrid_sim.sweep.spec import PlotSpec, Point, SpecError, SweepSpec, load_spec, parse_spec
+from hybrid_sim.sweep.table import read_table
+
+__all__ = ["PlotSpec", "Point", "SpecError", "SweepOutcome", "SweepSpec", "figures", "load_spec", "parse_spec",
+           "read_table", "run_point", "run_sweep"]

@@ -1,0 +1,88 @@
+"""One sweep point: a headless run from a point's inputs, turned into one table row.
+
+This is what a Dask worker runs. It never raises for a bad point: any error (an invalid parameter,
+an unknown cycle, a model error mid-run) becomes the row's ``error`` with ``status`` "error", so the
+sweep goes on.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+STATUS_OK = "ok"
+STATUS_ERROR = "error"
+
+ROW_KEYS = ("point_id", "index", "status", "error")
+"""The columns every row starts with, before the inputs and the figures."""
+
+TIMING_KEYS = ("wall_s",)
+"""Columns that depend on the machine and its load, not on the inputs (the rest of a row does not)."""
+
+
+def figures(summary: dict[str, Any]) -> dict[str, Any]:
+    """The figures of a run summary as flat columns: scalars under their own names, each entry of
+    a dict figure as ``name.key`` (``regime_time_s.power_split``, ``ledger_j.fuel_chemical_j``).
+    The names are those of ``hybrid-sim run --json``/``analyze --json``; vehicle and cycle are
+    inputs, and the wall time is kept apart (TIMING_KEYS)."""
+    out: dict[str, Any] = {}
+    for key, value in summary.items():
+        if key in ("vehicle", "cycle", "wall_s", "dt_s"):
+            continue
+        if isinstance(value, dict):
+            for sub, v in sorted(value.items()):
+                out[f"{key}.{sub}"] = v
+        else:
+            out[key] = value
+    return out
+
+
+def _error_text(exc: BaseException) -> str:
+    """One line: the exception's class and the first line of its message."""
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
+
+
+def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | None = None) -> dict[str, Any]:
+    """Run one point (``inputs`` as :class:`hybrid_sim.sweep.spec.Point` holds them) and return its
+    row: ROW_KEYS, the inputs, the figures (ok) or the error (error), and ``wall_s``. With
+    ``bag_dir`` the run is recorded there as a bag folder named by the point id."""
+    from hybrid_sim.headless import run_headless
+    from hybrid_sim.model import load_params
+    from hybrid_sim.sweep.spec import RUN_INPUTS
+
+    row: dict[str, Any] = {"point_id": point_id, "index": index, "status": STATUS_OK, "error": None}
+    row.update(inputs)
+    t0 = time.perf_counter()
+    writer = None
+    try:
+        overrides = {k: v for k, v in inputs.items() if k not in RUN_INPUTS}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # plausibility warnings: the point's row says what it ran
+            params = load_params(inputs["vehicle"], overrides=overrides or None)
+        strategy = inputs.get("strategy")
+        if strategy not in (None, "rule"):
+            raise ValueError(f"strategy {strategy!r} is not available (rule)")
+        sink = None
+        if bag_dir is not None:
+            from hybrid_sim.bag.writer import BagWriter
+
+            writer = BagWriter(Path(bag_dir) / point_id)
+            bag = writer
+
+            def sink(topic: str, stamp_ns: int, msg: dict[str, Any]) -> None:
+                bag.write(topic, msg, log_time_ns=stamp_ns)
+        result = run_headless(params, inputs["cycle"], soc0=inputs.get("soc0"), dt_s=inputs["dt"], sink=sink)
+        row.update(figures(result.summary))
+    except Exception as exc:  # noqa: BLE001 - every failure of a point is that point's row
+        row["status"], row["error"] = STATUS_ERROR, _error_text(exc)
+    finally:
+        if writer is not None:
+            try:
+                writer.close()
+            except Exception as exc:  # noqa: BLE001
+                row["status"], row["error"] = STATUS_ERROR, _error_text(exc)
+    row["wall_s"] = time.perf_counter() - t0
+    return row

@@ -1,0 +1,152 @@
+"""Running a sweep on Dask distributed: one task per point (``run_point``), on an embedded
+``distributed.LocalCluster`` (one single-threaded worker process per core, started and stopped
+here) or on an existing cluster given by its scheduler address. Each finished point is stored as it
+arrives; the table and the plot are written from the store at the end (or at an interruption)."""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+import time
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hybrid_sim.sweep.point import STATUS_ERROR, STATUS_OK, TIMING_KEYS, run_point
+from hybrid_sim.sweep.spec import PlotSpec, Point, SweepSpec
+from hybrid_sim.sweep.table import PointStore, finished, write_table
+
+DEFAULT_FIGURE = "fuel_l_per_100km"
+"""The figure plotted when the spec and the command line name none."""
+
+WORKER_WAIT_S = 60.0
+"""How long a sweep on an external scheduler waits for its first worker."""
+
+
+@dataclass
+class SweepOutcome:
+    rows: list[dict[str, Any]]  # every point of the spec, in spec order (finished ones only)
+    ran: int
+    skipped: int
+    errors: int
+    workers: int
+    wall_s: float
+    parquet: Path | None = None
+    csv: Path | None = None
+    plot: Path | None = None
+    interrupted: bool = False
+    missing: list[int] = field(default_factory=list)  # indices of points without a row
+
+
+def _cost(point: Point) -> float:
+    """A rough cost of a point, to start the longest first (a shorter tail on several workers):
+    the cycle's duration (the controller's 100 Hz dominates), a little more for finer steps."""
+    from hybrid_sim.cycles import load_cycle
+
+    try:
+        duration = load_cycle(point.inputs["cycle"]).duration_s
+    except Exception:  # noqa: BLE001 - a bad cycle fails fast on its worker
+        return 0.0
+    dt = point.inputs.get("dt") or 0.001
+    return duration * (1.0 + 0.0005 / dt)
+
+
+def _error_row(point: Point, error: str) -> dict[str, Any]:
+    return {"point_id": point.point_id, "index": point.index, "status": STATUS_ERROR, "error": error,
+            **point.inputs, **{k: None for k in TIMING_KEYS}}
+
+
+def _client(scheduler: str | None, workers: int | None):
+    """(client, cluster or None, worker count)."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        client = Client(scheduler, timeout="30s")
+        try:
+            client.wait_for_workers(1, timeout=WORKER_WAIT_S)
+        except Exception:
+            client.close()
+            raise
+        return client, None, len(client.scheduler_info()["workers"])
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    return Client(cluster), cluster, n
+
+
+def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None, workers: int | None = None,
+              progress: bool = True, retry_failed: bool = False, bag: bool | None = None,
+              plot: PlotSpec | None = None) -> SweepOutcome:
+    """Run every point of ``spec`` not already finished in ``out``; write the table and the plot.
+
+    ``scheduler``: the address of an existing Dask scheduler (default: an embedded LocalCluster of
+    ``workers`` processes, default one per core). ``retry_failed``: re-run stored error rows too.
+    ``bag``: record a bag per point under OUT/bags (default: the spec's ``bag``).
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    store = PointStore(out)
+    stored = store.load()
+    done = finished(stored, retry_failed)
+    todo = sorted((p for p in spec.points if p.point_id not in done), key=_cost, reverse=True)
+    bag_dir = str(out / "bags") if (spec.bag if bag is None else bag) else None
+    t0 = time.perf_counter()
+    n_workers, interrupted = 0, False
+    if todo:
+        from distributed import as_completed
+        from tqdm import tqdm
+
+        client, cluster, n_workers = _client(scheduler, workers)
+        run_id = uuid.uuid4().hex[:8]
+        bar = tqdm(total=len(todo), unit="pt", desc=f"sweep ({n_workers} workers)", disable=not progress,
+                   file=sys.stderr, dynamic_ncols=True)
+        errors = 0
+        try:
+            futures = {client.submit(run_point, p.index, p.point_id, p.inputs, bag_dir,
+                                     key=f"hybrid-sim-point-{p.point_id}-{run_id}"): p for p in todo}
+            for future in as_completed(futures):
+                point = futures[future]
+                try:
+                    row = future.result()
+                except Exception as exc:  # noqa: BLE001 - the worker died or the task was lost
+                    row = _error_row(point, f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
+                store.save(row)
+                stored[point.point_id] = row
+                errors += row["status"] == STATUS_ERROR
+                bar.update(1)
+                if errors:
+                    bar.set_postfix(errors=errors)
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            bar.close()
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    rows = [stored[p.point_id] for p in spec.points if p.point_id in stored]
+    outcome = SweepOutcome(
+        rows=rows, ran=len(todo), skipped=len(spec.points) - len(todo),
+        errors=sum(r["status"] == STATUS_ERROR for r in rows), workers=n_workers,
+        wall_s=time.perf_counter() - t0, interrupted=interrupted,
+        missing=[p.index for p in spec.points if p.point_id not in stored])
+    if rows:
+        outcome.parquet, outcome.csv = write_table(rows, spec.input_keys, out)
+        chosen = plot or spec.plot or default_plot(spec)
+        if chosen is not None:
+            from hybrid_sim.sweep.plot import plot_sweep
+
+            outcome.plot = plot_sweep(rows, chosen.figure, chosen.x, out / f"{chosen.figure}.png",
+                                      by=chosen.by, swept=spec.swept)
+    return outcome
+
+
+def default_plot(spec: SweepSpec) -> PlotSpec | None:
+    """Fuel economy against the first swept input, by the second (None when nothing is swept)."""
+    if not spec.swept:
+        return None
+    return PlotSpec(DEFAULT_FIGURE, spec.swept[0], spec.swept[1] if len(spec.swept) > 1 else None)
+
+
+__all__ = ["DEFAULT_FIGURE", "STATUS_ERROR", "STATUS_OK", "SweepOutcome", "default_plot", "run_sweep"]

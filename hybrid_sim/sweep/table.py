@@ -1,0 +1,106 @@
+"""A sweep's output folder: one JSON file per finished point (written as each point finishes, so an
+interrupted sweep loses nothing and a re-run skips what is there), and the table of every point of
+the spec in spec order, as Parquet (pyarrow) and CSV, plus the plot.
+
+    OUT/points/<point_id>.json    one row per finished point (the store resume reads)
+    OUT/results.parquet           the table
+    OUT/results.csv               the same table
+    OUT/<figure>.png              the figure against one or two swept inputs
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from hybrid_sim.sweep.point import ROW_KEYS, STATUS_ERROR, TIMING_KEYS
+
+PARQUET_NAME = "results.parquet"
+CSV_NAME = "results.csv"
+POINTS_DIR = "points"
+
+
+class PointStore:
+    """The rows of finished points under ``out/points``, by point id."""
+
+    def __init__(self, out: Path) -> None:
+        self.dir = Path(out) / POINTS_DIR
+        self.dir.mkdir(parents=True, exist_ok=True)
+
+    def load(self) -> dict[str, dict[str, Any]]:
+        """Every readable stored row by point id (a file cut short by a crash is ignored: re-run)."""
+        rows: dict[str, dict[str, Any]] = {}
+        for path in sorted(self.dir.glob("*.json")):
+            try:
+                row = json.loads(path.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                continue
+            if isinstance(row, dict) and row.get("point_id") == path.stem:
+                rows[path.stem] = row
+        return rows
+
+    def save(self, row: dict[str, Any]) -> None:
+        """Store one row atomically (write, then rename)."""
+        path = self.dir / f"{row['point_id']}.json"
+        tmp = path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(row, sort_keys=True), encoding="utf-8")
+        os.replace(tmp, path)
+
+
+def finished(rows: dict[str, dict[str, Any]], retry_failed: bool) -> set[str]:
+    """The point ids a re-run skips: every stored row, or only the successful ones."""
+    return {pid for pid, row in rows.items() if not (retry_failed and row.get("status") == STATUS_ERROR)}
+
+
+def ordered_columns(rows: list[dict[str, Any]], input_keys: tuple[str, ...]) -> list[str]:
+    """ROW_KEYS, the inputs, the figures (sorted by name), then TIMING_KEYS."""
+    skip = set(ROW_KEYS) | set(input_keys) | set(TIMING_KEYS)
+    figures = sorted({k for r in rows for k in r if k not in skip})
+    return [*ROW_KEYS, *input_keys, *figures, *TIMING_KEYS]
+
+
+def _arrow_column(values: list[Any]):
+    """A pyarrow array of the values: its natural type, NaN/inf as null for floats; values of
+    mixed types (e.g. a table parameter next to a number) as their JSON text."""
+    import pyarrow as pa
+
+    cleaned = [None if isinstance(v, float) and not math.isfinite(v) else v for v in values]
+    try:
+        return pa.array(cleaned)
+    except (pa.ArrowInvalid, pa.ArrowTypeError):
+        return pa.array([None if v is None else json.dumps(v, sort_keys=True) for v in cleaned], pa.string())
+
+
+def to_arrow(rows: list[dict[str, Any]], input_keys: tuple[str, ...]):
+    """The rows as a pyarrow Table, one column per key of any row (missing = null)."""
+    import pyarrow as pa
+
+    cols = ordered_columns(rows, input_keys)
+    return pa.table({c: _arrow_column([r.get(c) for r in rows]) for c in cols})
+
+
+def write_table(rows: list[dict[str, Any]], input_keys: tuple[str, ...], out: Path) -> tuple[Path, Path]:
+    """Write the table as OUT/results.parquet and OUT/results.csv; returns both paths."""
+    import pyarrow.csv as pcsv
+    import pyarrow.parquet as pq
+
+    table = to_arrow(rows, input_keys)
+    parquet, csv = Path(out) / PARQUET_NAME, Path(out) / CSV_NAME
+    for path, write in ((parquet, lambda p: pq.write_table(table, p)), (csv, lambda p: pcsv.write_csv(table, p))):
+        tmp = path.with_name(path.name + ".tmp")
+        write(str(tmp))
+        os.replace(tmp, path)
+    return parquet, csv
+
+
+def read_table(path: str | Path) -> list[dict[str, Any]]:
+    """The rows of a sweep's Parquet table (a folder: its results.parquet)."""
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    if path.is_dir():
+        path = path / PARQUET_NAME
+    return pq.read_table(path).to_pylist()
