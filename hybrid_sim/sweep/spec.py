@@ -219,18 +219,15 @@ def _describe(inputs: dict[str, Any]) -> str:
 
 
 def load_spec(path: str | Path) -> SweepSpec:
-    """Read and expand a sweep spec file (paths in it are relative to its folder)."""
-    import yaml
+    """Read (with the project's bounded YAML loader) and expand a sweep spec file; paths in it are
+    relative to its folder."""
+    from hybrid_sim.safe_yaml import YamlError, load_yaml_file
 
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise SpecError(f"{path}: {exc.strerror or exc}") from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise SpecError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+        raw = load_yaml_file(path)
+    except YamlError as exc:
+        raise SpecError(str(exc)) from None
     try:
         return parse_spec(raw, spec_dir=path.resolve().parent)
     except SpecError as exc:

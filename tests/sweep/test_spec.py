@@ -73,8 +73,12 @@ def test_bad_specs_are_refused_with_one_line(raw, message: str) -> None:
 
 
 def test_bad_files(tmp_path: Path) -> None:
-    with pytest.raises(SpecError, match="No such file"):
+    with pytest.raises(SpecError, match="missing.yaml: not a regular file"):
         load_spec(tmp_path / "missing.yaml")
     (tmp_path / "bad.yaml").write_text("grid: [unclosed\n")
-    with pytest.raises(SpecError, match="not valid YAML"):
+    with pytest.raises(SpecError, match="bad.yaml"):
         load_spec(tmp_path / "bad.yaml")
+    (tmp_path / "bomb.yaml").write_text("a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\n" + "".join(
+        f"{c}: &{c} [*{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}]\n" for p, c in zip("abcdef", "bcdefg")))
+    with pytest.raises(SpecError, match="bomb.yaml"):  # the bounded loader refuses 10^7 expanded nodes
+        load_spec(tmp_path / "bomb.yaml")
