@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import os
 import re
+import reprlib
 from pathlib import Path
 from typing import Any
 
@@ -44,20 +45,21 @@ class YamlError(ValueError):
 
 
 def bounded_repr(value: Any, limit: int = _REPR_LIMIT) -> str:
-    """``repr(value)`` cut to ``limit`` characters, without formatting more than needed.
+    """``repr(value)`` of at most about ``limit`` characters, at a cost bounded by ``limit``.
 
-    Containers are summarised by type and length (their repr can be unbounded); strings and
-    bytes are cut before ``repr``.
+    ``reprlib`` shows the first few items of a container, two levels deep, and cuts long strings
+    and numbers; a cut string also says how long it was.
     """
-    if isinstance(value, (str, bytes)):
-        text = repr(value[:limit])
-        return text if len(value) <= limit else f"{text[:limit]}... ({len(value)} characters)"
-    if isinstance(value, (list, tuple, dict, set, frozenset)):
-        return f"<{type(value).__name__} of {len(value)} items>"
-    if isinstance(value, (bool, int, float)) or value is None:
-        text = repr(value)
-        return text if len(text) <= limit else text[:limit] + "..."
-    return f"<{type(value).__name__}>"
+    shown = reprlib.Repr()  # Python 3.11: limits are attributes, not constructor arguments
+    shown.maxlevel, shown.maxdict = 2, 4
+    shown.maxtuple = shown.maxlist = shown.maxarray = shown.maxset = shown.maxfrozenset = shown.maxdeque = 6
+    shown.maxstring = shown.maxlong = shown.maxother = limit
+    text = shown.repr(value)
+    if len(text) > limit + 10:
+        text = text[:limit] + "..."
+    if isinstance(value, (str, bytes)) and len(value) > limit:
+        text += f" ({len(value)} characters)"
+    return text
 
 
 class _Loader(_BaseLoader):  # type: ignore[misc, valid-type]

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
+
+from hybrid_sim.safe_yaml import YamlError, load_yaml
 
 from .bagfile import BagContents, read_bag
 
@@ -55,8 +56,8 @@ def offered_qos(metadata_text: str | None, topic: str = "") -> QosSpec:
     if not metadata_text:
         return default
     try:
-        profiles = yaml.safe_load(metadata_text)
-    except yaml.YAMLError:
+        profiles = load_yaml(metadata_text, "offered_qos_profiles")
+    except YamlError:
         return default
     if not isinstance(profiles, list) or not profiles or not isinstance(profiles[0], dict):
         return default

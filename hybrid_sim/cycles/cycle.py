@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 from bisect import bisect_right
 from dataclasses import dataclass, field
@@ -12,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_sim.cycles.interp import interp_scalar, segment_slopes
+from hybrid_sim.safe_yaml import bounded_repr
 
 KMH = 1.0 / 3.6  # m/s per km/h
 
@@ -24,6 +26,15 @@ _SHIPPED: dict[str, str] = {
     "wltc_class3b": "wltc_class3b.csv",
 }
 CYCLE_NAMES: tuple[str, ...] = ("udds", "hwfet", "nedc", "wltc")
+
+MAX_CYCLE_BYTES = 32 << 20
+"""Largest cycle file read (32 MiB; the shipped cycles are 10-40 kB)."""
+MAX_CYCLE_ROWS = 500_000
+"""Most samples in a cycle file (a 10 Hz trace of almost 14 h)."""
+MAX_CYCLE_SPEED_MPS = 100.0
+"""Largest plausible target speed magnitude (360 km/h: above any road vehicle's drive cycle)."""
+MAX_CYCLE_DURATION_S = 1.0e6
+"""Longest cycle (11.6 days of simulated time)."""
 SCENARIO_NAMES: tuple[str, ...] = ("accel_0_100", "cruise_120", "reverse")
 
 
@@ -124,37 +135,78 @@ def _validate(t: np.ndarray, v: np.ndarray, name: str, *, allow_negative_speed: 
         bad = np.flatnonzero(v < 0.0)
         if bad.size:
             raise CycleError(f"{name}: negative speed_mps {v[bad[0]]:g} at sample {bad[0]}")
+    bad = np.flatnonzero(np.abs(v) > MAX_CYCLE_SPEED_MPS)
+    if bad.size:
+        raise CycleError(
+            f"{name}: speed_mps {v[bad[0]]:g} at sample {bad[0]} is beyond the plausible limit of "
+            f"{MAX_CYCLE_SPEED_MPS:g} m/s (MAX_CYCLE_SPEED_MPS)"
+        )
+    if t[-1] > MAX_CYCLE_DURATION_S:
+        raise CycleError(f"{name}: lasts {t[-1]:g} s, beyond the limit of {MAX_CYCLE_DURATION_S:g} s (MAX_CYCLE_DURATION_S)")
+
+
+def _number(cell: str) -> float:
+    """A CSV number as Python reads it, without Python's ``_`` digit separators (``1_0`` is not 10)."""
+    if "_" in cell:
+        raise ValueError(cell)
+    return float(cell)
 
 
 def _read_csv(text: str, name: str) -> Cycle:
-    rows = list(csv.reader(text.splitlines()))
-    rows = [r for r in rows if r and any(c.strip() for c in r)]
-    if not rows:
+    if text.startswith("\ufeff"):
+        text = text[1:]  # a UTF-8 byte-order mark (spreadsheet exports)
+    rows = (r for r in csv.reader(io.StringIO(text)) if r and any(c.strip() for c in r))
+    first = next(rows, None)
+    if first is None:
         raise CycleError(f"{name}: empty file")
-    header = [c.strip() for c in rows[0]]
+    header = [c.strip() for c in first]
     missing = [c for c in ("time_s", "speed_mps") if c not in header]
     if missing:
-        raise CycleError(f"{name}: missing column(s) {', '.join(missing)} (header is {','.join(header)!r})")
+        raise CycleError(f"{name}: missing column(s) {', '.join(missing)} (header is {bounded_repr(','.join(header))})")
     it, iv = header.index("time_s"), header.index("speed_mps")
-    t = np.empty(len(rows) - 1)
-    v = np.empty(len(rows) - 1)
-    for k, row in enumerate(rows[1:]):
+    times: list[float] = []
+    speeds: list[float] = []
+    for k, row in enumerate(rows):
         line = k + 2
+        if k >= MAX_CYCLE_ROWS:
+            raise CycleError(f"{name}: more than {MAX_CYCLE_ROWS} samples (the limit MAX_CYCLE_ROWS)")
         try:
-            t[k] = float(row[it])
-            v[k] = float(row[iv])
+            tk = _number(row[it])
+            vk = _number(row[iv])
         except (ValueError, IndexError):
-            raise CycleError(f"{name}: line {line}: not a number pair: {','.join(row)!r}") from None
-        if math.isnan(t[k]) or math.isnan(v[k]):
+            raise CycleError(f"{name}: line {line}: not a number pair: {bounded_repr(','.join(row))}") from None
+        if math.isnan(tk) or math.isnan(vk):
             raise CycleError(f"{name}: line {line}: NaN value")
-        if v[k] < 0.0:
-            raise CycleError(f"{name}: line {line}: negative speed_mps {v[k]:g}")
-        if t[k] < 0.0:
-            raise CycleError(f"{name}: line {line}: negative time_s {t[k]:g}")
-        if k and t[k] <= t[k - 1]:
-            raise CycleError(f"{name}: line {line}: time_s not strictly increasing ({t[k - 1]:g} -> {t[k]:g})")
+        if vk < 0.0:
+            raise CycleError(f"{name}: line {line}: negative speed_mps {vk:g}")
+        if tk < 0.0:
+            raise CycleError(f"{name}: line {line}: negative time_s {tk:g}")
+        if times and tk <= times[-1]:
+            raise CycleError(f"{name}: line {line}: time_s not strictly increasing ({times[-1]:g} -> {tk:g})")
+        times.append(tk)
+        speeds.append(vk)
+    t = np.array(times, dtype=float)
+    v = np.array(speeds, dtype=float)
     _validate(t, v, name, allow_negative_speed=False)
     return Cycle(name, t, v)
+
+
+def _read_cycle_file(path: Path, key: str) -> str:
+    """The text of a cycle file: a regular file of at most MAX_CYCLE_BYTES, UTF-8."""
+    shown = bounded_repr(key)
+    try:
+        if not path.is_file():
+            raise CycleError(f"cannot read cycle file {shown}: not a regular file (a device, FIFO or folder)")
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_CYCLE_BYTES + 1)
+    except OSError as exc:
+        raise CycleError(f"cannot read cycle file {shown}: {exc.strerror or exc.__class__.__name__}") from None
+    if len(data) > MAX_CYCLE_BYTES:
+        raise CycleError(f"cycle file {shown} is larger than {MAX_CYCLE_BYTES} bytes (the limit MAX_CYCLE_BYTES)")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise CycleError(f"cannot read cycle file {shown}: not UTF-8 text") from None
 
 
 def scenario(name: str) -> Cycle:
@@ -193,9 +245,5 @@ def load_cycle(name_or_path: str | Path) -> Cycle:
     path = Path(name_or_path)
     if not path.exists():
         known = ", ".join(CYCLE_NAMES + SCENARIO_NAMES)
-        raise CycleError(f"no such cycle or file: {key!r} (shipped: {known})")
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CycleError(f"cannot read cycle file {key!r}: {exc.__class__.__name__}") from None
-    return _read_csv(text, path.stem)
+        raise CycleError(f"no such cycle or file: {bounded_repr(key)} (shipped: {known})")
+    return _read_csv(_read_cycle_file(path, key), path.stem)

@@ -15,7 +15,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-import yaml
+from hybrid_sim.safe_yaml import YamlError, bounded_repr, load_yaml_file
 
 from .components import Battery, ElectricMachine, Engine, GearSet, Vehicle
 from .errors import ParameterError
@@ -150,6 +150,9 @@ SCHEMA["mg1"] = dict(_MACHINE_SCHEMA)
 SCHEMA["mg2"] = dict(_MACHINE_SCHEMA)
 
 
+_TOP_LEVEL_TEXT = ("name", "description")
+
+
 def vehicle_path(name: str) -> Path:
     """Path of a shipped parameter set."""
     return Path(str(resources.files("hybrid_sim.model") / "vehicles" / f"{name}.yaml"))
@@ -169,13 +172,13 @@ def load_params(name_or_path: str | Path = DEFAULT_VEHICLE, overrides: Mapping[s
         path = Path(text_name)
         if not path.is_file():
             raise ParameterError(
-                f"vehicle {text_name!r}: not a shipped parameter set ({', '.join(SHIPPED_VEHICLES)}) "
+                f"vehicle {bounded_repr(text_name)}: not a shipped parameter set ({', '.join(SHIPPED_VEHICLES)}) "
                 "nor an existing YAML file"
             )
     try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"{path}: not valid YAML ({exc})") from None
+        raw = load_yaml_file(path)
+    except YamlError as exc:
+        raise ParameterError(str(exc)) from None
     if overrides:
         raw = apply_overrides(raw, overrides)
     return params_from_mapping(raw, source_path=str(path))
@@ -202,14 +205,22 @@ def params_from_mapping(raw: Any, source_path: str = "<mapping>") -> Params:
     where = source_path
     if not isinstance(raw, Mapping):
         raise ParameterError(f"{where}: a parameter file must be a mapping of sections")
+    unknown_sections = sorted(str(k) for k in raw if k not in SCHEMA and k not in _TOP_LEVEL_TEXT)
+    if unknown_sections:
+        raise ParameterError(
+            f"{where}: unknown section {bounded_repr(unknown_sections[0])} (expected {', '.join(SCHEMA)}, name, description)"
+        )
+    for key in _TOP_LEVEL_TEXT:
+        if key in raw and not isinstance(raw[key], str):
+            raise ParameterError(f"{where}: '{key}' must be text, not {bounded_repr(raw[key])}")
     values: dict[str, dict[str, Any]] = {}
     for section, schema in SCHEMA.items():
         sec = raw.get(section)
         if not isinstance(sec, Mapping):
             raise ParameterError(f"{where}: section '{section}' is missing")
-        unknown = sorted(set(sec) - set(schema))
+        unknown = sorted(str(k) for k in set(sec) - set(schema))
         if unknown:
-            raise ParameterError(f"{where}: unknown parameter '{section}.{unknown[0]}'")
+            raise ParameterError(f"{where}: unknown parameter '{section}.{bounded_repr(unknown[0])[1:-1]}'")
         values[section] = {}
         for key, (unit, check) in schema.items():
             values[section][key] = _leaf(sec, section, key, unit, check, where)
@@ -224,21 +235,24 @@ def _leaf(sec: Mapping[str, Any], section: str, key: str, unit: str, check: Chec
     if not isinstance(leaf, Mapping) or "value" not in leaf:
         raise ParameterError(f"{where}: parameter '{full}' must be a mapping with value, unit and source")
     if leaf.get("unit") != unit:
-        raise ParameterError(f"{where}: parameter '{full}' must be given in '{unit}', not {leaf.get('unit')!r}")
-    if not str(leaf.get("source", "")).strip():
+        raise ParameterError(f"{where}: parameter '{full}' must be given in '{unit}', not {bounded_repr(leaf.get('unit'))}")
+    source = leaf.get("source", "")
+    if not isinstance(source, str):
+        raise ParameterError(f"{where}: parameter '{full}' source must be text, not {bounded_repr(source)}")
+    if not source.strip():
         raise ParameterError(f"{where}: parameter '{full}' has no source (write 'assumed' if it is)")
     value = leaf["value"]
     if check is None:
         return value
     if check is BOOL:
         if not isinstance(value, bool):
-            raise ParameterError(f"{where}: parameter '{full}' = {value!r} must be true or false")
+            raise ParameterError(f"{where}: parameter '{full}' = {bounded_repr(value)} must be true or false")
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ParameterError(f"{where}: parameter '{full}' = {value!r} must be a finite number")
+        raise ParameterError(f"{where}: parameter '{full}' = {bounded_repr(value)} must be a finite number")
     predicate, requirement = check
     if not predicate(value):
-        raise ParameterError(f"{where}: parameter '{full}' = {value!r} {requirement}")
+        raise ParameterError(f"{where}: parameter '{full}' = {bounded_repr(value)} {requirement}")
     return int(value) if check is TEETH else float(value)
 
 
@@ -255,9 +269,9 @@ def _table(value: Any, full: str, x_key: str, y_key: str, where: str) -> tuple[t
     if not all(math.isfinite(v) for v in xs + ys):
         raise ParameterError(f"{where}: parameter '{full}' holds a non-finite number")
     if any(b <= a for a, b in zip(xs, xs[1:])):
-        raise ParameterError(f"{where}: parameter '{full}.{x_key}' = {list(xs)} must increase strictly")
+        raise ParameterError(f"{where}: parameter '{full}.{x_key}' = {bounded_repr(list(xs))} must increase strictly")
     if any(y < 0.0 for y in ys):
-        raise ParameterError(f"{where}: parameter '{full}.{y_key}' = {list(ys)} must be >= 0")
+        raise ParameterError(f"{where}: parameter '{full}.{y_key}' = {bounded_repr(list(ys))} must be >= 0")
     return xs, ys
 
 
@@ -296,9 +310,9 @@ def _build(raw: Mapping[str, Any], values: dict[str, dict[str, Any]], where: str
     b = dict(values["battery"])
     socs, volts = _table(b.pop("ocv_curve"), "battery.ocv_curve", "soc", "voltage_v", where)
     if socs[0] > 0.0 or socs[-1] < 1.0:
-        raise ParameterError(f"{where}: parameter 'battery.ocv_curve.soc' = {list(socs)} must span [0, 1]")
+        raise ParameterError(f"{where}: parameter 'battery.ocv_curve.soc' = {bounded_repr(list(socs))} must span [0, 1]")
     if min(volts) <= 0.0:
-        raise ParameterError(f"{where}: parameter 'battery.ocv_curve.voltage_v' = {list(volts)} must be > 0")
+        raise ParameterError(f"{where}: parameter 'battery.ocv_curve.voltage_v' = {bounded_repr(list(volts))} must be > 0")
     if not b["soc_min"] < b["soc_max"]:
         raise ParameterError(
             f"{where}: parameter 'battery.soc_min' = {b['soc_min']} must be below 'battery.soc_max' = {b['soc_max']}"
