@@ -33,7 +33,9 @@ __all__ = [
     "IsolationError",
     "PROFILE_PATH",
     "assert_isolated",
+    "defeating_variables",
     "in_private_netns",
+    "inet_sockets",
     "isolated_env",
     "isolation_status",
     "main",
@@ -45,11 +47,27 @@ __all__ = [
 PROFILE_PATH: Path = Path(__file__).resolve().parent / "dds" / "shm_only.xml"
 """The packaged SHM-only Fast DDS participant profile."""
 
-PROFILE_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"  # Fast DDS 2.x (Jazzy) reads only this name
+PROFILE_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"  # Fast DDS 2.x (Jazzy) reads this name
+PROFILE_ENVS = (PROFILE_ENV, "FASTDDS_DEFAULT_PROFILES_FILE")  # both set: Fast DDS 3 reads the second
 DOMAIN_ENV = "ROS_DOMAIN_ID"
+RMW_ENV = "RMW_IMPLEMENTATION"
+RMW = "rmw_fastrtps_cpp"  # the profile is a Fast DDS profile; any other middleware ignores it
 NETNS_SCRIPT = 'ip link set lo up; exec "$@"'
-# Variables that make rmw_fastrtps override the profile's transports (UDP sockets appear).
-DEFEATING_ENV = ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS")
+DEFEATING_ENV = (
+    "ROS_AUTOMATIC_DISCOVERY_RANGE",  # rmw_fastrtps then configures transports itself (UDP)
+    "ROS_STATIC_PEERS",  # unicast peers over UDP
+    "ROS_LOCALHOST_ONLY",  # deprecated alias of the discovery range: UDP on 0.0.0.0
+    "ROS_DISCOVERY_SERVER",  # Fast DDS discovery server client (UDP)
+    "ROS_SUPER_CLIENT",
+    "SKIP_DEFAULT_XML",  # Fast DDS skips the default profiles file
+    "CYCLONEDDS_URI",
+)
+"""Variables removed by :func:`isolated_env`: each makes the middleware ignore or override the
+SHM-only profile (measured: ``ROS_LOCALHOST_ONLY=1`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``
+open 4 UDP sockets on 0.0.0.0 per participant). Every other ``FASTDDS_*`` / ``FASTRTPS_*``
+variable (``FASTDDS_BUILTIN_TRANSPORTS``, ``FASTDDS_ENVIRONMENT_FILE``, ...) is removed too, and
+``RMW_IMPLEMENTATION`` is forced to ``rmw_fastrtps_cpp``."""
+DEFEATING_PREFIXES = ("FASTDDS_", "FASTRTPS_")
 
 _FASTDDS_NS = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
 
@@ -63,24 +81,80 @@ def isolated_env(base: Mapping[str, str] | None = None) -> dict[str, str]:
 
     - ``FASTRTPS_DEFAULT_PROFILES_FILE`` = the packaged SHM-only profile (always overridden);
     - ``ROS_DOMAIN_ID`` = random 1..100 unless already set (so children of one run share it);
-    - ``RMW_IMPLEMENTATION`` = ``rmw_fastrtps_cpp`` unless set (the profile is a Fast DDS profile);
-    - ``ROS_AUTOMATIC_DISCOVERY_RANGE`` and ``ROS_STATIC_PEERS`` removed: with either set, rmw_fastrtps
-      configures the participant's transports itself and opens UDP sockets despite the SHM-only
-      profile (measured: ``LOCALHOST`` opens 4 UDP sockets on 0.0.0.0);
+    - ``RMW_IMPLEMENTATION`` = ``rmw_fastrtps_cpp``, always (the profile is a Fast DDS profile);
+    - every variable of ``DEFEATING_ENV`` and every other ``FASTDDS_*`` / ``FASTRTPS_*`` variable
+      removed: each can make the middleware ignore or override the profile's transports;
     - ``AMENT_PREFIX_PATH`` includes ``sys.prefix`` (the PyPI wheels install their ament index there).
     """
-    env = dict(os.environ if base is None else base)
-    env[PROFILE_ENV] = str(PROFILE_PATH)
+    env = {k: v for k, v in (os.environ if base is None else base).items() if not _defeats(k)}
+    for name in PROFILE_ENVS:
+        env[name] = str(PROFILE_PATH)
     if not env.get(DOMAIN_ENV, "").strip():
         env[DOMAIN_ENV] = str(random.SystemRandom().randint(1, 100))
-    env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
-    for name in DEFEATING_ENV:
-        env.pop(name, None)
+    env[RMW_ENV] = RMW
     prefixes = [p for p in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
     if sys.prefix not in prefixes:
         prefixes.append(sys.prefix)
     env["AMENT_PREFIX_PATH"] = os.pathsep.join(prefixes)
     return env
+
+
+def _defeats(name: str) -> bool:
+    """True for a variable that :func:`isolated_env` removes."""
+    return name in DEFEATING_ENV or (name.startswith(DEFEATING_PREFIXES) and name not in PROFILE_ENVS)
+
+
+def defeating_variables(env: Mapping[str, str] | None = None) -> list[str]:
+    """The variables of ``env`` (default ``os.environ``) that could defeat the SHM-only profile:
+    a ``DEFEATING_ENV`` or stray ``FASTDDS_*``/``FASTRTPS_*`` variable, a profile variable naming
+    another file, or a middleware other than rmw_fastrtps_cpp."""
+    env = os.environ if env is None else env
+    bad = sorted(k for k, v in env.items() if _defeats(k) and v != "")
+    second = env.get(PROFILE_ENVS[1], "")
+    if second and second != env.get(PROFILE_ENV):
+        bad.append(PROFILE_ENVS[1])
+    if env.get(RMW_ENV, RMW) != RMW:
+        bad.append(RMW_ENV)
+    return bad
+
+
+def _hex_address(text: str, v6: bool) -> tuple[str, int]:
+    import ipaddress
+
+    addr, port = text.split(":")
+    raw = bytes.fromhex(addr)
+    if v6:  # four little-endian 32-bit words
+        raw = b"".join(raw[i : i + 4][::-1] for i in range(0, 16, 4))
+        return str(ipaddress.IPv6Address(raw)), int(port, 16)
+    return str(ipaddress.IPv4Address(raw[::-1])), int(port, 16)
+
+
+def inet_sockets(pid: int | str = "self") -> list[dict[str, object]]:
+    """The TCP/UDP sockets (v4 and v6) process ``pid`` holds, with their local addresses.
+
+    Attributed through the socket inodes of ``/proc/<pid>/fd``, matched against
+    ``/proc/<pid>/net/{tcp,tcp6,udp,udp6}`` (per network namespace).
+    """
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    found = []
+    for kind in ("tcp", "tcp6", "udp", "udp6"):
+        try:
+            lines = Path(f"/proc/{pid}/net/{kind}").read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            cols = line.split()
+            if len(cols) > 9 and cols[9] in inodes:
+                addr, port = _hex_address(cols[1], kind.endswith("6"))
+                found.append({"kind": kind, "local": addr, "port": port, "inode": cols[9]})
+    return found
 
 
 def non_loopback_interfaces() -> list[str]:
@@ -113,7 +187,7 @@ def shm_only_profile_active(env: Mapping[str, str] | None = None) -> bool:
     overrides the profile's transports (``DEFEATING_ENV``) is set."""
     env = os.environ if env is None else env
     path = env.get(PROFILE_ENV, "")
-    if not path or any(env.get(name) for name in DEFEATING_ENV):
+    if not path or defeating_variables(env):
         return False
     try:
         root = ET.parse(path).getroot()
@@ -141,11 +215,20 @@ def shm_only_profile_active(env: Mapping[str, str] | None = None) -> bool:
 
 
 def isolation_status() -> dict[str, object]:
-    """What protects this process: ``{"netns": bool, "shm_profile": bool, "domain_id": str|None}``."""
+    """What protects this process, verified rather than intended.
+
+    ``netns``: no interface besides ``lo``; ``shm_profile``: the SHM-only profile is configured,
+    nothing in the environment defeats it (``defeating``) *and* the process holds no TCP/UDP socket
+    (``inet_sockets``, read from /proc now: call it after the node is created to verify the
+    participant); ``domain_id``.
+    """
+    sockets = inet_sockets()
     return {
         "netns": in_private_netns(),
-        "shm_profile": shm_only_profile_active(),
+        "shm_profile": shm_only_profile_active() and not sockets,
         "domain_id": os.environ.get(DOMAIN_ENV),
+        "inet_sockets": [f"{s['kind']} {s['local']}:{s['port']}" for s in sockets],
+        "defeating": defeating_variables(),
     }
 
 
@@ -153,7 +236,7 @@ def assert_isolated() -> dict[str, object]:
     """Raise ``IsolationError`` unless the process is in a private network namespace or the SHM-only
     profile is active. Call before ``rclpy.init``. Returns ``isolation_status()``."""
     status = isolation_status()
-    if not (status["netns"] or status["shm_profile"]):
+    if not (status["netns"] or shm_only_profile_active()):
         raise IsolationError(
             "refusing to start rclpy: not in a private network namespace (interfaces: "
             f"{', '.join(non_loopback_interfaces())}) and {PROFILE_ENV} is not an SHM-only profile "

@@ -15,45 +15,19 @@ Sockets are attributed to a process through its ``/proc/<pid>/fd`` socket inodes
 from __future__ import annotations
 
 import ipaddress
+import json
 import os
 import socket
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
-from reliability_helpers import GraphProbe, ros_argv, ros_env, write_cycle
+from hybrid_sim.isolation import PROFILE_PATH, inet_sockets
+from reliability_helpers import REPO, GraphProbe, ros_argv, ros_env, write_cycle
 
 pytestmark = pytest.mark.ros
-
-
-def _hex_addr(text: str, v6: bool) -> tuple[str, int]:
-    addr, port = text.split(":")
-    raw = bytes.fromhex(addr)
-    if v6:  # four little-endian 32-bit words
-        raw = b"".join(raw[i:i + 4][::-1] for i in range(0, 16, 4))
-        return str(ipaddress.IPv6Address(raw)), int(port, 16)
-    return str(ipaddress.IPv4Address(raw[::-1])), int(port, 16)
-
-
-def inet_sockets(pid: int) -> list[dict[str, object]]:
-    """The TCP/UDP sockets (v4 and v6) the process ``pid`` holds, with their local addresses."""
-    inodes = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        try:
-            target = os.readlink(fd)
-        except OSError:
-            continue
-        if target.startswith("socket:["):
-            inodes.add(target[8:-1])
-    found = []
-    for kind in ("tcp", "tcp6", "udp", "udp6"):
-        lines = Path(f"/proc/{pid}/net/{kind}").read_text().splitlines()[1:]
-        for line in lines:
-            cols = line.split()
-            if cols[9] in inodes:
-                addr, port = _hex_addr(cols[1], kind.endswith("6"))
-                found.append({"kind": kind, "local": addr, "port": port, "inode": cols[9]})
-    return found
 
 
 def _interfaces(pid: int) -> list[str]:
@@ -106,3 +80,105 @@ def test_simulator_processes_hold_no_network_sockets(rclpy_context, start_proces
         print(f"network safety: inet sockets per process {counts}; interfaces {_interfaces(os.getpid())}")
     finally:
         probe.close()
+
+
+UDP_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <transport_descriptors>
+    <transport_descriptor><transport_id>udp</transport_id><type>UDPv4</type></transport_descriptor>
+  </transport_descriptors>
+  <participant profile_name="udp_participant" is_default_profile="true">
+    <rtps><userTransports><transport_id>udp</transport_id></userTransports>
+      <useBuiltinTransports>true</useBuiltinTransports></rtps>
+  </participant>
+</profiles>
+"""
+
+# A participant with a publisher and a subscription, spun for 1.5 s (discovery announcements sent),
+# then the verified isolation status of the process.
+NODE = """
+import json, time
+import rclpy
+from std_msgs.msg import String
+from hybrid_sim.isolation import isolation_status
+rclpy.init()
+node = rclpy.create_node("isolation_probe")
+pub = node.create_publisher(String, "/probe", 10)
+sub = node.create_subscription(String, "/probe", lambda m: None, 10)
+end = time.monotonic() + 1.5
+while time.monotonic() < end:
+    pub.publish(String(data="x"))
+    rclpy.spin_once(node, timeout_sec=0.05)
+print("STATUS " + json.dumps(isolation_status()))
+node.destroy_node()
+rclpy.try_shutdown()
+"""
+
+
+def _hostile_env(tmp_path: Path) -> dict[str, dict[str, str]]:
+    udp = tmp_path / "udp.xml"
+    udp.write_text(UDP_PROFILE)
+    env_file = tmp_path / "fastdds_env.json"
+    env_file.write_text(json.dumps({"environment": [{"name": "ROS_DISCOVERY_SERVER", "value": "127.0.0.1:11811"}]}))
+    return {
+        "ROS_LOCALHOST_ONLY": {"ROS_LOCALHOST_ONLY": "1"},
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"},
+        "ROS_STATIC_PEERS": {"ROS_STATIC_PEERS": "127.0.0.1"},
+        "ROS_DISCOVERY_SERVER": {"ROS_DISCOVERY_SERVER": "127.0.0.1:11811"},
+        "ROS_SUPER_CLIENT": {"ROS_SUPER_CLIENT": "TRUE", "ROS_DISCOVERY_SERVER": "127.0.0.1:11811"},
+        "FASTDDS_BUILTIN_TRANSPORTS": {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"},
+        "FASTRTPS_DEFAULT_PROFILES_FILE": {"FASTRTPS_DEFAULT_PROFILES_FILE": str(udp)},
+        "FASTDDS_DEFAULT_PROFILES_FILE": {"FASTDDS_DEFAULT_PROFILES_FILE": str(udp)},
+        "FASTDDS_ENVIRONMENT_FILE": {"FASTDDS_ENVIRONMENT_FILE": str(env_file)},
+        "SKIP_DEFAULT_XML": {"SKIP_DEFAULT_XML": "1"},
+        "RMW_IMPLEMENTATION": {"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"},
+    }
+
+
+def _run_nodes(envs: dict[str, dict[str, str]], isolated: bool) -> dict[str, subprocess.CompletedProcess]:
+    """Start the probe node once per environment (a few at a time), through the isolation module or not."""
+    prefix = [sys.executable, "-m", "hybrid_sim.isolation"] if isolated else []
+    results: dict[str, subprocess.CompletedProcess] = {}
+    labels = list(envs)
+    for i in range(0, len(labels), 4):
+        procs = {}
+        for label in labels[i:i + 4]:
+            env = {**os.environ, "PYTHONPATH": str(REPO), **envs[label]}
+            procs[label] = subprocess.Popen([*prefix, sys.executable, "-c", NODE], env=env, text=True,
+                                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
+        for label, proc in procs.items():
+            out, err = proc.communicate(timeout=120)
+            results[label] = subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+    return results
+
+
+def _status(proc: subprocess.CompletedProcess) -> dict:
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("STATUS ")]
+    assert proc.returncode == 0 and lines, proc.stderr[-2000:]
+    return json.loads(lines[-1][7:])
+
+
+def test_no_environment_variable_defeats_the_isolation(tmp_path: Path) -> None:
+    """With each DDS-relevant variable set, a node run under ``python -m hybrid_sim.isolation`` holds
+    no TCP/UDP socket and its verified status says so. Control: the same node with the variable
+    left in (the isolation's environment plus the variable) does open UDP sockets, so the check
+    can fail (this session is in a private network namespace: those sockets reach nothing)."""
+    envs = _hostile_env(tmp_path)
+    isolated = _run_nodes(envs, isolated=True)
+    report = {}
+    for label, proc in isolated.items():
+        status = _status(proc)
+        report[label] = status["inet_sockets"]
+        assert status["inet_sockets"] == [] and status["shm_profile"] is True and status["defeating"] == [], (label, status)
+    from hybrid_sim.isolation import isolated_env
+
+    base = isolated_env()
+    leaky = _run_nodes({k: {**base, **envs[k], "PYTHONPATH": str(REPO)} for k in ("ROS_LOCALHOST_ONLY", "ROS_AUTOMATIC_DISCOVERY_RANGE")},
+                       isolated=False)
+    for label, proc in leaky.items():
+        status = _status(proc)
+        assert status["inet_sockets"] and status["shm_profile"] is False, (label, status)
+        assert label in status["defeating"]
+    print(f"isolation: {len(envs)} variables, sockets under the isolation {report}; without stripping: "
+          f"{ {k: len(_status(p)['inet_sockets']) for k, p in leaky.items()} } UDP sockets")
+    assert PROFILE_PATH.is_file()
