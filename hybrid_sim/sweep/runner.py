@@ -28,8 +28,8 @@ WORKER_WAIT_S = 60.0
 @dataclass
 class SweepOutcome:
     rows: list[dict[str, Any]]  # every point of the spec, in spec order (finished ones only)
-    ran: int
-    skipped: int
+    ran: int  # points run by this call
+    skipped: int  # points found finished in the output folder
     errors: int
     workers: int
     wall_s: float
@@ -71,8 +71,11 @@ def _client(scheduler: str | None, workers: int | None):
             raise
         return client, None, len(client.scheduler_info()["workers"])
     n = workers or os.cpu_count() or 1
+    # loopback only; no dashboard, and the scheduler's HTTP endpoint (always started) on a free port
+    # rather than 8787, which another cluster on the machine may hold
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                           silence_logs=logging.ERROR)
     return Client(cluster), cluster, n
 
 
@@ -93,7 +96,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     todo = sorted((p for p in spec.points if p.point_id not in done), key=_cost, reverse=True)
     bag_dir = str(out / "bags") if (spec.bag if bag is None else bag) else None
     t0 = time.perf_counter()
-    n_workers, interrupted = 0, False
+    n_workers, interrupted, ran = 0, False, 0
     if todo:
         from distributed import as_completed
         from tqdm import tqdm
@@ -114,6 +117,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
                     row = _error_row(point, f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
                 store.save(row)
                 stored[point.point_id] = row
+                ran += 1
                 errors += row["status"] == STATUS_ERROR
                 bar.update(1)
                 if errors:
@@ -127,7 +131,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
                 cluster.close()
     rows = [stored[p.point_id] for p in spec.points if p.point_id in stored]
     outcome = SweepOutcome(
-        rows=rows, ran=len(todo), skipped=len(spec.points) - len(todo),
+        rows=rows, ran=ran, skipped=len(spec.points) - len(todo),
         errors=sum(r["status"] == STATUS_ERROR for r in rows), workers=n_workers,
         wall_s=time.perf_counter() - t0, interrupted=interrupted,
         missing=[p.index for p in spec.points if p.point_id not in stored])

@@ -100,17 +100,15 @@ def test_one_worker_and_resume_give_the_same_table(embedded, spec_file: Path, tm
     out0, _ = embedded
     spec = load_spec(spec_file)
     out = tmp_path / "resumed"
-    first = run_sweep(load_spec(spec_file), out, workers=1, progress=False)
-    assert first.ran == 8
-    for f in sorted((out / "points").glob("*.json"))[:3]:  # an interrupted sweep: three points lost
-        f.unlink()
-    again = run_sweep(spec, out, workers=1, progress=False)
-    assert (again.ran, again.skipped, again.workers) == (3, 5, 1)
+    first = run_sweep(spec, out, workers=1, progress=False)
+    assert (first.ran, first.skipped, first.workers) == (8, 0, 1)
     assert comparable(read_table(out)) == comparable(read_table(out0))
     done = run_sweep(spec, out, progress=False)  # nothing left: no cluster started
     assert (done.ran, done.skipped, done.workers) == (0, 8, 0)
-    retried = run_sweep(spec, out, workers=1, progress=False, retry_failed=True)
-    assert (retried.ran, retried.skipped) == (3, 5)  # the three error rows
+    for index in (0, 3):  # an interrupted sweep: two finished points lost
+        (out / "points" / f"{spec.points[index].point_id}.json").unlink()
+    again = run_sweep(spec, out, workers=1, progress=False, retry_failed=True)
+    assert (again.ran, again.skipped) == (5, 3)  # the two lost points and the three error rows
     assert comparable(read_table(out)) == comparable(read_table(out0))
 
 

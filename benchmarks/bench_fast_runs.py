@@ -1,0 +1,142 @@
+#!/usr/bin/env python3
+"""Issue 12's single-run figures, side by side in one run (UDDS, the shipped controller):
+
+1. headless UDDS in-process after a warm-up run, at the default 1 ms step and at 10 ms
+   (``run_headless(vehicle, "udds", dt_s=...)``, median of ``--repeats``);
+2. whole processes, each timed from spawn to exit (imports and a warm numba cache included):
+   ``hybrid-sim run --headless`` at 1 ms and at 10 ms, and a FASTSim 3.1.0 process that loads
+   ``2016_TOYOTA_Prius_Two.yaml`` + ``udds.csv`` and runs ``SimDrive(veh, cyc).walk()``;
+3. ``hybrid-sim run --headless --out DIR`` (writes the bag) against the same run without ``--out``.
+
+FASTSim runs from its own interpreter (``--fastsim-python``, e.g. a venv outside the repo:
+``python3 -m venv /tmp/fastsim-venv && /tmp/fastsim-venv/bin/pip install fastsim==3.1.0``); without
+it the reference is reported missing. The machine is shared: the load average is printed before and
+after each block.
+
+    python benchmarks/bench_fast_runs.py --fastsim-python /tmp/fastsim-venv/bin/python
+    python benchmarks/bench_fast_runs.py --quick      # 1 repeat, --out on the first 300 s of UDDS
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import load_now, machine, median  # noqa: E402
+
+FASTSIM_WALK = """
+import warnings
+warnings.filterwarnings("ignore")
+import fastsim as fsim
+veh = fsim.Vehicle.from_resource("2016_TOYOTA_Prius_Two.yaml")
+cyc = fsim.Cycle.from_resource("udds.csv")
+sd = fsim.SimDrive(veh, cyc)
+sd.walk()
+"""
+
+
+def timed_process(argv: list[str]) -> float:
+    """Wall time of one process from spawn to exit; raises if it fails."""
+    t0 = time.perf_counter()
+    r = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    wall = time.perf_counter() - t0
+    if r.returncode != 0:
+        raise RuntimeError(f"{argv[:4]}... exited {r.returncode}: {r.stderr.strip().splitlines()[-1:]}")
+    return wall
+
+
+def in_process(vehicle: str, repeats: int) -> None:
+    from hybrid_sim.headless import run_headless
+
+    warnings.simplefilter("ignore")
+    print(f"\n## 1. headless UDDS in-process after warm-up ({vehicle}), load {load_now()}")
+    run_headless(vehicle, "udds", dt_s=0.01)  # warm-up: imports, numba cache, cycle file
+    for dt in (0.001, 0.01):
+        walls = []
+        for _ in range(repeats):
+            r = run_headless(vehicle, "udds", dt_s=dt)
+            walls.append(r.wall_s)
+        target = 1.0 if dt == 0.001 else 0.2
+        print(f"UDDS dt {dt * 1e3:g} ms: median {median(walls):.2f} s (min {min(walls):.2f}, max {max(walls):.2f}, "
+              f"n={len(walls)}; target <= {target} s); fuel {r.summary['fuel_g']:.2f} g, SOC end {r.summary['soc_end']:.5f}")
+    print(f"# load {load_now()}")
+
+
+def processes(vehicle: str, repeats: int, fastsim_python: str | None) -> None:
+    cli = [str(Path(sys.executable).parent / "hybrid-sim"), "run", "--headless", "--quiet", "--vehicle", vehicle,
+           "--cycle", "udds"]
+    print(f"\n## 2. whole processes, UDDS, interleaved, median of {repeats} (load {load_now()})")
+    timed_process([*cli, "--dt", "0.01"])  # warm the numba cache and the page cache
+    rows: dict[str, list[float]] = {"hybrid-sim run --headless (1 ms)": [], "hybrid-sim run --headless --dt 0.01": []}
+    if fastsim_python:
+        rows["FASTSim 3.1.0 process (load + walk())"] = []
+        timed_process([fastsim_python, "-c", FASTSIM_WALK])
+    for _ in range(repeats):
+        rows["hybrid-sim run --headless (1 ms)"].append(timed_process(cli))
+        rows["hybrid-sim run --headless --dt 0.01"].append(timed_process([*cli, "--dt", "0.01"]))
+        if fastsim_python:
+            rows["FASTSim 3.1.0 process (load + walk())"].append(timed_process([fastsim_python, "-c", FASTSIM_WALK]))
+    for name, walls in rows.items():
+        print(f"{name:<42} median {median(walls):6.2f} s  (min {min(walls):.2f}, max {max(walls):.2f})")
+    if fastsim_python:
+        ref = median(rows["FASTSim 3.1.0 process (load + walk())"])
+        for name in ("hybrid-sim run --headless (1 ms)", "hybrid-sim run --headless --dt 0.01"):
+            print(f"RATIO {name} / FASTSim process = {median(rows[name]) / ref:.1f} (target <= 2, stretch <= 1)")
+    else:
+        print("FASTSim: no --fastsim-python given: no reference")
+    print(f"# load {load_now()}")
+
+
+def bag_cost(vehicle: str, repeats: int, window_s: float | None) -> None:
+    cli = [str(Path(sys.executable).parent / "hybrid-sim"), "run", "--headless", "--quiet", "--vehicle", vehicle,
+           "--cycle", "udds"]
+    if window_s:
+        cli += ["--window", "0", str(window_s)]
+    what = f"the first {window_s:g} s of UDDS" if window_s else "UDDS"
+    print(f"\n## 3. run --headless --out vs without, {what}, 1 ms, interleaved, median of {repeats} (load {load_now()})")
+    tmp = Path(tempfile.mkdtemp(prefix="bench_fast_runs_"))
+    without, with_out = [], []
+    try:
+        for k in range(repeats):
+            without.append(timed_process(cli))
+            with_out.append(timed_process([*cli, "--out", str(tmp / f"bag{k}")]))
+        size = sum(f.stat().st_size for f in (tmp / "bag0").iterdir())
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    print(f"without --out  median {median(without):6.2f} s  (min {min(without):.2f}, max {max(without):.2f})")
+    print(f"with --out     median {median(with_out):6.2f} s  (min {min(with_out):.2f}, max {max(with_out):.2f}); "
+          f"bag {size / 1e6:.1f} MB")
+    print(f"RATIO with / without = {median(with_out) / median(without):.2f} (target <= 1.3)")
+    print(f"# load {load_now()}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--vehicle", default="prius_gen4", help="default prius_gen4 (the FASTSim Prius Two)")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--fastsim-python", help="interpreter with fastsim 3.1.0 installed")
+    ap.add_argument("--quick", action="store_true", help="1 repeat; --out on the first 300 s of UDDS")
+    ap.add_argument("--only", choices=("inprocess", "processes", "bag"), action="append")
+    args = ap.parse_args(argv)
+    repeats = 1 if args.quick else args.repeats
+    print("# bench_fast_runs: issue 12 single-run figures, side by side in one run")
+    print(f"# machine: {machine()}")
+    only = set(args.only or ("inprocess", "processes", "bag"))
+    if "inprocess" in only:
+        in_process(args.vehicle, repeats)
+    if "processes" in only:
+        processes(args.vehicle, repeats, args.fastsim_python)
+    if "bag" in only:
+        bag_cost(args.vehicle, repeats, 300.0 if args.quick else None)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
