@@ -45,6 +45,23 @@ def _error_text(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
 
 
+def _settings(strategy: str | None):
+    """The controller settings of a point: the defaults, with ``strategy`` as the energy
+    management's strategy when given (validated by the controller)."""
+    from dataclasses import fields, replace
+
+    from hybrid_sim.control.controller import ControllerSettings
+    from hybrid_sim.control.energy import EnergyParams
+
+    if strategy is None:
+        return None
+    if "strategy" not in {f.name for f in fields(EnergyParams)}:
+        if strategy == "rule":
+            return None
+        raise ValueError(f"strategy {strategy!r} is not available (rule)")
+    return ControllerSettings(energy=replace(EnergyParams(), strategy=strategy))
+
+
 def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | None = None) -> dict[str, Any]:
     """Run one point (``inputs`` as :class:`hybrid_sim.sweep.spec.Point` holds them) and return its
     row: ROW_KEYS, the inputs, the figures (ok) or the error (error), and ``wall_s``. With
@@ -62,9 +79,7 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # plausibility warnings: the point's row says what it ran
             params = load_params(inputs["vehicle"], overrides=overrides or None)
-        strategy = inputs.get("strategy")
-        if strategy not in (None, "rule"):
-            raise ValueError(f"strategy {strategy!r} is not available (rule)")
+        settings = _settings(inputs.get("strategy"))
         sink = None
         if bag_dir is not None:
             from hybrid_sim.bag.writer import BagWriter
@@ -74,7 +89,8 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
 
             def sink(topic: str, stamp_ns: int, msg: dict[str, Any]) -> None:
                 bag.write(topic, msg, log_time_ns=stamp_ns)
-        result = run_headless(params, inputs["cycle"], soc0=inputs.get("soc0"), dt_s=inputs["dt"], sink=sink)
+        result = run_headless(params, inputs["cycle"], settings=settings, soc0=inputs.get("soc0"), dt_s=inputs["dt"],
+                              sink=sink)
         row.update(figures(result.summary))
     except Exception as exc:  # noqa: BLE001 - every failure of a point is that point's row
         row["status"], row["error"] = STATUS_ERROR, _error_text(exc)
