@@ -8,7 +8,7 @@
 
 The bag is written with ``rosbags`` (a foreign writer: none of this project's recording code) by the
 analysis engineer's synthetic generator ``tests/analysis/synthetic_bag.py`` (every topic of
-``hybrid_sim.topics``: 10 topics, ~3.2 M messages for 1 h, zstd), and kept in
+``hybrid_sim.interface.topics``: 10 topics, ~3.2 M messages for 1 h, zstd), and kept in
 ``--cache-dir`` (default /tmp/hybrid_sim_bench_cache) so that a re-run only times the analysis. The
 timed command is the CLI in a fresh interpreter (``python -c "from hybrid_sim.cli import main; main()" analyze BAG``, what the ``hybrid-sim`` entry point runs), as a
 user runs it: start-up and imports are included.

@@ -65,7 +65,7 @@ def run_ours(vehicle: str, window_s: float | None):
 def breakdown(vehicle: str, window_s: float) -> dict[str, float]:
     """Seconds spent in each stage of run_headless over the first ``window_s`` of UDDS."""
     import hybrid_sim.headless as hl
-    import hybrid_sim.messages as hm
+    import hybrid_sim.interface.messages as hm
     from hybrid_sim.control.controller import Controller
     from hybrid_sim.cycles import load_cycle
     from hybrid_sim.model import Powertrain

@@ -28,7 +28,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import child_env, ensure_isolated, machine, stop_process  # noqa: E402
 
-from hybrid_sim import topics  # noqa: E402
+from hybrid_sim.interface import topics  # noqa: E402
 from hybrid_sim.bag.watch import wait_until_quiet  # noqa: E402
 
 

@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
             Parameter("rate_hz", value=1000), Parameter("publish_rate_hz", value=args.publish_rate_hz),
             Parameter("cmd_timeout_s", value=0.0)])
         # wait until the other processes are on the graph (their start-up would disturb the loop)
-        from hybrid_sim import topics
+        from hybrid_sim.interface import topics
 
         want = (0 if args.no_controller else 1) + (0 if args.no_recorder else 1)
         deadline = time.monotonic() + 60.0

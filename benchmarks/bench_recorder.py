@@ -30,7 +30,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import child_env, ensure_isolated, load_now, machine, stop_process  # noqa: E402
 
-from hybrid_sim import topics  # noqa: E402
+from hybrid_sim.interface import topics  # noqa: E402
 
 DEFAULT_RATES = (1000, 2000, 5000, 10000, 15000, 20000, 25000, 30000, 40000)
 _TICK_S = 1.0 / os.sysconf("SC_CLK_TCK")

@@ -19,10 +19,11 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_sim import topics
+from hybrid_sim.interface import topics
+from hybrid_sim.interface.encoder import Encoder
+from hybrid_sim.interface.messages import battery_message, command_efforts, joint_state_message
 from hybrid_sim.control.controller import Controller, ControllerSettings
 from hybrid_sim.control.observation import observation_from_messages
-from hybrid_sim.control.outputs import command_efforts, command_message, demand_message, regime_message, target_speed_message
 from hybrid_sim.control.regimes import Regime
 from hybrid_sim.cycles import Cycle, load_cycle
 
@@ -37,8 +38,12 @@ shafts, so 10 ms changes fuel, SOC and the regime sequence by < 0.01 % on every 
 MIN_DT_S = 1e-5
 """The finest step accepted, s (bounds the cost of a run: 100 000 steps per simulated second)."""
 
-# a message sink: (topic, stamp_ns, message dict) -> None
-Sink = Callable[[str, int, dict[str, Any]], None]
+# the topics a run gives its sink, in the order of the lockstep graph's first period
+RECORDED_TOPICS: tuple[str, ...] = (topics.CLOCK, topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.DIAGNOSTICS,
+                                    topics.JOINT_STATES, topics.REGIME, topics.TARGET_SPEED, topics.DEMAND,
+                                    topics.TORQUE_CMD)
+# a message sink: (topic, stamp_ns, serialized CDR) -> None
+Sink = Callable[[str, int, bytes], None]
 
 
 @dataclass
@@ -78,10 +83,9 @@ def run_headless(
 
     ``soc0``: initial SOC (default: the controller's SOC target). ``dt_s``: the physics step, a whole
     fraction of the control period (:func:`steps_per_period`). ``sink`` receives every message
-    (the powertrain topics and the controller's) for a bag. ``progress(t_s, duration_s)`` is called
+    (the powertrain topics and the controller's) as the CDR bytes the nodes publish, for a bag. ``progress(t_s, duration_s)`` is called
     about once per simulated 10 s.
     """
-    from hybrid_sim.messages import battery_message, clock_message, joint_state_message, state_messages
     from hybrid_sim.model import Powertrain
 
     p, c = _resolve(vehicle, cycle)
@@ -108,28 +112,27 @@ def run_headless(
     wall0 = time.perf_counter()
     next_progress = 0.0
     last_regime: str | None = None
+    enc = Encoder(p) if sink is not None else None
     while True:
         stamp_ns = steps * dt_ns
-        if sink is not None:
-            msgs = state_messages(s, p, stamp_ns, {"mode": "headless", "steps": steps, "overruns": 0})
-            js, bat = msgs[topics.JOINT_STATES], msgs[topics.BATTERY]
-        else:  # the same builders state_messages uses, without the topics nobody reads
-            js, bat = joint_state_message(s, stamp_ns), battery_message(s, p, stamp_ns)
-        obs = observation_from_messages(js, bat, r)
+        obs = observation_from_messages(joint_state_message(s, stamp_ns), battery_message(s, p, stamp_ns), r)
         cmd, out = ctrl.command(obs)
         eff = tuple(command_efforts(cmd))
         commands.append((stamp_ns, eff))
         regime = out.regime.value
         regimes.append(regime)
-        if sink is not None:
-            sink(topics.CLOCK, stamp_ns, clock_message(stamp_ns))  # the lockstep powertrain owns sim time
-            for topic, m in msgs.items():
-                sink(topic, stamp_ns, m)
+        if sink is not None:  # the messages of one lockstep period, in the graph's order
+            sink(topics.CLOCK, stamp_ns, enc.clock(stamp_ns))
+            sink(topics.BATTERY, stamp_ns, enc.battery(s, stamp_ns))
+            sink(topics.ODOMETRY, stamp_ns, enc.odometry(s, stamp_ns))
+            sink(topics.FUEL, stamp_ns, enc.fuel(s, stamp_ns))
+            sink(topics.DIAGNOSTICS, stamp_ns, enc.diagnostics(s, stamp_ns, {"mode": "headless", "steps": steps, "overruns": 0}))
+            sink(topics.JOINT_STATES, stamp_ns, enc.joint_states(s, stamp_ns))
             if regime != last_regime:
-                sink(topics.REGIME, stamp_ns, regime_message(out))
-            sink(topics.TARGET_SPEED, stamp_ns, target_speed_message(out, stamp_ns))
-            sink(topics.DEMAND, stamp_ns, demand_message(out, stamp_ns))
-            sink(topics.TORQUE_CMD, stamp_ns, command_message(cmd, stamp_ns))
+                sink(topics.REGIME, stamp_ns, enc.regime(out))
+            sink(topics.TARGET_SPEED, stamp_ns, enc.target_speed(out, stamp_ns))
+            sink(topics.DEMAND, stamp_ns, enc.demand(out, stamp_ns))
+            sink(topics.TORQUE_CMD, stamp_ns, enc.torque_cmd(cmd, stamp_ns))
         last_regime = regime
         _append(col_appends, s, out, ctrl)
         if progress is not None and s.t_s >= next_progress:

@@ -10,8 +10,8 @@ CORE_MODULES = [
     "hybrid_sim.cycles",
     "hybrid_sim.bag",
     "hybrid_sim.analysis",
-    "hybrid_sim.topics",
-    "hybrid_sim.messages",
+    "hybrid_sim.interface.topics",
+    "hybrid_sim.interface.messages",
     "hybrid_sim.headless",
     "hybrid_sim.sweep",
 ]

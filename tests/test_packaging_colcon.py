@@ -138,7 +138,7 @@ def test_pip_install_dot_into_a_prefix(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr[-4000:]
     site = next(target.glob("lib/python3*/site-packages"))
     assert (site / "hybrid_sim" / "dds" / "shm_only.xml").is_file()
-    assert (site / "hybrid_sim" / "topics.py").is_file()
+    assert (site / "hybrid_sim" / "interface" / "topics.py").is_file()
     assert (target / "share" / "hybrid_sim" / "package.xml").is_file()
     assert (target / "share" / "ament_index" / "resource_index" / "packages" / "hybrid_sim").is_file()
     for exe in EXECUTABLES:

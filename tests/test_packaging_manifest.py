@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from hybrid_sim import topics
+from hybrid_sim.interface import topics
 
 REPO = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((REPO / "pyproject.toml").read_text())

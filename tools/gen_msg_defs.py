@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Regenerate ``msg_defs/`` and ``hybrid_sim/bag/type_hashes.py`` from the installed ROS messages.
 
-For every type in ``hybrid_sim.topics.TOPIC_TYPES`` it writes ``msg_defs/<pkg>__msg__<Type>.msg``,
+For every type in ``hybrid_sim.interface.topics.TOPIC_TYPES`` it writes ``msg_defs/<pkg>__msg__<Type>.msg``,
 the concatenated definition exactly as rosbag2 Jazzy builds it (see ``hybrid_sim.bag.msgdefs``),
 and the type's RIHS01 hash (from the installed ``share/<pkg>/msg/<Type>.json``) into the table.
 The ``.msg`` files are found under ``$AMENT_PREFIX_PATH/share`` (a sourced ROS) or
@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hybrid_sim.bag import msgdefs  # noqa: E402
-from hybrid_sim.topics import TOPIC_TYPES  # noqa: E402
+from hybrid_sim.interface.topics import TOPIC_TYPES  # noqa: E402
 
 HASH_TABLE = ROOT / "hybrid_sim" / "bag" / "type_hashes.py"
 MSG_DEFS = ROOT / "msg_defs"

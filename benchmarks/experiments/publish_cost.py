@@ -4,7 +4,7 @@ three ways of producing the 6 messages of a period, A/B/C in the same run (the o
 rotates every period, so none is systematically first):
 
 * ``dicts``: the node's path before commit 13d037f — the state dicts
-  (``hybrid_sim.messages.state_messages``), ``hybrid_sim.nodes.messages.fill_message`` into
+  (``hybrid_sim.interface.messages.state_messages``), ``hybrid_sim.nodes.messages.fill_message`` into
   preallocated rclpy messages, ``publish(msg)`` (rclpy converts the Python message to C and
   serializes it);
 * ``cdr.encode``: the same dicts encoded by the bag's generic encoder (``hybrid_sim.bag.cdr``),
@@ -42,7 +42,7 @@ def sink_main() -> int:
     import rclpy
     from rclpy.experimental import EventsExecutor
 
-    from hybrid_sim import topics
+    from hybrid_sim.interface import topics
     from hybrid_sim.nodes import qos
     from hybrid_sim.nodes.messages import message_class
 
@@ -79,9 +79,9 @@ def main() -> int:
     import rclpy
     from rclpy.serialization import deserialize_message, serialize_message
 
-    from hybrid_sim import topics
+    from hybrid_sim.interface import topics
     from hybrid_sim.bag import cdr
-    from hybrid_sim.messages import clock_message, state_messages
+    from hybrid_sim.interface.messages import clock_message, state_messages
     from hybrid_sim.model import Command, Powertrain, load_params
     from hybrid_sim.nodes import qos
     from hybrid_sim.nodes.messages import StateEncoder, fill_message, message_class, to_dict

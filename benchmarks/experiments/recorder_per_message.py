@@ -42,7 +42,7 @@ def main() -> int:
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
 
-    from hybrid_sim import topics
+    from hybrid_sim.interface import topics
     from hybrid_sim.nodes.recorder_node import RecorderNode
 
     tmp = tempfile.mkdtemp(prefix="rec_permsg_")

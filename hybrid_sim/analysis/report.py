@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 
 from .errors import AnalysisError
 from .metrics import AnalysisResult, _load_vehicle, compute

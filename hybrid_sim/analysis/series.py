@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 
 from .bagfile import BagContents, RawTopic, read_bag
 from .columns import Columnar, ColumnTopic, decode_columns, decoder_for

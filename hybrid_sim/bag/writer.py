@@ -41,7 +41,7 @@ from mcap.records import MessageIndex
 from mcap.writer import CompressionType, IndexType
 from mcap.writer import Writer as McapWriter
 
-from hybrid_sim import topics as topic_contract
+from hybrid_sim.interface import topics as topic_contract
 from hybrid_sim.bag import cdr, msgdefs
 from hybrid_sim.bag.errors import BagWriteError, DiskFullError, MessageEncodeError, UnknownTopicError
 from hybrid_sim.bag.metadata import (
@@ -338,7 +338,7 @@ class BagWriter:
             raise BagWriteError(f"topic name must be absolute, got {topic!r}")
         if type_name is None:
             if topic not in topic_contract.TOPIC_TYPES:
-                raise UnknownTopicError(f"topic {topic!r} is not in hybrid_sim.topics.TOPIC_TYPES; pass its type")
+                raise UnknownTopicError(f"topic {topic!r} is not in hybrid_sim.interface.topics.TOPIC_TYPES; pass its type")
             type_name = topic_contract.TOPIC_TYPES[topic]
         msgdefs.split_type_name(type_name)
         if topic in self._topics:

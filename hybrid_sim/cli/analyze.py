@@ -73,7 +73,7 @@ def format_summary(res) -> str:
 
 
 def main(args: argparse.Namespace) -> int:
-    from hybrid_sim import topics
+    from hybrid_sim.interface import topics
     from hybrid_sim.analysis import AnalysisError, compute, load_run
 
     try:

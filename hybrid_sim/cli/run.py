@@ -120,13 +120,17 @@ def _jsonable(x):
 
 
 class _BagSink:
-    """Adapter from the runner's (topic, stamp_ns, dict) messages to the bag engineer's writer."""
+    """The runner's (topic, stamp_ns, CDR bytes) messages into a bag: log and source time = the stamp."""
 
     def __init__(self, writer) -> None:
-        self.w = writer
+        from hybrid_sim.headless import RECORDED_TOPICS
 
-    def write(self, topic: str, stamp_ns: int, msg) -> None:
-        self.w.write(topic, msg, log_time_ns=stamp_ns)
+        self.w = writer
+        for topic in RECORDED_TOPICS:
+            writer.add_topic(topic)
+
+    def write(self, topic: str, stamp_ns: int, data: bytes) -> None:
+        self.w.write_serialized(topic, data, stamp_ns, stamp_ns)
 
     def close(self) -> None:
         self.w.close()

@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from hybrid_sim.topics import JOINT_NAMES
+from hybrid_sim.interface.topics import JOINT_NAMES
 
 
 _FLOAT32 = struct.Struct("f")
@@ -130,7 +130,7 @@ def _stamp_ns(msg: dict) -> int:
 
 def observation_from_messages(joint_states, battery, wheel_radius_m: float) -> Observation:
     """Build the observation from a JointState and a BatteryState with the same stamp, given as
-    rclpy messages or as the plain dicts of ``hybrid_sim.messages.state_messages`` (the headless
+    rclpy messages or as the plain dicts of ``hybrid_sim.interface.messages.state_messages`` (the headless
     runner). Raises ValueError if the stamps differ."""
     if isinstance(joint_states, dict) and isinstance(battery, dict):  # headless: read the dicts directly
         js, bat = joint_states, battery

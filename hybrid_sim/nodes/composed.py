@@ -33,9 +33,8 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
-from hybrid_sim import topics
-from hybrid_sim.control.outputs import COMMAND_ORDER
-from hybrid_sim.messages import battery_message, joint_state_message
+from hybrid_sim.interface import topics
+from hybrid_sim.interface.messages import battery_message, joint_state_message
 
 from hybrid_sim.model.errors import ModelError
 from hybrid_sim.nodes.controller_node import ControllerNode
@@ -73,7 +72,7 @@ def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor)
             joint = joint_state_message(state, stamp_ns)
             battery = battery_message(state, loop.params, stamp_ns)
             if controller.answer(joint, battery, stamp_ns):
-                outcome = loop.offer_command(COMMAND_ORDER, controller.last_efforts, stamp_ns)
+                outcome = loop.offer_command(topics.COMMAND_NAMES, controller.last_efforts, stamp_ns)
                 if not outcome.accepted:  # our own controller's command: a bug, not bad input
                     raise RuntimeError(f"composed: the controller's command was refused: {outcome.problem}")
             if controller.finished:

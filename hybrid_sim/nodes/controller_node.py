@@ -26,10 +26,10 @@ from rclpy.node import Node
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import String
 
-from hybrid_sim import topics
+from hybrid_sim.interface import topics
 from hybrid_sim.control.controller import ControlError, Controller, ControllerSettings
 from hybrid_sim.control.observation import observation_from_messages
-from hybrid_sim.control.outputs import COMMAND_ORDER, command_efforts
+from hybrid_sim.interface.messages import command_efforts
 from hybrid_sim.cycles import CycleError, load_cycle
 from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.executor import make_executor, spin_until
@@ -151,7 +151,7 @@ class ControllerNode(Node):
     def answer(self, joint, battery, stamp_ns: int) -> bool:
         """Answer a state handed in directly (the composed deployment's in-process path) instead of
         received on the topics: ``joint``/``battery`` are JointState/BatteryState messages or the
-        dicts of :mod:`hybrid_sim.messages`. Publishes the command and the controller topics as
+        dicts of :mod:`hybrid_sim.interface.messages`. Publishes the command and the controller topics as
         usual; returns whether a command was published (``last_efforts`` holds it)."""
         if self.finished:
             return False
@@ -185,7 +185,7 @@ class ControllerNode(Node):
         self.last_efforts = efforts
         m = JointState()
         m.header.stamp = stamp
-        m.name = list(COMMAND_ORDER)
+        m.name = list(topics.COMMAND_NAMES)
         m.effort = efforts
         self.pub_cmd.publish(m)
         self.commands += 1

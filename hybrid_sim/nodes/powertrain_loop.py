@@ -13,7 +13,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from hybrid_sim.messages import parse_torque_command
+from hybrid_sim.interface.messages import parse_torque_command
 from hybrid_sim.model import Command, Powertrain, State
 from hybrid_sim.model.errors import CommandError
 

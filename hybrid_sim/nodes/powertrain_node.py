@@ -2,9 +2,9 @@
 
     ros2 run hybrid_sim powertrain --ros-args -p mode:=lockstep -p vehicle:=prius_gen4
 
-Publishes the state topics of :mod:`hybrid_sim.topics` (the values of :mod:`hybrid_sim.messages`, the
-same the headless runner records, serialized directly by
-:class:`~hybrid_sim.nodes.messages.StateEncoder`) and ``/clock`` (the node owns sim time in both modes), subscribes
+Publishes the state topics of :mod:`hybrid_sim.interface.topics` (the values of :mod:`hybrid_sim.interface.messages`, the
+same the headless runner records, serialized by
+:class:`~hybrid_sim.interface.encoder.Encoder`) and ``/clock`` (the node owns sim time in both modes), subscribes
 to ``/powertrain/torque_cmd``. Services: ``~/reset`` (Trigger), ``~/pause`` (SetBool), ``~/step``
 (Trigger, one control period while paused). Parameters, protocol and QoS: docs/ros.md.
 """
@@ -31,12 +31,13 @@ from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
-from hybrid_sim import topics
-from hybrid_sim.messages import stamp_ns_of
+from hybrid_sim.interface import topics
+from hybrid_sim.interface.messages import stamp_ns_of
 from hybrid_sim.model import Powertrain, load_params
 from hybrid_sim.model.errors import ModelError
 from hybrid_sim.nodes import qos
-from hybrid_sim.nodes.messages import StateEncoder, message_class
+from hybrid_sim.interface.encoder import Encoder
+from hybrid_sim.nodes.messages import message_class
 from hybrid_sim.nodes.powertrain_loop import MODES, LoopConfig, LoopConfigError, PowertrainLoop
 from hybrid_sim.nodes.executor import make_executor
 from hybrid_sim.nodes.realtime import RealtimeSettings, RealtimeSetupError, apply_realtime, parse_cpus
@@ -140,7 +141,7 @@ class PowertrainNode(Node):
         self._state_pubs = {name: self.create_publisher(message_class(topics.TOPIC_TYPES[name]), name, qos.STATE)
                             for name in (topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.DIAGNOSTICS,
                                          topics.JOINT_STATES)}
-        self._encoder = StateEncoder(self.loop.params)
+        self._encoder = Encoder(self.loop.params)
         self._clock_pub = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK) if self.publish_clock else None
         self.create_subscription(message_class(topics.TOPIC_TYPES[topics.TORQUE_CMD]), topics.TORQUE_CMD,
                                  self._on_command, qos.COMMAND)
@@ -202,8 +203,8 @@ class PowertrainNode(Node):
     def publish_state(self) -> None:
         """/clock, then battery, odometry, fuel, diagnostics (every diagnostics_decimation-th period)
         and joint_states last, all stamped with the sim time of the current state. The messages are
-        published as serialized CDR (StateEncoder: the messages fill_message would build from
-        hybrid_sim.messages.state_messages, at ~0.4 of the CPU); rclpy's publish is synchronous, so
+        published as serialized CDR (interface.encoder: the values of
+        hybrid_sim.interface.messages, at ~0.4 of the CPU); rclpy's publish is synchronous, so
         nothing is shared between periods but the constant templates."""
         loop = self.loop
         stamp_ns = loop.stamp_ns

@@ -15,7 +15,7 @@ rosbag2's ``adapt_request_to_offers``); before a publisher is seen, the topic co
 
 Parameters (all read-only): ``bag_dir`` (folder for bags, default ``bags``), ``name`` (bag folder
 name, default ``rosbag2_YYYY_MM_DD-HH_MM_SS``), ``topics`` (list; default: every topic of
-``hybrid_sim.topics.TOPIC_TYPES``), ``topics_regex`` (record every graph topic whose name fully
+``hybrid_sim.interface.topics.TOPIC_TYPES``), ``topics_regex`` (record every graph topic whose name fully
 matches; combined with ``topics``), ``compression`` (``zstd``/``lz4``/``none``), ``chunk_duration_s``
 (≤ 1 s of data per chunk), ``discovery_period_s``, ``queue_depth`` (reader queue per topic, default
 20 000 messages).
@@ -44,7 +44,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message
 from rclpy.utilities import remove_ros_args
 
-from hybrid_sim import topics as contract
+from hybrid_sim.interface import topics as contract
 from hybrid_sim.bag import cdr, msgdefs
 from hybrid_sim.bag.errors import BagError, DiskFullError
 from hybrid_sim.bag.metadata import INFINITE_NS, QosProfile

@@ -29,7 +29,7 @@ import numpy as np
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 _t = TYPESTORE.types

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 from hybrid_sim.analysis import SOC_CORRECTION_EFFICIENCY, analyze_bag, load_run
 
 REQUIRED_KEYS = ("duration_s", "distance_m", "fuel_g", "fuel_l_per_100km", "mpg_us", "soc_start", "soc_end",

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 from hybrid_sim.analysis import analyze_bag
 from hybrid_sim.analysis.bagfile import read_bag
 from hybrid_sim.analysis.columns import decode_columns, decoder_for, get_path

@@ -8,7 +8,7 @@ import math
 from collections.abc import Iterator
 from typing import Any
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 
 PERIOD_NS = 10_000_000  # 100 Hz
 

@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 
 from hybrid_sim.bag import cdr, msgdefs
-from hybrid_sim.topics import TOPIC_TYPES
+from hybrid_sim.interface.topics import TOPIC_TYPES
 
 from bag_samples import period_messages
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from bag_samples import message_stream
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 from hybrid_sim.bag.writer import BagWriter
 
 PERIODS = 120

@@ -16,7 +16,7 @@ IGNORE = shutil.ignore_patterns(".git", ".venv", "__pycache__", "*.egg-info", "b
 PROBE = """
 import json, sys
 from hybrid_sim.bag import msgdefs
-from hybrid_sim.topics import TOPIC_TYPES
+from hybrid_sim.interface.topics import TOPIC_TYPES
 print(json.dumps({
     "module": msgdefs.__file__,
     "dirs": [str(d) for d in msgdefs.msg_defs_dirs() if d.is_dir()],

@@ -12,7 +12,7 @@ import pytest
 from hybrid_sim.bag import msgdefs
 from hybrid_sim.bag.errors import DefinitionNotFoundError
 from hybrid_sim.bag.type_hashes import TYPE_HASHES
-from hybrid_sim.topics import TOPIC_TYPES
+from hybrid_sim.interface.topics import TOPIC_TYPES
 
 REPO = Path(__file__).resolve().parents[2]
 TYPES = sorted(set(TOPIC_TYPES.values()))

@@ -10,7 +10,7 @@ import yaml
 from bag_samples import PERIOD_NS, message_stream
 from mcap.reader import make_reader
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 from hybrid_sim.bag import cdr, msgdefs
 from hybrid_sim.bag.errors import BagWriteError, DiskFullError, UnknownTopicError
 from hybrid_sim.bag.metadata import QosProfile, parse_qos_profiles

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from bag_samples import message_stream
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 from hybrid_sim.bag import cdr, writer as writer_mod
 from hybrid_sim.bag.errors import BagWriteError, UnknownTopicError
 from hybrid_sim.bag.reader import iter_messages

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 from hybrid_sim.cli import main as cli
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analysis"))

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analysis"))
 from synthetic_bag import write_synthetic_bag  # noqa: E402

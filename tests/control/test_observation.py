@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hybrid_sim.control.observation import Observation, f32, observation_from_fields, observation_from_messages
-from hybrid_sim.topics import JOINT_NAMES
+from hybrid_sim.interface.topics import JOINT_NAMES
 
 
 def test_f32_rounds_exactly_as_numpy_float32():

@@ -68,7 +68,7 @@ def test_direct_transport_publishes_the_graph_and_serves_pause_step_and_sigint(s
     from sensor_msgs.msg import JointState
     from std_srvs.srv import SetBool, Trigger
 
-    from hybrid_sim import topics
+    from hybrid_sim.interface import topics
     from hybrid_sim.nodes import qos
 
     node = rclpy.create_node("composed_test_client", context=rclpy_context)

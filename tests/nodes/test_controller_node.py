@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybrid_sim import topics
+from hybrid_sim.interface import topics
 from hybrid_sim.cycles import load_cycle
 
 pytestmark = pytest.mark.ros

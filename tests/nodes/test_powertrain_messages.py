@@ -1,4 +1,4 @@
-"""hybrid_sim.messages (pure dicts, command validation) and hybrid_sim.nodes.messages.fill_message
+"""hybrid_sim.interface.messages (pure dicts, command validation) and hybrid_sim.nodes.messages.fill_message
 (the same dicts into rosidl messages). No rclpy.init: building messages needs no DDS."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from hybrid_sim import topics
-from hybrid_sim.messages import (
+from hybrid_sim.interface import topics
+from hybrid_sim.interface.messages import (
     CommandError,
     clock_message,
     parse_torque_command,
@@ -176,67 +176,3 @@ def test_fill_message_names_an_unknown_field() -> None:
         fill_message(JointState(), {"velocities": [1.0]})
     with pytest.raises(MessageFieldError, match="Header has no field 'time'"):
         fill_message(JointState(), {"header": {"time": 1}})
-
-
-# --------------------------------------------------------------------------- StateEncoder (node's CDR)
-
-
-def _encoder_states():
-    """States of both vehicles across regimes: EV drive, engine + MG1, friction brake to a hold,
-    MG1 lock with regeneration, clamped commands; each with loop statistics."""
-    from hybrid_sim.nodes.powertrain_loop import LoopConfig, PowertrainLoop
-
-    out = []
-    for vehicle in ("prius_gen2", "prius_gen4"):
-        params = load_params(vehicle)
-        loop = PowertrainLoop(Powertrain(params, dt_s=1e-3), LoopConfig(mode="lockstep"))
-        for cmd in (Command(0.0, 0.0, 150.0), Command(80.0, -30.0, 20.0), Command(0.0, 0.0, 0.0, 4000.0),
-                    Command(0.0, 0.0, -400.0, 0.0, True), Command(200.0, 300.0, 900.0)):
-            for k in range(8):
-                loop.command = cmd
-                loop.advance_period()
-                loop.overruns = k % 3
-                loop.last_problem = "torque command effort for 'mg1' is not finite (N·m)"[: 7 * k]
-                out.append((params, loop.state, loop.stamp_ns + 1_000_000_007 * k, loop.diagnostics()))
-    return out
-
-
-def test_state_encoder_bytes_are_the_messages_of_the_dicts() -> None:
-    """The node publishes StateEncoder bytes instead of fill_message(dicts): the same message (every
-    field, float32 rounding included) and the same CDR as rclpy's serialization, byte for byte except
-    for rclpy's uninitialised padding (zero in ours), for every topic and diagnostics variant."""
-    from rclpy.serialization import deserialize_message, serialize_message
-
-    from hybrid_sim.nodes.messages import StateEncoder, fill_message, message_class, to_dict
-
-    states = _encoder_states()
-    clamped = sum(1 for _, s, _, _ in states if s.clamped)
-    held = sum(1 for _, s, _, _ in states if s.wheel_held or s.mg1_locked)
-    non_ascii = sum(1 for _, _, _, d in states if not d["last_problem"].isascii())
-    assert clamped and held  # the variants the diagnostics and wheel effort depend on are covered
-    assert 0 < non_ascii < len(states)  # both diagnostics encodings (ASCII text, UTF-8 bytes)
-    encoders = {}
-    for params, state, stamp_ns, loop_diag in states:
-        enc = encoders.setdefault(params.name, StateEncoder(params))
-        for diag in (loop_diag, None, {"overruns": 3, "safe_state": True}):
-            data = state_messages(state, params, stamp_ns, diag)
-            data[topics.CLOCK] = clock_message(stamp_ns)
-            ours = {topics.CLOCK: enc.clock(stamp_ns), topics.BATTERY: enc.battery(state, stamp_ns),
-                    topics.ODOMETRY: enc.odometry(state, stamp_ns), topics.FUEL: enc.fuel(state, stamp_ns),
-                    topics.DIAGNOSTICS: enc.diagnostics(state, stamp_ns, diag),
-                    topics.JOINT_STATES: enc.joint_states(state, stamp_ns)}
-            for topic, values in data.items():
-                cls = message_class(topics.TOPIC_TYPES[topic])
-                reference = serialize_message(fill_message(cls(), values))
-                got = ours[topic]
-                assert isinstance(got, bytes) and len(got) == len(reference), topic
-                differ = [i for i, (a, b) in enumerate(zip(got, reference)) if a != b]
-                assert all(got[i] == 0 for i in differ), (topic, differ)  # only rclpy's padding differs
-                assert repr(to_dict(deserialize_message(got, cls))) == repr(to_dict(deserialize_message(reference, cls))), topic
-
-
-def test_state_encoder_rejects_a_negative_stamp(driving_state) -> None:
-    from hybrid_sim.nodes.messages import StateEncoder
-
-    with pytest.raises(ValueError, match="stamp_ns must be >= 0"):
-        StateEncoder(PARAMS).joint_states(driving_state, -1)

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from hybrid_sim import topics
-from hybrid_sim.messages import stamp
+from hybrid_sim.interface import topics
+from hybrid_sim.interface.messages import stamp
 from hybrid_sim.model import Command, Powertrain, load_params
 
 pytestmark = pytest.mark.ros

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 from hybrid_sim.bag.metadata import INFINITE_NS, read_metadata_yaml
 from hybrid_sim.bag.reader import iter_messages, read_bag_info
 from hybrid_sim.bag.repair import repair_bag

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 from hybrid_sim.bag.reader import iter_messages
 
 pytestmark = pytest.mark.ros

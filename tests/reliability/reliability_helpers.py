@@ -163,7 +163,7 @@ class GraphProbe:
         from rclpy.experimental import EventsExecutor
         from sensor_msgs.msg import JointState
 
-        from hybrid_sim import topics
+        from hybrid_sim.interface import topics
         from hybrid_sim.nodes import qos
 
         self._time = time

@@ -1,6 +1,6 @@
 """Fault injection: torque command fuzzing (hypothesis).
 
-* pure: ``hybrid_sim.messages.parse_torque_command`` + the model, > 10,000 adversarial commands
+* pure: ``hybrid_sim.interface.messages.parse_torque_command`` + the model, > 10,000 adversarial commands
   against an independent oracle of the documented rules; accepted commands keep the state finite
   and the applied torques within the machine limits (clamps reported);
 * node: >= 10,000 adversarial JointState messages (NaN, ±inf, huge, empty and mismatched arrays,
@@ -19,8 +19,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hybrid_sim import topics
-from hybrid_sim.messages import parse_torque_command, stamp
+from hybrid_sim.interface import topics
+from hybrid_sim.interface.messages import parse_torque_command, stamp
 from hybrid_sim.model import Command, Powertrain, load_params
 from hybrid_sim.model.errors import CommandError
 from reliability_helpers import NS, ros_argv, ros_env

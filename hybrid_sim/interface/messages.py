@@ -1,16 +1,13 @@
-"""Plain-dict messages of the powertrain topics, and validation of torque commands. Pure (no rclpy).
+"""The values of every message of the topic contract, and validation of torque commands. ROS-free.
 
-One code path for live and headless bags: the powertrain node fills its rclpy messages from these
-dicts (``hybrid_sim.nodes.messages.fill_message``), the headless runner and the bag writer
-serialize the same dicts (``mcap_ros2`` accepts nested dicts). The dicts have the shape rosidl
-messages have: field names as in the ``.msg`` definitions, nested messages as dicts, arrays as
-lists, ``header = {"stamp": {"sec", "nanosec"}, "frame_id"}``; ``byte`` fields (DiagnosticStatus
-level) as ``int``.
+Each message's values are computed once, here: from a ``State`` (the powertrain topics) or from
+the controller's command and output (the controller topics). Two forms are built from them:
 
-The values of each message are computed once, by the ``*_values``/``diagnostic_statuses`` helpers
-below; the dict builders and the powertrain node's CDR encoder
-(``hybrid_sim.nodes.messages.StateEncoder``, which writes the bytes directly, without dicts) both
-take them from there, so the live topics and the headless bags carry the same values.
+* plain dicts in the rosidl shape (field names as in the ``.msg`` definitions, nested messages as
+  dicts, arrays as lists, ``header = {"stamp": {"sec", "nanosec"}, "frame_id"}``, ``byte`` fields
+  as ``int``), for the observation builder, tests and anything generic;
+* serialized CDR, by :class:`hybrid_sim.interface.encoder.Encoder`, which packs the same values into
+  fixed templates: what the nodes publish and what headless runs write to their bags.
 
 Field meanings, units and signs are documented in ``docs/topics.md``.
 """
@@ -21,7 +18,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from hybrid_sim import topics
+from hybrid_sim.interface import topics
 from hybrid_sim.model import Command, State
 from hybrid_sim.model.errors import CommandError
 
@@ -32,13 +29,18 @@ __all__ = [
     "ODOM_FRAME",
     "battery_values",
     "clock_message",
+    "command_efforts",
+    "command_message",
+    "demand_message",
     "diagnostic_statuses",
     "fuel_vector",
     "joint_arrays",
     "parse_torque_command",
+    "regime_message",
     "stamp",
     "stamp_ns_of",
     "state_messages",
+    "target_speed_message",
     "wheel_effort_nm",
 ]
 
@@ -309,3 +311,33 @@ def parse_torque_command(names: Sequence[str], efforts: Sequence[float],
         brake_nm=values.get("brake", base.brake_nm),
         mg1_lock=(values["mg1_lock"] == 1.0) if "mg1_lock" in values else bool(base.mg1_lock),
     )
+
+
+# --------------------------------------------------------------------------- controller topics
+def command_efforts(cmd: Command) -> list[float]:
+    """Efforts of ``/powertrain/torque_cmd`` in the order of ``topics.COMMAND_NAMES`` (N·m; mg1_lock
+    1.0 engaged / 0.0 released)."""
+    return [float(cmd.engine_nm), float(cmd.mg1_nm), float(cmd.mg2_nm), float(cmd.brake_nm), 1.0 if cmd.mg1_lock else 0.0]
+
+
+def command_message(cmd: Command, stamp_ns: int) -> dict[str, Any]:
+    """sensor_msgs/JointState on /powertrain/torque_cmd, stamped with the state it answers."""
+    return {"header": _header(stamp_ns), "name": list(topics.COMMAND_NAMES), "position": [], "velocity": [],
+            "effort": command_efforts(cmd)}
+
+
+def regime_message(out: Any) -> dict[str, Any]:
+    """std_msgs/String on /controller/regime (``out``: a ControllerOutput)."""
+    return {"data": out.regime.value}
+
+
+def target_speed_message(out: Any, stamp_ns: int) -> dict[str, Any]:
+    """geometry_msgs/TwistStamped on /controller/target_speed: twist.linear.x = target speed, m/s."""
+    return {"header": _header(stamp_ns), "twist": {"linear": _vec(out.target_speed_mps), "angular": _vec()}}
+
+
+def demand_message(out: Any, stamp_ns: int) -> dict[str, Any]:
+    """geometry_msgs/WrenchStamped on /controller/demand: wrench.torque.y = wheel torque demand
+    (N·m at the axle, signed), wrench.force.x = friction brake demand (N·m at the wheels, >= 0)."""
+    return {"header": _header(stamp_ns),
+            "wrench": {"force": _vec(out.friction_brake_demand_nm), "torque": _vec(0.0, out.wheel_torque_demand_nm)}}

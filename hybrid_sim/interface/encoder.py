@@ -1,0 +1,363 @@
+"""The one CDR encoder of the topic contract's fixed-shape messages. ROS-free.
+
+:class:`Encoder` writes each message straight from a ``State`` (powertrain topics) or from the
+controller's command and output (controller topics) as serialized CDR, with the values of
+:mod:`hybrid_sim.interface.messages`: the bytes the powertrain and controller nodes publish
+(``Publisher.publish(bytes)``) and the bytes headless runs write to their bags, so one State gives
+one payload whichever path wrote it. The fixed parts (frame ids, names, constant fields, zero
+covariances, sequence counts) are laid out once per message type; per call only the varying fields
+are packed into a copy of that template. Why hand-laid templates and not a generic serializer: a
+generic one (rosbags, mcap_ros2, rclpy) walks the definition per message, several times the CPU
+(``benchmarks/experiments/publish_cost.py``). The tests decode every template with rosbags' serde
+and compare with rclpy's serialization.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Mapping
+from typing import Any
+
+from hybrid_sim.interface import topics
+from hybrid_sim.interface.messages import (
+    BATTERY_FRAME,
+    BATTERY_HEALTH,
+    BATTERY_LOCATION,
+    HARDWARE_ID,
+    ODOM_CHILD_FRAME,
+    ODOM_FRAME,
+    POWERTRAIN_FRAME,
+    battery_values,
+    command_efforts,
+    diagnostic_statuses,
+    fuel_vector,
+    joint_arrays,
+)
+
+__all__ = ["Encoder"]
+
+
+# --------------------------------------------------------------------------- serialized CDR
+# XCDR1 (plain CDR), little endian, as rmw_fastrtps serializes ROS 2 messages: a 4-byte
+# encapsulation header (0x0001 = CDR_LE, options 0), then the fields in definition order, each
+# primitive aligned to its size relative to the end of the header; a string is a uint32 byte
+# count (terminating NUL included), the UTF-8 bytes and the NUL; a sequence a uint32 count, then
+# the elements; a fixed array just the elements. Padding bytes are written as zeros (rclpy leaves
+# them uninitialised, so its bytes are not reproducible; a reader ignores them).
+_ENCAPSULATION = b"\x00\x01\x00\x00"
+_U32 = struct.Struct("<I").pack
+_ZEROS = tuple(bytes(n) for n in range(8))
+_NS_PER_S = 1_000_000_000
+
+
+class _Template:
+    """A fixed-layout message: the constant bytes, and the offsets of the variable fields."""
+
+    def __init__(self) -> None:
+        self.body = bytearray()
+
+    def _align(self, n: int) -> None:
+        self.body += bytes(-len(self.body) % n)
+
+    def pack(self, fmt: str, align: int, *values: Any) -> None:
+        self._align(align)
+        self.body += struct.pack("<" + fmt, *values)
+
+    def string(self, text: str) -> None:
+        data = text.encode() + b"\0"
+        self.pack("I", 4, len(data))
+        self.body += data
+
+    def slot(self, fmt: str, align: int) -> tuple[int, Any]:
+        """Reserve a variable field; returns (offset in the serialized bytes, bound pack_into)."""
+        self._align(align)
+        offset = len(self.body) + len(_ENCAPSULATION)
+        packer = struct.Struct("<" + fmt)
+        self.body += bytes(packer.size)
+        return offset, packer.pack_into
+
+    def done(self) -> bytes:
+        return _ENCAPSULATION + bytes(self.body)
+
+
+def _sec_nanosec(stamp_ns: int) -> tuple[int, int]:
+    stamp_ns = int(stamp_ns)
+    if stamp_ns < 0:
+        raise ValueError(f"stamp_ns must be >= 0, got {stamp_ns}")
+    return divmod(stamp_ns, _NS_PER_S)
+
+
+def _string(data: bytes) -> bytes:
+    """A CDR string (starting 4-aligned), without trailing padding."""
+    return _U32(len(data) + 1) + data + b"\0"
+
+
+def _padded_string(data: bytes) -> bytes:
+    """A CDR string (starting 4-aligned) followed by the padding that aligns the next uint32."""
+    return _U32(len(data) + 1) + data + _ZEROS[4 - (len(data) & 3)]
+
+
+class _Memo(dict):
+    """A dict that computes a missing value with ``function(key)`` and keeps it (unless it raises)."""
+
+    def __init__(self, function: Any) -> None:
+        super().__init__()
+        self._function = function
+
+    def __missing__(self, key: Any) -> Any:
+        value = self[key] = self._function(key)
+        return value
+
+
+class Encoder:
+    """Serialized CDR of the topic contract's messages (``params``: the vehicle parameter set).
+
+    Each method returns the CDR of the corresponding :mod:`hybrid_sim.interface.messages` dict (same
+    fields, values and stamp; float32 fields rounded as every CDR writer rounds them): powertrain
+    ``clock``, ``battery``, ``odometry``, ``fuel``, ``diagnostics``, ``joint_states``; controller
+    ``torque_cmd``, ``regime``, ``target_speed``, ``demand``.
+    """
+
+    def __init__(self, params: Any) -> None:
+        self.params = params
+        # rosgraph_msgs/Clock
+        t = _Template()
+        self._clock_stamp = t.slot("iI", 4)
+        self._clock = t.done()
+        # sensor_msgs/JointState
+        t = _Template()
+        self._js_stamp = t.slot("iI", 4)
+        t.string(POWERTRAIN_FRAME)
+        names = topics.JOINT_NAMES
+        n = len(names)
+        t.pack("I", 4, n)
+        for name in names:
+            t.string(name)
+        self._js_arrays = []
+        for _ in range(3):  # position, velocity, effort
+            t.pack("I", 4, n)
+            self._js_arrays.append(t.slot(f"{n}d", 8))
+        self._js = t.done()
+        # sensor_msgs/BatteryState
+        t = _Template()
+        self._bat_stamp = t.slot("iI", 4)
+        t.string(BATTERY_FRAME)
+        # voltage, temperature (NaN), current, charge, capacity, design_capacity, percentage
+        self._bat_floats = t.slot("7f", 4)
+        # power_supply_status, power_supply_health, power_supply_technology, present
+        self._bat_bytes = t.slot("BBB?", 1)
+        t.pack("I", 4, 0)  # cell_voltage
+        t.pack("I", 4, 0)  # cell_temperature
+        t.string(BATTERY_LOCATION)
+        t.string("")  # serial_number
+        self._bat = t.done()
+        # nav_msgs/Odometry
+        t = _Template()
+        self._odo_stamp = t.slot("iI", 4)
+        t.string(ODOM_FRAME)
+        t.string(ODOM_CHILD_FRAME)
+        self._odo_x = t.slot("d", 8)  # pose.pose.position.x (distance)
+        t.pack("2d", 8, 0.0, 0.0)
+        t.pack("4d", 8, 0.0, 0.0, 0.0, 1.0)  # orientation
+        t.pack("36d", 8, *([0.0] * 36))  # pose covariance
+        self._odo_v = t.slot("d", 8)  # twist.twist.linear.x (speed)
+        t.pack("5d", 8, *([0.0] * 5))  # linear y, z, angular
+        t.pack("36d", 8, *([0.0] * 36))  # twist covariance
+        self._odo = t.done()
+        # geometry_msgs/Vector3Stamped
+        t = _Template()
+        self._fuel_stamp = t.slot("iI", 4)
+        t.string(POWERTRAIN_FRAME)
+        self._fuel_vec = t.slot("3d", 8)
+        self._fuel = t.done()
+        # diagnostic_msgs/DiagnosticArray: variable-length strings, encoded per call; the header
+        # and the status count are constant but for the stamp
+        t = _Template()
+        self._diag_stamp = t.slot("iI", 4)
+        t.string(POWERTRAIN_FRAME)
+        self._diag_head = t
+        self._diag_heads: dict[int, bytes] = {}
+        self._hardware_id = _padded_string(HARDWARE_ID.encode())
+        self._hardware_id_text = _ascii_key_text(HARDWARE_ID)
+        self._keys = _Memo(lambda key: _padded_string(key.encode()))  # KeyValue.key -> CDR string
+        self._key_texts = _Memo(_ascii_key_text)  # the same as latin-1 text (ASCII keys)
+        # sensor_msgs/JointState on torque_cmd: the command names, no positions or velocities
+        t = _Template()
+        self._cmd_stamp = t.slot("iI", 4)
+        t.string(POWERTRAIN_FRAME)
+        t.pack("I", 4, len(topics.COMMAND_NAMES))
+        for name in topics.COMMAND_NAMES:
+            t.string(name)
+        t.pack("I", 4, 0)  # position
+        t.pack("I", 4, 0)  # velocity
+        t.pack("I", 4, len(topics.COMMAND_NAMES))
+        self._cmd_effort = t.slot(f"{len(topics.COMMAND_NAMES)}d", 8)
+        self._cmd = t.done()
+        # geometry_msgs/TwistStamped: twist.linear.x = target speed
+        t = _Template()
+        self._target_stamp = t.slot("iI", 4)
+        t.string(POWERTRAIN_FRAME)
+        self._target_x = t.slot("d", 8)
+        t.pack("5d", 8, *([0.0] * 5))
+        self._target = t.done()
+        # geometry_msgs/WrenchStamped: force.x = friction brake demand, torque.y = wheel torque demand
+        t = _Template()
+        self._demand_stamp = t.slot("iI", 4)
+        t.string(POWERTRAIN_FRAME)
+        self._demand_vecs = t.slot("6d", 8)
+        self._demand = t.done()
+
+    # ------------------------------------------------------------------ fixed layouts
+    def clock(self, stamp_ns: int) -> bytes:
+        buf = bytearray(self._clock)
+        offset, pack = self._clock_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        return bytes(buf)
+
+    def joint_states(self, state: Any, stamp_ns: int) -> bytes:
+        buf = bytearray(self._js)
+        offset, pack = self._js_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        for (offset, pack), values in zip(self._js_arrays, joint_arrays(state)):
+            pack(buf, offset, *values)
+        return bytes(buf)
+
+    def battery(self, state: Any, stamp_ns: int) -> bytes:
+        voltage, current, charge, capacity, percentage, status, technology = battery_values(state, self.params)
+        buf = bytearray(self._bat)
+        offset, pack = self._bat_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        offset, pack = self._bat_floats
+        pack(buf, offset, voltage, _NAN, current, charge, capacity, capacity, percentage)
+        offset, pack = self._bat_bytes
+        pack(buf, offset, status, BATTERY_HEALTH, technology, True)
+        return bytes(buf)
+
+    def odometry(self, state: Any, stamp_ns: int) -> bytes:
+        buf = bytearray(self._odo)
+        offset, pack = self._odo_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        offset, pack = self._odo_x
+        pack(buf, offset, float(state.distance_m))
+        offset, pack = self._odo_v
+        pack(buf, offset, float(state.speed_mps))
+        return bytes(buf)
+
+    def fuel(self, state: Any, stamp_ns: int) -> bytes:
+        buf = bytearray(self._fuel)
+        offset, pack = self._fuel_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        offset, pack = self._fuel_vec
+        pack(buf, offset, *fuel_vector(state, self.params))
+        return bytes(buf)
+
+    # ------------------------------------------------------------------ controller topics
+    def torque_cmd(self, cmd: Any, stamp_ns: int) -> bytes:
+        """``/powertrain/torque_cmd`` for a Command, stamped with the state it answers."""
+        buf = bytearray(self._cmd)
+        offset, pack = self._cmd_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        offset, pack = self._cmd_effort
+        pack(buf, offset, *command_efforts(cmd))
+        return bytes(buf)
+
+    def target_speed(self, out: Any, stamp_ns: int) -> bytes:
+        buf = bytearray(self._target)
+        offset, pack = self._target_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        offset, pack = self._target_x
+        pack(buf, offset, float(out.target_speed_mps))
+        return bytes(buf)
+
+    def demand(self, out: Any, stamp_ns: int) -> bytes:
+        buf = bytearray(self._demand)
+        offset, pack = self._demand_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        offset, pack = self._demand_vecs
+        pack(buf, offset, float(out.friction_brake_demand_nm), 0.0, 0.0, 0.0, float(out.wheel_torque_demand_nm), 0.0)
+        return bytes(buf)
+
+    @staticmethod
+    def regime(out: Any) -> bytes:
+        """``/controller/regime`` (std_msgs/String): the regime's name."""
+        return _ENCAPSULATION + _string(out.regime.value.encode())
+
+    # ------------------------------------------------------------------ diagnostics
+    def diagnostics(self, state: Any, stamp_ns: int, diagnostics: Mapping[str, Any] | None = None) -> bytes:
+        statuses = diagnostic_statuses(state, diagnostics)
+        head = self._diag_heads.get(len(statuses))
+        if head is None:
+            body = bytearray(self._diag_head.body)
+            body += bytes(-len(body) % 4) + _U32(len(statuses))
+            head = self._diag_heads[len(statuses)] = _ENCAPSULATION + bytes(body)
+        buf = bytearray(head)
+        offset, pack = self._diag_stamp
+        pack(buf, offset, *_sec_nanosec(stamp_ns))
+        size = len(buf) - len(_ENCAPSULATION)  # offset in the CDR body
+        try:
+            body = self._statuses_ascii(statuses, size)
+        except _NotAscii:
+            body = self._statuses_utf8(statuses, size)
+        return bytes(buf) + body
+
+    def _statuses_ascii(self, statuses: list, size: int) -> bytes:
+        """The DiagnosticStatus array when every string is ASCII (the usual case: float reprs, ints,
+        names): built as one latin-1 ``str`` (length prefixes as characters 0-255) and encoded once
+        (the 47 KeyValues: ~13 instead of ~18 us for bytes string by string). Raises _NotAscii
+        otherwise."""
+        u32 = _U32_TEXT
+        key = self._key_texts
+        parts = []
+        for level, name, message, values in statuses:
+            if not (name.isascii() and message.isascii()):
+                raise _NotAscii
+            # level (octet), then name, message, hardware_id, the count and the KeyValues, each
+            # 4-aligned: every string is followed by its NUL and the padding to the next uint32 ...
+            chunk = [chr(level), _PAD_TEXT[-(size + 1) & 3],
+                     u32[len(name) + 1], name, _NUL_PAD_TEXT[len(name) & 3],
+                     u32[len(message) + 1], message, _NUL_PAD_TEXT[len(message) & 3],
+                     self._hardware_id_text, u32[len(values)]]
+            for k, v in values:
+                if not v.isascii():
+                    raise _NotAscii
+                n = len(v)
+                chunk += (key[k], u32[n + 1], v, _NUL_PAD_TEXT[n & 3])
+            text = "".join(chunk)
+            if values:  # ... but the last: the next status starts with its level byte, unaligned
+                text = text[:len(text) - 3 + (len(values[-1][1]) & 3)]
+            parts.append(text)
+            size += len(text)
+        return "".join(parts).encode("latin-1")
+
+    def _statuses_utf8(self, statuses: list, size: int) -> bytes:
+        """The DiagnosticStatus array, any strings (UTF-8), bytes string by string."""
+        parts = []
+        for level, name, message, values in statuses:
+            status = [_LEVELS[level] + _ZEROS[-(size + 1) & 3], _padded_string(name.encode()),
+                      _padded_string(message.encode()), self._hardware_id, _U32(len(values))]
+            for k, v in values:
+                status.append(self._keys[k])
+                status.append(_padded_string(v.encode()))
+            if values:  # no padding after the last string: the next status starts with its level byte
+                status[-1] = _string(values[-1][1].encode())
+            chunk = b"".join(status)
+            parts.append(chunk)
+            size += len(chunk)
+        return b"".join(parts)
+
+
+class _NotAscii(Exception):
+    """A diagnostic string is not ASCII: encode the statuses as UTF-8 bytes instead."""
+
+
+def _ascii_key_text(key: str) -> str:
+    if not key.isascii():
+        raise _NotAscii
+    return _padded_string(key.encode()).decode("latin-1")
+
+
+_NAN = float("nan")
+_LEVELS = tuple(bytes([level]) for level in range(256))
+_U32_TEXT = _Memo(lambda n: _U32(n).decode("latin-1"))  # uint32 as 4 latin-1 characters
+_PAD_TEXT = ("", "\0", "\0\0", "\0\0\0")
+_NUL_PAD_TEXT = ("\0\0\0\0", "\0\0\0", "\0\0", "\0")  # after a string of n bytes: [n & 3]
