@@ -18,7 +18,8 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from hybrid_sim.control.energy import EnergyManager
+from hybrid_sim.control.energy import EngineSetpoint
+from hybrid_sim.control.limits import Limits
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.regimes import Regime
 
@@ -69,12 +70,13 @@ class Allocation(NamedTuple):  # immutable; built every control period (cheaper 
 
 
 class Allocator:
-    """Holds the plant constants and the state of the carrier speed loop."""
+    """Holds the plant constants and the state of the carrier speed loop. Reads the limits; takes
+    the engine set point from the strategy as an argument (never calls a strategy)."""
 
-    def __init__(self, p, energy: EnergyManager, params: AllocationParams) -> None:
+    def __init__(self, p, limits: Limits, params: AllocationParams) -> None:
         params.validate()
         self.a = params
-        self.em = energy
+        self.lim = limits
         g = p.gear
         self.i = g.i
         self.k2 = g.mg2_ratio
@@ -127,9 +129,9 @@ class Allocator:
 
     def _limits(self, machine, omega: float, predicted: float | None) -> tuple[float, float]:
         """Torque limits valid over the coming period: at the present and the predicted speed."""
-        lo, hi = self.em.mg_limits(machine, omega)
+        lo, hi = self.lim.mg_limits(machine, omega)
         if predicted is not None:
-            lo2, hi2 = self.em.mg_limits(machine, predicted)
+            lo2, hi2 = self.lim.mg_limits(machine, predicted)
             lo, hi = max(lo, lo2), min(hi, hi2)
             if lo > hi:
                 lo = hi = 0.0
@@ -153,28 +155,28 @@ class Allocator:
     def _mg2_and_battery(self, obs: Observation, soc: float, m3: float, m4_ring: float) -> tuple[float, float]:
         """MG2 shaft torque from the wanted ring torque, within MG2 and battery limits (at the
         present speeds and those predicted for the end of the period); bus power."""
-        em = self.em
+        lim = self.lim
         lo, hi = self._limits(self.mg2, obs.omega_mg2, self._pred_speeds[1] if self._pred_speeds else None)
         m2 = min(hi, max(lo, m4_ring / self.k2))
-        blo, bhi = em.battery_limits_w(soc)
+        blo, bhi = lim.battery_limits_w(soc)
         now = (obs.omega_mg1, obs.omega_mg2)
         bus = None  # at the present speeds with the final m2
         for w1, w2 in (now, self._pred_speeds or now):
-            b = em.bus_power_w(w1, m3, w2, m2)
+            b = lim.bus_power_w(w1, m3, w2, m2)
             if b > bhi or b < blo:
-                m2 = em.mg2_torque_for_bus_power(bhi if b > bhi else blo, w1, m3, w2, m2)
+                m2 = lim.mg2_torque_for_bus_power(bhi if b > bhi else blo, w1, m3, w2, m2)
                 bus = None
             elif bus is None and (w1, w2) is now:
                 bus = b
         if bus is None:
-            bus = em.bus_power_w(obs.omega_mg1, m3, obs.omega_mg2, m2)
+            bus = lim.bus_power_w(obs.omega_mg1, m3, obs.omega_mg2, m2)
         return m2, bus
 
     def _fit_battery(self, obs: Observation, m3: float, t_ring: float) -> tuple[float, float, float]:
         """(m3, m2, bus): MG2 within limits and the battery; if MG1 alone still drives the bus
         beyond the battery's limits, MG1's torque is scaled toward 0 (bisection)."""
         m2, bus = self._mg2_and_battery(obs, obs.soc, m3, t_ring + self.i * m3)
-        blo, bhi = self.em.battery_limits_w(obs.soc)
+        blo, bhi = self.lim.battery_limits_w(obs.soc)
         blo, bhi = blo - 1.0, bhi + 1.0  # 1 W tolerance: MG2's bisection lands on the limit itself
         if blo <= bus <= bhi or m3 == 0.0:
             return m3, m2, bus
@@ -207,7 +209,7 @@ class Allocator:
         low speed and to hold the car at rest."""
         a = self.a
         omega_ring = obs.omega_mg2 / self.k2
-        floor = max(0.0, (self.i * omega_ring - self.mg1.max_speed_rad_s * self.em.p.mg1_speed_margin) / (1.0 + self.i))
+        floor = self.lim.engine_off_speed_floor(omega_ring)
         if floor > 0.0:
             floor += 10.0  # keep clear of MG1's speed limit
         m3 = 0.0
@@ -232,10 +234,10 @@ class Allocator:
             t_ring = 0.0
         elif forward and wheel_nm < 0.0:
             # braking: the electric share, limited by MG2, the battery (below) and the low-speed fade
-            lo, _ = self.em.mg_limits(self.mg2, obs.omega_mg2)
+            lo, _ = self.lim.mg_limits(self.mg2, obs.omega_mg2)
             t_ring = max(t_ring, lo * self.k2 * self._regen_fade(v))
         elif not forward and wheel_nm > 0.0 and v < 0.0:
-            _, hi = self.em.mg_limits(self.mg2, obs.omega_mg2)
+            _, hi = self.lim.mg_limits(self.mg2, obs.omega_mg2)
             t_ring = min(t_ring, hi * self.k2 * self._regen_fade(v))
         m3, m2, bus = self._fit_battery(obs, m3, t_ring)
         ring_out = m2 * self.k2 - self.i * m3
@@ -270,39 +272,36 @@ class Allocator:
         brake = hold_brake_nm if hold else (min(self.max_brake_nm, max(0.0, delivered - wheel_nm)) if wheel_nm < 0.0 else 0.0)
         return Allocation(0.0, m3, m2, brake, False, target, delivered - brake, 0.0, bus)
 
-    def engine_on(self, regime: Regime, obs: Observation, wheel_nm: float, engine_power_w: float, hold: bool, hold_brake_nm: float, dt: float) -> Allocation:
-        """POWER_SPLIT, MAX_POWER and MG1_LOCKED. Engine at its operating point (best-efficiency
-        line for the requested power; maximum power; or the locked speed), MG1 reacts it and sets the
-        engine speed (or is locked), MG2 fills the rest."""
+    def engine_on(self, regime: Regime, obs: Observation, wheel_nm: float, setpoint: EngineSetpoint, hold: bool, hold_brake_nm: float, dt: float) -> Allocation:
+        """POWER_SPLIT, MAX_POWER and MG1_LOCKED. The engine at the strategy's set point (speed and
+        torque; with MG1 locked the speed is the lock's), capped to what the engine gives and MG1
+        can react now; MG1 reacts it and sets the engine speed (or is locked), MG2 fills the rest."""
         a = self.a
-        em = self.em
+        lim = self.lim
         omega_ring = obs.omega_mg2 / self.k2
         w_e = obs.omega_engine
         fired = w_e >= self.eng.firing_speed_rad_s
-        t_full = self.eng.max_torque_nm(w_e) * em.p.limit_margin  # full load now, with margin
+        t_full = self.eng.max_torque_nm(w_e) * lim.p.limit_margin  # full load now, with margin
         t_ring = 0.0 if hold else wheel_nm / self.it
         lock = False
-        if regime is Regime.MAX_POWER:
-            w_t, t_e = em.max_power_point(omega_ring)
-        elif regime is Regime.MG1_LOCKED:
+        w_t, t_e = setpoint.speed_rad_s, max(setpoint.torque_nm, 0.0)
+        if regime is Regime.MG1_LOCKED:
             w_t = self.lock_ratio * omega_ring
             if self.lock_engaged or abs(obs.omega_mg1) < a.lock_sync_rad_s:
                 self.lock_engaged = True
                 lock = True
-            t_e = min(max(engine_power_w, 0.0) / max(w_e, 1.0), t_full)
-        else:
-            w_t, t_e = em.operating_point(engine_power_w, omega_ring)
+            t_e = min(t_e, t_full)
         if regime is not Regime.MG1_LOCKED:
             self.lock_engaged = False
         if fired:
             t_e = min(t_e, t_full)
             if not lock:
-                t_e = min(t_e, em.engine_torque_cap_nm(w_e, omega_ring))
+                t_e = min(t_e, lim.engine_torque_cap_nm(w_e, omega_ring))
         t_e_eff = t_e if fired else 0.0
-        blo, bhi = em.battery_limits_w(obs.soc)
+        blo, bhi = lim.battery_limits_w(obs.soc)
         battery_limited = False
         if not lock:
-            w_ref, dw_ref = self._reference(w_t, w_e, em.engine_speed_window(omega_ring), dt)
+            w_ref, dw_ref = self._reference(w_t, w_e, lim.engine_speed_window(omega_ring), dt)
             q1 = self.j_carrier * dw_ref + self._speed_loop(w_ref, w_e, dt, integrate=False)
             q_max = self.j_carrier * 2.0 * a.engine_accel_max_rad_s2
             q1 = min(q_max, max(-q_max, q1))

@@ -14,7 +14,8 @@ from typing import NamedTuple
 
 from hybrid_sim.control.allocation import Allocation, AllocationParams, Allocator
 from hybrid_sim.control.driver import Driver, DriverOutput, DriverParams
-from hybrid_sim.control.energy import EnergyManager, EnergyParams
+from hybrid_sim.control.energy import EnergyParams, Strategy, make_strategy
+from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.regimes import ENGINE_OFF, ENGINE_ON, Regime
 from hybrid_sim.control.supervisor import Demand, PlantFacts, SupervisorParams, next_regime
@@ -33,6 +34,7 @@ class ControllerSettings:
     driver: DriverParams = field(default_factory=DriverParams)
     supervisor: SupervisorParams = field(default_factory=SupervisorParams)
     energy: EnergyParams = field(default_factory=EnergyParams)
+    limits: LimitParams = field(default_factory=LimitParams)
     allocation: AllocationParams = field(default_factory=AllocationParams)
 
     def validate(self) -> None:
@@ -42,6 +44,7 @@ class ControllerSettings:
             self.driver.validate()
             self.supervisor.validate()
             self.energy.validate()
+            self.limits.validate()
             self.allocation.validate()
         except ValueError as exc:
             raise ControlError(str(exc)) from None
@@ -64,9 +67,10 @@ class ControllerOutput(NamedTuple):  # immutable; built every control period (ch
 
 
 class Controller:
-    """Supervisory controller for one parameter set ``params`` following ``cycle``."""
+    """Supervisory controller for one parameter set ``params`` following ``cycle``. ``trajectory``:
+    the optimal trajectory the ``dp`` strategy follows (``hybrid_sim.optimal.Trajectory``)."""
 
-    def __init__(self, params, cycle: Cycle, settings: ControllerSettings | None = None) -> None:
+    def __init__(self, params, cycle: Cycle, settings: ControllerSettings | None = None, *, trajectory=None) -> None:
         self.settings = settings or ControllerSettings()
         self.settings.validate()
         s = self.settings
@@ -81,8 +85,13 @@ class Controller:
         j_wheels = 2.0 * (v.front_wheel_inertia_kgm2 + v.rear_wheel_inertia_kgm2) + ring_j * g.final_ratio**2
         self.mass_eq_kg = v.mass_kg + j_wheels / self.r**2
         self.driver = Driver(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r, road_load_n=v.road_load_n, dt_s=self.dt)
-        self.energy = EnergyManager(params, s.energy)
-        self.alloc = Allocator(params, self.energy, s.allocation)
+        self.limits = Limits(params, s.limits)
+        try:
+            self.strategy: Strategy = make_strategy(s.energy.strategy, params, self.limits, s.energy,
+                                                    mass_eq_kg=self.mass_eq_kg, dt_s=self.dt, trajectory=trajectory)
+        except ValueError as exc:
+            raise ControlError(str(exc)) from None
+        self.alloc = Allocator(params, self.limits, s.allocation)
         self.facts = PlantFacts(
             firing_speed_rad_s=params.engine.firing_speed_rad_s,
             lock_ratio=g.i / (1.0 + g.i),
@@ -90,7 +99,6 @@ class Controller:
             engine_max_torque=params.engine.max_torque_nm,
         )
         self.regime = Regime.EV_LAUNCH
-        self._p_engine: float | None = None
         self._entered_s: float | None = None
         self._command_cls = None
 
@@ -111,12 +119,14 @@ class Controller:
         )
 
     def demand(self, obs: Observation, d: DriverOutput) -> Demand:
-        """The supervisor's input: the driver's demand and the energy manager's power request."""
+        """The supervisor's input: the driver's demand and the strategy's power request and
+        on/off decision."""
         wheel_w = d.wheel_torque_nm * obs.speed_mps / self.r
-        p_charge = self.energy.charge_power_w(obs.soc)
-        loss = self.settings.energy.drivetrain_loss_fraction
-        p_req = max(wheel_w, 0.0) * (1.0 + loss) + p_charge + self.params.battery.aux_load_w
-        return Demand(d.target_speed_mps, d.ref_accel_mps2, d.wheel_torque_nm, wheel_w, p_req, self.cycle.full_demand and d.ref_speed_mps > obs.speed_mps + 0.5)
+        st = self.strategy
+        p_req = st.power_request_w(obs, wheel_w)
+        wanted = st.engine_wanted(obs, d.wheel_torque_nm, self.regime in ENGINE_ON)
+        full = self.cycle.full_demand and d.ref_speed_mps > obs.speed_mps + 0.5
+        return Demand(d.target_speed_mps, d.ref_accel_mps2, d.wheel_torque_nm, wheel_w, p_req, full, wanted)
 
     def command(self, obs: Observation):
         """The command for the period starting at ``obs.t_s``, and what was decided."""
@@ -139,27 +149,15 @@ class Controller:
         hb = s.driver.hold_brake_nm
         r = self.regime
         if r not in ENGINE_ON:
-            self._p_engine = None
+            self.strategy.reset()
         self.alloc.predict(obs)
         if r in ENGINE_OFF:
             a = self.alloc.electric(r, obs, d.wheel_torque_nm, d.hold, hb, self.dt)
         elif r is Regime.ENGINE_START:
             a = self.alloc.engine_start(obs, d.wheel_torque_nm, d.hold, hb, self.dt)
         else:
-            # the engine follows a low-pass filtered power request (no speed hunting on pedal noise)
-            p_req = max(dem.engine_power_request_w, s.energy.engine_min_power_w)
-            if changed and self._p_engine is None:
-                self._p_engine = s.energy.engine_min_power_w
-            prev = p_req if self._p_engine is None else self._p_engine
-            tau = s.energy.engine_power_tau_s if p_req > prev else s.energy.engine_power_tau_down_s
-            k = min(1.0, self.dt / tau) if tau > 0 else 1.0
-            self._p_engine = prev + k * (p_req - prev)
-            # never more than the wheels plus what the battery may absorb (charge limit, SOC window)
-            blo, _ = self.energy.battery_limits_w(obs.soc)
-            p_cap = max(dem.wheel_power_w, 0.0) + 0.5 * (-blo)
-            self._p_engine = min(self._p_engine, max(p_cap, 0.0))
-            p_e = self._p_engine if r is not Regime.MAX_POWER else p_req
-            a = self.alloc.engine_on(r, obs, d.wheel_torque_nm, p_e, d.hold, hb, self.dt)
+            sp = self.strategy.setpoint(r, obs, d.wheel_torque_nm, dem.wheel_power_w, changed)
+            a = self.alloc.engine_on(r, obs, d.wheel_torque_nm, sp, d.hold, hb, self.dt)
         if r is not Regime.MG1_LOCKED:
             self.alloc.lock_engaged = False
         tol = 1.0

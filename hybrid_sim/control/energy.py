@@ -1,182 +1,304 @@
-"""Energy management: engine operating points on the best-efficiency line of the fuel map,
-charge-sustaining SOC control around a target, and the machine and battery limits that every
-command respects before it leaves the controller.
+"""Energy management: the strategy that decides the engine operating point (on or off, speed,
+torque). The allocation then turns that set point into torques within the limits; it never calls
+back into a strategy (the contract is one-way: strategy -> EngineSetpoint -> allocation).
+
+Strategies (``make_strategy``):
+
+- ``rule``: charge-sustaining rules. The engine power is the wheel power plus a charge power that
+  drives the SOC toward a speed-dependent target (lower at speed, to leave room for the kinetic
+  energy that regeneration will bring back), and the engine speed for that power is chosen for the
+  system: fuel power plus the equivalent fuel of the bus power (engine, MG1, MG2 and their losses
+  together), so power recirculation (MG1 motoring, MG2 generating) is used only where it pays.
+- ``ecms``: adaptive equivalent-consumption minimisation (A-ECMS): at each decision the engine
+  state and operating point that minimise fuel power + s·battery power, with the equivalence
+  factor s adapted on the SOC error.
+- ``dp``: replays an optimal trajectory (``hybrid_sim.optimal``) through the same controller path.
+
+The on/off decision of ``ecms`` and ``dp`` reaches the supervisor as ``engine_wanted``; the
+supervisor keeps the sequencing (engine start, dwell, regeneration) for every strategy.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
+from hybrid_sim.control.limits import Limits
+from hybrid_sim.control.observation import Observation
+from hybrid_sim.control.regimes import Regime
 from hybrid_sim.cycles.interp import interp_scalar, segment_slopes
+
+STRATEGY_NAMES: tuple[str, ...] = ("rule", "ecms", "dp")
+
+
+class EngineSetpoint(NamedTuple):
+    """The engine operating point a strategy asks for: speed rad/s, brake torque N·m (>= 0)."""
+
+    speed_rad_s: float
+    torque_nm: float
 
 
 @dataclass(frozen=True)
 class EnergyParams:
     """Energy-management parameters (declared; defaults assumed and calibrated, see docs/control.md)."""
 
-    soc_target: float = 0.60                 # charge-sustaining target (Prius window centred near 60 %)
+    strategy: str = "rule"                   # rule | ecms | dp
+    soc_target: float = 0.60                 # charge-sustaining target at rest (Prius window centred near 60 %)
+    kinetic_recovery_fraction: float = 0.5   # share of the kinetic energy expected back in the battery at
+                                             # first (assumed); then learnt from each braking (below)
+    recovery_learning_rate: float = 0.5      # weight of the latest braking in the learnt share (assumed)
     soc_gain_w: float = 150000.0             # charge power per unit SOC error, W (5 % -> 7.5 kW)
     charge_power_max_w: float = 8000.0       # SOC controller output limit, W
     engine_min_power_w: float = 6000.0       # a running engine is loaded at least this much (efficiency)
     engine_power_tau_s: float = 0.5          # low-pass time constant of a rising engine power request, s
     engine_power_tau_down_s: float = 0.1     # ... and of a falling one (the battery absorbs the lag)
     drivetrain_loss_fraction: float = 0.08   # request margin for the electric path losses
-    soc_taper: float = 0.01                  # battery limits taper to zero over this SOC at the window's edges
-    limit_margin: float = 0.98               # commands stay at or below this fraction of each limit
-    mg1_speed_margin: float = 0.95           # engine speeds keep |MG1| below this fraction of its max
+    equivalence_factor: float = 2.6          # W of fuel per W of battery power (1 / (engine × electric path
+                                             # marginal efficiency) ≈ 1 / (0.42 × 0.9), assumed)
+    setpoint_period_s: float = 0.1           # the operating point is re-optimised this often, s
+    ecms_soc_gain: float = 8.0               # A-ECMS: s = s0 · (1 + gain · (target − SOC)) (assumed)
+    ecms_switch_margin_w: float = 1500.0     # A-ECMS: hysteresis on the on/off cost comparison, W (assumed)
 
     def validate(self) -> None:
+        if self.strategy not in STRATEGY_NAMES:
+            raise ValueError(f"energy parameter strategy must be one of {', '.join(STRATEGY_NAMES)}, got {self.strategy!r}")
         if not (0.0 < self.soc_target < 1.0):
             raise ValueError(f"energy parameter soc_target must be in (0, 1), got {self.soc_target!r}")
-        for name in ("soc_gain_w", "charge_power_max_w", "engine_min_power_w", "engine_power_tau_s", "engine_power_tau_down_s", "drivetrain_loss_fraction"):
+        for name in ("kinetic_recovery_fraction", "recovery_learning_rate", "soc_gain_w", "charge_power_max_w", "engine_min_power_w",
+                     "engine_power_tau_s", "engine_power_tau_down_s", "drivetrain_loss_fraction",
+                     "equivalence_factor", "setpoint_period_s", "ecms_soc_gain", "ecms_switch_margin_w"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"energy parameter {name} must be finite and >= 0, got {v!r}")
-        if not (0.5 < self.limit_margin <= 1.0 and 0.5 < self.mg1_speed_margin <= 1.0):
-            raise ValueError("energy parameters limit_margin and mg1_speed_margin must be in (0.5, 1]")
 
 
-class EnergyManager:
-    """Operating points and limits for one parameter set ``p`` (a ``hybrid_sim.model`` parameter set)."""
+class Strategy(Protocol):
+    """What the controller asks of a strategy once per control period."""
 
-    def __init__(self, p, params: EnergyParams) -> None:
-        params.validate()
-        self.p = params
+    name: str
+
+    def power_request_w(self, obs: Observation, wheel_power_w: float) -> float:
+        """Engine power the strategy asks for now, W (the supervisor's thresholds read it)."""
+
+    def engine_wanted(self, obs: Observation, wheel_nm: float, engine_on: bool) -> bool | None:
+        """The strategy's on/off decision, or None to leave it to the supervisor's rules."""
+
+    def setpoint(self, regime: Regime, obs: Observation, wheel_nm: float, wheel_power_w: float, entered: bool) -> EngineSetpoint:
+        """The engine operating point for an engine-on regime."""
+
+
+class SystemCost:
+    """Equivalent fuel power of an engine operating point in steady state, W: fuel power plus
+    ``s`` × bus power, where MG1 reacts the engine (M3 = −T/(1+i)) and MG2 gives the rest of the
+    ring torque (the allocation's steady-state split). Scalar component calls: few candidates."""
+
+    def __init__(self, p, limits: Limits) -> None:
         self.eng = p.engine
         self.gear = p.gear
         self.mg1 = p.mg1
         self.mg2 = p.mg2
+        self.aux_w = p.battery.aux_load_w
+        self.lim = limits
+        self.i = p.gear.i
+        self.k2 = p.gear.mg2_ratio
+
+    def bus_power_w(self, omega_engine: float, torque_nm: float, omega_ring: float, ring_nm: float) -> float:
+        """Bus power, W, of the steady-state split, or inf if MG1 or MG2 cannot give it."""
+        i = self.i
+        w3 = self.gear.omega_sun(omega_engine, omega_ring)
+        m3 = -torque_nm / (1.0 + i)
+        lo, hi = self.lim.mg_limits(self.mg1, w3)
+        if not (lo <= m3 <= hi):
+            return math.inf
+        m2 = (ring_nm + i * m3) / self.k2
+        w2 = omega_ring * self.k2
+        lo, hi = self.lim.mg_limits(self.mg2, w2)
+        if not (lo <= m2 <= hi):
+            return math.inf
+        return self.mg1.electric_power_w(w3, m3) + self.mg2.electric_power_w(w2, m2) + self.aux_w
+
+    def cost_w(self, s: float, omega_engine: float, torque_nm: float, omega_ring: float, ring_nm: float) -> float:
+        bus = self.bus_power_w(omega_engine, torque_nm, omega_ring, ring_nm)
+        if torque_nm > 0.0:
+            return self.eng.fuel_power_w(omega_engine, torque_nm) + s * bus
+        return s * bus
+
+
+class RuleStrategy:
+    """Charge-sustaining rules with a speed-dependent SOC target and a system-optimal engine speed."""
+
+    name = "rule"
+
+    def __init__(self, p, limits: Limits, params: EnergyParams, *, mass_eq_kg: float, dt_s: float) -> None:
+        self.p = params
+        self.lim = limits
+        self.cost = SystemCost(p, limits)
+        self.eng = p.engine
         self.bat = p.battery
         self.i = p.gear.i
-        e = p.engine
-        w_lo = max(e.min_running_speed_rad_s, e.firing_speed_rad_s) * 1.05
-        w_hi = e.max_speed_rad_s * 0.98
-        self.omega_run_min = w_lo
-        self.omega_run_max = w_hi
-        ws = np.linspace(w_lo, w_hi, 160)
+        self.k2 = p.gear.mg2_ratio
+        self.it = p.gear.final_ratio
+        self.aux_w = p.battery.aux_load_w
+        self.dt = dt_s
+        self.mass_eq_kg = mass_eq_kg
+        # stored energy per unit SOC at the target, J
+        self.j_per_soc = p.battery.capacity_c * p.battery.ocv_v(params.soc_target)
+        self.soc_floor = p.battery.soc_min + 0.05
+        self._p_engine: float | None = None
+        self._omega_choice: float | None = None
+        self._choice_age_s = math.inf
+        self._best_line(p.engine)
+        self.recovery_fraction = params.kinetic_recovery_fraction
+        self._braking: tuple[float, float] | None = None  # (kinetic energy J, SOC) where braking began
+        self._last_kinetic: tuple[float, float] = (0.0, 0.0)
+        self._request_w = 0.0  # the last power_request_w answer (the controller asks it first each period)
+
+    def _best_line(self, e) -> None:
+        """Engine-alone best-efficiency line: for each power the speed that burns the least fuel."""
+        lim = self.lim
+        ws = np.linspace(lim.omega_run_min, lim.omega_run_max, 160)
         tmax = np.array([e.max_torque_nm(w) for w in ws])
-        self.max_power_w = float(np.max(ws * tmax))
-        k_max = int(np.argmax(ws * tmax))
-        self.max_power_omega = float(ws[k_max])
-        # best-efficiency line: for each power, the speed that burns the least fuel
-        powers = np.linspace(0.0, self.max_power_w, 121)
+        powers = np.linspace(0.0, lim.max_power_w, 121)
         best_w = []
         for pw in powers:
             if pw <= 0.0:
-                best_w.append(w_lo)
+                best_w.append(lim.omega_run_min)
                 continue
             tq = pw / ws
-            ok = tq <= tmax * 0.999
             fuel = np.array([e.fuel_power_w(w, t) for w, t in zip(ws, tq)])
-            fuel[~ok] = np.inf
-            best_w.append(float(ws[int(np.argmin(fuel))]) if np.isfinite(fuel).any() else self.max_power_omega)
-        # make the line monotonic in speed (a smooth, well-behaved set point)
+            fuel[tq > tmax * 0.999] = np.inf
+            best_w.append(float(ws[int(np.argmin(fuel))]) if np.isfinite(fuel).any() else lim.max_power_omega)
         self.line_power_w = tuple(float(x) for x in powers)
-        self.line_omega = tuple(float(x) for x in np.maximum.accumulate(np.array(best_w)))
+        self.line_omega = tuple(float(x) for x in np.maximum.accumulate(np.array(best_w)))  # monotonic set point
         self._line_slopes = segment_slopes(self.line_power_w, self.line_omega)
-        # the last battery_limits_w answer (its inputs are soc and frozen parameters: never stale)
-        self._battery_limits_soc = math.nan
-        self._battery_limits = (0.0, 0.0)
 
-    # ---- engine operating points -------------------------------------------------------------
-    def engine_speed_window(self, omega_ring: float) -> tuple[float, float]:
-        """Engine speeds (rad/s) that keep MG1 within its speed limit at this ring speed and the
-        engine within its running range."""
-        i = self.i
-        w3 = self.mg1.max_speed_rad_s * self.p.mg1_speed_margin
-        lo = (i * omega_ring - w3) / (1.0 + i)
-        hi = (i * omega_ring + w3) / (1.0 + i)
-        return max(lo, self.omega_run_min), min(hi, self.omega_run_max)
-
-    def engine_torque_cap_nm(self, omega_engine: float, omega_ring: float) -> float:
-        """Largest engine torque at this speed that the engine gives (full load, with margin) and
-        MG1 can react at the sun speed it implies (M3 = -M1/(1+i) within MG1's envelope)."""
-        m = self.p.limit_margin
-        lo = self.mg1.torque_limits_nm(self.gear.omega_sun(omega_engine, omega_ring))[0] * m  # as mg_limits
-        return min(self.eng.max_torque_nm(omega_engine) * m, -(1.0 + self.i) * lo)
-
-    def operating_point(self, power_w: float, omega_ring: float) -> tuple[float, float]:
-        """(engine speed rad/s, engine torque N·m) on the best-efficiency line for ``power_w``,
-        shifted into the speed window allowed by MG1 at this ring speed; the torque is capped to
-        what the engine gives and MG1 can react there."""
-        pw = min(max(power_w, 0.0), self.max_power_w)
-        w = interp_scalar(pw, self.line_power_w, self.line_omega, self._line_slopes)  # = numpy.interp
-        lo, hi = self.engine_speed_window(omega_ring)
-        if lo <= hi:
-            w = min(max(w, lo), hi)
-        t = pw / w if w > 0.0 else 0.0
-        return w, min(t, self.engine_torque_cap_nm(w, omega_ring))
-
-    def max_power_point(self, omega_ring: float) -> tuple[float, float]:
-        """(speed, torque) of the largest engine power reachable at this ring speed (engine full
-        load, MG1 speed window and MG1 reaction torque)."""
-        lo, hi = self.engine_speed_window(omega_ring)
-        if lo > hi:
-            w = self.max_power_omega
-            return w, self.engine_torque_cap_nm(w, omega_ring)
-        best_p, best_w, best_t = 0.0, lo, 0.0
-        cap = self.engine_torque_cap_nm
-        for k in range(25):
-            w = lo + (hi - lo) * k / 24.0
-            t = cap(w, omega_ring)
-            if t * w > best_p:
-                best_p, best_w, best_t = t * w, w, t
-        return best_w, best_t
+    def reset(self) -> None:
+        self._p_engine = None
+        self._omega_choice = None
+        self._choice_age_s = math.inf
 
     # ---- charge sustaining -------------------------------------------------------------------
-    def charge_power_w(self, soc: float) -> float:
+    def soc_target_at(self, speed_mps: float) -> float:
+        """SOC target at this speed: the target at rest less the share of the kinetic energy that
+        regeneration is expected to return (½·m_eq·v² × recovery fraction)."""
+        e_kin = 0.5 * self.mass_eq_kg * speed_mps * speed_mps
+        return max(self.soc_floor, self.p.soc_target - self.recovery_fraction * e_kin / self.j_per_soc)
+
+    def learn_recovery(self, obs: Observation, wheel_power_w: float) -> None:
+        """Learn the share of the kinetic energy that a braking brings back to the battery: over
+        each braking (negative wheel power), stored energy gained / kinetic energy lost."""
+        e_kin = 0.5 * self.mass_eq_kg * obs.speed_mps * obs.speed_mps
+        if wheel_power_w < 0.0 and obs.speed_mps > 0.5:
+            if self._braking is None:
+                self._braking = self._last_kinetic
+        elif self._braking is not None:
+            e0, soc0 = self._braking
+            self._braking = None
+            lost = e0 - e_kin
+            if lost > 0.02 * self.j_per_soc:  # a braking worth 2 % SOC: enough to measure
+                share = min(1.0, max(0.0, (obs.soc - soc0) * self.j_per_soc / lost))
+                self.recovery_fraction += self.p.recovery_learning_rate * (share - self.recovery_fraction)
+        self._last_kinetic = (e_kin, obs.soc)
+
+    def charge_power_w(self, soc: float, speed_mps: float = 0.0) -> float:
         """Battery charge power asked of the engine, W (negative = discharge allowed)."""
         p = self.p
-        return min(p.charge_power_max_w, max(-p.charge_power_max_w, p.soc_gain_w * (p.soc_target - soc)))
+        return min(p.charge_power_max_w, max(-p.charge_power_max_w, p.soc_gain_w * (self.soc_target_at(speed_mps) - soc)))
 
-    # ---- limits -------------------------------------------------------------------------------
-    def mg_limits(self, machine, omega: float) -> tuple[float, float]:
-        lo, hi = machine.torque_limits_nm(omega)
-        m = self.p.limit_margin
-        return lo * m, hi * m
+    def power_request_w(self, obs: Observation, wheel_power_w: float) -> float:
+        self.learn_recovery(obs, wheel_power_w)
+        loss = self.p.drivetrain_loss_fraction
+        self._request_w = max(wheel_power_w, 0.0) * (1.0 + loss) + self.charge_power_w(obs.soc, obs.speed_mps) + self.aux_w
+        return self._request_w
 
-    def battery_limits_w(self, soc: float) -> tuple[float, float]:
-        """(min, max) bus power, W, the controller allows (negative = charging); margins applied,
-        and tapered to zero over the last ``soc_taper`` of the SOC window so that the window is
-        never crossed within a control period (the plant's limit drops to zero beyond it)."""
-        if soc == self._battery_limits_soc:  # a pure function of soc, asked several times per period
-            return self._battery_limits
-        b = self.bat
-        m = self.p.limit_margin
-        w = self.p.soc_taper
-        lo, hi = -b.max_charge_power_w * m, b.max_discharge_power_w * m
-        if w > 0.0:
-            lo *= min(1.0, max(0.0, (b.soc_max - soc) / w))
-            hi *= min(1.0, max(0.0, (soc - b.soc_min) / w))
-        plo, phi = b.power_limits_w(soc)
-        self._battery_limits_soc, self._battery_limits = soc, (max(lo, plo), min(hi, phi))
-        return self._battery_limits
+    def engine_wanted(self, obs: Observation, wheel_nm: float, engine_on: bool) -> bool | None:
+        return None
 
-    def bus_power_w(self, omega_mg1: float, mg1_nm: float, omega_mg2: float, mg2_nm: float) -> float:
-        """Battery terminal power, W, for these machine torques (aux load included)."""
-        return (
-            self.mg1.electric_power_w(omega_mg1, mg1_nm)
-            + self.mg2.electric_power_w(omega_mg2, mg2_nm)
-            + self.bat.aux_load_w
-        )
+    # ---- operating point ---------------------------------------------------------------------
+    def line_speed(self, power_w: float) -> float:
+        """Engine speed, rad/s, of the engine-alone best-efficiency line at this power."""
+        pw = min(max(power_w, 0.0), self.lim.max_power_w)
+        return interp_scalar(pw, self.line_power_w, self.line_omega, self._line_slopes)  # = numpy.interp
 
-    def mg2_torque_for_bus_power(self, target_w: float, omega_mg1: float, mg1_nm: float, omega_mg2: float, mg2_nm: float) -> float:
-        """The MG2 torque nearest ``mg2_nm`` (same sign side) at which the bus power equals ``target_w``
-        (bisection on the monotonic P_e(T) of MG2)."""
-        fixed = self.mg1.electric_power_w(omega_mg1, mg1_nm) + self.bat.aux_load_w
-        lo, hi = (0.0, mg2_nm) if mg2_nm >= 0.0 else (mg2_nm, 0.0)
-        f = lambda t: fixed + self.mg2.electric_power_w(omega_mg2, t) - target_w  # noqa: E731
-        flo, fhi = f(lo), f(hi)
-        if flo * fhi > 0.0:
-            return lo if abs(flo) < abs(fhi) else hi
-        for _ in range(40):
-            mid = 0.5 * (lo + hi)
-            fm = f(mid)
-            if (fm > 0.0) == (fhi > 0.0):
-                hi, fhi = mid, fm
-            else:
-                lo, flo = mid, fm
-        return lo if abs(flo) <= abs(fhi) else hi
+    def system_speed(self, power_w: float, omega_ring: float, ring_nm: float) -> float:
+        """The engine speed in MG1's window that delivers ``power_w`` at the least equivalent fuel
+        power of the whole system (candidates spread over the window plus the line's own speed)."""
+        lo, hi = self.lim.engine_speed_window(omega_ring)
+        w_line = self.line_speed(power_w)
+        if lo > hi:
+            return w_line
+        s = self.p.equivalence_factor
+        cap = self.lim.engine_torque_cap_nm
+        best_w, best_c = min(max(w_line, lo), hi), math.inf
+        n = 16
+        for k in range(n + 1):
+            w = best_w if k == n else lo + (hi - lo) * k / (n - 1)
+            t = power_w / w
+            if t > cap(w, omega_ring):
+                continue
+            c = self.cost.cost_w(s, w, t, omega_ring, ring_nm)
+            if c < best_c:
+                best_c, best_w = c, w
+        return best_w
+
+    def filtered_power_w(self, request_w: float, wheel_power_w: float, soc: float, entered: bool) -> float:
+        """The engine follows a low-pass filtered power request (no speed hunting on pedal noise),
+        never more than the wheels plus what the battery may absorb."""
+        p = self.p
+        p_req = max(request_w, p.engine_min_power_w)
+        if entered and self._p_engine is None:
+            self._p_engine = p.engine_min_power_w
+        prev = p_req if self._p_engine is None else self._p_engine
+        tau = p.engine_power_tau_s if p_req > prev else p.engine_power_tau_down_s
+        k = min(1.0, self.dt / tau) if tau > 0 else 1.0
+        pe = prev + k * (p_req - prev)
+        blo, _ = self.lim.battery_limits_w(soc)
+        self._p_engine = min(pe, max(max(wheel_power_w, 0.0) + 0.5 * (-blo), 0.0))
+        return self._p_engine
+
+    def setpoint(self, regime: Regime, obs: Observation, wheel_nm: float, wheel_power_w: float, entered: bool) -> EngineSetpoint:
+        omega_ring = obs.omega_mg2 / self.k2
+        if regime is Regime.MAX_POWER:
+            self.filtered_power_w(self._request_w, wheel_power_w, obs.soc, entered)
+            return EngineSetpoint(*self.lim.max_power_point(omega_ring))
+        pe = self.filtered_power_w(self._request_w, wheel_power_w, obs.soc, entered)
+        if regime is Regime.MG1_LOCKED:
+            w_lock = self.i / (1.0 + self.i) * omega_ring
+            return EngineSetpoint(w_lock, max(pe, 0.0) / max(obs.omega_engine, 1.0))
+        self._choice_age_s += self.dt
+        ring_nm = wheel_nm / self.it
+        if entered or self._omega_choice is None or self._choice_age_s >= self.p.setpoint_period_s - 1e-9:
+            self._omega_choice = self.system_speed(pe, omega_ring, ring_nm)
+            self._choice_age_s = 0.0
+        return self._capped(self._omega_choice, pe, omega_ring)
+
+    def operating_point(self, power_w: float, omega_ring: float, ring_nm: float) -> EngineSetpoint:
+        """The system-optimal set point for ``power_w`` at this ring speed and ring torque demand."""
+        return self._capped(self.system_speed(power_w, omega_ring, ring_nm), power_w, omega_ring)
+
+    def _capped(self, omega: float, power_w: float, omega_ring: float) -> EngineSetpoint:
+        """Speed kept in MG1's window, torque = power / speed capped to what MG1 can react."""
+        lo, hi = self.lim.engine_speed_window(omega_ring)
+        w = min(max(omega, lo), hi) if lo <= hi else omega
+        t = max(power_w, 0.0) / w if w > 0.0 else 0.0
+        return EngineSetpoint(w, min(t, self.lim.engine_torque_cap_nm(w, omega_ring)))
+
+
+def make_strategy(name: str, p, limits: Limits, params: EnergyParams, *, mass_eq_kg: float, dt_s: float, cycle=None, trajectory=None) -> Strategy:
+    """The strategy called ``name`` for parameter set ``p``."""
+    if name == "rule":
+        return RuleStrategy(p, limits, params, mass_eq_kg=mass_eq_kg, dt_s=dt_s)
+    if name == "ecms":
+        from hybrid_sim.control.ecms import EcmsStrategy
+
+        return EcmsStrategy(p, limits, params, mass_eq_kg=mass_eq_kg, dt_s=dt_s)
+    if name == "dp":
+        from hybrid_sim.control.replay import DpReplayStrategy
+
+        if trajectory is None:
+            raise ValueError("strategy 'dp' needs an optimal trajectory (hybrid-sim optimal --out FILE)")
+        return DpReplayStrategy(p, limits, params, trajectory, mass_eq_kg=mass_eq_kg, dt_s=dt_s)
+    raise ValueError(f"unknown strategy {name!r} (known: {', '.join(STRATEGY_NAMES)})")

@@ -27,6 +27,7 @@ class Demand(NamedTuple):  # immutable; built every control period (cheaper than
     wheel_power_w: float            # wheel_torque × wheel speed (negative when braking)
     engine_power_request_w: float   # wheel power (if positive) + charge power + losses estimate
     full_demand: bool = False       # the driver's pedal is floored (0-100 scenario)
+    engine_wanted: bool | None = None  # the strategy's on/off decision (None: the speed/power/SOC rules)
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,8 @@ class SupervisorParams:
     engine_stop_power_w: float = 4000.0
     soc_start: float = 0.50                         # engine starts below this SOC ...
     soc_stop: float = 0.56                          # ... and may stop again only above this one
+    strategy_soc_floor: float = 0.45                # with a strategy's own on/off decision (ecms, dp):
+                                                    # the engine runs below this SOC whatever it says
     engine_start_timeout_s: float = 3.0             # give up cranking and retry after this
     mg1_lock_speed_mps: float = 105.0 * KMH        # constant high speed: lock MG1 above ...
     mg1_unlock_speed_mps: float = 98.0 * KMH       # ... and release below
@@ -95,6 +98,8 @@ class PlantFacts:
 def engine_needed(obs: Observation, demand: Demand, sp: SupervisorParams, *, engine_on: bool) -> bool:
     """Start (engine off) / keep running (engine on) conditions, with hysteresis."""
     v = obs.speed_mps
+    if demand.engine_wanted is not None:  # the strategy decides; a low SOC still starts the engine
+        return demand.engine_wanted or obs.soc < sp.strategy_soc_floor
     if engine_on:
         return v >= sp.engine_stop_speed_mps or demand.engine_power_request_w >= sp.engine_stop_power_w or obs.soc < sp.soc_stop
     return v > sp.engine_start_speed_mps or demand.engine_power_request_w > sp.engine_start_power_w or obs.soc < sp.soc_start

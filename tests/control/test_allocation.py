@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from hybrid_sim.control.allocation import AllocationParams, Allocator, steady_state_split
-from hybrid_sim.control.energy import EnergyManager, EnergyParams
+from hybrid_sim.control.energy import EnergyParams, EngineSetpoint, RuleStrategy
+from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.regimes import Regime
 
@@ -22,8 +23,12 @@ DT = 0.01
 @pytest.fixture(scope="module", params=["prius_gen2", "prius_gen4"])
 def plant(request):
     p = load_params(request.param)
-    em = EnergyManager(p, EnergyParams())
-    return p, em
+    lim = Limits(p, LimitParams())
+    return p, lim
+
+
+def strategy(p, lim):
+    return RuleStrategy(p, lim, EnergyParams(), mass_eq_kg=p.vehicle.mass_kg, dt_s=DT)
 
 
 def make_obs(p, v_mps, omega_engine, soc=0.6):
@@ -49,13 +54,13 @@ def test_steady_state_split_numbers():
 
 
 def test_power_split_steady_state_balance(plant):
-    p, em = plant
-    al = Allocator(p, em, AllocationParams())
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
     v, wheel_nm, p_e = 20.0, 300.0, 15000.0
     w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
-    w_t, t_e = em.operating_point(p_e, w4)
+    w_t, t_e = strategy(p, lim).operating_point(p_e, w4, wheel_nm / p.gear.final_ratio)
     obs = make_obs(p, v, w_t)                    # engine already at its target speed
-    a = al.engine_on(Regime.POWER_SPLIT, obs, wheel_nm, p_e, False, 0.0, DT)
+    a = al.engine_on(Regime.POWER_SPLIT, obs, wheel_nm, EngineSetpoint(w_t, t_e), False, 0.0, DT)
     i = p.gear.i
     assert a.engine_nm == pytest.approx(t_e) and t_e > 0
     assert a.mg1_nm == pytest.approx(-t_e / (1 + i), rel=1e-9)        # MG1 reacts the engine
@@ -67,68 +72,70 @@ def test_power_split_steady_state_balance(plant):
 
 
 def test_power_split_speed_loop_moves_engine_toward_target(plant):
-    p, em = plant
-    al = Allocator(p, em, AllocationParams())
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
     v, p_e = 20.0, 15000.0
     w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
-    w_t, _ = em.operating_point(p_e, w4)
-    slow = al.engine_on(Regime.POWER_SPLIT, make_obs(p, v, w_t - 30.0), 300.0, p_e, False, 0.0, DT)
+    sp = strategy(p, lim).operating_point(p_e, w4, 300.0 / p.gear.final_ratio)
+    w_t = sp.speed_rad_s
+    slow = al.engine_on(Regime.POWER_SPLIT, make_obs(p, v, w_t - 30.0), 300.0, sp, False, 0.0, DT)
     al.reset_loop()
-    fast = al.engine_on(Regime.POWER_SPLIT, make_obs(p, v, w_t + 30.0), 300.0, p_e, False, 0.0, DT)
+    fast = al.engine_on(Regime.POWER_SPLIT, make_obs(p, v, w_t + 30.0), 300.0, sp, False, 0.0, DT)
     i = p.gear.i
     assert slow.engine_nm + (1 + i) * slow.mg1_nm > 0.0        # net carrier torque accelerates
     assert fast.engine_nm + (1 + i) * fast.mg1_nm < 0.0        # ... or decelerates the engine
 
 
 def test_mg1_locked_balance(plant):
-    p, em = plant
-    al = Allocator(p, em, AllocationParams())
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
     g = p.gear
     v, wheel_nm, p_e = 33.3, 300.0, 22000.0
     w4 = v / p.vehicle.wheel_radius_m * g.final_ratio
     w_lock = g.i * w4 / (1 + g.i)
     obs = make_obs(p, v, w_lock)
     assert abs(obs.omega_mg1) < 1e-9                          # ω1 (1+i) = i ω4
-    a = al.engine_on(Regime.MG1_LOCKED, obs, wheel_nm, p_e, False, 0.0, DT)
+    a = al.engine_on(Regime.MG1_LOCKED, obs, wheel_nm, EngineSetpoint(w_lock, p_e / w_lock), False, 0.0, DT)
     assert a.mg1_lock and a.mg1_nm == 0.0
     assert a.engine_nm == pytest.approx(p_e / w_lock, rel=1e-9)
     assert ring_torque(p, a, locked=True) * g.final_ratio == pytest.approx(wheel_nm, rel=1e-6)
 
 
 def test_mg1_lock_waits_for_synchronous_speed(plant):
-    p, em = plant
-    al = Allocator(p, em, AllocationParams())
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
     g = p.gear
     v = 33.3
     w4 = v / p.vehicle.wheel_radius_m * g.final_ratio
-    a = al.engine_on(Regime.MG1_LOCKED, make_obs(p, v, g.i * w4 / (1 + g.i) + 40.0), 500.0, 20000.0, False, 0.0, DT)
+    w_lock = g.i * w4 / (1 + g.i)
+    a = al.engine_on(Regime.MG1_LOCKED, make_obs(p, v, w_lock + 40.0), 500.0, EngineSetpoint(w_lock, 20000.0 / w_lock), False, 0.0, DT)
     assert not a.mg1_lock                                       # MG1 still turning: sync first
     assert a.engine_speed_target_rad_s == pytest.approx(g.i * w4 / (1 + g.i))
 
 
 def test_max_power_uses_engine_full_load(plant):
-    p, em = plant
-    al = Allocator(p, em, AllocationParams())
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
     v = 15.0
     w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
-    w_t, t_e = em.max_power_point(w4)
-    a = al.engine_on(Regime.MAX_POWER, make_obs(p, v, w_t), 5000.0, 1e5, False, 0.0, DT)
+    w_t, t_e = lim.max_power_point(w4)
+    a = al.engine_on(Regime.MAX_POWER, make_obs(p, v, w_t), 5000.0, EngineSetpoint(w_t, t_e), False, 0.0, DT)
     assert a.engine_nm == pytest.approx(t_e)
     # no other engine speed in MG1's window gives more power that MG1 can react
-    lo_w, hi_w = em.engine_speed_window(w4)
+    lo_w, hi_w = lim.engine_speed_window(w4)
     for w in np.linspace(lo_w, hi_w, 50):
-        assert em.engine_torque_cap_nm(w, w4) * w <= t_e * w_t * 1.01
-    assert t_e * w_t > 0.6 * em.max_power_w
+        assert lim.engine_torque_cap_nm(w, w4) * w <= t_e * w_t * 1.01
+    assert t_e * w_t > 0.6 * lim.max_power_w
     # MG1 reacts the engine (steady state), and MG2 and the battery give what they can on top
     assert a.engine_nm + (1 + p.gear.i) * a.mg1_nm == pytest.approx(0.0, abs=1e-6)
     lo, hi = p.mg2.torque_limits_nm(make_obs(p, v, w_t).omega_mg2)
     assert a.mg2_nm > 0.0
-    assert a.mg2_nm >= 0.95 * hi or a.bus_power_w >= 0.95 * em.battery_limits_w(0.6)[1]
+    assert a.mg2_nm >= 0.95 * hi or a.bus_power_w >= 0.95 * lim.battery_limits_w(0.6)[1]
 
 
 def test_ev_launch_mg2_only(plant):
-    p, em = plant
-    al = Allocator(p, em, AllocationParams())
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
     obs = make_obs(p, 5.0, 0.0)
     a = al.electric(Regime.EV_LAUNCH, obs, 800.0, False, 1500.0, DT)
     assert a.engine_nm == 0.0 and a.mg1_nm == 0.0 and a.brake_nm == 0.0   # engine held, MG1 free
@@ -137,16 +144,16 @@ def test_ev_launch_mg2_only(plant):
 
 
 def test_ev_pulls_a_spinning_engine_down_and_mg2_compensates(plant):
-    p, em = plant
-    al = Allocator(p, em, AllocationParams())
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
     a = al.electric(Regime.EV_LAUNCH, make_obs(p, 10.0, 150.0), 400.0, False, 1500.0, DT)
     assert a.engine_nm == 0.0 and a.mg1_nm < 0.0                # MG1 decelerates the carrier
     assert ring_torque(p, a) * p.gear.final_ratio == pytest.approx(400.0, rel=1e-6)
 
 
 def test_regen_blending(plant):
-    p, em = plant
-    al = Allocator(p, em, AllocationParams())
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
     g = p.gear
     # moderate braking at speed: all electric
     a = al.electric(Regime.REGEN_BRAKING, make_obs(p, 15.0, 0.0), -300.0, False, 1500.0, DT)
@@ -155,7 +162,7 @@ def test_regen_blending(plant):
     # hard braking: friction takes what MG2 and the battery cannot
     a = al.electric(Regime.REGEN_BRAKING, make_obs(p, 15.0, 0.0), -3000.0, False, 1500.0, DT)
     assert a.brake_nm > 0.0 and a.regen_wheel_nm + a.brake_nm == pytest.approx(3000.0, rel=1e-6)
-    assert a.bus_power_w >= em.battery_limits_w(0.6)[0] - 1.0
+    assert a.bus_power_w >= lim.battery_limits_w(0.6)[0] - 1.0
     # low speed: friction only
     a = al.electric(Regime.REGEN_BRAKING, make_obs(p, 0.5, 0.0), -500.0, False, 1500.0, DT)
     assert a.mg2_nm == pytest.approx(0.0, abs=1e-9) and a.brake_nm == pytest.approx(500.0)
@@ -168,16 +175,16 @@ def test_regen_blending(plant):
 
 
 def test_reverse_mg2_backwards(plant):
-    p, em = plant
-    al = Allocator(p, em, AllocationParams())
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
     a = al.electric(Regime.REVERSE, make_obs(p, -1.0, 0.0), -400.0, False, 1500.0, DT)
     assert a.engine_nm == 0.0 and a.mg1_nm == 0.0 and a.mg2_nm < 0.0
     assert a.mg2_nm * p.gear.mg2_ratio * p.gear.final_ratio == pytest.approx(-400.0)
 
 
 def test_engine_start_cranks_with_mg1_and_mg2_compensates(plant):
-    p, em = plant
-    al = Allocator(p, em, AllocationParams())
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
     a = al.engine_start(make_obs(p, 10.0, 0.0), 300.0, False, 1500.0, DT)
     assert a.engine_nm == 0.0                                    # no fuel while cranking
     assert (1 + p.gear.i) * a.mg1_nm > p.engine.hold_capacity_nm  # breaks the engine loose
@@ -188,20 +195,23 @@ def test_engine_start_cranks_with_mg1_and_mg2_compensates(plant):
 
 
 def test_commands_within_limits_for_random_states(plant):
-    p, em = plant
+    p, lim = plant
     rng = np.random.default_rng(7)
-    al = Allocator(p, em, AllocationParams())
+    al = Allocator(p, lim, AllocationParams())
     for _ in range(400):
         v = rng.uniform(0.0, 38.0)
         w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
-        lo_w, hi_w = em.engine_speed_window(w4)
+        lo_w, hi_w = lim.engine_speed_window(w4)
         we = rng.uniform(max(lo_w, 0.0), max(hi_w, lo_w + 1.0))
         soc = rng.uniform(0.3, 0.9)
         obs = make_obs(p, v, we, soc)
         regime = rng.choice([Regime.POWER_SPLIT, Regime.MAX_POWER, Regime.EV_LAUNCH, Regime.REGEN_BRAKING, Regime.ENGINE_START])
         wheel = rng.uniform(-4000.0, 4000.0)
-        if regime in (Regime.POWER_SPLIT, Regime.MAX_POWER):
-            a = al.engine_on(regime, obs, wheel, rng.uniform(0, 60000.0), False, 0.0, DT)
+        if regime is Regime.POWER_SPLIT:
+            sp = strategy(p, lim).operating_point(rng.uniform(0, 60000.0), w4, wheel / p.gear.final_ratio)
+            a = al.engine_on(regime, obs, wheel, sp, False, 0.0, DT)
+        elif regime is Regime.MAX_POWER:
+            a = al.engine_on(regime, obs, wheel, EngineSetpoint(*lim.max_power_point(w4)), False, 0.0, DT)
         elif regime is Regime.ENGINE_START:
             a = al.engine_start(obs, wheel, False, 0.0, DT)
         else:
@@ -212,7 +222,7 @@ def test_commands_within_limits_for_random_states(plant):
         assert lo - 1e-9 <= a.mg2_nm <= hi + 1e-9
         assert 0.0 <= a.engine_nm <= p.engine.max_torque_nm(we) + 1e-9 or (a.engine_nm >= 0 and we < p.engine.firing_speed_rad_s)
         blo, bhi = p.battery.power_limits_w(soc)
-        bus = em.bus_power_w(obs.omega_mg1, a.mg1_nm, obs.omega_mg2, a.mg2_nm)
+        bus = lim.bus_power_w(obs.omega_mg1, a.mg1_nm, obs.omega_mg2, a.mg2_nm)
         # the aux load is served whatever the SOC: at the SOC floor the bus may still draw it
         assert blo - 1.0 <= bus <= max(bhi, p.battery.aux_load_w) + 1.0
         assert 0.0 <= a.brake_nm <= p.vehicle.max_brake_torque_nm
