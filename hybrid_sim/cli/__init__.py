@@ -15,6 +15,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "demo": ("hybrid_sim.cli.demo", "run the ROS graph in lockstep over a drive cycle and print a summary"),
     "run": ("hybrid_sim.cli.run", "run a drive cycle (headless, without ROS, with --headless)"),
     "sweep": ("hybrid_sim.cli.sweep", "run a parameter sweep spec on Dask: one headless run and one table row per point"),
+    "optimal": ("hybrid_sim.cli.optimal", "the fuel floor of a cycle by dynamic programming (--out FILE: the optimal trajectory)"),
     "analyze": ("hybrid_sim.cli.analyze", "summarise a recorded bag (table, --json, --report DIR)"),
     "replay": ("hybrid_sim.cli.replay", "republish a bag's messages on their topics"),
     "export": ("hybrid_sim.cli.export", "export a bag's topics to CSV files"),

@@ -192,7 +192,8 @@ class Allocator:
         m2, bus = self._mg2_and_battery(obs, obs.soc, m3, t_ring + self.i * m3)
         return m3, m2, bus
 
-    def _regen_fade(self, speed: float) -> float:
+    def regen_fade(self, speed: float) -> float:
+        """Share of the braking MG2 may regenerate at this speed, m/s (friction takes over when slow)."""
         a = self.a
         s = abs(speed)
         if s >= a.regen_full_speed_mps:
@@ -235,10 +236,10 @@ class Allocator:
         elif forward and wheel_nm < 0.0:
             # braking: the electric share, limited by MG2, the battery (below) and the low-speed fade
             lo, _ = self.lim.mg_limits(self.mg2, obs.omega_mg2)
-            t_ring = max(t_ring, lo * self.k2 * self._regen_fade(v))
+            t_ring = max(t_ring, lo * self.k2 * self.regen_fade(v))
         elif not forward and wheel_nm > 0.0 and v < 0.0:
             _, hi = self.lim.mg_limits(self.mg2, obs.omega_mg2)
-            t_ring = min(t_ring, hi * self.k2 * self._regen_fade(v))
+            t_ring = min(t_ring, hi * self.k2 * self.regen_fade(v))
         m3, m2, bus = self._fit_battery(obs, m3, t_ring)
         ring_out = m2 * self.k2 - self.i * m3
         delivered = ring_out * self.it

@@ -66,6 +66,14 @@ class ControllerOutput(NamedTuple):  # immutable; built every control period (ch
     done: bool
 
 
+def equivalent_mass_kg(params) -> float:
+    """The car plus the wheel and powertrain inertias reflected to the wheels, kg (engine stopped)."""
+    v, g = params.vehicle, params.gear
+    ring_j = g.ring_inertia_kgm2 + params.mg2.inertia_kgm2 * g.mg2_ratio**2 + g.sun_inertia_kgm2 * g.i**2 + params.mg1.inertia_kgm2 * g.i**2
+    j_wheels = 2.0 * (v.front_wheel_inertia_kgm2 + v.rear_wheel_inertia_kgm2) + ring_j * g.final_ratio**2
+    return v.mass_kg + j_wheels / v.wheel_radius_m**2
+
+
 class Controller:
     """Supervisory controller for one parameter set ``params`` following ``cycle``. ``trajectory``:
     the optimal trajectory the ``dp`` strategy follows (``hybrid_sim.optimal.Trajectory``)."""
@@ -80,10 +88,7 @@ class Controller:
         v = params.vehicle
         g = params.gear
         self.r = v.wheel_radius_m
-        # equivalent mass: the car plus wheel and powertrain inertias reflected to the wheels
-        ring_j = g.ring_inertia_kgm2 + params.mg2.inertia_kgm2 * g.mg2_ratio**2 + g.sun_inertia_kgm2 * g.i**2 + params.mg1.inertia_kgm2 * g.i**2
-        j_wheels = 2.0 * (v.front_wheel_inertia_kgm2 + v.rear_wheel_inertia_kgm2) + ring_j * g.final_ratio**2
-        self.mass_eq_kg = v.mass_kg + j_wheels / self.r**2
+        self.mass_eq_kg = equivalent_mass_kg(params)
         self.driver = Driver(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r, road_load_n=v.road_load_n, dt_s=self.dt)
         self.limits = Limits(params, s.limits)
         try:

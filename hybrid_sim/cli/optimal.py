@@ -1,0 +1,75 @@
+"""``hybrid-sim optimal``: the fuel floor of a drive cycle by dynamic programming on the
+quasi-static plant (the same component models and gear set, with an engine start cost), from a
+start SOC back to it. Prints the floor, the grid and the runtime; ``--out FILE`` writes the optimal
+trajectory (engine on/off, speed, torque, SOC) for the ``dp`` strategy and ``analyze --optimal``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--cycle", default="udds", help="shipped cycle (udds, hwfet, nedc, wltc) or a CSV path (default: udds)")
+    parser.add_argument("--vehicle", default="prius_gen2", help="shipped parameter set or a YAML path (default: prius_gen2)")
+    parser.add_argument("--soc0", type=float, default=0.60, help="start (and end) SOC 0..1 (default: 0.60, the controller's target)")
+    parser.add_argument("--soc-step", type=float, default=None, help="SOC grid spacing (default: 0.002)")
+    parser.add_argument("--n-speed", type=int, default=None, help="engine speed grid points (default: 40)")
+    parser.add_argument("--n-torque", type=int, default=None, help="engine torque grid points (default: 40)")
+    parser.add_argument("--out", metavar="FILE", help="write the optimal trajectory (JSON) to FILE")
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+
+
+def _fail(msg: str) -> int:
+    print(f"hybrid-sim optimal: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def main(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from hybrid_sim.cycles import CycleError, load_cycle
+    from hybrid_sim.model import ModelError, load_params
+    from hybrid_sim.optimal import DpGrid, solve
+    from hybrid_sim.optimal.trajectory import Trajectory, _jsonable
+
+    try:
+        cycle = load_cycle(args.cycle)
+    except CycleError as exc:
+        return _fail(str(exc))
+    try:
+        params = load_params(args.vehicle)
+    except ModelError as exc:
+        return _fail(str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__)
+    except (OSError, ValueError) as exc:
+        return _fail(f"cannot load vehicle {args.vehicle!r}: {exc}")
+    grid = DpGrid()
+    for name, attr in (("soc_step", "soc_step"), ("n_speed", "n_speed"), ("n_torque", "n_torque")):
+        if getattr(args, name) is not None:
+            grid = replace(grid, **{attr: getattr(args, name)})
+    try:
+        result = solve(params, cycle, soc_start=args.soc0, grid=grid)
+    except ValueError as exc:
+        return _fail(str(exc))
+    s = result.summary
+    if args.out:
+        try:
+            Trajectory.from_result(result).write(args.out)
+        except OSError as exc:
+            return _fail(f"cannot write {args.out!r}: {exc.strerror or exc}")
+    if args.json:
+        print(json.dumps(_jsonable(s), sort_keys=True))
+        return 0
+    g = s["grid"]
+    print(f"vehicle            {s['vehicle']}")
+    print(f"cycle              {s['cycle']}  ({s['distance_m'] / 1000:.3f} km)")
+    print(f"fuel floor         {s['fuel_g']:.1f} g   {s['fuel_l_per_100km']:.3f} L/100 km   {s['mpg_us']:.2f} mpg (US)")
+    print(f"SOC start / end    {s['soc_start'] * 100:.2f} % / {s['soc_end'] * 100:.2f} %  (fuel corrected to the start SOC "
+          f"at the DP's marginal {s['marginal_g_per_soc']:.0f} g per unit SOC: {s['fuel_g'] - s['fuel_g_uncorrected']:+.2f} g)")
+    print(f"engine             {s['engine_starts']} starts, on {s['engine_on_s']:.0f} s (a start costs {s['start_energy_j'] / 1000:.2f} kJ of battery energy)")
+    print(f"grid               SOC step {g['soc_step']} ({g['n_soc']} nodes), {g['n_speed']} engine speeds x {g['n_torque']} torques, {g['step_s']:.0f} s steps")
+    print(f"runtime            {s['runtime_s']:.1f} s")
+    if args.out:
+        print(f"trajectory         {args.out}")
+    return 0
