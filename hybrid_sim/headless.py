@@ -46,6 +46,24 @@ RECORDED_TOPICS: tuple[str, ...] = (topics.CLOCK, topics.BATTERY, topics.ODOMETR
 Sink = Callable[[str, int, bytes], None]
 
 
+class BagSink:
+    """A run's (topic, stamp_ns, CDR bytes) messages into a new bag folder ``path``: log and
+    publish time = the stamp. ``run_headless(..., sink=BagSink(path).write)``, then ``close()``."""
+
+    def __init__(self, path: str | Path) -> None:
+        from hybrid_sim.bag.writer import BagWriter
+
+        self.w = BagWriter(path)
+        for topic in RECORDED_TOPICS:
+            self.w.add_topic(topic)
+
+    def write(self, topic: str, stamp_ns: int, data: bytes) -> None:
+        self.w.write_serialized(topic, data, stamp_ns, stamp_ns)
+
+    def close(self) -> None:
+        self.w.close()
+
+
 @dataclass
 class RunResult:
     """A finished run: the summary (a flat dict of numbers), time series at the control rate and the

@@ -82,9 +82,10 @@ def main(args: argparse.Namespace) -> int:
     writer = None
     if args.out:
         from hybrid_sim.bag.errors import BagError
+        from hybrid_sim.headless import BagSink
 
         try:
-            writer = _open_writer(Path(args.out), params)
+            writer = BagSink(Path(args.out))
         except BagError as exc:
             return _fail(str(exc))
     try:
@@ -117,26 +118,3 @@ def _jsonable(x):
     if isinstance(x, float) and not math.isfinite(x):
         return None
     return x
-
-
-class _BagSink:
-    """The runner's (topic, stamp_ns, CDR bytes) messages into a bag: log and source time = the stamp."""
-
-    def __init__(self, writer) -> None:
-        from hybrid_sim.headless import RECORDED_TOPICS
-
-        self.w = writer
-        for topic in RECORDED_TOPICS:
-            writer.add_topic(topic)
-
-    def write(self, topic: str, stamp_ns: int, data: bytes) -> None:
-        self.w.write_serialized(topic, data, stamp_ns, stamp_ns)
-
-    def close(self) -> None:
-        self.w.close()
-
-
-def _open_writer(out: Path, params):
-    from hybrid_sim.bag.writer import BagWriter
-
-    return _BagSink(BagWriter(out))

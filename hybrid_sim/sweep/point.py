@@ -82,13 +82,10 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
         settings = _settings(inputs.get("strategy"))
         sink = None
         if bag_dir is not None:
-            from hybrid_sim.bag.writer import BagWriter
+            from hybrid_sim.headless import BagSink
 
-            writer = BagWriter(Path(bag_dir) / point_id)
-            bag = writer
-
-            def sink(topic: str, stamp_ns: int, msg: dict[str, Any]) -> None:
-                bag.write(topic, msg, log_time_ns=stamp_ns)
+            writer = BagSink(Path(bag_dir) / point_id)
+            sink = writer.write
         result = run_headless(params, inputs["cycle"], settings=settings, soc0=inputs.get("soc0"), dt_s=inputs["dt"],
                               sink=sink)
         row.update(figures(result.summary))
