@@ -6,7 +6,7 @@
     python benchmarks/bench_batch.py --quick    # 2 runs of the first 100 s
     python benchmarks/bench_batch.py --runs 8 --window-s 1369   # a real sweep (whole UDDS)
 
-Each run is ``hybrid_sim.headless.run_headless`` (1 kHz physics, controller 100 Hz, no ROS). The
+Each run is ``hybrid_sim.sim.headless.run_headless`` (1 kHz physics, controller 100 Hz, no ROS). The
 ideal scaling on this 2-core machine is 2.0; it is shared, so the load average is printed.
 """
 
@@ -28,7 +28,7 @@ def _one(task: tuple[str, float, float]) -> tuple[float, float, float, int, floa
     """One headless run: (simulated s, wall s, fuel g, worker pid, CPU s of the run)."""
     warnings.filterwarnings("ignore", message=".*profile-shifted.*")
     from hybrid_sim.cycles import load_cycle
-    from hybrid_sim.headless import run_headless
+    from hybrid_sim.sim.headless import run_headless
     from hybrid_sim.model import load_params
 
     vehicle, mass_kg, window_s = task

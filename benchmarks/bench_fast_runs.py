@@ -53,7 +53,7 @@ def timed_process(argv: list[str]) -> float:
 
 
 def in_process(vehicle: str, repeats: int) -> None:
-    from hybrid_sim.headless import run_headless
+    from hybrid_sim.sim.headless import run_headless
 
     warnings.simplefilter("ignore")
     print(f"\n## 1. headless UDDS in-process after warm-up ({vehicle}), load {load_now()}")

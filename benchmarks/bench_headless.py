@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A whole UDDS headless (``hybrid_sim.headless.run_headless``: 1 kHz physics, full controller at
+"""A whole UDDS headless (``hybrid_sim.sim.headless.run_headless``: 1 kHz physics, full controller at
 100 Hz, no ROS) against FASTSim 3.1.0 ``SimDrive(veh, cyc).walk()`` on its
 ``2016_TOYOTA_Prius_Two.yaml`` and bundled ``udds.csv`` (1 s steps), timed in the same script.
 
@@ -52,7 +52,7 @@ def fastsim_walk(repeats: int) -> tuple[list[float], dict] | None:
 
 def run_ours(vehicle: str, window_s: float | None):
     from hybrid_sim.cycles import load_cycle
-    from hybrid_sim.headless import run_headless
+    from hybrid_sim.sim.headless import run_headless
 
     c = load_cycle("udds")
     if window_s is not None:
@@ -64,7 +64,7 @@ def run_ours(vehicle: str, window_s: float | None):
 
 def breakdown(vehicle: str, window_s: float) -> dict[str, float]:
     """Seconds spent in each stage of run_headless over the first ``window_s`` of UDDS."""
-    import hybrid_sim.headless as hl
+    import hybrid_sim.sim.headless as hl
     import hybrid_sim.interface.messages as hm
     from hybrid_sim.control.controller import Controller
     from hybrid_sim.cycles import load_cycle

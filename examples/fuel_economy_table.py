@@ -4,7 +4,7 @@
     python examples/fuel_economy_table.py [--vehicles prius_gen2 prius_gen4] [--cycles udds hwfet nedc wltc]
                                           [--json results.json]
 
-Each cycle is re-run from the previous run's final SOC until |ΔSOC| < 0.5 % (hybrid_sim.headless.
+Each cycle is re-run from the previous run's final SOC until |ΔSOC| < 0.5 % (hybrid_sim.sim.headless.
 soc_balanced). Takes about 1-2 minutes of CPU per cycle and run.
 """
 
@@ -12,7 +12,7 @@ import argparse
 import json
 import warnings
 
-from hybrid_sim.headless import soc_balanced
+from hybrid_sim.sim.headless import soc_balanced
 
 REFERENCES = {  # L/100 km (FASTSim 3.1.0, prius_gen4) or US mpg (EPA unadjusted, prius_gen2)
     ("prius_gen4", "udds"): ("FASTSim 3.1.0", 3.710),

@@ -10,9 +10,8 @@ CORE_MODULES = [
     "hybrid_sim.cycles",
     "hybrid_sim.bag",
     "hybrid_sim.analysis",
-    "hybrid_sim.interface.topics",
-    "hybrid_sim.interface.messages",
-    "hybrid_sim.headless",
+    "hybrid_sim.interface",
+    "hybrid_sim.sim",
     "hybrid_sim.sweep",
 ]
 

@@ -84,8 +84,9 @@ def main() -> int:
     from hybrid_sim.interface.messages import clock_message, state_messages
     from hybrid_sim.model import Command, Powertrain, load_params
     from hybrid_sim.nodes import qos
-    from hybrid_sim.nodes.messages import StateEncoder, fill_message, message_class, to_dict
-    from hybrid_sim.nodes.powertrain_loop import LoopConfig, PowertrainLoop
+    from hybrid_sim.interface.encoder import Encoder as StateEncoder
+    from hybrid_sim.nodes.messages import fill_message, message_class, to_dict
+    from hybrid_sim.sim.loop import LoopConfig, PowertrainLoop
 
     sink = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "--sink"], env=child_env(),
                             start_new_session=True)

@@ -46,14 +46,14 @@ def main(args: argparse.Namespace) -> int:
               "lockstep ROS run, or add --headless to run in-process.", file=sys.stderr)
         return 2
     from hybrid_sim.cycles import CycleError, load_cycle
-    from hybrid_sim.headless import format_summary, run_headless, soc_balanced
+    from hybrid_sim.sim.headless import format_summary, run_headless, soc_balanced
     from hybrid_sim.model import ModelError, load_params
 
     if args.soc0 is not None and not (0.0 < args.soc0 < 1.0):
         return _fail(f"--soc0 must be between 0 and 1, got {args.soc0}")
     step = {}
     if args.dt is not None:
-        from hybrid_sim.headless import steps_per_period
+        from hybrid_sim.sim.headless import steps_per_period
 
         try:
             steps_per_period(args.dt)
@@ -82,7 +82,7 @@ def main(args: argparse.Namespace) -> int:
     writer = None
     if args.out:
         from hybrid_sim.bag.errors import BagError
-        from hybrid_sim.headless import BagSink
+        from hybrid_sim.sim.headless import BagSink
 
         try:
             writer = BagSink(Path(args.out))

@@ -77,6 +77,11 @@ class Driver:
         self.integral_m = 0.0
         self._sat_high = self._sat_low = False
 
+    @property
+    def saturated_high(self) -> bool:
+        """The powertrain could not deliver the last demand (reported by the allocation)."""
+        return self._sat_high
+
     def report_saturation(self, *, high: bool, low: bool) -> None:
         """Tell the driver that the last demand could not be delivered (upwards / downwards)."""
         self._sat_high, self._sat_low = high, low

@@ -43,7 +43,9 @@ __all__ = ["Encoder"]
 # primitive aligned to its size relative to the end of the header; a string is a uint32 byte
 # count (terminating NUL included), the UTF-8 bytes and the NUL; a sequence a uint32 count, then
 # the elements; a fixed array just the elements. Padding bytes are written as zeros (rclpy leaves
-# them uninitialised, so its bytes are not reproducible; a reader ignores them).
+# them uninitialised, so its bytes are not reproducible; a reader ignores them). Every message is
+# zero-padded to a whole number of 4 bytes, as Fast DDS delivers it (so that what a recorder gets
+# from the graph and what a headless run writes are the same bytes).
 _ENCAPSULATION = b"\x00\x01\x00\x00"
 _U32 = struct.Struct("<I").pack
 _ZEROS = tuple(bytes(n) for n in range(8))
@@ -77,7 +79,12 @@ class _Template:
         return offset, packer.pack_into
 
     def done(self) -> bytes:
-        return _ENCAPSULATION + bytes(self.body)
+        return _pad4(_ENCAPSULATION + bytes(self.body))
+
+
+def _pad4(data: bytes) -> bytes:
+    """``data`` zero-padded to a multiple of 4 bytes (the length of a DDS serialized payload)."""
+    return data + _ZEROS[-len(data) & 3]
 
 
 def _sec_nanosec(stamp_ns: int) -> tuple[int, int]:
@@ -280,7 +287,7 @@ class Encoder:
     @staticmethod
     def regime(out: Any) -> bytes:
         """``/controller/regime`` (std_msgs/String): the regime's name."""
-        return _ENCAPSULATION + _string(out.regime.value.encode())
+        return _pad4(_ENCAPSULATION + _string(out.regime.value.encode()))
 
     # ------------------------------------------------------------------ diagnostics
     def diagnostics(self, state: Any, stamp_ns: int, diagnostics: Mapping[str, Any] | None = None) -> bytes:
@@ -298,7 +305,7 @@ class Encoder:
             body = self._statuses_ascii(statuses, size)
         except _NotAscii:
             body = self._statuses_utf8(statuses, size)
-        return bytes(buf) + body
+        return _pad4(bytes(buf) + body)
 
     def _statuses_ascii(self, statuses: list, size: int) -> bytes:
         """The DiagnosticStatus array when every string is ASCII (the usual case: float reprs, ints,

@@ -17,7 +17,6 @@ import time
 from dataclasses import replace
 
 import rclpy
-from builtin_interfaces.msg import Time
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.executors import ExternalShutdownException
@@ -29,6 +28,7 @@ from std_msgs.msg import String
 from hybrid_sim.interface import topics
 from hybrid_sim.control.controller import ControlError, Controller, ControllerSettings
 from hybrid_sim.control.observation import observation_from_messages
+from hybrid_sim.interface.encoder import Encoder
 from hybrid_sim.interface.messages import command_efforts
 from hybrid_sim.cycles import CycleError, load_cycle
 from hybrid_sim.nodes import qos
@@ -74,6 +74,7 @@ class ControllerNode(Node):
         base = ControllerSettings(control_rate_hz=float(gp("control_rate_hz").value))
         settings = replace(base, energy=replace(base.energy, soc_target=float(gp("soc_target").value)))
         self.controller = Controller(self.params, self.cycle, settings)
+        self._encoder = Encoder(self.params)
         self.exit_when_done = bool(gp("exit_when_done").value)
         self.progress_period_s = float(gp("progress_period_s").value)
         path = str(gp("command_log").value)
@@ -146,7 +147,7 @@ class ControllerNode(Node):
         for d in (self._joint, self._battery):  # forget older unmatched halves
             for k in [k for k in d if k < stamp_ns]:
                 del d[k]
-        self._answer(joint, battery, stamp_ns, joint.header.stamp)
+        self._answer(joint, battery, stamp_ns)
 
     def answer(self, joint, battery, stamp_ns: int) -> bool:
         """Answer a state handed in directly (the composed deployment's in-process path) instead of
@@ -155,9 +156,9 @@ class ControllerNode(Node):
         usual; returns whether a command was published (``last_efforts`` holds it)."""
         if self.finished:
             return False
-        return self._answer(joint, battery, stamp_ns, Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000))
+        return self._answer(joint, battery, stamp_ns)
 
-    def _answer(self, joint, battery, stamp_ns: int, header_stamp) -> bool:
+    def _answer(self, joint, battery, stamp_ns: int) -> bool:
         if self._next_ns is not None and stamp_ns < self._next_ns:
             return False  # faster than control_rate_hz: act on every n-th state only
         self._next_ns = stamp_ns + self._period_ns - self._period_ns // 100
@@ -167,7 +168,7 @@ class ControllerNode(Node):
             self.get_logger().warning(f"ignoring state at {stamp_ns} ns: {exc}", throttle_duration_sec=5.0)
             return False
         cmd, out = self.controller.command(obs)
-        self._publish(cmd, out, header_stamp, stamp_ns)
+        self._publish(cmd, out, stamp_ns)
         if self.progress_period_s > 0 and out.t_s >= self._next_progress_s:
             self._next_progress_s += self.progress_period_s
             print(f"controller: t = {out.t_s:7.1f} / {self.cycle.duration_s:.0f} s, {out.regime.value}, "
@@ -180,29 +181,21 @@ class ControllerNode(Node):
                   flush=True)
         return True
 
-    def _publish(self, cmd, out, stamp, stamp_ns: int) -> None:
+    def _publish(self, cmd, out, stamp_ns: int) -> None:
+        """The command and the controller topics, as the interface encoder's bytes (the payloads
+        headless runs record)."""
         efforts = command_efforts(cmd)
         self.last_efforts = efforts
-        m = JointState()
-        m.header.stamp = stamp
-        m.name = list(topics.COMMAND_NAMES)
-        m.effort = efforts
-        self.pub_cmd.publish(m)
+        enc = self._encoder
+        self.pub_cmd.publish(enc.torque_cmd(cmd, stamp_ns))
         self.commands += 1
         if self._log is not None:
             self._log.write(f"{stamp_ns}," + ",".join(repr(e) for e in efforts) + "\n")
         if out.regime.value != self._last_regime:
             self._last_regime = out.regime.value
-            self.pub_regime.publish(String(data=out.regime.value))
-        t = TwistStamped()
-        t.header.stamp = stamp
-        t.twist.linear.x = float(out.target_speed_mps)
-        self.pub_target.publish(t)
-        w = WrenchStamped()
-        w.header.stamp = stamp
-        w.wrench.torque.y = float(out.wheel_torque_demand_nm)
-        w.wrench.force.x = float(out.friction_brake_demand_nm)
-        self.pub_demand.publish(w)
+            self.pub_regime.publish(enc.regime(out))
+        self.pub_target.publish(enc.target_speed(out, stamp_ns))
+        self.pub_demand.publish(enc.demand(out, stamp_ns))
 
     def close(self) -> None:
         if self._log is not None:

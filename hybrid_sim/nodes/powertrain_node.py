@@ -38,7 +38,7 @@ from hybrid_sim.model.errors import ModelError
 from hybrid_sim.nodes import qos
 from hybrid_sim.interface.encoder import Encoder
 from hybrid_sim.nodes.messages import message_class
-from hybrid_sim.nodes.powertrain_loop import MODES, LoopConfig, LoopConfigError, PowertrainLoop
+from hybrid_sim.sim.loop import MODES, LoopConfig, LoopConfigError, PowertrainLoop
 from hybrid_sim.nodes.executor import make_executor
 from hybrid_sim.nodes.realtime import RealtimeSettings, RealtimeSetupError, apply_realtime, parse_cpus
 

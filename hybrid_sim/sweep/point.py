@@ -66,7 +66,7 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
     """Run one point (``inputs`` as :class:`hybrid_sim.sweep.spec.Point` holds them) and return its
     row: ROW_KEYS, the inputs, the figures (ok) or the error (error), and ``wall_s``. With
     ``bag_dir`` the run is recorded there as a bag folder named by the point id."""
-    from hybrid_sim.headless import run_headless
+    from hybrid_sim.sim.headless import run_headless
     from hybrid_sim.model import load_params
     from hybrid_sim.sweep.spec import RUN_INPUTS
 

@@ -12,7 +12,7 @@ for name in ("rclpy", "sensor_msgs", "std_msgs", "geometry_msgs"):
 import warnings; warnings.simplefilter("ignore")
 from hybrid_sim.control import Controller, Regime
 from hybrid_sim.cycles import load_cycle
-from hybrid_sim.headless import run_headless
+from hybrid_sim.sim.headless import run_headless
 r = run_headless("prius_gen2", load_cycle("reverse"))
 print(r.summary["regime_time_s"]["REVERSE"])
 """

@@ -13,7 +13,7 @@ import pytest
 
 from hybrid_sim.control.regimes import Regime
 from hybrid_sim.cycles import load_cycle
-from hybrid_sim.headless import economy, run_headless, soc_corrected_fuel_g
+from hybrid_sim.sim.headless import economy, run_headless, soc_corrected_fuel_g
 
 warnings.simplefilter("ignore")
 from hybrid_sim.model import load_params  # noqa: E402

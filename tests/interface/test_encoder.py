@@ -24,7 +24,7 @@ from hybrid_sim.interface.messages import (
     target_speed_message,
 )
 from hybrid_sim.model import Command, Powertrain, load_params
-from hybrid_sim.nodes.powertrain_loop import LoopConfig, PowertrainLoop
+from hybrid_sim.sim.loop import LoopConfig, PowertrainLoop
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 COMMANDS = (Command(0.0, 0.0, 150.0), Command(80.0, -30.0, 20.0), Command(0.0, 0.0, 0.0, 4000.0),
@@ -111,7 +111,8 @@ def test_coverage_of_the_cases() -> None:
 
 @pytest.mark.parametrize("diag_kind", ["loop", "none", "safe_state"])
 def test_encoder_bytes_are_what_rosbags_writes_for_the_dicts(diag_kind) -> None:
-    """ROS-free: rosbags decodes our bytes to the dict's values, and writes back exactly our bytes."""
+    """ROS-free: rosbags decodes our bytes to the dict's values, and writes back exactly our bytes (but
+    for the zero padding to a multiple of 4 bytes that DDS gives every payload)."""
     encoders: dict[str, Encoder] = {}
     for params, state, stamp_ns, loop_diag, cmd, output in CASES:
         enc = encoders.setdefault(params.name, Encoder(params))
@@ -120,7 +121,8 @@ def test_encoder_bytes_are_what_rosbags_writes_for_the_dicts(diag_kind) -> None:
             type_name = topics.TOPIC_TYPES[topic]
             msg = TYPESTORE.deserialize_cdr(data, type_name)
             _same(_plain(msg), values, topic)
-            assert bytes(TYPESTORE.serialize_cdr(msg, type_name)) == data, topic
+            reference = bytes(TYPESTORE.serialize_cdr(msg, type_name))
+            assert data == reference + bytes(-len(reference) % 4), topic  # DDS pads payloads to 4 bytes
 
 
 def test_encoder_bytes_are_rclpy_messages_of_the_dicts() -> None:
@@ -138,6 +140,7 @@ def test_encoder_bytes_are_rclpy_messages_of_the_dicts() -> None:
             cls = message_class(topics.TOPIC_TYPES[topic])
             reference = serialize_message(fill_message(cls(), values))
             assert isinstance(got, bytes)
+            reference += bytes(-len(reference) % 4)  # as DDS delivers it
             if topic != topics.TORQUE_CMD:  # Fast-CDR aligns after its empty float64 sequences: other offsets
                 assert len(got) == len(reference), topic
                 differ = [i for i, (a, b) in enumerate(zip(got, reference)) if a != b]

@@ -28,7 +28,7 @@ def composed_argv(transport: str = "direct", **params) -> list[str]:
 
 @pytest.mark.parametrize("transport", ["direct", "dds"])
 def test_composed_lockstep_equals_headless(start_process, tmp_path: Path, transport: str) -> None:
-    from hybrid_sim.headless import run_headless
+    from hybrid_sim.sim.headless import run_headless
 
     c = load_cycle("udds").window(0.0, WINDOW_S)
     cycle = tmp_path / "window.csv"

@@ -90,7 +90,7 @@ def read_log(path: Path) -> list[tuple[int, tuple[float, ...]]]:
 
 
 def test_lockstep_ros_run_equals_headless(start_process, rclpy_context, ros_argv, tmp_path: Path) -> None:
-    from hybrid_sim.headless import run_headless
+    from hybrid_sim.sim.headless import run_headless
 
     cycle = write_window(tmp_path / "window.csv", 0.0, WINDOW_S)
     log = tmp_path / "commands.csv"

@@ -12,7 +12,7 @@ import warnings
 import pytest
 
 from hybrid_sim.cycles import CYCLE_NAMES
-from hybrid_sim.headless import run_headless, steps_per_period
+from hybrid_sim.sim.headless import run_headless, steps_per_period
 
 warnings.simplefilter("ignore")
 

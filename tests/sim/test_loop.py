@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from hybrid_sim.model import Command, Powertrain, load_params
-from hybrid_sim.nodes.powertrain_loop import LoopConfig, LoopConfigError, PowertrainLoop, safe_command
+from hybrid_sim.sim.loop import LoopConfig, LoopConfigError, PowertrainLoop, safe_command
 
 PARAMS = load_params("prius_gen2")
 P = 10_000_000  # control period, ns

@@ -1,0 +1,385 @@
+"""Headless runs: the model and the controller in one process, without ROS, as the lockstep ROS graph
+runs them. The plant goes through the powertrain node's own :class:`~hybrid_sim.sim.loop.PowertrainLoop`
+(the same command gate: validation, stale stamps, the ``cmd_timeout_s`` safe state; the same loop
+statistics), the controller sees the observation built from the same message values, and with a
+``sink`` every message is the powertrain and controller nodes' bytes (:mod:`hybrid_sim.interface.encoder`).
+
+>>> from hybrid_sim.sim.headless import run_headless
+>>> r = run_headless("prius_gen4", "udds")           # doctest: +SKIP
+>>> r.summary["mpg_us"]                               # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hybrid_sim.interface import topics
+from hybrid_sim.interface.encoder import Encoder
+from hybrid_sim.interface.messages import battery_message, command_efforts, joint_state_message
+from hybrid_sim.control.controller import Controller, ControllerSettings
+from hybrid_sim.control.observation import observation_from_messages
+from hybrid_sim.control.regimes import Regime
+from hybrid_sim.cycles import Cycle, load_cycle
+from hybrid_sim.sim.loop import LoopConfig, PowertrainLoop
+
+LITRES_PER_US_GALLON = 3.785411784
+METRES_PER_MILE = 1609.344
+
+DEFAULT_DT_S = 0.001
+"""The physics step of headless runs, s: the powertrain node's 1 kHz. A coarser step (``--dt``, down
+to one step per control period) is licensed by tests/sim/test_dt.py: the plant has no compliant
+shafts, so 10 ms changes fuel, SOC and the regime sequence by < 0.01 % on every shipped cycle."""
+
+MIN_DT_S = 1e-5
+"""The finest step accepted, s (bounds the cost of a run: 100 000 steps per simulated second)."""
+
+# the topics a run gives its sink, in the order of the lockstep graph's first period
+RECORDED_TOPICS: tuple[str, ...] = (topics.CLOCK, topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.DIAGNOSTICS,
+                                    topics.JOINT_STATES, topics.REGIME, topics.TARGET_SPEED, topics.DEMAND,
+                                    topics.TORQUE_CMD)
+# a message sink: (topic, stamp_ns, serialized CDR) -> None
+Sink = Callable[[str, int, bytes], None]
+
+
+class BagSink:
+    """A run's (topic, stamp_ns, CDR bytes) messages into a new bag folder ``path``: log and
+    publish time = the stamp. ``run_headless(..., sink=BagSink(path).write)``, then ``close()``."""
+
+    def __init__(self, path: str | Path) -> None:
+        from hybrid_sim.bag.writer import BagWriter
+
+        self.w = BagWriter(path)
+        for topic in RECORDED_TOPICS:
+            self.w.add_topic(topic)
+
+    def write(self, topic: str, stamp_ns: int, data: bytes) -> None:
+        self.w.write_serialized(topic, data, stamp_ns, stamp_ns)
+
+    def close(self) -> None:
+        self.w.close()
+
+
+@dataclass
+class RunResult:
+    """A finished run: the summary (a flat dict of numbers), time series at the control rate and the
+    command sequence (for comparisons with a ROS run)."""
+
+    vehicle: str
+    cycle: str
+    summary: dict[str, Any]
+    series: dict[str, np.ndarray] = field(repr=False)
+    commands: list[tuple[int, tuple[float, ...]]] = field(repr=False)
+    regimes: list[str] = field(repr=False)
+    wall_s: float = 0.0
+
+
+def _resolve(vehicle, cycle):
+    from hybrid_sim.model import load_params
+
+    p = load_params(vehicle) if isinstance(vehicle, (str, Path)) else vehicle
+    c = load_cycle(cycle) if isinstance(cycle, (str, Path)) else cycle
+    return p, c
+
+
+def run_headless(
+    vehicle: Any = "prius_gen2",
+    cycle: Cycle | str | Path = "udds",
+    *,
+    settings: ControllerSettings | None = None,
+    soc0: float | None = None,
+    dt_s: float = DEFAULT_DT_S,
+    control_rate_hz: float = 100.0,
+    sink: Sink | None = None,
+    progress: Callable[[float, float], None] | None = None,
+) -> RunResult:
+    """Run ``cycle`` with ``vehicle`` (a name, a YAML path or a loaded parameter set).
+
+    ``soc0``: initial SOC (default: the controller's SOC target). ``dt_s``: the physics step, a whole
+    fraction of the control period (:func:`steps_per_period`). ``sink`` receives every message
+    (the powertrain topics and the controller's) as the CDR bytes the nodes publish, for a bag. ``progress(t_s, duration_s)`` is called
+    about once per simulated 10 s.
+    """
+    from hybrid_sim.model import Powertrain
+
+    p, c = _resolve(vehicle, cycle)
+    base = settings or ControllerSettings()
+    if base.control_rate_hz != control_rate_hz:
+        from dataclasses import replace
+
+        base = replace(base, control_rate_hz=control_rate_hz)
+    n_sub = steps_per_period(dt_s, control_rate_hz)
+    ctrl = Controller(p, c, base)
+    config = LoopConfig(mode="lockstep", rate_hz=int(round(control_rate_hz)) * n_sub,
+                        publish_rate_hz=int(round(control_rate_hz)),
+                        initial_soc=base.energy.soc_target if soc0 is None else soc0)
+    loop = PowertrainLoop(Powertrain(p, dt_s=config.dt_s), config)
+    s = loop.state
+    r = ctrl.wheel_radius_m
+
+    cols: dict[str, list[float]] = {k: [] for k in SERIES_KEYS}
+    col_appends = tuple(cols[k].append for k in SERIES_KEYS)
+    regimes: list[str] = []
+    commands: list[tuple[int, tuple[float, ...]]] = []
+    clamped: Counter[str] = Counter()
+    lim = _Limits(p)
+    wall0 = time.perf_counter()
+    next_progress = 0.0
+    last_regime: str | None = None
+    enc = Encoder(p) if sink is not None else None
+    while True:
+        stamp_ns = loop.stamp_ns
+        if enc is not None:  # the powertrain node's publication of this state
+            sink(topics.CLOCK, stamp_ns, enc.clock(stamp_ns))
+            sink(topics.BATTERY, stamp_ns, enc.battery(s, stamp_ns))
+            sink(topics.ODOMETRY, stamp_ns, enc.odometry(s, stamp_ns))
+            sink(topics.FUEL, stamp_ns, enc.fuel(s, stamp_ns))
+            sink(topics.DIAGNOSTICS, stamp_ns, enc.diagnostics(s, stamp_ns, loop.diagnostics()))
+            sink(topics.JOINT_STATES, stamp_ns, enc.joint_states(s, stamp_ns))
+        obs = observation_from_messages(joint_state_message(s, stamp_ns), battery_message(s, p, stamp_ns), r)
+        cmd, out = ctrl.command(obs)
+        efforts = command_efforts(cmd)
+        commands.append((stamp_ns, tuple(efforts)))
+        regime = out.regime.value
+        regimes.append(regime)
+        if enc is not None:  # the controller node's answer
+            if regime != last_regime:
+                sink(topics.REGIME, stamp_ns, enc.regime(out))
+            sink(topics.TARGET_SPEED, stamp_ns, enc.target_speed(out, stamp_ns))
+            sink(topics.DEMAND, stamp_ns, enc.demand(out, stamp_ns))
+            sink(topics.TORQUE_CMD, stamp_ns, enc.torque_cmd(cmd, stamp_ns))
+        last_regime = regime
+        _append(col_appends, s, out, ctrl)
+        if progress is not None and s.t_s >= next_progress:
+            progress(s.t_s, c.duration_s)
+            next_progress += 10.0
+        if out.done:
+            break
+        # the node's command callback: the gate validates the command (a refused one leaves the held
+        # command, as the node's lockstep timeout then integrates with it), then one control period
+        if not loop.offer_command(topics.COMMAND_NAMES, efforts, stamp_ns).accepted:
+            loop.lockstep_timeouts += 1
+        s, _ = loop.advance_period()
+        lim.check(s)
+        if s.clamped:
+            clamped.update(s.clamped)
+    wall = time.perf_counter() - wall0
+    series = {k: np.asarray(v) for k, v in cols.items()}
+    summary = summarize(p, c, series, regimes, 1.0 / control_rate_hz)
+    summary["ledger_j"] = {k: float(v) for k, v in s.ledger.items()}
+    summary["clamped_steps"] = dict(clamped)
+    summary["limit_ratio_max"] = lim.ratios
+    summary["loop"] = loop.diagnostics()
+    summary["dt_s"] = dt_s
+    summary["wall_s"] = wall
+    return RunResult(p.name, c.name, summary, series, commands, regimes, wall)
+
+
+def steps_per_period(dt_s: float, control_rate_hz: float = 100.0) -> int:
+    """Physics steps of ``dt_s`` per control period; ValueError unless the period is a whole number
+    (>= 1) of steps of at least MIN_DT_S and of a whole number of nanoseconds (the stamps)."""
+    period_s = 1.0 / control_rate_hz
+    if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and MIN_DT_S <= dt_s <= period_s * (1 + 1e-12)):
+        raise ValueError(f"dt {dt_s!r} s must be between {MIN_DT_S:g} s and the control period {period_s:g} s")
+    ratio = period_s / dt_s
+    n_sub = int(round(ratio))
+    dt_ns = dt_s * 1e9
+    if abs(ratio - n_sub) > 1e-9 * n_sub or abs(dt_ns - round(dt_ns)) > 1e-6:
+        raise ValueError(f"dt {dt_s!r} s must divide the control period {period_s:g} s into whole steps of whole ns")
+    return n_sub
+
+
+SERIES_KEYS: tuple[str, ...] = (
+    "t_s", "speed_mps", "target_mps", "soc", "fuel_g", "distance_m", "omega_engine", "omega_mg1",
+    "omega_mg2", "engine_nm", "mg1_nm", "mg2_nm", "brake_nm", "battery_power_w", "wheel_demand_nm",
+    "saturated")
+
+
+def _append(col_appends, s, out, ctrl) -> None:
+    """Append the values of SERIES_KEYS at one control instant to their columns (float lists:
+    rows of tuples would be containers the garbage collector keeps scanning)."""
+    (t_s, speed, target, soc, fuel, distance, omega_engine, omega_mg1, omega_mg2, engine_nm, mg1_nm,
+     mg2_nm, brake_nm, battery_power, wheel_demand, saturated) = col_appends
+    t_s(s.t_s)
+    speed(s.speed_mps)
+    target(out.target_speed_mps)
+    soc(s.soc)
+    fuel(s.fuel_g)
+    distance(s.distance_m)
+    omega_engine(s.omega_engine)
+    omega_mg1(s.omega_mg1)
+    omega_mg2(s.omega_mg2)
+    engine_nm(s.engine_nm)
+    mg1_nm(s.mg1_nm)
+    mg2_nm(s.mg2_nm)
+    brake_nm(s.brake_nm)
+    battery_power(s.battery_voltage_v * s.battery_current_a)
+    wheel_demand(out.wheel_torque_demand_nm)
+    saturated(1.0 if ctrl.driver.saturated_high else 0.0)
+
+
+class _Limits:
+    """Largest ratio value/limit seen over a run, for each hard limit (1.0 = at the limit)."""
+
+    def __init__(self, p) -> None:
+        self.ratios: dict[str, float] = {k: 0.0 for k in (
+            "mg1_speed", "mg2_speed", "engine_speed", "mg1_torque", "mg2_torque", "battery_discharge",
+            "battery_charge", "soc_low", "soc_high")}
+        b = p.battery
+        self._mg1_speed, self._mg2_speed = p.mg1.max_speed_rad_s, p.mg2.max_speed_rad_s
+        self._engine_speed = p.engine.max_speed_rad_s
+        self._mg1_torque, self._mg2_torque = p.mg1.max_torque_nm, p.mg2.max_torque_nm
+        self._discharge_w, self._charge_w = b.max_discharge_power_w, b.max_charge_power_w
+        self._soc_low_span, self._soc_max = 1.0 - b.soc_min, b.soc_max
+
+    def check(self, s) -> None:
+        r = self.ratios
+        pw = s.battery_voltage_v * s.battery_current_a
+        # SOC window: 1.0 means at the bound, > 1 beyond it
+        for key, ratio in (
+            ("mg1_speed", abs(s.omega_mg1) / self._mg1_speed),
+            ("mg2_speed", abs(s.omega_mg2) / self._mg2_speed),
+            ("engine_speed", abs(s.omega_engine) / self._engine_speed),
+            ("mg1_torque", abs(s.mg1_nm) / self._mg1_torque),
+            ("mg2_torque", abs(s.mg2_nm) / self._mg2_torque),
+            ("battery_discharge", pw / self._discharge_w) if pw > 0 else ("battery_charge", -pw / self._charge_w),
+            ("soc_low", (1.0 - s.soc) / self._soc_low_span),
+            ("soc_high", s.soc / self._soc_max),
+        ):
+            if ratio > r[key]:  # = max(r[key], ratio), NaN ignored as max() does
+                r[key] = ratio
+
+
+def summarize(p, c: Cycle, series: dict[str, np.ndarray], regimes: list[str], dt_s: float) -> dict[str, Any]:
+    """Distance, fuel (g, L/100 km, US mpg), SOC start/end, time per regime, speed error, transitions."""
+    dist = float(series["distance_m"][-1])
+    fuel_g = float(series["fuel_g"][-1])
+    litres = fuel_g / (p.engine.fuel_density_kg_per_l * 1000.0)
+    l100 = 100.0 * litres / (abs(dist) / 1000.0) if dist != 0.0 else math.inf
+    mpg = (abs(dist) / METRES_PER_MILE) / (litres / LITRES_PER_US_GALLON) if litres > 0 else math.inf
+    err = series["target_mps"] - series["speed_mps"]
+    sat = series["saturated"] > 0.5
+    # "where physically able": not while the powertrain is at its limits, nor 3 s after
+    able = ~sat
+    k = int(round(3.0 / dt_s))
+    for idx in np.flatnonzero(sat):
+        able[idx: idx + k] = False
+    counts = Counter(regimes)
+    transitions = sum(1 for a, b in zip(regimes, regimes[1:]) if a != b)
+    # stays: (regime, duration) of each uninterrupted run of one regime
+    stays: list[tuple[str, float]] = []
+    for rg in regimes:
+        if stays and stays[-1][0] == rg:
+            stays[-1] = (rg, stays[-1][1] + dt_s)
+        else:
+            stays.append((rg, dt_s))
+    inner = stays[1:-1]  # the first and last stays are cut by the run's ends
+    short = sum(1 for rg, d in inner if d < 1.0 and rg != Regime.ENGINE_START.value)
+    return {
+        "vehicle": p.name,
+        "cycle": c.name,
+        "duration_s": float(series["t_s"][-1]),
+        "distance_m": dist,
+        "fuel_g": fuel_g,
+        "fuel_l": litres,
+        "fuel_l_per_100km": l100,
+        "mpg_us": mpg,
+        "soc_start": float(series["soc"][0]),
+        "soc_end": float(series["soc"][-1]),
+        "regime_time_s": {rg.value: counts.get(rg.value, 0) * dt_s for rg in Regime},
+        "transitions": transitions,
+        "engine_starts": sum(1 for a, b in zip(regimes, regimes[1:]) if b == Regime.ENGINE_START.value and a != b),
+        "short_stays": short,  # stays under 1 s (engine start excepted): regime chatter
+        "speed_error_max_mps": float(np.max(np.abs(err))),
+        "speed_error_rms_mps": float(np.sqrt(np.mean(err**2))),
+        "speed_error_max_able_mps": float(np.max(np.abs(err[able]))) if able.any() else 0.0,
+        "limited_time_s": float(np.sum(sat) * dt_s),
+    }
+
+
+def soc_balanced(
+    vehicle: Any,
+    cycle: Any,
+    *,
+    settings: ControllerSettings | None = None,
+    tol: float = 0.005,
+    max_runs: int = 4,
+    **kw: Any,
+) -> RunResult:
+    """Re-run from the previous run's final SOC until |ΔSOC| < ``tol``; if that does not converge
+    within ``max_runs``, correct the fuel by the battery energy change (at the engine's best
+    efficiency through the electric path). The summary says which: ``soc_balance`` = "iterated" /
+    "corrected"."""
+    p, c = _resolve(vehicle, cycle)
+    st = settings or ControllerSettings()
+    soc0 = st.energy.soc_target
+    res = None
+    for n in range(1, max_runs + 1):
+        res = run_headless(p, c, settings=st, soc0=soc0, **kw)
+        dsoc = res.summary["soc_end"] - res.summary["soc_start"]
+        res.summary["soc_runs"] = n
+        if abs(dsoc) < tol:
+            res.summary["soc_balance"] = "iterated"
+            res.summary["fuel_g_corrected"] = res.summary["fuel_g"]
+            break
+        soc0 = res.summary["soc_end"]
+    else:
+        res.summary["soc_balance"] = "corrected"
+        res.summary["fuel_g_corrected"] = soc_corrected_fuel_g(p, res.summary)
+    s = res.summary
+    litres = s["fuel_g_corrected"] / (p.engine.fuel_density_kg_per_l * 1000.0)
+    s["fuel_l_per_100km"] = 100.0 * litres / (s["distance_m"] / 1000.0)
+    s["mpg_us"] = (s["distance_m"] / METRES_PER_MILE) / (litres / LITRES_PER_US_GALLON)
+    return res
+
+
+ELECTRIC_PATH_EFFICIENCY = 0.90  # engine shaft -> MG1 -> battery (assumed, for the SOC correction)
+
+
+def soc_corrected_fuel_g(p, summary: dict[str, Any]) -> float:
+    """Fuel corrected for the battery's energy change (an explicit SOC correction): the energy the
+    battery gained (lost) is charged (credited) at the run's own average engine efficiency
+    (engine shaft work / fuel energy from the ledger) through the electric path."""
+    s0, s1 = summary["soc_start"], summary["soc_end"]
+    e_j = (s1 - s0) * p.battery.capacity_c * p.battery.ocv_v(0.5 * (s0 + s1))  # > 0: battery gained
+    led = summary.get("ledger_j", {})
+    fuel_j = led.get("fuel_chemical_j", 0.0)
+    eta = led.get("engine_shaft_j", 0.0) / fuel_j if fuel_j > 0 else 0.35
+    eta = min(max(eta, 0.2), 0.45)
+    return summary["fuel_g"] - 1000.0 * e_j / (eta * ELECTRIC_PATH_EFFICIENCY * p.engine.fuel_lhv_j_per_kg)
+
+
+def economy(p, summary: dict[str, Any], fuel_g: float) -> tuple[float, float]:
+    """(L/100 km, US mpg) for ``fuel_g`` over the run's distance."""
+    litres = fuel_g / (p.engine.fuel_density_kg_per_l * 1000.0)
+    km = abs(summary["distance_m"]) / 1000.0
+    return 100.0 * litres / km, (km * 1000.0 / METRES_PER_MILE) / (litres / LITRES_PER_US_GALLON)
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """The summary as an aligned text table."""
+    lines = [
+        f"vehicle            {s['vehicle']}",
+        f"cycle              {s['cycle']}  ({s['duration_s']:.0f} s)",
+        f"distance           {s['distance_m'] / 1000:.3f} km ({s['distance_m'] / METRES_PER_MILE:.3f} mi)",
+        f"fuel               {s['fuel_g']:.1f} g"
+        + (f"  (SOC-balanced: {s['fuel_g_corrected']:.1f} g, {s['soc_balance']}, {s['soc_runs']} run(s))" if "soc_balance" in s else ""),
+        f"fuel economy       {s['fuel_l_per_100km']:.3f} L/100 km   {s['mpg_us']:.2f} mpg (US)",
+        f"SOC start / end    {s['soc_start'] * 100:.2f} % / {s['soc_end'] * 100:.2f} %",
+        f"speed error        max {s['speed_error_max_mps']:.3f} m/s, RMS {s['speed_error_rms_mps']:.3f} m/s"
+        f" (max where able {s['speed_error_max_able_mps']:.3f} m/s; at limits {s['limited_time_s']:.1f} s)",
+        f"transitions        {s['transitions']} ({s['engine_starts']} engine starts, {s['short_stays']} stays under 1 s)",
+        "time per regime",
+    ]
+    for name, t in s["regime_time_s"].items():
+        lines.append(f"  {name:<16} {t:8.1f} s")
+    if s.get("clamped_steps"):
+        lines.append(f"clamped by plant   {s['clamped_steps']}")
+    return "\n".join(lines)
