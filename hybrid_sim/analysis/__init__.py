@@ -17,6 +17,7 @@ from .metrics import (
     SOC_CORRECTION_EFFICIENCY,
     AnalysisResult,
     compute,
+    format_summary,
 )
 from .series import RunData, Series, load_run
 
@@ -28,6 +29,7 @@ __all__ = [
     "RunData",
     "SOC_CORRECTION_EFFICIENCY",
     "Series",
+    "format_summary",
     "analyze_bag",
     "analyze_run",
     "compute",

@@ -24,57 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from .errors import AnalysisError, reraise_corrupt
+from .raw import ChannelInfo, RawTopic
 
 __all__ = ["BagContents", "ChannelInfo", "RawTopic", "find_mcap_files", "read_bag"]
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 _OP_MESSAGE = 0x05
 _MSG_HEADER = 2 + 4 + 8 + 8  # channel id, sequence, log time, publish time
-
-
-@dataclass(frozen=True)
-class ChannelInfo:
-    """A channel of the bag (merged by topic over channels and files)."""
-
-    topic: str
-    type_name: str  # schema name, e.g. "sensor_msgs/msg/JointState"
-    schema_encoding: str  # "ros2msg" expected
-    schema_data: bytes  # the concatenated message definition
-    message_encoding: str  # "cdr" expected
-    metadata: dict[str, str]
-
-
-@dataclass
-class RawTopic:
-    """All messages of one topic, in log-time order: times and raw CDR payloads.
-
-    Payload ``i`` is ``buffer[starts[i] : starts[i] + lengths[i]]``.
-    """
-
-    channel: ChannelInfo
-    log_time_ns: np.ndarray  # int64, sorted
-    publish_time_ns: np.ndarray  # int64
-    buffer: np.ndarray  # uint8, the payloads back to back
-    starts: np.ndarray  # int64
-    lengths: np.ndarray  # int64
-    total_count: int = 0  # messages of the topic in the bag (> len(self) when sampled)
-    sampled: bool = False  # only a time-sampled subset (first per period, first and last) was kept
-
-    @property
-    def topic(self) -> str:
-        return self.channel.topic
-
-    @property
-    def type_name(self) -> str:
-        return self.channel.type_name
-
-    def __len__(self) -> int:
-        return int(self.log_time_ns.size)
-
-    def message_bytes(self, i: int) -> bytes:
-        """The serialized payload of message ``i`` (log-time order)."""
-        s = int(self.starts[i])
-        return self.buffer[s : s + int(self.lengths[i])].tobytes()
 
 
 @dataclass

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .bagfile import RawTopic
+from .raw import RawTopic
 from .errors import AnalysisError
 
 __all__ = ["ColumnAccumulator", "ColumnTopic", "Columnar", "Layout", "LayoutError", "Leaf", "Segment", "decode_columns", "decoder_for", "flatten_message",

@@ -21,7 +21,9 @@ __all__ = [
     "GASOLINE_LHV_J_KG",
     "SOC_CORRECTION_EFFICIENCY",
     "compute",
+    "format_summary",
     "gear_from_bag",
+    "load_vehicle",
 ]
 
 GASOLINE_DENSITY_KG_L = 0.745
@@ -129,7 +131,8 @@ def _vehicle_name(run: RunData) -> str | None:
     return None
 
 
-def _load_vehicle(name: str | None):
+def load_vehicle(name: str | None):
+    """The parameter set named ``name`` (shipped name or YAML path), or None if it cannot be loaded."""
     if not name:
         return None
     try:
@@ -158,7 +161,7 @@ def gear_from_bag(run: RunData) -> tuple[float | None, float | None, str | None]
             except ValueError:
                 break
     name = _vehicle_name(run)
-    p = _load_vehicle(name)
+    p = load_vehicle(name)
     if p is not None:
         return float(p.gear.i), float(p.gear.final_ratio), f"vehicle:{name}"
     return None, None, None
@@ -178,7 +181,7 @@ def infer_vehicle(i: float | None, i_t: float | None, rel_tol: float = 1e-6):
         return None
     found = []
     for name in shipped_vehicles():
-        p = _load_vehicle(name)
+        p = load_vehicle(name)
         if p is None:
             continue
         if abs(p.gear.i - i) <= rel_tol * abs(p.gear.i) and abs(p.gear.final_ratio - i_t) <= rel_tol * abs(p.gear.final_ratio):
@@ -251,7 +254,7 @@ def compute(run: RunData) -> AnalysisResult:
     res = AnalysisResult(bag=str(run.path), message_counts=dict(run.message_counts), truncated=run.truncated)
     na = res.unavailable
     named = _vehicle_name(run)
-    p = _load_vehicle(named)
+    p = load_vehicle(named)
     res.vehicle = p.name if p is not None else named
     res.vehicle_source = "bag" if named else None
 
@@ -427,3 +430,55 @@ def compute(run: RunData) -> AnalysisResult:
     else:
         na["loop_overruns"] = "no powertrain/loop in /powertrain/diagnostics"
     return res
+
+
+def _num(v, fmt: str = ".3f", unit: str = "") -> str:
+    if v is None:
+        return "n/a"
+    return f"{v:{fmt}}{(' ' + unit) if unit else ''}"
+
+
+def format_summary(res: AnalysisResult) -> str:
+    """The human-readable table of an AnalysisResult (what ``hybrid-sim analyze`` and the report print)."""
+    rows: list[tuple[str, str]] = []
+    add = rows.append
+    add(("bag", res.bag))
+    if res.vehicle:
+        add(("vehicle", res.vehicle))
+    add(("duration", _num(res.duration_s, ".2f", "s")))
+    add(("distance", _num(res.distance_m / 1000.0 if res.distance_m is not None else None, ".4f", "km")))
+    add(("fuel", f"{_num(res.fuel_g, '.2f', 'g')}  ({_num(res.fuel_l, '.4f', 'L')}, "
+                 f"density {_num(res.fuel_density_kg_l, '.3f', 'kg/L')})"))
+    add(("fuel economy", f"{_num(res.fuel_l_per_100km, '.2f', 'L/100 km')}  {_num(res.mpg_us, '.1f', 'mpg (US)')}"))
+    add(("SOC start / end", f"{_num(res.soc_start, '.4f')} / {_num(res.soc_end, '.4f')}"))
+    add(("battery energy out", f"{_num(res.battery_energy_change_j / 1e3 if res.battery_energy_change_j is not None else None, '.1f', 'kJ')}"
+                               f" ({res.battery_energy_source or 'n/a'})"))
+    add(("SOC-corrected fuel", f"{_num(res.fuel_soc_corrected_g, '.2f', 'g')}  "
+                               f"{_num(res.fuel_soc_corrected_l_per_100km, '.2f', 'L/100 km')}  "
+                               f"{_num(res.mpg_us_soc_corrected, '.1f', 'mpg (US)')}"))
+    if res.energy_j:
+        for k, v in res.energy_j.items():
+            add((f"energy: {k}", _num(v / 1e3, ".2f", "kJ")))
+    add(("ledger closure (rel)", _num(res.energy_residual_rel, ".3e")))
+    if res.regime_time_s:
+        for k, v in sorted(res.regime_time_s.items(), key=lambda kv: -kv[1]):
+            share = (res.regime_share or {}).get(k)
+            count = (res.regime_count or {}).get(k, 0)
+            add((f"regime: {k}", f"{v:.2f} s  ({100 * share:.1f} %, {count}x)" if share is not None else f"{v:.2f} s"))
+    else:
+        add(("regimes", "n/a"))
+    add(("speed error max / rms", f"{_num(res.speed_error_max_mps, '.4f')} / {_num(res.speed_error_rms_mps, '.4f', 'm/s')}"))
+    add(("kinematic residual eq.(4)", f"max {_num(res.kinematic_residual_max_rad_s, '.3e', 'rad/s')}, "
+                                      f"rms {_num(res.kinematic_residual_rms_rad_s, '.3e')}  "
+                                      f"(i = {_num(res.gear_ratio_i, '.6g')}, i_t = {_num(res.final_ratio, '.6g')}, "
+                                      f"{res.gear_ratio_source or 'n/a'})"))
+    add(("publish period (stamps)", f"mean {_num(res.loop_period_mean_s, '.6f', 's')}, std {_num(res.loop_period_std_s, '.2e')}, "
+                                    f"min {_num(res.loop_period_min_s, '.6f')}, max {_num(res.loop_period_max_s, '.6f')}"))
+    add(("publish period (log time)", f"mean {_num(res.log_period_mean_s, '.6f', 's')}, std {_num(res.log_period_std_s, '.2e')}, "
+                                      f"max {_num(res.log_period_max_s, '.6f')}"))
+    add(("loop", f"overruns {res.loop_overruns if res.loop_overruns is not None else 'n/a'}, "
+                 f"steps {res.loop_steps if res.loop_steps is not None else 'n/a'}, mode {res.loop_mode or 'n/a'}"))
+    counts = ", ".join(f"{t} {n}" for t, n in sorted(res.message_counts.items()))
+    add(("messages", counts or "none"))
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)

@@ -25,7 +25,7 @@ import numpy as np
 from hybrid_sim.interface import topics as T
 
 from .errors import AnalysisError
-from .metrics import AnalysisResult, _load_vehicle, compute
+from .metrics import AnalysisResult, compute, format_summary, load_vehicle
 from .series import RunData, load_run
 
 __all__ = ["PLOTS", "write_report"]
@@ -189,7 +189,7 @@ def plot_regimes(run: RunData, res: AnalysisResult, path: Path) -> Path:
 
 def plot_engine_map(run: RunData, res: AnalysisResult, path: Path) -> Path:
     plt, fig, (ax,) = _figure(height=5.0)
-    p = _load_vehicle(res.vehicle)
+    p = load_vehicle(res.vehicle)
     if p is not None:
         e = p.engine
         w = np.linspace(e.min_running_speed_rad_s, e.max_speed_rad_s, 80)
@@ -242,8 +242,6 @@ def plot_energy(res: AnalysisResult, path: Path) -> Path:
 
 
 def _html(res: AnalysisResult, images: dict[str, Path]) -> str:
-    from hybrid_sim.cli.analyze import format_summary
-
     rows = []
     for line in format_summary(res).splitlines():
         key, _, val = line.partition("  ")

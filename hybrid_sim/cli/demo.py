@@ -252,7 +252,7 @@ def main(args: argparse.Namespace) -> int:
         return 0
     try:
         from hybrid_sim.analysis import analyze_bag
-        from hybrid_sim.cli.analyze import format_summary
+        from hybrid_sim.analysis import format_summary
     except ImportError as exc:
         print(f"demo: no summary: the analysis is not available ({exc}); the bag is at {bag}", file=sys.stderr)
         return 0
