@@ -24,7 +24,7 @@ def _modules() -> dict[str, Path]:
 
 def import_graph() -> dict[str, set[str]]:
     """module -> the hybrid_sim modules it imports (``from pkg import name`` counts as pkg.name
-    when that is a module, else as pkg)."""
+    when that is a module, else as pkg; ``from a.b import x`` as a.b, not as the package a)."""
     mods = _modules()
     graph: dict[str, set[str]] = {m: set() for m in mods}
     for module, path in mods.items():
@@ -40,10 +40,8 @@ def import_graph() -> dict[str, set[str]]:
                 targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in mods else base for a in node.names]
             else:
                 continue
-            for target in targets:
-                while target and target not in mods:
-                    target = target.rpartition(".")[0]
-                if target.startswith("hybrid_sim") and target != module:
+            for target in targets:  # a module that does not exist (yet) is no edge
+                if target in mods and target != module:
                     graph[module].add(target)
     return graph
 

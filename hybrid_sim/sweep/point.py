@@ -82,7 +82,7 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
         settings = _settings(inputs.get("strategy"))
         sink = None
         if bag_dir is not None:
-            from hybrid_sim.headless import BagSink
+            from hybrid_sim.sim.headless import BagSink
 
             writer = BagSink(Path(bag_dir) / point_id)
             sink = writer.write

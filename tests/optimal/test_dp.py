@@ -57,7 +57,7 @@ def test_end_soc_is_the_start_soc_and_the_trajectory_is_consistent(gen4, base):
 
 
 def test_no_controller_burns_less_than_the_floor(gen4, window_cycle, base):
-    from hybrid_sim.headless import run_headless
+    from hybrid_sim.sim.headless import run_headless
 
     r = run_headless(gen4, window_cycle, dt_s=0.01)
     s = r.summary
