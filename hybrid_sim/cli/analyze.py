@@ -20,6 +20,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="analyse a bag without a summary (recorder killed) up to its last complete chunk")
 
 
+def _missing(bag: str) -> dict[str, int] | None:
+    """Messages the recorder counted as published but not recorded (``metadata.yaml`` custom_data)."""
+    from hybrid_sim.bag.errors import BagError
+    from hybrid_sim.bag.loss import missing_messages
+
+    try:
+        return missing_messages(bag)
+    except BagError:
+        return None
+
+
+def _format_missing(missing: dict[str, int]) -> str:
+    from hybrid_sim.bag.loss import format_missing
+
+    return format_missing(missing)
+
+
 def main(args: argparse.Namespace) -> int:
     from hybrid_sim.interface import topics
     from hybrid_sim.analysis import AnalysisError, compute, format_summary, load_run
@@ -42,10 +59,21 @@ def main(args: argparse.Namespace) -> int:
     if res.truncated:
         print(f"hybrid-sim analyze: warning: {args.bag}: truncated file read up to its last complete chunk",
               file=sys.stderr)
+    missing = _missing(args.bag)
+    if missing:
+        print(f"hybrid-sim analyze: warning: {args.bag}: INCOMPLETE bag: {sum(missing.values())} messages were "
+              f"published but not recorded ({_format_missing(missing)})", file=sys.stderr)
     if args.json:
-        print(json.dumps(res.to_json_dict(), indent=2, sort_keys=False))
+        figures = res.to_json_dict()
+        figures["missing_messages"] = missing  # None: the bag carries no loss accounting
+        print(json.dumps(figures, indent=2, sort_keys=False))
     else:
-        print(format_summary(res))
+        summary = format_summary(res)
+        print(summary)
+        width = len(summary.splitlines()[0]) - len(str(res.bag)) - 2  # the table's label column
+        state = "n/a (no loss accounting)" if missing is None else (
+            f"INCOMPLETE: {_format_missing(missing)} missing" if missing else "complete (every published message recorded)")
+        print(f"{'completeness':<{width}}  {state}")
         if report_path is not None:
             print(f"report: {report_path}")
     return 0

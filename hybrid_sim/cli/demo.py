@@ -26,15 +26,25 @@ from typing import IO
 
 from hybrid_sim.bag.watch import wait_until_quiet
 from hybrid_sim.isolation import in_private_netns, isolated_env
+from hybrid_sim.safe_yaml import bounded_repr
 
-__all__ = ["add_arguments", "main", "find_param_file", "DemoError"]
+__all__ = ["add_arguments", "main", "find_param_file", "DemoError", "DemoInputError", "EXIT_INCOMPLETE"]
 
 PROGRESS_RE = re.compile(r"t\s*=\s*([0-9.]+)\s*/\s*([0-9.]+)\s*s")
 STOP_TIMEOUT_S = 20.0
 
 
+EXIT_INPUT = 2  # bad arguments, cycle or vehicle (as every other command)
+EXIT_FAILED = 1  # the graph failed during the run
+EXIT_INCOMPLETE = 3  # the run finished but the bag lacks messages (counts printed, and in metadata.yaml)
+
+
 class DemoError(RuntimeError):
     """The demo graph could not run (a node missing or failing); the message says which."""
+
+
+class DemoInputError(DemoError):
+    """The demo's arguments are wrong (cycle, vehicle, --out, --name); nothing was started."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -150,7 +160,39 @@ def _cycle_duration_s(cycle: str) -> float:
 
         return float(load_cycle(cycle).duration_s)
     except Exception as exc:  # noqa: BLE001 - reported as a clear demo error
-        raise DemoError(f"--cycle {cycle!r}: {exc}") from None
+        raise DemoInputError(f"--cycle {bounded_repr(cycle)}: {exc}") from None
+
+
+def _check_vehicle(vehicle: str) -> None:
+    try:
+        from hybrid_sim.model.params import load_params
+
+        load_params(vehicle)
+    except Exception as exc:  # noqa: BLE001 - ParameterError and friends, reported as one line
+        raise DemoInputError(f"--vehicle {bounded_repr(vehicle)}: {exc}") from None
+
+
+def _bag_name(name: str) -> str:
+    """A bag folder name that stays inside --out: one path component, not '.' or '..'."""
+    if name in (".", "..") or "/" in name or "\\" in name or "\0" in name or name != name.strip() or len(name) > 200:
+        raise DemoInputError(f"--name {bounded_repr(name)} must be a plain folder name (no '/', not '.' or '..')")
+    return name
+
+
+def _remove_if_empty(bag: Path) -> bool:
+    """Remove a bag folder this run created when it holds no message (a failed start)."""
+    if not bag.is_dir():
+        return False
+    try:
+        from hybrid_sim.bag.reader import read_bag_info
+
+        if read_bag_info(bag).message_count > 0:
+            return False
+    except Exception:  # noqa: BLE001 - unreadable: keep it only if it holds data
+        if any(p.stat().st_size > 64 for p in bag.iterdir() if p.is_file()):
+            return False
+    shutil.rmtree(bag, ignore_errors=True)
+    return True
 
 
 def _follow_controller(proc: _Proc, progress: _Progress, state: dict) -> None:
@@ -171,14 +213,20 @@ def _follow_controller(proc: _Proc, progress: _Progress, state: dict) -> None:
 
 def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
     """Start the graph, wait for the controller, stop the rest. Returns (bag path, sim s, wall s)."""
+    if not str(args.out).strip():
+        raise DemoInputError("--out must name a folder (it is empty)")
     duration_s = _cycle_duration_s(args.cycle)
+    _check_vehicle(args.vehicle)
     stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    name = args.name or f"demo_{Path(args.cycle).stem}_{Path(args.vehicle).stem}_{stamp}"
+    name = _bag_name(args.name) if args.name else f"demo_{Path(args.cycle).stem}_{Path(args.vehicle).stem}_{stamp}"
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise DemoInputError(f"--out {bounded_repr(str(out))}: cannot create the folder ({exc.strerror})") from None
     bag = out / name
     if bag.exists():
-        raise DemoError(f"bag folder {bag} exists already (choose another --name)")
+        raise DemoInputError(f"bag folder {bag} exists already (choose another --name)")
     logs = out / f"{name}.logs"
     logs.mkdir(parents=True, exist_ok=True)
     env = isolated_env()  # one domain id for every node of this run
@@ -189,6 +237,7 @@ def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
     timeout_s = args.timeout_s or (10.0 * duration_s + 120.0)
 
     procs: list[_Proc] = []
+    failed = False
     t_start = time.monotonic()
     state = {"t_s": 0.0, "done": False}
     try:
@@ -221,6 +270,9 @@ def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
         # the recorder may lag behind the graph: let it drain (the powertrain waits without a
         # controller, so nothing new arrives) before SIGINT closes the bag
         wait_until_quiet(bag, quiet_s=1.5, limit_s=120.0)
+    except DemoError:
+        failed = True
+        raise
     finally:
         wall_s = time.monotonic() - t_start
         for p in reversed(procs):
@@ -230,6 +282,8 @@ def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
                 p.interrupt()
         for p in procs:
             p.close()
+        if failed and _remove_if_empty(bag):
+            print(f"hybrid-sim demo: removed the empty bag folder {bag}", file=sys.stderr)
     rec = next(p for p in procs if p.name == "recorder")
     if rec.poll() not in (0, None):
         raise DemoError(f"recorder exited with code {rec.poll()}:\n{rec.tail()}")
@@ -245,11 +299,12 @@ def main(args: argparse.Namespace) -> int:
         bag, sim_s, wall_s = run_graph(args)
     except DemoError as exc:
         print(f"hybrid-sim demo: error: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_INPUT if isinstance(exc, DemoInputError) else EXIT_FAILED
     print(f"demo: {sim_s:.1f} s of {args.cycle} simulated in {wall_s:.1f} s wall "
           f"({sim_s / wall_s if wall_s else 0.0:.1f}x real time); bag: {bag}")
+    code = _completeness(bag)
     if args.no_summary:
-        return 0
+        return code
     try:
         from hybrid_sim.analysis import analyze_bag
         from hybrid_sim.analysis import format_summary
@@ -260,5 +315,25 @@ def main(args: argparse.Namespace) -> int:
         print(format_summary(analyze_bag(bag)))
     except Exception as exc:  # noqa: BLE001 - the run itself succeeded; say why there is no table
         print(f"demo: the bag {bag} could not be analysed: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
+    return code
+
+
+def _completeness(bag: Path) -> int:
+    """EXIT_INCOMPLETE (with the counts on stderr) when the recorder found messages missing."""
+    from hybrid_sim.bag.errors import BagError
+    from hybrid_sim.bag.loss import format_missing, missing_messages
+
+    try:
+        missing = missing_messages(bag)
+    except BagError as exc:
+        print(f"hybrid-sim demo: error: the bag's metadata cannot be read: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    if missing is None:
+        print(f"hybrid-sim demo: error: {bag} carries no loss accounting (recorder metadata missing)", file=sys.stderr)
+        return EXIT_INCOMPLETE
+    if missing:
+        print(f"hybrid-sim demo: error: bag INCOMPLETE: {sum(missing.values())} messages published but not "
+              f"recorded ({format_missing(missing)})", file=sys.stderr)
+        return EXIT_INCOMPLETE
     return 0

@@ -19,6 +19,7 @@ from dataclasses import replace
 import rclpy
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.task import Future
 from rclpy.node import Node
@@ -197,10 +198,27 @@ class ControllerNode(Node):
         self.pub_target.publish(enc.target_speed(out, stamp_ns))
         self.pub_demand.publish(enc.demand(out, stamp_ns))
 
+    def wait_for_delivery(self, timeout_s: float) -> bool:
+        """Wait until every reliable reader (the recorder) has acknowledged every message published:
+        a writer that exits first takes its unacknowledged history with it (the bag then lacks the
+        last messages of the run). True when all were acknowledged within ``timeout_s``."""
+        deadline = time.monotonic() + timeout_s
+        acked = True
+        for pub in (self.pub_cmd, self.pub_regime, self.pub_target, self.pub_demand):
+            left = max(deadline - time.monotonic(), 0.0)
+            acked = pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))) and acked
+        if not acked:
+            self.get_logger().warning(f"not every reader acknowledged the last messages within {timeout_s:g} s")
+        return acked
+
     def close(self) -> None:
         if self._log is not None:
             self._log.close()
             self._log = None
+
+
+FINAL_DELIVERY_S = 10.0
+"""How long an exiting controller waits for its readers to acknowledge its last messages, s."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -217,8 +235,7 @@ def main(argv: list[str] | None = None) -> int:
         executor.add_node(node)
         spin_until(executor, node.done if node.exit_when_done else None)
         if node.finished and node.exit_when_done and rclpy.ok():
-            for _ in range(5):  # let the last messages go out before leaving
-                executor.spin_once(timeout_sec=0.02)
+            node.wait_for_delivery(FINAL_DELIVERY_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -20,6 +20,11 @@ matches; combined with ``topics``), ``compression`` (``zstd``/``lz4``/``none``),
 (≤ 1 s of data per chunk), ``discovery_period_s``, ``queue_depth`` (reader queue per topic, default
 20 000 messages).
 
+Loss accounting: each message's publication sequence number (DDS, per publisher) is noted
+(:class:`hybrid_sim.bag.loss.LossLedger`); at close the messages published but not recorded are
+written per topic into ``metadata.yaml`` ``custom_data`` (``hybrid_sim.complete``,
+``hybrid_sim.missing_messages``) and logged as a warning.
+
 SIGINT/SIGTERM finish the bag (summary, indexes, metadata.yaml) after recording what is still
 queued in the subscriptions (received before the signal; :meth:`RecorderNode.drain`). A full disk is logged as an error,
 the node keeps running (new messages are dropped and counted), and everything written before stays
@@ -28,7 +33,6 @@ readable (``hybrid-sim bag repair`` completes it).
 
 from __future__ import annotations
 
-import functools
 import re
 import struct
 import sys
@@ -47,6 +51,7 @@ from rclpy.utilities import remove_ros_args
 from hybrid_sim.interface import topics as contract
 from hybrid_sim.bag import cdr, msgdefs
 from hybrid_sim.bag.errors import BagError, DiskFullError
+from hybrid_sim.bag.loss import LossLedger, format_missing
 from hybrid_sim.bag.metadata import INFINITE_NS, QosProfile
 from hybrid_sim.bag.type_hashes import TYPE_HASHES
 from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offered_qos, type_hash
@@ -60,6 +65,13 @@ __all__ = ["RecorderNode", "main", "qos_from_rclpy", "subscription_qos"]
 # queue overwritten while the node waited for a CPU), depth 20 000 lost 2 / 0 / 2 (single messages).
 # Fast DDS allocates the history as it fills: no memory is used until the node lags.
 _DEPTH = 20000
+
+# The subscriptions live on a second node that no executor spins: a timer of this period takes
+# everything queued in them with its message info (the publication sequence number the loss
+# accounting needs). rclpy 7.1's EventsExecutor cannot call a callback with message info
+# (SystemError "null argument to internal routine"). Batched takes: the HYBRID_SIM_REC_LOOP=batch
+# experiment measured no change of CPU or loss (docs/recorder_performance.md).
+_POLL_S = 0.005
 
 
 def _policy_name(value: object) -> str:
@@ -205,13 +217,19 @@ class RecorderNode(Node):
         self._in_bag: set[str] = set()
         self.received = 0
         self.dropped = 0
+        self.loss = LossLedger()  # publishers' sequence numbers recorded, per topic
+        self._late: dict[str, object] = {}
         self._disk_full_logged = False
         # receive time: the node's ROS clock (sim time when use_sim_time is set) read through its
         # handle, 0.8 µs instead of 6 µs for get_clock().now() (which builds a Time each call)
         self._clock_handle = self.get_clock().handle
+        # never added to an executor: its subscriptions are read by _take_queued (see _POLL_S)
+        self._reader = Node("recorder_reader", context=self.context, use_global_arguments=False,
+                            start_parameter_services=False, enable_rosout=False)
         self._discover()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(period, self._on_timer, clock=steady)
+        self._poll = self.create_timer(_POLL_S, self._take_queued, clock=steady)
         self.get_logger().info(f"recording to {self.bag_path} ({', '.join(wanted) or '-'}; regex {regex_text or '-'})")
 
     # --- subscriptions -------------------------------------------------------------------------
@@ -240,8 +258,9 @@ class RecorderNode(Node):
             offered = [i.qos_profile for i in self.get_publishers_info_by_topic(topic)]
             self._types[topic] = type_name
             self._stamp[topic] = _StampReader(msg_cls)
-            callback = functools.partial(self._on_message, topic, self._stamp[topic])
-            self._subs[topic] = self.create_subscription(msg_cls, topic, callback, subscription_qos(topic, offered, self._depth), raw=True)
+            self._subs[topic] = self._reader.create_subscription(
+                msg_cls, topic, _never_called, subscription_qos(topic, offered, self._depth), raw=True
+            )
             self._pending = [t for t in self._pending if t != topic]
             self.get_logger().debug(f"subscribed to {topic} [{type_name}]")
 
@@ -271,7 +290,28 @@ class RecorderNode(Node):
         self._in_bag.add(topic)
 
     # --- callbacks -----------------------------------------------------------------------------
-    def _on_message(self, topic: str, stamp: _StampReader, data: bytes) -> None:
+    def _take_queued(self, cutoff_ns: int | None = None, deadline: float | None = None) -> int:
+        """Record every message queued in the subscriptions (only those DDS received before
+        ``cutoff_ns``, system time, when given; until ``deadline``, monotonic). Returns how many."""
+        taken = 0
+        for topic, sub in list(self._subs.items()):
+            if cutoff_ns is not None and topic in self._late:
+                continue  # drained: its next message arrived after the stop
+            stamp = self._stamp[topic]
+            with sub.handle:
+                while deadline is None or time.monotonic() < deadline:
+                    got = sub.handle.take_message(sub.msg_type, True)
+                    if got is None:
+                        break
+                    data, info = got
+                    if cutoff_ns is not None and info.get("received_timestamp", 0) > cutoff_ns:
+                        self._late[topic] = got
+                        break
+                    self._on_message(topic, stamp, data, info.get("publication_sequence_number"))
+                    taken += 1
+        return taken
+
+    def _on_message(self, topic: str, stamp: _StampReader, data: bytes, sequence: int | None = None) -> None:
         log_time_ns = self._clock_handle.get_now().nanoseconds
         self.received += 1
         writer = self.writer
@@ -282,6 +322,7 @@ class RecorderNode(Node):
             if topic not in self._in_bag:
                 self._ensure_bag_topic(topic)
             writer.write_serialized(topic, data, log_time_ns, stamp(data))
+            self.loss.recorded(topic, sequence)
         except DiskFullError as exc:
             self.dropped += 1
             if not self._disk_full_logged:
@@ -309,7 +350,10 @@ class RecorderNode(Node):
             self._discover()
         # like rosbag2, a topic with publishers enters the bag even before its first message
         for topic in self._subs:
-            if topic not in self._in_bag and self.writer.failed is None and self.get_publishers_info_by_topic(topic):
+            publishers = self.get_publishers_info_by_topic(topic)
+            if len(publishers) > 1:
+                self.loss.shared(topic)  # interleaved sequence numbers: loss not verifiable
+            if topic not in self._in_bag and self.writer.failed is None and publishers:
                 try:
                     self._ensure_bag_topic(topic)
                 except BagError as exc:
@@ -317,41 +361,29 @@ class RecorderNode(Node):
 
     def drain(self, max_s: float = 5.0) -> int:
         """Record the messages still queued in the subscriptions when the spin stopped (SIGINT /
-        SIGTERM): they reached the recorder before the stop, so they belong in the bag. Taken
-        directly from each subscription (the executor is shut down); only those whose DDS reception
-        time is before this call (the publishers may still be running: the first later one of a
-        topic ends its drain and is not recorded, so every topic stops at the same instant), for at
-        most ``max_s`` in all. Returns how many were recorded."""
+        SIGTERM): they reached the recorder before the stop, so they belong in the bag. Only those
+        whose DDS reception time is before this call (the publishers may still be running: the
+        first later one of a topic ends its drain and is not recorded, so every topic stops at the
+        same instant), for at most ``max_s`` in all. Returns how many were recorded."""
         deadline = time.monotonic() + max_s
         cutoff_ns = time.time_ns()  # DDS reception times are system time
         taken = 0
         quiet_passes = 0
-        done: set[str] = set()
-        while quiet_passes < 2 and time.monotonic() < deadline and len(done) < len(self._subs):
-            got = 0
-            for topic, sub in list(self._subs.items()):
-                if topic in done:
-                    continue
-                stamp = self._stamp[topic]
-                try:
-                    with sub.handle:
-                        while time.monotonic() < deadline:
-                            msg_info = sub.handle.take_message(sub.msg_type, True)
-                            if msg_info is None:
-                                break
-                            if msg_info[1].get("received_timestamp", 0) > cutoff_ns:
-                                done.add(topic)  # arrived after the stop: the topic is drained
-                                break
-                            self._on_message(topic, stamp, msg_info[0])
-                            got += 1
-                except Exception as exc:  # noqa: BLE001 - the middleware refuses after shutdown: keep what we have
-                    done.add(topic)
-                    rclpy.logging.get_logger("recorder").info(f"{topic}: queue not drained ({exc})")
+        while quiet_passes < 2 and time.monotonic() < deadline and len(self._late) < len(self._subs):
+            try:
+                got = self._take_queued(cutoff_ns, deadline)
+            except Exception as exc:  # noqa: BLE001 - the middleware refuses after shutdown: keep what we have
+                rclpy.logging.get_logger("recorder").info(f"queues not drained ({exc})")
+                break
             taken += got
             quiet_passes = 0 if got else quiet_passes + 1
             if quiet_passes == 1:
                 time.sleep(0.05)  # samples received before the stop may still be on their way into the queues
         return taken
+
+    def destroy_node(self) -> None:
+        self._reader.destroy_node()
+        super().destroy_node()
 
     def close(self) -> None:
         """Finish the bag (idempotent)."""
@@ -359,13 +391,26 @@ class RecorderNode(Node):
             return
         # After SIGINT/SIGTERM the context is shut down: log without the node (no /rosout).
         logger = rclpy.logging.get_logger("recorder")
+        missing = self.loss.missing()
+        self.writer.metadata.custom_data.update(self.loss.custom_data())
         try:
             meta = self.writer.close()
             logger.info(f"bag closed: {meta.message_count} messages in {self.bag_path}")
         except BagError as exc:
             logger.error(f"bag could not be finished: {exc}; run `hybrid-sim bag repair {self.bag_path}`")
+        if missing:
+            logger.warning(
+                f"bag INCOMPLETE: {sum(missing.values())} messages published but not recorded "
+                f"({format_missing(missing)}); recorded in metadata.yaml custom_data"
+            )
+        if self.loss.unverified():
+            logger.info(f"loss not verifiable (several publishers): {', '.join(self.loss.unverified())}")
         if self.dropped:
             logger.warning(f"{self.dropped} received messages were not recorded")
+
+
+def _never_called(_msg: object) -> None:
+    """Callback of the reader node's subscriptions (no executor spins that node)."""
 
 
 def main(argv: list[str] | None = None) -> int:

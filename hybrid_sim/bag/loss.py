@@ -1,0 +1,126 @@
+"""Message-loss accounting of a recording, from the publishers' own sequence numbers.
+
+Every DDS sample carries its writer's publication sequence number (1, 2, 3, ... per publisher;
+rclpy passes it in the ``MessageInfo`` of a subscription callback). :class:`LossLedger` keeps, per
+topic, the first and last number recorded and how many were recorded: a publisher's messages that
+never reached the bag (a reader queue overwritten while the recorder waited for a CPU, a write
+refused by a full disk, samples published before the recorder matched) show as
+``last - first + 1 - recorded`` plus ``first - 1``. A sequence number that goes backwards starts a
+new segment (a restarted publisher). A topic with more than one publisher interleaves their
+numbers and is reported as not verifiable rather than guessed at.
+
+At close the recorder writes the result into ``metadata.yaml`` ``custom_data``
+(:data:`COMPLETE_KEY` = ``"true"``/``"false"``, :data:`MISSING_KEY` = ``"topic: n, ..."``), and
+:func:`missing_messages` reads it back (for ``analyze`` and ``demo``). Pure Python, no rclpy.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = ["COMPLETE_KEY", "MISSING_KEY", "UNVERIFIED_KEY", "LossLedger", "missing_messages", "format_missing"]
+
+COMPLETE_KEY = "hybrid_sim.complete"
+MISSING_KEY = "hybrid_sim.missing_messages"
+UNVERIFIED_KEY = "hybrid_sim.unverified_topics"
+
+
+@dataclass
+class _Segment:
+    first: int
+    last: int
+    recorded: int = 1
+
+
+@dataclass
+class _Topic:
+    segments: list[_Segment] = field(default_factory=list)
+    unnumbered: int = 0  # messages without a sequence number (the middleware did not give one)
+
+    def missing(self) -> int:
+        total = 0
+        for k, seg in enumerate(self.segments):
+            total += seg.last - seg.first + 1 - seg.recorded
+            if k == 0:
+                total += seg.first - 1  # published before the first one recorded
+        return max(total, 0)
+
+
+class LossLedger:
+    """Per-topic accounting of recorded publication sequence numbers (see the module docstring)."""
+
+    def __init__(self) -> None:
+        self._topics: dict[str, _Topic] = {}
+        self._shared: set[str] = set()
+
+    def recorded(self, topic: str, sequence: int | None) -> None:
+        """One message of ``topic`` with publication sequence number ``sequence`` was recorded."""
+        entry = self._topics.get(topic)
+        if entry is None:
+            entry = self._topics[topic] = _Topic()
+        if sequence is None or sequence <= 0:
+            entry.unnumbered += 1
+            return
+        segs = entry.segments
+        if segs and sequence > segs[-1].last:
+            segs[-1].last = sequence
+            segs[-1].recorded += 1
+        else:
+            segs.append(_Segment(sequence, sequence))
+
+    def shared(self, topic: str) -> None:
+        """``topic`` has (or had) more than one publisher: its numbers cannot be checked."""
+        self._shared.add(topic)
+
+    def missing(self) -> dict[str, int]:
+        """Topic -> messages published but not recorded (only topics with a loss)."""
+        out = {}
+        for topic, entry in self._topics.items():
+            if topic in self._shared:
+                continue
+            n = entry.missing()
+            if n:
+                out[topic] = n
+        return out
+
+    def unverified(self) -> list[str]:
+        return sorted(t for t in self._shared if t in self._topics)
+
+    def custom_data(self) -> dict[str, str]:
+        """The ``custom_data`` entries that record the result."""
+        missing = self.missing()
+        data = {COMPLETE_KEY: "false" if missing else "true"}
+        if missing:
+            data[MISSING_KEY] = format_missing(missing)
+        if self.unverified():
+            data[UNVERIFIED_KEY] = ", ".join(self.unverified())
+        return data
+
+
+def format_missing(missing: dict[str, int]) -> str:
+    return ", ".join(f"{topic}: {n}" for topic, n in sorted(missing.items()))
+
+
+def missing_messages(bag: str | os.PathLike[str]) -> dict[str, int] | None:
+    """The missing counts the recorder wrote into ``metadata.yaml`` (``{}`` for a complete bag),
+    or None when the bag carries no accounting (another recorder, or no metadata.yaml)."""
+    from hybrid_sim.bag.metadata import METADATA_FILE, read_metadata_yaml
+
+    folder = Path(bag)
+    if folder.is_file():
+        folder = folder.parent
+    if not (folder / METADATA_FILE).is_file():
+        return None
+    custom = read_metadata_yaml(folder).custom_data
+    if COMPLETE_KEY not in custom:
+        return None
+    out: dict[str, int] = {}
+    for part in custom.get(MISSING_KEY, "").split(","):
+        topic, _, count = part.strip().rpartition(":")
+        if topic and count.strip().isdigit():
+            out[topic.strip()] = int(count)
+    if custom[COMPLETE_KEY] == "false" and not out:
+        out["?"] = 1  # flagged incomplete, counts unreadable: still incomplete
+    return out
