@@ -202,13 +202,16 @@ class ControllerNode(Node):
         """Wait until every reliable reader (the recorder) has acknowledged every message published:
         a writer that exits first takes its unacknowledged history with it (the bag then lacks the
         last messages of the run). True when all were acknowledged within ``timeout_s``."""
-        deadline = time.monotonic() + timeout_s
+        start = time.monotonic()
+        deadline = start + timeout_s
         acked = True
         for pub in (self.pub_cmd, self.pub_regime, self.pub_target, self.pub_demand):
             left = max(deadline - time.monotonic(), 0.0)
             acked = pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))) and acked
         if not acked:
             self.get_logger().warning(f"not every reader acknowledged the last messages within {timeout_s:g} s")
+        else:
+            self.get_logger().info(f"every reader acknowledged the last messages ({time.monotonic() - start:.3f} s)")
         return acked
 
     def close(self) -> None:

@@ -136,6 +136,7 @@ class PowertrainNode(Node):
         self.started = False  # lockstep: first state published
         self._resume_pacing = False  # realtime: restart the deadlines after a pause
         self._idle_logged = False  # lockstep: waiting because no controller is connected
+        self._silent_since: float | None = None  # lockstep: wall time the unanswered state timed out
         self.last_publish_wall = time.monotonic()
 
         self._state_pubs = {name: self.create_publisher(message_class(topics.TOPIC_TYPES[name]), name, qos.STATE)
@@ -311,8 +312,9 @@ class PowertrainNode(Node):
         lockstep timeout so a dead controller cannot hang the node."""
         self.apply_realtime()
         log = self.get_logger()
-        log.info(f"lockstep: waiting for a {topics.TORQUE_CMD} publisher and {self.start_subscribers} "
-                 f"{topics.JOINT_STATES} subscriber(s)")
+        log.info(f"lockstep: waiting for a {topics.TORQUE_CMD} publisher, {self.start_subscribers} "
+                 f"{topics.JOINT_STATES} subscriber(s), {min(self.start_subscribers, 1)} {topics.BATTERY} subscriber(s) "
+                 f"and {self.start_recorders} reader(s) of every published topic")
         self.wait_for_graph(
             executor,
             lambda: (self.count_publishers(topics.TORQUE_CMD) >= 1
@@ -330,21 +332,39 @@ class PowertrainNode(Node):
             if self.paused:
                 self.last_publish_wall = time.monotonic()
                 continue
+            now = time.monotonic()
             if self.count_publishers(topics.TORQUE_CMD) == 0:
-                # the controller has left (not hung): sim time waits for the next one
+                # the controller has left, or died and its DDS lease expired: sim time waits for the next one
                 if not self._idle_logged:
-                    log.info(f"lockstep: no {topics.TORQUE_CMD} publisher: waiting at t = {self.loop.t_s:.3f} s")
+                    self.loop.command_source_lost()
+                    log.warning(f"lockstep: the controller is gone (no live {topics.TORQUE_CMD} publisher): safe state "
+                                f"(motor torques 0, fuel cut, brake if stopped); sim time waits at t = {self.loop.t_s:.3f} s "
+                                "for a controller")
                     self._idle_logged = True
-                self.last_publish_wall = time.monotonic()
+                self._silent_since = None
+                self.last_publish_wall = now
                 continue
             if self._idle_logged:
                 self._idle_logged = False
+                log.info(f"lockstep: a {topics.TORQUE_CMD} publisher is back: offering the state at t = {self.loop.t_s:.3f} s again")
                 self.publish_state()  # a new controller: offer the current state again
                 continue
+            if self._silent_since is None or self._silent_since < self.last_publish_wall:
+                self._silent_since = now
+            if not self.loop.source_lost and now < self._silent_since + qos.PARTICIPANT_LEASE_S:
+                # dead with its DDS lease still running, or alive and slow: wait one lease for the graph to tell
+                executor.spin_once(timeout_sec=0.05)
+                continue
+            self._silent_since = None
             self.loop.lockstep_timeouts += 1
-            log.warning(f"lockstep: no command answered the state at {self.loop.t_s:.3f} s within "
-                        f"lockstep_timeout_s = {self.lockstep_timeout_s} s: integrating with the held command "
-                        f"({self.loop.lockstep_timeouts} timeouts)", throttle_duration_sec=WARN_THROTTLE_S)
+            if self.loop.command_source_lost():
+                log.warning(f"lockstep: the controller is alive but did not answer the state at {self.loop.t_s:.3f} s "
+                            f"within lockstep_timeout_s = {self.lockstep_timeout_s} s + one DDS lease "
+                            f"({qos.PARTICIPANT_LEASE_S} s): safe state (motor torques 0, fuel cut, brake if stopped), "
+                            "one period per lockstep_timeout_s until it answers")
+            else:
+                log.warning(f"lockstep: still no answer at {self.loop.t_s:.3f} s: one more period in the safe state "
+                            f"({self.loop.lockstep_timeouts} timeouts)", throttle_duration_sec=WARN_THROTTLE_S)
             self.advance_and_publish()
 
     def run_realtime(self, executor: Any) -> None:

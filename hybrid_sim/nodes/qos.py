@@ -47,3 +47,10 @@ LATCHED = QoSProfile(
 # messages of a fast lockstep run). The handshakes wait this long, s, after the counts are met.
 HANDSHAKE_SETTLE_S = 0.5
 
+
+# DDS participant liveliness lease of the packaged SHM-only profile (hybrid_sim/dds/shm_only.xml,
+# leaseDuration): a process that stops announcing itself (SIGKILL, SIGSTOP) leaves the ROS graph
+# this long after its last announcement. The lockstep powertrain waits at most this long, after a
+# lockstep timeout, for a silent controller's publisher to leave the graph before it concludes that
+# the controller is alive but not answering.
+PARTICIPANT_LEASE_S = 3.0

@@ -137,6 +137,7 @@ class PowertrainLoop:
         self.command = ZERO_COMMAND
         self.last_cmd_ns = self.stamp_ns
         self.safe_state = False
+        self.source_lost = False
         return self.state
 
     # --------------------------------------------------------------- commands
@@ -172,11 +173,22 @@ class PowertrainLoop:
         self.last_cmd_ns = now
         self.accepted_commands += 1
         self.safe_state = False
+        self.source_lost = False
         return CommandOutcome(True, self.config.mode == "lockstep", "", warn_once)
 
     def command_timed_out(self) -> bool:
         timeout_ns = int(self.config.cmd_timeout_s * NS_PER_S)
-        return bool(timeout_ns) and self.stamp_ns - self.last_cmd_ns > timeout_ns
+        return self.source_lost or (bool(timeout_ns) and self.stamp_ns - self.last_cmd_ns > timeout_ns)
+
+    def command_source_lost(self) -> bool:
+        """The command source is dead or not answering (lockstep): the safe command applies from
+        the next period until a good command arrives. True if this entered the safe state now."""
+        self.source_lost = True
+        entered = not self.safe_state
+        if entered:
+            self.cmd_timeouts += 1
+        self.safe_state = True
+        return entered
 
     def effective_command(self) -> tuple[Command, bool]:
         """The command for the next period and whether it entered the safe state just now."""

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 from hybrid_sim.bag.loss import COMPLETE_KEY, missing_messages
 from hybrid_sim.bag.metadata import read_metadata_yaml, write_metadata_yaml
 from hybrid_sim.bag.reader import iter_messages

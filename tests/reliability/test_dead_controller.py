@@ -2,8 +2,10 @@
 
 * realtime: the powertrain enters the safe state (motor torques 0, fuel cut) cmd_timeout_s of sim
   time after the last command it got, and leaves it when a controller is back;
-* lockstep: the powertrain does not hang (one period per lockstep_timeout_s), reaches the safe state
-  after cmd_timeout_s of sim time, and runs at full speed again when a controller comes back.
+* lockstep: the powertrain detects the dead controller within lockstep_timeout_s plus one DDS
+  participant lease (the controller's participant leaves the graph), logs it, enters the safe state
+  and waits without advancing sim time (no crawl on the held command); it runs at full speed again
+  when a controller comes back.
 """
 
 from __future__ import annotations
@@ -126,44 +128,40 @@ def test_realtime_sigstop_controller(probe, start_process, cycle) -> None:
 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGSTOP], ids=["SIGKILL", "SIGSTOP"])
-def test_lockstep_dead_controller_does_not_hang(probe, start_process, cycle, sig) -> None:
-    lockstep_timeout_s = 0.05
+def test_lockstep_dead_controller_is_detected_without_a_crawl(probe, start_process, cycle, sig) -> None:
+    from hybrid_sim.nodes.qos import PARTICIPANT_LEASE_S
+
+    lockstep_timeout_s = 0.5
     pt = start_process(ros_argv("powertrain", mode="lockstep", cmd_timeout_s=CMD_TIMEOUT_S,
                                 lockstep_timeout_s=lockstep_timeout_s, lockstep_start_subscribers=2),
                        name="powertrain", env=ros_env())
     ctl = _controller(start_process, cycle, "controller")
     assert probe.spin_until(lambda: probe.last_stamp_ns >= 3 * NS or pt.returncode is not None, 60.0), \
         f"lockstep run did not reach 3 s: {probe.last_stamp_ns}\n{pt.output()[-2000:]}"
-    # fast while the controller answers: many periods per lockstep_timeout_s
     t_fault = time.monotonic()
     ctl.signal_group(sig)
-    n_before = len(probe.states)
-    stamp_before = probe.last_stamp_ns
-    # no hang: the node goes on at one period per lockstep_timeout_s and reaches the safe state
-    got_safe = probe.spin_until(lambda: _first_diag(probe, t_fault, _safe) is not None, 30.0)
-    assert got_safe, f"no safe state; last stamp {probe.last_stamp_ns / NS} s\n{pt.output()[-2000:]}"
-    safe_stamp, safe_wall, _ = _first_diag(probe, t_fault, _safe)
-    periods = (safe_stamp - stamp_before) // PERIOD_NS
-    assert periods >= int(CMD_TIMEOUT_S / 0.01) - 2, periods  # sim time advanced by about cmd_timeout_s
-    # the pace without a controller, from the periods integrated on a lockstep timeout (the graph runs
-    # several times real time: commands already in flight at the fault still answer a few periods)
-    counts = [(st, w, int(v["lockstep_timeouts"])) for st, w, v in probe.diags if "lockstep_timeouts" in v]
-    before = max((n for _, w, n in counts if w < t_fault), default=0)
-    first = next(x for x in counts if x[1] >= t_fault and x[2] > before and x[0] <= safe_stamp)
-    timed_out = safe_stamp // PERIOD_NS - first[0] // PERIOD_NS
-    assert timed_out >= int(CMD_TIMEOUT_S / 0.01) // 2, (timed_out, first)
-    per_period_s = (safe_wall - first[1]) / timed_out
-    assert per_period_s <= 4 * lockstep_timeout_s, f"{per_period_s} s per period without a controller"
-    assert per_period_s >= 0.8 * lockstep_timeout_s, f"{per_period_s} s per period: not waiting for commands?"
-    assert "lockstep: no command answered" in pt.output()
-    probe.spin(0.2)
-    _check_safe_state(probe, safe_stamp)
-    # the controller comes back: lockstep resumes at full speed (many periods per timeout)
+    stamp_fault = probe.last_stamp_ns
+    gone = "lockstep: the controller is gone"
+    assert probe.spin_until(lambda: gone in pt.output() or pt.returncode is not None, 30.0), pt.output()[-2000:]
+    detect_s = time.monotonic() - t_fault
+    # detection within lockstep_timeout_s + one lease (+ the slack of a loaded 2-core machine)
+    assert detect_s <= lockstep_timeout_s + PARTICIPANT_LEASE_S + 2.0, detect_s
+    line = next(ln for ln in pt.output().splitlines() if gone in ln)
+    assert "safe state" in line and "sim time waits" in line
+    # no crawl: sim time stands (the commands in flight at the fault answered a few periods at most)
+    stamp_detect = probe.last_stamp_ns
+    assert (stamp_detect - stamp_fault) // PERIOD_NS <= 100, (stamp_fault, stamp_detect)  # ~0.3 s of the fast graph
+    probe.spin(2.0)
+    assert probe.last_stamp_ns == stamp_detect, "sim time advanced without a controller"
+    assert "integrating with the held command" not in pt.output()
+    # the controller comes back: the current state is offered again (flagged safe), then full speed
     t_back = time.monotonic()
     if sig == signal.SIGSTOP:
         ctl.signal_group(signal.SIGCONT)
     else:
         _controller(start_process, cycle, "controller2")
+    reoffered = probe.spin_until(lambda: _first_diag(probe, t_back, _safe) is not None, 40.0)
+    assert reoffered, f"the state was not offered again: {pt.output()[-2000:]}"
     resumed = probe.spin_until(lambda: _first_diag(probe, t_back, lambda v: not _safe(v)) is not None, 40.0)
     assert resumed, f"no resumption: {probe.diags[-1][2]}\n{pt.output()[-2000:]}"
     back_stamp, back_wall, _ = _first_diag(probe, t_back, lambda v: not _safe(v))
@@ -173,14 +171,24 @@ def test_lockstep_dead_controller_does_not_hang(probe, start_process, cycle, sig
     probe.spin(2.0)
     rate = (probe.last_stamp_ns - s0) / PERIOD_NS / (time.monotonic() - w0)
     timeouts = int(probe.diags[-1][2]["lockstep_timeouts"])
-    # periods answered again: while the controller was away every period was a lockstep timeout, now
-    # (almost) none is (a loaded 2-core machine can delay an answer beyond 50 ms now and then)
     periods_after = (probe.last_stamp_ns - s0) // PERIOD_NS
     assert timeouts - timeouts_0 <= 0.2 * periods_after, \
         f"{timeouts - timeouts_0} lockstep timeouts in {periods_after} periods after the controller came back"
     assert rate > 1.0 / lockstep_timeout_s, f"{rate:.0f} periods/s after the controller came back"
     assert pt.returncode is None
-    print(f"lockstep {signal.Signals(sig).name}: {periods} periods in {safe_wall - t_fault:.2f} s wall to the safe state "
-          f"({per_period_s * 1e3:.0f} ms/period, lockstep_timeout_s {lockstep_timeout_s}); resumed "
-          f"{back_wall - t_back:.2f} s after the controller came back, then {rate:.0f} periods/s; "
-          f"{timeouts - timeouts_0} lockstep timeouts in the {periods_after} periods after; {timeouts} timeouts in all")
+    print(f"lockstep {signal.Signals(sig).name}: detected in {detect_s:.2f} s wall (lockstep_timeout_s {lockstep_timeout_s} "
+          f"+ lease {PARTICIPANT_LEASE_S}), {(stamp_detect - stamp_fault) // PERIOD_NS} periods after the fault, none "
+          f"later; resumed {back_wall - t_back:.2f} s after the controller came back, then {rate:.0f} periods/s")
+
+
+def test_participant_lease_matches_the_profile() -> None:
+    """qos.PARTICIPANT_LEASE_S is the leaseDuration of the packaged SHM-only profile."""
+    import xml.etree.ElementTree as ET
+
+    from hybrid_sim.isolation import PROFILE_PATH
+    from hybrid_sim.nodes.qos import PARTICIPANT_LEASE_S
+
+    ns = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
+    lease = ET.parse(PROFILE_PATH).getroot().find(f".//{ns}leaseDuration")
+    seconds = float(lease.find(f"{ns}sec").text) + float(getattr(lease.find(f"{ns}nanosec"), "text", 0) or 0) / 1e9
+    assert seconds == PARTICIPANT_LEASE_S
