@@ -4,6 +4,8 @@ Columns: ``log_time_ns``, ``publish_time_ns``, then every field of the message f
 (``header.stamp.sec``, ``pose.pose.position.x``, ``velocity[2]``, ``status[0].values[1].value``),
 in definition order. Floats are written with ``repr`` (round-trip exact). File names: the topic
 without its leading ``/``, remaining ``/`` replaced by ``__`` (``powertrain__joint_states.csv``).
+Topics that would share a file name (``/a/b``, ``/a__b``, ``/a/b/``) each get the first 8 hex digits
+of the SHA-1 of their full name appended (``a__b.3f2a9c1d.csv``): no file overwrites another.
 """
 
 from __future__ import annotations
@@ -18,11 +20,23 @@ from .bagfile import RawTopic, read_bag
 from .columns import decode_columns, decoder_for, flatten_message
 from .errors import AnalysisError, reraise_corrupt
 
-__all__ = ["csv_name", "export_csv"]
+__all__ = ["csv_name", "csv_names", "export_csv"]
 
 
 def csv_name(topic: str) -> str:
     return topic.strip("/").replace("/", "__") + ".csv"
+
+
+def csv_names(topics: list[str]) -> dict[str, str]:
+    """Topic -> file name, unique: colliding names carry a hash of the topic (module docstring)."""
+    import hashlib
+    from collections import Counter
+
+    plain = {t: csv_name(t) for t in topics}
+    taken = Counter(plain.values())
+    return {t: (name if taken[name] == 1 else
+                f"{name[:-4]}.{hashlib.sha1(t.encode('utf-8')).hexdigest()[:8]}.csv")
+            for t, name in plain.items()}
 
 
 def _expand(seg_strings: dict[str, Any], seg_cols: dict[str, np.ndarray]) -> tuple[list[str], list[Any]]:
@@ -115,11 +129,12 @@ def export_csv(bag: str | Path, out_dir: str | Path, topics: list[str] | None = 
     except OSError as exc:
         raise AnalysisError(f"{out}: cannot create the export folder ({exc.strerror})") from None
     written: dict[str, Path] = {}
+    names = csv_names(sorted(contents.topics))
     for topic, raw in sorted(contents.topics.items()):
         columns, rows = _topic_rows(raw)
         ordered = _definition_order(raw, columns)
         perm = [columns.index(c) for c in ordered]
-        path = out / csv_name(topic)
+        path = out / names[topic]
         with open(path, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(["log_time_ns", "publish_time_ns", *ordered])

@@ -52,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="drive cycle: shipped name (udds, hwfet, nedc, wltc, ...) or CSV path (default: udds)")
     parser.add_argument("--vehicle", default="prius_gen2",
                         help="vehicle parameter set: prius_gen2, prius_gen4 or a YAML path (default: prius_gen2)")
-    parser.add_argument("--out", default="bags", type=Path, help="folder receiving the bag (default: bags)")
+    parser.add_argument("--out", default="bags", help="folder receiving the bag (default: bags)")
     parser.add_argument("--name", default="", help="bag folder name (default: demo_<cycle>_<vehicle>_<time>)")
     parser.add_argument("--timeout-s", type=float, default=0.0,
                         help="wall-clock limit for the whole run, s (default: 10 x the cycle duration + 120 s)")

@@ -21,6 +21,11 @@ from typing import Any
 from hybrid_sim.interface import topics
 from hybrid_sim.model import Command, State
 from hybrid_sim.model.errors import CommandError
+from hybrid_sim.safe_yaml import bounded_repr
+
+MAX_NAME_SHOWN = 40
+"""A command's joint name is shown in errors (and so in logs and /diagnostics) cut to this many
+characters: a 1 000 000-character name made every later diagnostics message 1 MB."""
 
 __all__ = [
     "BATTERY_FRAME",
@@ -288,14 +293,15 @@ def parse_torque_command(names: Sequence[str], efforts: Sequence[float],
     values: dict[str, float] = {}
     for name, effort in zip(names, efforts):
         if name not in topics.COMMAND_NAMES:
-            raise CommandError(f"torque command has unknown name {name!r} (allowed: {', '.join(topics.COMMAND_NAMES)})")
+            raise CommandError(f"torque command has unknown name {bounded_repr(name, MAX_NAME_SHOWN)} "
+                               f"(allowed: {', '.join(topics.COMMAND_NAMES)})")
         if name in seen:
             raise CommandError(f"torque command names {name!r} twice")
         seen.add(name)
         try:
             value = float(effort)
         except (TypeError, ValueError):
-            raise CommandError(f"torque command effort for {name!r} is not a number: {effort!r}") from None
+            raise CommandError(f"torque command effort for {name!r} is not a number: {bounded_repr(effort)}") from None
         if not math.isfinite(value):
             raise CommandError(f"torque command effort for {name!r} is not finite: {value!r}")
         values[name] = value
