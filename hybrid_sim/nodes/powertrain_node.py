@@ -137,6 +137,7 @@ class PowertrainNode(Node):
         self._resume_pacing = False  # realtime: restart the deadlines after a pause
         self._idle_logged = False  # lockstep: waiting because no controller is connected
         self._silent_since: float | None = None  # lockstep: wall time the unanswered state timed out
+        self._answering_alive = False  # lockstep: a silent controller was found alive (reset by its next answer)
         self.last_publish_wall = time.monotonic()
 
         self._state_pubs = {name: self.create_publisher(message_class(topics.TOPIC_TYPES[name]), name, qos.STATE)
@@ -242,6 +243,7 @@ class PowertrainNode(Node):
                 f"torque command rejected: {outcome.problem} (rejected {self.loop.rejected_commands}, "
                 f"stale {self.loop.stale_commands})", throttle_duration_sec=WARN_THROTTLE_S)
             return
+        self._answering_alive = False
         if outcome.answers and self.started:
             if self.paused:
                 self.pending_answer = True
@@ -349,22 +351,23 @@ class PowertrainNode(Node):
                 log.info(f"lockstep: a {topics.TORQUE_CMD} publisher is back: offering the state at t = {self.loop.t_s:.3f} s again")
                 self.publish_state()  # a new controller: offer the current state again
                 continue
-            if self._silent_since is None or self._silent_since < self.last_publish_wall:
-                self._silent_since = now
-            if not self.loop.source_lost and now < self._silent_since + qos.PARTICIPANT_LEASE_S:
-                # dead with its DDS lease still running, or alive and slow: wait one lease for the graph to tell
-                executor.spin_once(timeout_sec=0.05)
-                continue
-            self._silent_since = None
-            self.loop.lockstep_timeouts += 1
-            if self.loop.command_source_lost():
+            if not self._answering_alive:
+                if self._silent_since is None or self._silent_since < self.last_publish_wall:
+                    self._silent_since = now
+                if now < self._silent_since + qos.PARTICIPANT_LEASE_S:
+                    # dead with its DDS lease still running, or alive and slow: wait one lease for the graph to tell
+                    executor.spin_once(timeout_sec=0.05)
+                    continue
+                self._silent_since = None
+                self._answering_alive = True  # until its next accepted answer
                 log.warning(f"lockstep: the controller is alive but did not answer the state at {self.loop.t_s:.3f} s "
                             f"within lockstep_timeout_s = {self.lockstep_timeout_s} s + one DDS lease "
-                            f"({qos.PARTICIPANT_LEASE_S} s): safe state (motor torques 0, fuel cut, brake if stopped), "
-                            "one period per lockstep_timeout_s until it answers")
-            else:
-                log.warning(f"lockstep: still no answer at {self.loop.t_s:.3f} s: one more period in the safe state "
-                            f"({self.loop.lockstep_timeouts} timeouts)", throttle_duration_sec=WARN_THROTTLE_S)
+                            f"({qos.PARTICIPANT_LEASE_S} s): integrating with the held command, one period per "
+                            f"lockstep_timeout_s (safe state after cmd_timeout_s = {self.loop.config.cmd_timeout_s} s)")
+            self.loop.lockstep_timeouts += 1
+            log.warning(f"lockstep: no command answered the state at {self.loop.t_s:.3f} s within "
+                        f"lockstep_timeout_s = {self.lockstep_timeout_s} s: integrating with the held command "
+                        f"({self.loop.lockstep_timeouts} timeouts)", throttle_duration_sec=WARN_THROTTLE_S)
             self.advance_and_publish()
 
     def run_realtime(self, executor: Any) -> None:

@@ -262,9 +262,7 @@ def test_silence_beyond_cmd_timeout_enters_safe_state(client, start_process) -> 
     accepted = int(client.diags[20 * PERIOD_NS]["accepted_commands"])
     assert accepted >= 15, client.diags[20 * PERIOD_NS]
     t_last = min(t for t, d in client.diags.items() if d.get("accepted_commands") == str(accepted))
-    # silence with the client still on the graph: after lockstep_timeout_s and one DDS participant
-    # lease (the publisher did not leave: alive, not answering) the node enters the safe state and
-    # then advances one period per lockstep timeout
+    # silence: the node advances on lockstep timeouts; after 0.1 s of sim time -> safe state
     end = t_last + 15 * PERIOD_NS
     state = _wait_state(client, end, proc, timeout_s=10.0)
     diag = client.diags[end]
@@ -273,10 +271,10 @@ def test_silence_beyond_cmd_timeout_enters_safe_state(client, start_process) -> 
     assert float(diag["limits.mg1_nm"]) == 0.0 and float(diag["limits.mg2_nm"]) == 0.0
     assert float(diag["limits.brake_nm"]) == 0.0  # rolling: no brake
     assert all(math.isfinite(v) for v in state["velocity"])
-    # the first period integrated without an answer is already in the safe state
+    # the safe state starts in the first period after cmd_timeout_s of silence, not before
     safe_since = min(t for t, d in client.diags.items() if d.get("safe_state") == "true")
-    assert safe_since - t_last <= 2 * PERIOD_NS, (safe_since, t_last)
-    assert "the controller is alive but did not answer" in proc.output()
+    assert safe_since - t_last == 11 * PERIOD_NS
+    assert "safe state" in proc.output()
 
 
 def test_safe_state_holds_a_stopped_car_with_the_brake(client, start_process) -> None:
