@@ -8,7 +8,8 @@ The five cycles are windows of ``--window-s`` seconds (default 200 s) of UDDS (t
 and WLTC written as CSV traces, so that the whole benchmark stays within minutes; ``--window-s 0``
 runs the whole cycles (~15 min on 2 free cores). The machine is shared: the load average is printed
 before and after each sweep, and "busy" = sum of the points' wall times / (workers x sweep wall)
-says how much of each worker's time went to points (1.0 = every worker had a core to itself).
+says how much of each worker's time went to points, and "cores obtained" = sum of the points' CPU
+times / sweep wall says how much CPU the sweep got (2.0 of 2 = both cores to itself).
 
     python benchmarks/bench_sweep.py
     python benchmarks/bench_sweep.py --points 20      # the first 20 points only
@@ -77,9 +78,12 @@ def main(argv: list[str] | None = None) -> int:
         rows = read_table(out)
         tables[n] = [{k: v for k, v in r.items() if k not in TIMING_KEYS} for r in rows]
         busy = sum(r["wall_s"] for r in rows) / (n * wall)
+        cores = sum(r["cpu_s"] for r in rows) / wall
+        cpu_per_point = sum(r["cpu_s"] for r in rows) / len(rows)
         sim_s = sum(r["duration_s"] or 0.0 for r in rows)
         print(f"{n} worker(s): {wall:7.1f} s wall, {len(rows) / wall:6.3f} points/s, {sim_s / wall:7.0f} sim s per wall s, "
-              f"errors {outcome.errors}, busy {busy:.2f}; load {load0} -> {load_now()}")
+              f"errors {outcome.errors}, busy {busy:.2f}, CPU {cpu_per_point:.2f} s per point, cores obtained "
+              f"{cores:.2f} of {n}; load {load0} -> {load_now()}")
     if 1 in walls and 2 in walls:
         print(f"SCALING 1 -> 2 workers: {walls[1] / walls[2]:.2f}x (target >= 1.8 where two cores are free)")
     same = all(t == tables[args.workers[0]] for t in tables.values())

@@ -18,8 +18,9 @@ STATUS_ERROR = "error"
 ROW_KEYS = ("point_id", "index", "status", "error")
 """The columns every row starts with, before the inputs and the figures."""
 
-TIMING_KEYS = ("wall_s",)
-"""Columns that depend on the machine and its load, not on the inputs (the rest of a row does not)."""
+TIMING_KEYS = ("wall_s", "cpu_s")
+"""Columns that depend on the machine and its load, not on the inputs (the rest of a row does not):
+the point's wall time and the CPU time of its worker process while it ran, s."""
 
 
 def figures(summary: dict[str, Any]) -> dict[str, Any]:
@@ -64,7 +65,7 @@ def _settings(strategy: str | None):
 
 def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | None = None) -> dict[str, Any]:
     """Run one point (``inputs`` as :class:`hybrid_sim.sweep.spec.Point` holds them) and return its
-    row: ROW_KEYS, the inputs, the figures (ok) or the error (error), and ``wall_s``. With
+    row: ROW_KEYS, the inputs, the figures (ok) or the error (error), and TIMING_KEYS. With
     ``bag_dir`` the run is recorded there as a bag folder named by the point id."""
     from hybrid_sim.sim.headless import run_headless
     from hybrid_sim.model import load_params
@@ -72,7 +73,7 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
 
     row: dict[str, Any] = {"point_id": point_id, "index": index, "status": STATUS_OK, "error": None}
     row.update(inputs)
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     writer = None
     try:
         overrides = {k: v for k, v in inputs.items() if k not in RUN_INPUTS}
@@ -98,4 +99,5 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
             except Exception as exc:  # noqa: BLE001
                 row["status"], row["error"] = STATUS_ERROR, _error_text(exc)
     row["wall_s"] = time.perf_counter() - t0
+    row["cpu_s"] = time.process_time() - cpu0
     return row
