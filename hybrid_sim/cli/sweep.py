@@ -57,10 +57,11 @@ def main(args: argparse.Namespace) -> int:
     try:
         outcome = run_sweep(spec, args.out, scheduler=args.scheduler, workers=args.workers,
                             progress=not args.quiet, retry_failed=args.retry_failed, bag=args.bag or None, plot=plot)
+    except TimeoutError as exc:  # before OSError, its base class
+        where = f"scheduler {args.scheduler}" if args.scheduler else "the embedded cluster"
+        return _fail(f"{where}: timed out ({exc or 'no answer'})")
     except OSError as exc:
-        return _fail(f"{exc.filename or args.out}: {exc.strerror or exc}")
-    except TimeoutError as exc:
-        return _fail(f"scheduler {args.scheduler}: {exc}")
+        return _fail(f"{exc.filename or args.out}: {exc.strerror or exc or type(exc).__name__}")
     n = len(spec.points)
     ran = f"{outcome.ran} run on {outcome.workers} workers in {outcome.wall_s:.1f} s" if outcome.ran else "none run"
     print(f"points   {n} ({ran}, {outcome.skipped} already in {args.out})")

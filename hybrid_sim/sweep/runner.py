@@ -21,6 +21,9 @@ from hybrid_sim.sweep.table import PointStore, finished, write_table
 DEFAULT_FIGURE = "fuel_l_per_100km"
 """The figure plotted when the spec and the command line name none."""
 
+CLOSE_TIMEOUT_S = 30.0
+"""How long closing the client and the embedded cluster may take."""
+
 WORKER_WAIT_S = 60.0
 """How long a sweep on an external scheduler waits for its first worker."""
 
@@ -79,6 +82,18 @@ def _client(scheduler: str | None, workers: int | None):
     return Client(cluster), cluster, n
 
 
+def _close(client, cluster) -> None:
+    """Close the client and the embedded cluster; a close that fails or times out (workers still
+    busy, e.g. after Ctrl-C) is reported, not raised: the finished rows are already stored."""
+    for closing in (client, cluster):
+        if closing is None:
+            continue
+        try:
+            closing.close(timeout=CLOSE_TIMEOUT_S)
+        except (Exception, KeyboardInterrupt) as exc:  # noqa: BLE001
+            print(f"hybrid-sim sweep: warning: closing {type(closing).__name__}: {type(exc).__name__}", file=sys.stderr)
+
+
 def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None, workers: int | None = None,
               progress: bool = True, retry_failed: bool = False, bag: bool | None = None,
               plot: PlotSpec | None = None) -> SweepOutcome:
@@ -126,9 +141,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
             interrupted = True
         finally:
             bar.close()
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            _close(client, cluster)
     rows = [stored[p.point_id] for p in spec.points if p.point_id in stored]
     outcome = SweepOutcome(
         rows=rows, ran=ran, skipped=len(spec.points) - len(todo),
