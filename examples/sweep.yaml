@@ -1,12 +1,13 @@
 # A parameter sweep: hybrid-sim sweep examples/sweep.yaml --out sweeps/mass
-# 18 headless runs at a 10 ms physics step (about a minute on 2 free cores): fuel economy of both
-# Priuses over UDDS and HWFET at four test masses, and the Gen 4 on UDDS from two initial SOCs.
+# 14 headless runs at a 10 ms physics step (about 170 s of CPU, so 1.5 minutes on 2 cores): fuel
+# economy of both Priuses over UDDS and HWFET at three test masses, and the Gen 4 on UDDS from two
+# initial SOCs.
 # Input keys: vehicle, cycle, strategy, soc0, dt, or a vehicle parameter as section.key (the
 # vehicle YAML's names, validated by the model: a bad value fails its point, not the sweep).
 base:                       # every point starts from these
   dt: 0.01
-grid:                       # every combination: 4 x 2 x 2 = 16 points
-  vehicle.mass_kg: [1300, 1400, 1500, 1600]
+grid:                       # every combination: 3 x 2 x 2 = 12 points
+  vehicle.mass_kg: [1300, 1450, 1600]
   cycle: [udds, hwfet]
   vehicle: [prius_gen2, prius_gen4]
 points:                     # and these, one by one (inputs not given keep the base or default)
