@@ -8,8 +8,8 @@ node's Python and how much is rclpy take + executor dispatch + DDS.
 
     python benchmarks/experiments/recorder_per_message.py [--n 50000] [--repeat 5] [--compression none]
 
-It calls the subscription's callback object (whatever its signature), so the same script measures
-an older checkout of the node too (A/B: run it from each tree alternately).
+It calls ``RecorderNode._on_message`` with each message's publication sequence number, as the
+node's reader-queue poll does (the loss ledger included).
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import cProfile
 import io
 import pstats
 import sys
+import itertools
 import tempfile
 import time
 from pathlib import Path
@@ -55,7 +56,13 @@ def main() -> int:
     msg.velocity = [1.0, 2.0, 3.0, 4.0, 5.0]
     msg.effort = [1.0, 0.0, 3.0, 4.0, 5.0]
     data = serialize_message(msg)
-    callback = node._subs[topics.JOINT_STATES].callback
+    # what the node does per message taken from its reader queue (with the loss ledger's sequence)
+    sequence = itertools.count(1)
+    stamp = node._stamp[topics.JOINT_STATES]
+
+    def callback(raw: bytes) -> None:
+        node._on_message(topics.JOINT_STATES, stamp, raw, next(sequence))
+
     blocks = []
     try:
         for _ in range(1000):
