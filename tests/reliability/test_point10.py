@@ -62,3 +62,18 @@ def test_demo_input_errors_exit_2_and_write_nothing(tmp_path: Path, args: list[s
     assert_clean_error(proc, "hybrid-sim demo: error:", needle, code=2)
     assert not (tmp_path / "x").exists() and not list(tmp_path.parent.glob("x"))
     assert not out.exists() or not any(out.iterdir())
+
+
+@pytest.mark.ros
+def test_a_demo_that_fails_during_the_run_removes_its_empty_bag_folder(ros_isolated, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    # 1 s of wall time is too short for the graph to start: the run fails after the recorder made the folder
+    proc = hybrid_sim("demo", "--cycle", "reverse", "--out", str(out), "--name", "short", "--timeout-s", "1",
+                      timeout_s=120)
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "took longer than 1 s" in proc.stderr
+    assert not (out / "short").exists(), sorted(p.name for p in (out / "short").iterdir())
+    # measured: the recorder has created the folder (and its empty .mcap) by then, so it was removed
+    assert "removed the empty bag folder" in proc.stderr or "recorder" not in (out / "short.logs" / "recorder.log").read_text()
+    assert (out / "short.logs").is_dir()  # the logs stay, to tell why
