@@ -138,6 +138,8 @@ def test_lockstep_dead_controller_is_detected_without_a_crawl(probe, start_proce
     ctl = _controller(start_process, cycle, "controller")
     assert probe.spin_until(lambda: probe.last_stamp_ns >= 3 * NS or pt.returncode is not None, 60.0), \
         f"lockstep run did not reach 3 s: {probe.last_stamp_ns}\n{pt.output()[-2000:]}"
+    # the start line names everything the handshake waits for (the battery subscriber too)
+    assert "2 /powertrain/joint_states subscriber(s), 1 /powertrain/battery subscriber(s)" in pt.output()
     t_fault = time.monotonic()
     ctl.signal_group(sig)
     stamp_fault = probe.last_stamp_ns
