@@ -14,7 +14,6 @@ from .errors import AnalysisError, reraise_corrupt
 from .metrics import (
     GASOLINE_DENSITY_KG_L,
     GASOLINE_LHV_J_KG,
-    SOC_CORRECTION_EFFICIENCY,
     AnalysisResult,
     compute,
     format_summary,
@@ -27,7 +26,6 @@ __all__ = [
     "GASOLINE_DENSITY_KG_L",
     "GASOLINE_LHV_J_KG",
     "RunData",
-    "SOC_CORRECTION_EFFICIENCY",
     "Series",
     "format_summary",
     "analyze_bag",

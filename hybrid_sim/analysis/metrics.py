@@ -14,12 +14,12 @@ from typing import Any
 import numpy as np
 
 from .series import RunData
+from .soc import correct_series, stored_energy_change_j
 
 __all__ = [
     "AnalysisResult",
     "GASOLINE_DENSITY_KG_L",
     "GASOLINE_LHV_J_KG",
-    "SOC_CORRECTION_EFFICIENCY",
     "compute",
     "format_summary",
     "gear_from_bag",
@@ -32,11 +32,6 @@ topic's g/L ratio, then the vehicle's parameters, take precedence)."""
 
 GASOLINE_LHV_J_KG = 43.0e6
 """Lower heating value of gasoline, J/kg (used when the vehicle's parameters are unknown)."""
-
-SOC_CORRECTION_EFFICIENCY = 0.30
-"""Fuel-to-battery efficiency for the SOC correction: the fuel that would have been burnt to put the
-battery's net energy change back, = engine (≈0.36 at a good operating point) × MG1 generating and
-inverter (≈0.90) × battery charging (≈0.95) ≈ 0.30."""
 
 METRES_PER_MILE = 1609.344
 LITRES_PER_US_GALLON = 3.785411784
@@ -59,7 +54,10 @@ class AnalysisResult:
     soc_end: float | None = None
     battery_energy_change_j: float | None = None  # net energy drawn from the battery (> 0 = discharged)
     battery_energy_source: str | None = None  # "ledger" (battery_chemical_j) or "soc" (ΔSOC·Ah·V)
-    fuel_soc_corrected_g: float | None = None
+    fuel_soc_corrected_g: float | None = None  # hybrid_sim.analysis.soc
+    marginal_fuel_per_stored: float | None = None  # J of fuel per J stored, at the run's operating points
+    soc_energy_share: float | None = None  # |stored energy change| / fuel energy
+    soc_flagged: bool | None = None  # soc_energy_share > 1 % (SAE J1711 tolerance)
     fuel_soc_corrected_l_per_100km: float | None = None
     mpg_us_soc_corrected: float | None = None
     energy_j: dict[str, float] | None = None  # by component (see docs)
@@ -249,6 +247,24 @@ def _ledger(run: RunData) -> tuple[dict[str, float], dict[str, float]] | None:
     return first, last
 
 
+def _operating_points(run: RunData) -> dict[str, np.ndarray] | None:
+    """Engine and machine speeds and torques from the joint states, with the SOC at their stamps
+    (the inputs of ``hybrid_sim.analysis.soc.correct_series``), or None if the bag lacks them."""
+    j, b = run.joints, run.battery
+    names = ("engine", "mg1", "mg2")
+    if j is None or b is None or len(j) == 0 or len(b) == 0:
+        return None
+    if not all(f"velocity.{n}" in j.fields and f"effort.{n}" in j.fields for n in names):
+        return None
+    soc = np.interp(j.t_s, b.t_s, b["soc"])
+    out = {"soc": soc}
+    for n in names:
+        w, t = j[f"velocity.{n}"], j[f"effort.{n}"]
+        out[f"omega_{n}"] = np.nan_to_num(w)
+        out[f"{n}_nm"] = np.nan_to_num(t)
+    return out
+
+
 def compute(run: RunData) -> AnalysisResult:
     """All figures of :class:`AnalysisResult` from a loaded run."""
     res = AnalysisResult(bag=str(run.path), message_counts=dict(run.message_counts), truncated=run.truncated)
@@ -363,10 +379,12 @@ def compute(run: RunData) -> AnalysisResult:
     else:
         na["energy_j"] = na["energy_residual_rel"] = "no powertrain/ledger in /powertrain/diagnostics"
 
-    # SOC-corrected fuel
-    lhv = float(p.engine.fuel_lhv_j_per_kg) if p is not None else GASOLINE_LHV_J_KG
+    # SOC-corrected fuel: one definition, hybrid_sim.analysis.soc
     if res.ledger_j is not None and "battery_chemical_j" in res.ledger_j:
         res.battery_energy_change_j, res.battery_energy_source = res.ledger_j["battery_chemical_j"], "ledger"
+    elif p is not None and res.soc_start is not None and res.soc_end is not None:
+        res.battery_energy_change_j = -stored_energy_change_j(p, res.soc_start, res.soc_end)
+        res.battery_energy_source = "soc"
     elif run.battery is not None and res.soc_start is not None:
         cap = run.battery["capacity_ah"]
         cap_ah = float(np.nanmedian(cap)) if np.any(np.isfinite(cap)) else float("nan")
@@ -374,14 +392,20 @@ def compute(run: RunData) -> AnalysisResult:
         if math.isfinite(cap_ah) and cap_ah > 0 and math.isfinite(v_mean):
             res.battery_energy_change_j = (res.soc_start - res.soc_end) * cap_ah * 3600.0 * v_mean
             res.battery_energy_source = "soc"
-    if res.fuel_g is not None and res.battery_energy_change_j is not None:
-        res.fuel_soc_corrected_g = res.fuel_g + 1000.0 * res.battery_energy_change_j / (SOC_CORRECTION_EFFICIENCY * lhv)
+    series = _operating_points(run)
+    if res.fuel_g is not None and res.battery_energy_change_j is not None and p is not None and series is not None:
+        corr = correct_series(p, series, res.fuel_g, -res.battery_energy_change_j)
+        res.fuel_soc_corrected_g = corr.fuel_g
+        res.marginal_fuel_per_stored = corr.marginal_fuel_per_stored
+        res.soc_energy_share = _f(corr.energy_share)
+        res.soc_flagged = corr.flagged
         if res.distance_m and res.distance_m > 0 and res.fuel_density_kg_l:
             lc = res.fuel_soc_corrected_g / (res.fuel_density_kg_l * 1000.0)
             res.fuel_soc_corrected_l_per_100km = lc / (res.distance_m / 100_000.0)
             res.mpg_us_soc_corrected = (res.distance_m / METRES_PER_MILE) / (lc / LITRES_PER_US_GALLON) if lc > 0 else None
     else:
-        na["fuel_soc_corrected_g"] = "needs fuel and the battery (ledger or SOC, capacity, voltage)"
+        na["fuel_soc_corrected_g"] = ("needs fuel, the battery (ledger or SOC), the vehicle's parameters and the "
+                                      "joint states (the plant's marginal cost at the run's operating points)")
 
     # regimes
     if run.regime_names:

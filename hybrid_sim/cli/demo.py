@@ -56,6 +56,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--name", default="", help="bag folder name (default: demo_<cycle>_<vehicle>_<time>)")
     parser.add_argument("--timeout-s", type=float, default=0.0,
                         help="wall-clock limit for the whole run, s (default: 10 x the cycle duration + 120 s)")
+    parser.add_argument("--strategy", choices=("rule", "ecms", "dp"), default="rule",
+                        help="the controller's energy management (default: rule; dp needs --optimal FILE)")
+    parser.add_argument("--optimal", metavar="FILE", type=Path, help="optimal trajectory for --strategy dp (hybrid-sim optimal --out)")
     parser.add_argument("--no-summary", action="store_true", help="do not analyse the bag at the end")
 
 
@@ -227,6 +230,8 @@ def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
     bag = out / name
     if bag.exists():
         raise DemoInputError(f"bag folder {bag} exists already (choose another --name)")
+    if (args.strategy == "dp") != bool(args.optimal):
+        raise DemoInputError("--strategy dp needs --optimal FILE (hybrid-sim optimal --out FILE), and --optimal is only for dp")
     logs = out / f"{name}.logs"
     logs.mkdir(parents=True, exist_ok=True)
     env = isolated_env()  # one domain id for every node of this run
@@ -247,7 +252,10 @@ def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
         procs.append(_Proc("powertrain", [_executable("powertrain"), *common, "-p", "mode:=lockstep",
                                           "-p", "lockstep_start_subscribers:=2", "-p", "lockstep_start_recorders:=1"],
                            env, logs / "powertrain.log"))
-        controller = _Proc("controller", [_executable("controller"), *common, "-p", f"cycle:={args.cycle}",
+        strategy = ["-p", f"strategy:={args.strategy}"]
+        if args.optimal:
+            strategy += ["-p", f"optimal_trajectory:={Path(args.optimal).resolve()}"]
+        controller = _Proc("controller", [_executable("controller"), *common, "-p", f"cycle:={args.cycle}", *strategy,
                                           "-p", "exit_when_done:=true", "-p", "start_subscribers:=1",
                                           "-p", f"progress_period_s:={max(duration_s / 200.0, 0.5)}"],
                            env, logs / "controller.log", pipe=True)

@@ -25,6 +25,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", help="write the run as a rosbag2 MCAP bag folder DIR")
     parser.add_argument("--soc-balance", action="store_true",
                         help="re-run until |ΔSOC| < 0.5 %% (or correct the fuel) and report SOC-balanced economy")
+    parser.add_argument("--strategy", choices=("rule", "ecms", "dp"), default="rule",
+                        help="energy management: rule-based, A-ECMS, or dp (follow the optimal trajectory of "
+                             "--optimal FILE, else computed now by `hybrid-sim optimal`'s DP) (default: rule)")
+    parser.add_argument("--optimal", metavar="FILE", help="optimal trajectory for --strategy dp (from `hybrid-sim optimal --out`)")
     parser.add_argument("--soc0", type=float, default=None, help="initial SOC 0..1 (default: the controller's target)")
     parser.add_argument("--dt", type=float, default=None, metavar="SECONDS",
                         help="physics step of the headless run, a whole fraction of the 10 ms control period "
@@ -75,6 +79,31 @@ def main(args: argparse.Namespace) -> int:
     if args.out and args.soc_balance:
         return _fail("--out and --soc-balance cannot be combined (the bag records one run)")
 
+    from dataclasses import replace
+
+    from hybrid_sim.control.controller import ControllerSettings
+
+    base = ControllerSettings()
+    settings = replace(base, energy=replace(base.energy, strategy=args.strategy))
+    trajectory = None
+    if args.strategy == "dp":
+        from hybrid_sim.optimal import Trajectory, TrajectoryError, solve
+
+        if args.soc_balance:
+            return _fail("--strategy dp follows one trajectory from its start SOC; --soc-balance does not apply")
+        try:
+            if args.optimal:
+                trajectory = Trajectory.read(args.optimal)
+            else:
+                soc0 = base.energy.soc_target if args.soc0 is None else args.soc0
+                trajectory = Trajectory.from_result(solve(params, cycle, soc_start=soc0))
+        except (TrajectoryError, ValueError) as exc:
+            return _fail(str(exc))
+        if abs(trajectory["t_s"][-1] - cycle.duration_s) > 1e-6:
+            return _fail(f"the optimal trajectory lasts {trajectory['t_s'][-1]:.0f} s, the cycle {cycle.duration_s:.0f} s")
+    elif args.optimal:
+        return _fail("--optimal FILE is for --strategy dp")
+
     def progress(t: float, dur: float) -> None:
         if not args.quiet and not args.json:
             print(f"\r  {t:7.1f} / {dur:.0f} s", end="", file=sys.stderr, flush=True)
@@ -91,9 +120,10 @@ def main(args: argparse.Namespace) -> int:
     try:
         sink = writer.write if writer is not None else None
         if args.soc_balance:
-            result = soc_balanced(params, cycle, progress=progress, **step)
+            result = soc_balanced(params, cycle, settings=settings, progress=progress, **step)
         else:
-            result = run_headless(params, cycle, soc0=args.soc0, sink=sink, progress=progress, **step)
+            result = run_headless(params, cycle, settings=settings, soc0=args.soc0, sink=sink, progress=progress,
+                                  trajectory=trajectory, **step)
     except ModelError as exc:
         return _fail(str(exc).splitlines()[0])
     finally:

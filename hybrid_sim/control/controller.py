@@ -128,8 +128,8 @@ class Controller:
         on/off decision."""
         wheel_w = d.wheel_torque_nm * obs.speed_mps / self.r
         st = self.strategy
-        p_req = st.power_request_w(obs, wheel_w)
         wanted = st.engine_wanted(obs, d.wheel_torque_nm, self.regime in ENGINE_ON)
+        p_req = st.power_request_w(obs, wheel_w)
         full = self.cycle.full_demand and d.ref_speed_mps > obs.speed_mps + 0.5
         return Demand(d.target_speed_mps, d.ref_accel_mps2, d.wheel_torque_nm, wheel_w, p_req, full, wanted)
 

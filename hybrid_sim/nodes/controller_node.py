@@ -7,7 +7,7 @@ headless runner uses), asks :class:`hybrid_sim.control.Controller` for the comma
 ``/controller/demand`` and, on every change, ``/controller/regime`` (transient-local, depth 1).
 
 Parameters (all declared with descriptors): ``vehicle``, ``cycle`` (shipped name or CSV path),
-``control_rate_hz``, ``soc_target``, ``exit_when_done``, ``progress_period_s``, ``command_log``.
+``control_rate_hz``, ``soc_target``, ``strategy``, ``optimal_trajectory``, ``exit_when_done``, ``progress_period_s``, ``command_log``.
 """
 
 from __future__ import annotations
@@ -54,6 +54,12 @@ class ControllerNode(Node):
         self.declare_parameter("soc_target", 0.60, ParameterDescriptor(
             type=ParameterType.PARAMETER_DOUBLE, description="charge-sustaining SOC target, 0..1",
             floating_point_range=[FloatingPointRange(from_value=0.05, to_value=0.95)], **ro))
+        self.declare_parameter("strategy", "rule", ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING,
+            description="energy management: rule, ecms, or dp (follows optimal_trajectory)", **ro))
+        self.declare_parameter("optimal_trajectory", "", ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING,
+            description="optimal trajectory file for strategy dp (from `hybrid-sim optimal --out FILE`)", **ro))
         self.declare_parameter("exit_when_done", True, ParameterDescriptor(
             type=ParameterType.PARAMETER_BOOL, description="exit with code 0 when the cycle is over"))
         self.declare_parameter("progress_period_s", 60.0, ParameterDescriptor(
@@ -73,8 +79,14 @@ class ControllerNode(Node):
         self.params = load_params(gp("vehicle").value)
         self.cycle = load_cycle(gp("cycle").value)
         base = ControllerSettings(control_rate_hz=float(gp("control_rate_hz").value))
-        settings = replace(base, energy=replace(base.energy, soc_target=float(gp("soc_target").value)))
-        self.controller = Controller(self.params, self.cycle, settings)
+        settings = replace(base, energy=replace(base.energy, soc_target=float(gp("soc_target").value),
+                                                strategy=str(gp("strategy").value)))
+        trajectory = None
+        if settings.energy.strategy == "dp":
+            from hybrid_sim.optimal import Trajectory
+
+            trajectory = Trajectory.read(gp("optimal_trajectory").value)  # TrajectoryError names the file
+        self.controller = Controller(self.params, self.cycle, settings, trajectory=trajectory)
         self._encoder = Encoder(self.params)
         self.exit_when_done = bool(gp("exit_when_done").value)
         self.progress_period_s = float(gp("progress_period_s").value)

@@ -34,7 +34,7 @@ from hybrid_sim.control.allocation import AllocationParams, Allocator
 from hybrid_sim.control.controller import equivalent_mass_kg
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.model.kernel import jit_enabled
-from hybrid_sim.optimal.tables import BatteryTable, MachineTable
+from hybrid_sim.control.tables import BatteryTable, MachineTable
 
 LITRES_PER_US_GALLON = 3.785411784
 METRES_PER_MILE = 1609.344

@@ -99,13 +99,14 @@ def run_headless(
     control_rate_hz: float = 100.0,
     sink: Sink | None = None,
     progress: Callable[[float, float], None] | None = None,
+    trajectory: Any = None,
 ) -> RunResult:
     """Run ``cycle`` with ``vehicle`` (a name, a YAML path or a loaded parameter set).
 
     ``soc0``: initial SOC (default: the controller's SOC target). ``dt_s``: the physics step, a whole
     fraction of the control period (:func:`steps_per_period`). ``sink`` receives every message
     (the powertrain topics and the controller's) as the CDR bytes the nodes publish, for a bag. ``progress(t_s, duration_s)`` is called
-    about once per simulated 10 s.
+    about once per simulated 10 s. ``trajectory``: the optimal trajectory the ``dp`` strategy follows.
     """
     from hybrid_sim.model import Powertrain
 
@@ -116,7 +117,7 @@ def run_headless(
 
         base = replace(base, control_rate_hz=control_rate_hz)
     n_sub = steps_per_period(dt_s, control_rate_hz)
-    ctrl = Controller(p, c, base)
+    ctrl = Controller(p, c, base, trajectory=trajectory)
     config = LoopConfig(mode="lockstep", rate_hz=int(round(control_rate_hz)) * n_sub,
                         publish_rate_hz=int(round(control_rate_hz)),
                         initial_soc=base.energy.soc_target if soc0 is None else soc0)
@@ -178,6 +179,7 @@ def run_headless(
     summary["limit_ratio_max"] = lim.ratios
     summary["loop"] = loop.diagnostics()
     summary["dt_s"] = dt_s
+    summary.update(soc_correction_of(p, series, summary).as_dict())
     summary["wall_s"] = wall
     return RunResult(p.name, c.name, summary, series, commands, regimes, wall)
 
@@ -304,19 +306,31 @@ def summarize(p, c: Cycle, series: dict[str, np.ndarray], regimes: list[str], dt
     }
 
 
+def soc_correction_of(p, series: dict[str, np.ndarray], summary: dict[str, Any]):
+    """The run's SOC correction (``hybrid_sim.analysis.soc``), its stored-energy change from the
+    energy ledger (the battery's chemical energy)."""
+    from hybrid_sim.analysis.soc import correct_series
+
+    drawn = summary.get("ledger_j", {}).get("battery_chemical_j")
+    return correct_series(p, series, summary["fuel_g"], None if drawn is None else -drawn)
+
+
 def soc_balanced(
     vehicle: Any,
     cycle: Any,
     *,
     settings: ControllerSettings | None = None,
-    tol: float = 0.005,
+    tol: float | None = None,
     max_runs: int = 4,
     **kw: Any,
 ) -> RunResult:
-    """Re-run from the previous run's final SOC until |ΔSOC| < ``tol``; if that does not converge
-    within ``max_runs``, correct the fuel by the battery energy change (at the engine's best
-    efficiency through the electric path). The summary says which: ``soc_balance`` = "iterated" /
-    "corrected"."""
+    """Re-run from the previous run's final SOC until |ΔSOC| <= ``tol`` (default
+    ``hybrid_sim.analysis.soc.BALANCE_TOLERANCE``, 0.005); if that does not converge within
+    ``max_runs``, the last run's fuel is SOC-corrected. The summary says which: ``soc_balance`` =
+    "iterated" / "corrected"."""
+    from hybrid_sim.analysis.soc import BALANCE_TOLERANCE
+
+    tol = BALANCE_TOLERANCE if tol is None else tol
     p, c = _resolve(vehicle, cycle)
     st = settings or ControllerSettings()
     soc0 = st.energy.soc_target
@@ -325,35 +339,17 @@ def soc_balanced(
         res = run_headless(p, c, settings=st, soc0=soc0, **kw)
         dsoc = res.summary["soc_end"] - res.summary["soc_start"]
         res.summary["soc_runs"] = n
-        if abs(dsoc) < tol:
+        if abs(dsoc) <= tol:
             res.summary["soc_balance"] = "iterated"
             res.summary["fuel_g_corrected"] = res.summary["fuel_g"]
             break
         soc0 = res.summary["soc_end"]
     else:
         res.summary["soc_balance"] = "corrected"
-        res.summary["fuel_g_corrected"] = soc_corrected_fuel_g(p, res.summary)
+        res.summary["fuel_g_corrected"] = res.summary["fuel_g_soc_corrected"]
     s = res.summary
-    litres = s["fuel_g_corrected"] / (p.engine.fuel_density_kg_per_l * 1000.0)
-    s["fuel_l_per_100km"] = 100.0 * litres / (s["distance_m"] / 1000.0)
-    s["mpg_us"] = (s["distance_m"] / METRES_PER_MILE) / (litres / LITRES_PER_US_GALLON)
+    s["fuel_l_per_100km"], s["mpg_us"] = economy(p, s, s["fuel_g_corrected"])
     return res
-
-
-ELECTRIC_PATH_EFFICIENCY = 0.90  # engine shaft -> MG1 -> battery (assumed, for the SOC correction)
-
-
-def soc_corrected_fuel_g(p, summary: dict[str, Any]) -> float:
-    """Fuel corrected for the battery's energy change (an explicit SOC correction): the energy the
-    battery gained (lost) is charged (credited) at the run's own average engine efficiency
-    (engine shaft work / fuel energy from the ledger) through the electric path."""
-    s0, s1 = summary["soc_start"], summary["soc_end"]
-    e_j = (s1 - s0) * p.battery.capacity_c * p.battery.ocv_v(0.5 * (s0 + s1))  # > 0: battery gained
-    led = summary.get("ledger_j", {})
-    fuel_j = led.get("fuel_chemical_j", 0.0)
-    eta = led.get("engine_shaft_j", 0.0) / fuel_j if fuel_j > 0 else 0.35
-    eta = min(max(eta, 0.2), 0.45)
-    return summary["fuel_g"] - 1000.0 * e_j / (eta * ELECTRIC_PATH_EFFICIENCY * p.engine.fuel_lhv_j_per_kg)
 
 
 def economy(p, summary: dict[str, Any], fuel_g: float) -> tuple[float, float]:
@@ -373,6 +369,9 @@ def format_summary(s: dict[str, Any]) -> str:
         + (f"  (SOC-balanced: {s['fuel_g_corrected']:.1f} g, {s['soc_balance']}, {s['soc_runs']} run(s))" if "soc_balance" in s else ""),
         f"fuel economy       {s['fuel_l_per_100km']:.3f} L/100 km   {s['mpg_us']:.2f} mpg (US)",
         f"SOC start / end    {s['soc_start'] * 100:.2f} % / {s['soc_end'] * 100:.2f} %",
+        *([f"SOC-corrected fuel {s['fuel_g_soc_corrected']:.1f} g  (stored energy {s['stored_energy_change_j'] / 1000:+.1f} kJ at "
+           f"{s['marginal_fuel_per_stored']:.2f} J fuel/J; {s['soc_energy_share'] * 100:.2f} % of the fuel energy"
+           + (", over 1 %: flagged)" if s["soc_flagged"] else ")")] if "fuel_g_soc_corrected" in s else []),
         f"speed error        max {s['speed_error_max_mps']:.3f} m/s, RMS {s['speed_error_rms_mps']:.3f} m/s"
         f" (max where able {s['speed_error_max_able_mps']:.3f} m/s; at limits {s['limited_time_s']:.1f} s)",
         f"transitions        {s['transitions']} ({s['engine_starts']} engine starts, {s['short_stays']} stays under 1 s)",

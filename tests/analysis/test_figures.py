@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from hybrid_sim.interface import topics as T
-from hybrid_sim.analysis import SOC_CORRECTION_EFFICIENCY, analyze_bag, load_run
+from hybrid_sim.analysis import analyze_bag, load_run
+from hybrid_sim.model import load_params
 
 REQUIRED_KEYS = ("duration_s", "distance_m", "fuel_g", "fuel_l_per_100km", "mpg_us", "soc_start", "soc_end",
                  "regime_time_s", "speed_error_max_mps", "speed_error_rms_mps", "kinematic_residual_max_rad_s",
@@ -54,8 +55,13 @@ def test_energy_by_component_and_soc_correction(synthetic):
     assert res.energy_j["losses"] == pytest.approx(losses, rel=1e-12)
     assert res.energy_j["residual"] == pytest.approx(123.0, rel=1e-9)
     assert res.battery_energy_source == "ledger"
-    want = exp.fuel_g + 1000.0 * led["battery_chemical_j"] / (SOC_CORRECTION_EFFICIENCY * 43.0e6)
+    # the plant's marginal cost at the run's operating points: a physical fuel-to-storage chain
+    # (engine ~0.35-0.42 marginal, MG1/MG2/battery ~0.8-0.95) between 2 and 4.5 J of fuel per J stored
+    c = res.marginal_fuel_per_stored
+    assert 2.0 < c < 4.5
+    want = exp.fuel_g + 1000.0 * led["battery_chemical_j"] * c / load_params("prius_gen2").engine.fuel_lhv_j_per_kg
     assert res.fuel_soc_corrected_g == pytest.approx(want, rel=1e-12)
+    assert res.soc_flagged == (abs(led["battery_chemical_j"]) > 0.01 * led["fuel_chemical_j"])
 
 
 def test_json_has_the_required_keys_and_is_finite(synthetic):

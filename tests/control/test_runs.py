@@ -13,7 +13,7 @@ import pytest
 
 from hybrid_sim.control.regimes import Regime
 from hybrid_sim.cycles import load_cycle
-from hybrid_sim.sim.headless import economy, run_headless, soc_corrected_fuel_g
+from hybrid_sim.sim.headless import economy, run_headless
 
 warnings.simplefilter("ignore")
 from hybrid_sim.model import load_params  # noqa: E402
@@ -36,7 +36,7 @@ def run(vehicle: str, cycle: str):
 def corrected_l100(vehicle: str, cycle: str) -> float:
     r = run(vehicle, cycle)
     p = load_params(vehicle)
-    l100, _ = economy(p, r.summary, soc_corrected_fuel_g(p, r.summary))
+    l100, _ = economy(p, r.summary, r.summary["fuel_g_soc_corrected"])
     return l100
 
 
@@ -84,7 +84,7 @@ def test_gen4_hwfet_window_tracking_and_limits():
 def test_gen2_udds_against_epa():
     r = run("prius_gen2", "udds")
     p = load_params("prius_gen2")
-    _, mpg = economy(p, r.summary, soc_corrected_fuel_g(p, r.summary))
+    _, mpg = economy(p, r.summary, r.summary["fuel_g_soc_corrected"])
     # EPA's 66.7 mpg is the FTP (with its cold start); a hot UDDS is somewhat better
     assert 0.95 * EPA_GEN2_MPG["udds"] <= mpg <= 1.20 * EPA_GEN2_MPG["udds"]
     check_common(r)

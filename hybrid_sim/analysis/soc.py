@@ -1,0 +1,122 @@
+"""The SOC correction (SAE J1711 style): one definition, used by ``run``, ``analyze`` and every
+report.
+
+A run whose battery ends with more (less) stored energy than it started with has burnt more (less)
+fuel than a charge-balanced run would. J1711 either iterates the test until the net energy change
+is small, or corrects the fuel by the fuel the energy change is worth. That worth is the vehicle's
+own marginal fuel cost of stored energy, derived here from the plant at the run's own engine
+operating points, never a constant:
+
+    c = ∂P_fuel/∂T_e  /  (−∂P_stored/∂T_e)        (J of fuel per J stored)
+
+for one more N·m of engine torque at the same engine speed and wheel torque: MG1 reacts it
+(ΔM3 = −ΔT/(1+i)), MG2 takes MG1's extra ring torque (ΔM4 = i·ΔM3, eq. 11 in steady state), the
+bus power changes by both machines' electric power change (their loss maps), and the battery stores
+ΔP_chem = ΔP_terminal · V_oc/(V_oc − 2·R·I) of it. The run's mean, weighted by fuel rate, is its
+marginal cost. Runs whose stored-energy change exceeds 1 % of their fuel energy are flagged (the
+J1711 tolerance on the net energy change).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+FLAG_SHARE = 0.01          # |stored energy change| / fuel energy above this: the run is flagged
+BALANCE_TOLERANCE = 0.005  # --soc-balance iterates until |ΔSOC| <= this
+_D_TORQUE_NM = 1.0         # the torque step of the marginal derivative
+
+
+@dataclass(frozen=True)
+class SocCorrection:
+    """The corrected fuel of one run and how it was obtained."""
+
+    fuel_g: float                      # corrected to zero net stored-energy change
+    fuel_g_measured: float
+    stored_energy_change_j: float      # battery chemical energy gained (> 0) or spent (< 0), J
+    marginal_fuel_per_stored: float    # J of fuel per J stored (the run's marginal cost)
+    energy_share: float                # |stored energy change| / fuel energy (inf without fuel)
+    flagged: bool                      # energy_share > FLAG_SHARE
+
+    def as_dict(self) -> dict[str, float | bool]:
+        return {"fuel_g_soc_corrected": self.fuel_g, "stored_energy_change_j": self.stored_energy_change_j,
+                "marginal_fuel_per_stored": self.marginal_fuel_per_stored, "soc_energy_share": self.energy_share,
+                "soc_flagged": self.flagged}
+
+
+def _marginal_at(p, w_e: float, t_e: float, w3: float, m3: float, w2: float, m2: float, soc: float) -> float:
+    """J of fuel per J stored for one more N·m of engine torque at this operating point (nan if
+    the extra torque would not charge the battery there)."""
+    e, g, b = p.engine, p.gear, p.battery
+    i, k2 = g.i, g.mg2_ratio
+    dt = _D_TORQUE_NM
+    d_fuel = e.fuel_power_w(w_e, t_e + dt) - e.fuel_power_w(w_e, t_e)
+    d3 = -dt / (1.0 + i)
+    d2 = i * d3 / k2
+    d_bus = (p.mg1.electric_power_w(w3, m3 + d3) - p.mg1.electric_power_w(w3, m3)
+             + p.mg2.electric_power_w(w2, m2 + d2) - p.mg2.electric_power_w(w2, m2))
+    bus = p.mg1.electric_power_w(w3, m3) + p.mg2.electric_power_w(w2, m2) + b.aux_load_w
+    current = b.current_a(soc, bus)
+    v_oc = b.ocv_v(soc)
+    d_stored = d_bus * v_oc / max(v_oc - 2.0 * b.resistance_ohm(current) * current, 1e-6 * v_oc)
+    if not (d_stored < 0.0 and d_fuel > 0.0):
+        return math.nan
+    return d_fuel / -d_stored
+
+
+def marginal_fuel_per_stored(p, omega_engine, engine_nm, omega_mg1, mg1_nm, omega_mg2, mg2_nm, soc) -> float:
+    """The run's marginal fuel cost of stored energy, J/J: the fuel-rate-weighted mean of the
+    marginal cost at each sample in which the engine is fuelled (arrays of equal length, SI). A run
+    that never fuels the engine is valued at the engine's best-efficiency torque at its speed of
+    best efficiency, with the car at rest."""
+    w_e, t_e = np.asarray(omega_engine, float), np.asarray(engine_nm, float)
+    fired = (t_e > 0.0) & (w_e >= p.engine.firing_speed_rad_s)
+    idx = np.flatnonzero(fired)
+    if idx.size > 4000:  # the weighted mean of a long run: every k-th fuelled sample is plenty
+        idx = idx[:: int(math.ceil(idx.size / 4000))]
+    costs, weights = [], []
+    for k in idx:
+        c = _marginal_at(p, float(w_e[k]), float(t_e[k]), float(omega_mg1[k]), float(mg1_nm[k]),
+                         float(omega_mg2[k]), float(mg2_nm[k]), float(soc[k]))
+        if math.isfinite(c):
+            costs.append(c)
+            weights.append(p.engine.fuel_power_w(float(w_e[k]), float(t_e[k])))
+    if costs:
+        return float(np.average(costs, weights=weights))
+    e, g = p.engine, p.gear
+    ws = np.linspace(max(e.min_running_speed_rad_s, e.firing_speed_rad_s) * 1.05, e.max_speed_rad_s * 0.98, 40)
+    best = min(ws, key=lambda w: e.bsfc_g_per_kwh(w, e.best_efficiency_torque_nm(w)))
+    t = e.best_efficiency_torque_nm(best)
+    c = _marginal_at(p, float(best), t, float(best) * (1.0 + g.i), -t / (1.0 + g.i), 0.0, 0.0, 0.5 * (p.battery.soc_min + p.battery.soc_max))
+    return float(c)
+
+
+def stored_energy_change_j(p, soc_start: float, soc_end: float) -> float:
+    """Battery chemical energy gained from soc_start to soc_end, J: Q·∫V_oc dSOC."""
+    socs = np.linspace(soc_start, soc_end, 33)
+    v = np.array([p.battery.ocv_v(float(s)) for s in socs])
+    return float(p.battery.capacity_c * np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(socs)))
+
+
+def soc_correction(p, fuel_g: float, stored_change_j: float, marginal: float) -> SocCorrection:
+    """``fuel_g`` corrected for ``stored_change_j`` (J gained by the battery) at ``marginal`` J of
+    fuel per J stored."""
+    lhv = p.engine.fuel_lhv_j_per_kg
+    corrected = fuel_g - 1000.0 * stored_change_j * marginal / lhv
+    fuel_j = fuel_g * lhv / 1000.0
+    share = abs(stored_change_j) / fuel_j if fuel_j > 0 else (0.0 if stored_change_j == 0 else math.inf)
+    return SocCorrection(corrected, fuel_g, stored_change_j, marginal, share, share > FLAG_SHARE)
+
+
+def correct_series(p, series: dict[str, np.ndarray], fuel_g: float, stored_change_j: float | None = None) -> SocCorrection:
+    """The correction of a run given as time series with the keys of ``hybrid_sim.sim.headless``
+    (omega_engine, engine_nm, omega_mg1, mg1_nm, omega_mg2, mg2_nm, soc). ``stored_change_j``:
+    from the energy ledger when known, else from the SOC change."""
+    soc = series["soc"]
+    if stored_change_j is None:
+        stored_change_j = stored_energy_change_j(p, float(soc[0]), float(soc[-1]))
+    marginal = marginal_fuel_per_stored(p, series["omega_engine"], series["engine_nm"], series["omega_mg1"],
+                                        series["mg1_nm"], series["omega_mg2"], series["mg2_nm"], soc)
+    return soc_correction(p, fuel_g, stored_change_j, marginal)

@@ -1,0 +1,94 @@
+"""Vectorised evaluation of the plant's component functions (for ECMS and the dynamic programme).
+
+The components (``hybrid_sim.model.components``) are written for scalar floats. ECMS and the DP
+need them on arrays, so each function is evaluated once per solve on a grid of its own arguments and
+interpolated from that table (bilinear in two arguments, linear in one). This is the one place that
+turns the scalar component API into array functions; the tables are built from the component
+methods themselves, never from copies of their constants.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def on_grid(fn, *axes: np.ndarray) -> np.ndarray:
+    """``fn`` evaluated at every point of the grid spanned by ``axes`` (scalar calls, once)."""
+    mesh = np.meshgrid(*axes, indexing="ij")
+    flat = [m.ravel() for m in mesh]
+    out = np.fromiter((fn(*map(float, args)) for args in zip(*flat)), dtype=float, count=flat[0].size)
+    return out.reshape(mesh[0].shape)
+
+
+class GridTable:
+    """Bilinear interpolation on a uniform grid (held at the edges): the table of ``fn`` over
+    x ∈ [x0, x1], y ∈ [y0, y1]. scipy's RegularGridInterpolator gives the same numbers (within
+    3e-10 W); this is 4x cheaper per call on the few hundred points ECMS asks for each decision
+    (200 points: 0.54 ms vs 2.2 ms, measured at load 15 on 2 cores)."""
+
+    def __init__(self, fn, x: np.ndarray, y: np.ndarray) -> None:
+        self.values = on_grid(fn, x, y)
+        self.x0, self.dx, self.nx = float(x[0]), float(x[1] - x[0]), len(x)
+        self.y0, self.dy, self.ny = float(y[0]), float(y[1] - y[0]), len(y)
+
+    def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        u = np.clip((np.asarray(x, float) - self.x0) / self.dx, 0.0, self.nx - 1.000001)
+        v = np.clip((np.asarray(y, float) - self.y0) / self.dy, 0.0, self.ny - 1.000001)
+        i, j = u.astype(np.int64), v.astype(np.int64)
+        fu, fv = u - i, v - j
+        t = self.values
+        return ((t[i, j] * (1.0 - fv) + t[i, j + 1] * fv) * (1.0 - fu)
+                + (t[i + 1, j] * (1.0 - fv) + t[i + 1, j + 1] * fv) * fu)
+
+
+class MachineTable:
+    """Electric power P_e(ω, T) and the torque envelope of one machine, on arrays."""
+
+    def __init__(self, machine, margin: float, n_speed: int = 241, n_torque: int = 241) -> None:
+        self.max_speed = machine.max_speed_rad_s
+        w = np.linspace(-machine.max_speed_rad_s, machine.max_speed_rad_s, n_speed)
+        t = np.linspace(-machine.max_torque_nm, machine.max_torque_nm, n_torque)
+        self._power = GridTable(machine.electric_power_w, w, t)
+        wl = np.linspace(-machine.max_speed_rad_s, machine.max_speed_rad_s, 4001)
+        lim = np.array([machine.torque_limits_nm(float(x)) for x in wl])
+        self._w_lim, self._lo, self._hi = wl, lim[:, 0] * margin, lim[:, 1] * margin
+
+    def electric_power_w(self, omega: np.ndarray, torque: np.ndarray) -> np.ndarray:
+        return self._power(*np.broadcast_arrays(omega, torque))
+
+    def torque_limits_nm(self, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return np.interp(omega, self._w_lim, self._lo), np.interp(omega, self._w_lim, self._hi)
+
+
+class EngineTable:
+    """Fuel power P_f(ω, T) and full-load torque of the engine, on arrays."""
+
+    def __init__(self, engine, n_speed: int = 81, n_torque: int = 81) -> None:
+        w_lo = max(engine.min_running_speed_rad_s, engine.firing_speed_rad_s)
+        wl = np.linspace(w_lo, engine.max_speed_rad_s, 801)
+        self._w_full, self._t_full = wl, np.array([engine.max_torque_nm(float(x)) for x in wl])
+        w = np.linspace(w_lo, engine.max_speed_rad_s, n_speed)
+        t = np.linspace(0.0, float(np.max(self._t_full)), n_torque)
+        self._fuel = GridTable(engine.fuel_power_w, w, t)
+
+    def fuel_power_w(self, omega: np.ndarray, torque: np.ndarray) -> np.ndarray:
+        return self._fuel(*np.broadcast_arrays(omega, torque))
+
+    def max_torque_nm(self, omega: np.ndarray) -> np.ndarray:
+        return np.interp(omega, self._w_full, self._t_full)
+
+
+class BatteryTable:
+    """Battery current I(SOC node, terminal power) for the SOC nodes of the DP grid."""
+
+    def __init__(self, battery, soc_nodes: np.ndarray, p_min_w: float, p_max_w: float, n_power: int = 801) -> None:
+        self.p = np.linspace(p_min_w, p_max_w, n_power)
+        self.dp = self.p[1] - self.p[0]
+        self.current = on_grid(battery.current_a, soc_nodes, self.p)  # (n_soc, n_power)
+
+    def current_a(self, power_w: np.ndarray) -> np.ndarray:
+        """Current at every SOC node for each power in ``power_w`` (shape (n_soc, len(power_w)))."""
+        x = np.clip((np.asarray(power_w) - self.p[0]) / self.dp, 0.0, len(self.p) - 1.000001)
+        k = x.astype(int)
+        f = x - k
+        return self.current[:, k] * (1.0 - f) + self.current[:, k + 1] * f

@@ -1,0 +1,100 @@
+"""Strategies against the one-way contract: each returns an EngineSetpoint from the observation
+(rule, A-ECMS, DP replay); the allocation takes it as an argument. Steady-state answers only."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from hybrid_sim.control.controller import ControlError, Controller, ControllerSettings, equivalent_mass_kg
+from hybrid_sim.control.ecms import EcmsStrategy
+from hybrid_sim.control.energy import EnergyParams, RuleStrategy, SystemCost
+from hybrid_sim.control.limits import LimitParams, Limits
+from hybrid_sim.control.observation import Observation
+from hybrid_sim.control.regimes import Regime
+from hybrid_sim.control.replay import CRANK_LEAD_S, DpReplayStrategy
+from hybrid_sim.cycles import load_cycle
+
+warnings.simplefilter("ignore")
+from hybrid_sim.model import load_params  # noqa: E402
+
+DT = 0.01
+
+
+@pytest.fixture(scope="module", params=["prius_gen2", "prius_gen4"])
+def plant(request):
+    p = load_params(request.param)
+    return p, Limits(p, LimitParams())
+
+
+def obs_at(p, v_mps, omega_engine=0.0, soc=0.6, t_s=0.0):
+    g = p.gear
+    w4 = v_mps / p.vehicle.wheel_radius_m * g.final_ratio
+    return Observation(int(t_s * 1e9), omega_engine, g.omega_planet(omega_engine, w4), g.omega_sun(omega_engine, w4),
+                       w4 * g.mg2_ratio, w4 / g.final_ratio, 0.0, 0.0, 0.0, 0.0, v_mps, soc, 201.6, 0.0)
+
+
+def test_soc_target_falls_with_speed_by_the_recoverable_energy(plant):
+    p, lim = plant
+    st = RuleStrategy(p, lim, EnergyParams(), mass_eq_kg=equivalent_mass_kg(p), dt_s=DT)
+    assert st.soc_target_at(0.0) == pytest.approx(0.60)
+    targets = [st.soc_target_at(v) for v in (5.0, 15.0, 25.0, 33.0)]
+    assert all(a > b for a, b in zip(targets, targets[1:]))
+    # the recoverable energy never exceeds the kinetic energy
+    for v in (10.0, 20.0, 33.0):
+        assert 0.0 < st.recoverable_j(v) < 0.5 * equivalent_mass_kg(p) * v * v
+
+
+def test_system_speed_is_never_worse_than_the_engine_alone_line(plant):
+    p, lim = plant
+    prm = EnergyParams()
+    st = RuleStrategy(p, lim, prm, mass_eq_kg=equivalent_mass_kg(p), dt_s=DT)
+    cost = SystemCost(p, lim)
+    for v, power in ((8.0, 8000.0), (20.0, 15000.0), (30.0, 20000.0), (36.0, 25000.0)):
+        w_r = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
+        ring = (p.vehicle.road_load_n(v) * p.vehicle.wheel_radius_m) / p.gear.final_ratio
+        sp = st.operating_point(power, w_r, ring)
+        lo, hi = lim.engine_speed_window(w_r)
+        w_line = min(max(st.line_speed(power), lo), hi)
+        c_sys = cost.cost_w(prm.equivalence_factor, sp.speed_rad_s, sp.torque_nm, w_r, ring)
+        c_line = cost.cost_w(prm.equivalence_factor, w_line, power / w_line, w_r, ring)
+        assert c_sys <= c_line + 1e-9
+        assert sp.speed_rad_s * sp.torque_nm == pytest.approx(power, rel=1e-9)
+
+
+def test_ecms_runs_the_engine_when_the_battery_is_low_and_not_when_it_is_high(plant):
+    p, lim = plant
+    st = EcmsStrategy(p, lim, EnergyParams(strategy="ecms"), mass_eq_kg=equivalent_mass_kg(p), dt_s=DT)
+    v = 12.0
+    wheel = p.vehicle.road_load_n(v) * p.vehicle.wheel_radius_m  # cruising at 43 km/h
+    low = st.decide(obs_at(p, v, soc=p.battery.soc_min + 0.06), wheel)
+    high = st.decide(obs_at(p, v, soc=p.battery.soc_max - 0.02), wheel)
+    assert low[0] and low[1] * low[2] > 0.0
+    assert not high[0]
+    assert st.equivalence_factor(obs_at(p, v, soc=0.5)) > st.equivalence_factor(obs_at(p, v, soc=0.7))
+
+
+def test_dp_replay_follows_the_trajectory_with_the_crank_lead(plant):
+    p, lim = plant
+    t = np.arange(0.0, 11.0)
+    on = (t >= 5.0) & (t < 8.0)
+    traj = {"t_s": t, "engine_on": on.astype(float), "engine_speed_rad_s": np.where(on, 200.0, 0.0),
+            "engine_torque_nm": np.where(on, 60.0, 0.0), "soc": np.full(t.size, 0.6)}
+    st = DpReplayStrategy(p, lim, EnergyParams(strategy="dp"), traj, mass_eq_kg=equivalent_mass_kg(p), dt_s=DT)
+    assert not st.engine_wanted(obs_at(p, 10.0, t_s=4.0), 100.0, False)
+    assert st.engine_wanted(obs_at(p, 10.0, t_s=5.0 - CRANK_LEAD_S + 0.01), 100.0, False)
+    assert st.engine_wanted(obs_at(p, 10.0, 200.0, t_s=7.5), 100.0, True)
+    assert not st.engine_wanted(obs_at(p, 10.0, 200.0, t_s=8.2), 100.0, True)
+    sp = st.setpoint(Regime.POWER_SPLIT, obs_at(p, 10.0, 200.0, t_s=6.0), 100.0, 1000.0, False)
+    assert sp.speed_rad_s == pytest.approx(200.0) and sp.torque_nm == pytest.approx(60.0)  # SOC on the reference
+
+
+def test_unknown_strategy_and_dp_without_trajectory_are_one_line_errors():
+    p = load_params("prius_gen2")
+    c = load_cycle("udds")
+    with pytest.raises(ControlError, match="strategy must be one of rule, ecms, dp"):
+        Controller(p, c, ControllerSettings(energy=EnergyParams(strategy="fuzzy")))
+    with pytest.raises(ControlError, match="needs an optimal trajectory"):
+        Controller(p, c, ControllerSettings(energy=EnergyParams(strategy="dp")))
