@@ -241,16 +241,21 @@ def plot_energy(res: AnalysisResult, path: Path) -> Path:
     return _save(plt, fig, path)
 
 
-def _html(res: AnalysisResult, images: dict[str, Path]) -> str:
+def _html(res: AnalysisResult, images: dict[str, Path], optimal: dict | None = None) -> str:
     rows = []
-    for line in format_summary(res).splitlines():
+    text = format_summary(res)
+    if optimal:
+        from .optimal import format_optimal
+
+        text += "\n" + format_optimal(optimal)
+    for line in text.splitlines():
         key, _, val = line.partition("  ")
         rows.append(f"<tr><th>{html.escape(key.strip())}</th><td>{html.escape(val.strip())}</td></tr>")
     imgs = []
     for name, p in images.items():
         b64 = base64.b64encode(p.read_bytes()).decode("ascii")
         imgs.append(f'<h2>{html.escape(name)}</h2>\n<img alt="{html.escape(name)}" src="data:image/png;base64,{b64}">')
-    js = html.escape(json.dumps(res.to_json_dict(), indent=2))
+    js = html.escape(json.dumps({**res.to_json_dict(), **(optimal or {})}, indent=2))
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>hybrid_sim run report</title>
 <style>body{{font-family:sans-serif;max-width:1040px;margin:auto;padding:1em}}
@@ -267,8 +272,11 @@ img{{max-width:100%}}pre{{background:#f6f6f6;padding:8px;overflow:auto;font-size
 """
 
 
-def write_report(bag_or_run: RunData | str | Path, out_dir: str | Path, result: AnalysisResult | None = None) -> Path:
-    """Write the plots and ``report.html`` for a bag (or a loaded run) to ``out_dir``; returns the HTML path."""
+def write_report(bag_or_run: RunData | str | Path, out_dir: str | Path, result: AnalysisResult | None = None,
+                 optimal: tuple[dict, object] | None = None) -> Path:
+    """Write the plots and ``report.html`` for a bag (or a loaded run) to ``out_dir``; returns the HTML path.
+    ``optimal``: (figures, trajectory) of ``hybrid_sim.analysis.optimal.score``, shown with a plot of
+    SOC and engine power beside the optimum."""
     if isinstance(bag_or_run, RunData):
         run = bag_or_run
     else:
@@ -288,6 +296,10 @@ def write_report(bag_or_run: RunData | str | Path, out_dir: str | Path, result: 
         "engine_map": plot_engine_map(run, res, out / "engine_map.png"),
         "energy": plot_energy(res, out / "energy.png"),
     }
+    if optimal is not None:
+        from .optimal import plot_vs_optimal
+
+        images["vs optimum (DP)"] = plot_vs_optimal(run, optimal[1], out / "optimal.png")
     page = out / "report.html"
-    page.write_text(_html(res, images), encoding="utf-8")
+    page.write_text(_html(res, images, optimal[0] if optimal is not None else None), encoding="utf-8")
     return page

@@ -16,6 +16,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("bag", help="rosbag2 bag folder (metadata.yaml + .mcap) or a bare .mcap file")
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     parser.add_argument("--report", metavar="DIR", help="write PNG plots and a self-contained report.html to DIR")
+    parser.add_argument("--optimal", nargs="?", const="", default=None, metavar="FILE",
+                        help="score the run against the fuel floor: the optimal trajectory FILE (hybrid-sim optimal --out), "
+                             "or without FILE the DP computed now for the speed trace the car drove")
+    parser.add_argument("--vehicle", metavar="NAME",
+                        help="vehicle parameter set for --optimal when the bag does not name one (shipped name or YAML path)")
     parser.add_argument("--allow-truncated", action="store_true",
                         help="analyse a bag without a summary (recorder killed) up to its last complete chunk")
 
@@ -45,11 +50,16 @@ def main(args: argparse.Namespace) -> int:
         extra = (topics.TORQUE_CMD, topics.DEMAND) if args.report else ()
         run = load_run(args.bag, extra_topics=extra, allow_truncated=args.allow_truncated)
         res = compute(run)
+        optimal = None
+        if args.optimal is not None:
+            from hybrid_sim.analysis.optimal import score_bag
+
+            optimal = score_bag(run, res, args.optimal, args.vehicle)
         report_path = None
         if args.report:
             from hybrid_sim.analysis.report import write_report
 
-            report_path = write_report(run, args.report, result=res)
+            report_path = write_report(run, args.report, result=res, optimal=optimal)
     except AnalysisError as exc:
         print(f"hybrid-sim analyze: error: {exc}", file=sys.stderr)
         return 2
@@ -66,6 +76,7 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         figures = res.to_json_dict()
         figures["missing_messages"] = missing  # None: the bag carries no loss accounting
+        figures.update(optimal[0] if optimal else {})
         print(json.dumps(figures, indent=2, sort_keys=False))
     else:
         summary = format_summary(res)
@@ -74,6 +85,10 @@ def main(args: argparse.Namespace) -> int:
         state = "n/a (no loss accounting)" if missing is None else (
             f"INCOMPLETE: {_format_missing(missing)} missing" if missing else "complete (every published message recorded)")
         print(f"{'completeness':<{width}}  {state}")
+        if optimal is not None:
+            from hybrid_sim.analysis.report import format_optimal
+
+            print(format_optimal(optimal[0]))
         if report_path is not None:
             print(f"report: {report_path}")
     return 0

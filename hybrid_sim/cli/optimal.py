@@ -13,6 +13,8 @@ import sys
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cycle", default="udds", help="shipped cycle (udds, hwfet, nedc, wltc) or a CSV path (default: udds)")
     parser.add_argument("--vehicle", default="prius_gen2", help="shipped parameter set or a YAML path (default: prius_gen2)")
+    parser.add_argument("--window", nargs=2, type=float, metavar=("START_S", "END_S"),
+                        help="only this part of the cycle (re-based to start at 0 s, as run --window)")
     parser.add_argument("--soc0", type=float, default=0.60, help="start (and end) SOC 0..1 (default: 0.60, the controller's target)")
     parser.add_argument("--soc-step", type=float, default=None, help="SOC grid spacing (default: 0.002)")
     parser.add_argument("--n-speed", type=int, default=None, help="engine speed grid points (default: 40)")
@@ -36,6 +38,8 @@ def main(args: argparse.Namespace) -> int:
 
     try:
         cycle = load_cycle(args.cycle)
+        if args.window:
+            cycle = cycle.window(*args.window)
     except CycleError as exc:
         return _fail(str(exc))
     try:

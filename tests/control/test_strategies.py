@@ -36,15 +36,24 @@ def obs_at(p, v_mps, omega_engine=0.0, soc=0.6, t_s=0.0):
                        w4 * g.mg2_ratio, w4 / g.final_ratio, 0.0, 0.0, 0.0, 0.0, v_mps, soc, 201.6, 0.0)
 
 
-def test_soc_target_falls_with_speed_by_the_recoverable_energy(plant):
+def test_soc_target_leaves_room_for_the_kinetic_energy_and_learns_the_share(plant):
     p, lim = plant
-    st = RuleStrategy(p, lim, EnergyParams(), mass_eq_kg=equivalent_mass_kg(p), dt_s=DT)
+    prm = EnergyParams()
+    m_eq = equivalent_mass_kg(p)
+    st = RuleStrategy(p, lim, prm, mass_eq_kg=m_eq, dt_s=DT)
     assert st.soc_target_at(0.0) == pytest.approx(0.60)
-    targets = [st.soc_target_at(v) for v in (5.0, 15.0, 25.0, 33.0)]
-    assert all(a > b for a, b in zip(targets, targets[1:]))
-    # the recoverable energy never exceeds the kinetic energy
-    for v in (10.0, 20.0, 33.0):
-        assert 0.0 < st.recoverable_j(v) < 0.5 * equivalent_mass_kg(p) * v * v
+    v = 20.0
+    drop = prm.kinetic_recovery_fraction * 0.5 * m_eq * v * v / (p.battery.capacity_c * p.battery.ocv_v(0.60))
+    assert st.soc_target_at(v) == pytest.approx(0.60 - drop)
+    # a braking from 20 m/s to 5 m/s that gave back 0.03 SOC: the share moves toward what it measured
+    lost = 0.5 * m_eq * (v * v - 25.0)
+    measured = 0.03 * st.j_per_soc / lost
+    st.learn_recovery(obs_at(p, v, soc=0.55), 1000.0)
+    st.learn_recovery(obs_at(p, 19.0, soc=0.55), -20000.0)
+    st.learn_recovery(obs_at(p, 5.0, soc=0.58), -5000.0)
+    st.learn_recovery(obs_at(p, 5.0, soc=0.58), 1000.0)
+    want = prm.kinetic_recovery_fraction + prm.recovery_learning_rate * (measured - prm.kinetic_recovery_fraction)
+    assert st.recovery_fraction == pytest.approx(want, rel=1e-6)
 
 
 def test_system_speed_is_never_worse_than_the_engine_alone_line(plant):

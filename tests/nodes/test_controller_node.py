@@ -153,3 +153,31 @@ def test_external_controller_example_drives_the_powertrain(start_process, ros_ar
     assert speed == pytest.approx(5.0, abs=0.2)  # P control with road-load feedforward: close to the target
     assert 0.55 < soc < 0.6  # MG2 drew on the battery (from 0.6)
     assert pt.returncode is None  # the powertrain keeps running for the next controller
+
+
+def test_analyze_optimal_scores_a_bag_of_the_external_controller(start_process, ros_argv, tmp_path: Path, capsys) -> None:
+    """A user's own controller (examples/external_controller.py), recorded, scored against the floor."""
+    import json
+    import signal
+
+    from hybrid_sim.cli import main
+
+    rec = start_process([sys.executable, "-m", "hybrid_sim.nodes.recorder_node", "--ros-args", "-p", f"bag_dir:={tmp_path}",
+                         "-p", "name:=ext", "-p", "use_sim_time:=true"], name="recorder")
+    pt = start_process(ros_argv("powertrain", mode="lockstep", vehicle="prius_gen2", lockstep_timeout_s=10.0,
+                                lockstep_start_recorders=1), name="powertrain")
+    ext = start_process([sys.executable, str(REPO / "examples" / "external_controller.py"), "--target", "5.0",
+                         "--duration", "15"], name="external")
+    try:
+        assert ext.wait(timeout_s=180.0) == 0, ext.output()[-2000:]
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"external controller did not finish:\n{ext.output()[-2000:]}\n{pt.output()[-2000:]}")
+    pt.stop(signal.SIGINT, timeout_s=15)
+    assert rec.stop(signal.SIGINT, timeout_s=30) == 0, rec.output()[-2000:]
+    capsys.readouterr()
+    assert main(["analyze", str(tmp_path / "ext"), "--optimal", "--vehicle", "prius_gen2", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    # electric driving only: no fuel burnt, the SOC drop valued by the plant's marginal cost
+    assert d["fuel_g"] == pytest.approx(0.0, abs=1e-9) and d["charge_balance_soc"] < 0.0
+    assert d["engine_starts"] == 0 and d["run_fuel_g_soc_corrected"] > 0.0
+    assert d["optimal_fuel_g"] > 0.0 and np.isfinite(d["fuel_vs_optimal"]) and d["fuel_vs_optimal"] > 0.0

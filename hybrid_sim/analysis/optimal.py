@@ -1,0 +1,153 @@
+"""Scoring a recorded run against the fuel floor (``hybrid-sim analyze BAG --optimal [FILE]``).
+
+The floor is the DP's optimal trajectory for the same vehicle (``hybrid_sim.optimal``): read from
+FILE, or computed for the speed trace the car actually drove (the bag's odometry at 1 s) from the
+run's start SOC back to it. The score: the run's SOC-corrected fuel over the floor
+(``fuel_vs_optimal``, >= 1 for a physical controller), its charge balance, engine starts per km
+beside the optimum's, and its speed tracking error. Works for any controller's bag (the figures come
+from the powertrain's topics only).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import AnalysisError
+from .metrics import AnalysisResult
+from .series import RunData
+
+
+def driven_cycle(run: RunData):
+    """The speed trace the car drove (odometry, 1 s samples from 0) as a ``hybrid_sim.cycles.Cycle``."""
+    from hybrid_sim.cycles import Cycle
+
+    od = run.odometry
+    if od is None or len(od) < 2:
+        raise AnalysisError(f"{run.path}: --optimal needs /odometry (the speed the car drove)")
+    t = od.t_s - od.t_s[0]
+    grid = np.arange(0.0, np.floor(t[-1]) + 1.0)
+    if grid.size < 2:
+        raise AnalysisError(f"{run.path}: --optimal needs at least 2 s of odometry")
+    v = np.maximum(np.interp(grid, t, od["speed_mps"]), 0.0)
+    return Cycle(f"{run.path.name} (driven)", grid, v)
+
+
+def engine_starts(run: RunData) -> int | None:
+    """Engine starts in the run: onsets of positive engine torque (the joint states' effort)."""
+    j = run.joints
+    if j is None or "effort.engine" not in j.fields:
+        return None
+    on = np.nan_to_num(j["effort.engine"]) > 0.0
+    return int(np.sum(on[1:] & ~on[:-1]) + (1 if on.size and on[0] else 0))
+
+
+def score(run: RunData, res: AnalysisResult, params, trajectory=None) -> tuple[dict[str, Any], Any]:
+    """(figures, trajectory): the run scored against ``trajectory`` (a
+    ``hybrid_sim.optimal.Trajectory``), computed for the driven trace when None."""
+    from hybrid_sim.optimal import Trajectory, solve
+
+    if res.fuel_g is None or res.soc_start is None:
+        raise AnalysisError(f"{run.path}: --optimal needs the fuel and battery topics")
+    driven = driven_cycle(run)
+    if trajectory is None:
+        soc0 = min(max(res.soc_start, params.battery.soc_min + 0.01), params.battery.soc_max - 0.01)
+        trajectory = Trajectory.from_result(solve(params, driven, soc_start=soc0))
+    elif abs(float(trajectory["t_s"][-1]) - driven.duration_s) > 2.0:
+        raise AnalysisError(f"{run.path}: the optimal trajectory lasts {float(trajectory['t_s'][-1]):.0f} s, "
+                            f"the run {driven.duration_s:.0f} s (compute it for the same cycle or window)")
+    floor = float(trajectory.summary["fuel_g"])
+    fuel = res.fuel_soc_corrected_g
+    if fuel is None:  # the bag did not name the vehicle: the one SOC correction with the given one
+        from .metrics import _operating_points  # noqa: PLC2701 (same package)
+        from .soc import correct_series
+
+        points = _operating_points(run)
+        if points is None or res.soc_end is None:
+            raise AnalysisError(f"{run.path}: --optimal needs the joint states and the battery to correct the fuel for the SOC")
+        fuel = correct_series(params, points, res.fuel_g).fuel_g
+    km = (res.distance_m or 0.0) / 1000.0
+    starts = engine_starts(run)
+    opt_on = trajectory["engine_on"] > 0.5
+    opt_starts = int(np.sum(opt_on[1:] & ~opt_on[:-1]) + (1 if opt_on[0] else 0))
+    opt_km = float(trajectory.summary.get("distance_m", 0.0)) / 1000.0
+    out = {
+        "fuel_vs_optimal": fuel / floor if floor > 0 else None,
+        "optimal_fuel_g": floor,
+        "optimal_fuel_l_per_100km": trajectory.summary.get("fuel_l_per_100km"),
+        "optimal_source": trajectory.summary.get("source", "computed for the driven trace"),
+        "run_fuel_g_soc_corrected": fuel,
+        "charge_balance_soc": (res.soc_end - res.soc_start) if res.soc_end is not None else None,
+        "engine_starts": starts,
+        "engine_starts_per_km": (starts / km) if (starts is not None and km > 0) else None,
+        "optimal_engine_starts_per_km": (opt_starts / opt_km) if opt_km > 0 else None,
+        "tracking_error_rms_mps": res.speed_error_rms_mps,
+        "tracking_error_max_mps": res.speed_error_max_mps,
+    }
+    return out, trajectory
+
+
+def _num(v, fmt: str, unit: str = "") -> str:
+    return "n/a" if v is None else f"{v:{fmt}}{(' ' + unit) if unit else ''}"
+
+
+def format_optimal(o: dict) -> str:
+    """The lines of the score against the fuel floor (as the summary table's)."""
+    return "\n".join([
+        f"fuel vs optimal    {_num(o['fuel_vs_optimal'], '.3f')}  (run {_num(o['run_fuel_g_soc_corrected'], '.2f', 'g')} "
+        f"SOC-corrected, floor {_num(o['optimal_fuel_g'], '.2f', 'g')}: {o['optimal_source']})",
+        f"charge balance     {_num(o['charge_balance_soc'], '+.4f', 'SOC')}",
+        f"engine starts      {_num(o['engine_starts_per_km'], '.2f', 'per km')}  "
+        f"(optimum {_num(o['optimal_engine_starts_per_km'], '.2f', 'per km')})",
+        f"tracking error     RMS {_num(o['tracking_error_rms_mps'], '.3f', 'm/s')}, max {_num(o['tracking_error_max_mps'], '.3f', 'm/s')}",
+    ])
+
+
+def score_bag(run: RunData, res: AnalysisResult, file: str, vehicle: str | None = None) -> tuple[dict[str, Any], Any]:
+    """``score`` for ``analyze --optimal [FILE]``: the vehicle named in the bag (or ``vehicle``),
+    the trajectory FILE or, with an empty FILE, the DP for the driven trace. AnalysisError otherwise."""
+    from hybrid_sim.optimal import Trajectory, TrajectoryError
+
+    from .metrics import load_vehicle
+
+    params = load_vehicle(vehicle or res.vehicle)
+    if params is None:
+        raise AnalysisError(f"{run.path}: --optimal needs the vehicle's parameters: "
+                            + (f"cannot load {vehicle!r}" if vehicle else "none named in the bag (give --vehicle NAME)"))
+    trajectory = None
+    if file:
+        try:
+            trajectory = Trajectory.read(file)
+        except TrajectoryError as exc:
+            raise AnalysisError(str(exc)) from None
+        trajectory.summary.setdefault("source", file)
+    try:
+        return score(run, res, params, trajectory)
+    except ValueError as exc:
+        raise AnalysisError(f"{run.path}: {exc}") from None
+
+
+def plot_vs_optimal(run: RunData, trajectory, path: Path) -> Path:
+    """SOC and engine power of the run beside the optimum's."""
+    from .report import _figure, _no_data, _save
+
+    plt, fig, (ax_soc, ax_p) = _figure(2, 3.2)
+    t_opt = trajectory["t_s"]
+    if run.battery is not None:
+        ax_soc.plot(run.battery.t_s, run.battery["soc"] * 100.0, label="run", lw=1.0)
+    ax_soc.plot(t_opt, trajectory["soc"] * 100.0, label="optimum (DP)", lw=1.0, ls="--")
+    ax_soc.set_ylabel("SOC, %")
+    ax_soc.legend(loc="best")
+    j = run.joints
+    if j is not None and "effort.engine" in j.fields and "velocity.engine" in j.fields:
+        ax_p.plot(j.t_s, np.nan_to_num(j["velocity.engine"] * j["effort.engine"]) / 1000.0, label="run", lw=0.8)
+    else:
+        _no_data(ax_p, "joint states")
+    ax_p.step(t_opt, trajectory["engine_speed_rad_s"] * trajectory["engine_torque_nm"] / 1000.0, where="post",
+              label="optimum (DP)", lw=0.8)
+    ax_p.set_ylabel("engine power, kW")
+    ax_p.set_xlabel("time, s")
+    ax_p.legend(loc="best")
+    return _save(plt, fig, path)
