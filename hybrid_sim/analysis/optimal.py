@@ -89,22 +89,6 @@ def score(run: RunData, res: AnalysisResult, params, trajectory=None) -> tuple[d
     return out, trajectory
 
 
-def _num(v, fmt: str, unit: str = "") -> str:
-    return "n/a" if v is None else f"{v:{fmt}}{(' ' + unit) if unit else ''}"
-
-
-def format_optimal(o: dict) -> str:
-    """The lines of the score against the fuel floor (as the summary table's)."""
-    return "\n".join([
-        f"fuel vs optimal    {_num(o['fuel_vs_optimal'], '.3f')}  (run {_num(o['run_fuel_g_soc_corrected'], '.2f', 'g')} "
-        f"SOC-corrected, floor {_num(o['optimal_fuel_g'], '.2f', 'g')}: {o['optimal_source']})",
-        f"charge balance     {_num(o['charge_balance_soc'], '+.4f', 'SOC')}",
-        f"engine starts      {_num(o['engine_starts_per_km'], '.2f', 'per km')}  "
-        f"(optimum {_num(o['optimal_engine_starts_per_km'], '.2f', 'per km')})",
-        f"tracking error     RMS {_num(o['tracking_error_rms_mps'], '.3f', 'm/s')}, max {_num(o['tracking_error_max_mps'], '.3f', 'm/s')}",
-    ])
-
-
 def score_bag(run: RunData, res: AnalysisResult, file: str, vehicle: str | None = None) -> tuple[dict[str, Any], Any]:
     """``score`` for ``analyze --optimal [FILE]``: the vehicle named in the bag (or ``vehicle``),
     the trajectory FILE or, with an empty FILE, the DP for the driven trace. AnalysisError otherwise."""
@@ -127,27 +111,3 @@ def score_bag(run: RunData, res: AnalysisResult, file: str, vehicle: str | None 
         return score(run, res, params, trajectory)
     except ValueError as exc:
         raise AnalysisError(f"{run.path}: {exc}") from None
-
-
-def plot_vs_optimal(run: RunData, trajectory, path: Path) -> Path:
-    """SOC and engine power of the run beside the optimum's."""
-    from .report import _figure, _no_data, _save
-
-    plt, fig, (ax_soc, ax_p) = _figure(2, 3.2)
-    t_opt = trajectory["t_s"]
-    if run.battery is not None:
-        ax_soc.plot(run.battery.t_s, run.battery["soc"] * 100.0, label="run", lw=1.0)
-    ax_soc.plot(t_opt, trajectory["soc"] * 100.0, label="optimum (DP)", lw=1.0, ls="--")
-    ax_soc.set_ylabel("SOC, %")
-    ax_soc.legend(loc="best")
-    j = run.joints
-    if j is not None and "effort.engine" in j.fields and "velocity.engine" in j.fields:
-        ax_p.plot(j.t_s, np.nan_to_num(j["velocity.engine"] * j["effort.engine"]) / 1000.0, label="run", lw=0.8)
-    else:
-        _no_data(ax_p, "joint states")
-    ax_p.step(t_opt, trajectory["engine_speed_rad_s"] * trajectory["engine_torque_nm"] / 1000.0, where="post",
-              label="optimum (DP)", lw=0.8)
-    ax_p.set_ylabel("engine power, kW")
-    ax_p.set_xlabel("time, s")
-    ax_p.legend(loc="best")
-    return _save(plt, fig, path)

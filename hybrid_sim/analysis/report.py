@@ -241,12 +241,49 @@ def plot_energy(res: AnalysisResult, path: Path) -> Path:
     return _save(plt, fig, path)
 
 
+def _opt_num(v, fmt: str, unit: str = "") -> str:
+    return "n/a" if v is None else f"{v:{fmt}}{(' ' + unit) if unit else ''}"
+
+
+def format_optimal(o: dict) -> str:
+    """The lines of the score against the fuel floor (as the summary table's)."""
+    return "\n".join([
+        f"fuel vs optimal    {_opt_num(o['fuel_vs_optimal'], '.3f')}  (run {_opt_num(o['run_fuel_g_soc_corrected'], '.2f', 'g')} "
+        f"SOC-corrected, floor {_opt_num(o['optimal_fuel_g'], '.2f', 'g')}: {o['optimal_source']})",
+        f"charge balance     {_opt_num(o['charge_balance_soc'], '+.4f', 'SOC')}",
+        f"engine starts      {_opt_num(o['engine_starts_per_km'], '.2f', 'per km')}  "
+        f"(optimum {_opt_num(o['optimal_engine_starts_per_km'], '.2f', 'per km')})",
+        f"tracking error     RMS {_opt_num(o['tracking_error_rms_mps'], '.3f', 'm/s')}, max {_opt_num(o['tracking_error_max_mps'], '.3f', 'm/s')}",
+    ])
+
+
+
+def plot_vs_optimal(run: RunData, trajectory, path: Path) -> Path:
+    """SOC and engine power of the run beside the optimum's."""
+    plt, fig, (ax_soc, ax_p) = _figure(2, 3.2)
+    t_opt = trajectory["t_s"]
+    if run.battery is not None:
+        ax_soc.plot(run.battery.t_s, run.battery["soc"] * 100.0, label="run", lw=1.0)
+    ax_soc.plot(t_opt, trajectory["soc"] * 100.0, label="optimum (DP)", lw=1.0, ls="--")
+    ax_soc.set_ylabel("SOC, %")
+    ax_soc.legend(loc="best")
+    j = run.joints
+    if j is not None and "effort.engine" in j.fields and "velocity.engine" in j.fields:
+        ax_p.plot(j.t_s, np.nan_to_num(j["velocity.engine"] * j["effort.engine"]) / 1000.0, label="run", lw=0.8)
+    else:
+        _no_data(ax_p, "joint states")
+    ax_p.step(t_opt, trajectory["engine_speed_rad_s"] * trajectory["engine_torque_nm"] / 1000.0, where="post",
+              label="optimum (DP)", lw=0.8)
+    ax_p.set_ylabel("engine power, kW")
+    ax_p.set_xlabel("time, s")
+    ax_p.legend(loc="best")
+    return _save(plt, fig, path)
+
+
 def _html(res: AnalysisResult, images: dict[str, Path], optimal: dict | None = None) -> str:
     rows = []
     text = format_summary(res)
     if optimal:
-        from .optimal import format_optimal
-
         text += "\n" + format_optimal(optimal)
     for line in text.splitlines():
         key, _, val = line.partition("  ")
@@ -297,8 +334,6 @@ def write_report(bag_or_run: RunData | str | Path, out_dir: str | Path, result: 
         "energy": plot_energy(res, out / "energy.png"),
     }
     if optimal is not None:
-        from .optimal import plot_vs_optimal
-
         images["vs optimum (DP)"] = plot_vs_optimal(run, optimal[1], out / "optimal.png")
     page = out / "report.html"
     page.write_text(_html(res, images, optimal[0] if optimal is not None else None), encoding="utf-8")

@@ -14,9 +14,10 @@ from typing import NamedTuple
 
 from hybrid_sim.control.allocation import Allocation, AllocationParams, Allocator
 from hybrid_sim.control.driver import Driver, DriverOutput, DriverParams
-from hybrid_sim.control.energy import EnergyParams, Strategy, make_strategy
+from hybrid_sim.control.energy import EnergyParams, Strategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
+from hybrid_sim.control.strategies import make_strategy
 from hybrid_sim.control.regimes import ENGINE_OFF, ENGINE_ON, Regime
 from hybrid_sim.control.supervisor import Demand, PlantFacts, SupervisorParams, next_regime
 from hybrid_sim.cycles import Cycle

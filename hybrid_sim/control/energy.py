@@ -2,7 +2,7 @@
 torque). The allocation then turns that set point into torques within the limits; it never calls
 back into a strategy (the contract is one-way: strategy -> EngineSetpoint -> allocation).
 
-Strategies (``make_strategy``):
+Strategies (``hybrid_sim.control.strategies.make_strategy``):
 
 - ``rule``: charge-sustaining rules. The engine power is the wheel power plus a charge power that
   drives the SOC toward a speed-dependent target (lower at speed, to leave room for the kinetic
@@ -285,20 +285,3 @@ class RuleStrategy:
         w = min(max(omega, lo), hi) if lo <= hi else omega
         t = max(power_w, 0.0) / w if w > 0.0 else 0.0
         return EngineSetpoint(w, min(t, self.lim.engine_torque_cap_nm(w, omega_ring)))
-
-
-def make_strategy(name: str, p, limits: Limits, params: EnergyParams, *, mass_eq_kg: float, dt_s: float, cycle=None, trajectory=None) -> Strategy:
-    """The strategy called ``name`` for parameter set ``p``."""
-    if name == "rule":
-        return RuleStrategy(p, limits, params, mass_eq_kg=mass_eq_kg, dt_s=dt_s)
-    if name == "ecms":
-        from hybrid_sim.control.ecms import EcmsStrategy
-
-        return EcmsStrategy(p, limits, params, mass_eq_kg=mass_eq_kg, dt_s=dt_s)
-    if name == "dp":
-        from hybrid_sim.control.replay import DpReplayStrategy
-
-        if trajectory is None:
-            raise ValueError("strategy 'dp' needs an optimal trajectory (hybrid-sim optimal --out FILE)")
-        return DpReplayStrategy(p, limits, params, trajectory, mass_eq_kg=mass_eq_kg, dt_s=dt_s)
-    raise ValueError(f"unknown strategy {name!r} (known: {', '.join(STRATEGY_NAMES)})")

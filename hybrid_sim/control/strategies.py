@@ -1,0 +1,22 @@
+"""The strategy factory: the name of ``EnergyParams.strategy`` -> a strategy object (``rule``,
+``ecms``, ``dp``; see ``hybrid_sim.control.energy``)."""
+
+from __future__ import annotations
+
+from hybrid_sim.control.ecms import EcmsStrategy
+from hybrid_sim.control.energy import STRATEGY_NAMES, EnergyParams, RuleStrategy, Strategy
+from hybrid_sim.control.limits import Limits
+from hybrid_sim.control.replay import DpReplayStrategy
+
+
+def make_strategy(name: str, p, limits: Limits, params: EnergyParams, *, mass_eq_kg: float, dt_s: float, trajectory=None) -> Strategy:
+    """The strategy called ``name`` for parameter set ``p`` (``trajectory``: for ``dp``)."""
+    if name == "rule":
+        return RuleStrategy(p, limits, params, mass_eq_kg=mass_eq_kg, dt_s=dt_s)
+    if name == "ecms":
+        return EcmsStrategy(p, limits, params, mass_eq_kg=mass_eq_kg, dt_s=dt_s)
+    if name == "dp":
+        if trajectory is None:
+            raise ValueError("strategy 'dp' needs an optimal trajectory (hybrid-sim optimal --out FILE)")
+        return DpReplayStrategy(p, limits, params, trajectory, mass_eq_kg=mass_eq_kg, dt_s=dt_s)
+    raise ValueError(f"unknown strategy {name!r} (known: {', '.join(STRATEGY_NAMES)})")
