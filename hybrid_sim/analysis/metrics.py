@@ -75,7 +75,7 @@ class AnalysisResult:
     final_ratio: float | None = None
     gear_ratio_source: str | None = None  # "vehicle:<name>", "diagnostics", "least_squares"
     vehicle: str | None = None
-    vehicle_source: str | None = None  # "bag" (named in it) or "gear ratios" (inferred, see docs)
+    vehicle_source: str | None = None  # "bag record" (its parameter set), "bag" (named in it) or "gear ratios" (inferred)
     loop_period_mean_s: float | None = None
     loop_period_std_s: float | None = None
     loop_period_min_s: float | None = None
@@ -127,6 +127,27 @@ def _vehicle_name(run: RunData) -> str | None:
             if custom.get(key):
                 return str(custom[key])
     return None
+
+
+def recorded_vehicle(run: RunData):
+    """The parameter set the bag records (``custom_data`` ``hybrid_sim/vehicle_yaml`` of its
+    metadata.yaml, written by headless runs), or None (older bags, or a record that does not load)."""
+    custom = (run.metadata or {}).get("custom_data") or {}
+    text = custom.get("hybrid_sim/vehicle_yaml") if isinstance(custom, dict) else None
+    if not isinstance(text, str) or not text:
+        return None
+    import warnings
+
+    from hybrid_sim.model.errors import ModelError
+    from hybrid_sim.model.params import params_from_mapping
+    from hybrid_sim.safe_yaml import YamlError, load_yaml
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # parameter plausibility warnings are the model's business
+            return params_from_mapping(load_yaml(text, "the bag's vehicle record"), source_path=f"{run.path} (custom_data)")
+    except (ModelError, YamlError, ValueError):
+        return None
 
 
 def load_vehicle(name: str | None):
@@ -269,10 +290,14 @@ def compute(run: RunData) -> AnalysisResult:
     """All figures of :class:`AnalysisResult` from a loaded run."""
     res = AnalysisResult(bag=str(run.path), message_counts=dict(run.message_counts), truncated=run.truncated)
     na = res.unavailable
-    named = _vehicle_name(run)
-    p = load_vehicle(named)
-    res.vehicle = p.name if p is not None else named
-    res.vehicle_source = "bag" if named else None
+    p = recorded_vehicle(run)
+    if p is not None:
+        res.vehicle, res.vehicle_source = p.name, "bag record"
+    else:
+        named = _vehicle_name(run)
+        p = load_vehicle(named)
+        res.vehicle = p.name if p is not None else named
+        res.vehicle_source = "bag" if named else None
 
     # kinematic residual of eq. (4) from the recorded shaft speeds
     j = run.joints
@@ -281,6 +306,8 @@ def compute(run: RunData) -> AnalysisResult:
         ok = np.isfinite(w1) & np.isfinite(w3) & np.isfinite(ww)
         w1, w3, ww = w1[ok], w3[ok], ww[ok]
         i, it, src = gear_from_bag(run)
+        if res.vehicle_source == "bag record" and src != "diagnostics":  # the recorded set, not one of that name
+            i, it, src = float(p.gear.i), float(p.gear.final_ratio), "bag record"
         if w1.size == 0:
             r = w1
         elif i is not None and it is not None:

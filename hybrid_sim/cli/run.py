@@ -114,7 +114,7 @@ def main(args: argparse.Namespace) -> int:
         from hybrid_sim.sim.headless import BagSink
 
         try:
-            writer = BagSink(Path(args.out))
+            writer = BagSink(Path(args.out), params)
         except BagError as exc:
             return _fail(str(exc))
     try:

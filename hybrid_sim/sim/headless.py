@@ -49,14 +49,44 @@ RECORDED_TOPICS: tuple[str, ...] = (topics.CLOCK, topics.BATTERY, topics.ODOMETR
 Sink = Callable[[str, int, bytes], None]
 
 
+VEHICLE_KEY, VEHICLE_YAML_KEY, CONTROLLER_KEY = "hybrid_sim/vehicle", "hybrid_sim/vehicle_yaml", "hybrid_sim/controller"
+"""The ``custom_data`` keys of a run's ``metadata.yaml``: the vehicle's name, its parameter set (the
+YAML file the run loaded, when it gives exactly the run's parameters) and the controller settings."""
+
+
+def bag_record(params: Any, settings: ControllerSettings | None = None) -> dict[str, str]:
+    """``custom_data`` saying what a run simulated (see ``VEHICLE_KEY``...); ``hybrid-sim analyze``
+    takes the vehicle from it. A parameter set changed after loading (overrides) records its name only."""
+    import dataclasses
+    import warnings
+
+    import yaml
+
+    from hybrid_sim.model.params import ParameterWarning, params_from_mapping
+    from hybrid_sim.safe_yaml import YamlError, load_yaml_file
+
+    record = {VEHICLE_KEY: str(params.name)}
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ParameterWarning)  # told once already, when it was loaded
+            reloaded = params_from_mapping(load_yaml_file(params.source_path), source_path=params.source_path)
+        if reloaded == params:
+            record[VEHICLE_YAML_KEY] = Path(params.source_path).read_text(encoding="utf-8")
+    except (OSError, YamlError, ValueError):
+        pass
+    record[CONTROLLER_KEY] = yaml.safe_dump(dataclasses.asdict(settings or ControllerSettings()), sort_keys=False)
+    return record
+
+
 class BagSink:
     """A run's (topic, stamp_ns, CDR bytes) messages into a new bag folder ``path``: log and
-    publish time = the stamp. ``run_headless(..., sink=BagSink(path).write)``, then ``close()``."""
+    publish time = the stamp. ``run_headless(..., sink=BagSink(path).write)``, then ``close()``.
+    With ``params`` (and ``settings``) the bag records what was simulated (:func:`bag_record`)."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, params: Any = None, settings: ControllerSettings | None = None) -> None:
         from hybrid_sim.bag.writer import BagWriter
 
-        self.w = BagWriter(path)
+        self.w = BagWriter(path, custom_data=bag_record(params, settings) if params is not None else None)
         for topic in RECORDED_TOPICS:
             self.w.add_topic(topic)
 
