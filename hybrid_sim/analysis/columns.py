@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .raw import RawTopic
+from .raw import RawTopic, TopicView
 from .errors import AnalysisError
 
 __all__ = ["ColumnAccumulator", "ColumnTopic", "Columnar", "Layout", "LayoutError", "Leaf", "Segment", "decode_columns", "decoder_for", "flatten_message",
@@ -379,7 +379,7 @@ def decode_columns(raw: RawTopic, fields: Sequence[str] | None = None, *, max_te
     return Columnar(segments, leftover, n)
 
 
-class ColumnTopic:
+class ColumnTopic(TopicView):
     """A topic decoded into columns while reading (chunk by chunk, payloads never copied).
 
     Duck-types the parts of :class:`RawTopic` the loaders use: ``channel``, ``type_name``, ``topic``,
@@ -395,17 +395,6 @@ class ColumnTopic:
         self._leftover = leftover_bytes
         self.total_count = total
         self.sampled = False
-
-    @property
-    def topic(self) -> str:
-        return self.channel.topic
-
-    @property
-    def type_name(self) -> str:
-        return self.channel.type_name
-
-    def __len__(self) -> int:
-        return int(self.log_time_ns.size)
 
     def message_bytes(self, i: int) -> bytes:
         try:

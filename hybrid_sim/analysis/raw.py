@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ChannelInfo", "RawTopic"]
+__all__ = ["ChannelInfo", "RawTopic", "TopicView"]
 
 
 @dataclass(frozen=True)
@@ -23,8 +23,26 @@ class ChannelInfo:
     metadata: dict[str, str]
 
 
+class TopicView:
+    """What a topic's reader hands the loaders besides payloads: its channel and log times."""
+
+    channel: ChannelInfo
+    log_time_ns: np.ndarray
+
+    @property
+    def topic(self) -> str:
+        return self.channel.topic
+
+    @property
+    def type_name(self) -> str:
+        return self.channel.type_name
+
+    def __len__(self) -> int:
+        return int(self.log_time_ns.size)
+
+
 @dataclass
-class RawTopic:
+class RawTopic(TopicView):
     """All messages of one topic, in log-time order: times and raw CDR payloads.
 
     Payload ``i`` is ``buffer[starts[i] : starts[i] + lengths[i]]``.
@@ -38,17 +56,6 @@ class RawTopic:
     lengths: np.ndarray  # int64
     total_count: int = 0  # messages of the topic in the bag (> len(self) when sampled)
     sampled: bool = False  # only a time-sampled subset (first per period, first and last) was kept
-
-    @property
-    def topic(self) -> str:
-        return self.channel.topic
-
-    @property
-    def type_name(self) -> str:
-        return self.channel.type_name
-
-    def __len__(self) -> int:
-        return int(self.log_time_ns.size)
 
     def message_bytes(self, i: int) -> bytes:
         """The serialized payload of message ``i`` (log-time order)."""

@@ -6,15 +6,17 @@ Three kinds of input are accepted:
   stored unchanged;
 * rclpy message objects: serialized with ``rclpy.serialization.serialize_message``;
 * plain nested dicts in the rosidl shape (``{"header": {"stamp": {"sec", "nanosec"}, "frame_id"}}``):
-  encoded with ``mcap_ros2``'s encoder built from the type's shipped message definition
-  (``backend="auto"``/``"mcap_ros2"``), or converted to the rclpy class and serialized by rclpy
-  (``backend="rclpy"``).
+  checked field by field (an unknown field, a wrong kind of value or a wrong fixed array length is a
+  :class:`MessageEncodeError` naming the field; missing fields take their defaults) and serialized
+  by rosbags' serde with its ROS 2 Jazzy type store (``backend="auto"``/``"rosbags"``), or converted
+  to the rclpy class and serialized by rclpy (``backend="rclpy"``).
 
-Why dicts default to ``mcap_ros2``: rclpy/Fast-CDR leaves alignment padding bytes uninitialized and
-may append alignment bytes after a trailing empty sequence of 8-byte elements, so its output is not
-reproducible byte for byte between runs; ``mcap_ros2`` writes zero padding. Both are valid XCDR1 and
-decode to the same message (``tests/bag/test_cdr.py`` checks this both ways). rclpy is imported
-lazily, so this module works without ROS.
+Why dicts default to rosbags: rclpy/Fast-CDR leaves alignment padding bytes uninitialized and may
+append alignment bytes after a trailing empty sequence of 8-byte elements, so its output is not
+reproducible byte for byte between runs; rosbags writes zero padding. Both are valid XCDR1 and
+decode to the same message (``tests/bag/test_cdr.py`` checks this both ways). The simulator's own
+topics do not come here: they are written as the bytes of :mod:`hybrid_sim.interface.encoder`.
+rclpy is imported lazily, so this module works without ROS.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ __all__ = [
     "source_stamp_ns",
 ]
 
-BACKENDS = ("auto", "mcap_ros2", "rclpy")
+BACKENDS = ("auto", "rosbags", "rclpy")
 
 
 @functools.lru_cache(maxsize=1)
@@ -96,140 +98,93 @@ def dict_to_rclpy(type_name: str, values: Mapping[str, Any]) -> Any:
     return msg
 
 
-_INT_TYPES = {"byte", "char", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64", "uint64"}
-_FLOAT_TYPES = {"float32", "float64"}
-_FLOATISH = frozenset({float, int})
-_INTISH = frozenset({int})
+_INT_TYPES = frozenset({"byte", "char", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64", "uint64"})
+_NUMPY_TYPES = {"bool": "bool", "byte": "uint8", "char": "uint8", "int8": "int8", "uint8": "uint8", "int16": "int16",
+                "uint16": "uint16", "int32": "int32", "uint32": "uint32", "int64": "int64", "uint64": "uint64",
+                "float32": "float32", "float64": "float64"}
 
 
-@functools.lru_cache(maxsize=None)
-def _msgdefs(type_name: str) -> dict[str, Any]:
-    """``pkg/Type`` -> parsed MessageSpecification of every type in the definition (mcap_ros2's parser)."""
-    from mcap_ros2._dynamic import _for_each_msgdef
+@functools.lru_cache(maxsize=1)
+def _typestore() -> Any:
+    """rosbags' type store of ROS 2 Jazzy: the definitions of every standard message type."""
+    from rosbags.typesys import Stores, get_typestore
 
-    specs: dict[str, Any] = {}
-    _for_each_msgdef(type_name, msgdefs.full_text(type_name), lambda _full, short, spec: specs.setdefault(short, spec))
-    return specs
+    return get_typestore(Stores.ROS2_JAZZY)
 
 
-def _check_value(field_type: Any, value: Any, where: str, specs: dict[str, Any]) -> None:
-    base = field_type.type
-    if field_type.is_primitive_type():
-        if base == "string" or base == "wstring":
-            ok = isinstance(value, str)
-        elif base == "bool":
-            ok = isinstance(value, (bool, int))
-        elif base in _INT_TYPES:
-            ok = isinstance(value, (int, bytes)) and not isinstance(value, bool) or hasattr(value, "__index__")
-        elif base in _FLOAT_TYPES:
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool) or hasattr(value, "__float__")
-        else:
-            ok = True
-        if not ok:
-            raise MessageEncodeError(f"{where}: {type(value).__name__} {value!r} is not a valid {base}")
-        return
-    spec = specs.get(f"{field_type.pkg_name}/{base}")
-    if spec is None or not isinstance(value, Mapping):
-        raise MessageEncodeError(f"{where}: expected a dict for {field_type.pkg_name}/{base}, got {type(value).__name__}")
-    _check_dict(spec, value, where, specs)
-
-
-def _check_dict(spec: Any, values: Mapping[str, Any], where: str, specs: dict[str, Any]) -> None:
-    fields = {f.name: f.type for f in spec.fields}
-    for key, value in values.items():
-        if key not in fields:
-            raise MessageEncodeError(f"{where or spec.msg_name}: unknown field {key!r} (fields: {sorted(fields)})")
-        field_type = fields[key]
-        path = f"{where}.{key}" if where else key
-        if field_type.is_array:
-            if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__"):
-                raise MessageEncodeError(f"{path}: expected a list for {field_type}, got {type(value).__name__}")
-            if field_type.array_size is not None and not field_type.is_upper_bound and len(value) != field_type.array_size:
-                raise MessageEncodeError(f"{path}: expected {field_type.array_size} elements, got {len(value)}")
-            base = field_type.type
-            if field_type.is_primitive_type() and (base in _FLOAT_TYPES or base in _INT_TYPES):
-                # fast path for numeric arrays (covariances, joint vectors): one pass over the types
-                number_types = _FLOATISH if base in _FLOAT_TYPES else _INTISH
-                if all(type(item) in number_types for item in value):
-                    continue
-            for i, item in enumerate(value):
-                _check_value(field_type, item, f"{path}[{i}]", specs)
-        else:
-            _check_value(field_type, value, path, specs)
-
-
-def _allowed_types(base: str) -> frozenset:
+def _primitive(base: str, value: Any, where: str) -> Any:
     if base in ("string", "wstring"):
-        return frozenset({str})
-    if base == "bool":
-        return frozenset({bool})
-    if base in ("byte", "char"):
-        return frozenset({int, bytes})
-    if base in _INT_TYPES:
-        return frozenset({int})
-    return frozenset({float, int})
+        ok = isinstance(value, str)
+    elif base == "bool":
+        ok = isinstance(value, (bool, int))
+    elif base in _INT_TYPES:
+        ok = (isinstance(value, int) and not isinstance(value, bool)) or hasattr(value, "__index__")
+    else:
+        ok = (isinstance(value, (int, float)) and not isinstance(value, bool)) or hasattr(value, "__float__")
+    if not ok:
+        raise MessageEncodeError(f"{where}: {type(value).__name__} {value!r} is not a valid {base}")
+    return value
 
 
-def _compile(spec: Any, specs: dict[str, Any]) -> Any:
-    """A fast yes/no check of a dict against ``spec`` (plain Python types only)."""
-    checkers: dict[str, Any] = {}
-    for f in spec.fields:
-        t = f.type
-        if t.is_primitive_type():
-            allowed = _allowed_types(t.type)
+def _field(node: tuple, value: Any, where: str) -> Any:
+    """A dict value as rosbags expects it for a field of kind ``node`` (rosbags' Nodetype tuples)."""
+    import numpy as np
+    from rosbags.interfaces import Nodetype
 
-            def elem(v, a=allowed):
-                return type(v) in a
-        else:
-            sub = _compile(specs[f"{t.pkg_name}/{t.type}"], specs)
-
-            def elem(v, s=sub):
-                return type(v) is dict and s(v)
-        if t.is_array:
-            size = t.array_size if (t.array_size is not None and not t.is_upper_bound) else None
-
-            def check_array(v, e=elem, n=size):
-                return type(v) in (list, tuple) and (n is None or len(v) == n) and all(map(e, v))
-
-            checkers[f.name] = check_array
-        else:
-            checkers[f.name] = elem
-
-    def check(values: Mapping[str, Any]) -> bool:
-        for key, value in values.items():
-            checker = checkers.get(key)
-            if checker is None or not checker(value):
-                return False
-        return True
-
-    return check
+    kind, detail = node
+    if kind == Nodetype.BASE:
+        return _primitive(detail[0], value, where)
+    if kind == Nodetype.NAME:
+        if not isinstance(value, Mapping):
+            raise MessageEncodeError(f"{where}: expected a dict for {detail}, got {type(value).__name__}")
+        return _message(detail, value, where)
+    element, size = detail
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__"):
+        raise MessageEncodeError(f"{where}: expected a list, got {type(value).__name__}")
+    if kind == Nodetype.ARRAY and len(value) != size:
+        raise MessageEncodeError(f"{where}: expected {size} elements, got {len(value)}")
+    items = [_field(element, item, f"{where}[{i}]") for i, item in enumerate(value)]
+    if element[0] == Nodetype.BASE and element[1][0] in _NUMPY_TYPES:
+        return np.array(items, dtype=_NUMPY_TYPES[element[1][0]])
+    return items
 
 
-@functools.lru_cache(maxsize=None)
-def _fast_validator(type_name: str) -> Any:
-    pkg, _, name = msgdefs.split_type_name(type_name)
-    specs = _msgdefs(type_name)
-    return _compile(specs[f"{pkg}/{name}"], specs)
+def _default(node: tuple) -> Any:
+    import numpy as np
+    from rosbags.interfaces import Nodetype
+
+    kind, detail = node
+    if kind == Nodetype.BASE:
+        return "" if detail[0] in ("string", "wstring") else (False if detail[0] == "bool" else 0)
+    if kind == Nodetype.NAME:
+        return _message(detail, {}, "")
+    element, size = detail
+    count = size if kind == Nodetype.ARRAY else 0
+    if element[0] == Nodetype.BASE and element[1][0] in _NUMPY_TYPES:
+        return np.zeros(count, dtype=_NUMPY_TYPES[element[1][0]])
+    return [_default(element) for _ in range(count)]
+
+
+def _message(type_name: str, values: Mapping[str, Any], where: str) -> Any:
+    """The rosbags message of ``type_name`` from a rosidl-shaped dict (missing fields: defaults)."""
+    store = _typestore()
+    try:
+        fields = store.fielddefs[type_name][1]
+    except KeyError:
+        raise MessageEncodeError(f"{type_name}: not a ROS 2 Jazzy message type known to rosbags") from None
+    names = {name for name, _ in fields}
+    for key in values:
+        if key not in names:
+            raise MessageEncodeError(f"{where or type_name}: unknown field {key!r} (fields: {sorted(names)})")
+    args = {name: (_field(node, values[name], f"{where}.{name}" if where else name) if name in values else _default(node))
+            for name, node in fields}
+    return store.types[type_name](**args)
 
 
 def validate_dict(type_name: str, values: Mapping[str, Any]) -> None:
     """Raise :class:`MessageEncodeError` naming the field if ``values`` does not fit ``type_name``
-    (unknown field, wrong kind of value, wrong fixed array length). Missing fields take defaults.
-
-    A compiled check accepts the plain-Python case quickly; anything it does not accept (an error,
-    or e.g. numpy scalars) goes through the detailed check, which names the offending field."""
-    if _fast_validator(type_name)(values):
-        return
-    pkg, _, name = msgdefs.split_type_name(type_name)
-    specs = _msgdefs(type_name)
-    _check_dict(specs[f"{pkg}/{name}"], values, "", specs)
-
-
-@functools.lru_cache(maxsize=None)
-def _mcap_ros2_encoder(type_name: str):
-    from mcap_ros2._dynamic import serialize_dynamic
-
-    return serialize_dynamic(type_name, msgdefs.full_text(type_name))[type_name]
+    (unknown field, wrong kind of value, wrong fixed array length). Missing fields take defaults."""
+    _message(type_name, values, "")
 
 
 def encode(type_name: str, message: Any, backend: str = "auto") -> bytes:
@@ -247,12 +202,10 @@ def encode(type_name: str, message: Any, backend: str = "auto") -> bytes:
                 raise MessageEncodeError("CDR backend 'rclpy' requested but rclpy is not importable")
             message = dict_to_rclpy(type_name, message)
         else:
-            validate_dict(type_name, message)
+            msg = _message(type_name, message, "")
             try:
-                return bytes(_mcap_ros2_encoder(type_name)(message))
-            except MessageEncodeError:
-                raise
-            except Exception as exc:  # mcap_ros2 raises plain exceptions on bad field values
+                return bytes(_typestore().serialize_cdr(msg, type_name))
+            except (TypeError, ValueError, OverflowError, AttributeError) as exc:  # e.g. an int out of range
                 raise MessageEncodeError(f"cannot encode a dict as {type_name}: {type(exc).__name__}: {exc}") from None
     if hasattr(type(message), "get_fields_and_field_types"):
         if not rclpy_available():

@@ -1,10 +1,10 @@
-"""CDR from rclpy's serialize_message and from mcap_ros2's encoder (the no-ROS fallback).
+"""CDR from rclpy's serialize_message and from rosbags' serde (the no-ROS path for dicts).
 
 Measured here (rclpy 7.1 / Fast-CDR 2.2): the two agree on every value byte, but rclpy leaves
 alignment padding uninitialized (different garbage per process) and may add alignment bytes after a
-trailing empty sequence of 8-byte elements, so the buffers are not identical; mcap_ros2 writes zero
+trailing empty sequence of 8-byte elements, so the buffers are not identical; rosbags writes zero
 padding. The tests pin exactly that: byte-identical where no padding occurs, otherwise identical
-on every non-padding byte (positions where the two differ are zero in mcap_ros2's output and lie
+on every non-padding byte (positions where the two differ are zero in rosbags' output and lie
 only in padding or after its end), and each side decodes the other's bytes to the same message.
 """
 
@@ -56,13 +56,13 @@ def _assert_fields_equal(decoded: Any, expected: Any, path: str = "") -> None:
 
 
 @pytest.mark.parametrize("topic,type_name,msg", _samples(), ids=lambda x: x if isinstance(x, str) else "")
-def test_rclpy_and_mcap_ros2_bytes_agree_except_padding(topic: str, type_name: str, msg: dict[str, Any]) -> None:
+def test_rclpy_and_rosbags_bytes_agree_except_padding(topic: str, type_name: str, msg: dict[str, Any]) -> None:
     via_rclpy = cdr.encode(type_name, msg, backend="rclpy")
-    via_mcap = cdr.encode(type_name, msg, backend="mcap_ros2")
-    assert via_rclpy[:4] == via_mcap[:4] == b"\x00\x01\x00\x00"  # CDR little endian, no options
-    assert len(via_rclpy) >= len(via_mcap)
-    differing = [i for i in range(len(via_mcap)) if via_rclpy[i] != via_mcap[i]]
-    assert all(via_mcap[i] == 0 for i in differing), (topic, differing)
+    via_rosbags = cdr.encode(type_name, msg, backend="rosbags")
+    assert via_rclpy[:4] == via_rosbags[:4] == b"\x00\x01\x00\x00"  # CDR little endian, no options
+    assert len(via_rclpy) >= len(via_rosbags)
+    differing = [i for i in range(len(via_rosbags)) if via_rclpy[i] != via_rosbags[i]]
+    assert all(via_rosbags[i] == 0 for i in differing), (topic, differing)
 
 
 @pytest.mark.parametrize("topic,type_name,msg", _samples(), ids=lambda x: x if isinstance(x, str) else "")
@@ -72,12 +72,12 @@ def test_each_side_decodes_the_others_bytes(topic: str, type_name: str, msg: dic
 
     cls = cdr.message_class(type_name)
     via_rclpy = cdr.encode(type_name, msg, backend="rclpy")
-    via_mcap = cdr.encode(type_name, msg, backend="mcap_ros2")
-    _assert_fields_equal(deserialize_message(via_mcap, cls), msg)
+    via_rosbags = cdr.encode(type_name, msg, backend="rosbags")
+    _assert_fields_equal(deserialize_message(via_rosbags, cls), msg)
     schema = Schema(id=1, name=type_name, encoding="ros2msg", data=msgdefs.shipped_full_text(type_name).encode())
     decode = DecoderFactory().decoder_for("cdr", schema)
     _assert_fields_equal(decode(via_rclpy), msg)
-    _assert_fields_equal(decode(via_mcap), msg)
+    _assert_fields_equal(decode(via_rosbags), msg)
 
 
 @pytest.mark.parametrize("type_name,msg", [
@@ -88,7 +88,7 @@ def test_each_side_decodes_the_others_bytes(topic: str, type_name: str, msg: dic
                                           "vector": {"x": 1.0, "y": -2.0, "z": 3.5}}),
 ])
 def test_identical_bytes_when_no_padding_is_involved(type_name: str, msg: dict[str, Any]) -> None:
-    assert cdr.encode(type_name, msg, backend="rclpy") == cdr.encode(type_name, msg, backend="mcap_ros2")
+    assert cdr.encode(type_name, msg, backend="rclpy") == cdr.encode(type_name, msg, backend="rosbags")
 
 
 def test_rclpy_message_objects_are_serialized_by_rclpy() -> None:
@@ -102,7 +102,7 @@ def test_auto_backend_gives_reproducible_bytes_for_dicts() -> None:
     _, msg, _ = period_messages(3)[4]  # joint_states: has padding
     a = cdr.encode("sensor_msgs/msg/JointState", msg)
     b = cdr.encode("sensor_msgs/msg/JointState", dict(msg))
-    assert a == b == cdr.encode("sensor_msgs/msg/JointState", msg, backend="mcap_ros2")
+    assert a == b == cdr.encode("sensor_msgs/msg/JointState", msg, backend="rosbags")
 
 
 def test_bad_inputs_name_the_problem() -> None:
