@@ -8,10 +8,9 @@ Three kinds of input are accepted:
 * plain nested dicts in the rosidl shape (``{"header": {"stamp": {"sec", "nanosec"}, "frame_id"}}``):
   checked field by field (an unknown field, a wrong kind of value or a wrong fixed array length is a
   :class:`MessageEncodeError` naming the field; missing fields take their defaults) and serialized
-  by rosbags' serde with its ROS 2 Jazzy type store (``backend="auto"``/``"rosbags"``), or converted
-  to the rclpy class and serialized by rclpy (``backend="rclpy"``).
+  by rosbags' serde with its ROS 2 Jazzy type store.
 
-Why dicts default to rosbags: rclpy/Fast-CDR leaves alignment padding bytes uninitialized and may
+Why dicts go through rosbags and not rclpy: rclpy/Fast-CDR leaves alignment padding bytes uninitialized and may
 append alignment bytes after a trailing empty sequence of 8-byte elements, so its output is not
 reproducible byte for byte between runs; rosbags writes zero padding. Both are valid XCDR1 and
 decode to the same message (``tests/bag/test_cdr.py`` checks this both ways). The simulator's own
@@ -30,17 +29,12 @@ from hybrid_sim.bag import msgdefs
 from hybrid_sim.bag.errors import MessageEncodeError
 
 __all__ = [
-    "BACKENDS",
     "rclpy_available",
     "message_class",
-    "dict_to_rclpy",
     "encode",
     "validate_dict",
     "source_stamp_ns",
 ]
-
-BACKENDS = ("auto", "rosbags", "rclpy")
-
 
 @functools.lru_cache(maxsize=1)
 def rclpy_available() -> bool:
@@ -60,42 +54,6 @@ def message_class(type_name: str) -> type:
         return getattr(module, name)
     except (ImportError, AttributeError) as exc:
         raise MessageEncodeError(f"no Python message class for {type_name!r}: {exc}") from None
-
-
-def _set_fields(msg: Any, values: Mapping[str, Any], path: str) -> None:
-    fields = msg.get_fields_and_field_types()
-    for key, value in values.items():
-        if key not in fields:
-            raise MessageEncodeError(f"{path or type(msg).__name__}: unknown field {key!r} (fields: {sorted(fields)})")
-        current = getattr(msg, key)
-        if isinstance(value, Mapping):
-            _set_fields(current, value, f"{path}.{key}" if path else key)
-        elif isinstance(value, (list, tuple)) and value and isinstance(value[0], Mapping):
-            field_type = fields[key]
-            elem_type = field_type.split("<", 1)[1].rstrip(">").split(",")[0] if "<" in field_type else field_type.split("[")[0]
-            elem_cls = message_class(elem_type if "/msg/" in elem_type else elem_type.replace("/", "/msg/", 1))
-            items = []
-            for i, item in enumerate(value):
-                element = elem_cls()
-                _set_fields(element, item, f"{path}.{key}[{i}]" if path else f"{key}[{i}]")
-                items.append(element)
-            setattr(msg, key, items)
-        else:
-            if fields[key] == "octet" and isinstance(value, int):
-                value = bytes([value])  # rosidl `byte` is bytes of length 1 in rclpy, an int in dicts
-            elif fields[key].startswith("sequence<octet") and isinstance(value, (list, tuple)):
-                value = [bytes([v]) if isinstance(v, int) else v for v in value]
-            try:
-                setattr(msg, key, value)
-            except (TypeError, ValueError, AssertionError) as exc:
-                raise MessageEncodeError(f"field {path + '.' if path else ''}{key} = {value!r}: {exc}") from None
-
-
-def dict_to_rclpy(type_name: str, values: Mapping[str, Any]) -> Any:
-    """Build an rclpy message of ``type_name`` from a rosidl-shaped nested dict."""
-    msg = message_class(type_name)()
-    _set_fields(msg, values, "")
-    return msg
 
 
 _INT_TYPES = frozenset({"byte", "char", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64", "uint64"})
@@ -187,26 +145,19 @@ def validate_dict(type_name: str, values: Mapping[str, Any]) -> None:
     _message(type_name, values, "")
 
 
-def encode(type_name: str, message: Any, backend: str = "auto") -> bytes:
+def encode(type_name: str, message: Any) -> bytes:
     """CDR bytes of ``message`` (bytes, rclpy object or dict) as type ``type_name``."""
-    if backend not in BACKENDS:
-        raise ValueError(f"CDR backend must be one of {BACKENDS}, got {backend!r}")
     if isinstance(message, (bytes, bytearray, memoryview)):
         data = bytes(message)
         if len(data) < 4:
             raise MessageEncodeError(f"{type_name}: serialized message of {len(data)} bytes is shorter than a CDR header")
         return data
     if isinstance(message, Mapping):
-        if backend == "rclpy":
-            if not rclpy_available():
-                raise MessageEncodeError("CDR backend 'rclpy' requested but rclpy is not importable")
-            message = dict_to_rclpy(type_name, message)
-        else:
-            msg = _message(type_name, message, "")
-            try:
-                return bytes(_typestore().serialize_cdr(msg, type_name))
-            except (TypeError, ValueError, OverflowError, AttributeError) as exc:  # e.g. an int out of range
-                raise MessageEncodeError(f"cannot encode a dict as {type_name}: {type(exc).__name__}: {exc}") from None
+        msg = _message(type_name, message, "")
+        try:
+            return bytes(_typestore().serialize_cdr(msg, type_name))
+        except (TypeError, ValueError, OverflowError, AttributeError) as exc:  # e.g. an int out of range
+            raise MessageEncodeError(f"cannot encode a dict as {type_name}: {type(exc).__name__}: {exc}") from None
     if hasattr(type(message), "get_fields_and_field_types"):
         if not rclpy_available():
             raise MessageEncodeError(f"an rclpy message ({type(message).__name__}) needs rclpy to serialize")

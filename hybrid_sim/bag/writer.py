@@ -216,8 +216,8 @@ class BagWriter:
 
     ``BagWriter(bag_dir, storage='mcap', compression='zstd', chunk_duration_s=0.5)``; then
     :meth:`add_topic` (optional for the simulator's own topics), :meth:`write` for each message,
-    and :meth:`close` (or use it as a context manager). ``cdr_backend`` chooses how dicts are
-    encoded (see :mod:`hybrid_sim.bag.cdr`).
+    and :meth:`close` (or use it as a context manager); dicts are encoded by
+    :mod:`hybrid_sim.bag.cdr`.
     """
 
     def __init__(
@@ -228,7 +228,6 @@ class BagWriter:
         compression: str = "zstd",
         chunk_duration_s: float = 0.5,
         chunk_size_bytes: int = DEFAULT_CHUNK_SIZE,
-        cdr_backend: str = "auto",
         custom_data: Mapping[str, str] | None = None,
         ros_distro: str | None = None,
     ) -> None:
@@ -240,8 +239,6 @@ class BagWriter:
             raise BagWriteError(f"chunk_duration_s must be in (0, {MAX_CHUNK_DURATION_S}] s, got {chunk_duration_s!r}")
         if chunk_size_bytes <= 0:
             raise BagWriteError(f"chunk_size_bytes must be > 0, got {chunk_size_bytes!r}")
-        if cdr_backend not in cdr.BACKENDS:
-            raise BagWriteError(f"cdr_backend must be one of {cdr.BACKENDS}, got {cdr_backend!r}")
         self.bag_dir = Path(bag_dir)
         if self.bag_dir.exists():
             raise BagWriteError(f"bag directory already exists ({self.bag_dir}), can't overwrite an existing bag")
@@ -252,7 +249,6 @@ class BagWriter:
         self.mcap_path = self.bag_dir / mcap_file_name(self.bag_dir)
         self.chunk_duration_ns = int(round(float(chunk_duration_s) * 1e9))
         self._chunk_duration_s = float(chunk_duration_s)
-        self._cdr_backend = cdr_backend
         self.metadata = BagMetadata(relative_file_paths=[self.mcap_path.name], custom_data=dict(custom_data or {}))
         if ros_distro is not None:
             self.metadata.ros_distro = ros_distro
@@ -397,7 +393,7 @@ class BagWriter:
         log_time_ns = int(log_time_ns)
         if log_time_ns < 0:
             raise BagWriteError(f"log_time_ns must be >= 0, got {log_time_ns} on {topic}")
-        data = cdr.encode(entry.info.type, message, self._cdr_backend)
+        data = cdr.encode(entry.info.type, message)
         if publish_time_ns is None:
             publish_time_ns = cdr.source_stamp_ns(message)
             if publish_time_ns is None:

@@ -16,6 +16,8 @@ from typing import Any
 
 from rosidl_parser.definition import AbstractNestedType, NamespacedType
 
+from hybrid_sim.bag.cdr import message_class
+
 __all__ = ["MessageFieldError", "fill_message", "message_class", "to_dict"]
 
 
@@ -24,15 +26,6 @@ class MessageFieldError(KeyError):
 
     def __str__(self) -> str:  # KeyError would repr() the message
         return str(self.args[0])
-
-
-def message_class(type_name: str) -> type:
-    """``pkg/msg/Type`` (or ``pkg/Type``) -> the rosidl Python class."""
-    parts = type_name.split("/")
-    if len(parts) == 2:
-        parts = [parts[0], "msg", parts[1]]
-    pkg, kind, name = parts
-    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
 @lru_cache(maxsize=None)

@@ -32,6 +32,13 @@ def _samples() -> list[tuple[str, str, dict[str, Any]]]:
     return out
 
 
+def _rclpy_bytes(type_name: str, msg: dict[str, Any]) -> bytes:
+    """rclpy's serialization of the dict (filled into the rclpy message by the nodes' fill_message)."""
+    from hybrid_sim.nodes.messages import fill_message
+
+    return serialize_message(fill_message(cdr.message_class(type_name)(), msg))
+
+
 def _same(a: Any, b: Any) -> bool:
     if isinstance(a, float) and isinstance(b, float):
         return (math.isnan(a) and math.isnan(b)) or a == b
@@ -57,8 +64,8 @@ def _assert_fields_equal(decoded: Any, expected: Any, path: str = "") -> None:
 
 @pytest.mark.parametrize("topic,type_name,msg", _samples(), ids=lambda x: x if isinstance(x, str) else "")
 def test_rclpy_and_rosbags_bytes_agree_except_padding(topic: str, type_name: str, msg: dict[str, Any]) -> None:
-    via_rclpy = cdr.encode(type_name, msg, backend="rclpy")
-    via_rosbags = cdr.encode(type_name, msg, backend="rosbags")
+    via_rclpy = _rclpy_bytes(type_name, msg)
+    via_rosbags = cdr.encode(type_name, msg)
     assert via_rclpy[:4] == via_rosbags[:4] == b"\x00\x01\x00\x00"  # CDR little endian, no options
     assert len(via_rclpy) >= len(via_rosbags)
     differing = [i for i in range(len(via_rosbags)) if via_rclpy[i] != via_rosbags[i]]
@@ -71,8 +78,8 @@ def test_each_side_decodes_the_others_bytes(topic: str, type_name: str, msg: dic
     from mcap_ros2.decoder import DecoderFactory
 
     cls = cdr.message_class(type_name)
-    via_rclpy = cdr.encode(type_name, msg, backend="rclpy")
-    via_rosbags = cdr.encode(type_name, msg, backend="rosbags")
+    via_rclpy = _rclpy_bytes(type_name, msg)
+    via_rosbags = cdr.encode(type_name, msg)
     _assert_fields_equal(deserialize_message(via_rosbags, cls), msg)
     schema = Schema(id=1, name=type_name, encoding="ros2msg", data=msgdefs.shipped_full_text(type_name).encode())
     decode = DecoderFactory().decoder_for("cdr", schema)
@@ -88,7 +95,7 @@ def test_each_side_decodes_the_others_bytes(topic: str, type_name: str, msg: dic
                                           "vector": {"x": 1.0, "y": -2.0, "z": 3.5}}),
 ])
 def test_identical_bytes_when_no_padding_is_involved(type_name: str, msg: dict[str, Any]) -> None:
-    assert cdr.encode(type_name, msg, backend="rclpy") == cdr.encode(type_name, msg, backend="rosbags")
+    assert _rclpy_bytes(type_name, msg) == cdr.encode(type_name, msg)
 
 
 def test_rclpy_message_objects_are_serialized_by_rclpy() -> None:
@@ -98,18 +105,21 @@ def test_rclpy_message_objects_are_serialized_by_rclpy() -> None:
     assert cdr.encode("std_msgs/msg/String", obj) == serialize_message(obj)
 
 
-def test_auto_backend_gives_reproducible_bytes_for_dicts() -> None:
+def test_dicts_give_reproducible_zero_padded_bytes() -> None:
+    from rosbags.typesys import Stores, get_typestore
+
     _, msg, _ = period_messages(3)[4]  # joint_states: has padding
     a = cdr.encode("sensor_msgs/msg/JointState", msg)
-    b = cdr.encode("sensor_msgs/msg/JointState", dict(msg))
-    assert a == b == cdr.encode("sensor_msgs/msg/JointState", msg, backend="rosbags")
+    assert a == cdr.encode("sensor_msgs/msg/JointState", dict(msg))
+    store = get_typestore(Stores.ROS2_JAZZY)
+    assert bytes(store.serialize_cdr(store.deserialize_cdr(a, "sensor_msgs/msg/JointState"), "sensor_msgs/msg/JointState")) == a
 
 
 def test_bad_inputs_name_the_problem() -> None:
     from hybrid_sim.bag.errors import MessageEncodeError
 
     with pytest.raises(MessageEncodeError, match="unknown field 'nope'"):
-        cdr.encode("std_msgs/msg/String", {"nope": 1}, backend="rclpy")
+        cdr.encode("std_msgs/msg/String", {"nope": 1})
     with pytest.raises(MessageEncodeError, match="data: int 5 is not a valid string"):
         cdr.encode("std_msgs/msg/String", {"data": 5})
     with pytest.raises(MessageEncodeError, match=r"unknown field 'vectr'"):
