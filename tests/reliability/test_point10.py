@@ -17,7 +17,7 @@ from reliability_helpers import assert_clean_error, hybrid_sim
 
 def test_a_huge_joint_name_is_cut_in_the_error_and_the_diagnostics() -> None:
     from hybrid_sim.model import Powertrain, load_params
-    from hybrid_sim.nodes.powertrain_loop import LoopConfig, PowertrainLoop
+    from hybrid_sim.sim.loop import LoopConfig, PowertrainLoop
 
     name = "q" * 1_000_000
     with pytest.raises(CommandError) as err:
