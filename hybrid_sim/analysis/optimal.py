@@ -10,7 +10,6 @@ from the powertrain's topics only).
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np

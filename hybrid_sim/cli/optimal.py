@@ -31,23 +31,14 @@ def _fail(msg: str) -> int:
 def main(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from hybrid_sim.cycles import CycleError, load_cycle
-    from hybrid_sim.model import ModelError, load_params
+    from hybrid_sim.cli.run import load_cycle_and_vehicle
     from hybrid_sim.optimal import DpGrid, solve
     from hybrid_sim.optimal.trajectory import Trajectory, _jsonable
 
-    try:
-        cycle = load_cycle(args.cycle)
-        if args.window:
-            cycle = cycle.window(*args.window)
-    except CycleError as exc:
-        return _fail(str(exc))
-    try:
-        params = load_params(args.vehicle)
-    except ModelError as exc:
-        return _fail(str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__)
-    except (OSError, ValueError) as exc:
-        return _fail(f"cannot load vehicle {args.vehicle!r}: {exc}")
+    loaded = load_cycle_and_vehicle(args, _fail)
+    if isinstance(loaded, int):
+        return loaded
+    cycle, params = loaded
     grid = DpGrid()
     for name, attr in (("soc_step", "soc_step"), ("n_speed", "n_speed"), ("n_torque", "n_torque")):
         if getattr(args, name) is not None:

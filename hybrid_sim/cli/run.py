@@ -39,6 +39,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress line")
 
 
+def load_cycle_and_vehicle(args: argparse.Namespace, fail):
+    """(cycle, params) from ``--cycle`` (with ``--window``) and ``--vehicle``, or the exit status of
+    ``fail(message)`` (one line naming what was wrong). Shared by ``run`` and ``optimal``."""
+    from hybrid_sim.cycles import CycleError, load_cycle
+    from hybrid_sim.model import ModelError, load_params
+
+    try:
+        cycle = load_cycle(args.cycle)
+        if getattr(args, "window", None):
+            cycle = cycle.window(*args.window)
+    except CycleError as exc:
+        return fail(str(exc))
+    try:
+        params = load_params(args.vehicle)
+    except ModelError as exc:
+        return fail(str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__)
+    except (OSError, ValueError) as exc:
+        return fail(f"cannot load vehicle {args.vehicle!r}: {exc}")
+    return cycle, params
+
+
 def _fail(msg: str) -> int:
     print(f"hybrid-sim run: error: {msg}", file=sys.stderr)
     return 2
@@ -49,9 +70,8 @@ def main(args: argparse.Namespace) -> int:
         print("hybrid-sim run: without --headless this needs the ROS graph; use `hybrid-sim demo` for the "
               "lockstep ROS run, or add --headless to run in-process.", file=sys.stderr)
         return 2
-    from hybrid_sim.cycles import CycleError, load_cycle
+    from hybrid_sim.model import ModelError
     from hybrid_sim.sim.headless import format_summary, run_headless, soc_balanced
-    from hybrid_sim.model import ModelError, load_params
 
     if args.soc0 is not None and not (0.0 < args.soc0 < 1.0):
         return _fail(f"--soc0 must be between 0 and 1, got {args.soc0}")
@@ -64,18 +84,10 @@ def main(args: argparse.Namespace) -> int:
         except ValueError as exc:
             return _fail(f"--dt: {exc}")
         step = {"dt_s": args.dt}
-    try:
-        cycle = load_cycle(args.cycle)
-        if args.window:
-            cycle = cycle.window(*args.window)
-    except CycleError as exc:
-        return _fail(str(exc))
-    try:
-        params = load_params(args.vehicle)
-    except ModelError as exc:
-        return _fail(str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__)
-    except (OSError, ValueError) as exc:
-        return _fail(f"cannot load vehicle {args.vehicle!r}: {exc}")
+    loaded = load_cycle_and_vehicle(args, _fail)
+    if isinstance(loaded, int):
+        return loaded
+    cycle, params = loaded
     if args.out and args.soc_balance:
         return _fail("--out and --soc-balance cannot be combined (the bag records one run)")
 

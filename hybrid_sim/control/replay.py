@@ -33,7 +33,6 @@ class DpReplayStrategy(RuleStrategy):
         self.w = np.asarray(trajectory["engine_speed_rad_s"], dtype=float)
         self.tq = np.asarray(trajectory["engine_torque_nm"], dtype=float)
         self.soc_ref = np.asarray(trajectory["soc"], dtype=float)
-        self._t_list = self.t.tolist()
 
     def _step(self, t_s: float) -> int:
         """Index of the trajectory step holding time t_s."""
