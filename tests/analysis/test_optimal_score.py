@@ -51,3 +51,18 @@ def test_score_against_a_trajectory_file_and_bad_files(bag, capsys, tmp_path):
     (tmp_path / "bad.json").write_text("[1, 2]")
     assert main(["analyze", str(bag), "--optimal", str(tmp_path / "bad.json")]) == 2
     assert "lacks its 'summary' and 'columns'" in capsys.readouterr().err
+
+
+def test_run_and_analyze_print_the_same_soc_corrected_fuel(capsys, tmp_path):
+    """One SOC correction: the headless run's figure and the analysis of its bag agree."""
+    out = tmp_path / "b"
+    capsys.readouterr()
+    assert main(["run", "--headless", "--vehicle", "prius_gen4", "--cycle", "udds", "--window", "0", "120", "--dt", "0.01",
+                 "--quiet", "--json", "--out", str(out)]) == 0
+    run = json.loads(capsys.readouterr().out)
+    assert main(["analyze", str(out), "--json"]) == 0
+    ana = json.loads(capsys.readouterr().out)
+    assert run["fuel_g_soc_corrected"] != run["fuel_g"]  # the window ends with a SOC change to correct
+    assert ana["fuel_soc_corrected_g"] == pytest.approx(run["fuel_g_soc_corrected"], rel=1e-9)
+    assert ana["marginal_fuel_per_stored"] == pytest.approx(run["marginal_fuel_per_stored"], rel=1e-9)
+    assert ana["soc_flagged"] == run["soc_flagged"]
