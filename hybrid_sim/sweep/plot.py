@@ -35,7 +35,8 @@ def plot_sweep(rows: list[dict[str, Any]], figure: str, x: str, path: Path, by: 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    others = [k for k in swept if k not in (x, by)]
+    # the other swept inputs that vary among the plotted points (a constant one would only clutter)
+    others = [k for k in swept if k not in (x, by) and len({_label(r.get(k)) for r in good}) > 1]
     group_keys = ([by] if by else []) + others
     numeric_x = all(_number(r.get(x)) is not None for r in good)
     categories = sorted({_label(r.get(x)) for r in good}) if not numeric_x else []
