@@ -8,7 +8,6 @@ The runs are shared between the tests (module-scoped cache of summaries): 8 from
 
 from __future__ import annotations
 
-import warnings
 
 import pytest
 
@@ -16,7 +15,7 @@ from hybrid_sim.analysis.soc import BALANCE_TOLERANCE
 from hybrid_sim.cycles import CYCLE_NAMES
 from hybrid_sim.sim.headless import run_headless
 
-warnings.simplefilter("ignore")
+pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.ParameterWarning")  # plausibility notes
 
 VEHICLES = ("prius_gen2", "prius_gen4")
 DT_S = 0.01

@@ -6,7 +6,6 @@ The full-cycle runs take about a minute each (1 kHz physics in pure Python): mar
 
 from __future__ import annotations
 
-import warnings
 
 import numpy as np
 import pytest
@@ -15,7 +14,7 @@ from hybrid_sim.control.regimes import Regime
 from hybrid_sim.cycles import load_cycle
 from hybrid_sim.sim.headless import economy, run_headless
 
-warnings.simplefilter("ignore")
+pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.ParameterWarning")  # plausibility notes
 from hybrid_sim.model import load_params  # noqa: E402
 
 TRACK_MPS = 0.894  # ±2 mph

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import warnings
 
 import numpy as np
 import pytest
@@ -17,7 +16,7 @@ from hybrid_sim.control.regimes import Regime
 from hybrid_sim.control.replay import CRANK_LEAD_S, DpReplayStrategy
 from hybrid_sim.cycles import load_cycle
 
-warnings.simplefilter("ignore")
+pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.ParameterWarning")  # plausibility notes
 from hybrid_sim.model import load_params  # noqa: E402
 
 DT = 0.01

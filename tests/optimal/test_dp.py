@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import warnings
 
 import numpy as np
 import pytest
@@ -14,7 +13,7 @@ import pytest
 from hybrid_sim.cycles import load_cycle
 from hybrid_sim.optimal import DpGrid, Trajectory, TrajectoryError, solve
 
-warnings.simplefilter("ignore")
+pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.ParameterWarning")  # plausibility notes
 from hybrid_sim.model import load_params  # noqa: E402
 
 CLI = [sys.executable, "-c", "import sys; from hybrid_sim.cli import main; sys.exit(main())", "optimal"]

@@ -7,14 +7,13 @@ Eight whole cycles (four at each step; about 10-25 s each on 2 shared cores): ma
 
 from __future__ import annotations
 
-import warnings
 
 import pytest
 
 from hybrid_sim.cycles import CYCLE_NAMES
 from hybrid_sim.sim.headless import run_headless, steps_per_period
 
-warnings.simplefilter("ignore")
+pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.ParameterWarning")  # plausibility notes
 
 AGREEMENT = 1e-4  # 0.01 %
 VEHICLE = "prius_gen4"
