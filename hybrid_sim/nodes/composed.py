@@ -59,7 +59,7 @@ def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor)
     loop = powertrain.loop
     powertrain.get_logger().info(
         f"composed (direct): waiting for {powertrain.start_recorders} subscriber(s) on every topic")
-    powertrain.wait_for_graph(executor, controller._subscribers_ready, settle=controller._start_subscribers > 0)
+    powertrain.wait_for_graph(executor, controller.ready, settle=controller.start_subscribers > 0)
     powertrain.started = True
     powertrain.publish_state()
     answered_ns = None

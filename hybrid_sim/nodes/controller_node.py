@@ -102,8 +102,8 @@ class ControllerNode(Node):
         self.done = Future()  # completed once the cycle is over
         self.commands = 0
         self.last_efforts: list[float] | None = None
-        self._start_subscribers = int(gp("start_subscribers").value)
-        self._started = self._start_subscribers == 0
+        self.start_subscribers = int(gp("start_subscribers").value)
+        self._started = self.start_subscribers == 0
         self._ready_since: float | None = None
         self._command_readers = 1 if subscribe_states else 0  # the powertrain reads torque_cmd over DDS
         self._pending_ns: int | None = None
@@ -133,15 +133,15 @@ class ControllerNode(Node):
         self._battery[self._stamp(msg)] = msg
         self._try(self._stamp(msg))
 
-    def _subscribers_ready(self) -> bool:
+    def ready(self) -> bool:
         """True once every publisher has the subscribers ``start_subscribers`` asks for."""
-        n = self._start_subscribers
+        n = self.start_subscribers
         return (self.pub_cmd.get_subscription_count() >= n + self._command_readers
                 and all(p.get_subscription_count() >= n for p in (self.pub_regime, self.pub_target, self.pub_demand)))
 
     def _retry_start(self) -> None:
         if self._ready_since is None:
-            if self._subscribers_ready():
+            if self.ready():
                 self._ready_since = time.monotonic()
             return
         if time.monotonic() - self._ready_since >= qos.HANDSHAKE_SETTLE_S:  # the readers' side of the matching
