@@ -1,5 +1,5 @@
 # 2004–2009 Toyota Prius (NHW20, P112 transaxle, THS-II). Every leaf: value, unit, source.
-# Sources refer to the rows of the project's parameter reference (docs/parameters.md, copied from
+# Sources refer to the rows of the project's parameter reference (docs/model.md, "Parameter sets"; copied from
 # the sourced Prius parameter table): "src" = a public source states it, "derived", or "assumed".
 name: prius_gen2
 description: 2004-2009 Toyota Prius (Gen 2, NHW20), THS-II power split, MG2 direct on the ring

@@ -1,6 +1,6 @@
 # 2016 Toyota Prius Two (XW50, P610 transaxle), matched to FASTSim 3.1.0's 2016_TOYOTA_Prius_Two.yaml
 # where this model allows (mass, Cd, A, rrc, wheel radius, peak engine efficiency, battery energy and
-# SOC window, aux load). Every leaf: value, unit, source (see docs/parameters.md).
+# SOC window, aux load). Every leaf: value, unit, source (see docs/model.md, "Parameter sets").
 name: prius_gen4
 description: 2016 Toyota Prius Two (Gen 4, XW50), THS with MG2 reduction 3.118, as modelled by FASTSim 3.1.0
 gear:
