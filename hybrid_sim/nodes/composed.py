@@ -30,7 +30,6 @@ import argparse
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
 from hybrid_sim.interface import topics
@@ -38,8 +37,8 @@ from hybrid_sim.interface.messages import battery_message, joint_state_message
 
 from hybrid_sim.model.errors import ModelError
 from hybrid_sim.nodes.controller_node import ControllerNode
+from hybrid_sim.nodes.lifecycle import POLL_S, keep_running, run_node_process
 from hybrid_sim.nodes.powertrain_node import ConfigError, PowertrainNode
-from hybrid_sim.nodes.executor import make_executor
 
 __all__ = ["SPIN_EVERY_PERIODS", "main", "run_direct"]
 
@@ -64,7 +63,7 @@ def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor)
     powertrain.publish_state()
     answered_ns = None
     periods = 0
-    while rclpy.ok():
+    while keep_running():
         stamp_ns = loop.stamp_ns
         if answered_ns != stamp_ns:
             answered_ns = stamp_ns
@@ -95,73 +94,68 @@ def _transport(argv: list[str]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Exit 0 when the cycle is done (or on SIGINT/SIGTERM), 2 on invalid parameters, 1 on a model error."""
+    """Exit 0 when the cycle is done or on SIGINT/SIGTERM (any number: :mod:`hybrid_sim.nodes.lifecycle`),
+    2 on invalid parameters, 1 on a model error."""
     argv = list(sys.argv if argv is None else argv)
     transport = _transport(argv)
-    rclpy.init(args=argv)
-    powertrain = controller = executor = None
-    code = 0
-    try:
+
+    def build() -> list:
+        powertrain = PowertrainNode()
+        direct = transport == "direct" and powertrain.loop.config.mode == "lockstep"
         try:
-            powertrain = PowertrainNode()
-            direct = transport == "direct" and powertrain.loop.config.mode == "lockstep"
             controller = ControllerNode(subscribe_states=not direct)
-        except (ConfigError, ValueError, OSError) as exc:
-            print(f"composed: invalid parameters: {str(exc).splitlines()[0]}", file=sys.stderr)
-            return 2
-        try:
-            powertrain.apply_realtime()  # the realtime_* parameters, for the thread running both nodes
-        except ConfigError as exc:
-            print(f"composed: invalid parameters: {str(exc).splitlines()[0]}", file=sys.stderr)
-            return 2
+        except BaseException:
+            powertrain.destroy_node()
+            raise
         if direct:
             for sub in list(powertrain.subscriptions):  # the one controller is in this process
                 if sub.topic_name == topics.TORQUE_CMD:
                     powertrain.destroy_subscription(sub)
-            executor = make_executor()
-            executor.add_node(powertrain)
-            executor.add_node(controller)
-            run_direct(powertrain, controller, executor)
-            while rclpy.ok() and not controller.exit_when_done:  # stay on the graph until shut down
-                executor.spin_once(timeout_sec=0.1)
-            return code
-        if controller.exit_when_done:
-            inner = controller._try
+        return [powertrain, controller]
 
-            def try_then_stop(stamp_ns: int) -> None:
-                inner(stamp_ns)
-                if controller.finished:
-                    raise _CycleDone
+    def run(executor, nodes) -> int:
+        powertrain, controller = nodes
+        try:
+            powertrain.apply_realtime()  # the realtime_* parameters, for the thread running both nodes
+        except ConfigError as exc:
+            _report(exc)
+            return 2
+        try:
+            if transport == "direct" and powertrain.loop.config.mode == "lockstep":
+                run_direct(powertrain, controller, executor)
+                while keep_running() and not controller.exit_when_done:  # stay on the graph until shut down
+                    executor.spin_once(timeout_sec=POLL_S)
+                return 0
+            if controller.exit_when_done:
+                inner = controller._try
 
-            controller._try = try_then_stop
-        executor = make_executor()
-        executor.add_node(powertrain)
-        executor.add_node(controller)
-        if powertrain.loop.config.mode == "lockstep":
-            powertrain.run_lockstep(executor)
-        else:
-            powertrain.run_realtime(executor)
-    except _CycleDone:
-        pass
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ModelError as exc:
-        print(f"composed: model error: {exc}", file=sys.stderr)
-        code = 1
-    except Exception:
-        if rclpy.ok():
-            raise
-        # SIGINT/SIGTERM shut the context down while a message was being published: clean exit
-    finally:
-        if executor is not None:
-            executor.shutdown()
-        if controller is not None:
-            controller.close()
-            controller.destroy_node()
-        if powertrain is not None:
-            powertrain.destroy_node()
-        rclpy.try_shutdown()
-    return code
+                def try_then_stop(stamp_ns: int) -> None:
+                    inner(stamp_ns)
+                    if controller.finished:
+                        raise _CycleDone
+
+                controller._try = try_then_stop
+            if powertrain.loop.config.mode == "lockstep":
+                powertrain.run_lockstep(executor)
+            else:
+                powertrain.run_realtime(executor)
+        except _CycleDone:
+            pass
+        except ModelError as exc:
+            print(f"composed: model error: {exc}", file=sys.stderr)
+            return 1
+        except Exception:
+            if rclpy.ok():
+                raise
+            # the context was shut down from outside while a message was being published: clean exit
+        return 0
+
+    return run_node_process("composed", argv, build, run, start_errors=(ConfigError, ValueError, OSError),
+                            report_start_error=_report)
+
+
+def _report(exc: BaseException) -> None:
+    print(f"composed: invalid parameters: {str(exc).splitlines()[0]}", file=sys.stderr)
 
 
 if __name__ == "__main__":

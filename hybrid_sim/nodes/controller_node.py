@@ -19,8 +19,6 @@ from dataclasses import replace
 import rclpy
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
-from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
 from rclpy.task import Future
 from rclpy.node import Node
 from sensor_msgs.msg import BatteryState, JointState
@@ -33,7 +31,8 @@ from hybrid_sim.interface.encoder import Encoder
 from hybrid_sim.interface.messages import command_efforts
 from hybrid_sim.cycles import CycleError, load_cycle
 from hybrid_sim.nodes import qos
-from hybrid_sim.nodes.executor import make_executor, spin_until
+from hybrid_sim.nodes.executor import spin_until
+from hybrid_sim.nodes.lifecycle import run_node_process, wait_for_readers
 
 class ControllerNode(Node):
     """Adapter between the pure :class:`Controller` and ROS 2. ``subscribe_states=False`` (the
@@ -215,16 +214,16 @@ class ControllerNode(Node):
         a writer that exits first takes its unacknowledged history with it (the bag then lacks the
         last messages of the run). True when all were acknowledged within ``timeout_s``."""
         start = time.monotonic()
-        deadline = start + timeout_s
-        acked = True
-        for pub in (self.pub_cmd, self.pub_regime, self.pub_target, self.pub_demand):
-            left = max(deadline - time.monotonic(), 0.0)
-            acked = pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))) and acked
+        acked = wait_for_readers([self], timeout_s)
         if not acked:
             self.get_logger().warning(f"not every reader acknowledged the last messages within {timeout_s:g} s")
         else:
             self.get_logger().info(f"every reader acknowledged the last messages ({time.monotonic() - start:.3f} s)")
         return acked
+
+    def finish(self) -> None:
+        """Close the command log (idempotent; called at shutdown)."""
+        self.close()
 
     def close(self) -> None:
         if self._log is not None:
@@ -236,30 +235,23 @@ FINAL_DELIVERY_S = 10.0
 """How long an exiting controller waits for its readers to acknowledge its last messages, s."""
 
 
+def _run(executor, nodes: list[ControllerNode]) -> int:
+    node = nodes[0]
+    spin_until(executor, node.done if node.exit_when_done else None)
+    if node.finished and node.exit_when_done and rclpy.ok():
+        node.wait_for_delivery(FINAL_DELIVERY_S)
+    return 0
+
+
+def _report(exc: BaseException) -> None:
+    print(f"controller: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
-    rclpy.init(args=argv if argv is not None else sys.argv)
-    node = None
-    executor = make_executor()
-    code = 0
-    try:
-        try:
-            node = ControllerNode()
-        except (CycleError, ControlError, ValueError, OSError) as exc:
-            print(f"controller: error: {str(exc).splitlines()[0]}", file=sys.stderr)
-            return 2
-        executor.add_node(node)
-        spin_until(executor, node.done if node.exit_when_done else None)
-        if node.finished and node.exit_when_done and rclpy.ok():
-            node.wait_for_delivery(FINAL_DELIVERY_S)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    """Console script ``controller``. Exit 0 when the cycle is done or on SIGINT/SIGTERM (any
+    number: :mod:`hybrid_sim.nodes.signals`), 2 on a bad parameter, cycle or vehicle."""
+    return run_node_process("controller", argv, lambda: [ControllerNode()], _run,
+                            start_errors=(CycleError, ControlError, ValueError, OSError), report_start_error=_report)
 
 
 if __name__ == "__main__":

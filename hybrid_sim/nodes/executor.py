@@ -7,6 +7,8 @@ from typing import Any
 import rclpy
 from rclpy.task import Future
 
+from hybrid_sim.nodes.lifecycle import POLL_S, stop_requested
+
 
 def make_executor() -> Any:
     """rclpy's EventsExecutor (C++ event queue): measured several times less overhead per message and
@@ -25,12 +27,13 @@ def make_executor() -> Any:
     return EventsExecutor()
 
 
-def spin_until(executor: Any, done: Future | None = None, poll_s: float = 1.0) -> None:
-    """Dispatch in C++ until ``done`` completes (``None``: until shutdown) or SIGINT/SIGTERM shut the
-    context down: one ``spin_until_future_complete`` per ``poll_s`` instead of a Python loop step
-    per message (EventsExecutor's ``spin_once`` costs ~30-40 µs of CPU per call). A signal that
-    arrives while a callback runs ends the spin quietly."""
-    while rclpy.ok() and not (done is not None and done.done()):
+def spin_until(executor: Any, done: Future | None = None, poll_s: float = POLL_S) -> None:
+    """Dispatch in C++ until ``done`` completes (``None``: until shutdown), SIGINT/SIGTERM arrive
+    (:func:`~hybrid_sim.nodes.lifecycle.stop_requested`, looked at every ``poll_s``) or the context
+    is shut down: one ``spin_until_future_complete`` per ``poll_s`` instead of a Python loop step
+    per message (EventsExecutor's ``spin_once`` costs ~30-40 µs of CPU per call). A context shut
+    down while a callback runs ends the spin quietly."""
+    while rclpy.ok() and not stop_requested() and not (done is not None and done.done()):
         try:
             # a fresh future when there is none to wait for: each call adds a done-callback to it
             executor.spin_until_future_complete(done if done is not None else Future(), timeout_sec=poll_s)

@@ -20,7 +20,6 @@ from typing import Any, Callable
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException, ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 try:  # the error rcl raises when publishing on a context a signal has just shut down
@@ -35,11 +34,11 @@ from hybrid_sim.interface import topics
 from hybrid_sim.interface.messages import stamp_ns_of
 from hybrid_sim.model import Powertrain, load_params
 from hybrid_sim.model.errors import ModelError
-from hybrid_sim.nodes import qos
 from hybrid_sim.interface.encoder import Encoder
+from hybrid_sim.nodes import kernel_cache, qos
 from hybrid_sim.nodes.messages import message_class
 from hybrid_sim.sim.loop import MODES, LoopConfig, LoopConfigError, PowertrainLoop
-from hybrid_sim.nodes.executor import make_executor
+from hybrid_sim.nodes.lifecycle import POLL_S, keep_running, run_node_process
 from hybrid_sim.nodes.realtime import RealtimeSettings, RealtimeSetupError, apply_realtime, parse_cpus
 
 __all__ = ["ConfigError", "PARAMETERS", "PowertrainNode", "main"]
@@ -155,6 +154,8 @@ class PowertrainNode(Node):
         self.get_logger().info(
             f"{self.loop.params.name}: mode {c.mode}, {c.rate_hz} Hz integration, {c.publish_rate_hz} Hz publication, "
             f"cmd_timeout_s {c.cmd_timeout_s}")
+        if kernel_cache.choice:
+            self.get_logger().info(kernel_cache.choice)
 
     # --------------------------------------------------------------- parameters (validated once)
     def _declare_parameters(self) -> dict[str, Any]:
@@ -301,12 +302,12 @@ class PowertrainNode(Node):
         was waited for (``settle`` or recorders), ``qos.HANDSHAKE_SETTLE_S`` more for the readers'
         side of the matching."""
         publishers = [*self._state_pubs.values(), *([self._clock_pub] if self._clock_pub is not None else [])]
-        while rclpy.ok() and not (peers_ready()
-                                  and all(p.get_subscription_count() >= self.start_recorders for p in publishers)):
+        while keep_running() and not (peers_ready()
+                                and all(p.get_subscription_count() >= self.start_recorders for p in publishers)):
             executor.spin_once(timeout_sec=0.05)
         if settle or self.start_recorders:
             settle_end = time.monotonic() + qos.HANDSHAKE_SETTLE_S
-            while rclpy.ok() and time.monotonic() < settle_end:
+            while keep_running() and time.monotonic() < settle_end:
                 executor.spin_once(timeout_sec=0.05)
 
     def run_lockstep(self, executor: Any) -> None:
@@ -323,13 +324,15 @@ class PowertrainNode(Node):
                      and self.count_subscribers(topics.JOINT_STATES) >= self.start_subscribers
                      and self.count_subscribers(topics.BATTERY) >= min(self.start_subscribers, 1)),
             settle=self.start_subscribers > 0)
+        if not keep_running():
+            return
         self.started = True
         log.info("lockstep: graph ready, publishing the first state")
         self.publish_state()
-        while rclpy.ok():
+        while keep_running():
             remaining = self.last_publish_wall + self.lockstep_timeout_s - time.monotonic()
             if remaining > 0.0:
-                executor.spin_once(timeout_sec=remaining)
+                executor.spin_once(timeout_sec=min(remaining, POLL_S))
                 continue
             if self.paused:
                 self.last_publish_wall = time.monotonic()
@@ -379,13 +382,13 @@ class PowertrainNode(Node):
         self.publish_state()
         next_deadline = time.monotonic() + self._period_wall()
         self._resume_pacing = False
-        while rclpy.ok():
+        while keep_running():
             now = time.monotonic()
             if self._resume_pacing:
                 self._resume_pacing = False
                 next_deadline = now + self._period_wall()
             if now < next_deadline:
-                executor.spin_once(timeout_sec=next_deadline - now)
+                executor.spin_once(timeout_sec=min(next_deadline - now, POLL_S))
                 continue
             period = self._period_wall()
             if self.paused:
@@ -406,47 +409,40 @@ class PowertrainNode(Node):
         return 1.0 / (self.loop.config.publish_rate_hz * self.real_time_factor)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Console script ``powertrain``. Exit 0 on SIGINT/SIGTERM, 2 on invalid parameters."""
-    argv = list(sys.argv if argv is None else argv)
-    remove_ros_args(argv)  # no own CLI options: everything is a ROS parameter
-    rclpy.init(args=argv)
-    node = None
-    executor = None
-    code = 0
+def _run(executor: Any, nodes: list[PowertrainNode]) -> int:
+    node = nodes[0]
+    log = rclpy.logging.get_logger("powertrain")
     try:
-        try:
-            node = PowertrainNode()
-        except ConfigError as exc:
-            rclpy.logging.get_logger("powertrain").fatal(f"invalid parameters: {exc}")
-            return 2
-        executor = make_executor()
-        executor.add_node(node)
-        try:
-            node.apply_realtime()
-        except ConfigError as exc:
-            rclpy.logging.get_logger("powertrain").fatal(f"invalid parameters: {exc}")
-            return 2
+        node.apply_realtime()
+    except ConfigError as exc:
+        log.fatal(f"invalid parameters: {exc}")
+        return 2
+    try:
         if node.loop.config.mode == "lockstep":
             node.run_lockstep(executor)
         else:
             node.run_realtime(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
     except _RCLError:
         if rclpy.ok():
             raise
-        # SIGINT/SIGTERM shut the context down while a message was being published: clean exit
+        # the context was shut down from outside while a message was being published: clean exit
     except ModelError as exc:
-        rclpy.logging.get_logger("powertrain").fatal(f"model error: {exc}")
-        code = 1
-    finally:
-        if executor is not None:
-            executor.shutdown()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+        log.fatal(f"model error: {exc}")
+        return 1
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console script ``powertrain``. Exit 0 on SIGINT/SIGTERM (any number, in any phase: see
+    :mod:`hybrid_sim.nodes.lifecycle`), 2 on invalid parameters, 1 on a model error."""
+    argv = list(sys.argv if argv is None else argv)
+    remove_ros_args(argv)  # no own CLI options: everything is a ROS parameter
+
+    def report(exc: BaseException) -> None:
+        rclpy.logging.get_logger("powertrain").fatal(f"invalid parameters: {exc}")
+
+    return run_node_process("powertrain", argv, lambda: [PowertrainNode()], _run,
+                            start_errors=(ConfigError,), report_start_error=report)
 
 
 if __name__ == "__main__":

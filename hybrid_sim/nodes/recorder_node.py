@@ -42,7 +42,6 @@ from pathlib import Path
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -55,7 +54,8 @@ from hybrid_sim.bag.loss import LossLedger, format_missing
 from hybrid_sim.bag.metadata import INFINITE_NS, QosProfile
 from hybrid_sim.bag.type_hashes import TYPE_HASHES
 from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offered_qos, type_hash
-from hybrid_sim.nodes.executor import make_executor, spin_until
+from hybrid_sim.nodes.executor import spin_until
+from hybrid_sim.nodes.lifecycle import run_node_process
 
 __all__ = ["RecorderNode", "main", "qos_from_rclpy", "subscription_qos"]
 
@@ -65,6 +65,12 @@ __all__ = ["RecorderNode", "main", "qos_from_rclpy", "subscription_qos"]
 # queue overwritten while the node waited for a CPU), depth 20 000 lost 2 / 0 / 2 (single messages).
 # Fast DDS allocates the history as it fills: no memory is used until the node lags.
 _DEPTH = 20000
+# drain at the stop: how long no message may come before the queues count as drained, s (samples of
+# the period in hand reach the reader queues within a few ms here)
+DRAIN_SETTLE_S = 0.2
+# ... and how long while a topic is still behind the period in hand (a reader queue fed late on a
+# loaded machine), s
+DRAIN_LAG_S = 1.0
 
 # The subscriptions live on a second node that no executor spins: a timer of this period takes
 # everything queued in them with its message info (the publication sequence number the loss
@@ -219,6 +225,8 @@ class RecorderNode(Node):
         self.dropped = 0
         self.loss = LossLedger()  # publishers' sequence numbers recorded, per topic
         self._late: dict[str, object] = {}
+        self.newest_stamp_ns = -1  # newest source stamp recorded (the drain completes its period)
+        self.last_stamp_ns: dict[str, int] = {}  # per topic, the source stamp of the last message recorded
         self._disk_full_logged = False
         # receive time: the node's ROS clock (sim time when use_sim_time is set) read through its
         # handle, 0.8 µs instead of 6 µs for get_clock().now() (which builds a Time each call)
@@ -321,7 +329,12 @@ class RecorderNode(Node):
         try:
             if topic not in self._in_bag:
                 self._ensure_bag_topic(topic)
-            writer.write_serialized(topic, data, log_time_ns, stamp(data))
+            publish_ns = stamp(data)
+            if publish_ns is not None:
+                self.last_stamp_ns[topic] = publish_ns
+                if publish_ns > self.newest_stamp_ns:
+                    self.newest_stamp_ns = publish_ns
+            writer.write_serialized(topic, data, log_time_ns, publish_ns)
             self.loss.recorded(topic, sequence)
         except DiskFullError as exc:
             self.dropped += 1
@@ -359,26 +372,89 @@ class RecorderNode(Node):
                 except BagError as exc:
                     self.get_logger().error(f"cannot add {topic} to the bag: {exc}", throttle_duration_sec=5.0)
 
-    def drain(self, max_s: float = 5.0) -> int:
+    def finish(self) -> None:
+        """At shutdown (the executor stopped, the context still valid): record what is still
+        queued (:meth:`drain`), then finish the bag."""
+        drained = self.drain()
+        if drained:
+            self.get_logger().info(f"recorded {drained} messages still queued at the stop")
+        self.close()
+
+    def drain(self, max_s: float = 5.0, settle_s: float = DRAIN_SETTLE_S) -> int:
         """Record the messages still queued in the subscriptions when the spin stopped (SIGINT /
-        SIGTERM): they reached the recorder before the stop, so they belong in the bag. Only those
-        whose DDS reception time is before this call (the publishers may still be running: the
-        first later one of a topic ends its drain and is not recorded, so every topic stops at the
-        same instant), for at most ``max_s`` in all. Returns how many were recorded."""
+        SIGTERM), so that the bag ends with whole control periods:
+
+        1. every message whose DDS reception time is before this call (it reached the recorder
+           before the stop; waited for until no message came for ``settle_s``);
+        2. then the rest of the period in hand: later messages of each topic whose stamp is not
+           after the newest stamp recorded in 1. (a publisher that got the same signal finishes its
+           period). The first message of a topic stamped after that (published after the stop,
+           when the publishers keep running) ends the topic's drain and is not recorded; a topic
+           still behind that period is waited for up to ``DRAIN_LAG_S`` without a message.
+
+        At most ``max_s`` in all. Returns how many were recorded."""
         deadline = time.monotonic() + max_s
         cutoff_ns = time.time_ns()  # DDS reception times are system time
         taken = 0
-        quiet_passes = 0
-        while quiet_passes < 2 and time.monotonic() < deadline and len(self._late) < len(self._subs):
+        quiet_since = time.monotonic()
+        while time.monotonic() < deadline and len(self._late) < len(self._subs):
             try:
                 got = self._take_queued(cutoff_ns, deadline)
             except Exception as exc:  # noqa: BLE001 - the middleware refuses after shutdown: keep what we have
                 rclpy.logging.get_logger("recorder").info(f"queues not drained ({exc})")
-                break
+                return taken
             taken += got
-            quiet_passes = 0 if got else quiet_passes + 1
-            if quiet_passes == 1:
-                time.sleep(0.05)  # samples received before the stop may still be on their way into the queues
+            now = time.monotonic()
+            if got:
+                quiet_since = now
+            elif now - quiet_since >= settle_s:
+                break
+            else:
+                time.sleep(0.01)  # samples received before the stop may still be on their way into the queues
+        limit_ns = self.newest_stamp_ns
+        done: set[str] = set()
+
+        def in_period(topic: str, data: bytes) -> bool:
+            source_ns = self._stamp[topic](data)
+            return source_ns is not None and source_ns <= limit_ns
+
+        for topic, (data, info) in list(self._late.items()):
+            if in_period(topic, data):
+                self._on_message(topic, self._stamp[topic], data, info.get("publication_sequence_number"))
+                taken += 1
+            else:
+                done.add(topic)
+        self._late.clear()
+        quiet_since = time.monotonic()
+        while time.monotonic() < deadline and len(done) < len(self._subs):
+            got = 0
+            for topic, sub in list(self._subs.items()):
+                if topic in done:
+                    continue
+                try:
+                    with sub.handle:
+                        while time.monotonic() < deadline:
+                            message = sub.handle.take_message(sub.msg_type, True)
+                            if message is None:
+                                break
+                            data, info = message
+                            if not in_period(topic, data):
+                                done.add(topic)  # published after the stop: the topic is drained
+                                break
+                            self._on_message(topic, self._stamp[topic], data, info.get("publication_sequence_number"))
+                            got += 1
+                except Exception as exc:  # noqa: BLE001 - the middleware refuses after shutdown: keep what we have
+                    done.add(topic)
+                    rclpy.logging.get_logger("recorder").info(f"{topic}: queue not drained ({exc})")
+            taken += got
+            now = time.monotonic()
+            behind = any(self.last_stamp_ns.get(t, limit_ns) < limit_ns for t in self._subs if t not in done)
+            if got:
+                quiet_since = now
+            elif now - quiet_since >= (DRAIN_LAG_S if behind else settle_s):
+                break
+            else:
+                time.sleep(0.01)
         return taken
 
     def destroy_node(self) -> None:
@@ -389,8 +465,7 @@ class RecorderNode(Node):
         """Finish the bag (idempotent)."""
         if self.writer.closed:
             return
-        # After SIGINT/SIGTERM the context is shut down: log without the node (no /rosout).
-        logger = rclpy.logging.get_logger("recorder")
+        logger = self.get_logger()  # the context is still valid (hybrid_sim.nodes.lifecycle)
         missing = self.loss.missing()
         self.writer.metadata.custom_data.update(self.loss.custom_data())
         try:
@@ -413,34 +488,17 @@ def _never_called(_msg: object) -> None:
     """Callback of the reader node's subscriptions (no executor spins that node)."""
 
 
+def _run(executor, nodes: list[RecorderNode]) -> int:
+    spin_until(executor)  # in C++ until SIGINT/SIGTERM (or shutdown)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Console script ``recorder``. Exit 0 on SIGINT/SIGTERM (bag finished), 2 on bad parameters."""
+    """Console script ``recorder``. Exit 0 on SIGINT/SIGTERM, any number of them (the bag is
+    finished: :meth:`RecorderNode.finish`), 2 on bad parameters."""
     argv = list(sys.argv if argv is None else argv)
     remove_ros_args(argv)
-    rclpy.init(args=argv)
-    node = None
-    executor = make_executor()
-    code = 0
-    try:
-        try:
-            node = RecorderNode()
-        except (ValueError, BagError) as exc:
-            rclpy.logging.get_logger("recorder").fatal(f"cannot start: {exc}")
-            return 2
-        executor.add_node(node)
-        spin_until(executor)  # in C++ until SIGINT/SIGTERM shut the context down
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        if node is not None:
-            drained = node.drain()
-            if drained:
-                rclpy.logging.get_logger("recorder").info(f"recorded {drained} messages still queued at the stop")
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node_process("recorder", argv, lambda: [RecorderNode()], _run, start_errors=(ValueError, BagError))
 
 
 if __name__ == "__main__":

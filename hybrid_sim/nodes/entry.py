@@ -1,0 +1,44 @@
+"""Console-script entry points of the node executables (``powertrain``, ``controller``,
+``recorder``, ``composed``).
+
+Each installs the SIGINT/SIGTERM handlers of :mod:`hybrid_sim.nodes.lifecycle` before it imports
+its node module (rclpy, numba and the model take seconds to import): a signal during those imports
+ends the process with exit code 0 instead of a ``KeyboardInterrupt`` traceback.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from hybrid_sim.nodes.lifecycle import StopRequested, install_signal_handlers
+
+__all__ = ["composed", "controller", "powertrain", "recorder"]
+
+
+def _main_of(module: str, compiled_kernel: bool = False) -> int:
+    install_signal_handlers()
+    try:
+        if compiled_kernel:
+            from hybrid_sim.nodes import kernel_cache
+
+            kernel_cache.prepare()
+        main = importlib.import_module(module).main
+    except StopRequested:
+        return 0
+    return main()
+
+
+def powertrain() -> int:
+    return _main_of("hybrid_sim.nodes.powertrain_node", compiled_kernel=True)
+
+
+def controller() -> int:
+    return _main_of("hybrid_sim.nodes.controller_node")
+
+
+def recorder() -> int:
+    return _main_of("hybrid_sim.nodes.recorder_node")
+
+
+def composed() -> int:
+    return _main_of("hybrid_sim.nodes.composed", compiled_kernel=True)
