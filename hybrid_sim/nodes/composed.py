@@ -37,6 +37,7 @@ from hybrid_sim.interface.messages import battery_message, joint_state_message
 
 from hybrid_sim.model.errors import ModelError
 from hybrid_sim.nodes.controller_node import ControllerNode
+from hybrid_sim.nodes import kernel_cache
 from hybrid_sim.nodes.lifecycle import POLL_S, keep_running, run_node_process
 from hybrid_sim.nodes.powertrain_node import ConfigError, PowertrainNode
 
@@ -151,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
     return run_node_process("composed", argv, build, run, start_errors=(ConfigError, ValueError, OSError),
-                            report_start_error=_report)
+                            report_start_error=_report, before_init=kernel_cache.warm_up)
 
 
 def _report(exc: BaseException) -> None:

@@ -85,8 +85,11 @@ class ControllerNode(Node):
             from hybrid_sim.optimal import Trajectory
 
             trajectory = Trajectory.read(gp("optimal_trajectory").value)  # TrajectoryError names the file
+        self._settings, self._trajectory = settings, trajectory  # a restart (see _start_cycle) builds the same
         self.controller = Controller(self.params, self.cycle, settings, trajectory=trajectory)
         self._encoder = Encoder(self.params)
+        self._origin_ns: int | None = None  # sim time of cycle time 0 (see _start_cycle)
+        self._last_state_ns = -1
         self.exit_when_done = bool(gp("exit_when_done").value)
         self.progress_period_s = float(gp("progress_period_s").value)
         path = str(gp("command_log").value)
@@ -171,6 +174,10 @@ class ControllerNode(Node):
         return self._answer(joint, battery, stamp_ns)
 
     def _answer(self, joint, battery, stamp_ns: int) -> bool:
+        if stamp_ns < self._last_state_ns:  # sim time went back (a rewinding reset)
+            self._next_ns = None
+            self._start_cycle(stamp_ns)
+        self._last_state_ns = stamp_ns
         if self._next_ns is not None and stamp_ns < self._next_ns:
             return False  # faster than control_rate_hz: act on every n-th state only
         self._next_ns = stamp_ns + self._period_ns - self._period_ns // 100
@@ -179,7 +186,9 @@ class ControllerNode(Node):
         except ValueError as exc:
             self.get_logger().warning(f"ignoring state at {stamp_ns} ns: {exc}", throttle_duration_sec=5.0)
             return False
-        cmd, out = self.controller.command(obs)
+        if self._origin_ns is None:
+            self._start_cycle(stamp_ns)
+        cmd, out = self.controller.command(obs._replace(stamp_ns=stamp_ns - self._origin_ns))
         self._publish(cmd, out, stamp_ns)
         if self.progress_period_s > 0 and out.t_s >= self._next_progress_s:
             self._next_progress_s += self.progress_period_s
@@ -192,6 +201,21 @@ class ControllerNode(Node):
             print(f"controller: cycle {self.cycle.name} done at t = {out.t_s:.2f} s after {self.commands} commands",
                   flush=True)
         return True
+
+    def _start_cycle(self, stamp_ns: int) -> None:
+        """Cycle time 0 is the first state this node answers (a powertrain already running, or
+        reset without rewinding sim time, is at some t > 0), and again after sim time went back (a
+        ``~/reset`` that rewound it): then the controller starts over with fresh state."""
+        if self._origin_ns is not None:
+            self.controller = Controller(self.params, self.cycle, self._settings, trajectory=self._trajectory)
+            self._next_progress_s = 0.0
+            self._last_regime = None
+            self.get_logger().info(f"sim time went back to {stamp_ns / 1e9:.3f} s (reset): cycle "
+                                   f"{self.cycle.name} starts over")
+        else:
+            self.get_logger().info(f"cycle {self.cycle.name} starts at sim time {stamp_ns / 1e9:.3f} s "
+                                   "(cycle time 0)")
+        self._origin_ns = stamp_ns
 
     def _publish(self, cmd, out, stamp_ns: int) -> None:
         """The command and the controller topics, as the interface encoder's bytes (the payloads

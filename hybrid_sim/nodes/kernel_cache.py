@@ -1,20 +1,21 @@
-"""First start without a compile in the way: the model kernel's numba cache, per user.
+"""First start without a compile in the way: is the model kernel compiled and cached yet?
 
 numba compiles :mod:`hybrid_sim.model.kernel` in ~10 s of CPU (30 s of wall time on a loaded
-2-core machine) and caches the result; a process that finds it in the cache loads it in well under
-a second. A node must not sit in the ROS graph while it compiles (``ros2 node list`` would show a
-node without its topics), and a first start must not take half a minute. So, before the node
-module is imported (:func:`prepare`, called by the ``powertrain`` and ``composed`` entry points):
+2-core machine) and caches the result (numba's own cache: next to the source when that is
+writable, else the user's ``~/.cache/numba``, or ``NUMBA_CACHE_DIR``); a process that finds it
+there loads it in about a second. A node must not sit in the ROS graph while it compiles (``ros2
+node list`` would show a node without its topics), and a first start must not take half a
+minute. So, before the node module is imported (:func:`prepare`, called by the ``powertrain`` and
+``composed`` entry points):
 
-* the cache lives in a user-writable directory: ``NUMBA_CACHE_DIR`` if set, else
-  ``$XDG_CACHE_HOME/hybrid_sim/numba`` (``~/.cache/hybrid_sim/numba``), so an installed package
-  (read-only ``site-packages``, a colcon ``install/``) caches too;
-* when the compiled kernel is known to be in that cache (a stamp file written after a successful
-  compile, keyed by the kernel source's size and mtime, numba's and Python's versions: numba's own
-  invalidation rule), it is loaded now, before the node joins the graph;
+* when the compiled kernel is known to be in the cache (a stamp file written after a successful
+  compile, in :func:`stamp_dir`, keyed by the kernel source's path, size and mtime and numba's and
+  Python's versions: numba's own invalidation rule), the node loads it (:func:`warm_up`) before
+  it joins the graph;
 * otherwise this process runs the interpreted kernel (the same functions, the same floats: the
-  kernel's contract, ``HYBRID_SIM_JIT=0``; ~10x slower) and a detached, niced background process
-  (``python -m hybrid_sim.nodes.kernel_cache``) compiles into the cache for the next start.
+  kernel's contract, as with ``HYBRID_SIM_JIT=0``; ~0.8 ms instead of ~0.02 ms per control
+  period) and a detached, niced background process (``python -m hybrid_sim.nodes.kernel_cache``)
+  compiles it into the cache for the next start.
 
 ``HYBRID_SIM_JIT=0`` in the environment keeps the interpreted kernel and starts no compile.
 """
@@ -28,20 +29,21 @@ import subprocess
 import sys
 from pathlib import Path
 
-__all__ = ["cache_dir", "choice", "compile_into_cache", "prepare", "ready_stamp"]
+__all__ = ["choice", "compile_into_cache", "prepare", "ready_stamp", "stamp_dir", "warm_up"]
 
 KERNEL_SOURCE = Path(__file__).resolve().parents[1] / "model" / "kernel.py"
 BACKGROUND_NICE = 10
 choice = ""  # what prepare() chose, for the node's start-up log line
 
 
-def cache_dir() -> Path:
-    """The numba cache directory of this user (``NUMBA_CACHE_DIR``, else the XDG cache dir)."""
+def stamp_dir() -> Path:
+    """Where the stamps live: ``NUMBA_CACHE_DIR`` if set (numba's cache is there too), else
+    ``$XDG_CACHE_HOME/hybrid_sim`` (``~/.cache/hybrid_sim``)."""
     configured = os.environ.get("NUMBA_CACHE_DIR", "").strip()
     if configured:
         return Path(configured)
     base = os.environ.get("XDG_CACHE_HOME", "").strip() or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "hybrid_sim" / "numba"
+    return Path(base) / "hybrid_sim"
 
 
 def ready_stamp(directory: Path) -> Path:
@@ -72,34 +74,47 @@ def prepare() -> str:
 def _choose() -> str:
     if not _jit_requested():
         return "interpreted kernel (HYBRID_SIM_JIT=0)"
-    directory = cache_dir()
+    directory = stamp_dir()
     try:
         directory.mkdir(parents=True, exist_ok=True)
-        writable = os.access(directory, os.W_OK)
-    except OSError:
-        writable = False
-    if not writable:
+        ready = ready_stamp(directory).exists()
+    except OSError as exc:
         os.environ["HYBRID_SIM_JIT"] = "0"
-        return (f"interpreted kernel (numba cache {directory} not writable)")
-    os.environ["NUMBA_CACHE_DIR"] = str(directory)
-    if ready_stamp(directory).exists():
-        _warm_up()
-        return (f"compiled kernel (numba cache {directory})")
+        return f"interpreted kernel ({directory}: {exc.strerror or exc})"
+    if ready:
+        return "compiled kernel (numba cache)"
     os.environ["HYBRID_SIM_JIT"] = "0"
-    pid = _start_background_compile(directory)
-    return (f"interpreted kernel for this run (same floats, slower): the compiled one is not in "
-                        f"{directory} yet; compiling it there in the background (pid {pid}) for the next start")
+    pid = _start_background_compile()
+    return (f"interpreted kernel for this run (same floats, slower): the compiled one is not cached yet; "
+            f"compiling it in the background (pid {pid}) for the next start")
 
 
-def _warm_up() -> None:
-    """Load (or, if the cache was emptied behind the stamp, compile) the kernel now."""
-    from hybrid_sim.model import Powertrain, load_params
+def warm_up() -> None:
+    """Load the kernel now if this process runs it compiled (from numba's cache, or compiling it:
+    then the stamp is written), so that the node joins the graph ready. Nothing to do when it runs
+    interpreted."""
+    from hybrid_sim.model import Powertrain, kernel, load_params
 
-    Powertrain(load_params("prius_gen2"), dt_s=1e-3)  # Powertrain loads the kernel with one step
+    if not kernel.jit_enabled():
+        return
+    Powertrain(load_params("prius_gen2"), dt_s=1e-3)  # loads (or compiles) the kernel with one step
+    try:
+        _write_stamp(ready_stamp(stamp_dir()))
+    except OSError:
+        pass  # no stamp: the next start runs interpreted once more and compiles again
 
 
-def _start_background_compile(directory: Path) -> int:
-    env = dict(os.environ, HYBRID_SIM_JIT="1", NUMBA_CACHE_DIR=str(directory))
+def _write_stamp(stamp: Path) -> None:
+    if stamp.exists():
+        return
+    stamp.parent.mkdir(parents=True, exist_ok=True)
+    tmp = stamp.with_suffix(f".{os.getpid()}.tmp")
+    tmp.write_text("compiled\n")
+    tmp.replace(stamp)
+
+
+def _start_background_compile() -> int:
+    env = dict(os.environ, HYBRID_SIM_JIT="1")
     proc = subprocess.Popen([sys.executable, "-m", "hybrid_sim.nodes.kernel_cache"], env=env,
                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)  # not in the node's process group: a Ctrl-C does not cut it off
@@ -107,22 +122,17 @@ def _start_background_compile(directory: Path) -> int:
 
 
 def compile_into_cache() -> bool:
-    """Compile the kernel into :func:`cache_dir` and write the stamp (one compiler at a time:
-    returns False if another holds the lock)."""
-    directory = cache_dir()
+    """Compile the kernel into numba's cache and write the stamp (one compiler at a time: returns
+    False if another holds the lock)."""
+    directory = stamp_dir()
     directory.mkdir(parents=True, exist_ok=True)
     with open(directory / "hybrid_sim_kernel.lock", "w") as lock:
         try:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             return False
-        stamp = ready_stamp(directory)
-        if not stamp.exists():
-            os.environ["NUMBA_CACHE_DIR"] = str(directory)
-            _warm_up()
-            tmp = stamp.with_suffix(".tmp")
-            tmp.write_text("compiled\n")
-            tmp.replace(stamp)
+        if not ready_stamp(directory).exists():
+            warm_up()
     return True
 
 

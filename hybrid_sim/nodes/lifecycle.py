@@ -135,10 +135,12 @@ def run_node_process(name: str, argv: Sequence[str] | None,
                      build: Callable[[], Sequence[Any]],
                      run: Callable[[Any, Sequence[Any]], int | None],
                      start_errors: tuple[type[BaseException], ...] = (),
-                     report_start_error: Callable[[BaseException], None] | None = None) -> int:
+                     report_start_error: Callable[[BaseException], None] | None = None,
+                     before_init: Callable[[], None] | None = None) -> int:
     """The ``main()`` of a node process, one implementation for every hybrid_sim executable.
 
-    ``build()`` creates the nodes (after ``rclpy.init`` without rclpy's signal handlers); one of
+    ``before_init()`` (e.g. loading the compiled model kernel) runs before the process joins the
+    ROS graph. ``build()`` creates the nodes (after ``rclpy.init`` without rclpy's signal handlers); one of
     ``start_errors`` from it is a bad configuration: ``report_start_error(exc)`` says so (default:
     a FATAL log line naming it), exit code 2.
     ``run(executor, nodes)`` spins until done or :func:`stop_requested` and returns the exit code
@@ -157,6 +159,8 @@ def run_node_process(name: str, argv: Sequence[str] | None,
     executor = None
     code = 0
     try:
+        if before_init is not None:
+            before_init()
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         try:
             nodes = list(build())

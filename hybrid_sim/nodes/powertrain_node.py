@@ -83,6 +83,8 @@ PARAMETERS: tuple[Param, ...] = (
           "t = 0", "1", True, (0, 1000)),
     Param("initial_speed_mps", 0.0, "vehicle speed at start and after ~/reset", "m/s", False, (-70.0, 70.0)),
     Param("initial_soc", 0.6, "battery state of charge at start and after ~/reset", "1", False, (0.0, 1.0)),
+    Param("reset_rewinds_time", False, "~/reset rewinds sim time to 0 (as Gazebo's reset_simulation; the "
+          "controller then starts its cycle over) instead of going on from the next period's stamp"),
     Param("publish_clock", True, "publish /clock with the sim time", read_only=True),
     Param("diagnostics_decimation", 1, "publish /powertrain/diagnostics every N-th control period (the "
           "largest message: ~85 % of the publication cost)", "1", True, (1, 100_000)),
@@ -122,6 +124,7 @@ class PowertrainNode(Node):
         self.start_subscribers = int(values["lockstep_start_subscribers"])
         self.start_recorders = int(values["lockstep_start_recorders"])
         self.publish_clock = bool(values["publish_clock"])
+        self.reset_rewinds_time = bool(values["reset_rewinds_time"])
         self.diagnostics_decimation = int(values["diagnostics_decimation"])
         try:
             self.realtime = RealtimeSettings(priority=int(values["realtime_priority"]),
@@ -186,7 +189,10 @@ class PowertrainNode(Node):
 
     def _on_set_parameters(self, params: list) -> SetParametersResult:
         updates: dict[str, Any] = {}
+        rewinds = self.reset_rewinds_time
         for p in params:
+            if p.name == "reset_rewinds_time":
+                rewinds = bool(p.value)
             if p.name in ("cmd_timeout_s", "initial_speed_mps", "initial_soc", "real_time_factor", "lockstep_timeout_s"):
                 updates[p.name] = float(p.value)
         c = self.loop.config
@@ -198,6 +204,7 @@ class PowertrainNode(Node):
         except LoopConfigError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self.loop.config = new
+        self.reset_rewinds_time = rewinds
         self.real_time_factor = updates.get("real_time_factor", self.real_time_factor)
         self.lockstep_timeout_s = updates.get("lockstep_timeout_s", self.lockstep_timeout_s)
         return SetParametersResult(successful=True)
@@ -252,12 +259,16 @@ class PowertrainNode(Node):
                 self.advance_and_publish()  # lockstep: the integration is driven from here
 
     def _on_reset(self, request: Any, response: Any) -> Any:
-        self.loop.reset()
+        self.loop.reset(rewind=self.reset_rewinds_time)
         self.pending_answer = False
         if self.started or self.loop.config.mode == "realtime":
             self.publish_state()
         response.success = True
-        response.message = f"reset to initial conditions at sim time {self.loop.t_s:.6f} s"
+        if self.reset_rewinds_time:
+            response.message = "reset to initial conditions; sim time rewound to 0 s (reset_rewinds_time)"
+        else:
+            response.message = (f"reset to initial conditions; sim time kept running: the reset state is at "
+                                f"{self.loop.t_s:.6f} s (reset_rewinds_time:=true rewinds it to 0)")
         self.get_logger().info(response.message)
         return response
 
@@ -442,7 +453,7 @@ def main(argv: list[str] | None = None) -> int:
         rclpy.logging.get_logger("powertrain").fatal(f"invalid parameters: {exc}")
 
     return run_node_process("powertrain", argv, lambda: [PowertrainNode()], _run,
-                            start_errors=(ConfigError,), report_start_error=report)
+                            start_errors=(ConfigError,), report_start_error=report, before_init=kernel_cache.warm_up)
 
 
 if __name__ == "__main__":

@@ -127,10 +127,12 @@ class PowertrainLoop:
     def t_s(self) -> float:
         return self.stamp_ns / NS_PER_S
 
-    def reset(self, count: bool = True) -> State:
-        """Back to the initial conditions; sim time keeps running forward (no jump back)."""
-        if count:  # the reset state gets the next period's stamp: sim time never repeats
-            self.epoch_ns = self.stamp_ns + self.config.period_ns
+    def reset(self, count: bool = True, rewind: bool = False) -> State:
+        """Back to the initial conditions. Sim time keeps running forward (the reset state gets the
+        next period's stamp: no stamp repeats), or with ``rewind`` starts again at 0 (as Gazebo's
+        reset_simulation; subscribers see time jump back)."""
+        if count:
+            self.epoch_ns = 0 if rewind else self.stamp_ns + self.config.period_ns
             self.resets += 1
         self.period_index = 0
         self.state = self.model.reset(speed_mps=self.config.initial_speed_mps, soc=self.config.initial_soc)
