@@ -86,7 +86,7 @@ def assert_quiet_exit(graph: Graph, name: str, code: int) -> None:
         assert noise not in out, f"{name} printed {noise!r}:\n{out[-3000:]}"
 
 
-def assert_bag_complete(bag: Path) -> dict[str, int]:
+def assert_bag_complete(bag: Path, lockstep_pairs: bool = True) -> dict[str, int]:
     """metadata.yaml and the MCAP summary are there, both readers open the bag, the metadata counts
     what the file holds, and the powertrain's and the controller's topics end with whole periods."""
     from mcap.reader import make_reader
@@ -112,7 +112,8 @@ def assert_bag_complete(bag: Path) -> dict[str, int]:
     commands = counts[T.TORQUE_CMD]
     for topic in CONTROLLER_TOPICS:
         assert counts[topic] == commands and last[topic] == last[T.TORQUE_CMD], (topic, counts, last)
-    assert states - 1 <= commands <= states, counts  # lockstep: each state answered, but maybe the last
+    if lockstep_pairs:  # each state answered, but maybe the last (no lockstep timeout in between)
+        assert states - 1 <= commands <= states, counts
     return counts
 
 
