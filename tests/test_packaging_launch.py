@@ -127,7 +127,7 @@ def test_launch_defaults_record_a_bag_on_sim_time_from_t0(ros_isolated, start_pr
     log times are sim time (use_sim_time) and the first state is t = 0."""
     from hybrid_sim.bag.reader import iter_messages
     from hybrid_sim.bag.metadata import read_metadata_yaml
-    from hybrid_sim import topics as T
+    from hybrid_sim.interface import topics as T
 
     plans = graph_plan({"cycle": "reverse", "bag_dir": str(tmp_path)}, REPO)
     procs = {p.name: start_process(p.argv(find_executable(p.executable)), name=p.name) for p in plans}

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from hybrid_sim import topics as T
+from hybrid_sim.interface import topics as T
 from hybrid_sim.isolation import isolated_env
 
 pytestmark = pytest.mark.ros
