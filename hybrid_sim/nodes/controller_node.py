@@ -18,6 +18,7 @@ from dataclasses import replace
 
 import rclpy
 from geometry_msgs.msg import TwistStamped, WrenchStamped
+from rclpy.duration import Duration
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.task import Future
 from rclpy.node import Node
@@ -33,6 +34,11 @@ from hybrid_sim.cycles import CycleError, load_cycle
 from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.executor import spin_until
 from hybrid_sim.nodes.lifecycle import run_node_process, wait_for_readers
+
+# when the cycle is done, how long the torque commands may wait for their readers' acknowledgements
+# before the publisher is withdrawn, s (well inside the powertrain's lockstep_timeout_s, 2 s by default)
+COMMAND_ACK_BUDGET_S = 1.0
+
 
 class ControllerNode(Node):
     """Adapter between the pure :class:`Controller` and ROS 2. ``subscribe_states=False`` (the
@@ -233,6 +239,14 @@ class ControllerNode(Node):
         self.pub_target.publish(enc.target_speed(out, stamp_ns))
         self.pub_demand.publish(enc.demand(out, stamp_ns))
 
+    def leave_lockstep(self, budget_s: float = COMMAND_ACK_BUDGET_S) -> None:
+        """The cycle is done: once the torque commands are acknowledged by their readers (the
+        powertrain, a recorder), withdraw the torque_cmd publisher, so that a lockstep powertrain
+        sees the controller leave (it then waits) rather than a controller that stopped answering
+        (it would integrate on its lockstep timeout) while the other topics wait for slower readers."""
+        self.pub_cmd.wait_for_all_acked(Duration(nanoseconds=int(budget_s * 1e9)))
+        self.destroy_publisher(self.pub_cmd)
+
     def wait_for_delivery(self, timeout_s: float) -> bool:
         """Wait until every reliable reader (the recorder) has acknowledged every message published:
         a writer that exits first takes its unacknowledged history with it (the bag then lacks the
@@ -263,6 +277,7 @@ def _run(executor, nodes: list[ControllerNode]) -> int:
     node = nodes[0]
     spin_until(executor, node.done if node.exit_when_done else None)
     if node.finished and node.exit_when_done and rclpy.ok():
+        node.leave_lockstep()
         node.wait_for_delivery(FINAL_DELIVERY_S)
     return 0
 
