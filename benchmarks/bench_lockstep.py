@@ -193,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="separate processes: the controller's own main() (node), the same node class on "
                          "EventsExecutor (events, experiments/controller_events.py), or both one after the other")
     ap.add_argument("--pt-param", action="append", default=[], metavar="NAME:=VALUE",
-                    help="extra powertrain parameter (repeatable), e.g. diagnostics_decimation:=10")
+                    help="extra powertrain parameter (repeatable), e.g. diagnostics_rate_hz:=10.0")
     ap.add_argument("--recorder-script", default="", metavar="PATH",
                     help="experiments: run this script instead of the recorder node (same ROS arguments)")
     ap.add_argument("--profile", action="store_true",

@@ -105,7 +105,7 @@ def _stop(proc: subprocess.Popen, timeout_s: float = 20.0) -> int | None:
 
 
 def run_soak(sim_s: float, work: Path, wall_limit_s: float, sample_period_s: float = 1.0,
-             diagnostics_decimation: int = 10, log=print) -> dict:
+             diagnostics_rate_hz: float = 1.0, log=print) -> dict:
     """Run the graph over ``sim_s`` seconds of sim time; returns the figures (see module doc)."""
     from hybrid_sim.isolation import assert_isolated, isolated_env
 
@@ -132,7 +132,7 @@ def run_soak(sim_s: float, work: Path, wall_limit_s: float, sample_period_s: flo
         start("controller", _ros("hybrid_sim.nodes.controller_node", cycle=str(cycle), progress_period_s=600.0))
         time.sleep(2.0)  # the recorder matches the controller's publishers before t = 0
         start("powertrain", _ros("hybrid_sim.nodes.powertrain_node", mode="lockstep", lockstep_start_subscribers=2,
-                                 diagnostics_decimation=diagnostics_decimation))
+                                 diagnostics_rate_hz=diagnostics_rate_hz))
         t_run = time.monotonic()
         next_sample = t_run
         while procs["controller"].poll() is None:
@@ -187,11 +187,10 @@ def _figures(bag: Path, sim_s: float, samples: dict, run_wall_s: float, controll
     for m in iter_messages(bag, decode=False):
         if m.topic in stamps and m.publish_time_ns <= sim_s * NS:
             stamps[m.topic].append(m.publish_time_ns)
-    for m in iter_messages(bag, topics=["/powertrain/diagnostics"], decode=True):
-        for status in m.message.status:
-            if status.name == "powertrain/ledger":
-                ledger = {kv.key: float(kv.value) for kv in status.values}
-                residuals.append((m.publish_time_ns / NS, ledger_residual_rel(ledger)))
+    for k, m in enumerate(iter_messages(bag, topics=["/powertrain/ledger"], decode=True)):
+        if k % 10 == 0:  # the numeric ledger of every period: every 10th is enough for the closure's trend
+            ledger = dict(zip(m.message.name, (float(v) for v in m.message.position)))
+            residuals.append((m.publish_time_ns / NS, ledger_residual_rel(ledger)))
     loss = {}
     for topic, ts in stamps.items():
         have = set(ts)
@@ -254,7 +253,7 @@ def main() -> int:
     ap.add_argument("--sim-s", type=float, default=7200.0, help="sim time to run, s (default 7200 = 2 h)")
     ap.add_argument("--work", default="/tmp/hybrid_sim_soak", help="folder for the cycle, logs and the bag (emptied)")
     ap.add_argument("--wall-limit-s", type=float, default=None, help="give up after this wall time (default 2x sim)")
-    ap.add_argument("--diagnostics-decimation", type=int, default=10)
+    ap.add_argument("--diagnostics-rate-hz", type=float, default=1.0)
     ap.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = ap.parse_args()
     from hybrid_sim.isolation import isolation_status
@@ -269,7 +268,7 @@ def main() -> int:
     if work.exists():
         shutil.rmtree(work)
     fig = run_soak(args.sim_s, work, wall_limit_s=args.wall_limit_s or max(120.0, 2.0 * args.sim_s),
-                   diagnostics_decimation=args.diagnostics_decimation)
+                   diagnostics_rate_hz=args.diagnostics_rate_hz)
     if args.json:
         Path(args.json).write_text(json.dumps(fig, indent=2, default=str))
     return 1 if fig["problems"] else 0

@@ -250,6 +250,10 @@ def _regimes(run: RunData, end_s: float) -> tuple[dict[str, float], dict[str, in
 
 
 def _ledger(run: RunData) -> tuple[dict[str, float], dict[str, float]] | None:
+    """The first and the last energy ledger of the bag: /powertrain/ledger (numeric, every state),
+    else the ``powertrain/ledger`` status of the diagnostics (bags before that topic)."""
+    if run.ledger:
+        return run.ledger[0][1], run.ledger[-1][1]
     first = last = None
     for _, statuses in run.diagnostics:
         st = statuses.get("powertrain/ledger")
@@ -404,7 +408,7 @@ def compute(run: RunData) -> AnalysisResult:
         else:
             na["energy_residual_rel"] = "the ledger has no residual_j entry"
     else:
-        na["energy_j"] = na["energy_residual_rel"] = "no powertrain/ledger in /powertrain/diagnostics"
+        na["energy_j"] = na["energy_residual_rel"] = "no /powertrain/ledger and no powertrain/ledger diagnostics status"
 
     # SOC-corrected fuel: one definition, hybrid_sim.analysis.soc
     if res.ledger_j is not None and "battery_chemical_j" in res.ledger_j:
@@ -479,7 +483,7 @@ def compute(run: RunData) -> AnalysisResult:
                 pass
         res.loop_mode = loop.get("mode")
     else:
-        na["loop_overruns"] = "no powertrain/loop in /powertrain/diagnostics"
+        na["loop_overruns"] = "no powertrain/loop status in /diagnostics"
     return res
 
 

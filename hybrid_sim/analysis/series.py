@@ -29,7 +29,8 @@ DIAGNOSTICS_SAMPLE_PERIOD_S = 10.0
 one message per 10 s of log time plus the first and the last (the ledger and the loop counters are
 cumulative, so the totals need only the first and the last)."""
 
-ANALYSIS_TOPICS = (T.JOINT_STATES, T.BATTERY, T.ODOMETRY, T.FUEL, T.DIAGNOSTICS, T.REGIME, T.TARGET_SPEED)
+ANALYSIS_TOPICS = (T.JOINT_STATES, T.BATTERY, T.ODOMETRY, T.FUEL, T.LEDGER, T.DIAGNOSTICS, T.LEGACY_DIAGNOSTICS,
+                   T.REGIME, T.TARGET_SPEED)
 """The topics the analysis reads; ``load_run(path, extra_topics=...)`` adds torque_cmd / demand."""
 
 
@@ -75,6 +76,7 @@ class RunData:
     truncated: bool = False  # a file had no summary and was read up to its last complete chunk
     stamp_periods: dict[str, np.ndarray] = field(default_factory=dict)  # topic -> stamp diffs (s)
     log_periods: dict[str, np.ndarray] = field(default_factory=dict)  # topic -> log-time diffs (s)
+    ledger: list[tuple[float, dict[str, float]]] = field(default_factory=list)  # /powertrain/ledger (t_s, {entry: J}), sampled
 
 
 def _stamps(col: Columnar, raw: RawTopic, prefix: str = "header.stamp") -> np.ndarray:
@@ -172,6 +174,20 @@ def _parse_diagnostics(raw: RawTopic) -> list[tuple[int, dict[str, dict[str, str
     return out
 
 
+def _parse_ledger(raw: RawTopic) -> list[tuple[int, dict[str, float]]]:
+    """The sampled /powertrain/ledger messages: (stamp ns, {entry: J})."""
+    dec = decoder_for(raw)
+    out = []
+    for i in range(len(raw)):
+        try:
+            m = dec(raw.message_bytes(i))
+        except Exception as exc:  # the reference decoder raises assorted exception types
+            raise AnalysisError(f"{raw.topic}: message {i} cannot be decoded ({exc})") from None
+        st = int(m.header.stamp.sec) * 1_000_000_000 + int(m.header.stamp.nanosec)
+        out.append((st, {str(k): float(v) for k, v in zip(m.name, m.position)}))
+    return out
+
+
 def _log_to_stamp(log_ns: np.ndarray, ref_log: np.ndarray | None, ref_stamp: np.ndarray | None,
                   offset_ns: int) -> np.ndarray:
     """Map log times of an unstamped topic onto the stamp clock through a stamped reference topic
@@ -193,7 +209,7 @@ def _check_type(bag: BagContents, topic: str) -> RawTopic | None:
     raw = bag.topics.get(topic)
     if raw is None or len(raw) == 0:
         return None
-    want = T.TOPIC_TYPES[topic]
+    want = T.TOPIC_TYPES.get(topic) or T.LEGACY_TOPIC_TYPES[topic]
     if raw.type_name != want:
         raise AnalysisError(f"{bag.path}: topic {topic} has type {raw.type_name}, expected {want}")
     return raw
@@ -219,7 +235,8 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncat
     columnar = {t: ("header.stamp", *spec.values()) for t, spec in specs.items()}
     columnar.update({t: ("header.stamp", "name", *arrays) for t, arrays in named.items()})
     bag = read_bag(path, topics=ANALYSIS_TOPICS + tuple(extra_topics),
-                   sample_period_s={T.DIAGNOSTICS: DIAGNOSTICS_SAMPLE_PERIOD_S}, columnar=columnar,
+                   sample_period_s={t: DIAGNOSTICS_SAMPLE_PERIOD_S for t in (T.DIAGNOSTICS, T.LEGACY_DIAGNOSTICS, T.LEDGER)},
+                   columnar=columnar,
                    allow_truncated=allow_truncated)
     stamps: dict[str, np.ndarray] = {}
     data: dict[str, dict[str, np.ndarray]] = {}
@@ -237,8 +254,11 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncat
             logs[topic] = raw.log_time_ns
             if topic == T.JOINT_STATES:
                 joint_names = names
-    diag_raw = _check_type(bag, T.DIAGNOSTICS)
+    diag_topic = T.DIAGNOSTICS if T.DIAGNOSTICS in bag.topics else T.LEGACY_DIAGNOSTICS  # older bags
+    diag_raw = _check_type(bag, diag_topic)
     diags = _parse_diagnostics(diag_raw) if diag_raw is not None else []
+    ledger_raw = _check_type(bag, T.LEDGER)
+    ledger = _parse_ledger(ledger_raw) if ledger_raw is not None else []
 
     state_topics = [t for t in (T.JOINT_STATES, T.ODOMETRY, T.BATTERY, T.FUEL) if t in stamps]
     if not state_topics and not diags:
@@ -281,10 +301,11 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncat
         target=series(T.TARGET_SPEED), demand=series(T.DEMAND), torque_cmd=series(T.TORQUE_CMD),
         regime_t_s=regime_t, regime_names=regime_names,
         diagnostics=[((st - t0) / 1e9, s) for st, s in diags],
-        diagnostics_count=bag.message_counts.get(T.DIAGNOSTICS, 0),
+        diagnostics_count=bag.message_counts.get(diag_topic, 0),
         message_counts=dict(bag.message_counts),
         topic_types={t: c.type_name for t, c in bag.all_topics.items()},
         metadata=bag.metadata, log_offset_ns=log_offset, truncated=bool(bag.truncated_files),
+        ledger=[((st - t0) / 1e9, values) for st, values in ledger],
     )
     for topic in stamps:
         s = getattr(run, {T.JOINT_STATES: "joints", T.BATTERY: "battery", T.ODOMETRY: "odometry", T.FUEL: "fuel",

@@ -32,6 +32,7 @@ from hybrid_sim.interface.messages import (
     diagnostic_statuses,
     fuel_vector,
     joint_arrays,
+    ledger_arrays,
 )
 
 __all__ = ["Encoder"]
@@ -121,7 +122,7 @@ class Encoder:
 
     Each method returns the CDR of the corresponding :mod:`hybrid_sim.interface.messages` dict (same
     fields, values and stamp; float32 fields rounded as every CDR writer rounds them): powertrain
-    ``clock``, ``battery``, ``odometry``, ``fuel``, ``diagnostics``, ``joint_states``; controller
+    ``clock``, ``battery``, ``odometry``, ``fuel``, ``ledger``, ``diagnostics``, ``joint_states``; controller
     ``torque_cmd``, ``regime``, ``target_speed``, ``demand``.
     """
 
@@ -188,6 +189,7 @@ class Encoder:
         self._hardware_id_text = _ascii_key_text(HARDWARE_ID)
         self._keys = _Memo(lambda key: _padded_string(key.encode()))  # KeyValue.key -> CDR string
         self._key_texts = _Memo(_ascii_key_text)  # the same as latin-1 text (ASCII keys)
+        self._ledgers = _Memo(self._ledger_template)  # ledger entry names -> (template, stamp slot, values slot)
         # sensor_msgs/JointState on torque_cmd: the command names, no positions or velocities
         t = _Template()
         self._cmd_stamp = t.slot("iI", 4)
@@ -248,6 +250,29 @@ class Encoder:
         pack(buf, offset, float(state.distance_m))
         offset, pack = self._odo_v
         pack(buf, offset, float(state.speed_mps))
+        return bytes(buf)
+
+    @staticmethod
+    def _ledger_template(names: tuple[str, ...]) -> tuple[bytes, Any, Any]:
+        """sensor_msgs/JointState with these names, ``position`` = the energies, no velocity or effort."""
+        t = _Template()
+        stamp_slot = t.slot("iI", 4)
+        t.string(POWERTRAIN_FRAME)
+        t.pack("I", 4, len(names))
+        for name in names:
+            t.string(name)
+        t.pack("I", 4, len(names))
+        values_slot = t.slot(f"{len(names)}d", 8)
+        t.pack("I", 4, 0)  # velocity
+        t.pack("I", 4, 0)  # effort
+        return t.done(), stamp_slot, values_slot
+
+    def ledger(self, state: Any, stamp_ns: int) -> bytes:
+        names, values = ledger_arrays(state)
+        template, (stamp_offset, stamp_pack), (values_offset, values_pack) = self._ledgers[tuple(names)]
+        buf = bytearray(template)
+        stamp_pack(buf, stamp_offset, *_sec_nanosec(stamp_ns))
+        values_pack(buf, values_offset, *values)
         return bytes(buf)
 
     def fuel(self, state: Any, stamp_ns: int) -> bytes:

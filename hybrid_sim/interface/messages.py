@@ -40,6 +40,8 @@ __all__ = [
     "diagnostic_statuses",
     "fuel_vector",
     "joint_arrays",
+    "ledger_arrays",
+    "ledger_message",
     "parse_torque_command",
     "regime_message",
     "stamp",
@@ -210,7 +212,7 @@ def _bool_text(value: Any) -> str:
 
 def diagnostic_statuses(state: State, diagnostics: Mapping[str, Any] | None = None
                         ) -> list[tuple[int, str, str, list[tuple[str, str]]]]:
-    """The three DiagnosticStatus of ``/powertrain/diagnostics`` as ``(level, name, message,
+    """The three DiagnosticStatus of ``/diagnostics`` as ``(level, name, message,
     [(key, value text), ...])``, hardware_id ``HARDWARE_ID`` (see ``diagnostics_message``)."""
     loop = diagnostics or {}
     ledger = [(str(k), repr(float(v))) for k, v in state.ledger.items()]
@@ -239,6 +241,17 @@ def diagnostic_statuses(state: State, diagnostics: Mapping[str, Any] | None = No
     ]
 
 
+def ledger_arrays(state: State) -> tuple[list[str], list[float]]:
+    """``/powertrain/ledger``: the energy-ledger entries of the model (names, J since reset)."""
+    ledger = state.ledger
+    return [str(k) for k in ledger], [float(v) for v in ledger.values()]
+
+
+def ledger_message(state: State, stamp_ns: int) -> dict[str, Any]:
+    names, values = ledger_arrays(state)
+    return {"header": _header(stamp_ns), "name": names, "position": values, "velocity": [], "effort": []}
+
+
 def diagnostics_message(state: State, stamp_ns: int, diagnostics: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """DiagnosticArray with the statuses ``powertrain/ledger``, ``powertrain/loop``, ``powertrain/limits``.
 
@@ -258,12 +271,14 @@ def diagnostics_message(state: State, stamp_ns: int, diagnostics: Mapping[str, A
 
 def state_messages(state: State, params: Any, stamp_ns: int,
                    diagnostics: Mapping[str, Any] | None = None) -> dict[str, dict[str, Any]]:
-    """All powertrain state topics for one state, as plain dicts, in the lockstep publication order
-    (battery, odometry, fuel, diagnostics, then joint_states last). ``stamp_ns``: sim time, int ns."""
+    """The powertrain state topics for one state, as plain dicts, in the lockstep publication order
+    (battery, odometry, fuel, ledger, ``/diagnostics`` — which a publisher sends at
+    diagnostics_rate_hz, not every period —, then joint_states last). ``stamp_ns``: sim time, int ns."""
     return {
         topics.BATTERY: battery_message(state, params, stamp_ns),
         topics.ODOMETRY: odometry_message(state, stamp_ns),
         topics.FUEL: fuel_message(state, params, stamp_ns),
+        topics.LEDGER: ledger_message(state, stamp_ns),
         topics.DIAGNOSTICS: diagnostics_message(state, stamp_ns, diagnostics),
         topics.JOINT_STATES: joint_state_message(state, stamp_ns),
     }

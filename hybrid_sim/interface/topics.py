@@ -18,7 +18,12 @@ JOINT_STATES = "/powertrain/joint_states"
 BATTERY = "/powertrain/battery"
 ODOMETRY = "/powertrain/odometry"
 FUEL = "/powertrain/fuel"
-DIAGNOSTICS = "/powertrain/diagnostics"
+# the ROS convention's aggregated topic (rqt_robot_monitor, diagnostic_aggregator), at diagnostics_rate_hz
+DIAGNOSTICS = "/diagnostics"
+DIAGNOSTICS_RATE_HZ = 1.0  # default /diagnostics rate, Hz of sim time (the powertrain's diagnostics_rate_hz)
+# the energy ledger, numeric, at the state rate (JointState as a stamped named array: name = entry,
+# position = energy J since reset)
+LEDGER = "/powertrain/ledger"
 TORQUE_CMD = "/powertrain/torque_cmd"
 CLOCK = "/clock"
 REGIME = "/controller/regime"
@@ -31,9 +36,14 @@ TOPIC_TYPES: dict[str, str] = {
     ODOMETRY: "nav_msgs/msg/Odometry",
     FUEL: "geometry_msgs/msg/Vector3Stamped",
     DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+    LEDGER: "sensor_msgs/msg/JointState",
     TORQUE_CMD: "sensor_msgs/msg/JointState",
     CLOCK: "rosgraph_msgs/msg/Clock",
     REGIME: "std_msgs/msg/String",
     TARGET_SPEED: "geometry_msgs/msg/TwistStamped",
     DEMAND: "geometry_msgs/msg/WrenchStamped",
 }
+
+# Bags recorded before /diagnostics: the same DiagnosticArray at every state (the analysis reads it)
+LEGACY_DIAGNOSTICS = "/powertrain/diagnostics"
+LEGACY_TOPIC_TYPES: dict[str, str] = {LEGACY_DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray"}

@@ -86,8 +86,9 @@ PARAMETERS: tuple[Param, ...] = (
     Param("reset_rewinds_time", False, "~/reset rewinds sim time to 0 (as Gazebo's reset_simulation; the "
           "controller then starts its cycle over) instead of going on from the next period's stamp"),
     Param("publish_clock", True, "publish /clock with the sim time", read_only=True),
-    Param("diagnostics_decimation", 1, "publish /powertrain/diagnostics every N-th control period (the "
-          "largest message: ~85 % of the publication cost)", "1", True, (1, 100_000)),
+    Param("diagnostics_rate_hz", 1.0, "rate of /diagnostics, Hz of sim time (every publish_rate_hz / "
+          "diagnostics_rate_hz-th control period; the energy ledger goes out at every period on "
+          "/powertrain/ledger)", "Hz", True, (0.001, 10_000.0)),
     Param("realtime_priority", 0, "SCHED_FIFO priority of the loop thread (0 = ordinary scheduling); needs root, "
           "CAP_SYS_NICE or an rtprio limit", "1", True, (0, 99)),
     Param("realtime_cpu", -1, "CPU the loop thread is pinned to, e.g. a core kept free of other work (-1 = "
@@ -125,7 +126,7 @@ class PowertrainNode(Node):
         self.start_recorders = int(values["lockstep_start_recorders"])
         self.publish_clock = bool(values["publish_clock"])
         self.reset_rewinds_time = bool(values["reset_rewinds_time"])
-        self.diagnostics_decimation = int(values["diagnostics_decimation"])
+        self.diagnostics_every = max(1, round(self.loop.config.publish_rate_hz / float(values["diagnostics_rate_hz"])))
         try:
             self.realtime = RealtimeSettings(priority=int(values["realtime_priority"]),
                                              cpus=_realtime_cpus(int(values["realtime_cpu"])),
@@ -143,7 +144,7 @@ class PowertrainNode(Node):
         self.last_publish_wall = time.monotonic()
 
         self._state_pubs = {name: self.create_publisher(message_class(topics.TOPIC_TYPES[name]), name, qos.STATE)
-                            for name in (topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.DIAGNOSTICS,
+                            for name in (topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.LEDGER, topics.DIAGNOSTICS,
                                          topics.JOINT_STATES)}
         self._encoder = Encoder(self.loop.params)
         self._clock_pub = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK) if self.publish_clock else None
@@ -211,7 +212,7 @@ class PowertrainNode(Node):
 
     # --------------------------------------------------------------- publication
     def publish_state(self) -> None:
-        """/clock, then battery, odometry, fuel, diagnostics (every diagnostics_decimation-th period)
+        """/clock, then battery, odometry, fuel, ledger, /diagnostics (every diagnostics_every-th period)
         and joint_states last, all stamped with the sim time of the current state. The messages are
         published as serialized CDR (interface.encoder: the values of
         hybrid_sim.interface.messages, at ~0.4 of the CPU); rclpy's publish is synchronous, so
@@ -226,7 +227,8 @@ class PowertrainNode(Node):
         pubs[topics.BATTERY].publish(enc.battery(state, stamp_ns))
         pubs[topics.ODOMETRY].publish(enc.odometry(state, stamp_ns))
         pubs[topics.FUEL].publish(enc.fuel(state, stamp_ns))
-        if loop.period_index % self.diagnostics_decimation == 0:  # nothing formatted when skipped
+        pubs[topics.LEDGER].publish(enc.ledger(state, stamp_ns))
+        if loop.period_index % self.diagnostics_every == 0:  # nothing formatted when skipped
             pubs[topics.DIAGNOSTICS].publish(enc.diagnostics(state, stamp_ns, loop.diagnostics()))
         pubs[topics.JOINT_STATES].publish(enc.joint_states(state, stamp_ns))
         self.last_publish_wall = time.monotonic()

@@ -199,7 +199,7 @@ class RecorderNode(Node):
         except re.error as exc:
             raise ValueError(f"parameter topics_regex {regex_text!r} is not a valid regex: {exc}") from None
         if not wanted and self._regex is None:
-            wanted = list(contract.TOPIC_TYPES)
+            wanted = [*contract.TOPIC_TYPES, *contract.LEGACY_TOPIC_TYPES]  # the latter: replays of older bags
         for topic in wanted:
             if not topic.startswith("/"):
                 raise ValueError(f"parameter topics: {topic!r} is not an absolute topic name")
@@ -254,7 +254,8 @@ class RecorderNode(Node):
         for topic in dict.fromkeys(candidates):
             if topic in self._subs:
                 continue
-            type_name = contract.TOPIC_TYPES.get(topic) or self._graph_type(topic)
+            type_name = (contract.TOPIC_TYPES.get(topic) or contract.LEGACY_TOPIC_TYPES.get(topic)
+                         or self._graph_type(topic))
             if type_name is None:
                 continue  # not on the graph yet: try again at the next discovery
             try:

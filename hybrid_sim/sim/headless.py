@@ -42,7 +42,8 @@ MIN_DT_S = 1e-5
 """The finest step accepted, s (bounds the cost of a run: 100 000 steps per simulated second)."""
 
 # the topics a run gives its sink, in the order of the lockstep graph's first period
-RECORDED_TOPICS: tuple[str, ...] = (topics.CLOCK, topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.DIAGNOSTICS,
+RECORDED_TOPICS: tuple[str, ...] = (topics.CLOCK, topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.LEDGER,
+                                    topics.DIAGNOSTICS,
                                     topics.JOINT_STATES, topics.REGIME, topics.TARGET_SPEED, topics.DEMAND,
                                     topics.TORQUE_CMD)
 # a message sink: (topic, stamp_ns, serialized CDR) -> None
@@ -165,6 +166,7 @@ def run_headless(
     next_progress = 0.0
     last_regime: str | None = None
     enc = Encoder(p) if sink is not None else None
+    diagnostics_every = max(1, round(config.publish_rate_hz / topics.DIAGNOSTICS_RATE_HZ))
     while True:
         stamp_ns = loop.stamp_ns
         if enc is not None:  # the powertrain node's publication of this state
@@ -172,7 +174,9 @@ def run_headless(
             sink(topics.BATTERY, stamp_ns, enc.battery(s, stamp_ns))
             sink(topics.ODOMETRY, stamp_ns, enc.odometry(s, stamp_ns))
             sink(topics.FUEL, stamp_ns, enc.fuel(s, stamp_ns))
-            sink(topics.DIAGNOSTICS, stamp_ns, enc.diagnostics(s, stamp_ns, loop.diagnostics()))
+            sink(topics.LEDGER, stamp_ns, enc.ledger(s, stamp_ns))
+            if loop.period_index % diagnostics_every == 0:  # /diagnostics at DIAGNOSTICS_RATE_HZ, as the node
+                sink(topics.DIAGNOSTICS, stamp_ns, enc.diagnostics(s, stamp_ns, loop.diagnostics()))
             sink(topics.JOINT_STATES, stamp_ns, enc.joint_states(s, stamp_ns))
         obs = observation_from_messages(joint_state_message(s, stamp_ns), battery_message(s, p, stamp_ns), r)
         cmd, out = ctrl.command(obs)

@@ -221,6 +221,9 @@ def write_synthetic_bag(
             put(T.FUEL, V3S(header=_header(ti), vector=V3(
                 x=float(fuel_g[i]), y=float(fuel_rate_g_s if fuel_on[i] else 0.0),
                 z=float(fuel_g[i] / (density_kg_l * 1000.0)))), ti)
+            put(T.LEDGER, JS(header=_header(ti), name=list(led_end),
+                             position=np.array([float(val * scale[i]) for val in led_end.values()]),
+                             velocity=np.zeros(0), effort=np.zeros(0)), ti)
             stats = [
                 _status("powertrain/ledger", [(key, repr(float(val * scale[i]))) for key, val in led_end.items()]),
                 _status("powertrain/loop", [("overruns", str(int(overruns * i // max(n - 1, 1)))),

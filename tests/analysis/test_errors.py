@@ -173,6 +173,7 @@ def test_allow_truncated_reads_up_to_the_last_complete_chunk(tmp_path):
     assert 5.0 < res.duration_s < 0.7 * exp.duration_s
     _, dist = speed_profile(np.array([res.duration_s]), 40.0, 15.0)
     assert res.distance_m == pytest.approx(float(dist[0]), rel=1e-9)
-    assert res.fuel_g == pytest.approx(1.5 * res.duration_s, rel=1e-9)
+    # the cut may end the fuel topic up to a period (10 ms) before joint_states
+    assert res.fuel_g == pytest.approx(1.5 * res.duration_s, abs=1.5 * 0.0101)
     assert res.kinematic_residual_max_rad_s < 1e-9
     assert not analyze_bag(bag, allow_truncated=True).truncated

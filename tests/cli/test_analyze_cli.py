@@ -107,7 +107,7 @@ def test_export_csv(bag, tmp_path, capsys):
     assert float(odo[-1]["pose.pose.position.x"]) == pytest.approx(exp.distance_m, rel=1e-12)
     with open(out / "controller__regime.csv", newline="") as fh:
         assert [r["data"] for r in csv.DictReader(fh)] == ["ev", "hybrid", "cruise", "regen"]
-    with open(out / "powertrain__diagnostics.csv", newline="") as fh:
+    with open(out / "diagnostics.csv", newline="") as fh:
         diag = list(csv.DictReader(fh))
     assert len(diag) == exp.counts[T.DIAGNOSTICS]
     assert diag[-1]["status[0].name"] == "powertrain/ledger"

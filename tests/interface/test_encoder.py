@@ -64,7 +64,7 @@ def _encoded_and_dicts(enc, params, state, stamp_ns, diag, cmd, output):
     dicts[topics.DEMAND] = demand_message(output, stamp_ns)
     ours = {topics.CLOCK: enc.clock(stamp_ns), topics.BATTERY: enc.battery(state, stamp_ns),
             topics.ODOMETRY: enc.odometry(state, stamp_ns), topics.FUEL: enc.fuel(state, stamp_ns),
-            topics.DIAGNOSTICS: enc.diagnostics(state, stamp_ns, diag),
+            topics.LEDGER: enc.ledger(state, stamp_ns), topics.DIAGNOSTICS: enc.diagnostics(state, stamp_ns, diag),
             topics.JOINT_STATES: enc.joint_states(state, stamp_ns), topics.TORQUE_CMD: enc.torque_cmd(cmd, stamp_ns),
             topics.REGIME: enc.regime(output), topics.TARGET_SPEED: enc.target_speed(output, stamp_ns),
             topics.DEMAND: enc.demand(output, stamp_ns)}
@@ -128,7 +128,7 @@ def test_encoder_bytes_are_what_rosbags_writes_for_the_dicts(diag_kind) -> None:
 def test_encoder_bytes_are_rclpy_messages_of_the_dicts() -> None:
     """The nodes publish these bytes instead of rclpy messages: rclpy decodes them to the filled
     dicts' messages; the bytes are rclpy's own but for its uninitialised padding (zero in ours) and,
-    on torque_cmd, the alignment Fast-CDR adds after empty float64 sequences."""
+    on torque_cmd and the ledger, the alignment Fast-CDR adds after empty float64 sequences."""
     from rclpy.serialization import deserialize_message, serialize_message
 
     from hybrid_sim.nodes.messages import fill_message, message_class, to_dict
@@ -141,7 +141,7 @@ def test_encoder_bytes_are_rclpy_messages_of_the_dicts() -> None:
             reference = serialize_message(fill_message(cls(), values))
             assert isinstance(got, bytes)
             reference += bytes(-len(reference) % 4)  # as DDS delivers it
-            if topic != topics.TORQUE_CMD:  # Fast-CDR aligns after its empty float64 sequences: other offsets
+            if topic not in (topics.TORQUE_CMD, topics.LEDGER):  # Fast-CDR aligns after empty float64 sequences
                 assert len(got) == len(reference), topic
                 differ = [i for i, (a, b) in enumerate(zip(got, reference)) if a != b]
                 assert all(got[i] == 0 for i in differ), (topic, differ)  # only rclpy's padding differs

@@ -81,7 +81,7 @@ def test_direct_transport_publishes_the_graph_and_serves_pause_step_and_sigint(s
     node.create_subscription(JointState, topics.TORQUE_CMD, lambda m: commands.append(ns(m)), qos.COMMAND)
     from hybrid_sim.nodes.messages import message_class
 
-    for topic in (topics.CLOCK, topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.DIAGNOSTICS,
+    for topic in (topics.CLOCK, topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.LEDGER, topics.DIAGNOSTICS,
                   topics.REGIME, topics.TARGET_SPEED, topics.DEMAND):
         # like a recorder: the handshake (lockstep_start_recorders, the controller's start_subscribers)
         # waits for a reader on every topic

@@ -30,8 +30,9 @@ def test_demo_runs_the_graph_and_prints_the_summary(ros_isolated, find_executabl
     assert all((s - stamps[0]) % 10_000_000 == 0 for s in stamps)  # on the 100 Hz control grid
     counts = _message_counts(tmp_path / "run")
     assert counts["/powertrain/joint_states"] == len(stamps) == 1702
-    for topic in ("/clock", "/powertrain/battery", "/powertrain/odometry", "/powertrain/fuel", "/powertrain/diagnostics"):
+    for topic in ("/clock", "/powertrain/battery", "/powertrain/odometry", "/powertrain/fuel", "/powertrain/ledger"):
         assert counts[topic] == 1702, (topic, counts)
+    assert counts["/diagnostics"] == 18, counts  # 1 Hz of sim time: t = 0, 1, ..., 17 s
     for topic in ("/powertrain/torque_cmd", "/controller/target_speed", "/controller/demand"):
         assert counts[topic] == 1701, (topic, counts)  # one answer per state but the last
     # the summary table of the analysis was printed

@@ -31,7 +31,10 @@ def driving_state():
 
 def test_state_messages_cover_the_powertrain_topics_joint_states_last(driving_state) -> None:
     msgs = state_messages(driving_state, PARAMS, 1_500_000_000)
-    assert list(msgs) == [topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.DIAGNOSTICS, topics.JOINT_STATES]
+    assert list(msgs) == [topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.LEDGER, topics.DIAGNOSTICS,
+                          topics.JOINT_STATES]
+    assert msgs[topics.LEDGER]["name"] == list(driving_state.ledger)
+    assert msgs[topics.LEDGER]["position"] == [float(v) for v in driving_state.ledger.values()]
     for data in msgs.values():
         assert data["header"]["stamp"] == {"sec": 1, "nanosec": 500_000_000}
 

@@ -108,7 +108,10 @@ def _powertrain_executable(find_executable) -> None:
 
 
 def powertrain_argv(**params) -> list[str]:
+    """The powertrain with ``params``; /diagnostics at every period unless given (these tests read the
+    loop statistics of each period)."""
     argv = [POWERTRAIN[0], "--ros-args"]
+    params.setdefault("diagnostics_rate_hz", 100.0)
     for key, value in params.items():
         argv += ["-p", f"{key}:={value}"]
     return argv
@@ -384,8 +387,8 @@ def test_signal_ends_the_node_cleanly(client, start_process, sig) -> None:
     assert "Traceback" not in proc.output()
 
 
-def test_diagnostics_decimation_publishes_every_nth_period(client, start_process) -> None:
-    proc = start_process(powertrain_argv(mode="lockstep", diagnostics_decimation=5), name="powertrain")
+def test_diagnostics_rate_hz_publishes_every_nth_period(client, start_process) -> None:
+    proc = start_process(powertrain_argv(mode="lockstep", diagnostics_rate_hz=20.0), name="powertrain")
     for k in range(12):
         _wait_state(client, k * PERIOD_NS, proc, timeout_s=20.0 if k == 0 else 5.0)
         client.command(["mg2"], [40.0], k * PERIOD_NS)
@@ -393,3 +396,46 @@ def test_diagnostics_decimation_publishes_every_nth_period(client, start_process
     client.spin_until(lambda: False, 0.2)
     assert sorted(client.diags) == [0, 5 * PERIOD_NS, 10 * PERIOD_NS]
     assert [s["stamp_ns"] for s in client.states] == [k * PERIOD_NS for k in range(13)]
+
+
+LOOP_KEYS = {"mode", "steps", "overruns", "rate_hz", "publish_rate_hz", "accepted_commands", "rejected_commands",
+             "stale_commands", "cmd_timeouts", "safe_state", "lockstep_timeouts", "clamped_periods", "resets",
+             "last_problem"}  # docs/topics.md, powertrain/loop
+LIMITS_KEYS = {"clamped", "engine_nm", "mg1_nm", "mg2_nm", "brake_nm", "engine_fuelled", "engine_held", "mg1_locked",
+               "wheel_held", "engine_hold_reaction_nm", "mg1_lock_reaction_nm", "brake_reaction_nm"}
+
+
+def test_diagnostics_at_1_hz_and_the_ledger_at_every_period(client, start_process) -> None:
+    """The defaults: /diagnostics at t = 0, 1 s, 2 s with the documented statuses and keys;
+    /powertrain/ledger at every period, numeric, the same entries as the diagnostics' ledger."""
+    ledgers: dict[int, dict[str, float]] = {}
+    statuses: dict[int, set[str]] = {}
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    def on_ledger(m) -> None:
+        ledgers[m.header.stamp.sec * NS + m.header.stamp.nanosec] = dict(zip(m.name, m.position))
+
+    def on_diag(m) -> None:
+        statuses[m.header.stamp.sec * NS + m.header.stamp.nanosec] = {s.name for s in m.status}
+        for s in m.status:
+            if s.name == "powertrain/ledger":
+                text = {kv.key: float(kv.value) for kv in s.values}
+                diag_ledgers[m.header.stamp.sec * NS + m.header.stamp.nanosec] = text
+
+    diag_ledgers: dict[int, dict[str, float]] = {}
+    client.node.create_subscription(client.JointState, topics.LEDGER, on_ledger, qos.STATE)
+    client.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diag, qos.STATE)
+    proc = start_process(powertrain_argv(mode="lockstep", diagnostics_rate_hz=1.0), name="powertrain")
+    periods = 210
+    for k in range(periods):
+        _wait_state(client, k * PERIOD_NS, proc, timeout_s=20.0 if k == 0 else 5.0)
+        client.command(["mg2"], [40.0], k * PERIOD_NS)
+    _wait_state(client, periods * PERIOD_NS, proc)
+    client.spin_until(lambda: len(ledgers) > periods and len(statuses) >= 3, 5.0)
+    assert sorted(client.diags) == sorted(statuses) == [0, NS, 2 * NS]
+    for t in statuses:
+        assert statuses[t] == {"powertrain/ledger", "powertrain/loop", "powertrain/limits"}
+        assert set(client.diags[t]) == LOOP_KEYS | {"limits." + k for k in LIMITS_KEYS}
+        assert diag_ledgers[t] == ledgers[t]  # the same values, as text and as float64
+    assert sorted(ledgers) == [k * PERIOD_NS for k in range(periods + 1)]
+    assert ledgers[periods * PERIOD_NS]["mg2_electric_j"] != 0.0 and "residual_j" in ledgers[0]

@@ -135,6 +135,10 @@ def ros_env(extra: dict[str, str] | None = None) -> dict[str, str]:
 
 
 def ros_argv(exe: str, **params: Any) -> list[str]:
+    """argv of a node; the powertrain publishes /diagnostics at every period unless told otherwise
+    (GraphProbe reads the loop statistics per period)."""
+    if exe == "powertrain":
+        params.setdefault("diagnostics_rate_hz", 100.0)
     argv = [*bin_path(exe), "--ros-args"]
     for key, value in params.items():
         if isinstance(value, bool):

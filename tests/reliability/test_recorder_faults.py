@@ -80,7 +80,7 @@ def test_recorder_sigterm_gives_complete_bag(probe, start_process, tmp_path: Pat
     allowed_ns = int(max(1.0, 1.5 * speed) * NS)
     assert stamps[-1] >= seen - allowed_ns, (f"bag ends at {stamps[-1] / NS} s, the graph was at {seen / NS} s "
                                              f"({speed:.1f}x real time)")
-    for topic in ("/powertrain/battery", "/powertrain/odometry", "/powertrain/fuel", "/powertrain/diagnostics"):
+    for topic in ("/powertrain/battery", "/powertrain/odometry", "/powertrain/fuel", "/powertrain/ledger"):
         assert abs(info.message_counts[topic] - len(stamps)) <= 2, (topic, info.message_counts[topic], len(stamps))
     assert pt.returncode is None and ctl.returncode is None  # the run goes on without its recorder
     print(f"recorder SIGTERM: complete bag, {info.message_count} messages, {len(stamps)} periods "

@@ -40,7 +40,7 @@ def test_soak_short(ros_isolated, tmp_path: Path) -> None:
         print(f"soak {topic} (QoS depth < 100): {fig['loss'][topic]}")
     assert fig["ledger_residual_rel_end"] < 1e-6
     assert fig["ledger_residual_rel_second_half_max"] <= max(10 * fig["ledger_residual_rel_first_half_max"], 1e-9)
-    assert fig["ledger_samples"] >= SIM_S / 0.1 * 0.9  # diagnostics every 10th period
+    assert fig["ledger_samples"] >= SIM_S / 0.1 * 0.9  # every 10th period of /powertrain/ledger
     shallow = set(fig["loss"]) - set(lossless)
     other = [p for p in fig["problems"] if not any(p.startswith(f"{t}:") for t in shallow)]
     assert not other, other
