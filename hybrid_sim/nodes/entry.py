@@ -1,7 +1,7 @@
 """Console-script entry points of the node executables (``powertrain``, ``controller``,
 ``recorder``, ``composed``).
 
-Each installs the SIGINT/SIGTERM handlers of :mod:`hybrid_sim.nodes.lifecycle` before it imports
+Each installs the SIGINT/SIGTERM handlers of :mod:`hybrid_sim.nodes.signals` before it imports
 its node module (rclpy, numba and the model take seconds to import): a signal during those imports
 ends the process with exit code 0 instead of a ``KeyboardInterrupt`` traceback.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import importlib
 
-from hybrid_sim.nodes.lifecycle import StopRequested, install_signal_handlers
+from hybrid_sim.nodes.signals import StopRequested, install_signal_handlers
 
 __all__ = ["composed", "controller", "powertrain", "recorder"]
 

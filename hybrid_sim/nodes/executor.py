@@ -7,7 +7,7 @@ from typing import Any
 import rclpy
 from rclpy.task import Future
 
-from hybrid_sim.nodes.lifecycle import POLL_S, stop_requested
+from hybrid_sim.nodes.signals import POLL_S, stop_requested
 
 
 def make_executor() -> Any:
@@ -29,7 +29,7 @@ def make_executor() -> Any:
 
 def spin_until(executor: Any, done: Future | None = None, poll_s: float = POLL_S) -> None:
     """Dispatch in C++ until ``done`` completes (``None``: until shutdown), SIGINT/SIGTERM arrive
-    (:func:`~hybrid_sim.nodes.lifecycle.stop_requested`, looked at every ``poll_s``) or the context
+    (:func:`~hybrid_sim.nodes.signals.stop_requested`, looked at every ``poll_s``) or the context
     is shut down: one ``spin_until_future_complete`` per ``poll_s`` instead of a Python loop step
     per message (EventsExecutor's ``spin_once`` costs ~30-40 µs of CPU per call). A context shut
     down while a callback runs ends the spin quietly."""
