@@ -412,6 +412,8 @@ def test_diagnostics_at_1_hz_and_the_ledger_at_every_period(client, start_proces
     statuses: dict[int, set[str]] = {}
     from diagnostic_msgs.msg import DiagnosticArray
 
+    from hybrid_sim.nodes import qos
+
     def on_ledger(m) -> None:
         ledgers[m.header.stamp.sec * NS + m.header.stamp.nanosec] = dict(zip(m.name, m.position))
 
