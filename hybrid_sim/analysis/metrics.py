@@ -87,6 +87,12 @@ class AnalysisResult:
     loop_overruns: int | None = None
     loop_steps: int | None = None
     loop_mode: str | None = None
+    # performance and speed limits (performance.py): km/h, s; overspeed_s = seconds above the maximum
+    # speed per member {"engine", "mg1", "mg2"}, from the recorded shaft speeds and the vehicle's limits
+    top_speed_kmh: float | None = None
+    accel_0_60mph_s: float | None = None
+    accel_0_100kmh_s: float | None = None
+    overspeed_s: dict[str, float] | None = None
     truncated: bool = False  # read with allow_truncated from a file without a summary
     message_counts: dict[str, int] = field(default_factory=dict)
     unavailable: dict[str, str] = field(default_factory=dict)  # figure -> why
@@ -484,6 +490,7 @@ def compute(run: RunData) -> AnalysisResult:
         res.loop_mode = loop.get("mode")
     else:
         na["loop_overruns"] = "no powertrain/loop status in /diagnostics"
+    _speed_figures(run, p, res)
     return res
 
 
@@ -537,3 +544,27 @@ def format_summary(res: AnalysisResult) -> str:
     add(("messages", counts or "none"))
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def _speed_figures(run: RunData, p: Any, res: AnalysisResult) -> None:
+    """Top speed, 0–60 mph, 0–100 km/h (from the odometry speed) and overspeed_s (from the joint
+    velocities and the vehicle's maximum speeds)."""
+    from .performance import OVERSPEED_MEMBERS, overspeed_seconds, performance_figures
+
+    na = res.unavailable
+    if run.odometry is not None and len(run.odometry):
+        figures = performance_figures(run.odometry.t_s, run.odometry["speed_mps"])
+        for key, value in figures.items():
+            setattr(res, key, value)
+            if value is None:
+                na[key] = "the run does not reach that speed from rest"
+    else:
+        na["top_speed_kmh"] = na["accel_0_60mph_s"] = na["accel_0_100kmh_s"] = "no /powertrain/odometry"
+    j = run.joints
+    if j is None or not all(f"velocity.{n}" in j.fields for n in OVERSPEED_MEMBERS):
+        na["overspeed_s"] = "needs /powertrain/joint_states with engine, mg1, mg2 velocities"
+    elif p is None:
+        na["overspeed_s"] = "needs the vehicle's maximum speeds (vehicle not known)"
+    else:
+        limits = {"engine": p.engine.max_speed_rad_s, "mg1": p.mg1.max_speed_rad_s, "mg2": p.mg2.max_speed_rad_s}
+        res.overspeed_s = overspeed_seconds(j.t_s, {n: j[f"velocity.{n}"] for n in OVERSPEED_MEMBERS}, limits)

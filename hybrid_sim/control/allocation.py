@@ -318,6 +318,10 @@ class Allocator:
             else:
                 m3_want = (q1 - t_e_eff) / (1.0 + self.i)
                 m3, clipped = self._mg1(obs.omega_mg1, m3_want)
+                if clipped and m3_want < m3 and fired:
+                    # MG1 cannot react the engine torque (its torque or power limit): the engine gives
+                    # only what keeps the carrier balance of the speed loop, or it would race past its limit
+                    t_e_eff = t_e = max(0.0, min(t_e_eff, q1 - (1.0 + self.i) * m3))
                 m4_ring = t_ring + self.i * m3
             m2, bus = self._mg2_and_battery(obs, obs.soc, m3, m4_ring)
             if blo * 0.999 <= bus <= bhi * 1.001 + 1e-6 or w_e <= 0.0:

@@ -90,7 +90,8 @@ class Controller:
         g = params.gear
         self.r = v.wheel_radius_m
         self.mass_eq_kg = equivalent_mass_kg(params)
-        self.driver = Driver(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r, road_load_n=v.road_load_n, dt_s=self.dt)
+        self.driver = Driver(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r, road_load_n=v.road_load_n, dt_s=self.dt,
+                             speed_limit_mps=v.max_speed_mps)
         self.limits = Limits(params, s.limits)
         try:
             self.strategy: Strategy = make_strategy(s.energy.strategy, params, self.limits, s.energy,

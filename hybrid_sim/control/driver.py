@@ -6,6 +6,10 @@ rotating inertias reflected to the wheels). Feedback: PI on the speed error, sca
 gains are in 1/s and 1/s². Anti-windup: the integrator stops integrating in the direction in which
 the powertrain could not deliver the last demand (conditional integration), integrates only
 within a band around the target, and is clamped.
+
+Speed governor: the target and the reference are capped at the vehicle's published top speed
+(``speed_limit_mps``, from ``vehicle.max_speed_mps``), as the car's own electronic limiter does, so
+a full-demand run levels off there and the machines stay within their speed limits.
 """
 
 from __future__ import annotations
@@ -62,6 +66,7 @@ class Driver:
         wheel_radius_m: float,
         road_load_n: Callable[[float], float],
         dt_s: float,
+        speed_limit_mps: float = math.inf,
     ) -> None:
         params.validate()
         self.p = params
@@ -69,6 +74,7 @@ class Driver:
         self.r = wheel_radius_m
         self.road_load_n = road_load_n
         self.dt = dt_s
+        self.speed_limit_mps = speed_limit_mps  # forward speed governor, m/s
         self.integral_m = 0.0
         self._sat_high = False
         self._sat_low = False
@@ -88,6 +94,11 @@ class Driver:
 
     def update(self, speed_mps: float, target_mps: float, ref_mps: float, ref_accel_mps2: float) -> DriverOutput:
         p = self.p
+        lim = self.speed_limit_mps
+        if target_mps > lim:
+            target_mps = lim
+        if ref_mps >= lim:
+            ref_mps, ref_accel_mps2 = lim, 0.0
         if ref_mps == 0.0 and target_mps == 0.0 and abs(speed_mps) < p.stop_speed_mps:
             self.reset()
             return DriverOutput(target_mps, ref_mps, 0.0, 0.0, 0.0, True)

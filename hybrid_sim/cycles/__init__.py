@@ -8,7 +8,7 @@
 25.347168
 
 Shipped cycles (``hybrid_sim/cycles/data``, provenance in its README.md): ``udds``, ``hwfet``,
-``nedc``, ``wltc`` (= ``wltc_class3b``). Scenarios: ``accel_0_100``, ``cruise_120``, ``reverse``.
+``nedc``, ``wltc`` (= ``wltc_class3b``). Scenarios: ``accel_0_100``, ``cruise_120``, ``reverse``, ``wot``.
 Any other name is read as a CSV path with columns ``time_s,speed_mps``.
 """
 

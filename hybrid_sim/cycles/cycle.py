@@ -35,7 +35,7 @@ MAX_CYCLE_SPEED_MPS = 100.0
 """Largest plausible target speed magnitude (360 km/h: above any road vehicle's drive cycle)."""
 MAX_CYCLE_DURATION_S = 1.0e6
 """Longest cycle (11.6 days of simulated time)."""
-SCENARIO_NAMES: tuple[str, ...] = ("accel_0_100", "cruise_120", "reverse")
+SCENARIO_NAMES: tuple[str, ...] = ("accel_0_100", "cruise_120", "reverse", "wot")
 
 
 class CycleError(ValueError):
@@ -216,6 +216,9 @@ def scenario(name: str) -> Cycle:
       demand: maximum power), then a 2 m/s² stop.
     - ``cruise_120``: 0 -> 120 km/h at 1.2 m/s², 60 s at 120 km/h (MG1 locked), 2 m/s² stop.
     - ``reverse``: backs up at 2.5 m/s (9 km/h) for 6 s and stops (negative target speed).
+    - ``wot``: wide-open throttle: 2 s at rest, then full demand toward 250 km/h for 120 s on the
+      level road (the car's speed governor caps it at its published top speed), then a 2 m/s² stop.
+      Gives the 0–60 mph, 0–100 km/h and top-speed figures.
     """
     v100, v120 = 100.0 * KMH, 120.0 * KMH
     if name == "accel_0_100":
@@ -225,6 +228,10 @@ def scenario(name: str) -> Cycle:
         t1 = 2 + v120 / 1.2
         pts = [(0, 0), (2, 0), (t1, v120), (t1 + 60, v120), (t1 + 60 + v120 / 2.0, 0), (t1 + 63 + v120 / 2.0, 0)]
         full = False
+    elif name == "wot":
+        v_wot = 250.0 * KMH
+        pts = [(0, 0), (2, 0), (2.01, v_wot), (122, v_wot), (122 + v_wot / 2.0, 0), (125 + v_wot / 2.0, 0)]
+        full = True
     elif name == "reverse":
         pts = [(0, 0), (2, 0), (5, -2.5), (11, -2.5), (14, 0), (17, 0)]
         full = False

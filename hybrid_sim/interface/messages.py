@@ -233,11 +233,20 @@ def diagnostic_statuses(state: State, diagnostics: Mapping[str, Any] | None = No
         ("mg1_lock_reaction_nm", repr(float(state.mg1_lock_reaction_nm))),
         ("brake_reaction_nm", repr(float(state.brake_reaction_nm))),
     ]
+    # overspeed: WARN while a member is above its maximum speed, with its peak |ω|/ω_max this period
+    over = [(m, float(getattr(state, f"{m}_speed_ratio_peak"))) for m in ("engine", "mg1", "mg2")
+            if getattr(state, f"{m}_overspeed")]
+    limits.append(("overspeed", ",".join(m for m, _ in over)))
+    limits.extend((f"{m}_speed_ratio_peak", repr(float(getattr(state, f"{m}_speed_ratio_peak"))))
+                  for m in ("engine", "mg1", "mg2"))
+    problems = [f"overspeed: {m} at {ratio:.2f} of its maximum speed" for m, ratio in over]
+    if clamped:
+        problems.append("clamped: " + ",".join(clamped))
     return [
         (DIAG_OK, LEDGER_STATUS, LEDGER_MESSAGE, ledger),
         (loop_level, LOOP_STATUS, loop_msg, [(str(k), value_text(v)) for k, v in loop.items()]),
-        (DIAG_WARN if clamped else DIAG_OK, LIMITS_STATUS,
-         ("clamped: " + ",".join(clamped)) if clamped else "within limits", limits),
+        (DIAG_WARN if problems else DIAG_OK, LIMITS_STATUS, "; ".join(problems) if problems else "within limits",
+         limits),
     ]
 
 

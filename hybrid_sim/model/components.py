@@ -47,6 +47,7 @@ class GearSet:
     ring_inertia_kgm2: float  # ring gear and output shaft alone (MG2 rotor added, reflected)
     mg2_ratio: float  # MG2 shaft speed / ring speed (1 for Gen 2, 3.118 for Gen 4)
     final_ratio: float  # i_t = i0·i1·i2, ring speed / wheel speed (erratum 2)
+    profile_shifted: bool = False  # z4 ≠ z3 + 2·z2 is intended (profile-shifted pinions)
 
     @property
     def i(self) -> float:
@@ -235,6 +236,7 @@ class Vehicle:
     front_wheel_inertia_kgm2: float  # J_RF, one wheel with its brake and half-shaft
     rear_wheel_inertia_kgm2: float  # J_RS, one wheel
     max_brake_torque_nm: float  # all friction brakes together, at the wheels
+    max_speed_mps: float = math.inf  # published (electronically limited) top speed; the shipped controller governs at it
 
     def rolling_force_n(self) -> float:
         """Magnitude of the rolling resistance while moving, N: f·m·g·cos α."""

@@ -20,7 +20,8 @@ Data layout (built by ``Powertrain``; see ``pack_params``):
     flags  int[1]          engine fuelled in the last step (0/1)
     wk     float[4·N_R]    RK4 stage rates;  c float[N_C]: the constants of one interval
     out    float[16]       applied torques [0:4] (engine, MG1, MG2 N·m, brake N·m),
-                           reactions [4:7] (engine N·m on the carrier, sun N·m, wheels N·m)
+                           reactions [4:7] (engine N·m on the carrier, sun N·m, wheels N·m),
+                           peak speed ratios [11:14] (|ω|/ω_max of engine, MG1, MG2 over an advance)
 
 With numba the arrays are numpy arrays; without it, Python lists (much faster to index in CPython).
 """
@@ -37,6 +38,11 @@ MAX_EVENTS_PER_STEP = 8
 
 # clamp bits returned by ``advance`` (names in powertrain.CLAMP_NAMES)
 CLAMP_ENGINE, CLAMP_MG1, CLAMP_MG2, CLAMP_BRAKE, CLAMP_BATTERY = 1, 2, 4, 8, 16
+# overspeed bits returned by ``advance``: the member turned faster than its maximum speed at the end
+# of some step (the plant does not prevent it: a car pushed downhill spins its machines past it)
+OVERSPEED_ENGINE, OVERSPEED_MG1, OVERSPEED_MG2 = 32, 64, 128
+# out[OUT_SPEED_RATIO + k]: the largest |ω|/ω_max of member k (engine, MG1, MG2) over an advance
+OUT_SPEED_RATIO = 11
 
 N_ACC = 16  # ledger accumulators (powertrain._ACC)
 N_Y = 5 + N_ACC  # θ1, θ4, ω1, ω4, SOC, accumulators
@@ -540,6 +546,27 @@ def snap(P, y, k, dirs):
     dirs[k] = 0
 
 
+@_compile_inline
+def overspeed(P, y, out):
+    """Overspeed bits of the state y (|ω| above the member's maximum speed); keeps the largest
+    speed ratio |ω|/ω_max of each member in out[OUT_SPEED_RATIO:OUT_SPEED_RATIO + 3]."""
+    w1, w4 = y[2], y[3]
+    bits = 0
+    r_engine = abs(w1) / P[P_E_MAX_SPEED]
+    r_mg1 = abs(P[P_ONE_I] * w1 - P[P_I] * w4) / P[P_M1 + M_MAX_SPEED]
+    r_mg2 = abs(P[P_K] * w4) / P[P_M2 + M_MAX_SPEED]
+    if r_engine > 1.0:
+        bits |= OVERSPEED_ENGINE
+    if r_mg1 > 1.0:
+        bits |= OVERSPEED_MG1
+    if r_mg2 > 1.0:
+        bits |= OVERSPEED_MG2
+    out[OUT_SPEED_RATIO] = py_max(out[OUT_SPEED_RATIO], r_engine)
+    out[OUT_SPEED_RATIO + 1] = py_max(out[OUT_SPEED_RATIO + 1], r_mg1)
+    out[OUT_SPEED_RATIO + 2] = py_max(out[OUT_SPEED_RATIO + 2], r_mg2)
+    return bits
+
+
 @_compile
 def one_step(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, lock, Y, dirs, flags, wk, c, out):
     """Integrate one nominal step dt of the state Y[0] with the command held; returns the clamp bits.
@@ -571,7 +598,8 @@ def one_step(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, bra
         if remaining <= 1e-15:
             break
     y[4] = py_min(py_max(y[4], 0.0), 1.0)
-    return clamp
+    return clamp | overspeed(P, y, out)
+
 
 
 @_compile
@@ -589,8 +617,12 @@ def settle(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, lock, ou
 def advance(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, lock, steps, Y, dirs, flags, wk, c, out):
     """Integrate ``steps`` steps with the command held, then settle the contacts at the final state.
 
-    Returns clamp bits | stuck mask << 8; applied torques in out[0:4], reactions in out[4:7]."""
+    Returns clamp and overspeed bits | stuck mask << 8; applied torques in out[0:4], reactions in
+    out[4:7], the peak speed ratios over the steps in out[11:14]."""
     clamp = 0
+    out[OUT_SPEED_RATIO] = 0.0
+    out[OUT_SPEED_RATIO + 1] = 0.0
+    out[OUT_SPEED_RATIO + 2] = 0.0
     for _ in range(steps):
         clamp |= one_step(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, lock,
                           Y, dirs, flags, wk, c, out)

@@ -94,6 +94,7 @@ SCHEMA: dict[str, dict[str, tuple[str, Check | None]]] = {
         "ring_inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
         "mg2_ratio": ("1", POSITIVE),
         "final_ratio": ("1", POSITIVE),
+        "profile_shifted": ("bool", BOOL),
     },
     "engine": {
         "inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
@@ -135,6 +136,7 @@ SCHEMA: dict[str, dict[str, tuple[str, Check | None]]] = {
         "front_wheel_inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
         "rear_wheel_inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
         "max_brake_torque_nm": ("N*m", NON_NEGATIVE),
+        "max_speed_mps": ("m/s", POSITIVE),
     },
     "locks": {"mg1_lock_capacity_nm": ("N*m", NON_NEGATIVE)},
 }
@@ -281,10 +283,10 @@ def _build(raw: Mapping[str, Any], values: dict[str, dict[str, Any]], where: str
         raise ParameterError(
             f"{where}: parameter 'gear.ring_teeth' = {g['ring_teeth']} must exceed 'gear.sun_teeth' = {g['sun_teeth']}"
         )
-    if g["ring_teeth"] != g["sun_teeth"] + 2 * g["planet_teeth"]:
+    if g["ring_teeth"] != g["sun_teeth"] + 2 * g["planet_teeth"] and not g["profile_shifted"]:
         warnings.warn(
             f"{where}: gear teeth z4 = {g['ring_teeth']} differ from z3 + 2·z2 = "
-            f"{g['sun_teeth'] + 2 * g['planet_teeth']} (profile-shifted gears?)",
+            f"{g['sun_teeth'] + 2 * g['planet_teeth']} (profile-shifted gears? mark them with gear.profile_shifted: true)",
             ParameterWarning,
             stacklevel=3,
         )

@@ -36,6 +36,8 @@ from .kernel import ENGINE, SUN, WHEEL, ZERO_SLIP_RAD_S  # noqa: F401  (re-expor
 from .params import Params
 
 ELEMENT_NAMES = ("engine", "sun", "wheel")
+# the members whose speed the plant checks against a maximum, with their overspeed bits
+OVERSPEED_MEMBERS = (("engine", kernel.OVERSPEED_ENGINE), ("mg1", kernel.OVERSPEED_MG1), ("mg2", kernel.OVERSPEED_MG2))
 # names of the clamp bits of kernel.advance, in the sorted order State.clamped lists them
 CLAMP_NAMES = (
     ("battery_power", kernel.CLAMP_BATTERY),
@@ -151,6 +153,17 @@ class State:
     mg1_lock_reaction_nm: float  # reaction torque on the sun of the sun lock
     brake_reaction_nm: float  # holding torque at the wheels (brakes + rolling static friction)
     clamped: tuple[str, ...]  # command fields clamped this step
+    # overspeed: the member turned faster than its maximum speed (engine.max_speed_rad_s,
+    # mg1/mg2.max_speed_rad_s) at the end of some step of the last advance. The plant does not prevent
+    # it (a car pushed downhill overspeeds its machines); it reports it. No machine makes motoring
+    # torque above its maximum speed and the engine is not fuelled above its rev limit.
+    engine_overspeed: bool
+    mg1_overspeed: bool
+    mg2_overspeed: bool
+    # the largest |ω|/ω_max of each member over the steps of the last advance (> 1 = overspeed)
+    engine_speed_ratio_peak: float
+    mg1_speed_ratio_peak: float
+    mg2_speed_ratio_peak: float
     ledger: Mapping[str, float] = field(repr=False)
 
     @property
@@ -318,7 +331,11 @@ class Powertrain:
         self._ke0 = self.kinetic_energy_j(w1, w4)
         out = self._out
         mask = kernel.settle(self._P, self._S, y, self._dirs, 0.0, 0.0, 0.0, 0.0, False, False, out)
-        self._state = self._make_state(Command(0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0), (), mask, (out[4], out[5], out[6]))
+        o = kernel.OUT_SPEED_RATIO
+        out[o] = out[o + 1] = out[o + 2] = 0.0
+        bits = kernel.overspeed(self._P, y, out)
+        self._state = self._make_state(Command(0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0), (), mask, (out[4], out[5], out[6]),
+                                       bits)
         return self._state
 
     @property
@@ -351,7 +368,7 @@ class Powertrain:
         out = self._out
         clamped = tuple(name for name, bit in CLAMP_NAMES if bits & bit)
         self._state = self._make_state(command, (out[0], out[1], out[2], out[3]), clamped, bits >> 8,
-                                       (out[4], out[5], out[6]))
+                                       (out[4], out[5], out[6]), bits & 0xFF)
         return self._state
 
     @staticmethod
@@ -366,13 +383,14 @@ class Powertrain:
             raise CommandError(f"command mg1_lock = {c.mg1_lock!r} must be a bool")
 
     # ------------------------------------------------------------------ output
-    def _make_state(self, command, applied, clamped, stuck_mask, reactions) -> State:
+    def _make_state(self, command, applied, clamped, stuck_mask, reactions, overspeed_bits) -> State:
         """The State after a step from the kernel's buffers (Python floats only).
 
         Built once per ``advance`` call, so it is written for speed: plain locals, one dict for
         the ledger, and the frozen dataclass filled through its ``__dict__`` (it has no
         ``__post_init__``; every field is set here)."""
         p = self.params
+        out = self._out
         i, i24, k, it, r = self._i, self._i24, self._k, self._it, self._r
         values = self._Y[0].tolist() if self._jit else list(self._Y[0])
         th1, th4, w1, w4, soc = values[:5]
@@ -458,6 +476,12 @@ class Powertrain:
             mg1_lock_reaction_nm=float(reactions[1]),
             brake_reaction_nm=float(reactions[2]),
             clamped=clamped,
+            engine_overspeed=bool(overspeed_bits & kernel.OVERSPEED_ENGINE),
+            mg1_overspeed=bool(overspeed_bits & kernel.OVERSPEED_MG1),
+            mg2_overspeed=bool(overspeed_bits & kernel.OVERSPEED_MG2),
+            engine_speed_ratio_peak=float(out[kernel.OUT_SPEED_RATIO]),
+            mg1_speed_ratio_peak=float(out[kernel.OUT_SPEED_RATIO + 1]),
+            mg2_speed_ratio_peak=float(out[kernel.OUT_SPEED_RATIO + 2]),
             ledger=ledger,
         )
         return state

@@ -318,7 +318,13 @@ def summarize(p, c: Cycle, series: dict[str, np.ndarray], regimes: list[str], dt
             stays.append((rg, dt_s))
     inner = stays[1:-1]  # the first and last stays are cut by the run's ends
     short = sum(1 for rg, d in inner if d < 1.0 and rg != Regime.ENGINE_START.value)
+    from hybrid_sim.analysis.performance import overspeed_seconds, performance_figures
+
+    limits = {"engine": p.engine.max_speed_rad_s, "mg1": p.mg1.max_speed_rad_s, "mg2": p.mg2.max_speed_rad_s}
+    speeds = {"engine": series["omega_engine"], "mg1": series["omega_mg1"], "mg2": series["omega_mg2"]}
     return {
+        **performance_figures(series["t_s"], series["speed_mps"]),
+        "overspeed_s": overspeed_seconds(series["t_s"], speeds, limits),
         "vehicle": p.name,
         "cycle": c.name,
         "duration_s": float(series["t_s"][-1]),
@@ -393,6 +399,10 @@ def economy(p, summary: dict[str, Any], fuel_g: float) -> tuple[float, float]:
     return 100.0 * litres / km, (km * 1000.0 / METRES_PER_MILE) / (litres / LITRES_PER_US_GALLON)
 
 
+def _secs(value: float | None) -> str:
+    return "not reached" if value is None else f"{value:.2f} s"
+
+
 def format_summary(s: dict[str, Any]) -> str:
     """The summary as an aligned text table."""
     lines = [
@@ -408,6 +418,9 @@ def format_summary(s: dict[str, Any]) -> str:
            + (", over 1 %: flagged)" if s["soc_flagged"] else ")")] if "fuel_g_soc_corrected" in s else []),
         f"speed error        max {s['speed_error_max_mps']:.3f} m/s, RMS {s['speed_error_rms_mps']:.3f} m/s"
         f" (max where able {s['speed_error_max_able_mps']:.3f} m/s; at limits {s['limited_time_s']:.1f} s)",
+        f"top speed          {s['top_speed_kmh']:.1f} km/h   0-60 mph {_secs(s['accel_0_60mph_s'])}   "
+        f"0-100 km/h {_secs(s['accel_0_100kmh_s'])}",
+        "overspeed          " + ", ".join(f"{k} {v:.2f} s" for k, v in s["overspeed_s"].items()),
         f"transitions        {s['transitions']} ({s['engine_starts']} engine starts, {s['short_stays']} stays under 1 s)",
         "time per regime",
     ]

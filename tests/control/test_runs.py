@@ -42,6 +42,7 @@ def corrected_l100(vehicle: str, cycle: str) -> float:
 def check_common(r, *, max_transitions_per_min: float = 12.0) -> None:
     s = r.summary
     assert s["clamped_steps"] == {}, "the plant had to clamp a command"
+    assert s["overspeed_s"] == {"engine": 0.0, "mg1": 0.0, "mg2": 0.0}, "a member ran above its maximum speed"
     for name, ratio in s["limit_ratio_max"].items():
         assert ratio <= 1.0, f"limit {name} exceeded: {ratio:.4f}"
     assert s["speed_error_max_able_mps"] <= TRACK_MPS
@@ -98,6 +99,21 @@ def test_scenarios_visit_their_regimes(vehicle):
         check_common(r)
         seen |= set(r.regimes)
     assert seen == {rg.value for rg in Regime}  # every regime across the scenarios
+
+
+@pytest.mark.parametrize("vehicle", ["prius_gen2", "prius_gen4"])
+def test_wot_keeps_every_member_within_its_speed_limit_and_governs_the_top_speed(vehicle):
+    """Wide-open throttle to the governor: no overspeed anywhere; the car levels off at (never above)
+    its published top speed (vehicle.max_speed_mps; how close it gets is in docs/model.md)."""
+    s = run(vehicle, "wot").summary
+    assert s["overspeed_s"] == {"engine": 0.0, "mg1": 0.0, "mg2": 0.0}
+    top = load_params(vehicle).vehicle.max_speed_mps * 3.6
+    assert s["top_speed_kmh"] <= top + 1.0
+    assert s["accel_0_60mph_s"] is not None and s["accel_0_100kmh_s"] > s["accel_0_60mph_s"]
+
+
+def test_gen2_wot_reaches_its_published_top_speed():
+    assert run("prius_gen2", "wot").summary["top_speed_kmh"] == pytest.approx(170.0, abs=3.0)
 
 
 @pytest.mark.parametrize("vehicle", ["prius_gen2", "prius_gen4"])

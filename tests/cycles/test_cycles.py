@@ -68,6 +68,10 @@ def test_scenarios(name):
     assert c.speed_mps[0] == 0.0 and c.speed_mps[-1] == 0.0
     if name == "accel_0_100":
         assert c.full_demand and c.max_speed_mps == pytest.approx(100 / 3.6)
+    elif name == "wot":
+        # full demand from rest toward a target above every governed top speed, long enough to reach it
+        assert c.full_demand and c.max_speed_mps == pytest.approx(250 / 3.6)
+        assert np.sum(np.diff(c.time_s)[c.speed_mps[:-1] == c.max_speed_mps]) >= 100.0
     elif name == "cruise_120":
         assert c.max_speed_mps == pytest.approx(120 / 3.6)
         assert np.sum(c.speed_mps == c.max_speed_mps) >= 2

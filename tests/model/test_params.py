@@ -28,7 +28,16 @@ def test_shipped_sets_load_with_a_unit_and_source_everywhere(name):
         p = load_params(name)
     assert p.name == name
     assert p.mass.determinant > 0
-    # the Prius PSD is profile-shifted: 78 ≠ 30 + 2·23, reported as a warning only
+    # the Prius PSD is profile-shifted (78 ≠ 30 + 2·23), marked so in the YAML: no warning at all
+    assert p.gear.profile_shifted
+    assert not caught, [str(w.message) for w in caught]
+
+
+def test_unmarked_profile_shifted_teeth_warn():
+    raw = _set(_raw(), "gear.profile_shifted", False)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        params_from_mapping(raw, source_path="x.yaml")
     assert any(issubclass(w.category, ParameterWarning) and "z3 + 2·z2" in str(w.message) for w in caught)
 
 

@@ -15,6 +15,7 @@ gear:
   ring_inertia_kgm2: {value: 0.020, unit: "kg*m^2", source: "assumed (ring gear, chain sprocket)"}
   mg2_ratio: {value: 1.0, unit: "1", source: "src G3 (MG2 direct drive on the ring)"}
   final_ratio: {value: 4.113, unit: "1", source: "src G4 (ring to axle overall ratio)"}
+  profile_shifted: {value: true, unit: "bool", source: "derived: with the sourced counts 30/23/78 (ADVISOR prius_model.md: 4 planets of 23 teeth; P410 repair manual, G1) z4 - z3 = 48 differs from 2*z2 = 46, which only profile-shifted (corrected) pinions mesh"}
 engine:
   inertia_kgm2: {value: 0.18, unit: "kg*m^2", source: "assumed (literature E6: ADVISOR, Liu & Peng)"}
   max_torque_curve:
@@ -44,7 +45,7 @@ mg2:
   inertia_kgm2: {value: 0.040, unit: "kg*m^2", source: "assumed M5 (0.03-0.05 plausible)"}
   max_torque_nm: {value: 400.0, unit: "N*m", source: "src M1"}
   max_power_w: {value: 50000.0, unit: "W", source: "src M1"}
-  max_speed_rad_s: {value: 628.3, unit: "rad/s", source: "derived M2 (6000 rpm)"}
+  max_speed_rad_s: {value: 680.7, unit: "rad/s", source: "assumed (6500 rpm): no source gives the Gen 2 MG2 maximum speed; it must exceed the 6246 rpm MG2 turns at the sourced 170 km/h top speed with the sourced gearing (4.113, r 0.297 m: 36.74 rpm per km/h). The 6000 rpm used before came from an arithmetic slip in prius.md M2 (170 x 36.7 = 6239, not 5983); 6000 rpm is the Gen 1 limit (ADVISOR) and the end of ORNL's 2004 test range"}
   copper_loss_w_per_nm2: {value: 0.022, unit: "W/(N*m)^2", source: "assumed (efficiency ~0.9 at 400 N*m, 1200 rpm)"}
   proportional_loss: {value: 0.04, unit: "1", source: "assumed (peak efficiency ~0.95)"}
 battery:
@@ -71,5 +72,6 @@ vehicle:
   front_wheel_inertia_kgm2: {value: 0.815, unit: "kg*m^2", source: "assumed M6 (FASTSim default per wheel)"}
   rear_wheel_inertia_kgm2: {value: 0.815, unit: "kg*m^2", source: "assumed M6"}
   max_brake_torque_nm: {value: 6000.0, unit: "N*m", source: "assumed (~1.4 g at the test mass)"}
+  max_speed_mps: {value: 47.222, unit: "m/s", source: "src (170 km/h: prius.md M2, priuschat ken1784; maximum-cars lists 104 mph = 167.4 km/h)"}
 locks:
   mg1_lock_capacity_nm: {value: 200.0, unit: "N*m", source: "assumed (paper's MG1 'blocked' regime; holds > 6x the engine's reaction on the sun)"}

@@ -15,6 +15,7 @@ gear:
   ring_inertia_kgm2: {value: 0.020, unit: "kg*m^2", source: "assumed"}
   mg2_ratio: {value: 3.118, unit: "1", source: "src (Nikkei; MathWorks PowerSplitHEV_params.m)"}
   final_ratio: {value: 2.834, unit: "1", source: "src (P610 ring to axle 2.834; EPA test-car axle ratio 2.83)"}
+  profile_shifted: {value: true, unit: "bool", source: "derived: with the sourced counts 30/23/78 (ADVISOR prius_model.md: 4 planets of 23 teeth; P410 repair manual, G1) z4 - z3 = 48 differs from 2*z2 = 46, which only profile-shifted (corrected) pinions mesh"}
 engine:
   inertia_kgm2: {value: 0.18, unit: "kg*m^2", source: "assumed (as Gen 2)"}
   max_torque_curve:
@@ -71,5 +72,6 @@ vehicle:
   front_wheel_inertia_kgm2: {value: 0.815, unit: "kg*m^2", source: "src (FASTSim wheel_inertia 0.815 per wheel)"}
   rear_wheel_inertia_kgm2: {value: 0.815, unit: "kg*m^2", source: "src (FASTSim)"}
   max_brake_torque_nm: {value: 7000.0, unit: "N*m", source: "assumed"}
+  max_speed_mps: {value: 50.0, unit: "m/s", source: "src, weak (180 km/h = the 'estimated 112 mph' of maplecar.ca for the Prius Prime, same P610 drive; no Toyota figure found, maps.md 5c)"}
 locks:
   mg1_lock_capacity_nm: {value: 200.0, unit: "N*m", source: "assumed"}
