@@ -398,7 +398,7 @@ def compute(run: RunData) -> AnalysisResult:
             "battery_terminal": g("battery_terminal_j"),
             "road_loads": g("rolling_j", "aero_j", "grade_j"),
             "brakes": g("brake_j"),
-            "losses": g("engine_loss_j", "mg1_loss_j", "mg2_loss_j", "battery_loss_j", "lock_friction_j"),
+            "losses": g("engine_loss_j", "mg1_loss_j", "mg2_loss_j", "battery_loss_j", "lock_friction_j", "transaxle_loss_j"),
             "aux": g("aux_load_j"),
             "kinetic_change": g("kinetic_change_j"),
             "residual": g("residual_j"),
@@ -406,7 +406,7 @@ def compute(run: RunData) -> AnalysisResult:
         res.energy_j = {k: v for k, v in energy.items() if v is not None}
         if "residual_j" in delta:
             scale_keys = ("engine_shaft_j", "mg1_shaft_j", "mg2_shaft_j", "rolling_j", "aero_j", "grade_j",
-                          "brake_j", "lock_friction_j", "kinetic_change_j")
+                          "brake_j", "lock_friction_j", "transaxle_loss_j", "kinetic_change_j")
             scale = sum(abs(delta.get(k, 0.0)) for k in scale_keys)
             if scale == 0.0:  # a ledger without the mechanical terms: relative to the energy sources
                 scale = abs(delta.get("fuel_chemical_j", 0.0)) + abs(delta.get("battery_chemical_j", 0.0))

@@ -4,8 +4,8 @@ Each component is a frozen dataclass of validated SI parameters with the small p
 integrator and the controllers need (limits, losses, fuel). Torques are signed: positive = motoring
 in the positive direction of rotation of the shaft it acts on. Speeds in rad/s, powers in W.
 
-Pure Python on floats: these functions run several times per 1 ms step, so they avoid numpy's
-per-call overhead.
+Scalar calls stay on floats (the controllers call them several times per period); the maps are
+evaluated by the kernel's compiled functions, and the fuel and loss functions also take arrays.
 """
 
 from __future__ import annotations
@@ -13,6 +13,11 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from . import kernel, maps
 
 GRAVITY_MPS2 = 9.80665
 
@@ -48,6 +53,8 @@ class GearSet:
     mg2_ratio: float  # MG2 shaft speed / ring speed (1 for Gen 2, 3.118 for Gen 4)
     final_ratio: float  # i_t = i0·i1·i2, ring speed / wheel speed (erratum 2)
     profile_shifted: bool = False  # z4 ≠ z3 + 2·z2 is intended (profile-shifted pinions)
+    transaxle_mesh_efficiency: float = 1.0  # gear train ring → wheels: loss (1 − η)·|machine torque at the ring|
+    transaxle_spin_loss_nm_per_rad_s: float = 0.0  # drag torque at the ring per rad/s of ring speed
 
     @property
     def i(self) -> float:
@@ -79,10 +86,11 @@ class GearSet:
 class Engine:
     """Spark-ignition engine on the carrier.
 
-    Fuel use follows a Willans-type model with a load penalty (fitted to the sourced best BSFC):
-    fuel power P_f = ω·(T + T_f(ω)) / η_i + k·ω·T², with friction torque
-    T_f(ω) = c0 + c1·|ω| + c2·ω². The friction torque is also the drag torque when not fuelled.
-    The best efficiency at speed ω is at T* = sqrt(T_f / (k·η_i)).
+    Fuel use is a map: fuel rate (g/s) over speed × brake torque, interpolated smoothly (bicubic
+    Hermite, :mod:`.maps`; the same function the integrator uses). The friction torque
+    T_f(ω) = c0 + c1·|ω| + c2·ω² is the drag torque when not fuelled.
+
+    The fuel functions accept floats or numpy arrays (broadcast), for optimisers that evaluate a grid.
     """
 
     inertia_kgm2: float
@@ -91,15 +99,25 @@ class Engine:
     firing_speed_rad_s: float  # fuel is injected only from this speed up (cranked by MG1)
     min_running_speed_rad_s: float  # a fuelled engine below this speed stalls (fuel cut)
     max_speed_rad_s: float  # fuel cut above this speed
-    indicated_efficiency: float  # η_i
+    fuel_map_speed_rad_s: tuple[float, ...]
+    fuel_map_torque_nm: tuple[float, ...]
+    fuel_map_g_per_s: tuple[tuple[float, ...], ...]  # [speed][torque]
     friction_nm: float  # c0
     friction_nm_per_rad_s: float  # c1
     friction_nm_per_rad_s2: float  # c2
-    load_penalty_per_nm: float  # k, 1/(N·m)
     fuel_lhv_j_per_kg: float
     fuel_density_kg_per_l: float
     hold_capacity_nm: float  # static friction torque that holds a stopped engine (carrier lock)
     one_way_clutch: bool  # forbids ω1 < 0 (reaction unbounded in the positive direction)
+
+    @cached_property
+    def fuel_map_packed(self) -> np.ndarray:
+        """The fuel map packed for :func:`kernel.map2` (layout in :mod:`.maps`)."""
+        return maps.pack(self.fuel_map_speed_rad_s, self.fuel_map_torque_nm, self.fuel_map_g_per_s)
+
+    @cached_property
+    def _fuel_map(self):
+        return maps.as_kernel_array(self.fuel_map_packed)
 
     def max_torque_nm(self, omega_rad_s: float) -> float:
         """Full-load brake torque, N·m, at engine speed ω (0 outside the running range)."""
@@ -112,47 +130,94 @@ class Engine:
         w = abs(omega_rad_s)
         return self.friction_nm + w * (self.friction_nm_per_rad_s + w * self.friction_nm_per_rad_s2)
 
-    def fuel_power_w(self, omega_rad_s: float, torque_nm: float) -> float:
-        """Fuel chemical power, W, of a fuelled engine delivering torque_nm at ω (Willans + load penalty)."""
-        w = omega_rad_s
-        return w * (torque_nm + self.friction_torque_nm(w)) / self.indicated_efficiency + (
-            self.load_penalty_per_nm * w * torque_nm * torque_nm
-        )
+    def fuel_rate_g_per_s(self, omega_rad_s, torque_nm):
+        """Fuel mass rate, g/s, of a fuelled engine at (ω, T) from the map (floats or arrays)."""
+        if np.ndim(omega_rad_s) == 0 and np.ndim(torque_nm) == 0:
+            return kernel.map2(self._fuel_map, 0, float(omega_rad_s), float(torque_nm))
+        w, t, out = _flat_pair(omega_rad_s, torque_nm)
+        kernel.map2_many(self._fuel_map, 0, w, t, out)
+        return out.reshape(np.broadcast(np.asarray(omega_rad_s), np.asarray(torque_nm)).shape)
 
-    def fuel_rate_g_per_s(self, omega_rad_s: float, torque_nm: float) -> float:
-        """Fuel mass rate, g/s, of a fuelled engine at (ω, T)."""
-        return 1000.0 * self.fuel_power_w(omega_rad_s, torque_nm) / self.fuel_lhv_j_per_kg
+    def fuel_power_w(self, omega_rad_s, torque_nm):
+        """Fuel chemical power, W, of a fuelled engine delivering torque_nm at ω (floats or arrays)."""
+        return self.fuel_rate_g_per_s(omega_rad_s, torque_nm) * (self.fuel_lhv_j_per_kg / 1000.0)
 
-    def bsfc_g_per_kwh(self, omega_rad_s: float, torque_nm: float) -> float:
-        """Brake-specific fuel consumption, g/kWh, at (ω, T > 0)."""
-        return 3.6e6 * self.fuel_rate_g_per_s(omega_rad_s, torque_nm) / (omega_rad_s * torque_nm)
+    def bsfc_g_per_kwh(self, omega_rad_s, torque_nm):
+        """Brake-specific fuel consumption, g/kWh, at (ω, T > 0) (floats or arrays)."""
+        return 3.6e6 * self.fuel_rate_g_per_s(omega_rad_s, torque_nm) / (np.asarray(omega_rad_s) * np.asarray(torque_nm))
+
+    def efficiency(self, omega_rad_s, torque_nm):
+        """Brake efficiency ω·T / fuel power (floats or arrays)."""
+        return np.asarray(omega_rad_s) * np.asarray(torque_nm) / self.fuel_power_w(omega_rad_s, torque_nm)
 
     def best_efficiency_torque_nm(self, omega_rad_s: float) -> float:
-        """Torque of best efficiency at speed ω, N·m, limited to full load: T* = sqrt(T_f/(k·η_i))."""
-        t_star = math.sqrt(
-            self.friction_torque_nm(omega_rad_s) / (self.load_penalty_per_nm * self.indicated_efficiency)
-        )
-        return min(t_star, self.max_torque_nm(omega_rad_s))
+        """Torque of best efficiency at speed ω, N·m, on the map up to full load (a 1 N·m scan)."""
+        t_max = self.max_torque_nm(omega_rad_s)
+        if t_max <= 0.0:
+            return 0.0
+        torques = np.linspace(min(1.0, t_max), t_max, max(2, int(t_max) + 1))
+        return float(torques[int(np.argmax(self.efficiency(np.full_like(torques, omega_rad_s), torques)))])
+
+
+def _flat_pair(a, b):
+    """Broadcast two arguments to flat float arrays (lists when the kernel runs as Python) and an output."""
+    x, y = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    out = np.empty(x.size)
+    x, y = np.ascontiguousarray(x).reshape(-1), np.ascontiguousarray(y).reshape(-1)
+    if not kernel.jit_enabled():
+        return x.tolist(), y.tolist(), out
+    return x, y, out
 
 
 @dataclass(frozen=True)
 class ElectricMachine:
     """Permanent-magnet motor/generator with its inverter.
 
-    Envelope: |T| ≤ min(max_torque, max_power/|ω|); no torque that accelerates it beyond max_speed.
-    Losses P_loss = k_cu·T² + k_p·|T·ω| (copper and speed-proportional losses; both vanish at zero
-    torque), so electrical power P_e = T·ω + P_loss holds in both motor and generator quadrants.
+    Envelope: |T| ≤ min(max_torque, max_power/|ω|); no motoring torque beyond max_speed (the
+    inverter cuts out; braking torque remains). Losses from an efficiency map η(|ω|, |T|) (mirror-
+    symmetric, as the sources give it): motoring loss |Tω|(1/η − 1), generating loss |Tω|(1 − η),
+    none at zero torque; below the map's lowest speed the loss is held (copper loss depends on the
+    torque, not the speed). The loss table is interpolated smoothly (:mod:`.maps`), so electrical
+    power P_e = T·ω + P_loss holds in both quadrants. Functions accept floats or numpy arrays.
     """
 
     inertia_kgm2: float
     max_torque_nm: float
     max_power_w: float
     max_speed_rad_s: float
-    copper_loss_w_per_nm2: float
-    proportional_loss: float  # fraction of |mechanical power|
+    efficiency_map_speed_rad_s: tuple[float, ...]  # |ω| > 0, increasing
+    efficiency_map_torque_nm: tuple[float, ...]  # |T| > 0, increasing
+    efficiency_map: tuple[tuple[float, ...], ...]  # [speed][torque], machine + inverter
 
-    def torque_limits_nm(self, omega_rad_s: float) -> tuple[float, float]:
-        """(min, max) shaft torque, N·m, available at speed ω."""
+    @cached_property
+    def loss_map_packed(self) -> np.ndarray:
+        """The loss map (W over ω ≥ 0 × signed torque) packed for :func:`kernel.map2`."""
+        w = np.asarray(self.efficiency_map_speed_rad_s, dtype=float)
+        t = np.asarray(self.efficiency_map_torque_nm, dtype=float)
+        eta = np.asarray(self.efficiency_map, dtype=float)
+        p = w[:, None] * t[None, :]
+        motoring = p * (1.0 / eta - 1.0)
+        generating = p * (1.0 - eta)
+        loss = np.hstack([generating[:, ::-1], np.zeros((w.size, 1)), motoring])
+        torques = np.concatenate([-t[::-1], [0.0], t])
+        speeds = w
+        if w[0] > 0.0:
+            speeds = np.concatenate([[0.0], w])
+            loss = np.vstack([loss[0], loss])
+        return maps.pack(speeds, torques, loss)
+
+    @cached_property
+    def _loss_map(self):
+        return maps.as_kernel_array(self.loss_map_packed)
+
+    def torque_limits_nm(self, omega_rad_s):
+        """(min, max) shaft torque, N·m, available at speed ω (floats, or arrays of limits)."""
+        if np.ndim(omega_rad_s) != 0:
+            w = np.asarray(omega_rad_s, dtype=float)
+            t_max = np.minimum(self.max_torque_nm, self.max_power_w / np.maximum(np.abs(w), 1e-300))
+            hi = np.where(w >= self.max_speed_rad_s, np.minimum(t_max, 0.0), t_max)
+            lo = np.where(w <= -self.max_speed_rad_s, np.maximum(-t_max, 0.0), -t_max)
+            return lo, hi
         w = abs(omega_rad_s)
         t_max = self.max_torque_nm
         if w * t_max > self.max_power_w:
@@ -164,15 +229,19 @@ class ElectricMachine:
             lo = max(lo, 0.0)
         return lo, hi
 
-    def loss_w(self, omega_rad_s: float, torque_nm: float) -> float:
-        """Machine + inverter losses, W, ≥ 0."""
-        return self.copper_loss_w_per_nm2 * torque_nm * torque_nm + self.proportional_loss * abs(
-            torque_nm * omega_rad_s
-        )
+    def loss_w(self, omega_rad_s, torque_nm):
+        """Machine + inverter losses, W, ≥ 0 (floats or arrays)."""
+        if np.ndim(omega_rad_s) == 0 and np.ndim(torque_nm) == 0:
+            return kernel.loss_map_w(self._loss_map, 0, float(omega_rad_s), float(torque_nm))
+        w, t, out = _flat_pair(omega_rad_s, torque_nm)
+        kernel.loss_map_many(self._loss_map, 0, w, t, out)
+        return out.reshape(np.broadcast(np.asarray(omega_rad_s), np.asarray(torque_nm)).shape)
 
-    def electric_power_w(self, omega_rad_s: float, torque_nm: float) -> float:
-        """Electrical power drawn from the DC bus, W (negative when generating)."""
-        return torque_nm * omega_rad_s + self.loss_w(omega_rad_s, torque_nm)
+    def electric_power_w(self, omega_rad_s, torque_nm):
+        """Electrical power drawn from the DC bus, W (negative when generating; floats or arrays)."""
+        if np.ndim(omega_rad_s) == 0 and np.ndim(torque_nm) == 0:
+            return torque_nm * omega_rad_s + self.loss_w(omega_rad_s, torque_nm)
+        return np.asarray(torque_nm) * np.asarray(omega_rad_s) + self.loss_w(omega_rad_s, torque_nm)
 
 
 @dataclass(frozen=True)

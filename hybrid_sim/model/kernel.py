@@ -44,7 +44,7 @@ OVERSPEED_ENGINE, OVERSPEED_MG1, OVERSPEED_MG2 = 32, 64, 128
 # out[OUT_SPEED_RATIO + k]: the largest |ω|/ω_max of member k (engine, MG1, MG2) over an advance
 OUT_SPEED_RATIO = 11
 
-N_ACC = 16  # ledger accumulators (powertrain._ACC)
+N_ACC = 17  # ledger accumulators (powertrain._ACC)
 N_Y = 5 + N_ACC  # θ1, θ4, ω1, ω4, SOC, accumulators
 N_R = N_Y - 2  # rates: θ̈1, θ̈4, dSOC/dt, accumulator rates
 N_OUT = 16
@@ -63,14 +63,14 @@ P_E_FIRING = 9
 P_E_C0 = 10  # friction c0, N·m
 P_E_C1 = 11  # c1, N·m/(rad/s)
 P_E_C2 = 12  # c2, N·m/(rad/s)²
-P_E_INV_ETA = 13  # 1/η_i
-P_E_LOAD_PENALTY = 14  # 1/(N·m)
+P_E_LHV_G = 13  # fuel lower heating value, J/g
+P_MAP_FUEL = 14  # offset in P of the packed engine fuel map (rad/s, N·m -> g/s; model.maps)
 P_E_INV_LHV_G = 15  # 1000/LHV, g/J
 P_E_HOLD_LO = 16  # engine hold reaction bounds, N·m
 P_E_HOLD_HI = 17
-P_M1 = 18  # MG1 block: max torque N·m, max power W, max speed rad/s, k_cu W/(N·m)², k_p
+P_M1 = 18  # MG1 block: max torque N·m, max power W, max speed rad/s, offset of its packed loss map, spare
 P_M2 = 23  # MG2 block, same layout
-M_MAX_T, M_MAX_P, M_MAX_SPEED, M_KCU, M_KP = 0, 1, 2, 3, 4
+M_MAX_T, M_MAX_P, M_MAX_SPEED, M_MAP = 0, 1, 2, 3
 P_B_AUX = 28  # battery: aux load W
 P_B_INV_CAP = 29  # 1/capacity, 1/C
 P_B_R_DIS = 30  # Ω
@@ -85,13 +85,16 @@ P_V_AERO = 38  # ½ρc_xA, kg/m
 P_V_MAX_BRAKE = 39  # N·m
 P_SUN_CAP = 40  # sun lock capacity, N·m
 P_SNAP = 41  # per element k: (M⁻¹g)_0, (M⁻¹g)_1, g·M⁻¹g at P_SNAP + 3k
-N_P = P_SNAP + 9
+P_TX_MESH_LOSS = 50  # transaxle: 1 − mesh efficiency of the gear train ring → wheels
+P_TX_SPIN = 51  # transaxle spin (drag) loss at the ring, N·m per rad/s
+N_P = 52  # the packed maps follow the constants (their offsets at P_MAP_FUEL, P_M1/P_M2 + M_MAP)
 
 # ---- c: the constants of one integration interval (contact set, slip directions, OCV held)
 C_Q1, C_Q4, C_P11, C_P12, C_P21, C_P22 = 0, 1, 2, 3, 4, 5
 C_D_ENGINE, C_FUELLED, C_ENGINE_NM, C_MG1_NM, C_MG2_NM = 6, 7, 8, 9, 10
-C_KCU1, C_KP1, C_KCU2, C_KP2, C_OCV, C_OCV2 = 11, 12, 13, 14, 15, 16
-C_LOAD_TERM, C_SUN_FRICTION, C_D_WHEEL, C_WHEEL_CAP, C_BRAKE_PER_V = 17, 18, 19, 20, 21
+C_TX_MESH = 11  # transaxle mesh loss torque at the ring, N·m, signed: −d_wheel·(1 − η)·|k·M_mg2 − i·M3|
+C_OCV, C_OCV2 = 15, 16
+C_SUN_FRICTION, C_D_WHEEL, C_WHEEL_CAP, C_BRAKE_PER_V = 18, 19, 20, 21
 N_C = 22
 
 
@@ -150,6 +153,78 @@ def interp(x, xs, ys):
 
 
 @_compile_inline
+def segment(M, base, n, x):
+    """Index lo in [0, n-2] of the grid segment M[base+lo] <= x < M[base+lo+1] (bisection)."""
+    lo, hi = 0, n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if x < M[base + mid]:
+            hi = mid
+        else:
+            lo = mid
+    return lo
+
+
+@_compile
+def map2(M, b, x, y):
+    """Bicubic Hermite interpolation of the packed map at M[b:] (layout in model.maps), C¹; the
+    arguments are held at the grid's edges."""
+    nx = int(M[b])
+    ny = int(M[b + 1])
+    bx = b + 2
+    by = bx + nx
+    bf = by + ny
+    nn = nx * ny
+    x = py_min(py_max(x, M[bx]), M[bx + nx - 1])
+    y = py_min(py_max(y, M[by]), M[by + ny - 1])
+    i = segment(M, bx, nx, x)
+    j = segment(M, by, ny, y)
+    hx = M[bx + i + 1] - M[bx + i]
+    hy = M[by + j + 1] - M[by + j]
+    u = (x - M[bx + i]) / hx
+    v = (y - M[by + j]) / hy
+    u2, v2 = u * u, v * v
+    u3, v3 = u2 * u, v2 * v
+    a0, a1 = 2.0 * u3 - 3.0 * u2 + 1.0, 3.0 * u2 - 2.0 * u3
+    c0, c1 = (u3 - 2.0 * u2 + u) * hx, (u3 - u2) * hx
+    b0, b1 = 2.0 * v3 - 3.0 * v2 + 1.0, 3.0 * v2 - 2.0 * v3
+    d0, d1 = (v3 - 2.0 * v2 + v) * hy, (v3 - v2) * hy
+    k00 = bf + i * ny + j
+    k10 = k00 + ny
+    value = (M[k00] * a0 * b0 + M[k10] * a1 * b0 + M[k00 + 1] * a0 * b1 + M[k10 + 1] * a1 * b1)
+    k = k00 + nn
+    value += M[k] * c0 * b0 + M[k + ny] * c1 * b0 + M[k + 1] * c0 * b1 + M[k + ny + 1] * c1 * b1
+    k += nn
+    value += M[k] * a0 * d0 + M[k + ny] * a1 * d0 + M[k + 1] * a0 * d1 + M[k + ny + 1] * a1 * d1
+    k += nn
+    value += M[k] * c0 * d0 + M[k + ny] * c1 * d0 + M[k + 1] * c0 * d1 + M[k + ny + 1] * c1 * d1
+    return value
+
+
+@_compile
+def loss_map_w(M, b, omega_rad_s, torque_nm):
+    """Machine + inverter loss, W, >= 0, from the packed loss map at M[b:] over (|ω|, signed torque):
+    the map is stored for ω >= 0; a machine turning backwards has the losses of (−ω, −T)."""
+    if omega_rad_s < 0.0:
+        return py_max(map2(M, b, -omega_rad_s, -torque_nm), 0.0)
+    return py_max(map2(M, b, omega_rad_s, torque_nm), 0.0)
+
+
+@_compile
+def map2_many(M, b, xs, ys, out):
+    """map2 at every (xs[k], ys[k]) into out[k] (the vectorised component API)."""
+    for k in range(len(xs)):
+        out[k] = map2(M, b, xs[k], ys[k])
+
+
+@_compile
+def loss_map_many(M, b, omegas, torques, out):
+    """loss_map_w at every (omegas[k], torques[k]) into out[k]."""
+    for k in range(len(omegas)):
+        out[k] = loss_map_w(M, b, omegas[k], torques[k])
+
+
+@_compile_inline
 def engine_friction_nm(P, omega_rad_s):
     """Friction (drag) torque magnitude T_f(ω) = c0 + c1|ω| + c2ω², N·m."""
     w = abs(omega_rad_s)
@@ -173,9 +248,8 @@ def machine_limits_nm(P, block, omega_rad_s):
 
 @_compile_inline
 def machine_electric_w(P, block, omega_rad_s, torque_nm):
-    """Electrical power drawn from the bus, W: T·ω + k_cu·T² + k_p·|T·ω| (components.ElectricMachine)."""
-    return torque_nm * omega_rad_s + (
-        P[block + M_KCU] * torque_nm * torque_nm + P[block + M_KP] * abs(torque_nm * omega_rad_s))
+    """Electrical power drawn from the bus, W: T·ω + loss map (components.ElectricMachine)."""
+    return torque_nm * omega_rad_s + loss_map_w(P, int(P[block + M_MAP]), omega_rad_s, torque_nm)
 
 
 @_compile
@@ -296,11 +370,19 @@ def independent(mask):
     return 5 if mask == 7 else mask
 
 
+@_compile_inline
+def transaxle_mesh_nm(P, mg2_nm, m3):
+    """Magnitude of the transaxle's mesh loss torque at the ring, N·m: (1 − η)·|k·M_mg2 − i·M3|, the
+    share of the torque the machines put through the gear train to the wheels (Coulomb-like: it
+    opposes the motion, and a held car has none)."""
+    return P[P_TX_MESH_LOSS] * abs(P[P_K] * mg2_nm - P[P_I] * m3)
+
+
 @_compile
 def generalized_forces(P, w1, w4, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, mask, d0, d1, d2):
     """Q1, Q4 of eq. (28), corrected, with the Coulomb friction of slipping elements; also M1 applied.
 
-    Q1 = M1 + (1 + i)·M3,  Q4 = k·M_mg2 − i·M3 − (r/i_t)·(F_aero + F_grade) + τ_wheel.
+    Q1 = M1 + (1 + i)·M3,  Q4 = k·M_mg2 − i·M3 − (r/i_t)·(F_aero + F_grade) + τ_wheel − τ_transaxle.
     d0, d1, d2 are the slip directions (frozen over an interval: a sign change is an event)."""
     i = P[P_I]
     if fuelled:
@@ -314,9 +396,9 @@ def generalized_forces(P, w1, w4, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_
         m3 -= d1 * P[P_SUN_CAP]
     v = w4 / P[P_IT] * P[P_R]
     aero_n = P[P_V_AERO] * v * abs(v)
-    q4 = P[P_K] * mg2_nm - i * m3 - P[P_R] / P[P_IT] * (aero_n + P[P_V_GRADE])
+    q4 = P[P_K] * mg2_nm - i * m3 - P[P_R] / P[P_IT] * (aero_n + P[P_V_GRADE]) - P[P_TX_SPIN] * w4
     if not mask & 4:
-        q4 -= d2 * cap_w
+        q4 -= d2 * (cap_w + transaxle_mesh_nm(P, mg2_nm, m3))
     return m1 + (1.0 + i) * m3, q4, m1
 
 
@@ -383,17 +465,13 @@ def interval_constants(P, S, ocv_s, ocv_v, y0, dirs, engine_nm, mg1_nm, mg2_nm, 
     m3 = mg1_nm - sun_friction_nm
     base = 10 * independent(mask)
     c[C_Q1] = (engine_nm if fuelled else 0.0) + P[P_ONE_I] * m3
-    c[C_Q4] = P[P_K] * mg2_nm - i * m3 - P[P_R_IT] * P[P_V_GRADE] - d_wheel * cap_w
+    c[C_TX_MESH] = -d_wheel * transaxle_mesh_nm(P, mg2_nm, m3)
+    c[C_Q4] = P[P_K] * mg2_nm - i * m3 - P[P_R_IT] * P[P_V_GRADE] - d_wheel * cap_w + c[C_TX_MESH]
     c[C_P11], c[C_P12], c[C_P21], c[C_P22] = S[base], S[base + 1], S[base + 2], S[base + 3]
     c[C_D_ENGINE] = d_engine
     c[C_FUELLED] = 1.0 if fuelled else 0.0
     c[C_ENGINE_NM], c[C_MG1_NM], c[C_MG2_NM] = engine_nm, mg1_nm, mg2_nm
-    c[C_KCU1] = P[P_M1 + M_KCU] * mg1_nm * mg1_nm
-    c[C_KP1] = P[P_M1 + M_KP] * abs(mg1_nm)
-    c[C_KCU2] = P[P_M2 + M_KCU] * mg2_nm * mg2_nm
-    c[C_KP2] = P[P_M2 + M_KP] * abs(mg2_nm)
     c[C_OCV], c[C_OCV2] = ocv, ocv * ocv
-    c[C_LOAD_TERM] = P[P_E_LOAD_PENALTY] * engine_nm * engine_nm
     c[C_SUN_FRICTION] = sun_friction_nm
     c[C_D_WHEEL] = d_wheel
     c[C_WHEEL_CAP] = cap_w
@@ -419,24 +497,22 @@ def rates(P, c, w1, w4, out, o):
     else:
         m1 = engine_nm if fuelled else 0.0
     q1 = c[C_Q1] + (m1 if d_engine != 0.0 else 0.0)
-    q4 = c[C_Q4] - P[P_R_IT] * aero_n
+    spin_nm = P[P_TX_SPIN] * w4
+    q4 = c[C_Q4] - P[P_R_IT] * aero_n - spin_nm
     w3 = P[P_ONE_I] * w1 - i * w4
     w_mg2 = P[P_K] * w4
     pm1 = c[C_MG1_NM] * w3
     pm2 = c[C_MG2_NM] * w_mg2
-    pe1 = pm1 + c[C_KCU1] + c[C_KP1] * abs(w3)
-    pe2 = pm2 + c[C_KCU2] + c[C_KP2] * abs(w_mg2)
+    pe1 = pm1 + loss_map_w(P, int(P[P_M1 + M_MAP]), w3, c[C_MG1_NM])
+    pe2 = pm2 + loss_map_w(P, int(P[P_M2 + M_MAP]), w_mg2, c[C_MG2_NM])
     aux = P[P_B_AUX]
     p_bus = pe1 + pe2 + aux
     r_int = P[P_B_R_DIS] if p_bus > 0.0 else P[P_B_R_CHG]
     ocv = c[C_OCV]
     disc = c[C_OCV2] - 4.0 * r_int * p_bus
     current = 2.0 * p_bus / (ocv + math.sqrt(disc if disc > 0.0 else 0.0))
-    if fuelled:
-        aw1 = abs(w1)
-        fuel_w = w1 * (engine_nm + c0 + aw1 * (c1 + aw1 * c2)) * P[P_E_INV_ETA] + c[C_LOAD_TERM] * w1
-    else:
-        fuel_w = 0.0
+    fuel_g = map2(P, int(P[P_MAP_FUEL]), w1, engine_nm) if fuelled else 0.0
+    fuel_w = fuel_g * P[P_E_LHV_G]
     speed = c[C_D_WHEEL] * v  # |v| while slipping in direction d_wheel
     out[o] = c[C_P11] * q1 + c[C_P12] * q4
     out[o + 1] = c[C_P21] * q1 + c[C_P22] * q4
@@ -456,7 +532,8 @@ def rates(P, c, w1, w4, out, o):
     out[o + 15] = c[C_BRAKE_PER_V] * speed
     out[o + 16] = c[C_SUN_FRICTION] * w3  # lock_friction
     out[o + 17] = speed  # distance
-    out[o + 18] = fuel_w * P[P_E_INV_LHV_G]  # fuel_g
+    out[o + 18] = fuel_g  # fuel_g
+    out[o + 19] = (spin_nm - c[C_TX_MESH]) * w4  # transaxle_loss (mesh + spin), >= 0
 
 
 @_compile

@@ -95,18 +95,19 @@ SCHEMA: dict[str, dict[str, tuple[str, Check | None]]] = {
         "mg2_ratio": ("1", POSITIVE),
         "final_ratio": ("1", POSITIVE),
         "profile_shifted": ("bool", BOOL),
+        "transaxle_mesh_efficiency": ("1", EFFICIENCY),
+        "transaxle_spin_loss_nm_per_rad_s": ("N*m*s/rad", NON_NEGATIVE),
     },
     "engine": {
         "inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
         "max_torque_curve": ("rad/s -> N*m", None),
+        "fuel_map": ("rad/s, N*m -> g/s", None),
         "firing_speed_rad_s": ("rad/s", POSITIVE),
         "min_running_speed_rad_s": ("rad/s", POSITIVE),
         "max_speed_rad_s": ("rad/s", POSITIVE),
-        "indicated_efficiency": ("1", EFFICIENCY),
         "friction_nm": ("N*m", NON_NEGATIVE),
         "friction_nm_per_rad_s": ("N*m*s/rad", NON_NEGATIVE),
         "friction_nm_per_rad_s2": ("N*m*s^2/rad^2", NON_NEGATIVE),
-        "load_penalty_per_nm": ("1/(N*m)", POSITIVE),
         "fuel_lhv_j_per_kg": ("J/kg", POSITIVE),
         "fuel_density_kg_per_l": ("kg/L", POSITIVE),
         "hold_capacity_nm": ("N*m", NON_NEGATIVE),
@@ -145,8 +146,7 @@ _MACHINE_SCHEMA: dict[str, tuple[str, Check | None]] = {
     "max_torque_nm": ("N*m", POSITIVE),
     "max_power_w": ("W", POSITIVE),
     "max_speed_rad_s": ("rad/s", POSITIVE),
-    "copper_loss_w_per_nm2": ("W/(N*m)^2", NON_NEGATIVE),
-    "proportional_loss": ("1", (lambda v: 0.0 <= v < 1.0, "must be within [0, 1)")),
+    "efficiency_map": ("rad/s, N*m -> 1", None),
 }
 SCHEMA["mg1"] = dict(_MACHINE_SCHEMA)
 SCHEMA["mg2"] = dict(_MACHINE_SCHEMA)
@@ -277,6 +277,30 @@ def _table(value: Any, full: str, x_key: str, y_key: str, where: str) -> tuple[t
     return xs, ys
 
 
+def _map(value: Any, full: str, z_key: str, where: str, check: Callable[[float], bool], requirement: str
+         ) -> tuple[tuple[float, ...], tuple[float, ...], tuple[tuple[float, ...], ...]]:
+    """A 2-D map {speed_rad_s: [...], torque_nm: [...], <z_key>: [[...] per speed]} validated."""
+    if not isinstance(value, Mapping) or not all(k in value for k in ("speed_rad_s", "torque_nm", z_key)):
+        raise ParameterError(f"{where}: parameter '{full}' must be a map with 'speed_rad_s', 'torque_nm' and '{z_key}'")
+    try:
+        xs = tuple(float(x) for x in value["speed_rad_s"])
+        ys = tuple(float(y) for y in value["torque_nm"])
+        zs = tuple(tuple(float(z) for z in row) for row in value[z_key])
+    except (TypeError, ValueError):
+        raise ParameterError(f"{where}: parameter '{full}' must hold lists of numbers") from None
+    if len(xs) < 2 or len(ys) < 2 or len(zs) != len(xs) or any(len(row) != len(ys) for row in zs):
+        raise ParameterError(f"{where}: parameter '{full}.{z_key}' must have one row of {len(ys)} values per speed "
+                             f"({len(xs)} rows), with 2 or more speeds and torques")
+    for key, axis in (("speed_rad_s", xs), ("torque_nm", ys)):
+        if not all(math.isfinite(v) for v in axis) or any(b <= a for a, b in zip(axis, axis[1:])):
+            raise ParameterError(f"{where}: parameter '{full}.{key}' = {list(axis)} must be finite and increase strictly")
+    for i, row in enumerate(zs):
+        for j, z in enumerate(row):
+            if not (math.isfinite(z) and check(z)):
+                raise ParameterError(f"{where}: parameter '{full}.{z_key}'[{i}][{j}] = {z!r} {requirement}")
+    return xs, ys, zs
+
+
 def _build(raw: Mapping[str, Any], values: dict[str, dict[str, Any]], where: str) -> Params:
     g = values["gear"]
     if g["ring_teeth"] <= g["sun_teeth"]:
@@ -304,10 +328,20 @@ def _build(raw: Mapping[str, Any], values: dict[str, dict[str, Any]], where: str
             f"{where}: parameter 'engine.hold_capacity_nm' = {e['hold_capacity_nm']} must be >= the kinetic "
             f"friction at rest 'engine.friction_nm' = {e['friction_nm']} (static friction >= kinetic)"
         )
-    engine = Engine(max_torque_speed_rad_s=speeds, max_torque_nm_table=torques, **e)
+    fw, ft, fz = _map(e.pop("fuel_map"), "engine.fuel_map", "fuel_g_per_s", where, lambda v: v > 0.0, "must be > 0")
+    engine = Engine(max_torque_speed_rad_s=speeds, max_torque_nm_table=torques, fuel_map_speed_rad_s=fw,
+                    fuel_map_torque_nm=ft, fuel_map_g_per_s=fz, **e)
 
-    mg1 = ElectricMachine(**values["mg1"])
-    mg2 = ElectricMachine(**values["mg2"])
+    machines = []
+    for name in ("mg1", "mg2"):
+        m = dict(values[name])
+        mw, mt, mz = _map(m.pop("efficiency_map"), f"{name}.efficiency_map", "efficiency", where,
+                          lambda v: 0.0 < v <= 1.0, "must be within (0, 1]")
+        if mw[0] <= 0.0 or mt[0] <= 0.0:
+            raise ParameterError(f"{where}: parameter '{name}.efficiency_map' must start above zero speed and torque "
+                                 "(efficiency is undefined there)")
+        machines.append(ElectricMachine(efficiency_map_speed_rad_s=mw, efficiency_map_torque_nm=mt, efficiency_map=mz, **m))
+    mg1, mg2 = machines
 
     b = dict(values["battery"])
     socs, volts = _table(b.pop("ocv_curve"), "battery.ocv_curve", "soc", "voltage_v", where)

@@ -65,6 +65,7 @@ _ACC = (
     "lock_friction_j",
     "distance_m",
     "fuel_g",
+    "transaxle_loss_j",
 )
 _N_ACC = len(_ACC)
 assert _N_ACC == kernel.N_ACC
@@ -88,6 +89,7 @@ LEDGER_KEYS: tuple[str, ...] = (
     "grade_j",
     "brake_j",
     "lock_friction_j",
+    "transaxle_loss_j",
     "kinetic_j",
     "kinetic_change_j",
     "residual_j",
@@ -184,6 +186,7 @@ def ledger_residual_rel(ledger: Mapping[str, float]) -> float:
             "grade_j",
             "brake_j",
             "lock_friction_j",
+            "transaxle_loss_j",
             "kinetic_change_j",
         )
     )
@@ -267,8 +270,7 @@ class Powertrain:
         values[kernel.P_E_C0] = e.friction_nm
         values[kernel.P_E_C1] = e.friction_nm_per_rad_s
         values[kernel.P_E_C2] = e.friction_nm_per_rad_s2
-        values[kernel.P_E_INV_ETA] = 1.0 / e.indicated_efficiency
-        values[kernel.P_E_LOAD_PENALTY] = e.load_penalty_per_nm
+        values[kernel.P_E_LHV_G] = e.fuel_lhv_j_per_kg / 1000.0
         values[kernel.P_E_INV_LHV_G] = 1000.0 / e.fuel_lhv_j_per_kg
         values[kernel.P_E_HOLD_LO] = -e.hold_capacity_nm
         values[kernel.P_E_HOLD_HI] = math.inf if e.one_way_clutch else e.hold_capacity_nm
@@ -276,8 +278,6 @@ class Powertrain:
             values[block + kernel.M_MAX_T] = mach.max_torque_nm
             values[block + kernel.M_MAX_P] = mach.max_power_w
             values[block + kernel.M_MAX_SPEED] = mach.max_speed_rad_s
-            values[block + kernel.M_KCU] = mach.copper_loss_w_per_nm2
-            values[block + kernel.M_KP] = mach.proportional_loss
         values[kernel.P_B_AUX] = bat.aux_load_w
         values[kernel.P_B_INV_CAP] = 1.0 / bat.capacity_c
         values[kernel.P_B_R_DIS] = bat.resistance_discharge_ohm
@@ -291,10 +291,17 @@ class Powertrain:
         values[kernel.P_V_AERO] = 0.5 * veh.air_density_kg_m3 * veh.drag_coefficient * veh.frontal_area_m2
         values[kernel.P_V_MAX_BRAKE] = veh.max_brake_torque_nm
         values[kernel.P_SUN_CAP] = p.locks.mg1_lock_capacity_nm
+        values[kernel.P_TX_MESH_LOSS] = 1.0 - p.gear.transaxle_mesh_efficiency
+        values[kernel.P_TX_SPIN] = p.gear.transaxle_spin_loss_nm_per_rad_s
         for k, g in enumerate(self._g):
             minv_g = np.linalg.solve(self._mass, g)
             base = kernel.P_SNAP + 3 * k
             values[base], values[base + 1], values[base + 2] = float(minv_g[0]), float(minv_g[1]), float(g @ minv_g)
+        # the packed maps after the constants; their offsets in the constants
+        for slot, packed in ((kernel.P_MAP_FUEL, e.fuel_map_packed), (kernel.P_M1 + kernel.M_MAP, m1.loss_map_packed),
+                             (kernel.P_M2 + kernel.M_MAP, m2.loss_map_packed)):
+            values[slot] = float(len(values))
+            values.extend(packed.tolist())
         return values
 
     def _pack_solvers(self) -> list[float]:
@@ -395,7 +402,7 @@ class Powertrain:
         values = self._Y[0].tolist() if self._jit else list(self._Y[0])
         th1, th4, w1, w4, soc = values[:5]
         (fuel_chemical, engine_shaft, mg1_shaft, mg1_electric, mg2_shaft, mg2_electric, battery_chemical,
-         battery_loss, aux_load, rolling, aero, grade, brake, lock_friction, distance, fuel_g) = values[5:]
+         battery_loss, aux_load, rolling, aero, grade, brake, lock_friction, distance, fuel_g, transaxle_loss) = values[5:]
         engine_nm, mg1_nm, mg2_nm, brake_nm = (float(v) for v in applied)
         fuelled = bool(self._flags[0])
         w3 = (1.0 + i) * w1 - i * w4
@@ -415,7 +422,7 @@ class Powertrain:
         kinetic_change = ke - self._ke0
         sources = fuel_chemical + battery_chemical
         sinks = (engine_loss + mg1_loss + mg2_loss + battery_loss + aux_load + rolling + aero + grade + brake
-                 + lock_friction)
+                 + lock_friction + transaxle_loss)
         ledger = {  # in the order of LEDGER_KEYS
             "fuel_chemical_j": fuel_chemical,
             "engine_shaft_j": engine_shaft,
@@ -435,6 +442,7 @@ class Powertrain:
             "grade_j": grade,
             "brake_j": brake,
             "lock_friction_j": lock_friction,
+            "transaxle_loss_j": transaxle_loss,
             "kinetic_j": ke,
             "kinetic_change_j": kinetic_change,
             "residual_j": sources - sinks - kinetic_change,

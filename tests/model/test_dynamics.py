@@ -15,6 +15,8 @@ LOSSLESS = {
     "engine.friction_nm": 0.0,
     "engine.friction_nm_per_rad_s2": 0.0,
     "engine.hold_capacity_nm": 0.0,
+    "gear.transaxle_mesh_efficiency": 1.0,
+    "gear.transaxle_spin_loss_nm_per_rad_s": 0.0,
 }
 
 
@@ -41,8 +43,9 @@ def test_lossless_random_torques_power_integral_equals_kinetic_energy_change(mak
     assert ledger_work == pytest.approx(d_ke, rel=1e-9)
 
 
-@pytest.mark.parametrize("speed_mps", [10.0, 25.0, 35.0])
-def test_steady_cruise_ring_torque_is_road_load_without_factor_three(gen2, speed_mps):
+@pytest.mark.parametrize("speed_mps", [10.0, 25.0, 32.0])  # 35 m/s would need more than the battery's 21 kW
+def test_steady_cruise_ring_torque_is_road_load_without_factor_three(make_params, speed_mps):
+    gen2 = make_params(**{"gear.transaxle_mesh_efficiency": 1.0, "gear.transaxle_spin_loss_nm_per_rad_s": 0.0})
     v = gen2.vehicle
     it, r, k = gen2.gear.final_ratio, v.wheel_radius_m, gen2.gear.mg2_ratio
     road_load_n = v.rolling_coefficient * v.mass_kg * 9.80665 + 0.5 * v.air_density_kg_m3 * v.drag_coefficient * v.frontal_area_m2 * speed_mps**2
@@ -65,7 +68,8 @@ def test_coast_down_from_100_kmh_matches_solve_ivp(gen2):
     def ring_accel(_t, y):
         speed = y[0] / it * r
         force = v.rolling_coefficient * v.mass_kg * 9.80665 + 0.5 * v.air_density_kg_m3 * v.drag_coefficient * v.frontal_area_m2 * speed * abs(speed)
-        return [-(r / it) * force / m.c]  # engine held: ω1 = 0, C·θ̈4 = Q4
+        spin_nm = g.transaxle_spin_loss_nm_per_rad_s * y[0]  # transaxle drag at the ring (no machine torque: no mesh loss)
+        return [(-(r / it) * force - spin_nm) / m.c]  # engine held: ω1 = 0, C·θ̈4 = Q4
 
     times = [5.0, 15.0, 30.0]
     ref = solve_ivp(ring_accel, (0, 30.0), [w0], t_eval=times, rtol=1e-12, atol=1e-12, method="DOP853")

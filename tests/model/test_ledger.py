@@ -47,3 +47,18 @@ def test_full_ledger_closes_over_twenty_minutes_with_all_losses(make_params):
     assert led["fuel_chemical_j"] == pytest.approx(s.fuel_g * p.engine.fuel_lhv_j_per_kg / 1000.0, rel=1e-9)
     # SOC follows the charge drawn: ΔSOC·Q·V ≈ chemical energy (OCV nearly constant over the run)
     assert s.soc != 0.6
+
+
+def test_transaxle_loss_is_the_mesh_share_of_the_machine_torque_plus_the_spin_drag(gen2):
+    """MG2 driving the ring, engine held: the transaxle's ledger power is (1 − η)·|k·M_mg2|·ω4 + c·ω4²
+    (the ring speed barely changes over 10 ms, so the energy is that power times the time)."""
+    from hybrid_sim.model import Command, Powertrain
+
+    g = gen2.gear
+    pt = Powertrain(gen2, dt_s=1e-3)
+    s0 = pt.reset(speed_mps=15.0, soc=0.6)
+    s1 = pt.advance(Command(0.0, 0.0, 80.0), 10)
+    w4 = 0.5 * (s0.omega_ring + s1.omega_ring)
+    expected_w = (1.0 - g.transaxle_mesh_efficiency) * abs(g.mg2_ratio * 80.0) * w4 + g.transaxle_spin_loss_nm_per_rad_s * w4**2
+    assert s1.ledger["transaxle_loss_j"] == pytest.approx(expected_w * 0.01, rel=1e-4)
+    assert s1.ledger["transaxle_loss_j"] > 0.0 and abs(s1.ledger["residual_j"]) < 1e-9 * s1.ledger["mg2_shaft_j"]

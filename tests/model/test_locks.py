@@ -19,7 +19,9 @@ def test_ev_launch_holds_the_engine_while_the_reaction_is_within_capacity(gen2):
     assert s.speed_mps > 3.0
     # reaction from Gauss' principle: λ1 = −B·θ̈4 with θ̈4 = Q4 / C
     m = gen2.mass
-    q4 = s.mg2_nm * gen2.gear.mg2_ratio - gen2.vehicle.wheel_radius_m / gen2.gear.final_ratio * gen2.vehicle.road_load_n(s.speed_mps)
+    g = gen2.gear
+    transaxle_nm = (1.0 - g.transaxle_mesh_efficiency) * abs(s.mg2_nm * g.mg2_ratio) + g.transaxle_spin_loss_nm_per_rad_s * s.omega_ring
+    q4 = s.mg2_nm * g.mg2_ratio - gen2.vehicle.wheel_radius_m / g.final_ratio * gen2.vehicle.road_load_n(s.speed_mps) - transaxle_nm
     assert s.engine_hold_reaction_nm == pytest.approx(-m.b * q4 / m.c, rel=1e-9)
 
 

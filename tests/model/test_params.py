@@ -4,6 +4,8 @@ import copy
 import math
 import warnings
 
+import numpy as np
+
 import pytest
 import yaml
 
@@ -41,29 +43,46 @@ def test_unmarked_profile_shifted_teeth_warn():
     assert any(issubclass(w.category, ParameterWarning) and "z3 + 2·z2" in str(w.message) for w in caught)
 
 
-def test_gen4_matches_fastsim_where_the_model_allows():
+def test_fuel_economy_masses_are_the_epa_test_weights_and_aux_the_dyno_load():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        g2, g4 = load_params("prius_gen2"), load_params("prius_gen4")
+    assert g2.vehicle.mass_kg == 1474.2 and g4.vehicle.mass_kg == 1530.9  # ETW 3250 / 3375 lb
+    assert g2.battery.aux_load_w == g4.battery.aux_load_w == 350.0
+    v = g4.vehicle  # road load as FASTSim fitted it to the EPA coefficients
+    assert (v.drag_coefficient, v.frontal_area_m2, v.rolling_coefficient, v.wheel_radius_m) == (0.306, 2.22, 0.0064, 0.3175)
+    assert g4.gear.mg2_ratio == 3.118
+
+
+def test_engine_maps_hold_their_sources_at_the_grid_nodes():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        e2, e4 = load_params("prius_gen2").engine, load_params("prius_gen4").engine
+    # ADVISOR FC_PRIUS_JPN: 1.8322 g/s at 3000 rpm, 68.9 lb-ft: its "Min bsfc = 224"
+    w, t = 3000 * math.pi / 30, 68.9 * 1.356
+    assert e2.fuel_rate_g_per_s(w, t) == pytest.approx(1.8322, rel=1e-4)
+    assert e2.bsfc_g_per_kwh(w, t) == pytest.approx(224.7, abs=0.2)
+    # the 2ZR-FXE map scaled to Toyota's 40 % best: its best cell (2000 rpm, 100 N·m) at 40 %
+    assert e4.efficiency(2000 * math.pi / 30, 100.0) == pytest.approx(0.40, rel=1e-4)  # 5 digits in the YAML
+    ws = np.linspace(e4.min_running_speed_rad_s, e4.max_speed_rad_s, 101)
+    ts = np.linspace(5.0, 150.0, 146)
+    W, T = np.meshgrid(ws, ts)
+    ok = T <= np.vectorize(e4.max_torque_nm)(W)
+    assert float(np.max(e4.efficiency(W, T)[ok])) == pytest.approx(0.40, abs=0.002)  # no overshoot between nodes
+
+
+def test_map_functions_take_arrays_and_agree_with_the_scalar_calls():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         p = load_params("prius_gen4")
-    v = p.vehicle
-    assert (v.mass_kg, v.drag_coefficient, v.frontal_area_m2, v.rolling_coefficient, v.wheel_radius_m) == (1635.0, 0.306, 2.22, 0.0064, 0.3175)
-    assert p.gear.mg2_ratio == 3.118
-    assert (p.battery.soc_min, p.battery.soc_max, p.battery.aux_load_w) == (0.25, 0.95, 1050.0)
-
-
-@pytest.mark.parametrize(
-    "name, target_g_per_kwh",
-    [("prius_gen2", 226.0), ("prius_gen4", 3.6e6 / (0.38 * 43.0e3))],
-)
-def test_engine_best_bsfc_matches_its_source(name, target_g_per_kwh):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        e = load_params(name).engine
-    best = min(
-        e.bsfc_g_per_kwh(w, e.best_efficiency_torque_nm(w))
-        for w in [e.min_running_speed_rad_s + k * (e.max_speed_rad_s - e.min_running_speed_rad_s) / 400 for k in range(401)]
-    )
-    assert best == pytest.approx(target_g_per_kwh, rel=0.01)
+    w = np.array([[150.0, 300.0], [420.0, 500.0]])
+    t = np.array([[20.0, 60.0], [100.0, 130.0]])
+    fuel = p.engine.fuel_rate_g_per_s(w, t)
+    assert fuel.shape == (2, 2) and fuel[1, 0] == p.engine.fuel_rate_g_per_s(420.0, 100.0)
+    pe = p.mg2.electric_power_w(-w * 3, t)
+    assert pe[0, 1] == p.mg2.electric_power_w(-900.0, 60.0)
+    lo, hi = p.mg2.torque_limits_nm(np.array([0.0, 1000.0, 1800.0]))
+    assert list(hi) == [p.mg2.torque_limits_nm(x)[1] for x in (0.0, 1000.0, 1800.0)] and hi[2] == 0.0
 
 
 CASES = [

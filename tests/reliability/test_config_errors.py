@@ -65,6 +65,12 @@ def _ocv(field: str, values: list[float]) -> Mutation:
     return mutate
 
 
+def _map_cell(section: str, name: str, key: str, value: float) -> Mutation:
+    def mutate(raw: dict[str, Any]) -> None:
+        raw[section][name]["value"][key][0][0] = value
+    return mutate
+
+
 def _engine_speeds(raw: dict[str, Any]) -> None:
     raw["engine"]["firing_speed_rad_s"]["value"] = 600.0  # above max_speed_rad_s = 523.6
 
@@ -83,8 +89,8 @@ CASES: dict[str, tuple[Mutation, tuple[str, ...]]] = {
                             ("'battery.soc_min' = 0.8", "'battery.soc_max' = 0.4")),
     "soc_max_above_one": (set_value("battery", "soc_max", 1.5), ("'battery.soc_max' = 1.5", "[0, 1]")),
     "soc_min_negative": (set_value("battery", "soc_min", -0.1), ("'battery.soc_min' = -0.1", "[0, 1]")),
-    "efficiency_above_one": (set_value("engine", "indicated_efficiency", 1.2), ("'engine.indicated_efficiency' = 1.2",)),
-    "proportional_loss_one": (set_value("mg2", "proportional_loss", 1.0), ("'mg2.proportional_loss' = 1.0", "[0, 1)")),
+    "efficiency_above_one": (_map_cell("mg2", "efficiency_map", "efficiency", 1.2), ("'mg2.efficiency_map.efficiency'[0][0] = 1.2", "(0, 1]")),
+    "fuel_rate_negative": (_map_cell("engine", "fuel_map", "fuel_g_per_s", -0.1), ("'engine.fuel_map.fuel_g_per_s'[0][0] = -0.1", "> 0")),
     "nan_value": (set_value("vehicle", "mass_kg", math.nan), ("'vehicle.mass_kg' = nan", "finite")),
     "inf_value": (set_value("gear", "final_ratio", math.inf), ("'gear.final_ratio' = inf", "finite")),
     "string_value": (set_value("gear", "final_ratio", "four"), ("'gear.final_ratio' = 'four'", "finite number")),

@@ -1,0 +1,68 @@
+"""Two-dimensional maps (engine fuel rate, machine losses): packing for the kernel and evaluation.
+
+A map z(x, y) on a grid is interpolated by a bicubic Hermite patch per cell (C¹: no kinks that
+would create false optima for an optimiser). The node slopes are monotone piecewise-cubic (PCHIP,
+Fritsch–Carlson) along each grid line, so the interpolant does not overshoot between monotone
+samples, and the cross slope ∂²z/∂x∂y is the centred difference of ∂z/∂y along x. Outside the grid
+the argument is held at the grid's edge. The evaluation itself is :func:`kernel.map2` (compiled with
+numba, or the same function in Python), used by the integrator and by the component API alike.
+
+Packed layout (floats): [nx, ny, x[nx], y[ny], z[nx·ny], z_x, z_y, z_xy] (row-major, x outer).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from . import kernel
+
+
+def pchip_slopes(x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Node slopes dz/dx of the monotone piecewise-cubic interpolant of z(x) along axis 0."""
+    h = np.diff(x)
+    delta = np.diff(z, axis=0) / h.reshape((-1,) + (1,) * (z.ndim - 1))
+    d = np.zeros_like(z, dtype=float)
+    if len(x) == 2:
+        d[0] = d[1] = delta[0]
+        return d
+    hk = h.reshape((-1,) + (1,) * (z.ndim - 1))
+    w1 = 2.0 * hk[1:] + hk[:-1]
+    w2 = hk[1:] + 2.0 * hk[:-1]
+    same = (delta[:-1] * delta[1:]) > 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inner = (w1 + w2) / (w1 / delta[:-1] + w2 / delta[1:])
+    d[1:-1] = np.where(same, inner, 0.0)
+    d[0], d[-1] = delta[0], delta[-1]  # secant slopes at the ends
+    return d
+
+
+def pack(xs: Sequence[float], ys: Sequence[float], z: Sequence[Sequence[float]]) -> np.ndarray:
+    """The packed map (see the module docstring) of z[i][j] = z(xs[i], ys[j])."""
+    x = np.asarray(xs, dtype=float)
+    y = np.asarray(ys, dtype=float)
+    zz = np.asarray(z, dtype=float)
+    if zz.shape != (x.size, y.size):
+        raise ValueError(f"map values have shape {zz.shape}, the grid is {x.size} x {y.size}")
+    zx = pchip_slopes(x, zz)
+    zy = pchip_slopes(y, zz.T).T
+    zxy = np.gradient(zy, x, axis=0) if x.size > 1 else np.zeros_like(zz)
+    return np.concatenate(([float(x.size), float(y.size)], x, y, zz.ravel(), zx.ravel(), zy.ravel(), zxy.ravel()))
+
+
+def as_kernel_array(packed: np.ndarray):
+    """The packed map as the kernel wants it: a numpy array when compiled, a list otherwise."""
+    return packed if kernel.jit_enabled() else packed.tolist()
+
+
+def evaluate(packed, x, y):
+    """z(x, y): a float for scalar arguments, an array of the broadcast shape otherwise."""
+    if np.ndim(x) == 0 and np.ndim(y) == 0:
+        return kernel.map2(packed, 0, float(x), float(y))
+    xb, yb = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+    out = np.empty(xb.shape)
+    flat = out.reshape(-1)
+    for k, (a, b) in enumerate(zip(xb.reshape(-1).tolist(), yb.reshape(-1).tolist())):
+        flat[k] = kernel.map2(packed, 0, a, b)
+    return out
