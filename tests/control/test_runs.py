@@ -18,8 +18,8 @@ pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.Paramet
 from hybrid_sim.model import load_params  # noqa: E402
 
 TRACK_MPS = 0.894  # ±2 mph
-FASTSIM_GEN4 = {"udds": 3.710, "hwfet": 3.350}   # L/100 km, FASTSim 3.1.0, SOC-balanced
-EPA_GEN2_MPG = {"udds": 66.7, "hwfet": 65.4}      # EPA unadjusted, 2004-09 Prius
+EPA_GEN2_MPG = {"udds": 66.7, "hwfet": 65.4}      # EPA unadjusted (dyno), 2004-09 Prius (prius.md §4)
+EPA_GEN4_MPG = {"udds": 78.0, "hwfet": 71.2}      # EPA unadjusted (dyno), XW50 Prius (prius.md §4)
 
 
 _RUNS: dict[tuple[str, str], object] = {}
@@ -60,13 +60,19 @@ def check_common(r, *, max_transitions_per_min: float = 12.0) -> None:
             assert r.commands[k][1][0] == 0.0  # no fuel while cranking
 
 
+def corrected_mpg(vehicle: str, cycle: str) -> float:
+    r = run(vehicle, cycle)
+    p = load_params(vehicle)
+    return economy(p, r.summary, r.summary["fuel_g_soc_corrected"])[1]
+
+
 @pytest.mark.slow
-def test_gen4_udds_within_10_percent_of_fastsim():
+def test_gen4_udds_within_10_percent_of_epa():
+    """Hot UDDS against EPA's FTP (which has a cold start: the hot cycle is the better one)."""
     r = run("prius_gen4", "udds")
     s = r.summary
     assert abs(s["soc_end"] - s["soc_start"]) < 0.03  # charge sustaining: the correction stays small
-    l100 = corrected_l100("prius_gen4", "udds")
-    assert l100 == pytest.approx(FASTSIM_GEN4["udds"], rel=0.10)
+    assert corrected_mpg("prius_gen4", "udds") == pytest.approx(EPA_GEN4_MPG["udds"], rel=0.10)
     check_common(r)
     assert s["distance_m"] == pytest.approx(11990.2, rel=0.005)
 
@@ -81,13 +87,17 @@ def test_gen4_hwfet_window_tracking_and_limits():
 
 
 @pytest.mark.slow
-def test_gen2_udds_against_epa():
+def test_gen2_udds_within_10_percent_of_epa():
     r = run("prius_gen2", "udds")
-    p = load_params("prius_gen2")
-    _, mpg = economy(p, r.summary, r.summary["fuel_g_soc_corrected"])
-    # EPA's 66.7 mpg is the FTP (with its cold start); a hot UDDS is somewhat better
-    assert 0.95 * EPA_GEN2_MPG["udds"] <= mpg <= 1.20 * EPA_GEN2_MPG["udds"]
+    assert corrected_mpg("prius_gen2", "udds") == pytest.approx(EPA_GEN2_MPG["udds"], rel=0.10)
     check_common(r)
+
+
+@pytest.mark.slow
+def test_gen4_over_gen2_city_ratio_within_5_percent_of_epa():
+    """The newer car is better in the city by EPA's 78.0 / 66.7 = 1.17."""
+    ratio = corrected_mpg("prius_gen4", "udds") / corrected_mpg("prius_gen2", "udds")
+    assert ratio == pytest.approx(EPA_GEN4_MPG["udds"] / EPA_GEN2_MPG["udds"], rel=0.05)
 
 
 @pytest.mark.parametrize("vehicle", ["prius_gen2", "prius_gen4"])
