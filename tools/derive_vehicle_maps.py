@@ -232,9 +232,9 @@ def main() -> None:
         ("gen4 mg2", (PD_RPM, PD_TRQ, PD_EFF, 1.0, 163.0 / PD_MAX_NM, 1780.0),
          "src Powertrain-Design Motor_int.m ('From Oak Ridge National Laboratory, 2010 Prius', digitised; inverter included or not "
          "unstated; maps.md 2c); derived: torque axis scaled by 163/200 to the Gen 4 MG2 (efficiency kept), 12000 rpm row held to 17000 rpm"),
-        ("gen4 mg1", (PD_RPM[:21], PD_TRQ, PD_EFF[:21], 1.0, 40.0 / PD_MAX_NM, 1047.2),
+        ("gen4 mg1", (PD_RPM[:21], PD_TRQ, PD_EFF[:21], 1.0, 60.0 / PD_MAX_NM, 1047.2),
          "src Powertrain-Design Motor_int.m (as MG2: the file uses the motor map for the generator with scaled torque; maps.md 2c); "
-         "derived: torque axis scaled by 40/200 to the Gen 4 MG1 (40 N*m, MathWorks P610), rows to 10500 rpm"),
+         "derived: torque axis scaled by 60/200 to the assumed Gen 4 MG1 torque, rows to 10500 rpm"),
     ):
         w, t, e = machine(*args)
         print(f"# {label}")

@@ -306,6 +306,7 @@ class Vehicle:
     rear_wheel_inertia_kgm2: float  # J_RS, one wheel
     max_brake_torque_nm: float  # all friction brakes together, at the wheels
     max_speed_mps: float = math.inf  # published (electronically limited) top speed; the shipped controller governs at it
+    acceleration_mass_kg: float = math.nan  # curb + driver: the mass of the acceleration runs (mass_kg: fuel economy)
 
     def rolling_force_n(self) -> float:
         """Magnitude of the rolling resistance while moving, N: f·m·g·cos α."""

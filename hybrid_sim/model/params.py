@@ -138,6 +138,7 @@ SCHEMA: dict[str, dict[str, tuple[str, Check | None]]] = {
         "rear_wheel_inertia_kgm2": ("kg*m^2", NON_NEGATIVE),
         "max_brake_torque_nm": ("N*m", NON_NEGATIVE),
         "max_speed_mps": ("m/s", POSITIVE),
+        "acceleration_mass_kg": ("kg", POSITIVE),
     },
     "locks": {"mg1_lock_capacity_nm": ("N*m", NON_NEGATIVE)},
 }
@@ -384,6 +385,18 @@ def _build(raw: Mapping[str, Any], values: dict[str, dict[str, Any]], where: str
         mass=mass,
         source_path=where,
     )
+
+
+def acceleration_test_params(params: Params) -> Params:
+    """The parameter set at its acceleration test mass (``vehicle.acceleration_mass_kg``: curb +
+    driver, as a road test), instead of the fuel-economy test mass ``vehicle.mass_kg``."""
+    from dataclasses import replace
+
+    v = params.vehicle
+    if v.acceleration_mass_kg == v.mass_kg:
+        return params
+    vehicle = replace(v, mass_kg=v.acceleration_mass_kg)
+    return replace(params, vehicle=vehicle, mass=mass_matrix(params.gear, params.engine, params.mg1, params.mg2, vehicle))
 
 
 def mass_matrix(gear: GearSet, engine: Engine, mg1: ElectricMachine, mg2: ElectricMachine, vehicle: Vehicle) -> MassMatrix:

@@ -113,10 +113,14 @@ class RunResult:
 
 
 def _resolve(vehicle, cycle):
-    from hybrid_sim.model import load_params
+    """The parameter set and the cycle; a full-demand (acceleration) scenario runs at the vehicle's
+    acceleration test mass (curb + driver), every other cycle at its fuel-economy test mass."""
+    from hybrid_sim.model import acceleration_test_params, load_params
 
     p = load_params(vehicle) if isinstance(vehicle, (str, Path)) else vehicle
     c = load_cycle(cycle) if isinstance(cycle, (str, Path)) else cycle
+    if c.full_demand:
+        p = acceleration_test_params(p)
     return p, c
 
 

@@ -125,5 +125,6 @@ vehicle:
   rear_wheel_inertia_kgm2: {value: 0.815, unit: "kg*m^2", source: "assumed M6"}
   max_brake_torque_nm: {value: 6000.0, unit: "N*m", source: "assumed (~1.4 g at the test mass)"}
   max_speed_mps: {value: 47.222, unit: "m/s", source: "src (170 km/h: prius.md M2, priuschat ken1784; maximum-cars lists 104 mph = 167.4 km/h)"}
+  acceleration_mass_kg: {value: 1385.0, unit: "kg", source: "derived: curb 1317 kg (prius.md G9) + a 68 kg (150 lb) driver (assumed): the acceleration runs; Edmunds' 0-60 mph test prints no test mass"}
 locks:
   mg1_lock_capacity_nm: {value: 200.0, unit: "N*m", source: "assumed (paper's MG1 'blocked' regime; holds > 6x the engine's reaction on the sun)"}

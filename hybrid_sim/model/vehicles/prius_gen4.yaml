@@ -65,13 +65,13 @@ engine:
   one_way_clutch: {value: true, unit: "bool", source: "src (P610 input one-way clutch for two-motor EV drive)"}
 mg1:
   inertia_kgm2: {value: 0.0226, unit: "kg*m^2", source: "assumed"}
-  max_torque_nm: {value: 40.0, unit: "N*m", source: "src MathWorks PowerSplitHEV_params.m (P610 trqMax_Nm = 40; maps.md 2e)"}
-  max_power_w: {value: 23000.0, unit: "W", source: "src MathWorks PowerSplitHEV_params.m (P610 powerMax_kW = 23; maps.md 2e)"}
+  max_torque_nm: {value: 60.0, unit: "N*m", source: "assumed (>= 39.4 N*m reacts the 142 N*m engine: 142/3.6). MathWorks P610 lists 40 N*m / 23 kW without a primary reference; with 23 kW MG1 could not carry the engine power the published 0-60 mph of ~10 s needs (about 39 kW through MG1 at 50 km/h with the engine at its torque limit), so it is not used"}
+  max_power_w: {value: 30000.0, unit: "W", source: "assumed (see max_torque_nm: the MathWorks 23 kW conflicts with the published acceleration)"}
   max_speed_rad_s: {value: 1047.2, unit: "rad/s", source: "src MathWorks PowerSplitHEV_params.m (P610 spdMax_rpm = 10000; maps.md 2e)"}
   efficiency_map:
     value:
       speed_rad_s: [52.36, 104.72, 157.08, 209.44, 261.8, 314.16, 366.52, 418.88, 471.24, 523.6, 575.96, 628.32, 680.68, 733.04, 785.4, 837.76, 890.12, 942.48, 994.84, 1047.2, 1099.6]
-      torque_nm: [2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30, 32, 34, 36, 38, 40]
+      torque_nm: [3, 6, 9, 12, 15, 18, 21, 24, 27, 30, 33, 36, 39, 42, 45, 48, 51, 54, 57, 60]
       efficiency:
         [[0.6, 0.68, 0.71, 0.72, 0.72, 0.72, 0.71, 0.7, 0.695, 0.68, 0.66, 0.65, 0.635, 0.61, 0.6, 0.6, 0.6, 0.58, 0.54, 0.46],
         [0.72, 0.785, 0.815, 0.822, 0.825, 0.827, 0.827, 0.825, 0.82, 0.804, 0.8, 0.786, 0.78, 0.765, 0.75, 0.742, 0.72, 0.7, 0.66, 0.65],
@@ -95,7 +95,7 @@ mg1:
         [0.883, 0.921, 0.933, 0.93, 0.93, 0.93, 0.93, 0.93, 0.93, 0.93, 0.93, 0.93, 0.93, 0.93, 0.93, 0.93, 0.93, 0.93, 0.93, 0.93],
         [0.88, 0.919, 0.929, 0.927, 0.927, 0.927, 0.927, 0.927, 0.927, 0.927, 0.927, 0.927, 0.927, 0.927, 0.927, 0.927, 0.927, 0.927, 0.927, 0.927]]
     unit: "rad/s, N*m -> 1"
-    source: "src Powertrain-Design Motor_int.m (as MG2: the file uses the motor map for the generator with scaled torque; maps.md 2c); derived: torque axis scaled by 40/200 to the Gen 4 MG1 (40 N*m, MathWorks P610), rows to 10500 rpm"
+    source: "src Powertrain-Design Motor_int.m (as MG2: the file uses the motor map for the generator with scaled torque; maps.md 2c); derived: torque axis scaled by 60/200 to the assumed Gen 4 MG1 torque, rows to 10500 rpm"
 mg2:
   inertia_kgm2: {value: 0.010, unit: "kg*m^2", source: "assumed (high-speed rotor)"}
   max_torque_nm: {value: 163.0, unit: "N*m", source: "src (MG2 163 N*m)"}
@@ -158,5 +158,6 @@ vehicle:
   rear_wheel_inertia_kgm2: {value: 0.815, unit: "kg*m^2", source: "src (FASTSim)"}
   max_brake_torque_nm: {value: 7000.0, unit: "N*m", source: "assumed"}
   max_speed_mps: {value: 50.0, unit: "m/s", source: "src, weak (180 km/h = the 'estimated 112 mph' of maplecar.ca for the Prius Prime, same P610 drive; no Toyota figure found, maps.md 5c)"}
+  acceleration_mass_kg: {value: 1482.8, unit: "kg", source: "derived: Edmunds' as-tested curb weight 3119 lb = 1414.8 kg (the car of its 10.1 s 0-60 mph, maps.md 5c) + a 68 kg (150 lb) driver (assumed): the acceleration runs"}
 locks:
   mg1_lock_capacity_nm: {value: 200.0, unit: "N*m", source: "assumed"}
