@@ -128,9 +128,9 @@ def test_gen2_wot_reaches_its_published_top_speed():
 
 @pytest.mark.parametrize("vehicle", ["prius_gen2", "prius_gen4"])
 def test_full_throttle_0_100(vehicle):
-    r = run(vehicle, "accel_0_100")
-    t, v = r.series["t_s"], r.series["speed_mps"]
-    t100 = t[np.argmax(v >= 100 / 3.6)] - 2.0  # the demand steps up at 2 s
+    """0–100 km/h at full demand, from the wot scenario (accel_0_100's target is 100 km/h itself, so
+    the last 0.5 m/s there is the driver's PI settling, not the car's acceleration)."""
+    t100 = run(vehicle, "wot").summary["accel_0_100kmh_s"]
     assert 8.0 < t100 < 16.0
 
 
