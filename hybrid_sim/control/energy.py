@@ -232,10 +232,11 @@ class RuleStrategy:
             return w_line
         s = self.p.equivalence_factor
         cap = self.lim.engine_torque_cap_nm
-        best_w, best_c = min(max(w_line, lo), hi), math.inf
+        w_line_in = min(max(w_line, lo), hi)
+        best_w, best_c = w_line_in, math.inf
         n = 16
         for k in range(n + 1):
-            w = best_w if k == n else lo + (hi - lo) * k / (n - 1)
+            w = w_line_in if k == n else lo + (hi - lo) * k / (n - 1)  # the line's own speed last
             t = power_w / w
             if t > cap(w, omega_ring):
                 continue

@@ -55,14 +55,3 @@ def as_kernel_array(packed: np.ndarray):
     """The packed map as the kernel wants it: a numpy array when compiled, a list otherwise."""
     return packed if kernel.jit_enabled() else packed.tolist()
 
-
-def evaluate(packed, x, y):
-    """z(x, y): a float for scalar arguments, an array of the broadcast shape otherwise."""
-    if np.ndim(x) == 0 and np.ndim(y) == 0:
-        return kernel.map2(packed, 0, float(x), float(y))
-    xb, yb = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-    out = np.empty(xb.shape)
-    flat = out.reshape(-1)
-    for k, (a, b) in enumerate(zip(xb.reshape(-1).tolist(), yb.reshape(-1).tolist())):
-        flat[k] = kernel.map2(packed, 0, a, b)
-    return out
