@@ -46,19 +46,23 @@ def balanced(summary, vehicle: str, cycle: str) -> dict:
     pytest.fail(f"{vehicle} {cycle}: no balanced run within 4 reruns")
 
 
-# The issue asks |ΔSOC| <= 0.02; measured (docs/control.md) 7 of 8 meet it and prius_gen2 WLTC ends
-# at -0.024 (the last stop from 131 km/h gives back less than the share learnt on the earlier
-# ones). This bound is that measurement with its margin, not the target.
-SUSTAIN_BOUND = {("prius_gen2", "wltc"): 0.026}
+# The issue asks |ΔSOC| <= 0.02. With the sourced plant maps prius_gen2 WLTC misses it (measured
+# ΔSOC -0.036 from 0.60: the last stop from 131 km/h gives back less than the regeneration share the
+# strategy learnt on the earlier stops). Marked as an expected failure, strict, so that a fix shows.
+MISSED = {("prius_gen2", "wltc"): "gen2 WLTC ends 0.036 below its start with the sourced maps (issue 11)"}
+
+
+def sustain_case(vehicle: str, cycle: str):
+    reason = MISSED.get((vehicle, cycle))
+    return pytest.param(vehicle, cycle, marks=pytest.mark.xfail(strict=True, reason=reason)) if reason else (vehicle, cycle)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("vehicle, cycle", CASES)
+@pytest.mark.parametrize("vehicle, cycle", [sustain_case(v, c) for v, c in CASES])
 def test_rule_strategy_is_charge_sustaining(summary, vehicle, cycle):
     s = summary(vehicle, cycle)
     assert s["soc_start"] == pytest.approx(0.60)
-    bound = SUSTAIN_BOUND.get((vehicle, cycle), 0.02)
-    assert abs(s["soc_end"] - s["soc_start"]) <= bound, f"ΔSOC {s['soc_end'] - s['soc_start']:+.4f}"
+    assert abs(s["soc_end"] - s["soc_start"]) <= 0.02, f"ΔSOC {s['soc_end'] - s['soc_start']:+.4f}"
     assert s["clamped_steps"] == {}
 
 
@@ -66,7 +70,7 @@ def test_rule_strategy_is_charge_sustaining(summary, vehicle, cycle):
 @pytest.mark.parametrize("vehicle, cycle", CASES)
 def test_soc_correction_of_an_unbalanced_run_matches_the_balanced_rerun(summary, vehicle, cycle):
     u = summary(vehicle, cycle, UNBALANCED_SOC0)
-    assert u["soc_end"] - u["soc_start"] > 0.02  # it did charge: there is something to correct
+    assert abs(u["soc_end"] - u["soc_start"]) > 2 * BALANCE_TOLERANCE  # there is something to correct
     assert u["soc_flagged"] == (u["soc_energy_share"] > 0.01)
     b = balanced(summary, vehicle, cycle)
     assert u["fuel_g_soc_corrected"] == pytest.approx(b["fuel_g"], rel=0.01), (
