@@ -402,7 +402,8 @@ LOOP_KEYS = {"mode", "steps", "overruns", "rate_hz", "publish_rate_hz", "accepte
              "stale_commands", "cmd_timeouts", "safe_state", "lockstep_timeouts", "clamped_periods", "resets",
              "last_problem"}  # docs/topics.md, powertrain/loop
 LIMITS_KEYS = {"clamped", "engine_nm", "mg1_nm", "mg2_nm", "brake_nm", "engine_fuelled", "engine_held", "mg1_locked",
-               "wheel_held", "engine_hold_reaction_nm", "mg1_lock_reaction_nm", "brake_reaction_nm"}
+               "wheel_held", "engine_hold_reaction_nm", "mg1_lock_reaction_nm", "brake_reaction_nm",
+               "overspeed", "engine_speed_ratio_peak", "mg1_speed_ratio_peak", "mg2_speed_ratio_peak"}
 
 
 def test_diagnostics_at_1_hz_and_the_ledger_at_every_period(client, start_process) -> None:
