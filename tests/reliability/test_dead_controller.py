@@ -167,7 +167,15 @@ def test_lockstep_dead_controller_is_detected_without_a_crawl(probe, start_proce
     resumed = probe.spin_until(lambda: _first_diag(probe, t_back, lambda v: not _safe(v)) is not None, 40.0)
     assert resumed, f"no resumption: {probe.diags[-1][2]}\n{pt.output()[-2000:]}"
     back_stamp, back_wall, _ = _first_diag(probe, t_back, lambda v: not _safe(v))
-    probe.spin(1.0)  # settle (a stalled controller first answers its backlog of old states: stale)
+    # settle: a stalled controller first answers its backlog of old states (stale), and its graph
+    # matching may lag; wait for two consecutive /diagnostics (one sim second apart) with no lockstep
+    # timeout between them
+    def answering_again() -> bool:
+        later = [v for _, wall, v in probe.diags if wall > back_wall]
+        return len(later) >= 2 and later[-1]["lockstep_timeouts"] == later[-2]["lockstep_timeouts"]
+
+    assert probe.spin_until(answering_again, 40.0), \
+        f"lockstep timeouts went on for 40 s after the controller came back: {probe.diags[-1][2]}"
     s0, w0 = probe.last_stamp_ns, time.monotonic()
     timeouts_0 = int(probe.diags[-1][2]["lockstep_timeouts"])
     probe.spin(2.0)

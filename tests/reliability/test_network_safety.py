@@ -97,7 +97,7 @@ UDP_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 # A participant with a publisher and a subscription, spun for 1.5 s (discovery announcements sent),
 # then the verified isolation status of the process.
 NODE = """
-import json, time
+import json, os, time
 import rclpy
 from std_msgs.msg import String
 from hybrid_sim.isolation import isolation_status
@@ -109,9 +109,8 @@ end = time.monotonic() + 1.5
 while time.monotonic() < end:
     pub.publish(String(data="x"))
     rclpy.spin_once(node, timeout_sec=0.05)
-print("STATUS " + json.dumps(isolation_status()))
-node.destroy_node()
-rclpy.try_shutdown()
+print("STATUS " + json.dumps(isolation_status()), flush=True)
+os._exit(0)  # the status is the result; a UDP participant's teardown has hung for minutes under load
 """
 
 
