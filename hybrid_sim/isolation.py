@@ -7,8 +7,9 @@ Two protections, used together whenever possible:
 2. the packaged SHM-only Fast DDS profile (``hybrid_sim/dds/shm_only.xml``) through
    ``FASTRTPS_DEFAULT_PROFILES_FILE``: the participant opens no UDP/TCP socket at all;
 
-plus a random ``ROS_DOMAIN_ID`` (1..100) per run, because shared-memory segments in ``/dev/shm`` are
-visible across network namespaces and concurrent runs must not see each other.
+plus a ``ROS_DOMAIN_ID`` of its own per run (:func:`choose_domain`: drawn from 1..232, preferring
+domains no Fast DDS participant on this machine uses), because shared-memory segments in
+``/dev/shm`` are visible across network namespaces and concurrent runs must not see each other.
 
 Usage::
 
@@ -33,6 +34,8 @@ __all__ = [
     "IsolationError",
     "PROFILE_PATH",
     "assert_isolated",
+    "choose_domain",
+    "domains_in_use",
     "defeating_variables",
     "in_private_netns",
     "inet_sockets",
@@ -71,6 +74,16 @@ DEFEATING_PREFIXES = ("FASTDDS_", "FASTRTPS_")
 
 _FASTDDS_NS = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
 
+# ROS domain ids a run may get. 0 is left out (the default domain: a user's own ROS graph on this
+# machine). Fast DDS derives each participant's ports from the domain (RTPS 2.2 section 9.6.1.1,
+# Fast DDS defaults: port base 7400, domain gain 250, participant gain 2, unicast offsets 10/11) and
+# refuses a port above 65535, i.e. a domain above 232 (there: 63 participants, 0..62; at 231: 188).
+# The SHM transport keeps those port numbers: /dev/shm/fastrtps_port<port>.
+DOMAIN_IDS = range(1, 233)
+PORT_BASE, DOMAIN_GAIN = 7400, 250
+SHM_DIR = Path("/dev/shm")
+_SHM_PORT_PREFIX = "fastrtps_port"
+
 
 class IsolationError(RuntimeError):
     """The current process is not protected from touching the network through DDS."""
@@ -80,7 +93,7 @@ def isolated_env(base: Mapping[str, str] | None = None) -> dict[str, str]:
     """Return the environment for an isolated ROS 2 run, built from ``base`` (default ``os.environ``).
 
     - ``FASTRTPS_DEFAULT_PROFILES_FILE`` = the packaged SHM-only profile (always overridden);
-    - ``ROS_DOMAIN_ID`` = random 1..100 unless already set (so children of one run share it);
+    - ``ROS_DOMAIN_ID`` = :func:`choose_domain` unless already set (so children of one run share it);
     - ``RMW_IMPLEMENTATION`` = ``rmw_fastrtps_cpp``, always (the profile is a Fast DDS profile);
     - every variable of ``DEFEATING_ENV`` and every other ``FASTDDS_*`` / ``FASTRTPS_*`` variable
       removed: each can make the middleware ignore or override the profile's transports;
@@ -90,13 +103,66 @@ def isolated_env(base: Mapping[str, str] | None = None) -> dict[str, str]:
     for name in PROFILE_ENVS:
         env[name] = str(PROFILE_PATH)
     if not env.get(DOMAIN_ENV, "").strip():
-        env[DOMAIN_ENV] = str(random.SystemRandom().randint(1, 100))
+        env[DOMAIN_ENV] = str(choose_domain())
     env[RMW_ENV] = RMW
     prefixes = [p for p in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
     if sys.prefix not in prefixes:
         prefixes.append(sys.prefix)
     env["AMENT_PREFIX_PATH"] = os.pathsep.join(prefixes)
     return env
+
+
+def domains_in_use(shm_dir: Path = SHM_DIR, locks_path: Path = Path("/proc/locks")) -> tuple[set[int], set[int]]:
+    """``(with_files, live)``: the ROS domains that have Fast DDS SHM port files in ``shm_dir``
+    (``fastrtps_port<port>``, ``_el``/``_sl`` lock files included; stale ones stay after a crash), and
+    those among them with a live participant: one of their port files is locked (``flock``) by a
+    process, as ``/proc/locks`` lists it. Only names, inodes and ``/proc/locks`` are read."""
+    with_files: set[int] = set()
+    inode_domain: dict[int, int] = {}
+    try:
+        entries = list(os.scandir(shm_dir))
+    except OSError:
+        return set(), set()
+    for entry in entries:
+        if not entry.name.startswith(_SHM_PORT_PREFIX):
+            continue
+        digits = entry.name[len(_SHM_PORT_PREFIX):].split("_", 1)[0]
+        if not digits.isdigit() or int(digits) < PORT_BASE:
+            continue
+        domain = (int(digits) - PORT_BASE) // DOMAIN_GAIN
+        with_files.add(domain)
+        try:
+            inode_domain[entry.inode()] = domain
+        except OSError:
+            continue
+    live: set[int] = set()
+    try:
+        device = os.stat(shm_dir).st_dev
+        locks = locks_path.read_text().splitlines()
+    except OSError:
+        return with_files, with_files  # no lock table: any domain with files may be live
+    wanted = f"{os.major(device):02x}:{os.minor(device):02x}:"
+    for line in locks:
+        for field in line.split():
+            if field.startswith(wanted):  # major:minor:inode of the locked file
+                tail = field[len(wanted):]
+                if tail.isdigit() and int(tail) in inode_domain:
+                    live.add(inode_domain[int(tail)])
+    return with_files, live
+
+
+def choose_domain(shm_dir: Path = SHM_DIR, locks_path: Path = Path("/proc/locks")) -> int:
+    """A ``ROS_DOMAIN_ID`` for a new isolated run, drawn at random from :data:`DOMAIN_IDS`: among the
+    domains without any SHM port file if there are any, else among those without a live participant,
+    else from all (every domain busy). Two runs starting within the same second can still draw the
+    same domain (1 in ~200 on a quiet machine)."""
+    with_files, live = domains_in_use(shm_dir, locks_path)
+    rng = random.SystemRandom()
+    for taken in (with_files | live, live):
+        free = [d for d in DOMAIN_IDS if d not in taken]
+        if free:
+            return rng.choice(free)
+    return rng.choice(DOMAIN_IDS)
 
 
 def _defeats(name: str) -> bool:

@@ -47,7 +47,7 @@ def test_profile_check_rejects_udp_missing_and_unset_profiles(tmp_path: Path) ->
 def test_isolated_env_sets_profile_domain_and_ament_prefix() -> None:
     env = isolated_env({"PATH": "/usr/bin", "FASTRTPS_DEFAULT_PROFILES_FILE": "/elsewhere.xml"})
     assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(isolation.PROFILE_PATH)
-    assert 1 <= int(env["ROS_DOMAIN_ID"]) <= 100
+    assert int(env["ROS_DOMAIN_ID"]) in isolation.DOMAIN_IDS
     assert sys.prefix in env["AMENT_PREFIX_PATH"].split(os.pathsep)
     assert env["PATH"] == "/usr/bin"
     kept = isolated_env({"ROS_DOMAIN_ID": "42", "AMENT_PREFIX_PATH": "/opt/ros/jazzy"})
@@ -55,6 +55,58 @@ def test_isolated_env_sets_profile_domain_and_ament_prefix() -> None:
     assert kept["AMENT_PREFIX_PATH"].split(os.pathsep) == ["/opt/ros/jazzy", sys.prefix]
     domains = {isolated_env({})["ROS_DOMAIN_ID"] for _ in range(50)}
     assert len(domains) > 5  # random per run
+
+
+def _port_files(shm: Path, domain: int, participant: int = 0) -> list[Path]:
+    """The SHM files a Fast DDS participant of ``domain`` leaves in /dev/shm (multicast discovery
+    port with its shared-lock file, unicast metatraffic port with its exclusive-lock file)."""
+    multicast = 7400 + 250 * domain
+    unicast = multicast + 10 + 2 * participant
+    paths = [shm / f"fastrtps_port{multicast}", shm / f"fastrtps_port{multicast}_sl",
+             shm / f"fastrtps_port{unicast}", shm / f"fastrtps_port{unicast}_el",
+             shm / f"sem.fastrtps_port{unicast}_mutex"]
+    for path in paths:
+        path.touch()
+    return paths
+
+
+def _locks(paths: list[Path]) -> str:
+    """/proc/locks lines: a flock held on each path (major:minor in hex, as the kernel writes them)."""
+    lines = []
+    for i, path in enumerate(paths, 1):
+        st = path.stat()
+        lines.append(f"{i}: FLOCK  ADVISORY  WRITE 4242 {os.major(st.st_dev):02x}:{os.minor(st.st_dev):02x}:{st.st_ino} 0 EOF")
+    return "\n".join(lines) + "\n"
+
+
+def test_domains_in_use_from_shm_port_files_and_their_locks(tmp_path: Path) -> None:
+    shm = tmp_path / "shm"
+    shm.mkdir()
+    stale = _port_files(shm, 3)
+    live = _port_files(shm, 232, participant=62)  # Fast DDS's highest domain and participant id
+    (shm / "fastrtps_7c1f00aa_el").touch()  # a data segment: no port, no domain
+    (shm / "fastrtps_port7003").touch()  # below the port base: no ROS domain
+    locks = tmp_path / "locks"
+    locks.write_text(_locks([live[1]]) + "9: POSIX  ADVISORY  WRITE 17 00:00:1 0 EOF\n")
+    assert isolation.domains_in_use(shm, locks) == ({3, 232}, {232})
+    assert stale  # left alone: only their names and inodes were read
+    assert all(p.exists() for p in stale + live)
+
+
+def test_choose_domain_prefers_domains_nobody_uses(tmp_path: Path) -> None:
+    shm = tmp_path / "shm"
+    shm.mkdir()
+    locks = tmp_path / "locks"
+    locks.write_text("")
+    assert {isolation.choose_domain(shm, locks) for _ in range(300)} <= set(isolation.DOMAIN_IDS)
+    assert 0 not in isolation.DOMAIN_IDS and max(isolation.DOMAIN_IDS) == 232
+    files = {d: _port_files(shm, d) for d in isolation.DOMAIN_IDS if d != 77}
+    assert {isolation.choose_domain(shm, locks) for _ in range(20)} == {77}  # the one without files
+    _port_files(shm, 77)  # now every domain has files; all but 150 have a live participant
+    locks.write_text(_locks([paths[3] for d, paths in files.items() if d != 150] + [shm / "fastrtps_port26660_el"]))
+    assert {isolation.choose_domain(shm, locks) for _ in range(20)} == {150}
+    locks.write_text(_locks([shm / f"fastrtps_port{7400 + 250 * d + 10}_el" for d in isolation.DOMAIN_IDS]))
+    assert isolation.choose_domain(shm, locks) in isolation.DOMAIN_IDS  # every domain busy: still one
 
 
 def test_assert_isolated_refuses_without_netns_and_profile(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -89,7 +141,7 @@ def test_cli_runs_command_isolated_and_passes_exit_code(code: int) -> None:
     status = json.loads(proc.stdout.strip().splitlines()[-1])
     assert status["shm_profile"] is True
     assert status["profile"] == str(isolation.PROFILE_PATH)
-    assert 1 <= int(status["domain_id"]) <= 100
+    assert int(status["domain_id"]) in isolation.DOMAIN_IDS
     if isolation.unshare_available() or isolation.in_private_netns():
         assert status["netns"] is True
     else:

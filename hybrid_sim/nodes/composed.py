@@ -30,7 +30,6 @@ import argparse
 import sys
 
 import rclpy
-from rclpy.utilities import remove_ros_args
 
 from hybrid_sim.interface import topics
 from hybrid_sim.interface.messages import battery_message, joint_state_message
@@ -38,7 +37,7 @@ from hybrid_sim.interface.messages import battery_message, joint_state_message
 from hybrid_sim.model.errors import ModelError
 from hybrid_sim.nodes.controller_node import ControllerNode
 from hybrid_sim.nodes import kernel_cache
-from hybrid_sim.nodes.lifecycle import POLL_S, keep_running, run_node_process
+from hybrid_sim.nodes.lifecycle import POLL_S, keep_running, run_node_process, user_arguments
 from hybrid_sim.nodes.powertrain_node import ConfigError, PowertrainNode
 
 __all__ = ["SPIN_EVERY_PERIODS", "main", "run_direct"]
@@ -86,12 +85,16 @@ def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor)
             executor.spin_once(timeout_sec=0.0)
 
 
-def _transport(argv: list[str]) -> str:
+def _transport(argv: list[str]) -> str | None:
+    """The --transport option; None when rcl refuses the ROS arguments (said on stderr)."""
+    rest = user_arguments("composed", argv)
+    if rest is None:
+        return None
     parser = argparse.ArgumentParser(prog="python -m hybrid_sim.nodes.composed",
                                      description="powertrain + controller in one process")
     parser.add_argument("--transport", choices=("direct", "dds"), default="direct",
                         help="lockstep: states and commands by calls in-process (direct, default) or over DDS")
-    return parser.parse_args(remove_ros_args(argv)[1:]).transport
+    return parser.parse_args(rest[1:]).transport
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,6 +102,8 @@ def main(argv: list[str] | None = None) -> int:
     2 on invalid parameters, 1 on a model error."""
     argv = list(sys.argv if argv is None else argv)
     transport = _transport(argv)
+    if transport is None:
+        return 2
 
     def build() -> list:
         powertrain = PowertrainNode()

@@ -9,7 +9,8 @@ from typing import Any
 
 from hybrid_sim.nodes.signals import POLL_S, StopRequested, install_signal_handlers, stop_requested
 
-__all__ = ["ACK_BUDGET_S", "POLL_S", "keep_running", "run_node_process", "stop_requested", "wait_for_readers"]
+__all__ = ["ACK_BUDGET_S", "POLL_S", "keep_running", "ros_arguments_problem", "run_node_process", "stop_requested",
+           "user_arguments", "wait_for_readers"]
 
 # At the end, how long the nodes' publishers may wait for their readers' acknowledgements, s (launch
 # sends SIGTERM 5 s after SIGINT and SIGKILL 5 s later: the drain and this stay within that)
@@ -43,6 +44,32 @@ def wait_for_readers(nodes: Sequence[Any], budget_s: float = ACK_BUDGET_S) -> bo
     return acked
 
 
+def ros_arguments_problem(exc: BaseException) -> str:
+    """One line for a ROS argument rcl refused (a ``--params-file`` it cannot parse, a malformed
+    ``-p``): rcl's reason without its source locations, plus what to do for YAML aliases, which
+    rcl's parameter-file parser refuses (``Will not support aliasing``) as it does for every ROS node."""
+    text = " ".join(str(exc).split())
+    for prefix in ("failed to initialize rcl: ", "Failed to parse ROS arguments: "):
+        text = text.replace(prefix, "")
+    text = text.split(", at /", 1)[0].strip()
+    if "aliasing" in text:
+        text += " (ROS parameter files take no YAML anchors or aliases: write each value out)"
+    return f"bad ROS arguments: {text}"
+
+
+def user_arguments(name: str, argv: Sequence[str]) -> list[str] | None:
+    """``argv`` without its ROS arguments (``rclpy.utilities.remove_ros_args``), or ``None`` when
+    rcl refuses them: then a one-line error naming the problem is on stderr (the caller exits 2)."""
+    from rclpy._rclpy_pybind11 import RCLError
+    from rclpy.utilities import remove_ros_args
+
+    try:
+        return remove_ros_args(list(argv))
+    except RCLError as exc:
+        print(f"{name}: error: {ros_arguments_problem(exc)}", file=sys.stderr)
+        return None
+
+
 def run_node_process(name: str, argv: Sequence[str] | None,
                      build: Callable[[], Sequence[Any]],
                      run: Callable[[Any, Sequence[Any]], int | None],
@@ -52,7 +79,8 @@ def run_node_process(name: str, argv: Sequence[str] | None,
     """The ``main()`` of a node process, one implementation for every hybrid_sim executable.
 
     ``before_init()`` (e.g. loading the compiled model kernel) runs before the process joins the
-    ROS graph. ``build()`` creates the nodes (after ``rclpy.init`` without rclpy's signal handlers); one of
+    ROS graph. ROS arguments rcl refuses (e.g. a parameter file with YAML aliases) are a one-line
+    error, exit code 2. ``build()`` creates the nodes (after ``rclpy.init`` without rclpy's signal handlers); one of
     ``start_errors`` from it is a bad configuration: ``report_start_error(exc)`` says so (default:
     a FATAL log line naming it), exit code 2.
     ``run(executor, nodes)`` spins until done or :func:`stop_requested` and returns the exit code
@@ -67,6 +95,8 @@ def run_node_process(name: str, argv: Sequence[str] | None,
     from hybrid_sim.nodes.executor import make_executor
 
     args = list(sys.argv if argv is None else argv)
+    if user_arguments(name, args) is None:  # refused ROS arguments: before any slow start-up work
+        return 2
     nodes: list[Any] = []
     executor = None
     code = 0

@@ -26,7 +26,6 @@ try:  # the error rcl raises when publishing on a context a signal has just shut
     from rclpy._rclpy_pybind11 import RCLError as _RCLError
 except ImportError:  # pragma: no cover - other rclpy builds
     _RCLError = RuntimeError
-from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
@@ -448,8 +447,7 @@ def _run(executor: Any, nodes: list[PowertrainNode]) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Console script ``powertrain``. Exit 0 on SIGINT/SIGTERM (any number, in any phase: see
     :mod:`hybrid_sim.nodes.lifecycle`), 2 on invalid parameters, 1 on a model error."""
-    argv = list(sys.argv if argv is None else argv)
-    remove_ros_args(argv)  # no own CLI options: everything is a ROS parameter
+    argv = list(sys.argv if argv is None else argv)  # no own CLI options: everything is a ROS parameter
 
     def report(exc: BaseException) -> None:
         rclpy.logging.get_logger("powertrain").fatal(f"invalid parameters: {exc}")

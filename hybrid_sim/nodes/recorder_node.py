@@ -45,7 +45,6 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from rclpy.utilities import remove_ros_args
 
 from hybrid_sim.interface import topics as contract
 from hybrid_sim.bag import cdr, msgdefs
@@ -498,7 +497,6 @@ def main(argv: list[str] | None = None) -> int:
     """Console script ``recorder``. Exit 0 on SIGINT/SIGTERM, any number of them (the bag is
     finished: :meth:`RecorderNode.finish`), 2 on bad parameters."""
     argv = list(sys.argv if argv is None else argv)
-    remove_ros_args(argv)
     return run_node_process("recorder", argv, lambda: [RecorderNode()], _run, start_errors=(ValueError, BagError))
 
 

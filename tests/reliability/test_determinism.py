@@ -5,8 +5,6 @@ are not, because the rmw serializer leaves alignment padding uninitialized — s
 
 from __future__ import annotations
 
-import os
-
 import struct
 import time
 from collections import defaultdict
@@ -16,6 +14,7 @@ import pytest
 
 from hybrid_sim.bag.reader import iter_messages
 from hybrid_sim.bag.watch import wait_until_quiet
+from hybrid_sim.isolation import choose_domain
 from reliability_helpers import NS, SHORT_CYCLE, hybrid_sim, ros_argv, ros_env, write_cycle
 
 CYCLE_END_NS = int(SHORT_CYCLE[-1][0] * NS)
@@ -71,11 +70,10 @@ def test_lockstep_graph_runs_are_identical(ros_isolated, start_process, tmp_path
     cycle = write_cycle(tmp_path / "short.csv", SHORT_CYCLE)
     bags = []
     walls = []
-    base_domain = int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
     for k in (1, 2):
         # each run in a domain of its own: nothing left over from the other run or an earlier test
         # (a participant lingers in discovery until its lease expires) can join or change the QoS
-        env = ros_env({"ROS_DOMAIN_ID": str((base_domain + 37 * k) % 100 + 1)})
+        env = ros_env({"ROS_DOMAIN_ID": str(choose_domain())})
         rec = start_process(ros_argv("recorder", bag_dir=str(tmp_path / "bags"), name=f"run{k}"), name=f"rec{k}",
                             env=env)
         ctl = start_process(ros_argv("controller", cycle=str(cycle), progress_period_s=0.0, start_subscribers=1),
