@@ -5,13 +5,14 @@ before decompressing (a 99 kB file claiming 3 GiB took 3.1 GB and never finished
 is checked against a cap derived from the chunk's compressed size (``MAX_CHUNK_RATIO`` times it,
 at least ``MIN_CHUNK_CAP``) and the file's size, decompression is streamed and stops one byte past
 the claim, and an output that differs from the claim is a corrupt chunk. Every reader of chunks in
-the project (the bag reader, repair, the analysis reader) decompresses through
+the project (the bag reader, which the analysis reads through, and repair) decompresses through
 :func:`decompress_chunk`. Pure Python.
 """
 
 from __future__ import annotations
 
 import zlib
+from collections.abc import Iterator
 from io import BytesIO
 
 from mcap.data_stream import ReadDataStream
@@ -19,7 +20,8 @@ from mcap.records import Channel, Chunk, McapRecord, Message, Schema
 
 from hybrid_sim.bag.errors import BagReadError
 
-__all__ = ["MAX_CHUNK_RATIO", "MIN_CHUNK_CAP", "ChunkLimitError", "chunk_size_cap", "decompress_chunk", "chunk_records"]
+__all__ = ["MAX_CHUNK_RATIO", "MIN_CHUNK_CAP", "ChunkLimitError", "chunk_size_cap", "decompress_chunk", "chunk_records",
+           "record_frames", "records_in_chunk_data", "SCHEMA_AND_CHANNEL"]
 
 MAX_CHUNK_RATIO = 1000
 """Largest accepted uncompressed/compressed size ratio of a chunk (zstd reaches ~10-20x on this
@@ -31,6 +33,7 @@ MIN_CHUNK_CAP = 1 << 20
 _READ_STEP = 1 << 20
 
 _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE = 0x03, 0x04, 0x05
+SCHEMA_AND_CHANNEL = frozenset((_OP_SCHEMA, _OP_CHANNEL))
 
 
 class ChunkLimitError(BagReadError):
@@ -102,34 +105,43 @@ def decompress_chunk(chunk: Chunk, file_size: int, *, validate_crc: bool = True)
 
 
 def chunk_records(chunk: Chunk, file_size: int, *, validate_crc: bool = True) -> list[McapRecord]:
-    """Schema, Channel and Message records of a chunk (like ``mcap``'s ``breakup_chunk``, bounded).
+    """Schema, Channel and Message records of a chunk (like ``mcap``'s ``breakup_chunk``, bounded)."""
+    return records_in_chunk_data(decompress_chunk(chunk, file_size, validate_crc=validate_crc))
 
-    The record framing must end exactly at the end of the records area; anything else is a
-    :class:`BagReadError`.
+
+def record_frames(data: bytes) -> Iterator[tuple[int, int, int]]:
+    """``(opcode, start, body_end)`` of each record of a decompressed chunk, in order.
+
+    The record framing (opcode, u64 length) must end exactly at the end of the records area;
+    anything else is a :class:`BagReadError`.
     """
-    data = decompress_chunk(chunk, file_size, validate_crc=validate_crc)
     end = len(data)
+    pos = 0
+    while pos < end:
+        if pos + 9 > end:
+            raise BagReadError(f"chunk record framing cut at byte {pos} of {end}")
+        body_end = pos + 9 + int.from_bytes(data[pos + 1 : pos + 9], "little")
+        if body_end > end:
+            raise BagReadError(f"chunk record at byte {pos} runs past the chunk ({body_end - pos - 9} bytes)")
+        yield data[pos], pos, body_end
+        pos = body_end
+
+
+def records_in_chunk_data(data: bytes, opcodes: frozenset[int] = frozenset((_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE))) -> list[McapRecord]:
+    """The records of a decompressed chunk whose opcode is in ``opcodes`` (Schema, Channel, Message)."""
     view = memoryview(data)
     records: list[McapRecord] = []
     pos = 0
     try:
-        while pos < end:
-            if pos + 9 > end:
-                raise BagReadError(f"chunk record framing cut at byte {pos} of {end}")
-            opcode = data[pos]
-            length = int.from_bytes(data[pos + 1 : pos + 9], "little")
-            body_end = pos + 9 + length
-            if body_end > end:
-                raise BagReadError(f"chunk record at byte {pos} runs past the chunk ({length} bytes)")
-            if opcode in (_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE):
+        for opcode, pos, body_end in record_frames(data):
+            if opcode in opcodes:
                 stream = ReadDataStream(BytesIO(view[pos + 9 : body_end]))
                 if opcode == _OP_MESSAGE:
-                    records.append(Message.read(stream, length))
+                    records.append(Message.read(stream, body_end - pos - 9))
                 elif opcode == _OP_CHANNEL:
                     records.append(Channel.read(stream))
                 else:
                     records.append(Schema.read(stream))
-            pos = body_end
     except BagReadError:
         raise
     except Exception as exc:  # noqa: BLE001 - struct/unicode errors on a corrupt record body

@@ -5,31 +5,43 @@ the CDR bytes and, with ``decode=True``, the message decoded by ``mcap_ros2``) i
 walks the records itself, so it also reads a file cut short by a crash (``allow_truncated=True``):
 every complete chunk is used (its CRC checked when it has one), the cut one is not.
 ``read_bag_info(path)`` summarises a bag (metadata, topics, counts, whether the file is complete).
+``iter_chunks(path)`` is the bulk path of the columnar analysis: the schemas and channels, then each
+chunk decompressed whole (:class:`RawChunk`, whose Message records are located with numpy, from the
+chunk's message index when it has one); chunks without a wanted topic are skipped by the summary's
+chunk index; a file without a summary is walked record by record.
 
-``path`` is a bag folder (with or without ``metadata.yaml``) or an ``.mcap`` file. Pure Python.
+``path`` is a bag folder (with or without ``metadata.yaml``) or an ``.mcap`` file; :func:`bag_files`
+lists every file of a (possibly split) bag. Pure Python.
 """
 
 from __future__ import annotations
 
 import os
+import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from mcap.exceptions import RecordLengthLimitExceeded
-from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
+import numpy as np
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError, RecordLengthLimitExceeded
+from mcap.reader import SeekingReader
+from mcap.records import Channel, Chunk, ChunkIndex, Footer, Header, Message, Metadata, Schema, Statistics
 from mcap.stream_reader import StreamReader
 
 from hybrid_sim.bag.errors import BagReadError
-from hybrid_sim.bag.limits import chunk_records
+from hybrid_sim.bag.limits import SCHEMA_AND_CHANNEL, decompress_chunk, record_frames, records_in_chunk_data
 from hybrid_sim.bag.metadata import METADATA_FILE, BagMetadata, read_metadata_yaml, resolve_bag_files
 from hybrid_sim.safe_yaml import YamlError, load_yaml
 
 __all__ = [
     "BagMessage",
     "BagInfo",
+    "RawChunk",
     "ScanState",
+    "bag_files",
+    "iter_chunks",
     "resolve_mcap_path",
     "iter_records",
     "iter_messages",
@@ -62,14 +74,66 @@ class ScanState:
     header: Header | None = None
 
 
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+_OP_MESSAGE, _OP_MESSAGE_INDEX = 0x05, 0x07
+_MESSAGE_HEADER = 2 + 4 + 8 + 8  # channel id, sequence, log time, publish time
+
+
+def _no_bag(p: Path) -> BagReadError:
+    return BagReadError(f"no bag at {p}: no such file or directory")
+
+
+def _no_mcap(p: Path) -> BagReadError:
+    return BagReadError(f"no .mcap file in bag folder {p} (neither metadata.yaml nor *.mcap files)")
+
+
+def bag_files(path: str | os.PathLike[str]) -> tuple[list[Path], BagMetadata | None]:
+    """Every MCAP file of a bag, in order, and its ``metadata.yaml`` (None for a bare file or a folder
+    without one, which is read through its ``*.mcap`` files).
+
+    Refused (one-line :class:`BagReadError`): a missing path, an unreadable metadata file, a storage
+    other than MCAP, rosbag2 file or message compression, listed files outside the folder or missing.
+    """
+    p = Path(path)
+    if p.is_file():
+        return [p], None
+    if not p.is_dir():
+        raise _no_bag(p)
+    meta_path = p / METADATA_FILE
+    if not meta_path.is_file():
+        files = sorted(p.glob("*.mcap"))
+        if not files:
+            raise _no_mcap(p)
+        return files, None
+    try:
+        meta = read_metadata_yaml(p)
+    except BagReadError as exc:
+        raise BagReadError(f"{meta_path}: not a rosbag2 metadata file: {exc}") from None
+    if meta.storage_identifier not in ("", "mcap"):
+        raise BagReadError(f"{meta_path}: storage {meta.storage_identifier!r} is not supported (only 'mcap')")
+    mode = meta.compression_mode.upper()
+    if mode in ("FILE", "MESSAGE"):
+        raise BagReadError(
+            f"{meta_path}: rosbag2 compression_mode {mode} ({meta.compression_format or '?'}) is not supported; "
+            "decompress the bag first (e.g. 'ros2 bag convert'), chunk compression inside MCAP is")
+    files = resolve_bag_files(p, meta.relative_file_paths)
+    missing = [str(f) for f in files if not f.is_file()]
+    if missing:
+        raise BagReadError(f"{meta_path}: listed file(s) missing: {', '.join(missing)}")
+    if not files:
+        raise BagReadError(f"{meta_path}: lists no bag files")
+    return files, meta
+
+
 def resolve_mcap_path(path: str | os.PathLike[str]) -> Path:
-    """The MCAP file of a bag folder (``relative_file_paths[0]`` of metadata.yaml, contained in the
-    folder, else the one ``*.mcap`` file), or ``path`` itself when it is a file."""
+    """The one MCAP file of a bag, for the per-file tools (``bag info``, repair): ``path`` itself when
+    it is a file, else ``relative_file_paths[0]`` of metadata.yaml (contained in the folder), else
+    the folder's one ``*.mcap`` file (so that repair also finds a file whose metadata is lost)."""
     p = Path(path)
     if p.is_file():
         return p
     if not p.is_dir():
-        raise BagReadError(f"no bag at {p}: not a folder or a file")
+        raise _no_bag(p)
     if (p / METADATA_FILE).is_file():
         meta = read_metadata_yaml(p)
         files = resolve_bag_files(p, meta.relative_file_paths)
@@ -81,7 +145,7 @@ def resolve_mcap_path(path: str | os.PathLike[str]) -> Path:
     if len(candidates) == 1:
         return candidates[0]
     if not candidates:
-        raise BagReadError(f"no .mcap file in bag folder {p}")
+        raise _no_mcap(p)
     raise BagReadError(f"{p} holds {len(candidates)} .mcap files ({', '.join(c.name for c in candidates)}); name one")
 
 
@@ -103,8 +167,10 @@ class _Truncated(Exception):
         super().__init__(f"file ends inside a record at offset {offset} ({wanted} bytes wanted)")
 
 
-def iter_records(handle: IO[bytes], state: ScanState, *, validate_crcs: bool = True) -> Iterator[Any]:
-    """Yield the records of an MCAP stream in file order, chunks broken up into their records.
+def iter_records(handle: IO[bytes], state: ScanState, *, validate_crcs: bool = True,
+                 raw_chunks: bool = False) -> Iterator[Any]:
+    """Yield the records of an MCAP stream in file order, chunks broken up into their records
+    (with ``raw_chunks``: a chunk's Schema and Channel records, then the chunk as a :class:`RawChunk`).
 
     A chunk's records are yielded only once the whole chunk is read, decompressed and (when it
     carries a CRC) validated. The walk stops at the footer (``state.complete``) or at the first
@@ -135,13 +201,16 @@ def iter_records(handle: IO[bytes], state: ScanState, *, validate_crcs: bool = T
             return
         if isinstance(record, Chunk):
             try:
-                inner = chunk_records(record, state.file_size, validate_crc=validate_crcs)
+                data = decompress_chunk(record, state.file_size, validate_crc=validate_crcs)
+                inner = records_in_chunk_data(data, SCHEMA_AND_CHANNEL) if raw_chunks else records_in_chunk_data(data)
             except BagReadError as exc:
                 state.problem = f"corrupt chunk at offset {start}: {exc}"
                 return
             state.chunks += 1
             state.good_offset = handle.tell()
             yield from inner
+            if raw_chunks:
+                yield RawChunk(start, data)
             continue
         if isinstance(record, Header):
             state.header = record
@@ -150,6 +219,154 @@ def iter_records(handle: IO[bytes], state: ScanState, *, validate_crcs: bool = T
         if isinstance(record, Footer):
             # StreamReader reads the closing magic after the footer; the next call ends the walk.
             continue
+
+
+def _gather_u64(buf: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    return buf[offsets[:, None] + np.arange(8)].copy().view("<u8").reshape(-1).astype(np.int64)
+
+
+@dataclass
+class RawChunk:
+    """A chunk's records area, decompressed (within :mod:`hybrid_sim.bag.limits`' cap)."""
+
+    offset: int  # of the Chunk record in the file
+    data: bytes
+    message_index: dict[int, np.ndarray] | None = None  # channel id -> Message record offsets, from the file's index
+
+    def message_offsets(self, channel_ids: Iterable[int]) -> dict[int, np.ndarray]:
+        """Offsets in ``data`` of the Message records of each of ``channel_ids`` (file order), from
+        the message index when it covers them, else from one pass over the record framing."""
+        ids = set(channel_ids)
+        if self.message_index is not None and ids <= self.message_index.keys():
+            return {cid: self.message_index[cid] for cid in ids}
+        found: dict[int, list[int]] = {cid: [] for cid in ids}
+        data = self.data
+        try:
+            for opcode, pos, body_end in record_frames(data):
+                if opcode == _OP_MESSAGE and body_end - pos >= 11:
+                    offsets = found.get(data[pos + 9] | data[pos + 10] << 8)
+                    if offsets is not None:
+                        offsets.append(pos)
+        except BagReadError as exc:
+            raise BagReadError(f"corrupt chunk at offset {self.offset}: {exc}") from None
+        return {cid: np.asarray(v, dtype=np.int64) for cid, v in found.items()}
+
+    def message_fields(self, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(log_time_ns, publish_time_ns, payload_start, payload_length)`` of the Message records
+        at ``offsets`` (int64 arrays)."""
+        buf = np.frombuffer(self.data, dtype=np.uint8)
+        lengths = _gather_u64(buf, offsets + 1) - _MESSAGE_HEADER
+        return _gather_u64(buf, offsets + 15), _gather_u64(buf, offsets + 23), offsets + 9 + _MESSAGE_HEADER, lengths
+
+
+def _indexed_offsets(handle: IO[bytes], index: ChunkIndex, wanted: set[int], data: bytes) -> dict[int, np.ndarray] | None:
+    """The wanted channels' Message record offsets in a chunk, from its MessageIndex records
+    (read raw: mcap builds a tuple per entry); None when the index is absent or does not match
+    the chunk (every offset must point at a Message record of that channel)."""
+    if not index.message_index_offsets or index.message_index_length <= 0:
+        return None
+    base = min(index.message_index_offsets.values())
+    handle.seek(base)
+    block = handle.read(index.message_index_length)
+    if len(block) != index.message_index_length:
+        return None
+    buf = np.frombuffer(data, dtype=np.uint8)
+    found = {cid: np.zeros(0, dtype=np.int64) for cid in wanted}
+    for cid, offset in index.message_index_offsets.items():
+        if cid not in wanted:
+            continue
+        o = offset - base
+        if o < 0 or o + 15 > len(block) or block[o] != _OP_MESSAGE_INDEX:
+            return None
+        record_cid = int.from_bytes(block[o + 9 : o + 11], "little")
+        size = int.from_bytes(block[o + 11 : o + 15], "little")
+        if record_cid != cid or o + 15 + size > len(block) or size % 16:
+            return None
+        p = np.frombuffer(block, dtype="<u8", count=size // 8, offset=o + 15).reshape(-1, 2)[:, 1].astype(np.int64)
+        if p.size:
+            if p.min() < 0 or p.max() + 9 + _MESSAGE_HEADER > buf.size or np.any(buf[p] != _OP_MESSAGE):
+                return None
+            if np.any(buf[p + 9].astype(np.int64) + 256 * buf[p + 10].astype(np.int64) != cid):
+                return None
+        found[cid] = np.sort(p)
+    return found
+
+
+def _open_checked(path: Path) -> IO[bytes]:
+    """``path`` opened for reading, its size and magic checked (one-line :class:`BagReadError`)."""
+    try:
+        size = path.stat().st_size
+        handle = open(path, "rb")
+    except OSError as exc:
+        raise BagReadError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    if size == 0:
+        handle.close()
+        raise BagReadError(f"{path}: empty file (0 bytes), not an MCAP bag")
+    head = handle.read(len(MCAP_MAGIC))
+    if head != MCAP_MAGIC:
+        handle.close()
+        raise BagReadError(f"{path}: not an MCAP file (bad magic {head[:8]!r})")
+    handle.seek(0)
+    return handle
+
+
+def iter_chunks(
+    path: Path,
+    state: ScanState,
+    topics: set[str] | None = None,
+    *,
+    allow_truncated: bool = False,
+) -> Iterator[Header | Schema | Channel | Statistics | Message | RawChunk]:
+    """The bulk records of one MCAP file: its Header, then Schemas and Channels, the summary's
+    Statistics (when it has one), loose Messages and decompressed :class:`RawChunk` s.
+
+    A complete file with a chunk index is read chunk by chunk through its summary; chunks that hold
+    none of ``topics`` (None: all) are skipped. A file without a summary is refused (one line naming
+    the file) unless ``allow_truncated``: then it is walked up to its last complete record and
+    ``state.complete`` is False. A file without a chunk index is walked record by record; damage
+    there is an error. CRCs are not checked (the analysis reads every chunk of long bags).
+    """
+    with _open_checked(path) as handle:
+        reader = SeekingReader(handle, record_size_limit=os.fstat(handle.fileno()).st_size)
+        try:
+            header = reader.get_header()
+        except (McapError, struct.error, ValueError, EOFError, StopIteration) as exc:
+            raise BagReadError(f"{path}: corrupt MCAP header ({type(exc).__name__})") from None
+        yield header
+        try:
+            summary = reader.get_summary()
+        except (McapError, struct.error, ValueError, EOFError, OSError) as exc:
+            if not allow_truncated:
+                raise BagReadError(
+                    f"{path}: truncated or corrupt MCAP (no valid footer/summary: {type(exc).__name__}); "
+                    "'hybrid-sim bag repair' can rebuild it (or read it as it is with --allow-truncated)") from None
+            summary = None
+        if summary is None or not summary.chunk_indexes:
+            for record in iter_records(handle, state, validate_crcs=False, raw_chunks=True):
+                if isinstance(record, (Schema, Channel, Message, RawChunk)):
+                    yield record
+            if not state.complete and not (allow_truncated and summary is None):
+                raise BagReadError(f"{path}: truncated or corrupt MCAP ({state.problem})")
+            return
+        state.complete = True
+        yield from summary.schemas.values()
+        yield from summary.channels.values()
+        if summary.statistics is not None:
+            yield summary.statistics
+        wanted = {cid for cid, ch in summary.channels.items() if topics is None or ch.topic in topics}
+        file_size = os.fstat(handle.fileno()).st_size
+        for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+            if index.message_index_offsets and not wanted & index.message_index_offsets.keys():
+                continue  # the chunk index says: none of the wanted channels in this chunk
+            try:
+                handle.seek(index.chunk_start_offset + 1 + 8)
+                data = decompress_chunk(Chunk.read(ReadDataStream(handle)), file_size, validate_crc=False)
+            except BagReadError as exc:
+                raise BagReadError(f"{path}: corrupt chunk at offset {index.chunk_start_offset}: {exc}") from None
+            except Exception as exc:  # noqa: BLE001 - mcap, struct and unicode errors on damaged data
+                raise BagReadError(f"{path}: corrupt chunk at offset {index.chunk_start_offset} ({type(exc).__name__})") from None
+            state.chunks += 1
+            yield RawChunk(index.chunk_start_offset, data, _indexed_offsets(handle, index, wanted, data))
 
 
 def _decoder_factory():
@@ -165,17 +382,22 @@ def iter_messages(
     decode: bool = True,
     allow_truncated: bool = False,
 ) -> Iterator[BagMessage]:
-    """Messages of a bag in file order (the order they were written).
+    """Messages of a bag (every file of a split bag, in order) in file order (the order they were
+    written).
 
     A file cut short raises :class:`BagReadError` (naming the file and offset) after its last
     complete chunk, unless ``allow_truncated`` is True.
     """
-    mcap_path = resolve_mcap_path(path)
     wanted = None if topics is None else set(topics)
+    factory = _decoder_factory() if decode else None
+    for mcap_path in bag_files(path)[0]:
+        yield from _file_messages(mcap_path, wanted, factory, allow_truncated)
+
+
+def _file_messages(mcap_path: Path, wanted: set[str] | None, factory: Any, allow_truncated: bool) -> Iterator[BagMessage]:
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     decoders: dict[int, Any] = {}
-    factory = _decoder_factory() if decode else None
     state = ScanState(mcap_path)
     try:
         handle = open(mcap_path, "rb")
