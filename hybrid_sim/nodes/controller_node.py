@@ -275,10 +275,15 @@ FINAL_DELIVERY_S = 10.0
 
 def _run(executor, nodes: list[ControllerNode]) -> int:
     node = nodes[0]
-    spin_until(executor, node.done if node.exit_when_done else None)
-    if node.finished and node.exit_when_done and rclpy.ok():
+    spin_until(executor, node.done)
+    if node.finished and rclpy.ok():
+        # no more commands, also when the node stays (exit_when_done false): a lockstep powertrain
+        # then waits for a controller instead of integrating periods on the held last command
         node.leave_lockstep()
-        node.wait_for_delivery(FINAL_DELIVERY_S)
+        if node.exit_when_done:
+            node.wait_for_delivery(FINAL_DELIVERY_S)
+        else:
+            spin_until(executor)  # on the graph (its topics, parameters) until shut down
     return 0
 
 
