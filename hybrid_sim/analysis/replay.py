@@ -4,16 +4,16 @@ part is :mod:`hybrid_sim.nodes.replay_node`."""
 
 from __future__ import annotations
 
-from .errors import reraise_corrupt
-
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from hybrid_sim.safe_yaml import YamlError, load_yaml
+from hybrid_sim.bag.errors import BagReadError
+from hybrid_sim.bag.metadata import parse_qos_profiles
 
 from .bagfile import BagContents, read_bag
+from .errors import reraise_corrupt
 
 __all__ = ["QosSpec", "Schedule", "build_schedule", "offered_qos"]
 
@@ -48,29 +48,22 @@ class Schedule:
 
 
 def offered_qos(metadata_text: str | None, topic: str = "") -> QosSpec:
-    """Parse rosbag2's ``offered_qos_profiles`` (v9 strings or v8 enum numbers); defaults when absent.
+    """The first of a channel's ``offered_qos_profiles`` (parsed by :func:`hybrid_sim.bag.metadata.parse_qos_profiles`:
+    v9 strings or v8 enum numbers); defaults when absent or unreadable.
 
     Transient-local topics (e.g. the latched regime) stay transient-local so late joiners get them.
     """
-    default = QosSpec(transient_local=topic == "/controller/regime", depth=1 if topic == "/controller/regime" else 10)
-    if not metadata_text:
-        return default
+    latched = topic == "/controller/regime"
+    default = QosSpec(transient_local=latched, depth=1 if latched else 10)
     try:
-        profiles = load_yaml(metadata_text, "offered_qos_profiles")
-    except YamlError:
+        profiles = parse_qos_profiles(metadata_text or "")
+    except BagReadError:
         return default
-    if not isinstance(profiles, list) or not profiles or not isinstance(profiles[0], dict):
+    if not profiles:
         return default
     p = profiles[0]
-    rel = str(p.get("reliability", "reliable")).lower()
-    dur = str(p.get("durability", "volatile")).lower()
-    reliable = rel not in ("best_effort", "2")
-    transient = dur in ("transient_local", "1")
-    try:
-        depth = int(p.get("depth", default.depth)) or default.depth
-    except (TypeError, ValueError):
-        depth = default.depth
-    return QosSpec(reliable=reliable, transient_local=transient, depth=max(1, depth))
+    return QosSpec(reliable=p.reliability != "best_effort", transient_local=p.durability == "transient_local",
+                   depth=max(1, p.depth or default.depth))
 
 
 @reraise_corrupt

@@ -45,6 +45,13 @@ _HISTORY = {"system_default", "keep_last", "keep_all", "unknown"}
 _RELIABILITY = {"system_default", "reliable", "best_effort", "unknown", "best_available"}
 _DURABILITY = {"system_default", "transient_local", "volatile", "unknown", "best_available"}
 _LIVELINESS = {"system_default", "automatic", "manual_by_topic", "unknown", "best_available"}
+# The rmw enums (rmw/types.h) by value, as rosbag2 metadata version 8 wrote the policies.
+_RMW_ENUMS = {
+    "history": ("system_default", "keep_last", "keep_all", "unknown"),
+    "reliability": ("system_default", "reliable", "best_effort", "unknown", "best_available"),
+    "durability": ("system_default", "transient_local", "volatile", "unknown", "best_available"),
+    "liveliness": ("system_default", "automatic", "unknown", "manual_by_topic", "unknown", "best_available"),
+}
 
 
 def _duration_node(ns: int) -> dict[str, int]:
@@ -96,18 +103,26 @@ class QosProfile:
 
     @classmethod
     def from_node(cls, node: Mapping[str, Any]) -> QosProfile:
+        """From the v9 mapping; the policies may also be rmw enum numbers, as metadata version 8 wrote them."""
         def ns(key: str) -> int:
             value = node.get(key) or {"sec": 9223372036, "nsec": 854775807}
             return int(value["sec"]) * 10**9 + int(value["nsec"])
 
+        def policy(key: str, default: str) -> str:
+            value = node.get(key, default)
+            if isinstance(value, int) or (isinstance(value, str) and value.isdigit()):
+                names = _RMW_ENUMS[key]
+                return names[int(value)] if int(value) < len(names) else "unknown"
+            return str(value).lower()
+
         return cls(
-            history=str(node.get("history", "unknown")),
+            history=policy("history", "unknown"),
             depth=int(node.get("depth", 0)),
-            reliability=str(node.get("reliability", "reliable")),
-            durability=str(node.get("durability", "volatile")),
+            reliability=policy("reliability", "reliable"),
+            durability=policy("durability", "volatile"),
             deadline_ns=ns("deadline"),
             lifespan_ns=ns("lifespan"),
-            liveliness=str(node.get("liveliness", "automatic")),
+            liveliness=policy("liveliness", "automatic"),
             liveliness_lease_duration_ns=ns("liveliness_lease_duration"),
             avoid_ros_namespace_conventions=bool(node.get("avoid_ros_namespace_conventions", False)),
         )

@@ -218,3 +218,10 @@ def test_disk_full_keeps_what_was_written_and_stops_writing(tmp_path: Path, monk
     result = repair_bag(bag)
     assert result.messages == len(kept)
     assert [m.data for m in iter_messages(bag)] == [m.data for m in kept]
+
+
+def test_version_8_qos_enum_numbers_parse_as_the_v9_names() -> None:
+    """rosbag2 metadata version 8 wrote the rmw enum values; they read as the names v9 writes."""
+    (profile,) = parse_qos_profiles("- history: 1\n  depth: 5\n  reliability: 2\n  durability: 1\n  liveliness: 3\n")
+    assert (profile.history, profile.depth, profile.reliability, profile.durability, profile.liveliness) == (
+        "keep_last", 5, "best_effort", "transient_local", "manual_by_topic")
