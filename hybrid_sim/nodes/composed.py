@@ -43,10 +43,6 @@ from hybrid_sim.nodes.powertrain_node import ConfigError, PowertrainNode
 __all__ = ["SPIN_EVERY_PERIODS", "main", "run_direct"]
 
 
-class _CycleDone(Exception):
-    """Raised out of the executor once the controller has finished its cycle."""
-
-
 # in the direct transport, the executor is spun once every this many control periods (services,
 # parameter changes); a spin costs ~30 us of CPU, a period ~0.3 ms
 SPIN_EVERY_PERIODS = 10
@@ -132,21 +128,11 @@ def main(argv: list[str] | None = None) -> int:
                 while keep_running() and not controller.exit_when_done:  # stay on the graph until shut down
                     executor.spin_once(timeout_sec=POLL_S)
                 return 0
-            if controller.exit_when_done:
-                inner = controller._try
-
-                def try_then_stop(stamp_ns: int) -> None:
-                    inner(stamp_ns)
-                    if controller.finished:
-                        raise _CycleDone
-
-                controller._try = try_then_stop
+            until = controller.done if controller.exit_when_done else None
             if powertrain.loop.config.mode == "lockstep":
-                powertrain.run_lockstep(executor)
+                powertrain.run_lockstep(executor, until=until)
             else:
-                powertrain.run_realtime(executor)
-        except _CycleDone:
-            pass
+                powertrain.run_realtime(executor, until=until)
         except ModelError as exc:
             print(f"composed: model error: {exc}", file=sys.stderr)
             return 1

@@ -322,9 +322,10 @@ class PowertrainNode(Node):
             while keep_running() and time.monotonic() < settle_end:
                 executor.spin_once(timeout_sec=0.05)
 
-    def run_lockstep(self, executor: Any) -> None:
+    def run_lockstep(self, executor: Any, until: Any = None) -> None:
         """Wait for the graph, publish t = 0, then let the command callback drive; advance on a
-        lockstep timeout so a dead controller cannot hang the node."""
+        lockstep timeout so a dead controller cannot hang the node. Returns on a stop request, or
+        once the future ``until`` is done (the composed process: its controller's ``done``)."""
         self.apply_realtime()
         log = self.get_logger()
         log.info(f"lockstep: waiting for a {topics.TORQUE_CMD} publisher, {self.start_subscribers} "
@@ -341,7 +342,7 @@ class PowertrainNode(Node):
         self.started = True
         log.info("lockstep: graph ready, publishing the first state")
         self.publish_state()
-        while keep_running():
+        while keep_running() and not (until is not None and until.done()):
             remaining = self.last_publish_wall + self.lockstep_timeout_s - time.monotonic()
             if remaining > 0.0:
                 executor.spin_once(timeout_sec=min(remaining, POLL_S))
@@ -385,16 +386,16 @@ class PowertrainNode(Node):
                         f"({self.loop.lockstep_timeouts} timeouts)", throttle_duration_sec=WARN_THROTTLE_S)
             self.advance_and_publish()
 
-    def run_realtime(self, executor: Any) -> None:
+    def run_realtime(self, executor: Any, until: Any = None) -> None:
         """Deadline loop against the monotonic wall clock: one control period per
         1/(publish_rate_hz · real_time_factor) s; a period that starts a full period late is an overrun
-        (the loop catches up, or resynchronises beyond MAX_LAG_PERIODS)."""
+        (the loop catches up, or resynchronises beyond MAX_LAG_PERIODS). ``until`` as in :meth:`run_lockstep`."""
         self.apply_realtime()
         self.started = True
         self.publish_state()
         next_deadline = time.monotonic() + self._period_wall()
         self._resume_pacing = False
-        while keep_running():
+        while keep_running() and not (until is not None and until.done()):
             now = time.monotonic()
             if self._resume_pacing:
                 self._resume_pacing = False
