@@ -82,8 +82,26 @@ def bag_timing(bag: Path) -> dict:
             stamps.append(m.publish_time_ns)
         else:
             n_cmd += 1
+    per_topic: dict[str, int] = {}
+    for m in iter_messages(bag, decode=False):
+        per_topic[m.topic] = per_topic.get(m.topic, 0) + 1
     return {"states": n_js, "commands": n_cmd, "wall_s": (last - first) * 1e-9 if n_js > 1 else float("nan"),
-            "sim_s": (stamps[-1] - stamps[0]) * 1e-9 if n_js > 1 else float("nan"), "first_log_ns": first}
+            "sim_s": (stamps[-1] - stamps[0]) * 1e-9 if n_js > 1 else float("nan"), "first_log_ns": first,
+            "per_topic": per_topic}
+
+
+def controller_wall_span(log_text: str) -> tuple[float, int]:
+    """(wall s, wall ns at the start) of the controller's cycle from its log's wall-clock stamps
+    (rcutils stamps log lines with the system time, also under use_sim_time): from ``cycle ...
+    starts at sim time`` to ``every reader acknowledged the last messages (X s)`` minus X."""
+    import re
+
+    start = re.search(r"\[INFO\] \[(\d+\.\d+)\] \[controller\]: cycle \S+ starts at sim time", log_text)
+    end = re.search(r"\[INFO\] \[(\d+\.\d+)\] \[controller\]: every reader acknowledged the last messages "
+                    r"\(([0-9.]+) s\)", log_text)
+    if not (start and end):
+        return float("nan"), 0
+    return float(end.group(1)) - float(end.group(2)) - float(start.group(1)), int(float(start.group(1)) * 1e9)
 
 
 def cpu_s(pid: int) -> float:
@@ -110,18 +128,27 @@ def wait_with_rusage(proc: subprocess.Popen, timeout_s: float, watch: dict[str, 
         time.sleep(0.1)
 
 
+CONTROLLER_SCRIPTS = {  # --controller variants other than the node's own main()
+    "events": "controller_events.py",  # the same node class on EventsExecutor
+    "fold": "controller_fold.py",  # one controller message fewer per period (target_speed not published)
+}
+
+
 def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: float,
-              pt_extra: dict[str, str] | None = None, controller: str = "node", transport: str = "direct") -> dict:
+              pt_extra: dict[str, str] | None = None, controller: str = "node", transport: str = "direct",
+              use_sim_time: bool = False) -> dict:
     env = child_env()
-    name = f"lockstep_{'composed_' + transport if composed else 'separate'}_{controller}_{os.getpid()}"
-    rec_cmd = node_cmd("hybrid_sim.nodes.recorder_node", {"bag_dir": tmp, "name": name, "discovery_period_s": 0.2})
+    name = f"lockstep_{'composed_' + transport if composed else 'separate'}_{controller}_{os.getpid()}_{time.monotonic_ns()}"
+    sim_time = {"use_sim_time": True} if use_sim_time else {}
+    rec_cmd = node_cmd("hybrid_sim.nodes.recorder_node", {"bag_dir": tmp, "name": name, "discovery_period_s": 0.2,
+                                                          **sim_time})
     if RECORDER_SCRIPT:  # an experiment's variant of the recorder (--recorder-script)
         i = rec_cmd.index("hybrid_sim.nodes.recorder_node")
         rec_cmd[i - 1:i + 1] = [RECORDER_SCRIPT]
     rec = subprocess.Popen(rec_cmd,
                            env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     procs = [rec]
-    common = {"vehicle": vehicle}
+    common = {"vehicle": vehicle, **sim_time}
     pt_params = {**common, "mode": "lockstep", "lockstep_start_subscribers": 2, "lockstep_timeout_s": 5.0,
                  **(pt_extra or {})}
     ctrl_params = {**common, "cycle": cycle, "exit_when_done": True, "progress_period_s": 0.0}
@@ -141,9 +168,9 @@ def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: fl
             waiter, others = main, {"recorder": rec}
         else:
             cmd = node_cmd("hybrid_sim.nodes.controller_node", ctrl_params)
-            if controller == "events":  # the same node class on EventsExecutor (experiments/controller_events.py)
+            if controller in CONTROLLER_SCRIPTS:  # an experiment's variant (benchmarks/experiments/)
                 i = cmd.index("hybrid_sim.nodes.controller_node")
-                cmd[i - 1:i + 1] = [str(Path(__file__).resolve().parent / "experiments" / "controller_events.py")]
+                cmd[i - 1:i + 1] = [str(Path(__file__).resolve().parent / "experiments" / CONTROLLER_SCRIPTS[controller])]
             ctrl = subprocess.Popen(cmd, env=env,
                                     start_new_session=True, stdout=log, stderr=subprocess.STDOUT)
             pt = subprocess.Popen(node_cmd("hybrid_sim.nodes.powertrain_node", pt_params), env=env,
@@ -169,6 +196,9 @@ def run_graph(tmp: Path, cycle: str, vehicle: str, composed: bool, timeout_s: fl
             stop_process(p)
     timing = bag_timing(tmp / name)
     timing["outer_wall_s"] = outer
+    if use_sim_time:  # the bag's log times are sim time: the wall span from the controller's log lines
+        log.seek(0)
+        timing["wall_s"], timing["first_log_ns"] = controller_wall_span(log.read())
     # CPU spent during the lockstep run only: minus each process's CPU when the first state was
     # received (start-up, imports and discovery excluded)
     at_start = {}
@@ -189,9 +219,16 @@ def main(argv: list[str] | None = None) -> int:
                     help="the composed deployment's transport between its two nodes (see hybrid_sim/nodes/composed.py)")
     ap.add_argument("--roundtrips", type=int, default=None)
     ap.add_argument("--keep", action="store_true", help="keep the bag folder")
-    ap.add_argument("--controller", default="node", choices=("node", "events", "both"),
-                    help="separate processes: the controller's own main() (node), the same node class on "
-                         "EventsExecutor (events, experiments/controller_events.py), or both one after the other")
+    ap.add_argument("--controller", default="node",
+                    help="separate processes, comma list run one after the other: the controller's own main() "
+                         "(node), the same node class on EventsExecutor (events, experiments/controller_events.py), "
+                         "without /controller/target_speed (fold: what folding target_speed and demand into one "
+                         "message saves, experiments/controller_fold.py); both = node,events")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="repeat the whole list of runs this many times, interleaved (A B A B: same load for each)")
+    ap.add_argument("--use-sim-time", default="off", choices=("off", "on", "both"),
+                    help="use_sim_time:=true on every node (on), as launch/sim.launch.py sets it by default (each "
+                         "node then also reads /clock), or each run both ways (both)")
     ap.add_argument("--pt-param", action="append", default=[], metavar="NAME:=VALUE",
                     help="extra powertrain parameter (repeatable), e.g. diagnostics_rate_hz:=10.0")
     ap.add_argument("--recorder-script", default="", metavar="PATH",
@@ -212,7 +249,8 @@ def main(argv: list[str] | None = None) -> int:
     window = args.window_s if args.window_s else (120.0 if args.quick else None)
     n_rt = args.roundtrips or (500 if args.quick else 3000)
     print("# bench_lockstep: powertrain (lockstep, 1 kHz / 100 Hz) + controller (100 Hz) + recorder, separate processes"
-          + (f"; powertrain {' '.join(args.pt_param)}" if args.pt_param else ""))
+          + (f"; powertrain {' '.join(args.pt_param)}" if args.pt_param else "")
+          + ("; use_sim_time:=true on every node" if args.use_sim_time == "on" else ""))
     print(f"# machine: {machine()}")
     ceilings = {k: bench_roundtrip._measure_in_child(k, n_rt) for k in ("events", "default")}
     for r in ceilings.values():
@@ -223,18 +261,27 @@ def main(argv: list[str] | None = None) -> int:
         global PROFILE_DIR
         PROFILE_DIR = tmp
     cycle = write_cycle(tmp, window)
-    kinds = ["node", "events"] if args.controller == "both" else [args.controller]
+    kinds = ["node", "events"] if args.controller == "both" else [k.strip() for k in args.controller.split(",")]
+    unknown = [k for k in kinds if k != "node" and k not in CONTROLLER_SCRIPTS]
+    if unknown:
+        ap.error(f"--controller: unknown variant(s) {', '.join(unknown)}")
     transports = ["direct", "dds"] if args.composed_transport == "both" else [args.composed_transport]
-    runs = [(False, k, "") for k in kinds] + ([(True, "node", t) for t in transports] if args.composed else [])
-    for composed, ctrl_kind, transport in runs:
+    sim_times = {"off": [False], "on": [True], "both": [False, True]}[args.use_sim_time]
+    runs = [(composed, kind, transport, sim_time) for sim_time in sim_times
+            for composed, kind, transport in [(False, k, "") for k in kinds]
+            + ([(True, "node", t) for t in transports] if args.composed else [])] * args.rounds
+    for composed, ctrl_kind, transport, sim_time in runs:
         if composed and not _module_exists("hybrid_sim.nodes.composed"):
             print("composed: hybrid_sim.nodes.composed does not exist: not measured")
             continue
         label = (f"composed (powertrain+controller, 1 process, {transport} transport)" if composed else
-                 "separate processes" + (", controller on EventsExecutor" if ctrl_kind == "events" else ""))
+                 "separate processes" + {"events": ", controller on EventsExecutor",
+                                         "fold": ", controller without target_speed (fold)"}.get(ctrl_kind, ""))
+        label += (", use_sim_time" if sim_time else "") + f" [load {os.getloadavg()[0]:.1f}]"
         budget = 3 * 3600.0 if window is None else max(600.0, window * 5)
         extra = dict(kv.split(":=", 1) for kv in args.pt_param)
-        r = run_graph(tmp, cycle, args.vehicle, composed, budget, extra, ctrl_kind, transport or "direct")
+        r = run_graph(tmp, cycle, args.vehicle, composed, budget, extra, ctrl_kind, transport or "direct",
+                      sim_time)
         rate = r["sim_s"] * 100.0 / r["wall_s"]  # control periods (publish_rate_hz 100) per wall second
         rtf = r["sim_s"] / r["wall_s"]
         print(f"{label}: {r['sim_s']:.1f} s simulated in {r['wall_s']:.2f} s wall (outer {r['outer_wall_s']:.1f} s): "
@@ -244,6 +291,9 @@ def main(argv: list[str] | None = None) -> int:
         print("  CPU s per process during the run (start-up excluded): " + ", ".join(f"{k} {v:.1f} s ({v / r['wall_s'] * 100:.0f} % of the run's wall)"
               for k, v in r["cpu_s"].items()) + f"; per control period: " + ", ".join(
               f"{k} {v / (r['sim_s'] * 100) * 1e6:.0f} us" for k, v in r["cpu_s"].items()), flush=True)
+        periods = r["states"]
+        print(f"  messages recorded per control period ({sum(r['per_topic'].values()) / periods:.2f} in all): " + ", ".join(
+              f"{t} {n / periods:.2f}" for t, n in sorted(r["per_topic"].items())), flush=True)
     if args.profile:
         import pstats
 
