@@ -142,9 +142,12 @@ def test_launch_defaults_record_a_bag_on_sim_time_from_t0(ros_isolated, start_pr
     assert meta.starting_time_ns < 1_000_000_000, meta.starting_time_ns  # sim time, not the wall clock
     states = list(iter_messages(bag, topics=[T.JOINT_STATES], decode=False))
     assert states[0].publish_time_ns == 0 and states[0].log_time_ns < 1_000_000_000
-    # the whole 17 s cycle (and maybe a held-command period per lockstep_timeout_s while the finished
-    # controller waits for its readers before it leaves)
-    assert 17_010_000_000 <= states[-1].publish_time_ns <= 17_100_000_000
+    # the whole 17 s cycle from t = 0 (its start handshake on the wall clock: with use_sim_time a
+    # sim-time timer held the first answer until two lockstep timeouts had integrated held-command
+    # periods) and the answer to its last command, no period on a held command
+    assert states[-1].publish_time_ns == 17_010_000_000
+    assert "cycle reverse starts at sim time 0.000 s" in procs["controller"].output()
+    assert "integrating with the held command" not in procs["powertrain"].log_path.read_text()
     # log times on the recorder's sim clock (it follows /clock a little behind), not the wall clock
     assert abs(states[-1].log_time_ns - states[-1].publish_time_ns) < 1_000_000_000, states[-1].log_time_ns
 

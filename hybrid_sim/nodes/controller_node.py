@@ -18,6 +18,7 @@ from dataclasses import replace
 
 import rclpy
 from geometry_msgs.msg import TwistStamped, WrenchStamped
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.task import Future
@@ -121,7 +122,11 @@ class ControllerNode(Node):
         self.pub_regime = self.create_publisher(String, topics.REGIME, qos.LATCHED)
         self.pub_target = self.create_publisher(TwistStamped, topics.TARGET_SPEED, state_qos)
         self.pub_demand = self.create_publisher(WrenchStamped, topics.DEMAND, state_qos)
-        self._start_timer = None if self._started else self.create_timer(0.01, self._retry_start)
+        # the start handshake on the wall clock: with use_sim_time a timer on the node's clock would
+        # wait for sim time, which a lockstep powertrain advances only on an answer (it then integrated
+        # two held-command periods on its lockstep timeout before the cycle began, at t = 0.02 s)
+        self._start_timer = None if self._started else self.create_timer(
+            0.01, self._retry_start, clock=Clock(clock_type=ClockType.STEADY_TIME))
         if subscribe_states:
             self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint, state_qos)
             self.create_subscription(BatteryState, topics.BATTERY, self._on_battery, state_qos)
