@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 from hybrid_sim.control.allocation import Allocation, AllocationParams, Allocator
 from hybrid_sim.control.driver import Driver, DriverOutput, DriverParams
-from hybrid_sim.control.energy import EnergyParams, Strategy
+from hybrid_sim.control.energy import EnergyParams, EngineSetpoint, RuleStrategy, Strategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.strategies import make_strategy
@@ -186,3 +186,33 @@ class Controller:
             done=self.done(t),
         )
         return self._command(a), out
+
+
+def warm_up_kernel(params) -> None:
+    """Load (or compile) every compiled function of :mod:`hybrid_sim.control.kernel` that the
+    controller calls, so that a node's first control period does not stall on a compile: one
+    call of each regime's allocation and of the strategy's pieces, on a throw-away controller."""
+    from hybrid_sim.control import kernel as ck
+    from hybrid_sim.cycles import load_cycle
+
+    if not ck.jit_enabled():
+        return
+    ctrl = Controller(params, load_cycle("udds"))
+    obs = Observation(0, 150.0, 0.0, 0.0, 100.0, 10.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.6, 200.0, 0.0)
+    ctrl.command(obs)
+    al, st, lim = ctrl.alloc, ctrl.strategy, ctrl.limits
+    al.electric(Regime.EV_LAUNCH, obs, 100.0, False, 0.0, ctrl.dt)
+    al.engine_start(obs, 100.0, False, 0.0, ctrl.dt)
+    if isinstance(st, RuleStrategy):
+        sp = st.setpoint(Regime.POWER_SPLIT, obs, 100.0, 1000.0, True)
+        st.filtered_power_w(1000.0, 1000.0, 0.6, False)
+        st.operating_point(1000.0, 100.0, 10.0)
+    else:
+        sp = EngineSetpoint(150.0, 50.0)
+    al.engine_on(Regime.POWER_SPLIT, obs, 100.0, sp, False, 0.0, ctrl.dt)
+    al.regen_fade(1.0)
+    lim.max_power_point(100.0)
+    lim.engine_off_speed_floor(100.0)
+    lim.mg_limits(params.mg1, 10.0)
+    lim.bus_power_w(0.0, 0.0, 0.0, 0.0)
+    lim.mg2_torque_for_bus_power(0.0, 0.0, 0.0, 0.0, 1.0)

@@ -19,6 +19,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from hybrid_sim.control import kernel as ck
+
 
 @dataclass(frozen=True)
 class DriverParams:
@@ -56,7 +58,9 @@ class DriverOutput(NamedTuple):  # immutable; built every control period (cheape
 
 
 class Driver:
-    """Speed-trace follower. Call :meth:`update` once per control period ``dt_s``."""
+    """Speed-trace follower. Call :meth:`update` once per control period ``dt_s``. The arithmetic is
+    :mod:`hybrid_sim.control.kernel`'s (``driver_governed``, ``driver_law``); ``DK`` holds the
+    parameters, ``DX`` the state (integral, saturation flags)."""
 
     def __init__(
         self,
@@ -75,40 +79,44 @@ class Driver:
         self.road_load_n = road_load_n
         self.dt = dt_s
         self.speed_limit_mps = speed_limit_mps  # forward speed governor, m/s
-        self.integral_m = 0.0
-        self._sat_high = False
-        self._sat_low = False
+        values = [0.0] * ck.N_DK
+        values[ck.D_KP] = params.kp_per_s
+        values[ck.D_KI] = params.ki_per_s2
+        values[ck.D_INTEGRAL_LIMIT] = params.integral_limit_m
+        values[ck.D_INTEGRAL_ZONE] = params.integral_zone_mps
+        values[ck.D_STOP_SPEED] = params.stop_speed_mps
+        values[ck.D_MASS_EQ] = mass_eq_kg
+        values[ck.D_R] = wheel_radius_m
+        values[ck.D_DT] = dt_s
+        values[ck.D_SPEED_LIMIT] = speed_limit_mps
+        self.DK = ck.as_array(values)
+        self.DX = ck.as_array([0.0] * ck.N_DX)
+
+    @property
+    def integral_m(self) -> float:
+        """The integrated speed error, m."""
+        return float(self.DX[ck.DX_INTEGRAL])
 
     def reset(self) -> None:
-        self.integral_m = 0.0
-        self._sat_high = self._sat_low = False
+        self.DX[ck.DX_INTEGRAL] = 0.0
+        self.DX[ck.DX_SAT_HIGH] = self.DX[ck.DX_SAT_LOW] = 0.0
 
     @property
     def saturated_high(self) -> bool:
         """The powertrain could not deliver the last demand (reported by the allocation)."""
-        return self._sat_high
+        return self.DX[ck.DX_SAT_HIGH] != 0.0
 
     def report_saturation(self, *, high: bool, low: bool) -> None:
         """Tell the driver that the last demand could not be delivered (upwards / downwards)."""
-        self._sat_high, self._sat_low = high, low
+        self.DX[ck.DX_SAT_HIGH] = 1.0 if high else 0.0
+        self.DX[ck.DX_SAT_LOW] = 1.0 if low else 0.0
 
     def update(self, speed_mps: float, target_mps: float, ref_mps: float, ref_accel_mps2: float) -> DriverOutput:
-        p = self.p
-        lim = self.speed_limit_mps
-        if target_mps > lim:
-            target_mps = lim
-        if ref_mps >= lim:
-            ref_mps, ref_accel_mps2 = lim, 0.0
-        if ref_mps == 0.0 and target_mps == 0.0 and abs(speed_mps) < p.stop_speed_mps:
-            self.reset()
+        target_mps, ref_mps, ref_accel_mps2 = ck.driver_governed(self.DK, float(target_mps), float(ref_mps),
+                                                                 float(ref_accel_mps2))
+        road_n = self.road_load_n(ref_mps)
+        wheel_nm, ff_nm, hold = ck.driver_law(self.DK, self.DX, float(speed_mps), target_mps, ref_mps, ref_accel_mps2,
+                                              float(road_n))
+        if hold:
             return DriverOutput(target_mps, ref_mps, 0.0, 0.0, 0.0, True)
-        err = ref_mps - speed_mps
-        # conditional integration (anti-windup)
-        if abs(err) < p.integral_zone_mps and not ((err > 0.0 and self._sat_high) or (err < 0.0 and self._sat_low)):
-            self.integral_m += err * self.dt
-            lim = p.integral_limit_m
-            self.integral_m = min(lim, max(-lim, self.integral_m))
-        ff_force = self.m_eq * ref_accel_mps2 + self.road_load_n(ref_mps)
-        fb_force = self.m_eq * (p.kp_per_s * err + p.ki_per_s2 * self.integral_m)
-        ff_nm = ff_force * self.r
-        return DriverOutput(target_mps, ref_mps, ref_accel_mps2, ff_nm + fb_force * self.r, ff_nm, False)
+        return DriverOutput(target_mps, ref_mps, ref_accel_mps2, wheel_nm, ff_nm, False)

@@ -28,8 +28,9 @@ import numpy as np
 
 from hybrid_sim.control.limits import Limits
 from hybrid_sim.control.observation import Observation
-from hybrid_sim.control.regimes import Regime
-from hybrid_sim.cycles.interp import interp_scalar, segment_slopes
+from hybrid_sim.control import kernel as ck
+from hybrid_sim.control.regimes import REGIME_CODE, Regime
+from hybrid_sim.cycles.interp import segment_slopes
 
 STRATEGY_NAMES: tuple[str, ...] = ("rule", "ecms", "dp")
 
@@ -93,42 +94,26 @@ class Strategy(Protocol):
 class SystemCost:
     """Equivalent fuel power of an engine operating point in steady state, W: fuel power plus
     ``s`` × bus power, where MG1 reacts the engine (M3 = −T/(1+i)) and MG2 gives the rest of the
-    ring torque (the allocation's steady-state split). Scalar component calls: few candidates."""
+    ring torque (the allocation's steady-state split); :mod:`hybrid_sim.control.kernel`'s arithmetic."""
 
     def __init__(self, p, limits: Limits) -> None:
-        self.eng = p.engine
-        self.gear = p.gear
-        self.mg1 = p.mg1
-        self.mg2 = p.mg2
-        self.aux_w = p.battery.aux_load_w
         self.lim = limits
         self.i = p.gear.i
         self.k2 = p.gear.mg2_ratio
 
     def bus_power_w(self, omega_engine: float, torque_nm: float, omega_ring: float, ring_nm: float) -> float:
         """Bus power, W, of the steady-state split, or inf if MG1 or MG2 cannot give it."""
-        i = self.i
-        w3 = self.gear.omega_sun(omega_engine, omega_ring)
-        m3 = -torque_nm / (1.0 + i)
-        lo, hi = self.lim.mg_limits(self.mg1, w3)
-        if not (lo <= m3 <= hi):
-            return math.inf
-        m2 = (ring_nm + i * m3) / self.k2
-        w2 = omega_ring * self.k2
-        lo, hi = self.lim.mg_limits(self.mg2, w2)
-        if not (lo <= m2 <= hi):
-            return math.inf
-        return self.mg1.electric_power_w(w3, m3) + self.mg2.electric_power_w(w2, m2) + self.aux_w
+        return ck.system_bus_power(self.lim.LK, float(omega_engine), float(torque_nm), float(omega_ring), float(ring_nm))
 
     def cost_w(self, s: float, omega_engine: float, torque_nm: float, omega_ring: float, ring_nm: float) -> float:
-        bus = self.bus_power_w(omega_engine, torque_nm, omega_ring, ring_nm)
-        if torque_nm > 0.0:
-            return self.eng.fuel_power_w(omega_engine, torque_nm) + s * bus
-        return s * bus
+        return ck.system_cost(self.lim.LK, float(s), float(omega_engine), float(torque_nm), float(omega_ring), float(ring_nm))
 
 
 class RuleStrategy:
-    """Charge-sustaining rules with a speed-dependent SOC target and a system-optimal engine speed."""
+    """Charge-sustaining rules with a speed-dependent SOC target and a system-optimal engine speed.
+
+    The arithmetic is :mod:`hybrid_sim.control.kernel`'s (``rule_*``); ``SK`` holds the parameters
+    and the best-efficiency line in its layout, ``SX`` the strategy's state."""
 
     name = "rule"
 
@@ -147,14 +132,32 @@ class RuleStrategy:
         # stored energy per unit SOC at the target, J
         self.j_per_soc = p.battery.capacity_c * p.battery.ocv_v(params.soc_target)
         self.soc_floor = p.battery.soc_min + 0.05
-        self._p_engine: float | None = None
-        self._omega_choice: float | None = None
-        self._choice_age_s = math.inf
         self._best_line(p.engine)
-        self.recovery_fraction = params.kinetic_recovery_fraction
-        self._braking: tuple[float, float] | None = None  # (kinetic energy J, SOC) where braking began
-        self._last_kinetic: tuple[float, float] = (0.0, 0.0)
-        self._request_w = 0.0  # the last power_request_w answer (the controller asks it first each period)
+        values = [0.0] * ck.N_SK
+        values[ck.S_DT] = dt_s
+        values[ck.S_MASS_EQ] = mass_eq_kg
+        values[ck.S_J_PER_SOC] = self.j_per_soc
+        values[ck.S_SOC_FLOOR] = self.soc_floor
+        values[ck.S_SOC_TARGET] = params.soc_target
+        values[ck.S_LEARNING_RATE] = params.recovery_learning_rate
+        values[ck.S_SOC_GAIN] = params.soc_gain_w
+        values[ck.S_CHARGE_MAX] = params.charge_power_max_w
+        values[ck.S_MIN_POWER] = params.engine_min_power_w
+        values[ck.S_TAU_UP] = params.engine_power_tau_s
+        values[ck.S_TAU_DOWN] = params.engine_power_tau_down_s
+        values[ck.S_LOSS] = params.drivetrain_loss_fraction
+        values[ck.S_EQUIVALENCE] = params.equivalence_factor
+        values[ck.S_PERIOD] = params.setpoint_period_s
+        values[ck.S_LINE] = float(len(values))
+        values[ck.S_LINE_N] = float(len(self.line_power_w))
+        values.extend(self.line_power_w)
+        values.extend(self.line_omega)
+        values.extend(segment_slopes(self.line_power_w, self.line_omega))
+        self.SK = ck.as_array(values)
+        state = [0.0] * ck.N_SX
+        state[ck.SX_AGE] = math.inf
+        state[ck.SX_RECOVERY] = params.kinetic_recovery_fraction
+        self.SX = ck.as_array(state)
 
     def _best_line(self, e) -> None:
         """Engine-alone best-efficiency line: for each power the speed that burns the least fuel."""
@@ -173,108 +176,67 @@ class RuleStrategy:
             best_w.append(float(ws[int(np.argmin(fuel))]) if np.isfinite(fuel).any() else lim.max_power_omega)
         self.line_power_w = tuple(float(x) for x in powers)
         self.line_omega = tuple(float(x) for x in np.maximum.accumulate(np.array(best_w)))  # monotonic set point
-        self._line_slopes = segment_slopes(self.line_power_w, self.line_omega)
 
     def reset(self) -> None:
-        self._p_engine = None
-        self._omega_choice = None
-        self._choice_age_s = math.inf
+        ck.rule_reset(self.SX)
+
+    @property
+    def recovery_fraction(self) -> float:
+        """The learnt share of the kinetic energy a braking brings back to the battery."""
+        return float(self.SX[ck.SX_RECOVERY])
+
+    @property
+    def _request_w(self) -> float:
+        """The last power request, W (the controller asks it first each period)."""
+        return float(self.SX[ck.SX_REQUEST])
+
+    @_request_w.setter
+    def _request_w(self, value: float) -> None:
+        self.SX[ck.SX_REQUEST] = float(value)
 
     # ---- charge sustaining -------------------------------------------------------------------
     def soc_target_at(self, speed_mps: float) -> float:
         """SOC target at this speed: the target at rest less the share of the kinetic energy that
         regeneration is expected to return (½·m_eq·v² × recovery fraction)."""
-        e_kin = 0.5 * self.mass_eq_kg * speed_mps * speed_mps
-        return max(self.soc_floor, self.p.soc_target - self.recovery_fraction * e_kin / self.j_per_soc)
+        return ck.soc_target_at(self.SK, self.SX, float(speed_mps))
 
     def learn_recovery(self, obs: Observation, wheel_power_w: float) -> None:
         """Learn the share of the kinetic energy that a braking brings back to the battery: over
-        each braking (negative wheel power), stored energy gained / kinetic energy lost."""
-        e_kin = 0.5 * self.mass_eq_kg * obs.speed_mps * obs.speed_mps
-        if wheel_power_w < 0.0 and obs.speed_mps > 0.5:
-            if self._braking is None:
-                self._braking = self._last_kinetic
-        elif self._braking is not None:
-            e0, soc0 = self._braking
-            self._braking = None
-            lost = e0 - e_kin
-            if lost > 0.02 * self.j_per_soc:  # a braking worth 2 % SOC: enough to measure
-                share = min(1.0, max(0.0, (obs.soc - soc0) * self.j_per_soc / lost))
-                self.recovery_fraction += self.p.recovery_learning_rate * (share - self.recovery_fraction)
-        self._last_kinetic = (e_kin, obs.soc)
+        each braking (negative wheel power), stored energy gained / kinetic energy lost (a braking
+        worth 2 % SOC is enough to measure)."""
+        ck.learn_recovery(self.SK, self.SX, float(obs.speed_mps), float(obs.soc), float(wheel_power_w))
 
     def charge_power_w(self, soc: float, speed_mps: float = 0.0) -> float:
         """Battery charge power asked of the engine, W (negative = discharge allowed)."""
-        p = self.p
-        return min(p.charge_power_max_w, max(-p.charge_power_max_w, p.soc_gain_w * (self.soc_target_at(speed_mps) - soc)))
+        return ck.charge_power(self.SK, self.SX, float(soc), float(speed_mps))
 
     def power_request_w(self, obs: Observation, wheel_power_w: float) -> float:
-        self.learn_recovery(obs, wheel_power_w)
-        loss = self.p.drivetrain_loss_fraction
-        self._request_w = max(wheel_power_w, 0.0) * (1.0 + loss) + self.charge_power_w(obs.soc, obs.speed_mps) + self.aux_w
-        return self._request_w
+        return ck.rule_power_request(self.lim.LK, self.SK, self.SX, float(obs.speed_mps), float(obs.soc),
+                                     float(wheel_power_w))
 
     def engine_wanted(self, obs: Observation, wheel_nm: float, engine_on: bool) -> bool | None:
         return None
 
     # ---- operating point ---------------------------------------------------------------------
     def line_speed(self, power_w: float) -> float:
-        """Engine speed, rad/s, of the engine-alone best-efficiency line at this power."""
-        pw = min(max(power_w, 0.0), self.lim.max_power_w)
-        return interp_scalar(pw, self.line_power_w, self.line_omega, self._line_slopes)  # = numpy.interp
+        """Engine speed, rad/s, of the engine-alone best-efficiency line at this power (numpy.interp)."""
+        return ck.line_speed(self.lim.LK, self.SK, float(power_w))
 
     def system_speed(self, power_w: float, omega_ring: float, ring_nm: float) -> float:
         """The engine speed in MG1's window that delivers ``power_w`` at the least equivalent fuel
         power of the whole system (candidates spread over the window plus the line's own speed)."""
-        lo, hi = self.lim.engine_speed_window(omega_ring)
-        w_line = self.line_speed(power_w)
-        if lo > hi:
-            return w_line
-        s = self.p.equivalence_factor
-        cap = self.lim.engine_torque_cap_nm
-        w_line_in = min(max(w_line, lo), hi)
-        best_w, best_c = w_line_in, math.inf
-        n = 16
-        for k in range(n + 1):
-            w = w_line_in if k == n else lo + (hi - lo) * k / (n - 1)  # the line's own speed last
-            t = power_w / w
-            if t > cap(w, omega_ring):
-                continue
-            c = self.cost.cost_w(s, w, t, omega_ring, ring_nm)
-            if c < best_c:
-                best_c, best_w = c, w
-        return best_w
+        return ck.system_speed(self.lim.LK, self.SK, float(power_w), float(omega_ring), float(ring_nm))
 
     def filtered_power_w(self, request_w: float, wheel_power_w: float, soc: float, entered: bool) -> float:
         """The engine follows a low-pass filtered power request (no speed hunting on pedal noise),
         never more than the wheels plus what the battery may absorb."""
-        p = self.p
-        p_req = max(request_w, p.engine_min_power_w)
-        if entered and self._p_engine is None:
-            self._p_engine = p.engine_min_power_w
-        prev = p_req if self._p_engine is None else self._p_engine
-        tau = p.engine_power_tau_s if p_req > prev else p.engine_power_tau_down_s
-        k = min(1.0, self.dt / tau) if tau > 0 else 1.0
-        pe = prev + k * (p_req - prev)
-        blo, _ = self.lim.battery_limits_w(soc)
-        self._p_engine = min(pe, max(max(wheel_power_w, 0.0) + 0.5 * (-blo), 0.0))
-        return self._p_engine
+        return ck.filtered_power(self.lim.LK, self.SK, self.SX, float(request_w), float(wheel_power_w), float(soc),
+                                 bool(entered))
 
     def setpoint(self, regime: Regime, obs: Observation, wheel_nm: float, wheel_power_w: float, entered: bool) -> EngineSetpoint:
-        omega_ring = obs.omega_mg2 / self.k2
-        if regime is Regime.MAX_POWER:
-            self.filtered_power_w(self._request_w, wheel_power_w, obs.soc, entered)
-            return EngineSetpoint(*self.lim.max_power_point(omega_ring))
-        pe = self.filtered_power_w(self._request_w, wheel_power_w, obs.soc, entered)
-        if regime is Regime.MG1_LOCKED:
-            w_lock = self.i / (1.0 + self.i) * omega_ring
-            return EngineSetpoint(w_lock, max(pe, 0.0) / max(obs.omega_engine, 1.0))
-        self._choice_age_s += self.dt
-        ring_nm = wheel_nm / self.it
-        if entered or self._omega_choice is None or self._choice_age_s >= self.p.setpoint_period_s - 1e-9:
-            self._omega_choice = self.system_speed(pe, omega_ring, ring_nm)
-            self._choice_age_s = 0.0
-        return self._capped(self._omega_choice, pe, omega_ring)
+        return EngineSetpoint(*ck.rule_setpoint(self.lim.LK, self.SK, self.SX, REGIME_CODE[regime], float(obs.omega_mg2),
+                                                float(obs.omega_engine), float(obs.soc), float(wheel_nm),
+                                                float(wheel_power_w), bool(entered)))
 
     def operating_point(self, power_w: float, omega_ring: float, ring_nm: float) -> EngineSetpoint:
         """The system-optimal set point for ``power_w`` at this ring speed and ring torque demand."""
@@ -282,7 +244,4 @@ class RuleStrategy:
 
     def _capped(self, omega: float, power_w: float, omega_ring: float) -> EngineSetpoint:
         """Speed kept in MG1's window, torque = power / speed capped to what MG1 can react."""
-        lo, hi = self.lim.engine_speed_window(omega_ring)
-        w = min(max(omega, lo), hi) if lo <= hi else omega
-        t = max(power_w, 0.0) / w if w > 0.0 else 0.0
-        return EngineSetpoint(w, min(t, self.lim.engine_torque_cap_nm(w, omega_ring)))
+        return EngineSetpoint(*ck.capped(self.lim.LK, float(omega), float(power_w), float(omega_ring)))

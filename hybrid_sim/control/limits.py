@@ -13,6 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hybrid_sim.control import kernel as ck
+from hybrid_sim.model.kernel import M_MAP, M_MAX_P, M_MAX_SPEED, M_MAX_T
+
 
 @dataclass(frozen=True)
 class LimitParams:
@@ -30,7 +33,8 @@ class LimitParams:
 
 
 class Limits:
-    """Limits for one parameter set ``p`` (a ``hybrid_sim.model`` parameter set)."""
+    """Limits for one parameter set ``p`` (a ``hybrid_sim.model`` parameter set). The arithmetic is
+    :mod:`hybrid_sim.control.kernel`'s; ``LK`` holds the constants in its layout."""
 
     def __init__(self, p, params: LimitParams) -> None:
         params.validate()
@@ -48,91 +52,93 @@ class Limits:
         power = ws * np.array([e.max_torque_nm(w) for w in ws])
         self.max_power_w = float(np.max(power))
         self.max_power_omega = float(ws[int(np.argmax(power))])
-        # the last battery_limits_w answer (its inputs are soc and frozen parameters: never stale)
-        self._battery_limits_soc = math.nan
-        self._battery_limits = (0.0, 0.0)
+        self.LK = ck.as_array(self._pack(p))
+
+    def _pack(self, p) -> list[float]:
+        """The constants in the kernel's ``LK`` layout, then the packed maps and the full-load table."""
+        e, m1, m2, b, v, g = p.engine, p.mg1, p.mg2, p.battery, p.vehicle, p.gear
+        values = [0.0] * ck.N_LK
+        values[ck.L_I] = g.i
+        values[ck.L_K2] = g.mg2_ratio
+        values[ck.L_IT] = g.final_ratio
+        for block, machine in ((ck.L_M1, m1), (ck.L_M2, m2)):
+            values[block + M_MAX_T] = machine.max_torque_nm
+            values[block + M_MAX_P] = machine.max_power_w
+            values[block + M_MAX_SPEED] = machine.max_speed_rad_s
+        values[ck.L_E_MIN_RUN] = e.min_running_speed_rad_s
+        values[ck.L_E_MAX_SPEED] = e.max_speed_rad_s
+        values[ck.L_E_FIRING] = e.firing_speed_rad_s
+        values[ck.L_E_C0] = e.friction_nm
+        values[ck.L_E_C1] = e.friction_nm_per_rad_s
+        values[ck.L_E_C2] = e.friction_nm_per_rad_s2
+        values[ck.L_E_HOLD_CAP] = e.hold_capacity_nm
+        values[ck.L_E_LHV_G] = e.fuel_lhv_j_per_kg / 1000.0
+        values[ck.L_B_AUX] = b.aux_load_w
+        values[ck.L_B_P_DIS] = b.max_discharge_power_w
+        values[ck.L_B_P_CHG] = b.max_charge_power_w
+        values[ck.L_B_SOC_MIN] = b.soc_min
+        values[ck.L_B_SOC_MAX] = b.soc_max
+        values[ck.L_V_ROLLING] = v.rolling_force_n()
+        values[ck.L_V_AERO] = 0.5 * v.air_density_kg_m3 * v.drag_coefficient * v.frontal_area_m2
+        values[ck.L_V_GRADE] = v.grade_force_n()
+        values[ck.L_V_MAX_BRAKE] = v.max_brake_torque_nm
+        values[ck.L_SOC_TAPER] = self.p.soc_taper
+        values[ck.L_MARGIN] = self.p.limit_margin
+        values[ck.L_MG1_SPEED_MARGIN] = self.p.mg1_speed_margin
+        values[ck.L_RUN_MIN] = self.omega_run_min
+        values[ck.L_RUN_MAX] = self.omega_run_max
+        values[ck.L_MAX_POWER_W] = self.max_power_w
+        values[ck.L_MAX_POWER_OMEGA] = self.max_power_omega
+        for slot, packed in ((ck.L_MAP_FUEL, e.fuel_map_packed), (ck.L_M1 + M_MAP, m1.loss_map_packed),
+                             (ck.L_M2 + M_MAP, m2.loss_map_packed)):
+            values[slot] = float(len(values))
+            values.extend(float(x) for x in packed)
+        values[ck.L_E_FULL] = float(len(values))
+        values[ck.L_E_FULL_N] = float(len(e.max_torque_speed_rad_s))
+        values.extend(float(x) for x in e.max_torque_speed_rad_s)
+        values.extend(float(x) for x in e.max_torque_nm_table)
+        return values
 
     def engine_speed_window(self, omega_ring: float) -> tuple[float, float]:
         """Engine speeds (rad/s) that keep MG1 within its speed limit at this ring speed and the
         engine within its running range."""
-        i = self.i
-        w3 = self.mg1.max_speed_rad_s * self.p.mg1_speed_margin
-        lo = (i * omega_ring - w3) / (1.0 + i)
-        hi = (i * omega_ring + w3) / (1.0 + i)
-        return max(lo, self.omega_run_min), min(hi, self.omega_run_max)
+        return ck.engine_speed_window(self.LK, float(omega_ring))
 
     def engine_off_speed_floor(self, omega_ring: float) -> float:
         """Lowest speed, rad/s, of an unfuelled engine that keeps MG1 within its speed limit (0 when
         the engine may stand still)."""
-        return max(0.0, (self.i * omega_ring - self.mg1.max_speed_rad_s * self.p.mg1_speed_margin) / (1.0 + self.i))
+        return ck.engine_off_speed_floor(self.LK, float(omega_ring))
 
     def engine_torque_cap_nm(self, omega_engine: float, omega_ring: float) -> float:
         """Largest engine torque at this speed that the engine gives (full load, with margin) and
         MG1 can react at the sun speed it implies (M3 = -M1/(1+i) within MG1's envelope)."""
-        m = self.p.limit_margin
-        lo = self.mg1.torque_limits_nm(self.gear.omega_sun(omega_engine, omega_ring))[0] * m  # as mg_limits
-        return min(self.eng.max_torque_nm(omega_engine) * m, -(1.0 + self.i) * lo)
+        return ck.engine_torque_cap(self.LK, float(omega_engine), float(omega_ring))
 
     def max_power_point(self, omega_ring: float) -> tuple[float, float]:
         """(speed, torque) of the largest engine power reachable at this ring speed (engine full
         load, MG1 speed window and MG1 reaction torque)."""
-        lo, hi = self.engine_speed_window(omega_ring)
-        if lo > hi:
-            w = self.max_power_omega
-            return w, self.engine_torque_cap_nm(w, omega_ring)
-        best_p, best_w, best_t = 0.0, lo, 0.0
-        cap = self.engine_torque_cap_nm
-        for k in range(25):
-            w = lo + (hi - lo) * k / 24.0
-            t = cap(w, omega_ring)
-            if t * w > best_p:
-                best_p, best_w, best_t = t * w, w, t
-        return best_w, best_t
+        return ck.max_power_point(self.LK, float(omega_ring))
 
     def mg_limits(self, machine, omega: float) -> tuple[float, float]:
-        lo, hi = machine.torque_limits_nm(omega)
-        m = self.p.limit_margin
-        return lo * m, hi * m
+        """(min, max) torque of ``machine`` (this parameter set's MG1 or MG2) at ``omega``, with the margin."""
+        if machine is self.mg1 or machine == self.mg1:
+            return ck.mg_limits(self.LK, ck.L_M1, float(omega))
+        if machine is self.mg2 or machine == self.mg2:
+            return ck.mg_limits(self.LK, ck.L_M2, float(omega))
+        raise ValueError("mg_limits: the machine is neither MG1 nor MG2 of this parameter set")
 
     def battery_limits_w(self, soc: float) -> tuple[float, float]:
         """(min, max) bus power, W, the controller allows (negative = charging); margins applied,
         and tapered to zero over the last ``soc_taper`` of the SOC window so that the window is
         never crossed within a control period (the plant's limit drops to zero beyond it)."""
-        if soc == self._battery_limits_soc:  # a pure function of soc, asked several times per period
-            return self._battery_limits
-        b = self.bat
-        m = self.p.limit_margin
-        w = self.p.soc_taper
-        lo, hi = -b.max_charge_power_w * m, b.max_discharge_power_w * m
-        if w > 0.0:
-            lo *= min(1.0, max(0.0, (b.soc_max - soc) / w))
-            hi *= min(1.0, max(0.0, (soc - b.soc_min) / w))
-        plo, phi = b.power_limits_w(soc)
-        self._battery_limits_soc, self._battery_limits = soc, (max(lo, plo), min(hi, phi))
-        return self._battery_limits
+        return ck.battery_limits(self.LK, float(soc))
 
     def bus_power_w(self, omega_mg1: float, mg1_nm: float, omega_mg2: float, mg2_nm: float) -> float:
         """Battery terminal power, W, for these machine torques (aux load included)."""
-        return (
-            self.mg1.electric_power_w(omega_mg1, mg1_nm)
-            + self.mg2.electric_power_w(omega_mg2, mg2_nm)
-            + self.bat.aux_load_w
-        )
+        return ck.bus_power(self.LK, float(omega_mg1), float(mg1_nm), float(omega_mg2), float(mg2_nm))
 
     def mg2_torque_for_bus_power(self, target_w: float, omega_mg1: float, mg1_nm: float, omega_mg2: float, mg2_nm: float) -> float:
         """The MG2 torque nearest ``mg2_nm`` (same sign side) at which the bus power equals ``target_w``
         (bisection on the monotonic P_e(T) of MG2)."""
-        fixed = self.mg1.electric_power_w(omega_mg1, mg1_nm) + self.bat.aux_load_w
-        lo, hi = (0.0, mg2_nm) if mg2_nm >= 0.0 else (mg2_nm, 0.0)
-        f = lambda t: fixed + self.mg2.electric_power_w(omega_mg2, t) - target_w  # noqa: E731
-        flo, fhi = f(lo), f(hi)
-        if flo * fhi > 0.0:
-            return lo if abs(flo) < abs(fhi) else hi
-        for _ in range(40):
-            mid = 0.5 * (lo + hi)
-            fm = f(mid)
-            if (fm > 0.0) == (fhi > 0.0):
-                hi, fhi = mid, fm
-            else:
-                lo, flo = mid, fm
-        return lo if abs(flo) <= abs(fhi) else hi
+        return ck.mg2_torque_for_bus_power(self.LK, float(target_w), float(omega_mg1), float(mg1_nm), float(omega_mg2),
+                                           float(mg2_nm))

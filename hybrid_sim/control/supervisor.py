@@ -13,7 +13,8 @@ from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 from hybrid_sim.control.observation import Observation
-from hybrid_sim.control.regimes import ENGINE_ON, Regime
+from hybrid_sim.control import kernel as ck
+from hybrid_sim.control.regimes import REGIME_CODE, REGIMES, Regime
 
 KMH = 1.0 / 3.6
 
@@ -95,27 +96,28 @@ class PlantFacts:
     engine_max_torque: object    # callable omega -> N·m
 
 
-def engine_needed(obs: Observation, demand: Demand, sp: SupervisorParams, *, engine_on: bool) -> bool:
-    """Start (engine off) / keep running (engine on) conditions, with hysteresis."""
-    v = obs.speed_mps
-    if demand.engine_wanted is not None:  # the strategy decides; a low SOC still starts the engine
-        return demand.engine_wanted or obs.soc < sp.strategy_soc_floor
-    if engine_on:
-        return v >= sp.engine_stop_speed_mps or demand.engine_power_request_w >= sp.engine_stop_power_w or obs.soc < sp.soc_stop
-    return v > sp.engine_start_speed_mps or demand.engine_power_request_w > sp.engine_start_power_w or obs.soc < sp.soc_start
+_ARRAYS: dict[tuple[int, int], tuple[SupervisorParams, PlantFacts, object]] = {}
 
 
-def _lock_ok(obs: Observation, demand: Demand, sp: SupervisorParams, pf: PlantFacts, *, locked: bool) -> bool:
-    v = obs.speed_mps
-    if v < (sp.mg1_unlock_speed_mps if locked else sp.mg1_lock_speed_mps):
-        return False
-    if abs(demand.ref_accel_mps2) > sp.mg1_lock_max_accel_mps2 * (2.0 if locked else 1.0):
-        return False
-    omega_e = obs.omega_mg2 / pf.mg2_ratio * pf.lock_ratio
-    if omega_e <= 0.0:
-        return False
-    t_req = max(0.0, demand.engine_power_request_w) / omega_e
-    return t_req <= sp.mg1_lock_max_torque_fraction * pf.engine_max_torque(omega_e)
+def supervisor_array(sp: SupervisorParams, pf: PlantFacts):
+    """The supervisor's parameters and plant facts in :mod:`hybrid_sim.control.kernel`'s ``VK``
+    layout (kept per pair of objects: they are frozen)."""
+    key = (id(sp), id(pf))
+    hit = _ARRAYS.get(key)
+    if hit is not None and hit[0] is sp and hit[1] is pf:
+        return hit[2]
+    values = [float(getattr(sp, name)) for name in ck.SUPERVISOR_FIELDS]
+    values += [pf.firing_speed_rad_s, pf.lock_ratio, pf.mg2_ratio]
+    array = ck.as_array(values)
+    if len(_ARRAYS) > 64:
+        _ARRAYS.clear()
+    _ARRAYS[key] = (sp, pf, array)
+    return array
+
+
+def wanted_code(wanted: bool | None) -> int:
+    """``Demand.engine_wanted`` as the kernel's integer (WANTED_NONE, 0, 1)."""
+    return ck.WANTED_NONE if wanted is None else (1 if wanted else 0)
 
 
 def next_regime(
@@ -125,58 +127,14 @@ def next_regime(
     params: tuple[SupervisorParams, PlantFacts],
     dwell_s: float,
 ) -> Regime:
-    """The regime for the next control period. ``dwell_s``: time spent in ``current`` so far."""
+    """The regime for the next control period. ``dwell_s``: time spent in ``current`` so far.
+    (:func:`hybrid_sim.control.kernel.next_regime`; the MG1 lock compares the engine torque asked
+    with ``mg1_lock_max_torque_fraction`` of the full load at the lock's engine speed.)"""
     sp, pf = params
-    dwell_ok = dwell_s >= sp.min_dwell_s
-    v = obs.speed_mps
-    braking = demand.wheel_torque_nm < sp.regen_enter_torque_nm and v > 0.0
-    propelling = demand.wheel_torque_nm > sp.regen_exit_torque_nm
-    engine_spinning = obs.omega_engine >= pf.firing_speed_rad_s
-
-    # reverse manoeuvre: target backwards, or rolling backwards
-    if demand.target_speed_mps < sp.reverse_speed_mps or (current is Regime.REVERSE and (v < -0.05 or demand.target_speed_mps < 0.0)):
-        return Regime.REVERSE
-    if current is Regime.REVERSE:
-        return Regime.EV_LAUNCH
-
-    if current is Regime.ENGINE_START:
-        if demand.wheel_torque_nm < sp.start_abort_torque_nm and v > 0.0:
-            return Regime.REGEN_BRAKING
-        if engine_spinning:
-            return Regime.MAX_POWER if demand.full_demand or demand.engine_power_request_w > sp.max_power_enter_w else Regime.POWER_SPLIT
-        if dwell_s >= sp.engine_start_timeout_s:
-            return Regime.EV_LAUNCH
-        return Regime.ENGINE_START
-
-    if current in ENGINE_ON:
-        if braking:
-            return Regime.REGEN_BRAKING
-        if not engine_needed(obs, demand, sp, engine_on=True) and dwell_ok:
-            return Regime.EV_LAUNCH
-        if current is Regime.MAX_POWER:
-            if demand.full_demand or demand.engine_power_request_w >= sp.max_power_exit_w or not dwell_ok:
-                return Regime.MAX_POWER
-            return Regime.POWER_SPLIT
-        if demand.full_demand or demand.engine_power_request_w > sp.max_power_enter_w:
-            return Regime.MAX_POWER  # no dwell: the driver wants power now
-        if current is Regime.MG1_LOCKED:
-            if _lock_ok(obs, demand, sp, pf, locked=True) or not dwell_ok:
-                return Regime.MG1_LOCKED
-            return Regime.POWER_SPLIT
-        if dwell_ok and _lock_ok(obs, demand, sp, pf, locked=False):
-            return Regime.MG1_LOCKED
-        return Regime.POWER_SPLIT
-
-    if current is Regime.REGEN_BRAKING:
-        if not propelling or (dwell_s < sp.regen_min_dwell_s and v > 0.5):
-            return Regime.REGEN_BRAKING if v > 0.0 or demand.target_speed_mps > 0.0 else Regime.EV_LAUNCH
-        if engine_needed(obs, demand, sp, engine_on=engine_spinning):
-            return Regime.POWER_SPLIT if engine_spinning else Regime.ENGINE_START
-        return Regime.EV_LAUNCH
-
-    # EV_LAUNCH
-    if braking and v > 0.5:
-        return Regime.REGEN_BRAKING
-    if (dwell_ok or demand.full_demand) and engine_needed(obs, demand, sp, engine_on=False) and not braking:
-        return Regime.ENGINE_START
-    return Regime.EV_LAUNCH
+    omega_lock = obs.omega_mg2 / pf.mg2_ratio * pf.lock_ratio
+    code = ck.next_regime(supervisor_array(sp, pf), REGIME_CODE[current], float(obs.speed_mps), float(obs.omega_engine),
+                          float(obs.omega_mg2), float(obs.soc), float(demand.target_speed_mps),
+                          float(demand.ref_accel_mps2), float(demand.wheel_torque_nm),
+                          float(demand.engine_power_request_w), bool(demand.full_demand),
+                          wanted_code(demand.engine_wanted), float(pf.engine_max_torque(omega_lock)), float(dwell_s))
+    return REGIMES[code]

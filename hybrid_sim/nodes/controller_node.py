@@ -32,7 +32,7 @@ from hybrid_sim.control.observation import observation_from_messages
 from hybrid_sim.interface.encoder import Encoder
 from hybrid_sim.interface.messages import command_efforts
 from hybrid_sim.cycles import CycleError, load_cycle
-from hybrid_sim.nodes import qos
+from hybrid_sim.nodes import kernel_cache, qos
 from hybrid_sim.nodes.executor import spin_until
 from hybrid_sim.nodes.lifecycle import run_node_process, wait_for_readers
 
@@ -300,7 +300,8 @@ def main(argv: list[str] | None = None) -> int:
     """Console script ``controller``. Exit 0 when the cycle is done or on SIGINT/SIGTERM (any
     number: :mod:`hybrid_sim.nodes.signals`), 2 on a bad parameter, cycle or vehicle."""
     return run_node_process("controller", argv, lambda: [ControllerNode()], _run,
-                            start_errors=(CycleError, ControlError, ValueError, OSError), report_start_error=_report)
+                            start_errors=(CycleError, ControlError, ValueError, OSError), report_start_error=_report,
+                            before_init=kernel_cache.warm_up)
 
 
 if __name__ == "__main__":

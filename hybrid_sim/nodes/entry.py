@@ -33,7 +33,7 @@ def powertrain() -> int:
 
 
 def controller() -> int:
-    return _main_of("hybrid_sim.nodes.controller_node")
+    return _main_of("hybrid_sim.nodes.controller_node", compiled_kernel=True)
 
 
 def recorder() -> int:

@@ -1,6 +1,7 @@
 """First start without a compile in the way: is the model kernel compiled and cached yet?
 
-numba compiles :mod:`hybrid_sim.model.kernel` in ~10 s of CPU (30 s of wall time on a loaded
+numba compiles :mod:`hybrid_sim.model.kernel` (and :mod:`hybrid_sim.control.kernel`, the
+controller's, which follows the same choice) in ~10 s of CPU (30 s of wall time on a loaded
 2-core machine) and caches the result (numba's own cache: next to the source when that is
 writable, else the user's ``~/.cache/numba``, or ``NUMBA_CACHE_DIR``); a process that finds it
 there loads it in about a second. A node must not sit in the ROS graph while it compiles (``ros2
@@ -32,6 +33,7 @@ from pathlib import Path
 __all__ = ["choice", "compile_into_cache", "prepare", "ready_stamp", "stamp_dir", "warm_up"]
 
 KERNEL_SOURCE = Path(__file__).resolve().parents[1] / "model" / "kernel.py"
+CONTROL_KERNEL_SOURCE = Path(__file__).resolve().parents[1] / "control" / "kernel.py"  # compiled with the same choice
 BACKGROUND_NICE = 10
 choice = ""  # what prepare() chose, for the node's start-up log line
 
@@ -55,7 +57,9 @@ def ready_stamp(directory: Path) -> Path:
     except importlib.metadata.PackageNotFoundError:
         numba_version = "none"
     st = KERNEL_SOURCE.stat()
-    key = f"{st.st_size}:{st.st_mtime_ns}:{numba_version}:{sys.version_info[:3]}:{KERNEL_SOURCE}"
+    ct = CONTROL_KERNEL_SOURCE.stat()
+    key = (f"{st.st_size}:{st.st_mtime_ns}:{numba_version}:{sys.version_info[:3]}:{KERNEL_SOURCE}"
+           f":{ct.st_size}:{ct.st_mtime_ns}")
     return directory / f"hybrid_sim_kernel_{hashlib.sha1(key.encode()).hexdigest()[:16]}.ready"
 
 
@@ -93,11 +97,14 @@ def warm_up() -> None:
     """Load the kernel now if this process runs it compiled (from numba's cache, or compiling it:
     then the stamp is written), so that the node joins the graph ready. Nothing to do when it runs
     interpreted."""
+    from hybrid_sim.control.controller import warm_up_kernel
     from hybrid_sim.model import Powertrain, kernel, load_params
 
     if not kernel.jit_enabled():
         return
-    Powertrain(load_params("prius_gen2"), dt_s=1e-3)  # loads (or compiles) the kernel with one step
+    params = load_params("prius_gen2")
+    Powertrain(params, dt_s=1e-3)  # loads (or compiles) the kernel with one step
+    warm_up_kernel(params)  # and the controller's (hybrid_sim.control.kernel)
     try:
         _write_stamp(ready_stamp(stamp_dir()))
     except OSError:

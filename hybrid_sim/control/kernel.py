@@ -1,0 +1,890 @@
+"""The controller's arithmetic, once: plain functions on floats and flat arrays, compiled with numba.
+
+The shipped controller (driver, supervisor, the ``rule`` strategy, the limits and the per-regime
+allocation) is written here as functions on flat parameter arrays (``*_K``, packed once by the
+classes that own the parameters) and flat state arrays (``*_X``, the state those classes used to
+keep in attributes). The classes of :mod:`hybrid_sim.control` are thin adapters that pack their
+parameters, keep their state arrays and call these functions, so the ROS controller node, the
+tests and the compiled batch loop (:mod:`hybrid_sim.sim.compiled`) run the same code.
+
+As :mod:`hybrid_sim.model.kernel`: compiled with ``numba.njit(cache=True)`` when numba is
+importable and ``HYBRID_SIM_JIT`` is not 0, otherwise the very same functions run as Python, with
+the same floats (IEEE operations in a fixed order, no fastmath; ``py_min`` / ``py_max`` keep
+Python's tie rules). The machine, engine-map and interpolation functions are the plant kernel's own.
+
+Layouts (indices below): ``LK`` limits and plant constants (+ packed maps and tables), ``SK`` rule
+strategy, ``SX`` its state, ``AK`` allocation, ``AX`` its state, ``DK`` driver, ``DX`` its state,
+``VK`` supervisor. Observations are ``obs`` float[N_OBS] (indices ``O_*``); regimes are the
+integer codes ``R_*`` (the order of :class:`~hybrid_sim.control.regimes.Regime`). An allocation is
+written to ``out`` float[N_ALLOC] (indices ``A_*``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+from hybrid_sim.model.kernel import M_MAP, M_MAX_SPEED, interp, machine_electric_w, machine_limits_nm, map2, py_max, py_min
+
+# ---- regimes (the order of control.regimes.Regime)
+R_EV_LAUNCH, R_ENGINE_START, R_POWER_SPLIT, R_MG1_LOCKED, R_MAX_POWER, R_REGEN_BRAKING, R_REVERSE = 0, 1, 2, 3, 4, 5, 6
+
+# ---- observation (control.observation.Observation, t_s in place of the stamp)
+O_T, O_W_ENGINE, O_W_PLANET, O_W_MG1, O_W_MG2, O_W_WHEEL = 0, 1, 2, 3, 4, 5
+O_ENGINE_NM, O_MG1_NM, O_MG2_NM, O_BRAKE_NM, O_SPEED, O_SOC, O_VOLTAGE, O_CURRENT = 6, 7, 8, 9, 10, 11, 12, 13
+N_OBS = 14
+
+# ---- LK: limits and the plant constants the controller reads
+L_I = 0  # i = z4/z3
+L_K2 = 1  # MG2 reduction
+L_IT = 2  # final ratio
+L_M1 = 3  # MG1 block in the plant kernel's layout (M_MAX_T, M_MAX_P, M_MAX_SPEED, M_MAP), 5 floats
+L_M2 = 8  # MG2 block
+L_E_MIN_RUN = 13
+L_E_MAX_SPEED = 14
+L_E_FIRING = 15
+L_E_C0, L_E_C1, L_E_C2 = 16, 17, 18  # engine friction c0 + c1|ω| + c2ω²
+L_E_HOLD_CAP = 19
+L_E_LHV_G = 20  # J/g
+L_MAP_FUEL = 21  # offset of the packed fuel map
+L_E_FULL = 22  # offset of the full-load table: n speeds, then n torques
+L_E_FULL_N = 23
+L_B_AUX = 24
+L_B_P_DIS = 25
+L_B_P_CHG = 26
+L_B_SOC_MIN = 27
+L_B_SOC_MAX = 28
+L_V_ROLLING = 29  # rolling force magnitude, N
+L_V_AERO = 30  # ½ρc_xA, kg/m
+L_V_GRADE = 31  # grade force, N
+L_V_MAX_BRAKE = 32
+L_SOC_TAPER = 33
+L_MARGIN = 34
+L_MG1_SPEED_MARGIN = 35
+L_RUN_MIN = 36
+L_RUN_MAX = 37
+L_MAX_POWER_W = 38
+L_MAX_POWER_OMEGA = 39
+N_LK = 40
+
+# ---- SK: rule strategy
+S_DT = 0
+S_MASS_EQ = 1
+S_J_PER_SOC = 2
+S_SOC_FLOOR = 3
+S_SOC_TARGET = 4
+S_LEARNING_RATE = 5
+S_SOC_GAIN = 6
+S_CHARGE_MAX = 7
+S_MIN_POWER = 8
+S_TAU_UP = 9
+S_TAU_DOWN = 10
+S_LOSS = 11
+S_EQUIVALENCE = 12
+S_PERIOD = 13
+S_LINE = 14  # offset of the best-efficiency line: n powers, n speeds, n - 1 slopes
+S_LINE_N = 15
+N_SK = 16
+
+# ---- SX: rule strategy state (a "has" flag stands for Python's None)
+SX_P_ENGINE, SX_HAS_P_ENGINE, SX_OMEGA, SX_HAS_OMEGA, SX_AGE = 0, 1, 2, 3, 4
+SX_RECOVERY, SX_BRAKING_E, SX_BRAKING_SOC, SX_HAS_BRAKING, SX_LAST_E, SX_LAST_SOC, SX_REQUEST = 5, 6, 7, 8, 9, 10, 11
+N_SX = 12
+
+# ---- AK: allocation
+A_KP, A_KI, A_CRANK_ACCEL, A_ACCEL_MAX, A_CRANK_OVERSHOOT, A_SPIN_DOWN_KP = 0, 1, 2, 3, 4, 5
+A_STOPPED, A_LOCK_SYNC, A_REGEN_FULL, A_REGEN_ZERO = 6, 7, 8, 9
+A_J_CARRIER, A_LOCK_RATIO = 10, 11
+N_AK = 12
+
+# ---- AX: allocation state
+AX_INTEGRAL, AX_W_REF, AX_HAS_W_REF, AX_LOCK_ENGAGED = 0, 1, 2, 3
+AX_LAST1, AX_LAST2, AX_HAS_LAST, AX_PRED1, AX_PRED2, AX_HAS_PRED = 4, 5, 6, 7, 8, 9
+N_AX = 10
+
+# ---- out: an allocation (control.allocation.Allocation)
+A_ENGINE_NM, A_MG1_NM, A_MG2_NM, A_BRAKE_NM, A_LOCK, A_W_TARGET, A_WHEEL_NM, A_REGEN_NM, A_BUS_W = 0, 1, 2, 3, 4, 5, 6, 7, 8
+N_ALLOC = 9
+
+# ---- DK / DX: driver
+D_KP, D_KI, D_INTEGRAL_LIMIT, D_INTEGRAL_ZONE, D_STOP_SPEED, D_MASS_EQ, D_R, D_DT, D_SPEED_LIMIT = 0, 1, 2, 3, 4, 5, 6, 7, 8
+N_DK = 9
+DX_INTEGRAL, DX_SAT_HIGH, DX_SAT_LOW = 0, 1, 2
+N_DX = 3
+
+# ---- VK: supervisor (SupervisorParams in declaration order, then the plant facts)
+(V_START_SPEED, V_STOP_SPEED, V_START_POWER, V_STOP_POWER, V_SOC_START, V_SOC_STOP, V_STRATEGY_SOC_FLOOR,
+ V_START_TIMEOUT, V_LOCK_SPEED, V_UNLOCK_SPEED, V_LOCK_MAX_ACCEL, V_LOCK_MAX_TORQUE_FRACTION, V_MAX_POWER_ENTER,
+ V_MAX_POWER_EXIT, V_REGEN_ENTER, V_REGEN_EXIT, V_REGEN_MIN_DWELL, V_START_ABORT, V_REVERSE_SPEED, V_MIN_DWELL,
+ V_FIRING, V_LOCK_RATIO, V_MG2_RATIO) = range(23)
+N_VK = 23
+SUPERVISOR_FIELDS = ("engine_start_speed_mps", "engine_stop_speed_mps", "engine_start_power_w", "engine_stop_power_w",
+                     "soc_start", "soc_stop", "strategy_soc_floor", "engine_start_timeout_s", "mg1_lock_speed_mps",
+                     "mg1_unlock_speed_mps", "mg1_lock_max_accel_mps2", "mg1_lock_max_torque_fraction",
+                     "max_power_enter_w", "max_power_exit_w", "regen_enter_torque_nm", "regen_exit_torque_nm",
+                     "regen_min_dwell_s", "start_abort_torque_nm", "reverse_speed_mps", "min_dwell_s")
+
+WANTED_NONE = -1  # Demand.engine_wanted None as an integer (False 0, True 1)
+
+
+def _jit_requested() -> bool:
+    return os.environ.get("HYBRID_SIM_JIT", "1").strip().lower() not in ("0", "false", "no", "off")
+
+
+_JIT = _jit_requested()
+if _JIT:
+    try:
+        from numba import njit as _njit
+    except ImportError:
+        _JIT = False
+
+
+def jit_enabled() -> bool:
+    """True when these functions run compiled."""
+    return _JIT
+
+
+def _compile(fn):
+    return _njit(cache=True)(fn) if _JIT else fn
+
+
+def _compile_inline(fn):
+    return _njit(cache=True, inline="always")(fn) if _JIT else fn
+
+
+# =============================================================================== plant facts
+@_compile_inline
+def omega_sun(LK, omega_carrier, omega_ring):
+    """Sun (MG1) speed, rad/s, eq. (4): ω3 = ω1(1 + i) − i·ω4 (GearSet.omega_sun)."""
+    i = LK[L_I]
+    return omega_carrier * (1.0 + i) - i * omega_ring
+
+
+@_compile
+def engine_max_torque(LK, omega):
+    """Full-load brake torque, N·m (Engine.max_torque_nm): 0 outside the running range."""
+    if omega < LK[L_E_MIN_RUN] or omega > LK[L_E_MAX_SPEED]:
+        return 0.0
+    b = int(LK[L_E_FULL])
+    n = int(LK[L_E_FULL_N])
+    return interp(omega, LK[b:b + n], LK[b + n:b + 2 * n])
+
+
+@_compile_inline
+def engine_friction(LK, omega):
+    """Friction (drag) torque magnitude, N·m (Engine.friction_torque_nm)."""
+    w = abs(omega)
+    return LK[L_E_C0] + w * (LK[L_E_C1] + w * LK[L_E_C2])
+
+
+@_compile_inline
+def fuel_power(LK, omega, torque):
+    """Fuel chemical power, W, of the fuelled engine at (ω, T) (Engine.fuel_power_w)."""
+    return map2(LK, int(LK[L_MAP_FUEL]), omega, torque) * LK[L_E_LHV_G]
+
+
+@_compile
+def road_load(LK, speed):
+    """Steady road load resisting forward motion, N (Vehicle.road_load_n): rolling + aero + grade."""
+    roll = math.copysign(LK[L_V_ROLLING], speed) if speed != 0.0 else 0.0
+    return roll + LK[L_V_AERO] * speed * abs(speed) + LK[L_V_GRADE]
+
+
+@_compile_inline
+def np_interp(x, T, bx, by, bs, n):
+    """``numpy.interp(x, T[bx:bx+n], T[by:by+n])`` for a scalar, with the segment slopes at T[bs:]
+    (the arithmetic of ``hybrid_sim.cycles.interp.interp_scalar``)."""
+    if x != x:
+        return x
+    if x < T[bx]:
+        return T[by]
+    if x > T[bx + n - 1]:
+        return T[by + n - 1]
+    lo, hi = 0, n
+    while lo < hi:  # bisect_right
+        mid = (lo + hi) // 2
+        if x < T[bx + mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    j = lo - 1
+    if j == n - 1 or T[bx + j] == x:
+        return T[by + j]
+    slope = T[bs + j]
+    y = slope * (x - T[bx + j]) + T[by + j]
+    if math.isnan(y):
+        y = slope * (x - T[bx + j + 1]) + T[by + j + 1]
+        if math.isnan(y) and T[by + j] == T[by + j + 1]:
+            y = T[by + j]
+    return y
+
+
+# =============================================================================== limits
+@_compile
+def engine_speed_window(LK, omega_ring):
+    """Engine speeds (rad/s) that keep MG1 within its speed limit and the engine in its running range."""
+    i = LK[L_I]
+    w3 = LK[L_M1 + M_MAX_SPEED] * LK[L_MG1_SPEED_MARGIN]
+    lo = (i * omega_ring - w3) / (1.0 + i)
+    hi = (i * omega_ring + w3) / (1.0 + i)
+    return py_max(lo, LK[L_RUN_MIN]), py_min(hi, LK[L_RUN_MAX])
+
+
+@_compile
+def engine_off_speed_floor(LK, omega_ring):
+    """Lowest speed, rad/s, of an unfuelled engine that keeps MG1 within its speed limit."""
+    i = LK[L_I]
+    return py_max(0.0, (i * omega_ring - LK[L_M1 + M_MAX_SPEED] * LK[L_MG1_SPEED_MARGIN]) / (1.0 + i))
+
+
+@_compile
+def engine_torque_cap(LK, omega_engine, omega_ring):
+    """Largest engine torque the engine gives (full load, with margin) and MG1 can react, N·m."""
+    m = LK[L_MARGIN]
+    lo = machine_limits_nm(LK, L_M1, omega_sun(LK, omega_engine, omega_ring))[0] * m
+    return py_min(engine_max_torque(LK, omega_engine) * m, -(1.0 + LK[L_I]) * lo)
+
+
+@_compile
+def max_power_point(LK, omega_ring):
+    """(speed, torque) of the largest engine power reachable at this ring speed."""
+    lo, hi = engine_speed_window(LK, omega_ring)
+    if lo > hi:
+        w = LK[L_MAX_POWER_OMEGA]
+        return w, engine_torque_cap(LK, w, omega_ring)
+    best_p, best_w, best_t = 0.0, lo, 0.0
+    for k in range(25):
+        w = lo + (hi - lo) * k / 24.0
+        t = engine_torque_cap(LK, w, omega_ring)
+        if t * w > best_p:
+            best_p, best_w, best_t = t * w, w, t
+    return best_w, best_t
+
+
+@_compile_inline
+def mg_limits(LK, block, omega):
+    """(min, max) torque of the machine at LK[block:], N·m, with the margin."""
+    lo, hi = machine_limits_nm(LK, block, omega)
+    m = LK[L_MARGIN]
+    return lo * m, hi * m
+
+
+@_compile
+def battery_limits(LK, soc):
+    """(min, max) bus power, W, the controller allows, margins applied and tapered at the SOC window's edges."""
+    m = LK[L_MARGIN]
+    w = LK[L_SOC_TAPER]
+    soc_min, soc_max = LK[L_B_SOC_MIN], LK[L_B_SOC_MAX]
+    lo, hi = -LK[L_B_P_CHG] * m, LK[L_B_P_DIS] * m
+    if w > 0.0:
+        lo *= py_min(1.0, py_max(0.0, (soc_max - soc) / w))
+        hi *= py_min(1.0, py_max(0.0, (soc - soc_min) / w))
+    plo = -LK[L_B_P_CHG] if soc < soc_max else 0.0
+    phi = LK[L_B_P_DIS] if soc > soc_min else 0.0
+    return py_max(lo, plo), py_min(hi, phi)
+
+
+@_compile_inline
+def electric(LK, block, omega, torque):
+    """Electrical power the machine at LK[block:] draws, W (ElectricMachine.electric_power_w)."""
+    return machine_electric_w(LK, block, omega, torque)
+
+
+@_compile
+def bus_power(LK, omega_mg1, mg1_nm, omega_mg2, mg2_nm):
+    """Battery terminal power, W, for these machine torques (aux load included)."""
+    return electric(LK, L_M1, omega_mg1, mg1_nm) + electric(LK, L_M2, omega_mg2, mg2_nm) + LK[L_B_AUX]
+
+
+@_compile_inline
+def _bus_error(LK, fixed, omega_mg2, t, target):
+    return fixed + electric(LK, L_M2, omega_mg2, t) - target
+
+
+@_compile
+def mg2_torque_for_bus_power(LK, target_w, omega_mg1, mg1_nm, omega_mg2, mg2_nm):
+    """The MG2 torque nearest ``mg2_nm`` (same sign side) at which the bus power equals ``target_w``."""
+    fixed = electric(LK, L_M1, omega_mg1, mg1_nm) + LK[L_B_AUX]
+    if mg2_nm >= 0.0:
+        lo, hi = 0.0, mg2_nm
+    else:
+        lo, hi = mg2_nm, 0.0
+    flo = _bus_error(LK, fixed, omega_mg2, lo, target_w)
+    fhi = _bus_error(LK, fixed, omega_mg2, hi, target_w)
+    if flo * fhi > 0.0:
+        return lo if abs(flo) < abs(fhi) else hi
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        fm = _bus_error(LK, fixed, omega_mg2, mid, target_w)
+        if (fm > 0.0) == (fhi > 0.0):
+            hi, fhi = mid, fm
+        else:
+            lo, flo = mid, fm
+    return lo if abs(flo) <= abs(fhi) else hi
+
+
+# =============================================================================== rule strategy
+@_compile
+def system_bus_power(LK, omega_engine, torque, omega_ring, ring_nm):
+    """Bus power, W, of the steady-state split (MG1 reacts the engine, MG2 the rest), or inf."""
+    i = LK[L_I]
+    k2 = LK[L_K2]
+    w3 = omega_sun(LK, omega_engine, omega_ring)
+    m3 = -torque / (1.0 + i)
+    lo, hi = mg_limits(LK, L_M1, w3)
+    if not (lo <= m3 <= hi):
+        return math.inf
+    m2 = (ring_nm + i * m3) / k2
+    w2 = omega_ring * k2
+    lo, hi = mg_limits(LK, L_M2, w2)
+    if not (lo <= m2 <= hi):
+        return math.inf
+    return electric(LK, L_M1, w3, m3) + electric(LK, L_M2, w2, m2) + LK[L_B_AUX]
+
+
+@_compile
+def system_cost(LK, s, omega_engine, torque, omega_ring, ring_nm):
+    """Equivalent fuel power, W: fuel power + s × bus power of the steady-state split."""
+    bus = system_bus_power(LK, omega_engine, torque, omega_ring, ring_nm)
+    if torque > 0.0:
+        return fuel_power(LK, omega_engine, torque) + s * bus
+    return s * bus
+
+
+@_compile
+def soc_target_at(SK, SX, speed):
+    """SOC target at this speed: the target at rest less the expected regenerated kinetic energy."""
+    e_kin = 0.5 * SK[S_MASS_EQ] * speed * speed
+    return py_max(SK[S_SOC_FLOOR], SK[S_SOC_TARGET] - SX[SX_RECOVERY] * e_kin / SK[S_J_PER_SOC])
+
+
+@_compile
+def learn_recovery(SK, SX, speed, soc, wheel_power):
+    """Learn the share of the kinetic energy a braking brings back (stored gained / kinetic lost)."""
+    j = SK[S_J_PER_SOC]
+    e_kin = 0.5 * SK[S_MASS_EQ] * speed * speed
+    if wheel_power < 0.0 and speed > 0.5:
+        if SX[SX_HAS_BRAKING] == 0.0:
+            SX[SX_BRAKING_E], SX[SX_BRAKING_SOC] = SX[SX_LAST_E], SX[SX_LAST_SOC]
+            SX[SX_HAS_BRAKING] = 1.0
+    elif SX[SX_HAS_BRAKING] != 0.0:
+        e0, soc0 = SX[SX_BRAKING_E], SX[SX_BRAKING_SOC]
+        SX[SX_HAS_BRAKING] = 0.0
+        lost = e0 - e_kin
+        if lost > 0.02 * j:
+            share = py_min(1.0, py_max(0.0, (soc - soc0) * j / lost))
+            SX[SX_RECOVERY] += SK[S_LEARNING_RATE] * (share - SX[SX_RECOVERY])
+    SX[SX_LAST_E], SX[SX_LAST_SOC] = e_kin, soc
+
+
+@_compile
+def charge_power(SK, SX, soc, speed):
+    """Battery charge power asked of the engine, W (negative = discharge allowed)."""
+    c = SK[S_CHARGE_MAX]
+    return py_min(c, py_max(-c, SK[S_SOC_GAIN] * (soc_target_at(SK, SX, speed) - soc)))
+
+
+@_compile
+def rule_power_request(LK, SK, SX, speed, soc, wheel_power):
+    """Engine power the rule strategy asks for, W (also kept in SX for the set point)."""
+    learn_recovery(SK, SX, speed, soc, wheel_power)
+    request = py_max(wheel_power, 0.0) * (1.0 + SK[S_LOSS]) + charge_power(SK, SX, soc, speed) + LK[L_B_AUX]
+    SX[SX_REQUEST] = request
+    return request
+
+
+@_compile
+def line_speed(LK, SK, power):
+    """Engine speed, rad/s, of the engine-alone best-efficiency line at this power."""
+    pw = py_min(py_max(power, 0.0), LK[L_MAX_POWER_W])
+    b = int(SK[S_LINE])
+    n = int(SK[S_LINE_N])
+    return np_interp(pw, SK, b, b + n, b + 2 * n, n)
+
+
+@_compile
+def system_speed(LK, SK, power, omega_ring, ring_nm):
+    """The engine speed in MG1's window delivering ``power`` at the least equivalent fuel power."""
+    lo, hi = engine_speed_window(LK, omega_ring)
+    w_line = line_speed(LK, SK, power)
+    if lo > hi:
+        return w_line
+    s = SK[S_EQUIVALENCE]
+    w_line_in = py_min(py_max(w_line, lo), hi)
+    best_w, best_c = w_line_in, math.inf
+    n = 16
+    for k in range(n + 1):
+        w = w_line_in if k == n else lo + (hi - lo) * k / (n - 1)
+        t = power / w
+        if t > engine_torque_cap(LK, w, omega_ring):
+            continue
+        c = system_cost(LK, s, w, t, omega_ring, ring_nm)
+        if c < best_c:
+            best_c, best_w = c, w
+    return best_w
+
+
+@_compile
+def filtered_power(LK, SK, SX, request, wheel_power, soc, entered):
+    """The low-pass filtered engine power, W, never above the wheels plus what the battery may absorb."""
+    p_min = SK[S_MIN_POWER]
+    p_req = py_max(request, p_min)
+    if entered and SX[SX_HAS_P_ENGINE] == 0.0:
+        SX[SX_P_ENGINE], SX[SX_HAS_P_ENGINE] = p_min, 1.0
+    prev = p_req if SX[SX_HAS_P_ENGINE] == 0.0 else SX[SX_P_ENGINE]
+    tau = SK[S_TAU_UP] if p_req > prev else SK[S_TAU_DOWN]
+    k = py_min(1.0, SK[S_DT] / tau) if tau > 0 else 1.0
+    pe = prev + k * (p_req - prev)
+    blo, _ = battery_limits(LK, soc)
+    SX[SX_P_ENGINE] = py_min(pe, py_max(py_max(wheel_power, 0.0) + 0.5 * (-blo), 0.0))
+    SX[SX_HAS_P_ENGINE] = 1.0
+    return SX[SX_P_ENGINE]
+
+
+@_compile
+def capped(LK, omega, power, omega_ring):
+    """(speed, torque): speed kept in MG1's window, torque = power / speed capped to what MG1 reacts."""
+    lo, hi = engine_speed_window(LK, omega_ring)
+    w = py_min(py_max(omega, lo), hi) if lo <= hi else omega
+    t = py_max(power, 0.0) / w if w > 0.0 else 0.0
+    return w, py_min(t, engine_torque_cap(LK, w, omega_ring))
+
+
+@_compile
+def rule_reset(SX):
+    """Forget the engine power filter and the speed choice (engine off)."""
+    SX[SX_HAS_P_ENGINE] = 0.0
+    SX[SX_HAS_OMEGA] = 0.0
+    SX[SX_AGE] = math.inf
+
+
+@_compile
+def rule_setpoint(LK, SK, SX, regime, omega_mg2, omega_engine, soc, wheel_nm, wheel_power, entered):
+    """The rule strategy's engine set point (speed rad/s, torque N·m) for an engine-on regime."""
+    i = LK[L_I]
+    omega_ring = omega_mg2 / LK[L_K2]
+    if regime == R_MAX_POWER:
+        filtered_power(LK, SK, SX, SX[SX_REQUEST], wheel_power, soc, entered)
+        return max_power_point(LK, omega_ring)
+    pe = filtered_power(LK, SK, SX, SX[SX_REQUEST], wheel_power, soc, entered)
+    if regime == R_MG1_LOCKED:
+        w_lock = i / (1.0 + i) * omega_ring
+        return w_lock, py_max(pe, 0.0) / py_max(omega_engine, 1.0)
+    SX[SX_AGE] += SK[S_DT]
+    ring_nm = wheel_nm / LK[L_IT]
+    if entered or SX[SX_HAS_OMEGA] == 0.0 or SX[SX_AGE] >= SK[S_PERIOD] - 1e-9:
+        SX[SX_OMEGA] = system_speed(LK, SK, pe, omega_ring, ring_nm)
+        SX[SX_HAS_OMEGA] = 1.0
+        SX[SX_AGE] = 0.0
+    return capped(LK, SX[SX_OMEGA], pe, omega_ring)
+
+
+# =============================================================================== driver
+@_compile
+def driver_governed(DK, target, ref, ref_accel):
+    """(target, ref, ref accel) capped at the vehicle's top speed (the speed governor)."""
+    lim = DK[D_SPEED_LIMIT]
+    if target > lim:
+        target = lim
+    if ref >= lim:
+        ref, ref_accel = lim, 0.0
+    return target, ref, ref_accel
+
+
+@_compile
+def driver_law(DK, DX, speed, target, ref, ref_accel, road_n):
+    """Feedforward + PI with conditional integration; ``road_n`` = the road load at ``ref``.
+
+    Returns (wheel torque N·m, feedforward N·m, hold). At rest with a zero target: hold (0, 0, True)."""
+    if ref == 0.0 and target == 0.0 and abs(speed) < DK[D_STOP_SPEED]:
+        DX[DX_INTEGRAL] = 0.0
+        DX[DX_SAT_HIGH] = 0.0
+        DX[DX_SAT_LOW] = 0.0
+        return 0.0, 0.0, True
+    err = ref - speed
+    if abs(err) < DK[D_INTEGRAL_ZONE] and not ((err > 0.0 and DX[DX_SAT_HIGH] != 0.0) or (err < 0.0 and DX[DX_SAT_LOW] != 0.0)):
+        DX[DX_INTEGRAL] += err * DK[D_DT]
+        lim = DK[D_INTEGRAL_LIMIT]
+        DX[DX_INTEGRAL] = py_min(lim, py_max(-lim, DX[DX_INTEGRAL]))
+    m = DK[D_MASS_EQ]
+    ff_force = m * ref_accel + road_n
+    fb_force = m * (DK[D_KP] * err + DK[D_KI] * DX[DX_INTEGRAL])
+    ff_nm = ff_force * DK[D_R]
+    return ff_nm + fb_force * DK[D_R], ff_nm, False
+
+
+# =============================================================================== supervisor
+@_compile_inline
+def _engine_on(regime):
+    return regime == R_POWER_SPLIT or regime == R_MG1_LOCKED or regime == R_MAX_POWER
+
+
+@_compile
+def engine_needed(VK, speed, soc, power_request, wanted, engine_on):
+    """Start (engine off) / keep running (engine on) conditions, with hysteresis; ``wanted`` is the
+    strategy's decision (WANTED_NONE, 0 or 1)."""
+    if wanted != WANTED_NONE:
+        return wanted == 1 or soc < VK[V_STRATEGY_SOC_FLOOR]
+    if engine_on:
+        return speed >= VK[V_STOP_SPEED] or power_request >= VK[V_STOP_POWER] or soc < VK[V_SOC_STOP]
+    return speed > VK[V_START_SPEED] or power_request > VK[V_START_POWER] or soc < VK[V_SOC_START]
+
+
+@_compile
+def lock_ok(VK, speed, omega_mg2, ref_accel, power_request, t_max_at_lock, locked):
+    """The MG1 lock may be (stay) engaged; ``t_max_at_lock`` = full-load torque at the lock's engine speed."""
+    if speed < (VK[V_UNLOCK_SPEED] if locked else VK[V_LOCK_SPEED]):
+        return False
+    if abs(ref_accel) > VK[V_LOCK_MAX_ACCEL] * (2.0 if locked else 1.0):
+        return False
+    omega_e = omega_mg2 / VK[V_MG2_RATIO] * VK[V_LOCK_RATIO]
+    if omega_e <= 0.0:
+        return False
+    t_req = py_max(0.0, power_request) / omega_e
+    return t_req <= VK[V_LOCK_MAX_TORQUE_FRACTION] * t_max_at_lock
+
+
+@_compile
+def next_regime(VK, current, speed, omega_engine, omega_mg2, soc, target_speed, ref_accel, wheel_nm,
+                power_request, full_demand, wanted, t_max_at_lock, dwell_s):
+    """The regime code for the next control period (control.supervisor.next_regime)."""
+    dwell_ok = dwell_s >= VK[V_MIN_DWELL]
+    v = speed
+    braking = wheel_nm < VK[V_REGEN_ENTER] and v > 0.0
+    propelling = wheel_nm > VK[V_REGEN_EXIT]
+    engine_spinning = omega_engine >= VK[V_FIRING]
+
+    if target_speed < VK[V_REVERSE_SPEED] or (current == R_REVERSE and (v < -0.05 or target_speed < 0.0)):
+        return R_REVERSE
+    if current == R_REVERSE:
+        return R_EV_LAUNCH
+
+    if current == R_ENGINE_START:
+        if wheel_nm < VK[V_START_ABORT] and v > 0.0:
+            return R_REGEN_BRAKING
+        if engine_spinning:
+            return R_MAX_POWER if full_demand or power_request > VK[V_MAX_POWER_ENTER] else R_POWER_SPLIT
+        if dwell_s >= VK[V_START_TIMEOUT]:
+            return R_EV_LAUNCH
+        return R_ENGINE_START
+
+    if _engine_on(current):
+        if braking:
+            return R_REGEN_BRAKING
+        if not engine_needed(VK, v, soc, power_request, wanted, True) and dwell_ok:
+            return R_EV_LAUNCH
+        if current == R_MAX_POWER:
+            if full_demand or power_request >= VK[V_MAX_POWER_EXIT] or not dwell_ok:
+                return R_MAX_POWER
+            return R_POWER_SPLIT
+        if full_demand or power_request > VK[V_MAX_POWER_ENTER]:
+            return R_MAX_POWER
+        if current == R_MG1_LOCKED:
+            if lock_ok(VK, v, omega_mg2, ref_accel, power_request, t_max_at_lock, True) or not dwell_ok:
+                return R_MG1_LOCKED
+            return R_POWER_SPLIT
+        if dwell_ok and lock_ok(VK, v, omega_mg2, ref_accel, power_request, t_max_at_lock, False):
+            return R_MG1_LOCKED
+        return R_POWER_SPLIT
+
+    if current == R_REGEN_BRAKING:
+        if not propelling or (dwell_s < VK[V_REGEN_MIN_DWELL] and v > 0.5):
+            return R_REGEN_BRAKING if v > 0.0 or target_speed > 0.0 else R_EV_LAUNCH
+        if engine_needed(VK, v, soc, power_request, wanted, engine_spinning):
+            return R_POWER_SPLIT if engine_spinning else R_ENGINE_START
+        return R_EV_LAUNCH
+
+    if braking and v > 0.5:
+        return R_REGEN_BRAKING
+    if (dwell_ok or full_demand) and engine_needed(VK, v, soc, power_request, wanted, False) and not braking:
+        return R_ENGINE_START
+    return R_EV_LAUNCH
+
+
+# =============================================================================== allocation
+@_compile
+def alloc_reset_loop(AX):
+    """Reset the carrier speed loop (integral and reference)."""
+    AX[AX_INTEGRAL] = 0.0
+    AX[AX_HAS_W_REF] = 0.0
+
+
+@_compile
+def alloc_predict(AX, omega_mg1, omega_mg2):
+    """Remember the machine speeds and extrapolate them one period ahead."""
+    if AX[AX_HAS_LAST] == 0.0:
+        AX[AX_PRED1], AX[AX_PRED2] = omega_mg1, omega_mg2
+    else:
+        AX[AX_PRED1], AX[AX_PRED2] = 2.0 * omega_mg1 - AX[AX_LAST1], 2.0 * omega_mg2 - AX[AX_LAST2]
+    AX[AX_HAS_PRED] = 1.0
+    AX[AX_LAST1], AX[AX_LAST2] = omega_mg1, omega_mg2
+    AX[AX_HAS_LAST] = 1.0
+
+
+@_compile
+def _reference(AK, AX, target, w_e, lo, hi, dt):
+    """Engine speed reference ramped toward ``target`` and kept in MG1's window; (reference, rate)."""
+    a = AK[A_ACCEL_MAX]
+    old = w_e if AX[AX_HAS_W_REF] == 0.0 else AX[AX_W_REF]
+    new = old + py_min(a * dt, py_max(-a * dt, target - old))
+    if lo <= hi:
+        new = py_min(py_max(new, lo), hi)
+    AX[AX_W_REF] = new
+    AX[AX_HAS_W_REF] = 1.0
+    return new, (new - old) / dt
+
+
+@_compile
+def _speed_loop(AK, AX, target, omega, dt, integrate):
+    e = target - omega
+    if integrate:
+        AX[AX_INTEGRAL] += e * dt
+        lim = 200.0 / py_max(AK[A_KI], 1e-9)
+        AX[AX_INTEGRAL] = py_min(lim, py_max(-lim, AX[AX_INTEGRAL]))
+    return AK[A_J_CARRIER] * (AK[A_KP] * e + AK[A_KI] * AX[AX_INTEGRAL])
+
+
+@_compile
+def _period_limits(LK, block, omega, has_pred, predicted):
+    """Torque limits valid over the coming period: at the present and the predicted speed."""
+    lo, hi = mg_limits(LK, block, omega)
+    if has_pred:
+        lo2, hi2 = mg_limits(LK, block, predicted)
+        lo, hi = py_max(lo, lo2), py_min(hi, hi2)
+        if lo > hi:
+            lo = hi = 0.0
+    return lo, hi
+
+
+@_compile
+def _mg1(LK, AX, omega_mg1, m3):
+    lo, hi = _period_limits(LK, L_M1, omega_mg1, AX[AX_HAS_PRED] != 0.0, AX[AX_PRED1])
+    c = py_min(hi, py_max(lo, m3))
+    return c, c != m3
+
+
+@_compile
+def _mg2_and_battery(LK, AX, omega_mg1, omega_mg2, soc, m3, m4_ring):
+    """MG2 shaft torque from the wanted ring torque within MG2 and battery limits (at the present
+    speeds and at those predicted for the end of the period); the bus power at the present speeds."""
+    has_pred = AX[AX_HAS_PRED] != 0.0
+    lo, hi = _period_limits(LK, L_M2, omega_mg2, has_pred, AX[AX_PRED2])
+    m2 = py_min(hi, py_max(lo, m4_ring / LK[L_K2]))
+    blo, bhi = battery_limits(LK, soc)
+    for which in range(2):
+        if which == 0 or not has_pred:
+            w1, w2 = omega_mg1, omega_mg2
+        else:
+            w1, w2 = AX[AX_PRED1], AX[AX_PRED2]
+        b = bus_power(LK, w1, m3, w2, m2)
+        if b > bhi or b < blo:
+            m2 = mg2_torque_for_bus_power(LK, bhi if b > bhi else blo, w1, m3, w2, m2)
+    return m2, bus_power(LK, omega_mg1, m3, omega_mg2, m2)
+
+
+@_compile
+def _fit_battery(LK, AX, omega_mg1, omega_mg2, soc, m3, t_ring):
+    """(m3, m2, bus): MG2 within limits and the battery; MG1 scaled toward 0 (bisection) if it
+    alone still drives the bus beyond the battery's limits."""
+    i = LK[L_I]
+    m2, bus = _mg2_and_battery(LK, AX, omega_mg1, omega_mg2, soc, m3, t_ring + i * m3)
+    blo, bhi = battery_limits(LK, soc)
+    blo, bhi = blo - 1.0, bhi + 1.0
+    if blo <= bus <= bhi or m3 == 0.0:
+        return m3, m2, bus
+    lo, hi = 0.0, 1.0
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        _, b = _mg2_and_battery(LK, AX, omega_mg1, omega_mg2, soc, m3 * mid, t_ring + i * m3 * mid)
+        if blo <= b <= bhi:
+            lo = mid
+        else:
+            hi = mid
+    m3 *= lo
+    m2, bus = _mg2_and_battery(LK, AX, omega_mg1, omega_mg2, soc, m3, t_ring + i * m3)
+    return m3, m2, bus
+
+
+@_compile
+def regen_fade(AK, speed):
+    """Share of the braking MG2 may regenerate at this speed (friction takes over when slow)."""
+    s = abs(speed)
+    if s >= AK[A_REGEN_FULL]:
+        return 1.0
+    if s <= AK[A_REGEN_ZERO]:
+        return 0.0
+    return (s - AK[A_REGEN_ZERO]) / (AK[A_REGEN_FULL] - AK[A_REGEN_ZERO])
+
+
+@_compile
+def _write(out, engine_nm, mg1_nm, mg2_nm, brake_nm, lock, w_target, wheel_nm, regen_nm, bus_w):
+    out[A_ENGINE_NM], out[A_MG1_NM], out[A_MG2_NM], out[A_BRAKE_NM] = engine_nm, mg1_nm, mg2_nm, brake_nm
+    out[A_LOCK] = 1.0 if lock else 0.0
+    out[A_W_TARGET], out[A_WHEEL_NM], out[A_REGEN_NM], out[A_BUS_W] = w_target, wheel_nm, regen_nm, bus_w
+
+
+@_compile
+def alloc_electric(LK, AK, AX, regime, obs, wheel_nm, hold, hold_brake_nm, dt, out):
+    """EV_LAUNCH, REGEN_BRAKING, REVERSE (control.allocation.Allocator.electric)."""
+    i, k2, it = LK[L_I], LK[L_K2], LK[L_IT]
+    omega_ring = obs[O_W_MG2] / k2
+    floor = engine_off_speed_floor(LK, omega_ring)
+    if floor > 0.0:
+        floor += 10.0
+    m3 = 0.0
+    w_e = obs[O_W_ENGINE]
+    if floor > 0.0 or w_e > AK[A_STOPPED]:
+        target = floor
+        gain = AK[A_SPIN_DOWN_KP] if floor == 0.0 else AK[A_KP]
+        j = AK[A_J_CARRIER]
+        q1 = j * gain * (target - w_e)
+        q_max = j * AK[A_ACCEL_MAX]
+        q1 = py_min(q_max, py_max(-q_max, q1))
+        m3, _ = _mg1(LK, AX, obs[O_W_MG1], (q1 + engine_friction(LK, w_e)) / (1.0 + i))
+    else:
+        alloc_reset_loop(AX)
+    t_ring = wheel_nm / it
+    brake = 0.0
+    regen = 0.0
+    v = obs[O_SPEED]
+    forward = regime != R_REVERSE
+    if hold:
+        brake = hold_brake_nm
+        t_ring = 0.0
+    elif forward and wheel_nm < 0.0:
+        lo, _ = mg_limits(LK, L_M2, obs[O_W_MG2])
+        t_ring = py_max(t_ring, lo * k2 * regen_fade(AK, v))
+    elif not forward and wheel_nm > 0.0 and v < 0.0:
+        _, hi = mg_limits(LK, L_M2, obs[O_W_MG2])
+        t_ring = py_min(t_ring, hi * k2 * regen_fade(AK, v))
+    m3, m2, bus = _fit_battery(LK, AX, obs[O_W_MG1], obs[O_W_MG2], obs[O_SOC], m3, t_ring)
+    ring_out = m2 * k2 - i * m3
+    delivered = ring_out * it
+    max_brake = LK[L_V_MAX_BRAKE]
+    if not hold:
+        if forward and wheel_nm < 0.0:
+            regen = py_max(0.0, -delivered)
+            brake = py_min(max_brake, py_max(0.0, delivered - wheel_nm))
+        elif not forward and wheel_nm > 0.0 and v < 0.0:
+            regen = py_max(0.0, delivered)
+            brake = py_min(max_brake, py_max(0.0, wheel_nm - delivered))
+    wheel_out = delivered - brake if (forward or v >= 0.0) else delivered + brake
+    _write(out, 0.0, m3, m2, brake, False, floor, wheel_out, regen, bus)
+
+
+@_compile
+def alloc_engine_start(LK, AK, AX, obs, wheel_nm, hold, hold_brake_nm, dt, out):
+    """ENGINE_START: MG1 cranks the unfuelled engine, MG2 keeps propelling (Allocator.engine_start)."""
+    i, k2, it = LK[L_I], LK[L_K2], LK[L_IT]
+    w_e = obs[O_W_ENGINE]
+    target = LK[L_E_FIRING] * AK[A_CRANK_OVERSHOOT]
+    j = AK[A_J_CARRIER]
+    ca = AK[A_CRANK_ACCEL]
+    q1 = j * py_min(ca, py_max(-ca, 20.0 * (target - w_e)))
+    m3, _ = _mg1(LK, AX, obs[O_W_MG1],
+                 (q1 + engine_friction(LK, w_e) + (LK[L_E_HOLD_CAP] if w_e < 1.0 else 0.0)) / (1.0 + i))
+    t_ring = 0.0 if hold else wheel_nm / it
+    if AX[AX_HAS_PRED] != 0.0:
+        AX[AX_PRED1] = obs[O_W_MG1] + 2.0 * (1.0 + i) * ca * dt
+    m3, m2, bus = _fit_battery(LK, AX, obs[O_W_MG1], obs[O_W_MG2], obs[O_SOC], m3, t_ring)
+    delivered = (m2 * k2 - i * m3) * it
+    max_brake = LK[L_V_MAX_BRAKE]
+    if hold:
+        brake = hold_brake_nm
+    else:
+        brake = py_min(max_brake, py_max(0.0, delivered - wheel_nm)) if wheel_nm < 0.0 else 0.0
+    _write(out, 0.0, m3, m2, brake, False, target, delivered - brake, 0.0, bus)
+
+
+@_compile
+def alloc_engine_on(LK, AK, AX, regime, obs, wheel_nm, sp_speed, sp_torque, hold, hold_brake_nm, dt, out):
+    """POWER_SPLIT, MAX_POWER and MG1_LOCKED (Allocator.engine_on): the engine at the set point,
+    capped; MG1 reacts it and sets the engine speed (or is locked), MG2 fills the rest."""
+    i, k2, it = LK[L_I], LK[L_K2], LK[L_IT]
+    j = AK[A_J_CARRIER]
+    lock_ratio = AK[A_LOCK_RATIO]
+    omega_ring = obs[O_W_MG2] / k2
+    w_e = obs[O_W_ENGINE]
+    soc = obs[O_SOC]
+    fired = w_e >= LK[L_E_FIRING]
+    t_full = engine_max_torque(LK, w_e) * LK[L_MARGIN]
+    t_ring = 0.0 if hold else wheel_nm / it
+    lock = False
+    w_t, t_e = sp_speed, py_max(sp_torque, 0.0)
+    if regime == R_MG1_LOCKED:
+        w_t = lock_ratio * omega_ring
+        if AX[AX_LOCK_ENGAGED] != 0.0 or abs(obs[O_W_MG1]) < AK[A_LOCK_SYNC]:
+            AX[AX_LOCK_ENGAGED] = 1.0
+            lock = True
+        t_e = py_min(t_e, t_full)
+    if regime != R_MG1_LOCKED:
+        AX[AX_LOCK_ENGAGED] = 0.0
+    if fired:
+        t_e = py_min(t_e, t_full)
+        if not lock:
+            t_e = py_min(t_e, engine_torque_cap(LK, w_e, omega_ring))
+    t_e_eff = t_e if fired else 0.0
+    blo, bhi = battery_limits(LK, soc)
+    battery_limited = False
+    w_ref = 0.0
+    q1 = 0.0
+    m3_want = 0.0
+    clipped = False
+    if not lock:
+        lo_w, hi_w = engine_speed_window(LK, omega_ring)
+        w_ref, dw_ref = _reference(AK, AX, w_t, w_e, lo_w, hi_w, dt)
+        q1 = j * dw_ref + _speed_loop(AK, AX, w_ref, w_e, dt, False)
+        q_max = j * 2.0 * AK[A_ACCEL_MAX]
+        q1 = py_min(q_max, py_max(-q_max, q1))
+        w_hi = (i * omega_ring + LK[L_M1 + M_MAX_SPEED] * 0.985) / (1.0 + i)
+        if w_e > w_hi:
+            q1 = py_min(q1, -j * AK[A_ACCEL_MAX])
+    m3 = 0.0
+    m2 = 0.0
+    bus = 0.0
+    for _ in range(4):
+        if lock:
+            m3 = 0.0
+            m4_ring = t_ring - t_e_eff * lock_ratio
+            alloc_reset_loop(AX)
+        else:
+            m3_want = (q1 - t_e_eff) / (1.0 + i)
+            m3, clipped = _mg1(LK, AX, obs[O_W_MG1], m3_want)
+            if clipped and m3_want < m3 and fired:
+                t_e_eff = t_e = py_max(0.0, py_min(t_e_eff, q1 - (1.0 + i) * m3))
+            m4_ring = t_ring + i * m3
+        m2, bus = _mg2_and_battery(LK, AX, obs[O_W_MG1], obs[O_W_MG2], soc, m3, m4_ring)
+        if blo * 0.999 <= bus <= bhi * 1.001 + 1e-6 or w_e <= 0.0:
+            break
+        if not lock and m3 != 0.0:
+            m3, m2, bus = _fit_battery(LK, AX, obs[O_W_MG1], obs[O_W_MG2], soc, m3, t_ring)
+            m4_ring = t_ring + i * m3
+            t_e_eff = t_e = py_max(0.0, py_min(t_e_eff, q1 - (1.0 + i) * m3))
+            battery_limited = True
+            break
+        if bus < blo:
+            t_e_eff = py_max(0.0, t_e_eff - (blo - bus) / w_e)
+        else:
+            t_e_eff = py_min(t_full if fired else 0.0, t_e_eff + (bus - bhi) / w_e)
+        t_e = t_e_eff
+    if not lock:
+        e = w_ref - w_e
+        if not battery_limited and (not clipped or (e > 0.0) != (m3_want > m3)):
+            _speed_loop(AK, AX, w_ref, w_e, dt, True)
+    ring_out = m2 * k2 + (t_e_eff * lock_ratio if lock else -i * m3)
+    delivered = ring_out * it
+    max_brake = LK[L_V_MAX_BRAKE]
+    if hold:
+        brake = hold_brake_nm
+    else:
+        brake = py_min(max_brake, py_max(0.0, delivered - wheel_nm)) if wheel_nm < 0.0 else 0.0
+    _write(out, t_e, m3, m2, brake, lock, w_t, delivered - brake, 0.0, bus)
+
+
+def as_array(values):
+    """``values`` as the functions want them: a float64 numpy array when compiled, a list of
+    floats otherwise (faster to index in CPython)."""
+    import numpy as np
+
+    array = np.asarray(values, dtype=float)
+    return array if _JIT else array.tolist()

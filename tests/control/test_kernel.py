@@ -1,0 +1,54 @@
+"""The controller's kernel (hybrid_sim.control.kernel) compiled by numba and the same functions run
+as Python give the same commands, bit for bit: short headless runs (an urban launch with engine
+starts and braking, full throttle, a 120 km/h cruise with the MG1 lock) in two interpreters, one
+with HYBRID_SIM_JIT=0; every command, regime and the fuel and SOC must be equal."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+from hybrid_sim.control import kernel
+
+SCRIPT = r'''
+import json, sys, warnings
+warnings.filterwarnings("ignore")
+from hybrid_sim.control import kernel
+from hybrid_sim.cycles import load_cycle
+from hybrid_sim.sim.headless import run_headless
+
+runs = []
+for vehicle, cycle, end_s in (("prius_gen4", "udds", 120.0), ("prius_gen2", "wot", 10.0), ("prius_gen4", "cruise_120", 45.0)):
+    r = run_headless(vehicle, load_cycle(cycle).window(0.0, end_s), dt_s=0.01)
+    runs.append({"commands": [[t, [repr(x) for x in e]] for t, e in r.commands], "regimes": r.regimes,
+                 "fuel_g": repr(r.summary["fuel_g"]), "soc_end": repr(r.summary["soc_end"])})
+json.dump({"jit": kernel.jit_enabled(), "runs": runs}, sys.stdout)
+'''
+
+
+def _run(jit: bool) -> dict:
+    env = dict(os.environ, HYBRID_SIM_JIT="1" if jit else "0")
+    done = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return json.loads(done.stdout)
+
+
+def test_numba_is_available_so_the_controller_kernel_is_compiled() -> None:
+    import numba  # noqa: F401  (a declared dependency: its absence is a failure, not a skip)
+
+    assert kernel.jit_enabled() or os.environ.get("HYBRID_SIM_JIT") == "0"
+
+
+def test_compiled_and_interpreted_controller_give_identical_commands() -> None:
+    compiled, interpreted = _run(True), _run(False)
+    assert compiled["jit"] is True and interpreted["jit"] is False
+    regimes = {r for run in compiled["runs"] for r in run["regimes"]}
+    # the runs exercise every allocation path of the forward regimes
+    assert {"EV_LAUNCH", "ENGINE_START", "POWER_SPLIT", "MAX_POWER", "MG1_LOCKED", "REGEN_BRAKING"} <= regimes, regimes
+    for a, b in zip(compiled["runs"], interpreted["runs"]):
+        assert a["regimes"] == b["regimes"]
+        differing = [k for k, (x, y) in enumerate(zip(a["commands"], b["commands"])) if x != y]
+        assert len(a["commands"]) == len(b["commands"]) and not differing, f"commands differ from period {differing[:3]}"
+        assert (a["fuel_g"], a["soc_end"]) == (b["fuel_g"], b["soc_end"])
