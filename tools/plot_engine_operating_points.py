@@ -26,7 +26,7 @@ def main() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from hybrid_sim.headless import run_headless
+    from hybrid_sim.sim.headless import run_headless
     from hybrid_sim.model import load_params
 
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), constrained_layout=True)
