@@ -27,7 +27,8 @@ from typing import Any
 
 import yaml
 
-__all__ = ["MAX_YAML_BYTES", "MAX_YAML_NODES", "YamlError", "bounded_repr", "load_yaml", "load_yaml_file"]
+__all__ = ["MAX_YAML_BYTES", "MAX_YAML_NODES", "FileLimitError", "YamlError", "bounded_repr", "load_yaml", "load_yaml_file",
+           "read_limited_file"]
 
 MAX_YAML_BYTES = 4 << 20
 """Largest YAML text accepted (4 MiB; the project's own files are below 50 kB)."""
@@ -157,16 +158,30 @@ def load_yaml(
         loader.dispose()
 
 
+class FileLimitError(ValueError):
+    """A file that :func:`read_limited_file` refuses; the message says why (one line)."""
+
+
+def read_limited_file(path: Path, max_bytes: int, limit_name: str) -> bytes:
+    """The bytes of the regular file ``path`` (at most ``max_bytes``; reads at most one byte more).
+    ``limit_name`` names the limit in the error, e.g. ``MAX_YAML_BYTES``."""
+    try:
+        if not path.is_file():
+            raise FileLimitError("not a regular file (a device, FIFO or folder)")
+        with open(path, "rb") as handle:
+            data = handle.read(max_bytes + 1)
+    except OSError as exc:
+        raise FileLimitError(f"cannot read ({exc.strerror or type(exc).__name__})") from None
+    if len(data) > max_bytes:
+        raise FileLimitError(f"larger than {max_bytes} bytes (the limit {limit_name})")
+    return data
+
+
 def load_yaml_file(path: str | os.PathLike[str], *, max_bytes: int = MAX_YAML_BYTES, max_nodes: int = MAX_YAML_NODES) -> Any:
     """:func:`load_yaml` of a regular file, reading at most ``max_bytes + 1`` bytes of it."""
     p = Path(path)
     try:
-        if not p.is_file():
-            raise YamlError(f"{p}: not a regular file")
-        with open(p, "rb") as handle:
-            data = handle.read(max_bytes + 1)
-    except OSError as exc:
-        raise YamlError(f"{p}: cannot read ({exc.strerror or type(exc).__name__})") from None
-    if len(data) > max_bytes:
-        raise YamlError(f"{p}: larger than the YAML limit of {max_bytes} bytes")
+        data = read_limited_file(p, max_bytes, "MAX_YAML_BYTES")
+    except FileLimitError as exc:
+        raise YamlError(f"{p}: {exc}") from None
     return load_yaml(data, str(p), max_bytes=max_bytes, max_nodes=max_nodes)

@@ -158,34 +158,26 @@ def _named_series(raw: RawTopic, arrays: tuple[str, ...]) -> tuple[np.ndarray, d
     return stamp, out, names
 
 
-def _parse_diagnostics(raw: RawTopic) -> list[tuple[int, dict[str, dict[str, str]]]]:
+def _decoded(raw: RawTopic):
+    """``(stamp ns, message)`` of each message of ``raw``, decoded one by one by the reference decoder."""
     dec = decoder_for(raw)
-    out = []
     for i in range(len(raw)):
         try:
             m = dec(raw.message_bytes(i))
         except Exception as exc:  # the reference decoder raises assorted exception types
             raise AnalysisError(f"{raw.topic}: message {i} cannot be decoded ({exc})") from None
-        st = int(m.header.stamp.sec) * 1_000_000_000 + int(m.header.stamp.nanosec)
-        if st == 0:
-            st = int(raw.log_time_ns[i])
-        statuses = {s.name: {kv.key: kv.value for kv in s.values} for s in m.status}
-        out.append((st, statuses))
-    return out
+        yield int(m.header.stamp.sec) * 1_000_000_000 + int(m.header.stamp.nanosec), m
+
+
+def _parse_diagnostics(raw: RawTopic) -> list[tuple[int, dict[str, dict[str, str]]]]:
+    """The sampled diagnostics: (stamp ns, or the log time when the stamp is 0; {status: {key: value}})."""
+    return [(st or int(raw.log_time_ns[i]), {s.name: {kv.key: kv.value for kv in s.values} for s in m.status})
+            for i, (st, m) in enumerate(_decoded(raw))]
 
 
 def _parse_ledger(raw: RawTopic) -> list[tuple[int, dict[str, float]]]:
     """The sampled /powertrain/ledger messages: (stamp ns, {entry: J})."""
-    dec = decoder_for(raw)
-    out = []
-    for i in range(len(raw)):
-        try:
-            m = dec(raw.message_bytes(i))
-        except Exception as exc:  # the reference decoder raises assorted exception types
-            raise AnalysisError(f"{raw.topic}: message {i} cannot be decoded ({exc})") from None
-        st = int(m.header.stamp.sec) * 1_000_000_000 + int(m.header.stamp.nanosec)
-        out.append((st, {str(k): float(v) for k, v in zip(m.name, m.position)}))
-    return out
+    return [(st, {str(k): float(v) for k, v in zip(m.name, m.position)}) for st, m in _decoded(raw)]
 
 
 def _log_to_stamp(log_ns: np.ndarray, ref_log: np.ndarray | None, ref_stamp: np.ndarray | None,

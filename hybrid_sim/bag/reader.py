@@ -369,6 +369,16 @@ def iter_chunks(
             yield RawChunk(index.chunk_start_offset, data, _indexed_offsets(handle, index, wanted, data))
 
 
+def _walk(mcap_path: Path, state: ScanState) -> Iterator[Any]:
+    """:func:`iter_records` of the file at ``mcap_path`` (one-line :class:`BagReadError` if it cannot be opened)."""
+    try:
+        handle = open(mcap_path, "rb")
+    except OSError as exc:
+        raise BagReadError(f"cannot open {mcap_path}: {exc.strerror or exc}") from None
+    with handle:
+        yield from iter_records(handle, state)
+
+
 def _decoder_factory():
     from mcap_ros2.decoder import DecoderFactory
 
@@ -399,41 +409,36 @@ def _file_messages(mcap_path: Path, wanted: set[str] | None, factory: Any, allow
     channels: dict[int, Channel] = {}
     decoders: dict[int, Any] = {}
     state = ScanState(mcap_path)
-    try:
-        handle = open(mcap_path, "rb")
-    except OSError as exc:
-        raise BagReadError(f"cannot open {mcap_path}: {exc.strerror or exc}") from None
-    with handle:
-        for record in iter_records(handle, state):
-            if isinstance(record, Schema):
-                schemas[record.id] = record
-            elif isinstance(record, Channel):
-                channels[record.id] = record
-            elif isinstance(record, Message):
-                channel = channels.get(record.channel_id)
-                if channel is None:
-                    raise BagReadError(f"{mcap_path}: message on unknown channel id {record.channel_id}")
-                if wanted is not None and channel.topic not in wanted:
-                    continue
-                schema = schemas.get(channel.schema_id)
-                type_name = schema.name if schema is not None else ""
-                decoded = None
-                if factory is not None:
-                    if channel.id not in decoders:
-                        decoder = factory.decoder_for(channel.message_encoding, schema) if schema else None
-                        if decoder is None:
-                            raise BagReadError(f"{mcap_path}: cannot decode {channel.message_encoding!r} messages of {type_name!r} on {channel.topic}")
-                        decoders[channel.id] = decoder
-                    decoded = decoders[channel.id](record.data)
-                yield BagMessage(
-                    topic=channel.topic,
-                    type=type_name,
-                    log_time_ns=record.log_time,
-                    publish_time_ns=record.publish_time,
-                    sequence=record.sequence,
-                    data=bytes(record.data),
-                    message=decoded,
-                )
+    for record in _walk(mcap_path, state):
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+        elif isinstance(record, Message):
+            channel = channels.get(record.channel_id)
+            if channel is None:
+                raise BagReadError(f"{mcap_path}: message on unknown channel id {record.channel_id}")
+            if wanted is not None and channel.topic not in wanted:
+                continue
+            schema = schemas.get(channel.schema_id)
+            type_name = schema.name if schema is not None else ""
+            decoded = None
+            if factory is not None:
+                if channel.id not in decoders:
+                    decoder = factory.decoder_for(channel.message_encoding, schema) if schema else None
+                    if decoder is None:
+                        raise BagReadError(f"{mcap_path}: cannot decode {channel.message_encoding!r} messages of {type_name!r} on {channel.topic}")
+                    decoders[channel.id] = decoder
+                decoded = decoders[channel.id](record.data)
+            yield BagMessage(
+                topic=channel.topic,
+                type=type_name,
+                log_time_ns=record.log_time,
+                publish_time_ns=record.publish_time,
+                sequence=record.sequence,
+                data=bytes(record.data),
+                message=decoded,
+            )
     if not state.complete and not allow_truncated:
         raise BagReadError(
             f"{mcap_path} is incomplete: {state.problem or 'no footer'}; the last complete record ends at "
@@ -479,31 +484,26 @@ def read_bag_info(path: str | os.PathLike[str]) -> BagInfo:
     channels: dict[int, Channel] = {}
     start = end = None
     record_meta: dict[str, Any] | None = None
-    try:
-        handle = open(mcap_path, "rb")
-    except OSError as exc:
-        raise BagReadError(f"cannot open {mcap_path}: {exc.strerror or exc}") from None
-    with handle:
-        for record in iter_records(handle, state):
-            if isinstance(record, Schema):
-                schemas[record.id] = record
-            elif isinstance(record, Channel):
-                channels[record.id] = record
-                schema = schemas.get(record.schema_id)
-                topics[record.topic] = schema.name if schema else ""
-                counts.setdefault(record.topic, 0)
-                channel_meta[record.topic] = dict(record.metadata)
-            elif isinstance(record, Message):
-                channel = channels.get(record.channel_id)
-                if channel is not None:
-                    counts[channel.topic] = counts.get(channel.topic, 0) + 1
-                start = record.log_time if start is None else min(start, record.log_time)
-                end = record.log_time if end is None else max(end, record.log_time)
-            elif isinstance(record, Metadata) and record.name == "rosbag2":
-                try:
-                    record_meta = load_yaml(record.metadata.get("serialized_metadata", ""), "rosbag2 metadata record") or None
-                except YamlError:
-                    record_meta = None
+    for record in _walk(mcap_path, state):
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+            schema = schemas.get(record.schema_id)
+            topics[record.topic] = schema.name if schema else ""
+            counts.setdefault(record.topic, 0)
+            channel_meta[record.topic] = dict(record.metadata)
+        elif isinstance(record, Message):
+            channel = channels.get(record.channel_id)
+            if channel is not None:
+                counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            start = record.log_time if start is None else min(start, record.log_time)
+            end = record.log_time if end is None else max(end, record.log_time)
+        elif isinstance(record, Metadata) and record.name == "rosbag2":
+            try:
+                record_meta = load_yaml(record.metadata.get("serialized_metadata", ""), "rosbag2 metadata record") or None
+            except YamlError:
+                record_meta = None
     folder = mcap_path.parent
     meta_yaml = read_metadata_yaml(folder) if (folder / METADATA_FILE).is_file() else None
     header = state.header

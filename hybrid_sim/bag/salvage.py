@@ -253,26 +253,25 @@ def salvage_records(mm: Any, report: SalvageReport) -> Iterator[Any]:
 
 def _resynchronise(mm: Any, pos: int, limit: int, size: int, index: dict[int, ChunkIndex], report: SalvageReport) -> int | None:
     """Offset of the next chunk after ``pos`` that verifies, or None."""
-    for offset in sorted(o for o in index if pos < o < limit):
+    def verifies(offset: int) -> bool:
         try:
             _chunk_at(mm, offset, limit, size)
         except _Bad:
-            continue
-        report.resynchronised_by_index += 1
-        return offset
+            return False
+        return True
+
+    for offset in sorted(o for o in index if pos < o < limit):
+        if verifies(offset):
+            report.resynchronised_by_index += 1
+            return offset
     q = pos
     while True:
         q = mm.find(b"\x06", q + 1, limit)
         if q < 0:
             return None
-        if not _plausible_chunk_header(mm, q, limit):
-            continue
-        try:
-            _chunk_at(mm, q, limit, size)
-        except _Bad:
-            continue
-        report.resynchronised_by_scan += 1
-        return q
+        if _plausible_chunk_header(mm, q, limit) and verifies(q):
+            report.resynchronised_by_scan += 1
+            return q
 
 
 def open_mapped(path: Any) -> Any:

@@ -23,6 +23,12 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+def fail(command: str, message: str) -> int:
+    """Say ``hybrid-sim COMMAND: error: MESSAGE`` on stderr (one line); returns the exit status, 2."""
+    print(f"hybrid-sim {command}: error: {message}", file=sys.stderr)
+    return 2
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = argparse.ArgumentParser(prog="hybrid-sim", description=__doc__.splitlines()[0])

@@ -11,6 +11,8 @@ import sys
 
 __all__ = ["add_arguments", "main"]
 
+from hybrid_sim.cli import fail
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("bag", help="rosbag2 bag folder (metadata.yaml + .mcap) or a bare .mcap file")
@@ -61,11 +63,9 @@ def main(args: argparse.Namespace) -> int:
 
             report_path = write_report(run, args.report, result=res, optimal=optimal)
     except AnalysisError as exc:
-        print(f"hybrid-sim analyze: error: {exc}", file=sys.stderr)
-        return 2
+        return fail("analyze", str(exc))
     except OSError as exc:
-        print(f"hybrid-sim analyze: error: {exc.filename or args.bag}: {exc.strerror}", file=sys.stderr)
-        return 2
+        return fail("analyze", f"{exc.filename or args.bag}: {exc.strerror}")
     if res.truncated:
         print(f"hybrid-sim analyze: warning: {args.bag}: truncated file read up to its last complete chunk",
               file=sys.stderr)

@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 from hybrid_sim.bag.errors import BagError
+
+from hybrid_sim.cli import fail
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -86,5 +87,4 @@ def main(args: argparse.Namespace) -> int:
     try:
         return _repair(args) if args.action == "repair" else _info(args)
     except BagError as exc:
-        print(f"hybrid-sim bag {args.action}: error: {exc}", file=sys.stderr)
-        return 2
+        return fail(f"bag {args.action}", str(exc))

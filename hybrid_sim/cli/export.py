@@ -6,7 +6,8 @@ Exit status: 0 on success, 2 when the bag cannot be read (one-line error on stde
 from __future__ import annotations
 
 import argparse
-import sys
+
+from hybrid_sim.cli import fail
 
 __all__ = ["add_arguments", "main"]
 
@@ -27,14 +28,11 @@ def main(args: argparse.Namespace) -> int:
     try:
         written = export_csv(args.bag, args.csv, topics=args.topic, allow_truncated=args.allow_truncated)
     except AnalysisError as exc:
-        print(f"hybrid-sim export: error: {exc}", file=sys.stderr)
-        return 2
+        return fail("export", str(exc))
     except OSError as exc:
-        print(f"hybrid-sim export: error: {exc.filename or args.csv}: {exc.strerror}", file=sys.stderr)
-        return 2
+        return fail("export", f"{exc.filename or args.csv}: {exc.strerror}")
     if not written:
-        print(f"hybrid-sim export: error: {args.bag}: no topics to export", file=sys.stderr)
-        return 2
+        return fail("export", f"{args.bag}: no topics to export")
     for topic, path in written.items():
         print(f"{topic} -> {path}")
     return 0

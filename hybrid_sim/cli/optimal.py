@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
+
+from hybrid_sim.cli import fail
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -24,8 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _fail(msg: str) -> int:
-    print(f"hybrid-sim optimal: error: {msg}", file=sys.stderr)
-    return 2
+    return fail("optimal", msg)
 
 
 def main(args: argparse.Namespace) -> int:

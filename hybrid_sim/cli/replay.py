@@ -12,6 +12,8 @@ import sys
 
 __all__ = ["add_arguments", "main"]
 
+from hybrid_sim.cli import fail
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("bag", help="rosbag2 bag folder (metadata.yaml + .mcap) or a bare .mcap file")
@@ -26,8 +28,7 @@ def main(args: argparse.Namespace) -> int:
     from hybrid_sim.analysis import AnalysisError
 
     if not args.rate > 0:
-        print(f"hybrid-sim replay: error: --rate must be > 0, got {args.rate}", file=sys.stderr)
-        return 2
+        return fail("replay", f"--rate must be > 0, got {args.rate}")
     try:
         from hybrid_sim.nodes.replay_node import replay  # rclpy only here
 
@@ -35,7 +36,6 @@ def main(args: argparse.Namespace) -> int:
                       wait_subscribers_s=args.wait_subscribers,
                       log=lambda m: print(m, file=sys.stderr))
     except AnalysisError as exc:
-        print(f"hybrid-sim replay: error: {exc}", file=sys.stderr)
-        return 2
+        return fail("replay", str(exc))
     print(f"replayed {sent} messages")
     return 0

@@ -14,6 +14,8 @@ import math
 import sys
 from pathlib import Path
 
+from hybrid_sim.cli import fail
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cycle", default="udds",
@@ -61,8 +63,7 @@ def load_cycle_and_vehicle(args: argparse.Namespace, fail):
 
 
 def _fail(msg: str) -> int:
-    print(f"hybrid-sim run: error: {msg}", file=sys.stderr)
-    return 2
+    return fail("run", msg)
 
 
 def main(args: argparse.Namespace) -> int:

@@ -13,6 +13,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from hybrid_sim.cli import fail
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("spec", help="sweep spec YAML (grid and/or points; see examples/sweep.yaml)")
@@ -32,8 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _fail(msg: str) -> int:
-    print(f"hybrid-sim sweep: error: {msg}", file=sys.stderr)
-    return 2
+    return fail("sweep", msg)
 
 
 def main(args: argparse.Namespace) -> int:

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_sim.cycles.interp import interp_scalar, segment_slopes
-from hybrid_sim.safe_yaml import bounded_repr
+from hybrid_sim.safe_yaml import FileLimitError, bounded_repr, read_limited_file
 
 KMH = 1.0 / 3.6  # m/s per km/h
 
@@ -195,14 +195,9 @@ def _read_cycle_file(path: Path, key: str) -> str:
     """The text of a cycle file: a regular file of at most MAX_CYCLE_BYTES, UTF-8."""
     shown = bounded_repr(key)
     try:
-        if not path.is_file():
-            raise CycleError(f"cannot read cycle file {shown}: not a regular file (a device, FIFO or folder)")
-        with open(path, "rb") as handle:
-            data = handle.read(MAX_CYCLE_BYTES + 1)
-    except OSError as exc:
-        raise CycleError(f"cannot read cycle file {shown}: {exc.strerror or exc.__class__.__name__}") from None
-    if len(data) > MAX_CYCLE_BYTES:
-        raise CycleError(f"cycle file {shown} is larger than {MAX_CYCLE_BYTES} bytes (the limit MAX_CYCLE_BYTES)")
+        data = read_limited_file(path, MAX_CYCLE_BYTES, "MAX_CYCLE_BYTES")
+    except FileLimitError as exc:
+        raise CycleError(f"cannot read cycle file {shown}: {exc}") from None
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError:

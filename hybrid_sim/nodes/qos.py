@@ -4,42 +4,35 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-# Powertrain state (joint_states, battery, odometry, fuel, diagnostics): RELIABLE so that a
+
+def _reliable(depth: int, durability: DurabilityPolicy = DurabilityPolicy.VOLATILE) -> QoSProfile:
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=durability)
+
+
+# Powertrain state (joint_states, battery, odometry, fuel, ledger, diagnostics): RELIABLE so that a
 # lockstep controller and the recorder see every control period (a lost message would stall
 # lockstep or leave a hole in the bag); depth 1000: a reliable KEEP_LAST writer drops its oldest
 # unacknowledged sample when the history is full, so the depth is the slack a slow subscriber (the
 # recorder, while the graph runs at several times real time in lockstep) has before it loses data;
 # 1000 periods = 10 s of sim time, a few MB at most. VOLATILE: late joiners get the next period.
-STATE = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=1000,
-    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
-)
+STATE = _reliable(1000)
 
 # Torque command: RELIABLE (in lockstep the answering command must arrive or the graph waits for
-# lockstep_timeout_s); depth 1000 like the state: the recorder is a second, slower reader of the
-# controller's commands (with 10 a UDDS bag lacked ~0.4 % of them, with 100 a 1-hour soak still lost
-# 248 in three blocks); the powertrain handles each in order,
-# the newest valid one wins. Compatible with a `ros2 topic pub` publisher (reliable, volatile).
-COMMAND = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=1000,
-    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
-)
+# lockstep_timeout_s); depth 1000 like the state, for the recorder, a second and slower reader of
+# the commands (depths 10 and 100 lost commands in whole-cycle and one-hour lockstep runs); the
+# powertrain handles each in order, the newest valid one wins. Compatible with a `ros2 topic pub`
+# publisher (reliable, volatile).
+COMMAND = _reliable(1000)
 
 # /clock: RELIABLE, VOLATILE; serves rclpy's own sim-time subscription (best-effort, depth 1: a
 # clock subscriber only needs the latest time). Writer depth 1000 so that the recorder, a slower
-# reader, still gets every tick (with depth 1 a whole UDDS bag lacked ~0.5 % of them, with 100 a
-# 1-hour soak still lost 243).
-CLOCK = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=1000,
-    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
-)
+# reader, still gets every tick (depths 1 and 100 lost ticks in whole-cycle and one-hour runs).
+CLOCK = _reliable(1000)
 
 # Latched status (e.g. /controller/regime): TRANSIENT_LOCAL depth 1 so a late joiner (the recorder,
 # `ros2 topic echo`) gets the current value at once.
-LATCHED = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=1,
-    reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
+LATCHED = _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
 
 # Start handshakes (lockstep_start_*, the controller's start_subscribers) count the readers a
 # writer has matched, but a writer matches a reader before that reader has matched the writer, and
