@@ -34,6 +34,7 @@ __all__ = [
     "encode",
     "validate_dict",
     "source_stamp_ns",
+    "typestore",
 ]
 
 @functools.lru_cache(maxsize=1)
@@ -63,7 +64,7 @@ _NUMPY_TYPES = {"bool": "bool", "byte": "uint8", "char": "uint8", "int8": "int8"
 
 
 @functools.lru_cache(maxsize=1)
-def _typestore() -> Any:
+def typestore() -> Any:
     """rosbags' type store of ROS 2 Jazzy: the definitions of every standard message type."""
     from rosbags.typesys import Stores, get_typestore
 
@@ -125,7 +126,7 @@ def _default(node: tuple) -> Any:
 
 def _message(type_name: str, values: Mapping[str, Any], where: str) -> Any:
     """The rosbags message of ``type_name`` from a rosidl-shaped dict (missing fields: defaults)."""
-    store = _typestore()
+    store = typestore()
     try:
         fields = store.fielddefs[type_name][1]
     except KeyError:
@@ -155,7 +156,7 @@ def encode(type_name: str, message: Any) -> bytes:
     if isinstance(message, Mapping):
         msg = _message(type_name, message, "")
         try:
-            return bytes(_typestore().serialize_cdr(msg, type_name))
+            return bytes(typestore().serialize_cdr(msg, type_name))
         except (TypeError, ValueError, OverflowError, AttributeError) as exc:  # e.g. an int out of range
             raise MessageEncodeError(f"cannot encode a dict as {type_name}: {type(exc).__name__}: {exc}") from None
     if hasattr(type(message), "get_fields_and_field_types"):

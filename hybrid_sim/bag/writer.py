@@ -116,9 +116,13 @@ def default_offered_qos(topic: str) -> list[QosProfile]:
 
 
 def type_hash(type_name: str) -> str:
-    """RIHS01 hash of a type: the shipped table, else the installed type description, else ``""``."""
+    """RIHS01 hash of a type: rosbags' (:data:`~hybrid_sim.bag.type_hashes.TYPE_HASHES` for the shipped
+    types, the type store for the other standard ones), else the installed type description, else ``""``."""
     if type_name in TYPE_HASHES:
         return TYPE_HASHES[type_name]
+    store = cdr.typestore()
+    if type_name in store.types:
+        return store.hash_rihs01(type_name)
     try:
         return msgdefs.installed_type_hash(type_name)
     except Exception:  # noqa: BLE001 - no description installed: rosbag2 would record "" as well
@@ -239,6 +243,7 @@ class BagWriter:
             raise BagWriteError(f"chunk_duration_s must be in (0, {MAX_CHUNK_DURATION_S}] s, got {chunk_duration_s!r}")
         if chunk_size_bytes <= 0:
             raise BagWriteError(f"chunk_size_bytes must be > 0, got {chunk_size_bytes!r}")
+        cdr.typestore()  # loaded now (~0.3 s), not in a recorder's first message callback (type hashes)
         self.bag_dir = Path(bag_dir)
         if self.bag_dir.exists():
             raise BagWriteError(f"bag directory already exists ({self.bag_dir}), can't overwrite an existing bag")
