@@ -1,0 +1,16 @@
+"""``ruff check`` with the rule set of pyproject.toml ([tool.ruff.lint]: what would fail at run time)
+passes on the package, the tests, the tools and the benchmarks."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_ruff_check_passes() -> None:
+    proc = subprocess.run([sys.executable, "-m", "ruff", "check", "--no-cache", "hybrid_sim", "tests", "tools", "benchmarks"],
+                          cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
