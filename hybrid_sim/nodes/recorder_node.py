@@ -75,7 +75,7 @@ DRAIN_LAG_S = 1.0
 # everything queued in them with its message info (the publication sequence number the loss
 # accounting needs). rclpy 7.1's EventsExecutor cannot call a callback with message info
 # (SystemError "null argument to internal routine"). Batched takes: the HYBRID_SIM_REC_LOOP=batch
-# experiment measured no change of CPU or loss (docs/recorder_performance.md).
+# experiment measured no change of CPU or loss (CHANGELOG.md, "Recorder performance, session 2").
 _POLL_S = 0.005
 
 
