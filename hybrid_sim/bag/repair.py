@@ -40,7 +40,6 @@ from hybrid_sim.bag.errors import BagError, BagPathError, BagReadError, BagRepai
 from hybrid_sim.bag.metadata import METADATA_FILE, BagMetadata, TopicInfo, parse_qos_profiles
 from hybrid_sim.bag.reader import resolve_mcap_path
 from hybrid_sim.bag.salvage import DroppedRegion, SalvageReport, open_mapped, salvage_records
-from hybrid_sim.bag.writer import flush_chunk
 from hybrid_sim.safe_yaml import YamlError, load_yaml
 
 __all__ = ["MAX_BACKUPS", "RepairResult", "repair_bag"]
@@ -185,7 +184,7 @@ class _Rebuild:
             self.messages += 1
             if self.writer is not None:
                 if self.chunk_first is not None and abs(record.log_time - self.chunk_first) >= _CHUNK_DURATION_NS:
-                    flush_chunk(self.writer)
+                    self.writer.flush()
                     self.chunk_first = None
                 self.writer.add_message(
                     self.channel_ids[record.channel_id], record.log_time, record.data, record.publish_time, record.sequence

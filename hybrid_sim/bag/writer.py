@@ -63,7 +63,6 @@ __all__ = [
     "type_hash",
     "library_string",
     "mcap_file_name",
-    "flush_chunk",
 ]
 
 PROFILE = "ros2"
@@ -79,16 +78,6 @@ _MESSAGE_FIXED = _MESSAGE_HEAD.size - 9  # record length without the data
 # Buffer message records in the writer and hand them to mcap's chunk builder in blocks (see
 # BagWriter._spill); False = one mcap ``Writer.add_message`` per message (same bytes, slower).
 _USE_FAST_PATH = True
-
-
-def flush_chunk(mcap_writer: McapWriter) -> None:
-    """Close the open chunk of an ``mcap`` Writer and write it out (``Writer.flush`` in mcap >= 1.6;
-    the same private step on older releases)."""
-    flush = getattr(mcap_writer, "flush", None)
-    if flush is not None:
-        flush()
-    else:  # pragma: no cover - mcap < 1.6
-        mcap_writer._Writer__finalize_chunk()  # type: ignore[attr-defined]
 
 
 def _dist_version(name: str) -> str:
@@ -203,7 +192,8 @@ class _MessageIndex(MessageIndex):
 def _mcap_internals(mcap_writer: McapWriter) -> tuple[Any, Any] | None:
     """The chunk builder and statistics of an mcap ``Writer`` (private attributes of mcap-python
     1.x) if they have the expected shape, else None (then every message goes through
-    ``add_message``)."""
+    ``add_message``). The one reach-in left, for ~4.7 µs less CPU per message (benchmarks/README.md,
+    "The writer's buffered message path")."""
     builder = getattr(mcap_writer, "_Writer__chunk_builder", None)
     stats = getattr(mcap_writer, "_Writer__statistics", None)
     needed_builder = ("record_writer", "message_indices", "num_messages", "message_start_time", "message_end_time")
@@ -463,7 +453,7 @@ class BagWriter:
             chunk_written = self._seg_base + len(seg) > self._chunk_size
             if chunk_written:
                 self._spill()
-                self._guard(lambda: flush_chunk(self._mcap))
+                self._guard(self._mcap.flush)
         self._chunk_messages = 0 if chunk_written else self._chunk_messages + 1
         entry.info.message_count += 1
         md = self.metadata
@@ -514,7 +504,7 @@ class BagWriter:
         if self._chunk_messages == 0:
             return
         self._spill()
-        self._guard(lambda: flush_chunk(self._mcap))
+        self._guard(self._mcap.flush)
         self._chunk_messages = 0
 
     def flush_if_due(self) -> bool:
@@ -539,7 +529,7 @@ class BagWriter:
             try:
                 self._spill()
                 if self._chunk_messages:
-                    flush_chunk(self._mcap)
+                    self._mcap.flush()
                 self._write_metadata_record()
                 self._mcap.finish()
             except BagWriteError as exc:
