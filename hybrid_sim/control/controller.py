@@ -12,14 +12,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from hybrid_sim.control.allocation import Allocation, AllocationParams, Allocator
-from hybrid_sim.control.driver import Driver, DriverOutput, DriverParams
+from hybrid_sim.control import kernel as ck
+from hybrid_sim.control.allocation import AllocationParams, Allocator
+from hybrid_sim.control.driver import Driver, DriverParams
 from hybrid_sim.control.energy import EnergyParams, EngineSetpoint, RuleStrategy, Strategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.strategies import make_strategy
-from hybrid_sim.control.regimes import ENGINE_OFF, ENGINE_ON, Regime
-from hybrid_sim.control.supervisor import Demand, PlantFacts, SupervisorParams, next_regime
+from hybrid_sim.control.regimes import ENGINE_ON, REGIME_CODE, REGIMES, Regime
+from hybrid_sim.control.supervisor import PlantFacts, SupervisorParams, supervisor_array, wanted_code
 from hybrid_sim.cycles import Cycle
 
 
@@ -77,7 +78,13 @@ def equivalent_mass_kg(params) -> float:
 
 class Controller:
     """Supervisory controller for one parameter set ``params`` following ``cycle``. ``trajectory``:
-    the optimal trajectory the ``dp`` strategy follows (``hybrid_sim.optimal.Trajectory``)."""
+    the optimal trajectory the ``dp`` strategy follows (``hybrid_sim.optimal.Trajectory``).
+
+    The arithmetic is :mod:`hybrid_sim.control.kernel`'s: with the ``rule`` strategy one call of
+    ``rule_control_step`` per period (the function the compiled closed loop calls), with ``ecms`` and
+    ``dp`` the same pieces around the strategy's Python methods. ``CK`` holds the controller's own
+    constants, ``CX`` its state (regime, entry time); the parts keep theirs (``driver.DX``,
+    ``alloc.AX``, ``strategy.SX``)."""
 
     def __init__(self, params, cycle: Cycle, settings: ControllerSettings | None = None, *, trajectory=None) -> None:
         self.settings = settings or ControllerSettings()
@@ -90,9 +97,11 @@ class Controller:
         g = params.gear
         self.r = v.wheel_radius_m
         self.mass_eq_kg = equivalent_mass_kg(params)
-        self.driver = Driver(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r, road_load_n=v.road_load_n, dt_s=self.dt,
-                             speed_limit_mps=v.max_speed_mps)
         self.limits = Limits(params, s.limits)
+        lk = self.limits.LK
+        self.driver = Driver(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r,
+                             road_load_n=lambda speed: ck.road_load(lk, float(speed)), dt_s=self.dt,
+                             speed_limit_mps=v.max_speed_mps)
         try:
             self.strategy: Strategy = make_strategy(s.energy.strategy, params, self.limits, s.energy,
                                                     mass_eq_kg=self.mass_eq_kg, dt_s=self.dt, trajectory=trajectory)
@@ -105,9 +114,25 @@ class Controller:
             mg2_ratio=g.mg2_ratio,
             engine_max_torque=params.engine.max_torque_nm,
         )
-        self.regime = Regime.EV_LAUNCH
-        self._entered_s: float | None = None
+        self.VK = supervisor_array(s.supervisor, self.facts)
+        values = [0.0] * ck.N_CK
+        values[ck.C_R] = self.r
+        values[ck.C_FULL_DEMAND] = 1.0 if cycle.full_demand else 0.0
+        values[ck.C_HOLD_BRAKE] = s.driver.hold_brake_nm
+        values[ck.C_DT] = self.dt
+        values[ck.C_DURATION] = cycle.duration_s
+        self.CK = ck.as_array(values)
+        self.CX = ck.as_array([0.0] * ck.N_CX)
+        self.CX[ck.CX_REGIME] = REGIME_CODE[Regime.EV_LAUNCH]
+        self._rule = type(self.strategy) is RuleStrategy
+        self._obs = ck.as_array([0.0] * ck.N_OBS)
+        self._co = ck.as_array([0.0] * ck.N_CO)
         self._command_cls = None
+
+    @property
+    def regime(self) -> Regime:
+        """The regime of the last period (EV_LAUNCH before the first)."""
+        return REGIMES[int(self.CX[ck.CX_REGIME])]
 
     @property
     def wheel_radius_m(self) -> float:
@@ -116,74 +141,61 @@ class Controller:
     def done(self, t_s: float) -> bool:
         return t_s >= self.cycle.duration_s - 1e-9
 
-    def _command(self, a: Allocation):
+    def trace_at(self, t_s: float) -> tuple[float, float, float]:
+        """What the driver reads of the trace at ``t_s``: the target speed at t, the reference speed
+        and its slope at t + lookahead (m/s, m/s, m/s²)."""
+        cyc = self.cycle
+        t_ref = t_s + self.settings.driver.lookahead_s
+        return cyc.speed_at(t_s), cyc.speed_at(t_ref), cyc.accel_at(t_ref)
+
+    def _command(self, alloc):
         if self._command_cls is None:
             from hybrid_sim.model import Command
 
             self._command_cls = Command
-        return self._command_cls(
-            engine_nm=a.engine_nm, mg1_nm=a.mg1_nm, mg2_nm=a.mg2_nm, brake_nm=a.brake_nm, mg1_lock=a.mg1_lock
-        )
-
-    def demand(self, obs: Observation, d: DriverOutput) -> Demand:
-        """The supervisor's input: the driver's demand and the strategy's power request and
-        on/off decision."""
-        wheel_w = d.wheel_torque_nm * obs.speed_mps / self.r
-        st = self.strategy
-        wanted = st.engine_wanted(obs, d.wheel_torque_nm, self.regime in ENGINE_ON)
-        p_req = st.power_request_w(obs, wheel_w)
-        full = self.cycle.full_demand and d.ref_speed_mps > obs.speed_mps + 0.5
-        return Demand(d.target_speed_mps, d.ref_accel_mps2, d.wheel_torque_nm, wheel_w, p_req, full, wanted)
+        return self._command_cls(engine_nm=float(alloc[ck.A_ENGINE_NM]), mg1_nm=float(alloc[ck.A_MG1_NM]),
+                                 mg2_nm=float(alloc[ck.A_MG2_NM]), brake_nm=float(alloc[ck.A_BRAKE_NM]),
+                                 mg1_lock=alloc[ck.A_LOCK] != 0.0)
 
     def command(self, obs: Observation):
         """The command for the period starting at ``obs.t_s``, and what was decided."""
         t = obs.t_s
-        if self._entered_s is None:
-            self._entered_s = t
-        cyc = self.cycle
-        s = self.settings
-        t_ref = t + s.driver.lookahead_s
-        d = self.driver.update(obs.speed_mps, cyc.speed_at(t), cyc.speed_at(t_ref), cyc.accel_at(t_ref))
-        if cyc.full_demand and d.ref_speed_mps > obs.speed_mps + 0.5 and not d.hold:
-            d = DriverOutput(d.target_speed_mps, d.ref_speed_mps, d.ref_accel_mps2, 1e5, d.feedforward_nm, False)
-        dem = self.demand(obs, d)
-        new = next_regime(self.regime, obs, dem, (s.supervisor, self.facts), t - self._entered_s)
-        changed = new is not self.regime
-        if changed:
-            self.regime = new
-            self._entered_s = t
-            self.alloc.reset_loop()
-        hb = s.driver.hold_brake_nm
-        r = self.regime
-        if r not in ENGINE_ON:
-            self.strategy.reset()
-        self.alloc.predict(obs)
-        if r in ENGINE_OFF:
-            a = self.alloc.electric(r, obs, d.wheel_torque_nm, d.hold, hb, self.dt)
-        elif r is Regime.ENGINE_START:
-            a = self.alloc.engine_start(obs, d.wheel_torque_nm, d.hold, hb, self.dt)
+        o = self.alloc._observation(obs)
+        target, ref, ref_accel = self.trace_at(t)
+        al, st, co = self.alloc, self.strategy, self._co
+        lk = self.limits.LK
+        if self._rule:
+            ck.rule_control_step(lk, st.SK, st.SX, al.AK, al.AX, self.driver.DK, self.driver.DX, self.VK, self.CK,
+                                 self.CX, o, target, ref, ref_accel, al._out, co)
+            regime = REGIMES[int(co[ck.CO_REGIME])]
         else:
-            sp = self.strategy.setpoint(r, obs, d.wheel_torque_nm, dem.wheel_power_w, changed)
-            a = self.alloc.engine_on(r, obs, d.wheel_torque_nm, sp, d.hold, hb, self.dt)
-        if r is not Regime.MG1_LOCKED:
-            self.alloc.lock_engaged = False
-        tol = 1.0
-        self.driver.report_saturation(
-            high=d.wheel_torque_nm > 0.0 and a.wheel_torque_nm < d.wheel_torque_nm - tol,
-            low=d.wheel_torque_nm < 0.0 and a.wheel_torque_nm > d.wheel_torque_nm + tol,
-        )
+            full = ck.control_begin(lk, self.driver.DK, self.driver.DX, self.CK, self.CX, o, target, ref, ref_accel, co)
+            wheel_nm, wheel_w = float(co[ck.CO_WHEEL_NM]), float(co[ck.CO_WHEEL_POWER])
+            wanted = st.engine_wanted(obs, wheel_nm, self.regime in ENGINE_ON)
+            p_req = st.power_request_w(obs, wheel_w)
+            code, changed = ck.control_regime(lk, al.AX, self.VK, self.CX, o, co, bool(full), float(p_req),
+                                              wanted_code(wanted))
+            regime = REGIMES[int(code)]
+            w, tq = 0.0, 0.0
+            if regime not in ENGINE_ON:
+                st.reset()
+            else:
+                w, tq = st.setpoint(regime, obs, wheel_nm, wheel_w, bool(changed))
+            ck.control_allocate(lk, al.AK, al.AX, self.CK, o, co, int(code), float(w), float(tq), al._out)
+            ck.control_end(al.AX, self.driver.DX, self.CK, o, co, int(code), al._out)
+        a = al._out
         out = ControllerOutput(
             t_s=t,
-            regime=r,
-            regime_changed=changed,
-            target_speed_mps=d.target_speed_mps,
-            wheel_torque_demand_nm=min(d.wheel_torque_nm, 1e5),
-            friction_brake_demand_nm=a.brake_nm,
-            regen_wheel_nm=a.regen_wheel_nm,
-            engine_power_request_w=dem.engine_power_request_w,
-            engine_speed_target_rad_s=a.engine_speed_target_rad_s,
-            bus_power_w=a.bus_power_w,
-            done=self.done(t),
+            regime=regime,
+            regime_changed=co[ck.CO_CHANGED] != 0.0,
+            target_speed_mps=float(co[ck.CO_TARGET]),
+            wheel_torque_demand_nm=float(co[ck.CO_WHEEL_DEMAND]),
+            friction_brake_demand_nm=float(a[ck.A_BRAKE_NM]),
+            regen_wheel_nm=float(a[ck.A_REGEN_NM]),
+            engine_power_request_w=float(co[ck.CO_POWER_REQUEST]),
+            engine_speed_target_rad_s=float(a[ck.A_W_TARGET]),
+            bus_power_w=float(a[ck.A_BUS_W]),
+            done=co[ck.CO_DONE] != 0.0,
         )
         return self._command(a), out
 

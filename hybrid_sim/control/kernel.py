@@ -881,6 +881,109 @@ def alloc_engine_on(LK, AK, AX, regime, obs, wheel_nm, sp_speed, sp_torque, hold
     _write(out, t_e, m3, m2, brake, lock, w_t, delivered - brake, 0.0, bus)
 
 
+# =============================================================================== the controller
+# ---- CK: the controller's own constants; CX: its state
+C_R, C_FULL_DEMAND, C_HOLD_BRAKE, C_DT, C_DURATION = 0, 1, 2, 3, 4
+N_CK = 5
+CX_REGIME, CX_ENTERED, CX_HAS_ENTERED = 0, 1, 2
+N_CX = 3
+# ---- co: what the controller decided (control.controller.ControllerOutput), after the allocation in ``alloc``
+(CO_REGIME, CO_CHANGED, CO_TARGET, CO_WHEEL_DEMAND, CO_POWER_REQUEST, CO_DONE, CO_WHEEL_NM, CO_HOLD,
+ CO_REF_ACCEL, CO_WHEEL_POWER) = range(10)
+N_CO = 10
+
+
+@_compile
+def control_begin(LK, DK, DX, CK, CX, obs, target, ref, ref_accel, co):
+    """The driver's demand at obs[O_T] from the trace (target at t, reference and its slope at t +
+    lookahead), with the full-demand pedal; into co (target, wheel torque, hold, ref accel, wheel power)."""
+    t = obs[O_T]
+    if CX[CX_HAS_ENTERED] == 0.0:
+        CX[CX_ENTERED] = t
+        CX[CX_HAS_ENTERED] = 1.0
+    speed = obs[O_SPEED]
+    target, ref, ref_accel = driver_governed(DK, target, ref, ref_accel)
+    wheel_nm, _, hold = driver_law(DK, DX, speed, target, ref, ref_accel, road_load(LK, ref))
+    if hold:
+        ref_accel = 0.0
+    if CK[C_FULL_DEMAND] != 0.0 and ref > speed + 0.5 and not hold:
+        wheel_nm = 1e5
+    co[CO_TARGET] = target
+    co[CO_WHEEL_NM] = wheel_nm
+    co[CO_HOLD] = 1.0 if hold else 0.0
+    co[CO_REF_ACCEL] = ref_accel
+    co[CO_WHEEL_POWER] = wheel_nm * speed / CK[C_R]
+    return CK[C_FULL_DEMAND] != 0.0 and ref > speed + 0.5  # full demand
+
+
+@_compile
+def control_regime(LK, AX, VK, CX, obs, co, full_demand, power_request, wanted):
+    """The supervisor's regime for this period (and its bookkeeping: entry time, the speed loop reset
+    on a change); returns (regime code, changed)."""
+    t = obs[O_T]
+    current = int(CX[CX_REGIME])
+    omega_lock = obs[O_W_MG2] / VK[V_MG2_RATIO] * VK[V_LOCK_RATIO]
+    new = next_regime(VK, current, obs[O_SPEED], obs[O_W_ENGINE], obs[O_W_MG2], obs[O_SOC], co[CO_TARGET],
+                      co[CO_REF_ACCEL], co[CO_WHEEL_NM], power_request, full_demand, wanted,
+                      engine_max_torque(LK, omega_lock), t - CX[CX_ENTERED])
+    changed = new != current
+    if changed:
+        CX[CX_REGIME] = new
+        CX[CX_ENTERED] = t
+        alloc_reset_loop(AX)
+    co[CO_REGIME] = new
+    co[CO_CHANGED] = 1.0 if changed else 0.0
+    co[CO_POWER_REQUEST] = power_request
+    alloc_predict(AX, obs[O_W_MG1], obs[O_W_MG2])
+    return new, changed
+
+
+@_compile
+def control_allocate(LK, AK, AX, CK, obs, co, regime, sp_speed, sp_torque, alloc):
+    """The allocation of the regime (the set point is used by the engine-on regimes only)."""
+    hold = co[CO_HOLD] != 0.0
+    hb = CK[C_HOLD_BRAKE]
+    dt = CK[C_DT]
+    wheel_nm = co[CO_WHEEL_NM]
+    if regime == R_EV_LAUNCH or regime == R_REGEN_BRAKING or regime == R_REVERSE:
+        alloc_electric(LK, AK, AX, regime, obs, wheel_nm, hold, hb, dt, alloc)
+    elif regime == R_ENGINE_START:
+        alloc_engine_start(LK, AK, AX, obs, wheel_nm, hold, hb, dt, alloc)
+    else:
+        alloc_engine_on(LK, AK, AX, regime, obs, wheel_nm, sp_speed, sp_torque, hold, hb, dt, alloc)
+
+
+@_compile
+def control_end(AX, DX, CK, obs, co, regime, alloc):
+    """Tell the driver what could not be delivered; the published wheel demand and the end of the cycle."""
+    if regime != R_MG1_LOCKED:
+        AX[AX_LOCK_ENGAGED] = 0.0
+    tol = 1.0
+    wheel_nm = co[CO_WHEEL_NM]
+    delivered = alloc[A_WHEEL_NM]
+    DX[DX_SAT_HIGH] = 1.0 if (wheel_nm > 0.0 and delivered < wheel_nm - tol) else 0.0
+    DX[DX_SAT_LOW] = 1.0 if (wheel_nm < 0.0 and delivered > wheel_nm + tol) else 0.0
+    co[CO_WHEEL_DEMAND] = py_min(wheel_nm, 1e5)
+    co[CO_DONE] = 1.0 if obs[O_T] >= CK[C_DURATION] - 1e-9 else 0.0
+
+
+@_compile
+def rule_control_step(LK, SK, SX, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co):
+    """One control period of the controller with the ``rule`` strategy (Controller.command): the
+    driver, the strategy's power request, the supervisor, the set point and the allocation."""
+    full = control_begin(LK, DK, DX, CK, CX, obs, target, ref, ref_accel, co)
+    p_req = rule_power_request(LK, SK, SX, obs[O_SPEED], obs[O_SOC], co[CO_WHEEL_POWER])
+    regime, changed = control_regime(LK, AX, VK, CX, obs, co, full, p_req, WANTED_NONE)
+    w, t = 0.0, 0.0
+    if not _engine_on(regime):
+        rule_reset(SX)
+    else:
+        w, t = rule_setpoint(LK, SK, SX, regime, obs[O_W_MG2], obs[O_W_ENGINE], obs[O_SOC], co[CO_WHEEL_NM],
+                             co[CO_WHEEL_POWER], changed)
+    control_allocate(LK, AK, AX, CK, obs, co, regime, w, t, alloc)
+    control_end(AX, DX, CK, obs, co, regime, alloc)
+
+
 def as_array(values):
     """``values`` as the functions want them: a float64 numpy array when compiled, a list of
     floats otherwise (faster to index in CPython)."""

@@ -371,6 +371,12 @@ class Powertrain:
                               float(command.engine_nm), float(command.mg1_nm), float(command.mg2_nm),
                               float(command.brake_nm), bool(command.mg1_lock), steps,
                               self._Y, self._dirs, self._flags, self._wk, self._cbuf, self._out)
+        return self.adopt(command, steps, bits)
+
+    def adopt(self, command: Command, steps: int, bits: int) -> State:
+        """The state after ``steps`` steps that ``kernel.advance`` integrated on this object's buffers
+        (here, or in the compiled closed loop of ``hybrid_sim.sim.compiled``), ``command`` held in the
+        last of them and ``bits`` its answer."""
         self._steps += steps
         out = self._out
         clamped = tuple(name for name, bit in CLAMP_NAMES if bits & bit)

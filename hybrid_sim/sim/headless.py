@@ -160,13 +160,23 @@ def run_headless(
     s = loop.state
     r = ctrl.wheel_radius_m
 
+    from hybrid_sim.sim import compiled
+
+    wall0 = time.perf_counter()
+    if compiled.available(ctrl, sink):
+        done = _run_compiled(p, c, ctrl, loop, n_sub, progress)
+        if done is not None:
+            series, regimes, commands, clamped, ratios, s = done
+            return _result(p, c, series, regimes, commands, clamped, ratios, loop, s, dt_s, control_rate_hz, wall0)
+        ctrl = Controller(p, c, base, trajectory=trajectory)  # afresh: the compiled loop ran them
+        loop = PowertrainLoop(Powertrain(p, dt_s=config.dt_s), config)
+        s = loop.state
     cols: dict[str, list[float]] = {k: [] for k in SERIES_KEYS}
     col_appends = tuple(cols[k].append for k in SERIES_KEYS)
     regimes: list[str] = []
     commands: list[tuple[int, tuple[float, ...]]] = []
     clamped: Counter[str] = Counter()
     lim = _Limits(p)
-    wall0 = time.perf_counter()
     next_progress = 0.0
     last_regime: str | None = None
     enc = Encoder(p) if sink is not None else None
@@ -209,17 +219,84 @@ def run_headless(
         lim.check(s)
         if s.clamped:
             clamped.update(s.clamped)
-    wall = time.perf_counter() - wall0
     series = {k: np.asarray(v) for k, v in cols.items()}
+    return _result(p, c, series, regimes, commands, clamped, lim.ratios, loop, s, dt_s, control_rate_hz, wall0)
+
+
+def _result(p, c, series, regimes, commands, clamped, ratios, loop, s, dt_s, control_rate_hz, wall0) -> RunResult:
+    """The finished run: its summary from the series, the final state and the loop's counters."""
+    wall = time.perf_counter() - wall0
     summary = summarize(p, c, series, regimes, 1.0 / control_rate_hz)
     summary["ledger_j"] = {k: float(v) for k, v in s.ledger.items()}
     summary["clamped_steps"] = dict(clamped)
-    summary["limit_ratio_max"] = lim.ratios
+    summary["limit_ratio_max"] = ratios
     summary["loop"] = loop.diagnostics()
     summary["dt_s"] = dt_s
     summary.update(soc_correction_of(p, series, summary).as_dict())
     summary["wall_s"] = wall
     return RunResult(p.name, c.name, summary, series, commands, regimes, wall)
+
+def _run_compiled(p, c, ctrl, loop, n_sub: int, progress) -> tuple | None:
+    """The periods of a run in the compiled closed loop (:mod:`hybrid_sim.sim.compiled`): the same
+    floats as the loop of :func:`run_headless`. Returns (series, regimes, commands, clamped, limit
+    ratios, final state), or None if the gate refused a command (the Python path then runs)."""
+    from hybrid_sim.control import kernel as ck
+    from hybrid_sim.control.regimes import REGIMES
+    from hybrid_sim.model import Command
+    from hybrid_sim.model.powertrain import CLAMP_NAMES
+    from hybrid_sim.sim import compiled as cl
+
+    pt = loop.model
+    config = loop.config
+    trace = cl.trace_arrays(c, ctrl.settings.driver.lookahead_s, config.period_ns)
+    n = len(trace)
+    series = np.zeros((n, cl.N_SERIES))
+    regime_codes = np.zeros(n, dtype=np.int64)
+    efforts = np.zeros((n, 5))
+    counters = np.zeros(cl.N_COUNTERS, dtype=np.int64)
+    counters[cl.N_CLAMP_FIRST:] = -1
+    ratios = np.zeros(cl.N_RATIOS)
+    s = loop.state
+    plant = np.zeros(cl.N_PS)
+    plant[cl.PS_MASK] = (1 if s.engine_held else 0) | (2 if s.mg1_locked else 0) | (4 if s.wheel_held else 0)
+    st, al, dr = ctrl.strategy, ctrl.alloc, ctrl.driver
+    obs, q = np.zeros(ck.N_OBS), np.zeros(cl.N_Q)
+    eng_w, eng_t, ocv_s, ocv_v = pt._tables
+    pt._out[0:4] = 0.0  # the applied torques of the reset state
+    k = 0
+    while k >= 0:
+        k_next = cl.run_periods(k, min(k + cl.CHUNK_PERIODS, n), n_sub, config.period_ns, config.dt_s, ctrl.r,
+                                p.gear.i24, pt._P, pt._S, eng_w, eng_t, ocv_s, ocv_v, pt._Y, pt._dirs, pt._flags, pt._wk,
+                                pt._cbuf, pt._out, plant, ctrl.limits.LK, st.SK, st.SX, al.AK, al.AX, dr.DK, dr.DX,
+                                ctrl.VK, ctrl.CK, ctrl.CX, obs, al._out, ctrl._co, q, trace, series, regime_codes, efforts,
+                                counters, ratios)
+        if k_next <= -2 or k_next >= n:  # refused by the gate (or, impossibly, past the end of the trace)
+            return None
+        if progress is not None:
+            progress(float(series[(k_next if k_next > 0 else n) - 1, 0]), c.duration_s)
+        k = k_next
+    advances = int(counters[cl.N_ACCEPTED])
+    if advances:
+        command = Command(float(plant[cl.PS_ENGINE]), float(plant[cl.PS_MG1]), float(plant[cl.PS_MG2]),
+                          float(plant[cl.PS_BRAKE]), plant[cl.PS_LOCK] != 0.0)
+        s = pt.adopt(command, advances * n_sub, int(plant[cl.PS_BITS]))
+    loop.state = s
+    loop.steps += advances * n_sub
+    loop.period_index += advances
+    loop.accepted_commands += advances
+    loop.clamped_periods += int(counters[cl.N_CLAMPED_PERIODS])
+    clamped: Counter[str] = Counter()  # in the order the Python loop counts them: first period, then CLAMP_NAMES
+    first = {name: int(counters[cl.N_CLAMP_FIRST + bit.bit_length() - 1]) for name, bit in CLAMP_NAMES}
+    for rank, (name, bit) in sorted(enumerate(CLAMP_NAMES), key=lambda e: (first[e[1][0]], e[0])):
+        if first[name] >= 0:
+            clamped[name] = int(counters[cl.N_CLAMP_BITS + bit.bit_length() - 1])
+    names = ("mg1_speed", "mg2_speed", "engine_speed", "mg1_torque", "mg2_torque", "battery_discharge",
+             "battery_charge", "soc_low", "soc_high")
+    regimes = [REGIMES[code].value for code in regime_codes.tolist()]
+    stamps = (np.arange(n, dtype=np.int64) * config.period_ns).tolist()
+    commands = list(zip(stamps, map(tuple, efforts.tolist())))
+    cols = {key: series[:, j].copy() for j, key in enumerate(SERIES_KEYS)}
+    return cols, regimes, commands, clamped, dict(zip(names, ratios.tolist())), s
 
 
 def steps_per_period(dt_s: float, control_rate_hz: float = 100.0) -> int:

@@ -1,0 +1,56 @@
+"""The compiled closed loop (hybrid_sim.sim.compiled) gives the run of the Python loop of
+run_headless, bit for bit: commands, regimes, every series and every summary figure, on short
+segments that pass through every forward regime, at 1 ms and 10 ms; it is what run_headless uses
+for the rule strategy without a sink, and a sink (a bag) or another strategy keeps the Python loop."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hybrid_sim.cycles import load_cycle
+from hybrid_sim.sim import compiled, headless
+
+pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.ParameterWarning")
+
+SEGMENTS = [("prius_gen4", "udds", 120.0, 0.01), ("prius_gen2", "udds", 40.0, 0.001), ("prius_gen2", "wot", 10.0, 0.01),
+            ("prius_gen4", "cruise_120", 45.0, 0.01), ("prius_gen2", "reverse", 17.0, 0.01)]
+
+
+def _python_run(monkeypatch, *args, **kw):
+    with monkeypatch.context() as m:
+        m.setattr(compiled, "available", lambda ctrl, sink: False)
+        return headless.run_headless(*args, **kw)
+
+
+def test_the_compiled_loop_is_what_headless_runs_use():
+    from hybrid_sim.control.controller import Controller, ControllerSettings
+    from hybrid_sim.control.energy import EnergyParams
+    from hybrid_sim.model import load_params
+
+    p, c = load_params("prius_gen4"), load_cycle("udds")
+    assert compiled.available(Controller(p, c), None)
+    assert not compiled.available(Controller(p, c), lambda topic, stamp_ns, data: None)  # a bag: the Python loop
+    ecms = ControllerSettings(energy=EnergyParams(strategy="ecms"))
+    assert not compiled.available(Controller(p, c, ecms), None)
+
+
+@pytest.mark.parametrize("vehicle, cycle, end_s, dt_s", SEGMENTS)
+def test_compiled_and_python_loops_give_the_same_run(monkeypatch, vehicle, cycle, end_s, dt_s):
+    segment = load_cycle(cycle).window(0.0, end_s)
+    fast = headless.run_headless(vehicle, segment, dt_s=dt_s)
+    slow = _python_run(monkeypatch, vehicle, segment, dt_s=dt_s)
+    assert fast.commands == slow.commands
+    assert fast.regimes == slow.regimes
+    for key in headless.SERIES_KEYS:
+        np.testing.assert_array_equal(fast.series[key], slow.series[key], err_msg=key)
+    a, b = dict(fast.summary), dict(slow.summary)
+    a.pop("wall_s"), b.pop("wall_s")
+    assert repr(a) == repr(b)  # every figure, in the same order
+
+
+def test_the_segments_pass_through_every_regime():
+    regimes = set()
+    for vehicle, cycle, end_s, dt_s in SEGMENTS:
+        regimes |= set(headless.run_headless(vehicle, load_cycle(cycle).window(0.0, end_s), dt_s=dt_s).regimes)
+    assert regimes == {"EV_LAUNCH", "ENGINE_START", "POWER_SPLIT", "MAX_POWER", "MG1_LOCKED", "REGEN_BRAKING", "REVERSE"}
