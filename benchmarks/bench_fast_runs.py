@@ -2,7 +2,9 @@
 """Issue 12's single-run figures, side by side in one run (UDDS, the shipped controller):
 
 1. headless UDDS in-process after a warm-up run, at the default 1 ms step and at 10 ms
-   (``run_headless(vehicle, "udds", dt_s=...)``, median of ``--repeats``);
+   (``run_headless(vehicle, "udds", dt_s=...)``, median of ``--repeats``): the compiled closed loop
+   (what ``run_headless`` uses for the rule strategy without a bag) and, for comparison, the Python
+   loop it keeps for bags, ``ecms`` and ``dp`` (same floats: both print fuel and SOC in full);
 2. whole processes, each timed from spawn to exit (imports and a warm numba cache included):
    ``hybrid-sim run --headless`` at 1 ms and at 10 ms, and a FASTSim 3.1.0 process that loads
    ``2016_TOYOTA_Prius_Two.yaml`` + ``udds.csv`` and runs ``SimDrive(veh, cyc).walk()``;
@@ -52,20 +54,31 @@ def timed_process(argv: list[str]) -> float:
     return wall
 
 
-def in_process(vehicle: str, repeats: int) -> None:
+def in_process(vehicle: str, repeats: int, python_loop: bool) -> None:
+    from hybrid_sim.sim import compiled
     from hybrid_sim.sim.headless import run_headless
 
     warnings.simplefilter("ignore")
     print(f"\n## 1. headless UDDS in-process after warm-up ({vehicle}), load {load_now()}")
     run_headless(vehicle, "udds", dt_s=0.01)  # warm-up: imports, numba cache, cycle file
-    for dt in (0.001, 0.01):
-        walls = []
-        for _ in range(repeats):
-            r = run_headless(vehicle, "udds", dt_s=dt)
-            walls.append(r.wall_s)
-        target = 1.0 if dt == 0.001 else 0.2
-        print(f"UDDS dt {dt * 1e3:g} ms: median {median(walls):.2f} s (min {min(walls):.2f}, max {max(walls):.2f}, "
-              f"n={len(walls)}; target <= {target} s); fuel {r.summary['fuel_g']:.2f} g, SOC end {r.summary['soc_end']:.5f}")
+    loops = [("compiled loop", compiled.available)]
+    if python_loop:
+        loops.append(("Python loop", lambda ctrl, sink: False))  # the loop run_headless keeps for bags, ecms, dp
+    available = compiled.available
+    try:
+        for dt in (0.001, 0.01):
+            for name, choice in loops:
+                compiled.available = choice
+                walls = []
+                for _ in range(repeats):
+                    r = run_headless(vehicle, "udds", dt_s=dt)
+                    walls.append(r.wall_s)
+                target = 1.0 if dt == 0.001 else 0.2
+                print(f"UDDS dt {dt * 1e3:g} ms, {name}: median {median(walls):.3f} s (min {min(walls):.3f}, "
+                      f"max {max(walls):.3f}, n={len(walls)}; target <= {target} s); fuel {r.summary['fuel_g']!r} g, "
+                      f"SOC end {r.summary['soc_end']!r}")
+    finally:
+        compiled.available = available
     print(f"# load {load_now()}")
 
 
@@ -124,13 +137,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fastsim-python", help="interpreter with fastsim 3.1.0 installed")
     ap.add_argument("--quick", action="store_true", help="1 repeat; --out on the first 300 s of UDDS")
     ap.add_argument("--only", choices=("inprocess", "processes", "bag"), action="append")
+    ap.add_argument("--no-python-loop", action="store_true", help="section 1 without the Python loop's figures")
     args = ap.parse_args(argv)
     repeats = 1 if args.quick else args.repeats
     print("# bench_fast_runs: issue 12 single-run figures, side by side in one run")
     print(f"# machine: {machine()}")
     only = set(args.only or ("inprocess", "processes", "bag"))
     if "inprocess" in only:
-        in_process(args.vehicle, repeats)
+        in_process(args.vehicle, repeats, not args.no_python_loop)
     if "processes" in only:
         processes(args.vehicle, repeats, args.fastsim_python)
     if "bag" in only:

@@ -171,7 +171,7 @@ class RuleStrategy:
                 best_w.append(lim.omega_run_min)
                 continue
             tq = pw / ws
-            fuel = np.array([e.fuel_power_w(w, t) for w, t in zip(ws, tq)])
+            fuel = np.asarray(e.fuel_power_w(ws, tq), dtype=float)  # the scalar calls' floats (kernel.map2_many)
             fuel[tq > tmax * 0.999] = np.inf
             best_w.append(float(ws[int(np.argmin(fuel))]) if np.isfinite(fuel).any() else lim.max_power_omega)
         self.line_power_w = tuple(float(x) for x in powers)

@@ -290,13 +290,14 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress) -> tuple | None:
     for rank, (name, bit) in sorted(enumerate(CLAMP_NAMES), key=lambda e: (first[e[1][0]], e[0])):
         if first[name] >= 0:
             clamped[name] = int(counters[cl.N_CLAMP_BITS + bit.bit_length() - 1])
-    names = ("mg1_speed", "mg2_speed", "engine_speed", "mg1_torque", "mg2_torque", "battery_discharge",
-             "battery_charge", "soc_low", "soc_high")
-    regimes = [REGIMES[code].value for code in regime_codes.tolist()]
+    ratio_names = ("mg1_speed", "mg2_speed", "engine_speed", "mg1_torque", "mg2_torque", "battery_discharge",
+                   "battery_charge", "soc_low", "soc_high")
+    names = tuple(r.value for r in REGIMES)
+    regimes = [names[code] for code in regime_codes.tolist()]
     stamps = (np.arange(n, dtype=np.int64) * config.period_ns).tolist()
     commands = list(zip(stamps, map(tuple, efforts.tolist())))
     cols = {key: series[:, j].copy() for j, key in enumerate(SERIES_KEYS)}
-    return cols, regimes, commands, clamped, dict(zip(names, ratios.tolist())), s
+    return cols, regimes, commands, clamped, dict(zip(ratio_names, ratios.tolist())), s
 
 
 def steps_per_period(dt_s: float, control_rate_hz: float = 100.0) -> int:
