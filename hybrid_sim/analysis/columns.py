@@ -8,8 +8,8 @@ can be read with numpy at once.
 
 For each distinct shape (a *template*):
 
-1. its layout is computed from the schema in the bag (the definition parsed by ``mcap_ros2``'s own
-   parser), walking the template's bytes with the CDR rules ``mcap_ros2`` decodes with: alignment
+1. its layout is computed from the schema in the bag (the definition parsed by rosbags' public
+   ``get_types_from_msg``), walking the template's bytes with the CDR rules ``mcap_ros2`` decodes with: alignment
    relative to the 4-byte encapsulation header, u32 length prefixes for strings and sequences;
 2. the layout is **verified** against ``mcap_ros2.decoder.DecoderFactory``'s decoding of the same
    template (every number and string must be equal), so a layout bug cannot go unnoticed;
@@ -40,6 +40,9 @@ _PRIM = {
     "int16": ("i2", 2), "uint16": ("u2", 2), "int32": ("i4", 4), "uint32": ("u4", 4),
     "int64": ("i8", 8), "uint64": ("u8", 8), "float32": ("f4", 4), "float64": ("f8", 8),
 }
+
+
+EMPTY_STRUCT_MEMBER = "structure_needs_at_least_one_member"  # rosbags' name for an empty message's one byte
 
 
 class LayoutError(Exception):
@@ -114,20 +117,11 @@ def decoder_for(raw: RawTopic) -> Callable[[bytes], Any]:
 
 
 def _msgdefs(type_name: str, schema_text: str) -> dict[str, Any]:
-    """Parsed message definitions, built exactly as ``mcap_ros2.generate_dynamic`` builds them."""
-    from mcap_ros2 import _dynamic
+    """The message definitions of a ``ros2msg`` schema, ``{"pkg/msg/Type": fields}``, parsed by
+    rosbags' public parser (``rosbags.typesys.get_types_from_msg``; fields in its ``Nodetype`` form)."""
+    from rosbags.typesys import get_types_from_msg
 
-    defs: dict[str, Any] = {
-        "builtin_interfaces/Time": _dynamic.TimeDefinition,
-        "builtin_interfaces/Duration": _dynamic.TimeDefinition,
-    }
-
-    def handle(cur: str, short: str, msgdef: Any) -> None:
-        defs[cur] = msgdef
-        defs[short] = msgdef
-
-    _dynamic._for_each_msgdef(type_name, schema_text, handle)
-    return defs
+    return {name: fields for name, (_consts, fields) in get_types_from_msg(schema_text, type_name).items()}
 
 
 class _Walker:
@@ -165,45 +159,48 @@ class _Walker:
         self.off += n
         return s
 
-    def message(self, msgdef: Any, prefix: str) -> None:
-        if len(msgdef.fields) == 0:
+    def message(self, fields: Any, prefix: str) -> None:
+        from rosbags.interfaces import Nodetype
+
+        if [name for name, _ in fields] == [EMPTY_STRUCT_MEMBER]:
             self.off += 1  # the uint8 ROS 2 adds to empty structures
-        for fld in msgdef.fields:
-            ft = fld.type
-            path = f"{prefix}{fld.name}"
-            if not ft.is_primitive_type():
-                nested = self.defs.get(f"{ft.pkg_name}/{ft.type}")
+            return
+        for name, (kind, detail) in fields:
+            path = f"{prefix}{name}"
+            is_array = kind in (Nodetype.ARRAY, Nodetype.SEQUENCE)
+            n = 1
+            if is_array:
+                (element_kind, element_detail), length = detail
+                n = length if kind == Nodetype.ARRAY else self.u32()
+                kind, detail = element_kind, element_detail
+            if kind == Nodetype.NAME:
+                nested = self.defs.get(detail)
                 if nested is None:
-                    raise LayoutError(f"no definition for {ft.pkg_name}/{ft.type}")
-                if ft.is_array:
-                    n = ft.array_size if ft.is_fixed_size_array() and ft.array_size is not None else self.u32()
+                    raise LayoutError(f"no definition for {detail}")
+                if is_array:
                     for k in range(n):
                         self.message(nested, f"{path}[{k}].")
                 else:
                     self.message(nested, f"{path}.")
                 continue
-            if ft.type in ("string", "wstring"):
-                if ft.type == "wstring":
+            base = detail[0]
+            if base in ("string", "wstring"):
+                if base == "wstring":
                     raise LayoutError("wstring is not supported")
-                if ft.is_array:
-                    n = ft.array_size if ft.is_fixed_size_array() and ft.array_size is not None else self.u32()
-                    self.strings[path] = [self.string() for _ in range(n)]
-                else:
-                    self.strings[path] = self.string()
+                self.strings[path] = [self.string() for _ in range(n)] if is_array else self.string()
                 continue
-            if ft.type not in _PRIM:
-                raise LayoutError(f"unsupported primitive {ft.type}")
-            dt, size = _PRIM[ft.type]
-            if ft.is_array:
-                n = ft.array_size if ft.is_fixed_size_array() and ft.array_size is not None else self.u32()
+            if base not in _PRIM:
+                raise LayoutError(f"unsupported primitive {base}")
+            dt, size = _PRIM[base]
+            if is_array:
                 if n and size > 1:
                     self.align(size)
                 start = self.off
                 self.off += n * size
-                self.leaves.append(Leaf(path, dt, start, n, True, ft.type == "bool"))
+                self.leaves.append(Leaf(path, dt, start, n, True, base == "bool"))
             else:
                 self.align(size)
-                self.leaves.append(Leaf(path, dt, self.off, 1, False, ft.type == "bool"))
+                self.leaves.append(Leaf(path, dt, self.off, 1, False, base == "bool"))
                 self.off += size
             if self.off > len(self.data):
                 raise LayoutError("field beyond the payload")
@@ -302,7 +299,7 @@ class SchemaCache:
         self.decoder = decoder_for(raw)
         try:
             self.defs: dict[str, Any] | None = _msgdefs(raw.type_name, raw.channel.schema_data.decode("utf-8"))
-        except Exception:  # no usable private parser: everything is decoded one by one
+        except Exception:  # noqa: BLE001 - a schema rosbags cannot parse: everything is decoded one by one
             self.defs = None
         self.layouts: dict[int, list[Layout]] = {}
         self.selected: dict[tuple[int, tuple[str, ...] | None], tuple[list[Leaf], dict[str, Any]]] = {}
