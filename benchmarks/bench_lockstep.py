@@ -291,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
         print("  CPU s per process during the run (start-up excluded): " + ", ".join(f"{k} {v:.1f} s ({v / r['wall_s'] * 100:.0f} % of the run's wall)"
               for k, v in r["cpu_s"].items()) + f"; per control period: " + ", ".join(
               f"{k} {v / (r['sim_s'] * 100) * 1e6:.0f} us" for k, v in r["cpu_s"].items()), flush=True)
-        periods = r["states"]
+        periods = int(round(r["sim_s"] * 100)) + 1  # of the run, recorded or not (a lossy bag shows < 1.00)
         print(f"  messages recorded per control period ({sum(r['per_topic'].values()) / periods:.2f} in all): " + ", ".join(
               f"{t} {n / periods:.2f}" for t, n in sorted(r["per_topic"].items())), flush=True)
     if args.profile:
