@@ -84,20 +84,6 @@ class _Accumulator:
         self.pub.append(pub)
         self.lengths.append(lengths)
 
-    def add_messages(self, msgs: list[tuple[int, int, bytes]]) -> None:
-        if not msgs:
-            return
-        self.seen += len(msgs)
-        if self.period:
-            msgs = sorted(msgs, key=lambda m: m[0])
-            keep = self._sample(np.array([m[0] for m in msgs], dtype=np.int64))
-            self._note_tail(*msgs[-1], kept=bool(keep.size and keep[-1] == len(msgs) - 1))
-            msgs = [msgs[k] for k in keep]
-        self.log.append(np.array([m[0] for m in msgs], dtype=np.int64))
-        self.pub.append(np.array([m[1] for m in msgs], dtype=np.int64))
-        self.lengths.append(np.array([len(m[2]) for m in msgs], dtype=np.int64))
-        self.blobs.append(b"".join(m[2] for m in msgs))
-
     def finish(self, channel: ChannelInfo) -> RawTopic:
         if self.tail is not None and not self.tail_kept:  # sampled topics always keep their last message
             lg, pb, data = self.tail
@@ -197,8 +183,11 @@ def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, C
                     counts[channels[cid].topic] = counts.get(channels[cid].topic, 0) + n
         elif isinstance(record, Header) and record.profile != "ros2":
             raise AnalysisError(f"{path}: MCAP profile '{record.profile}' is not 'ros2' (not a rosbag2 MCAP file)")
-    for topic, msgs in loose.items():
-        accs[topic].add_messages(msgs)
+    for topic, msgs in loose.items():  # messages outside chunks: one block per topic
+        lengths = np.array([len(m[2]) for m in msgs], dtype=np.int64)
+        starts = np.concatenate(([0], np.cumsum(lengths[:-1]))).astype(np.int64)
+        accs[topic].add_records(b"".join(m[2] for m in msgs), np.array([m[0] for m in msgs], dtype=np.int64),
+                                np.array([m[1] for m in msgs], dtype=np.int64), lengths, starts)
     return not state.complete
 
 

@@ -432,17 +432,6 @@ class ColumnAccumulator:
         self._add(RawTopic(channel=self.channel, log_time_ns=log, publish_time_ns=pub, buffer=buf,
                            starts=starts, lengths=lengths))
 
-    def add_messages(self, msgs: list[tuple[int, int, bytes]]) -> None:
-        if not msgs:
-            return
-        lengths = np.array([len(m[2]) for m in msgs], dtype=np.int64)
-        starts = np.zeros(lengths.size, dtype=np.int64)
-        np.cumsum(lengths[:-1], out=starts[1:])
-        buf = np.frombuffer(b"".join(m[2] for m in msgs), dtype=np.uint8)
-        self._add(RawTopic(channel=self.channel, log_time_ns=np.array([m[0] for m in msgs], dtype=np.int64),
-                           publish_time_ns=np.array([m[1] for m in msgs], dtype=np.int64), buffer=buf,
-                           starts=starts, lengths=lengths))
-
     def finish(self, channel) -> ColumnTopic:
         log = np.concatenate(self.log) if self.log else np.zeros(0, np.int64)
         pub = np.concatenate(self.pub) if self.pub else np.zeros(0, np.int64)
