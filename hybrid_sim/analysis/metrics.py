@@ -135,6 +135,17 @@ def _vehicle_name(run: RunData) -> str | None:
     return None
 
 
+def _without_plausibility_warnings(load: Any, *args: Any, **kwargs: Any) -> Any:
+    """``load(*args, **kwargs)`` with the model's ParameterWarnings silenced (its business, not the analysis')."""
+    import warnings
+
+    from hybrid_sim.model.params import ParameterWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ParameterWarning)
+        return load(*args, **kwargs)
+
+
 def recorded_vehicle(run: RunData):
     """The parameter set the bag records (``custom_data`` ``hybrid_sim/vehicle_yaml`` of its
     metadata.yaml, written by headless runs), or None (older bags, or a record that does not load)."""
@@ -142,16 +153,13 @@ def recorded_vehicle(run: RunData):
     text = custom.get("hybrid_sim/vehicle_yaml") if isinstance(custom, dict) else None
     if not isinstance(text, str) or not text:
         return None
-    import warnings
-
     from hybrid_sim.model.errors import ModelError
     from hybrid_sim.model.params import params_from_mapping
     from hybrid_sim.safe_yaml import YamlError, load_yaml
 
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # parameter plausibility warnings are the model's business
-            return params_from_mapping(load_yaml(text, "the bag's vehicle record"), source_path=f"{run.path} (custom_data)")
+        return _without_plausibility_warnings(params_from_mapping, load_yaml(text, "the bag's vehicle record"),
+                                              source_path=f"{run.path} (custom_data)")
     except (ModelError, YamlError, ValueError):
         return None
 
@@ -160,15 +168,11 @@ def load_vehicle(name: str | None):
     """The parameter set named ``name`` (shipped name or YAML path), or None if it cannot be loaded."""
     if not name:
         return None
+    from hybrid_sim.model import load_params
+
     try:
-        import warnings
-
-        from hybrid_sim.model import load_params
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # parameter plausibility warnings are the model's business
-            return load_params(name)
-    except Exception:  # unknown vehicle name or a model error: figures fall back to the bag's data
+        return _without_plausibility_warnings(load_params, name)
+    except Exception:  # noqa: BLE001 - unknown vehicle name or a model error: figures fall back to the bag's data
         return None
 
 
