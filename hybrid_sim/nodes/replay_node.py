@@ -14,10 +14,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hybrid_sim.interface import topics as T
+from hybrid_sim.nodes import qos
 from hybrid_sim.analysis.replay import QosSpec, Schedule, build_schedule
 
 __all__ = ["ReplayNode", "message_type", "replay"]
@@ -63,13 +65,25 @@ class ReplayNode:
             self._clock_msg = Clock()
 
     def wait_for_subscribers(self, timeout_s: float) -> bool:
-        """Wait until every publisher has a subscriber (or the timeout): for tests and pipelines."""
+        """Wait until every publisher has a subscriber (or the timeout), then ``qos.HANDSHAKE_SETTLE_S``
+        for the readers' side of the matching (a reader that has not matched the writer yet drops
+        the first messages): for tests and pipelines."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if all(p is None or p.get_subscription_count() > 0 for p in self.publishers):
+                time.sleep(qos.HANDSHAKE_SETTLE_S)
                 return True
             time.sleep(0.02)
         return False
+
+    def wait_for_delivery(self, timeout_s: float) -> bool:
+        """Wait until every subscriber acknowledged every reliable message (or ``timeout_s``)."""
+        deadline = time.monotonic() + timeout_s
+        for pub in (p for p in (*self.publishers, self.clock_pub) if p is not None):
+            left = max(0.0, deadline - time.monotonic())
+            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                return False
+        return True
 
     def run(self, rate: float = 1.0) -> int:
         """Publish every message at its recorded time (scaled by ``1/rate``); returns the count sent."""
@@ -101,7 +115,7 @@ class ReplayNode:
 
 
 def replay(bag: str | Path, rate: float = 1.0, clock: bool = False, topics: list[str] | None = None,
-           wait_subscribers_s: float = 0.0, linger_s: float = 0.5, log: Callable[[str], None] = print) -> int:
+           wait_subscribers_s: float = 0.0, delivery_timeout_s: float = 5.0, log: Callable[[str], None] = print) -> int:
     """Replay ``bag`` (see the module docstring); returns the number of messages published."""
     if not rate > 0:
         raise ValueError(f"rate must be > 0, got {rate}")
@@ -114,7 +128,7 @@ def replay(bag: str | Path, rate: float = 1.0, clock: bool = False, topics: list
         if wait_subscribers_s > 0:
             node.wait_for_subscribers(wait_subscribers_s)
         sent = node.run(rate)
-        time.sleep(linger_s)  # let reliable writers deliver the last messages before shutdown
+        node.wait_for_delivery(delivery_timeout_s)  # reliable writers deliver the last messages before shutdown
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import signal
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -24,11 +23,10 @@ def test_replayed_and_recorded_sample_gives_the_same_figures(tmp_path, start_pro
     rec = start_process([sys.executable, "-m", "hybrid_sim.nodes.recorder_node", "--ros-args",
                          "-p", f"bag_dir:={tmp_path}", "-p", "name:=rec", "-p", "use_sim_time:=true",
                          "-p", "chunk_duration_s:=0.2", "-p", "discovery_period_s:=0.1"], name="recorder")
-    time.sleep(1.0)
+    # the replay waits for the recorder's subscriptions, and at the end for its acknowledgements
     rep = start_process([*CLI, "replay", str(SAMPLE), "--rate", "1", "--clock", "--wait-subscribers", "30"],
                         name="replay")
     assert rep.wait(120.0) == 0, rep.output()
-    time.sleep(1.0)
     assert rec.stop(signal.SIGINT, timeout_s=20) == 0, rec.output()
     bag = tmp_path / "rec"
     assert (bag / "metadata.yaml").is_file(), rec.output()
