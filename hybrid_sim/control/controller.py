@@ -15,6 +15,7 @@ from typing import NamedTuple
 from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.allocation import AllocationParams, Allocator
 from hybrid_sim.control.driver import Driver, DriverParams
+from hybrid_sim.control.ecms import EcmsStrategy
 from hybrid_sim.control.energy import EnergyParams, EngineSetpoint, RuleStrategy, Strategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
@@ -81,8 +82,8 @@ class Controller:
     the optimal trajectory the ``dp`` strategy follows (``hybrid_sim.optimal.Trajectory``).
 
     The arithmetic is :mod:`hybrid_sim.control.kernel`'s: with the ``rule`` strategy one call of
-    ``rule_control_step`` per period (the function the compiled closed loop calls), with ``ecms`` and
-    ``dp`` the same pieces around the strategy's Python methods. ``CK`` holds the controller's own
+    ``rule_control_step`` (``ecms``: ``ecms_control_step``) per period, the functions the compiled
+    closed loop calls; with ``dp`` the same pieces around the strategy's Python methods. ``CK`` holds the controller's own
     constants, ``CX`` its state (regime, entry time); the parts keep theirs (``driver.DX``,
     ``alloc.AX``, ``strategy.SX``)."""
 
@@ -125,6 +126,7 @@ class Controller:
         self.CX = ck.as_array([0.0] * ck.N_CX)
         self.CX[ck.CX_REGIME] = REGIME_CODE[Regime.EV_LAUNCH]
         self._rule = type(self.strategy) is RuleStrategy
+        self._ecms = type(self.strategy) is EcmsStrategy
         self._obs = ck.as_array([0.0] * ck.N_OBS)
         self._co = ck.as_array([0.0] * ck.N_CO)
         self._command_cls = None
@@ -167,6 +169,10 @@ class Controller:
         if self._rule:
             ck.rule_control_step(lk, st.SK, st.SX, al.AK, al.AX, self.driver.DK, self.driver.DX, self.VK, self.CK,
                                  self.CX, o, target, ref, ref_accel, al._out, co)
+            regime = REGIMES[int(co[ck.CO_REGIME])]
+        elif self._ecms:
+            ck.ecms_control_step(lk, st.SK, st.SX, st.EK, st.EX, al.AK, al.AX, self.driver.DK, self.driver.DX, self.VK,
+                                 self.CK, self.CX, o, target, ref, ref_accel, al._out, co)
             regime = REGIMES[int(co[ck.CO_REGIME])]
         else:
             full = ck.control_begin(lk, self.driver.DK, self.driver.DX, self.CK, self.CX, o, target, ref, ref_accel, co)
@@ -212,6 +218,7 @@ def warm_up_kernel(params) -> None:
     ctrl = Controller(params, load_cycle("udds"))
     obs = Observation(0, 150.0, 0.0, 0.0, 100.0, 10.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.6, 200.0, 0.0)
     ctrl.command(obs)
+    Controller(params, load_cycle("udds"), ControllerSettings(energy=EnergyParams(strategy="ecms"))).command(obs)
     al, st, lim = ctrl.alloc, ctrl.strategy, ctrl.limits
     al.electric(Regime.EV_LAUNCH, obs, 100.0, False, 0.0, ctrl.dt)
     al.engine_start(obs, 100.0, False, 0.0, ctrl.dt)

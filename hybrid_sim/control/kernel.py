@@ -984,6 +984,174 @@ def rule_control_step(LK, SK, SX, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, 
     control_end(AX, DX, CK, obs, co, regime, alloc)
 
 
+# =============================================================================== A-ECMS
+# ---- EK: the ECMS tables (control.tables, control.ecms); grid tables at T_* offsets hold
+# x0, dx, nx, y0, dy, ny, then the nx·ny values (row-major, x outer)
+E_N_SPEED, E_N_TORQUE, E_FRAC, E_FUEL, E_MG1_POWER, E_MG2_POWER, E_MG2_LIM, E_MG2_LIM_N = 0, 1, 2, 3, 4, 5, 6, 7
+E_SOC_GAIN, E_SWITCH_MARGIN = 8, 9
+N_EK = 10
+# ---- EX: the ECMS state (the last decision and its age)
+EX_ON, EX_W, EX_T, EX_MARGIN, EX_AGE = 0, 1, 2, 3, 4
+N_EX = 5
+
+
+@_compile_inline
+def _clip(x, lo, hi):
+    """numpy.clip of a scalar (NaN propagates)."""
+    if x != x:
+        return x
+    return py_min(py_max(x, lo), hi)
+
+
+@_compile
+def grid_table(EK, b, x, y):
+    """Bilinear interpolation of the grid table at EK[b:] (control.tables.GridTable.__call__)."""
+    x0, dx, nx, y0, dy, ny = EK[b], EK[b + 1], EK[b + 2], EK[b + 3], EK[b + 4], EK[b + 5]
+    u = _clip((x - x0) / dx, 0.0, nx - 1.000001)
+    v = _clip((y - y0) / dy, 0.0, ny - 1.000001)
+    i, j = int(u), int(v)
+    fu, fv = u - i, v - j
+    n = int(ny)
+    base = b + 6
+    t00, t01 = EK[base + i * n + j], EK[base + i * n + j + 1]
+    t10, t11 = EK[base + (i + 1) * n + j], EK[base + (i + 1) * n + j + 1]
+    return (t00 * (1.0 - fv) + t01 * fv) * (1.0 - fu) + (t10 * (1.0 - fv) + t11 * fv) * fu
+
+
+@_compile
+def ecms_equivalence(SK, SX, EK, speed, soc):
+    """The adapted equivalence factor s = s0 · (1 + k · (SOC_target(v) − SOC)), at least 0.5."""
+    return py_max(0.5, SK[S_EQUIVALENCE] * (1.0 + EK[E_SOC_GAIN] * (soc_target_at(SK, SX, speed) - soc)))
+
+
+@_compile
+def ecms_decide(LK, SK, SX, EK, omega_mg2, speed, soc, wheel_nm):
+    """(engine on is cheaper, ω, T of the best running point, cost off − cost on in W)
+    (control.ecms.EcmsStrategy.decide: the engine off against a grid of running points)."""
+    s = ecms_equivalence(SK, SX, EK, speed, soc)
+    i, k2 = LK[L_I], LK[L_K2]
+    w_r = omega_mg2 / k2
+    t_r = wheel_nm / LK[L_IT]
+    w2 = omega_mg2
+    bl = int(EK[E_MG2_LIM])
+    nl = int(EK[E_MG2_LIM_N])
+    lo2 = np_interp(w2, EK, bl, bl + nl, bl + 3 * nl, nl)
+    hi2 = np_interp(w2, EK, bl, bl + 2 * nl, bl + 3 * nl + nl - 1, nl)
+    blo, bhi = battery_limits(LK, soc)
+    aux = LK[L_B_AUX]
+    m2_off = t_r / k2
+    if m2_off < lo2:
+        m2_off = lo2
+    cost_off = math.inf
+    if m2_off <= hi2:
+        bus_off = grid_table(EK, int(EK[E_MG2_POWER]), w2, m2_off) + aux
+        if bus_off <= bhi:
+            cost_off = s * py_max(bus_off, blo)
+    lo, hi = engine_speed_window(LK, w_r)
+    if lo > hi:
+        return False, 0.0, 0.0, -math.inf
+    ns, nt = int(EK[E_N_SPEED]), int(EK[E_N_TORQUE])
+    bf = int(EK[E_FRAC])
+    div = ns - 1
+    delta = hi - lo
+    step = delta / div
+    best_k, best_c, best_w, best_t = -1, math.inf, 0.0, 0.0
+    nan_found = False
+    any_ok = False
+    for a in range(ns):  # numpy.linspace(lo, hi, ns)
+        if a == ns - 1:
+            w = hi
+        elif step == 0.0:
+            w = a / div * delta + lo
+        else:
+            w = a * step + lo
+        cap = engine_torque_cap(LK, w, w_r)
+        w3 = w * (1.0 + i) - i * w_r
+        for b in range(nt):
+            t = cap * EK[bf + b]
+            m3 = -t / (1.0 + i)
+            m2 = (t_r + i * m3) / k2
+            bus = grid_table(EK, int(EK[E_MG1_POWER]), w3, m3) + grid_table(EK, int(EK[E_MG2_POWER]), w2, m2) + aux
+            ok = (t > 0.0) and (m2 >= lo2) and (m2 <= hi2) and (bus >= blo) and (bus <= bhi)
+            if not ok:
+                c = math.inf
+            else:
+                any_ok = True
+                c = grid_table(EK, int(EK[E_FUEL]), w, t) + s * bus
+            if nan_found:
+                continue
+            if c != c:  # numpy.argmin: the first NaN
+                nan_found = True
+                best_k, best_c, best_w, best_t = a * nt + b, c, w, t
+            elif best_k < 0 or c < best_c:
+                best_k, best_c, best_w, best_t = a * nt + b, c, w, t
+    if not any_ok:
+        return False, 0.0, 0.0, -math.inf
+    return best_c < cost_off, best_w, best_t, cost_off - best_c
+
+
+@_compile
+def ecms_refresh(LK, SK, SX, EK, EX, omega_mg2, speed, soc, wheel_nm):
+    """A new decision every setpoint_period_s."""
+    EX[EX_AGE] += SK[S_DT]
+    if EX[EX_AGE] >= SK[S_PERIOD] - 1e-9:
+        on, w, t, margin = ecms_decide(LK, SK, SX, EK, omega_mg2, speed, soc, wheel_nm)
+        EX[EX_ON] = 1.0 if on else 0.0
+        EX[EX_W], EX[EX_T], EX[EX_MARGIN] = w, t, margin
+        EX[EX_AGE] = 0.0
+
+
+@_compile
+def ecms_engine_wanted(LK, SK, SX, EK, EX, omega_mg2, speed, soc, wheel_nm, engine_on):
+    """The on/off decision with the hysteresis ecms_switch_margin_w (after refreshing it)."""
+    ecms_refresh(LK, SK, SX, EK, EX, omega_mg2, speed, soc, wheel_nm)
+    margin = EX[EX_MARGIN]
+    m = EK[E_SWITCH_MARGIN]
+    return margin > -m if engine_on else margin > m
+
+
+@_compile
+def ecms_power_request(SK, SX, EX, speed, soc, wheel_power):
+    """The engine power of the last decision, W (the recovery share is learnt as the rule's)."""
+    learn_recovery(SK, SX, speed, soc, wheel_power)
+    request = EX[EX_W] * EX[EX_T]
+    SX[SX_REQUEST] = request
+    return request
+
+
+@_compile
+def ecms_setpoint(LK, SK, EX, regime, omega_mg2, omega_engine, wheel_nm, wheel_power):
+    """The ECMS engine set point (speed rad/s, torque N·m) for an engine-on regime."""
+    i = LK[L_I]
+    omega_ring = omega_mg2 / LK[L_K2]
+    if regime == R_MAX_POWER:
+        return max_power_point(LK, omega_ring)
+    w, t = EX[EX_W], EX[EX_T]
+    if regime == R_MG1_LOCKED:
+        return i / (1.0 + i) * omega_ring, w * t / py_max(omega_engine, 1.0)
+    if w <= 0.0:
+        power = py_max(wheel_power, 0.0) + LK[L_B_AUX]
+        return capped(LK, system_speed(LK, SK, power, omega_ring, wheel_nm / LK[L_IT]), power, omega_ring)
+    return capped(LK, w, w * t, omega_ring)
+
+
+@_compile
+def ecms_control_step(LK, SK, SX, EK, EX, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co):
+    """One control period with the ``ecms`` strategy (Controller.command)."""
+    full = control_begin(LK, DK, DX, CK, CX, obs, target, ref, ref_accel, co)
+    wanted = ecms_engine_wanted(LK, SK, SX, EK, EX, obs[O_W_MG2], obs[O_SPEED], obs[O_SOC], co[CO_WHEEL_NM],
+                                _engine_on(int(CX[CX_REGIME])))
+    p_req = ecms_power_request(SK, SX, EX, obs[O_SPEED], obs[O_SOC], co[CO_WHEEL_POWER])
+    regime, changed = control_regime(LK, AX, VK, CX, obs, co, full, p_req, 1 if wanted else 0)
+    w, t = 0.0, 0.0
+    if not _engine_on(regime):
+        rule_reset(SX)
+    else:
+        w, t = ecms_setpoint(LK, SK, EX, regime, obs[O_W_MG2], obs[O_W_ENGINE], co[CO_WHEEL_NM], co[CO_WHEEL_POWER])
+    control_allocate(LK, AK, AX, CK, obs, co, regime, w, t, alloc)
+    control_end(AX, DX, CK, obs, co, regime, alloc)
+
+
 def as_array(values):
     """``values`` as the functions want them: a float64 numpy array when compiled, a list of
     floats otherwise (faster to index in CPython)."""

@@ -261,15 +261,17 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress) -> tuple | None:
     plant[cl.PS_MASK] = (1 if s.engine_held else 0) | (2 if s.mg1_locked else 0) | (4 if s.wheel_held else 0)
     st, al, dr = ctrl.strategy, ctrl.alloc, ctrl.driver
     obs, q = np.zeros(ck.N_OBS), np.zeros(cl.N_Q)
+    strategy = cl.strategy_code(ctrl)
+    ek, ex = (st.EK, st.EX) if strategy == cl.STRATEGY_ECMS else (np.zeros(ck.N_EK), np.zeros(ck.N_EX))
     eng_w, eng_t, ocv_s, ocv_v = pt._tables
     pt._out[0:4] = 0.0  # the applied torques of the reset state
     k = 0
     while k >= 0:
         k_next = cl.run_periods(k, min(k + cl.CHUNK_PERIODS, n), n_sub, config.period_ns, config.dt_s, ctrl.r,
                                 p.gear.i24, pt._P, pt._S, eng_w, eng_t, ocv_s, ocv_v, pt._Y, pt._dirs, pt._flags, pt._wk,
-                                pt._cbuf, pt._out, plant, ctrl.limits.LK, st.SK, st.SX, al.AK, al.AX, dr.DK, dr.DX,
-                                ctrl.VK, ctrl.CK, ctrl.CX, obs, al._out, ctrl._co, q, trace, series, regime_codes, efforts,
-                                counters, ratios)
+                                pt._cbuf, pt._out, plant, ctrl.limits.LK, st.SK, st.SX, ek, ex, al.AK, al.AX, dr.DK,
+                                dr.DX, ctrl.VK, ctrl.CK, ctrl.CX, obs, al._out, ctrl._co, q, strategy, trace, series,
+                                regime_codes, efforts, counters, ratios)
         if k_next <= -2 or k_next >= n:  # refused by the gate (or, impossibly, past the end of the trace)
             return None
         if progress is not None:

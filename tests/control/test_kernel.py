@@ -1,6 +1,7 @@
 """The controller's kernel (hybrid_sim.control.kernel) compiled by numba and the same functions run
 as Python give the same commands, bit for bit: short headless runs (an urban launch with engine
-starts and braking, full throttle, a 120 km/h cruise with the MG1 lock) in two interpreters, one
+starts and braking, full throttle, a 120 km/h cruise with the MG1 lock; the rule and the ecms
+strategy) in two interpreters, one
 with HYBRID_SIM_JIT=0; every command, regime and the fuel and SOC must be equal."""
 
 from __future__ import annotations
@@ -19,9 +20,14 @@ from hybrid_sim.control import kernel
 from hybrid_sim.cycles import load_cycle
 from hybrid_sim.sim.headless import run_headless
 
+from hybrid_sim.control.controller import ControllerSettings
+from hybrid_sim.control.energy import EnergyParams
+
 runs = []
-for vehicle, cycle, end_s in (("prius_gen4", "udds", 120.0), ("prius_gen2", "wot", 10.0), ("prius_gen4", "cruise_120", 45.0)):
-    r = run_headless(vehicle, load_cycle(cycle).window(0.0, end_s), dt_s=0.01)
+for vehicle, cycle, end_s, strategy in (("prius_gen4", "udds", 120.0, "rule"), ("prius_gen2", "wot", 10.0, "rule"),
+                                        ("prius_gen4", "cruise_120", 45.0, "rule"), ("prius_gen4", "udds", 120.0, "ecms")):
+    settings = ControllerSettings(energy=EnergyParams(strategy=strategy))
+    r = run_headless(vehicle, load_cycle(cycle).window(0.0, end_s), dt_s=0.01, settings=settings)
     runs.append({"commands": [[t, [repr(x) for x in e]] for t, e in r.commands], "regimes": r.regimes,
                  "fuel_g": repr(r.summary["fuel_g"]), "soc_end": repr(r.summary["soc_end"])})
 json.dump({"jit": kernel.jit_enabled(), "runs": runs}, sys.stdout)

@@ -1,7 +1,8 @@
 """The compiled closed loop (hybrid_sim.sim.compiled) gives the run of the Python loop of
 run_headless, bit for bit: commands, regimes, every series and every summary figure, on short
-segments that pass through every forward regime, at 1 ms and 10 ms; it is what run_headless uses
-for the rule strategy without a sink, and a sink (a bag) or another strategy keeps the Python loop."""
+segments that pass through every forward regime, at 1 ms and 10 ms, with the rule and the ecms
+strategy; it is what run_headless uses for them without a sink, and a sink (a bag) or the dp
+replay keeps the Python loop."""
 
 from __future__ import annotations
 
@@ -15,6 +16,14 @@ pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.Paramet
 
 SEGMENTS = [("prius_gen4", "udds", 120.0, 0.01), ("prius_gen2", "udds", 40.0, 0.001), ("prius_gen2", "wot", 10.0, 0.01),
             ("prius_gen4", "cruise_120", 45.0, 0.01), ("prius_gen2", "reverse", 17.0, 0.01)]
+ECMS_SEGMENTS = [("prius_gen4", "udds", 200.0, 0.01), ("prius_gen4", "cruise_120", 45.0, 0.01)]
+
+
+def ecms():
+    from hybrid_sim.control.controller import ControllerSettings
+    from hybrid_sim.control.energy import EnergyParams
+
+    return ControllerSettings(energy=EnergyParams(strategy="ecms"))
 
 
 def _python_run(monkeypatch, *args, **kw):
@@ -31,15 +40,21 @@ def test_the_compiled_loop_is_what_headless_runs_use():
     p, c = load_params("prius_gen4"), load_cycle("udds")
     assert compiled.available(Controller(p, c), None)
     assert not compiled.available(Controller(p, c), lambda topic, stamp_ns, data: None)  # a bag: the Python loop
-    ecms = ControllerSettings(energy=EnergyParams(strategy="ecms"))
-    assert not compiled.available(Controller(p, c, ecms), None)
+    assert compiled.available(Controller(p, c, ecms()), None)
+    dp = ControllerSettings(energy=EnergyParams(strategy="dp"))
+    assert not compiled.available(Controller(p, c, dp, trajectory={"t_s": [0.0, 1.0], "engine_on": [0, 0],
+                                                                    "engine_speed_rad_s": [0.0, 0.0],
+                                                                    "engine_torque_nm": [0.0, 0.0], "soc": [0.6, 0.6]}),
+                                  None)
 
 
-@pytest.mark.parametrize("vehicle, cycle, end_s, dt_s", SEGMENTS)
-def test_compiled_and_python_loops_give_the_same_run(monkeypatch, vehicle, cycle, end_s, dt_s):
+@pytest.mark.parametrize("vehicle, cycle, end_s, dt_s, strategy",
+                         [(*s, "rule") for s in SEGMENTS] + [(*s, "ecms") for s in ECMS_SEGMENTS])
+def test_compiled_and_python_loops_give_the_same_run(monkeypatch, vehicle, cycle, end_s, dt_s, strategy):
     segment = load_cycle(cycle).window(0.0, end_s)
-    fast = headless.run_headless(vehicle, segment, dt_s=dt_s)
-    slow = _python_run(monkeypatch, vehicle, segment, dt_s=dt_s)
+    settings = ecms() if strategy == "ecms" else None
+    fast = headless.run_headless(vehicle, segment, dt_s=dt_s, settings=settings)
+    slow = _python_run(monkeypatch, vehicle, segment, dt_s=dt_s, settings=settings)
     assert fast.commands == slow.commands
     assert fast.regimes == slow.regimes
     for key in headless.SERIES_KEYS:
