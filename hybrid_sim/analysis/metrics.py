@@ -282,7 +282,7 @@ def _ledger(run: RunData) -> tuple[dict[str, float], dict[str, float]] | None:
     return first, last
 
 
-def _operating_points(run: RunData) -> dict[str, np.ndarray] | None:
+def operating_points(run: RunData) -> dict[str, np.ndarray] | None:
     """Engine and machine speeds and torques from the joint states, with the SOC at their stamps
     (the inputs of ``hybrid_sim.analysis.soc.correct_series``), or None if the bag lacks them."""
     j, b = run.joints, run.battery
@@ -433,7 +433,7 @@ def compute(run: RunData) -> AnalysisResult:
         if math.isfinite(cap_ah) and cap_ah > 0 and math.isfinite(v_mean):
             res.battery_energy_change_j = (res.soc_start - res.soc_end) * cap_ah * 3600.0 * v_mean
             res.battery_energy_source = "soc"
-    series = _operating_points(run)
+    series = operating_points(run)
     if res.fuel_g is not None and res.battery_energy_change_j is not None and p is not None and series is not None:
         corr = correct_series(p, series, res.fuel_g, -res.battery_energy_change_j)
         res.fuel_soc_corrected_g = corr.fuel_g

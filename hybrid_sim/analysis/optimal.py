@@ -60,10 +60,10 @@ def score(run: RunData, res: AnalysisResult, params, trajectory=None) -> tuple[d
     floor = float(trajectory.summary["fuel_g"])
     fuel = res.fuel_soc_corrected_g
     if fuel is None:  # the bag did not name the vehicle: the one SOC correction with the given one
-        from .metrics import _operating_points  # noqa: PLC2701 (same package)
+        from .metrics import operating_points
         from .soc import correct_series
 
-        points = _operating_points(run)
+        points = operating_points(run)
         if points is None or res.soc_end is None:
             raise AnalysisError(f"{run.path}: --optimal needs the joint states and the battery to correct the fuel for the SOC")
         fuel = correct_series(params, points, res.fuel_g).fuel_g

@@ -33,7 +33,7 @@ def main(args: argparse.Namespace) -> int:
 
     from hybrid_sim.cli.run import load_cycle_and_vehicle
     from hybrid_sim.optimal import DpGrid, solve
-    from hybrid_sim.optimal.trajectory import Trajectory, _jsonable
+    from hybrid_sim.optimal.trajectory import Trajectory, jsonable
 
     loaded = load_cycle_and_vehicle(args, _fail)
     if isinstance(loaded, int):
@@ -54,7 +54,7 @@ def main(args: argparse.Namespace) -> int:
         except OSError as exc:
             return _fail(f"cannot write {args.out!r}: {exc.strerror or exc}")
     if args.json:
-        print(json.dumps(_jsonable(s), sort_keys=True))
+        print(json.dumps(jsonable(s), sort_keys=True))
         return 0
     g = s["grid"]
     print(f"vehicle            {s['vehicle']}")

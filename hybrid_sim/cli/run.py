@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -146,7 +145,9 @@ def main(args: argparse.Namespace) -> int:
         print("", file=sys.stderr)
     s = result.summary
     if args.json:
-        print(json.dumps(_jsonable(s), sort_keys=True))
+        from hybrid_sim.optimal.trajectory import jsonable
+
+        print(json.dumps(jsonable(s), sort_keys=True))
     else:
         print(format_summary(s))
         print(f"wall time          {result.wall_s:.1f} s")
@@ -154,10 +155,3 @@ def main(args: argparse.Namespace) -> int:
             print(f"bag                {args.out}")
     return 0
 
-
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x

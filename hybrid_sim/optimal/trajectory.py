@@ -37,7 +37,7 @@ class Trajectory:
         return cls(dict(result.summary), {k: np.asarray(v, dtype=float) for k, v in result.columns().items()})
 
     def write(self, path: str | Path) -> None:
-        obj = {"summary": _jsonable(self.summary), "columns": {k: [float(x) for x in v] for k, v in self.columns.items()}}
+        obj = {"summary": jsonable(self.summary), "columns": {k: [float(x) for x in v] for k, v in self.columns.items()}}
         Path(path).write_text(json.dumps(obj, sort_keys=True) + "\n", encoding="utf-8")
 
     @classmethod
@@ -73,11 +73,13 @@ class Trajectory:
         return cls(obj["summary"], cols)
 
 
-def _jsonable(x):
+def jsonable(x):
+    """A JSON-safe copy of ``x``: dict keys as strings, tuples as lists, numpy scalars as Python numbers,
+    non-finite floats as None."""
     if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
+        return {str(k): jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
+        return [jsonable(v) for v in x]
     if isinstance(x, (np.floating, float)):
         return float(x) if math.isfinite(x) else None
     if isinstance(x, (np.integer,)):
