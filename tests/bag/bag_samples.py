@@ -73,3 +73,13 @@ def message_stream(periods: int, t0_ns: int = 0) -> Iterator[tuple[str, dict[str
     for k in range(periods):
         yield from period_messages(k, t0_ns)
 
+
+def write_sample_bag(bag: Any, periods: int, t0_ns: int = 0, **writer_kwargs: Any) -> Any:
+    """A bag of ``periods`` control periods of :func:`message_stream` (log time = stamp) written by
+    ``BagWriter(bag, **writer_kwargs)``; returns ``bag``."""
+    from hybrid_sim.bag.writer import BagWriter
+
+    with BagWriter(bag, **writer_kwargs) as writer:
+        for topic, msg, stamp_ns in message_stream(periods, t0_ns):
+            writer.write(topic, msg, log_time_ns=stamp_ns)
+    return bag

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 import zstandard
-from bag_samples import message_stream
+from bag_samples import write_sample_bag
 from mcap.reader import make_reader
 from mcap.records import Chunk
 
@@ -19,7 +19,6 @@ from hybrid_sim.bag.errors import BagReadError
 from hybrid_sim.bag.limits import MAX_CHUNK_RATIO, ChunkLimitError, chunk_size_cap, decompress_chunk
 from hybrid_sim.bag.reader import iter_messages, read_bag_info
 from hybrid_sim.bag.repair import repair_bag
-from hybrid_sim.bag.writer import BagWriter
 
 CLAIM = 3 << 30
 
@@ -58,10 +57,7 @@ def test_an_output_larger_or_smaller_than_the_claim_is_corrupt() -> None:
 @pytest.fixture
 def lying_bag(tmp_path: Path) -> Path:
     """A small bag whose first chunk claims 3 GiB uncompressed (the field is not under the CRC)."""
-    bag = tmp_path / "liar"
-    with BagWriter(bag, chunk_duration_s=0.1) as writer:
-        for topic, msg, stamp_ns in message_stream(50):
-            writer.write(topic, msg, log_time_ns=stamp_ns)
+    bag = write_sample_bag(tmp_path / "liar", 50, chunk_duration_s=0.1)
     path = next(bag.glob("*.mcap"))
     with open(path, "rb") as f:
         first = min(make_reader(f).get_summary().chunk_indexes, key=lambda c: c.chunk_start_offset)

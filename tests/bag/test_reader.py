@@ -8,21 +8,17 @@ import shutil
 from pathlib import Path
 
 import yaml
-from bag_samples import message_stream
+from bag_samples import write_sample_bag
 
 from hybrid_sim.analysis.bagfile import read_bag
 from hybrid_sim.bag.reader import bag_files, iter_messages
-from hybrid_sim.bag.writer import BagWriter
 
 
 def _split_bag(tmp_path: Path) -> tuple[Path, list[bytes]]:
     """Two bags of 30 and 20 periods, the second's file moved into the first's folder and listed."""
     parts = []
     for name, periods, t0 in (("a", 30, 0), ("b", 20, 10**9)):
-        with BagWriter(tmp_path / name) as writer:
-            for topic, msg, stamp_ns in message_stream(periods, t0_ns=t0):
-                writer.write(topic, msg, log_time_ns=stamp_ns)
-        parts.append(next((tmp_path / name).glob("*.mcap")))
+        parts.append(next(write_sample_bag(tmp_path / name, periods, t0).glob("*.mcap")))
     bag = tmp_path / "a"
     second = bag / "b_0.mcap"
     shutil.move(parts[1], second)

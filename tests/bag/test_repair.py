@@ -13,25 +13,20 @@ import time
 from pathlib import Path
 
 import pytest
-from bag_samples import message_stream
+from bag_samples import message_stream, write_sample_bag
 from mcap.reader import make_reader
 
 from hybrid_sim.bag.errors import BagReadError
 from hybrid_sim.bag.metadata import read_metadata_yaml
 from hybrid_sim.bag.reader import iter_messages, read_bag_info
 from hybrid_sim.bag.repair import repair_bag
-from hybrid_sim.bag.writer import BagWriter
 
 REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
 def complete_bag(tmp_path_factory) -> Path:
-    bag = tmp_path_factory.mktemp("src") / "whole"
-    with BagWriter(bag, chunk_duration_s=0.2) as writer:
-        for topic, msg, stamp_ns in message_stream(200):
-            writer.write(topic, msg, log_time_ns=stamp_ns)
-    return bag
+    return write_sample_bag(tmp_path_factory.mktemp("src") / "whole", 200, chunk_duration_s=0.2)
 
 
 def _chunk_ends(mcap_path: Path) -> list[tuple[int, int]]:

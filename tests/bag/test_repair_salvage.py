@@ -12,14 +12,13 @@ import sys
 from pathlib import Path
 
 import pytest
-from bag_samples import message_stream
+from bag_samples import write_sample_bag
 from mcap.reader import make_reader
 
 from hybrid_sim.bag.errors import BagPathError, BagReadError, BagRepairError
 from hybrid_sim.bag.metadata import read_metadata_yaml
 from hybrid_sim.bag.reader import iter_messages, read_bag_info
 from hybrid_sim.bag.repair import repair_bag
-from hybrid_sim.bag.writer import BagWriter
 
 REPO = Path(__file__).resolve().parents[2]
 CLI = [sys.executable, "-c", "import sys; from hybrid_sim.cli import main; sys.exit(main())"]
@@ -28,11 +27,7 @@ CLI = [sys.executable, "-c", "import sys; from hybrid_sim.cli import main; sys.e
 @pytest.fixture(scope="module")
 def many_chunks(tmp_path_factory) -> Path:
     """A bag of 41 chunks (0.05 s each) of the full topic set."""
-    bag = tmp_path_factory.mktemp("src") / "many"
-    with BagWriter(bag, chunk_duration_s=0.05) as writer:
-        for topic, msg, stamp_ns in message_stream(205):
-            writer.write(topic, msg, log_time_ns=stamp_ns)
-    return bag
+    return write_sample_bag(tmp_path_factory.mktemp("src") / "many", 205, chunk_duration_s=0.05)
 
 
 def _mcap(bag: Path) -> Path:

@@ -9,10 +9,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from bag_samples import message_stream
+from bag_samples import write_sample_bag
 
 from hybrid_sim.bag.reader import iter_messages
-from hybrid_sim.bag.writer import BagWriter
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -48,8 +47,5 @@ def test_write_and_read_without_rclpy_gives_the_same_payloads(tmp_path: Path) ->
     assert proc.returncode == 0, proc.stderr[-3000:]
     out = json.loads(proc.stdout)
     assert out["n"] == 60 * 9 + 2 and not out["rclpy_loaded"]
-    ref = tmp_path / "withros"
-    with BagWriter(ref) as writer:
-        for topic, msg, stamp_ns in message_stream(60):
-            writer.write(topic, msg, log_time_ns=stamp_ns)
+    ref = write_sample_bag(tmp_path / "withros", 60)
     assert [m.data.hex() for m in iter_messages(ref)] == out["data"]
