@@ -19,6 +19,7 @@ from hybrid_sim.control.ecms import EcmsStrategy
 from hybrid_sim.control.energy import EnergyParams, EngineSetpoint, RuleStrategy, Strategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
+from hybrid_sim.control.replay import DpReplayStrategy
 from hybrid_sim.control.strategies import make_strategy
 from hybrid_sim.control.regimes import ENGINE_ON, REGIME_CODE, REGIMES, Regime
 from hybrid_sim.control.supervisor import PlantFacts, SupervisorParams, supervisor_array, wanted_code
@@ -82,8 +83,9 @@ class Controller:
     the optimal trajectory the ``dp`` strategy follows (``hybrid_sim.optimal.Trajectory``).
 
     The arithmetic is :mod:`hybrid_sim.control.kernel`'s: with the ``rule`` strategy one call of
-    ``rule_control_step`` (``ecms``: ``ecms_control_step``) per period, the functions the compiled
-    closed loop calls; with ``dp`` the same pieces around the strategy's Python methods. ``CK`` holds the controller's own
+    ``rule_control_step`` (``ecms_control_step``, ``dp_control_step``) per period, the functions the
+    compiled closed loop calls; another strategy (a Strategy object of the caller's) gets the same
+    pieces around its Python methods. ``CK`` holds the controller's own
     constants, ``CX`` its state (regime, entry time); the parts keep theirs (``driver.DX``,
     ``alloc.AX``, ``strategy.SX``)."""
 
@@ -127,6 +129,7 @@ class Controller:
         self.CX[ck.CX_REGIME] = REGIME_CODE[Regime.EV_LAUNCH]
         self._rule = type(self.strategy) is RuleStrategy
         self._ecms = type(self.strategy) is EcmsStrategy
+        self._dp = type(self.strategy) is DpReplayStrategy
         self._obs = ck.as_array([0.0] * ck.N_OBS)
         self._co = ck.as_array([0.0] * ck.N_CO)
         self._command_cls = None
@@ -174,6 +177,10 @@ class Controller:
             ck.ecms_control_step(lk, st.SK, st.SX, st.EK, st.EX, al.AK, al.AX, self.driver.DK, self.driver.DX, self.VK,
                                  self.CK, self.CX, o, target, ref, ref_accel, al._out, co)
             regime = REGIMES[int(co[ck.CO_REGIME])]
+        elif self._dp:
+            ck.dp_control_step(lk, st.SK, st.SX, st.RK, al.AK, al.AX, self.driver.DK, self.driver.DX, self.VK, self.CK,
+                               self.CX, o, target, ref, ref_accel, al._out, co)
+            regime = REGIMES[int(co[ck.CO_REGIME])]
         else:
             full = ck.control_begin(lk, self.driver.DK, self.driver.DX, self.CK, self.CX, o, target, ref, ref_accel, co)
             wheel_nm, wheel_w = float(co[ck.CO_WHEEL_NM]), float(co[ck.CO_WHEEL_POWER])
@@ -219,6 +226,10 @@ def warm_up_kernel(params) -> None:
     obs = Observation(0, 150.0, 0.0, 0.0, 100.0, 10.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.6, 200.0, 0.0)
     ctrl.command(obs)
     Controller(params, load_cycle("udds"), ControllerSettings(energy=EnergyParams(strategy="ecms"))).command(obs)
+    trajectory = {"t_s": [0.0, 1.0], "engine_on": [1.0, 1.0], "engine_speed_rad_s": [150.0, 150.0],
+                  "engine_torque_nm": [50.0, 50.0], "soc": [0.6, 0.6]}
+    Controller(params, load_cycle("udds"), ControllerSettings(energy=EnergyParams(strategy="dp")),
+               trajectory=trajectory).command(obs)
     al, st, lim = ctrl.alloc, ctrl.strategy, ctrl.limits
     al.electric(Regime.EV_LAUNCH, obs, 100.0, False, 0.0, ctrl.dt)
     al.engine_start(obs, 100.0, False, 0.0, ctrl.dt)

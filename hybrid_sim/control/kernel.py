@@ -1152,6 +1152,90 @@ def ecms_control_step(LK, SK, SX, EK, EX, AK, AX, DK, DX, VK, CK, CX, obs, targe
     control_end(AX, DX, CK, obs, co, regime, alloc)
 
 
+# =============================================================================== dp replay
+# ---- RK: the optimal trajectory the ``dp`` strategy follows (control.replay): n steps, then the
+# columns t_s, engine_on (0/1), engine speed, engine torque, SOC and the SOC's segment slopes
+T_N, T_LEAD = 0, 1
+T_COLUMNS = 2
+N_RK = 2
+
+
+@_compile_inline
+def dp_step(RK, t_s):
+    """Index of the trajectory step holding time t_s (control.replay.DpReplayStrategy._step)."""
+    n = int(RK[T_N])
+    b = T_COLUMNS
+    lo, hi = 0, n
+    while lo < hi:  # numpy.searchsorted(side="right")
+        mid = (lo + hi) // 2
+        if t_s < RK[b + mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return py_min(py_max(lo - 1, 0), n - 1)
+
+
+@_compile
+def dp_power_request(RK, SX, t_s):
+    """The trajectory's engine power at t, W (0 where it runs the engine off)."""
+    k = dp_step(RK, t_s)
+    n = int(RK[T_N])
+    b = T_COLUMNS
+    request = RK[b + 2 * n + k] * RK[b + 3 * n + k] if RK[b + n + k] > 0.5 else 0.0
+    SX[SX_REQUEST] = request
+    return request
+
+
+@_compile
+def dp_engine_wanted(RK, t_s, engine_on):
+    """The engine on where the trajectory runs it (crank_lead_s earlier while it is off)."""
+    n = int(RK[T_N])
+    k = dp_step(RK, t_s) if engine_on else dp_step(RK, t_s + RK[T_LEAD])
+    return RK[T_COLUMNS + n + k] > 0.5
+
+
+@_compile
+def dp_setpoint(LK, SK, RK, regime, t_s, omega_mg2, omega_engine, soc, wheel_nm):
+    """The trajectory's operating point with the SOC held on the trajectory's (DpReplayStrategy.setpoint)."""
+    i = LK[L_I]
+    omega_ring = omega_mg2 / LK[L_K2]
+    if regime == R_MAX_POWER:
+        return max_power_point(LK, omega_ring)
+    n = int(RK[T_N])
+    b = T_COLUMNS
+    k = dp_step(RK, t_s)
+    if RK[b + n + k] > 0.5:
+        w, t = RK[b + 2 * n + k], RK[b + 3 * n + k]
+    else:
+        w, t = line_speed(LK, SK, SK[S_MIN_POWER]), 0.0
+    c = SK[S_CHARGE_MAX]
+    soc_ref = np_interp(t_s, RK, b, b + 4 * n, b + 5 * n, n)
+    correction = py_min(c, py_max(-c, SK[S_SOC_GAIN] * (soc_ref - soc)))
+    power = py_max(w * t + correction, 0.0)
+    if regime == R_MG1_LOCKED:
+        return i / (1.0 + i) * omega_ring, power / py_max(omega_engine, 1.0)
+    if not math.isfinite(w) or w <= 0.0:
+        return capped(LK, system_speed(LK, SK, power, omega_ring, wheel_nm / LK[L_IT]), power, omega_ring)
+    return capped(LK, w, power, omega_ring)
+
+
+@_compile
+def dp_control_step(LK, SK, SX, RK, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co):
+    """One control period with the ``dp`` strategy (Controller.command)."""
+    full = control_begin(LK, DK, DX, CK, CX, obs, target, ref, ref_accel, co)
+    t_s = obs[O_T]
+    wanted = dp_engine_wanted(RK, t_s, _engine_on(int(CX[CX_REGIME])))
+    p_req = dp_power_request(RK, SX, t_s)
+    regime, changed = control_regime(LK, AX, VK, CX, obs, co, full, p_req, 1 if wanted else 0)
+    w, t = 0.0, 0.0
+    if not _engine_on(regime):
+        rule_reset(SX)
+    else:
+        w, t = dp_setpoint(LK, SK, RK, regime, t_s, obs[O_W_MG2], obs[O_W_ENGINE], obs[O_SOC], co[CO_WHEEL_NM])
+    control_allocate(LK, AK, AX, CK, obs, co, regime, w, t, alloc)
+    control_end(AX, DX, CK, obs, co, regime, alloc)
+
+
 def as_array(values):
     """``values`` as the functions want them: a float64 numpy array when compiled, a list of
     floats otherwise (faster to index in CPython)."""

@@ -8,8 +8,8 @@ same functions: :mod:`hybrid_sim.model.kernel` and :mod:`hybrid_sim.control.kern
 bookkeeping is here (the series at the control rate, the commands, the limit ratios and the clamp
 counts), so a compiled run gives the same floats as the Python one (tests/sim/test_compiled.py).
 
-``run_headless`` uses it when it applies: the ``rule`` or ``ecms`` strategy, no message sink (no
-bag), and the kernels compiled. A command the gate would refuse (a non-finite torque) stops the compiled run,
+``run_headless`` uses it when it applies: a shipped strategy, no message sink (no bag), and the
+kernels compiled. A command the gate would refuse (a non-finite torque) stops the compiled run,
 and ``run_headless`` runs the Python path instead (the gate's counters and messages are its own).
 """
 
@@ -33,7 +33,7 @@ N_COUNTERS = 13
 # the plant's state between chunks (float64): stuck mask, last advance bits, the held command
 PS_MASK, PS_BITS, PS_ENGINE, PS_MG1, PS_MG2, PS_BRAKE, PS_LOCK = 0, 1, 2, 3, 4, 5, 6
 N_PS = 7
-STRATEGY_RULE, STRATEGY_ECMS = 0, 1  # the controller step run_periods calls
+STRATEGY_RULE, STRATEGY_ECMS, STRATEGY_DP = 0, 1, 2  # the controller step run_periods calls
 # limit ratios (sim.headless._Limits, in its order)
 N_RATIOS = 9
 # the observed state quantities (State fields the messages carry)
@@ -123,13 +123,13 @@ def check_limits(P, y, q, ratios):
 @_compile
 def run_periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
                 P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, c, mout, PS,
-                LK, SK, SX, EK, EX, AK, AX, DK, DX, VK, CK, CX, obs, alloc, co, q, strategy,
+                LK, SK, SX, EK, EX, RK, AK, AX, DK, DX, VK, CK, CX, obs, alloc, co, q, strategy,
                 trace, series, regimes, commands, counters, ratios):
     """Control periods k0 .. k1 - 1 (or to the end of the cycle); returns the next period, -1 when
     the cycle is done, -2 - k when the gate refused the command of period k.
 
     Per period k: the observation of the state at k·period (the limit ratios of the states after
-    the first), the controller (``rule_control_step``, or ``ecms_control_step``) with the trace values trace[k] (target,
+    the first), the controller (``rule_control_step``, ``ecms_control_step`` or ``dp_control_step``) with the trace values trace[k] (target,
     reference, reference slope), the series row and the command; then the gate and ``advance`` of
     n_sub plant steps with the accepted command held."""
     for k in range(k0, k1):
@@ -140,6 +140,9 @@ def run_periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
         if strategy == STRATEGY_ECMS:
             ck.ecms_control_step(LK, SK, SX, EK, EX, AK, AX, DK, DX, VK, CK, CX, obs, trace[k, 0], trace[k, 1],
                                  trace[k, 2], alloc, co)
+        elif strategy == STRATEGY_DP:
+            ck.dp_control_step(LK, SK, SX, RK, AK, AX, DK, DX, VK, CK, CX, obs, trace[k, 0], trace[k, 1], trace[k, 2],
+                               alloc, co)
         else:
             ck.rule_control_step(LK, SK, SX, AK, AX, DK, DX, VK, CK, CX, obs, trace[k, 0], trace[k, 1], trace[k, 2],
                                  alloc, co)
@@ -209,11 +212,11 @@ def strategy_code(ctrl) -> int:
     """The controller step of this controller's strategy (STRATEGY_*), or -1 if it has none compiled."""
     from hybrid_sim.control.ecms import EcmsStrategy
     from hybrid_sim.control.energy import RuleStrategy
+    from hybrid_sim.control.replay import DpReplayStrategy
 
-    kind = type(ctrl.strategy)
-    return STRATEGY_RULE if kind is RuleStrategy else STRATEGY_ECMS if kind is EcmsStrategy else -1
+    return {RuleStrategy: STRATEGY_RULE, EcmsStrategy: STRATEGY_ECMS, DpReplayStrategy: STRATEGY_DP}.get(type(ctrl.strategy), -1)
 
 
 def available(ctrl, sink) -> bool:
-    """The compiled loop runs this controller: the rule or ecms strategy, no sink, both kernels compiled."""
+    """The compiled loop runs this controller: a shipped strategy, no sink, both kernels compiled."""
     return sink is None and strategy_code(ctrl) >= 0 and ck.jit_enabled() and mk.jit_enabled()

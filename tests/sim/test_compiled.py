@@ -1,8 +1,7 @@
 """The compiled closed loop (hybrid_sim.sim.compiled) gives the run of the Python loop of
 run_headless, bit for bit: commands, regimes, every series and every summary figure, on short
-segments that pass through every forward regime, at 1 ms and 10 ms, with the rule and the ecms
-strategy; it is what run_headless uses for them without a sink, and a sink (a bag) or the dp
-replay keeps the Python loop."""
+segments that pass through every forward regime, at 1 ms and 10 ms, with the rule, ecms and dp
+strategies; it is what run_headless uses without a sink, and a sink (a bag) keeps the Python loop."""
 
 from __future__ import annotations
 
@@ -19,6 +18,21 @@ SEGMENTS = [("prius_gen4", "udds", 120.0, 0.01), ("prius_gen2", "udds", 40.0, 0.
 ECMS_SEGMENTS = [("prius_gen4", "udds", 200.0, 0.01), ("prius_gen4", "cruise_120", 45.0, 0.01)]
 
 
+# a trajectory for the dp replay: the engine on 25-50 s of every minute, at speeds and torques that vary
+_T = np.arange(0.0, 201.0, 1.0)
+_ON = ((_T % 60) > 25) & ((_T % 60) < 50)
+TRAJECTORY = {"t_s": _T, "engine_on": _ON.astype(float), "engine_speed_rad_s": np.where(_ON, 150.0 + 0.3 * (_T % 60), 0.0),
+              "engine_torque_nm": np.where(_ON, 40.0 + (_T % 7), 0.0), "soc": 0.6 + 0.01 * np.sin(_T / 30.0)}
+DP_SEGMENTS = [("prius_gen4", "udds", 200.0, 0.01)]
+
+
+def dp():
+    from hybrid_sim.control.controller import ControllerSettings
+    from hybrid_sim.control.energy import EnergyParams
+
+    return ControllerSettings(energy=EnergyParams(strategy="dp"))
+
+
 def ecms():
     from hybrid_sim.control.controller import ControllerSettings
     from hybrid_sim.control.energy import EnergyParams
@@ -33,28 +47,25 @@ def _python_run(monkeypatch, *args, **kw):
 
 
 def test_the_compiled_loop_is_what_headless_runs_use():
-    from hybrid_sim.control.controller import Controller, ControllerSettings
-    from hybrid_sim.control.energy import EnergyParams
+    from hybrid_sim.control.controller import Controller
     from hybrid_sim.model import load_params
 
     p, c = load_params("prius_gen4"), load_cycle("udds")
     assert compiled.available(Controller(p, c), None)
     assert not compiled.available(Controller(p, c), lambda topic, stamp_ns, data: None)  # a bag: the Python loop
     assert compiled.available(Controller(p, c, ecms()), None)
-    dp = ControllerSettings(energy=EnergyParams(strategy="dp"))
-    assert not compiled.available(Controller(p, c, dp, trajectory={"t_s": [0.0, 1.0], "engine_on": [0, 0],
-                                                                    "engine_speed_rad_s": [0.0, 0.0],
-                                                                    "engine_torque_nm": [0.0, 0.0], "soc": [0.6, 0.6]}),
-                                  None)
+    assert compiled.available(Controller(p, c, dp(), trajectory=TRAJECTORY), None)
 
 
 @pytest.mark.parametrize("vehicle, cycle, end_s, dt_s, strategy",
-                         [(*s, "rule") for s in SEGMENTS] + [(*s, "ecms") for s in ECMS_SEGMENTS])
+                         [(*s, "rule") for s in SEGMENTS] + [(*s, "ecms") for s in ECMS_SEGMENTS]
+                         + [(*s, "dp") for s in DP_SEGMENTS])
 def test_compiled_and_python_loops_give_the_same_run(monkeypatch, vehicle, cycle, end_s, dt_s, strategy):
     segment = load_cycle(cycle).window(0.0, end_s)
-    settings = ecms() if strategy == "ecms" else None
-    fast = headless.run_headless(vehicle, segment, dt_s=dt_s, settings=settings)
-    slow = _python_run(monkeypatch, vehicle, segment, dt_s=dt_s, settings=settings)
+    settings = {"ecms": ecms, "dp": dp}[strategy]() if strategy != "rule" else None
+    trajectory = TRAJECTORY if strategy == "dp" else None
+    fast = headless.run_headless(vehicle, segment, dt_s=dt_s, settings=settings, trajectory=trajectory)
+    slow = _python_run(monkeypatch, vehicle, segment, dt_s=dt_s, settings=settings, trajectory=trajectory)
     assert fast.commands == slow.commands
     assert fast.regimes == slow.regimes
     for key in headless.SERIES_KEYS:
