@@ -49,9 +49,28 @@ def test_fuel_economy_masses_are_the_epa_test_weights_and_aux_the_dyno_load():
         g2, g4 = load_params("prius_gen2"), load_params("prius_gen4")
     assert g2.vehicle.mass_kg == 1474.2 and g4.vehicle.mass_kg == 1530.9  # ETW 3250 / 3375 lb
     assert g2.battery.aux_load_w == g4.battery.aux_load_w == 350.0
-    v = g4.vehicle  # road load as FASTSim fitted it to the EPA coefficients
-    assert (v.drag_coefficient, v.frontal_area_m2, v.rolling_coefficient, v.wheel_radius_m) == (0.306, 2.22, 0.0064, 0.3175)
-    assert g4.gear.mg2_ratio == 3.118
+    assert g4.vehicle.wheel_radius_m == 0.3175 and g4.gear.mg2_ratio == 3.118
+
+
+# EPA test-car lists, target coast-down F = A + B·v + C·v² in SI (maps.md 5a: 2008 PRIUS 04-NHW2;
+# 2016/2022 PRIUS 16-ZV1H, N/V 20.0): N, N/(m/s), N/(m/s)²
+EPA_COASTDOWN = {"prius_gen2": (88.595, 1.3842, 0.36426), "prius_gen4": (81.278, 2.9398, 0.30701)}
+
+
+@pytest.mark.parametrize("name", sorted(EPA_COASTDOWN))
+def test_coasting_load_at_the_test_weight_is_the_epa_target_coast_down(name):
+    """Rolling resistance, aero drag and the transaxle's spin drag (what resists a car coasting in
+    neutral, machines without torque) add up to EPA's target coast-down at every speed."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        p = load_params(name)
+    v, g = p.vehicle, p.gear
+    a, b, c = EPA_COASTDOWN[name]
+    for speed_mps in (2.0, 10.0, 20.0, 30.0, 45.0):
+        ring_rad_s = speed_mps * g.final_ratio / v.wheel_radius_m
+        spin_n = g.transaxle_spin_loss_nm_per_rad_s * ring_rad_s * g.final_ratio / v.wheel_radius_m
+        force_n = v.rolling_force_n() + v.aero_force_n(speed_mps) + spin_n
+        assert force_n == pytest.approx(a + b * speed_mps + c * speed_mps**2, rel=2e-4), speed_mps
 
 
 def test_engine_maps_hold_their_sources_at_the_grid_nodes():
@@ -69,6 +88,20 @@ def test_engine_maps_hold_their_sources_at_the_grid_nodes():
     W, T = np.meshgrid(ws, ts)
     ok = T <= np.vectorize(e4.max_torque_nm)(W)
     assert float(np.max(e4.efficiency(W, T)[ok])) == pytest.approx(0.40, abs=0.002)  # no overshoot between nodes
+
+
+# ORNL/TM-2006/423 Table B-1, 2004 Prius MG2 + inverter measured (rpm, N·m, P_mech/P_dc)
+ORNL_MG2_POINTS = [(303, 109.5, 0.725), (703, 251.0, 0.751), (1104, 89.5, 0.887), (1905, 197.2, 0.898),
+                   (2504, 99.4, 0.927), (4204, 50.3, 0.889), (6005, 40.1, 0.858)]
+
+
+def test_gen2_mg2_map_holds_ornls_measured_efficiency():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mg2 = load_params("prius_gen2").mg2
+    for rpm, torque_nm, measured in ORNL_MG2_POINTS:
+        w = rpm * math.pi / 30
+        assert w * torque_nm / mg2.electric_power_w(w, torque_nm) == pytest.approx(measured, abs=0.02), (rpm, torque_nm)
 
 
 def test_map_functions_take_arrays_and_agree_with_the_scalar_calls():

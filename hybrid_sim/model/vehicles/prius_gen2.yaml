@@ -17,7 +17,7 @@ gear:
   final_ratio: {value: 4.113, unit: "1", source: "src G4 (ring to axle overall ratio)"}
   profile_shifted: {value: true, unit: "bool", source: "derived: with the sourced counts 30/23/78 (ADVISOR prius_model.md: 4 planets of 23 teeth; P410 repair manual, G1) z4 - z3 = 48 differs from 2*z2 = 46, which only profile-shifted (corrected) pinions mesh"}
   transaxle_mesh_efficiency: {value: 0.96875, unit: "1", source: "derived: Gen 4's 2 % mesh loss / 0.8 / 0.8 = 3.125 % (Gen 3 transaxle 'reducing torque losses by as much as 20 %', Gen 4 'mechanical power losses reduced by 20 %', maps.md 3), on the assumed Gen 4 value"}
-  transaxle_spin_loss_nm_per_rad_s: {value: 0.014921, unit: "N*m*s/rad", source: "derived: Gen 4's assumed 0.0095493 / 0.8 / 0.8 (the same two 20 % reductions, maps.md 3)"}
+  transaxle_spin_loss_nm_per_rad_s: {value: 0.0072176, unit: "N*m*s/rad", source: "derived: B*(r/i_t)^2 with B = 1.3842 N/(m/s), the speed-linear term of the EPA target coast-down of the 2008 PRIUS 04-NHW2 (08tstcar.csv: A 19.917 lbf, B 0.13911 lbf/mph, C 0.016365 lbf/mph^2 at ETW 3250 lb; maps.md 5a), tools/derive_vehicle_maps.py road_load. The car coasts in neutral, so B holds the spin drag of everything that turns with the wheels (final drive, counter gears, ring, MG2 rotor, bearings; any speed-dependent tyre loss too), modelled here as one drag at the ring"}
 engine:
   inertia_kgm2: {value: 0.18, unit: "kg*m^2", source: "assumed (literature E6: ADVISOR, Liu & Peng)"}
   max_torque_curve:
@@ -84,22 +84,33 @@ mg2:
   max_speed_rad_s: {value: 680.7, unit: "rad/s", source: "assumed (6500 rpm): no source gives the Gen 2 MG2 maximum speed; it must exceed the 6246 rpm MG2 turns at the sourced 170 km/h top speed with the sourced gearing (4.113, r 0.297 m: 36.74 rpm per km/h). The 6000 rpm used before came from an arithmetic slip in prius.md M2 (170 x 36.7 = 6239, not 5983); 6000 rpm is the Gen 1 limit (ADVISOR) and the end of ORNL's 2004 test range"}
   efficiency_map:
     value:
-      speed_rad_s: [52.36, 104.72, 157.08, 209.44, 261.8, 314.16, 366.52, 418.88, 471.24, 628.32, 680.7]
-      torque_nm: [6.5574, 45.902, 85.246, 124.59, 163.93, 203.28, 242.62, 281.97, 321.31, 360.66, 400]
+      speed_rad_s: [31.726, 52.681, 73.622, 94.573, 115.56, 136.57, 157.47, 178.44, 199.39, 220.4, 241.36, 262.2, 283.14, 314.58, 356.49, 398.03, 440.25, 482.19, 524.07, 565.91, 617.29, 680.7]
+      torque_nm: [20, 40, 60, 80, 100, 125, 150, 175, 200, 250, 300, 350, 400]
       efficiency:
-        [[0.8265, 0.855, 0.8075, 0.76, 0.722, 0.684, 0.646, 0.6175, 0.589, 0.5605, 0.532],
-        [0.8075, 0.893, 0.8645, 0.8455, 0.817, 0.7885, 0.7695, 0.741, 0.722, 0.703, 0.684],
-        [0.7885, 0.893, 0.8835, 0.874, 0.855, 0.836, 0.817, 0.741, 0.722, 0.703, 0.684],
-        [0.779, 0.9025, 0.9025, 0.8835, 0.874, 0.836, 0.817, 0.741, 0.722, 0.703, 0.684],
-        [0.7695, 0.9025, 0.9025, 0.893, 0.874, 0.836, 0.817, 0.741, 0.722, 0.703, 0.684],
-        [0.7695, 0.9025, 0.912, 0.9025, 0.874, 0.836, 0.817, 0.741, 0.722, 0.703, 0.684],
-        [0.76, 0.9025, 0.912, 0.9025, 0.874, 0.836, 0.817, 0.741, 0.722, 0.703, 0.684],
-        [0.76, 0.9025, 0.9025, 0.9025, 0.874, 0.836, 0.817, 0.741, 0.722, 0.703, 0.684],
-        [0.7505, 0.9025, 0.9025, 0.9025, 0.874, 0.836, 0.817, 0.741, 0.722, 0.703, 0.684],
-        [0.7505, 0.9025, 0.9025, 0.9025, 0.874, 0.836, 0.817, 0.741, 0.722, 0.703, 0.684],
-        [0.7505, 0.9025, 0.9025, 0.9025, 0.874, 0.836, 0.817, 0.741, 0.722, 0.703, 0.684]]
+        [[0.6535, 0.7436, 0.7585, 0.7509, 0.7347, 0.71, 0.684, 0.6582, 0.6333, 0.5875, 0.5468, 0.511, 0.4793],
+        [0.847, 0.8328, 0.8191, 0.8059, 0.793, 0.7776, 0.7627, 0.7484, 0.7346, 0.7084, 0.6841, 0.6614, 0.6402],
+        [0.8548, 0.8609, 0.8544, 0.845, 0.8345, 0.8211, 0.8076, 0.7943, 0.7812, 0.7562, 0.7325, 0.7101, 0.689],
+        [0.8488, 0.8737, 0.8743, 0.8687, 0.8608, 0.8495, 0.8375, 0.8254, 0.8134, 0.7897, 0.767, 0.7453, 0.7248],
+        [0.8084, 0.8698, 0.885, 0.8872, 0.884, 0.8767, 0.8674, 0.8572, 0.8465, 0.8247, 0.8031, 0.7822, 0.7621],
+        [0.8165, 0.8768, 0.8925, 0.8957, 0.8937, 0.8879, 0.8801, 0.8714, 0.8621, 0.843, 0.8239, 0.8051, 0.7869],
+        [0.8135, 0.883, 0.9023, 0.9074, 0.9065, 0.9014, 0.894, 0.8855, 0.8763, 0.8572, 0.8378, 0.8188, 0.8002],
+        [0.8151, 0.885, 0.9052, 0.9114, 0.9116, 0.9079, 0.9019, 0.8946, 0.8867, 0.8699, 0.8526, 0.8354, 0.8186],
+        [0.8339, 0.8972, 0.9149, 0.9198, 0.9193, 0.9152, 0.909, 0.9017, 0.8938, 0.8772, 0.8603, 0.8435, 0.827],
+        [0.8379, 0.9003, 0.9178, 0.9229, 0.9227, 0.919, 0.9133, 0.9065, 0.8991, 0.8834, 0.8673, 0.8512, 0.8355],
+        [0.879, 0.9221, 0.9314, 0.9315, 0.928, 0.9213, 0.9132, 0.9044, 0.8953, 0.8769, 0.8586, 0.8406, 0.8232],
+        [0.8927, 0.9252, 0.9286, 0.9244, 0.9172, 0.9064, 0.8948, 0.8828, 0.8707, 0.8468, 0.8238, 0.8017, 0.7806],
+        [0.893, 0.9244, 0.927, 0.9221, 0.9143, 0.9027, 0.8904, 0.8778, 0.8651, 0.8402, 0.8162, 0.7933, 0.7716],
+        [0.8798, 0.9163, 0.9204, 0.916, 0.9083, 0.8966, 0.884, 0.871, 0.858, 0.8323, 0.8076, 0.7841, 0.7617],
+        [0.8851, 0.9145, 0.914, 0.9058, 0.8949, 0.8796, 0.8637, 0.8478, 0.8321, 0.8018, 0.7732, 0.7463, 0.7211],
+        [0.8609, 0.8968, 0.8973, 0.8886, 0.8765, 0.8595, 0.8419, 0.8243, 0.8069, 0.7737, 0.7425, 0.7135, 0.6865],
+        [0.8468, 0.8858, 0.8861, 0.8762, 0.8628, 0.844, 0.8246, 0.8053, 0.7864, 0.7505, 0.7172, 0.6864, 0.658],
+        [0.813, 0.8683, 0.8765, 0.8718, 0.8621, 0.8471, 0.8307, 0.8138, 0.7971, 0.7645, 0.7338, 0.705, 0.6782],
+        [0.8361, 0.868, 0.8611, 0.8446, 0.8251, 0.7996, 0.7744, 0.75, 0.7267, 0.6836, 0.6449, 0.61, 0.5787],
+        [0.8145, 0.8601, 0.8601, 0.8482, 0.8321, 0.8099, 0.7873, 0.765, 0.7434, 0.7029, 0.666, 0.6325, 0.6021],
+        [0.8105, 0.8516, 0.8662, 0.8738, 0.8783, 0.882, 0.8845, 0.8863, 0.8876, 0.8895, 0.8908, 0.8917, 0.8923],
+        [0.8105, 0.8516, 0.8662, 0.8738, 0.8783, 0.882, 0.8845, 0.8863, 0.8876, 0.8895, 0.8908, 0.8917, 0.8923]]
     unit: "rad/s, N*m -> 1"
-    source: "src ADVISOR MC_PRIUS_JPN.m (Gen 1 MG2, NREL test at Unique Mobility, x0.95 for the inverter as the file does; maps.md 2a); derived: torque axis scaled by 400/305 to the Gen 2 rating (efficiency kept), 6000 rpm row held to 6500 rpm"
+    source: "src ORNL/TM-2006/423 Table B-1 (2004 Prius MG2 + inverter on ORNL's dynamometer, motoring, 55 C coolant; 428 points as transcribed in jonelay/heat-sweep d88d19d data/ornl_prius_2004_dyno/performance_map.csv); derived (tools/derive_vehicle_maps.py gen2_mg2_ornl): per speed row the loss P_dc - P_mech fitted as a + b*T + c*T^2 (non-negative least squares, the 0 C-coolant points at >= 300 N*m left out), eta = T*w/(T*w + loss); the 5800/6000 rpm rows fitted together; the last row held to 6500 rpm. Inverter at its DC input: the boost converter's loss is not in it"
 battery:
   capacity_ah: {value: 6.5, unit: "A*h", source: "src B2"}
   ocv_curve:
@@ -116,9 +127,9 @@ battery:
 vehicle:
   mass_kg: {value: 1474.2, unit: "kg", source: "src EPA test-car list 2008/09 PRIUS: equivalent test weight 3250 lb (maps.md 5a), the dyno mass of the EPA fuel-economy figures"}
   wheel_radius_m: {value: 0.297, unit: "m", source: "derived G7"}
-  rolling_coefficient: {value: 0.0085, unit: "1", source: "assumed G13"}
+  rolling_coefficient: {value: 0.0061283, unit: "1", source: "derived: A/(m_ETW*g) = 88.60 N / (1474.2 kg * 9.80665) from the EPA target coast-down of the 2008 PRIUS 04-NHW2 (08tstcar.csv: A 19.917 lbf, B 0.13911 lbf/mph, C 0.016365 lbf/mph^2 at ETW 3250 lb; maps.md 5a), tools/derive_vehicle_maps.py road_load"}
   drag_coefficient: {value: 0.26, unit: "1", source: "src G11"}
-  frontal_area_m2: {value: 2.2, unit: "m^2", source: "assumed G12"}
+  frontal_area_m2: {value: 2.335, unit: "m^2", source: "derived: 2C/(rho*c_x) = 2 * 0.3643 N/(m/s)^2 / (1.2 * 0.26) from the EPA target coast-down of the 2008 PRIUS 04-NHW2 (08tstcar.csv: A 19.917 lbf, B 0.13911 lbf/mph, C 0.016365 lbf/mph^2 at ETW 3250 lb; maps.md 5a), tools/derive_vehicle_maps.py road_load; the sourced c_x 0.26 kept (G11), the area was an estimate (G12: 0.85 * width * height = 2.18)"}
   air_density_kg_m3: {value: 1.2, unit: "kg/m^3", source: "assumed (20 C, sea level)"}
   grade_rad: {value: 0.0, unit: "rad", source: "assumed (level road; the drive cycles define none)"}
   front_wheel_inertia_kgm2: {value: 0.815, unit: "kg*m^2", source: "assumed M6 (FASTSim default per wheel)"}

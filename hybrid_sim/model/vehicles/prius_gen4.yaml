@@ -1,6 +1,6 @@
-# 2016 Toyota Prius Two (XW50, P610 transaxle), matched to FASTSim 3.1.0's 2016_TOYOTA_Prius_Two.yaml
-# where this model allows (mass, Cd, A, rrc, wheel radius, peak engine efficiency, battery energy and
-# SOC window, aux load). Every leaf: value, unit, source (see docs/model.md, "Parameter sets").
+# 2016 Toyota Prius Two (XW50, P610 transaxle). Road load from EPA's target coast-down coefficients of
+# the EPA-run 16-ZV1H rows; wheel radius, battery energy and SOC window as FASTSim 3.1.0's
+# 2016_TOYOTA_Prius_Two.yaml. Every leaf: value, unit, source (see docs/model.md, "Parameter sets").
 name: prius_gen4
 description: 2016 Toyota Prius Two (Gen 4, XW50), THS with MG2 reduction 3.118, as modelled by FASTSim 3.1.0
 gear:
@@ -17,7 +17,7 @@ gear:
   final_ratio: {value: 2.834, unit: "1", source: "src (P610 ring to axle 2.834; EPA test-car axle ratio 2.83)"}
   profile_shifted: {value: true, unit: "bool", source: "derived: with the sourced counts 30/23/78 (ADVISOR prius_model.md: 4 planets of 23 teeth; P410 repair manual, G1) z4 - z3 = 48 differs from 2*z2 = 46, which only profile-shifted (corrected) pinions mesh"}
   transaxle_mesh_efficiency: {value: 0.98, unit: "1", source: "assumed 0.98 (FASTSim trans_eff 0.98; MathWorks P610 reducer_efficiency 0.98: both modelling choices, no measured value found, maps.md 3)"}
-  transaxle_spin_loss_nm_per_rad_s: {value: 0.0095493, unit: "N*m*s/rad", source: "assumed 0.001 N*m per rpm at the ring = 0.0095493 N*m*s/rad (MathWorks P610 reducer_friction_Nm_per_rpm, a modelling choice; ORNL spin losses not found, maps.md 3)"}
+  transaxle_spin_loss_nm_per_rad_s: {value: 0.036899, unit: "N*m*s/rad", source: "derived: B*(r/i_t)^2 with B = 2.9398 N/(m/s), the speed-linear term of the EPA target coast-down of the 2016/2022 PRIUS 16-ZV1H, N/V 20.0 (16tstcar.csv, 22-tstcar.csv: A 18.272 lbf, B 0.29545 lbf/mph, C 0.013793 lbf/mph^2 at ETW 3375 lb; maps.md 5a), tools/derive_vehicle_maps.py road_load. The car coasts in neutral, so B holds the spin drag of everything that turns with the wheels (final drive, counter gears, ring, MG2 rotor through its reduction, bearings; any speed-dependent tyre loss too), modelled here as one drag at the ring"}
 engine:
   inertia_kgm2: {value: 0.18, unit: "kg*m^2", source: "assumed (as Gen 2)"}
   max_torque_curve:
@@ -149,9 +149,9 @@ battery:
 vehicle:
   mass_kg: {value: 1530.9, unit: "kg", source: "src EPA test-car list 2016/2022 PRIUS: equivalent test weight 3375 lb (maps.md 5a), the dyno mass of the EPA fuel-economy figures"}
   wheel_radius_m: {value: 0.3175, unit: "m", source: "src (FASTSim)"}
-  rolling_coefficient: {value: 0.0064, unit: "1", source: "src (FASTSim, fitted to EPA ABC)"}
-  drag_coefficient: {value: 0.306, unit: "1", source: "src (FASTSim, fitted to EPA ABC)"}
-  frontal_area_m2: {value: 2.22, unit: "m^2", source: "src (FASTSim)"}
+  rolling_coefficient: {value: 0.0054139, unit: "1", source: "derived: A/(m_ETW*g) = 81.28 N / (1530.9 kg * 9.80665) from the EPA target coast-down of the 2016/2022 PRIUS 16-ZV1H, N/V 20.0 (16tstcar.csv, 22-tstcar.csv: A 18.272 lbf, B 0.29545 lbf/mph, C 0.013793 lbf/mph^2 at ETW 3375 lb; maps.md 5a), tools/derive_vehicle_maps.py road_load"}
+  drag_coefficient: {value: 0.24, unit: "1", source: "src (Toyota: 0.24 for the 2016 Prius, techanics.com 2016 Prius review)"}
+  frontal_area_m2: {value: 2.132, unit: "m^2", source: "derived: 2C/(rho*c_x) = 2 * 0.3070 N/(m/s)^2 / (1.2 * 0.24) from the EPA target coast-down of the 2016/2022 PRIUS 16-ZV1H, N/V 20.0 (16tstcar.csv, 22-tstcar.csv: A 18.272 lbf, B 0.29545 lbf/mph, C 0.013793 lbf/mph^2 at ETW 3375 lb; maps.md 5a), tools/derive_vehicle_maps.py road_load"}
   air_density_kg_m3: {value: 1.2, unit: "kg/m^3", source: "src (FASTSim air density 1.2)"}
   grade_rad: {value: 0.0, unit: "rad", source: "assumed (level road)"}
   front_wheel_inertia_kgm2: {value: 0.815, unit: "kg*m^2", source: "src (FASTSim wheel_inertia 0.815 per wheel)"}
