@@ -87,17 +87,18 @@ def test_gen4_hwfet_window_tracking_and_limits():
 
 
 @pytest.mark.slow
-def test_gen2_udds_runs_within_the_limits():
-    """Gen 2's UDDS economy misses EPA's ±10 % (58.6 vs 66.7 mpg, docs/model.md says why); what is
-    held here is the run itself: no clamp, no overspeed, tracking."""
-    check_common(run("prius_gen2", "udds"))
+def test_gen2_udds_within_10_percent_of_epa():
+    r = run("prius_gen2", "udds")
+    assert abs(r.summary["soc_end"] - r.summary["soc_start"]) < 0.03
+    assert corrected_mpg("prius_gen2", "udds") == pytest.approx(EPA_GEN2_MPG["udds"], rel=0.10)
+    check_common(r)
 
 
 @pytest.mark.slow
-def test_gen4_is_more_economical_than_gen2_in_the_city_as_epa_ranks_them():
-    """EPA: 78.0 vs 66.7 mpg (ratio 1.17). The model ranks them so; its ratio (1.30) misses EPA's ±5 %
-    because Gen 2 is too thirsty (docs/model.md)."""
-    assert corrected_mpg("prius_gen4", "udds") > corrected_mpg("prius_gen2", "udds")
+def test_gen4_over_gen2_city_economy_is_epas_ratio_within_5_percent():
+    """EPA: 78.0 vs 66.7 mpg, the newer car 1.17 times as economical in the city."""
+    ratio = corrected_mpg("prius_gen4", "udds") / corrected_mpg("prius_gen2", "udds")
+    assert ratio == pytest.approx(EPA_GEN4_MPG["udds"] / EPA_GEN2_MPG["udds"], rel=0.05)
 
 
 @pytest.mark.parametrize("vehicle", ["prius_gen2", "prius_gen4"])
