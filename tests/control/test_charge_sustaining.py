@@ -46,10 +46,11 @@ def balanced(summary, vehicle: str, cycle: str) -> dict:
     pytest.fail(f"{vehicle} {cycle}: no balanced run within 4 reruns")
 
 
-# The issue asks |ΔSOC| <= 0.02. With the sourced plant maps prius_gen2 WLTC misses it (measured
-# ΔSOC -0.036 from 0.60: the last stop from 131 km/h gives back less than the regeneration share the
-# strategy learnt on the earlier stops). Marked as an expected failure, strict, so that a fix shows.
-MISSED = {("prius_gen2", "wltc"): "gen2 WLTC ends 0.036 below its start with the sourced maps (issue 11)"}
+# The issue asks |ΔSOC| <= 0.02. With the sourced plant prius_gen2 WLTC misses it (measured ΔSOC
+# -0.040 from 0.60 at 10 ms with the EPA coast-down road load and ORNL's MG2 map, -0.036 before
+# them: the last stop from 131 km/h gives back less than the regeneration share the strategy learnt
+# on the earlier stops). Marked as an expected failure, strict, so that a fix shows.
+MISSED = {("prius_gen2", "wltc"): "gen2 WLTC ends 0.040 below its start with the sourced plant (issue 11)"}
 
 
 def sustain_case(vehicle: str, cycle: str):
