@@ -26,8 +26,10 @@ class GridTable:
     3e-10 W); this is 4x cheaper per call on the few hundred points ECMS asks for each decision
     (200 points: 0.54 ms vs 2.2 ms, measured at load 15 on 2 cores)."""
 
-    def __init__(self, fn, x: np.ndarray, y: np.ndarray) -> None:
-        self.values = on_grid(fn, x, y)
+    def __init__(self, fn, x: np.ndarray, y: np.ndarray, *, arrays: bool = False) -> None:
+        # arrays: fn takes the whole grid at once (a component function whose array path gives its
+        # scalar calls' floats: the fuel and machine power maps, evaluated by kernel.map2_many)
+        self.values = np.asarray(fn(*np.meshgrid(x, y, indexing="ij")), dtype=float) if arrays else on_grid(fn, x, y)
         self.x0, self.dx, self.nx = float(x[0]), float(x[1] - x[0]), len(x)
         self.y0, self.dy, self.ny = float(y[0]), float(y[1] - y[0]), len(y)
 
@@ -48,7 +50,7 @@ class MachineTable:
         self.max_speed = machine.max_speed_rad_s
         w = np.linspace(-machine.max_speed_rad_s, machine.max_speed_rad_s, n_speed)
         t = np.linspace(-machine.max_torque_nm, machine.max_torque_nm, n_torque)
-        self._power = GridTable(machine.electric_power_w, w, t)
+        self._power = GridTable(machine.electric_power_w, w, t, arrays=True)
         wl = np.linspace(-machine.max_speed_rad_s, machine.max_speed_rad_s, 4001)
         lim = np.array([machine.torque_limits_nm(float(x)) for x in wl])
         self._w_lim, self._lo, self._hi = wl, lim[:, 0] * margin, lim[:, 1] * margin
@@ -69,7 +71,7 @@ class EngineTable:
         self._w_full, self._t_full = wl, np.array([engine.max_torque_nm(float(x)) for x in wl])
         w = np.linspace(w_lo, engine.max_speed_rad_s, n_speed)
         t = np.linspace(0.0, float(np.max(self._t_full)), n_torque)
-        self._fuel = GridTable(engine.fuel_power_w, w, t)
+        self._fuel = GridTable(engine.fuel_power_w, w, t, arrays=True)
 
     def fuel_power_w(self, omega: np.ndarray, torque: np.ndarray) -> np.ndarray:
         return self._fuel(*np.broadcast_arrays(omega, torque))
