@@ -402,7 +402,8 @@ def summarize(p, c: Cycle, series: dict[str, np.ndarray], regimes: list[str], dt
         else:
             stays.append((rg, dt_s))
     inner = stays[1:-1]  # the first and last stays are cut by the run's ends
-    short = sum(1 for rg, d in inner if d < 1.0 and rg != Regime.ENGINE_START.value)
+    start = Regime.ENGINE_START.value  # (an enum member's value costs a descriptor call per lookup)
+    short = sum(1 for rg, d in inner if d < 1.0 and rg != start)
     from hybrid_sim.analysis.performance import overspeed_seconds, performance_figures
 
     limits = {"engine": p.engine.max_speed_rad_s, "mg1": p.mg1.max_speed_rad_s, "mg2": p.mg2.max_speed_rad_s}
@@ -422,7 +423,7 @@ def summarize(p, c: Cycle, series: dict[str, np.ndarray], regimes: list[str], dt
         "soc_end": float(series["soc"][-1]),
         "regime_time_s": {rg.value: counts.get(rg.value, 0) * dt_s for rg in Regime},
         "transitions": transitions,
-        "engine_starts": sum(1 for a, b in zip(regimes, regimes[1:]) if b == Regime.ENGINE_START.value and a != b),
+        "engine_starts": sum(1 for a, b in zip(regimes, regimes[1:]) if b == start and a != b),
         "short_stays": short,  # stays under 1 s (engine start excepted): regime chatter
         "speed_error_max_mps": float(np.max(np.abs(err))),
         "speed_error_rms_mps": float(np.sqrt(np.mean(err**2))),
