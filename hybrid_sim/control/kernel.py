@@ -22,7 +22,8 @@ written to ``out`` float[N_ALLOC] (indices ``A_*``).
 from __future__ import annotations
 
 import math
-import os
+
+from hybrid_sim import jit
 
 from hybrid_sim.model.kernel import M_MAP, M_MAX_SPEED, interp, machine_electric_w, machine_limits_nm, map2, py_max, py_min
 
@@ -127,16 +128,7 @@ SUPERVISOR_FIELDS = ("engine_start_speed_mps", "engine_stop_speed_mps", "engine_
 WANTED_NONE = -1  # Demand.engine_wanted None as an integer (False 0, True 1)
 
 
-def _jit_requested() -> bool:
-    return os.environ.get("HYBRID_SIM_JIT", "1").strip().lower() not in ("0", "false", "no", "off")
-
-
-_JIT = _jit_requested()
-if _JIT:
-    try:
-        from numba import njit as _njit
-    except ImportError:
-        _JIT = False
+_JIT = jit.enabled()
 
 
 def jit_enabled() -> bool:
@@ -145,11 +137,11 @@ def jit_enabled() -> bool:
 
 
 def _compile(fn):
-    return _njit(cache=True)(fn) if _JIT else fn
+    return jit.compile(fn)
 
 
 def _compile_inline(fn):
-    return _njit(cache=True, inline="always")(fn) if _JIT else fn
+    return jit.compile(fn, inline=True)
 
 
 # =============================================================================== plant facts

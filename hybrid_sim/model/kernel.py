@@ -29,7 +29,8 @@ With numba the arrays are numpy arrays; without it, Python lists (much faster to
 from __future__ import annotations
 
 import math
-import os
+
+from hybrid_sim import jit
 
 ENGINE, SUN, WHEEL = 0, 1, 2
 # A slip speed this small (rad/s) counts as zero: the element may stick.
@@ -98,27 +99,22 @@ C_SUN_FRICTION, C_D_WHEEL, C_WHEEL_CAP, C_BRAKE_PER_V = 18, 19, 20, 21
 N_C = 22
 
 
+_JIT = jit.enabled()
+
+
 def jit_enabled() -> bool:
     """True when the kernel runs compiled (numba importable and HYBRID_SIM_JIT not 0)."""
     return _JIT
 
 
 def _compile(fn):
-    return _njit(cache=True)(fn) if _JIT else fn
+    return jit.compile(fn)
 
 
 def _compile_inline(fn):
     """Compiled and inlined into its callers (small functions called per RK4 stage: a real call
     would pass and reference-count array arguments, several times the cost of the body)."""
-    return _njit(cache=True, inline="always")(fn) if _JIT else fn
-
-
-_JIT = os.environ.get("HYBRID_SIM_JIT", "1").strip().lower() not in ("0", "false", "no", "off")
-if _JIT:
-    try:
-        from numba import njit as _njit
-    except ImportError:  # the same functions then run as Python
-        _JIT = False
+    return jit.compile(fn, inline=True)
 
 
 @_compile_inline

@@ -2,16 +2,15 @@
 
 numba compiles :mod:`hybrid_sim.model.kernel` (and :mod:`hybrid_sim.control.kernel`, the
 controller's, which follows the same choice) in ~10 s of CPU (30 s of wall time on a loaded
-2-core machine) and caches the result (numba's own cache: next to the source when that is
-writable, else the user's ``~/.cache/numba``, or ``NUMBA_CACHE_DIR``); a process that finds it
-there loads it in about a second. A node must not sit in the ROS graph while it compiles (``ros2
+2-core machine) and caches the result (:mod:`hybrid_sim.jit`: one directory per version of the
+kernel sources); a process that finds it there loads it in about a second. A node must not sit in the ROS graph while it compiles (``ros2
 node list`` would show a node without its topics), and a first start must not take half a
 minute. So, before the node module is imported (:func:`prepare`, called by the ``powertrain`` and
 ``composed`` entry points):
 
 * when the compiled kernel is known to be in the cache (a stamp file written after a successful
-  compile, in :func:`stamp_dir`, keyed by the kernel source's path, size and mtime and numba's and
-  Python's versions: numba's own invalidation rule), the node loads it (:func:`warm_up`) before
+  compile, in :func:`stamp_dir`, keyed by :func:`hybrid_sim.jit.source_key`: the kernel sources'
+  contents and numba's and Python's versions), the node loads it (:func:`warm_up`) before
   it joins the graph;
 * otherwise this process runs the interpreted kernel (the same functions, the same floats: the
   kernel's contract, as with ``HYBRID_SIM_JIT=0``; ~0.8 ms instead of ~0.02 ms per control
@@ -24,47 +23,28 @@ minute. So, before the node module is imported (:func:`prepare`, called by the `
 from __future__ import annotations
 
 import fcntl
-import hashlib
 import os
 import subprocess
 import sys
 from pathlib import Path
 
+from hybrid_sim import jit
+
 __all__ = ["choice", "compile_into_cache", "prepare", "ready_stamp", "stamp_dir", "warm_up"]
 
-KERNEL_SOURCE = Path(__file__).resolve().parents[1] / "model" / "kernel.py"
-CONTROL_KERNEL_SOURCE = Path(__file__).resolve().parents[1] / "control" / "kernel.py"  # compiled with the same choice
 BACKGROUND_NICE = 10
 choice = ""  # what prepare() chose, for the node's start-up log line
 
 
 def stamp_dir() -> Path:
-    """Where the stamps live: ``NUMBA_CACHE_DIR`` if set (numba's cache is there too), else
-    ``$XDG_CACHE_HOME/hybrid_sim`` (``~/.cache/hybrid_sim``)."""
-    configured = os.environ.get("NUMBA_CACHE_DIR", "").strip()
-    if configured:
-        return Path(configured)
-    base = os.environ.get("XDG_CACHE_HOME", "").strip() or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "hybrid_sim"
+    """Where the stamps live: beside the compiled functions' cache base (``hybrid_sim.jit.cache_base``:
+    ``NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/hybrid_sim``)."""
+    return jit.cache_base()
 
 
 def ready_stamp(directory: Path) -> Path:
-    """The stamp file that says the compiled kernel of this source is in ``directory``."""
-    import importlib.metadata
-
-    try:
-        numba_version = importlib.metadata.version("numba")
-    except importlib.metadata.PackageNotFoundError:
-        numba_version = "none"
-    st = KERNEL_SOURCE.stat()
-    ct = CONTROL_KERNEL_SOURCE.stat()
-    key = (f"{st.st_size}:{st.st_mtime_ns}:{numba_version}:{sys.version_info[:3]}:{KERNEL_SOURCE}"
-           f":{ct.st_size}:{ct.st_mtime_ns}")
-    return directory / f"hybrid_sim_kernel_{hashlib.sha1(key.encode()).hexdigest()[:16]}.ready"
-
-
-def _jit_requested() -> bool:
-    return os.environ.get("HYBRID_SIM_JIT", "1").strip().lower() not in ("0", "false", "no", "off")
+    """The stamp file that says the compiled kernels of these sources are in the cache."""
+    return directory / f"hybrid_sim_kernel_{jit.source_key()}.ready"
 
 
 def prepare() -> str:
@@ -76,7 +56,7 @@ def prepare() -> str:
 
 
 def _choose() -> str:
-    if not _jit_requested():
+    if not jit.requested():
         return "interpreted kernel (HYBRID_SIM_JIT=0)"
     directory = stamp_dir()
     try:

@@ -30,10 +30,10 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_sim import jit
 from hybrid_sim.control.allocation import AllocationParams, Allocator
 from hybrid_sim.control.controller import equivalent_mass_kg
 from hybrid_sim.control.limits import LimitParams, Limits
-from hybrid_sim.model.kernel import jit_enabled
 from hybrid_sim.control.tables import BatteryTable, MachineTable
 
 LITRES_PER_US_GALLON = 3.785411784
@@ -199,7 +199,7 @@ def _best_controls(socs, cur_rows, p0, dp, fuel, bus, dsoc_per_a, shift, value_n
     """For each SOC in ``socs`` (battery current table row ``cur_rows[j]`` over the power grid
     p0 + k·dp): the least of fuel[c] + value_next(SOC after control c), and its c (−1: none
     feasible). ``shift``: SOC taken on top (an engine start). One loop, compiled by numba when
-    present (``hybrid_sim.model.kernel.jit_enabled``), else the same code as Python."""
+    present (``hybrid_sim.jit``), else the same code as Python."""
     n_p = cur_rows.shape[1]
     n_v = value_next.shape[0]
     for j in range(socs.shape[0]):
@@ -224,10 +224,7 @@ def _best_controls(socs, cur_rows, p0, dp, fuel, bus, dsoc_per_a, shift, value_n
         out_arg[j] = arg
 
 
-if jit_enabled():
-    from numba import njit
-
-    _best_controls = njit(cache=True)(_best_controls)
+_best_controls = jit.compile(_best_controls)
 
 
 def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None) -> DpResult:

@@ -19,8 +19,8 @@ import math
 
 import numpy as np
 
+from hybrid_sim import jit
 from hybrid_sim.control import kernel as ck
-from hybrid_sim.control.kernel import _compile
 from hybrid_sim.model import kernel as mk
 
 # columns of the series (sim.headless.SERIES_KEYS, in that order)
@@ -41,13 +41,13 @@ Q_ENGINE_NM, Q_MG1_NM, Q_MG2_NM, Q_BRAKE_NM, Q_VOLTS, Q_CURRENT, Q_W3 = 0, 1, 2,
 N_Q = 7
 
 
-@_compile
+@jit.compile
 def f32(x):
     """``x`` rounded to the nearest float32 (a float32 message field; control.observation.f32)."""
     return float(np.float32(x))
 
 
-@_compile
+@jit.compile
 def observe(P, ocv_s, ocv_v, Y, dirs, flags, mout, mask, r_wheel, i24, t_s, obs, q):
     """The observation the controller builds from the JointState and BatteryState of the plant's
     state Y[0] (control.observation.observation_from_fields of interface.messages' values), and the
@@ -96,7 +96,7 @@ def observe(P, ocv_s, ocv_v, Y, dirs, flags, mout, mask, r_wheel, i24, t_s, obs,
     q[Q_VOLTS], q[Q_CURRENT], q[Q_W3] = volts, current, w3
 
 
-@_compile
+@jit.compile
 def check_limits(P, y, q, ratios):
     """The largest value/limit ratios seen (sim.headless._Limits.check), for the state y, q."""
     w1, w4, soc = y[2], y[3], y[4]
@@ -120,7 +120,7 @@ def check_limits(P, y, q, ratios):
         ratios[8] = high
 
 
-@_compile
+@jit.compile
 def run_periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
                 P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, c, mout, PS,
                 LK, SK, SX, EK, EX, RK, AK, AX, DK, DX, VK, CK, CX, obs, alloc, co, q, strategy,

@@ -1,0 +1,94 @@
+"""The one numba switch of every compiled module, and their one on-disk cache.
+
+The compiled modules (:data:`KERNEL_SOURCES`) are plain Python functions that numba compiles with
+``njit(cache=True)`` when it is importable and ``HYBRID_SIM_JIT`` is not ``0``; otherwise the same
+functions run as Python, with the same floats.
+
+numba's cache invalidates a compiled function only when *its own* source file changes, but a
+kernel function compiles in the functions it calls from the other kernel files: after an edit of
+``model/kernel.py``, a cached ``control/kernel.py`` or ``sim/compiled.py`` would still run the old
+plant. So every function compiled here is cached in one directory keyed by the contents of all the
+kernel sources and numba's and Python's versions (:func:`cache_dir`): any edit selects a new,
+empty directory. The base is ``NUMBA_CACHE_DIR`` when set, else ``$XDG_CACHE_HOME/hybrid_sim``
+(``~/.cache/hybrid_sim``); where it cannot be written, numba falls back to its own locations.
+
+Imports nothing of hybrid_sim (``nodes.kernel_cache`` reads it before the model is imported).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib.util
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import TypeVar
+
+__all__ = ["KERNEL_SOURCES", "cache_base", "cache_dir", "compile", "enabled", "requested", "source_key"]
+
+_PACKAGE = Path(__file__).resolve().parent
+# every module that compiles functions through :func:`compile` (tests/test_jit.py checks the list)
+KERNEL_SOURCES = tuple(_PACKAGE / rel for rel in
+                       ("model/kernel.py", "control/kernel.py", "sim/compiled.py", "optimal/dp.py"))
+
+F = TypeVar("F", bound=Callable)
+
+
+def requested() -> bool:
+    """False when ``HYBRID_SIM_JIT`` is 0/false/no/off in the environment."""
+    return os.environ.get("HYBRID_SIM_JIT", "1").strip().lower() not in ("0", "false", "no", "off")
+
+
+@functools.cache
+def enabled() -> bool:
+    """True when the functions of this process run compiled (numba importable and not
+    :func:`requested` off; decided at the first call, when the first kernel module is imported)."""
+    return requested() and importlib.util.find_spec("numba") is not None
+
+
+@functools.cache
+def source_key() -> str:
+    """A digest of the kernel sources' contents and of numba's and Python's versions."""
+    import importlib.metadata
+
+    digest = hashlib.sha1()
+    try:
+        digest.update(importlib.metadata.version("numba").encode())
+    except importlib.metadata.PackageNotFoundError:
+        digest.update(b"no numba")
+    digest.update(repr(sys.version_info[:3]).encode())
+    for path in KERNEL_SOURCES:
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def cache_base() -> Path:
+    """``NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/hybrid_sim`` (``~/.cache/hybrid_sim``)."""
+    configured = os.environ.get("NUMBA_CACHE_DIR", "").strip()
+    if configured:
+        return Path(configured)
+    base = os.environ.get("XDG_CACHE_HOME", "").strip() or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "hybrid_sim"
+
+
+def cache_dir() -> Path:
+    """Where the compiled functions of these sources are cached."""
+    return cache_base() / f"numba-{source_key()}"
+
+
+def compile(fn: F, inline: bool = False) -> F:  # noqa: A001 - the module's verb
+    """``fn`` compiled with ``numba.njit(cache=True)`` into :func:`cache_dir` (``inline``: inlined
+    into its compiled callers), or ``fn`` itself when not :func:`enabled`."""
+    if not enabled():
+        return fn
+    import numba
+
+    saved = numba.config.CACHE_DIR  # read by numba when the function's cache is set up, here
+    numba.config.CACHE_DIR = str(cache_dir())
+    try:
+        return numba.njit(cache=True, inline="always" if inline else "never")(fn)
+    finally:
+        numba.config.CACHE_DIR = saved

@@ -1,0 +1,56 @@
+"""hybrid_sim.jit: every module that compiles with numba is in KERNEL_SOURCES (so that an edit of
+any of them selects a new cache), and the cache key follows the sources' contents."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from hybrid_sim import jit
+
+PACKAGE = Path(jit.__file__).resolve().parent
+
+
+def test_every_compiling_module_is_a_kernel_source() -> None:
+    compiling = {p for p in PACKAGE.rglob("*.py")
+                 if p.name != "jit.py" and ("jit.compile" in p.read_text(encoding="utf-8")
+                                            or "njit" in p.read_text(encoding="utf-8"))}
+    assert compiling == set(jit.KERNEL_SOURCES), sorted(str(p.relative_to(PACKAGE)) for p in compiling ^ set(jit.KERNEL_SOURCES))
+
+
+def test_the_cache_directory_follows_the_sources_and_the_base(tmp_path: Path) -> None:
+    """A copy of the package with one kernel source edited gets another cache directory; the base
+    is NUMBA_CACHE_DIR when set."""
+    import shutil
+
+    copy = tmp_path / "hybrid_sim"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    probe = "import hybrid_sim.jit as j; print(j.cache_dir())"
+
+    def cache_dir_of(root: Path, **env: str) -> str:
+        out = subprocess.run([sys.executable, "-c", probe], cwd=root, capture_output=True, text=True, check=True,
+                             env={"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "PYTHONPATH": str(root), **env})
+        return out.stdout.strip()
+
+    before = cache_dir_of(tmp_path, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    assert before.startswith(str(tmp_path / "cache" / "numba-"))
+    with open(copy / "model" / "kernel.py", "a", encoding="utf-8") as f:
+        f.write("\n# an edit\n")
+    after = cache_dir_of(tmp_path, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    assert after != before and after.startswith(str(tmp_path / "cache" / "numba-"))
+    assert cache_dir_of(tmp_path).startswith(str(tmp_path / ".cache" / "hybrid_sim" / "numba-"))
+
+
+def test_compiled_functions_are_cached_in_the_keyed_directory(tmp_path: Path) -> None:
+    """A compiled kernel function writes its numba cache into jit.cache_dir(), nowhere else."""
+    code = ("import numpy as np; from hybrid_sim.model import kernel as k; from hybrid_sim import jit; "
+            "assert jit.enabled(); assert k.interp(0.5, np.array([0.0, 1.0]), np.array([0.0, 2.0])) == 1.0; "
+            "print(jit.cache_dir())")
+    env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
+           "PYTHONPATH": str(PACKAGE.parent)}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    cache = Path(out.stdout.strip().splitlines()[-1])
+    files = [p for p in (tmp_path / "cache").rglob("*") if p.suffix in (".nbi", ".nbc")]
+    assert files and all(cache in p.parents for p in files), files
