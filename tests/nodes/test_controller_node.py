@@ -49,6 +49,7 @@ class Listener:
         import rclpy
         from geometry_msgs.msg import TwistStamped, WrenchStamped
         from rclpy.executors import SingleThreadedExecutor
+        from sensor_msgs.msg import JointState
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from std_msgs.msg import String
 
@@ -68,6 +69,8 @@ class Listener:
                                       lambda m: self.targets.append((ns(m), m.twist.linear.x)), rel)
         self.node.create_subscription(WrenchStamped, topics.DEMAND,
                                       lambda m: self.demands.append((ns(m), m.wrench.torque.y, m.wrench.force.x)), rel)
+        # on every controller topic, so that the controller's start_subscribers handshake counts it
+        self.node.create_subscription(JointState, topics.TORQUE_CMD, lambda m: None, rel)
 
     def spin_while(self, proc, timeout_s: float) -> None:
         end = time.monotonic() + timeout_s
@@ -99,7 +102,8 @@ def test_lockstep_ros_run_equals_headless(start_process, rclpy_context, ros_argv
         pt = start_process(ros_argv("powertrain", mode="lockstep", vehicle="prius_gen2", lockstep_timeout_s=10.0,
                                     lockstep_start_subscribers=1), name="powertrain")
         ctl = start_process(ros_argv("controller", vehicle="prius_gen2", cycle=str(cycle), command_log=str(log),
-                                     exit_when_done=True, progress_period_s=10.0), name="controller")
+                                     exit_when_done=True, progress_period_s=10.0, start_subscribers=1),
+                            name="controller")  # the first command waits for this listener
         listener.spin_while(ctl.proc, timeout_s=240.0)
         rc = ctl.proc.poll()
         assert rc == 0, f"controller exit {rc}:\n{ctl.output()[-3000:]}\npowertrain:\n{pt.output()[-2000:]}"
@@ -119,7 +123,7 @@ def test_lockstep_ros_run_equals_headless(start_process, rclpy_context, ros_argv
     assert listener.regimes == changes
     assert {"EV_LAUNCH", "ENGINE_START", "POWER_SPLIT", "REGEN_BRAKING"} <= set(changes)
     # target speed and demand: one per command, stamped with the state they answer (a listener on
-    # a loaded machine may miss some: volatile, keep-last); the target is the trace at that stamp
+    # a loaded machine may miss the last ones: the controller exits when done); the target is the trace at that stamp
     assert len(listener.targets) >= 0.8 * len(ros) and len(listener.demands) >= 0.8 * len(ros)
     stamps = [c[0] for c in headless.commands]
     index = {st: k for k, st in enumerate(stamps)}
