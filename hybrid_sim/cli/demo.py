@@ -124,6 +124,10 @@ class _Proc:
         except OSError:
             return ""
 
+    def log(self, line: str) -> None:
+        """Append ``line`` (with its newline) to the process's log file (a piped process's output)."""
+        self._log.write(line)
+
     def close(self) -> None:
         self._log.close()
 
@@ -201,7 +205,7 @@ def _remove_if_empty(bag: Path) -> bool:
 def _follow_controller(proc: _Proc, progress: _Progress, state: dict) -> None:
     assert proc.proc.stdout is not None
     for line in proc.proc.stdout:
-        proc._log.write(line)
+        proc.log(line)
         m = PROGRESS_RE.search(line)
         if m:
             state["t_s"] = float(m.group(1))

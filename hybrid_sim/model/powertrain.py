@@ -373,6 +373,13 @@ class Powertrain:
                               self._Y, self._dirs, self._flags, self._wk, self._cbuf, self._out)
         return self.adopt(command, steps, bits)
 
+    def kernel_arrays(self) -> tuple:
+        """The kernel's packed parameters and working arrays, in ``kernel.advance``'s argument order
+        (P, S, the four torque and OCV tables, Y, dirs, flags, wk, cbuf, out): for a compiled loop
+        that advances this plant in place (``hybrid_sim.sim.compiled``); :meth:`adopt` then builds
+        the State."""
+        return (self._P, self._S, *self._tables, self._Y, self._dirs, self._flags, self._wk, self._cbuf, self._out)
+
     def adopt(self, command: Command, steps: int, bits: int) -> State:
         """The state after ``steps`` steps that ``kernel.advance`` integrated on this object's buffers
         (here, or in the compiled closed loop of ``hybrid_sim.sim.compiled``), ``command`` held in the

@@ -264,15 +264,15 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress) -> tuple | None:
     strategy = cl.strategy_code(ctrl)
     ek, ex = (st.EK, st.EX) if strategy == cl.STRATEGY_ECMS else (np.zeros(ck.N_EK), np.zeros(ck.N_EX))
     rk = st.RK if strategy == cl.STRATEGY_DP else np.zeros(ck.N_RK + 6)
-    eng_w, eng_t, ocv_s, ocv_v = pt._tables
-    pt._out[0:4] = 0.0  # the applied torques of the reset state
+    P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, cbuf, out = pt.kernel_arrays()
+    out[0:4] = 0.0  # the applied torques of the reset state
     k = 0
     while k >= 0:
         k_next = cl.run_periods(k, min(k + cl.CHUNK_PERIODS, n), n_sub, config.period_ns, config.dt_s, ctrl.r,
-                                p.gear.i24, pt._P, pt._S, eng_w, eng_t, ocv_s, ocv_v, pt._Y, pt._dirs, pt._flags, pt._wk,
-                                pt._cbuf, pt._out, plant, ctrl.limits.LK, st.SK, st.SX, ek, ex, rk, al.AK, al.AX, dr.DK,
-                                dr.DX, ctrl.VK, ctrl.CK, ctrl.CX, obs, al._out, ctrl._co, q, strategy, trace, series,
-                                regime_codes, efforts, counters, ratios)
+                                p.gear.i24, P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, cbuf, out, plant,
+                                ctrl.limits.LK, st.SK, st.SX, ek, ex, rk, al.AK, al.AX, dr.DK, dr.DX, ctrl.VK, ctrl.CK,
+                                ctrl.CX, obs, al._out, ctrl._co, q, strategy, trace, series, regime_codes, efforts,
+                                counters, ratios)
         if k_next <= -2 or k_next >= n:  # refused by the gate (or, impossibly, past the end of the trace)
             return None
         if progress is not None:
