@@ -60,12 +60,11 @@ def ros_arguments_problem(exc: BaseException) -> str:
 def user_arguments(name: str, argv: Sequence[str]) -> list[str] | None:
     """``argv`` without its ROS arguments (``rclpy.utilities.remove_ros_args``), or ``None`` when
     rcl refuses them: then a one-line error naming the problem is on stderr (the caller exits 2)."""
-    from rclpy._rclpy_pybind11 import RCLError
     from rclpy.utilities import remove_ros_args
 
     try:
         return remove_ros_args(list(argv))
-    except RCLError as exc:
+    except RuntimeError as exc:  # rclpy's RCLError, a RuntimeError (exported only by a private module)
         print(f"{name}: error: {ros_arguments_problem(exc)}", file=sys.stderr)
         return None
 

@@ -22,10 +22,6 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException, ParameterException
 from rclpy.node import Node
 
-try:  # the error rcl raises when publishing on a context a signal has just shut down
-    from rclpy._rclpy_pybind11 import RCLError as _RCLError
-except ImportError:  # pragma: no cover - other rclpy builds
-    _RCLError = RuntimeError
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
@@ -435,10 +431,11 @@ def _run(executor: Any, nodes: list[PowertrainNode]) -> int:
             node.run_lockstep(executor)
         else:
             node.run_realtime(executor)
-    except _RCLError:
+    except RuntimeError:
+        # rclpy's RCLError (a RuntimeError; only its private module exports the class): publishing on
+        # a context a signal has just shut down is a clean exit, anything else is re-raised
         if rclpy.ok():
             raise
-        # the context was shut down from outside while a message was being published: clean exit
     except ModelError as exc:
         log.fatal(f"model error: {exc}")
         return 1
