@@ -6,7 +6,8 @@ on the same component functions (``hybrid_sim.model.components``) and limits
 (``hybrid_sim.control.limits``) as the controller uses:
 
 - wheel torque F·r with F = m_eq·a + road load (eq. 21 with the reflected inertias), at the
-  step's mean speed; ring speed and torque through the final drive;
+  step's mean speed; ring speed and torque through the final drive, plus the transaxle's spin
+  drag and mesh loss (the plant's τ_transaxle);
 - engine on: MG1 reacts the engine (M3 = −T/(1+i)), MG2 gives the rest (M4 = T_ring + i·M3),
   eq. 11 in steady state; every machine, engine and battery limit with the controller's margins;
 - engine off: the engine stands still, or spins unfuelled at the lowest speed that keeps MG1
@@ -130,12 +131,19 @@ class _Plant:
         return energy
 
     def ring_demand(self, v0: float, v1: float, dt: float) -> tuple[float, float, float]:
-        """(mean speed m/s, ring speed rad/s, ring torque N·m) over one step."""
+        """(mean speed m/s, ring speed rad/s, machines' torque at the ring k·M_mg2 − i·M3, N·m)
+        over one step: the road's torque plus the transaxle's spin drag and mesh loss (eq. 28's
+        τ_transaxle, as the plant: spin·ω_ring, and (1 − η)·|k·M_mg2 − i·M3| while the car moves)."""
         v = 0.5 * (v0 + v1)
         force = self.m_eq * (v1 - v0) / dt + self.p.vehicle.road_load_n(v)
         if v <= 0.0 and force <= 0.0:
-            force = 0.0  # at rest: held by the brake
-        return v, v / self.r * self.it, force * self.r / self.it
+            return v, 0.0, 0.0  # at rest: held by the brake
+        w_r = v / self.r * self.it
+        g = self.p.gear
+        need = force * self.r / self.it + g.transaxle_spin_loss_nm_per_rad_s * w_r
+        loss = 1.0 - g.transaxle_mesh_efficiency
+        # T − loss·|T| = need, with the loss opposing the (forward) motion
+        return v, w_r, need / (1.0 - loss) if need >= 0.0 else need / (1.0 + loss)
 
     def engine_off(self, v: float, w_r: float, t_r: float) -> tuple[float, float] | None:
         """(bus power W, engine speed rad/s) with the engine unfuelled, or None if MG2 and the

@@ -65,6 +65,35 @@ def test_no_controller_burns_less_than_the_floor(gen4, window_cycle, base):
     assert corrected >= base.summary["fuel_g"]
 
 
+def test_the_quasi_static_ring_torque_carries_the_plants_transaxle_losses(gen4):
+    from hybrid_sim.optimal.dp import _Plant
+
+    plant = _Plant(gen4, DpGrid(), np.array([0.5, 0.6]))
+    g, veh = gen4.gear, gen4.vehicle
+    v = 20.0
+    w_r = v / veh.wheel_radius_m * g.final_ratio
+    road = veh.road_load_n(v) * veh.wheel_radius_m / g.final_ratio
+    _, w, t = plant.ring_demand(v, v, 1.0)  # cruising: the machines give road + spin drag, through the mesh
+    assert w == pytest.approx(w_r)
+    assert t == pytest.approx((road + g.transaxle_spin_loss_nm_per_rad_s * w_r) / g.transaxle_mesh_efficiency)
+    assert t > road * 1.05  # the shipped Gen 4: spin drag and mesh loss are several % of the road's torque
+    _, _, t_brake = plant.ring_demand(v + 2.0, v - 2.0, 1.0)  # braking: the mesh loss takes some of it
+    need = (plant.m_eq * -4.0 + veh.road_load_n(v)) * veh.wheel_radius_m / g.final_ratio + g.transaxle_spin_loss_nm_per_rad_s * w_r
+    assert t_brake == pytest.approx(need / (2.0 - g.transaxle_mesh_efficiency))
+
+
+def test_the_dp_strategy_reaches_the_floor_on_the_dynamic_plant(gen4, window_cycle, base):
+    from hybrid_sim.control.controller import ControllerSettings
+    from hybrid_sim.control.energy import EnergyParams
+    from hybrid_sim.sim.headless import run_headless
+
+    settings = ControllerSettings(energy=EnergyParams(strategy="dp"))
+    s = run_headless(gen4, window_cycle, settings=settings, soc0=base.summary["soc_start"], dt_s=0.01,
+                     trajectory=Trajectory.from_result(base)).summary
+    corrected = s["fuel_g"] - base.summary["marginal_g_per_soc"] * (s["soc_end"] - s["soc_start"])
+    assert corrected == pytest.approx(base.summary["fuel_g"], rel=0.02)
+
+
 def test_trajectory_round_trip_and_bad_files(tmp_path, base):
     path = tmp_path / "opt.json"
     Trajectory.from_result(base).write(path)
