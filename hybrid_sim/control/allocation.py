@@ -142,6 +142,21 @@ class Allocator:
         extrapolated one period ahead (the plant checks its limits every physics step)."""
         ck.alloc_predict(self.AX, float(obs.omega_mg1), float(obs.omega_mg2))
 
+    def start_energy_j(self) -> float:
+        """Battery energy, J, of one engine start: MG1 cranks the carrier-side inertia at the crank
+        acceleration to its firing speed × overshoot, against friction (and the hold torque while
+        breaking loose), with the ring at rest (the DP's start cost and the ECMS's)."""
+        a, e, i = self.a, self.eng, self.i
+        target = e.firing_speed_rad_s * a.crank_overshoot
+        n = 200
+        dt = target / a.crank_accel_rad_s2 / n
+        energy = 0.0
+        for k in range(n):
+            w = (k + 0.5) * target / n
+            m3 = (self.j_carrier * a.crank_accel_rad_s2 + e.friction_torque_nm(w) + (e.hold_capacity_nm if w < 1.0 else 0.0)) / (1.0 + i)
+            energy += self.mg1.electric_power_w(w * (1.0 + i), m3) * dt
+        return energy
+
     def regen_fade(self, speed: float) -> float:
         """Share of the braking MG2 may regenerate at this speed, m/s (friction takes over when slow)."""
         return ck.regen_fade(self.AK, float(speed))

@@ -105,12 +105,14 @@ class Controller:
         self.driver = Driver(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r,
                              road_load_n=lambda speed: ck.road_load(lk, float(speed)), dt_s=self.dt,
                              speed_limit_mps=v.max_speed_mps)
+        self.alloc = Allocator(params, self.limits, s.allocation)
+        start_cost_w = self.alloc.start_energy_j() / max(s.supervisor.min_dwell_s, self.dt)
         try:
             self.strategy: Strategy = make_strategy(s.energy.strategy, params, self.limits, s.energy,
-                                                    mass_eq_kg=self.mass_eq_kg, dt_s=self.dt, trajectory=trajectory)
+                                                    mass_eq_kg=self.mass_eq_kg, dt_s=self.dt, trajectory=trajectory,
+                                                    start_cost_w=start_cost_w)
         except ValueError as exc:
             raise ControlError(str(exc)) from None
-        self.alloc = Allocator(params, self.limits, s.allocation)
         self.facts = PlantFacts(
             firing_speed_rad_s=params.engine.firing_speed_rad_s,
             lock_ratio=g.i / (1.0 + g.i),

@@ -4,12 +4,16 @@ At each decision (every ``setpoint_period_s``) the strategy compares, in steady 
 off (MG2 alone from the battery) with every engine operating point on a grid over MG1's speed
 window and up to the torque MG1 can react, and picks the least equivalent fuel power
 
-    P_eq = P_fuel(ω, T) + s · P_bus        (P_bus > 0 discharging, W)
+    P_eq = P_fuel(ω, T) + s · P_chem(P_bus)        (P_bus > 0 discharging, W)
+
+where P_chem = V_oc·I is the battery's chemical power for the bus power P_bus (``Battery.current_a``:
+the SOC pays the I²R loss, more when discharging, less back when charging),
 
 with the equivalence factor adapted on the SOC error against the same speed-dependent target as
 the rule strategy: s = s0 · (1 + k · (SOC_target(v) − SOC)) (Onori/Serrao's A-ECMS, proportional
 form). The on/off choice goes to the supervisor (``engine_wanted``, with a hysteresis of
-``ecms_switch_margin_w``), which keeps the engine start sequence and the dwell times; the operating
+``ecms_switch_margin_w``, and a start only where it pays for itself: its battery energy spread over
+the engine's minimum run, at the same equivalence factor), which keeps the engine start sequence and the dwell times; the operating
 point goes to the allocation as an ``EngineSetpoint``.
 """
 
@@ -37,7 +41,10 @@ class EcmsStrategy(RuleStrategy):
 
     name = "ecms"
 
-    def __init__(self, p, limits: Limits, params: EnergyParams, *, mass_eq_kg: float, dt_s: float) -> None:
+    def __init__(self, p, limits: Limits, params: EnergyParams, *, mass_eq_kg: float, dt_s: float,
+                 start_cost_w: float = 0.0) -> None:
+        """``start_cost_w``: the battery energy of one engine start over the engine's minimum run, W
+        (the controller's: ``Allocator.start_energy_j`` / ``SupervisorParams.min_dwell_s``)."""
         super().__init__(p, limits, params, mass_eq_kg=mass_eq_kg, dt_s=dt_s)
         m = limits.p.limit_margin
         self.engine_table = EngineTable(p.engine)
@@ -49,6 +56,7 @@ class EcmsStrategy(RuleStrategy):
         values[ck.E_N_TORQUE] = float(_N_TORQUE)
         values[ck.E_SOC_GAIN] = params.ecms_soc_gain
         values[ck.E_SWITCH_MARGIN] = params.ecms_switch_margin_w
+        values[ck.E_START_COST] = start_cost_w
         values[ck.E_FRAC] = float(len(values))
         values.extend(self._frac.tolist())
         for slot, table in ((ck.E_FUEL, self.engine_table._fuel), (ck.E_MG1_POWER, self.mg1_table._power),
@@ -56,6 +64,13 @@ class EcmsStrategy(RuleStrategy):
             values[slot] = float(len(values))
             values.extend([table.x0, table.dx, float(table.nx), table.y0, table.dy, float(table.ny)])
             values.extend(np.asarray(table.values, dtype=float).ravel().tolist())
+        b = p.battery
+        values[ck.E_R_DIS], values[ck.E_R_CHG] = b.resistance_discharge_ohm, b.resistance_charge_ohm
+        values[ck.E_OCV] = float(len(values))
+        values[ck.E_OCV_N] = float(len(b.ocv_soc))
+        socs, volts = np.asarray(b.ocv_soc, dtype=float), np.asarray(b.ocv_v_table, dtype=float)
+        for column in (socs, volts, np.diff(volts) / np.diff(socs)):
+            values.extend(column.tolist())
         w, lo, hi = self.mg2_table._w_lim, self.mg2_table._lo, self.mg2_table._hi
         values[ck.E_MG2_LIM] = float(len(values))
         values[ck.E_MG2_LIM_N] = float(len(w))

@@ -980,8 +980,9 @@ def rule_control_step(LK, SK, SX, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, 
 # ---- EK: the ECMS tables (control.tables, control.ecms); grid tables at T_* offsets hold
 # x0, dx, nx, y0, dy, ny, then the nx·ny values (row-major, x outer)
 E_N_SPEED, E_N_TORQUE, E_FRAC, E_FUEL, E_MG1_POWER, E_MG2_POWER, E_MG2_LIM, E_MG2_LIM_N = 0, 1, 2, 3, 4, 5, 6, 7
-E_SOC_GAIN, E_SWITCH_MARGIN = 8, 9
-N_EK = 10
+E_SOC_GAIN, E_SWITCH_MARGIN, E_START_COST = 8, 9, 10
+E_OCV, E_OCV_N, E_R_DIS, E_R_CHG = 11, 12, 13, 14  # battery: OCV(SOC) table (socs, volts, slopes), R
+N_EK = 15
 # ---- EX: the ECMS state (the last decision and its age)
 EX_ON, EX_W, EX_T, EX_MARGIN, EX_AGE = 0, 1, 2, 3, 4
 N_EX = 5
@@ -1016,6 +1017,17 @@ def ecms_equivalence(SK, SX, EK, speed, soc):
     return py_max(0.5, SK[S_EQUIVALENCE] * (1.0 + EK[E_SOC_GAIN] * (soc_target_at(SK, SX, speed) - soc)))
 
 
+@_compile_inline
+def ecms_chemical_w(EK, voc, bus_w):
+    """The battery's chemical (SOC) power V_oc·I, W, that delivers bus_w at its terminals
+    (P = V_oc·I − R·I², Battery.current_a): what the SOC pays, I²R included."""
+    r = EK[E_R_DIS] if bus_w > 0.0 else EK[E_R_CHG]
+    disc = voc * voc - 4.0 * r * bus_w
+    if disc < 0.0:
+        disc = 0.0
+    return voc * 2.0 * bus_w / (voc + math.sqrt(disc))
+
+
 @_compile
 def ecms_decide(LK, SK, SX, EK, omega_mg2, speed, soc, wheel_nm):
     """(engine on is cheaper, ω, T of the best running point, cost off − cost on in W)
@@ -1031,6 +1043,8 @@ def ecms_decide(LK, SK, SX, EK, omega_mg2, speed, soc, wheel_nm):
     hi2 = np_interp(w2, EK, bl, bl + 2 * nl, bl + 3 * nl + nl - 1, nl)
     blo, bhi = battery_limits(LK, soc)
     aux = LK[L_B_AUX]
+    bo, no = int(EK[E_OCV]), int(EK[E_OCV_N])
+    voc = np_interp(soc, EK, bo, bo + no, bo + 2 * no, no)
     m2_off = t_r / k2
     if m2_off < lo2:
         m2_off = lo2
@@ -1038,7 +1052,7 @@ def ecms_decide(LK, SK, SX, EK, omega_mg2, speed, soc, wheel_nm):
     if m2_off <= hi2:
         bus_off = grid_table(EK, int(EK[E_MG2_POWER]), w2, m2_off) + aux
         if bus_off <= bhi:
-            cost_off = s * py_max(bus_off, blo)
+            cost_off = s * ecms_chemical_w(EK, voc, py_max(bus_off, blo))
     lo, hi = engine_speed_window(LK, w_r)
     if lo > hi:
         return False, 0.0, 0.0, -math.inf
@@ -1069,7 +1083,7 @@ def ecms_decide(LK, SK, SX, EK, omega_mg2, speed, soc, wheel_nm):
                 c = math.inf
             else:
                 any_ok = True
-                c = grid_table(EK, int(EK[E_FUEL]), w, t) + s * bus
+                c = grid_table(EK, int(EK[E_FUEL]), w, t) + s * ecms_chemical_w(EK, voc, bus)
             if nan_found:
                 continue
             if c != c:  # numpy.argmin: the first NaN
@@ -1095,11 +1109,15 @@ def ecms_refresh(LK, SK, SX, EK, EX, omega_mg2, speed, soc, wheel_nm):
 
 @_compile
 def ecms_engine_wanted(LK, SK, SX, EK, EX, omega_mg2, speed, soc, wheel_nm, engine_on):
-    """The on/off decision with the hysteresis ecms_switch_margin_w (after refreshing it)."""
+    """The on/off decision with the hysteresis ecms_switch_margin_w (after refreshing it); a start
+    must also pay for itself: the engine off, running is cheaper by more than the start's battery
+    energy at the equivalence factor, spread over the engine's minimum run (E_START_COST, W)."""
     ecms_refresh(LK, SK, SX, EK, EX, omega_mg2, speed, soc, wheel_nm)
     margin = EX[EX_MARGIN]
     m = EK[E_SWITCH_MARGIN]
-    return margin > -m if engine_on else margin > m
+    if engine_on:
+        return margin > -m
+    return margin > m + ecms_equivalence(SK, SX, EK, speed, soc) * EK[E_START_COST]
 
 
 @_compile

@@ -113,22 +113,7 @@ class _Plant:
         self.W = np.repeat(self.w_e, len(frac))
         self.T = (t_full[:, None] * frac[None, :]).ravel()
         self.fuel_gps = np.array([e.fuel_rate_g_per_s(float(w), float(t)) for w, t in zip(self.W, self.T)])
-        self.start_energy_j = self._start_energy_j()
-
-    def _start_energy_j(self) -> float:
-        """Battery energy, J, of one engine start: MG1 cranks the carrier-side inertia at the
-        allocation's crank acceleration to its firing speed × overshoot, against friction (and
-        the hold torque while breaking loose), with the ring at rest."""
-        a, e, i = self.alloc.a, self.p.engine, self.i
-        target = e.firing_speed_rad_s * a.crank_overshoot
-        n = 200
-        dt = target / a.crank_accel_rad_s2 / n
-        energy = 0.0
-        for k in range(n):
-            w = (k + 0.5) * target / n
-            m3 = (self.alloc.j_carrier * a.crank_accel_rad_s2 + e.friction_torque_nm(w) + (e.hold_capacity_nm if w < 1.0 else 0.0)) / (1.0 + i)
-            energy += self.p.mg1.electric_power_w(w * (1.0 + i), m3) * dt
-        return energy
+        self.start_energy_j = self.alloc.start_energy_j()
 
     def ring_demand(self, v0: float, v1: float, dt: float) -> tuple[float, float, float]:
         """(mean speed m/s, ring speed rad/s, machines' torque at the ring k·M_mg2 − i·M3, N·m)

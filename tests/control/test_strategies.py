@@ -106,3 +106,35 @@ def test_unknown_strategy_and_dp_without_trajectory_are_one_line_errors():
         Controller(p, c, ControllerSettings(energy=EnergyParams(strategy="fuzzy")))
     with pytest.raises(ControlError, match="needs an optimal trajectory"):
         Controller(p, c, ControllerSettings(energy=EnergyParams(strategy="dp")))
+
+
+def test_ecms_costs_the_batterys_chemical_power(plant):
+    from hybrid_sim.control import kernel as ck
+
+    p, lim = plant
+    st = EcmsStrategy(p, lim, EnergyParams(strategy="ecms"), mass_eq_kg=equivalent_mass_kg(p), dt_s=DT)
+    b, soc = p.battery, 0.55
+    for bus in (-20000.0, -3000.0, 0.0, 3000.0, 20000.0):
+        chem = ck.ecms_chemical_w(st.EK, b.ocv_v(soc), bus)
+        assert chem == pytest.approx(b.ocv_v(soc) * b.current_a(soc, bus), rel=1e-12, abs=1e-9)
+        assert chem >= bus  # the I²R loss: more drawn from the SOC, less stored
+
+
+def test_ecms_starts_the_engine_only_where_the_start_pays_for_itself(plant):
+    from hybrid_sim.control import kernel as ck
+    from hybrid_sim.control.allocation import AllocationParams, Allocator
+    from hybrid_sim.control.supervisor import SupervisorParams
+
+    p, lim = plant
+    ctrl = Controller(p, load_cycle("udds"), ControllerSettings(energy=EnergyParams(strategy="ecms")))
+    st = ctrl.strategy
+    start_cost_w = Allocator(p, lim, AllocationParams()).start_energy_j() / SupervisorParams().min_dwell_s
+    assert st.EK[ck.E_START_COST] == pytest.approx(start_cost_w) and 1000.0 < start_cost_w < 5000.0
+    v, soc = 12.0, 0.6
+    o = obs_at(p, v, soc=soc)
+    s = st.equivalence_factor(o)
+    m = st.p.ecms_switch_margin_w
+    for saving, off_wants, on_wants in ((m + 0.5 * s * start_cost_w, False, True), (m + 1.5 * s * start_cost_w, True, True)):
+        st.EX[ck.EX_AGE], st.EX[ck.EX_MARGIN] = -1e9, saving  # the last decision, not refreshed
+        assert st.engine_wanted(o, 0.0, False) is off_wants
+        assert st.engine_wanted(o, 0.0, True) is on_wants
