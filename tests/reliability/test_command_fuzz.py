@@ -339,12 +339,16 @@ def _storm(client: FuzzClient, start_process, corpus) -> None:
     assert not client.nonfinite, client.nonfinite[:5]
 
     # after the storm: a valid command acts normally (MG2 drives the car forward, torque applied)
+    # (for 1.5 s at least, and on until /diagnostics, at 1 Hz, says the safe state is left: on a
+    # loaded machine this client lags and its first commands may be stale; 20 s at most)
     v0 = client.last_velocity[4]
-    end = time.monotonic() + 1.5
-    while time.monotonic() < end:
+    start = time.monotonic()
+    while True:
         client.send(["engine", "mg1", "mg2", "brake"], [0.0, 0.0, 150.0, 0.0], client.last_stamp_ns)
         client.spin(0.02)
-    effort_ok = client.spin_until(lambda: bool(client.loop) and client.loop.get("safe_state") == "false", 2.0)
+        effort_ok = bool(client.loop) and client.loop.get("safe_state") == "false"
+        if (effort_ok and time.monotonic() - start >= 1.5) or time.monotonic() - start > 20.0:
+            break
     v1 = client.last_velocity[4]
     assert effort_ok, client.loop
     assert v1 > v0 + 0.5, f"wheel speed {v0} -> {v1} rad/s under 150 N·m of MG2 after the storm"

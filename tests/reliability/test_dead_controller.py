@@ -142,6 +142,13 @@ def test_lockstep_dead_controller_is_detected_without_a_crawl(probe, start_proce
     assert "2 /powertrain/joint_states subscriber(s), 1 /powertrain/battery subscriber(s)" in pt.output()
     t_fault = time.monotonic()
     ctl.signal_group(sig)
+    # the probe lags the fast graph: take the fault's stamp once its queue is drained (ten spins of
+    # 50 ms in a row with no new state; the powertrain only advances on an answer)
+    quiet = 0
+    while quiet < 10 and time.monotonic() < t_fault + 20.0:
+        count = len(probe.states)
+        probe.executor.spin_once(timeout_sec=0.05)
+        quiet = quiet + 1 if len(probe.states) == count else 0
     stamp_fault = probe.last_stamp_ns
     gone = "lockstep: the controller is gone"
     assert probe.spin_until(lambda: gone in pt.output() or pt.returncode is not None, 30.0), pt.output()[-2000:]
@@ -152,7 +159,7 @@ def test_lockstep_dead_controller_is_detected_without_a_crawl(probe, start_proce
     assert "safe state" in line and "sim time waits" in line
     # no crawl: sim time stands (the commands in flight at the fault answered a few periods at most)
     stamp_detect = probe.last_stamp_ns
-    assert (stamp_detect - stamp_fault) // PERIOD_NS <= 100, (stamp_fault, stamp_detect)  # ~0.3 s of the fast graph
+    assert (stamp_detect - stamp_fault) // PERIOD_NS <= 2, (stamp_fault, stamp_detect)
     probe.spin(2.0)
     assert probe.last_stamp_ns == stamp_detect, "sim time advanced without a controller"
     assert "integrating with the held command" not in pt.output()
