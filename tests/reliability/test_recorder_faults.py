@@ -114,7 +114,11 @@ def test_recorder_sigkill_loses_at_most_the_last_chunk(probe, start_process, tmp
     assert read_bag_info(bag).complete
     assert [(m.topic, m.log_time_ns, m.data) for m in repaired] == [(m.topic, m.log_time_ns, m.data) for m in tolerant]
     figures = json.loads(hybrid_sim("analyze", "--json", str(bag), timeout_s=120.0).stdout)
-    assert abs(figures["duration_s"] - stamps[-1] / NS) < 0.05
+    # the analysis' duration spans the state topics' stamps; at a SIGKILL one topic's reader queue may
+    # be behind the others (reliable delivery holds a topic's later samples until a gap is repaired)
+    state_topics = ("/powertrain/joint_states", "/powertrain/odometry", "/powertrain/battery", "/powertrain/fuel")
+    state_stamps = [m.publish_time_ns for m in tolerant if m.topic in state_topics]
+    assert abs(figures["duration_s"] - (max(state_stamps) - min(state_stamps)) / NS) < 0.05
     print(f"recorder SIGKILL: {len(tolerant)} messages readable ({size_killed} bytes on disk), "
           f"{lost_periods} periods / {lost_wall_s:.2f} s wall lost at the tail; repair: {rep.stdout.splitlines()[0]}")
     assert pt.returncode is None and ctl.returncode is None
