@@ -26,7 +26,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TypeVar
 
-__all__ = ["KERNEL_SOURCES", "cache_base", "cache_dir", "compile", "enabled", "requested", "source_key"]
+__all__ = ["KERNEL_SOURCES", "cache_base", "cache_dir", "compile", "compile_inline", "enabled", "requested", "source_key"]
 
 _PACKAGE = Path(__file__).resolve().parent
 # every module that compiles functions through :func:`compile` (tests/test_jit.py checks the list)
@@ -92,3 +92,10 @@ def compile(fn: F, inline: bool = False) -> F:  # noqa: A001 - the module's verb
         return numba.njit(cache=True, inline="always" if inline else "never")(fn)
     finally:
         numba.config.CACHE_DIR = saved
+
+
+def compile_inline(fn: F) -> F:
+    """:func:`compile` with the function inlined into its compiled callers (small functions called
+    per RK4 stage: a real call would pass and reference-count array arguments, several times the
+    cost of the body)."""
+    return compile(fn, inline=True)

@@ -129,30 +129,18 @@ WANTED_NONE = -1  # Demand.engine_wanted None as an integer (False 0, True 1)
 
 
 _JIT = jit.enabled()
-
-
-def jit_enabled() -> bool:
-    """True when these functions run compiled."""
-    return _JIT
-
-
-def _compile(fn):
-    return jit.compile(fn)
-
-
-def _compile_inline(fn):
-    return jit.compile(fn, inline=True)
+jit_enabled = jit.enabled  # True when these functions run compiled
 
 
 # =============================================================================== plant facts
-@_compile_inline
+@jit.compile_inline
 def omega_sun(LK, omega_carrier, omega_ring):
     """Sun (MG1) speed, rad/s, eq. (4): ω3 = ω1(1 + i) − i·ω4 (GearSet.omega_sun)."""
     i = LK[L_I]
     return omega_carrier * (1.0 + i) - i * omega_ring
 
 
-@_compile
+@jit.compile
 def engine_max_torque(LK, omega):
     """Full-load brake torque, N·m (Engine.max_torque_nm): 0 outside the running range."""
     if omega < LK[L_E_MIN_RUN] or omega > LK[L_E_MAX_SPEED]:
@@ -162,27 +150,27 @@ def engine_max_torque(LK, omega):
     return interp(omega, LK[b:b + n], LK[b + n:b + 2 * n])
 
 
-@_compile_inline
+@jit.compile_inline
 def engine_friction(LK, omega):
     """Friction (drag) torque magnitude, N·m (Engine.friction_torque_nm)."""
     w = abs(omega)
     return LK[L_E_C0] + w * (LK[L_E_C1] + w * LK[L_E_C2])
 
 
-@_compile_inline
+@jit.compile_inline
 def fuel_power(LK, omega, torque):
     """Fuel chemical power, W, of the fuelled engine at (ω, T) (Engine.fuel_power_w)."""
     return map2(LK, int(LK[L_MAP_FUEL]), omega, torque) * LK[L_E_LHV_G]
 
 
-@_compile
+@jit.compile
 def road_load(LK, speed):
     """Steady road load resisting forward motion, N (Vehicle.road_load_n): rolling + aero + grade."""
     roll = math.copysign(LK[L_V_ROLLING], speed) if speed != 0.0 else 0.0
     return roll + LK[L_V_AERO] * speed * abs(speed) + LK[L_V_GRADE]
 
 
-@_compile_inline
+@jit.compile_inline
 def np_interp(x, T, bx, by, bs, n):
     """``numpy.interp(x, T[bx:bx+n], T[by:by+n])`` for a scalar, with the segment slopes at T[bs:]
     (the arithmetic of ``hybrid_sim.cycles.interp.interp_scalar``)."""
@@ -212,7 +200,7 @@ def np_interp(x, T, bx, by, bs, n):
 
 
 # =============================================================================== limits
-@_compile
+@jit.compile
 def engine_speed_window(LK, omega_ring):
     """Engine speeds (rad/s) that keep MG1 within its speed limit and the engine in its running range."""
     i = LK[L_I]
@@ -222,14 +210,14 @@ def engine_speed_window(LK, omega_ring):
     return py_max(lo, LK[L_RUN_MIN]), py_min(hi, LK[L_RUN_MAX])
 
 
-@_compile
+@jit.compile
 def engine_off_speed_floor(LK, omega_ring):
     """Lowest speed, rad/s, of an unfuelled engine that keeps MG1 within its speed limit."""
     i = LK[L_I]
     return py_max(0.0, (i * omega_ring - LK[L_M1 + M_MAX_SPEED] * LK[L_MG1_SPEED_MARGIN]) / (1.0 + i))
 
 
-@_compile
+@jit.compile
 def engine_torque_cap(LK, omega_engine, omega_ring):
     """Largest engine torque the engine gives (full load, with margin) and MG1 can react, N·m."""
     m = LK[L_MARGIN]
@@ -237,7 +225,7 @@ def engine_torque_cap(LK, omega_engine, omega_ring):
     return py_min(engine_max_torque(LK, omega_engine) * m, -(1.0 + LK[L_I]) * lo)
 
 
-@_compile
+@jit.compile
 def max_power_point(LK, omega_ring):
     """(speed, torque) of the largest engine power reachable at this ring speed."""
     lo, hi = engine_speed_window(LK, omega_ring)
@@ -253,7 +241,7 @@ def max_power_point(LK, omega_ring):
     return best_w, best_t
 
 
-@_compile_inline
+@jit.compile_inline
 def mg_limits(LK, block, omega):
     """(min, max) torque of the machine at LK[block:], N·m, with the margin."""
     lo, hi = machine_limits_nm(LK, block, omega)
@@ -261,7 +249,7 @@ def mg_limits(LK, block, omega):
     return lo * m, hi * m
 
 
-@_compile
+@jit.compile
 def battery_limits(LK, soc):
     """(min, max) bus power, W, the controller allows, margins applied and tapered at the SOC window's edges."""
     m = LK[L_MARGIN]
@@ -276,24 +264,24 @@ def battery_limits(LK, soc):
     return py_max(lo, plo), py_min(hi, phi)
 
 
-@_compile_inline
+@jit.compile_inline
 def electric(LK, block, omega, torque):
     """Electrical power the machine at LK[block:] draws, W (ElectricMachine.electric_power_w)."""
     return machine_electric_w(LK, block, omega, torque)
 
 
-@_compile
+@jit.compile
 def bus_power(LK, omega_mg1, mg1_nm, omega_mg2, mg2_nm):
     """Battery terminal power, W, for these machine torques (aux load included)."""
     return electric(LK, L_M1, omega_mg1, mg1_nm) + electric(LK, L_M2, omega_mg2, mg2_nm) + LK[L_B_AUX]
 
 
-@_compile_inline
+@jit.compile_inline
 def _bus_error(LK, fixed, omega_mg2, t, target):
     return fixed + electric(LK, L_M2, omega_mg2, t) - target
 
 
-@_compile
+@jit.compile
 def mg2_torque_for_bus_power(LK, target_w, omega_mg1, mg1_nm, omega_mg2, mg2_nm):
     """The MG2 torque nearest ``mg2_nm`` (same sign side) at which the bus power equals ``target_w``."""
     fixed = electric(LK, L_M1, omega_mg1, mg1_nm) + LK[L_B_AUX]
@@ -316,7 +304,7 @@ def mg2_torque_for_bus_power(LK, target_w, omega_mg1, mg1_nm, omega_mg2, mg2_nm)
 
 
 # =============================================================================== rule strategy
-@_compile
+@jit.compile
 def system_bus_power(LK, omega_engine, torque, omega_ring, ring_nm):
     """Bus power, W, of the steady-state split (MG1 reacts the engine, MG2 the rest), or inf."""
     i = LK[L_I]
@@ -334,7 +322,7 @@ def system_bus_power(LK, omega_engine, torque, omega_ring, ring_nm):
     return electric(LK, L_M1, w3, m3) + electric(LK, L_M2, w2, m2) + LK[L_B_AUX]
 
 
-@_compile
+@jit.compile
 def system_cost(LK, s, omega_engine, torque, omega_ring, ring_nm):
     """Equivalent fuel power, W: fuel power + s × bus power of the steady-state split."""
     bus = system_bus_power(LK, omega_engine, torque, omega_ring, ring_nm)
@@ -343,14 +331,14 @@ def system_cost(LK, s, omega_engine, torque, omega_ring, ring_nm):
     return s * bus
 
 
-@_compile
+@jit.compile
 def soc_target_at(SK, SX, speed):
     """SOC target at this speed: the target at rest less the expected regenerated kinetic energy."""
     e_kin = 0.5 * SK[S_MASS_EQ] * speed * speed
     return py_max(SK[S_SOC_FLOOR], SK[S_SOC_TARGET] - SX[SX_RECOVERY] * e_kin / SK[S_J_PER_SOC])
 
 
-@_compile
+@jit.compile
 def learn_recovery(SK, SX, speed, soc, wheel_power):
     """Learn the share of the kinetic energy a braking brings back (stored gained / kinetic lost)."""
     j = SK[S_J_PER_SOC]
@@ -369,14 +357,14 @@ def learn_recovery(SK, SX, speed, soc, wheel_power):
     SX[SX_LAST_E], SX[SX_LAST_SOC] = e_kin, soc
 
 
-@_compile
+@jit.compile
 def charge_power(SK, SX, soc, speed):
     """Battery charge power asked of the engine, W (negative = discharge allowed)."""
     c = SK[S_CHARGE_MAX]
     return py_min(c, py_max(-c, SK[S_SOC_GAIN] * (soc_target_at(SK, SX, speed) - soc)))
 
 
-@_compile
+@jit.compile
 def rule_power_request(LK, SK, SX, speed, soc, wheel_power):
     """Engine power the rule strategy asks for, W (also kept in SX for the set point)."""
     learn_recovery(SK, SX, speed, soc, wheel_power)
@@ -385,7 +373,7 @@ def rule_power_request(LK, SK, SX, speed, soc, wheel_power):
     return request
 
 
-@_compile
+@jit.compile
 def line_speed(LK, SK, power):
     """Engine speed, rad/s, of the engine-alone best-efficiency line at this power."""
     pw = py_min(py_max(power, 0.0), LK[L_MAX_POWER_W])
@@ -394,7 +382,7 @@ def line_speed(LK, SK, power):
     return np_interp(pw, SK, b, b + n, b + 2 * n, n)
 
 
-@_compile
+@jit.compile
 def system_speed(LK, SK, power, omega_ring, ring_nm):
     """The engine speed in MG1's window delivering ``power`` at the least equivalent fuel power."""
     lo, hi = engine_speed_window(LK, omega_ring)
@@ -416,7 +404,7 @@ def system_speed(LK, SK, power, omega_ring, ring_nm):
     return best_w
 
 
-@_compile
+@jit.compile
 def filtered_power(LK, SK, SX, request, wheel_power, soc, entered):
     """The low-pass filtered engine power, W, never above the wheels plus what the battery may absorb."""
     p_min = SK[S_MIN_POWER]
@@ -433,7 +421,7 @@ def filtered_power(LK, SK, SX, request, wheel_power, soc, entered):
     return SX[SX_P_ENGINE]
 
 
-@_compile
+@jit.compile
 def capped(LK, omega, power, omega_ring):
     """(speed, torque): speed kept in MG1's window, torque = power / speed capped to what MG1 reacts."""
     lo, hi = engine_speed_window(LK, omega_ring)
@@ -442,7 +430,7 @@ def capped(LK, omega, power, omega_ring):
     return w, py_min(t, engine_torque_cap(LK, w, omega_ring))
 
 
-@_compile
+@jit.compile
 def rule_reset(SX):
     """Forget the engine power filter and the speed choice (engine off)."""
     SX[SX_HAS_P_ENGINE] = 0.0
@@ -450,7 +438,7 @@ def rule_reset(SX):
     SX[SX_AGE] = math.inf
 
 
-@_compile
+@jit.compile
 def rule_setpoint(LK, SK, SX, regime, omega_mg2, omega_engine, soc, wheel_nm, wheel_power, entered):
     """The rule strategy's engine set point (speed rad/s, torque N·m) for an engine-on regime."""
     i = LK[L_I]
@@ -472,7 +460,7 @@ def rule_setpoint(LK, SK, SX, regime, omega_mg2, omega_engine, soc, wheel_nm, wh
 
 
 # =============================================================================== driver
-@_compile
+@jit.compile
 def driver_governed(DK, target, ref, ref_accel):
     """(target, ref, ref accel) capped at the vehicle's top speed (the speed governor)."""
     lim = DK[D_SPEED_LIMIT]
@@ -483,7 +471,7 @@ def driver_governed(DK, target, ref, ref_accel):
     return target, ref, ref_accel
 
 
-@_compile
+@jit.compile
 def driver_law(DK, DX, speed, target, ref, ref_accel, road_n):
     """Feedforward + PI with conditional integration; ``road_n`` = the road load at ``ref``.
 
@@ -506,12 +494,12 @@ def driver_law(DK, DX, speed, target, ref, ref_accel, road_n):
 
 
 # =============================================================================== supervisor
-@_compile_inline
+@jit.compile_inline
 def _engine_on(regime):
     return regime == R_POWER_SPLIT or regime == R_MG1_LOCKED or regime == R_MAX_POWER
 
 
-@_compile
+@jit.compile
 def engine_needed(VK, speed, soc, power_request, wanted, engine_on):
     """Start (engine off) / keep running (engine on) conditions, with hysteresis; ``wanted`` is the
     strategy's decision (WANTED_NONE, 0 or 1)."""
@@ -522,7 +510,7 @@ def engine_needed(VK, speed, soc, power_request, wanted, engine_on):
     return speed > VK[V_START_SPEED] or power_request > VK[V_START_POWER] or soc < VK[V_SOC_START]
 
 
-@_compile
+@jit.compile
 def lock_ok(VK, speed, omega_mg2, ref_accel, power_request, t_max_at_lock, locked):
     """The MG1 lock may be (stay) engaged; ``t_max_at_lock`` = full-load torque at the lock's engine speed."""
     if speed < (VK[V_UNLOCK_SPEED] if locked else VK[V_LOCK_SPEED]):
@@ -536,7 +524,7 @@ def lock_ok(VK, speed, omega_mg2, ref_accel, power_request, t_max_at_lock, locke
     return t_req <= VK[V_LOCK_MAX_TORQUE_FRACTION] * t_max_at_lock
 
 
-@_compile
+@jit.compile
 def next_regime(VK, current, speed, omega_engine, omega_mg2, soc, target_speed, ref_accel, wheel_nm,
                 power_request, full_demand, wanted, t_max_at_lock, dwell_s):
     """The regime code for the next control period (control.supervisor.next_regime)."""
@@ -594,14 +582,14 @@ def next_regime(VK, current, speed, omega_engine, omega_mg2, soc, target_speed, 
 
 
 # =============================================================================== allocation
-@_compile
+@jit.compile
 def alloc_reset_loop(AX):
     """Reset the carrier speed loop (integral and reference)."""
     AX[AX_INTEGRAL] = 0.0
     AX[AX_HAS_W_REF] = 0.0
 
 
-@_compile
+@jit.compile
 def alloc_predict(AX, omega_mg1, omega_mg2):
     """Remember the machine speeds and extrapolate them one period ahead."""
     if AX[AX_HAS_LAST] == 0.0:
@@ -613,7 +601,7 @@ def alloc_predict(AX, omega_mg1, omega_mg2):
     AX[AX_HAS_LAST] = 1.0
 
 
-@_compile
+@jit.compile
 def _reference(AK, AX, target, w_e, lo, hi, dt):
     """Engine speed reference ramped toward ``target`` and kept in MG1's window; (reference, rate)."""
     a = AK[A_ACCEL_MAX]
@@ -626,7 +614,7 @@ def _reference(AK, AX, target, w_e, lo, hi, dt):
     return new, (new - old) / dt
 
 
-@_compile
+@jit.compile
 def _speed_loop(AK, AX, target, omega, dt, integrate):
     e = target - omega
     if integrate:
@@ -636,7 +624,7 @@ def _speed_loop(AK, AX, target, omega, dt, integrate):
     return AK[A_J_CARRIER] * (AK[A_KP] * e + AK[A_KI] * AX[AX_INTEGRAL])
 
 
-@_compile
+@jit.compile
 def _period_limits(LK, block, omega, has_pred, predicted):
     """Torque limits valid over the coming period: at the present and the predicted speed."""
     lo, hi = mg_limits(LK, block, omega)
@@ -648,14 +636,14 @@ def _period_limits(LK, block, omega, has_pred, predicted):
     return lo, hi
 
 
-@_compile
+@jit.compile
 def _mg1(LK, AX, omega_mg1, m3):
     lo, hi = _period_limits(LK, L_M1, omega_mg1, AX[AX_HAS_PRED] != 0.0, AX[AX_PRED1])
     c = py_min(hi, py_max(lo, m3))
     return c, c != m3
 
 
-@_compile
+@jit.compile
 def _mg2_and_battery(LK, AX, omega_mg1, omega_mg2, soc, m3, m4_ring):
     """MG2 shaft torque from the wanted ring torque within MG2 and battery limits (at the present
     speeds and at those predicted for the end of the period); the bus power at the present speeds."""
@@ -674,7 +662,7 @@ def _mg2_and_battery(LK, AX, omega_mg1, omega_mg2, soc, m3, m4_ring):
     return m2, bus_power(LK, omega_mg1, m3, omega_mg2, m2)
 
 
-@_compile
+@jit.compile
 def _fit_battery(LK, AX, omega_mg1, omega_mg2, soc, m3, t_ring):
     """(m3, m2, bus): MG2 within limits and the battery; MG1 scaled toward 0 (bisection) if it
     alone still drives the bus beyond the battery's limits."""
@@ -697,7 +685,7 @@ def _fit_battery(LK, AX, omega_mg1, omega_mg2, soc, m3, t_ring):
     return m3, m2, bus
 
 
-@_compile
+@jit.compile
 def regen_fade(AK, speed):
     """Share of the braking MG2 may regenerate at this speed (friction takes over when slow)."""
     s = abs(speed)
@@ -708,14 +696,14 @@ def regen_fade(AK, speed):
     return (s - AK[A_REGEN_ZERO]) / (AK[A_REGEN_FULL] - AK[A_REGEN_ZERO])
 
 
-@_compile
+@jit.compile
 def _write(out, engine_nm, mg1_nm, mg2_nm, brake_nm, lock, w_target, wheel_nm, regen_nm, bus_w):
     out[A_ENGINE_NM], out[A_MG1_NM], out[A_MG2_NM], out[A_BRAKE_NM] = engine_nm, mg1_nm, mg2_nm, brake_nm
     out[A_LOCK] = 1.0 if lock else 0.0
     out[A_W_TARGET], out[A_WHEEL_NM], out[A_REGEN_NM], out[A_BUS_W] = w_target, wheel_nm, regen_nm, bus_w
 
 
-@_compile
+@jit.compile
 def alloc_electric(LK, AK, AX, regime, obs, wheel_nm, hold, hold_brake_nm, dt, out):
     """EV_LAUNCH, REGEN_BRAKING, REVERSE (control.allocation.Allocator.electric)."""
     i, k2, it = LK[L_I], LK[L_K2], LK[L_IT]
@@ -764,7 +752,7 @@ def alloc_electric(LK, AK, AX, regime, obs, wheel_nm, hold, hold_brake_nm, dt, o
     _write(out, 0.0, m3, m2, brake, False, floor, wheel_out, regen, bus)
 
 
-@_compile
+@jit.compile
 def alloc_engine_start(LK, AK, AX, obs, wheel_nm, hold, hold_brake_nm, dt, out):
     """ENGINE_START: MG1 cranks the unfuelled engine, MG2 keeps propelling (Allocator.engine_start)."""
     i, k2, it = LK[L_I], LK[L_K2], LK[L_IT]
@@ -788,7 +776,7 @@ def alloc_engine_start(LK, AK, AX, obs, wheel_nm, hold, hold_brake_nm, dt, out):
     _write(out, 0.0, m3, m2, brake, False, target, delivered - brake, 0.0, bus)
 
 
-@_compile
+@jit.compile
 def alloc_engine_on(LK, AK, AX, regime, obs, wheel_nm, sp_speed, sp_torque, hold, hold_brake_nm, dt, out):
     """POWER_SPLIT, MAX_POWER and MG1_LOCKED (Allocator.engine_on): the engine at the set point,
     capped; MG1 reacts it and sets the engine speed (or is locked), MG2 fills the rest."""
@@ -885,7 +873,7 @@ N_CX = 3
 N_CO = 10
 
 
-@_compile
+@jit.compile
 def control_begin(LK, DK, DX, CK, CX, obs, target, ref, ref_accel, co):
     """The driver's demand at obs[O_T] from the trace (target at t, reference and its slope at t +
     lookahead), with the full-demand pedal; into co (target, wheel torque, hold, ref accel, wheel power)."""
@@ -908,7 +896,7 @@ def control_begin(LK, DK, DX, CK, CX, obs, target, ref, ref_accel, co):
     return CK[C_FULL_DEMAND] != 0.0 and ref > speed + 0.5  # full demand
 
 
-@_compile
+@jit.compile
 def control_regime(LK, AX, VK, CX, obs, co, full_demand, power_request, wanted):
     """The supervisor's regime for this period (and its bookkeeping: entry time, the speed loop reset
     on a change); returns (regime code, changed)."""
@@ -930,7 +918,7 @@ def control_regime(LK, AX, VK, CX, obs, co, full_demand, power_request, wanted):
     return new, changed
 
 
-@_compile
+@jit.compile
 def control_allocate(LK, AK, AX, CK, obs, co, regime, sp_speed, sp_torque, alloc):
     """The allocation of the regime (the set point is used by the engine-on regimes only)."""
     hold = co[CO_HOLD] != 0.0
@@ -945,7 +933,7 @@ def control_allocate(LK, AK, AX, CK, obs, co, regime, sp_speed, sp_torque, alloc
         alloc_engine_on(LK, AK, AX, regime, obs, wheel_nm, sp_speed, sp_torque, hold, hb, dt, alloc)
 
 
-@_compile
+@jit.compile
 def control_end(AX, DX, CK, obs, co, regime, alloc):
     """Tell the driver what could not be delivered; the published wheel demand and the end of the cycle."""
     if regime != R_MG1_LOCKED:
@@ -959,7 +947,7 @@ def control_end(AX, DX, CK, obs, co, regime, alloc):
     co[CO_DONE] = 1.0 if obs[O_T] >= CK[C_DURATION] - 1e-9 else 0.0
 
 
-@_compile
+@jit.compile
 def rule_control_step(LK, SK, SX, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co):
     """One control period of the controller with the ``rule`` strategy (Controller.command): the
     driver, the strategy's power request, the supervisor, the set point and the allocation."""
@@ -988,7 +976,7 @@ EX_ON, EX_W, EX_T, EX_MARGIN, EX_AGE = 0, 1, 2, 3, 4
 N_EX = 5
 
 
-@_compile_inline
+@jit.compile_inline
 def _clip(x, lo, hi):
     """numpy.clip of a scalar (NaN propagates)."""
     if x != x:
@@ -996,7 +984,7 @@ def _clip(x, lo, hi):
     return py_min(py_max(x, lo), hi)
 
 
-@_compile
+@jit.compile
 def grid_table(EK, b, x, y):
     """Bilinear interpolation of the grid table at EK[b:] (control.tables.GridTable.__call__)."""
     x0, dx, nx, y0, dy, ny = EK[b], EK[b + 1], EK[b + 2], EK[b + 3], EK[b + 4], EK[b + 5]
@@ -1011,13 +999,13 @@ def grid_table(EK, b, x, y):
     return (t00 * (1.0 - fv) + t01 * fv) * (1.0 - fu) + (t10 * (1.0 - fv) + t11 * fv) * fu
 
 
-@_compile
+@jit.compile
 def ecms_equivalence(SK, SX, EK, speed, soc):
     """The adapted equivalence factor s = s0 · (1 + k · (SOC_target(v) − SOC)), at least 0.5."""
     return py_max(0.5, SK[S_EQUIVALENCE] * (1.0 + EK[E_SOC_GAIN] * (soc_target_at(SK, SX, speed) - soc)))
 
 
-@_compile_inline
+@jit.compile_inline
 def ecms_chemical_w(EK, voc, bus_w):
     """The battery's chemical (SOC) power V_oc·I, W, that delivers bus_w at its terminals
     (P = V_oc·I − R·I², Battery.current_a): what the SOC pays, I²R included."""
@@ -1028,7 +1016,7 @@ def ecms_chemical_w(EK, voc, bus_w):
     return voc * 2.0 * bus_w / (voc + math.sqrt(disc))
 
 
-@_compile
+@jit.compile
 def ecms_decide(LK, SK, SX, EK, omega_mg2, speed, soc, wheel_nm):
     """(engine on is cheaper, ω, T of the best running point, cost off − cost on in W)
     (control.ecms.EcmsStrategy.decide: the engine off against a grid of running points)."""
@@ -1096,7 +1084,7 @@ def ecms_decide(LK, SK, SX, EK, omega_mg2, speed, soc, wheel_nm):
     return best_c < cost_off, best_w, best_t, cost_off - best_c
 
 
-@_compile
+@jit.compile
 def ecms_refresh(LK, SK, SX, EK, EX, omega_mg2, speed, soc, wheel_nm):
     """A new decision every setpoint_period_s."""
     EX[EX_AGE] += SK[S_DT]
@@ -1107,7 +1095,7 @@ def ecms_refresh(LK, SK, SX, EK, EX, omega_mg2, speed, soc, wheel_nm):
         EX[EX_AGE] = 0.0
 
 
-@_compile
+@jit.compile
 def ecms_engine_wanted(LK, SK, SX, EK, EX, omega_mg2, speed, soc, wheel_nm, engine_on):
     """The on/off decision with the hysteresis ecms_switch_margin_w (after refreshing it); a start
     must also pay for itself: the engine off, running is cheaper by more than the start's battery
@@ -1120,7 +1108,7 @@ def ecms_engine_wanted(LK, SK, SX, EK, EX, omega_mg2, speed, soc, wheel_nm, engi
     return margin > m + ecms_equivalence(SK, SX, EK, speed, soc) * EK[E_START_COST]
 
 
-@_compile
+@jit.compile
 def ecms_power_request(SK, SX, EX, speed, soc, wheel_power):
     """The engine power of the last decision, W (the recovery share is learnt as the rule's)."""
     learn_recovery(SK, SX, speed, soc, wheel_power)
@@ -1129,7 +1117,7 @@ def ecms_power_request(SK, SX, EX, speed, soc, wheel_power):
     return request
 
 
-@_compile
+@jit.compile
 def ecms_setpoint(LK, SK, EX, regime, omega_mg2, omega_engine, wheel_nm, wheel_power):
     """The ECMS engine set point (speed rad/s, torque N·m) for an engine-on regime."""
     i = LK[L_I]
@@ -1145,7 +1133,7 @@ def ecms_setpoint(LK, SK, EX, regime, omega_mg2, omega_engine, wheel_nm, wheel_p
     return capped(LK, w, w * t, omega_ring)
 
 
-@_compile
+@jit.compile
 def ecms_control_step(LK, SK, SX, EK, EX, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co):
     """One control period with the ``ecms`` strategy (Controller.command)."""
     full = control_begin(LK, DK, DX, CK, CX, obs, target, ref, ref_accel, co)
@@ -1170,7 +1158,7 @@ T_COLUMNS = 2
 N_RK = 2
 
 
-@_compile_inline
+@jit.compile_inline
 def dp_step(RK, t_s):
     """Index of the trajectory step holding time t_s (control.replay.DpReplayStrategy._step)."""
     n = int(RK[T_N])
@@ -1185,7 +1173,7 @@ def dp_step(RK, t_s):
     return py_min(py_max(lo - 1, 0), n - 1)
 
 
-@_compile
+@jit.compile
 def dp_power_request(RK, SX, t_s):
     """The trajectory's engine power at t, W (0 where it runs the engine off)."""
     k = dp_step(RK, t_s)
@@ -1196,7 +1184,7 @@ def dp_power_request(RK, SX, t_s):
     return request
 
 
-@_compile
+@jit.compile
 def dp_engine_wanted(RK, t_s, engine_on):
     """The engine on where the trajectory runs it (crank_lead_s earlier while it is off)."""
     n = int(RK[T_N])
@@ -1204,7 +1192,7 @@ def dp_engine_wanted(RK, t_s, engine_on):
     return RK[T_COLUMNS + n + k] > 0.5
 
 
-@_compile
+@jit.compile
 def dp_setpoint(LK, SK, RK, regime, t_s, omega_mg2, omega_engine, soc, wheel_nm):
     """The trajectory's operating point with the SOC held on the trajectory's (DpReplayStrategy.setpoint)."""
     i = LK[L_I]
@@ -1229,7 +1217,7 @@ def dp_setpoint(LK, SK, RK, regime, t_s, omega_mg2, omega_engine, soc, wheel_nm)
     return capped(LK, w, power, omega_ring)
 
 
-@_compile
+@jit.compile
 def dp_control_step(LK, SK, SX, RK, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co):
     """One control period with the ``dp`` strategy (Controller.command)."""
     full = control_begin(LK, DK, DX, CK, CX, obs, target, ref, ref_accel, co)

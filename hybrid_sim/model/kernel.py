@@ -100,36 +100,22 @@ N_C = 22
 
 
 _JIT = jit.enabled()
+jit_enabled = jit.enabled  # True when these functions run compiled
 
 
-def jit_enabled() -> bool:
-    """True when the kernel runs compiled (numba importable and HYBRID_SIM_JIT not 0)."""
-    return _JIT
-
-
-def _compile(fn):
-    return jit.compile(fn)
-
-
-def _compile_inline(fn):
-    """Compiled and inlined into its callers (small functions called per RK4 stage: a real call
-    would pass and reference-count array arguments, several times the cost of the body)."""
-    return jit.compile(fn, inline=True)
-
-
-@_compile_inline
+@jit.compile_inline
 def py_min(a, b):
     """Python's two-argument ``min`` (returns a on ties, so the sign of zero matches)."""
     return b if b < a else a
 
 
-@_compile_inline
+@jit.compile_inline
 def py_max(a, b):
     """Python's two-argument ``max``."""
     return b if b > a else a
 
 
-@_compile_inline
+@jit.compile_inline
 def interp(x, xs, ys):
     """Piecewise-linear table lookup, held constant outside; the arithmetic of components.interp."""
     n = len(xs)
@@ -148,7 +134,7 @@ def interp(x, xs, ys):
     return ys[lo - 1] + (ys[lo] - ys[lo - 1]) * (x - x0) / (x1 - x0)
 
 
-@_compile_inline
+@jit.compile_inline
 def segment(M, base, n, x):
     """Index lo in [0, n-2] of the grid segment M[base+lo] <= x < M[base+lo+1] (bisection)."""
     lo, hi = 0, n - 1
@@ -161,7 +147,7 @@ def segment(M, base, n, x):
     return lo
 
 
-@_compile
+@jit.compile
 def map2(M, b, x, y):
     """Bicubic Hermite interpolation of the packed map at M[b:] (layout in model.maps), C¹; the
     arguments are held at the grid's edges."""
@@ -197,7 +183,7 @@ def map2(M, b, x, y):
     return value
 
 
-@_compile
+@jit.compile
 def loss_map_w(M, b, omega_rad_s, torque_nm):
     """Machine + inverter loss, W, >= 0, from the packed loss map at M[b:] over (|ω|, signed torque):
     the map is stored for ω >= 0; a machine turning backwards has the losses of (−ω, −T)."""
@@ -206,28 +192,28 @@ def loss_map_w(M, b, omega_rad_s, torque_nm):
     return py_max(map2(M, b, omega_rad_s, torque_nm), 0.0)
 
 
-@_compile
+@jit.compile
 def map2_many(M, b, xs, ys, out):
     """map2 at every (xs[k], ys[k]) into out[k] (the vectorised component API)."""
     for k in range(len(xs)):
         out[k] = map2(M, b, xs[k], ys[k])
 
 
-@_compile
+@jit.compile
 def loss_map_many(M, b, omegas, torques, out):
     """loss_map_w at every (omegas[k], torques[k]) into out[k]."""
     for k in range(len(omegas)):
         out[k] = loss_map_w(M, b, omegas[k], torques[k])
 
 
-@_compile_inline
+@jit.compile_inline
 def engine_friction_nm(P, omega_rad_s):
     """Friction (drag) torque magnitude T_f(ω) = c0 + c1|ω| + c2ω², N·m."""
     w = abs(omega_rad_s)
     return P[P_E_C0] + w * (P[P_E_C1] + w * P[P_E_C2])
 
 
-@_compile_inline
+@jit.compile_inline
 def machine_limits_nm(P, block, omega_rad_s):
     """(min, max) torque, N·m, of the machine at P[block:] at shaft speed ω: torque, power, speed limits."""
     w = abs(omega_rad_s)
@@ -242,13 +228,13 @@ def machine_limits_nm(P, block, omega_rad_s):
     return lo, hi
 
 
-@_compile_inline
+@jit.compile_inline
 def machine_electric_w(P, block, omega_rad_s, torque_nm):
     """Electrical power drawn from the bus, W: T·ω + loss map (components.ElectricMachine)."""
     return torque_nm * omega_rad_s + loss_map_w(P, int(P[block + M_MAP]), omega_rad_s, torque_nm)
 
 
-@_compile
+@jit.compile
 def battery_limited(P, soc, w3, w_mg2, t3, t_mg2):
     """Scale the machine torques that push the bus power beyond the battery's power limits.
 
@@ -277,7 +263,7 @@ def battery_limited(P, soc, w3, w_mg2, t3, t_mg2):
     return (t3 * lo_k if scale1 else t3), (t_mg2 * lo_k if scale2 else t_mg2), True
 
 
-@_compile
+@jit.compile
 def applied_torques(P, eng_w, eng_t, y, was_fuelled, engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, out):
     """Torques applied over the coming step after the engine, machine, brake and battery limits.
 
@@ -316,19 +302,19 @@ def applied_torques(P, eng_w, eng_t, y, was_fuelled, engine_cmd, mg1_cmd, mg2_cm
     return fuelled, clamp
 
 
-@_compile_inline
+@jit.compile_inline
 def wheel_capacity(P, brake_nm):
     """Holding capacity of the wheels as a generalized torque at the ring, N·m: (brake + f·m·g·r)/i_t."""
     return (brake_nm + P[P_V_ROLLING] * P[P_R]) / P[P_IT]
 
 
-@_compile_inline
+@jit.compile_inline
 def can_stick(k, lock):
     """Whether element k has a friction element at all (the sun only while the lock is engaged)."""
     return k != SUN or lock
 
 
-@_compile_inline
+@jit.compile_inline
 def reaction_bounds(P, k, cap_w):
     """(lo, hi) reaction bounds of element k: engine hold (one-way clutch: hi = ∞), sun lock, wheels."""
     if k == ENGINE:
@@ -338,7 +324,7 @@ def reaction_bounds(P, k, cap_w):
     return -cap_w, cap_w
 
 
-@_compile_inline
+@jit.compile_inline
 def slip_speed(P, k, w1, w4):
     """Slip speed of element k, rad/s: ω1 (engine), ω3 (sun, eq. 4), ω4 (wheels, at the ring)."""
     if k == ENGINE:
@@ -348,7 +334,7 @@ def slip_speed(P, k, w1, w4):
     return w4
 
 
-@_compile_inline
+@jit.compile_inline
 def direction(speed, held_dir):
     """Sign of a slip speed, or the release direction while the speed is (numerically) zero."""
     if held_dir != 0 and abs(speed) <= ZERO_SLIP_RAD_S:
@@ -360,13 +346,13 @@ def direction(speed, held_dir):
     return held_dir
 
 
-@_compile_inline
+@jit.compile_inline
 def independent(mask):
     """Drop the redundant constraint: all three stuck = engine and wheels stuck (both DOF locked)."""
     return 5 if mask == 7 else mask
 
 
-@_compile_inline
+@jit.compile_inline
 def transaxle_mesh_nm(P, mg2_nm, m3):
     """Magnitude of the transaxle's mesh loss torque at the ring, N·m: (1 − η)·|k·M_mg2 − i·M3|, the
     share of the torque the machines put through the gear train to the wheels (Coulomb-like: it
@@ -374,7 +360,7 @@ def transaxle_mesh_nm(P, mg2_nm, m3):
     return P[P_TX_MESH_LOSS] * abs(P[P_K] * mg2_nm - P[P_I] * m3)
 
 
-@_compile
+@jit.compile
 def generalized_forces(P, w1, w4, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, mask, d0, d1, d2):
     """Q1, Q4 of eq. (28), corrected, with the Coulomb friction of slipping elements; also M1 applied.
 
@@ -398,7 +384,7 @@ def generalized_forces(P, w1, w4, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_
     return m1 + (1.0 + i) * m3, q4, m1
 
 
-@_compile
+@jit.compile
 def solve(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, mask, out):
     """Accelerations (θ̈1, θ̈4) with the elements of ``mask`` stuck; reactions λ into out[8:11]."""
     w1, w4 = y[2], y[3]
@@ -414,7 +400,7 @@ def solve(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, mask, 
     return S[base] * q1 + S[base + 1] * q4, S[base + 2] * q1 + S[base + 3] * q4
 
 
-@_compile
+@jit.compile
 def resolve_contacts(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, out):
     """Stick every element at zero slip speed whose holding reaction is within capacity; returns the mask.
 
@@ -446,7 +432,7 @@ def resolve_contacts(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, lock, ca
     return mask
 
 
-@_compile
+@jit.compile
 def interval_constants(P, S, ocv_s, ocv_v, y0, dirs, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, lock, cap_w, mask, c):
     """The constants of the rates over one interval from y0: contact set, slip directions and OCV held
     (the OCV at the interval's start: SOC moves by ~1e-7 per step)."""
@@ -474,7 +460,7 @@ def interval_constants(P, S, ocv_s, ocv_v, y0, dirs, engine_nm, mg1_nm, mg2_nm, 
     c[C_BRAKE_PER_V] = brake_nm / P[P_R]
 
 
-@_compile_inline
+@jit.compile_inline
 def rates(P, c, w1, w4, out, o):
     """Rates at (ω1, ω4) into out[o:o+N_R]: θ̈1, θ̈4 (eq. 32 with the contact set of c), dSOC/dt,
     then the ledger powers in the order of powertrain._ACC (W, m/s for distance, g/s for fuel).
@@ -532,7 +518,7 @@ def rates(P, c, w1, w4, out, o):
     out[o + 19] = (spin_nm - c[C_TX_MESH]) * w4  # transaxle_loss (mesh + spin), >= 0
 
 
-@_compile
+@jit.compile
 def rk4(P, c, y, h, wk, y_out):
     """One classical Runge–Kutta step of size h from y into y_out (the rates depend on ω only)."""
     w1, w4 = y[2], y[3]
@@ -554,7 +540,7 @@ def rk4(P, c, y, h, wk, y_out):
         y_out[j] = y[j] + h6 * (wk[r] + 2.0 * (wk[N_R + r] + wk[2 * N_R + r]) + wk[3 * N_R + r])
 
 
-@_compile_inline
+@jit.compile_inline
 def enforce(P, y, mask):
     """Remove round-off from the speeds of stuck elements (exact constraints)."""
     if mask & 1:
@@ -565,7 +551,7 @@ def enforce(P, y, mask):
         y[2] = P[P_I] * y[3] / (1.0 + P[P_I])
 
 
-@_compile
+@jit.compile
 def first_crossing(P, y0, y1, dirs, mask, fuelled, lock):
     """The slipping element whose slip speed reaches zero first inside the interval, or -1."""
     best, best_frac = -1, 2.0
@@ -583,7 +569,7 @@ def first_crossing(P, y0, y1, dirs, mask, fuelled, lock):
     return best
 
 
-@_compile
+@jit.compile
 def locate(P, c, y0, h_total, k, dirs, wk, y_tmp):
     """Time into the interval, s, at which element k's slip speed reaches zero (regula falsi)."""
     s0 = slip_speed(P, k, y0[2], y0[3])
@@ -607,7 +593,7 @@ def locate(P, c, y0, h_total, k, dirs, wk, y_tmp):
     return h
 
 
-@_compile
+@jit.compile
 def snap(P, y, k, dirs):
     """Set element k's slip speed to zero by the smallest impulse along M⁻¹gᵀ (a round-off sized change)."""
     s = slip_speed(P, k, y[2], y[3])
@@ -619,7 +605,7 @@ def snap(P, y, k, dirs):
     dirs[k] = 0
 
 
-@_compile_inline
+@jit.compile_inline
 def overspeed(P, y, out):
     """Overspeed bits of the state y (|ω| above the member's maximum speed); keeps the largest
     speed ratio |ω|/ω_max of each member in out[OUT_SPEED_RATIO:OUT_SPEED_RATIO + 3]."""
@@ -640,7 +626,7 @@ def overspeed(P, y, out):
     return bits
 
 
-@_compile
+@jit.compile
 def one_step(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, lock, Y, dirs, flags, wk, c, out):
     """Integrate one nominal step dt of the state Y[0] with the command held; returns the clamp bits.
 
@@ -675,7 +661,7 @@ def one_step(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, bra
 
 
 
-@_compile
+@jit.compile
 def settle(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, lock, out):
     """Contact set and reactions at the state y with the applied torques: reactions into out[4:7]
     (engine N·m on the carrier, sun N·m, wheels N·m = ring reaction · i_t); returns the stuck mask."""
@@ -686,7 +672,7 @@ def settle(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, lock, ou
     return mask
 
 
-@_compile
+@jit.compile
 def advance(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, lock, steps, Y, dirs, flags, wk, c, out):
     """Integrate ``steps`` steps with the command held, then settle the contacts at the final state.
 
