@@ -128,7 +128,6 @@ SUPERVISOR_FIELDS = ("engine_start_speed_mps", "engine_stop_speed_mps", "engine_
 WANTED_NONE = -1  # Demand.engine_wanted None as an integer (False 0, True 1)
 
 
-_JIT = jit.enabled()
 jit_enabled = jit.enabled  # True when these functions run compiled
 
 
@@ -1240,4 +1239,4 @@ def as_array(values):
     import numpy as np
 
     array = np.asarray(values, dtype=float)
-    return array if _JIT else array.tolist()
+    return array if jit.enabled() else array.tolist()

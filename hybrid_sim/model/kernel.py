@@ -99,7 +99,6 @@ C_SUN_FRICTION, C_D_WHEEL, C_WHEEL_CAP, C_BRAKE_PER_V = 18, 19, 20, 21
 N_C = 22
 
 
-_JIT = jit.enabled()
 jit_enabled = jit.enabled  # True when these functions run compiled
 
 
