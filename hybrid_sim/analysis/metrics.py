@@ -23,6 +23,7 @@ __all__ = [
     "format_summary",
     "fuel_economy",
     "gear_from_bag",
+    "jsonable",
     "load_vehicle",
     "number_text",
 ]
@@ -119,21 +120,21 @@ class AnalysisResult:
 
     def to_json_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (non-finite floats become None)."""
+        return jsonable(asdict(self))
 
-        def clean(v: Any) -> Any:
-            if isinstance(v, float):
-                return v if math.isfinite(v) else None
-            if isinstance(v, dict):
-                return {k: clean(x) for k, x in v.items()}
-            if isinstance(v, (list, tuple)):
-                return [clean(x) for x in v]
-            if isinstance(v, (np.floating,)):
-                return clean(float(v))
-            if isinstance(v, (np.integer,)):
-                return int(v)
-            return v
 
-        return clean(asdict(self))
+def jsonable(x: Any) -> Any:
+    """A JSON-safe copy of ``x``: dict keys as strings, tuples as lists, numpy scalars as Python
+    numbers, non-finite floats as None."""
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
 
 
 def _vehicle_name(run: RunData) -> str | None:
@@ -252,16 +253,23 @@ def _least_squares_gear(w1: np.ndarray, w3: np.ndarray, ww: np.ndarray) -> tuple
     return i, it, r
 
 
-def regime_times(t: Any, names: list[str], end_s: float) -> tuple[dict[str, float], dict[str, int]]:
-    """(time in each regime s, entries into each) of a run whose regime became ``names[k]`` at
-    ``t[k]`` s (each stay ends at the next change, the last at ``end_s``)."""
-    times: dict[str, float] = {}
-    counts: dict[str, int] = {}
-    prev = None
+def regime_stays(t: Any, names: list[str], end_s: float) -> list[tuple[float, float, str]]:
+    """(start s, stop s, regime) of each stay of a run whose regime became ``names[k]`` at ``t[k]``
+    s: each stay ends at the next change, the last at ``end_s``; clipped to [0, end_s]."""
+    out = []
     for k, name in enumerate(names):
         start = max(float(t[k]), 0.0)
         stop = float(t[k + 1]) if k + 1 < len(names) else end_s
-        stop = min(max(stop, start), end_s) if end_s >= start else start
+        out.append((start, min(max(stop, start), end_s) if end_s >= start else start, name))
+    return out
+
+
+def regime_times(t: Any, names: list[str], end_s: float) -> tuple[dict[str, float], dict[str, int]]:
+    """(time in each regime s, entries into each) of the stays of :func:`regime_stays`."""
+    times: dict[str, float] = {}
+    counts: dict[str, int] = {}
+    prev = None
+    for start, stop, name in regime_stays(t, names, end_s):
         times[name] = times.get(name, 0.0) + (stop - start)
         if name != prev:
             counts[name] = counts.get(name, 0) + 1

@@ -25,7 +25,7 @@ import numpy as np
 from hybrid_sim.interface import topics as T
 
 from .errors import AnalysisError
-from .metrics import AnalysisResult, compute, format_summary, load_vehicle, number_text
+from .metrics import AnalysisResult, compute, format_summary, load_vehicle, number_text, regime_stays
 from .series import RunData, load_run
 
 __all__ = ["PLOTS", "write_report"]
@@ -46,8 +46,7 @@ def _figure(nrows: int = 1, height: float = 4.0):
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(nrows, 1, figsize=(10, height * nrows if nrows > 1 else height), sharex=nrows > 1,
-                             squeeze=False)
+    fig, axes = plt.subplots(nrows, 1, figsize=(10, height * nrows), sharex=nrows > 1, squeeze=False)
     return plt, fig, [a[0] for a in axes]
 
 
@@ -72,9 +71,7 @@ def plot_speed(run: RunData, path: Path) -> Path:
         ax.plot(t, v * 3.6, label="target", lw=1.0, ls="--")
     if run.odometry is None and run.target is None:
         _no_data(ax, f"{T.ODOMETRY}, {T.TARGET_SPEED}")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("speed [km/h]")
-    ax.set_title("Vehicle speed and target")
+    ax.set(xlabel="time [s]", ylabel="speed [km/h]", title="Vehicle speed and target")
     ax.grid(alpha=0.3)
     ax.legend(loc="best")
     return _save(plt, fig, path)
@@ -92,9 +89,7 @@ def plot_shafts(run: RunData, path: Path) -> Path:
         ax.legend(loc="best")
     else:
         _no_data(ax, T.JOINT_STATES)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("shaft speed [rpm]")
-    ax.set_title("Shaft speeds of the members")
+    ax.set(xlabel="time [s]", ylabel="shaft speed [rpm]", title="Shaft speeds of the members")
     ax.grid(alpha=0.3)
     return _save(plt, fig, path)
 
@@ -121,10 +116,8 @@ def plot_torques(run: RunData, path: Path) -> Path:
         else:
             _no_data(target, T.JOINT_STATES)
         target.grid(alpha=0.3)
-    ax.set_ylabel("machine torque [N·m]")
-    ax.set_title("Torques: engine (carrier), MG1 (sun), MG2 (its shaft); brakes at the wheels")
-    axb.set_ylabel("brake torque [N·m]\n(wheel: signed, applied)")
-    axb.set_xlabel("time [s]")
+    ax.set(ylabel="machine torque [N·m]", title="Torques: engine (carrier), MG1 (sun), MG2 (its shaft); brakes at the wheels")
+    axb.set(ylabel="brake torque [N·m]\n(wheel: signed, applied)", xlabel="time [s]")
     return _save(plt, fig, path)
 
 
@@ -139,33 +132,19 @@ def plot_battery(run: RunData, path: Path) -> Path:
     else:
         for ax in axes:
             _no_data(ax, T.BATTERY)
-    axes[0].set_ylabel("SOC [-]")
+    axes[0].set(ylabel="SOC [-]", title="Traction battery")
     axes[1].set_ylabel("current [A]\n(< 0 discharging)")
-    axes[2].set_ylabel("voltage [V]")
-    axes[2].set_xlabel("time [s]")
-    axes[0].set_title("Traction battery")
+    axes[2].set(ylabel="voltage [V]", xlabel="time [s]")
     for ax in axes:
         ax.grid(alpha=0.3)
     return _save(plt, fig, path)
 
 
-def regime_intervals(run: RunData, end_s: float) -> list[tuple[float, float, str]]:
-    out: list[tuple[float, float, str]] = []
-    names, times = run.regime_names, run.regime_t_s
-    if names is None or times is None:
-        return out
-    for k, name in enumerate(names):
-        start = max(float(times[k]), 0.0)
-        stop = float(times[k + 1]) if k + 1 < len(names) else end_s
-        if stop > start:
-            out.append((start, stop, name))
-    return out
-
-
 def plot_regimes(run: RunData, res: AnalysisResult, path: Path) -> Path:
     plt, fig, (ax,) = _figure(height=3.2)
     end_s = res.duration_s or 0.0
-    iv = regime_intervals(run, end_s)
+    stays = regime_stays(run.regime_t_s, run.regime_names, end_s) if run.regime_names else []
+    iv = [(a, b, n) for a, b, n in stays if b > a]
     names = sorted({n for _, _, n in iv})
     cmap = plt.get_cmap("tab10")
     colours = {n: cmap(k % 10) for k, n in enumerate(names)}
@@ -183,8 +162,7 @@ def plot_regimes(run: RunData, res: AnalysisResult, path: Path) -> Path:
         ax.legend(handles=handles, loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=8,
                   ncol=min(len(handles), 6), frameon=False)
     ax.set_xlim(0, max(end_s, 1e-9))
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("speed [km/h]")
+    ax.set(xlabel="time [s]", ylabel="speed [km/h]")
     ax.set_title("Regime timeline", loc="left")
     return _save(plt, fig, path)
 
@@ -215,8 +193,7 @@ def plot_engine_map(run: RunData, res: AnalysisResult, path: Path) -> Path:
         if on.any():
             x, y = _dec(w1[on], m1[on])
             ax.scatter(x * 60 / (2 * np.pi), y, s=4, alpha=0.4, color="tab:red", label="operating points")
-    ax.set_xlabel("engine speed [rpm]")
-    ax.set_ylabel("engine torque [N·m]")
+    ax.set(xlabel="engine speed [rpm]", ylabel="engine torque [N·m]")
     ax.grid(alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="lower right")
@@ -226,9 +203,7 @@ def plot_engine_map(run: RunData, res: AnalysisResult, path: Path) -> Path:
 def plot_energy(res: AnalysisResult, path: Path) -> Path:
     plt, fig, (ax,) = _figure(height=4.5)
     if res.energy_j:
-        items = [(k, v) for k, v in res.energy_j.items()]
-        labels = [k for k, _ in items]
-        vals = np.array([v for _, v in items]) / 1e3
+        labels, vals = list(res.energy_j), np.array(list(res.energy_j.values())) / 1e3
         colours = ["tab:green" if v >= 0 else "tab:red" for v in vals]
         ax.barh(labels, vals, color=colours)
         ax.invert_yaxis()
@@ -237,8 +212,7 @@ def plot_energy(res: AnalysisResult, path: Path) -> Path:
         ax.axvline(0, color="k", lw=0.8)
     else:
         _no_data(ax, "powertrain/ledger")
-    ax.set_xlabel("energy over the run [kJ]")
-    ax.set_title("Energy by component (ledger)")
+    ax.set(xlabel="energy over the run [kJ]", title="Energy by component (ledger)")
     ax.grid(alpha=0.3, axis="x")
     return _save(plt, fig, path)
 
@@ -271,8 +245,7 @@ def plot_vs_optimal(run: RunData, trajectory, path: Path) -> Path:
         _no_data(ax_p, "joint states")
     ax_p.step(t_opt, trajectory["engine_speed_rad_s"] * trajectory["engine_torque_nm"] / 1000.0, where="post",
               label="optimum (DP)", lw=0.8)
-    ax_p.set_ylabel("engine power, kW")
-    ax_p.set_xlabel("time, s")
+    ax_p.set(ylabel="engine power, kW", xlabel="time, s")
     ax_p.legend(loc="best")
     return _save(plt, fig, path)
 

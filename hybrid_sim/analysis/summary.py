@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+from dataclasses import fields
 from typing import Any
 
 import numpy as np
@@ -104,21 +105,13 @@ def result_from_summary(s: dict[str, Any], bag: str = "") -> AnalysisResult:
     """A headless run's summary (:func:`summarize`, with the SOC correction and the loop
     statistics ``run_headless`` adds) as an AnalysisResult; ``bag``: where the run was recorded
     ("" for none). Figures that need a recorded bag (publish periods, message counts) stay None."""
+    names = {f.name for f in fields(AnalysisResult)}
+    res = AnalysisResult(bag=bag, vehicle_source="run", fuel_density_source=f"vehicle:{s['vehicle']}",
+                         fuel_soc_balanced_g=s.get("fuel_g_corrected"), **{k: v for k, v in s.items() if k in names})
     duration = s["duration_s"]
-    times = {k: v for k, v in s["regime_time_s"].items() if v > 0.0}
-    res = AnalysisResult(
-        bag=bag, vehicle=s["vehicle"], vehicle_source="run", cycle=s["cycle"], duration_s=duration,
-        distance_m=s["distance_m"], fuel_g=s["fuel_g"], fuel_l=s["fuel_l"], fuel_density_kg_l=s["fuel_density_kg_l"],
-        fuel_density_source=f"vehicle:{s['vehicle']}", fuel_l_per_100km=s["fuel_l_per_100km"], mpg_us=s["mpg_us"],
-        soc_start=s["soc_start"], soc_end=s["soc_end"], regime_time_s=times, regime_count=s.get("regime_count"),
-        regime_share={k: (v / duration if duration > 0 else 0.0) for k, v in times.items()},
-        speed_error_max_mps=s["speed_error_max_mps"], speed_error_rms_mps=s["speed_error_rms_mps"],
-        speed_error_max_able_mps=s["speed_error_max_able_mps"], limited_time_s=s["limited_time_s"],
-        transitions=s["transitions"], engine_starts=s["engine_starts"], short_stays=s["short_stays"],
-        top_speed_kmh=s["top_speed_kmh"], accel_0_60mph_s=s["accel_0_60mph_s"], accel_0_100kmh_s=s["accel_0_100kmh_s"],
-        overspeed_s=s["overspeed_s"], clamped_steps=s.get("clamped_steps") or None,
-        soc_balance=s.get("soc_balance"), soc_runs=s.get("soc_runs"), fuel_soc_balanced_g=s.get("fuel_g_corrected"),
-    )
+    res.regime_time_s = {k: v for k, v in s["regime_time_s"].items() if v > 0.0}
+    res.regime_share = {k: (v / duration if duration > 0 else 0.0) for k, v in res.regime_time_s.items()}
+    res.clamped_steps = s.get("clamped_steps") or None
     ledger = s.get("ledger_j")
     if ledger is not None:
         ledger_figures(res, dict(ledger))
@@ -126,9 +119,6 @@ def result_from_summary(s: dict[str, Any], bag: str = "") -> AnalysisResult:
         res.battery_energy_change_j = -s["stored_energy_change_j"]
         res.battery_energy_source = "ledger" if ledger and "battery_chemical_j" in ledger else "soc"
         res.fuel_soc_corrected_g = s["fuel_g_soc_corrected"]
-        res.marginal_fuel_per_stored = s["marginal_fuel_per_stored"]
-        res.soc_energy_share = s["soc_energy_share"]
-        res.soc_flagged = s["soc_flagged"]
         res.fuel_soc_corrected_l_per_100km, res.mpg_us_soc_corrected = fuel_economy(
             s["fuel_g_soc_corrected"] / (s["fuel_density_kg_l"] * 1000.0), s["distance_m"])
     loop = s.get("loop") or {}

@@ -6,6 +6,7 @@ trajectory (engine on/off, speed, torque, SOC) for the ``dp`` strategy and ``ana
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 
 from hybrid_sim.cli import fail
@@ -24,8 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
 
-def _fail(msg: str) -> int:
-    return fail("optimal", msg)
+_fail = functools.partial(fail, "optimal")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -33,7 +33,8 @@ def main(args: argparse.Namespace) -> int:
 
     from hybrid_sim.cli.run import load_cycle_and_vehicle
     from hybrid_sim.optimal import DpGrid, solve
-    from hybrid_sim.optimal.trajectory import Trajectory, jsonable
+    from hybrid_sim.analysis.metrics import jsonable
+    from hybrid_sim.optimal.trajectory import Trajectory
 
     loaded = load_cycle_and_vehicle(args, _fail)
     if isinstance(loaded, int):

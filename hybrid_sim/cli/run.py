@@ -145,7 +145,7 @@ def main(args: argparse.Namespace) -> int:
         print("", file=sys.stderr)
     s = result.summary
     if args.json:
-        from hybrid_sim.optimal.trajectory import jsonable
+        from hybrid_sim.analysis.metrics import jsonable
 
         print(json.dumps(jsonable(s), sort_keys=True))
     else:

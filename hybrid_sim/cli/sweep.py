@@ -11,6 +11,7 @@ failed, 2 for a bad spec or option, 130 when interrupted.
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 
 from hybrid_sim.cli import fail
@@ -33,8 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _fail(msg: str) -> int:
-    return fail("sweep", msg)
+_fail = functools.partial(fail, "sweep")
 
 
 def main(args: argparse.Namespace) -> int:

@@ -37,8 +37,6 @@ from hybrid_sim.control.controller import equivalent_mass_kg
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.tables import BatteryTable, MachineTable
 
-LITRES_PER_US_GALLON = 3.785411784
-METRES_PER_MILE = 1609.344
 _INFEASIBLE = 1.0e7  # cost of an infeasible state or control, g (finite: interpolation stays defined)
 
 
@@ -223,6 +221,8 @@ _best_controls = jit.compile(_best_controls)
 def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None) -> DpResult:
     """Minimum fuel over ``cycle`` (a ``hybrid_sim.cycles.Cycle``) for parameter set ``params``,
     from ``soc_start`` back to it."""
+    from hybrid_sim.analysis.summary import economy
+
     grid = grid or DpGrid()
     grid.validate()
     t0 = time.perf_counter()
@@ -304,11 +304,10 @@ def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None)
     marginal = float(-(j0[k0 + 1] - j0[k0 - 1]) / (2.0 * grid.soc_step))
     fuel_g = fuel_raw + marginal * (soc[-1] - soc_start)
     dist = float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(t)))
-    litres = fuel_g / (params.engine.fuel_density_kg_per_l * 1000.0)
+    l_per_100km, mpg = economy(params, {"distance_m": dist}, fuel_g)
     summary = {
         "vehicle": params.name, "cycle": cycle.name, "fuel_g": fuel_g, "fuel_g_uncorrected": fuel_raw,
-        "fuel_l_per_100km": 100.0 * litres / (dist / 1000.0),
-        "mpg_us": (dist / METRES_PER_MILE) / (litres / LITRES_PER_US_GALLON) if litres > 0 else math.inf,
+        "fuel_l_per_100km": l_per_100km, "mpg_us": mpg,
         "distance_m": dist, "soc_start": float(soc_start), "soc_end": float(soc[-1]),
         "marginal_g_per_soc": marginal, "engine_starts": int(starts), "engine_on_s": float(np.sum(np.diff(t)[on])),
         "start_energy_j": plant.start_energy_j, "runtime_s": runtime,

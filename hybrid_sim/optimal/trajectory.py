@@ -7,12 +7,13 @@ starts at the sample; the last row holds zeros)."""
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from hybrid_sim.analysis.metrics import jsonable
 
 MAX_TRAJECTORY_BYTES = 64 * 1024 * 1024
 COLUMNS: tuple[str, ...] = ("t_s", "speed_mps", "soc", "engine_on", "engine_speed_rad_s", "engine_torque_nm", "bus_power_w", "fuel_g")
@@ -71,17 +72,3 @@ class Trajectory:
         if np.any(np.diff(cols["t_s"]) <= 0.0):
             raise TrajectoryError(f"optimal trajectory {str(p)!r}: t_s is not strictly increasing")
         return cls(obj["summary"], cols)
-
-
-def jsonable(x):
-    """A JSON-safe copy of ``x``: dict keys as strings, tuples as lists, numpy scalars as Python numbers,
-    non-finite floats as None."""
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    return x

@@ -40,27 +40,19 @@ def figures(summary: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _error_text(exc: BaseException) -> str:
+def error_text(exc: BaseException) -> str:
     """One line: the exception's class and the first line of its message."""
     text = str(exc).strip().splitlines()
     return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
 
 
 def _settings(strategy: str | None):
-    """The controller settings of a point: the defaults, with ``strategy`` as the energy
-    management's strategy when given (validated by the controller)."""
-    from dataclasses import fields, replace
-
+    """The default controller settings with ``strategy`` as the energy management's (validated by
+    the controller); None for the defaults."""
     from hybrid_sim.control.controller import ControllerSettings
     from hybrid_sim.control.energy import EnergyParams
 
-    if strategy is None:
-        return None
-    if "strategy" not in {f.name for f in fields(EnergyParams)}:
-        if strategy == "rule":
-            return None
-        raise ValueError(f"strategy {strategy!r} is not available (rule)")
-    return ControllerSettings(energy=replace(EnergyParams(), strategy=strategy))
+    return None if strategy is None else ControllerSettings(energy=EnergyParams(strategy=strategy))
 
 
 def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | None = None) -> dict[str, Any]:
@@ -91,13 +83,13 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
                               sink=sink)
         row.update(figures(result.summary))
     except Exception as exc:  # noqa: BLE001 - every failure of a point is that point's row
-        row["status"], row["error"] = STATUS_ERROR, _error_text(exc)
+        row["status"], row["error"] = STATUS_ERROR, error_text(exc)
     finally:
         if writer is not None:
             try:
                 writer.close()
             except Exception as exc:  # noqa: BLE001
-                row["status"], row["error"] = STATUS_ERROR, _error_text(exc)
+                row["status"], row["error"] = STATUS_ERROR, error_text(exc)
     row["wall_s"] = time.perf_counter() - t0
     row["cpu_s"] = time.process_time() - cpu0
     return row

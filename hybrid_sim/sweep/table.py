@@ -16,7 +16,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from hybrid_sim.sweep.point import ROW_KEYS, STATUS_ERROR, TIMING_KEYS
+from hybrid_sim.sweep.point import ROW_KEYS, TIMING_KEYS
 
 PARQUET_NAME = "results.parquet"
 CSV_NAME = "results.csv"
@@ -50,18 +50,6 @@ class PointStore:
         os.replace(tmp, path)
 
 
-def finished(rows: dict[str, dict[str, Any]], retry_failed: bool) -> set[str]:
-    """The point ids a re-run skips: every stored row, or only the successful ones."""
-    return {pid for pid, row in rows.items() if not (retry_failed and row.get("status") == STATUS_ERROR)}
-
-
-def ordered_columns(rows: list[dict[str, Any]], input_keys: tuple[str, ...]) -> list[str]:
-    """ROW_KEYS, the inputs, the figures (sorted by name), then TIMING_KEYS."""
-    skip = set(ROW_KEYS) | set(input_keys) | set(TIMING_KEYS)
-    figures = sorted({k for r in rows for k in r if k not in skip})
-    return [*ROW_KEYS, *input_keys, *figures, *TIMING_KEYS]
-
-
 def _arrow_column(values: list[Any]):
     """A pyarrow array of the values: its natural type, NaN/inf as null for floats; values of
     mixed types (e.g. a table parameter next to a number) as their JSON text."""
@@ -74,20 +62,15 @@ def _arrow_column(values: list[Any]):
         return pa.array([None if v is None else json.dumps(v, sort_keys=True) for v in cleaned], pa.string())
 
 
-def to_arrow(rows: list[dict[str, Any]], input_keys: tuple[str, ...]):
-    """The rows as a pyarrow Table, one column per key of any row (missing = null)."""
-    import pyarrow as pa
-
-    cols = ordered_columns(rows, input_keys)
-    return pa.table({c: _arrow_column([r.get(c) for r in rows]) for c in cols})
-
-
 def write_table(rows: list[dict[str, Any]], input_keys: tuple[str, ...], out: Path) -> tuple[Path, Path]:
     """Write the table as OUT/results.parquet and OUT/results.csv; returns both paths."""
+    import pyarrow as pa
     import pyarrow.csv as pcsv
     import pyarrow.parquet as pq
 
-    table = to_arrow(rows, input_keys)
+    skip = {*ROW_KEYS, *input_keys, *TIMING_KEYS}
+    figures = sorted({k for r in rows for k in r if k not in skip})
+    table = pa.table({c: _arrow_column([r.get(c) for r in rows]) for c in (*ROW_KEYS, *input_keys, *figures, *TIMING_KEYS)})
     parquet, csv = Path(out) / PARQUET_NAME, Path(out) / CSV_NAME
     for path, write in ((parquet, lambda p: pq.write_table(table, p)), (csv, lambda p: pcsv.write_csv(table, p))):
         tmp = path.with_name(path.name + ".tmp")
