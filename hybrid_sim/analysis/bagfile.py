@@ -1,11 +1,6 @@
-"""Reading rosbag2 MCAP bags into per-topic arrays of raw messages, without a ROS graph.
-
-The files are read by :func:`hybrid_sim.bag.reader.iter_chunks` (the project's one MCAP reader): whole
-decompressed chunks whose Message records it locates with numpy, so the cost per message is a few
-hundred nanoseconds. Here they are gathered into one :class:`RawTopic` per topic: log and publish
-times (ns) and the serialized CDR payloads back to back, ready for the columnar decoder in
-:mod:`hybrid_sim.analysis.columns`. Messages are in log-time order.
-"""
+"""Reading rosbag2 MCAP bags into per-topic arrays of raw messages (:class:`RawTopic`, log-time
+order) through :func:`hybrid_sim.bag.reader.iter_chunks`, the project's one MCAP reader
+(docs/analysis.md, "How a bag is read")."""
 
 from __future__ import annotations
 

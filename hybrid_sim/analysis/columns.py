@@ -1,24 +1,7 @@
-"""Columnar decoding of CDR messages: whole topics into numpy arrays, driven by the bag's schemas.
-
-Decoding every message with ``mcap_ros2``'s per-message decoder costs ~15–60 µs a message, too slow
-for an hour of 100 Hz data on half a dozen topics. Most of the simulator's messages have a fixed
-*shape*: the same strings (joint names, frame ids) and sequence lengths in every message, only the
-numbers change. For a given shape every numeric field sits at the same byte offset, so whole columns
-can be read with numpy at once.
-
-For each distinct shape (a *template*):
-
-1. its layout is computed from the schema in the bag (the definition parsed by rosbags' public
-   ``get_types_from_msg``), walking the template's bytes with the CDR rules ``mcap_ros2`` decodes with: alignment
-   relative to the 4-byte encapsulation header, u32 length prefixes for strings and sequences;
-2. the layout is **verified** against ``mcap_ros2.decoder.DecoderFactory``'s decoding of the same
-   template (every number and string must be equal), so a layout bug cannot go unnoticed;
-3. every message of the same length whose *structural* bytes (encapsulation header, length prefixes,
-   string contents) equal the template's has the same layout; its numbers are read by offset.
-
-Messages whose shape changes every time (e.g. diagnostics carrying numbers as strings) produce many
-templates; after ``max_templates`` the rest is left to the caller (``Columnar.leftover``), which
-decodes those messages one by one.
+"""Columnar decoding of CDR messages: whole topics into numpy arrays, by one byte layout per
+message shape computed from the bag's schema and verified against ``mcap_ros2``'s decoder; the
+messages no verified layout covers are left over (``Columnar.leftover``) to decode one by one
+(docs/analysis.md, "How a bag is read").
 """
 
 from __future__ import annotations

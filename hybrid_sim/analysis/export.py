@@ -1,12 +1,5 @@
-"""Export a bag's topics to CSV: one file per topic, one row per message, flattened fields.
-
-Columns: ``log_time_ns``, ``publish_time_ns``, then every field of the message flattened to a path
-(``header.stamp.sec``, ``pose.pose.position.x``, ``velocity[2]``, ``status[0].values[1].value``),
-in definition order. Floats are written with ``repr`` (round-trip exact). File names: the topic
-without its leading ``/``, remaining ``/`` replaced by ``__`` (``powertrain__joint_states.csv``).
-Topics that would share a file name (``/a/b``, ``/a__b``, ``/a/b/``) each get the first 8 hex digits
-of the SHA-1 of their full name appended (``a__b.3f2a9c1d.csv``): no file overwrites another.
-"""
+"""Export a bag's topics to CSV: one file per topic, one row per message, flattened fields
+(docs/analysis.md, "Export")."""
 
 from __future__ import annotations
 

@@ -1,12 +1,5 @@
-"""Scoring a recorded run against the fuel floor (``hybrid-sim analyze BAG --optimal [FILE]``).
-
-The floor is the DP's optimal trajectory for the same vehicle (``hybrid_sim.optimal``): read from
-FILE, or computed for the speed trace the car actually drove (the bag's odometry at 1 s) from the
-run's start SOC back to it. The score: the run's SOC-corrected fuel over the floor
-(``fuel_vs_optimal``, >= 1 for a physical controller), its charge balance, engine starts per km
-beside the optimum's, and its speed tracking error. Works for any controller's bag (the figures come
-from the powertrain's topics only).
-"""
+"""Scoring a recorded run against the DP's fuel floor (``hybrid-sim analyze BAG --optimal [FILE]``;
+docs/control.md, "Scoring a run")."""
 
 from __future__ import annotations
 

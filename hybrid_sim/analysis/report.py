@@ -1,17 +1,5 @@
-"""``--report DIR``: PNG plots (matplotlib, Agg backend) and one self-contained HTML page.
-
-Files written to DIR:
-
-- ``speed.png``       vehicle speed and target speed over time
-- ``shafts.png``      shaft speeds of all members (engine/carrier, planet, MG1/sun, MG2, wheel)
-- ``torques.png``     applied torques (JointState effort) and, if recorded, the commanded torques
-- ``battery.png``     SOC, current (BatteryState sign: negative = discharging) and voltage
-- ``regimes.png``     the regime timeline as coloured bands, with the speed
-- ``engine_map.png``  engine operating points over the BSFC map of the bag's vehicle (points only
-                      when the vehicle is unknown)
-- ``energy.png``      energy by component from the ledger
-- ``report.html``     the summary table, the JSON figures and every plot embedded as base64
-"""
+"""``--report DIR``: PNG plots (matplotlib, Agg backend) and one self-contained ``report.html``
+(the files: docs/analysis.md, "Report")."""
 
 from __future__ import annotations
 

@@ -1,12 +1,6 @@
-"""The simulator's topics of a bag as numpy time series (:class:`RunData`).
-
-Time axis: every series has ``t_s``, seconds relative to the run's start ``t0`` (the first header
-stamp of the state topics). Stamped topics use their header stamp (sim time); unstamped topics
-(``/controller/regime``) use the log time mapped onto the stamp clock through
-``/powertrain/joint_states``: the stamp of the latest joint state logged at or before it (robust to a
-recorder clock that lags and to wall-clock log times at any replay rate). When a stamped topic has all-zero stamps its log times
-are used instead.
-"""
+"""The simulator's topics of a bag as numpy time series (:class:`RunData`), in seconds from the
+run's first state stamp; the unstamped regime topic is put on the stamp clock through the joint
+states (docs/analysis.md, "Time axis")."""
 
 from __future__ import annotations
 

@@ -1,25 +1,6 @@
-"""The SOC correction (SAE J1711 style): one definition, used by ``run``, ``analyze`` and every
-report.
-
-A run whose battery ends with more (less) stored energy than it started with has burnt more (less)
-fuel than a charge-balanced run would. J1711 either iterates the test until the net energy change
-is small, or corrects the fuel by the fuel the energy change is worth. That worth is the vehicle's
-own fuel cost of stored energy, derived here from the plant at the run's own engine operating
-points, never a constant:
-
-    c = (Σ P_fuel / Σ ω_e·T_e)  /  η_store        (J of fuel per J stored)
-
-the engine's mean fuel per shaft energy over the run's fuelled samples, over the fuel-weighted mean
-share of extra shaft energy that the split stores: for one more N·m of engine torque at the same
-engine speed and wheel torque MG1 reacts it (ΔM3 = −ΔT/(1+i)), MG2 takes MG1's extra ring torque
-(ΔM4 = i·ΔM3, eq. 11 in steady state), the bus power changes by both machines' electric power change
-(their loss maps), and the battery stores ΔP_chem = ΔP_terminal · V_oc/(V_oc − 2·R·I) of it.
-
-The mean, not the incremental cost of one more N·m: a controller corrects a charge imbalance by
-running the engine longer as well as harder, and the running time pays the engine's friction and
-part-load losses (the Willans line's intercept) that the incremental cost leaves out (the two
-against balanced reruns: benchmarks/README.md, issue 11, session 6). Runs whose stored-energy
-change exceeds 1 % of their fuel energy are flagged (the J1711 tolerance on the net energy change).
+"""The SOC correction (SAE J1711 style), one definition for ``run``, ``analyze`` and every report:
+the fuel corrected by the stored-energy change at the run's own fuel cost of stored energy
+c = (Σ P_fuel / Σ ω_e·T_e) / η_store, J/J (docs/control.md, "The SOC correction").
 """
 
 from __future__ import annotations
@@ -96,13 +77,10 @@ def _cost_of(fuel_j: float, shaft_j: float, path: np.ndarray, weights: np.ndarra
 
 
 def marginal_fuel_per_stored(p, omega_engine, engine_nm, omega_mg1, mg1_nm, omega_mg2, mg2_nm, soc) -> float:
-    """The run's fuel cost of stored energy, J/J (arrays of equal length, SI): its engine's mean
-    fuel per shaft energy over the samples in which it is fuelled (an energy balance of the engine
-    runs longer or harder costs that, not the incremental cost of one more N·m: the running time a
-    charge deficit adds pays the engine's friction too), divided by the fuel-weighted mean share of
-    extra shaft energy that the plant's split stores at the run's own operating points (MG1
-    generating more, MG2 motoring less, the battery's I²R). A run that never fuels the engine is
-    valued at the engine's best-efficiency torque at its speed of best efficiency, car at rest."""
+    """The run's fuel cost of stored energy, J/J (arrays of equal length, SI): the engine's mean
+    fuel per shaft energy over its fuelled samples, over the fuel-weighted mean share of extra
+    shaft energy that the split stores at those operating points. A run that never fuels the
+    engine is valued at its best-efficiency point, car at rest."""
     w_e, t_e = np.asarray(omega_engine, float), np.asarray(engine_nm, float)
     fired = (t_e > 0.0) & (w_e >= p.engine.firing_speed_rad_s)
     idx = np.flatnonzero(fired)

@@ -1,10 +1,6 @@
-"""The figures of a headless run (:mod:`hybrid_sim.sim.headless`), beside the bag's (:mod:`.metrics`).
-
-:func:`summarize` turns the run's control-rate series into its summary (a flat dict, what ``run
---json`` prints and batch studies read); :func:`result_from_summary` gives that summary as an
-:class:`~.metrics.AnalysisResult`, so ``hybrid-sim run`` prints it through the one
-:func:`~.metrics.format_summary` that ``analyze`` uses.
-"""
+"""The figures of a headless run (:func:`summarize`, what ``run --json`` prints) and that summary as
+an :class:`~.metrics.AnalysisResult` (:func:`result_from_summary`), printed by the one
+:func:`~.metrics.format_summary`."""
 
 from __future__ import annotations
 

@@ -1,26 +1,7 @@
-"""The fuel floor: deterministic dynamic programming over a drive cycle on the quasi-static plant.
-
-State: (SOC, engine on/off) at each cycle sample; control over each 1 s step: engine off, or on at
-(speed, torque) from a grid. The quasi-static plant is the steady state of the dynamic one, built
-on the same component functions (``hybrid_sim.model.components``) and limits
-(``hybrid_sim.control.limits``) as the controller uses:
-
-- wheel torque F·r with F = m_eq·a + road load (eq. 21 with the reflected inertias), at the
-  step's mean speed; ring speed and torque through the final drive, plus the transaxle's spin
-  drag and mesh loss (the plant's τ_transaxle);
-- engine on: MG1 reacts the engine (M3 = −T/(1+i)), MG2 gives the rest (M4 = T_ring + i·M3),
-  eq. 11 in steady state; every machine, engine and battery limit with the controller's margins;
-- engine off: the engine stands still, or spins unfuelled at the lowest speed that keeps MG1
-  within its speed limit (its drag reacted by MG1); braking regenerates up to MG2's limit and the
-  controller's low-speed fade, friction takes the rest;
-- a start costs the battery energy MG1 spends cranking the engine to its firing speed (the
-  allocation's crank, with the ring at rest);
-- SOC: the battery's own current for the bus power (aux load included), dSOC = −I·dt/Q.
-
-The end SOC is held to the start SOC by a terminal penalty of ``end_soc_weight_g`` grams per unit
-SOC below or above it; ``fuel_g`` is then corrected to the exact start SOC with the DP's own
-marginal cost of stored energy (∂J/∂SOC, reported as ``marginal_g_per_soc``).
-"""
+"""The fuel floor: deterministic dynamic programming over a drive cycle on the quasi-static plant,
+the steady state of the dynamic one on the same component functions and controller limits; state
+(SOC, engine on/off), control over each 1 s step engine off or on at a grid (speed, torque)
+(docs/control.md, "The fuel floor")."""
 
 from __future__ import annotations
 

@@ -1,18 +1,5 @@
-"""Sweep specifications: a YAML mapping expanded into points, each the inputs of one headless run.
-
-A spec has a ``grid`` (every combination of its lists), ``points`` (a list of explicit points), or
-both; ``base`` gives the values every point starts from, ``plot`` the figure to plot, ``bag: true``
-a bag per point. An input key is one of :data:`RUN_INPUTS` or a dotted key of the vehicle's
-parameter set (``vehicle.mass_kg``, ``battery.capacity_ah``, ...: ``section.key`` of the vehicle
-YAML), applied through ``hybrid_sim.model.load_params(overrides=...)``, which validates it: a bad
-parameter value fails its point (an error row), not the spec.
-
-    base: {vehicle: prius_gen4, dt: 0.01}
-    grid:
-      vehicle.mass_kg: [1300, 1500]
-      cycle: [udds, hwfet]
-    plot: {figure: fuel_l_per_100km, x: vehicle.mass_kg, by: cycle}
-"""
+"""Sweep specifications: a YAML mapping (``grid``, ``points``, ``base``, ``plot``, ``bag``) expanded
+into points, each the inputs of one headless run (docs/sweep.md, "The spec")."""
 
 from __future__ import annotations
 

@@ -1,12 +1,5 @@
-"""A sweep's output folder: one JSON file per finished point (written as each point finishes, so an
-interrupted sweep loses nothing and a re-run skips what is there), and the table of every point of
-the spec in spec order, as Parquet (pyarrow) and CSV, plus the plot.
-
-    OUT/points/<point_id>.json    one row per finished point (the store resume reads)
-    OUT/results.parquet           the table
-    OUT/results.csv               the same table
-    OUT/<figure>.png              the figure against one or two swept inputs
-"""
+"""A sweep's output folder: one JSON row per finished point (resume), and the table of every point
+in spec order as Parquet and CSV (docs/sweep.md, "The output folder")."""
 
 from __future__ import annotations
 
