@@ -1,34 +1,27 @@
-"""Small reading helpers for rosbag2 MCAP bags (this project's, or any other writer's).
+"""The one MCAP reader of the project, tolerant of damaged files (docs/bags.md, "Reading and repair").
 
-``iter_messages(path)`` yields :class:`BagMessage` (topic, type, log/publish time in ns, sequence,
-the CDR bytes and, with ``decode=True``, the message decoded by ``mcap_ros2``) in file order. It
-walks the records itself, so it also reads a file cut short by a crash (``allow_truncated=True``):
-every complete chunk is used (its CRC checked when it has one), the cut one is not.
-``read_bag_info(path)`` summarises a bag (metadata, topics, counts, whether the file is complete).
-``iter_chunks(path)`` is the bulk path of the columnar analysis: the schemas and channels, then each
-chunk decompressed whole (:class:`RawChunk`, whose Message records are located with numpy, from the
-chunk's message index when it has one); chunks without a wanted topic are skipped by the summary's
-chunk index; a file without a summary is walked record by record.
-
-``path`` is a bag folder (with or without ``metadata.yaml``) or an ``.mcap`` file; :func:`bag_files`
-lists every file of a (possibly split) bag. Pure Python.
+:func:`salvage_records` walks a file's records; :func:`iter_messages` and :func:`read_bag_info` read
+with it up to the first damage, repair (:mod:`hybrid_sim.bag.repair`) past it. :func:`iter_chunks`
+is the bulk path of the columnar analysis (whole decompressed :class:`RawChunk` s). ``path`` is a
+bag folder (with or without ``metadata.yaml``) or an ``.mcap`` file. Pure Python.
 """
 
 from __future__ import annotations
 
+import mmap
 import os
 import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
+from io import BytesIO
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 from mcap.data_stream import ReadDataStream
-from mcap.exceptions import McapError, RecordLengthLimitExceeded
+from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
-from mcap.records import Channel, Chunk, ChunkIndex, Footer, Header, Message, Schema, Statistics
-from mcap.stream_reader import StreamReader
+from mcap.records import Channel, Chunk, ChunkIndex, Header, Message, Metadata, Schema, Statistics
 
 from hybrid_sim.bag.errors import BagReadError
 from hybrid_sim.bag.limits import SCHEMA_AND_CHANNEL, decompress_chunk, record_frames, records_in_chunk_data
@@ -42,7 +35,10 @@ __all__ = [
     "bag_files",
     "iter_chunks",
     "resolve_mcap_path",
-    "iter_records",
+    "DroppedRegion",
+    "SalvageReport",
+    "salvage_records",
+    "open_mapped",
     "iter_messages",
     "read_bag_info",
 ]
@@ -147,76 +143,292 @@ def resolve_mcap_path(path: str | os.PathLike[str]) -> Path:
     raise BagReadError(f"{p} holds {len(candidates)} .mcap files ({', '.join(c.name for c in candidates)}); name one")
 
 
-class _ExactReads:
-    """File wrapper whose ``read(n)`` returns exactly ``n`` bytes or raises (a cut record)."""
-
-    def __init__(self, handle: IO[bytes]) -> None:
-        self._handle = handle
-
-    def read(self, n: int = -1) -> bytes:
-        data = self._handle.read(n)
-        if n is not None and n >= 0 and len(data) < n:
-            raise _Truncated(self._handle.tell() - len(data), n)
-        return data
+# --- the record walker ------------------------------------------------------------------------
+_OP_HEADER, _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_CHUNK = 0x01, 0x02, 0x03, 0x04, 0x06
+_OP_CHUNK_INDEX, _OP_METADATA, _OP_STATISTICS, _OP_DATA_END = 0x08, 0x0C, 0x0B, 0x0F
+_SKIPPABLE = {0x08, 0x09, 0x0A, 0x0B, 0x0D, 0x0E}  # indexes, attachments, statistics, summary offsets
+_FOOTER_SIZE = 1 + 8 + 20
+_CHUNK_FIXED = 8 + 8 + 8 + 4 + 4  # start, end, uncompressed size, crc, compression string length
 
 
-class _Truncated(Exception):
-    def __init__(self, offset: int, wanted: int) -> None:
-        super().__init__(f"file ends inside a record at offset {offset} ({wanted} bytes wanted)")
+@dataclass(frozen=True)
+class DroppedRegion:
+    """Bytes ``[start, end)`` of the file that held no readable record."""
+
+    start: int
+    end: int
+    reason: str
+    lost_messages: dict[int, int] = field(default_factory=dict)  # channel id -> count, when known
+
+    @property
+    def size(self) -> int:
+        return self.end - self.start
 
 
-def iter_records(handle: IO[bytes], state: ScanState, *, validate_crcs: bool = True,
-                 raw_chunks: bool = False) -> Iterator[Any]:
-    """Yield the records of an MCAP stream in file order, chunks broken up into their records
-    (with ``raw_chunks``: a chunk's Schema and Channel records, then the chunk as a :class:`RawChunk`).
+@dataclass
+class SalvageReport:
+    """What :func:`salvage_records` found (filled in while iterating)."""
 
-    A chunk's records are yielded only once the whole chunk is read, decompressed and (when it
-    carries a CRC) validated. The walk stops at the footer (``state.complete``) or at the first
-    incomplete/invalid record (``state.problem`` says what and where; ``state.good_offset`` is the
-    end of the last good record).
-    """
-    handle.seek(0, os.SEEK_END)
-    state.file_size = handle.tell()
-    handle.seek(0)
-    reader = StreamReader(_ExactReads(handle), skip_magic=False, emit_chunks=True, record_size_limit=state.file_size)  # type: ignore[arg-type]
-    records = reader.records
-    while True:
-        start = handle.tell()
+    file_size: int = 0
+    header: Header | None = None
+    footer_ok: bool = False
+    data_end_seen: bool = False
+    summary_schemas: dict[int, Schema] = field(default_factory=dict)
+    summary_channels: dict[int, Channel] = field(default_factory=dict)
+    summary_message_count: int | None = None
+    chunks: int = 0  # chunks salvaged
+    good_offset: int = 0  # end of the last record read before the first damage
+    dropped: list[DroppedRegion] = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        """Nothing dropped, the data section closed (DataEnd) and a readable footer."""
+        return self.footer_ok and self.data_end_seen and not self.dropped
+
+    @property
+    def problem(self) -> str | None:
+        """Why the file is not complete (the first dropped region), None when it is."""
+        if self.dropped:
+            return self.dropped[0].reason
+        return None if self.complete else "no footer or summary"
+
+
+class _Bad(Exception):
+    """The record at an offset does not verify."""
+
+
+def _parse(kind: Any, body: memoryview) -> Any:
+    """Parse a record body with mcap's class and insist that it uses exactly the body."""
+    stream = ReadDataStream(BytesIO(body))
+    try:
+        record = kind.read(stream)
+    except Exception as exc:  # noqa: BLE001 - struct/unicode/EOF errors on a corrupt body
+        raise _Bad(f"corrupt {kind.__name__} record ({type(exc).__name__})") from None
+    if stream.count != len(body):
+        raise _Bad(f"corrupt {kind.__name__} record (its fields do not fill its length)")
+    return record
+
+
+def _framing(mm: Any, pos: int, limit: int) -> tuple[int, int]:
+    if pos + 9 > limit:
+        raise _Bad(f"file ends inside a record at offset {pos}")
+    opcode = mm[pos]
+    length = int.from_bytes(mm[pos + 1 : pos + 9], "little")
+    if pos + 9 + length > limit:
+        raise _Bad(f"record at offset {pos} (opcode {opcode:#04x}, {length} bytes) runs past the end of the data ({limit})")
+    return opcode, pos + 9 + length
+
+
+def _chunk_at(mm: Any, pos: int, limit: int, file_size: int, validate_crc: bool = True,
+              raw: bool = False) -> tuple[bytes, list[Any], int]:
+    """The chunk at ``pos``: its records area decompressed, its records (with ``raw``, the Schemas
+    and Channels only) and the end of its record."""
+    opcode, end = _framing(mm, pos, limit)
+    if opcode != _OP_CHUNK:
+        raise _Bad(f"no chunk at offset {pos}")
+    chunk = _parse(Chunk, memoryview(mm)[pos + 9 : end])
+    try:
+        data = decompress_chunk(chunk, file_size, validate_crc=validate_crc)
+        return data, records_in_chunk_data(data, SCHEMA_AND_CHANNEL) if raw else records_in_chunk_data(data), end
+    except BagReadError as exc:
+        raise _Bad(f"corrupt chunk at offset {pos}: {exc}") from None
+
+
+def _plausible_chunk_header(mm: Any, q: int, limit: int) -> bool:
+    """Cheap test of a candidate chunk start: the record, compression and data lengths agree."""
+    if q + 9 + _CHUNK_FIXED > limit:
+        return False
+    length = int.from_bytes(mm[q + 1 : q + 9], "little")
+    if length < _CHUNK_FIXED + 8 or q + 9 + length > limit:
+        return False
+    clen = int.from_bytes(mm[q + 9 + 28 : q + 9 + 32], "little")
+    if clen > 8 or q + 9 + _CHUNK_FIXED + clen + 8 > limit:
+        return False
+    data_at = q + 9 + _CHUNK_FIXED + clen
+    data_len = int.from_bytes(mm[data_at : data_at + 8], "little")
+    return data_len == length - _CHUNK_FIXED - clen - 8
+
+
+def _read_summary(mm: Any, size: int, report: SalvageReport) -> tuple[int, dict[int, ChunkIndex]]:
+    """Parse the footer and what can be read of the summary; returns (end of data, chunk index by offset)."""
+    index: dict[int, ChunkIndex] = {}
+    footer_at = size - len(MCAP_MAGIC) - _FOOTER_SIZE
+    if footer_at < len(MCAP_MAGIC) or mm[size - len(MCAP_MAGIC) :] != MCAP_MAGIC or mm[footer_at] != _OP_FOOTER:
+        return size, index
+    if int.from_bytes(mm[footer_at + 1 : footer_at + 9], "little") != 20:
+        return size, index
+    summary_start, _offsets, _crc = struct.unpack_from("<QQI", mm, footer_at + 9)
+    report.footer_ok = True
+    if summary_start == 0 or not len(MCAP_MAGIC) < summary_start <= footer_at:
+        return footer_at, index
+    pos = summary_start
+    view = memoryview(mm)
+    try:
+        while pos < footer_at:
+            opcode, end = _framing(mm, pos, footer_at)
+            body = view[pos + 9 : end]
+            if opcode == _OP_SCHEMA:
+                schema = _parse(Schema, body)
+                report.summary_schemas[schema.id] = schema
+            elif opcode == _OP_CHANNEL:
+                channel = _parse(Channel, body)
+                report.summary_channels[channel.id] = channel
+            elif opcode == _OP_CHUNK_INDEX:
+                ci = _parse(ChunkIndex, body)
+                index[ci.chunk_start_offset] = ci
+            elif opcode == _OP_STATISTICS:
+                report.summary_message_count = _parse(Statistics, body).message_count
+            pos = end
+    except _Bad:
+        pass  # the readable part of the summary is used; every indexed chunk is verified anyway
+    return summary_start, index
+
+
+def _lost_from_index(mm: Any, ci: ChunkIndex | None, limit: int) -> dict[int, int]:
+    """Messages per channel of a dropped chunk, from its MessageIndex records (stored uncompressed)."""
+    if ci is None:
+        return {}
+    lost: dict[int, int] = {}
+    view = memoryview(mm)
+    for channel_id, offset in ci.message_index_offsets.items():
         try:
-            record = next(records)
-        except StopIteration:
-            state.complete = True
-            state.good_offset = handle.tell()
-            return
-        except _Truncated as exc:
-            state.problem = str(exc)
-            return
-        except RecordLengthLimitExceeded as exc:
-            state.problem = f"record at offset {start} runs past the end of the file ({state.file_size} bytes): {exc}"
-            return
-        except Exception as exc:  # noqa: BLE001 - McapError, struct/zstd/unicode errors on garbage
-            state.problem = f"invalid record at offset {start}: {type(exc).__name__}: {exc}"
-            return
-        if isinstance(record, Chunk):
-            try:
-                data = decompress_chunk(record, state.file_size, validate_crc=validate_crcs)
-                inner = records_in_chunk_data(data, SCHEMA_AND_CHANNEL) if raw_chunks else records_in_chunk_data(data)
-            except BagReadError as exc:
-                state.problem = f"corrupt chunk at offset {start}: {exc}"
+            opcode, end = _framing(mm, offset, limit)
+            if opcode != _OP_MESSAGE_INDEX:
+                return {}
+            body = view[offset + 9 : end]
+            cid, records_length = struct.unpack_from("<HI", body, 0)
+            if cid != channel_id or 6 + records_length != len(body) or records_length % 16:
+                return {}
+            lost[channel_id] = records_length // 16
+        except (_Bad, struct.error):
+            return {}
+    return lost
+
+
+def _message_index_ok(body: memoryview) -> bool:
+    if len(body) < 6:
+        return False
+    _cid, records_length = struct.unpack_from("<HI", body, 0)
+    return 6 + records_length == len(body) and records_length % 16 == 0
+
+
+def salvage_records(mm: Any, report: SalvageReport, *, stop_at_damage: bool = False, validate_crc: bool = True,
+                    raw_chunks: bool = False) -> Iterator[Any]:
+    """Yield the Header, Schema, Channel, Message and Metadata records that verify, in file order
+    (with ``raw_chunks``: a chunk's Schemas and Channels, then the chunk as a :class:`RawChunk`).
+
+    ``mm`` is the whole file (``bytes`` or an ``mmap``). Past a record that does not verify the walk
+    resynchronises on the next chunk that does (docs/bags.md), or ends with ``stop_at_damage``;
+    ``report.dropped`` lists what was skipped. Raises :class:`BagReadError` when the file does not
+    start with the MCAP magic and a Header record.
+    """
+    size = len(mm)
+    report.file_size = size
+    if size < len(MCAP_MAGIC) or mm[: len(MCAP_MAGIC)] != MCAP_MAGIC:
+        raise BagReadError(f"not an MCAP file (bad magic, {size} bytes)")
+    view = memoryview(mm)
+    try:
+        opcode, pos = _framing(mm, len(MCAP_MAGIC), size)
+        if opcode != _OP_HEADER:
+            raise _Bad("the first record is not an MCAP header")
+        report.header = _parse(Header, view[len(MCAP_MAGIC) + 9 : pos])
+    except _Bad as exc:
+        raise BagReadError(f"no MCAP header could be read ({exc})") from None
+    yield report.header
+    limit, index = _read_summary(mm, size, report)
+    while pos < limit:
+        report.good_offset = pos
+        try:
+            opcode, end = _framing(mm, pos, limit)
+            body = view[pos + 9 : end]
+            if opcode == _OP_CHUNK:
+                data, inner, end = _chunk_at(mm, pos, limit, size, validate_crc, raw_chunks)
+                report.chunks += 1
+                yield from inner
+                if raw_chunks:
+                    yield RawChunk(pos, data)
+            elif opcode == _OP_SCHEMA:
+                yield _parse(Schema, body)
+            elif opcode == _OP_CHANNEL:
+                yield _parse(Channel, body)
+            elif opcode == _OP_MESSAGE:
+                if len(body) < 22:
+                    raise _Bad(f"corrupt Message record at offset {pos}")
+                yield Message.read(ReadDataStream(BytesIO(body)), len(body))
+            elif opcode == _OP_METADATA:
+                yield _parse(Metadata, body)
+            elif opcode == _OP_MESSAGE_INDEX:
+                if not _message_index_ok(body):
+                    raise _Bad(f"corrupt MessageIndex record at offset {pos}")
+            elif opcode == _OP_DATA_END:
+                report.data_end_seen = True
+                report.good_offset = size if report.footer_ok else end
                 return
-            state.chunks += 1
-            state.good_offset = handle.tell()
-            yield from inner
-            if raw_chunks:
-                yield RawChunk(start, data)
-            continue
-        if isinstance(record, Header):
-            state.header = record
-        state.good_offset = handle.tell()
-        yield record
-        if isinstance(record, Footer):
-            # StreamReader reads the closing magic after the footer; the next call ends the walk.
-            continue
+            elif opcode == _OP_FOOTER or opcode not in _SKIPPABLE:
+                raise _Bad(f"unexpected record (opcode {opcode:#04x}) at offset {pos}")
+            pos = end
+        except _Bad as exc:
+            reason = str(exc) if "offset" in str(exc) else f"{exc} at offset {pos}"
+            nxt = None if stop_at_damage else _resynchronise(mm, pos, limit, size, index)
+            report.dropped.append(
+                DroppedRegion(pos, limit if nxt is None else nxt, reason, _lost_from_index(mm, index.get(pos), limit))
+            )
+            if nxt is None:
+                return
+            pos = nxt
+    report.good_offset = pos
+
+
+def _resynchronise(mm: Any, pos: int, limit: int, size: int, index: dict[int, ChunkIndex]) -> int | None:
+    """Offset of the next chunk after ``pos`` that verifies, or None."""
+    def verifies(offset: int) -> bool:
+        try:
+            _chunk_at(mm, offset, limit, size)
+        except _Bad:
+            return False
+        return True
+
+    for offset in sorted(o for o in index if pos < o < limit):
+        if verifies(offset):
+            return offset
+    q = pos
+    while True:
+        q = mm.find(b"\x06", q + 1, limit)
+        if q < 0:
+            return None
+        if _plausible_chunk_header(mm, q, limit) and verifies(q):
+            return q
+
+
+def open_mapped(path: Any) -> Any:
+    """The file mapped read-only (``b""`` for an empty file); close it with :func:`close_mapped`."""
+    with open(path, "rb") as handle:
+        size = handle.seek(0, 2)
+        if size == 0:
+            return b""
+        return mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ)
+
+
+def close_mapped(mm: Any) -> None:
+    """Unmap what :func:`open_mapped` mapped (a record still referencing it keeps it until collected)."""
+    if hasattr(mm, "close"):
+        try:
+            mm.close()
+        except BufferError:
+            pass
+
+
+def _scan(mm: Any, state: ScanState, *, validate_crc: bool = True, raw_chunks: bool = False) -> Iterator[Any]:
+    """:func:`salvage_records` up to the first damage; what it found goes into ``state``."""
+    report = SalvageReport(file_size=len(mm))
+    try:
+        yield from salvage_records(mm, report, stop_at_damage=True, validate_crc=validate_crc, raw_chunks=raw_chunks)
+        state.problem = report.problem
+    except BagReadError as exc:  # no magic or header
+        state.problem = str(exc)
+    finally:
+        state.file_size, state.header, state.chunks = report.file_size, report.header, report.chunks
+        state.complete, state.good_offset = report.complete, report.good_offset
 
 
 def _gather_u64(buf: np.ndarray, offsets: np.ndarray) -> np.ndarray:
@@ -340,9 +552,13 @@ def iter_chunks(
                     "'hybrid-sim bag repair' can rebuild it (or read it as it is with --allow-truncated)") from None
             summary = None
         if summary is None or not summary.chunk_indexes:
-            for record in iter_records(handle, state, validate_crcs=False, raw_chunks=True):
-                if isinstance(record, (Schema, Channel, Message, RawChunk)):
-                    yield record
+            mm = mmap.mmap(handle.fileno(), 0, access=mmap.ACCESS_READ)
+            try:
+                for record in _scan(mm, state, validate_crc=False, raw_chunks=True):
+                    if isinstance(record, (Schema, Channel, Message, RawChunk)):
+                        yield record
+            finally:
+                close_mapped(mm)
             if not state.complete and not (allow_truncated and summary is None):
                 raise BagReadError(f"{path}: truncated or corrupt MCAP ({state.problem})")
             return
@@ -368,13 +584,15 @@ def iter_chunks(
 
 
 def _walk(mcap_path: Path, state: ScanState) -> Iterator[Any]:
-    """:func:`iter_records` of the file at ``mcap_path`` (one-line :class:`BagReadError` if it cannot be opened)."""
+    """:func:`_scan` of the file at ``mcap_path`` (one-line :class:`BagReadError` if it cannot be opened)."""
     try:
-        handle = open(mcap_path, "rb")
+        mm = open_mapped(mcap_path)
     except OSError as exc:
         raise BagReadError(f"cannot open {mcap_path}: {exc.strerror or exc}") from None
-    with handle:
-        yield from iter_records(handle, state)
+    try:
+        yield from _scan(mm, state)
+    finally:
+        close_mapped(mm)
 
 
 def _decoder_factory():

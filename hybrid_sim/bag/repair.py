@@ -1,6 +1,6 @@
 """Rebuild a damaged bag (SIGKILL, power loss, full disk, flipped bytes) without losing what reads.
 
-``repair_bag(path)`` salvages every record that verifies (:mod:`hybrid_sim.bag.salvage`) into a new,
+``repair_bag(path)`` salvages every record that verifies (:func:`hybrid_sim.bag.reader.salvage_records`) into a new,
 complete file written with the ``mcap`` library, then ``metadata.yaml`` from what the file holds;
 the result lists every dropped byte range with its reason. It touches only files inside the bag
 folder, keeps the originals (``<file>.orig``, never overwritten) and replaces them only once the new
@@ -22,8 +22,7 @@ from mcap.writer import Writer as McapWriter
 
 from hybrid_sim.bag.errors import BagError, BagPathError, BagReadError, BagRepairError
 from hybrid_sim.bag.metadata import METADATA_FILE, BagMetadata, TopicInfo, parse_qos_profiles
-from hybrid_sim.bag.reader import resolve_mcap_path
-from hybrid_sim.bag.salvage import DroppedRegion, SalvageReport, open_mapped, salvage_records
+from hybrid_sim.bag.reader import DroppedRegion, SalvageReport, close_mapped, open_mapped, resolve_mcap_path, salvage_records
 from hybrid_sim.safe_yaml import YamlError, load_yaml
 
 __all__ = ["MAX_BACKUPS", "RepairResult", "repair_bag"]
@@ -308,17 +307,13 @@ def repair_bag(
                 tmp.unlink()
             except OSError:
                 pass
-        if hasattr(mm, "close"):
-            try:
-                mm.close()
-            except BufferError:
-                pass  # a record still references the mapping; it is unmapped when collected
+        close_mapped(mm)
     dropped = list(report.dropped)
     return RepairResult(
         mcap_path=mcap_path,
         was_complete=was_complete,
         rewritten=rewrite,
-        problem=dropped[0].reason if dropped else (None if report.complete else "no footer or summary"),
+        problem=report.problem,
         original_size=report.file_size,
         messages=state.messages,
         chunks_read=report.chunks,
