@@ -11,7 +11,10 @@
    ``2016_TOYOTA_Prius_Two.yaml`` + ``udds.csv`` and runs ``SimDrive(veh, cyc).walk()``; beside
    them two floors: a process that imports what a headless run imports, loads the vehicle and
    makes one call of a compiled function (numba loads its cached code and initialises itself:
-   the fixed cost before any run), and one that only imports numpy and numba;
+   the fixed cost before any run), and one that only imports numpy and numba. ``--bytecode``
+   runs them with Python's bytecode cache on (in a temporary ``PYTHONPYCACHEPREFIX``, as an
+   installed package has it) where the environment sets ``PYTHONDONTWRITEBYTECODE``;
+   ``--compare DIR`` adds the same commands with ``PYTHONPATH=DIR`` (another checkout), interleaved;
 3. ``hybrid-sim run --headless --out DIR`` (writes the bag) against the same run without ``--out``
    (wall, and the processes' CPU time, user + sys, which a loaded machine inflates less);
 4. the bag writer alone, in-process: the messages of the first 300 s of UDDS (recorded once from
@@ -35,6 +38,7 @@ after each block.
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import shutil
 import subprocess
@@ -67,14 +71,16 @@ sd.walk()
 """
 
 
-def timed_process(argv: list[str]) -> float:
-    """Wall time of one process from spawn to exit; raises if it fails."""
+def timed_process(argv: list[str], env: dict[str, str] | None = None, cwd: Path | None = None) -> tuple[float, float]:
+    """(wall time from spawn to exit, CPU time user + sys) of one process, s; raises if it fails."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    r = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    r = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env, cwd=cwd)
     wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if r.returncode != 0:
         raise RuntimeError(f"{argv[:4]}... exited {r.returncode}: {r.stderr.strip().splitlines()[-1:]}")
-    return wall
+    return wall, after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
 
 
 def in_process(vehicle: str, repeats: int, python_loop: bool) -> None:
@@ -107,29 +113,55 @@ def in_process(vehicle: str, repeats: int, python_loop: bool) -> None:
     print(f"# load {load_now()}")
 
 
-def processes(vehicle: str, repeats: int, fastsim_python: str | None) -> None:
+def bytecode_env(prefix: Path) -> dict[str, str]:
+    """This environment with Python's bytecode cache on, in ``prefix`` (as an installed package has
+    it: pip compiles on install), whatever ``PYTHONDONTWRITEBYTECODE`` says here."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    return {**env, "PYTHONPYCACHEPREFIX": str(prefix)}
+
+
+def processes(vehicle: str, repeats: int, fastsim_python: str | None, compare: str | None, bytecode: bool) -> None:
     cli = [str(Path(sys.executable).parent / "hybrid-sim"), "run", "--headless", "--quiet", "--vehicle", vehicle,
            "--cycle", "udds"]
-    print(f"\n## 2. whole processes, UDDS, interleaved, median of {repeats} (load {load_now()})")
-    timed_process([*cli, "--dt", "0.01"])  # warm the numba cache and the page cache
-    rows: dict[str, list[float]] = {"hybrid-sim run --headless (1 ms)": [], "hybrid-sim run --headless --dt 0.01": [],
-                                    "floor: imports + vehicle + 1st compiled call": [], "floor: import numpy, numba": []}
+    cache = Path(tempfile.mkdtemp(prefix="bench_fast_runs_pyc_"))
+    env = bytecode_env(cache) if bytecode else None
+    trees = [("", env)]
+    if compare:  # the same commands with another checkout first on the path
+        trees.append((" [--compare]", {**(env or os.environ), "PYTHONPATH": compare}))
+    bytecode_note = ("bytecode cached (PYTHONPYCACHEPREFIX, a warm-up writes it)" if bytecode else
+                     f"PYTHONDONTWRITEBYTECODE={os.environ.get('PYTHONDONTWRITEBYTECODE', '')!r} as inherited")
+    print(f"\n## 2. whole processes, UDDS, interleaved, median of {repeats}, {bytecode_note} (load {load_now()})")
+    if compare:
+        print(f"# [--compare]: PYTHONPATH={compare}")
+    commands: dict[str, tuple[list[str], dict[str, str] | None]] = {}
+    for tag, tree_env in trees:
+        commands[f"hybrid-sim run --headless (1 ms){tag}"] = (cli, tree_env)
+        commands[f"hybrid-sim run --headless --dt 0.01{tag}"] = ([*cli, "--dt", "0.01"], tree_env)
+        commands[f"floor: imports + vehicle + 1st compiled call{tag}"] = ([sys.executable, "-c", FLOOR], tree_env)
+    commands["floor: import numpy, numba"] = ([sys.executable, "-c", NUMBA_FLOOR], env)
     if fastsim_python:
-        rows["FASTSim 3.1.0 process (load + walk())"] = []
-        timed_process([fastsim_python, "-c", FASTSIM_WALK])
-    for _ in range(repeats):
-        rows["hybrid-sim run --headless (1 ms)"].append(timed_process(cli))
-        rows["hybrid-sim run --headless --dt 0.01"].append(timed_process([*cli, "--dt", "0.01"]))
-        rows["floor: imports + vehicle + 1st compiled call"].append(timed_process([sys.executable, "-c", FLOOR]))
-        rows["floor: import numpy, numba"].append(timed_process([sys.executable, "-c", NUMBA_FLOOR]))
-        if fastsim_python:
-            rows["FASTSim 3.1.0 process (load + walk())"].append(timed_process([fastsim_python, "-c", FASTSIM_WALK]))
+        commands["FASTSim 3.1.0 process (load + walk())"] = ([fastsim_python, "-c", FASTSIM_WALK], env)
+    try:
+        for argv, cmd_env in commands.values():  # warm the numba caches, the bytecode and the page cache
+            timed_process(argv if argv is not cli else [*cli, "--dt", "0.01"], cmd_env, cache)
+        rows: dict[str, list[float]] = {name: [] for name in commands}
+        cpus: dict[str, list[float]] = {name: [] for name in commands}
+        for _ in range(repeats):
+            for name, (argv, cmd_env) in commands.items():
+                wall, cpu_s = timed_process(argv, cmd_env, cache)  # not in a checkout: `python -c` puts the cwd first
+                rows[name].append(wall)
+                cpus[name].append(cpu_s)
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
     for name, walls in rows.items():
-        print(f"{name:<46} median {median(walls):6.2f} s  (min {min(walls):.2f}, max {max(walls):.2f})")
+        print(f"{name:<57} median {median(walls):6.2f} s  (min {min(walls):.2f}, max {max(walls):.2f}); "
+              f"CPU median {median(cpus[name]):.2f} s")
     if fastsim_python:
-        ref = median(rows["FASTSim 3.1.0 process (load + walk())"])
-        for name in ("hybrid-sim run --headless (1 ms)", "hybrid-sim run --headless --dt 0.01"):
-            print(f"RATIO {name} / FASTSim process = {median(rows[name]) / ref:.1f} (target <= 2, stretch <= 1)")
+        fastsim = "FASTSim 3.1.0 process (load + walk())"
+        for name in rows:
+            if name.startswith("hybrid-sim"):
+                print(f"RATIO {name} / FASTSim process = {median(rows[name]) / median(rows[fastsim]):.2f} wall, "
+                      f"{median(cpus[name]) / median(cpus[fastsim]):.2f} CPU (target <= 2, stretch <= 1)")
     else:
         print("FASTSim: no --fastsim-python given: no reference")
     print(f"# load {load_now()}")
@@ -147,10 +179,8 @@ def bag_cost(vehicle: str, repeats: int, window_s: float | None) -> None:
     cpu: dict[bool, list[float]] = {False: [], True: []}
 
     def timed(argv: list[str], out: bool) -> float:
-        before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        wall = timed_process(argv)
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)
-        cpu[out].append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+        wall, cpu_s = timed_process(argv)
+        cpu[out].append(cpu_s)
         return wall
 
     try:
@@ -243,6 +273,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="1 repeat; --out on the first 300 s of UDDS")
     ap.add_argument("--only", choices=("inprocess", "processes", "bag", "writer"), action="append")
     ap.add_argument("--no-python-loop", action="store_true", help="section 1 without the Python loop's figures")
+    ap.add_argument("--compare", metavar="DIR", help="section 2 also runs its commands with PYTHONPATH=DIR "
+                                                      "(another checkout), interleaved")
+    ap.add_argument("--bytecode", action="store_true", help="section 2's processes with a bytecode cache (in a temporary "
+                                                            "PYTHONPYCACHEPREFIX), even where PYTHONDONTWRITEBYTECODE is set")
     args = ap.parse_args(argv)
     repeats = 1 if args.quick else args.repeats
     print("# bench_fast_runs: issue 12 single-run figures, side by side in one run")
@@ -251,7 +285,7 @@ def main(argv: list[str] | None = None) -> int:
     if "inprocess" in only:
         in_process(args.vehicle, repeats, not args.no_python_loop)
     if "processes" in only:
-        processes(args.vehicle, repeats, args.fastsim_python)
+        processes(args.vehicle, repeats, args.fastsim_python, args.compare, args.bytecode)
     if "bag" in only:
         bag_cost(args.vehicle, repeats, 300.0 if args.quick else None)
     if "writer" in only:

@@ -80,13 +80,30 @@ def cache_dir() -> Path:
     return cache_base() / f"numba-{source_key()}"
 
 
+@functools.cache
+def _numba() -> Any:
+    """numba, its array-math module imported with ``scipy.linalg`` hidden when not yet imported.
+
+    That module imports ``scipy.linalg`` (0.13 s of CPU, a quarter of numba's import and set-up
+    before the first call) only to choose how ``np.correlate``/``np.convolve`` compile (BLAS or a plain
+    loop); no kernel calls them. Later imports of ``scipy.linalg`` are unaffected."""
+    import numba
+
+    if "scipy.linalg" not in sys.modules:
+        sys.modules["scipy.linalg"] = None  # type: ignore[assignment]  # `import scipy.linalg...` raises ImportError
+        try:
+            import numba.np.arraymath  # noqa: F401
+        finally:
+            del sys.modules["scipy.linalg"]
+    return numba
+
+
 def compile(fn: F, inline: bool = False) -> F:  # noqa: A001 - the module's verb
     """``fn`` compiled with ``numba.njit(cache=True)`` into :func:`cache_dir` (``inline``: inlined
     into its compiled callers), or ``fn`` itself when not :func:`enabled`."""
     if not enabled():
         return fn
-    import numba
-
+    numba = _numba()
     config: Any = numba.config  # its settings are module attributes set from the environment at import
     saved = config.CACHE_DIR  # read by numba when the function's cache is set up, here
     config.CACHE_DIR = str(cache_dir())
