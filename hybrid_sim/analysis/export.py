@@ -32,27 +32,14 @@ def csv_names(topics: list[str]) -> dict[str, str]:
             for t, name in plain.items()}
 
 
-def _expand(seg_strings: dict[str, Any], seg_cols: dict[str, np.ndarray]) -> tuple[list[str], list[Any]]:
-    """Column names and per-column values (constant or array) of one template segment."""
-    names: list[str] = []
-    values: list[Any] = []
-    for path, val in seg_strings.items():
-        if isinstance(val, list):
-            for k, s in enumerate(val):
-                names.append(f"{path}[{k}]")
-                values.append(s)
-        else:
-            names.append(path)
-            values.append(val)
-    for path, col in seg_cols.items():
-        if col.ndim == 1:
-            names.append(path)
-            values.append(col)
-        else:
-            for k in range(col.shape[1]):
-                names.append(f"{path}[{k}]")
-                values.append(col[:, k])
-    return names, values
+def _expand(strings: dict[str, Any], columns: dict[str, np.ndarray]) -> list[tuple[str, Any]]:
+    """(column name, constant or array of values) of one template segment's fields."""
+    out: list[tuple[str, Any]] = []
+    for path, val in strings.items():
+        out += [(f"{path}[{k}]", v) for k, v in enumerate(val)] if isinstance(val, list) else [(path, val)]
+    for path, col in columns.items():
+        out += [(path, col)] if col.ndim == 1 else [(f"{path}[{k}]", col[:, k]) for k in range(col.shape[1])]
+    return out
 
 
 def _fmt(v: Any) -> Any:
@@ -63,52 +50,27 @@ def _fmt(v: Any) -> Any:
     return v
 
 
-def _topic_rows(raw: RawTopic) -> tuple[list[str], list[list[Any]]]:
-    n = len(raw)
-    per_msg: list[dict[str, Any] | None] = [None] * n
-    order: dict[str, None] = {}
-    col = decode_columns(raw)
-    seg_data = []
-    for seg in col.segments:
-        names, values = _expand(seg.strings, seg.columns)
-        # field order as in the definition: rebuild from the template's flattened decode
-        for nm in names:
-            order.setdefault(nm, None)
-        seg_data.append((seg.indices, names, values))
-    if col.leftover.size:
-        dec = decoder_for(raw)
-        for i in col.leftover.tolist():
-            flat = flatten_message(dec(raw.message_bytes(i)))
-            per_msg[i] = flat
-            for nm in flat:
-                order.setdefault(nm, None)
-    columns = list(order)
-    index = {c: k for k, c in enumerate(columns)}
-    rows: list[list[Any]] = [[""] * len(columns) for _ in range(n)]
-    for idx, names, values in seg_data:
-        for nm, val in zip(names, values):
-            k = index[nm]
-            if isinstance(val, np.ndarray):
-                lst = val.tolist()
-                for r, v in zip(idx.tolist(), lst):
-                    rows[r][k] = _fmt(v)
-            else:
-                for r in idx.tolist():
-                    rows[r][k] = val
-    for i, decoded in enumerate(per_msg):
-        if decoded is not None:
-            for nm, v in decoded.items():
-                rows[i][index[nm]] = _fmt(v)
-    return columns, rows
-
-
-def _definition_order(raw: RawTopic, columns: list[str]) -> list[str]:
-    """Order the columns as the message definition does (a decoded first message gives the order)."""
+def _topic_rows(raw: RawTopic) -> tuple[list[str], list[dict[str, Any]]]:
+    """The topic's columns in definition order (those of its first message, then the others as
+    they appear) and one ``{column: cell}`` per message."""
     if len(raw) == 0:
-        return columns
-    first = list(flatten_message(decoder_for(raw)(raw.message_bytes(0))))
-    rank = {c: k for k, c in enumerate(first)}
-    return sorted(columns, key=lambda c: (rank.get(c, len(rank)), columns.index(c)))
+        return [], []
+    rows: list[dict[str, Any]] = [{} for _ in range(len(raw))]
+    col = decode_columns(raw)
+    seen: dict[str, None] = {}
+    for seg in col.segments:
+        idx = seg.indices.tolist()
+        for nm, val in _expand(seg.strings, seg.columns):
+            seen.setdefault(nm, None)
+            for r, v in zip(idx, val.tolist() if isinstance(val, np.ndarray) else [val] * len(idx)):
+                rows[r][nm] = _fmt(v)
+    dec = decoder_for(raw)
+    for i in col.leftover.tolist():
+        rows[i] = {nm: _fmt(v) for nm, v in flatten_message(dec(raw.message_bytes(i))).items()}
+        seen.update(dict.fromkeys(rows[i]))
+    rank = {c: k for k, c in enumerate(flatten_message(dec(raw.message_bytes(0))))}
+    appearance = list(seen)
+    return sorted(appearance, key=lambda c: (rank.get(c, len(rank)), appearance.index(c))), rows
 
 
 @reraise_corrupt
@@ -125,13 +87,11 @@ def export_csv(bag: str | Path, out_dir: str | Path, topics: list[str] | None = 
     names = csv_names(sorted(contents.topics))
     for topic, raw in sorted(contents.topics.items()):
         columns, rows = _topic_rows(raw)
-        ordered = _definition_order(raw, columns)
-        perm = [columns.index(c) for c in ordered]
         path = out / names[topic]
         with open(path, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
-            w.writerow(["log_time_ns", "publish_time_ns", *ordered])
+            w.writerow(["log_time_ns", "publish_time_ns", *columns])
             for i, row in enumerate(rows):
-                w.writerow([int(raw.log_time_ns[i]), int(raw.publish_time_ns[i]), *(row[k] for k in perm)])
+                w.writerow([int(raw.log_time_ns[i]), int(raw.publish_time_ns[i]), *(row.get(c, "") for c in columns)])
         written[topic] = path
     return written

@@ -64,7 +64,7 @@ class Cycle:
     def __post_init__(self) -> None:
         t = np.array(self.time_s, dtype=float)
         v = np.array(self.speed_mps, dtype=float)
-        _validate(t, v, self.name, allow_negative_speed=True)
+        _validate(t, v, self.name)
         t.setflags(write=False)
         v.setflags(write=False)
         object.__setattr__(self, "time_s", t)
@@ -115,7 +115,8 @@ class Cycle:
         return Cycle(f"{self.name}[{start_s:g}:{end_s:g}]", tt - start_s, vv, self.full_demand)
 
 
-def _validate(t: np.ndarray, v: np.ndarray, name: str, *, allow_negative_speed: bool) -> None:
+def _validate(t: np.ndarray, v: np.ndarray, name: str) -> None:
+    """Raise CycleError unless (t s, v m/s) is a trace a Cycle can hold (negative speeds allowed)."""
     if t.ndim != 1 or t.shape != v.shape:
         raise CycleError(f"{name}: time_s and speed_mps must be 1-D arrays of the same length")
     if t.size < 2:
@@ -131,10 +132,6 @@ def _validate(t: np.ndarray, v: np.ndarray, name: str, *, allow_negative_speed: 
     if bad.size:
         k = int(bad[0]) + 1
         raise CycleError(f"{name}: time_s not strictly increasing at sample {k} ({t[k - 1]:g} -> {t[k]:g})")
-    if not allow_negative_speed:
-        bad = np.flatnonzero(v < 0.0)
-        if bad.size:
-            raise CycleError(f"{name}: negative speed_mps {v[bad[0]]:g} at sample {bad[0]}")
     bad = np.flatnonzero(np.abs(v) > MAX_CYCLE_SPEED_MPS)
     if bad.size:
         raise CycleError(
@@ -185,10 +182,7 @@ def _read_csv(text: str, name: str) -> Cycle:
             raise CycleError(f"{name}: line {line}: time_s not strictly increasing ({times[-1]:g} -> {tk:g})")
         times.append(tk)
         speeds.append(vk)
-    t = np.array(times, dtype=float)
-    v = np.array(speeds, dtype=float)
-    _validate(t, v, name, allow_negative_speed=False)
-    return Cycle(name, t, v)
+    return Cycle(name, np.array(times, dtype=float), np.array(speeds, dtype=float))  # validated by Cycle
 
 
 def _read_cycle_file(path: Path, key: str) -> str:

@@ -284,7 +284,7 @@ def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None)
     k0 = min(max(k0, 1), n_soc - 2)
     marginal = float(-(j0[k0 + 1] - j0[k0 - 1]) / (2.0 * grid.soc_step))
     fuel_g = fuel_raw + marginal * (soc[-1] - soc_start)
-    dist = float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(t)))
+    dist = cycle.distance_m
     l_per_100km, mpg = economy(params, {"distance_m": dist}, fuel_g)
     summary = {
         "vehicle": params.name, "cycle": cycle.name, "fuel_g": fuel_g, "fuel_g_uncorrected": fuel_raw,
