@@ -27,13 +27,17 @@ def driven_cycle(run: RunData):
     return Cycle(f"{run.path.name} (driven)", grid, v)
 
 
+def onsets(on: np.ndarray) -> int:
+    """The rising edges of a boolean series, a first True counted."""
+    return int(np.sum(on[1:] & ~on[:-1]) + (1 if on.size and on[0] else 0))
+
+
 def engine_starts(run: RunData) -> int | None:
     """Engine starts in the run: onsets of positive engine torque (the joint states' effort)."""
     j = run.joints
     if j is None or "effort.engine" not in j.fields:
         return None
-    on = np.nan_to_num(j["effort.engine"]) > 0.0
-    return int(np.sum(on[1:] & ~on[:-1]) + (1 if on.size and on[0] else 0))
+    return onsets(np.nan_to_num(j["effort.engine"]) > 0.0)
 
 
 def score(run: RunData, res: AnalysisResult, params, trajectory=None) -> tuple[dict[str, Any], Any]:
@@ -62,8 +66,7 @@ def score(run: RunData, res: AnalysisResult, params, trajectory=None) -> tuple[d
         fuel = correct_series(params, points, res.fuel_g).fuel_g
     km = (res.distance_m or 0.0) / 1000.0
     starts = engine_starts(run)
-    opt_on = trajectory["engine_on"] > 0.5
-    opt_starts = int(np.sum(opt_on[1:] & ~opt_on[:-1]) + (1 if opt_on[0] else 0))
+    opt_starts = onsets(trajectory["engine_on"] > 0.5)
     opt_km = float(trajectory.summary.get("distance_m", 0.0)) / 1000.0
     out = {
         "fuel_vs_optimal": fuel / floor if floor > 0 else None,

@@ -80,14 +80,9 @@ def _stamps(col: Columnar, raw: RawTopic, prefix: str = "header.stamp") -> np.nd
 def _decode_leftover(raw: RawTopic, col: Columnar, getters: dict[str, Any],
                      out: dict[str, np.ndarray], stamp: np.ndarray) -> None:
     """Decode the messages no template covered, one by one, into ``out`` and ``stamp``."""
-    if col.leftover.size == 0:
-        return
-    dec = decoder_for(raw)
-    for i in col.leftover.tolist():
-        m = dec(raw.message_bytes(i))
-        st = getattr(getattr(m, "header", None), "stamp", None)
-        if st is not None:
-            stamp[i] = int(st.sec) * 1_000_000_000 + int(st.nanosec)
+    for i, m in _decoded(raw, col.leftover):
+        if getattr(getattr(m, "header", None), "stamp", None) is not None:
+            stamp[i] = _stamp_ns(m)
         for name, get in getters.items():
             try:
                 out[name][i] = float(get(m))
@@ -133,41 +128,44 @@ def _named_series(raw: RawTopic, arrays: tuple[str, ...]) -> tuple[np.ndarray, d
                 continue
             for j, nm in enumerate(seg_names[: vals.shape[1]]):
                 put(f"{arr}.{nm}", seg.indices, vals[:, j])
-    if col.leftover.size:
-        dec = decoder_for(raw)
-        for i in col.leftover.tolist():
-            m = dec(raw.message_bytes(i))
-            stamp[i] = int(m.header.stamp.sec) * 1_000_000_000 + int(m.header.stamp.nanosec)
-            for nm in m.name:
-                if nm not in names:
-                    names.append(nm)
-            for arr in arrays:
-                decoded = list(getattr(m, arr))
-                for j, nm in enumerate(list(m.name)[: len(decoded)]):
-                    put(f"{arr}.{nm}", i, float(decoded[j]))
+    for i, m in _decoded(raw, col.leftover):
+        stamp[i] = _stamp_ns(m)
+        names.extend(nm for nm in dict.fromkeys(m.name) if nm not in names)
+        for arr in arrays:
+            decoded = list(getattr(m, arr))
+            for j, nm in enumerate(list(m.name)[: len(decoded)]):
+                put(f"{arr}.{nm}", i, float(decoded[j]))
     return stamp, out, names
 
 
-def _decoded(raw: RawTopic):
-    """``(stamp ns, message)`` of each message of ``raw``, decoded one by one by the reference decoder."""
+def _stamp_ns(m: Any) -> int:
+    """A decoded message's header stamp, ns."""
+    return int(m.header.stamp.sec) * 1_000_000_000 + int(m.header.stamp.nanosec)
+
+
+def _decoded(raw: Any, indices: np.ndarray | None = None):
+    """``(index, message)`` of the messages ``indices`` (default all) of ``raw``, decoded one by one
+    by the reference decoder."""
+    if indices is not None and indices.size == 0:
+        return
     dec = decoder_for(raw)
-    for i in range(len(raw)):
+    for i in range(len(raw)) if indices is None else indices.tolist():
         try:
             m = dec(raw.message_bytes(i))
         except Exception as exc:  # the reference decoder raises assorted exception types
             raise AnalysisError(f"{raw.topic}: message {i} cannot be decoded ({exc})") from None
-        yield int(m.header.stamp.sec) * 1_000_000_000 + int(m.header.stamp.nanosec), m
+        yield i, m
 
 
 def _parse_diagnostics(raw: RawTopic) -> list[tuple[int, dict[str, dict[str, str]]]]:
     """The sampled diagnostics: (stamp ns, or the log time when the stamp is 0; {status: {key: value}})."""
-    return [(st or int(raw.log_time_ns[i]), {s.name: {kv.key: kv.value for kv in s.values} for s in m.status})
-            for i, (st, m) in enumerate(_decoded(raw))]
+    return [(_stamp_ns(m) or int(raw.log_time_ns[i]), {s.name: {kv.key: kv.value for kv in s.values} for s in m.status})
+            for i, m in _decoded(raw)]
 
 
 def _parse_ledger(raw: RawTopic) -> list[tuple[int, dict[str, float]]]:
     """The sampled /powertrain/ledger messages: (stamp ns, {entry: J})."""
-    return [(st, {str(k): float(v) for k, v in zip(m.name, m.position)}) for st, m in _decoded(raw)]
+    return [(_stamp_ns(m), {str(k): float(v) for k, v in zip(m.name, m.position)}) for _, m in _decoded(raw)]
 
 
 def _log_to_stamp(log_ns: np.ndarray, ref_log: np.ndarray | None, ref_stamp: np.ndarray | None,
@@ -269,10 +267,8 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncat
         for seg in col.segments:
             for i in seg.indices.tolist():
                 names_arr[i] = seg.strings.get("data", "")
-        if col.leftover.size:
-            dec = decoder_for(reg_raw)
-            for i in col.leftover.tolist():
-                names_arr[i] = dec(reg_raw.message_bytes(i)).data
+        for i, m in _decoded(reg_raw, col.leftover):
+            names_arr[i] = m.data
         ref_log, ref_stamp = (logs[ref], stamps[ref]) if ref is not None else (None, None)
         regime_t = (_log_to_stamp(reg_raw.log_time_ns, ref_log, ref_stamp, log_offset) - t0) / 1e9
         regime_names = [str(x) for x in names_arr]
