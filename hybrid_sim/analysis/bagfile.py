@@ -49,10 +49,7 @@ class _Accumulator:
     def _sample(self, log: np.ndarray) -> np.ndarray:
         """Indices (into time-sorted ``log``) to keep: the first message of each sample period."""
         bucket = log // self.period
-        prev = np.empty_like(bucket)
-        prev[0] = -1 if self.last_bucket is None else self.last_bucket
-        prev[1:] = bucket[:-1]
-        keep = bucket != prev
+        keep = np.diff(bucket, prepend=-1 if self.last_bucket is None else self.last_bucket) != 0
         self.last_bucket = int(bucket[-1])
         return np.flatnonzero(keep)
 
@@ -99,8 +96,7 @@ class _Accumulator:
         if np.any(order != np.arange(order.size)):
             log, pub, starts, lengths = log[order], pub[order], starts[order], lengths[order]
         return RawTopic(channel=channel, log_time_ns=log.astype(np.int64), publish_time_ns=pub.astype(np.int64),
-                        buffer=buffer, starts=starts, lengths=lengths, total_count=self.seen,
-                        sampled=bool(self.period))
+                        buffer=buffer, starts=starts, lengths=lengths, total_count=self.seen)
 
 
 def _channel_info(channel, schema) -> ChannelInfo:

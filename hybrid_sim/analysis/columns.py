@@ -207,11 +207,11 @@ def get_path(obj: Any, path: str) -> Any:
 
 
 def _same(a: Any, b: Any) -> bool:
-    a = np.asarray(a if not isinstance(a, (bytes, bytearray)) else list(a), dtype=float)
-    b = np.asarray(b if not isinstance(b, (bytes, bytearray)) else list(b), dtype=float)
-    if a.shape != b.shape:
-        return False
-    return bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
+    """Equal numbers (NaN equal to NaN) of the same shape; bytes as their values."""
+    def floats(x: Any) -> np.ndarray:
+        return np.asarray(list(x) if isinstance(x, (bytes, bytearray)) else x, dtype=float)
+
+    return bool(np.array_equal(floats(a), floats(b), equal_nan=True))
 
 
 def layout_of(data: bytes, defs: dict[str, Any], type_name: str, decoder: Callable[[bytes], Any]) -> Layout:
@@ -375,7 +375,6 @@ class ColumnTopic(TopicView):
         self.columnar = columnar
         self._leftover = leftover_bytes
         self.total_count = total
-        self.sampled = False
 
     def message_bytes(self, i: int) -> bytes:
         try:

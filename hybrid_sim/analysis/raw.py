@@ -55,7 +55,6 @@ class RawTopic(TopicView):
     starts: np.ndarray  # int64
     lengths: np.ndarray  # int64
     total_count: int = 0  # messages of the topic in the bag (> len(self) when sampled)
-    sampled: bool = False  # only a time-sampled subset (first per period, first and last) was kept
 
     def message_bytes(self, i: int) -> bytes:
         """The serialized payload of message ``i`` (log-time order)."""

@@ -20,7 +20,6 @@ class SocCorrection:
     """The corrected fuel of one run and how it was obtained."""
 
     fuel_g: float                      # corrected to zero net stored-energy change
-    fuel_g_measured: float
     stored_energy_change_j: float      # battery chemical energy gained (> 0) or spent (< 0), J
     marginal_fuel_per_stored: float    # J of fuel per J stored (the run's cost of stored energy, above)
     energy_share: float                # |stored energy change| / fuel energy (inf without fuel)
@@ -117,7 +116,7 @@ def soc_correction(p, fuel_g: float, stored_change_j: float, marginal: float) ->
     corrected = fuel_g - 1000.0 * stored_change_j * marginal / lhv
     fuel_j = fuel_g * lhv / 1000.0
     share = abs(stored_change_j) / fuel_j if fuel_j > 0 else (0.0 if stored_change_j == 0 else math.inf)
-    return SocCorrection(corrected, fuel_g, stored_change_j, marginal, share, share > FLAG_SHARE)
+    return SocCorrection(corrected, stored_change_j, marginal, share, share > FLAG_SHARE)
 
 
 def correct_series(p, series: dict[str, np.ndarray], fuel_g: float, stored_change_j: float | None = None) -> SocCorrection:
