@@ -33,8 +33,8 @@ def _samples() -> list[tuple[str, str, dict[str, Any]]]:
 
 
 def _rclpy_bytes(type_name: str, msg: dict[str, Any]) -> bytes:
-    """rclpy's serialization of the dict (filled into the rclpy message by the nodes' fill_message)."""
-    from hybrid_sim.nodes.messages import fill_message
+    """rclpy's serialization of the dict (filled into the rclpy message by the tests' fill_message)."""
+    from rclpy_messages import fill_message
 
     return serialize_message(fill_message(cdr.message_class(type_name)(), msg))
 

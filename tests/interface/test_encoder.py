@@ -131,7 +131,9 @@ def test_encoder_bytes_are_rclpy_messages_of_the_dicts() -> None:
     on torque_cmd and the ledger, the alignment Fast-CDR adds after empty float64 sequences."""
     from rclpy.serialization import deserialize_message, serialize_message
 
-    from hybrid_sim.nodes.messages import fill_message, message_class, to_dict
+    from rclpy_messages import fill_message, to_dict
+
+    from hybrid_sim.bag.cdr import message_class
 
     encoders: dict[str, Encoder] = {}
     for params, state, stamp_ns, loop_diag, cmd, output in CASES[::3]:

@@ -1,5 +1,5 @@
-"""hybrid_sim.interface.messages (pure dicts, command validation) and hybrid_sim.nodes.messages.fill_message
-(the same dicts into rosidl messages). No rclpy.init: building messages needs no DDS."""
+"""hybrid_sim.interface.messages (pure dicts, command validation) and the tests' fill_message
+(rclpy_messages: the same dicts into rosidl messages). No rclpy.init: building messages needs no DDS."""
 
 from __future__ import annotations
 
@@ -142,7 +142,9 @@ def test_command_error_is_the_model_domain_error() -> None:
 
 
 def test_fill_message_round_trips_every_state_topic(driving_state) -> None:
-    from hybrid_sim.nodes.messages import fill_message, message_class, to_dict
+    from rclpy_messages import fill_message, to_dict
+
+    from hybrid_sim.bag.cdr import message_class
 
     msgs = state_messages(driving_state, PARAMS, 1_234_000_000, diagnostics={"steps": 12, "mode": "lockstep"})
     msgs[topics.CLOCK] = clock_message(1_234_000_000)
@@ -173,7 +175,7 @@ def _assert_same(a, b, where: str) -> None:
 def test_fill_message_names_an_unknown_field() -> None:
     from sensor_msgs.msg import JointState
 
-    from hybrid_sim.nodes.messages import MessageFieldError, fill_message
+    from rclpy_messages import MessageFieldError, fill_message
 
     with pytest.raises(MessageFieldError, match="JointState has no field 'velocities'"):
         fill_message(JointState(), {"velocities": [1.0]})

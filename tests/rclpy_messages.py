@@ -1,10 +1,10 @@
-"""rclpy messages from and to the plain dicts of :mod:`hybrid_sim.interface.messages`.
+"""Test helper: rclpy messages from and to the plain dicts of :mod:`hybrid_sim.interface.messages`.
 
 ``fill_message(msg, data)`` sets every field named in ``data`` (recursively; nested messages as
 dicts, sequences of messages as lists of dicts, ``byte`` fields from ``int``) and raises
 ``MessageFieldError`` naming the field when a key is not a field of the message; ``to_dict`` is its
-inverse. The nodes publish the bytes of :class:`hybrid_sim.interface.encoder.Encoder` instead; these
-two serve tests, replay and tools that hold rclpy messages.
+inverse. rclpy's serialization of the filled message is the reference that the interface encoder's
+and the bag's CDR are checked against.
 """
 
 from __future__ import annotations
@@ -16,9 +16,7 @@ from typing import Any
 
 from rosidl_parser.definition import AbstractNestedType, NamespacedType
 
-from hybrid_sim.bag.cdr import message_class
-
-__all__ = ["MessageFieldError", "fill_message", "message_class", "to_dict"]
+__all__ = ["MessageFieldError", "fill_message", "to_dict"]
 
 
 class MessageFieldError(KeyError):
