@@ -1,10 +1,7 @@
-"""CDR encoding of messages for the bag writer, without hand-written CDR.
-
-Serialized bytes are stored unchanged, rclpy message objects serialized by rclpy, and plain dicts in
-the rosidl shape checked field by field (:class:`MessageEncodeError` naming the field) and
-serialized by rosbags' serde, which, unlike rclpy, writes zero padding: byte-reproducible bags
-(docs/bags.md, "CDR"). The simulator's own topics do not come here: they are written as the bytes
-of :mod:`hybrid_sim.interface.encoder`. rclpy is imported lazily, so this module works without ROS.
+"""CDR encoding of messages for the bag writer (docs/bags.md, "CDR"): bytes stored unchanged, rclpy
+messages serialized by rclpy, dicts in the rosidl shape checked field by field
+(:class:`MessageEncodeError` naming the field) and serialized by rosbags' serde. rclpy is imported
+lazily, so this module works without ROS.
 """
 
 from __future__ import annotations

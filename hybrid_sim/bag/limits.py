@@ -1,12 +1,7 @@
-"""Bounded decoding of MCAP chunks taken from a file that may be corrupt or hostile.
-
-A chunk record claims its ``uncompressed_size``; ``mcap``'s own reader allocates that many bytes
-before decompressing (a 99 kB file claiming 3 GiB took 3.1 GB and never finished). Here the claim
-is checked against a cap derived from the chunk's compressed size (``MAX_CHUNK_RATIO`` times it,
-at least ``MIN_CHUNK_CAP``) and the file's size, decompression is streamed and stops one byte past
-the claim, and an output that differs from the claim is a corrupt chunk. Every reader of chunks in
-the project (the bag reader, which the analysis reads through, and repair) decompresses through
-:func:`decompress_chunk`. Pure Python.
+"""Bounded decoding of MCAP chunks from a file that may be corrupt or hostile (docs/bags.md, "Reading
+and repair"): a chunk's claimed ``uncompressed_size`` is checked against a cap (``MAX_CHUNK_RATIO``
+times its compressed size, at least ``MIN_CHUNK_CAP``) and against what it decompresses to; every
+reader of chunks decompresses through :func:`decompress_chunk`. Pure Python.
 """
 
 from __future__ import annotations

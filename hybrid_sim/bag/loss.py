@@ -1,17 +1,8 @@
-"""Message-loss accounting of a recording, from the publishers' own sequence numbers.
-
-Every DDS sample carries its writer's publication sequence number (1, 2, 3, ... per publisher;
-rclpy passes it in the ``MessageInfo`` of a subscription callback). :class:`LossLedger` keeps, per
-topic, the first and last number recorded and how many were recorded: a publisher's messages that
-never reached the bag (a reader queue overwritten while the recorder waited for a CPU, a write
-refused by a full disk, samples published before the recorder matched) show as
-``last - first + 1 - recorded`` plus ``first - 1``. A sequence number that goes backwards starts a
-new segment (a restarted publisher). A topic with more than one publisher interleaves their
-numbers and is reported as not verifiable rather than guessed at.
-
-At close the recorder writes the result into ``metadata.yaml`` ``custom_data``
-(:data:`COMPLETE_KEY` = ``"true"``/``"false"``, :data:`MISSING_KEY` = ``"topic: n, ..."``), and
-:func:`missing_messages` reads it back (for ``analyze`` and ``demo``). Pure Python, no rclpy.
+"""Message-loss accounting of a recording, from the publishers' own sequence numbers
+(docs/bags.md, "The recorder node"): a publisher's messages that never reached the bag show as holes
+in the numbers recorded, and as numbers before the first one. The result goes into ``metadata.yaml``
+``custom_data`` (:data:`COMPLETE_KEY`, :data:`MISSING_KEY`, :data:`UNVERIFIED_KEY`) and
+:func:`missing_messages` reads it back. Pure Python, no rclpy.
 """
 
 from __future__ import annotations
@@ -49,7 +40,9 @@ class _Topic:
 
 
 class LossLedger:
-    """Per-topic accounting of recorded publication sequence numbers (see the module docstring)."""
+    """Per-topic accounting of recorded publication sequence numbers: a number that goes backwards
+    starts a new segment (a restarted publisher); a topic with several publishers interleaves their
+    numbers and is reported as not verifiable (:meth:`shared`)."""
 
     def __init__(self) -> None:
         self._topics: dict[str, _Topic] = {}

@@ -1,12 +1,6 @@
-"""Message definitions as rosbag2 (Jazzy) stores them in a bag's schemas.
-
-The ``ros2msg`` schema text of a type as rosbag2's ``LocalMessageDefinitionSource::get_full_text``
-builds it (the type's ``.msg`` file verbatim, then its dependencies depth first, sorted, each after
-a line of 80 ``=`` and ``MSG: pkg/Type``; docs/bags.md, "Message definitions"), with rosbag2's
-regular expression for field types. Built from installed ``.msg`` files (for
-``tools/gen_msg_defs.py`` and the test that the shipped ``msg_defs/`` match the installed ROS), and
-loaded from the shipped files, so a bag is the same whether or not ``.msg`` files exist at run time.
-Pure Python, no rclpy.
+"""Message definitions as rosbag2 (Jazzy) stores them in a bag's schemas (docs/bags.md, "Message
+definitions"): rosbag2's ``get_full_text``, built from installed ``.msg`` files or loaded from the
+shipped ``msg_defs/``. Pure Python, no rclpy.
 """
 
 from __future__ import annotations

@@ -1,10 +1,7 @@
-"""Rebuild a damaged bag (SIGKILL, power loss, full disk, flipped bytes) without losing what reads.
-
-``repair_bag(path)`` salvages every record that verifies (:func:`hybrid_sim.bag.reader.salvage_records`) into a new,
-complete file written with the ``mcap`` library, then ``metadata.yaml`` from what the file holds;
-the result lists every dropped byte range with its reason. It touches only files inside the bag
-folder, keeps the originals (``<file>.orig``, never overwritten) and replaces them only once the new
-content is written whole: docs/bags.md, "Reading and repair".
+"""Rebuild a damaged bag without losing what reads (docs/bags.md, "Reading and repair"): what
+:func:`~hybrid_sim.bag.reader.salvage_records` finds goes into a new file written with the ``mcap``
+library, then ``metadata.yaml``; the originals are kept as backups and replaced only once the new
+content is written whole.
 """
 
 from __future__ import annotations

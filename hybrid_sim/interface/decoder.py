@@ -14,6 +14,7 @@ caller then falls back to rclpy's deserializer); a truncated or inconsistent mes
 
 from __future__ import annotations
 
+import functools
 import struct
 from typing import Any
 
@@ -30,14 +31,7 @@ class UnsupportedEncoding(ValueError):
 
 _HEADER = 4  # encapsulation: 2 bytes of representation id, 2 bytes of options
 _ORDER = {b"\x00\x01": "<", b"\x00\x00": ">"}  # CDR_LE, CDR_BE
-_STRUCTS: dict[str, struct.Struct] = {}
-
-
-def _struct(fmt: str) -> struct.Struct:
-    s = _STRUCTS.get(fmt)
-    if s is None:
-        s = _STRUCTS[fmt] = struct.Struct(fmt)
-    return s
+_struct = functools.lru_cache(maxsize=None)(struct.Struct)  # a handful of fixed formats
 
 
 def _order(data: bytes) -> str:
@@ -59,7 +53,7 @@ class _Reader:
         self.u32 = _struct(order + "I")
 
     def take(self, fmt: str, size: int, align: int) -> tuple:
-        """The fixed-format fields ``fmt`` (a compiled Struct kept per format: a handful of them)."""
+        """The fixed-format fields ``fmt``."""
         pos = self._advance(size, align)
         return _struct(self.order + fmt).unpack_from(self.data, pos)
 

@@ -71,8 +71,7 @@ PARAMETERS: tuple[Param, ...] = (
 
 
 def _policy_name(value: object) -> str:
-    name = getattr(value, "name", str(value)).lower()
-    return {"system_default": "system_default"}.get(name, name)
+    return getattr(value, "name", str(value)).lower()
 
 
 def _duration_ns(value: object) -> int:
@@ -200,7 +199,6 @@ class RecorderNode(Node):
         self.received = 0
         self.dropped = 0
         self.loss = LossLedger()  # publishers' sequence numbers recorded, per topic
-        self._late: dict[str, tuple[bytes, dict[str, Any]]] = {}  # topic -> the first message after the stop
         self.newest_stamp_ns = -1  # newest source stamp recorded (the drain completes its period)
         self.last_stamp_ns: dict[str, int] = {}  # per topic, the source stamp of the last message recorded
         self._disk_full_logged = False
@@ -323,13 +321,15 @@ class RecorderNode(Node):
         return sink
 
     # --- callbacks -----------------------------------------------------------------------------
-    def _take_queued(self, cutoff_ns: int | None = None, deadline: float | None = None) -> int:
-        """Record every message queued in the subscriptions (only those DDS received before
-        ``cutoff_ns``, system time, when given; until ``deadline``, monotonic). Returns how many."""
+    def _take_queued(self, deadline: float | None = None, past: Callable[[str, bytes, dict], bool] | None = None,
+                     ended: dict[str, tuple[bytes, dict[str, Any]]] | None = None) -> int:
+        """Record every message queued in the subscriptions (until ``deadline``, monotonic); with
+        ``past``, the first message of a topic for which ``past(topic, data, info)`` holds is not
+        recorded but goes into ``ended``, and a topic in ``ended`` is not taken from. Returns how many."""
         taken = 0
         for topic, sub in list(self._subs.items()):
-            if cutoff_ns is not None and topic in self._late:
-                continue  # drained: its next message arrived after the stop
+            if ended is not None and topic in ended:
+                continue
             stamp = self._stamp[topic]
             with sub.handle:
                 while deadline is None or time.monotonic() < deadline:
@@ -337,8 +337,8 @@ class RecorderNode(Node):
                     if got is None:
                         break
                     data, info = got
-                    if cutoff_ns is not None and info.get("received_timestamp", 0) > cutoff_ns:
-                        self._late[topic] = got
+                    if past is not None and ended is not None and past(topic, data, info):
+                        ended[topic] = got
                         break
                     self._on_message(topic, stamp, data, info.get("publication_sequence_number"))
                     taken += 1
@@ -424,11 +424,40 @@ class RecorderNode(Node):
         At most ``max_s`` in all. Returns how many were recorded."""
         deadline = time.monotonic() + max_s
         cutoff_ns = time.time_ns()  # DDS reception times are system time
+        late: dict[str, tuple[bytes, dict[str, Any]]] = {}  # topic -> its first message received after the stop
+        limit_ns = -1
+
+        def after_stop(topic: str, data: bytes, info: dict) -> bool:
+            return info.get("received_timestamp", 0) > cutoff_ns
+
+        def after_period(topic: str, data: bytes, info: dict) -> bool:
+            source_ns = self._stamp[topic](data)
+            return source_ns is None or source_ns > limit_ns
+
+        taken = self._drain_phase(deadline, settle_s, after_stop, late, lambda: False)
+        limit_ns = self.newest_stamp_ns
+        done: dict[str, tuple[bytes, dict[str, Any]]] = {}
+        for topic, got in late.items():
+            if after_period(topic, *got):
+                done[topic] = got
+            else:
+                self._on_message(topic, self._stamp[topic], got[0], got[1].get("publication_sequence_number"))
+                taken += 1
+
+        def behind() -> bool:
+            return any(self.last_stamp_ns.get(t, limit_ns) < limit_ns for t in self._subs if t not in done)
+
+        return taken + self._drain_phase(deadline, settle_s, after_period, done, behind)
+
+    def _drain_phase(self, deadline: float, settle_s: float, past: Callable[[str, bytes, dict], bool],
+                     ended: dict[str, tuple[bytes, dict[str, Any]]], behind: Callable[[], bool]) -> int:
+        """:meth:`_take_queued` until every topic has ended, ``deadline``, or no message came for
+        ``settle_s`` (``DRAIN_LAG_S`` while ``behind()``). Returns how many were recorded."""
         taken = 0
         quiet_since = time.monotonic()
-        while time.monotonic() < deadline and len(self._late) < len(self._subs):
+        while time.monotonic() < deadline and len(ended) < len(self._subs):
             try:
-                got = self._take_queued(cutoff_ns, deadline)
+                got = self._take_queued(deadline, past, ended)
             except Exception as exc:  # noqa: BLE001 - the middleware refuses after shutdown: keep what we have
                 rclpy.logging.get_logger("recorder").info(f"queues not drained ({exc})")
                 return taken
@@ -436,54 +465,10 @@ class RecorderNode(Node):
             now = time.monotonic()
             if got:
                 quiet_since = now
-            elif now - quiet_since >= settle_s:
+            elif now - quiet_since >= (DRAIN_LAG_S if behind() else settle_s):
                 break
             else:
                 time.sleep(0.01)  # samples received before the stop may still be on their way into the queues
-        limit_ns = self.newest_stamp_ns
-        done: set[str] = set()
-
-        def in_period(topic: str, data: bytes) -> bool:
-            source_ns = self._stamp[topic](data)
-            return source_ns is not None and source_ns <= limit_ns
-
-        for topic, (data, info) in list(self._late.items()):
-            if in_period(topic, data):
-                self._on_message(topic, self._stamp[topic], data, info.get("publication_sequence_number"))
-                taken += 1
-            else:
-                done.add(topic)
-        self._late.clear()
-        quiet_since = time.monotonic()
-        while time.monotonic() < deadline and len(done) < len(self._subs):
-            got = 0
-            for topic, sub in list(self._subs.items()):
-                if topic in done:
-                    continue
-                try:
-                    with sub.handle:
-                        while time.monotonic() < deadline:
-                            message = sub.handle.take_message(sub.msg_type, True)
-                            if message is None:
-                                break
-                            data, info = message
-                            if not in_period(topic, data):
-                                done.add(topic)  # published after the stop: the topic is drained
-                                break
-                            self._on_message(topic, self._stamp[topic], data, info.get("publication_sequence_number"))
-                            got += 1
-                except Exception as exc:  # noqa: BLE001 - the middleware refuses after shutdown: keep what we have
-                    done.add(topic)
-                    rclpy.logging.get_logger("recorder").info(f"{topic}: queue not drained ({exc})")
-            taken += got
-            now = time.monotonic()
-            behind = any(self.last_stamp_ns.get(t, limit_ns) < limit_ns for t in self._subs if t not in done)
-            if got:
-                quiet_since = now
-            elif now - quiet_since >= (DRAIN_LAG_S if behind else settle_s):
-                break
-            else:
-                time.sleep(0.01)
         return taken
 
     def destroy_node(self) -> None:
