@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["AnalysisError", "DECODE_ERRORS", "reraise_corrupt"]
+__all__ = ["AnalysisError", "DECODE_ERRORS", "output_folder", "reraise_corrupt"]
 
 
 class AnalysisError(Exception):
@@ -23,6 +23,18 @@ DECODE_ERRORS: tuple[type[BaseException], ...] = (
     EOFError,
     __import__("struct").error,
 )
+
+
+def output_folder(path, what: str):
+    """``path`` as a Path, created with its parents; AnalysisError naming ``what`` if it cannot be."""
+    from pathlib import Path
+
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise AnalysisError(f"{out}: cannot create the {what} folder ({exc.strerror})") from None
+    return out
 
 
 def reraise_corrupt(func):

@@ -11,7 +11,7 @@ import numpy as np
 
 from .bagfile import RawTopic, read_bag
 from .columns import decode_columns, decoder_for, flatten_message
-from .errors import AnalysisError, reraise_corrupt
+from .errors import output_folder, reraise_corrupt
 
 __all__ = ["csv_name", "csv_names", "export_csv"]
 
@@ -78,11 +78,7 @@ def export_csv(bag: str | Path, out_dir: str | Path, topics: list[str] | None = 
                allow_truncated: bool = False) -> dict[str, Path]:
     """Write one CSV per topic of ``bag`` into ``out_dir``; returns topic -> file. Raises AnalysisError."""
     contents = read_bag(bag, topics=topics, allow_truncated=allow_truncated)
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise AnalysisError(f"{out}: cannot create the export folder ({exc.strerror})") from None
+    out = output_folder(out_dir, "export")
     written: dict[str, Path] = {}
     names = csv_names(sorted(contents.topics))
     for topic, raw in sorted(contents.topics.items()):

@@ -12,7 +12,7 @@ import numpy as np
 
 from hybrid_sim.interface import topics as T
 
-from .errors import AnalysisError
+from .errors import output_folder
 from .metrics import AnalysisResult, compute, format_summary, load_vehicle, number_text, regime_stays
 from .series import RunData, load_run
 
@@ -277,11 +277,7 @@ def write_report(bag_or_run: RunData | str | Path, out_dir: str | Path, result: 
     else:
         run = load_run(bag_or_run, extra_topics=(T.TORQUE_CMD, T.DEMAND))
     res = result if result is not None else compute(run)
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise AnalysisError(f"{out}: cannot create the report folder ({exc.strerror})") from None
+    out = output_folder(out_dir, "report")
     images = {
         "speed": plot_speed(run, out / "speed.png"),
         "shafts": plot_shafts(run, out / "shafts.png"),

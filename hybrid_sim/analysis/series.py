@@ -273,20 +273,16 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncat
         regime_t = (_log_to_stamp(reg_raw.log_time_ns, ref_log, ref_stamp, log_offset) - t0) / 1e9
         regime_names = [str(x) for x in names_arr]
 
-    run = RunData(
+    built = {topic: series(topic) for topic in (*specs, *named)}
+    return RunData(
         path=Path(path), t0_ns=t0,
-        joints=series(T.JOINT_STATES), joint_names=tuple(joint_names),
-        battery=series(T.BATTERY), odometry=series(T.ODOMETRY), fuel=series(T.FUEL),
-        target=series(T.TARGET_SPEED), demand=series(T.DEMAND), torque_cmd=series(T.TORQUE_CMD),
+        joints=built[T.JOINT_STATES], joint_names=tuple(joint_names),
+        battery=built[T.BATTERY], odometry=built[T.ODOMETRY], fuel=built[T.FUEL],
+        target=built[T.TARGET_SPEED], demand=built[T.DEMAND], torque_cmd=built[T.TORQUE_CMD],
         regime_t_s=regime_t, regime_names=regime_names,
         diagnostics=[((st - t0) / 1e9, s) for st, s in diags],
         message_counts=dict(bag.message_counts),
         metadata=bag.metadata, truncated=bool(bag.truncated_files),
         ledger=[((st - t0) / 1e9, values) for st, values in ledger],
+        stamp_periods={t: np.diff(s.stamp_ns) / 1e9 for t, s in built.items() if s is not None and len(s) > 1},
     )
-    for topic in stamps:
-        s = getattr(run, {T.JOINT_STATES: "joints", T.BATTERY: "battery", T.ODOMETRY: "odometry", T.FUEL: "fuel",
-                          T.TARGET_SPEED: "target", T.DEMAND: "demand", T.TORQUE_CMD: "torque_cmd"}[topic])
-        if s is not None and len(s) > 1:
-            run.stamp_periods[topic] = np.diff(s.stamp_ns) / 1e9
-    return run
