@@ -26,6 +26,11 @@
    period). Run it with ``PYTHONPATH`` set to another checkout to compare two versions (a checkout
    without ``write_messages`` skips that row).
 
+``--compare DIR`` (another checkout, e.g. ``git archive main | tar -x -C /tmp/base``) adds to
+section 1 the same calls of that tree's package, in a child process that imports it, warms it up
+and runs each call when asked, interleaved with this tree's repeat by repeat; and to section 2 its
+processes.
+
 FASTSim runs from its own interpreter (``--fastsim-python``, e.g. a venv outside the repo:
 ``python3 -m venv /tmp/fastsim-venv && /tmp/fastsim-venv/bin/pip install fastsim==3.1.0``); without
 it the reference is reported missing. The machine is shared: the load average is printed before and
@@ -83,33 +88,72 @@ def timed_process(argv: list[str], env: dict[str, str] | None = None, cwd: Path 
     return wall, after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
 
 
-def in_process(vehicle: str, repeats: int, python_loop: bool) -> None:
+# section 1's call in another checkout (--compare): warm up, then one timed call per line of stdin
+COMPARE_WORKER = """
+import sys, time, warnings
+warnings.simplefilter("ignore")
+import hybrid_sim
+from hybrid_sim.sim.headless import run_headless
+vehicle = sys.argv[1]
+run_headless(vehicle, "udds", dt_s=0.01)
+print(hybrid_sim.__file__, flush=True)
+for line in sys.stdin:
+    t0, c0 = time.perf_counter(), time.process_time()
+    r = run_headless(vehicle, "udds", dt_s=float(line))
+    print(time.perf_counter() - t0, time.process_time() - c0, repr(r.summary["fuel_g"]), repr(r.summary["soc_end"]),
+          flush=True)
+"""
+
+
+def in_process(vehicle: str, repeats: int, python_loop: bool, compare: str | None = None) -> None:
     from hybrid_sim.sim import compiled
     from hybrid_sim.sim.headless import run_headless
 
     warnings.simplefilter("ignore")
     print(f"\n## 1. headless UDDS in-process after warm-up ({vehicle}), load {load_now()}")
     run_headless(vehicle, "udds", dt_s=0.01)  # warm-up: imports, numba cache, cycle file
+    worker = None
+    if compare:
+        env = {**os.environ, "PYTHONPATH": str(Path(compare).resolve())}
+        worker = subprocess.Popen([sys.executable, "-c", COMPARE_WORKER, vehicle], stdin=subprocess.PIPE,
+                                  stdout=subprocess.PIPE, text=True, env=env, cwd=compare)  # -c: cwd first on sys.path
+        assert worker.stdin is not None and worker.stdout is not None
+        print(f"# [--compare]: {worker.stdout.readline().strip()}; this checkout: {sys.modules['hybrid_sim'].__file__}")
     loops = [("compiled loop", compiled.available)]
     if python_loop:
         loops.append(("Python loop", lambda ctrl, sink: False))  # the loop run_headless keeps for bags, ecms, dp
     available = compiled.available
+
+    def row(name: str, dt: float, walls: list[float], cpus: list[float], fuel: str, soc: str) -> None:
+        target = 1.0 if dt == 0.001 else 0.2
+        print(f"UDDS dt {dt * 1e3:g} ms, {name}: median {median(walls):.3f} s (min {min(walls):.3f}, "
+              f"max {max(walls):.3f}, n={len(walls)}; target <= {target} s; CPU median {median(cpus):.3f} s); "
+              f"fuel {fuel} g, SOC end {soc}")
+
     try:
         for dt in (0.001, 0.01):
             for name, choice in loops:
                 compiled.available = choice
-                walls, cpus = [], []
+                walls, cpus, base_walls, base_cpus = [], [], [], []
+                base = worker if name == "compiled loop" else None
                 for _ in range(repeats):  # the whole call: set-up, the loop, the summary
                     t0, c0 = time.perf_counter(), time.process_time()
                     r = run_headless(vehicle, "udds", dt_s=dt)
                     walls.append(time.perf_counter() - t0)
                     cpus.append(time.process_time() - c0)
-                target = 1.0 if dt == 0.001 else 0.2
-                print(f"UDDS dt {dt * 1e3:g} ms, {name}: median {median(walls):.3f} s (min {min(walls):.3f}, "
-                      f"max {max(walls):.3f}, n={len(walls)}; target <= {target} s; CPU median {median(cpus):.3f} s); "
-                      f"fuel {r.summary['fuel_g']!r} g, SOC end {r.summary['soc_end']!r}")
+                    if base is not None and base.stdin is not None and base.stdout is not None:
+                        base.stdin.write(f"{dt!r}\n")
+                        base.stdin.flush()
+                        wall, cpu, base_fuel, base_soc = base.stdout.readline().split()
+                        base_walls.append(float(wall))
+                        base_cpus.append(float(cpu))
+                row(name, dt, walls, cpus, repr(r.summary["fuel_g"]), repr(r.summary["soc_end"]))
+                if base_walls:
+                    row("compiled loop [--compare]", dt, base_walls, base_cpus, base_fuel, base_soc)
     finally:
         compiled.available = available
+        if worker is not None:
+            worker.communicate("")
     print(f"# load {load_now()}")
 
 
@@ -273,7 +317,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="1 repeat; --out on the first 300 s of UDDS")
     ap.add_argument("--only", choices=("inprocess", "processes", "bag", "writer"), action="append")
     ap.add_argument("--no-python-loop", action="store_true", help="section 1 without the Python loop's figures")
-    ap.add_argument("--compare", metavar="DIR", help="section 2 also runs its commands with PYTHONPATH=DIR "
+    ap.add_argument("--compare", metavar="DIR", help="sections 1 and 2 also run with PYTHONPATH=DIR "
                                                       "(another checkout), interleaved")
     ap.add_argument("--bytecode", action="store_true", help="section 2's processes with a bytecode cache (in a temporary "
                                                             "PYTHONPYCACHEPREFIX), even where PYTHONDONTWRITEBYTECODE is set")
@@ -283,7 +327,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"# machine: {machine()}")
     only = set(args.only or ("inprocess", "processes", "bag", "writer"))
     if "inprocess" in only:
-        in_process(args.vehicle, repeats, not args.no_python_loop)
+        in_process(args.vehicle, repeats, not args.no_python_loop, args.compare)
     if "processes" in only:
         processes(args.vehicle, repeats, args.fastsim_python, args.compare, args.bytecode)
     if "bag" in only:

@@ -4,11 +4,19 @@ The compiled modules (:data:`KERNEL_SOURCES`) are plain Python functions that nu
 ``njit(cache=True)`` when it is importable and ``HYBRID_SIM_JIT`` is not ``0``; otherwise the same
 functions run as Python, with the same floats.
 
+They are compiled without numba's reference-counting runtime (NRT) unless they ask for it
+(:func:`compile`'s ``runtime``: slices, new arrays): the kernels allocate nothing and work on the
+arrays their Python caller passes and keeps alive. With NRT every call between compiled functions
+counted a reference on each array argument (an atomic add and subtract per array), more than half
+of the plant step's cost (benchmarks/README.md). A function that needs NRT without asking fails
+to compile, loudly.
+
 numba's cache invalidates a compiled function only when *its own* source file changes, but a
 kernel function compiles in the functions it calls from the other kernel files: after an edit of
 ``model/kernel.py``, a cached ``control/kernel.py`` or ``sim/compiled.py`` would still run the old
 plant. So every function compiled here is cached in one directory keyed by the contents of all the
-kernel sources and numba's and Python's versions (:func:`cache_dir`): any edit selects a new,
+kernel sources and of this module (the compile options), and numba's and Python's versions
+(:func:`cache_dir`): any edit selects a new,
 empty directory. The base is ``NUMBA_CACHE_DIR`` when set, else ``$XDG_CACHE_HOME/hybrid_sim``
 (``~/.cache/hybrid_sim``); where it cannot be written, numba falls back to its own locations.
 
@@ -51,7 +59,7 @@ def enabled() -> bool:
 
 @functools.cache
 def source_key() -> str:
-    """A digest of the kernel sources' contents and of numba's and Python's versions."""
+    """A digest of the kernel sources' and this module's contents and of numba's and Python's versions."""
     import importlib.metadata
 
     digest = hashlib.sha1()
@@ -60,7 +68,7 @@ def source_key() -> str:
     except importlib.metadata.PackageNotFoundError:
         digest.update(b"no numba")
     digest.update(repr(sys.version_info[:3]).encode())
-    for path in KERNEL_SOURCES:
+    for path in (*KERNEL_SOURCES, Path(__file__)):  # this module: the compile options
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
@@ -98,9 +106,10 @@ def _numba() -> Any:
     return numba
 
 
-def compile(fn: F, inline: bool = False) -> F:  # noqa: A001 - the module's verb
+def compile(fn: F, inline: bool = False, runtime: bool = False) -> F:  # noqa: A001 - the module's verb
     """``fn`` compiled with ``numba.njit(cache=True)`` into :func:`cache_dir` (``inline``: inlined
-    into its compiled callers), or ``fn`` itself when not :func:`enabled`."""
+    into its compiled callers; ``runtime``: with numba's NRT, for a function that slices or makes
+    arrays), or ``fn`` itself when not :func:`enabled`."""
     if not enabled():
         return fn
     numba = _numba()
@@ -108,14 +117,15 @@ def compile(fn: F, inline: bool = False) -> F:  # noqa: A001 - the module's verb
     saved = config.CACHE_DIR  # read by numba when the function's cache is set up, here
     config.CACHE_DIR = str(cache_dir())
     try:
+        njit: Any = numba.njit  # its stubs do not list _nrt
         # a Dispatcher, called as fn is
-        return cast(F, numba.njit(cache=True, inline="always" if inline else "never")(fn))
+        return cast(F, njit(cache=True, inline="always" if inline else "never", _nrt=runtime)(fn))
     finally:
         config.CACHE_DIR = saved
 
 
 def compile_inline(fn: F) -> F:
     """:func:`compile` with the function inlined into its compiled callers (small functions called
-    per RK4 stage: a real call would pass and reference-count array arguments, several times the
-    cost of the body)."""
+    per RK4 stage, whose bodies cost less than a call that passes their array arguments field by
+    field)."""
     return compile(fn, inline=True)

@@ -20,8 +20,8 @@ def test_every_compiling_module_is_a_kernel_source() -> None:
 
 
 def test_the_cache_directory_follows_the_sources_and_the_base(tmp_path: Path) -> None:
-    """A copy of the package with one kernel source edited gets another cache directory; the base
-    is NUMBA_CACHE_DIR when set."""
+    """A copy of the package with one kernel source (then jit.py, the compile options) edited gets
+    another cache directory; the base is NUMBA_CACHE_DIR when set."""
     import shutil
 
     copy = tmp_path / "hybrid_sim"
@@ -39,6 +39,9 @@ def test_the_cache_directory_follows_the_sources_and_the_base(tmp_path: Path) ->
         f.write("\n# an edit\n")
     after = cache_dir_of(tmp_path, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     assert after != before and after.startswith(str(tmp_path / "cache" / "numba-"))
+    with open(copy / "jit.py", "a", encoding="utf-8") as f:  # the compile options
+        f.write("\n# an edit\n")
+    assert cache_dir_of(tmp_path, NUMBA_CACHE_DIR=str(tmp_path / "cache")) not in (before, after)
     assert cache_dir_of(tmp_path).startswith(str(tmp_path / ".cache" / "hybrid_sim" / "numba-"))
 
 
