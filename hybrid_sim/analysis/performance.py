@@ -1,9 +1,6 @@
-"""Performance and speed-limit figures of a run, from time series (SI units): top speed, 0–60 mph and
-0–100 km/h times, and the seconds each member spent above its maximum speed.
-
-One implementation for the bag analysis (``metrics.compute``) and the headless summary: both pass
-the sampled speeds (the control-rate samples of the state), so a bag recorded before the plant
-reported overspeed gets the same figures from its shaft speeds and the vehicle's limits.
+"""Performance and speed-limit figures from time series (SI units): top speed, 0–60 mph and
+0–100 km/h times, seconds above each member's maximum speed; one implementation for the bag
+analysis and the headless summary.
 """
 
 from __future__ import annotations

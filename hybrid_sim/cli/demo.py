@@ -1,12 +1,6 @@
-"""``hybrid-sim demo``: run the ROS 2 graph (powertrain in lockstep, controller, recorder) over a drive
-cycle, show the progress, and print the analysis of the recorded bag.
-
-Each node is its own process (the console scripts, as ``ros2 run`` would start them) in its own
-process group, with the project's isolated environment (SHM-only DDS profile, one random
-``ROS_DOMAIN_ID`` for the run; run the demo under ``python -m hybrid_sim.isolation`` — as
-``bash tools/demo`` does — for the private network namespace too). The demo waits for the
-controller to finish the cycle, then stops the recorder and the powertrain with SIGINT to their
-groups (the recorder closes the bag), and summarises the bag with :mod:`hybrid_sim.analysis`.
+"""``hybrid-sim demo``: run the ROS 2 graph (powertrain in lockstep, controller, recorder), each node
+its own process in one isolated environment, over a drive cycle, show the progress, and print the
+analysis of the recorded bag (docs/ros.md, "The demo").
 """
 
 from __future__ import annotations
@@ -31,6 +25,7 @@ from hybrid_sim.safe_yaml import bounded_repr
 __all__ = ["add_arguments", "main", "find_param_file", "DemoError", "DemoInputError", "EXIT_INCOMPLETE"]
 
 PROGRESS_RE = re.compile(r"t\s*=\s*([0-9.]+)\s*/\s*([0-9.]+)\s*s")
+DONE_RE = re.compile(r"done at t = ([0-9.]+)")
 STOP_TIMEOUT_S = 20.0
 
 
@@ -206,19 +201,14 @@ def _remove_if_empty(bag: Path) -> bool:
 
 
 def _follow_controller(proc: _Proc, progress: _Progress, state: dict) -> None:
+    """Log the controller's output and follow its simulated time (``state["t_s"]``, s) on the bar."""
     assert proc.proc.stdout is not None
     for line in proc.proc.stdout:
         proc.log(line)
-        m = PROGRESS_RE.search(line)
-        if m:
-            state["t_s"] = float(m.group(1))
-            progress.update(state["t_s"])
-        if " done at t = " in line:
-            m2 = re.search(r"done at t = ([0-9.]+)", line)
-            if m2:
-                state["t_s"] = float(m2.group(1))
+        for m in (PROGRESS_RE.search(line), DONE_RE.search(line)):  # the done line's time last
+            if m:
+                state["t_s"] = float(m.group(1))
                 progress.update(state["t_s"])
-            state["done"] = True
 
 
 def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
@@ -257,7 +247,7 @@ def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
     procs: list[_Proc] = []
     failed = False
     t_start = time.monotonic()
-    state = {"t_s": 0.0, "done": False}
+    state = {"t_s": 0.0}
     try:
         procs.append(_Proc("recorder", [_executable("recorder"), "--ros-args", "-p", f"bag_dir:={out}",
                                         "-p", f"name:={name}", "-p", "use_sim_time:=true"],

@@ -1,11 +1,7 @@
 """``hybrid-sim sweep SPEC.yaml --out DIR``: one headless run per point of a sweep spec on Dask
-distributed, one row per point in DIR/results.parquet and DIR/results.csv, and a plot.
-
-The default cluster is embedded (a ``distributed.LocalCluster`` of one worker process per core,
-started and stopped here); ``--scheduler ADDRESS`` uses an existing one (``dask scheduler`` plus
-``dask worker`` processes). Re-running with the same ``--out`` skips the points already there.
-Exit status: 0 when every point ran (failed points are rows with their error), 1 when some points
-failed, 2 for a bad spec or option, 130 when interrupted.
+distributed (an embedded ``LocalCluster`` or ``--scheduler ADDRESS``), one row per point in
+DIR/results.parquet and DIR/results.csv, and a plot; exit status 0, 1 (points failed), 2 (bad spec
+or option) or 130 (interrupted) (docs/sweep.md).
 """
 
 from __future__ import annotations

@@ -1,8 +1,5 @@
-"""One sweep point: a headless run from a point's inputs, turned into one table row.
-
-This is what a Dask worker runs. It never raises for a bad point: any error (an invalid parameter,
-an unknown cycle, a model error mid-run) becomes the row's ``error`` with ``status`` "error", so the
-sweep goes on.
+"""One sweep point, what a Dask worker runs: a headless run from a point's inputs as one table row;
+any error of the point is the row's ``error`` (``status`` "error"), never raised.
 """
 
 from __future__ import annotations

@@ -1,7 +1,5 @@
-"""Running a sweep on Dask distributed: one task per point (``run_point``), on an embedded
-``distributed.LocalCluster`` (one single-threaded worker process per core, started and stopped
-here) or on an existing cluster given by its scheduler address. Each finished point is stored as it
-arrives; the table and the plot are written from the store at the end (or at an interruption)."""
+"""Running a sweep on Dask distributed: one task per point (``run_point``), each finished point
+stored as it arrives, the table and the plot written at the end (docs/sweep.md, "The cluster")."""
 
 from __future__ import annotations
 
