@@ -138,18 +138,15 @@ def jsonable(x: Any) -> Any:
 
 
 def _vehicle_name(run: RunData) -> str | None:
+    """The vehicle named in the bag: a ``powertrain/params`` status's ``vehicle``, else the
+    metadata's ``custom_data`` ``hybrid_sim/vehicle`` (docs/analysis.md)."""
     for _, statuses in run.diagnostics:
-        for name in ("powertrain/params", "powertrain/vehicle"):
-            st = statuses.get(name)
-            if st and st.get("vehicle"):
-                return st["vehicle"]
-    meta = run.metadata or {}
-    custom = meta.get("custom_data") or {}
-    if isinstance(custom, dict):
-        for key in ("hybrid_sim/vehicle", "hybrid_sim.vehicle", "vehicle"):
-            if custom.get(key):
-                return str(custom[key])
-    return None
+        name = statuses.get("powertrain/params", {}).get("vehicle")
+        if name:
+            return name
+    custom = (run.metadata or {}).get("custom_data") or {}
+    name = custom.get("hybrid_sim/vehicle") if isinstance(custom, dict) else None
+    return str(name) if name else None
 
 
 def _without_plausibility_warnings(load: Any, *args: Any, **kwargs: Any) -> Any:

@@ -34,7 +34,7 @@ _fail = functools.partial(fail, "sweep")
 
 
 def main(args: argparse.Namespace) -> int:
-    from hybrid_sim.sweep.runner import default_plot, run_sweep
+    from hybrid_sim.sweep.runner import DEFAULT_FIGURE, default_plot, run_sweep
     from hybrid_sim.sweep.spec import SpecError, load_spec, parse_plot
 
     if args.workers is not None and args.workers < 1:
@@ -46,9 +46,10 @@ def main(args: argparse.Namespace) -> int:
         plot = None
         if args.plot or args.x or args.by:
             base = spec.plot or default_plot(spec)
-            plot = parse_plot({"figure": args.plot or (base.figure if base else "fuel_l_per_100km"),
+            plot = parse_plot({"figure": args.plot or (base.figure if base else DEFAULT_FIGURE),
                                "x": args.x or (base.x if base else None),
-                               "by": args.by if args.by else (base.by if base and not args.x else None)}, spec)
+                               "by": args.by if args.by else (base.by if base and not args.x else None)},
+                              spec.swept, spec.input_keys)
     except SpecError as exc:
         return _fail(str(exc))
     try:

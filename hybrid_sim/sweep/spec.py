@@ -169,17 +169,19 @@ def parse_spec(raw: Any, spec_dir: Path | None = None) -> SweepSpec:
         inputs.update(combo)
         pid = point_id(inputs)
         if pid in seen:
-            raise SpecError(f"point {len(points)} repeats point {seen[pid]} ({_describe(inputs)})")
+            described = ", ".join(f"{k}={v}" for k, v in inputs.items() if v is not None)
+            raise SpecError(f"point {len(points)} repeats point {seen[pid]} ({described})")
         seen[pid] = len(points)
         points.append(Point(len(points), inputs, pid))
     appearance = list(dict.fromkeys(k for combo in combos for k in combo))  # grid order, then the list's
     swept = tuple(k for k in appearance
                   if len({json.dumps(p.inputs.get(k), sort_keys=True) for p in points}) > 1)
-    plot = _plot(raw.get("plot"), swept, input_keys)
+    plot = parse_plot(raw.get("plot"), swept, input_keys)
     return SweepSpec(tuple(points), swept, plot, bag, input_keys)
 
 
-def _plot(raw: Any, swept: tuple[str, ...], input_keys: tuple[str, ...]) -> PlotSpec | None:
+def parse_plot(raw: Any, swept: tuple[str, ...], input_keys: tuple[str, ...]) -> PlotSpec | None:
+    """A plot mapping (figure, x, by) checked against a sweep's swept and input keys."""
     if raw is None:
         return None
     if not isinstance(raw, dict) or "figure" not in raw:
@@ -195,15 +197,6 @@ def _plot(raw: Any, swept: tuple[str, ...], input_keys: tuple[str, ...]) -> Plot
     if x is None:
         raise SpecError("plot: give 'x' (no input of this sweep takes more than one value)")
     return PlotSpec(str(raw["figure"]), x, by)
-
-
-def parse_plot(raw: Any, spec: SweepSpec) -> PlotSpec | None:
-    """A plot mapping (figure, x, by) checked against the inputs of ``spec``."""
-    return _plot(raw, spec.swept, spec.input_keys)
-
-
-def _describe(inputs: dict[str, Any]) -> str:
-    return ", ".join(f"{k}={v}" for k, v in inputs.items() if v is not None)
 
 
 def load_spec(path: str | Path) -> SweepSpec:
