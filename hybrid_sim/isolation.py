@@ -87,17 +87,11 @@ class IsolationError(RuntimeError):
 
 
 def isolated_env(base: Mapping[str, str] | None = None, *, fresh_domain: bool = False) -> dict[str, str]:
-    """Return the environment for an isolated ROS 2 run, built from ``base`` (default ``os.environ``).
-
-    - ``FASTRTPS_DEFAULT_PROFILES_FILE`` = the packaged SHM-only profile (always overridden);
-    - ``ROS_DOMAIN_ID`` = a domain :func:`reserve_domain` holds for this process's lifetime, unless
-      already set (so children of one run share it) and ``fresh_domain`` is false (a self-contained
-      graph, such as the demo's, takes a domain of its own even inside another isolated run);
-    - ``RMW_IMPLEMENTATION`` = ``rmw_fastrtps_cpp``, always (the profile is a Fast DDS profile);
-    - every variable of ``DEFEATING_ENV`` and every other ``FASTDDS_*`` / ``FASTRTPS_*`` variable
-      removed: each can make the middleware ignore or override the profile's transports;
-    - ``AMENT_PREFIX_PATH`` includes ``sys.prefix`` (the PyPI wheels install their ament index there).
-    """
+    """The environment for an isolated ROS 2 run, from ``base`` (default ``os.environ``): the SHM-only
+    profile, ``rmw_fastrtps_cpp``, ``AMENT_PREFIX_PATH`` with ``sys.prefix``, the defeating variables
+    removed (``DEFEATING_ENV``) and a ``ROS_DOMAIN_ID`` that :func:`reserve_domain` holds for this
+    process's lifetime, unless one is set already and ``fresh_domain`` is false (children of a run
+    share its domain; a self-contained graph such as the demo's takes its own)."""
     env = {k: v for k, v in (os.environ if base is None else base).items() if not _defeats(k)}
     for name in PROFILE_ENVS:
         env[name] = str(PROFILE_PATH)
@@ -364,11 +358,6 @@ def unshare_available() -> bool:
         return False
 
 
-def isolated_command(cmd: Sequence[str]) -> list[str]:
-    """The argv that runs ``cmd`` in a fresh network namespace with loopback up."""
-    return ["unshare", "-n", "sh", "-c", NETNS_SCRIPT, "sh", *cmd]
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Re-exec ``argv`` isolated (does not return on success)."""
     cmd = list(sys.argv[1:] if argv is None else argv)
@@ -383,7 +372,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if in_private_netns():
         argv_exec = cmd  # already inside a private namespace (nested call): only set the env
     elif unshare_available():
-        argv_exec = isolated_command(cmd)
+        argv_exec = ["unshare", "-n", "sh", "-c", NETNS_SCRIPT, "sh", *cmd]  # loopback up in a fresh namespace
     else:
         print(
             "hybrid_sim.isolation: WARNING: `unshare -n` is not available here; running with the "

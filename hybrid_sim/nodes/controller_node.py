@@ -92,7 +92,7 @@ class ControllerNode(Node):
         self.exit_when_done = bool(values["exit_when_done"])
         self.progress_period_s = float(values["progress_period_s"])
         path = str(values["command_log"])
-        self._log = open(path, "w") if path else None  # noqa: SIM115 - closed in close()
+        self._log = open(path, "w") if path else None  # noqa: SIM115 - closed in finish()
         self._period_ns = int(round(1e9 / settings.control_rate_hz))
         self._next_ns: int | None = None
         self._joint: dict[int, JointState] = {}
@@ -292,9 +292,6 @@ class ControllerNode(Node):
 
     def finish(self) -> None:
         """Close the command log (idempotent; called at shutdown)."""
-        self.close()
-
-    def close(self) -> None:
         if self._log is not None:
             self._log.close()
             self._log = None

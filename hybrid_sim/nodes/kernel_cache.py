@@ -1,14 +1,8 @@
-"""First start without a compile in the way: is the model kernel compiled and cached yet?
-
-A node must not sit in the ROS graph while numba compiles :mod:`hybrid_sim.model.kernel` (and
-:mod:`hybrid_sim.control.kernel`, which follows the same choice). So, before the node module is
-imported (:func:`prepare`, called by the ``powertrain`` and ``composed`` entry points): when a stamp
-file (in :func:`stamp_dir`, keyed by :func:`hybrid_sim.jit.source_key`: the kernel sources and
-numba's and Python's versions) says the compiled kernel is in numba's cache, the node loads it
-(:func:`warm_up`) before it joins the graph; otherwise it runs the interpreted kernel (the same
-floats) and a detached, niced background process (``python -m hybrid_sim.nodes.kernel_cache``)
-compiles it for the next start. ``HYBRID_SIM_JIT=0`` keeps the interpreted kernel and starts no
-compile. docs/ros.md, "Start and stop" (first start).
+"""First start without a compile in the way (docs/ros.md, "Start and stop", first start): when a
+stamp file (keyed by :func:`hybrid_sim.jit.source_key`) says the compiled kernel is in numba's
+cache, the node loads it (:func:`warm_up`) before it joins the graph; otherwise it runs the
+interpreted kernel and a detached, niced ``python -m hybrid_sim.nodes.kernel_cache`` compiles it
+for the next start.
 """
 
 from __future__ import annotations

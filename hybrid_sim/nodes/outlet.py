@@ -1,15 +1,7 @@
 """Where a node's serialized messages go: its DDS publisher and, in a process that records itself
-(the composed deployment's ``--record``), an in-process recorder's sink
-(:meth:`hybrid_sim.nodes.recorder_node.RecorderNode.local_sink`).
-
-A ``publish()`` costs tens of µs of CPU, more per reader, and a recorder's take as much again
-(figures: benchmarks/README.md); a lockstep period publishes nine messages. With the recorder in
-the process, a topic nobody else reads costs only the bag write, so a teed outlet publishes over
-DDS only while the topic has a reader. The reader count (``get_subscription_count``, about a µs) is
-read again every ``READER_CHECK_S`` of wall time: a subscriber that joins gets the messages from at
-most that much later (at 40x real time, 0.4 s of sim time), as a volatile late joiner gets "the
-next ones". A transient-local topic is always published: its late
-joiners are owed the last value.
+(the composed deployment's ``--record``), an in-process recorder's sink; a teed topic goes over DDS
+only while it has a reader, looked at every ``READER_CHECK_S`` (docs/ros.md, "The composed
+deployment"), a transient-local one always.
 """
 
 from __future__ import annotations

@@ -81,10 +81,6 @@ PARAMETERS: tuple[Param, ...] = (
 )
 
 
-def _realtime_cpus(cpu: int) -> tuple[int, ...]:
-    return () if cpu < 0 else parse_cpus(str(cpu), "realtime_cpu")
-
-
 class PowertrainNode(Node):
     """Adapter between the pure loop (:class:`PowertrainLoop`) and ROS 2."""
 
@@ -97,9 +93,10 @@ class PowertrainNode(Node):
         self.publish_clock = bool(values["publish_clock"])
         self.reset_rewinds_time = bool(values["reset_rewinds_time"])
         self.diagnostics_every = max(1, round(self.loop.config.publish_rate_hz / float(values["diagnostics_rate_hz"])))
+        cpu = int(values["realtime_cpu"])
         try:
             self.realtime = RealtimeSettings(priority=int(values["realtime_priority"]),
-                                             cpus=_realtime_cpus(int(values["realtime_cpu"])),
+                                             cpus=() if cpu < 0 else parse_cpus(str(cpu), "realtime_cpu"),
                                              lock_memory=bool(values["realtime_lock_memory"]))
         except ValueError as exc:
             raise ConfigError(f"parameter {exc}") from None

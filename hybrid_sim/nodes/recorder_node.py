@@ -1,12 +1,8 @@
 """``recorder``: record the simulator's topics into a rosbag2 MCAP bag (``ros2 run hybrid_sim recorder``).
 
-Raw subscriptions, one per topic, each message written unchanged: log time = receive time on the
-node's ROS clock, publish time = the message's source time (:class:`_StampReader`), else the
-receive time. A topic enters the bag once a publisher is seen, with the QoS profiles and type hash
-the graph reports; the messages published but not recorded go into ``metadata.yaml``
-(:class:`hybrid_sim.bag.loss.LossLedger`). Parameters: :data:`PARAMETERS`. QoS, loss accounting,
-in-process recording (:meth:`RecorderNode.local_sink`), SIGINT/SIGTERM (:meth:`RecorderNode.drain`)
-and a full disk: docs/bags.md, "The recorder node" and "Crash safety".
+Raw subscriptions, one per topic, each message written unchanged; parameters :data:`PARAMETERS`;
+QoS, publish times, loss accounting, in-process recording (:meth:`RecorderNode.local_sink`), the
+drain at SIGINT/SIGTERM and a full disk: docs/bags.md, "The recorder node" and "Crash safety".
 """
 
 from __future__ import annotations
@@ -40,9 +36,7 @@ from hybrid_sim.nodes.parameters import Param, declare_parameters
 
 __all__ = ["RecorderNode", "main", "qos_from_rclpy", "subscription_qos"]
 
-# Reader queue per topic (KEEP_LAST depth): absorbs ~1 s of a 20 kmsg/s stream while the recorder
-# is descheduled on a loaded machine (figures: benchmarks/README.md, "5. Recorder"). Fast DDS allocates the
-# history as it fills: no memory is used until the node lags.
+# Reader queue per topic (KEEP_LAST depth): ~1 s of a 20 kmsg/s stream (docs/ros.md, "QoS").
 _DEPTH = 20000
 # drain at the stop: how long no message may come before the queues count as drained, s (samples of
 # the period in hand reach the reader queues within a few ms here)
@@ -51,11 +45,8 @@ DRAIN_SETTLE_S = 0.2
 # loaded machine), s
 DRAIN_LAG_S = 1.0
 
-# The subscriptions live on a second node that no executor spins: a timer of this period takes
-# everything queued in them with its message info (the publication sequence number the loss
-# accounting needs). rclpy 7.1's EventsExecutor cannot call a callback with message info
-# (SystemError "null argument to internal routine"). Batched takes change neither CPU nor loss
-# (CHANGELOG.md, "Recorder performance").
+# The subscriptions live on a second node that no executor spins (rclpy 7.1's EventsExecutor cannot
+# call a callback with message info): a timer of this period takes everything queued in them.
 _POLL_S = 0.005
 
 PARAMETERS: tuple[Param, ...] = (

@@ -1,14 +1,8 @@
 """SIGINT/SIGTERM in a hybrid_sim node process: the stop request every node loop looks at.
 
-rclpy is initialised without its own handlers (they shut the context down from a background thread
-mid-period and chain to ``KeyboardInterrupt``); these ones (:func:`install_signal_handlers`) instead:
-while **starting**, the first signal raises :class:`StopRequested` (exit code 0); while **running**,
-a signal sets :attr:`StopSignals.requested`, which the loop notices within :data:`POLL_S`, finishing
-the period in hand; while **stopping**, further signals are ignored and the node shuts down with
-its context valid. Any number of signals in any phase ends the process with exit code 0 and no
-traceback (docs/ros.md, "Start and stop"). Free of rclpy (the console scripts install the handlers
-before importing it: :mod:`hybrid_sim.nodes.entry`); the nodes' shared ``main`` is
-:mod:`hybrid_sim.nodes.lifecycle`.
+While **starting** the first signal raises :class:`StopRequested` (exit code 0); while **running**
+it sets :attr:`StopSignals.requested`, which the loop notices within :data:`POLL_S`; while
+**stopping** signals are ignored (docs/ros.md, "Start and stop"). Free of rclpy.
 """
 
 from __future__ import annotations
