@@ -9,9 +9,14 @@ window and up to the torque MG1 can react, and picks the least equivalent fuel p
 where P_chem = V_oc·I is the battery's chemical power for the bus power P_bus (``Battery.current_a``:
 the SOC pays the I²R loss, more when discharging, less back when charging),
 
-with the equivalence factor adapted on the SOC error e = SOC_target(v) − SOC against the same
-speed-dependent target as the rule strategy, proportional-integral (Onori/Serrao's A-ECMS):
-s = s0 · (1 + k · (e + ∫e dt / T_i)), the integral's share held within ±``ecms_soc_integral_cap``.
+with the equivalence factor adapted on the SOC error e = SOC_target − SOC, proportional-integral
+(Onori/Serrao's A-ECMS): s = s0 · (1 + k · (e + ∫e dt / T_i)), the integral's share held within
+±``ecms_soc_integral_cap``. With a known trace (``ecms_soc_plan``) s0 and the target come from a
+plan over the whole trace: the same comparison, in steady state, at one constant factor, run over
+the trace (``kernel.ecms_plan``); s0 is the factor whose plan ends at its start SOC (bisection),
+the target at t the target at rest plus the plan's SOC change at t (it charges before the hills
+and leaves room before the stops the trace holds). Without a trace, or on one that no factor
+balances: s0 = ``equivalence_factor`` and the rule strategy's speed-dependent target.
 The on/off choice goes to the supervisor (``engine_wanted``, with a hysteresis of
 ``ecms_switch_margin_w``), which keeps the engine start sequence and the dwell times; the operating
 point goes to the allocation as an ``EngineSetpoint``.
@@ -44,12 +49,13 @@ from hybrid_sim.cycles import Cycle
 _N_SPEED = 14
 _N_TORQUE = 14
 PREVIEW_STEP_S = 1.0  # spacing of the preview's samples, s: the shipped cycles' own 1 Hz sampling
+PLAN_TOLERANCE = 1e-3  # the plan's equivalence factor is bisected to this (a 0.04 % step of s)
 
 
 class EcmsStrategy(RuleStrategy):
-    """A-ECMS; shares the rule strategy's SOC target (and its learnt recovery share). The arithmetic
-    is :mod:`hybrid_sim.control.kernel`'s (``ecms_*``); ``EK`` holds the tables, ``EX`` the last
-    decision and its age."""
+    """A-ECMS; its SOC target is the plan's, or the rule strategy's (with its learnt recovery share).
+    The arithmetic is :mod:`hybrid_sim.control.kernel`'s (``ecms_*``); ``EK`` holds the tables and
+    the plan, ``EX`` the last decision and its age."""
 
     name = "ecms"
 
@@ -59,8 +65,9 @@ class EcmsStrategy(RuleStrategy):
         ``Allocator.start_energy_j``); ``min_run_s``: the engine's minimum run, s (the supervisor's
         ``min_dwell_s``: a start's cost is spread over it when there is no preview);
         ``cycle``: the trace the controller follows, whose next ``ecms_preview_s`` the on/off
-        decision looks at and whose next stop the SOC target leaves room for, as the rule
-        strategy's (None: no preview, the decision of the instant, the assumed stop)."""
+        decision looks at and over which the SOC plan is made (without the plan: whose next stop
+        the SOC target leaves room for, as the rule strategy's; None: no preview, the decision of
+        the instant, the assumed stop)."""
         super().__init__(p, limits, params, mass_eq_kg=mass_eq_kg, dt_s=dt_s, cycle=cycle)
         m = limits.p.limit_margin
         self.engine_table = EngineTable(p.engine)
@@ -107,22 +114,51 @@ class EcmsStrategy(RuleStrategy):
             values[ck.E_PREVIEW_N] = float(len(ts))
             for column in (ts, vs, np.diff(vs) / np.diff(ts)):
                 values.extend(column.tolist())
+        values[ck.E_S0] = params.equivalence_factor
+        values[ck.E_CAPACITY] = b.capacity_c
+        n_trace = int(values[ck.E_PREVIEW_N])
+        plan = params.ecms_soc_plan and n_trace > 0
+        if plan:
+            values[ck.E_PLAN] = float(len(values))
+            values.extend([0.0] * (2 * n_trace - 1))
         self.EK = ck.as_array(values)
+        if plan:
+            self.EK[ck.E_S0] = self._balanced_factor(limits.LK, params.equivalence_factor, params.soc_target)
         state = [0.0] * ck.N_EX
         state[ck.EX_AGE] = math.inf
         self.EX = ck.as_array(state)
 
+    def _balanced_factor(self, LK, s_nominal: float, soc0: float) -> float:
+        """The constant equivalence factor whose plan (``kernel.ecms_plan``) ends the trace at its
+        start SOC: bisection over [s_nominal / 2, 2 s_nominal] to PLAN_TOLERANCE; the plan of that
+        factor stays in EK. A trace that no factor in that range balances (one the engine cannot
+        help on, a reverse manoeuvre) gets no plan: s_nominal and the rule strategy's target."""
+        lo, hi = 0.5 * s_nominal, 2.0 * s_nominal
+        if ck.ecms_plan(LK, self.EK, lo, soc0) > 0.0 or ck.ecms_plan(LK, self.EK, hi, soc0) < 0.0:
+            self.EK[ck.E_PLAN] = 0.0
+            return s_nominal
+        while hi - lo > PLAN_TOLERANCE:
+            mid = 0.5 * (lo + hi)
+            if ck.ecms_plan(LK, self.EK, mid, soc0) > 0.0:
+                hi = mid
+            else:
+                lo = mid
+        s = 0.5 * (lo + hi)
+        ck.ecms_plan(LK, self.EK, s, soc0)
+        return s
+
     def equivalence_factor(self, obs: Observation) -> float:
-        return ck.ecms_equivalence(self.SK, self.SX, self.EK, self.EX, float(obs.speed_mps), float(obs.soc))
+        return ck.ecms_equivalence(self.SK, self.SX, self.EK, self.EX, float(obs.t_s), float(obs.speed_mps), float(obs.soc))
 
     def decide(self, obs: Observation, wheel_nm: float) -> tuple[bool, float, float, float]:
         """(engine on is cheaper, ω, T of the best running point, cost off − cost on in W)."""
-        on, w, t, margin = ck.ecms_decide(self.lim.LK, self.SK, self.SX, self.EK, self.EX, float(obs.omega_mg2),
+        on, w, t, margin = ck.ecms_decide(self.lim.LK, self.SK, self.SX, self.EK, self.EX, float(obs.t_s), float(obs.omega_mg2),
                                           float(obs.speed_mps), float(obs.soc), float(wheel_nm))
         return bool(on), float(w), float(t), float(margin)
 
     def power_request_w(self, obs: Observation, wheel_power_w: float) -> float:
-        return ck.ecms_power_request(self.SK, self.SX, self.EK, self.EX, float(obs.speed_mps), float(obs.soc), float(wheel_power_w))
+        return ck.ecms_power_request(self.SK, self.SX, self.EK, self.EX, float(obs.t_s), float(obs.speed_mps), float(obs.soc),
+                                     float(wheel_power_w))
 
     def engine_wanted(self, obs: Observation, wheel_nm: float, engine_on: bool) -> bool | None:
         return bool(ck.ecms_engine_wanted(self.lim.LK, self.SK, self.SX, self.EK, self.EX, float(obs.t_s), float(obs.omega_mg2),

@@ -81,6 +81,10 @@ class EnergyParams:
                                              # the rule's soc_integral_time_s)
     ecms_soc_integral_cap: float = 0.05      # A-ECMS: |∫e dt / integral time| held within this, SOC (assumed:
                                              # against wind-up on a long stretch, above the ±0.02 of a cycle)
+    ecms_soc_plan: bool = True               # A-ECMS: s0 and the SOC target from a plan over the known trace
+                                             # (EcmsStrategy: the steady-state ECMS at the constant factor
+                                             # that ends it at its start SOC); false: equivalence_factor
+                                             # and the rule strategy's target
     ecms_switch_margin_w: float = 1500.0     # A-ECMS: hysteresis on the on/off cost comparison, W (assumed)
     ecms_preview_s: float = 4.0              # A-ECMS: the on/off decision averages the cost margin over
                                              # now and the cycle's next this many seconds, s (0: the

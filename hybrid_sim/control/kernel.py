@@ -1000,7 +1000,11 @@ E_PREVIEW, E_PREVIEW_N, E_PREVIEW_S, E_PREVIEW_STEP, E_MASS_EQ, E_R_WHEEL, E_MAR
 E_MIN_RUN = 22
 E_SOC_INTEGRAL_TIME = 23  # integral time of the equivalence factor's SOC feedback, s (0: proportional only)
 E_SOC_INTEGRAL_CAP = 24   # bound on the integral's share, ∫e dt / T_i, in units of SOC
-N_EK = 25
+# the SOC plan (ecms_plan): offset of its SOC change from the start at the trace's samples, then the
+# segments' slopes (0: no plan, the rule strategy's SOC target); the nominal equivalence factor s0
+# (the plan's when there is one); the battery's charge capacity, C
+E_PLAN, E_S0, E_CAPACITY = 25, 26, 27
+N_EK = 28
 # ---- EX: the ECMS state (the last decision and its age; the margins, W, that keep a running
 # engine on and that start a stopped one)
 EX_ON, EX_W, EX_T, EX_MARGIN, EX_AGE, EX_START_MARGIN = 0, 1, 2, 3, 4, 5
@@ -1032,22 +1036,35 @@ def grid_table(EK, b, x, y):
 
 
 @jit.compile
-def ecms_equivalence(SK, SX, EK, EX, speed, soc):
-    """The adapted equivalence factor s = s0 · (1 + k · (e + ∫e dt / T_i)), e = SOC_target(v) − SOC,
-    at least 0.5 (proportional-integral; proportional only where E_SOC_INTEGRAL_TIME is 0)."""
-    e = soc_target_at(SK, SX, speed) - soc
-    if EK[E_SOC_INTEGRAL_TIME] > 0.0:
-        e += EX[EX_INTEGRAL] / EK[E_SOC_INTEGRAL_TIME]
-    return py_max(0.5, SK[S_EQUIVALENCE] * (1.0 + EK[E_SOC_GAIN] * e))
+def ecms_soc_target(SK, SX, EK, t_s, speed):
+    """The SOC the equivalence factor steers to at t_s (s) and speed (m/s): the target at rest plus
+    the plan's SOC change at t_s where there is a plan (ecms_plan), else the rule strategy's
+    speed-dependent target."""
+    b = int(EK[E_PLAN])
+    if b > 0:
+        bt, n = int(EK[E_PREVIEW]), int(EK[E_PREVIEW_N])
+        return SK[S_SOC_TARGET] + np_interp(t_s, EK, bt, b, b + n, n)
+    return soc_target_at(SK, SX, speed)
 
 
 @jit.compile
-def ecms_integrate_soc_error(SK, SX, EK, EX, speed, soc):
+def ecms_equivalence(SK, SX, EK, EX, t_s, speed, soc):
+    """The adapted equivalence factor s = s0 · (1 + k · (e + ∫e dt / T_i)), e = ecms_soc_target − SOC,
+    at least 0.5 (proportional-integral; proportional only where E_SOC_INTEGRAL_TIME is 0)."""
+    e = ecms_soc_target(SK, SX, EK, t_s, speed) - soc
+    if EK[E_SOC_INTEGRAL_TIME] > 0.0:
+        e += EX[EX_INTEGRAL] / EK[E_SOC_INTEGRAL_TIME]
+    return py_max(0.5, EK[E_S0] * (1.0 + EK[E_SOC_GAIN] * e))
+
+
+@jit.compile
+def ecms_integrate_soc_error(SK, SX, EK, EX, t_s, speed, soc):
     """Advance the equivalence factor's SOC integral by one period, its share ∫e dt / T_i held
     within ±E_SOC_INTEGRAL_CAP (no wind-up over a long stretch away from the target)."""
     if EK[E_SOC_INTEGRAL_TIME] > 0.0:
         bound = EK[E_SOC_INTEGRAL_CAP] * EK[E_SOC_INTEGRAL_TIME]
-        EX[EX_INTEGRAL] = py_min(bound, py_max(-bound, EX[EX_INTEGRAL] + (soc_target_at(SK, SX, speed) - soc) * SK[S_DT]))
+        e = ecms_soc_target(SK, SX, EK, t_s, speed) - soc
+        EX[EX_INTEGRAL] = py_min(bound, py_max(-bound, EX[EX_INTEGRAL] + e * SK[S_DT]))
 
 
 @jit.compile_inline
@@ -1061,12 +1078,19 @@ def ecms_chemical_w(EK, voc, bus_w):
     return voc * 2.0 * bus_w / (voc + math.sqrt(disc))
 
 
+@jit.compile_inline
+def ecms_bus_w(EK, w3, m3, w2, m2, aux):
+    """Bus power, W (> 0 discharging), of MG1 at (w3, m3) and MG2 at (w2, m2) (rad/s, N·m) and the
+    aux load aux (W), from the tabulated loss maps."""
+    return grid_table(EK, int(EK[E_MG1_POWER]), w3, m3) + grid_table(EK, int(EK[E_MG2_POWER]), w2, m2) + aux
+
+
 @jit.compile
-def ecms_decide(LK, SK, SX, EK, EX, omega_mg2, speed, soc, wheel_nm):
+def ecms_decide(LK, SK, SX, EK, EX, t_s, omega_mg2, speed, soc, wheel_nm):
     """(engine on is cheaper, ω, T of the best running point, cost off − cost on in W)
     (control.ecms.EcmsStrategy.decide: the engine off against a grid of running points) at the
     adapted equivalence factor."""
-    return ecms_compare(LK, EK, ecms_equivalence(SK, SX, EK, EX, speed, soc), omega_mg2, soc, wheel_nm)
+    return ecms_compare(LK, EK, ecms_equivalence(SK, SX, EK, EX, t_s, speed, soc), omega_mg2, soc, wheel_nm)
 
 
 @jit.compile
@@ -1119,7 +1143,7 @@ def ecms_compare(LK, EK, s, omega_mg2, soc, wheel_nm):
             t = cap * EK[bf + b]
             m3 = -t / (1.0 + i)
             m2 = (t_r + i * m3) / k2
-            bus = grid_table(EK, int(EK[E_MG1_POWER]), w3, m3) + grid_table(EK, int(EK[E_MG2_POWER]), w2, m2) + aux
+            bus = ecms_bus_w(EK, w3, m3, w2, m2, aux)
             ok = (t > 0.0) and (m2 >= lo2) and (m2 <= hi2) and (bus >= blo) and (bus <= bhi)
             if not ok:
                 c = math.inf
@@ -1140,6 +1164,48 @@ def ecms_compare(LK, EK, s, omega_mg2, soc, wheel_nm):
             return True, 0.0, 0.0, math.inf
         return False, 0.0, 0.0, -math.inf
     return best_c < cost_off, best_w, best_t, cost_off - best_c
+
+
+@jit.compile
+def ecms_plan(LK, EK, s, soc0):
+    """The SOC change over the trace at E_PREVIEW of the instantaneous ECMS at the constant
+    equivalence factor s, in steady state (the quasi-static plant of ecms_compare), from soc0; writes
+    the change at each sample and the segments' slopes at E_PLAN and returns the change at the end.
+    Each segment of the trace at its mean speed and the wheel torque of its slope (road load +
+    m_eq·a): the engine on where ecms_compare finds it cheaper (its best point's bus power, MG1
+    reacting the engine and MG2 the rest, eq. 11), else
+    MG2 alone within its envelope and the battery's charge limit (friction takes the rest), the
+    car at rest with the engine off; the battery's chemical power V_oc·I at the segment's start."""
+    b, n = int(EK[E_PREVIEW]), int(EK[E_PREVIEW_N])
+    out = int(EK[E_PLAN])
+    i, k2 = LK[L_I], LK[L_K2]
+    r = EK[E_R_WHEEL]
+    aux = LK[L_B_AUX]
+    bo, no = int(EK[E_OCV]), int(EK[E_OCV_N])
+    bl, nl = int(EK[E_MG2_LIM]), int(EK[E_MG2_LIM_N])
+    soc = soc0
+    EK[out] = 0.0
+    for j in range(n - 1):
+        dt = EK[b + j + 1] - EK[b + j]
+        speed = 0.5 * (EK[b + n + j] + EK[b + n + j + 1])
+        wheel_nm = (road_load(LK, speed) + EK[E_MASS_EQ] * EK[b + 2 * n + j]) * r
+        w2 = speed / r * LK[L_IT] * k2
+        t_r = wheel_nm / LK[L_IT]
+        on, w, t, _ = ecms_compare(LK, EK, s, w2, soc, wheel_nm)
+        if speed <= 0.0:
+            bus = aux
+        elif on and w > 0.0:
+            bus = ecms_bus_w(EK, w * (1.0 + i) - i * w2 / k2, -t / (1.0 + i), w2, (t_r - i * t / (1.0 + i)) / k2, aux)
+        else:
+            m2 = py_max(t_r / k2, np_interp(w2, EK, bl, bl + nl, bl + 3 * nl, nl))
+            blo, _ = battery_limits(LK, soc)
+            bus = py_max(grid_table(EK, int(EK[E_MG2_POWER]), w2, m2) + aux, blo)
+        voc = np_interp(soc, EK, bo, bo + no, bo + 2 * no, no)
+        soc -= ecms_chemical_w(EK, voc, bus) / voc * dt / EK[E_CAPACITY]
+        EK[out + j + 1] = soc - soc0
+    for j in range(n - 1):
+        EK[out + n + j] = (EK[out + j + 1] - EK[out + j]) / (EK[b + j + 1] - EK[b + j])
+    return soc - soc0
 
 
 @jit.compile
@@ -1197,7 +1263,7 @@ def ecms_refresh(LK, SK, SX, EK, EX, t_s, omega_mg2, speed, soc, wheel_nm):
     """A new decision every setpoint_period_s (the margins over the preview, the operating point of now)."""
     EX[EX_AGE] += SK[S_DT]
     if EX[EX_AGE] >= SK[S_PERIOD] - 1e-9:
-        s = ecms_equivalence(SK, SX, EK, EX, speed, soc)
+        s = ecms_equivalence(SK, SX, EK, EX, t_s, speed, soc)
         on, w, t, margin = ecms_compare(LK, EK, s, omega_mg2, soc, wheel_nm)
         EX[EX_ON] = 1.0 if on else 0.0
         EX[EX_W], EX[EX_T] = w, t
@@ -1220,11 +1286,11 @@ def ecms_engine_wanted(LK, SK, SX, EK, EX, t_s, omega_mg2, speed, soc, wheel_nm,
 
 
 @jit.compile
-def ecms_power_request(SK, SX, EK, EX, speed, soc, wheel_power):
+def ecms_power_request(SK, SX, EK, EX, t_s, speed, soc, wheel_power):
     """The engine power of the last decision, W (the recovery share is learnt as the rule's; the
     equivalence factor's SOC integral advances)."""
     learn_recovery(SK, SX, speed, soc, wheel_power)
-    ecms_integrate_soc_error(SK, SX, EK, EX, speed, soc)
+    ecms_integrate_soc_error(SK, SX, EK, EX, t_s, speed, soc)
     request = EX[EX_W] * EX[EX_T]
     SX[SX_REQUEST] = request
     return request
@@ -1252,7 +1318,7 @@ def ecms_control_step(LK, SK, SX, EK, EX, AK, AX, DK, DX, VK, CK, CX, obs, targe
     full = control_begin(LK, DK, DX, CK, CX, obs, target, ref, ref_accel, co)
     wanted = ecms_engine_wanted(LK, SK, SX, EK, EX, obs[O_T], obs[O_W_MG2], obs[O_SPEED], obs[O_SOC], co[CO_WHEEL_NM],
                                 _engine_on(int(CX[CX_REGIME])))
-    p_req = ecms_power_request(SK, SX, EK, EX, obs[O_SPEED], obs[O_SOC], co[CO_WHEEL_POWER])
+    p_req = ecms_power_request(SK, SX, EK, EX, obs[O_T], obs[O_SPEED], obs[O_SOC], co[CO_WHEEL_POWER])
     regime, changed = control_regime(LK, AX, VK, CX, obs, co, full, p_req, 1 if wanted else 0)
     w, t = 0.0, 0.0
     if not _engine_on(regime):

@@ -108,13 +108,14 @@ def test_soc_target_leaves_room_for_the_traces_next_stop_at_its_own_deceleration
         0.60 - prm.braking_recovery_fraction * braking_energy_j(p, m_eq, v0, prm.stop_deceleration_mps2) / j_per_soc)
 
 
-def test_ecms_shares_the_rule_strategys_soc_target_with_its_stop_preview(plant):
-    """ECMS's SOC target follows the trace's next stop as the rule strategy's does: at every time of
-    UDDS, after each strategy's own call for that period, the same deceleration and target."""
+def test_ecms_without_a_plan_shares_the_rule_strategys_soc_target_with_its_stop_preview(plant):
+    """Without the SOC plan, ECMS's SOC target follows the trace's next stop as the rule strategy's
+    does: at every time of UDDS, after each strategy's own call for that period, the same
+    deceleration and target."""
     p, lim = plant
     cycle = load_cycle("udds")
     rule = Controller(p, cycle, ControllerSettings(energy=EnergyParams(strategy="rule"))).strategy
-    ecms = Controller(p, cycle, ControllerSettings(energy=EnergyParams(strategy="ecms"))).strategy
+    ecms = Controller(p, cycle, ControllerSettings(energy=EnergyParams(strategy="ecms", ecms_soc_plan=False))).strategy
     decels = set()
     for t_s in (0.0, 20.0, 100.0, 180.0, 400.0, 800.0, 1360.0, 1369.0):
         v = cycle.speed_at(t_s)
@@ -123,8 +124,33 @@ def test_ecms_shares_the_rule_strategys_soc_target_with_its_stop_preview(plant):
         ecms.engine_wanted(o, 0.0, False)
         assert ecms.SX[ck.SX_STOP_DECEL] == rule.SX[ck.SX_STOP_DECEL], t_s
         assert ecms.soc_target_at(20.0) == rule.soc_target_at(20.0)
+        assert ck.ecms_soc_target(ecms.SK, ecms.SX, ecms.EK, t_s, 20.0) == rule.soc_target_at(20.0)
         decels.add(float(ecms.SX[ck.SX_STOP_DECEL]))
     assert len(decels) > 3  # the stops differ, and the target follows them
+
+
+def test_ecms_soc_plan_balances_the_trace_and_is_the_target(plant):
+    """The plan: the instantaneous ECMS over the trace at a constant factor; its end SOC rises with
+    the factor, the strategy's factor s0 ends it at its start (within the bisection's step), and the
+    SOC target is the target at rest plus the plan's change; a reverse manoeuvre, which no factor
+    balances, has no plan and keeps the nominal factor and the rule's target."""
+    p, lim = plant
+    cycle = load_cycle("udds")
+    st = Controller(p, cycle, ControllerSettings(energy=EnergyParams(strategy="ecms"))).strategy
+    ek = st.EK.copy()
+    s0 = float(st.EK[ck.E_S0])
+    ends = [ck.ecms_plan(lim.LK, ek, s, 0.6) for s in (0.9 * s0, s0 - 1e-3, s0 + 1e-3, 1.1 * s0)]
+    assert ends[0] < -0.02 and ends[1] < 0.0 < ends[2] and ends[3] > 0.02, ends
+    assert abs(ck.ecms_plan(lim.LK, ek, s0, 0.6)) < 0.01
+    b, n = int(st.EK[ck.E_PLAN]), len(cycle.time_s)
+    plan = st.EK[b:b + n]
+    assert plan[0] == 0.0 and np.ptp(plan) > 0.03  # the plan uses the battery
+    for t_s in (0.0, 100.0, 333.5, 1369.0):
+        want = 0.6 + np.interp(t_s, cycle.time_s, plan)
+        assert ck.ecms_soc_target(st.SK, st.SX, st.EK, t_s, 10.0) == pytest.approx(want, abs=1e-12)
+    assert st.equivalence_factor(obs_at(p, 0.0, soc=0.6, t_s=0.0)) == pytest.approx(s0)
+    rev = Controller(p, load_cycle("reverse"), ControllerSettings(energy=EnergyParams(strategy="ecms"))).strategy
+    assert rev.EK[ck.E_PLAN] == 0.0 and rev.EK[ck.E_S0] == EnergyParams().equivalence_factor
 
 
 def charge_w(st: RuleStrategy, soc: float) -> float:
@@ -357,10 +383,11 @@ def _preview_by_enumeration(lim, st, s, t_s, soc, instant):
 def test_ecms_preview_plan_is_the_cheapest_of_every_on_off_plan(plant):
     """The two-state programme over the preview gives the margins that enumerating all 2^(n+1)
     on/off plans gives, on a launch, a cruise before a stop and UDDS; before a launch from rest a
-    running engine is kept on through a dip a restart would cost more than."""
+    running engine is kept on through a dip a restart would cost more than (at the nominal factor:
+    no SOC plan)."""
     p, lim = plant
     for cycle, times in ((_launch_and_stop(), (8.0, 9.5, 12.0, 37.0, 45.0)), (load_cycle("udds"), (20.0, 180.0, 300.0))):
-        st = Controller(p, cycle, ControllerSettings(energy=EnergyParams(strategy="ecms"))).strategy
+        st = Controller(p, cycle, ControllerSettings(energy=EnergyParams(strategy="ecms", ecms_soc_plan=False))).strategy
         assert int(st.EK[ck.E_PREVIEW_S] / st.EK[ck.E_PREVIEW_STEP] + 0.5) == 4
         for t in times:
             v = cycle.speed_at(t)
