@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-controller", action="store_true")
     ap.add_argument("--realtime-priority", type=int, default=0,
                     help="SCHED_FIFO priority 1-99 for the loop thread (hybrid_sim.nodes.realtime; 0 = ordinary)")
-    ap.add_argument("--cpus", default="", help="CPU list for the loop thread, e.g. 1 (default: unchanged)")
+    ap.add_argument("--cpu", type=int, default=-1, help="CPU the loop thread is pinned to, as the node's realtime_cpu (default -1: unchanged)")
     ap.add_argument("--lock-memory", action="store_true", help="mlockall before the loop")
     ap.add_argument("--gc-freeze", action="store_true", help="gc.freeze() before the loop (start-up objects leave the collector)")
     args = ap.parse_args(argv)
@@ -99,9 +99,9 @@ def main(argv: list[str] | None = None) -> int:
         from hybrid_sim.nodes.executor import make_executor
         ex = make_executor()
         ex.add_node(node)
-        from hybrid_sim.nodes.realtime import RealtimeSettings, apply_realtime, parse_cpus
+        from hybrid_sim.nodes.realtime import RealtimeSettings, apply_realtime, cpu_set
 
-        applied = apply_realtime(RealtimeSettings(priority=args.realtime_priority, cpus=parse_cpus(args.cpus, "--cpus"),
+        applied = apply_realtime(RealtimeSettings(priority=args.realtime_priority, cpus=cpu_set(args.cpu),
                                                   lock_memory=args.lock_memory))
         if args.gc_freeze:
             import gc

@@ -4,10 +4,8 @@ Subscribes to ``/powertrain/joint_states`` and ``/powertrain/battery``; when it 
 same stamp it builds the observation (``observation_from_messages``, the same pure function the
 headless runner uses), asks :class:`hybrid_sim.control.Controller` for the command, and publishes
 ``/powertrain/torque_cmd`` stamped with that state's stamp, plus ``/controller/target_speed``,
-``/controller/demand`` and, on every change, ``/controller/regime`` (transient-local, depth 1).
-
-Parameters (all declared with descriptors): ``vehicle``, ``cycle`` (shipped name or CSV path),
-``control_rate_hz``, ``soc_target``, ``strategy``, ``optimal_trajectory``, ``exit_when_done``, ``progress_period_s``, ``command_log``.
+``/controller/demand`` and, on every change, ``/controller/regime`` (transient-local).
+Parameters: :data:`PARAMETERS` (docs/ros.md).
 """
 
 from __future__ import annotations

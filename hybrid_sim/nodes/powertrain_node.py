@@ -37,7 +37,7 @@ from hybrid_sim.nodes.outlet import senders
 from hybrid_sim.nodes.parameters import ConfigError, Param, declare_parameters
 from hybrid_sim.sim.loop import MODES, LoopConfig, LoopConfigError, PowertrainLoop
 from hybrid_sim.nodes.lifecycle import POLL_S, keep_running, run_node_process
-from hybrid_sim.nodes.realtime import RealtimeSettings, RealtimeSetupError, apply_realtime, parse_cpus
+from hybrid_sim.nodes.realtime import RealtimeSettings, RealtimeSetupError, apply_realtime, cpu_set
 
 __all__ = ["ConfigError", "PARAMETERS", "PowertrainNode", "main"]
 
@@ -93,10 +93,9 @@ class PowertrainNode(Node):
         self.publish_clock = bool(values["publish_clock"])
         self.reset_rewinds_time = bool(values["reset_rewinds_time"])
         self.diagnostics_every = max(1, round(self.loop.config.publish_rate_hz / float(values["diagnostics_rate_hz"])))
-        cpu = int(values["realtime_cpu"])
         try:
             self.realtime = RealtimeSettings(priority=int(values["realtime_priority"]),
-                                             cpus=() if cpu < 0 else parse_cpus(str(cpu), "realtime_cpu"),
+                                             cpus=cpu_set(int(values["realtime_cpu"])),
                                              lock_memory=bool(values["realtime_lock_memory"]))
         except ValueError as exc:
             raise ConfigError(f"parameter {exc}") from None

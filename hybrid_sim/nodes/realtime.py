@@ -19,7 +19,7 @@ import ctypes.util
 import os
 from dataclasses import dataclass
 
-__all__ = ["RealtimeSettings", "RealtimeSetupError", "apply_realtime", "parse_cpus"]
+__all__ = ["RealtimeSettings", "RealtimeSetupError", "apply_realtime", "cpu_set"]
 
 _MCL_CURRENT, _MCL_FUTURE = 1, 2
 
@@ -42,30 +42,16 @@ class RealtimeSettings:
         return bool(self.priority or self.cpus or self.lock_memory)
 
 
-def parse_cpus(text: str, parameter: str = "realtime_cpus") -> tuple[int, ...]:
-    """'1' or '0,1' or '2-3' → CPU numbers; '' → (). Raises ValueError naming the parameter."""
-    cpus: list[int] = []
-    for part in (p.strip() for p in text.split(",")):
-        if not part:
-            continue
-        try:
-            if "-" in part:
-                lo, hi = (int(x) for x in part.split("-", 1))
-                if hi < lo:
-                    raise ValueError
-                cpus.extend(range(lo, hi + 1))
-            else:
-                cpus.append(int(part))
-        except ValueError:
-            raise ValueError(f"{parameter} = {text!r}: {part!r} is not a CPU number or range like 2-3") from None
-    if any(c < 0 for c in cpus):
-        raise ValueError(f"{parameter} = {text!r}: CPU numbers are >= 0")
-    available = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else set(range(os.cpu_count() or 1))
-    missing = sorted(set(cpus) - set(available))
-    if missing:
-        raise ValueError(f"{parameter} = {text!r}: CPU {missing} not available to this process "
+def cpu_set(cpu: int) -> tuple[int, ...]:
+    """The CPU set of the ``realtime_cpu`` parameter: ``(cpu,)``, or ``()`` (no change) for -1;
+    a CPU not available to this process is a ValueError naming the parameter."""
+    if cpu < 0:
+        return ()
+    available = os.sched_getaffinity(0)
+    if cpu not in available:
+        raise ValueError(f"realtime_cpu = {str(cpu)!r}: CPU [{cpu}] not available to this process "
                          f"(available: {sorted(available)})")
-    return tuple(sorted(set(cpus)))
+    return (cpu,)
 
 
 def apply_realtime(settings: RealtimeSettings) -> list[str]:
@@ -75,7 +61,7 @@ def apply_realtime(settings: RealtimeSettings) -> list[str]:
         try:
             os.sched_setaffinity(0, settings.cpus)
         except OSError as exc:
-            raise RealtimeSetupError(exc.errno, f"realtime_cpus {list(settings.cpus)}: {exc.strerror}") from None
+            raise RealtimeSetupError(exc.errno, f"realtime_cpu {list(settings.cpus)}: {exc.strerror}") from None
         applied.append(f"CPU affinity {list(settings.cpus)}")
     if settings.priority:
         if not 1 <= settings.priority <= 99:

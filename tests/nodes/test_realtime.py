@@ -11,7 +11,7 @@ import sys
 import pytest
 
 from hybrid_sim.nodes import realtime
-from hybrid_sim.nodes.realtime import RealtimeSettings, RealtimeSetupError, apply_realtime, parse_cpus
+from hybrid_sim.nodes.realtime import RealtimeSettings, RealtimeSetupError, apply_realtime, cpu_set
 
 CHILD = r'''
 import json, os, sys
@@ -40,17 +40,12 @@ def _privileged() -> bool:
     return "error" not in _child(priority=1)
 
 
-def test_parse_cpus_accepts_lists_and_ranges_and_names_bad_values() -> None:
+def test_cpu_set_is_one_available_cpu_or_none() -> None:
     first = min(os.sched_getaffinity(0))
-    assert parse_cpus("") == ()
-    assert parse_cpus(f"{first}") == (first,)
-    assert parse_cpus(f"{first},{first}") == (first,)
-    assert parse_cpus(f"{first}-{first}") == (first,)
-    for bad, words in (("x", "'x' is not a CPU number"), ("3-1", "'3-1' is not a CPU number"),
-                       ("-1", "is not a CPU number"), ("4096", "not available to this process")):
-        with pytest.raises(ValueError, match="realtime_cpus") as info:
-            parse_cpus(bad)
-        assert words in str(info.value), (bad, str(info.value))
+    assert cpu_set(-1) == ()
+    assert cpu_set(first) == (first,)
+    with pytest.raises(ValueError, match="realtime_cpu = '4096': CPU \\[4096\\] not available to this process"):
+        cpu_set(4096)
 
 
 def test_nothing_requested_changes_nothing() -> None:
