@@ -273,7 +273,8 @@ def writer_cost(vehicle: str, repeats: int) -> None:
             if bulk:
                 t0 = time.process_time()
                 sink = BagSink(tmp / f"bulk{k}")
-                sink.write_messages(arrays[0])
+                for table in arrays:  # every block run_headless gave the sink
+                    sink.write_messages(table)
                 sink.close()
                 rows["write_messages (run --headless --out)"].append(time.process_time() - t0)
             t0 = time.process_time()

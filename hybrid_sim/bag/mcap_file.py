@@ -16,6 +16,7 @@ from __future__ import annotations
 import struct
 import zlib
 from collections import defaultdict
+from collections.abc import Callable
 from itertools import chain
 from typing import Any
 
@@ -36,21 +37,25 @@ _MESSAGE_HEAD_DTYPE = np.dtype([("opcode", "u1"), ("length", "<u8"), ("channel_i
                                 ("log_time", "<u8"), ("publish_time", "<u8")])
 assert _MESSAGE_HEAD_DTYPE.itemsize == _MESSAGE_HEAD.size
 _INDEX_ENTRY = struct.Struct("<QQ")  # a message index entry: log time, offset in the chunk
+# MessageIndex record head: opcode, record length, channel id, byte length of the entries
+_MESSAGE_INDEX_HEAD = struct.Struct("<BQHI")
 
 
-def _zstd(data: bytes) -> bytes:
+def _zstd() -> Callable[[bytes], bytes]:
+    """zstandard's ``compress`` at its default level on one compressor, reused for every chunk
+    (the bytes of ``zstandard.compress``, without a new compression context per call)."""
     import zstandard
 
-    return zstandard.compress(data)
+    return zstandard.ZstdCompressor().compress
 
 
-def _lz4(data: bytes) -> bytes:
+def _lz4() -> Callable[[bytes], bytes]:
     import lz4.frame
 
-    return lz4.frame.compress(data)
+    return lz4.frame.compress
 
 
-# a bag's compression -> (the Chunk record's compression name, the compressor)
+# a bag's compression -> (the Chunk record's compression name, a maker of its compress function)
 COMPRESSIONS = {"zstd": ("zstd", _zstd), "lz4": ("lz4", _lz4), "none": ("", None)}
 
 
@@ -59,25 +64,28 @@ def _packed_entries(records: list[tuple[int, int]]) -> bytes:
     return struct.pack(f"<{2 * len(records)}Q", *chain.from_iterable(records))
 
 
-def _write_message_index(stream: RecordBuilder, channel_id: int, entries: bytes) -> None:
+def _message_index(channel_id: int, entries: bytes) -> bytes:
     """mcap's MessageIndex record of one channel, its entries already packed."""
-    stream.start_record(Opcode.MESSAGE_INDEX)
-    stream.write2(channel_id)
-    stream.write4(len(entries))
-    stream.write(entries)
-    stream.finish_record()
+    return _MESSAGE_INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + len(entries), channel_id, len(entries)) + entries
 
 
 def _copy_records(block: np.ndarray, offsets: np.ndarray, heads: np.ndarray, pool: np.ndarray, starts: np.ndarray,
                   lengths: np.ndarray) -> None:
     """Message record ``m`` into ``block`` at ``offsets[m]``: its head (row ``m`` of ``heads``), then
-    its data ``pool[starts[m]:starts[m] + lengths[m]]``."""
+    its data ``pool[starts[m]:starts[m] + lengths[m]]``. Byte loops on slice views: compiled, ~10×
+    faster than numba's slice-to-slice assignment (which copies element by element with checks)."""
     head = heads.shape[1]
     for m in range(len(offsets)):
         at = offsets[m]
-        block[at:at + head] = heads[m]
-        start = starts[m]
-        block[at + head:at + head + lengths[m]] = pool[start:start + lengths[m]]
+        target = block[at:at + head]
+        source = heads[m]
+        for k in range(head):
+            target[k] = source[k]
+        length = lengths[m]
+        target = block[at + head:at + head + length]
+        source = pool[starts[m]:starts[m] + length]
+        for k in range(length):
+            target[k] = source[k]
 
 
 _compiled_copy_records: Any = None
@@ -108,7 +116,8 @@ class McapFile:
     def __init__(self, stream: Any, *, chunk_size: int, compression: str) -> None:
         self._stream = stream
         self._chunk_size = chunk_size
-        self._compression, self._compress = COMPRESSIONS[compression]
+        self._compression, make_compress = COMPRESSIONS[compression]
+        self._compress = None if make_compress is None else make_compress()
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
         self._chunk_indexes: list[ChunkIndex] = []
@@ -199,18 +208,26 @@ class McapFile:
         else:
             self._lo, self._hi = lo, hi
         self._messages += count
-        channels = channel_ids[:count]
-        present, first = np.unique(channels, return_index=True)
+        # the entries grouped by channel (a stable sort keeps each channel's message order), the
+        # channels taken in the order of their first message
+        order = np.argsort(channel_ids[:count], kind="stable")
+        grouped = channel_ids[:count][order]
+        bounds = np.flatnonzero(grouped[1:] != grouped[:-1]) + 1
+        group_starts = np.concatenate(([0], bounds))
         entries = np.empty((count, 2), dtype="<u8")
-        entries[:, 0] = logs
-        entries[:, 1] = offsets + len(chunk)
-        for channel_id in present[np.argsort(first, kind="stable")].tolist():
+        entries[:, 0] = logs[order]
+        entries[:, 1] = offsets[order] + len(chunk)
+        group_ends = [*bounds.tolist(), count]
+        group_channels = grouped[group_starts].tolist()
+        group_begin = group_starts.tolist()
+        for g in np.argsort(order[group_starts]).tolist():
+            channel_id = group_channels[g]
             index = self._index.get(channel_id)
             packed = self._packed_index.setdefault(channel_id, [])
             if index:  # earlier entries of this chunk come first
                 packed.append(_packed_entries(index))
             self._index[channel_id] = []  # keeps the channel's place (its first message in the chunk)
-            packed.append(entries[channels == channel_id].tobytes())
+            packed.append(entries[group_begin[g]:group_ends[g]].tobytes())
         chunk += block.data  # its buffer (+= of the array itself would be numpy's elementwise add)
         if len(chunk) > self._chunk_size:
             self._close_chunk()
@@ -268,19 +285,20 @@ class McapFile:
         record = _record_bytes(Chunk(message_start_time=lo, message_end_time=hi, uncompressed_size=len(data),
                                      uncompressed_crc=zlib.crc32(data), compression=self._compression, data=compressed))
         self._stream.write(record)
-        index_start = self._stream.tell()
-        indexes = RecordBuilder()
+        offset = self._stream.tell()
+        indexes = []
         offsets = {}
         stats = self._stats
         counts = stats.channel_message_counts
         packed_index = self._packed_index
         for channel_id, entries in self._index.items():
-            offsets[channel_id] = index_start + indexes.count
+            offsets[channel_id] = offset
             packed = packed_index.get(channel_id)
             packed_entries = _packed_entries(entries) if packed is None else b"".join(packed) + _packed_entries(entries)
-            _write_message_index(indexes, channel_id, packed_entries)
+            indexes.append(_message_index(channel_id, packed_entries))
+            offset += len(indexes[-1])
             counts[channel_id] += len(packed_entries) // _INDEX_ENTRY.size
-        index_data = indexes.end()
+        index_data = b"".join(indexes)
         self._chunk_indexes.append(ChunkIndex(
             message_start_time=lo, message_end_time=hi, chunk_start_offset=chunk_start, chunk_length=len(record),
             message_index_offsets=offsets, message_index_length=len(index_data), compression=self._compression,
