@@ -57,11 +57,12 @@ def main() -> int:
     p_batt = S["battery_power_w"]
     on_run = p_engine > 0.0
     work_run = float(np.sum(p_engine) * period)
-    steps = np.diff(floor.t_s)
-    on_dp = floor.engine_on.astype(bool)
-    p_engine_dp = floor.engine_speed_rad_s * floor.engine_torque_nm * on_dp
+    steps = np.diff(floor["t_s"])
+    on_dp = floor["engine_on"][:-1] > 0.5  # per step; the last row closes the trace
+    p_engine_dp = floor["engine_speed_rad_s"][:-1] * floor["engine_torque_nm"][:-1] * on_dp
     work_dp = float(np.sum(p_engine_dp * steps))
-    fuel_dp = float(np.sum(floor.fuel_g))
+    fuel_dp = float(np.sum(floor["fuel_g"]))
+    bus_dp = floor["bus_power_w"][:-1]
 
     print(f"{a.vehicle} {a.cycle} {a.strategy} (dt {a.dt:g} s), floor {f['fuel_g']:.2f} g")
     print(f"  {'':10s} {'fuel g':>8s} {'/floor':>7s} {'dSOC':>7s} {'starts':>6s} {'on s':>5s} {'E_eng MJ':>8s} {'g/kWh':>6s} "
@@ -72,22 +73,22 @@ def main() -> int:
           f"{-np.sum(np.clip(p_batt, None, 0)) * period / 1e6:10.3f}")
     print(f"  {'DP':10s} {f['fuel_g']:8.2f} {1.0:7.3f} {f['soc_end'] - f['soc_start']:+7.3f} {f['engine_starts']:6d} "
           f"{np.sum(steps[on_dp]):5.0f} {work_dp / 1e6:8.3f} {fuel_dp / (work_dp / 3.6e6):6.1f} "
-          f"{np.sum(np.clip(floor.bus_power_w, 0, None) * steps) / 1e6:11.3f} "
-          f"{-np.sum(np.clip(floor.bus_power_w, None, 0) * steps) / 1e6:10.3f}   (bus power, aux included)")
+          f"{np.sum(np.clip(bus_dp, 0, None) * steps) / 1e6:11.3f} "
+          f"{-np.sum(np.clip(bus_dp, None, 0) * steps) / 1e6:10.3f}   (bus power, aux included)")
 
     n = len(steps)
     k = np.minimum((S["t_s"] // 1.0).astype(int), n - 1)  # the DP's 1 s step each control period falls in
     e_run = np.bincount(k, p_engine * period, n)
     b_run = np.bincount(k, p_batt * period, n)
     running = e_run > 0.0
-    v = 0.5 * (floor.speed_mps[:-1] + floor.speed_mps[1:])
+    v = 0.5 * (floor["speed_mps"][:-1] + floor["speed_mps"][1:])
     print("  seconds by who runs the engine: engine work and net battery energy (+ = out), MJ")
     for name, m in (("both", running & on_dp), (f"{a.strategy} only", running & ~on_dp),
                     ("DP only", ~running & on_dp), ("neither", ~running & ~on_dp)):
         mean_v = float(v[m].mean()) if m.any() else 0.0
         print(f"  {name:10s} {int(m.sum()):5d} s, mean {mean_v * 3.6:5.1f} km/h: {a.strategy} {e_run[m].sum() / 1e6:6.3f} / "
               f"{b_run[m].sum() / 1e6:+6.3f}   DP {np.sum((p_engine_dp * steps)[m]) / 1e6:6.3f} / "
-              f"{np.sum((floor.bus_power_w * steps)[m]) / 1e6:+6.3f}")
+              f"{np.sum((bus_dp * steps)[m]) / 1e6:+6.3f}")
     return 0
 
 

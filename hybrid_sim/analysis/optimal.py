@@ -43,14 +43,14 @@ def engine_starts(run: RunData) -> int | None:
 def score(run: RunData, res: AnalysisResult, params, trajectory=None) -> tuple[dict[str, Any], Any]:
     """(figures, trajectory): the run scored against ``trajectory`` (a
     ``hybrid_sim.optimal.Trajectory``), computed for the driven trace when None."""
-    from hybrid_sim.optimal import Trajectory, solve
+    from hybrid_sim.optimal import solve
 
     if res.fuel_g is None or res.soc_start is None:
         raise AnalysisError(f"{run.path}: --optimal needs the fuel and battery topics")
     driven = driven_cycle(run)
     if trajectory is None:
         soc0 = min(max(res.soc_start, params.battery.soc_min + 0.01), params.battery.soc_max - 0.01)
-        trajectory = Trajectory.from_result(solve(params, driven, soc_start=soc0))
+        trajectory = solve(params, driven, soc_start=soc0)
     elif abs(float(trajectory["t_s"][-1]) - driven.duration_s) > 2.0:
         raise AnalysisError(f"{run.path}: the optimal trajectory lasts {float(trajectory['t_s'][-1]):.0f} s, "
                             f"the run {driven.duration_s:.0f} s (compute it for the same cycle or window)")

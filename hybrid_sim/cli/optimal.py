@@ -34,7 +34,6 @@ def main(args: argparse.Namespace) -> int:
     from hybrid_sim.cli.run import load_cycle_and_vehicle
     from hybrid_sim.optimal import DpGrid, solve
     from hybrid_sim.analysis.metrics import jsonable
-    from hybrid_sim.optimal.trajectory import Trajectory
 
     loaded = load_cycle_and_vehicle(args, _fail)
     if isinstance(loaded, int):
@@ -49,7 +48,7 @@ def main(args: argparse.Namespace) -> int:
     s = result.summary
     if args.out:
         try:
-            Trajectory.from_result(result).write(args.out)
+            result.write(args.out)
         except OSError as exc:
             return _fail(f"cannot write {args.out!r}: {exc.strerror or exc}")
     if args.json:

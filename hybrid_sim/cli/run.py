@@ -108,7 +108,7 @@ def main(args: argparse.Namespace) -> int:
                 trajectory = Trajectory.read(args.optimal)
             else:
                 soc0 = base.energy.soc_target if args.soc0 is None else args.soc0
-                trajectory = Trajectory.from_result(solve(params, cycle, soc_start=soc0))
+                trajectory = solve(params, cycle, soc_start=soc0)
         except (TrajectoryError, ValueError) as exc:
             return _fail(str(exc))
         if abs(trajectory["t_s"][-1] - cycle.duration_s) > 1e-6:

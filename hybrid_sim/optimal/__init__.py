@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from hybrid_sim.optimal.dp import DpGrid, DpResult, solve
+from hybrid_sim.optimal.dp import DpGrid, solve
 from hybrid_sim.optimal.trajectory import Trajectory, TrajectoryError
 
-__all__ = ["DpGrid", "DpResult", "Trajectory", "TrajectoryError", "solve"]
+__all__ = ["DpGrid", "Trajectory", "TrajectoryError", "solve"]

@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass
-from typing import Any
 
 import numpy as np
 
@@ -17,6 +16,7 @@ from hybrid_sim.control.allocation import AllocationParams, Allocator
 from hybrid_sim.control.controller import equivalent_mass_kg
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.tables import BatteryTable, MachineTable
+from hybrid_sim.optimal.trajectory import Trajectory
 
 _INFEASIBLE = 1.0e7  # cost of an infeasible state or control, g (finite: interpolation stays defined)
 
@@ -38,34 +38,6 @@ class DpGrid:
 
     def refined(self, factor: int = 2) -> DpGrid:
         return DpGrid(self.soc_step / factor, self.n_speed * factor, self.n_torque * factor, self.end_soc_weight_g)
-
-
-@dataclass
-class DpResult:
-    """The floor and the optimal trajectory (arrays over the cycle's samples; ``engine_on``,
-    ``engine_speed_rad_s``, ``engine_torque_nm``, ``bus_power_w``, ``fuel_g`` per step; ``soc``
-    at each sample)."""
-
-    summary: dict[str, Any]
-    t_s: np.ndarray
-    speed_mps: np.ndarray
-    soc: np.ndarray
-    engine_on: np.ndarray
-    engine_speed_rad_s: np.ndarray
-    engine_torque_nm: np.ndarray
-    bus_power_w: np.ndarray
-    fuel_g: np.ndarray
-
-    def columns(self) -> dict[str, list]:
-        """The trajectory as columns of equal length (per-step values at the step's start)."""
-        n = len(self.t_s)
-        pad = lambda a, v: list(map(float, a)) + [v] * (n - len(a))  # noqa: E731
-        return {
-            "t_s": list(map(float, self.t_s)), "speed_mps": list(map(float, self.speed_mps)),
-            "soc": list(map(float, self.soc)), "engine_on": [int(x) for x in self.engine_on] + [0] * (n - len(self.engine_on)),
-            "engine_speed_rad_s": pad(self.engine_speed_rad_s, 0.0), "engine_torque_nm": pad(self.engine_torque_nm, 0.0),
-            "bus_power_w": pad(self.bus_power_w, 0.0), "fuel_g": pad(self.fuel_g, 0.0),
-        }
 
 
 class _Plant:
@@ -199,9 +171,9 @@ def _best_controls(socs, cur_rows, p0, dp, fuel, bus, dsoc_per_a, shift, value_n
 _best_controls = jit.compile(_best_controls)
 
 
-def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None) -> DpResult:
-    """Minimum fuel over ``cycle`` (a ``hybrid_sim.cycles.Cycle``) for parameter set ``params``,
-    from ``soc_start`` back to it."""
+def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None) -> Trajectory:
+    """The minimum-fuel trajectory over ``cycle`` (a ``hybrid_sim.cycles.Cycle``) for parameter set
+    ``params``, from ``soc_start`` back to it, with the floor in its summary."""
     from hybrid_sim.analysis.summary import economy
 
     grid = grid or DpGrid()
@@ -294,7 +266,9 @@ def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None)
         "start_energy_j": plant.start_energy_j, "runtime_s": runtime,
         "grid": {**asdict(grid), "n_soc": n_soc, "step_s": float(np.median(np.diff(t)))},
     }
-    return DpResult(summary, t, v, soc, on, w_out, t_out, bus_out, fuel_out)
+    per_step = {"engine_on": on.astype(float), "engine_speed_rad_s": w_out, "engine_torque_nm": t_out,
+                "bus_power_w": bus_out, "fuel_g": fuel_out}  # over the step from each sample: the last row 0
+    return Trajectory(summary, {"t_s": t, "speed_mps": v, "soc": soc, **{k: np.append(x, 0.0) for k, x in per_step.items()}})
 
 
 def _backward(steps, plant, grid, soc_nodes, soc_start, ds_start) -> list[np.ndarray]:

@@ -33,10 +33,6 @@ class Trajectory:
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
 
-    @classmethod
-    def from_result(cls, result) -> Trajectory:
-        return cls(dict(result.summary), {k: np.asarray(v, dtype=float) for k, v in result.columns().items()})
-
     def write(self, path: str | Path) -> None:
         obj = {"summary": jsonable(self.summary), "columns": {k: [float(x) for x in v] for k, v in self.columns.items()}}
         Path(path).write_text(json.dumps(obj, sort_keys=True) + "\n", encoding="utf-8")

@@ -44,12 +44,12 @@ def test_refining_the_grid_changes_the_floor_by_less_than_half_a_percent(gen4, w
 def test_end_soc_is_the_start_soc_and_the_trajectory_is_consistent(gen4, base):
     s = base.summary
     assert abs(s["soc_end"] - s["soc_start"]) < 0.002
-    assert s["fuel_g"] == pytest.approx(float(np.sum(base.fuel_g)) + s["marginal_g_per_soc"] * (s["soc_end"] - s["soc_start"]))
-    on = base.engine_on
-    assert np.all(base.fuel_g[~on] == 0.0) and np.all(base.fuel_g[on] > 0.0)
+    assert s["fuel_g"] == pytest.approx(float(np.sum(base["fuel_g"])) + s["marginal_g_per_soc"] * (s["soc_end"] - s["soc_start"]))
+    on = base["engine_on"] > 0.5
+    assert np.all(base["fuel_g"][~on] == 0.0) and np.all(base["fuel_g"][on] > 0.0)
     # every running point within the engine's full load and speed range
     e = gen4.engine
-    for w, t in zip(base.engine_speed_rad_s[on], base.engine_torque_nm[on]):
+    for w, t in zip(base["engine_speed_rad_s"][on], base["engine_torque_nm"][on]):
         assert e.min_running_speed_rad_s <= w <= e.max_speed_rad_s and 0.0 < t <= e.max_torque_nm(w)
     assert s["engine_starts"] == int(np.sum(on[1:] & ~on[:-1]) + on[0])
     assert 0.0 < s["marginal_g_per_soc"] < 1000.0
@@ -89,18 +89,18 @@ def test_the_dp_strategy_reaches_the_floor_on_the_dynamic_plant(gen4, window_cyc
 
     settings = ControllerSettings(energy=EnergyParams(strategy="dp"))
     s = run_headless(gen4, window_cycle, settings=settings, soc0=base.summary["soc_start"], dt_s=0.01,
-                     trajectory=Trajectory.from_result(base)).summary
+                     trajectory=base).summary
     corrected = s["fuel_g"] - base.summary["marginal_g_per_soc"] * (s["soc_end"] - s["soc_start"])
     assert corrected == pytest.approx(base.summary["fuel_g"], rel=0.02)
 
 
 def test_trajectory_round_trip_and_bad_files(tmp_path, base):
     path = tmp_path / "opt.json"
-    Trajectory.from_result(base).write(path)
+    base.write(path)
     back = Trajectory.read(path)
     assert back.summary["fuel_g"] == pytest.approx(base.summary["fuel_g"])
-    np.testing.assert_array_equal(back["soc"], base.soc)
-    np.testing.assert_array_equal(back["engine_on"][:-1] > 0.5, base.engine_on)
+    for name, column in base.columns.items():
+        np.testing.assert_array_equal(back[name], column)
     bad = tmp_path / "bad.json"
     for text, words in (("{", "is not JSON"), ('{"summary": {}}', "lacks its 'summary' and 'columns'"),
                         ('{"summary": {}, "columns": {"t_s": [0, 1]}}', "column 'speed_mps' is missing")):
