@@ -27,7 +27,6 @@ __all__ = [
     "IsolationError",
     "PROFILE_PATH",
     "assert_isolated",
-    "choose_domain",
     "domains_in_use",
     "defeating_variables",
     "in_private_netns",
@@ -160,22 +159,13 @@ def _domains_by_preference(shm_dir: Path, locks_path: Path, ids: Sequence[int]) 
     return [d for tier in tiers for d in tier]
 
 
-def choose_domain(shm_dir: Path = SHM_DIR, locks_path: Path = Path("/proc/locks")) -> int:
-    """A ``ROS_DOMAIN_ID`` for a new isolated run, drawn at random from :data:`DOMAIN_IDS`: among the
-    domains without any SHM port file if there are any, else among those without a live participant,
-    else from all (every domain busy). Not reserved: :func:`reserve_domain` is the race-free form."""
-    return _domains_by_preference(shm_dir, locks_path, DOMAIN_IDS)[0]
-
-
 def reserve_domain(shm_dir: Path = SHM_DIR, locks_path: Path = Path("/proc/locks"),
                    lock_dir: Path | None = None, ids: Sequence[int] = DOMAIN_IDS) -> tuple[int, int]:
-    """``(domain, fd)``: a domain chosen as :func:`choose_domain` does, among those no other run
-    holds, and held by an exclusive ``flock`` on ``lock_dir/<domain>.lock`` through ``fd`` until
-    it is closed, i.e. until this process and every child that inherited ``fd`` have ended.
-
-    Two runs that start at the same moment see the same free domains in ``/dev/shm``; the lock makes
-    them take different ones (their graphs would otherwise join, each recording the other's
-    messages). ``fd`` is -1, and the domain unreserved, when the lock folder cannot be used.
+    """``(domain, fd)``: a ``ROS_DOMAIN_ID`` for a new isolated run (docs/ros.md, "Network
+    isolation"), at random among the domains of ``ids`` without any SHM port file, else without a
+    live participant, else any, that no other run holds; held by an exclusive ``flock`` on
+    ``lock_dir/<domain>.lock`` through ``fd`` until this process and every child that inherited
+    ``fd`` have ended. ``fd`` is -1, and the domain unreserved, when the lock folder cannot be used.
     Raises :class:`IsolationError` when every domain of ``ids`` is held."""
     folder = DOMAIN_LOCK_DIR if lock_dir is None else lock_dir
     order = _domains_by_preference(shm_dir, locks_path, ids)

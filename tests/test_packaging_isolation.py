@@ -93,20 +93,26 @@ def test_domains_in_use_from_shm_port_files_and_their_locks(tmp_path: Path) -> N
     assert all(p.exists() for p in stale + live)
 
 
-def test_choose_domain_prefers_domains_nobody_uses(tmp_path: Path) -> None:
+def test_reserve_domain_prefers_domains_nobody_uses(tmp_path: Path) -> None:
     shm = tmp_path / "shm"
     shm.mkdir()
     locks = tmp_path / "locks"
     locks.write_text("")
-    assert {isolation.choose_domain(shm, locks) for _ in range(300)} <= set(isolation.DOMAIN_IDS)
+
+    def choose() -> int:  # reserved and released at once: only the preference is looked at here
+        domain, fd = isolation.reserve_domain(shm, locks, lock_dir=tmp_path / "held")
+        os.close(fd)
+        return domain
+
+    assert {choose() for _ in range(300)} <= set(isolation.DOMAIN_IDS)
     assert 0 not in isolation.DOMAIN_IDS and max(isolation.DOMAIN_IDS) == 232
     files = {d: _port_files(shm, d) for d in isolation.DOMAIN_IDS if d != 77}
-    assert {isolation.choose_domain(shm, locks) for _ in range(20)} == {77}  # the one without files
+    assert {choose() for _ in range(20)} == {77}  # the one without files
     _port_files(shm, 77)  # now every domain has files; all but 150 have a live participant
     locks.write_text(_locks([paths[3] for d, paths in files.items() if d != 150] + [shm / "fastrtps_port26660_el"]))
-    assert {isolation.choose_domain(shm, locks) for _ in range(20)} == {150}
+    assert {choose() for _ in range(20)} == {150}
     locks.write_text(_locks([shm / f"fastrtps_port{7400 + 250 * d + 10}_el" for d in isolation.DOMAIN_IDS]))
-    assert isolation.choose_domain(shm, locks) in isolation.DOMAIN_IDS  # every domain busy: still one
+    assert choose() in isolation.DOMAIN_IDS  # every domain busy: still one
 
 
 def _domain_dirs(tmp_path: Path) -> tuple[Path, Path, Path]:

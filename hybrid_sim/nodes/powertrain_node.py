@@ -183,10 +183,8 @@ class PowertrainNode(Node):
 
     def publish_state(self) -> None:
         """/clock, then battery, odometry, fuel, ledger, /diagnostics (every diagnostics_every-th period)
-        and joint_states last, all stamped with the sim time of the current state. The messages are
-        published as serialized CDR (interface.encoder: the values of
-        hybrid_sim.interface.messages, at ~0.4 of the CPU); rclpy's publish is synchronous, so
-        nothing is shared between periods but the constant templates."""
+        and joint_states last, all stamped with the sim time of the current state, as the interface
+        encoder's bytes."""
         loop = self.loop
         stamp_ns = loop.stamp_ns
         state = loop.state

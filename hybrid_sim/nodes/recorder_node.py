@@ -109,14 +109,10 @@ _TIME_BE = struct.Struct(">iI").unpack_from
 
 
 class _StampReader:
-    """Source time from raw CDR: the CDR of a message starts with its first field, so for a type
-    whose first field is ``std_msgs/Header header`` (its first field: ``stamp``) or a
-    ``builtin_interfaces/Time`` (Clock), the 8 bytes after the 4-byte encapsulation header are
-    ``int32 sec, uint32 nanosec``, little-endian when the representation identifier (bytes 0-1) is
-    CDR_LE/CDR2_LE, big-endian for CDR_BE/CDR2_BE (0.13 µs with ``struct`` against 3-7 µs for
-    ``deserialize_message(data, Time)``). Another representation (parameter lists, delimited
-    XCDR2) is deserialized by rclpy as before; a short or malformed buffer, or a negative time,
-    gives None (the receive time is used)."""
+    """Source time, ns, from raw CDR (docs/bags.md, "The recorder node"): the ``int32 sec, uint32
+    nanosec`` right after the encapsulation header of a type whose first field is a Header or a
+    Time, read with ``struct`` for CDR/CDR2 in either byte order, by rclpy for another
+    representation; None for a short or malformed buffer or a negative time."""
 
     def __init__(self, msg_cls: Any) -> None:
         fields = list(msg_cls.get_fields_and_field_types().values())
