@@ -167,13 +167,11 @@ class _Walker:
                     self.message(nested, f"{path}.")
                 continue
             base = detail[0]
-            if base in ("string", "wstring"):
-                if base == "wstring":
-                    raise LayoutError("wstring is not supported")
+            if base == "string":
                 self.strings[path] = [self.string() for _ in range(n)] if is_array else self.string()
                 continue
             if base not in _PRIM:
-                raise LayoutError(f"unsupported primitive {base}")
+                raise LayoutError(f"unsupported primitive {base}")  # wstring among them
             dt, size = _PRIM[base]
             if is_array:
                 if n and size > 1:
@@ -396,24 +394,22 @@ class ColumnAccumulator:
         self.leftover: dict[int, bytes] = {}
         self.n = 0
 
-    def _add(self, view: RawTopic) -> None:
+    def add_records(self, data: bytes, log: np.ndarray, pub: np.ndarray, lengths: np.ndarray,
+                    starts: np.ndarray) -> None:
+        """Decode one chunk's messages of the topic (payload ``i``: ``lengths[i]`` bytes at ``starts[i]``)."""
+        if log.size == 0:
+            return
+        view = RawTopic(channel=self.channel, log_time_ns=log, publish_time_ns=pub,
+                        buffer=np.frombuffer(data, dtype=np.uint8), starts=starts, lengths=lengths)
         if self.cache is None:
             self.cache = SchemaCache(view)
         col = decode_columns(view, self.fields, max_templates=16, cache=self.cache)
         for i in col.leftover.tolist():
             self.leftover[self.n + i] = view.message_bytes(i)
         self.parts.append((col, self.n))
-        self.log.append(view.log_time_ns)
-        self.pub.append(view.publish_time_ns)
+        self.log.append(log)
+        self.pub.append(pub)
         self.n += len(view)
-
-    def add_records(self, data: bytes, log: np.ndarray, pub: np.ndarray, lengths: np.ndarray,
-                    starts: np.ndarray) -> None:
-        if log.size == 0:
-            return
-        buf = np.frombuffer(data, dtype=np.uint8)
-        self._add(RawTopic(channel=self.channel, log_time_ns=log, publish_time_ns=pub, buffer=buf,
-                           starts=starts, lengths=lengths))
 
     def finish(self, channel) -> ColumnTopic:
         log = np.concatenate(self.log) if self.log else np.zeros(0, np.int64)

@@ -14,7 +14,7 @@ from typing import Any
 
 from hybrid_sim.sweep.point import STATUS_ERROR, STATUS_OK, TIMING_KEYS, error_text, run_point
 from hybrid_sim.sweep.spec import PlotSpec, Point, SweepSpec
-from hybrid_sim.sweep.table import PointStore, write_table
+from hybrid_sim.sweep.table import load_points, save_point, write_table
 
 DEFAULT_FIGURE = "fuel_l_per_100km"
 """The figure plotted when the spec and the command line name none."""
@@ -103,8 +103,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    store = PointStore(out)
-    stored = store.load()
+    stored = load_points(out)
     done = {pid for pid, row in stored.items() if not (retry_failed and row.get("status") == STATUS_ERROR)}
     todo = sorted((p for p in spec.points if p.point_id not in done), key=_cost, reverse=True)
     bag_dir = str(out / "bags") if (spec.bag if bag is None else bag) else None
@@ -128,7 +127,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
                     row = future.result()
                 except Exception as exc:  # noqa: BLE001 - the worker died or the task was lost
                     row = _error_row(point, error_text(exc))
-                store.save(row)
+                save_point(out, row)
                 stored[point.point_id] = row
                 ran += 1
                 errors += row["status"] == STATUS_ERROR

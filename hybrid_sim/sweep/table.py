@@ -16,31 +16,28 @@ CSV_NAME = "results.csv"
 POINTS_DIR = "points"
 
 
-class PointStore:
-    """The rows of finished points under ``out/points``, by point id."""
+def load_points(out: Path) -> dict[str, dict[str, Any]]:
+    """Every readable row stored under ``out/points`` by point id (a file cut short by a crash is
+    ignored: re-run); the folder is created."""
+    folder = Path(out) / POINTS_DIR
+    folder.mkdir(parents=True, exist_ok=True)
+    rows: dict[str, dict[str, Any]] = {}
+    for path in sorted(folder.glob("*.json")):
+        try:
+            row = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if isinstance(row, dict) and row.get("point_id") == path.stem:
+            rows[path.stem] = row
+    return rows
 
-    def __init__(self, out: Path) -> None:
-        self.dir = Path(out) / POINTS_DIR
-        self.dir.mkdir(parents=True, exist_ok=True)
 
-    def load(self) -> dict[str, dict[str, Any]]:
-        """Every readable stored row by point id (a file cut short by a crash is ignored: re-run)."""
-        rows: dict[str, dict[str, Any]] = {}
-        for path in sorted(self.dir.glob("*.json")):
-            try:
-                row = json.loads(path.read_text(encoding="utf-8"))
-            except (OSError, ValueError):
-                continue
-            if isinstance(row, dict) and row.get("point_id") == path.stem:
-                rows[path.stem] = row
-        return rows
-
-    def save(self, row: dict[str, Any]) -> None:
-        """Store one row atomically (write, then rename)."""
-        path = self.dir / f"{row['point_id']}.json"
-        tmp = path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(row, sort_keys=True), encoding="utf-8")
-        os.replace(tmp, path)
+def save_point(out: Path, row: dict[str, Any]) -> None:
+    """Store one row under ``out/points`` atomically (write, then rename)."""
+    path = Path(out) / POINTS_DIR / f"{row['point_id']}.json"
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(row, sort_keys=True), encoding="utf-8")
+    os.replace(tmp, path)
 
 
 def _arrow_column(values: list[Any]):
