@@ -35,7 +35,6 @@ class RepairResult:
     was_complete: bool
     rewritten: bool
     problem: str | None  # why the original file was incomplete (the first dropped region)
-    original_size: int
     messages: int
     chunks_read: int  # chunks salvaged from the original
     backup_path: Path | None
@@ -311,7 +310,6 @@ def repair_bag(
         was_complete=was_complete,
         rewritten=rewrite,
         problem=report.problem,
-        original_size=report.file_size,
         messages=state.messages,
         chunks_read=report.chunks,
         backup_path=backup,

@@ -489,16 +489,12 @@ def _never_called(_msg: object) -> None:
     """Callback of the reader node's subscriptions (no executor spins that node)."""
 
 
-def _run(executor, nodes: Sequence[RecorderNode]) -> int:
-    spin_until(executor)  # in C++ until SIGINT/SIGTERM (or shutdown)
-    return 0
-
-
 def main(argv: list[str] | None = None) -> int:
     """Console script ``recorder``. Exit 0 on SIGINT/SIGTERM, any number of them (the bag is
     finished: :meth:`RecorderNode.finish`), 2 on bad parameters."""
     argv = list(sys.argv if argv is None else argv)
-    return run_node_process("recorder", argv, lambda: [RecorderNode()], _run, start_errors=(ValueError, BagError))
+    return run_node_process("recorder", argv, lambda: [RecorderNode()], lambda executor, nodes: spin_until(executor),
+                            start_errors=(ValueError, BagError))  # spins in C++ until SIGINT/SIGTERM (or shutdown)
 
 
 if __name__ == "__main__":
