@@ -102,6 +102,27 @@ def _copy_records_compiled() -> Any:
     return _compiled_copy_records
 
 
+def _message_records(channel_ids: np.ndarray, log_times: np.ndarray, publish_times: np.ndarray, pool: np.ndarray,
+                     starts: np.ndarray, lengths: np.ndarray, sequence: int) -> tuple[np.ndarray, np.ndarray]:
+    """The Message records of messages ``m`` (data ``pool[starts[m]:starts[m] + lengths[m]]``) one
+    after another in one uint8 array, and the offset of each in it."""
+    count = len(lengths)
+    sizes = lengths + _MESSAGE_HEAD.size
+    ends = np.cumsum(sizes)
+    offsets = ends - sizes
+    heads = np.empty(count, dtype=_MESSAGE_HEAD_DTYPE)
+    heads["opcode"] = Opcode.MESSAGE
+    heads["length"] = sizes - 9
+    heads["channel_id"] = channel_ids
+    heads["sequence"] = sequence
+    heads["log_time"] = log_times
+    heads["publish_time"] = publish_times
+    block = np.empty(int(ends[-1]), dtype=np.uint8)
+    _copy_records_compiled()(block, offsets, heads.view(np.uint8).reshape(count, _MESSAGE_HEAD.size), pool, starts,
+                             lengths)
+    return block, offsets
+
+
 def _record_bytes(*records: McapRecord) -> bytes:
     builder = RecordBuilder()
     for record in records:
@@ -184,25 +205,43 @@ class McapFile:
         """:meth:`add_message` for messages ``m`` in order (data ``pool[starts[m]:starts[m] + lengths[m]]``,
         a uint8 array), the same records, until one closes the chunk by size: returns how many
         were added (all, or up to and including the one that closed the chunk)."""
+        ends = np.cumsum(lengths + _MESSAGE_HEAD.size)
+        count = min(int(np.searchsorted(ends, self._chunk_size - len(self._chunk), side="right")) + 1, len(ends))
+        block, offsets = _message_records(channel_ids[:count], log_times[:count], publish_times[:count], pool,
+                                          starts[:count], lengths[:count], sequence)
+        self._append_records(block, offsets, channel_ids[:count], log_times[:count])
+        if len(self._chunk) > self._chunk_size:
+            self._close_chunk()
+        return count
+
+    def add_chunks(self, channel_ids: np.ndarray, log_times: np.ndarray, publish_times: np.ndarray, pool: np.ndarray,
+                   starts: np.ndarray, lengths: np.ndarray, ends: list[int], sequence: int = 0) -> bool:
+        """:meth:`add_messages` for messages ``m`` split into chunks before each of ``ends`` (the
+        messages before ``ends[0]`` continue the open chunk, those up to each next end open a new
+        one, every chunk but the last is closed; each part holds at least one message), the same
+        records, built at once. Adds nothing and returns False when a chunk would exceed the chunk
+        size (which :meth:`add_messages` closes after the message that crosses it)."""
+        block, offsets = _message_records(channel_ids, log_times, publish_times, pool, starts, lengths, sequence)
+        bounds = [0, *ends]
+        byte_bounds = np.append(offsets, len(block))[bounds].tolist()
+        sizes = np.diff(byte_bounds)
+        if len(self._chunk) + int(sizes[0]) > self._chunk_size or int(sizes.max()) > self._chunk_size:
+            return False
+        for part, (first, stop) in enumerate(zip(bounds, bounds[1:])):
+            if part:
+                self._close_chunk()
+            at = byte_bounds[part]
+            self._append_records(block[at:byte_bounds[part + 1]], offsets[first:stop] - at, channel_ids[first:stop],
+                                 log_times[first:stop])
+        return True
+
+    def _append_records(self, block: np.ndarray, offsets: np.ndarray, channel_ids: np.ndarray,
+                        log_times: np.ndarray) -> None:
+        """Message records (``block``, message ``m`` at ``offsets[m]``) appended to the open chunk,
+        with their index entries and the chunk's time range."""
         chunk = self._chunk
-        sizes = lengths + _MESSAGE_HEAD.size
-        ends = np.cumsum(sizes)
-        count = min(int(np.searchsorted(ends, self._chunk_size - len(chunk), side="right")) + 1, len(sizes))
-        ends = ends[:count]
-        offsets = ends - sizes[:count]  # in the block; in the chunk: + len(chunk)
-        heads = np.empty(count, dtype=_MESSAGE_HEAD_DTYPE)
-        heads["opcode"] = Opcode.MESSAGE
-        heads["length"] = sizes[:count] - 9
-        heads["channel_id"] = channel_ids[:count]
-        heads["sequence"] = sequence
-        heads["log_time"] = log_times[:count]
-        heads["publish_time"] = publish_times[:count]
-        block = np.empty(int(ends[-1]), dtype=np.uint8)
-        copy = _copy_records_compiled()
-        copy(block, offsets, heads.view(np.uint8).reshape(count, _MESSAGE_HEAD.size), pool, starts[:count],
-             lengths[:count])
-        logs = log_times[:count]
-        lo, hi = int(logs.min()), int(logs.max())
+        count = len(offsets)
+        lo, hi = int(log_times.min()), int(log_times.max())
         if self._messages:
             self._lo, self._hi = min(self._lo, lo), max(self._hi, hi)
         else:
@@ -210,12 +249,12 @@ class McapFile:
         self._messages += count
         # the entries grouped by channel (a stable sort keeps each channel's message order), the
         # channels taken in the order of their first message
-        order = np.argsort(channel_ids[:count], kind="stable")
-        grouped = channel_ids[:count][order]
+        order = np.argsort(channel_ids, kind="stable")
+        grouped = channel_ids[order]
         bounds = np.flatnonzero(grouped[1:] != grouped[:-1]) + 1
         group_starts = np.concatenate(([0], bounds))
         entries = np.empty((count, 2), dtype="<u8")
-        entries[:, 0] = logs[order]
+        entries[:, 0] = log_times[order]
         entries[:, 1] = offsets[order] + len(chunk)
         group_ends = [*bounds.tolist(), count]
         group_channels = grouped[group_starts].tolist()
@@ -229,9 +268,6 @@ class McapFile:
             self._index[channel_id] = []  # keeps the channel's place (its first message in the chunk)
             packed.append(entries[group_begin[g]:group_ends[g]].tobytes())
         chunk += block.data  # its buffer (+= of the array itself would be numpy's elementwise add)
-        if len(chunk) > self._chunk_size:
-            self._close_chunk()
-        return count
 
     def flush(self) -> None:
         """Close the open chunk if it holds messages."""

@@ -428,8 +428,10 @@ class BagWriter:
     def write_messages(self, messages: MessageArrays) -> None:
         """:meth:`write_batch` for ``messages`` (:class:`MessageArrays`), the same bytes, chunks and
         metadata counts, in bulk: the chunk ends (``chunk_duration_s`` of log time, the wall clock
-        read once for the call, ``chunk_size_bytes``) found on the arrays, each chunk's records
-        built at once (:meth:`McapFile.add_messages <hybrid_sim.bag.mcap_file.McapFile.add_messages>`).
+        read once for the call) found on the arrays and the records of all of them built at once
+        (:meth:`McapFile.add_chunks <hybrid_sim.bag.mcap_file.McapFile.add_chunks>`); where a chunk
+        would exceed ``chunk_size_bytes``, chunk by chunk (:meth:`McapFile.add_messages
+        <hybrid_sim.bag.mcap_file.McapFile.add_messages>`, which closes it by size).
         Messages that :meth:`write_batch` would refuse, or log times that decrease, go through
         :meth:`write_batch` itself (which raises at the first refused one)."""
         if self._closed:
@@ -455,8 +457,31 @@ class BagWriter:
         pool = messages.pool
         sink = self._sink
         now = time.monotonic()
-        i = 0
-        while i < n:
+        if self._chunk_messages and (int(log[0]) - self._chunk_first_log_ns >= self.chunk_duration_ns
+                                     or now - self._chunk_opened_s >= self._chunk_duration_s):
+            self.flush()
+        # the chunk ends on log time: a chunk holds chunk_duration_s from its first message
+        first_log = self._chunk_first_log_ns if self._chunk_messages else int(log[0])
+        ends: list[int] = []
+        end = 0
+        while end < n:
+            end += int(np.searchsorted(log[end:], first_log + self.chunk_duration_ns))
+            ends.append(end)
+            if end < n:
+                first_log = int(log[end])
+        try:
+            added_in_chunks = self._mcap.add_chunks(channel_ids, log, publish, pool, starts, lengths, ends)
+        except BagWriteError as exc:  # a chunk could not be written
+            self._failed = exc
+            sink.truncate_to_good()
+            raise
+        if added_in_chunks:
+            last = ends[-2] if len(ends) > 1 else 0  # the first message of the chunk left open
+            if len(ends) > 1 or self._chunk_messages == 0:
+                self._chunk_first_log_ns, self._chunk_opened_s = int(log[last]), now
+            self._chunk_messages = (self._chunk_messages if len(ends) == 1 else 0) + n - last
+        i = n if added_in_chunks else 0
+        while i < n:  # a chunk would exceed chunk_size_bytes: chunk by chunk, closed by size as write_batch does
             if self._chunk_messages and (int(log[i]) - self._chunk_first_log_ns >= self.chunk_duration_ns
                                          or now - self._chunk_opened_s >= self._chunk_duration_s):
                 self.flush()
