@@ -31,21 +31,10 @@ class SocCorrection:
                 "soc_flagged": self.flagged}
 
 
-def _interp_many(x: np.ndarray, xs, ys) -> np.ndarray:
-    """``model.components.interp`` at every element of ``x`` (the same arithmetic, so the same floats)."""
-    xs, ys = np.asarray(xs, float), np.asarray(ys, float)
-    k = np.clip(np.searchsorted(xs, x, side="right"), 1, len(xs) - 1)
-    x0, x1 = xs[k - 1], xs[k]
-    y = ys[k - 1] + (ys[k] - ys[k - 1]) * (x - x0) / (x1 - x0)
-    return np.where(x <= xs[0], ys[0], np.where(x >= xs[-1], ys[-1], y))
-
-
 def _storage_path_at(p, w_e, t_e, w3, m3, w2, m2, soc) -> np.ndarray:
     """Stored energy gained per unit of extra engine shaft energy, J/J, for one more N·m of engine
     torque at these operating points (arrays of equal length, SI; nan where the extra torque would
-    not charge the battery). The arithmetic of the scalar component calls
-    (``ElectricMachine.electric_power_w``, ``Battery.current_a`` / ``ocv_v`` / ``resistance_ohm``),
-    on arrays."""
+    not charge the battery), from the components' own functions on arrays."""
     g, b = p.gear, p.battery
     i, k2 = g.i, g.mg2_ratio
     dt = _D_TORQUE_NM
@@ -54,12 +43,8 @@ def _storage_path_at(p, w_e, t_e, w3, m3, w2, m2, soc) -> np.ndarray:
     pe3, pe2 = p.mg1.electric_power_w(w3, m3), p.mg2.electric_power_w(w2, m2)
     d_bus = (p.mg1.electric_power_w(w3, m3 + d3) - pe3 + p.mg2.electric_power_w(w2, m2 + d2) - pe2)
     bus = pe3 + pe2 + b.aux_load_w
-    v_oc = _interp_many(soc, b.ocv_soc, b.ocv_v_table)
-    r_bus = np.where(bus > 0.0, b.resistance_discharge_ohm, b.resistance_charge_ohm)
-    disc = np.maximum(v_oc * v_oc - 4.0 * r_bus * bus, 0.0)
-    current = 2.0 * bus / (v_oc + np.sqrt(disc))
-    r_int = np.where(current > 0.0, b.resistance_discharge_ohm, b.resistance_charge_ohm)
-    d_stored = d_bus * v_oc / np.maximum(v_oc - 2.0 * r_int * current, 1e-6 * v_oc)
+    v_oc, current = b.ocv_v(soc), b.current_a(soc, bus)
+    d_stored = d_bus * v_oc / np.maximum(v_oc - 2.0 * b.resistance_ohm(current) * current, 1e-6 * v_oc)
     d_shaft = w_e * dt
     ok = (d_stored < 0.0) & (d_shaft > 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -105,27 +90,22 @@ def marginal_fuel_per_stored(p, omega_engine, engine_nm, omega_mg1, mg1_nm, omeg
 def stored_energy_change_j(p, soc_start: float, soc_end: float) -> float:
     """Battery chemical energy gained from soc_start to soc_end, J: Q·∫V_oc dSOC."""
     socs = np.linspace(soc_start, soc_end, 33)
-    v = np.array([p.battery.ocv_v(float(s)) for s in socs])
+    v = p.battery.ocv_v(socs)
     return float(p.battery.capacity_c * np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(socs)))
-
-
-def soc_correction(p, fuel_g: float, stored_change_j: float, marginal: float) -> SocCorrection:
-    """``fuel_g`` corrected for ``stored_change_j`` (J gained by the battery) at ``marginal`` J of
-    fuel per J stored."""
-    lhv = p.engine.fuel_lhv_j_per_kg
-    corrected = fuel_g - 1000.0 * stored_change_j * marginal / lhv
-    fuel_j = fuel_g * lhv / 1000.0
-    share = abs(stored_change_j) / fuel_j if fuel_j > 0 else (0.0 if stored_change_j == 0 else math.inf)
-    return SocCorrection(corrected, stored_change_j, marginal, share, share > FLAG_SHARE)
 
 
 def correct_series(p, series: dict[str, np.ndarray], fuel_g: float, stored_change_j: float | None = None) -> SocCorrection:
     """The correction of a run given as time series with the keys of ``hybrid_sim.sim.headless``
     (omega_engine, engine_nm, omega_mg1, mg1_nm, omega_mg2, mg2_nm, soc). ``stored_change_j``:
-    from the energy ledger when known, else from the SOC change."""
+    from the energy ledger when known, else from the SOC change. The corrected fuel, g:
+    fuel_g − 1000·stored_change_j·c/LHV, c the run's cost of stored energy (J/J)."""
     soc = series["soc"]
     if stored_change_j is None:
         stored_change_j = stored_energy_change_j(p, float(soc[0]), float(soc[-1]))
     marginal = marginal_fuel_per_stored(p, series["omega_engine"], series["engine_nm"], series["omega_mg1"],
                                         series["mg1_nm"], series["omega_mg2"], series["mg2_nm"], soc)
-    return soc_correction(p, fuel_g, stored_change_j, marginal)
+    lhv = p.engine.fuel_lhv_j_per_kg
+    fuel_j = fuel_g * lhv / 1000.0
+    share = abs(stored_change_j) / fuel_j if fuel_j > 0 else (0.0 if stored_change_j == 0 else math.inf)
+    return SocCorrection(fuel_g - 1000.0 * stored_change_j * marginal / lhv, stored_change_j, marginal, share,
+                         share > FLAG_SHARE)
