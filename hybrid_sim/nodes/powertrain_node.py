@@ -11,6 +11,7 @@ to ``/powertrain/torque_cmd``. Services: ``~/reset`` (Trigger), ``~/pause`` (Set
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -42,6 +43,8 @@ from hybrid_sim.nodes.realtime import RealtimeSettings, RealtimeSetupError, appl
 __all__ = ["ConfigError", "PARAMETERS", "PowertrainNode", "main"]
 
 WARN_THROTTLE_S = 1.0
+_LOOP_FIELDS = frozenset(f.name for f in dataclasses.fields(LoopConfig))
+_WRITABLE_FLOATS = ("cmd_timeout_s", "initial_speed_mps", "initial_soc", "real_time_factor", "lockstep_timeout_s")
 MAX_LAG_PERIODS = 100  # realtime: further behind than this -> resynchronise instead of catching up
 
 
@@ -133,9 +136,7 @@ class PowertrainNode(Node):
     # --------------------------------------------------------------- parameters (validated once)
     def _build(self, values: dict[str, Any]) -> tuple[PowertrainLoop, float, float]:
         try:
-            config = LoopConfig(mode=values["mode"], rate_hz=values["rate_hz"], publish_rate_hz=values["publish_rate_hz"],
-                                cmd_timeout_s=values["cmd_timeout_s"], initial_speed_mps=values["initial_speed_mps"],
-                                initial_soc=values["initial_soc"])
+            config = LoopConfig(**{f.name: values[f.name] for f in dataclasses.fields(LoopConfig)})
         except LoopConfigError as exc:
             raise ConfigError(f"parameter {exc}") from None
         try:
@@ -147,19 +148,12 @@ class PowertrainNode(Node):
         return loop, float(values["real_time_factor"]), float(values["lockstep_timeout_s"])
 
     def _on_set_parameters(self, params: list) -> SetParametersResult:
-        updates: dict[str, Any] = {}
-        rewinds = self.reset_rewinds_time
-        for p in params:
-            if p.name == "reset_rewinds_time":
-                rewinds = bool(p.value)
-            if p.name in ("cmd_timeout_s", "initial_speed_mps", "initial_soc", "real_time_factor", "lockstep_timeout_s"):
-                updates[p.name] = float(p.value)
-        c = self.loop.config
+        """The writable parameters: the loop's (one new :class:`LoopConfig`, validated whole),
+        ``real_time_factor``, ``lockstep_timeout_s`` and ``reset_rewinds_time``."""
+        updates: dict[str, Any] = {p.name: float(p.value) for p in params if p.name in _WRITABLE_FLOATS}
+        rewinds = next((bool(p.value) for p in reversed(params) if p.name == "reset_rewinds_time"), self.reset_rewinds_time)
         try:
-            new = LoopConfig(mode=c.mode, rate_hz=c.rate_hz, publish_rate_hz=c.publish_rate_hz,
-                             cmd_timeout_s=updates.get("cmd_timeout_s", c.cmd_timeout_s),
-                             initial_speed_mps=updates.get("initial_speed_mps", c.initial_speed_mps),
-                             initial_soc=updates.get("initial_soc", c.initial_soc))
+            new = dataclasses.replace(self.loop.config, **{k: v for k, v in updates.items() if k in _LOOP_FIELDS})
         except LoopConfigError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self.loop.config = new

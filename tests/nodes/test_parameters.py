@@ -48,3 +48,23 @@ def test_a_value_of_the_wrong_type_names_the_parameter(rclpy_context) -> None:
         assert declare_parameters(node, (Param("period_s", 0.5, "period", "s"),)) == {"period_s": 0.5}
     finally:
         node.destroy_node()
+
+
+def test_the_powertrains_writable_parameters_take_effect_or_are_refused_whole(rclpy_context) -> None:
+    from rclpy.parameter import Parameter
+
+    from hybrid_sim.nodes.powertrain_node import PowertrainNode
+
+    node = PowertrainNode(context=rclpy_context)
+    try:
+        results = node.set_parameters_atomically([Parameter("cmd_timeout_s", value=1.5),
+                                                  Parameter("real_time_factor", value=4.0),
+                                                  Parameter("reset_rewinds_time", value=True)])
+        assert results.successful
+        assert node.loop.config.cmd_timeout_s == 1.5 and node.real_time_factor == 4.0 and node.reset_rewinds_time
+        refused = node.set_parameters_atomically([Parameter("initial_speed_mps", value=3.0),
+                                                  Parameter("initial_soc", value=1.5)])
+        assert not refused.successful
+        assert node.loop.config.initial_speed_mps == 0.0 and node.loop.config.initial_soc == 0.6  # all or nothing
+    finally:
+        node.destroy_node()
