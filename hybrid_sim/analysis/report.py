@@ -164,7 +164,7 @@ def plot_engine_map(run: RunData, res: AnalysisResult, path: Path) -> Path:
         tmax = np.array([e.max_torque_nm(x) for x in w])
         tq = np.linspace(1.0, float(tmax.max()), 60)
         W, TQ = np.meshgrid(w, tq)
-        bsfc = np.vectorize(e.bsfc_g_per_kwh)(W, TQ)
+        bsfc = e.bsfc_g_per_kwh(W, TQ)
         bsfc = np.where(TQ <= np.interp(W, w, tmax), bsfc, np.nan)
         best = float(np.nanmin(bsfc))
         levels = np.round(best * np.array([1.01, 1.03, 1.06, 1.1, 1.2, 1.35, 1.6, 2.0, 3.0]))

@@ -63,7 +63,7 @@ class _Plant:
         frac = np.linspace(0.0, 1.0, grid.n_torque)[1:]  # T = 0 fuelled is never better than off
         self.W = np.repeat(self.w_e, len(frac))
         self.T = (t_full[:, None] * frac[None, :]).ravel()
-        self.fuel_gps = np.array([e.fuel_rate_g_per_s(float(w), float(t)) for w, t in zip(self.W, self.T)])
+        self.fuel_gps = e.fuel_rate_g_per_s(self.W, self.T)
         self.start_energy_j = self.alloc.start_energy_j()
 
     def ring_demand(self, v0: float, v1: float, dt: float) -> tuple[float, float, float]:
