@@ -6,15 +6,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from hybrid_sim.interface import topics as T
 
-from .bagfile import BagContents, RawTopic, read_bag
 from .columns import Columnar, ColumnTopic, decode_columns, decoder_for
 from .errors import AnalysisError, reraise_corrupt
+from .raw import RawTopic
+
+if TYPE_CHECKING:
+    from .bagfile import BagContents
 
 __all__ = ["DIAGNOSTICS_SAMPLE_PERIOD_S", "RunData", "Series", "load_run"]
 
@@ -214,6 +217,8 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncat
     named = {T.JOINT_STATES: ("position", "velocity", "effort"), T.TORQUE_CMD: ("effort",)}
     columnar = {t: ("header.stamp", *spec.values()) for t, spec in specs.items()}
     columnar.update({t: ("header.stamp", "name", *arrays) for t, arrays in named.items()})
+    from .bagfile import read_bag  # the bag reader (mcap, zstandard) imported when a bag is read
+
     bag = read_bag(path, topics=ANALYSIS_TOPICS + tuple(extra_topics),
                    sample_period_s={t: DIAGNOSTICS_SAMPLE_PERIOD_S for t in (T.DIAGNOSTICS, T.LEGACY_DIAGNOSTICS, T.LEDGER)},
                    columnar=columnar,
