@@ -14,6 +14,7 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import replace
+from typing import Any
 
 import rclpy
 from geometry_msgs.msg import TwistStamped, WrenchStamped
@@ -120,8 +121,10 @@ class ControllerNode(Node):
             0.01, self._retry_start, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._read_joint = JointStateReader()
         if subscribe_states:  # serialized: only the fields the observation uses are read (interface.decoder)
-            self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint, state_qos, raw=True)
-            self.create_subscription(BatteryState, topics.BATTERY, self._on_battery, state_qos, raw=True)
+            self.create_subscription(JointState, topics.JOINT_STATES, lambda data: self._on_state(
+                data, self._read_joint, JointState, self._joint), state_qos, raw=True)
+            self.create_subscription(BatteryState, topics.BATTERY, lambda data: self._on_state(
+                data, battery_state, BatteryState, self._battery), state_qos, raw=True)
         self.get_logger().info(
             f"controller: vehicle {self.params.name}, cycle {self.cycle.name} ({self.cycle.duration_s:.0f} s), "
             f"{settings.control_rate_hz:g} Hz")
@@ -136,35 +139,21 @@ class ControllerNode(Node):
         topics with a reader, and the latched regime (:func:`hybrid_sim.nodes.outlet.tee`)."""
         self._send = senders(self._publishers_by_topic(), recorder)
 
-    def _decode(self, data: bytes, read, message_type):
-        """The message's fields as a dict (interface.decoder), an rclpy message for an encoding the
-        decoder does not read, None (warned) for bytes that are no valid message."""
+    def _on_state(self, data: Any, read, message_type, held: dict) -> None:  # data: the serialized bytes (raw=True)
+        """Keep a JointState or BatteryState by its stamp (``held``) and answer the state once both
+        halves are in: its fields as a dict (interface.decoder), an rclpy message for an encoding
+        the decoder does not read; bytes that are no valid message are warned about and dropped."""
         try:
-            return read(data)
+            msg = read(data)
         except UnsupportedEncoding:
-            return deserialize_message(data, message_type)
+            msg = deserialize_message(data, message_type)
         except MalformedMessage as exc:
             self.get_logger().warning(f"ignoring a malformed {message_type.__name__}: {exc}", throttle_duration_sec=5.0)
-            return None
-
-    @staticmethod
-    def _stamp(msg) -> int:
+            return
         header = msg["header"] if isinstance(msg, dict) else msg.header
-        return stamp_ns_of(header["stamp"] if isinstance(header, dict) else header.stamp)
-
-    def _on_joint(self, data: bytes) -> None:
-        msg = self._decode(data, self._read_joint, JointState)
-        if msg is not None:
-            stamp_ns = self._stamp(msg)
-            self._joint[stamp_ns] = msg
-            self._try(stamp_ns)
-
-    def _on_battery(self, data: bytes) -> None:
-        msg = self._decode(data, battery_state, BatteryState)
-        if msg is not None:
-            stamp_ns = self._stamp(msg)
-            self._battery[stamp_ns] = msg
-            self._try(stamp_ns)
+        stamp_ns = stamp_ns_of(header["stamp"] if isinstance(header, dict) else header.stamp)
+        held[stamp_ns] = msg
+        self._try(stamp_ns)
 
     def ready(self) -> bool:
         """True once every publisher has the subscribers ``start_subscribers`` asks for."""
