@@ -2,12 +2,10 @@
 
 The nodes subscribe to their inputs as serialized bytes (rclpy's ``raw=True``) and read only the
 fields they use, into the plain dicts of :mod:`hybrid_sim.interface.messages` (what
-``observation_from_messages`` and the powertrain's command path take). rclpy's own conversion
-builds the whole message object through its Python constructor and setters, ~18 µs per JointState
-or BatteryState here; this reads a JointState in a few µs (figures: benchmarks/README.md). Any
-sender's layout is read, not only :mod:`hybrid_sim.interface.encoder`'s: frame
-id, names and array lengths as they come, little- or big-endian plain CDR (XCDR1, what ROS 2
-Jazzy's rmw implementations send). Other encapsulations raise :class:`UnsupportedEncoding` (the
+``observation_from_messages`` and the powertrain's command path take), without building rclpy's
+whole message object (figures: benchmarks/README.md). Any sender's layout is read, not only
+:mod:`hybrid_sim.interface.encoder`'s: frame id, names and array lengths as they come, little- or
+big-endian plain CDR (XCDR1, what ROS 2 Jazzy's rmw implementations send). Other encapsulations raise :class:`UnsupportedEncoding` (the
 caller then falls back to rclpy's deserializer); a truncated or inconsistent message raises
 :class:`MalformedMessage`.
 """

@@ -4,11 +4,8 @@
         -p powertrain:mode:=lockstep -p controller:cycle:=udds
 
 ``--transport direct`` (default, lockstep only) hands states and commands between the two nodes as
-calls (:func:`run_direct`) while every topic is still published over DDS; ``--transport dds`` (and
-realtime mode) keeps the topics between them. ``--record`` adds the recorder, fed each message's
-serialized bytes in-process (:meth:`RecorderNode.local_sink`, :func:`hybrid_sim.nodes.outlet.tee`).
-Parameters are scoped per node (``-p powertrain:NAME:=V``); with the controller's ``exit_when_done``
-the process exits 0 once the cycle is over. docs/ros.md, "The composed deployment".
+calls (:func:`run_direct`); ``--record`` adds the recorder, fed in-process. docs/ros.md, "The
+composed deployment".
 """
 
 from __future__ import annotations
