@@ -31,6 +31,12 @@ section 1 the same calls of that tree's package, in a child process that imports
 and runs each call when asked, interleaved with this tree's repeat by repeat; and to section 2 its
 processes.
 
+``--only breakdown`` (not in the default set) splits section 1's call, per step size: its CPU time,
+the compiled loop's part of it (the ``compiled.run_periods`` calls) and the rest (Python: set-up,
+the series, the summary); and the plant alone, a compiled loop of ``model.kernel.advance`` over
+the run's recorded commands from the same initial state (it ends on the run's fuel: checked), so
+that loop minus plant is the observation, the controller and the bookkeeping.
+
 FASTSim runs from its own interpreter (``--fastsim-python``, e.g. a venv outside the repo:
 ``python3 -m venv /tmp/fastsim-venv && /tmp/fastsim-venv/bin/pip install fastsim==3.1.0``); without
 it the reference is reported missing. The machine is shared: the load average is printed before and
@@ -310,13 +316,77 @@ def writer_cost(vehicle: str, repeats: int) -> None:
     print(f"# load {load_now()}")
 
 
+def breakdown(vehicle: str, repeats: int) -> None:
+    import numpy as np
+
+    from hybrid_sim import jit
+    from hybrid_sim.control.controller import ControllerSettings
+    from hybrid_sim.model import Powertrain, load_params
+    from hybrid_sim.model import kernel as mk
+    from hybrid_sim.sim import compiled
+    from hybrid_sim.sim.headless import run_headless, steps_per_period
+
+    @jit.compile
+    def plant_loop(P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, c, out, commands, n_sub):
+        for k in range(commands.shape[0]):
+            mk.advance(P, S, eng_w, eng_t, ocv_s, ocv_v, commands[k, 0], commands[k, 1], commands[k, 2],
+                       commands[k, 3], commands[k, 4] == 1.0, n_sub, Y, dirs, flags, wk, c, out)
+
+    warnings.simplefilter("ignore")
+    print(f"\n## breakdown of section 1's call ({vehicle}), CPU, median of {repeats} (load {load_now()})")
+    run_periods = compiled.run_periods
+    loop_cpu = [0.0]
+
+    def timed_periods(*args):
+        c0 = time.process_time()
+        k = run_periods(*args)
+        loop_cpu[0] += time.process_time() - c0
+        return k
+
+    p = load_params(vehicle)
+    soc0 = ControllerSettings().energy.soc_target
+    try:
+        for dt in (0.001, 0.01):
+            compiled.run_periods = timed_periods
+            run = run_headless(vehicle, "udds", dt_s=dt)  # warm-up
+            whole, loop = [], []
+            for _ in range(repeats):
+                loop_cpu[0] = 0.0
+                c0 = time.process_time()
+                run = run_headless(vehicle, "udds", dt_s=dt)
+                whole.append(time.process_time() - c0)
+                loop.append(loop_cpu[0])
+            compiled.run_periods = run_periods
+            commands = np.ascontiguousarray(run.command_efforts[:-1])  # the last answers the end: not applied
+            plant, fuel = [], None
+            for _ in range(repeats + 1):  # the first compiles or loads plant_loop
+                pt = Powertrain(p, dt_s=dt)
+                pt.reset(soc=soc0)
+                arrays = pt.kernel_arrays()
+                arrays[-1][0:4] = 0.0  # the applied torques of the reset state (as sim.headless)
+                c0 = time.process_time()
+                plant_loop(*arrays, commands, steps_per_period(dt))
+                plant.append(time.process_time() - c0)
+                fuel = float(arrays[6][0][mk.Y_FUEL_G])
+            plant = plant[1:]
+            n = len(commands)
+            print(f"dt {dt * 1e3:g} ms: whole call {median(whole):.3f} s = compiled loop {median(loop):.3f} s + rest "
+                  f"{median(whole) - median(loop):.3f} s; plant alone {median(plant):.3f} s "
+                  f"({median(plant) / (n * steps_per_period(dt)) * 1e6:.3f} us per step; fuel {fuel!r} g, the run's "
+                  f"{run.summary['fuel_g']!r}: {'same' if fuel == run.summary['fuel_g'] else 'DIFFERENT'}); loop - plant "
+                  f"{(median(loop) - median(plant)) / n * 1e6:.2f} us per period")
+    finally:
+        compiled.run_periods = run_periods
+    print(f"# load {load_now()}")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--vehicle", default="prius_gen4", help="default prius_gen4 (the FASTSim Prius Two)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--fastsim-python", help="interpreter with fastsim 3.1.0 installed")
     ap.add_argument("--quick", action="store_true", help="1 repeat; --out on the first 300 s of UDDS")
-    ap.add_argument("--only", choices=("inprocess", "processes", "bag", "writer"), action="append")
+    ap.add_argument("--only", choices=("inprocess", "processes", "bag", "writer", "breakdown"), action="append")
     ap.add_argument("--no-python-loop", action="store_true", help="section 1 without the Python loop's figures")
     ap.add_argument("--compare", metavar="DIR", help="sections 1 and 2 also run with PYTHONPATH=DIR "
                                                       "(another checkout), interleaved")
@@ -335,6 +405,8 @@ def main(argv: list[str] | None = None) -> int:
         bag_cost(args.vehicle, repeats, 300.0 if args.quick else None)
     if "writer" in only:
         writer_cost(args.vehicle, repeats)
+    if "breakdown" in only:
+        breakdown(args.vehicle, repeats)
     return 0
 
 
