@@ -155,8 +155,8 @@ def _decoded(raw: Any, indices: np.ndarray | None = None):
     for i in range(len(raw)) if indices is None else indices.tolist():
         try:
             m = dec(raw.message_bytes(i))
-        except Exception as exc:  # the reference decoder raises assorted exception types
-            raise AnalysisError(f"{raw.topic}: message {i} cannot be decoded ({exc})") from None
+        except Exception as exc:  # assorted types; load_run's reraise_corrupt names the file
+            raise ValueError(f"{raw.topic}: message {i} cannot be decoded ({exc})") from None
         yield i, m
 
 
