@@ -13,7 +13,8 @@ with the equivalence factor adapted on the SOC error e = SOC_target − SOC, pro
 (Onori/Serrao's A-ECMS): s = s0 · (1 + k · (e + ∫e dt / T_i)), the integral's share held within
 ±``ecms_soc_integral_cap``. With a known trace (``ecms_soc_plan``) s0 and the target come from a
 plan over the whole trace: the same comparison, in steady state, at one constant factor, run over
-the trace (``kernel.ecms_plan``); s0 is the factor whose plan ends at its start SOC (bisection),
+the trace with the engine's on/off by the preview's two-state programme over all of it
+(``kernel.ecms_plan``); s0 is the factor whose plan ends at its start SOC (bisection),
 the target at t the target at rest plus the plan's SOC change at t (it charges before the hills
 and leaves room before the stops the trace holds). Without a trace, or on one that no factor
 balances: s0 = ``equivalence_factor`` and the rule strategy's speed-dependent target.

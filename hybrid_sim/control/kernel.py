@@ -1168,14 +1168,16 @@ def ecms_compare(LK, EK, s, omega_mg2, soc, wheel_nm):
 
 @jit.compile
 def ecms_plan(LK, EK, s, soc0):
-    """The SOC change over the trace at E_PREVIEW of the instantaneous ECMS at the constant
-    equivalence factor s, in steady state (the quasi-static plant of ecms_compare), from soc0; writes
-    the change at each sample and the segments' slopes at E_PLAN and returns the change at the end.
-    Each segment of the trace at its mean speed and the wheel torque of its slope (road load +
-    m_eq·a): the engine on where ecms_compare finds it cheaper (its best point's bus power, MG1
-    reacting the engine and MG2 the rest, eq. 11), else
-    MG2 alone within its envelope and the battery's charge limit (friction takes the rest), the
-    car at rest with the engine off; the battery's chemical power V_oc·I at the segment's start."""
+    """The SOC change over the trace at E_PREVIEW of the ECMS at the constant equivalence factor s,
+    in steady state (the quasi-static plant of ecms_compare), from soc0; writes the change at each
+    sample and the segments' slopes at E_PLAN and returns the change at the end. Each segment of
+    the trace at its mean speed and the wheel torque of its slope (road load + m_eq·a). The engine's
+    on/off over the whole trace is the two-state programme of ecms_preview_margins (each segment's
+    margin cost off − cost on at soc0, held within ±E_MARGIN_CAP, for its duration; a start costs
+    s × E_START_COST, a stop nothing; off at rest). Running: ecms_compare's best point at the
+    plan's SOC (its bus power, MG1 reacting the engine and MG2 the rest, eq. 11); off: MG2 alone
+    within its envelope and the battery's charge limit (friction takes the rest). The SOC moves by
+    the battery's chemical power V_oc·I at the segment's start."""
     b, n = int(EK[E_PREVIEW]), int(EK[E_PREVIEW_N])
     out = int(EK[E_PLAN])
     i, k2 = LK[L_I], LK[L_K2]
@@ -1184,17 +1186,33 @@ def ecms_plan(LK, EK, s, soc0):
     bo, no = int(EK[E_OCV]), int(EK[E_OCV_N])
     bl, nl = int(EK[E_MG2_LIM]), int(EK[E_MG2_LIM_N])
     soc = soc0
+    start = s * EK[E_START_COST]
+    cap = EK[E_MARGIN_CAP]
+    v_on, v_off = 0.0, 0.0
+    for j in range(n - 2, -1, -1):  # the on/off plan, backwards: EK[out + n + j] = V_on − V_off at j
+        dt = EK[b + j + 1] - EK[b + j]
+        speed = 0.5 * (EK[b + n + j] + EK[b + n + j + 1])
+        wheel_nm = (road_load(LK, speed) + EK[E_MASS_EQ] * EK[b + 2 * n + j]) * r
+        _, _, _, margin = ecms_compare(LK, EK, s, speed / r * LK[L_IT] * k2, soc0, wheel_nm)
+        margin = -cap if speed <= 0.0 else py_min(cap, py_max(-cap, margin))
+        on_next = py_min(v_on, v_off)
+        off_next = py_min(v_off, start + v_on)
+        v_on, v_off = -margin * dt + on_next, off_next
+        EK[out + n + j] = v_on - v_off
     EK[out] = 0.0
+    running = False
     for j in range(n - 1):
         dt = EK[b + j + 1] - EK[b + j]
         speed = 0.5 * (EK[b + n + j] + EK[b + n + j + 1])
         wheel_nm = (road_load(LK, speed) + EK[E_MASS_EQ] * EK[b + 2 * n + j]) * r
         w2 = speed / r * LK[L_IT] * k2
         t_r = wheel_nm / LK[L_IT]
-        on, w, t, _ = ecms_compare(LK, EK, s, w2, soc, wheel_nm)
+        _, w, t, _ = ecms_compare(LK, EK, s, w2, soc, wheel_nm)
+        d = EK[out + n + j]
+        running = (d <= 0.0 if running else d + start <= 0.0) and w > 0.0 and speed > 0.0
         if speed <= 0.0:
             bus = aux
-        elif on and w > 0.0:
+        elif running:
             bus = ecms_bus_w(EK, w * (1.0 + i) - i * w2 / k2, -t / (1.0 + i), w2, (t_r - i * t / (1.0 + i)) / k2, aux)
         else:
             m2 = py_max(t_r / k2, np_interp(w2, EK, bl, bl + nl, bl + 3 * nl, nl))

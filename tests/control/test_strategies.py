@@ -130,7 +130,7 @@ def test_ecms_without_a_plan_shares_the_rule_strategys_soc_target_with_its_stop_
 
 
 def test_ecms_soc_plan_balances_the_trace_and_is_the_target(plant):
-    """The plan: the instantaneous ECMS over the trace at a constant factor; its end SOC rises with
+    """The plan: the steady-state ECMS over the trace at a constant factor; its end SOC rises with
     the factor, the strategy's factor s0 ends it at its start (within the bisection's step), and the
     SOC target is the target at rest plus the plan's change; a reverse manoeuvre, which no factor
     balances, has no plan and keeps the nominal factor and the rule's target."""
