@@ -18,6 +18,7 @@ from typing import Any
 
 import rclpy
 from geometry_msgs.msg import TwistStamped, WrenchStamped
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.task import Future
@@ -53,8 +54,9 @@ PARAMETERS: tuple[Param, ...] = (
     Param("strategy", "rule", "energy management: rule, ecms, or dp (follows optimal_trajectory)", read_only=True),
     Param("optimal_trajectory", "", "optimal trajectory file for strategy dp (from `hybrid-sim optimal --out FILE`)",
           read_only=True),
-    Param("exit_when_done", True, "exit with code 0 when the cycle is over"),
-    Param("progress_period_s", 60.0, "sim seconds between progress lines (0: none)"),
+    Param("exit_when_done", True, "exit with code 0 when the cycle is over (writable)"),
+    Param("progress_period_s", 60.0, "sim seconds between progress lines, 0: none (writable)", "s",
+          range=(0.0, 1e9)),
     Param("start_subscribers", 0, "before the first command, wait until every controller topic has this many "
           "subscribers besides the powertrain (the demo sets 1 for its recorder, so the bag has them from t = 0)",
           read_only=True, range=(0, 100)),
@@ -68,8 +70,8 @@ class ControllerNode(Node):
     composed deployment's in-process path) leaves out the state subscriptions: states are then
     handed in with :meth:`answer`."""
 
-    def __init__(self, subscribe_states: bool = True) -> None:
-        super().__init__("controller")
+    def __init__(self, subscribe_states: bool = True, context: Any = None) -> None:
+        super().__init__("controller", context=context)
         from hybrid_sim.model import load_params
 
         values = declare_parameters(self, PARAMETERS)
@@ -90,6 +92,7 @@ class ControllerNode(Node):
         self._last_state_ns = -1
         self.exit_when_done = bool(values["exit_when_done"])
         self.progress_period_s = float(values["progress_period_s"])
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         path = str(values["command_log"])
         self._log = open(path, "w") if path else None  # noqa: SIM115 - closed in finish()
         self._period_ns = int(round(1e9 / settings.control_rate_hz))
@@ -154,6 +157,16 @@ class ControllerNode(Node):
         stamp_ns = stamp_ns_of(header["stamp"] if isinstance(header, dict) else header.stamp)
         held[stamp_ns] = msg
         self._try(stamp_ns)
+
+    def _on_set_parameters(self, params: list) -> SetParametersResult:
+        """The writable parameters, ``exit_when_done`` and ``progress_period_s`` (their types and range
+        are the descriptors', checked by rclpy before this): they apply from the next period."""
+        for p in params:
+            if p.name == "exit_when_done":
+                self.exit_when_done = bool(p.value)
+            elif p.name == "progress_period_s":
+                self.progress_period_s = float(p.value)
+        return SetParametersResult(successful=True)
 
     def ready(self) -> bool:
         """True once every publisher has the subscribers ``start_subscribers`` asks for."""

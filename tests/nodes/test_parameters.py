@@ -68,3 +68,22 @@ def test_the_powertrains_writable_parameters_take_effect_or_are_refused_whole(rc
         assert node.loop.config.initial_speed_mps == 0.0 and node.loop.config.initial_soc == 0.6  # all or nothing
     finally:
         node.destroy_node()
+
+
+def test_the_controllers_writable_parameters_take_effect_and_the_rest_are_refused(rclpy_context) -> None:
+    from rclpy.parameter import Parameter
+
+    from hybrid_sim.nodes.controller_node import ControllerNode
+
+    node = ControllerNode(context=rclpy_context)
+    try:
+        assert node.exit_when_done and node.progress_period_s == 60.0
+        results = node.set_parameters_atomically([Parameter("exit_when_done", value=False),
+                                                  Parameter("progress_period_s", value=5.0)])
+        assert results.successful
+        assert not node.exit_when_done and node.progress_period_s == 5.0
+        assert not node.set_parameters([Parameter("progress_period_s", value=-1.0)])[0].successful
+        assert not node.set_parameters([Parameter("cycle", value="hwfet")])[0].successful  # read-only
+        assert node.progress_period_s == 5.0 and node.cycle.name == "udds"
+    finally:
+        node.destroy_node()
