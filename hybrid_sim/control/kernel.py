@@ -668,20 +668,28 @@ def _mg1(LK, AX, omega_mg1, m3):
 @jit.compile
 def _mg2_and_battery(LK, AX, omega_mg1, omega_mg2, soc, m3, m4_ring):
     """MG2 shaft torque from the wanted ring torque within MG2 and battery limits (at the present
-    speeds and at those predicted for the end of the period); the bus power at the present speeds."""
+    speeds and at those predicted for the end of the period); the bus power at the present speeds
+    (computed again only if MG2's torque changed after it was computed there)."""
     has_pred = AX[AX_HAS_PRED] != 0.0
     lo, hi = _period_limits(LK, L_M2, omega_mg2, has_pred, AX[AX_PRED2])
     m2 = py_min(hi, py_max(lo, m4_ring / LK[L_K2]))
     blo, bhi = battery_limits(LK, soc)
+    bus, stale = 0.0, True
     for which in range(2):
-        if which == 0 or not has_pred:
+        present = which == 0 or not has_pred
+        if present:
             w1, w2 = omega_mg1, omega_mg2
         else:
             w1, w2 = AX[AX_PRED1], AX[AX_PRED2]
         b = bus_power(LK, w1, m3, w2, m2)
+        if present:
+            bus, stale = b, False
         if b > bhi or b < blo:
             m2 = mg2_torque_for_bus_power(LK, bhi if b > bhi else blo, w1, m3, w2, m2)
-    return m2, bus_power(LK, omega_mg1, m3, omega_mg2, m2)
+            stale = True
+    if stale:
+        bus = bus_power(LK, omega_mg1, m3, omega_mg2, m2)
+    return m2, bus
 
 
 @jit.compile
