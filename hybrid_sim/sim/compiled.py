@@ -25,7 +25,7 @@ from hybrid_sim import jit
 from hybrid_sim.control import kernel as ck
 from hybrid_sim.model import kernel as mk
 
-# columns of the series (sim.headless.SERIES_KEYS, in that order)
+# columns of the series (sim.headless.SERIES_KEYS, in that order): a row per period of a chunk
 N_SERIES = 16
 # counters (int64)
 N_ACCEPTED, N_CLAMPED_PERIODS, N_REJECTED = 0, 1, 2
@@ -138,7 +138,7 @@ def run_periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
 
     Per period k: the observation of the state at k·period (the limit ratios of the states after
     the first), the controller (``rule_control_step``, ``ecms_control_step`` or ``dp_control_step``) with the trace values trace[k] (target,
-    reference, reference slope), the series row and the command; then the gate and ``advance`` of
+    reference, reference slope), the series row (series[k - k0]) and the command; then the gate and ``advance`` of
     n_sub plant steps with the accepted command held, and with a bag (snaps of one row per period,
     else of none) the plant's buffers after it in snaps[k + 1]."""
     for k in range(k0, k1):
@@ -157,7 +157,7 @@ def run_periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
                                  alloc, co)
         engine, mg1, mg2, brake = alloc[ck.A_ENGINE_NM], alloc[ck.A_MG1_NM], alloc[ck.A_MG2_NM], alloc[ck.A_BRAKE_NM]
         lock = alloc[ck.A_LOCK]
-        row = series[k]
+        row = series[k - k0]
         row[0] = (k * n_sub) * dt_s
         row[1] = y[3] / P[mk.P_IT] * P[mk.P_R]
         row[2] = co[ck.CO_TARGET]

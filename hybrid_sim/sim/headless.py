@@ -285,7 +285,8 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
     config = loop.config
     trace = cl.trace_arrays(c, ctrl.settings.driver.lookahead_s, config.period_ns)
     n = len(trace)
-    series = np.zeros((n, cl.N_SERIES))
+    series = np.zeros((cl.N_SERIES, n))  # a row per key: the run's series are its rows
+    chunk = np.zeros((cl.CHUNK_PERIODS, cl.N_SERIES))  # the loop's rows of a call, then into series
     regime_codes = np.zeros(n, dtype=np.int64)
     efforts = np.zeros((n, 5))
     counters = np.zeros(cl.N_COUNTERS, dtype=np.int64)
@@ -308,12 +309,15 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
         k_next = cl.run_periods(k, min(k + cl.CHUNK_PERIODS, n), n_sub, config.period_ns, config.dt_s, ctrl.r,
                                 p.gear.i24, P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, cbuf, out, plant,
                                 ctrl.limits.LK, st.SK, st.SX, ek, ex, rk, al.AK, al.AX, dr.DK, dr.DX, ctrl.VK, ctrl.CK,
-                                ctrl.CX, obs, al.AO, ctrl.CO, q, strategy, trace, series, regime_codes, efforts,
+                                ctrl.CX, obs, al.AO, ctrl.CO, q, strategy, trace, chunk, regime_codes, efforts,
                                 counters, ratios, snaps)
         if k_next <= -2 or k_next >= n:  # refused by the gate (or, impossibly, past the end of the trace)
             return None
+        stop = min(k + cl.CHUNK_PERIODS, n)
+        series[:, k:stop] = chunk[:stop - k].T
+        chunk[:] = 0.0  # the rows after the end stay 0
         if progress is not None:
-            progress(float(series[(k_next if k_next > 0 else n) - 1, 0]), c.duration_s)
+            progress(float(series[0, (k_next if k_next > 0 else n) - 1]), c.duration_s)
         k = k_next
     advances = int(counters[cl.N_ACCEPTED])
     if advances:
@@ -332,7 +336,7 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
             clamped[name] = int(counters[cl.N_CLAMP_BITS + bit.bit_length() - 1])
     names = tuple(r.value for r in REGIMES)
     regimes = [names[code] for code in regime_codes.tolist()]
-    cols = {key: series[:, j].copy() for j, key in enumerate(SERIES_KEYS)}
+    cols = dict(zip(SERIES_KEYS, series))
     if sink is not None:
         _emit(sink, Encoder(p), pt, s0, snaps[:advances + 1], series, regime_codes, efforts, diagnostics0, config, n_sub)
     stamps = np.arange(n, dtype=np.int64) * config.period_ns
@@ -442,8 +446,8 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
             topics.DIAGNOSTICS: (periods[(periods + first) % every == 0], diagnostics),
             topics.JOINT_STATES: (periods, enc.joint_states_rows(stamps, joint[:, 0], joint[:, 1], joint[:, 2])),
             topics.REGIME: (changes, [regime_bytes[code] for code in codes[first + changes].tolist()]),
-            topics.TARGET_SPEED: (periods, enc.target_speed_rows(stamps, series[first:stop, 2])),
-            topics.DEMAND: (periods, enc.demand_rows(stamps, efforts[first:stop, 3], series[first:stop, 14])),
+            topics.TARGET_SPEED: (periods, enc.target_speed_rows(stamps, series[2, first:stop])),
+            topics.DEMAND: (periods, enc.demand_rows(stamps, efforts[first:stop, 3], series[14, first:stop])),
             topics.TORQUE_CMD: (periods, enc.torque_efforts_rows(stamps, efforts[first:stop])),  # lock 1.0 / 0.0
         }
         # a period's messages in the graph's order (_send_state, _send_answer): RECORDED_TOPICS
