@@ -106,10 +106,11 @@ def _numba() -> Any:
     return numba
 
 
-def compile(fn: F, inline: bool = False, runtime: bool = False) -> F:  # noqa: A001 - the module's verb
+def compile(fn: F, inline: bool = False, runtime: bool = False, nogil: bool = False) -> F:  # noqa: A001 - the module's verb
     """``fn`` compiled with ``numba.njit(cache=True)`` into :func:`cache_dir` (``inline``: inlined
     into its compiled callers; ``runtime``: with numba's NRT, for a function that slices or makes
-    arrays), or ``fn`` itself when not :func:`enabled`."""
+    arrays; ``nogil``: a call from Python releases the GIL, so that another thread runs Python
+    meanwhile), or ``fn`` itself when not :func:`enabled`."""
     if not enabled():
         return fn
     numba = _numba()
@@ -119,7 +120,7 @@ def compile(fn: F, inline: bool = False, runtime: bool = False) -> F:  # noqa: A
     try:
         njit: Any = numba.njit  # its stubs do not list _nrt
         # a Dispatcher, called as fn is
-        return cast(F, njit(cache=True, inline="always" if inline else "never", _nrt=runtime)(fn))
+        return cast(F, njit(cache=True, inline="always" if inline else "never", _nrt=runtime, nogil=nogil)(fn))
     finally:
         config.CACHE_DIR = saved
 

@@ -17,6 +17,7 @@ and ``run_headless`` runs the Python path instead (the gate's counters and messa
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -128,7 +129,7 @@ def check_limits(P, y, q, ratios):
         ratios[8] = high
 
 
-@jit.compile
+@functools.partial(jit.compile, nogil=True)  # a bag's writer thread runs meanwhile (sim.headless)
 def run_periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
                 P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, c, mout, PS,
                 LK, SK, SX, EK, EX, RK, AK, AX, DK, DX, VK, CK, CX, obs, alloc, co, q, strategy,

@@ -175,8 +175,9 @@ def run_headless(
 
     ``soc0``: initial SOC (default: the controller's SOC target). ``dt_s``: the physics step, a whole
     fraction of the control period (:func:`steps_per_period`). ``sink`` receives every message
-    (the powertrain topics and the controller's) as the CDR bytes the nodes publish, for a bag. ``progress(t_s, duration_s)`` is called
-    about once per simulated 10 s. ``trajectory``: the optimal trajectory the ``dp`` strategy follows.
+    (the powertrain topics and the controller's) as the CDR bytes the nodes publish, for a bag (in a
+    compiled run from a second thread, one call at a time, until this returns).
+    ``progress(t_s, duration_s)`` is called about once per simulated 10 s. ``trajectory``: the optimal trajectory the ``dp`` strategy follows.
     """
     from hybrid_sim.model import Powertrain
 
@@ -198,10 +199,12 @@ def run_headless(
     from hybrid_sim.sim import compiled
 
     wall0 = time.perf_counter()
+    given = 0  # the periods whose messages the sink was given before the Python loop runs
     if compiled.available(ctrl, sink):
         done = _run_compiled(p, c, ctrl, loop, n_sub, progress, sink)
-        if done is not None:
+        if not isinstance(done, int):
             return _result(p, c, *done, loop, dt_s, control_rate_hz, wall0)
+        given = done
         ctrl = Controller(p, c, base, trajectory=trajectory)  # afresh: the compiled loop ran them
         loop = PowertrainLoop(Powertrain(p, dt_s=config.dt_s), config)
         s = loop.state
@@ -218,7 +221,8 @@ def run_headless(
     diagnostics_every = max(1, round(config.publish_rate_hz / topics.DIAGNOSTICS_RATE_HZ))
     while True:
         stamp_ns = loop.stamp_ns
-        if sink is not None and enc is not None:
+        recording = len(stamps) >= given
+        if sink is not None and enc is not None and recording:
             _send_state(sink, enc, s, stamp_ns,
                         loop.diagnostics() if loop.period_index % diagnostics_every == 0 else None)
         obs = observation_from_messages(joint_state_message(s, stamp_ns), battery_message(s, p, stamp_ns), r)
@@ -228,7 +232,7 @@ def run_headless(
         effort_rows.append(efforts)
         regime = out.regime.value
         regimes.append(regime)
-        if sink is not None and enc is not None:
+        if sink is not None and enc is not None and recording:
             _send_answer(sink, enc, stamp_ns, enc.regime(out) if regime != last_regime else None, out,
                          enc.torque_cmd(cmd, stamp_ns))
         last_regime = regime
@@ -269,12 +273,14 @@ def _result(p, c, series, regimes, stamps, efforts, clamped, ratios, s, loop, dt
     return RunResult(p.name, c.name, summary, series, stamps, efforts, regimes, wall)
 
 def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = None) -> tuple[
-        dict[str, Any], list[str], np.ndarray, np.ndarray, Counter[str], dict[str, float], Any] | None:
+        dict[str, Any], list[str], np.ndarray, np.ndarray, Counter[str], dict[str, float], Any] | int:
     """The periods of a run in the compiled closed loop (:mod:`hybrid_sim.sim.compiled`): the same
     floats as the loop of :func:`run_headless`. Returns (series, regimes, command stamps and efforts, clamped, limit
-    ratios, final state), or None if the gate refused a command (the Python path then runs; nothing
-    was given to ``sink``). With a ``sink`` the loop records every period and :func:`_emit` gives
-    the sink the messages of the Python loop after it."""
+    ratios, final state), or, if the gate refused a command, the number of first periods whose
+    messages ``sink`` was given (the Python path then runs from the start, with the same floats, and
+    gives the sink the messages of the periods after those). With a ``sink`` the loop records every
+    period and :class:`_BagThread` gives the sink the messages of the Python loop, a block of
+    :data:`BAG_BLOCK_PERIODS` periods as soon as the loop has recorded them."""
     from hybrid_sim.control import kernel as ck
     from hybrid_sim.control.regimes import REGIMES
     from hybrid_sim.model import Command
@@ -304,22 +310,34 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
     rk = st.RK if strategy == cl.STRATEGY_DP else np.zeros(ck.N_RK + 6)
     P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, cbuf, out = pt.kernel_arrays()
     out[0:4] = 0.0  # the applied torques of the reset state
-    k = 0
-    while k >= 0:
-        k_next = cl.run_periods(k, min(k + cl.CHUNK_PERIODS, n), n_sub, config.period_ns, config.dt_s, ctrl.r,
-                                p.gear.i24, P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, cbuf, out, plant,
-                                ctrl.limits.LK, st.SK, st.SX, ek, ex, rk, al.AK, al.AX, dr.DK, dr.DX, ctrl.VK, ctrl.CK,
-                                ctrl.CX, obs, al.AO, ctrl.CO, q, strategy, trace, chunk, regime_codes, efforts,
-                                counters, ratios, snaps)
-        if k_next <= -2 or k_next >= n:  # refused by the gate (or, impossibly, past the end of the trace)
-            return None
-        stop = min(k + cl.CHUNK_PERIODS, n)
-        series[:, k:stop] = chunk[:stop - k].T
-        chunk[:] = 0.0  # the rows after the end stay 0
-        if progress is not None:
-            progress(float(series[0, (k_next if k_next > 0 else n) - 1]), c.duration_s)
-        k = k_next
-    advances = int(counters[cl.N_ACCEPTED])
+    bag = None if sink is None else _BagThread(
+        lambda blocks: _emit(sink, Encoder(p), pt, s0, snaps, series, regime_codes, efforts, diagnostics0, config,
+                             n_sub, blocks))
+    try:
+        k = 0
+        while k >= 0:
+            k_next = cl.run_periods(k, min(k + cl.CHUNK_PERIODS, n), n_sub, config.period_ns, config.dt_s, ctrl.r,
+                                    p.gear.i24, P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, cbuf, out, plant,
+                                    ctrl.limits.LK, st.SK, st.SX, ek, ex, rk, al.AK, al.AX, dr.DK, dr.DX, ctrl.VK,
+                                    ctrl.CK, ctrl.CX, obs, al.AO, ctrl.CO, q, strategy, trace, chunk, regime_codes,
+                                    efforts, counters, ratios, snaps)
+            if k_next <= -2 or k_next >= n:  # refused by the gate (or, impossibly, past the end of the trace)
+                return 0 if bag is None else bag.finish()
+            stop = min(k + cl.CHUNK_PERIODS, n)
+            series[:, k:stop] = chunk[:stop - k].T
+            chunk[:] = 0.0  # the rows after the end stay 0
+            if bag is not None and k_next > 0:
+                bag.recorded(k_next, final=False)
+            if progress is not None:
+                progress(float(series[0, (k_next if k_next > 0 else n) - 1]), c.duration_s)
+            k = k_next
+        advances = int(counters[cl.N_ACCEPTED])
+        if bag is not None:
+            bag.recorded(advances + 1, final=True)
+            bag.finish()
+    finally:
+        if bag is not None:
+            bag.stop()
     if advances:
         command = Command(float(plant[cl.PS_ENGINE]), float(plant[cl.PS_MG1]), float(plant[cl.PS_MG2]),
                           float(plant[cl.PS_BRAKE]), plant[cl.PS_LOCK] != 0.0)
@@ -337,8 +355,6 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
     names = tuple(r.value for r in REGIMES)
     regimes = [names[code] for code in regime_codes.tolist()]
     cols = dict(zip(SERIES_KEYS, series))
-    if sink is not None:
-        _emit(sink, Encoder(p), pt, s0, snaps[:advances + 1], series, regime_codes, efforts, diagnostics0, config, n_sub)
     stamps = np.arange(n, dtype=np.int64) * config.period_ns
     return cols, regimes, stamps, efforts, clamped, dict(zip(_Limits.NAMES, ratios.tolist())), s
 
@@ -364,11 +380,62 @@ BAG_BLOCK_PERIODS = 2000
 the arrays of a block are ~2 MB, not the whole run's ~250 MB (UDDS)."""
 
 
+class _BagThread:
+    """``emit(blocks)`` (:func:`_emit`) on a second thread while the compiled loop, which releases
+    the GIL, computes the next periods: the bag's encoding and writing (zstd releases the GIL too)
+    overlap the simulation instead of following it, the wall time of ``run --headless --out`` on
+    two free cores (benchmarks/README.md). The queue holds block bounds, not messages: the thread
+    encodes a block once the loop has recorded all its periods and holds nothing else.
+
+    :meth:`recorded` (from the loop) queues the blocks of the periods recorded so far, whole blocks
+    of :data:`BAG_BLOCK_PERIODS` until ``final``; :meth:`finish` waits for the thread and returns the
+    periods given, or raises its error (e.g. a full disk's ``DiskFullError``); :meth:`stop` ends it
+    without raising (after an error of the loop)."""
+
+    def __init__(self, emit: Callable[[Any], None]) -> None:
+        import queue
+        import threading
+
+        self._blocks: queue.SimpleQueue[tuple[int, int] | None] = queue.SimpleQueue()
+        self.given = 0  # the end of the blocks queued, periods
+        self.error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, args=(emit,), name="hybrid_sim bag", daemon=True)
+        self._thread.start()
+
+    def _run(self, emit: Callable[[Any], None]) -> None:
+        try:
+            emit(iter(self._blocks.get, None))
+        except BaseException as exc:  # noqa: BLE001 - re-raised by finish() in the caller's thread
+            self.error = exc
+            while self._blocks.get() is not None:  # the loop's later blocks, unread
+                pass
+
+    def recorded(self, periods: int, final: bool) -> None:
+        if self.error is not None:
+            raise self.error
+        while self.given < periods and (final or self.given + BAG_BLOCK_PERIODS <= periods):
+            stop = min(periods, self.given + BAG_BLOCK_PERIODS)
+            self._blocks.put((self.given, stop))
+            self.given = stop
+
+    def finish(self) -> int:
+        self.stop()
+        if self.error is not None:
+            raise self.error
+        return self.given
+
+    def stop(self) -> None:
+        if self._thread.is_alive():
+            self._blocks.put(None)
+            self._thread.join()
+
+
 def _emit(sink: Sink, enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarray, regime_codes: np.ndarray,
-          efforts: np.ndarray, diagnostics0: dict[str, Any], config: LoopConfig, n_sub: int) -> None:
+          efforts: np.ndarray, diagnostics0: dict[str, Any], config: LoopConfig, n_sub: int, blocks) -> None:
     """The messages of the recorded periods of a compiled run (:func:`_recorded_messages`): to a
     :class:`BagSink` in bulk, a block of periods per call, to any other sink one call per message."""
-    for messages in _recorded_messages(enc, pt, s0, snaps, series, regime_codes, efforts, diagnostics0, config, n_sub):
+    for messages in _recorded_messages(enc, pt, s0, snaps, series, regime_codes, efforts, diagnostics0, config, n_sub,
+                                       blocks):
         if isinstance(sink, BagSink):
             sink.write_messages(messages)
         else:
@@ -377,9 +444,10 @@ def _emit(sink: Sink, enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarra
 
 
 def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarray, regime_codes: np.ndarray,
-                       efforts: np.ndarray, diagnostics0: dict[str, Any], config: LoopConfig, n_sub: int):
+                       efforts: np.ndarray, diagnostics0: dict[str, Any], config: LoopConfig, n_sub: int, blocks):
     """The messages of the recorded periods of a compiled run, as one
-    :class:`~hybrid_sim.bag.writer.MessageArrays` per :data:`BAG_BLOCK_PERIODS` periods, in the
+    :class:`~hybrid_sim.bag.writer.MessageArrays` per block ``(first, stop)`` of ``blocks`` (the
+    periods ``first..stop - 1``, recorded; the blocks consecutive from period 0), in the
     order of the Python loop of :func:`run_headless`: per period the powertrain's state topics (the
     values of the States derived on a block's recorded buffers at once, ``Powertrain.recorded_fields``;
     ``s0`` at period 0), then the
@@ -392,15 +460,12 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
                                                joint_columns, ledger_arrays, ledger_columns, ledger_values)
     from hybrid_sim.sim import compiled as cl
 
-    n = len(snaps)
     p = enc.params
     every = max(1, round(config.publish_rate_hz / topics.DIAGNOSTICS_RATE_HZ))
-    clamped = np.cumsum((snaps[:, cl.SN_BITS].astype(np.int64) & 0x1F) != 0).tolist()  # clamped periods so far
     steps0, accepted0, clamped0 = diagnostics0["steps"], diagnostics0["accepted_commands"], diagnostics0["clamped_periods"]
     ledger_names, ledger_entries = ledger_arrays(s0)[0], tuple(s0.ledger)
-    codes = regime_codes[:n]
-    changed = np.r_[True, codes[1:] != codes[:-1]] if n else np.zeros(0, dtype=bool)
-    regime_bytes = {code: enc.regime(_Answer(REGIMES[code], 0.0, 0.0, 0.0)) for code in set(codes.tolist())}
+    regime_bytes: dict[int, bytes] = {}
+    clamped_before = 0  # clamped periods before the block
 
     def state_columns(first: int, stop: int) -> tuple[np.ndarray, ...]:
         """The JointState arrays ``(m, 3, 5)``, the battery values, the fuel vectors, the ledger's
@@ -419,25 +484,30 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
             distance[0], speed[0] = s0.distance_m, s0.speed_mps
         return joint, battery, fuel, ledger, distance, speed
 
-    def diagnostics_of(first: int, stop: int) -> list[bytes]:
-        """The /diagnostics of the periods ``first..stop - 1`` that publish it (per message: strings)."""
+    def diagnostics_of(first: int, stop: int, clamped: list[int]) -> list[bytes]:
+        """The /diagnostics of the periods ``first..stop - 1`` that publish it (per message: strings);
+        ``clamped``: the clamped periods so far at each of them."""
         messages = []
         for k in range(first + (-first) % every, stop, every):
             s = pt.recorded_state(snaps[k], k * n_sub) if k else s0
             loop = dict(diagnostics0, steps=steps0 + k * n_sub, accepted_commands=accepted0 + k,
-                        clamped_periods=clamped0 + clamped[k])
+                        clamped_periods=clamped0 + clamped[k - first])
             messages.append(enc.diagnostics(s, k * config.period_ns, loop))
         return messages
 
-    for first in range(0, n, BAG_BLOCK_PERIODS):
-        stop = min(n, first + BAG_BLOCK_PERIODS)
+    for first, stop in blocks:
         m = stop - first
-        diagnostics = diagnostics_of(first, stop)
+        clamped = clamped_before + np.cumsum((snaps[first:stop, cl.SN_BITS].astype(np.int64) & 0x1F) != 0)
+        clamped_before = int(clamped[-1])
+        diagnostics = diagnostics_of(first, stop, clamped.tolist())
         joint, battery, fuel, ledger, distance, speed = state_columns(first, stop)
         stamps = np.arange(first, stop, dtype=np.int64) * config.period_ns
         periods = np.arange(m)
-        changes = np.flatnonzero(changed[first:stop])
-        blocks = {  # topic -> (the block's periods that publish it, their messages)
+        codes = regime_codes[max(first - 1, 0):stop]  # from the period before the block's
+        changes = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]] if first == 0 else codes[1:] != codes[:-1])
+        for code in set(codes.tolist()) - regime_bytes.keys():
+            regime_bytes[code] = enc.regime(_Answer(REGIMES[code], 0.0, 0.0, 0.0))
+        topic_blocks: dict[str, tuple[np.ndarray, Any]] = {  # topic -> (the block's periods that publish it, their messages)
             topics.CLOCK: (periods, enc.clock_rows(stamps)),
             topics.BATTERY: (periods, enc.battery_rows(stamps, battery)),
             topics.ODOMETRY: (periods, enc.odometry_rows(stamps, distance, speed)),
@@ -445,13 +515,13 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
             topics.LEDGER: (periods, enc.ledger_rows(ledger_names, stamps, ledger)),
             topics.DIAGNOSTICS: (periods[(periods + first) % every == 0], diagnostics),
             topics.JOINT_STATES: (periods, enc.joint_states_rows(stamps, joint[:, 0], joint[:, 1], joint[:, 2])),
-            topics.REGIME: (changes, [regime_bytes[code] for code in codes[first + changes].tolist()]),
+            topics.REGIME: (changes, [regime_bytes[code] for code in regime_codes[first + changes].tolist()]),
             topics.TARGET_SPEED: (periods, enc.target_speed_rows(stamps, series[2, first:stop])),
             topics.DEMAND: (periods, enc.demand_rows(stamps, efforts[first:stop, 3], series[14, first:stop])),
             topics.TORQUE_CMD: (periods, enc.torque_efforts_rows(stamps, efforts[first:stop])),  # lock 1.0 / 0.0
         }
         # a period's messages in the graph's order (_send_state, _send_answer): RECORDED_TOPICS
-        yield MessageArrays.interleave(stamps, [(topic, *blocks[topic]) for topic in RECORDED_TOPICS])
+        yield MessageArrays.interleave(stamps, [(topic, *topic_blocks[topic]) for topic in RECORDED_TOPICS])
 
 
 def _send_state(sink: Sink, enc: Encoder, s, stamp: int, diagnostics: dict[str, Any] | None) -> None:

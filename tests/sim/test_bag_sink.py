@@ -89,3 +89,86 @@ def test_a_bag_written_in_bulk_is_the_bag_of_one_write_serialized_per_message(tm
     _assert_is_the_bag_of_one_write_serialized_per_message(tmp_path / "bulk", messages, tmp_path / "single",
                                                            custom_data=bulk_sink.w.metadata.custom_data)
     assert {topic for topic, _, _ in messages} == set(RECORDED_TOPICS)
+
+
+def _bag_files(bag: Path) -> tuple[bytes, str]:
+    return (bag / "b_0.mcap").read_bytes(), (bag / "metadata.yaml").read_text()
+
+
+def test_a_run_the_compiled_gate_refuses_gives_the_sink_each_message_once(tmp_path: Path, monkeypatch) -> None:
+    """The compiled loop stops on a command its gate refuses (``run_periods`` returns -2 - k) after
+    the bag's thread wrote the blocks of the periods recorded until then; run_headless then runs the
+    Python loop from the start (the same floats), which gives the sink the messages after those
+    blocks: the bag of a run without the refusal, byte for byte."""
+    from hybrid_sim.model import load_params
+    from hybrid_sim.sim import compiled, headless
+
+    monkeypatch.setattr(writer_mod, "time", _FrozenClock)
+    monkeypatch.setattr(headless, "BAG_BLOCK_PERIODS", 700)
+    params = load_params("prius_gen2")
+    window = load_cycle("udds").window(0.0, 45.0)
+    whole = BagSink(tmp_path / "whole" / "b", params)
+    run_headless(params, window, dt_s=0.01, sink=whole)
+    whole.close()
+    run_periods = compiled.run_periods
+    starts: list[int] = []
+
+    def refused_in_the_fourth_chunk(k0, k1, *args):
+        starts.append(k0)
+        k = run_periods(k0, k1, *args)
+        return -2 - (k0 + 10) if len(starts) == 4 else k
+
+    bulk_periods: list[int] = []
+    write_messages = BagSink.write_messages
+
+    def counted(self, messages):
+        bulk_periods.append(len(set(messages.log_time_ns.tolist())))
+        write_messages(self, messages)
+
+    monkeypatch.setattr(compiled, "run_periods", refused_in_the_fourth_chunk)
+    monkeypatch.setattr(BagSink, "write_messages", counted)
+    refused = BagSink(tmp_path / "refused" / "b", params)
+    result = run_headless(params, window, dt_s=0.01, sink=refused)
+    refused.close()
+    assert starts == [0, 1000, 2000, 3000]  # the fourth chunk refused; the Python loop ran the rest
+    assert bulk_periods == [700, 700, 700, 700]  # the whole blocks of the 3000 periods recorded
+    assert result.summary["loop"]["steps"] == len(result.command_stamps_ns) - 1 > 3000
+    assert _bag_files(tmp_path / "refused" / "b") == _bag_files(tmp_path / "whole" / "b")
+
+
+def test_a_full_disk_on_the_bag_thread_is_the_callers_error(tmp_path: Path, monkeypatch) -> None:
+    """ENOSPC while the bag's thread writes a block: run_headless raises the writer's DiskFullError,
+    leaves no thread running, and the bag keeps the chunks written before, a prefix of the run's
+    messages (the writer's own disk-full handling, tests/bag/test_writer.py)."""
+    import errno
+    import threading
+
+    from hybrid_sim.bag.errors import DiskFullError
+    from hybrid_sim.model import load_params
+
+    params = load_params("prius_gen2")
+    window = load_cycle("udds").window(0.0, 60.0)
+    messages: list[tuple[str, int, bytes]] = []
+    run_headless(params, window, dt_s=0.01, sink=lambda *m: messages.append(m))
+    real_write = writer_mod.os.write
+    budget = {"left": 200_000}
+
+    def limited_write(fd, data):
+        if len(data) > budget["left"]:
+            budget["left"] = 0
+            raise OSError(errno.ENOSPC, "No space left on device")
+        budget["left"] -= len(data)
+        return real_write(fd, data)
+
+    monkeypatch.setattr(writer_mod.os, "write", limited_write)
+    sink = BagSink(tmp_path / "full" / "b", params)
+    with pytest.raises(DiskFullError, match="disk full writing"):
+        run_headless(params, window, dt_s=0.01, sink=sink)
+    assert not [t for t in threading.enumerate() if t.name == "hybrid_sim bag"]
+    with pytest.raises(DiskFullError):
+        sink.close()
+    monkeypatch.setattr(writer_mod.os, "write", real_write)
+    kept = [(m.topic, m.log_time_ns, m.data) for m in iter_messages(tmp_path / "full" / "b", decode=False,
+                                                                      allow_truncated=True)]
+    assert 1000 < len(kept) < len(messages)
+    assert kept == [(topic, stamp_ns, data) for topic, stamp_ns, data in messages[:len(kept)]]

@@ -31,8 +31,16 @@ def _recorded(monkeypatch, tmp_path, vehicle: str, end_s: float, dt_s: float):
     emit = headless._emit
 
     def keep(sink, enc, pt, s0, snaps, *rest):
-        got.update(pt=pt, snaps=snaps.copy(), n_sub=rest[-1])
-        emit(sink, enc, pt, s0, snaps, *rest)
+        *args, blocks = rest
+        stops = []
+
+        def seen():
+            for first, stop in blocks:
+                stops.append(stop)
+                yield first, stop
+
+        emit(sink, enc, pt, s0, snaps, *args, seen())
+        got.update(pt=pt, snaps=snaps[:stops[-1]].copy(), n_sub=args[-1])
 
     monkeypatch.setattr(headless, "_emit", keep)
     headless.run_headless(vehicle, load_cycle("udds").window(0.0, end_s), dt_s=dt_s,
