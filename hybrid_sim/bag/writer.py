@@ -21,7 +21,8 @@ Many messages at once (a headless run's, encoded into arrays): :class:`MessageAr
 Crash safety: a chunk is closed and written through to the kernel when it holds
 ``chunk_duration_s`` (≤ 1 s) of log time or has been open that long on the wall clock
 (:meth:`BagWriter.flush_if_due`, called by the recorder from a timer), so a SIGKILL loses at most
-the open chunk; :mod:`hybrid_sim.bag.repair` rebuilds the summary and ``metadata.yaml``. A full disk
+the open chunk (``wall_clock_chunks=False``, a headless run's bag: log time alone, so the same run
+gives the same bytes however fast the machine); :mod:`hybrid_sim.bag.repair` rebuilds the summary and ``metadata.yaml``. A full disk
 raises :class:`DiskFullError` once, truncates the file back to the last complete record and turns
 the writer off; what was written before stays readable (and repairable).
 """
@@ -29,6 +30,7 @@ the writer off; what was written before stays readable (and repairable).
 from __future__ import annotations
 
 import errno
+import math
 import os
 import time
 from collections.abc import Mapping, Sequence
@@ -257,6 +259,7 @@ class BagWriter:
         chunk_size_bytes: int = DEFAULT_CHUNK_SIZE,
         custom_data: Mapping[str, str] | None = None,
         ros_distro: str | None = None,
+        wall_clock_chunks: bool = True,
     ) -> None:
         if storage != "mcap":
             raise BagWriteError(f"storage {storage!r} is not supported (only 'mcap')")
@@ -276,7 +279,9 @@ class BagWriter:
             raise BagWriteError(f"cannot create bag directory {self.bag_dir}: {exc.strerror or exc}") from None
         self.mcap_path = self.bag_dir / mcap_file_name(self.bag_dir)
         self.chunk_duration_ns = int(round(float(chunk_duration_s) * 1e9))
-        self._chunk_duration_s = float(chunk_duration_s)
+        # a chunk open this long on the wall clock is closed (a live recording's crash-safety);
+        # without the rule (a headless run's bag) the chunks, and so the bytes, depend on log time alone
+        self._chunk_duration_s = float(chunk_duration_s) if wall_clock_chunks else math.inf
         self.metadata = BagMetadata(relative_file_paths=[self.mcap_path.name], custom_data=dict(custom_data or {}))
         if ros_distro is not None:
             self.metadata.ros_distro = ros_distro

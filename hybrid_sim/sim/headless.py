@@ -88,7 +88,8 @@ class BagSink:
     def __init__(self, path: str | Path, params: Any = None, settings: ControllerSettings | None = None) -> None:
         from hybrid_sim.bag.writer import BagWriter
 
-        self.w = BagWriter(path, custom_data=bag_record(params, settings) if params is not None else None)
+        self.w = BagWriter(path, custom_data=bag_record(params, settings) if params is not None else None,
+                           wall_clock_chunks=False)  # chunks on log time alone: the same run, the same bytes
         for topic in RECORDED_TOPICS:
             self.w.add_topic(topic)
         self._period: list[tuple[str, bytes, int, int]] = []

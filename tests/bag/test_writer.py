@@ -225,3 +225,25 @@ def test_version_8_qos_enum_numbers_parse_as_the_v9_names() -> None:
     (profile,) = parse_qos_profiles("- history: 1\n  depth: 5\n  reliability: 2\n  durability: 1\n  liveliness: 3\n")
     assert (profile.history, profile.depth, profile.reliability, profile.durability, profile.liveliness) == (
         "keep_last", 5, "best_effort", "transient_local", "manual_by_topic")
+
+
+def test_without_the_wall_clock_rule_the_chunks_follow_log_time_alone(tmp_path: Path, monkeypatch) -> None:
+    """A headless run's bag (``wall_clock_chunks=False``) has the same bytes however slowly it was
+    written; the default writer closes a chunk open 0.5 s on the wall clock (the live recorder's
+    crash-safety), so on a clock that jumps 1 s a call it writes a chunk per message."""
+    import itertools
+
+    from hybrid_sim.bag import writer as writer_module
+
+    def chunk_count(bag: Path) -> int:
+        with open(bag / f"{bag.name}_0.mcap", "rb") as f:
+            return len(make_reader(f).get_summary().chunk_indexes)
+
+    _write(tmp_path / "fast" / "bag", periods=60, wall_clock_chunks=False)  # the same name: it is in the file
+    ticks = itertools.count()
+    monkeypatch.setattr(writer_module.time, "monotonic", lambda: float(next(ticks)))
+    _write(tmp_path / "slow" / "bag", periods=60, wall_clock_chunks=False)
+    written = _write(tmp_path / "slow_wall_rule" / "bag", periods=60)
+    assert (tmp_path / "fast" / "bag" / "bag_0.mcap").read_bytes() == (tmp_path / "slow" / "bag" / "bag_0.mcap").read_bytes()
+    assert chunk_count(tmp_path / "fast" / "bag") == 2  # 0.6 s of log time in chunks of 0.5 s
+    assert chunk_count(tmp_path / "slow_wall_rule" / "bag") == len(written)
