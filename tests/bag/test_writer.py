@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import errno
 from pathlib import Path
 
 import pytest
@@ -177,28 +176,18 @@ def test_disk_full_keeps_what_was_written_and_stops_writing(tmp_path: Path, monk
     completes it."""
     import os as os_module
 
-    import hybrid_sim.bag.writer as writer_module
+    from disk_full import LimitedDisk
+
     from hybrid_sim.bag.repair import repair_bag
 
-    real_write = os_module.write
-    budget = {"left": None}
-
-    def limited_write(fd, data):
-        if budget["left"] is not None:
-            if len(data) > budget["left"]:
-                budget["left"] = 0
-                raise OSError(errno.ENOSPC, "No space left on device")
-            budget["left"] -= len(data)
-        return real_write(fd, data)
-
-    monkeypatch.setattr(writer_module.os, "write", limited_write)
+    disk = LimitedDisk(monkeypatch)
     bag = tmp_path / "full"
     writer = BagWriter(bag, chunk_duration_s=0.1)
     accepted = 0
     error = None
     for topic, msg, stamp_ns in message_stream(100):
-        if accepted == 200 and budget["left"] is None:
-            budget["left"] = 3000  # about one more chunk fits
+        if accepted == 200 and disk.left is None:
+            disk.left = 3000  # about one more chunk fits
         try:
             writer.write(topic, msg, log_time_ns=stamp_ns)
             accepted += 1
@@ -211,7 +200,7 @@ def test_disk_full_keeps_what_was_written_and_stops_writing(tmp_path: Path, monk
     assert writer.dropped_messages == 1
     with pytest.raises(DiskFullError):
         writer.close()
-    monkeypatch.setattr(writer_module.os, "write", real_write)
+    disk.restore()
     assert os_module.path.getsize(bag / "full_0.mcap") == writer._sink.good_offset
     kept = list(iter_messages(bag, allow_truncated=True))
     assert 200 <= len(kept) <= accepted

@@ -140,8 +140,9 @@ def test_a_full_disk_on_the_bag_thread_is_the_callers_error(tmp_path: Path, monk
     """ENOSPC while the bag's thread writes a block: run_headless raises the writer's DiskFullError,
     leaves no thread running, and the bag keeps the chunks written before, a prefix of the run's
     messages (the writer's own disk-full handling, tests/bag/test_writer.py)."""
-    import errno
     import threading
+
+    from disk_full import LimitedDisk
 
     from hybrid_sim.bag.errors import DiskFullError
     from hybrid_sim.model import load_params
@@ -150,24 +151,14 @@ def test_a_full_disk_on_the_bag_thread_is_the_callers_error(tmp_path: Path, monk
     window = load_cycle("udds").window(0.0, 60.0)
     messages: list[tuple[str, int, bytes]] = []
     run_headless(params, window, dt_s=0.01, sink=lambda *m: messages.append(m))
-    real_write = writer_mod.os.write
-    budget = {"left": 200_000}
-
-    def limited_write(fd, data):
-        if len(data) > budget["left"]:
-            budget["left"] = 0
-            raise OSError(errno.ENOSPC, "No space left on device")
-        budget["left"] -= len(data)
-        return real_write(fd, data)
-
-    monkeypatch.setattr(writer_mod.os, "write", limited_write)
+    disk = LimitedDisk(monkeypatch, left=200_000)
     sink = BagSink(tmp_path / "full" / "b", params)
     with pytest.raises(DiskFullError, match="disk full writing"):
         run_headless(params, window, dt_s=0.01, sink=sink)
     assert not [t for t in threading.enumerate() if t.name == "hybrid_sim bag"]
     with pytest.raises(DiskFullError):
         sink.close()
-    monkeypatch.setattr(writer_mod.os, "write", real_write)
+    disk.restore()
     kept = [(m.topic, m.log_time_ns, m.data) for m in iter_messages(tmp_path / "full" / "b", decode=False,
                                                                       allow_truncated=True)]
     assert 1000 < len(kept) < len(messages)
