@@ -1203,9 +1203,7 @@ def ecms_plan(LK, EK, s, soc0):
         wheel_nm = (road_load(LK, speed) + EK[E_MASS_EQ] * EK[b + 2 * n + j]) * r
         _, _, _, margin = ecms_compare(LK, EK, s, speed / r * LK[L_IT] * k2, soc0, wheel_nm)
         margin = -cap if speed <= 0.0 else py_min(cap, py_max(-cap, margin))
-        on_next = py_min(v_on, v_off)
-        off_next = py_min(v_off, start + v_on)
-        v_on, v_off = -margin * dt + on_next, off_next
+        v_on, v_off = on_off_step_back(v_on, v_off, margin, dt, start)
         EK[out + n + j] = v_on - v_off
     EK[out] = 0.0
     running = False
@@ -1245,6 +1243,15 @@ def preview_trace(EK, t_s):
     return speed, EK[b + 2 * n + bisect_right(t_s, EK, b, n) - 1]
 
 
+@jit.compile_inline
+def on_off_step_back(v_on, v_off, margin, dt, start):
+    """One step back of the engine's two-state on/off programme (ecms_preview_margins, ecms_plan):
+    (V_on, V_off), the least costs from a step of dt (s) on with the engine on and off, from those
+    after it, for the step's cost margin (W, cost off − cost on); a start costs ``start``, a stop
+    nothing."""
+    return -margin * dt + py_min(v_on, v_off), py_min(v_off, start + v_on)
+
+
 @jit.compile
 def ecms_preview_margins(LK, EK, s, t_s, soc, margin_now):
     """(keep-on margin, start margin), W, of the on/off choice over now and the cycle's next
@@ -1278,9 +1285,7 @@ def ecms_preview_margins(LK, EK, s, t_s, soc, margin_now):
             wheel_nm = (road_load(LK, speed) + EK[E_MASS_EQ] * accel) * r
             _, _, _, margin = ecms_compare(LK, EK, s, speed / r * LK[L_IT] * LK[L_K2], soc, wheel_nm)
         margin = py_min(cap, py_max(-cap, margin))
-        on_next = py_min(v_on, v_off)
-        off_next = py_min(v_off, start + v_on)
-        v_on, v_off = -margin * step + on_next, off_next
+        v_on, v_off = on_off_step_back(v_on, v_off, margin, step, start)
     return (v_off - v_on) / step, (v_off - start - v_on) / step
 
 
