@@ -1,4 +1,4 @@
-"""The one YAML loader of the project, bounded for untrusted input.
+"""The project's YAML loader, bounded for untrusted input, and its YAML writer.
 
 Every YAML the project reads (vehicle parameter files, bag ``metadata.yaml`` and the MCAP
 ``rosbag2`` record, QoS strings, sweep specs) goes through :func:`load_yaml`:
@@ -11,6 +11,9 @@ Every YAML the project reads (vehicle parameter files, bag ``metadata.yaml`` and
   refused;
 - YAML 1.2 numbers: ``1_0`` is the string ``"1_0"``, not 10 (PyYAML's YAML 1.1 resolver accepts
   ``_`` in numbers and sexagesimal ``1:30``).
+
+:func:`dump_yaml` writes block YAML that this loader, PyYAML's and yaml-cpp's read back as the same
+values (``metadata.yaml``, the QoS strings of a bag).
 
 Errors are :class:`YamlError` (a ``ValueError``) with one line that names the source and never
 formats the document's values; :func:`bounded_repr` is the helper for error messages elsewhere
@@ -27,8 +30,8 @@ from typing import Any
 
 import yaml
 
-__all__ = ["MAX_YAML_BYTES", "MAX_YAML_NODES", "FileLimitError", "YamlError", "bounded_repr", "load_yaml", "load_yaml_file",
-           "read_limited_file"]
+__all__ = ["MAX_YAML_BYTES", "MAX_YAML_NODES", "FileLimitError", "YamlError", "bounded_repr", "dump_yaml", "load_yaml",
+           "load_yaml_file", "read_limited_file"]
 
 MAX_YAML_BYTES = 4 << 20
 """Largest YAML text accepted (4 MiB; the project's own files are below 50 kB)."""
@@ -71,18 +74,42 @@ _Loader.yaml_implicit_resolvers = {
     key: [(tag, regexp) for tag, regexp in resolvers if tag not in ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float")]
     for key, resolvers in _BaseLoader.yaml_implicit_resolvers.items()
 }
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:int",
-    re.compile(r"^(?:[-+]?0b[01]+|[-+]?0[0-7]+|[-+]?(?:0|[1-9][0-9]*)|[-+]?0x[0-9a-fA-F]+)$"),
-    list("-+0123456789"),
+_NUMBER_RESOLVERS = (
+    ("tag:yaml.org,2002:int", re.compile(r"^(?:[-+]?0b[01]+|[-+]?0[0-7]+|[-+]?(?:0|[1-9][0-9]*)|[-+]?0x[0-9a-fA-F]+)$"),
+     list("-+0123456789")),
+    ("tag:yaml.org,2002:float", re.compile(
+        r"^(?:[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"),
+     list("-+0123456789.")),
 )
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(
-        r"^(?:[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
-    ),
-    list("-+0123456789."),
-)
+"""The loader's YAML 1.2-style numbers: (tag, pattern, first characters)."""
+for _tag, _pattern, _first in _NUMBER_RESOLVERS:
+    _Loader.add_implicit_resolver(_tag, _pattern, _first)
+
+
+class _Dumper(yaml.SafeDumper):
+    """Safe dumper that indents a sequence under its key (yaml-cpp's layout), writes no anchors and
+    quotes every string that YAML 1.1 or :class:`_Loader` would read as another type (``yes``, ``1e5``)."""
+
+    def ignore_aliases(self, data: Any) -> bool:
+        return True
+
+    def increase_indent(self, flow: bool = False, indentless: bool = False) -> None:
+        super().increase_indent(flow, False)
+
+    def represent_str(self, data: str) -> yaml.ScalarNode:
+        """A multi-line string as a literal block (``|``) when it can be one, else quoted."""
+        return self.represent_scalar("tag:yaml.org,2002:str", data, style="|" if "\n" in data else None)
+
+
+for _tag, _pattern, _first in _NUMBER_RESOLVERS:
+    _Dumper.add_implicit_resolver(_tag, _pattern, _first)
+_Dumper.add_representer(str, _Dumper.represent_str)
+
+
+def dump_yaml(value: Any) -> str:
+    """``value`` as block YAML: keys in their given order, UTF-8 text, long lines not folded."""
+    return yaml.dump(value, Dumper=_Dumper, default_flow_style=False, sort_keys=False, allow_unicode=True,
+                     width=float("inf"))
 
 
 def _expanded_size(root: yaml.Node, max_nodes: int, what: str) -> int:

@@ -1,24 +1,22 @@
 """rosbag2 metadata (version 9, as ROS 2 Jazzy writes it) and QoS profile serialization.
 
 rosbag2 serializes its ``BagMetadata`` with yaml-cpp (``rosbag2_storage/yaml.hpp``, ``qos.cpp``).
-The emitter here reproduces that layout: block style, two-space indentation, sequences indented
-under their key, ``""`` for empty strings, ``~`` for an empty ``custom_data``, ``[]`` for empty
-lists, keys in rosbag2's order. The same text (without the ``rosbag2_bagfile_information`` wrapper)
-goes into the MCAP ``rosbag2`` metadata record as ``serialized_metadata``, and the QoS list into
-each channel's ``offered_qos_profiles``. Pure Python.
+Here the same mapping, keys in rosbag2's order, is written by :func:`hybrid_sim.safe_yaml.dump_yaml`
+(PyYAML's safe dumper: block style, sequences indented under their key). The same text (without the
+``rosbag2_bagfile_information`` wrapper) goes into the MCAP ``rosbag2`` metadata record as
+``serialized_metadata``, and the QoS list into each channel's ``offered_qos_profiles``. Pure Python.
 """
 
 from __future__ import annotations
 
 import os
-import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from hybrid_sim.bag.errors import BagPathError, BagReadError
-from hybrid_sim.safe_yaml import YamlError, bounded_repr, load_yaml, load_yaml_file
+from hybrid_sim.safe_yaml import YamlError, bounded_repr, dump_yaml, load_yaml, load_yaml_file
 
 __all__ = [
     "METADATA_VERSION",
@@ -27,7 +25,6 @@ __all__ = [
     "QosProfile",
     "TopicInfo",
     "BagMetadata",
-    "emit_yaml",
     "serialize_qos_profiles",
     "parse_qos_profiles",
     "write_metadata_yaml",
@@ -120,85 +117,9 @@ class QosProfile:
         )
 
 
-# --- a yaml-cpp-like block emitter -------------------------------------------------------------
-
-_PLAIN_RE = re.compile(r"^[A-Za-z0-9_/][A-Za-z0-9_./ \-]*$")
-
-
-def _reads_back_as_string(text: str) -> bool:
-    """True if ``text`` written plain parses back as the same string (not a number, bool, null)."""
-    try:
-        return load_yaml(text) == text
-    except YamlError:
-        return False
-
-
-def _scalar(value: Any) -> str:
-    if value is None:
-        return "~"
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        return repr(value)
-    text = str(value)
-    if text == "":
-        return '""'
-    if _PLAIN_RE.match(text) and not text.endswith(" ") and _reads_back_as_string(text):
-        return text
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
-
-
-def _is_empty_collection(value: Any) -> bool:
-    return isinstance(value, (Mapping, list, tuple)) and len(value) == 0
-
-
-def _emit(value: Any, indent: int, lines: list[str], prefix: str) -> None:
-    """Emit ``value`` whose first line starts with ``prefix`` (already indented)."""
-    pad = " " * indent
-    if isinstance(value, Mapping) and value:
-        first = True
-        for key, item in value.items():
-            lead = prefix if first else pad
-            first = False
-            if isinstance(item, (Mapping, list, tuple)) and not _is_empty_collection(item):
-                lines.append(f"{lead}{key}:")
-                child_indent = indent + 2
-                _emit(item, child_indent, lines, " " * child_indent)
-            else:
-                lines.append(f"{lead}{key}: {_inline(item)}")
-    elif isinstance(value, (list, tuple)) and value:
-        first = True
-        for item in value:
-            lead = prefix if first else pad
-            first = False
-            if isinstance(item, (Mapping, list, tuple)) and not _is_empty_collection(item):
-                _emit(item, indent + 2, lines, f"{lead}- ")
-            else:
-                lines.append(f"{lead}- {_inline(item)}")
-    else:
-        lines.append(prefix + _inline(value))
-
-
-def _inline(value: Any) -> str:
-    if isinstance(value, Mapping):
-        return "~" if not value else "{...}"
-    if isinstance(value, (list, tuple)):
-        return "[]"
-    return _scalar(value)
-
-
-def emit_yaml(value: Any) -> str:
-    """Block YAML in yaml-cpp's ``YAML::Dump`` layout (no trailing newline, like yaml-cpp)."""
-    lines: list[str] = []
-    _emit(value, 0, lines, "")
-    return "\n".join(lines)
-
-
 def serialize_qos_profiles(profiles: Iterable[QosProfile]) -> str:
     """The ``offered_qos_profiles`` channel metadata string (rosbag2 ``serialize_rclcpp_qos_vector``)."""
-    return emit_yaml([p.to_node() for p in profiles])
+    return dump_yaml([p.to_node() for p in profiles])
 
 
 def parse_qos_profiles(text: str) -> list[QosProfile]:
@@ -302,11 +223,11 @@ class BagMetadata:
 
     def serialized(self) -> str:
         """``serialized_metadata`` of the MCAP ``rosbag2`` metadata record."""
-        return emit_yaml(self.to_node())
+        return dump_yaml(self.to_node())
 
     def metadata_yaml(self) -> str:
         """Contents of ``metadata.yaml``."""
-        return emit_yaml({"rosbag2_bagfile_information": self.to_node()})
+        return dump_yaml({"rosbag2_bagfile_information": self.to_node()})
 
     @classmethod
     def from_node(cls, node: Any) -> BagMetadata:

@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 from bag_samples import write_sample_bag
 from mcap.reader import make_reader
 
@@ -154,16 +155,13 @@ def test_no_backup_is_permanent_but_salvages(many_chunks: Path, tmp_path: Path) 
 
 
 def _listing(bag: Path, listed: list[str]) -> None:
-    text = (bag / "metadata.yaml").read_text()
-    name = _mcap(bag).name
-    lines = text.splitlines()
-    out = []
-    for line in lines:
-        if line.strip() == f"- {name}" and out and out[-1].strip() == "relative_file_paths:":
-            out.extend(f"    - \"{p}\"" for p in listed)
-            continue
-        out.append(line)
-    (bag / "metadata.yaml").write_text("\n".join(out))
+    """Rewrite the bag's ``relative_file_paths`` (and its ``files``) to ``listed``."""
+    path = bag / "metadata.yaml"
+    meta = yaml.safe_load(path.read_text())
+    info = meta["rosbag2_bagfile_information"]
+    info["relative_file_paths"] = listed
+    info["files"] = [dict(info["files"][0], path=p) for p in listed]
+    path.write_text(yaml.safe_dump(meta, sort_keys=False))
 
 
 @pytest.fixture

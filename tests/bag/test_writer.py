@@ -12,7 +12,7 @@ from mcap.reader import make_reader
 from hybrid_sim.interface import topics as T
 from hybrid_sim.bag import cdr, msgdefs
 from hybrid_sim.bag.errors import BagWriteError, DiskFullError, UnknownTopicError
-from hybrid_sim.bag.metadata import QosProfile, parse_qos_profiles
+from hybrid_sim.bag.metadata import QosProfile, parse_qos_profiles, read_metadata_yaml
 from hybrid_sim.bag.reader import iter_messages, read_bag_info
 from hybrid_sim.bag.type_hashes import TYPE_HASHES
 from hybrid_sim.bag.writer import BagWriter
@@ -111,7 +111,7 @@ def test_metadata_yaml_has_every_field_jazzy_writes(tmp_path: Path) -> None:
     assert node["files"] == [{"path": "meta_0.mcap", "starting_time": {"nanoseconds_since_epoch": start},
                               "duration": {"nanoseconds": end - start}, "message_count": len(written)}]
     assert node["compression_format"] == "" and node["compression_mode"] == ""
-    assert node["custom_data"] is None and node["ros_distro"] == "jazzy"
+    assert node["custom_data"] == {} and node["ros_distro"] == "jazzy"
     topics = {t["topic_metadata"]["name"]: t for t in node["topics_with_message_count"]}
     assert topics[T.JOINT_STATES]["message_count"] == 20
     assert topics[T.REGIME]["message_count"] == 1
@@ -119,9 +119,29 @@ def test_metadata_yaml_has_every_field_jazzy_writes(tmp_path: Path) -> None:
     assert list(tm) == ["name", "type", "serialization_format", "offered_qos_profiles", "type_description_hash"]
     assert tm["type_description_hash"] == TYPE_HASHES["sensor_msgs/msg/BatteryState"]
     assert tm["offered_qos_profiles"][0]["deadline"] == {"sec": 9223372036, "nsec": 854775807}
-    # yaml-cpp layout: sequences indented under their key, quoted empty strings
+    # yaml-cpp's layout: sequences indented under their key
     assert "  topics_with_message_count:\n    - topic_metadata:\n        name: " in text
-    assert '  compression_format: ""\n' in text and "  custom_data: ~\n" in text
+
+
+AWKWARD_STRINGS = {"yes": "yes", "number": "1e5", "separated": "1_0", "base60": "1:30", "null": "~", "empty": "",
+                   "colon": "a: b", "dash": "- x", "quote": "it's \"q\"", "unicode": "2004–2009 Prius",
+                   "lines": "a: 1\nb: [2]\n", "trailing space": "end \nx", "no newline at end": "a\nb"}
+
+
+def test_custom_data_strings_read_back_unchanged_by_every_reader(tmp_path: Path) -> None:
+    """Values that plain YAML would read as a bool, a number or null, and multi-line text: our reader,
+    PyYAML's and rosbags' (ruamel, YAML 1.2) all get the same strings back."""
+    from rosbags.rosbag2 import Reader
+    from ruamel.yaml import YAML
+
+    bag = tmp_path / "custom"
+    written = _write(bag, periods=2, custom_data=AWKWARD_STRINGS)
+    text = (bag / "metadata.yaml").read_text(encoding="utf-8")
+    assert read_metadata_yaml(bag).custom_data == AWKWARD_STRINGS
+    for load in (yaml.safe_load, YAML(typ="safe").load):
+        assert load(text)["rosbag2_bagfile_information"]["custom_data"] == AWKWARD_STRINGS
+    with Reader(bag) as reader:
+        assert reader.message_count == len(written) and reader.storage.metadata.custom == AWKWARD_STRINGS
 
 
 def test_lz4_and_uncompressed_bags_read_back(tmp_path: Path) -> None:

@@ -118,7 +118,8 @@ def test_an_alias_bomb_in_metadata_custom_data_is_refused(small_bag: Path, tmp_p
     bag = tmp_path / "bag"
     shutil.copytree(small_bag, bag)
     text = (bag / "metadata.yaml").read_text()
-    text = _bomb_anchors() + text.replace("  custom_data: ~", "  custom_data:\n    payload: *l8")
+    text = _bomb_anchors() + text.replace("  custom_data: {}", "  custom_data:\n    payload: *l8")
+    assert "payload" in text
     (bag / "metadata.yaml").write_text(text)
     with pytest.raises(BagReadError, match="alias bomb"):
         read_metadata_yaml(bag)
@@ -138,7 +139,8 @@ def test_wrongly_shaped_metadata_is_one_line_for_info_and_repair(small_bag: Path
     shutil.copytree(small_bag, bag)
     text = (bag / "metadata.yaml").read_text()
     if shape.startswith("CUSTOM"):
-        data = text.replace("  custom_data: ~", "  custom_data: " + shape[6:]).encode()
+        data = text.replace("  custom_data: {}", "  custom_data: " + shape[6:]).encode()
+        assert data != text.encode()
     elif shape.startswith("FILES"):
         data = text.replace("  relative_file_paths:\n    - small_0.mcap", "  relative_file_paths: " + shape[5:]).encode()
         assert data != text.encode()
