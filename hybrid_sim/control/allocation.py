@@ -18,6 +18,8 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import numpy as np
+
 from hybrid_sim.control.energy import EngineSetpoint
 from hybrid_sim.control.limits import Limits
 from hybrid_sim.control.observation import Observation
@@ -99,6 +101,7 @@ class Allocator:
             + g.planet_mass_kg * g.planet_orbit_radius_m**2
             + (g.sun_inertia_kgm2 + p.mg1.inertia_kgm2) * (1.0 + i) ** 2
         )
+        self.b_coupling = p.mass.b  # the carrier–ring coupling B of the kinetic energy (eq. 30), kg·m²
         self.max_brake_nm = p.vehicle.max_brake_torque_nm
         self.AK = ck.fields_array(params, ck.ALLOCATION_FIELDS, self.j_carrier, self.lock_ratio)
         self.AX = ck.as_array([0.0] * ck.N_AX)
@@ -126,19 +129,67 @@ class Allocator:
     def reset_loop(self) -> None:
         ck.alloc_reset_loop(self.AX)
 
-    def start_energy_j(self) -> float:
-        """Battery energy, J, of one engine start: MG1 cranks the carrier-side inertia at the crank
-        acceleration to its firing speed × overshoot, against friction (and the hold torque while
-        breaking loose), with the ring at rest (the DP's start cost and the ECMS's)."""
-        a, e, i = self.a, self.eng, self.i
-        target = e.firing_speed_rad_s * a.crank_overshoot
-        n = 200
-        dt = target / a.crank_accel_rad_s2 / n
+    def start_energy_j(self, omega_ring: float = 0.0) -> float:
+        """Battery energy, J, of one engine start with the ring at ``omega_ring`` (rad/s): MG1 cranks
+        the carrier at the crank acceleration from the engine-off speed floor to the firing speed ×
+        overshoot, against friction (and the hold torque while breaking loose); at rest the brake
+        holds the ring, at speed MG2 holds it (``event_energy_j``)."""
+        return self.event_energy_j(omega_ring, *self._event_speeds(omega_ring))
+
+    def stop_energy_j(self, omega_ring: float = 0.0) -> float:
+        """Battery energy, J (< 0: recovered), of one engine stop with the ring at ``omega_ring``
+        (rad/s), from the speed a start hands over at (firing × overshoot; assumed: the quasi-static
+        model has no running speed before a stop) down to the engine-off speed floor, as the
+        allocation pulls it (``event_energy_j``)."""
+        w_off, w_run = self._event_speeds(omega_ring)
+        return self.event_energy_j(omega_ring, w_run, w_off)
+
+    def kinetic_change_j(self, omega_ring: float, w_from: float, w_to: float) -> float:
+        """Change of the gear set's kinetic energy, J, as the carrier goes from ``w_from`` to
+        ``w_to`` (rad/s) with the ring at ``omega_ring``: ½A(w_to² − w_from²) − B·ω4·(w_to − w_from)
+        (eq. 30; ½Cω4², the car's, does not change)."""
+        return 0.5 * self.j_carrier * (w_to**2 - w_from**2) - self.b_coupling * omega_ring * (w_to - w_from)
+
+    def _event_speeds(self, omega_ring: float) -> tuple[float, float]:
+        """(speed of the engine off, speed a start hands over at), rad/s, at this ring speed."""
+        floor = self.lim.engine_off_speed_floor(omega_ring)
+        w_off = floor + 10.0 if floor > 0.0 else 0.0  # as alloc_electric: clear of MG1's speed limit
+        return w_off, max(w_off, self.eng.firing_speed_rad_s * self.a.crank_overshoot)
+
+    def event_energy_j(self, omega_ring: float, w_from: float, w_to: float, n: int = 200, *, electric: bool = True) -> float:
+        """Battery energy, J, of taking the unfuelled engine from ``w_from`` to ``w_to`` (rad/s)
+        with the ring held at ``omega_ring``: up at the crank acceleration, down as the spin-down
+        (``stop_energy_j``). On the carrier, Q1 = A·α + T_friction (eq. 32 with ω̇4 = 0; A, B of
+        the kinetic energy, eq. 30), M3 = Q1/(1+i); the ring needs i·M3 − B·α more (eq. 11, 32),
+        from MG2 at speed (its electric power with that torque less that at none), from the brake
+        at rest. Both machines' electric powers from their loss maps; the energy's mechanical part
+        is ``kinetic_change_j`` plus the friction's work. ``electric`` False: the machines'
+        mechanical work in place of their electric energy (no losses)."""
+        a, e, i, k2 = self.a, self.eng, self.i, self.k2
+        if w_to == w_from:  # the engine spun unfuelled (above MG1's speed limit): no event
+            return 0.0
+        if w_to > w_from:
+            speeds = w_from + (np.arange(n) + 0.5) * (w_to - w_from) / n
+            alphas = np.full(n, a.crank_accel_rad_s2)
+            steps = (w_to - w_from) / n / alphas
+            hold = np.where(speeds < 1.0, e.hold_capacity_nm, 0.0)
+        else:  # ω̇ = −min(a_max, kp·(ω − w_to)) down to w_to + engine_stopped_rad_s
+            w_end = w_to + min(a.engine_stopped_rad_s, w_from - w_to)
+            dw = (w_from - w_end) / n
+            speeds = w_from - (np.arange(n) + 0.5) * dw
+            alphas = -np.minimum(a.engine_accel_max_rad_s2, a.spin_down_kp_per_s * (speeds - w_to))
+            steps = dw / -alphas
+            hold = np.zeros(n)
+        m3 = (self.j_carrier * alphas + e.friction_torque_nm(speeds) + hold) / (1.0 + i)
+        w3 = speeds * (1.0 + i) - i * omega_ring
+        power = self.mg1.electric_power_w(w3, m3) if electric else w3 * m3
+        if omega_ring > 0.0:
+            w2 = np.full(n, omega_ring * k2)
+            m2 = (i * m3 - self.b_coupling * alphas) / k2
+            power = power + (self.mg2.electric_power_w(w2, m2) - self.mg2.electric_power_w(w2, 0.0 * w2) if electric else w2 * m2)
         energy = 0.0
-        for k in range(n):
-            w = (k + 0.5) * target / n
-            m3 = (self.j_carrier * a.crank_accel_rad_s2 + e.friction_torque_nm(w) + (e.hold_capacity_nm if w < 1.0 else 0.0)) / (1.0 + i)
-            energy += self.mg1.electric_power_w(w * (1.0 + i), m3) * dt
+        for x in (power * steps).tolist():  # in order, as a time integral
+            energy += x
         return energy
 
     def regen_fade(self, speed: float) -> float:

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -229,3 +230,51 @@ def test_commands_within_limits_for_random_states(plant):
         # the aux load is served whatever the SOC: at the SOC floor the bus may still draw it
         assert blo - 1.0 <= bus <= max(bhi, p.battery.aux_load_w) + 1.0
         assert 0.0 <= a.brake_nm <= p.vehicle.max_brake_torque_nm
+
+
+def _frictionless(p):
+    return replace(p, engine=replace(p.engine, friction_nm=0.0, friction_nm_per_rad_s=0.0, friction_nm_per_rad_s2=0.0,
+                                     hold_capacity_nm=0.0))
+
+
+@pytest.mark.parametrize("omega_ring", [0.0, 120.0, 300.0])
+def test_engine_start_and_stop_work_is_the_gear_sets_kinetic_energy(plant, omega_ring):
+    """Without friction, the machines' mechanical work over a crank and a spin-down (the ring held at
+    its speed) is the change of eq. 30's kinetic energy, ½A(ω²_to − ω²_from) − B·ω4·(ω_to − ω_from),
+    with A and B of the plant's mass matrix; with friction, the crank adds the friction's work
+    ∫T_f·ω dt = (c0·ω²/2 + c1·ω³/3 + c2·ω⁴/4) / α at the constant crank acceleration α; the machines'
+    losses make the battery pay more than the work, both ways."""
+    p, _ = plant
+    bare = _frictionless(p)
+    al = Allocator(bare, Limits(bare, LimitParams()), AllocationParams())
+    a, b = p.mass.a, p.mass.b
+    w_t = p.engine.firing_speed_rad_s * AllocationParams().crank_overshoot
+    crank = al.event_energy_j(omega_ring, 0.0, w_t, electric=False)
+    assert crank == pytest.approx(0.5 * a * w_t**2 - b * omega_ring * w_t, rel=1e-9, abs=1e-6)
+    w_end = AllocationParams().engine_stopped_rad_s
+    spin_down = al.event_energy_j(omega_ring, w_t, 0.0, electric=False)
+    assert spin_down == pytest.approx(0.5 * a * (w_end**2 - w_t**2) - b * omega_ring * (w_end - w_t), rel=1e-9, abs=1e-6)
+    assert al.kinetic_change_j(omega_ring, 0.0, w_t) == pytest.approx(0.5 * a * w_t**2 - b * omega_ring * w_t, rel=1e-12)
+
+    held = replace(p, engine=replace(p.engine, hold_capacity_nm=0.0))
+    al = Allocator(held, Limits(held, LimitParams()), AllocationParams())
+    e = p.engine
+    alpha = AllocationParams().crank_accel_rad_s2
+    friction = (e.friction_nm * w_t**2 / 2 + e.friction_nm_per_rad_s * w_t**3 / 3 + e.friction_nm_per_rad_s2 * w_t**4 / 4) / alpha
+    mechanical = al.event_energy_j(omega_ring, 0.0, w_t, electric=False)
+    assert mechanical - al.kinetic_change_j(omega_ring, 0.0, w_t) == pytest.approx(friction, rel=1e-4)
+    assert al.event_energy_j(omega_ring, 0.0, w_t) > mechanical
+    assert al.event_energy_j(omega_ring, w_t, 0.0) > al.event_energy_j(omega_ring, w_t, 0.0, electric=False)
+
+
+def test_engine_start_energy_at_rest_is_the_crank_from_standstill(plant):
+    """start_energy_j() (the DP's and the ECMS's start cost) is the crank with the ring at rest; at
+    speed MG1's rotor slows as the engine spins up and gives energy back (B·ω4·ω, eq. 30), so a
+    start costs less and a stop more; a stop at rest gives back the engine's kinetic energy."""
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
+    assert al.start_energy_j() == al.start_energy_j(0.0) == al.event_energy_j(0.0, 0.0, p.engine.firing_speed_rad_s * 1.15)
+    assert 2000.0 < al.start_energy_j() < 10000.0
+    assert al.stop_energy_j(0.0) < 0.0
+    w4 = 200.0
+    assert al.start_energy_j(w4) < al.start_energy_j(0.0) and al.stop_energy_j(w4) > al.stop_energy_j(0.0)
