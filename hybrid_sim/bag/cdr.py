@@ -19,7 +19,7 @@ __all__ = [
     "message_class",
     "encode",
     "validate_dict",
-    "source_stamp_ns",
+    "begins_with_stamp",
     "typestore",
 ]
 
@@ -47,6 +47,21 @@ _INT_TYPES = frozenset({"byte", "char", "int8", "uint8", "int16", "uint16", "int
 _NUMPY_TYPES = {"bool": "bool", "byte": "uint8", "char": "uint8", "int8": "int8", "uint8": "uint8", "int16": "int16",
                 "uint16": "uint16", "int32": "int32", "uint32": "uint32", "int64": "int64", "uint64": "uint64",
                 "float32": "float32", "float64": "float64"}
+
+
+@functools.lru_cache(maxsize=None)
+def begins_with_stamp(type_name: str) -> bool:
+    """True if the first field of ``type_name`` is a ``std_msgs/Header`` or a
+    ``builtin_interfaces/Time``: its CDR then begins with the source time
+    (:func:`hybrid_sim.interface.decoder.source_stamp_ns`). From rosbags' Jazzy type store, else
+    from the rclpy message class (:class:`MessageEncodeError` if neither knows the type)."""
+    definition = typestore().fielddefs.get(type_name)
+    if definition is not None:
+        fields = definition[1]
+        return bool(fields) and fields[0][1][1] in ("std_msgs/msg/Header", "builtin_interfaces/msg/Time")
+    rclpy_class: Any = message_class(type_name)
+    types = list(rclpy_class.get_fields_and_field_types().values())
+    return bool(types) and types[0] in ("std_msgs/Header", "builtin_interfaces/Time")
 
 
 @functools.lru_cache(maxsize=1)
@@ -157,28 +172,3 @@ def encode(type_name: str, message: Any) -> bytes:
     raise MessageEncodeError(
         f"cannot encode a {type(message).__name__} as {type_name}: pass bytes, an rclpy message or a dict"
     )
-
-
-def _get(obj: Any, key: str) -> Any:
-    if isinstance(obj, Mapping):
-        return obj.get(key)
-    return getattr(obj, key, None)
-
-
-def _time_ns(stamp: Any) -> int | None:
-    if stamp is None:
-        return None
-    sec, nanosec = _get(stamp, "sec"), _get(stamp, "nanosec")
-    if sec is None or nanosec is None:
-        return None
-    return int(sec) * 1_000_000_000 + int(nanosec)
-
-
-def source_stamp_ns(message: Any) -> int | None:
-    """The source time of a dict or rclpy message: ``header.stamp``, or ``clock`` of a Clock."""
-    if isinstance(message, (bytes, bytearray, memoryview)):
-        return None
-    header = _get(message, "header")
-    if header is not None:
-        return _time_ns(_get(header, "stamp"))
-    return _time_ns(_get(message, "clock"))

@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from hybrid_sim.interface import topics as topic_contract
+from hybrid_sim.interface.decoder import source_stamp_ns
 from hybrid_sim.bag import cdr, msgdefs
 from hybrid_sim.bag.errors import BagWriteError, DiskFullError, MessageEncodeError, UnknownTopicError
 from hybrid_sim.bag.mcap_file import COMPRESSIONS, McapFile
@@ -395,7 +396,8 @@ class BagWriter:
     ) -> None:
         """Append one message. ``message``: CDR bytes, an rclpy message or a rosidl-shaped dict.
         ``log_time_ns``: receive time (ROS clock, ns); ``publish_time_ns``: source time, by default
-        the message's ``header.stamp`` (or a Clock's ``clock``), else ``log_time_ns``."""
+        that of an rclpy message or a dict (``header.stamp``, a Clock's ``clock``; read from its CDR
+        by :func:`~hybrid_sim.interface.decoder.source_stamp_ns`), else ``log_time_ns``."""
         self._check_open()
         if self._failed is not None:
             self.dropped_messages += 1
@@ -410,10 +412,11 @@ class BagWriter:
         if log_time_ns < 0:
             raise BagWriteError(f"log_time_ns must be >= 0, got {log_time_ns} on {topic}")
         data = cdr.encode(entry.info.type, message)
+        encoded_here = not isinstance(message, (bytes, bytearray, memoryview))
+        if publish_time_ns is None and encoded_here and cdr.begins_with_stamp(entry.info.type):
+            publish_time_ns = source_stamp_ns(data)
         if publish_time_ns is None:
-            publish_time_ns = cdr.source_stamp_ns(message)
-            if publish_time_ns is None:
-                publish_time_ns = log_time_ns
+            publish_time_ns = log_time_ns
         self._append_all(((topic, data, log_time_ns, int(publish_time_ns)),), int(sequence))
 
     def write_serialized(self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int | None = None) -> None:

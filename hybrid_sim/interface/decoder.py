@@ -1,4 +1,5 @@
-"""Reading the fields a node needs from a serialized JointState or BatteryState. ROS-free.
+"""Reading the fields a node needs from a serialized JointState or BatteryState, and the source
+time of any serialized message that begins with a Header or a Time. ROS-free.
 
 The nodes subscribe to their inputs as serialized bytes (rclpy's ``raw=True``) and read only the
 fields they use, into the plain dicts of :mod:`hybrid_sim.interface.messages` (what
@@ -16,7 +17,7 @@ import functools
 import struct
 from typing import Any
 
-__all__ = ["JointStateReader", "MalformedMessage", "UnsupportedEncoding", "battery_state"]
+__all__ = ["JointStateReader", "MalformedMessage", "UnsupportedEncoding", "battery_state", "source_stamp_ns"]
 
 
 class MalformedMessage(ValueError):
@@ -30,6 +31,8 @@ class UnsupportedEncoding(ValueError):
 _HEADER = 4  # encapsulation: 2 bytes of representation id, 2 bytes of options
 _ORDER = {b"\x00\x01": "<", b"\x00\x00": ">"}  # CDR_LE, CDR_BE
 _struct = functools.lru_cache(maxsize=None)(struct.Struct)  # a handful of fixed formats
+_TIME_LE = struct.Struct("<iI").unpack_from  # builtin_interfaces/Time: int32 sec, uint32 nanosec
+_TIME_BE = struct.Struct(">iI").unpack_from
 
 
 def _order(data: bytes) -> str:
@@ -75,7 +78,7 @@ class _Reader:
         return bytes(self.data[pos:pos + n - 1]).decode("utf-8", errors="replace")
 
     def stamp(self) -> dict[str, int]:
-        sec, nanosec = self.take("iI", 8, 4)
+        sec, nanosec = (_TIME_LE if self.order == "<" else _TIME_BE)(self.data, self._advance(8, 4))
         return {"sec": sec, "nanosec": nanosec}
 
     def doubles(self) -> list[float]:
@@ -133,3 +136,22 @@ def battery_state(data: bytes) -> dict[str, Any]:
     return {"header": {"stamp": stamp, "frame_id": frame_id}, "voltage": voltage, "temperature": temperature,
             "current": current, "charge": charge, "capacity": capacity, "design_capacity": design_capacity,
             "percentage": percentage}
+
+
+def source_stamp_ns(data: bytes) -> int | None:
+    """Source time, ns, of the serialized message ``data`` of a type whose first field is a Header or
+    a Time: the ``int32 sec, uint32 nanosec`` right after the encapsulation header, in plain CDR or
+    CDR2 of either byte order (their leading fields lie alike). None for a buffer shorter than that
+    or a negative time; another encapsulation raises :class:`UnsupportedEncoding`."""
+    try:
+        kind = data[1] if data[0] == 0 else -1
+        if kind == 1 or kind == 7:  # CDR_LE, CDR2_LE
+            sec, nanosec = _TIME_LE(data, 4)
+        elif kind == 0 or kind == 6:  # CDR_BE, CDR2_BE
+            sec, nanosec = _TIME_BE(data, 4)
+        else:
+            raise UnsupportedEncoding(f"CDR encapsulation {bytes(data[:2]).hex()} is not plain CDR or CDR2")
+    except (IndexError, struct.error):  # shorter than the encapsulation header and a Time
+        return None
+    ns = sec * 1_000_000_000 + nanosec
+    return ns if ns >= 0 else None

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import itertools
 import re
-import struct
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -24,6 +23,7 @@ from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
 
 from hybrid_sim.interface import topics as contract
+from hybrid_sim.interface.decoder import UnsupportedEncoding, source_stamp_ns
 from hybrid_sim.bag import cdr, msgdefs
 from hybrid_sim.bag.errors import BagError, DiskFullError
 from hybrid_sim.bag.loss import LossLedger, format_missing
@@ -104,35 +104,22 @@ def subscription_qos(topic: str, offered: list[QoSProfile], depth: int = _DEPTH)
     )
 
 
-_TIME_LE = struct.Struct("<iI").unpack_from
-_TIME_BE = struct.Struct(">iI").unpack_from
-
-
 class _StampReader:
-    """Source time, ns, from raw CDR (docs/bags.md, "The recorder node"): the ``int32 sec, uint32
-    nanosec`` right after the encapsulation header of a type whose first field is a Header or a
-    Time, read with ``struct`` for CDR/CDR2 in either byte order, by rclpy for another
-    representation; None for a short or malformed buffer or a negative time."""
+    """Source time, ns, of a raw message of ``type_name`` (docs/bags.md, "The recorder node"):
+    :func:`~hybrid_sim.interface.decoder.source_stamp_ns` for a type that begins with a Header or a
+    Time (:func:`~hybrid_sim.bag.cdr.begins_with_stamp`), rclpy's deserializer for an encapsulation
+    other than CDR/CDR2; None for another type, a short or malformed buffer or a negative time."""
 
-    def __init__(self, msg_cls: Any) -> None:
-        fields = list(msg_cls.get_fields_and_field_types().values())
-        self.stamped = bool(fields) and fields[0] in ("std_msgs/Header", "builtin_interfaces/Time")
+    def __init__(self, type_name: str) -> None:
+        self.stamped = cdr.begins_with_stamp(type_name)
 
     def __call__(self, data: bytes) -> int | None:
         if not self.stamped:
             return None
         try:
-            kind = data[1] if data[0] == 0 else -1
-            if kind == 1 or kind == 7:  # CDR_LE, CDR2_LE (plain: same layout of the leading fields)
-                sec, nanosec = _TIME_LE(data, 4)
-            elif kind == 0 or kind == 6:  # CDR_BE, CDR2_BE
-                sec, nanosec = _TIME_BE(data, 4)
-            else:
-                return self._slow(data)
-        except (IndexError, struct.error):  # shorter than header + Time
-            return None
-        ns = sec * 1_000_000_000 + nanosec
-        return ns if ns >= 0 else None
+            return source_stamp_ns(data)
+        except UnsupportedEncoding:
+            return self._slow(data)
 
     @staticmethod
     def _slow(data: bytes) -> int | None:
@@ -228,7 +215,7 @@ class RecorderNode(Node):
                 continue
             offered = [i.qos_profile for i in self.get_publishers_info_by_topic(topic)]
             self._types[topic] = type_name
-            self._stamp[topic] = _StampReader(msg_cls)
+            self._stamp[topic] = _StampReader(type_name)
             self._subs[topic] = self._reader.create_subscription(
                 msg_cls, topic, _never_called, subscription_qos(topic, offered, self._depth), raw=True
             )
@@ -278,7 +265,7 @@ class RecorderNode(Node):
         self._pending = [t for t in self._pending if t != topic]
         self._local.add(topic)
         self._types[topic] = type_name
-        stamp = self._stamp[topic] = _StampReader(cdr.message_class(type_name))
+        stamp = self._stamp[topic] = _StampReader(type_name)
         sequence = itertools.count(1).__next__
         sim_time = bool(self.get_parameter("use_sim_time").value)
         now = self._clock_handle.get_now

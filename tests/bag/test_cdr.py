@@ -134,8 +134,16 @@ def test_bad_inputs_name_the_problem() -> None:
         cdr.encode("std_msgs/msg/String", b"\x00")
 
 
-def test_source_stamp_from_header_or_clock() -> None:
-    assert cdr.source_stamp_ns({"header": {"stamp": {"sec": 2, "nanosec": 5}, "frame_id": ""}}) == 2_000_000_005
-    assert cdr.source_stamp_ns({"clock": {"sec": 1, "nanosec": 0}}) == 1_000_000_000
-    assert cdr.source_stamp_ns({"data": "ev"}) is None
-    assert cdr.source_stamp_ns(b"\x00\x01\x00\x00") is None
+def test_types_that_begin_with_a_stamp() -> None:
+    for stamped in ("sensor_msgs/msg/JointState", "rosgraph_msgs/msg/Clock", "diagnostic_msgs/msg/DiagnosticArray"):
+        assert cdr.begins_with_stamp(stamped)
+    for unstamped in ("std_msgs/msg/String", "builtin_interfaces/msg/Duration", "std_msgs/msg/Empty"):
+        assert not cdr.begins_with_stamp(unstamped)
+
+
+def test_source_stamp_of_a_dict_is_read_from_its_cdr() -> None:
+    from hybrid_sim.interface.decoder import source_stamp_ns
+
+    data = cdr.encode("sensor_msgs/msg/JointState", {"header": {"stamp": {"sec": 2, "nanosec": 5}, "frame_id": "x"}})
+    assert source_stamp_ns(data) == 2_000_000_005
+    assert source_stamp_ns(cdr.encode("rosgraph_msgs/msg/Clock", {"clock": {"sec": 1, "nanosec": 0}})) == 1_000_000_000

@@ -1,6 +1,7 @@
 """hybrid_sim.interface.decoder reads the fields of serialized JointState and BatteryState messages
 as rclpy's own deserialization does: the encoder's bytes, rclpy-serialized messages of any layout,
-big-endian CDR; truncated bytes and other encapsulations are refused."""
+big-endian CDR; truncated bytes and other encapsulations are refused. The source time of any
+message that begins with a stamp, in CDR or CDR2 of either byte order."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import struct
 
 import pytest
 
-from hybrid_sim.interface.decoder import JointStateReader, MalformedMessage, UnsupportedEncoding, battery_state
+from hybrid_sim.interface.decoder import JointStateReader, MalformedMessage, UnsupportedEncoding, battery_state, source_stamp_ns
 from hybrid_sim.interface.encoder import Encoder
 from hybrid_sim.interface.messages import battery_message, joint_state_message
 from hybrid_sim.model import Command, Powertrain, load_params
@@ -135,3 +136,23 @@ def test_a_sender_using_every_array_length_does_not_grow_the_reader() -> None:
     finally:
         tracemalloc.stop()
     assert grown < 100_000, f"the reader kept {grown} bytes after 3 000 array lengths"
+
+
+def test_source_stamp_in_cdr_and_cdr2_of_either_byte_order(state) -> None:
+    ns = 1234 * 1_000_000_000 + 567_000_001
+    be, le = struct.pack(">iI", 1234, 567_000_001) + bytes(16), struct.pack("<iI", 1234, 567_000_001) + bytes(16)
+    assert source_stamp_ns(b"\x00\x00\x00\x00" + be) == ns  # CDR_BE
+    assert source_stamp_ns(b"\x00\x06\x00\x00" + be) == ns  # CDR2_BE
+    assert source_stamp_ns(b"\x00\x01\x00\x00" + le) == ns  # CDR_LE
+    assert source_stamp_ns(b"\x00\x07\x00\x00" + le) == ns  # CDR2_LE
+    assert source_stamp_ns(Encoder(PARAMS).joint_states(state, 5_000_000_007)) == 5_000_000_007
+
+
+def test_source_stamp_of_a_short_or_negative_message_is_none_and_another_encoding_is_refused() -> None:
+    assert source_stamp_ns(b"") is None
+    assert source_stamp_ns(b"\x00") is None
+    assert source_stamp_ns(b"\x00\x01\x00\x00\x01\x02") is None  # header + 2 bytes: no complete Time
+    assert source_stamp_ns(b"\x00\x01\x00\x00" + struct.pack("<iI", -5, 0)) is None  # before the epoch
+    for representation in (b"\xff\xff", b"\x00\x02", b"\x00\x0b", b"\x01\x01"):
+        with pytest.raises(UnsupportedEncoding):
+            source_stamp_ns(representation + bytes(10))
