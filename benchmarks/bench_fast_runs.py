@@ -33,7 +33,7 @@ processes.
 
 ``--only breakdown`` (not in the default set) splits section 1's call, per step size: its CPU time,
 the compiled loop's part of it (the ``compiled.run_periods`` calls) and the rest (Python: set-up,
-the series, the summary); and the plant alone, a compiled loop of ``model.kernel.advance`` over
+the series, the summary); and the plant alone, a compiled loop of ``model.kernel.advance_from_python`` over
 the run's recorded commands from the same initial state (it ends on the run's fuel: checked), so
 that loop minus plant is the observation, the controller and the bookkeeping.
 
@@ -329,8 +329,8 @@ def breakdown(vehicle: str, repeats: int) -> None:
     @jit.compile
     def plant_loop(P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, c, out, commands, n_sub):
         for k in range(commands.shape[0]):
-            mk.advance(P, S, eng_w, eng_t, ocv_s, ocv_v, commands[k, 0], commands[k, 1], commands[k, 2],
-                       commands[k, 3], commands[k, 4] == 1.0, n_sub, Y, dirs, flags, wk, c, out)
+            mk.advance_from_python(P, S, eng_w, eng_t, ocv_s, ocv_v, commands[k, 0], commands[k, 1], commands[k, 2],
+                                   commands[k, 3], commands[k, 4] == 1.0, n_sub, Y, dirs, flags, wk, c, out)
 
     warnings.simplefilter("ignore")
     print(f"\n## breakdown of section 1's call ({vehicle}), CPU, median of {repeats} (load {load_now()})")

@@ -4,12 +4,13 @@ The compiled modules (:data:`KERNEL_SOURCES`) are plain Python functions that nu
 ``njit(cache=True)`` when it is importable and ``HYBRID_SIM_JIT`` is not ``0``; otherwise the same
 functions run as Python, with the same floats.
 
-They are compiled without numba's reference-counting runtime (NRT) unless they ask for it
-(:func:`compile`'s ``runtime``: slices, new arrays): the kernels allocate nothing and work on the
-arrays their Python caller passes and keeps alive. With NRT every call between compiled functions
-counted a reference on each array argument (an atomic add and subtract per array), more than half
-of the plant step's cost (benchmarks/README.md). A function that needs NRT without asking fails
-to compile, loudly.
+Array arguments cost at every call between compiled functions: numba passes an array as its
+whole structure (data, shape, strides and the reference-counting runtime's (NRT) meminfo) and counts
+a reference on it at the callee's entry and exit. The entry points called from Python therefore pass
+their arrays down as :func:`pointer` (the data's address: one word, nothing to count; for arrays the
+kernels only index) or :func:`borrowed` (an array that owns no memory: its counts are a null check; for
+arrays whose length or rows the kernels read). The kernels allocate nothing and work on the arrays
+their Python caller passes and keeps alive.
 
 numba's cache invalidates a compiled function only when *its own* source file changes, but a
 kernel function compiles in the functions it calls from the other kernel files: after an edit of
@@ -34,7 +35,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar, cast
 
-__all__ = ["KERNEL_SOURCES", "cache_base", "cache_dir", "compile", "compile_inline", "enabled", "requested", "source_key"]
+__all__ = ["KERNEL_SOURCES", "borrowed", "cache_base", "cache_dir", "compile", "compile_inline", "enabled", "pointer",
+           "requested", "source_key"]
 
 _PACKAGE = Path(__file__).resolve().parent
 # every module that compiles functions through :func:`compile` (tests/test_jit.py checks the list)
@@ -103,14 +105,57 @@ def _numba() -> Any:
             import numba.np.arraymath  # noqa: F401
         finally:
             del sys.modules["scipy.linalg"]
+    _register_pointer_and_borrowed(numba)
     return numba
 
 
-def compile(fn: F, inline: bool = False, runtime: bool = False, nogil: bool = False) -> F:  # noqa: A001 - the module's verb
+def pointer(array: Any) -> Any:
+    """``array`` itself; in compiled code, a typed pointer to a C-contiguous array's first element
+    (``numba.types.CPointer``: indexing only, no length, slices or rows). It is valid while the
+    caller keeps ``array``."""
+    return array
+
+
+def borrowed(array: Any) -> Any:
+    """``array`` itself; in compiled code, the same C-contiguous array as a view that owns no memory
+    (``numba.carray`` of its address: no NRT meminfo, so its reference counts are a null check).
+    It is valid while the caller keeps ``array``."""
+    return array
+
+
+def _register_pointer_and_borrowed(numba: Any) -> None:
+    """The compiled :func:`pointer` and :func:`borrowed` (``numba.extending.overload``); the address
+    becomes a typed pointer as in numba's documented ``intrinsic`` example (``inttoptr``)."""
+    from numba import types
+    from numba.extending import intrinsic, overload
+
+    @intrinsic
+    def address_as_pointer(typingctx: Any, address: Any, dtype: Any) -> Any:
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+        return types.CPointer(dtype.dtype)(address, dtype), codegen
+
+    def check_contiguous(array: Any) -> None:
+        if not (isinstance(array, types.Array) and array.layout == "C"):
+            raise TypeError(f"jit.pointer / jit.borrowed take a C-contiguous array, not {array}")
+
+    # numba compares these typing functions' parameter names and annotations with the implementations'
+    @overload(pointer)
+    def pointer_compiled(array):
+        check_contiguous(array)
+        return lambda array: address_as_pointer(array.ctypes.data, array.dtype)
+
+    @overload(borrowed)
+    def borrowed_compiled(array):
+        check_contiguous(array)
+        return lambda array: numba.carray(address_as_pointer(array.ctypes.data, array.dtype), array.shape)
+
+
+def compile(fn: F, inline: bool = False, nogil: bool = False) -> F:  # noqa: A001 - the module's verb
     """``fn`` compiled with ``numba.njit(cache=True)`` into :func:`cache_dir` (``inline``: inlined
-    into its compiled callers; ``runtime``: with numba's NRT, for a function that slices or makes
-    arrays; ``nogil``: a call from Python releases the GIL, so that another thread runs Python
-    meanwhile), or ``fn`` itself when not :func:`enabled`."""
+    into its compiled callers; ``nogil``: a call from Python releases the GIL, so that another
+    thread runs Python meanwhile), or ``fn`` itself when not :func:`enabled`."""
     if not enabled():
         return fn
     numba = _numba()
@@ -118,9 +163,8 @@ def compile(fn: F, inline: bool = False, runtime: bool = False, nogil: bool = Fa
     saved = config.CACHE_DIR  # read by numba when the function's cache is set up, here
     config.CACHE_DIR = str(cache_dir())
     try:
-        njit: Any = numba.njit  # its stubs do not list _nrt
         # a Dispatcher, called as fn is
-        return cast(F, njit(cache=True, inline="always" if inline else "never", _nrt=runtime, nogil=nogil)(fn))
+        return cast(F, numba.njit(cache=True, inline="always" if inline else "never", nogil=nogil)(fn))
     finally:
         config.CACHE_DIR = saved
 

@@ -73,3 +73,40 @@ def test_a_cached_compiled_call_does_not_import_scipy_linalg(tmp_path: Path) -> 
             for _ in range(2)]
     assert all(r.returncode == 0 for r in runs), [r.stderr[-2000:] for r in runs]
     assert runs[1].stdout.split() == ["False", "True", "5.0"]
+
+
+POINTER_AND_BORROWED = """
+import numpy as np
+from hybrid_sim import jit
+
+
+def double_into(a, b):
+    p, v = jit.pointer(a), jit.borrowed(b)
+    for i in range(len(v)):
+        p[i] = 2.0 * v[i]
+    v[0] = -1.0
+
+
+a, b = np.zeros(3), np.array([1.0, 2.0, 3.0])
+jit.compile(double_into)(a, b)
+print(jit.enabled(), a.tolist(), b.tolist(), jit.pointer(a) is a, jit.borrowed(b) is b)
+try:
+    jit.compile(double_into)(a, b[::2])
+except Exception as e:
+    print("strided:", "C-contiguous" in str(e))
+"""
+
+
+def test_pointer_and_borrowed_are_the_callers_array(tmp_path: Path) -> None:
+    """Compiled, jit.pointer indexes and writes the caller's array and jit.borrowed is a view of it
+    (its length, its elements, written through); in Python both are the array itself. A strided
+    array is refused, loudly."""
+    script = tmp_path / "pointer_and_borrowed.py"  # a file: numba caches only functions that have one
+    script.write_text(POINTER_AND_BORROWED, encoding="utf-8")
+    env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
+           "PYTHONPATH": str(PACKAGE.parent)}
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    lines = out.stdout.strip().splitlines()
+    assert lines[0] == "True [2.0, 4.0, 6.0] [-1.0, 2.0, 3.0] True True"
+    assert lines[1] == "strided: True"

@@ -98,7 +98,7 @@ def _copy_records_compiled() -> Any:
     if _compiled_copy_records is None:
         from hybrid_sim import jit
 
-        _compiled_copy_records = jit.compile(_copy_records, runtime=True)  # slices
+        _compiled_copy_records = jit.compile(_copy_records)
     return _compiled_copy_records
 
 

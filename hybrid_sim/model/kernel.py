@@ -752,3 +752,13 @@ def advance(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, brak
                           Y, dirs, flags, wk, c, out)
     mask = settle(P, S, Y[0], dirs, out[0], out[1], out[2], out[3], flags[0] != 0, lock, out)
     return clamp | (mask << 8)
+
+
+@jit.compile
+def advance_from_python(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, lock, steps,
+                        Y, dirs, flags, wk, c, out):
+    """:func:`advance`, called from Python (``Powertrain``): the arrays passed down as ``jit.pointer``
+    (indexed only) or ``jit.borrowed`` (the tables, whose length ``interp`` reads; Y, whose rows it takes)."""
+    p, b = jit.pointer, jit.borrowed
+    return advance(p(P), p(S), b(eng_w), b(eng_t), b(ocv_s), b(ocv_v), engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, lock,
+                   steps, b(Y), p(dirs), p(flags), p(wk), p(c), p(out))

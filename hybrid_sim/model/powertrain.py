@@ -196,9 +196,9 @@ class Powertrain:
         """Load the compiled kernel now (from numba's cache, or compile it) with one step on copies
         of the buffers: a realtime loop must not stall ~0.5 s at its first period."""
         eng_w, eng_t, ocv_s, ocv_v = self._tables
-        kernel.advance(self._P, self._S, eng_w, eng_t, ocv_s, ocv_v, 0.0, 0.0, 0.0, 0.0, False, 1,
-                       self._Y.copy(), self._dirs.copy(), self._flags.copy(), self._wk.copy(), self._cbuf.copy(),
-                       self._out.copy())
+        kernel.advance_from_python(self._P, self._S, eng_w, eng_t, ocv_s, ocv_v, 0.0, 0.0, 0.0, 0.0, False, 1,
+                                   self._Y.copy(), self._dirs.copy(), self._flags.copy(), self._wk.copy(), self._cbuf.copy(),
+                                   self._out.copy())
 
     # ------------------------------------------------------------------ set-up
     def _pack_params(self) -> list[float]:
@@ -308,10 +308,10 @@ class Powertrain:
         if not isinstance(steps, int) or isinstance(steps, bool) or steps < 1:
             raise ModelError(f"steps = {steps!r} must be a positive integer")
         eng_w, eng_t, ocv_s, ocv_v = self._tables
-        bits = kernel.advance(self._P, self._S, eng_w, eng_t, ocv_s, ocv_v,
-                              float(command.engine_nm), float(command.mg1_nm), float(command.mg2_nm),
-                              float(command.brake_nm), bool(command.mg1_lock), steps,
-                              self._Y, self._dirs, self._flags, self._wk, self._cbuf, self._out)
+        bits = kernel.advance_from_python(self._P, self._S, eng_w, eng_t, ocv_s, ocv_v,
+                                          float(command.engine_nm), float(command.mg1_nm), float(command.mg2_nm),
+                                          float(command.brake_nm), bool(command.mg1_lock), steps,
+                                          self._Y, self._dirs, self._flags, self._wk, self._cbuf, self._out)
         return self.adopt(command, steps, bits)
 
     def kernel_arrays(self) -> tuple:

@@ -129,11 +129,11 @@ def check_limits(P, y, q, ratios):
         ratios[8] = high
 
 
-@functools.partial(jit.compile, nogil=True)  # a bag's writer thread runs meanwhile (sim.headless)
-def run_periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
-                P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, c, mout, PS,
-                LK, SK, SX, EK, EX, RK, AK, AX, DK, DX, VK, CK, CX, obs, alloc, co, q, strategy,
-                trace, series, regimes, commands, counters, ratios, snaps):
+@jit.compile
+def periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
+            P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, c, mout, PS,
+            LK, SK, SX, EK, EX, RK, AK, AX, DK, DX, VK, CK, CX, obs, alloc, co, q, strategy,
+            trace, series, regimes, commands, counters, ratios, snaps):
     """Control periods k0 .. k1 - 1 (or to the end of the cycle); returns the next period, -1 when
     the cycle is done, -2 - k when the gate refused the command of period k.
 
@@ -206,6 +206,21 @@ def run_periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
                     if counters[N_CLAMP_FIRST + b] < 0:
                         counters[N_CLAMP_FIRST + b] = k
     return k1
+
+
+@functools.partial(jit.compile, nogil=True)  # a bag's writer thread runs meanwhile (sim.headless)
+def run_periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
+                P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, c, mout, PS,
+                LK, SK, SX, EK, EX, RK, AK, AX, DK, DX, VK, CK, CX, obs, alloc, co, q, strategy,
+                trace, series, regimes, commands, counters, ratios, snaps):
+    """:func:`periods`, called from Python: the arrays passed down as ``jit.pointer`` (indexed only)
+    or ``jit.borrowed`` (the tables, whose length ``interp`` reads; LK, sliced; the arrays of rows)."""
+    p, b = jit.pointer, jit.borrowed
+    return periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
+                   p(P), p(S), b(eng_w), b(eng_t), b(ocv_s), b(ocv_v), b(Y), p(dirs), p(flags), p(wk), p(c), p(mout),
+                   p(PS), b(LK), p(SK), p(SX), p(EK), p(EX), p(RK), p(AK), p(AX), p(DK), p(DX), p(VK), p(CK), p(CX),
+                   p(obs), p(alloc), p(co), p(q), strategy,
+                   b(trace), b(series), p(regimes), b(commands), p(counters), p(ratios), b(snaps))
 
 
 CHUNK_PERIODS = 1000  # periods per call of run_periods (the progress callback runs between calls)
