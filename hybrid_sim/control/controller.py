@@ -10,7 +10,7 @@ command sequences.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.allocation import AllocationParams, Allocator
@@ -24,6 +24,9 @@ from hybrid_sim.control.strategies import make_strategy
 from hybrid_sim.control.regimes import ENGINE_ON, REGIME_CODE, REGIMES, Regime
 from hybrid_sim.control.supervisor import PlantFacts, SupervisorParams, supervisor_array, wanted_code
 from hybrid_sim.cycles import Cycle
+
+
+_STEP_CODES = {RuleStrategy: ck.STEP_RULE, EcmsStrategy: ck.STEP_ECMS, DpReplayStrategy: ck.STEP_DP}
 
 
 class ControlError(ValueError):
@@ -131,6 +134,7 @@ class Controller:
         self.CX = ck.as_array([0.0] * ck.N_CX)
         self.CX[ck.CX_REGIME] = REGIME_CODE[Regime.EV_LAUNCH]
         self.CO = ck.as_array([0.0] * ck.N_CO)
+        self._unused = ck.as_array([0.0])  # EK, EX, RK of the steps that do not read them
         self._command_cls = None
 
     @property
@@ -161,6 +165,11 @@ class Controller:
                                  mg2_nm=float(alloc[ck.A_MG2_NM]), brake_nm=float(alloc[ck.A_BRAKE_NM]),
                                  mg1_lock=alloc[ck.A_LOCK] != 0.0)
 
+    def step_code(self) -> int:
+        """The compiled control step of this controller's strategy (``kernel.STEP_*``), or -1 when
+        the strategy is not a shipped one (its Python methods then run between the kernel's parts)."""
+        return _STEP_CODES.get(type(self.strategy), -1)
+
     def command(self, obs: Observation):
         """The command for the period starting at ``obs.t_s``, and what was decided."""
         t = obs.t_s
@@ -168,17 +177,14 @@ class Controller:
         target, ref, ref_accel = self.trace_at(t)
         al, st, co = self.alloc, self.strategy, self.CO
         lk = self.limits.LK
-        if type(st) is RuleStrategy:
-            ck.rule_control_step(lk, st.SK, st.SX, al.AK, al.AX, self.driver.DK, self.driver.DX, self.VK, self.CK,
-                                 self.CX, o, target, ref, ref_accel, al.AO, co)
-            regime = REGIMES[int(co[ck.CO_REGIME])]
-        elif type(st) is EcmsStrategy:
-            ck.ecms_control_step(lk, st.SK, st.SX, st.EK, st.EX, al.AK, al.AX, self.driver.DK, self.driver.DX, self.VK,
-                                 self.CK, self.CX, o, target, ref, ref_accel, al.AO, co)
-            regime = REGIMES[int(co[ck.CO_REGIME])]
-        elif type(st) is DpReplayStrategy:
-            ck.dp_control_step(lk, st.SK, st.SX, st.RK, al.AK, al.AX, self.driver.DK, self.driver.DX, self.VK, self.CK,
-                               self.CX, o, target, ref, ref_accel, al.AO, co)
+        step = self.step_code()
+        if step >= 0:
+            shipped: Any = st  # RuleStrategy, EcmsStrategy or DpReplayStrategy: their kernel arrays
+            ek, ex = (shipped.EK, shipped.EX) if step == ck.STEP_ECMS else (self._unused, self._unused)
+            rk = shipped.RK if step == ck.STEP_DP else self._unused
+            ck.control_step_from_python(step, lk, shipped.SK, shipped.SX, ek, ex, rk,
+                                        al.AK, al.AX, self.driver.DK, self.driver.DX, self.VK, self.CK, self.CX, o,
+                                        target, ref, ref_accel, al.AO, co)
             regime = REGIMES[int(co[ck.CO_REGIME])]
         else:
             full = ck.control_begin(lk, self.driver.DK, self.driver.DX, self.CK, self.CX, o, target, ref, ref_accel, co)

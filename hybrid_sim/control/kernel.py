@@ -1444,6 +1444,30 @@ def dp_control_step(LK, SK, SX, RK, AK, AX, DK, DX, VK, CK, CX, obs, target, ref
     control_end(AX, DX, CK, obs, co, regime, alloc)
 
 
+STEP_RULE, STEP_ECMS, STEP_DP = 0, 1, 2  # the strategy whose step control_step runs
+
+
+@jit.compile
+def control_step(strategy, LK, SK, SX, EK, EX, RK, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co):
+    """One control period with the step of ``strategy`` (STEP_*: ``rule_control_step``,
+    ``ecms_control_step`` or ``dp_control_step``; EK, EX are ECMS's, RK the DP replay's)."""
+    if strategy == STEP_ECMS:
+        ecms_control_step(LK, SK, SX, EK, EX, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co)
+    elif strategy == STEP_DP:
+        dp_control_step(LK, SK, SX, RK, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co)
+    else:
+        rule_control_step(LK, SK, SX, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co)
+
+
+@jit.compile
+def control_step_from_python(strategy, LK, SK, SX, EK, EX, RK, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel,
+                             alloc, co):
+    """:func:`control_step`, called from Python (``Controller.command``): the arrays passed down as
+    ``jit.pointer`` (indexed only) or ``jit.borrowed`` (LK, which ``engine_max_torque`` slices)."""
+    p, b = jit.pointer, jit.borrowed
+    control_step(strategy, b(LK), p(SK), p(SX), p(EK), p(EX), p(RK), p(AK), p(AX), p(DK), p(DX), p(VK), p(CK), p(CX),
+                 p(obs), target, ref, ref_accel, p(alloc), p(co))
+
 def as_array(values):
     """``values`` as the functions want them: a float64 numpy array when compiled, a list of
     floats otherwise (faster to index in CPython)."""

@@ -36,7 +36,7 @@ N_COUNTERS = 13
 # the plant's state between chunks (float64): stuck mask, last advance bits, the held command
 PS_MASK, PS_BITS, PS_ENGINE, PS_MG1, PS_MG2, PS_BRAKE, PS_LOCK = 0, 1, 2, 3, 4, 5, 6
 N_PS = 7
-STRATEGY_RULE, STRATEGY_ECMS, STRATEGY_DP = 0, 1, 2  # the controller step run_periods calls
+STRATEGY_RULE, STRATEGY_ECMS, STRATEGY_DP = ck.STEP_RULE, ck.STEP_ECMS, ck.STEP_DP  # the controller step run_periods calls
 # a recorded period (snaps[k], for bags): the plant's buffers after the advance that ended at period
 # k (model.powertrain.Powertrain.recorded_state): Y[0], out[0:7] (applied torques, reactions),
 # out[OUT_SPEED_RATIO:+3], flags[0], dirs[0], the advance's bits
@@ -147,15 +147,8 @@ def periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
         y = Y[0]
         if k > 0:
             check_limits(P, y, q, ratios)
-        if strategy == STRATEGY_ECMS:
-            ck.ecms_control_step(LK, SK, SX, EK, EX, AK, AX, DK, DX, VK, CK, CX, obs, trace[k, 0], trace[k, 1],
-                                 trace[k, 2], alloc, co)
-        elif strategy == STRATEGY_DP:
-            ck.dp_control_step(LK, SK, SX, RK, AK, AX, DK, DX, VK, CK, CX, obs, trace[k, 0], trace[k, 1], trace[k, 2],
-                               alloc, co)
-        else:
-            ck.rule_control_step(LK, SK, SX, AK, AX, DK, DX, VK, CK, CX, obs, trace[k, 0], trace[k, 1], trace[k, 2],
-                                 alloc, co)
+        ck.control_step(strategy, LK, SK, SX, EK, EX, RK, AK, AX, DK, DX, VK, CK, CX, obs, trace[k, 0], trace[k, 1],
+                        trace[k, 2], alloc, co)
         engine, mg1, mg2, brake = alloc[ck.A_ENGINE_NM], alloc[ck.A_MG1_NM], alloc[ck.A_MG2_NM], alloc[ck.A_BRAKE_NM]
         lock = alloc[ck.A_LOCK]
         row = series[k - k0]
@@ -244,11 +237,7 @@ def trace_arrays(cycle, lookahead_s: float, period_ns: int) -> np.ndarray:
 
 def strategy_code(ctrl) -> int:
     """The controller step of this controller's strategy (STRATEGY_*), or -1 if it has none compiled."""
-    from hybrid_sim.control.ecms import EcmsStrategy
-    from hybrid_sim.control.energy import RuleStrategy
-    from hybrid_sim.control.replay import DpReplayStrategy
-
-    return {RuleStrategy: STRATEGY_RULE, EcmsStrategy: STRATEGY_ECMS, DpReplayStrategy: STRATEGY_DP}.get(type(ctrl.strategy), -1)
+    return ctrl.step_code()
 
 
 def available(ctrl, sink) -> bool:
