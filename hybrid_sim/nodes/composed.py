@@ -14,13 +14,10 @@ import argparse
 import sys
 import time
 
-import rclpy
-
 from hybrid_sim.interface import topics
 from hybrid_sim.interface.messages import battery_message, joint_state_message
 
 from hybrid_sim.bag.errors import BagError
-from hybrid_sim.model.errors import ModelError
 from hybrid_sim.nodes.controller_node import ControllerNode
 from hybrid_sim.nodes import kernel_cache
 from hybrid_sim.nodes.lifecycle import POLL_S, keep_running, run_node_process, user_arguments
@@ -39,7 +36,8 @@ SPIN_PERIOD_S = 0.01
 
 def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor) -> None:
     """Lockstep with the in-process path: answer each state by a call, integrate, publish (see the
-    module docstring). Returns when the cycle is done or the context is shut down."""
+    module docstring). Returns when the cycle is done and the controller's ``exit_when_done``
+    holds, else when the context is shut down (the nodes stay on the graph until then)."""
     loop = powertrain.loop
     powertrain.get_logger().info(
         f"composed (direct): waiting for {powertrain.start_recorders} subscriber(s) on every topic")
@@ -61,7 +59,7 @@ def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor)
                 if not outcome.accepted:  # our own controller's command: a bug, not bad input
                     raise RuntimeError(f"composed: the controller's command was refused: {outcome.problem}")
             if controller.finished:
-                return
+                break
         if powertrain.paused:  # ~/step advances from within the spin; the new state is answered above
             executor.spin_once(timeout_sec=0.05)
             continue
@@ -69,6 +67,8 @@ def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor)
         if time.monotonic() >= next_spin:
             executor.spin_once(timeout_sec=0.0)
             next_spin = time.monotonic() + SPIN_PERIOD_S
+    while keep_running() and not controller.exit_when_done:  # stay on the graph until shut down
+        executor.spin_once(timeout_sec=POLL_S)
 
 
 def _options(argv: list[str]) -> argparse.Namespace | None:
@@ -121,30 +121,10 @@ def main(argv: list[str] | None = None) -> int:
 
     def run(executor, nodes) -> int:
         powertrain, controller = nodes[:2]
-        try:
-            powertrain.apply_realtime()  # the realtime_* parameters, for the thread running both nodes
-        except ConfigError as exc:
-            _report(exc)
-            return 2
-        try:
-            if transport == "direct" and powertrain.loop.config.mode == "lockstep":
-                run_direct(powertrain, controller, executor)
-                while keep_running() and not controller.exit_when_done:  # stay on the graph until shut down
-                    executor.spin_once(timeout_sec=POLL_S)
-                return 0
-            until = controller.done if controller.exit_when_done else None
-            if powertrain.loop.config.mode == "lockstep":
-                powertrain.run_lockstep(executor, until=until)
-            else:
-                powertrain.run_realtime(executor, until=until)
-        except ModelError as exc:
-            print(f"composed: model error: {exc}", file=sys.stderr)
-            return 1
-        except Exception:
-            if rclpy.ok():
-                raise
-            # the context was shut down from outside while a message was being published: clean exit
-        return 0
+        if transport == "direct" and powertrain.loop.config.mode == "lockstep":
+            return powertrain.run(lambda: run_direct(powertrain, controller, executor))
+        until = controller.done if controller.exit_when_done else None
+        return powertrain.run(lambda: powertrain.run_mode_loop(executor, until))
 
     return run_node_process("composed", argv, build, run, start_errors=(ConfigError, ValueError, OSError, BagError),
                             report_start_error=_report, before_init=kernel_cache.warm_up)

@@ -395,29 +395,39 @@ class PowertrainNode(Node):
     def _period_wall(self) -> float:
         return 1.0 / (self.loop.config.publish_rate_hz * self.real_time_factor)
 
+    def run_mode_loop(self, executor: Any, until: Any = None) -> None:
+        """:meth:`run_lockstep` or :meth:`run_realtime`, as the ``mode`` parameter says."""
+        if self.loop.config.mode == "lockstep":
+            self.run_lockstep(executor, until)
+        else:
+            self.run_realtime(executor, until)
+
+    def run(self, loop: Callable[[], None]) -> int:
+        """``loop()`` on the calling thread after the realtime_* settings, as a process's exit status:
+        0 when it returns or the context is shut down while it publishes, 2 for invalid realtime_*
+        parameters, 1 for a model error (both logged)."""
+        log = self.get_logger()
+        try:
+            self.apply_realtime()
+        except ConfigError as exc:
+            log.fatal(f"invalid parameters: {exc}")
+            return 2
+        try:
+            loop()
+        except ModelError as exc:
+            log.fatal(f"model error: {exc}")
+            return 1
+        except Exception:
+            # rclpy's RCLError (a RuntimeError; only its private module exports the class): publishing on
+            # a context a signal has just shut down is a clean exit, anything else is re-raised
+            if rclpy.ok():
+                raise
+        return 0
+
 
 def _run(executor: Any, nodes: Sequence[PowertrainNode]) -> int:
     node = nodes[0]
-    log = rclpy.logging.get_logger("powertrain")
-    try:
-        node.apply_realtime()
-    except ConfigError as exc:
-        log.fatal(f"invalid parameters: {exc}")
-        return 2
-    try:
-        if node.loop.config.mode == "lockstep":
-            node.run_lockstep(executor)
-        else:
-            node.run_realtime(executor)
-    except RuntimeError:
-        # rclpy's RCLError (a RuntimeError; only its private module exports the class): publishing on
-        # a context a signal has just shut down is a clean exit, anything else is re-raised
-        if rclpy.ok():
-            raise
-    except ModelError as exc:
-        log.fatal(f"model error: {exc}")
-        return 1
-    return 0
+    return node.run(lambda: node.run_mode_loop(executor))
 
 
 def main(argv: list[str] | None = None) -> int:
