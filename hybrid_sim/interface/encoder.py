@@ -153,6 +153,17 @@ def _sec_nanosec(stamp_ns: int) -> tuple[int, int]:
     return divmod(stamp_ns, _NS_PER_S)
 
 
+def _filled(template: bytes, stamp: tuple[int, Any], stamp_ns: int, *fields: tuple[tuple[int, Any], Sequence[Any]]) -> bytes:
+    """A copy of ``template`` with the stamp ``stamp_ns`` packed into the slot ``stamp`` and each
+    ``(slot, values)`` of ``fields`` into its slot."""
+    buf = bytearray(template)
+    offset, pack = stamp
+    pack(buf, offset, *_sec_nanosec(stamp_ns))
+    for (offset, pack), values in fields:
+        pack(buf, offset, *values)
+    return bytes(buf)
+
+
 def _joint_values_template(names: tuple[str, ...], field: int) -> tuple[bytes, tuple[int, Any], tuple[int, Any]]:
     """sensor_msgs/JointState with these names and one array of values: position (``field`` 0),
     velocity (1) or effort (2), the others empty. Returns (template, stamp slot, values slot)."""
@@ -278,55 +289,28 @@ class Encoder:
 
     # ------------------------------------------------------------------ fixed layouts
     def clock(self, stamp_ns: int) -> bytes:
-        buf = bytearray(self._clock)
-        offset, pack = self._clock_stamp
-        pack(buf, offset, *_sec_nanosec(stamp_ns))
-        return bytes(buf)
+        return _filled(self._clock, self._clock_stamp, stamp_ns)
 
     def joint_states(self, state: Any, stamp_ns: int) -> bytes:
-        buf = bytearray(self._js)
-        offset, pack = self._js_stamp
-        pack(buf, offset, *_sec_nanosec(stamp_ns))
-        for (offset, pack), values in zip(self._js_arrays, joint_arrays(state)):
-            pack(buf, offset, *values)
-        return bytes(buf)
+        return _filled(self._js, self._js_stamp, stamp_ns, *zip(self._js_arrays, joint_arrays(state)))
 
     def battery(self, state: Any, stamp_ns: int) -> bytes:
         voltage, current, charge, capacity, percentage, status, technology = battery_values(state, self.params)
-        buf = bytearray(self._bat)
-        offset, pack = self._bat_stamp
-        pack(buf, offset, *_sec_nanosec(stamp_ns))
-        offset, pack = self._bat_floats
-        pack(buf, offset, voltage, _NAN, current, charge, capacity, capacity, percentage)
-        offset, pack = self._bat_bytes
-        pack(buf, offset, status, BATTERY_HEALTH, technology, True)
-        return bytes(buf)
+        return _filled(self._bat, self._bat_stamp, stamp_ns,
+                       (self._bat_floats, (voltage, _NAN, current, charge, capacity, capacity, percentage)),
+                       (self._bat_bytes, (status, BATTERY_HEALTH, technology, True)))
 
     def odometry(self, state: Any, stamp_ns: int) -> bytes:
-        buf = bytearray(self._odo)
-        offset, pack = self._odo_stamp
-        pack(buf, offset, *_sec_nanosec(stamp_ns))
-        offset, pack = self._odo_x
-        pack(buf, offset, float(state.distance_m))
-        offset, pack = self._odo_v
-        pack(buf, offset, float(state.speed_mps))
-        return bytes(buf)
+        return _filled(self._odo, self._odo_stamp, stamp_ns,
+                       (self._odo_x, (float(state.distance_m),)), (self._odo_v, (float(state.speed_mps),)))
 
     def ledger(self, state: Any, stamp_ns: int) -> bytes:
         names, values = ledger_arrays(state)
-        template, (stamp_offset, stamp_pack), (values_offset, values_pack) = self._ledgers[tuple(names)]
-        buf = bytearray(template)
-        stamp_pack(buf, stamp_offset, *_sec_nanosec(stamp_ns))
-        values_pack(buf, values_offset, *values)
-        return bytes(buf)
+        template, stamp, values_slot = self._ledgers[tuple(names)]
+        return _filled(template, stamp, stamp_ns, (values_slot, values))
 
     def fuel(self, state: Any, stamp_ns: int) -> bytes:
-        buf = bytearray(self._fuel)
-        offset, pack = self._fuel_stamp
-        pack(buf, offset, *_sec_nanosec(stamp_ns))
-        offset, pack = self._fuel_vec
-        pack(buf, offset, *fuel_vector(state, self.params))
-        return bytes(buf)
+        return _filled(self._fuel, self._fuel_stamp, stamp_ns, (self._fuel_vec, fuel_vector(state, self.params)))
 
     # ------------------------------------------------------------------ controller topics
     def torque_cmd(self, cmd: Any, stamp_ns: int) -> bytes:
@@ -336,28 +320,14 @@ class Encoder:
     def torque_efforts(self, efforts: Sequence[float], stamp_ns: int) -> bytes:
         """``/powertrain/torque_cmd`` of a command's efforts (``command_efforts``: N·m in the order
         of ``topics.COMMAND_NAMES``, mg1_lock 1.0 / 0.0)."""
-        buf = bytearray(self._cmd)
-        offset, pack = self._cmd_stamp
-        pack(buf, offset, *_sec_nanosec(stamp_ns))
-        offset, pack = self._cmd_effort
-        pack(buf, offset, *efforts)
-        return bytes(buf)
+        return _filled(self._cmd, self._cmd_stamp, stamp_ns, (self._cmd_effort, efforts))
 
     def target_speed(self, out: Any, stamp_ns: int) -> bytes:
-        buf = bytearray(self._target)
-        offset, pack = self._target_stamp
-        pack(buf, offset, *_sec_nanosec(stamp_ns))
-        offset, pack = self._target_x
-        pack(buf, offset, float(out.target_speed_mps))
-        return bytes(buf)
+        return _filled(self._target, self._target_stamp, stamp_ns, (self._target_x, (float(out.target_speed_mps),)))
 
     def demand(self, out: Any, stamp_ns: int) -> bytes:
-        buf = bytearray(self._demand)
-        offset, pack = self._demand_stamp
-        pack(buf, offset, *_sec_nanosec(stamp_ns))
-        offset, pack = self._demand_vecs
-        pack(buf, offset, float(out.friction_brake_demand_nm), 0.0, 0.0, 0.0, float(out.wheel_torque_demand_nm), 0.0)
-        return bytes(buf)
+        forces = (float(out.friction_brake_demand_nm), 0.0, 0.0, 0.0, float(out.wheel_torque_demand_nm), 0.0)
+        return _filled(self._demand, self._demand_stamp, stamp_ns, (self._demand_vecs, forces))
 
     @staticmethod
     def regime(out: Any) -> bytes:
@@ -433,15 +403,13 @@ class Encoder:
             body = bytearray(self._diag_head.body)
             body += bytes(-len(body) % 4) + _U32(len(statuses))
             head = self._diag_heads[len(statuses)] = _ENCAPSULATION + bytes(body)
-        buf = bytearray(head)
-        offset, pack = self._diag_stamp
-        pack(buf, offset, *_sec_nanosec(stamp_ns))
-        size = len(buf) - len(_ENCAPSULATION)  # offset in the CDR body
+        stamped = _filled(head, self._diag_stamp, stamp_ns)
+        size = len(stamped) - len(_ENCAPSULATION)  # offset in the CDR body
         try:
             tail = self._statuses_ascii(statuses, size)
         except _NotAscii:
             tail = self._statuses_utf8(statuses, size)
-        return _pad4(bytes(buf) + tail)
+        return _pad4(stamped + tail)
 
     def _statuses_ascii(self, statuses: list, size: int) -> bytes:
         """The DiagnosticStatus array when every string is ASCII (the usual case: float reprs, ints,
