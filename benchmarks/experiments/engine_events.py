@@ -9,8 +9,10 @@ the crank's target speed (firing × overshoot) and 40 N·m, and stops it (1 ms p
 before it, less the car's kinetic energy gained meanwhile (½·m_eq·Δv²: the allocation compensates
 MG1's i·M3 on the ring, not B·α, so the crank pushes the car); stop = the battery energy over the
 10 s after the last running period above the steady EV draw at the end. Model:
-``Allocator.start_energy_j`` / ``stop_energy_j`` at the ring speed, with their kinetic part
-(``kinetic_change_j``, eq. 30). No rclpy; about 5 s per speed.
+``Allocator.start_energy_j`` at the ring speed and ``event_energy_j`` of the spin-down from the
+running speed (``stop_energy_j`` at the crank's target), with their kinetic part
+(``kinetic_change_j``, eq. 30). ``--engine-speed``: the engine runs at that speed (rad/s) instead
+of the crank's target. No rclpy; about 5 s per speed.
 
     python benchmarks/experiments/engine_events.py [--vehicles prius_gen2 prius_gen4] [--speeds 0 30 50 70]
 """
@@ -29,6 +31,8 @@ def main() -> int:
     ap.add_argument("--vehicles", nargs="+", default=["prius_gen2", "prius_gen4"])
     ap.add_argument("--speeds", nargs="+", type=float, default=[0.0, 30.0, 50.0, 70.0], help="km/h")
     ap.add_argument("--dt", type=float, default=1e-3, help="physics step, s")
+    ap.add_argument("--engine-speed", type=float, default=None,
+                    help="the running engine's speed, rad/s (default: the crank's target, firing × overshoot)")
     a = ap.parse_args()
 
     from hybrid_sim.control.allocation import AllocationParams, Allocator
@@ -50,7 +54,8 @@ def main() -> int:
         p = load_params(vehicle)
         al = Allocator(p, Limits(p, LimitParams()), AllocationParams())
         m_eq = equivalent_mass_kg(p)
-        w_run = p.engine.firing_speed_rad_s * AllocationParams().crank_overshoot
+        w_crank = p.engine.firing_speed_rad_s * AllocationParams().crank_overshoot
+        w_run = a.engine_speed or w_crank
         for kmh in a.speeds:
             v = kmh / 3.6
             t_ramp = max(v / 0.5, 1.0)
@@ -74,11 +79,15 @@ def main() -> int:
             k0, k1 = int(cranking[0]), int(cranking[-1]) + 1
             start = float(np.sum(pb[k0:k1] - ev_before) * period) - 0.5 * m_eq * (vs[k1] ** 2 - vs[k0 - 1] ** 2)
             k_stop = int(np.flatnonzero((regimes != "EV_LAUNCH") & (ts > t_on))[-1]) + 1
+            if k_stop >= len(ts):
+                print(f"| {vehicle} | {kmh:g} | | {ev_before:.0f} | {start:.0f} | | the engine did not stop | |")
+                continue
             stop = float(np.sum(pb[k_stop:k_stop + int(round(10.0 / period))] - ev_after) * period)
             w4 = float(s["omega_mg2"][k_stop]) / p.gear.mg2_ratio
+            w_off = al.engine_off_speed(w4)
             print(f"| {vehicle} | {kmh:g} | {w4:.1f} | {ev_before:.0f} | {start:.0f} | {al.start_energy_j(w4):.0f} "
-                  f"({al.kinetic_change_j(w4, 0.0, w_run):.0f}) | {stop:.0f} | {al.stop_energy_j(w4):.0f} "
-                  f"({al.kinetic_change_j(w4, w_run, 0.0):.0f}) |", flush=True)
+                  f"({al.kinetic_change_j(w4, w_off, w_crank):.0f}) | {stop:.0f} | {al.event_energy_j(w4, w_run, w_off):.0f} "
+                  f"({al.kinetic_change_j(w4, w_run, w_off):.0f}) |", flush=True)
     print(f"load average {os.getloadavg()[0]:.2f}")
     return 0
 

@@ -7,7 +7,10 @@ splits the cycle's 1 s steps four ways by the DP's engine: after a start (the st
 after), after a stop (6 s), running otherwise, off otherwise. For each: the fuel of the plant and of
 the DP, and the SOC's chemical energy of each (the SOC change × Q·V_oc(0.60)), converted to fuel at
 the DP's own marginal cost of stored energy; the sum is the replay's SOC-corrected fuel less the
-floor, to the correction's own approximation. No rclpy; 5-20 s per run on this machine.
+floor, to the correction's own approximation. Beside it, the change of the gear set's kinetic
+energy in the plant (eq. 30 less the car's ½Cω4²: ½A·ω1² − B·ω1·ω4, zero with the engine at rest)
+over those steps, in g at the same cost: what of the difference is energy stored in the spinning
+parts and given back elsewhere. No rclpy; 5-20 s per run on this machine.
 
     python benchmarks/experiments/replay_gap.py --vehicle prius_gen2 --cycle hwfet [--dt 0.01]
 """
@@ -50,6 +53,9 @@ def main() -> int:
     n = len(floor["t_s"]) - 1
     k = np.minimum((s["t_s"] // 1.0).astype(int), n - 1)  # the DP step each control period falls in
     fuel_run = np.bincount(k, np.diff(np.concatenate(([0.0], s["fuel_g"]))), n)
+    w1, w4 = s["omega_engine"], s["omega_mg2"] / p.gear.mg2_ratio
+    phi = 0.5 * p.mass.a * w1**2 - p.mass.b * w1 * w4
+    kinetic = np.bincount(k, np.diff(np.concatenate(([0.0], phi))), n)
     chem_run = -np.bincount(k, np.diff(np.concatenate(([r["soc_start"]], s["soc"]))), n) * joule_per_soc
     on = floor["engine_on"][:-1] > 0.5
     fuel_dp = floor["fuel_g"][:-1]
@@ -64,8 +70,8 @@ def main() -> int:
     print(f"load average {os.getloadavg()[0]:.2f}; {a.vehicle} {a.cycle} dt {a.dt:g} s: floor {f['fuel_g']:.2f} g "
           f"({f['engine_starts']} starts), replay {r['fuel_g_soc_corrected']:.2f} g SOC-corrected ({ratio:.4f}), "
           f"stored energy at {g_per_j * 1e3:.4f} g/kJ")
-    print("| steps | s | fuel plant / DP, g | chemical energy plant / DP, kJ | difference, g |")
-    print("| --- | --- | --- | --- | --- |")
+    print("| steps | s | fuel plant / DP, g | chemical energy plant / DP, kJ | difference, g | of it kinetic, g |")
+    print("| --- | --- | --- | --- | --- | --- |")
     total = 0.0
     for name, m in (("running", on & (kind == 0)), ("off", ~on & (kind == 0)), ("around a start", kind == 1),
                     ("after a stop", kind == 2)):
@@ -73,8 +79,10 @@ def main() -> int:
         d_chem = float(chem_run[m].sum() - chem_dp[m].sum())
         total += d_fuel + d_chem * g_per_j
         print(f"| {name} | {int(m.sum())} | {fuel_run[m].sum():.2f} / {fuel_dp[m].sum():.2f} | "
-              f"{chem_run[m].sum() / 1e3:.1f} / {chem_dp[m].sum() / 1e3:.1f} | {d_fuel + d_chem * g_per_j:+.2f} |")
-    print(f"| all | {n} | | | {total:+.2f} (replay − floor {r['fuel_g_soc_corrected'] - f['fuel_g']:+.2f}) |")
+              f"{chem_run[m].sum() / 1e3:.1f} / {chem_dp[m].sum() / 1e3:.1f} | {d_fuel + d_chem * g_per_j:+.2f} | "
+              f"{kinetic[m].sum() * g_per_j:+.2f} |")
+    print(f"| all | {n} | | | {total:+.2f} (replay − floor {r['fuel_g_soc_corrected'] - f['fuel_g']:+.2f}) | "
+          f"{kinetic.sum() * g_per_j:+.2f} |")
     return 0
 
 

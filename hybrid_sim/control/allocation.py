@@ -134,15 +134,14 @@ class Allocator:
         the carrier at the crank acceleration from the engine-off speed floor to the firing speed ×
         overshoot, against friction (and the hold torque while breaking loose); at rest the brake
         holds the ring, at speed MG2 holds it (``event_energy_j``)."""
-        return self.event_energy_j(omega_ring, *self._event_speeds(omega_ring))
+        return self.event_energy_j(omega_ring, self.engine_off_speed(omega_ring), self._crank_target(omega_ring))
 
     def stop_energy_j(self, omega_ring: float = 0.0) -> float:
         """Battery energy, J (< 0: recovered), of one engine stop with the ring at ``omega_ring``
         (rad/s), from the speed a start hands over at (firing × overshoot; assumed: the quasi-static
         model has no running speed before a stop) down to the engine-off speed floor, as the
         allocation pulls it (``event_energy_j``)."""
-        w_off, w_run = self._event_speeds(omega_ring)
-        return self.event_energy_j(omega_ring, w_run, w_off)
+        return self.event_energy_j(omega_ring, self._crank_target(omega_ring), self.engine_off_speed(omega_ring))
 
     def kinetic_change_j(self, omega_ring: float, w_from: float, w_to: float) -> float:
         """Change of the gear set's kinetic energy, J, as the carrier goes from ``w_from`` to
@@ -150,11 +149,15 @@ class Allocator:
         (eq. 30; ½Cω4², the car's, does not change)."""
         return 0.5 * self.j_carrier * (w_to**2 - w_from**2) - self.b_coupling * omega_ring * (w_to - w_from)
 
-    def _event_speeds(self, omega_ring: float) -> tuple[float, float]:
-        """(speed of the engine off, speed a start hands over at), rad/s, at this ring speed."""
+    def engine_off_speed(self, omega_ring: float) -> float:
+        """Speed, rad/s, of the unfuelled engine in EV at this ring speed: 0, or above MG1's speed
+        limit the floor + 10 rad/s (as alloc_electric, clear of the limit)."""
         floor = self.lim.engine_off_speed_floor(omega_ring)
-        w_off = floor + 10.0 if floor > 0.0 else 0.0  # as alloc_electric: clear of MG1's speed limit
-        return w_off, max(w_off, self.eng.firing_speed_rad_s * self.a.crank_overshoot)
+        return floor + 10.0 if floor > 0.0 else 0.0
+
+    def _crank_target(self, omega_ring: float) -> float:
+        """Speed, rad/s, a start hands over at: firing × overshoot (or the engine-off speed above it)."""
+        return max(self.engine_off_speed(omega_ring), self.eng.firing_speed_rad_s * self.a.crank_overshoot)
 
     def event_energy_j(self, omega_ring: float, w_from: float, w_to: float, n: int = 200, *, electric: bool = True) -> float:
         """Battery energy, J, of taking the unfuelled engine from ``w_from`` to ``w_to`` (rad/s)
