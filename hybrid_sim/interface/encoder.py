@@ -312,6 +312,19 @@ class Encoder:
     def fuel(self, state: Any, stamp_ns: int) -> bytes:
         return _filled(self._fuel, self._fuel_stamp, stamp_ns, (self._fuel_vec, fuel_vector(state, self.params)))
 
+    def state_payloads(self, state: Any, stamp_ns: int, diagnostics: Mapping[str, Any] | None = None,
+                       clock: bool = True) -> list[tuple[str, bytes]]:
+        """The powertrain's publication of ``state``, ``(topic, bytes)`` in the graph's order: /clock
+        (with ``clock``), battery, odometry, fuel, ledger, /diagnostics (when ``diagnostics``, the
+        loop's counters, is given) and joint_states last."""
+        payloads = [(topics.CLOCK, self.clock(stamp_ns))] if clock else []
+        payloads += [(topics.BATTERY, self.battery(state, stamp_ns)), (topics.ODOMETRY, self.odometry(state, stamp_ns)),
+                     (topics.FUEL, self.fuel(state, stamp_ns)), (topics.LEDGER, self.ledger(state, stamp_ns))]
+        if diagnostics is not None:
+            payloads.append((topics.DIAGNOSTICS, self.diagnostics(state, stamp_ns, diagnostics)))
+        payloads.append((topics.JOINT_STATES, self.joint_states(state, stamp_ns)))
+        return payloads
+
     # ------------------------------------------------------------------ controller topics
     def torque_cmd(self, cmd: Any, stamp_ns: int) -> bytes:
         """``/powertrain/torque_cmd`` for a Command, stamped with the state it answers."""

@@ -176,23 +176,15 @@ class PowertrainNode(Node):
         self._send = senders(self._publishers_by_topic(), recorder)
 
     def publish_state(self) -> None:
-        """/clock, then battery, odometry, fuel, ledger, /diagnostics (every diagnostics_every-th period)
-        and joint_states last, all stamped with the sim time of the current state, as the interface
-        encoder's bytes."""
+        """The current state's messages (:meth:`Encoder.state_payloads
+        <hybrid_sim.interface.encoder.Encoder.state_payloads>`, /diagnostics every
+        diagnostics_every-th period), stamped with its sim time."""
         loop = self.loop
-        stamp_ns = loop.stamp_ns
-        state = loop.state
-        enc = self._encoder
+        diagnostics = loop.diagnostics() if loop.period_index % self.diagnostics_every == 0 else None
         send = self._send
-        if self._clock_pub is not None:
-            send[topics.CLOCK](enc.clock(stamp_ns))
-        send[topics.BATTERY](enc.battery(state, stamp_ns))
-        send[topics.ODOMETRY](enc.odometry(state, stamp_ns))
-        send[topics.FUEL](enc.fuel(state, stamp_ns))
-        send[topics.LEDGER](enc.ledger(state, stamp_ns))
-        if loop.period_index % self.diagnostics_every == 0:  # nothing formatted when skipped
-            send[topics.DIAGNOSTICS](enc.diagnostics(state, stamp_ns, loop.diagnostics()))
-        send[topics.JOINT_STATES](enc.joint_states(state, stamp_ns))
+        for topic, data in self._encoder.state_payloads(loop.state, loop.stamp_ns, diagnostics,
+                                                        clock=self._clock_pub is not None):
+            send[topic](data)
         self.last_publish_wall = time.monotonic()
 
     def advance_and_publish(self) -> None:

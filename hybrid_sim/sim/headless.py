@@ -528,14 +528,8 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
 def _send_state(sink: Sink, enc: Encoder, s, stamp: int, diagnostics: dict[str, Any] | None) -> None:
     """The powertrain node's publication of state ``s``; /diagnostics when ``diagnostics`` is given
     (at DIAGNOSTICS_RATE_HZ, as the node)."""
-    sink(topics.CLOCK, stamp, enc.clock(stamp))
-    sink(topics.BATTERY, stamp, enc.battery(s, stamp))
-    sink(topics.ODOMETRY, stamp, enc.odometry(s, stamp))
-    sink(topics.FUEL, stamp, enc.fuel(s, stamp))
-    sink(topics.LEDGER, stamp, enc.ledger(s, stamp))
-    if diagnostics is not None:
-        sink(topics.DIAGNOSTICS, stamp, enc.diagnostics(s, stamp, diagnostics))
-    sink(topics.JOINT_STATES, stamp, enc.joint_states(s, stamp))
+    for topic, data in enc.state_payloads(s, stamp, diagnostics):
+        sink(topic, stamp, data)
 
 
 def _send_answer(sink: Sink, enc: Encoder, stamp: int, regime: bytes | None, answer, torque_cmd: bytes) -> None:
