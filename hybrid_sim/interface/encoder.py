@@ -133,11 +133,15 @@ def _stamp_columns(stamps_ns: Any) -> tuple[np.ndarray, np.ndarray]:
     return np.divmod(stamps, _NS_PER_S)
 
 
-def _stamped_rows(template: bytes, stamp_slot: tuple[int, Any], stamps_ns: Any) -> np.ndarray:
-    """One row of ``template`` per stamp, its header stamp written."""
+def _stamped_rows(template: bytes, stamp_slot: tuple[int, Any], stamps_ns: Any,
+                  *fields: tuple[tuple[int, Any], tuple[Any, ...]]) -> np.ndarray:
+    """One row of ``template`` per stamp, its header stamp written, and each ``(slot, columns)`` of
+    ``fields`` (:func:`_put`)."""
     sec, nanosec = _stamp_columns(stamps_ns)
     rows = _rows(template, len(sec))
     _put(rows, stamp_slot, sec, nanosec)
+    for slot, columns in fields:
+        _put(rows, slot, *columns)
     return rows
 
 
@@ -355,58 +359,43 @@ class Encoder:
 
     def joint_states_rows(self, stamps_ns: Any, position: Any, velocity: Any, effort: Any) -> np.ndarray:
         """``position``, ``velocity``, ``effort``: ``(n, 5)``, the columns of :func:`joint_arrays`."""
-        rows = _stamped_rows(self._js, self._js_stamp, stamps_ns)
-        for slot, values in zip(self._js_arrays, (position, velocity, effort), strict=True):
-            _put(rows, slot, values)
-        return rows
+        positions, velocities, efforts = self._js_arrays
+        return _stamped_rows(self._js, self._js_stamp, stamps_ns,
+                             (positions, (position,)), (velocities, (velocity,)), (efforts, (effort,)))
 
     def battery_rows(self, stamps_ns: Any, values: Any) -> np.ndarray:
         """``values``: ``(n, 7)``, the tuples of :func:`battery_values`."""
         v = np.asarray(values, dtype=float)
         voltage, current, charge, capacity, percentage, status, technology = v.T
-        rows = _stamped_rows(self._bat, self._bat_stamp, stamps_ns)
-        _put(rows, self._bat_floats, np.column_stack((voltage, np.full(len(v), _NAN), current, charge, capacity,
-                                                      capacity, percentage)))
-        _put(rows, self._bat_bytes, status.astype(np.uint8), BATTERY_HEALTH, technology.astype(np.uint8), True)
-        return rows
+        floats = np.column_stack((voltage, np.full(len(v), _NAN), current, charge, capacity, capacity, percentage))
+        return _stamped_rows(self._bat, self._bat_stamp, stamps_ns, (self._bat_floats, (floats,)),
+                             (self._bat_bytes, (status.astype(np.uint8), BATTERY_HEALTH, technology.astype(np.uint8), True)))
 
     def odometry_rows(self, stamps_ns: Any, distance_m: Any, speed_mps: Any) -> np.ndarray:
-        rows = _stamped_rows(self._odo, self._odo_stamp, stamps_ns)
-        _put(rows, self._odo_x, distance_m)
-        _put(rows, self._odo_v, speed_mps)
-        return rows
+        return _stamped_rows(self._odo, self._odo_stamp, stamps_ns, (self._odo_x, (distance_m,)), (self._odo_v, (speed_mps,)))
 
     def fuel_rows(self, stamps_ns: Any, vectors: Any) -> np.ndarray:
         """``vectors``: ``(n, 3)``, the tuples of :func:`fuel_vector`."""
-        rows = _stamped_rows(self._fuel, self._fuel_stamp, stamps_ns)
-        _put(rows, self._fuel_vec, vectors)
-        return rows
+        return _stamped_rows(self._fuel, self._fuel_stamp, stamps_ns, (self._fuel_vec, (vectors,)))
 
     def ledger_rows(self, names: Sequence[str], stamps_ns: Any, values: Any) -> np.ndarray:
         """``names``: the ledger's entries (:func:`ledger_arrays`), the same in every message;
         ``values``: ``(n, len(names))``."""
         template, stamp, values_slot = self._ledgers[tuple(names)]
-        rows = _stamped_rows(template, stamp, stamps_ns)
-        _put(rows, values_slot, values)
-        return rows
+        return _stamped_rows(template, stamp, stamps_ns, (values_slot, (values,)))
 
     def torque_efforts_rows(self, stamps_ns: Any, efforts: Any) -> np.ndarray:
         """``efforts``: ``(n, 5)``, rows of :func:`command_efforts`."""
-        rows = _stamped_rows(self._cmd, self._cmd_stamp, stamps_ns)
-        _put(rows, self._cmd_effort, efforts)
-        return rows
+        return _stamped_rows(self._cmd, self._cmd_stamp, stamps_ns, (self._cmd_effort, (efforts,)))
 
     def target_speed_rows(self, stamps_ns: Any, target_speed_mps: Any) -> np.ndarray:
-        rows = _stamped_rows(self._target, self._target_stamp, stamps_ns)
-        _put(rows, self._target_x, target_speed_mps)
-        return rows
+        return _stamped_rows(self._target, self._target_stamp, stamps_ns, (self._target_x, (target_speed_mps,)))
 
     def demand_rows(self, stamps_ns: Any, friction_brake_demand_nm: Any, wheel_torque_demand_nm: Any) -> np.ndarray:
-        rows = _stamped_rows(self._demand, self._demand_stamp, stamps_ns)
         brake = np.asarray(friction_brake_demand_nm, dtype=float)
         zeros = np.zeros_like(brake)
-        _put(rows, self._demand_vecs, np.column_stack((brake, zeros, zeros, zeros, wheel_torque_demand_nm, zeros)))
-        return rows
+        forces = np.column_stack((brake, zeros, zeros, zeros, wheel_torque_demand_nm, zeros))
+        return _stamped_rows(self._demand, self._demand_stamp, stamps_ns, (self._demand_vecs, (forces,)))
 
     # ------------------------------------------------------------------ diagnostics
     def diagnostics(self, state: Any, stamp_ns: int, diagnostics: Mapping[str, Any] | None = None) -> bytes:
