@@ -41,6 +41,7 @@ from hybrid_sim.interface.messages import (
     fuel_vector,
     joint_arrays,
     ledger_arrays,
+    sec_nanosec,
 )
 
 __all__ = ["Encoder"]
@@ -125,7 +126,7 @@ def _put(rows: np.ndarray, slot: tuple[int, Any], *columns: Any) -> None:
 
 
 def _stamp_columns(stamps_ns: Any) -> tuple[np.ndarray, np.ndarray]:
-    """(sec, nanosec) columns of integer-ns stamps; ValueError as :func:`_sec_nanosec` (and for a
+    """(sec, nanosec) columns of integer-ns stamps; ValueError as :func:`sec_nanosec` (and for a
     stamp whose seconds do not fit the int32 field, which struct refuses)."""
     stamps = np.asarray(stamps_ns, dtype=np.int64)
     if stamps.size and (stamps.min() < 0 or stamps.max() // _NS_PER_S > _INT32_MAX):
@@ -150,19 +151,12 @@ def _pad4(data: bytes) -> bytes:
     return data + _ZEROS[-len(data) & 3]
 
 
-def _sec_nanosec(stamp_ns: int) -> tuple[int, int]:
-    stamp_ns = int(stamp_ns)
-    if stamp_ns < 0:
-        raise ValueError(f"stamp_ns must be >= 0, got {stamp_ns}")
-    return divmod(stamp_ns, _NS_PER_S)
-
-
 def _filled(template: bytes, stamp: tuple[int, Any], stamp_ns: int, *fields: tuple[tuple[int, Any], Sequence[Any]]) -> bytes:
     """A copy of ``template`` with the stamp ``stamp_ns`` packed into the slot ``stamp`` and each
     ``(slot, values)`` of ``fields`` into its slot."""
     buf = bytearray(template)
     offset, pack = stamp
-    pack(buf, offset, *_sec_nanosec(stamp_ns))
+    pack(buf, offset, *sec_nanosec(stamp_ns))
     for (offset, pack), values in fields:
         pack(buf, offset, *values)
     return bytes(buf)

@@ -52,6 +52,7 @@ __all__ = [
     "parse_torque_command",
     "regime_message",
     "stamp",
+    "sec_nanosec",
     "stamp_ns_of",
     "state_messages",
     "target_speed_message",
@@ -81,12 +82,17 @@ _LIMIT_FLAGS = ("engine_fuelled", "engine_held", "mg1_locked", "wheel_held")
 _LIMIT_REACTIONS = ("engine_hold_reaction_nm", "mg1_lock_reaction_nm", "brake_reaction_nm")
 
 
-def stamp(stamp_ns: int) -> dict[str, int]:
-    """``builtin_interfaces/Time`` as a dict from integer nanoseconds (>= 0)."""
+def sec_nanosec(stamp_ns: int) -> tuple[int, int]:
+    """``builtin_interfaces/Time``'s (sec, nanosec) of integer nanoseconds (>= 0, else ValueError)."""
     stamp_ns = int(stamp_ns)
     if stamp_ns < 0:
         raise ValueError(f"stamp_ns must be >= 0, got {stamp_ns}")
-    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    return divmod(stamp_ns, 1_000_000_000)
+
+
+def stamp(stamp_ns: int) -> dict[str, int]:
+    """``builtin_interfaces/Time`` as a dict from integer nanoseconds (>= 0)."""
+    sec, nanosec = sec_nanosec(stamp_ns)
     return {"sec": sec, "nanosec": nanosec}
 
 
