@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from hybrid_sim.interface import topics as T
+from hybrid_sim.interface.decoder import stamp_ns_of
 
 from .columns import Columnar, ColumnTopic, decode_columns, decoder_for
 from .errors import AnalysisError, reraise_corrupt
@@ -85,7 +86,7 @@ def _decode_leftover(raw: RawTopic, col: Columnar, getters: dict[str, Any],
     """Decode the messages no template covered, one by one, into ``out`` and ``stamp``."""
     for i, m in _decoded(raw, col.leftover):
         if getattr(getattr(m, "header", None), "stamp", None) is not None:
-            stamp[i] = _stamp_ns(m)
+            stamp[i] = stamp_ns_of(m.header.stamp)
         for name, get in getters.items():
             try:
                 out[name][i] = float(get(m))
@@ -132,18 +133,13 @@ def _named_series(raw: RawTopic, arrays: tuple[str, ...]) -> tuple[np.ndarray, d
             for j, nm in enumerate(seg_names[: vals.shape[1]]):
                 put(f"{arr}.{nm}", seg.indices, vals[:, j])
     for i, m in _decoded(raw, col.leftover):
-        stamp[i] = _stamp_ns(m)
+        stamp[i] = stamp_ns_of(m.header.stamp)
         names.extend(nm for nm in dict.fromkeys(m.name) if nm not in names)
         for arr in arrays:
             decoded = list(getattr(m, arr))
             for j, nm in enumerate(list(m.name)[: len(decoded)]):
                 put(f"{arr}.{nm}", i, float(decoded[j]))
     return stamp, out, names
-
-
-def _stamp_ns(m: Any) -> int:
-    """A decoded message's header stamp, ns."""
-    return int(m.header.stamp.sec) * 1_000_000_000 + int(m.header.stamp.nanosec)
 
 
 def _decoded(raw: Any, indices: np.ndarray | None = None):
@@ -162,13 +158,13 @@ def _decoded(raw: Any, indices: np.ndarray | None = None):
 
 def _parse_diagnostics(raw: RawTopic) -> list[tuple[int, dict[str, dict[str, str]]]]:
     """The sampled diagnostics: (stamp ns, or the log time when the stamp is 0; {status: {key: value}})."""
-    return [(_stamp_ns(m) or int(raw.log_time_ns[i]), {s.name: {kv.key: kv.value for kv in s.values} for s in m.status})
+    return [(stamp_ns_of(m.header.stamp) or int(raw.log_time_ns[i]), {s.name: {kv.key: kv.value for kv in s.values} for s in m.status})
             for i, m in _decoded(raw)]
 
 
 def _parse_ledger(raw: RawTopic) -> list[tuple[int, dict[str, float]]]:
     """The sampled /powertrain/ledger messages: (stamp ns, {entry: J})."""
-    return [(_stamp_ns(m), {str(k): float(v) for k, v in zip(m.name, m.position)}) for _, m in _decoded(raw)]
+    return [(stamp_ns_of(m.header.stamp), {str(k): float(v) for k, v in zip(m.name, m.position)}) for _, m in _decoded(raw)]
 
 
 def _log_to_stamp(log_ns: np.ndarray, ref_log: np.ndarray | None, ref_stamp: np.ndarray | None,

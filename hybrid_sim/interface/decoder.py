@@ -1,5 +1,5 @@
-"""Reading the fields a node needs from a serialized JointState or BatteryState, and the source
-time of any serialized message that begins with a Header or a Time. ROS-free.
+"""Reading the fields a node needs from a serialized JointState or BatteryState, and source times:
+of any serialized message that begins with a Header or a Time, and of a Time dict or message. ROS-free.
 
 The nodes subscribe to their inputs as serialized bytes (rclpy's ``raw=True``) and read only the
 fields they use, into the plain dicts of :mod:`hybrid_sim.interface.messages` (what
@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import functools
 import struct
+from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["JointStateReader", "MalformedMessage", "UnsupportedEncoding", "battery_state", "source_stamp_ns"]
+__all__ = ["JointStateReader", "MalformedMessage", "UnsupportedEncoding", "battery_state", "source_stamp_ns", "stamp_ns_of"]
 
 
 class MalformedMessage(ValueError):
@@ -155,3 +156,10 @@ def source_stamp_ns(data: bytes) -> int | None:
         return None
     ns = sec * 1_000_000_000 + nanosec
     return ns if ns >= 0 else None
+
+
+def stamp_ns_of(time: Mapping[str, int] | Any) -> int:
+    """Integer nanoseconds of a ``builtin_interfaces/Time`` dict or message."""
+    if isinstance(time, Mapping):
+        return int(time["sec"]) * 1_000_000_000 + int(time["nanosec"])
+    return int(time.sec) * 1_000_000_000 + int(time.nanosec)

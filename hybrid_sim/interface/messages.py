@@ -53,7 +53,6 @@ __all__ = [
     "regime_message",
     "stamp",
     "sec_nanosec",
-    "stamp_ns_of",
     "state_messages",
     "target_speed_message",
     "wheel_effort_nm",
@@ -94,13 +93,6 @@ def stamp(stamp_ns: int) -> dict[str, int]:
     """``builtin_interfaces/Time`` as a dict from integer nanoseconds (>= 0)."""
     sec, nanosec = sec_nanosec(stamp_ns)
     return {"sec": sec, "nanosec": nanosec}
-
-
-def stamp_ns_of(time: Mapping[str, int] | Any) -> int:
-    """Integer nanoseconds of a ``builtin_interfaces/Time`` dict or message."""
-    if isinstance(time, Mapping):
-        return int(time["sec"]) * 1_000_000_000 + int(time["nanosec"])
-    return int(time.sec) * 1_000_000_000 + int(time.nanosec)
 
 
 def _header(stamp_ns: int, frame_id: str = POWERTRAIN_FRAME) -> dict[str, Any]:

@@ -30,9 +30,9 @@ from std_msgs.msg import String
 from hybrid_sim.interface import topics
 from hybrid_sim.control.controller import ControlError, Controller, ControllerSettings
 from hybrid_sim.control.observation import observation_from_messages
-from hybrid_sim.interface.decoder import JointStateReader, MalformedMessage, UnsupportedEncoding, battery_state
+from hybrid_sim.interface.decoder import JointStateReader, MalformedMessage, UnsupportedEncoding, battery_state, stamp_ns_of
 from hybrid_sim.interface.encoder import Encoder
-from hybrid_sim.interface.messages import command_efforts, stamp_ns_of
+from hybrid_sim.interface.messages import command_efforts
 from hybrid_sim.cycles import CycleError, load_cycle
 from hybrid_sim.nodes import kernel_cache, qos
 from hybrid_sim.nodes.executor import spin_until

@@ -27,10 +27,9 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
 from hybrid_sim.interface import topics
-from hybrid_sim.interface.messages import stamp_ns_of
 from hybrid_sim.model import Powertrain, load_params
 from hybrid_sim.model.errors import ModelError
-from hybrid_sim.interface.decoder import JointStateReader, MalformedMessage, UnsupportedEncoding
+from hybrid_sim.interface.decoder import JointStateReader, MalformedMessage, UnsupportedEncoding, stamp_ns_of
 from hybrid_sim.interface.encoder import Encoder
 from hybrid_sim.bag.cdr import message_class
 from hybrid_sim.nodes import kernel_cache, qos

@@ -13,10 +13,10 @@ from hybrid_sim.interface.messages import (
     clock_message,
     parse_torque_command,
     stamp,
-    stamp_ns_of,
     state_messages,
     wheel_effort_nm,
 )
+from hybrid_sim.interface.decoder import stamp_ns_of
 from hybrid_sim.model import Command, Powertrain, load_params
 
 PARAMS = load_params("prius_gen2")
