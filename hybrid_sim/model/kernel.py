@@ -21,7 +21,8 @@ Data layout (built by ``Powertrain``; see ``pack_params``):
     wk     float[4·N_R]    RK4 stage rates;  c float[N_C]: the constants of one interval
     out    float[16]       applied torques [0:4] (engine, MG1, MG2 N·m, brake N·m),
                            reactions [4:7] (engine N·m on the carrier, sun N·m, wheels N·m),
-                           peak speed ratios [11:14] (|ω|/ω_max of engine, MG1, MG2 over an advance)
+                           peak speed ratios [11:14] (|ω|/ω_max of engine, MG1, MG2 over an advance),
+                           the machines' losses W at the step's start [14:16] (-1.0: not evaluated)
 
 With numba the arrays are numpy arrays; without it, Python lists (much faster to index in CPython).
 """
@@ -44,6 +45,8 @@ CLAMP_ENGINE, CLAMP_MG1, CLAMP_MG2, CLAMP_BRAKE, CLAMP_BATTERY = 1, 2, 4, 8, 16
 OVERSPEED_ENGINE, OVERSPEED_MG1, OVERSPEED_MG2 = 32, 64, 128
 # out[OUT_SPEED_RATIO + k]: the largest |ω|/ω_max of member k (engine, MG1, MG2) over an advance
 OUT_SPEED_RATIO = 11
+# out[OUT_LOSS_MG1], out[OUT_LOSS_MG2]: the machines' losses, W, at the step's start (applied_torques)
+OUT_LOSS_MG1, OUT_LOSS_MG2 = 14, 15
 
 # the ledger accumulators integrated with the state, y[5:] (W -> J; distance m/s -> m, fuel g/s -> g)
 ACCUMULATORS = ("fuel_chemical_j", "engine_shaft_j", "mg1_shaft_j", "mg1_electric_j", "mg2_shaft_j", "mg2_electric_j",
@@ -91,6 +94,7 @@ N_P = 52  # the packed maps and curves follow the constants (their offsets at P_
 C_Q1, C_Q4, C_P11, C_P12, C_P21, C_P22 = 0, 1, 2, 3, 4, 5
 C_D_ENGINE, C_FUELLED, C_ENGINE_NM, C_MG1_NM, C_MG2_NM = 6, 7, 8, 9, 10
 C_TX_MESH = 11  # transaxle mesh loss torque at the ring, N·m, signed: −d_wheel·(1 − η)·|k·M_mg2 − i·M3|
+C_LOSS_MG1, C_LOSS_MG2 = 12, 13  # the machines' losses at the interval's start, W (the first RK4 stage's)
 C_OCV, C_OCV2 = 15, 16
 C_SUN_FRICTION, C_D_WHEEL, C_WHEEL_CAP, C_BRAKE_PER_V = 18, 19, 20, 21
 N_C = 22
@@ -183,10 +187,20 @@ def segment(M, base, n, x):
     return lo
 
 
+@jit.compile_inline
+def segment_near(M, base, n, x, guess):
+    """:func:`segment` of x, tried first at ``guess`` (the segment of a nearby argument; -1: none):
+    the same index, without the bisection when x is still in that segment."""
+    if 0 <= guess <= n - 2 and M[base + guess] <= x and (x < M[base + guess + 1] or guess == n - 2):
+        return guess
+    return segment(M, base, n, x)
+
+
 @jit.compile
-def map2(M, b, x, y):
-    """Bicubic Hermite interpolation of the packed map at M[b:] (layout in model.maps), C¹; the
-    arguments are held at the grid's edges."""
+def map2_near(M, b, x, y, gi, gj):
+    """Bicubic Hermite interpolation of the packed map at M[b:] (layout in model.maps), C¹, and its
+    grid cell: (value, i, j). The arguments are held at the grid's edges; the cell is searched
+    first at (gi, gj) (the cell of an evaluation at a nearby point; -1: none)."""
     nx = int(M[b])
     ny = int(M[b + 1])
     bx = b + 2
@@ -195,8 +209,8 @@ def map2(M, b, x, y):
     nn = nx * ny
     x = py_min(py_max(x, M[bx]), M[bx + nx - 1])
     y = py_min(py_max(y, M[by]), M[by + ny - 1])
-    i = segment(M, bx, nx, x)
-    j = segment(M, by, ny, y)
+    i = segment_near(M, bx, nx, x, gi)
+    j = segment_near(M, by, ny, y, gj)
     hx = M[bx + i + 1] - M[bx + i]
     hy = M[by + j + 1] - M[by + j]
     u = (x - M[bx + i]) / hx
@@ -216,16 +230,31 @@ def map2(M, b, x, y):
     value += M[k] * a0 * d0 + M[k + ny] * a1 * d0 + M[k + 1] * a0 * d1 + M[k + ny + 1] * a1 * d1
     k += nn
     value += M[k] * c0 * d0 + M[k + ny] * c1 * d0 + M[k + 1] * c0 * d1 + M[k + ny + 1] * c1 * d1
-    return value
+    return value, i, j
+
+
+@jit.compile
+def map2(M, b, x, y):
+    """The value of :func:`map2_near` at (x, y), the cell found by bisection."""
+    return map2_near(M, b, x, y, -1, -1)[0]
+
+
+@jit.compile
+def loss_map_near_w(M, b, omega_rad_s, torque_nm, gi, gj):
+    """Machine + inverter loss, W, >= 0, from the packed loss map at M[b:] over (|ω|, signed torque),
+    and the map cell (loss, i, j; :func:`map2_near`): the map is stored for ω >= 0; a machine
+    turning backwards has the losses of (−ω, −T)."""
+    if omega_rad_s < 0.0:
+        value, i, j = map2_near(M, b, -omega_rad_s, -torque_nm, gi, gj)
+    else:
+        value, i, j = map2_near(M, b, omega_rad_s, torque_nm, gi, gj)
+    return py_max(value, 0.0), i, j
 
 
 @jit.compile
 def loss_map_w(M, b, omega_rad_s, torque_nm):
-    """Machine + inverter loss, W, >= 0, from the packed loss map at M[b:] over (|ω|, signed torque):
-    the map is stored for ω >= 0; a machine turning backwards has the losses of (−ω, −T)."""
-    if omega_rad_s < 0.0:
-        return py_max(map2(M, b, -omega_rad_s, -torque_nm), 0.0)
-    return py_max(map2(M, b, omega_rad_s, torque_nm), 0.0)
+    """The loss of :func:`loss_map_near_w`, W, the cell found by bisection."""
+    return loss_map_near_w(M, b, omega_rad_s, torque_nm, -1, -1)[0]
 
 
 @jit.compile
@@ -303,15 +332,18 @@ def machine_electric_w(P, block, omega_rad_s, torque_nm):
 def battery_limited(P, soc, w3, w_mg2, t3, t_mg2):
     """Scale the machine torques that push the bus power beyond the battery's power limits.
 
-    Returns (MG1 N·m, MG2 N·m, limited). The auxiliary load is always served; only the machines
+    Returns (MG1 N·m, MG2 N·m, limited, MG1 loss W, MG2 loss W): the machines' losses at the returned
+    torques, or -1.0 where limited. The auxiliary load is always served; only the machines
     pushing past the violated limit are scaled (by bisection on one common factor)."""
     p_min = -P[P_B_P_CHG] if soc < P[P_B_SOC_MAX] else 0.0
     p_max = P[P_B_P_DIS] if soc > P[P_B_SOC_MIN] else 0.0
-    e1 = machine_electric_w(P, P_M1, w3, t3)
-    e2 = machine_electric_w(P, P_M2, w_mg2, t_mg2)
+    loss1 = loss_map_w(P, int(P[P_M1 + M_MAP]), w3, t3)
+    loss2 = loss_map_w(P, int(P[P_M2 + M_MAP]), w_mg2, t_mg2)
+    e1 = t3 * w3 + loss1  # machine_electric_w
+    e2 = t_mg2 * w_mg2 + loss2
     p_bus = P[P_B_AUX] + e1 + e2
     if p_min <= p_bus <= p_max:
-        return t3, t_mg2, False
+        return t3, t_mg2, False, loss1, loss2
     over = p_bus > p_max
     scale1 = (e1 > 0.0) == over and t3 != 0.0
     scale2 = (e2 > 0.0) == over and t_mg2 != 0.0
@@ -325,15 +357,16 @@ def battery_limited(P, soc, w3, w_mg2, t3, t_mg2):
             hi_k = mid
         else:
             lo_k = mid
-    return (t3 * lo_k if scale1 else t3), (t_mg2 * lo_k if scale2 else t_mg2), True
+    return (t3 * lo_k if scale1 else t3), (t_mg2 * lo_k if scale2 else t_mg2), True, -1.0, -1.0
 
 
 @jit.compile
 def applied_torques(P, eng_w, eng_t, y, was_fuelled, engine_cmd, mg1_cmd, mg2_cmd, brake_cmd, out):
     """Torques applied over the coming step after the engine, machine, brake and battery limits.
 
-    Writes out[0:4] = engine N·m (0 when not fuelled), MG1 N·m, MG2 N·m, brake N·m; returns
-    (fuelled, clamp bits). Fuel flows when engine_cmd > 0 within the running range and the engine
+    Writes out[0:4] = engine N·m (0 when not fuelled), MG1 N·m, MG2 N·m, brake N·m, and the
+    machines' losses at y with those torques into out[OUT_LOSS_MG1], out[OUT_LOSS_MG2] (W; -1.0: not
+    evaluated); returns (fuelled, clamp bits). Fuel flows when engine_cmd > 0 within the running range and the engine
     already fires or turns at or above its firing speed."""
     w1, w4, soc = y[2], y[3], y[4]
     clamp = 0
@@ -360,7 +393,7 @@ def applied_torques(P, eng_w, eng_t, y, was_fuelled, engine_cmd, mg1_cmd, mg2_cm
     brake_nm = py_min(py_max(brake_cmd, 0.0), P[P_V_MAX_BRAKE])
     if brake_nm != brake_cmd:
         clamp |= CLAMP_BRAKE
-    mg1_nm, mg2_nm, limited = battery_limited(P, soc, w3, w_mg2, mg1_nm, mg2_nm)
+    mg1_nm, mg2_nm, limited, out[OUT_LOSS_MG1], out[OUT_LOSS_MG2] = battery_limited(P, soc, w3, w_mg2, mg1_nm, mg2_nm)
     if limited:
         clamp |= CLAMP_BATTERY
     out[0], out[1], out[2], out[3] = engine_nm, mg1_nm, mg2_nm, brake_nm
@@ -498,9 +531,11 @@ def resolve_contacts(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, lock, ca
 
 
 @jit.compile
-def interval_constants(P, S, ocv_s, ocv_v, y0, dirs, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, lock, cap_w, mask, c):
+def interval_constants(P, S, ocv_s, ocv_v, y0, dirs, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, lock, cap_w, mask,
+                       loss_mg1, loss_mg2, c):
     """The constants of the rates over one interval from y0: contact set, slip directions and OCV held
-    (the OCV at the interval's start: SOC moves by ~1e-7 per step)."""
+    (the OCV at the interval's start: SOC moves by ~1e-7 per step), and the machines' losses at y0
+    (loss_mg1, loss_mg2 W where the caller has them at y0 with these torques, else negative)."""
     i = P[P_I]
     w1, w4 = y0[2], y0[3]
     w3 = P[P_ONE_I] * w1 - P[P_I] * w4
@@ -523,12 +558,17 @@ def interval_constants(P, S, ocv_s, ocv_v, y0, dirs, engine_nm, mg1_nm, mg2_nm, 
     c[C_D_WHEEL] = d_wheel
     c[C_WHEEL_CAP] = cap_w
     c[C_BRAKE_PER_V] = brake_nm / P[P_R]
+    c[C_LOSS_MG1] = loss_mg1 if loss_mg1 >= 0.0 else loss_map_w(P, int(P[P_M1 + M_MAP]), w3, mg1_nm)
+    c[C_LOSS_MG2] = loss_mg2 if loss_mg2 >= 0.0 else loss_map_w(P, int(P[P_M2 + M_MAP]), P[P_K] * w4, mg2_nm)
 
 
 @jit.compile_inline
-def rates(P, c, w1, w4, out, o):
+def rates(P, c, w1, w4, out, o, near, at_start):
     """Rates at (ω1, ω4) into out[o:o+N_R]: θ̈1, θ̈4 (eq. 32 with the contact set of c), dSOC/dt,
     then the ledger powers in the order of ACCUMULATORS (W, m/s for distance, g/s for fuel).
+    ``at_start``: (ω1, ω4) is the interval's start, whose machine losses are in c. ``near``: the map
+    cells (i, j) of the last stage's MG1, MG2 and fuel map evaluations (-1: none), a search hint;
+    returns this stage's.
 
     Inlines eq. (28) of ``generalized_forces`` with the interval constants (a test checks both agree)."""
     i = P[P_I]
@@ -550,15 +590,24 @@ def rates(P, c, w1, w4, out, o):
     w_mg2 = P[P_K] * w4
     pm1 = c[C_MG1_NM] * w3
     pm2 = c[C_MG2_NM] * w_mg2
-    pe1 = pm1 + loss_map_w(P, int(P[P_M1 + M_MAP]), w3, c[C_MG1_NM])
-    pe2 = pm2 + loss_map_w(P, int(P[P_M2 + M_MAP]), w_mg2, c[C_MG2_NM])
+    if at_start:
+        loss1, i1, j1 = c[C_LOSS_MG1], near[0], near[1]
+        loss2, i2, j2 = c[C_LOSS_MG2], near[2], near[3]
+    else:
+        loss1, i1, j1 = loss_map_near_w(P, int(P[P_M1 + M_MAP]), w3, c[C_MG1_NM], near[0], near[1])
+        loss2, i2, j2 = loss_map_near_w(P, int(P[P_M2 + M_MAP]), w_mg2, c[C_MG2_NM], near[2], near[3])
+    pe1 = pm1 + loss1
+    pe2 = pm2 + loss2
     aux = P[P_B_AUX]
     p_bus = pe1 + pe2 + aux
     r_int = P[P_B_R_DIS] if p_bus > 0.0 else P[P_B_R_CHG]
     ocv = c[C_OCV]
     disc = c[C_OCV2] - 4.0 * r_int * p_bus
     current = 2.0 * p_bus / (ocv + math.sqrt(disc if disc > 0.0 else 0.0))
-    fuel_g = map2(P, int(P[P_MAP_FUEL]), w1, engine_nm) if fuelled else 0.0
+    if fuelled:
+        fuel_g, i0, j0 = map2_near(P, int(P[P_MAP_FUEL]), w1, engine_nm, near[4], near[5])
+    else:
+        fuel_g, i0, j0 = 0.0, near[4], near[5]
     fuel_w = fuel_g * P[P_E_LHV_G]
     speed = c[C_D_WHEEL] * v  # |v| while slipping in direction d_wheel
     out[o] = c[C_P11] * q1 + c[C_P12] * q4
@@ -581,6 +630,24 @@ def rates(P, c, w1, w4, out, o):
     out[o + 17] = speed  # distance
     out[o + 18] = fuel_g  # fuel_g
     out[o + 19] = (spin_nm - c[C_TX_MESH]) * w4  # transaxle_loss (mesh + spin), >= 0
+    return i1, j1, i2, j2, i0, j0
+
+
+@jit.compile_inline
+def same_float(a, b):
+    """Whether a and b are the same float, the sign of zero included (NaN never is)."""
+    return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+
+
+@jit.compile_inline
+def stage_rates(P, c, w1, w4, prev_w1, prev_w4, wk, o, near):
+    """:func:`rates` of an RK4 stage at (ω1, ω4) into wk[o:o+N_R]: a copy of the previous stage's
+    (wk[o-N_R:o], at (prev_w1, prev_w4)) where the speeds are the same floats (a car held still)."""
+    if same_float(w1, prev_w1) and same_float(w4, prev_w4):
+        for r in range(N_R):
+            wk[o + r] = wk[o - N_R + r]
+        return near
+    return rates(P, c, w1, w4, wk, o, near, False)
 
 
 @jit.compile
@@ -588,13 +655,13 @@ def rk4(P, c, y, h, wk, y_out):
     """One classical Runge–Kutta step of size h from y into y_out (the rates depend on ω only)."""
     w1, w4 = y[2], y[3]
     hh = 0.5 * h
-    rates(P, c, w1, w4, wk, 0)
+    near = rates(P, c, w1, w4, wk, 0, (-1, -1, -1, -1, -1, -1), True)
     w1b, w4b = w1 + hh * wk[0], w4 + hh * wk[1]
-    rates(P, c, w1b, w4b, wk, N_R)
+    near = stage_rates(P, c, w1b, w4b, w1, w4, wk, N_R, near)
     w1c, w4c = w1 + hh * wk[N_R], w4 + hh * wk[N_R + 1]
-    rates(P, c, w1c, w4c, wk, 2 * N_R)
+    near = stage_rates(P, c, w1c, w4c, w1b, w4b, wk, 2 * N_R, near)
     w1d, w4d = w1 + h * wk[2 * N_R], w4 + h * wk[2 * N_R + 1]
-    rates(P, c, w1d, w4d, wk, 3 * N_R)
+    stage_rates(P, c, w1d, w4d, w1c, w4c, wk, 3 * N_R, near)
     h6 = h / 6.0
     y_out[0] = y[0] + h6 * (w1 + 2.0 * (w1b + w1c) + w1d)
     y_out[1] = y[1] + h6 * (w4 + 2.0 * (w4b + w4c) + w4d)
@@ -703,9 +770,12 @@ def one_step(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, bra
     engine_nm, mg1_nm, mg2_nm, brake_nm = out[0], out[1], out[2], out[3]
     cap_w = wheel_capacity(P, brake_nm)
     remaining = P[P_DT]
+    loss_mg1, loss_mg2 = out[OUT_LOSS_MG1], out[OUT_LOSS_MG2]  # at y: the first interval's start
     for event in range(MAX_EVENTS_PER_STEP + 1):
         mask = resolve_contacts(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, lock, cap_w, out)
-        interval_constants(P, S, ocv_s, ocv_v, y, dirs, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, lock, cap_w, mask, c)
+        interval_constants(P, S, ocv_s, ocv_v, y, dirs, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled, lock, cap_w, mask,
+                           loss_mg1, loss_mg2, c)
+        loss_mg1 = loss_mg2 = -1.0
         rk4(P, c, y, remaining, wk, y_end)
         enforce(P, y_end, mask)
         k = first_crossing(P, y, y_end, dirs, mask, fuelled, lock)

@@ -136,10 +136,10 @@ def test_inlined_rates_agree_with_generalized_forces_of_eq_28(gen2, speed_mps, o
     cap_w = kernel.wheel_capacity(P, brake_nm)
     mask = kernel.resolve_contacts(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, cmd.mg1_lock, cap_w, out)
     kernel.interval_constants(P, S, ocv_s, ocv_v, y, dirs, engine_nm, mg1_nm, mg2_nm, brake_nm, fuelled,
-                              cmd.mg1_lock, cap_w, mask, c)
+                              cmd.mg1_lock, cap_w, mask, -1.0, -1.0, c)
     a1, a4 = kernel.solve(P, S, y, dirs, engine_nm, mg1_nm, mg2_nm, fuelled, cmd.mg1_lock, cap_w, mask, out)
     got = wk
-    kernel.rates(P, c, y[2], y[3], got, 0)
+    kernel.rates(P, c, y[2], y[3], got, 0, (-1, -1, -1, -1, -1, -1), False)
     assert abs(a1) + abs(a4) > 0.0  # something accelerates in each case
     assert got[0] == pytest.approx(a1, rel=1e-12, abs=1e-12)
     assert got[1] == pytest.approx(a4, rel=1e-12, abs=1e-12)

@@ -74,3 +74,32 @@ def test_compiled_and_interpreted_kernels_give_identical_states() -> None:
     assert {c for s in a for c in s["clamped"]} == {"battery_power", "brake_nm", "engine_nm", "mg1_nm", "mg2_nm"}
     differing = [(k, s["steps"]) for k, (s, t) in enumerate(zip(a, b)) if s != t]
     assert not differing, f"{len(differing)} states differ, first at {differing[:3]}"
+
+
+def test_map_evaluation_with_a_cell_hint_gives_the_bisection_cell_and_value() -> None:
+    """kernel.map2_near tries a hinted grid cell first: whatever the hint (none, right, wrong, the
+    last cell, out of range), the cell and the value are the bisection's, bit for bit, at points
+    inside, on the grid lines, on the edges and outside the grid."""
+    import random
+
+    import numpy as np
+
+    from hybrid_sim.model import maps
+
+    xs = [0.0, 50.0, 120.0, 200.0, 310.0, 400.0]
+    ys = [-60.0, -20.0, 0.0, 15.0, 60.0]
+    rng = random.Random(3)
+    z = [[rng.uniform(-5.0, 900.0) for _ in ys] for _ in xs]
+    packed = maps.as_kernel_array(maps.pack(xs, ys, z))
+    points = [(rng.uniform(-50.0, 450.0), rng.uniform(-80.0, 80.0)) for _ in range(300)]
+    points += [(x, y) for x in xs for y in ys] + [(-1.0, -70.0), (400.0, 60.0), (1e9, -1e9)]
+    for x, y in points:
+        bisected, i, j = kernel.map2_near(packed, 0, x, y, -1, -1)
+        assert 0 <= i <= len(xs) - 2 and 0 <= j <= len(ys) - 2
+        assert xs[i] <= min(max(x, xs[0]), xs[-1]) and ys[j] <= min(max(y, ys[0]), ys[-1])
+        assert bisected == kernel.map2(packed, 0, x, y)
+        for gi in (-1, 0, i - 1, i, i + 1, len(xs) - 2, len(xs) - 1, 99):
+            for gj in (-1, 0, j, j + 1, len(ys) - 2, 99):
+                value, hi, hj = kernel.map2_near(packed, 0, x, y, gi, gj)
+                assert (hi, hj) == (i, j)
+                assert np.float64(value).tobytes() == np.float64(bisected).tobytes()
