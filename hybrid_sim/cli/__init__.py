@@ -10,16 +10,16 @@ import argparse
 import importlib
 import sys
 
-# subcommand -> (module, one-line help)
-SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "demo": ("hybrid_sim.cli.demo", "run the ROS graph in lockstep over a drive cycle and print a summary"),
-    "run": ("hybrid_sim.cli.run", "run a drive cycle (headless, without ROS, with --headless)"),
-    "sweep": ("hybrid_sim.cli.sweep", "run a parameter sweep spec on Dask: one headless run and one table row per point"),
-    "optimal": ("hybrid_sim.cli.optimal", "the fuel floor of a cycle by dynamic programming (--out FILE: the optimal trajectory)"),
-    "analyze": ("hybrid_sim.cli.analyze", "summarise a recorded bag (table, --json, --report DIR)"),
-    "replay": ("hybrid_sim.cli.replay", "republish a bag's messages on their topics"),
-    "export": ("hybrid_sim.cli.export", "export a bag's topics to CSV files"),
-    "bag": ("hybrid_sim.cli.bag", "bag maintenance (repair)"),
+# subcommand (the module hybrid_sim.cli.<subcommand>) -> one-line help
+SUBCOMMANDS: dict[str, str] = {
+    "demo": "run the ROS graph in lockstep over a drive cycle and print a summary",
+    "run": "run a drive cycle (headless, without ROS, with --headless)",
+    "sweep": "run a parameter sweep spec on Dask: one headless run and one table row per point",
+    "optimal": "the fuel floor of a cycle by dynamic programming (--out FILE: the optimal trajectory)",
+    "analyze": "summarise a recorded bag (table, --json, --report DIR)",
+    "replay": "republish a bag's messages on their topics",
+    "export": "export a bag's topics to CSV files",
+    "bag": "bag maintenance (repair)",
 }
 
 
@@ -33,14 +33,14 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = argparse.ArgumentParser(prog="hybrid-sim", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, (_, help_text) in SUBCOMMANDS.items():
+    for name, help_text in SUBCOMMANDS.items():
         sub.add_parser(name, help=help_text, add_help=False)
     if not argv or argv[0] not in SUBCOMMANDS:
         parser.parse_args(argv or ["--help"])
         return 2
     name = argv[0]
-    module = importlib.import_module(SUBCOMMANDS[name][0])
-    sub_parser = argparse.ArgumentParser(prog=f"hybrid-sim {name}", description=SUBCOMMANDS[name][1])
+    module = importlib.import_module(f"hybrid_sim.cli.{name}")
+    sub_parser = argparse.ArgumentParser(prog=f"hybrid-sim {name}", description=SUBCOMMANDS[name])
     module.add_arguments(sub_parser)
     args = sub_parser.parse_args(argv[1:])
     try:

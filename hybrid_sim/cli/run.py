@@ -9,6 +9,7 @@ period). Without it the ROS graph is needed: use
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 from pathlib import Path
@@ -61,8 +62,7 @@ def load_cycle_and_vehicle(args: argparse.Namespace, fail):
     return cycle, params
 
 
-def _fail(msg: str) -> int:
-    return fail("run", msg)
+_fail = functools.partial(fail, "run")
 
 
 def main(args: argparse.Namespace) -> int:
