@@ -13,7 +13,6 @@ from pathlib import Path
 from .errors import AnalysisError, reraise_corrupt
 from .metrics import (
     GASOLINE_DENSITY_KG_L,
-    GASOLINE_LHV_J_KG,
     AnalysisResult,
     compute,
     format_summary,
@@ -24,7 +23,6 @@ __all__ = [
     "AnalysisError",
     "AnalysisResult",
     "GASOLINE_DENSITY_KG_L",
-    "GASOLINE_LHV_J_KG",
     "RunData",
     "Series",
     "format_summary",

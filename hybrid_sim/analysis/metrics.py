@@ -18,7 +18,6 @@ from .soc import correct_series, stored_energy_change_j
 __all__ = [
     "AnalysisResult",
     "GASOLINE_DENSITY_KG_L",
-    "GASOLINE_LHV_J_KG",
     "compute",
     "format_summary",
     "fuel_economy",
@@ -31,9 +30,6 @@ __all__ = [
 GASOLINE_DENSITY_KG_L = 0.745
 """Gasoline density (EPA test fuel), kg/L, used when the bag does not say otherwise (the fuel
 topic's g/L ratio, then the vehicle's parameters, take precedence)."""
-
-GASOLINE_LHV_J_KG = 43.0e6
-"""Lower heating value of gasoline, J/kg (used when the vehicle's parameters are unknown)."""
 
 METRES_PER_MILE = 1609.344
 LITRES_PER_US_GALLON = 3.785411784
@@ -137,6 +133,12 @@ def jsonable(x: Any) -> Any:
     return x
 
 
+def _custom_data(run: RunData, key: str) -> Any:
+    """The value of ``key`` in the ``custom_data`` of the bag's metadata.yaml, or None."""
+    custom = (run.metadata or {}).get("custom_data")
+    return custom.get(key) if isinstance(custom, dict) else None
+
+
 def _vehicle_name(run: RunData) -> str | None:
     """The vehicle named in the bag: a ``powertrain/params`` status's ``vehicle``, else the
     metadata's ``custom_data`` ``hybrid_sim/vehicle`` (docs/analysis.md)."""
@@ -144,8 +146,7 @@ def _vehicle_name(run: RunData) -> str | None:
         name = statuses.get("powertrain/params", {}).get("vehicle")
         if name:
             return name
-    custom = (run.metadata or {}).get("custom_data") or {}
-    name = custom.get("hybrid_sim/vehicle") if isinstance(custom, dict) else None
+    name = _custom_data(run, "hybrid_sim/vehicle")
     return str(name) if name else None
 
 
@@ -163,8 +164,7 @@ def _without_plausibility_warnings(load: Any, *args: Any, **kwargs: Any) -> Any:
 def recorded_vehicle(run: RunData):
     """The parameter set the bag records (``custom_data`` ``hybrid_sim/vehicle_yaml`` of its
     metadata.yaml, written by headless runs), or None (older bags, or a record that does not load)."""
-    custom = (run.metadata or {}).get("custom_data") or {}
-    text = custom.get("hybrid_sim/vehicle_yaml") if isinstance(custom, dict) else None
+    text = _custom_data(run, "hybrid_sim/vehicle_yaml")
     if not isinstance(text, str) or not text:
         return None
     from hybrid_sim.model.errors import ModelError
@@ -596,7 +596,7 @@ def format_summary(res: AnalysisResult) -> str:
 def _speed_figures(run: RunData, p: Any, res: AnalysisResult) -> None:
     """Top speed, 0–60 mph, 0–100 km/h (from the odometry speed) and overspeed_s (from the joint
     velocities and the vehicle's maximum speeds)."""
-    from .performance import OVERSPEED_MEMBERS, overspeed_seconds, performance_figures
+    from .performance import OVERSPEED_MEMBERS, max_speeds_rad_s, overspeed_seconds, performance_figures
 
     na = res.unavailable
     if run.odometry is not None and len(run.odometry):
@@ -613,5 +613,5 @@ def _speed_figures(run: RunData, p: Any, res: AnalysisResult) -> None:
     elif p is None:
         na["overspeed_s"] = "needs the vehicle's maximum speeds (vehicle not known)"
     else:
-        limits = {"engine": p.engine.max_speed_rad_s, "mg1": p.mg1.max_speed_rad_s, "mg2": p.mg2.max_speed_rad_s}
-        res.overspeed_s = overspeed_seconds(j.t_s, {n: j[f"velocity.{n}"] for n in OVERSPEED_MEMBERS}, limits)
+        res.overspeed_s = overspeed_seconds(j.t_s, {n: j[f"velocity.{n}"] for n in OVERSPEED_MEMBERS},
+                                            max_speeds_rad_s(p))

@@ -6,11 +6,12 @@ analysis and the headless summary.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
-__all__ = ["MPH_MPS", "OVERSPEED_MEMBERS", "REST_SPEED_MPS", "overspeed_seconds", "performance_figures",
-           "time_to_speed_s"]
+__all__ = ["MPH_MPS", "OVERSPEED_MEMBERS", "REST_SPEED_MPS", "max_speeds_rad_s", "overspeed_seconds",
+           "performance_figures", "time_to_speed_s"]
 
 MPH_MPS = 0.44704  # m/s per mile per hour (exact)
 KMH_MPS = 1.0 / 3.6
@@ -46,6 +47,11 @@ def performance_figures(t_s: np.ndarray, speed_mps: np.ndarray) -> dict[str, flo
         "accel_0_60mph_s": time_to_speed_s(t_s, v, 60.0 * MPH_MPS),
         "accel_0_100kmh_s": time_to_speed_s(t_s, v, 100.0 * KMH_MPS),
     }
+
+
+def max_speeds_rad_s(p: Any) -> dict[str, float]:
+    """The maximum speed of each member of ``OVERSPEED_MEMBERS`` in the parameter set ``p``, rad/s."""
+    return {name: getattr(p, name).max_speed_rad_s for name in OVERSPEED_MEMBERS}
 
 
 def overspeed_seconds(t_s: np.ndarray, speeds_rad_s: Mapping[str, np.ndarray],

@@ -13,7 +13,7 @@ import numpy as np
 from hybrid_sim.interface import topics as T
 from hybrid_sim.interface.decoder import stamp_ns_of
 
-from .columns import Columnar, ColumnTopic, decode_columns, decoder_for
+from .columns import Columnar, ColumnTopic, decoder_for, get_path
 from .errors import AnalysisError, reraise_corrupt
 from .raw import RawTopic
 
@@ -73,7 +73,7 @@ class RunData:
     ledger: list[tuple[float, dict[str, float]]] = field(default_factory=list)  # /powertrain/ledger (t_s, {entry: J}), sampled
 
 
-def _stamps(col: Columnar, raw: RawTopic, prefix: str = "header.stamp") -> np.ndarray:
+def _stamps(col: Columnar, raw: ColumnTopic, prefix: str = "header.stamp") -> np.ndarray:
     sec = col.column(f"{prefix}.sec", dtype=np.int64, fill=0)
     nsec = col.column(f"{prefix}.nanosec", dtype=np.int64, fill=0)
     if sec is None or nsec is None or (not np.any(sec) and not np.any(nsec)):
@@ -81,7 +81,7 @@ def _stamps(col: Columnar, raw: RawTopic, prefix: str = "header.stamp") -> np.nd
     return sec * 1_000_000_000 + nsec
 
 
-def _decode_leftover(raw: RawTopic, col: Columnar, getters: dict[str, Any],
+def _decode_leftover(raw: ColumnTopic, col: Columnar, getters: dict[str, Any],
                      out: dict[str, np.ndarray], stamp: np.ndarray) -> None:
     """Decode the messages no template covered, one by one, into ``out`` and ``stamp``."""
     for i, m in _decoded(raw, col.leftover):
@@ -94,11 +94,9 @@ def _decode_leftover(raw: RawTopic, col: Columnar, getters: dict[str, Any],
                 out[name][i] = np.nan
 
 
-def _scalar_series(raw: RawTopic, spec: dict[str, str]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def _scalar_series(raw: ColumnTopic, spec: dict[str, str]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Stamps and the named scalar fields (``{out name: message path}``) of a stamped topic."""
-    from .columns import get_path
-
-    col = raw.columnar if isinstance(raw, ColumnTopic) else decode_columns(raw, fields=("header.stamp", *spec.values()))
+    col = raw.columnar
     stamp = _stamps(col, raw)
     out = {}
     for name, path in spec.items():
@@ -108,9 +106,9 @@ def _scalar_series(raw: RawTopic, spec: dict[str, str]) -> tuple[np.ndarray, dic
     return stamp, out
 
 
-def _named_series(raw: RawTopic, arrays: tuple[str, ...]) -> tuple[np.ndarray, dict[str, np.ndarray], list[str]]:
+def _named_series(raw: ColumnTopic, arrays: tuple[str, ...]) -> tuple[np.ndarray, dict[str, np.ndarray], list[str]]:
     """JointState-like topics: per-name columns ``"<array>.<name>"`` (names may differ per message)."""
-    col = raw.columnar if isinstance(raw, ColumnTopic) else decode_columns(raw, fields=("header.stamp", *arrays, "name"))
+    col = raw.columnar
     stamp = _stamps(col, raw)
     n = len(raw)
     out: dict[str, np.ndarray] = {}
@@ -184,7 +182,8 @@ def _log_to_stamp(log_ns: np.ndarray, ref_log: np.ndarray | None, ref_stamp: np.
     return out
 
 
-def _check_type(bag: BagContents, topic: str) -> RawTopic | None:
+def _check_type(bag: BagContents, topic: str) -> Any:
+    """The bag's topic (None when it is missing or empty); AnalysisError when it has another type."""
     raw = bag.topics.get(topic)
     if raw is None or len(raw) == 0:
         return None
@@ -213,6 +212,7 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncat
     named = {T.JOINT_STATES: ("position", "velocity", "effort"), T.TORQUE_CMD: ("effort",)}
     columnar = {t: ("header.stamp", *spec.values()) for t, spec in specs.items()}
     columnar.update({t: ("header.stamp", "name", *arrays) for t, arrays in named.items()})
+    columnar[T.REGIME] = ("data",)
     from .bagfile import read_bag  # the bag reader (mcap, zstandard) imported when a bag is read
 
     bag = read_bag(path, topics=ANALYSIS_TOPICS + tuple(extra_topics),
@@ -263,16 +263,14 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncat
     regime_t = regime_names = None
     reg_raw = _check_type(bag, T.REGIME)
     if reg_raw is not None:
-        col = decode_columns(reg_raw)
-        names_arr: list[str | None] = [None] * len(reg_raw)
-        for seg in col.segments:
-            for i in seg.indices.tolist():
-                names_arr[i] = seg.strings.get("data", "")
-        for i, m in _decoded(reg_raw, col.leftover):
-            names_arr[i] = m.data
+        regimes = np.empty(len(reg_raw), dtype=object)
+        for seg in reg_raw.columnar.segments:
+            regimes[seg.indices] = seg.strings.get("data", "")
+        for i, m in _decoded(reg_raw, reg_raw.columnar.leftover):
+            regimes[i] = m.data
         ref_log, ref_stamp = (logs[ref], stamps[ref]) if ref is not None else (None, None)
         regime_t = (_log_to_stamp(reg_raw.log_time_ns, ref_log, ref_stamp, log_offset) - t0) / 1e9
-        regime_names = [str(x) for x in names_arr]
+        regime_names = [str(x) for x in regimes.tolist()]
 
     built = {topic: series(topic) for topic in (*specs, *named)}
     return RunData(

@@ -12,15 +12,16 @@ import numpy as np
 from hybrid_sim.control.regimes import Regime
 
 from .metrics import AnalysisResult, fuel_economy, ledger_figures, regime_times
-from .performance import overspeed_seconds, performance_figures
+from .performance import OVERSPEED_MEMBERS, max_speeds_rad_s, overspeed_seconds, performance_figures
 
 __all__ = ["able_mask", "economy", "result_from_summary", "short_stays", "summarize"]
 
 
-def economy(p: Any, summary: dict[str, Any], fuel_g: float) -> tuple[float, float]:
-    """(L/100 km, US mpg) of ``fuel_g`` over the run's distance (inf where undefined)."""
+def economy(p: Any, fuel_g: float, distance_m: float) -> tuple[float, float]:
+    """(L/100 km, US mpg) of ``fuel_g`` grams of the vehicle ``p``'s fuel over ``|distance_m|``
+    metres (inf where undefined)."""
     litres = fuel_g / (p.engine.fuel_density_kg_per_l * 1000.0)
-    l100, mpg = fuel_economy(litres, abs(summary["distance_m"]))
+    l100, mpg = fuel_economy(litres, abs(distance_m))
     return (np.inf if l100 is None else l100), (np.inf if mpg is None else mpg)
 
 
@@ -30,7 +31,7 @@ def summarize(p: Any, cycle: Any, series: dict[str, np.ndarray], regimes: list[s
     dist = float(series["distance_m"][-1])
     fuel_g = float(series["fuel_g"][-1])
     density = p.engine.fuel_density_kg_per_l
-    l100, mpg = economy(p, {"distance_m": dist}, fuel_g)
+    l100, mpg = economy(p, fuel_g, dist)
     err = series["target_mps"] - series["speed_mps"]
     sat = series["saturated"] > 0.5
     able = able_mask(sat, int(round(3.0 / dt_s)))
@@ -42,11 +43,10 @@ def summarize(p: Any, cycle: Any, series: dict[str, np.ndarray], regimes: list[s
     transitions = len(changes) - 1
     start = names.index(Regime.ENGINE_START.value) if Regime.ENGINE_START.value in names else -1
     short = short_stays(codes, changes, dt_s, start)
-    limits = {"engine": p.engine.max_speed_rad_s, "mg1": p.mg1.max_speed_rad_s, "mg2": p.mg2.max_speed_rad_s}
-    speeds = {"engine": series["omega_engine"], "mg1": series["omega_mg1"], "mg2": series["omega_mg2"]}
+    speeds = {name: series[f"omega_{name}"] for name in OVERSPEED_MEMBERS}
     return {
         **performance_figures(series["t_s"], series["speed_mps"]),
-        "overspeed_s": overspeed_seconds(series["t_s"], speeds, limits),
+        "overspeed_s": overspeed_seconds(series["t_s"], speeds, max_speeds_rad_s(p)),
         "vehicle": p.name,
         "cycle": cycle.name,
         "duration_s": float(series["t_s"][-1]),

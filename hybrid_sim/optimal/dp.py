@@ -257,7 +257,7 @@ def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None)
     marginal = float(-(j0[k0 + 1] - j0[k0 - 1]) / (2.0 * grid.soc_step))
     fuel_g = fuel_raw + marginal * (soc[-1] - soc_start)
     dist = cycle.distance_m
-    l_per_100km, mpg = economy(params, {"distance_m": dist}, fuel_g)
+    l_per_100km, mpg = economy(params, fuel_g, dist)
     summary = {
         "vehicle": params.name, "cycle": cycle.name, "fuel_g": fuel_g, "fuel_g_uncorrected": fuel_raw,
         "fuel_l_per_100km": l_per_100km, "mpg_us": mpg,

@@ -670,5 +670,5 @@ def soc_balanced(
         res.summary["soc_balance"] = "corrected"
         res.summary["fuel_g_corrected"] = res.summary["fuel_g_soc_corrected"]
     s = res.summary
-    s["fuel_l_per_100km"], s["mpg_us"] = economy(p, s, s["fuel_g_corrected"])
+    s["fuel_l_per_100km"], s["mpg_us"] = economy(p, s["fuel_g_corrected"], s["distance_m"])
     return res

@@ -36,7 +36,7 @@ def run(vehicle: str, cycle: str):
 def corrected_l100(vehicle: str, cycle: str) -> float:
     r = run(vehicle, cycle)
     p = load_params(vehicle)
-    l100, _ = economy(p, r.summary, r.summary["fuel_g_soc_corrected"])
+    l100, _ = economy(p, r.summary["fuel_g_soc_corrected"], r.summary["distance_m"])
     return l100
 
 
@@ -64,7 +64,7 @@ def check_common(r, *, max_transitions_per_min: float = 12.0) -> None:
 def corrected_mpg(vehicle: str, cycle: str) -> float:
     r = run(vehicle, cycle)
     p = load_params(vehicle)
-    return economy(p, r.summary, r.summary["fuel_g_soc_corrected"])[1]
+    return economy(p, r.summary["fuel_g_soc_corrected"], r.summary["distance_m"])[1]
 
 
 @pytest.mark.slow
