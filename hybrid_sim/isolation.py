@@ -1,11 +1,8 @@
 """DDS isolation for every process of this project that talks ROS 2 (tests, demo, benchmarks).
 
-A private network namespace with only loopback up (``unshare -n``), the packaged SHM-only Fast DDS
-profile (``hybrid_sim/dds/shm_only.xml``) and a ``ROS_DOMAIN_ID`` of its own per run
-(:func:`reserve_domain`): docs/ros.md, "Network isolation". ``python -m hybrid_sim.isolation CMD
-[ARGS...]`` re-execs CMD isolated (exit code passed through); ``isolated_env()`` gives the
-environment for such a run, ``assert_isolated()`` raises ``IsolationError`` when the current process
-has neither protection. Pure Python, no rclpy.
+A private network namespace, the packaged SHM-only Fast DDS profile and a ``ROS_DOMAIN_ID`` of its
+own per run: docs/ros.md, "Network isolation". ``python -m hybrid_sim.isolation CMD [ARGS...]``
+re-execs CMD isolated. Pure Python, no rclpy.
 """
 
 from __future__ import annotations
@@ -161,12 +158,10 @@ def _domains_by_preference(shm_dir: Path, locks_path: Path, ids: Sequence[int]) 
 
 def reserve_domain(shm_dir: Path = SHM_DIR, locks_path: Path = Path("/proc/locks"),
                    lock_dir: Path | None = None, ids: Sequence[int] = DOMAIN_IDS) -> tuple[int, int]:
-    """``(domain, fd)``: a ``ROS_DOMAIN_ID`` for a new isolated run (docs/ros.md, "Network
-    isolation"), at random among the domains of ``ids`` without any SHM port file, else without a
-    live participant, else any, that no other run holds; held by an exclusive ``flock`` on
-    ``lock_dir/<domain>.lock`` through ``fd`` until this process and every child that inherited
-    ``fd`` have ended. ``fd`` is -1, and the domain unreserved, when the lock folder cannot be used.
-    Raises :class:`IsolationError` when every domain of ``ids`` is held."""
+    """``(domain, fd)``: a ``ROS_DOMAIN_ID`` of ``ids`` for a new isolated run, chosen as docs/ros.md,
+    "Network isolation", says and held by an exclusive ``flock`` on ``lock_dir/<domain>.lock`` through
+    ``fd`` (-1, and the domain unreserved, when the lock folder cannot be used). Raises
+    :class:`IsolationError` when every domain of ``ids`` is held."""
     folder = DOMAIN_LOCK_DIR if lock_dir is None else lock_dir
     order = _domains_by_preference(shm_dir, locks_path, ids)
     try:

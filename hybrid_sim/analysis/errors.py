@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import functools
+import struct
+from pathlib import Path
+
 __all__ = ["AnalysisError", "DECODE_ERRORS", "output_folder", "reraise_corrupt"]
 
 
@@ -11,24 +15,12 @@ class AnalysisError(Exception):
 
 # What decoding a damaged file can raise from deep inside numpy, struct, mcap or mcap_ros2: a corrupt
 # bag must surface as one AnalysisError naming the file, never as a traceback.
-DECODE_ERRORS: tuple[type[BaseException], ...] = (
-    ValueError,
-    KeyError,
-    IndexError,
-    AttributeError,
-    TypeError,
-    UnicodeDecodeError,
-    MemoryError,
-    OverflowError,
-    EOFError,
-    __import__("struct").error,
-)
+DECODE_ERRORS: tuple[type[BaseException], ...] = (ValueError, KeyError, IndexError, AttributeError, TypeError,
+                                                  UnicodeDecodeError, MemoryError, OverflowError, EOFError, struct.error)
 
 
 def output_folder(path, what: str):
     """``path`` as a Path, created with its parents; AnalysisError naming ``what`` if it cannot be."""
-    from pathlib import Path
-
     out = Path(path)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -39,8 +31,6 @@ def output_folder(path, what: str):
 
 def reraise_corrupt(func):
     """Decorate a reader taking the bag path first: turn a decoding failure into AnalysisError."""
-    import functools
-
     @functools.wraps(func)
     def wrapper(path, *args, **kwargs):
         try:

@@ -35,9 +35,10 @@ METRES_PER_MILE = 1609.344
 LITRES_PER_US_GALLON = 3.785411784
 
 
-def fuel_economy(fuel_l: float, distance_m: float) -> tuple[float | None, float | None]:
-    """(L/100 km, US mpg) of ``fuel_l`` litres over ``distance_m`` metres: L/100 km None without
-    distance, mpg None without fuel (infinite)."""
+def fuel_economy(fuel_g: float, density_kg_l: float, distance_m: float) -> tuple[float | None, float | None]:
+    """(L/100 km, US mpg) of ``fuel_g`` grams of a fuel of ``density_kg_l`` over ``distance_m``
+    metres: L/100 km None without distance, mpg None without fuel (infinite)."""
+    fuel_l = fuel_g / (density_kg_l * 1000.0)
     l_per_100km = 100.0 * fuel_l / (distance_m / 1000.0) if distance_m > 0 else None
     mpg = (distance_m / METRES_PER_MILE) / (fuel_l / LITRES_PER_US_GALLON) if fuel_l > 0 else None
     return l_per_100km, mpg
@@ -415,7 +416,7 @@ def compute(run: RunData) -> AnalysisResult:
             res.fuel_density_kg_l, res.fuel_density_source = GASOLINE_DENSITY_KG_L, "default"
         res.fuel_l = res.fuel_g / (res.fuel_density_kg_l * 1000.0)
         if res.distance_m is not None and res.distance_m > 0:
-            res.fuel_l_per_100km, res.mpg_us = fuel_economy(res.fuel_l, res.distance_m)
+            res.fuel_l_per_100km, res.mpg_us = fuel_economy(res.fuel_g, res.fuel_density_kg_l, res.distance_m)
             if res.mpg_us is None:
                 na["mpg_us"] = "no fuel used (infinite)"
         else:
@@ -462,7 +463,7 @@ def compute(run: RunData) -> AnalysisResult:
         res.soc_flagged = corr.flagged
         if res.distance_m and res.distance_m > 0 and res.fuel_density_kg_l:
             res.fuel_soc_corrected_l_per_100km, res.mpg_us_soc_corrected = fuel_economy(
-                res.fuel_soc_corrected_g / (res.fuel_density_kg_l * 1000.0), res.distance_m)
+                res.fuel_soc_corrected_g, res.fuel_density_kg_l, res.distance_m)
     else:
         na["fuel_soc_corrected_g"] = ("needs fuel, the battery (ledger or SOC), the vehicle's parameters and the "
                                       "joint states (the plant's marginal cost at the run's operating points)")

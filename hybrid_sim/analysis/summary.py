@@ -20,8 +20,7 @@ __all__ = ["able_mask", "economy", "result_from_summary", "short_stays", "summar
 def economy(p: Any, fuel_g: float, distance_m: float) -> tuple[float, float]:
     """(L/100 km, US mpg) of ``fuel_g`` grams of the vehicle ``p``'s fuel over ``|distance_m|``
     metres (inf where undefined)."""
-    litres = fuel_g / (p.engine.fuel_density_kg_per_l * 1000.0)
-    l100, mpg = fuel_economy(litres, abs(distance_m))
+    l100, mpg = fuel_economy(fuel_g, p.engine.fuel_density_kg_per_l, abs(distance_m))
     return (np.inf if l100 is None else l100), (np.inf if mpg is None else mpg)
 
 
@@ -116,7 +115,7 @@ def result_from_summary(s: dict[str, Any], bag: str = "") -> AnalysisResult:
         res.battery_energy_source = "ledger" if ledger and "battery_chemical_j" in ledger else "soc"
         res.fuel_soc_corrected_g = s["fuel_g_soc_corrected"]
         res.fuel_soc_corrected_l_per_100km, res.mpg_us_soc_corrected = fuel_economy(
-            s["fuel_g_soc_corrected"] / (s["fuel_density_kg_l"] * 1000.0), s["distance_m"])
+            s["fuel_g_soc_corrected"], s["fuel_density_kg_l"], s["distance_m"])
     loop = s.get("loop") or {}
     res.loop_overruns, res.loop_steps, res.loop_mode = loop.get("overruns"), loop.get("steps"), loop.get("mode")
     return res

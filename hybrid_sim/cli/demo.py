@@ -313,12 +313,8 @@ def main(args: argparse.Namespace) -> int:
     code = _completeness(bag)
     if args.no_summary:
         return code
-    try:
-        from hybrid_sim.analysis import analyze_bag
-        from hybrid_sim.analysis import format_summary
-    except ImportError as exc:
-        print(f"demo: no summary: the analysis is not available ({exc}); the bag is at {bag}", file=sys.stderr)
-        return 0
+    from hybrid_sim.analysis import analyze_bag, format_summary
+
     try:
         print(format_summary(analyze_bag(bag)))
     except Exception as exc:  # noqa: BLE001 - the run itself succeeded; say why there is no table

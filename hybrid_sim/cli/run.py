@@ -130,11 +130,10 @@ def main(args: argparse.Namespace) -> int:
         except BagError as exc:
             return _fail(str(exc))
     try:
-        sink = writer
         if args.soc_balance:
             result = soc_balanced(params, cycle, settings=settings, progress=progress, **step)
         else:
-            result = run_headless(params, cycle, settings=settings, soc0=args.soc0, sink=sink, progress=progress,
+            result = run_headless(params, cycle, settings=settings, soc0=args.soc0, sink=writer, progress=progress,
                                   trajectory=trajectory, **step)
     except ModelError as exc:
         return _fail(str(exc).splitlines()[0])

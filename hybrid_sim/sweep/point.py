@@ -70,14 +70,12 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
             warnings.simplefilter("ignore")  # plausibility warnings: the point's row says what it ran
             params = load_params(inputs["vehicle"], overrides=overrides or None)
         settings = _settings(inputs.get("strategy"))
-        sink = None
         if bag_dir is not None:
             from hybrid_sim.sim.headless import BagSink
 
             writer = BagSink(Path(bag_dir) / point_id, params, settings)
-            sink = writer
         result = run_headless(params, inputs["cycle"], settings=settings, soc0=inputs.get("soc0"), dt_s=inputs["dt"],
-                              sink=sink)
+                              sink=writer)
         row.update(figures(result.summary))
     except Exception as exc:  # noqa: BLE001 - every failure of a point is that point's row
         row["status"], row["error"] = STATUS_ERROR, error_text(exc)
