@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_sim.control.regimes import Regime
+from hybrid_sim.control.regimes import REGIME_CODE, REGIMES, Regime
 
 from .metrics import AnalysisResult, fuel_economy, ledger_figures, regime_times
 from .performance import OVERSPEED_MEMBERS, max_speeds_rad_s, overspeed_seconds, performance_figures
@@ -24,9 +24,10 @@ def economy(p: Any, fuel_g: float, distance_m: float) -> tuple[float, float]:
     return (np.inf if l100 is None else l100), (np.inf if mpg is None else mpg)
 
 
-def summarize(p: Any, cycle: Any, series: dict[str, np.ndarray], regimes: list[str], dt_s: float) -> dict[str, Any]:
+def summarize(p: Any, cycle: Any, series: dict[str, np.ndarray], codes: np.ndarray, dt_s: float) -> dict[str, Any]:
     """Distance, fuel (g, L/100 km, US mpg), SOC start/end, time per regime (as a bag's, to the
-    last sample), speed error, transitions of a run sampled every ``dt_s`` (the control period), s."""
+    last sample), speed error, transitions of a run sampled every ``dt_s`` (the control period), s;
+    ``codes``: each sample's regime, its index in ``control.regimes.REGIMES`` (int64)."""
     dist = float(series["distance_m"][-1])
     fuel_g = float(series["fuel_g"][-1])
     density = p.engine.fuel_density_kg_per_l
@@ -34,13 +35,13 @@ def summarize(p: Any, cycle: Any, series: dict[str, np.ndarray], regimes: list[s
     err = series["target_mps"] - series["speed_mps"]
     sat = series["saturated"] > 0.5
     able = able_mask(sat, int(round(3.0 / dt_s)))
-    codes, names = _codes(regimes)
+    names = [rg.value for rg in REGIMES]
     changed = codes[1:] != codes[:-1]
     changes = np.flatnonzero(np.concatenate(([True], changed))) if len(codes) else np.zeros(0, dtype=np.int64)
     t_s = series["t_s"]
     times, entries = regime_times(t_s[changes], [names[c] for c in codes[changes].tolist()], float(t_s[-1]))
     transitions = len(changes) - 1
-    start = names.index(Regime.ENGINE_START.value) if Regime.ENGINE_START.value in names else -1
+    start = REGIME_CODE[Regime.ENGINE_START]
     short = short_stays(codes, changes, dt_s, start)
     speeds = {name: series[f"omega_{name}"] for name in OVERSPEED_MEMBERS}
     return {
@@ -87,13 +88,6 @@ def short_stays(codes: np.ndarray, changes: np.ndarray, dt_s: float, excepted: i
     lengths = np.diff(np.concatenate((changes, [len(codes)])))[1:-1]
     durations = np.cumsum(np.full(int(lengths.max()), dt_s))  # durations[n - 1]: n samples
     return int(np.count_nonzero((durations[lengths - 1] < 1.0) & (codes[changes[1:-1]] != excepted)))
-
-
-def _codes(regimes: list[str]) -> tuple[np.ndarray, list[str]]:
-    """The regime sequence as small ints (int64 array) and the names they stand for."""
-    index: dict[str, int] = {}
-    codes = np.fromiter((index.setdefault(rg, len(index)) for rg in regimes), np.int64, len(regimes))
-    return codes, list(index)
 
 
 def result_from_summary(s: dict[str, Any], bag: str = "") -> AnalysisResult:

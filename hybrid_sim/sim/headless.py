@@ -27,6 +27,7 @@ from hybrid_sim.interface.encoder import Encoder
 from hybrid_sim.interface.messages import battery_message, command_efforts, joint_state_message
 from hybrid_sim.control.controller import Controller, ControllerSettings
 from hybrid_sim.control.observation import observation_from_messages
+from hybrid_sim.control.regimes import REGIME_CODE, REGIMES
 from hybrid_sim.cycles import Cycle, load_cycle
 from hybrid_sim.sim.loop import LoopConfig, PowertrainLoop
 
@@ -130,7 +131,8 @@ class RunResult:
     """A finished run: the summary (a flat dict of numbers), time series at the control rate and the
     command sequence (for comparisons with a ROS run): ``command_stamps_ns`` (int64, the stamp of
     the state each command answers) and ``command_efforts`` (float, one row per command in the
-    order of ``topics.COMMAND_NAMES``), or as a list, :attr:`commands`."""
+    order of ``topics.COMMAND_NAMES``), or as a list, :attr:`commands`; ``regime_codes`` (int64,
+    each period's regime as its index in ``control.regimes.REGIMES``), or as names, :attr:`regimes`."""
 
     vehicle: str
     cycle: str
@@ -138,8 +140,14 @@ class RunResult:
     series: dict[str, np.ndarray] = field(repr=False)
     command_stamps_ns: np.ndarray = field(repr=False)
     command_efforts: np.ndarray = field(repr=False)
-    regimes: list[str] = field(repr=False)
+    regime_codes: np.ndarray = field(repr=False)
     wall_s: float = 0.0
+
+    @cached_property
+    def regimes(self) -> list[str]:
+        """Each control period's regime name."""
+        names = [r.value for r in REGIMES]
+        return [names[code] for code in self.regime_codes.tolist()]
 
     @cached_property
     def commands(self) -> list[tuple[int, tuple[float, ...]]]:
@@ -211,13 +219,13 @@ def run_headless(
         s = loop.state
     cols: dict[str, list[float]] = {k: [] for k in SERIES_KEYS}
     col_appends = tuple(cols[k].append for k in SERIES_KEYS)
-    regimes: list[str] = []
+    regime_codes: list[int] = []
     stamps: list[int] = []
     effort_rows: list[list[float]] = []
     clamped: Counter[str] = Counter()
     lim = _Limits(p)
     next_progress = 0.0
-    last_regime: str | None = None
+    last_regime: int | None = None
     enc = Encoder(p) if sink is not None else None
     diagnostics_every = max(1, round(config.publish_rate_hz / topics.DIAGNOSTICS_RATE_HZ))
     while True:
@@ -231,8 +239,8 @@ def run_headless(
         efforts = command_efforts(cmd)
         stamps.append(stamp_ns)
         effort_rows.append(efforts)
-        regime = out.regime.value
-        regimes.append(regime)
+        regime = REGIME_CODE[out.regime]
+        regime_codes.append(regime)
         if sink is not None and enc is not None and recording:
             _send_answer(sink, enc, stamp_ns, enc.regime(out) if regime != last_regime else None, out,
                          enc.torque_cmd(cmd, stamp_ns))
@@ -253,17 +261,18 @@ def run_headless(
             clamped.update(s.clamped)
     series = {k: np.asarray(v) for k, v in cols.items()}
     efforts_array = np.array(effort_rows, dtype=float).reshape(-1, len(topics.COMMAND_NAMES))
-    return _result(p, c, series, regimes, np.array(stamps, dtype=np.int64), efforts_array, clamped, lim.ratios, s,
-                   loop, dt_s, control_rate_hz, wall0)
+    return _result(p, c, series, np.array(regime_codes, dtype=np.int64), np.array(stamps, dtype=np.int64), efforts_array,
+                   clamped, lim.ratios, s, loop, dt_s, control_rate_hz, wall0)
 
 
-def _result(p, c, series, regimes, stamps, efforts, clamped, ratios, s, loop, dt_s, control_rate_hz, wall0) -> RunResult:
-    """The finished run: its summary from the series, the final state and the loop's counters;
-    ``stamps`` (int64 ns) and ``efforts`` (one row each): the commands."""
+def _result(p, c, series, regime_codes, stamps, efforts, clamped, ratios, s, loop, dt_s, control_rate_hz,
+            wall0) -> RunResult:
+    """The finished run: its summary from the series, the regimes (codes), the final state and the
+    loop's counters; ``stamps`` (int64 ns) and ``efforts`` (one row each): the commands."""
     wall = time.perf_counter() - wall0
     from hybrid_sim.analysis.summary import summarize
 
-    summary = summarize(p, c, series, regimes, 1.0 / control_rate_hz)
+    summary = summarize(p, c, series, regime_codes, 1.0 / control_rate_hz)
     summary["ledger_j"] = {k: float(v) for k, v in s.ledger.items()}
     summary["clamped_steps"] = dict(clamped)
     summary["limit_ratio_max"] = ratios
@@ -271,19 +280,18 @@ def _result(p, c, series, regimes, stamps, efforts, clamped, ratios, s, loop, dt
     summary["dt_s"] = dt_s
     summary.update(soc_correction_of(p, series, summary).as_dict())
     summary["wall_s"] = wall
-    return RunResult(p.name, c.name, summary, series, stamps, efforts, regimes, wall)
+    return RunResult(p.name, c.name, summary, series, stamps, efforts, regime_codes, wall)
 
 def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = None) -> tuple[
-        dict[str, Any], list[str], np.ndarray, np.ndarray, Counter[str], dict[str, float], Any] | int:
+        dict[str, Any], np.ndarray, np.ndarray, np.ndarray, Counter[str], dict[str, float], Any] | int:
     """The periods of a run in the compiled closed loop (:mod:`hybrid_sim.sim.compiled`): the same
-    floats as the loop of :func:`run_headless`. Returns (series, regimes, command stamps and efforts, clamped, limit
+    floats as the loop of :func:`run_headless`. Returns (series, regime codes, command stamps and efforts, clamped, limit
     ratios, final state), or, if the gate refused a command, the number of first periods whose
     messages ``sink`` was given (the Python path then runs from the start, with the same floats, and
     gives the sink the messages of the periods after those). With a ``sink`` the loop records every
     period and :class:`_BagThread` gives the sink the messages of the Python loop, a block of
     :data:`BAG_BLOCK_PERIODS` periods as soon as the loop has recorded them."""
     from hybrid_sim.control import kernel as ck
-    from hybrid_sim.control.regimes import REGIMES
     from hybrid_sim.model import Command
     from hybrid_sim.model.powertrain import CLAMP_NAMES
     from hybrid_sim.sim import compiled as cl
@@ -353,11 +361,9 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
     for rank, (name, bit) in sorted(enumerate(CLAMP_NAMES), key=lambda e: (first[e[1][0]], e[0])):
         if first[name] >= 0:
             clamped[name] = int(counters[cl.N_CLAMP_BITS + bit.bit_length() - 1])
-    names = tuple(r.value for r in REGIMES)
-    regimes = [names[code] for code in regime_codes.tolist()]
     cols = dict(zip(SERIES_KEYS, series))
     stamps = np.arange(n, dtype=np.int64) * config.period_ns
-    return cols, regimes, stamps, efforts, clamped, dict(zip(_Limits.NAMES, ratios.tolist())), s
+    return cols, regime_codes, stamps, efforts, clamped, dict(zip(_Limits.NAMES, ratios.tolist())), s
 
 
 def _without_gc(build: Callable[[], Any]) -> Any:
@@ -456,7 +462,6 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
     once (the encoder's ``*_rows``), but ``/diagnostics`` (1 Hz, strings) and
     ``/controller/regime`` (on a change) per message."""
     from hybrid_sim.bag.writer import MessageArrays
-    from hybrid_sim.control.regimes import REGIMES
     from hybrid_sim.interface.messages import (battery_columns, battery_values, fuel_columns, fuel_vector, joint_arrays,
                                                joint_columns, ledger_arrays, ledger_columns, ledger_values)
     from hybrid_sim.sim import compiled as cl

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hybrid_sim.analysis.summary import able_mask, summarize
-from hybrid_sim.control.regimes import Regime
+from hybrid_sim.control.regimes import REGIME_CODE, Regime
 from hybrid_sim.model import load_params
 
 EV, START, SPLIT, REGEN = (Regime.EV_LAUNCH.value, Regime.ENGINE_START.value, Regime.POWER_SPLIT.value,
@@ -50,7 +50,8 @@ def series_of(regimes: list[str], saturated: np.ndarray, dt_s: float, seed: int 
 def figures(regimes, saturated, dt_s):
     p = load_params("prius_gen4")
     cycle = type("C", (), {"name": "hand-built"})()
-    s = summarize(p, cycle, series_of(regimes, saturated, dt_s), regimes, dt_s)
+    codes = np.array([REGIME_CODE[Regime(rg)] for rg in regimes], dtype=np.int64)
+    s = summarize(p, cycle, series_of(regimes, saturated, dt_s), codes, dt_s)
     err = series_of(regimes, saturated, dt_s)["target_mps"] - series_of(regimes, saturated, dt_s)["speed_mps"]
     return s, err
 
