@@ -9,9 +9,12 @@ period). Without it the ROS graph is needed: use
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
+import gc
 import json
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 from hybrid_sim.cli import fail
@@ -65,13 +68,30 @@ def load_cycle_and_vehicle(args: argparse.Namespace, fail):
 _fail = functools.partial(fail, "run")
 
 
+@contextlib.contextmanager
+def _imports_frozen() -> Iterator[None]:
+    """The cyclic garbage collector paused during the run's imports (numpy's and numba's set-up:
+    ~10⁵ long-lived objects, ~400 of them garbage), which are then frozen (``gc.freeze``): the later
+    collections, the interpreter's at exit included, do not scan them again. ~0.1 s of a headless
+    process's CPU (benchmarks/README.md, session 9)."""
+    paused = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.freeze()
+        if paused:
+            gc.enable()
+
+
 def main(args: argparse.Namespace) -> int:
     if not args.headless:
         print("hybrid-sim run: without --headless this needs the ROS graph; use `hybrid-sim demo` for the "
               "lockstep ROS run, or add --headless to run in-process.", file=sys.stderr)
         return 2
-    from hybrid_sim.model import ModelError
-    from hybrid_sim.sim.headless import run_headless, soc_balanced
+    with _imports_frozen():
+        from hybrid_sim.model import ModelError
+        from hybrid_sim.sim.headless import run_headless, soc_balanced
 
     if args.soc0 is not None and not (0.0 < args.soc0 < 1.0):
         return _fail(f"--soc0 must be between 0 and 1, got {args.soc0}")

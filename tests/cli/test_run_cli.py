@@ -79,3 +79,16 @@ def test_bad_csv_line_named(tmp_path: Path):
     p.write_text("time_s,speed_mps\n0,0\n1,2\n1,3\n")
     r = run("--headless", "--cycle", str(p))
     assert r.returncode == 2 and "line 4" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_headless_run_freezes_its_imports_and_keeps_the_collector_on():
+    """`run --headless` pauses the cyclic collector during its imports and freezes what they made
+    (gc.freeze), so later collections skip numba's objects; the collector is on again after."""
+    code = ("import gc, json, sys; from hybrid_sim.cli import main; "
+            "rc = main(['run', '--headless', '--quiet', '--json', '--cycle', 'udds', '--window', '0', '2']); "
+            "print(json.dumps([rc, gc.get_freeze_count(), gc.isenabled()]))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    rc, frozen, enabled = json.loads(r.stdout.splitlines()[-1])
+    assert rc == 0 and enabled is True
+    assert frozen > 50_000  # numba's and numpy's set-up
