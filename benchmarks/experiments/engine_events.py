@@ -12,9 +12,11 @@ MG1's i·M3 on the ring, not B·α, so the crank pushes the car); stop = the bat
 ``Allocator.start_energy_j`` at the ring speed and ``event_energy_j`` of the spin-down from the
 running speed (``stop_energy_j`` at the crank's target), with their kinetic part
 (``kinetic_change_j``, eq. 30). ``--engine-speed``: the engine runs at that speed (rad/s) instead
-of the crank's target. No rclpy; about 5 s per speed.
+of the crank's target. ``--spin-down-accel``: the stop's deceleration limit, rad/s² (default: the
+allocation's choice, ``Allocator.least_energy_spin_down``). No rclpy; about 5 s per speed.
 
     python benchmarks/experiments/engine_events.py [--vehicles prius_gen2 prius_gen4] [--speeds 0 30 50 70]
+        [--engine-speed W] [--spin-down-accel A]
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ def main() -> int:
     ap.add_argument("--dt", type=float, default=1e-3, help="physics step, s")
     ap.add_argument("--engine-speed", type=float, default=None,
                     help="the running engine's speed, rad/s (default: the crank's target, firing × overshoot)")
+    ap.add_argument("--spin-down-accel", type=float, default=0.0,
+                    help="the stop's deceleration limit, rad/s² (0: the allocation's least-energy choice)")
     a = ap.parse_args()
 
     from hybrid_sim.control.allocation import AllocationParams, Allocator
@@ -49,10 +53,12 @@ def main() -> int:
     print(f"load average {os.getloadavg()[0]:.2f}, dt {a.dt} s; energies in J (battery terminals; model's kinetic part in brackets)")
     print("| vehicle | km/h | ring rad/s | EV W | start: plant | model (kinetic) | stop: plant | model (kinetic) |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
-    settings = ControllerSettings(energy=EnergyParams(strategy="dp"))
+    params = AllocationParams(spin_down_accel_rad_s2=a.spin_down_accel)
+    settings = ControllerSettings(energy=EnergyParams(strategy="dp"), allocation=params)
     for vehicle in a.vehicles:
         p = load_params(vehicle)
-        al = Allocator(p, Limits(p, LimitParams()), AllocationParams())
+        al = Allocator(p, Limits(p, LimitParams()), params)
+        print(f"{vehicle}: spin-down at most {al.spin_down_accel_rad_s2:g} rad/s²")
         m_eq = equivalent_mass_kg(p)
         w_crank = p.engine.firing_speed_rad_s * AllocationParams().crank_overshoot
         w_run = a.engine_speed or w_crank

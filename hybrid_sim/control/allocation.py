@@ -9,7 +9,9 @@ Q1 = M1 + (1+i)·M3 and Q4 = M4 − i·M3 (eq. 11), holding the carrier steady (
     M4 = T_ring − M1·i/(1+i)   (MG2 fills the rest)
 
 A carrier speed loop adds (Q1_loop)/(1+i) to M3 so MG1 also sets the engine speed; MG2 compensates
-whatever MG1 puts on the ring (M4 = T_ring + i·M3), so the wheels get the driver's torque.
+whatever MG1 puts on the ring (M4 = T_ring + i·M3), so the wheels get the driver's torque; while
+the unfuelled engine is cranked or pulled down at α, also the carrier's inertial coupling on the
+ring (M4 += −B·α, eq. 32; B of the kinetic energy, eq. 30).
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ class AllocationParams:
     lock_sync_rad_s: float = 4.0              # engage the sun lock when |omega_MG1| is below this
     regen_full_speed_mps: float = 2.5         # full regeneration above this speed ...
     regen_zero_speed_mps: float = 0.8         # ... none below this one (friction takes over)
+    spin_down_accel_rad_s2: float = 0.0       # a stop's deceleration limit; 0: the one of least energy (Allocator)
 
     def validate(self) -> None:
         for name in self.__dataclass_fields__:
@@ -56,6 +59,11 @@ class AllocationParams:
                 raise ValueError(f"allocation parameter {name} must be finite and >= 0, got {v!r}")
         if self.regen_zero_speed_mps >= self.regen_full_speed_mps:
             raise ValueError("allocation parameter regen_zero_speed_mps must be below regen_full_speed_mps")
+
+
+SPIN_DOWN_CANDIDATES_RAD_S2 = (20.0, 30.0, 45.0, 60.0, 90.0, 120.0, 180.0, 250.0, 350.0, 500.0, 700.0, 1000.0)  # assumed grid
+STOP_RING_SPEEDS = (0.0, 0.25, 0.5, 0.75, 1.0)  # shares of the highest ring speed in EV (assumed grid)
+STOP_ENGINE_SPEEDS = (1.0, 1.5, 2.0)  # running speeds before a stop, × the crank's target (assumed grid)
 
 
 class Allocation(NamedTuple):  # immutable; built every control period (cheaper than a frozen dataclass)
@@ -103,7 +111,9 @@ class Allocator:
         )
         self.b_coupling = p.mass.b  # the carrier–ring coupling B of the kinetic energy (eq. 30), kg·m²
         self.max_brake_nm = p.vehicle.max_brake_torque_nm
-        self.AK = ck.fields_array(params, ck.ALLOCATION_FIELDS, self.j_carrier, self.lock_ratio)
+        self.spin_down_accel_rad_s2 = params.spin_down_accel_rad_s2 or self.least_energy_spin_down()
+        self.AK = ck.fields_array(params, ck.ALLOCATION_FIELDS, self.j_carrier, self.lock_ratio, self.b_coupling,
+                                  self.spin_down_accel_rad_s2)
         self.AX = ck.as_array([0.0] * ck.N_AX)
         self.AO = ck.as_array([0.0] * ck.N_ALLOC)
         self._obs = ck.as_array([0.0] * ck.N_OBS)
@@ -159,28 +169,40 @@ class Allocator:
         """Speed, rad/s, a start hands over at: firing × overshoot (or the engine-off speed above it)."""
         return max(self.engine_off_speed(omega_ring), self.eng.firing_speed_rad_s * self.a.crank_overshoot)
 
-    def event_energy_j(self, omega_ring: float, w_from: float, w_to: float, n: int = 200, *, electric: bool = True) -> float:
+    def event_energy_j(self, omega_ring: float, w_from: float, w_to: float, n: int = 200, *, electric: bool = True,
+                       spin_down_accel: float | None = None) -> float:
         """Battery energy, J, of taking the unfuelled engine from ``w_from`` to ``w_to`` (rad/s)
         with the ring held at ``omega_ring``: up at the crank acceleration, down as the spin-down
-        (``stop_energy_j``). On the carrier, Q1 = A·α + T_friction (eq. 32 with ω̇4 = 0; A, B of
-        the kinetic energy, eq. 30), M3 = Q1/(1+i); the ring needs i·M3 − B·α more (eq. 11, 32),
-        from MG2 at speed (its electric power with that torque less that at none), from the brake
-        at rest. Both machines' electric powers from their loss maps; the energy's mechanical part
-        is ``kinetic_change_j`` plus the friction's work. ``electric`` False: the machines'
-        mechanical work in place of their electric energy (no losses)."""
-        a, e, i, k2 = self.a, self.eng, self.i, self.k2
+        (``stop_energy_j``; at most ``spin_down_accel`` rad/s², default the allocation's). On the
+        carrier, Q1 = A·α + T_friction (eq. 32 with ω̇4 = 0; A, B of the kinetic energy, eq. 30),
+        M3 = Q1/(1+i); the ring needs i·M3 − B·α more (eq. 11, 32), from MG2 at speed (its electric
+        power with that torque less that at none), from the brake at rest. Both machines' electric
+        powers from their loss maps; the energy's mechanical part is ``kinetic_change_j`` plus the
+        friction's work. ``electric`` False: the machines' mechanical work in place of their
+        electric energy (no losses)."""
         if w_to == w_from:  # the engine spun unfuelled (above MG1's speed limit): no event
             return 0.0
+        power, steps, _, _ = self._event_profile(omega_ring, w_from, w_to, n, electric, spin_down_accel)
+        energy = 0.0
+        for x in (power * steps).tolist():  # in order, as a time integral
+            energy += x
+        return energy
+
+    def _event_profile(self, omega_ring: float, w_from: float, w_to: float, n: int, electric: bool,
+                       spin_down_accel: float | None):
+        """``event_energy_j``'s n steps: (battery power W, duration s, MG1 torque N·m, MG1 speed rad/s)."""
+        a, e, i, k2 = self.a, self.eng, self.i, self.k2
         if w_to > w_from:
             speeds = w_from + (np.arange(n) + 0.5) * (w_to - w_from) / n
             alphas = np.full(n, a.crank_accel_rad_s2)
             steps = (w_to - w_from) / n / alphas
             hold = np.where(speeds < 1.0, e.hold_capacity_nm, 0.0)
         else:  # ω̇ = −min(a_max, kp·(ω − w_to)) down to w_to + engine_stopped_rad_s
+            a_max = self.spin_down_accel_rad_s2 if spin_down_accel is None else spin_down_accel
             w_end = w_to + min(a.engine_stopped_rad_s, w_from - w_to)
             dw = (w_from - w_end) / n
             speeds = w_from - (np.arange(n) + 0.5) * dw
-            alphas = -np.minimum(a.engine_accel_max_rad_s2, a.spin_down_kp_per_s * (speeds - w_to))
+            alphas = -np.minimum(a_max, a.spin_down_kp_per_s * (speeds - w_to))
             steps = dw / -alphas
             hold = np.zeros(n)
         m3 = (self.j_carrier * alphas + e.friction_torque_nm(speeds) + hold) / (1.0 + i)
@@ -190,10 +212,39 @@ class Allocator:
             w2 = np.full(n, omega_ring * k2)
             m2 = (i * m3 - self.b_coupling * alphas) / k2
             power = power + (self.mg2.electric_power_w(w2, m2) - self.mg2.electric_power_w(w2, 0.0 * w2) if electric else w2 * m2)
-        energy = 0.0
-        for x in (power * steps).tolist():  # in order, as a time integral
-            energy += x
-        return energy
+        return power, steps, m3, w3
+
+    def least_energy_spin_down(self) -> float:
+        """The stop's deceleration limit, rad/s², of least battery energy in ``event_energy_j``:
+        of the candidates SPIN_DOWN_CANDIDATES_RAD_S2 within MG1's torque limit and the battery's
+        discharge limit (at SOC 0.60, assumed) over every step, the one whose stops sum to the
+        least over STOP_RING_SPEEDS × STOP_ENGINE_SPEEDS (from the engine-off speed floor's ring
+        speeds in EV; assumed grids). Friction's work falls with a harder pull, the machines'
+        losses rise with it (docs/control.md, "Engine starts and stops")."""
+        _, p_hi = self.lim.battery_limits_w(0.6)
+        w_crank = self.eng.firing_speed_rad_s * self.a.crank_overshoot
+        w4_max = self.mg1.max_speed_rad_s * self.lim.p.mg1_speed_margin / self.i  # engine_off_speed_floor's zero
+        best, best_energy = SPIN_DOWN_CANDIDATES_RAD_S2[0], math.inf
+        for accel in SPIN_DOWN_CANDIDATES_RAD_S2:
+            total = 0.0
+            for share in STOP_RING_SPEEDS:
+                w4 = share * w4_max
+                w_off = self.engine_off_speed(w4)
+                for factor in STOP_ENGINE_SPEEDS:
+                    w_run = factor * w_crank
+                    if w_run <= w_off:
+                        continue
+                    power, steps, m3, w3 = self._event_profile(w4, w_run, w_off, 200, True, accel)
+                    lo = np.array([self.lim.mg_limits(self.mg1, w)[0] for w in w3.tolist()])
+                    if np.any(m3 < lo) or np.any(power > p_hi):
+                        total = math.inf
+                        break
+                    total += float(np.sum(power * steps))
+                if total == math.inf:
+                    break
+            if total < best_energy:
+                best, best_energy = accel, total
+        return float(best)
 
     def regen_fade(self, speed: float) -> float:
         """Share of the braking MG2 may regenerate at this speed, m/s (friction takes over when slow)."""

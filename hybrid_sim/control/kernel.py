@@ -82,14 +82,14 @@ SX_INTEGRAL = 12  # integral of the SOC error over time, s
 SX_STOP_DECEL = 13  # the deceleration of the stop the SOC target leaves room for, m/s²
 N_SX = 14
 
-# ---- AK: allocation (ALLOCATION_FIELDS of AllocationParams, then two plant facts)
+# ---- AK: allocation (ALLOCATION_FIELDS of AllocationParams, three plant facts, the stop's deceleration limit)
 ALLOCATION_FIELDS = ("engine_speed_kp_per_s", "engine_speed_ki_per_s2", "crank_accel_rad_s2", "engine_accel_max_rad_s2",
                      "crank_overshoot", "spin_down_kp_per_s", "engine_stopped_rad_s", "lock_sync_rad_s",
                      "regen_full_speed_mps", "regen_zero_speed_mps")
 A_KP, A_KI, A_CRANK_ACCEL, A_ACCEL_MAX, A_CRANK_OVERSHOOT, A_SPIN_DOWN_KP = 0, 1, 2, 3, 4, 5
 A_STOPPED, A_LOCK_SYNC, A_REGEN_FULL, A_REGEN_ZERO = 6, 7, 8, 9
-A_J_CARRIER, A_LOCK_RATIO = 10, 11
-N_AK = 12
+A_J_CARRIER, A_LOCK_RATIO, A_B_COUPLING, A_SPIN_DOWN_ACCEL = 10, 11, 12, 13
+N_AK = 14
 
 # ---- AX: allocation state
 AX_INTEGRAL, AX_W_REF, AX_HAS_W_REF, AX_LOCK_ENGAGED = 0, 1, 2, 3
@@ -742,18 +742,22 @@ def alloc_electric(LK, AK, AX, regime, obs, wheel_nm, hold, hold_brake_nm, dt, o
     if floor > 0.0:
         floor += 10.0
     m3 = 0.0
+    ring_inertial = 0.0  # −B·α: the ring torque that holds the ring while the carrier accelerates at α (eq. 32)
     w_e = obs[O_W_ENGINE]
     if floor > 0.0 or w_e > AK[A_STOPPED]:
         target = floor
-        gain = AK[A_SPIN_DOWN_KP] if floor == 0.0 else AK[A_KP]
+        stopping = floor == 0.0
+        gain = AK[A_SPIN_DOWN_KP] if stopping else AK[A_KP]
         j = AK[A_J_CARRIER]
         q1 = j * gain * (target - w_e)
-        q_max = j * AK[A_ACCEL_MAX]
+        q_max = j * (AK[A_SPIN_DOWN_ACCEL] if stopping else AK[A_ACCEL_MAX])
         q1 = py_min(q_max, py_max(-q_max, q1))
-        m3, _ = _mg1(LK, AX, obs[O_W_MG1], (q1 + engine_friction_nm(LK, L_E_C0, w_e)) / (1.0 + i))
+        friction = engine_friction_nm(LK, L_E_C0, w_e)
+        m3, _ = _mg1(LK, AX, obs[O_W_MG1], (q1 + friction) / (1.0 + i))
+        ring_inertial = -AK[A_B_COUPLING] * ((1.0 + i) * m3 - friction) / j
     else:
         alloc_reset_loop(AX)
-    t_ring = wheel_nm / it
+    t_ring = wheel_nm / it + ring_inertial
     brake = 0.0
     regen = 0.0
     v = obs[O_SPEED]
@@ -768,7 +772,7 @@ def alloc_electric(LK, AK, AX, regime, obs, wheel_nm, hold, hold_brake_nm, dt, o
         _, hi = mg_limits(LK, L_M2, obs[O_W_MG2])
         t_ring = py_min(t_ring, hi * k2 * regen_fade(AK, v))
     m3, m2, bus = _fit_battery(LK, AX, obs[O_W_MG1], obs[O_W_MG2], obs[O_SOC], m3, t_ring)
-    ring_out = m2 * k2 - i * m3
+    ring_out = m2 * k2 - i * m3 - ring_inertial
     delivered = ring_out * it
     max_brake = LK[L_V_MAX_BRAKE]
     if not hold:
@@ -791,13 +795,14 @@ def alloc_engine_start(LK, AK, AX, obs, wheel_nm, hold, hold_brake_nm, dt, out):
     j = AK[A_J_CARRIER]
     ca = AK[A_CRANK_ACCEL]
     q1 = j * py_min(ca, py_max(-ca, 20.0 * (target - w_e)))
-    m3, _ = _mg1(LK, AX, obs[O_W_MG1],
-                 (q1 + engine_friction_nm(LK, L_E_C0, w_e) + (LK[L_E_HOLD_CAP] if w_e < 1.0 else 0.0)) / (1.0 + i))
-    t_ring = 0.0 if hold else wheel_nm / it
+    resist = engine_friction_nm(LK, L_E_C0, w_e) + (LK[L_E_HOLD_CAP] if w_e < 1.0 else 0.0)
+    m3, _ = _mg1(LK, AX, obs[O_W_MG1], (q1 + resist) / (1.0 + i))
+    ring_inertial = 0.0 if hold else -AK[A_B_COUPLING] * py_max(0.0, (1.0 + i) * m3 - resist) / j  # −B·α (eq. 32)
+    t_ring = 0.0 if hold else wheel_nm / it + ring_inertial
     if AX[AX_HAS_PRED] != 0.0:
         AX[AX_PRED1] = obs[O_W_MG1] + 2.0 * (1.0 + i) * ca * dt
     m3, m2, bus = _fit_battery(LK, AX, obs[O_W_MG1], obs[O_W_MG2], obs[O_SOC], m3, t_ring)
-    delivered = (m2 * k2 - i * m3) * it
+    delivered = (m2 * k2 - i * m3 - ring_inertial) * it
     max_brake = LK[L_V_MAX_BRAKE]
     if hold:
         brake = hold_brake_nm

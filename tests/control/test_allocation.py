@@ -150,9 +150,14 @@ def test_ev_launch_mg2_only(plant):
 def test_ev_pulls_a_spinning_engine_down_and_mg2_compensates(plant):
     p, lim = plant
     al = Allocator(p, lim, AllocationParams())
+    g = p.gear
     a = al.electric(Regime.EV_LAUNCH, make_obs(p, 10.0, 150.0), 400.0, False, 1500.0, DT)
     assert a.engine_nm == 0.0 and a.mg1_nm < 0.0                # MG1 decelerates the carrier
-    assert ring_torque(p, a) * p.gear.final_ratio == pytest.approx(400.0, rel=1e-6)
+    alpha = ((1.0 + g.i) * a.mg1_nm - p.engine.friction_torque_nm(150.0)) / al.j_carrier
+    assert alpha == pytest.approx(-min(al.spin_down_accel_rad_s2, al.a.spin_down_kp_per_s * 150.0), rel=1e-9)
+    # MG2 holds the ring against MG1's i·M3 and the carrier's deceleration (−B·α, eq. 32): the wheels get the demand
+    assert ring_torque(p, a) == pytest.approx(400.0 / g.final_ratio - al.b_coupling * alpha, rel=1e-6)
+    assert a.wheel_torque_nm == pytest.approx(400.0, rel=1e-6)
 
 
 def test_regen_blending(plant):
@@ -192,7 +197,11 @@ def test_engine_start_cranks_with_mg1_and_mg2_compensates(plant):
     a = al.engine_start(make_obs(p, 10.0, 0.0), 300.0, False, 1500.0, DT)
     assert a.engine_nm == 0.0                                    # no fuel while cranking
     assert (1 + p.gear.i) * a.mg1_nm > p.engine.hold_capacity_nm  # breaks the engine loose
-    assert ring_torque(p, a) * p.gear.final_ratio == pytest.approx(300.0, rel=1e-6)
+    alpha = ((1 + p.gear.i) * a.mg1_nm - p.engine.friction_torque_nm(0.0) - p.engine.hold_capacity_nm) / al.j_carrier
+    assert alpha == pytest.approx(al.a.crank_accel_rad_s2, rel=1e-9)
+    # MG2 holds the ring against MG1's i·M3 and the carrier's acceleration (−B·α, eq. 32): the wheels get the demand
+    assert ring_torque(p, a) == pytest.approx(300.0 / p.gear.final_ratio - al.b_coupling * alpha, rel=1e-6)
+    assert a.wheel_torque_nm == pytest.approx(300.0, rel=1e-6)
     # near the firing speed the cranking torque eases off
     b = al.engine_start(make_obs(p, 10.0, p.engine.firing_speed_rad_s * 1.15), 300.0, False, 1500.0, DT)
     assert abs(b.mg1_nm) < abs(a.mg1_nm)
@@ -278,3 +287,62 @@ def test_engine_start_energy_at_rest_is_the_crank_from_standstill(plant):
     assert al.stop_energy_j(0.0) < 0.0
     w4 = 200.0
     assert al.start_energy_j(w4) < al.start_energy_j(0.0) and al.stop_energy_j(w4) > al.stop_energy_j(0.0)
+
+
+def test_spin_down_friction_work_falls_with_a_harder_pull(plant):
+    """At a constant deceleration α (the limit binding over the whole stop), the machines' mechanical
+    work less eq. 30's kinetic change is the friction's work (c0·ω²/2 + c1·ω³/3 + c2·ω⁴/4) / α from
+    the stopped speed to the running one: a harder pull loses less to friction."""
+    p, _ = plant
+    e = p.engine
+    al = Allocator(p, Limits(p, LimitParams()), AllocationParams(spin_down_kp_per_s=1e9))
+    w_run, w_end = 200.0, AllocationParams().engine_stopped_rad_s
+
+    def work(w):
+        return e.friction_nm * w**2 / 2 + e.friction_nm_per_rad_s * w**3 / 3 + e.friction_nm_per_rad_s2 * w**4 / 4
+
+    for omega_ring in (0.0, 150.0):
+        for alpha in (60.0, 250.0):
+            mechanical = al.event_energy_j(omega_ring, w_run, 0.0, electric=False, spin_down_accel=alpha)
+            friction = mechanical - al.kinetic_change_j(omega_ring, w_run, w_end)
+            assert friction == pytest.approx((work(w_run) - work(w_end)) / alpha, rel=1e-4)
+
+
+def test_spin_down_is_the_least_energy_rate_within_mg1s_torque(plant):
+    """The allocation's stop deceleration (``least_energy_spin_down``): the candidates' stops summed
+    with ``event_energy_j`` over the ring and engine speeds of its grid; every slower candidate costs
+    more, and every faster one asks MG1 for more torque than it has somewhere on the grid (MG1's
+    torque (A·α + T_f)/(1+i) at its speed (1+i)·ω − i·ω4). A value in the parameters overrides it."""
+    from hybrid_sim.control import allocation as alloc
+
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
+    chosen = al.spin_down_accel_rad_s2
+    assert chosen in alloc.SPIN_DOWN_CANDIDATES_RAD_S2
+    g, e, kp = p.gear, p.engine, al.a.spin_down_kp_per_s
+    w_crank = e.firing_speed_rad_s * al.a.crank_overshoot
+    w4_max = p.mg1.max_speed_rad_s * LimitParams().mg1_speed_margin / g.i
+    grid = [(s * w4_max, f * w_crank) for s in alloc.STOP_RING_SPEEDS for f in alloc.STOP_ENGINE_SPEEDS]
+
+    def total(accel):
+        return sum(al.event_energy_j(w4, w_run, al.engine_off_speed(w4), spin_down_accel=accel)
+                   for w4, w_run in grid if w_run > al.engine_off_speed(w4))
+
+    def mg1_exceeded(accel):
+        for w4, w_run in grid:
+            w_off = al.engine_off_speed(w4)
+            for w in np.linspace(w_off + al.a.engine_stopped_rad_s, w_run, 400):
+                m3 = (-al.j_carrier * min(accel, kp * (w - w_off)) + e.friction_torque_nm(w)) / (1 + g.i)
+                if m3 < lim.mg_limits(p.mg1, (1 + g.i) * w - g.i * w4)[0]:
+                    return True
+        return False
+
+    best = total(chosen)
+    assert not mg1_exceeded(chosen)
+    for accel in alloc.SPIN_DOWN_CANDIDATES_RAD_S2:
+        if accel < chosen:
+            assert total(accel) > best
+        elif accel > chosen:
+            assert mg1_exceeded(accel)
+    fixed = Allocator(p, lim, AllocationParams(spin_down_accel_rad_s2=120.0))
+    assert fixed.spin_down_accel_rad_s2 == 120.0

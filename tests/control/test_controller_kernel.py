@@ -68,14 +68,15 @@ def test_parameter_layouts_hold_each_field_at_its_index() -> None:
     from hybrid_sim.model import load_params
 
     p = load_params("prius_gen4")
-    ap = AllocationParams(*(1.0 + k for k in range(9)), 0.5)  # distinct values, regen zero below full
+    ap = AllocationParams(*(1.0 + k for k in range(9)), 0.5, 11.0)  # distinct values, regen zero below full
     al = Allocator(p, Limits(p, LimitParams()), ap)
     slots = {kernel.A_KP: ap.engine_speed_kp_per_s, kernel.A_KI: ap.engine_speed_ki_per_s2,
              kernel.A_CRANK_ACCEL: ap.crank_accel_rad_s2, kernel.A_ACCEL_MAX: ap.engine_accel_max_rad_s2,
              kernel.A_CRANK_OVERSHOOT: ap.crank_overshoot, kernel.A_SPIN_DOWN_KP: ap.spin_down_kp_per_s,
              kernel.A_STOPPED: ap.engine_stopped_rad_s, kernel.A_LOCK_SYNC: ap.lock_sync_rad_s,
              kernel.A_REGEN_FULL: ap.regen_full_speed_mps, kernel.A_REGEN_ZERO: ap.regen_zero_speed_mps,
-             kernel.A_J_CARRIER: al.j_carrier, kernel.A_LOCK_RATIO: al.lock_ratio}
+             kernel.A_J_CARRIER: al.j_carrier, kernel.A_LOCK_RATIO: al.lock_ratio, kernel.A_B_COUPLING: al.b_coupling,
+             kernel.A_SPIN_DOWN_ACCEL: ap.spin_down_accel_rad_s2}
     assert len(al.AK) == kernel.N_AK == len(slots)
     assert {k: float(al.AK[k]) for k in slots} == slots
 
