@@ -26,12 +26,13 @@ Imports nothing of hybrid_sim (``nodes.kernel_cache`` reads it before the model 
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import importlib.util
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar, cast
 
@@ -90,21 +91,33 @@ def cache_dir() -> Path:
     return cache_base() / f"numba-{source_key()}"
 
 
+@contextlib.contextmanager
+def _hidden(module: str) -> Iterator[None]:
+    """``import module`` raises ImportError inside the block, unless it is imported already."""
+    if module in sys.modules:
+        yield
+        return
+    sys.modules[module] = None  # type: ignore[assignment]
+    try:
+        yield
+    finally:
+        del sys.modules[module]
+
+
 @functools.cache
 def _numba() -> Any:
-    """numba, its array-math module imported with ``scipy.linalg`` hidden when not yet imported.
+    """numba, imported with ``coverage`` hidden, and its array-math module with ``scipy.linalg``
+    hidden, each unless imported already.
 
-    That module imports ``scipy.linalg`` (0.13 s of CPU, a quarter of numba's import and set-up
-    before the first call) only to choose how ``np.correlate``/``np.convolve`` compile (BLAS or a plain
-    loop); no kernel calls them. Later imports of ``scipy.linalg`` are unaffected."""
-    import numba
-
-    if "scipy.linalg" not in sys.modules:
-        sys.modules["scipy.linalg"] = None  # type: ignore[assignment]  # `import scipy.linalg...` raises ImportError
-        try:
-            import numba.np.arraymath  # noqa: F401
-        finally:
-            del sys.modules["scipy.linalg"]
+    numba imports ``coverage`` where it is installed (a test tool: 34 ms of a headless process) to
+    report compiled lines to a coverage run, which has imported it before. The array-math module
+    imports ``scipy.linalg`` (0.13 s of CPU, a quarter of numba's import and set-up before the first
+    call) only to choose how ``np.correlate``/``np.convolve`` compile (BLAS or a plain loop); no
+    kernel calls them. Later imports of either are unaffected."""
+    with _hidden("coverage"):
+        import numba
+    with _hidden("scipy.linalg"):
+        import numba.np.arraymath  # noqa: F401
     _register_pointer_and_borrowed(numba)
     return numba
 

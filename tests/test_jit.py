@@ -59,20 +59,21 @@ def test_compiled_functions_are_cached_in_the_keyed_directory(tmp_path: Path) ->
     assert files and all(cache in p.parents for p in files), files
 
 
-def test_a_cached_compiled_call_does_not_import_scipy_linalg(tmp_path: Path) -> None:
+def test_a_cached_compiled_call_does_not_import_scipy_linalg_or_coverage(tmp_path: Path) -> None:
     """numba's set-up for the first call of a cached compiled function runs without importing
-    scipy.linalg (its array-math module would); it still imports afterwards. (A compile, the
-    first process here, may import it.)"""
-    code = ("import sys; from hybrid_sim.model import kernel as k; import numpy as np; "
+    scipy.linalg (its array-math module would) or coverage (numba would, where installed); both
+    still import afterwards. (A compile, the first process here, may import scipy.linalg.)"""
+    code = ("import sys, importlib.util; from hybrid_sim.model import kernel as k; import numpy as np; "
             "assert k.interp(0.5, np.array([0.0, 1.0]), np.array([0.0, 2.0])) == 1.0; "
-            "print('scipy.linalg' in sys.modules, 'numba.np.arraymath' in sys.modules); "
-            "import scipy.linalg; print(scipy.linalg.norm([3.0, 4.0]))")
+            "print('scipy.linalg' in sys.modules, 'numba.np.arraymath' in sys.modules, 'coverage' in sys.modules); "
+            "import scipy.linalg; print(scipy.linalg.norm([3.0, 4.0])); "
+            "print(importlib.util.find_spec('coverage') is None or __import__('coverage').__name__ == 'coverage')")
     env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
            "PYTHONPATH": str(PACKAGE.parent)}
     runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
             for _ in range(2)]
     assert all(r.returncode == 0 for r in runs), [r.stderr[-2000:] for r in runs]
-    assert runs[1].stdout.split() == ["False", "True", "5.0"]
+    assert runs[1].stdout.split() == ["False", "True", "False", "5.0", "True"]
 
 
 POINTER_AND_BORROWED = """
