@@ -4,16 +4,14 @@ Every YAML the project reads (vehicle parameter files, bag ``metadata.yaml`` and
 ``rosbag2`` record, QoS strings, sweep specs) goes through :func:`load_yaml`:
 
 - safe tags only (``yaml.SafeLoader`` semantics, libyaml when available);
-- at most ``max_bytes`` of text (default :data:`MAX_YAML_BYTES`);
-- aliases are allowed, but the document *as expanded* may hold at most ``max_nodes`` nodes
-  (default :data:`MAX_YAML_NODES`), counted on the composed node graph before anything is
-  constructed: a "billion laughs" bomb of a few kB is refused in microseconds; a recursive alias is
-  refused;
+- at most :data:`MAX_YAML_BYTES` of text;
+- aliases are allowed, but the document *as expanded* may hold at most :data:`MAX_YAML_NODES` nodes,
+  counted on the composed node graph before anything is constructed: a "billion laughs" bomb of a
+  few kB is refused in microseconds; a recursive alias is refused;
 - YAML 1.2 numbers: ``1_0`` is the string ``"1_0"``, not 10 (PyYAML's YAML 1.1 resolver accepts
   ``_`` in numbers and sexagesimal ``1:30``).
 
-:func:`dump_yaml` writes block YAML that this loader, PyYAML's and yaml-cpp's read back as the same
-values (``metadata.yaml``, the QoS strings of a bag).
+:func:`dump_yaml` writes ``metadata.yaml`` and the QoS strings of a bag (docs/bags.md).
 
 Errors are :class:`YamlError` (a ``ValueError``) with one line that names the source and never
 formats the document's values; :func:`bounded_repr` is the helper for error messages elsewhere
@@ -112,7 +110,7 @@ def dump_yaml(value: Any) -> str:
                      width=float("inf"))
 
 
-def _expanded_size(root: yaml.Node, max_nodes: int, what: str) -> int:
+def _expanded_size(root: yaml.Node, what: str) -> int:
     """Nodes of the document with every alias expanded (memoised over the shared node graph)."""
     sizes: dict[int, int] = {}
     on_path: set[int] = set()
@@ -128,8 +126,8 @@ def _expanded_size(root: yaml.Node, max_nodes: int, what: str) -> int:
                 total = 1 + sum(sizes[id(v)] for v in node.value)
             else:
                 total = 1
-            if total > max_nodes:
-                raise YamlError(f"{what}: YAML expands to more than {max_nodes} nodes (alias bomb?); refused")
+            if total > MAX_YAML_NODES:
+                raise YamlError(f"{what}: YAML expands to more than {MAX_YAML_NODES} nodes (alias bomb?); refused")
             sizes[key] = total
             continue
         if key in sizes:
@@ -153,29 +151,23 @@ def _one_line(exc: yaml.YAMLError) -> str:
     return f"{str(problem)[:_REPR_LIMIT]}{where}"
 
 
-def load_yaml(
-    text: str | bytes,
-    what: str = "<yaml>",
-    *,
-    max_bytes: int = MAX_YAML_BYTES,
-    max_nodes: int = MAX_YAML_NODES,
-) -> Any:
+def load_yaml(text: str | bytes, what: str = "<yaml>") -> Any:
     """Parse one YAML document within the limits (see the module docstring); ``what`` names it in errors."""
     if isinstance(text, bytes):
-        if len(text) > max_bytes:
-            raise YamlError(f"{what}: {len(text)} bytes of YAML, over the limit of {max_bytes}")
+        if len(text) > MAX_YAML_BYTES:
+            raise YamlError(f"{what}: {len(text)} bytes of YAML, over the limit of {MAX_YAML_BYTES}")
         try:
             text = text.decode("utf-8")
         except UnicodeDecodeError as exc:
             raise YamlError(f"{what}: not UTF-8 text (byte {exc.start})") from None
-    if len(text) > max_bytes:
-        raise YamlError(f"{what}: {len(text)} characters of YAML, over the limit of {max_bytes}")
+    if len(text) > MAX_YAML_BYTES:
+        raise YamlError(f"{what}: {len(text)} characters of YAML, over the limit of {MAX_YAML_BYTES}")
     loader = _Loader(text)
     try:
         node = loader.get_single_node()
         if node is None:
             return None
-        _expanded_size(node, max_nodes, what)
+        _expanded_size(node, what)
         return loader.construct_document(node)
     except yaml.YAMLError as exc:
         raise YamlError(f"{what}: not valid YAML ({_one_line(exc)})") from None
@@ -204,11 +196,11 @@ def read_limited_file(path: Path, max_bytes: int, limit_name: str) -> bytes:
     return data
 
 
-def load_yaml_file(path: str | os.PathLike[str], *, max_bytes: int = MAX_YAML_BYTES, max_nodes: int = MAX_YAML_NODES) -> Any:
-    """:func:`load_yaml` of a regular file, reading at most ``max_bytes + 1`` bytes of it."""
+def load_yaml_file(path: str | os.PathLike[str]) -> Any:
+    """:func:`load_yaml` of a regular file, reading at most ``MAX_YAML_BYTES + 1`` bytes of it."""
     p = Path(path)
     try:
-        data = read_limited_file(p, max_bytes, "MAX_YAML_BYTES")
+        data = read_limited_file(p, MAX_YAML_BYTES, "MAX_YAML_BYTES")
     except FileLimitError as exc:
         raise YamlError(f"{p}: {exc}") from None
-    return load_yaml(data, str(p), max_bytes=max_bytes, max_nodes=max_nodes)
+    return load_yaml(data, str(p))

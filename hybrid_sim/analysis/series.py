@@ -13,7 +13,7 @@ import numpy as np
 from hybrid_sim.interface import topics as T
 from hybrid_sim.interface.decoder import stamp_ns_of
 
-from .columns import Columnar, ColumnTopic, decoder_for, get_path
+from .columns import ColumnTopic, decoder_for, get_path
 from .errors import AnalysisError, reraise_corrupt
 from .raw import RawTopic
 
@@ -73,43 +73,38 @@ class RunData:
     ledger: list[tuple[float, dict[str, float]]] = field(default_factory=list)  # /powertrain/ledger (t_s, {entry: J}), sampled
 
 
-def _stamps(col: Columnar, raw: ColumnTopic, prefix: str = "header.stamp") -> np.ndarray:
-    sec = col.column(f"{prefix}.sec", dtype=np.int64, fill=0)
-    nsec = col.column(f"{prefix}.nanosec", dtype=np.int64, fill=0)
+def _stamps(raw: ColumnTopic) -> np.ndarray:
+    """The header stamps of a topic's messages, ns (its log times when it carries none)."""
+    sec = raw.columnar.column("header.stamp.sec", dtype=np.int64, fill=0)
+    nsec = raw.columnar.column("header.stamp.nanosec", dtype=np.int64, fill=0)
     if sec is None or nsec is None or (not np.any(sec) and not np.any(nsec)):
         return raw.log_time_ns.copy()
     return sec * 1_000_000_000 + nsec
 
 
-def _decode_leftover(raw: ColumnTopic, col: Columnar, getters: dict[str, Any],
-                     out: dict[str, np.ndarray], stamp: np.ndarray) -> None:
-    """Decode the messages no template covered, one by one, into ``out`` and ``stamp``."""
-    for i, m in _decoded(raw, col.leftover):
-        if getattr(getattr(m, "header", None), "stamp", None) is not None:
-            stamp[i] = stamp_ns_of(m.header.stamp)
-        for name, get in getters.items():
-            try:
-                out[name][i] = float(get(m))
-            except (AttributeError, TypeError, ValueError, IndexError):
-                out[name][i] = np.nan
-
-
 def _scalar_series(raw: ColumnTopic, spec: dict[str, str]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Stamps and the named scalar fields (``{out name: message path}``) of a stamped topic."""
     col = raw.columnar
-    stamp = _stamps(col, raw)
+    stamp = _stamps(raw)
     out = {}
     for name, path in spec.items():
         c = col.column(path)
         out[name] = c if c is not None else np.full(len(raw), np.nan)
-    _decode_leftover(raw, col, {n: (lambda m, p=p: get_path(m, p)) for n, p in spec.items()}, out, stamp)
+    for i, m in _decoded(raw, col.leftover):  # the messages no template covered, one by one
+        if getattr(getattr(m, "header", None), "stamp", None) is not None:
+            stamp[i] = stamp_ns_of(m.header.stamp)
+        for name, path in spec.items():
+            try:
+                out[name][i] = float(get_path(m, path))
+            except (AttributeError, TypeError, ValueError, IndexError):
+                out[name][i] = np.nan
     return stamp, out
 
 
 def _named_series(raw: ColumnTopic, arrays: tuple[str, ...]) -> tuple[np.ndarray, dict[str, np.ndarray], list[str]]:
     """JointState-like topics: per-name columns ``"<array>.<name>"`` (names may differ per message)."""
     col = raw.columnar
-    stamp = _stamps(col, raw)
+    stamp = _stamps(raw)
     n = len(raw)
     out: dict[str, np.ndarray] = {}
     names: list[str] = []
