@@ -13,19 +13,16 @@ from .bagfile import RawTopic, read_bag
 from .columns import decode_columns, decoder_for, flatten_message
 from .errors import output_folder, reraise_corrupt
 
-__all__ = ["csv_name", "csv_names", "export_csv"]
-
-
-def csv_name(topic: str) -> str:
-    return topic.strip("/").replace("/", "__") + ".csv"
+__all__ = ["csv_names", "export_csv"]
 
 
 def csv_names(topics: list[str]) -> dict[str, str]:
-    """Topic -> file name, unique: colliding names carry a hash of the topic (module docstring)."""
+    """Topic -> file name (``/a/b``: ``a__b.csv``), unique: names that collide (``/a/b``, ``/a__b``)
+    carry 8 hex digits of the topic's SHA-1."""
     import hashlib
     from collections import Counter
 
-    plain = {t: csv_name(t) for t in topics}
+    plain = {t: t.strip("/").replace("/", "__") + ".csv" for t in topics}
     taken = Counter(plain.values())
     return {t: (name if taken[name] == 1 else
                 f"{name[:-4]}.{hashlib.sha1(t.encode('utf-8')).hexdigest()[:8]}.csv")

@@ -58,14 +58,14 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
     ``bag_dir`` the run is recorded there as a bag folder named by the point id."""
     from hybrid_sim.sim.headless import run_headless
     from hybrid_sim.model import load_params
-    from hybrid_sim.sweep.spec import RUN_INPUTS
+    from hybrid_sim.sweep.spec import parameter_overrides
 
     row: dict[str, Any] = {"point_id": point_id, "index": index, "status": STATUS_OK, "error": None}
     row.update(inputs)
     t0, cpu0 = time.perf_counter(), time.process_time()
     writer = None
     try:
-        overrides = {k: v for k, v in inputs.items() if k not in RUN_INPUTS}
+        overrides = parameter_overrides(inputs)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # plausibility warnings: the point's row says what it ran
             params = load_params(inputs["vehicle"], overrides=overrides or None)

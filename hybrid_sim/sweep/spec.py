@@ -41,10 +41,10 @@ class Point:
     inputs: dict[str, Any]
     point_id: str
 
-    @property
-    def overrides(self) -> dict[str, Any]:
-        """The vehicle-parameter overrides (dotted keys) of this point."""
-        return {k: v for k, v in self.inputs.items() if k not in RUN_INPUTS}
+
+def parameter_overrides(inputs: dict[str, Any]) -> dict[str, Any]:
+    """The vehicle-parameter overrides (dotted keys) among a point's inputs."""
+    return {k: v for k, v in inputs.items() if k not in RUN_INPUTS}
 
 
 @dataclass(frozen=True)

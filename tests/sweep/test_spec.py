@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from hybrid_sim.sweep.spec import DEFAULTS, SpecError, load_spec, parse_spec, point_id
+from hybrid_sim.sweep.spec import DEFAULTS, SpecError, load_spec, parameter_overrides, parse_spec, point_id
 
 
 def test_grid_is_the_product_in_spec_order_then_the_list() -> None:
@@ -24,7 +24,7 @@ def test_grid_is_the_product_in_spec_order_then_the_list() -> None:
     assert [p.index for p in spec.points] == list(range(7))
     assert spec.swept == ("vehicle.mass_kg", "cycle", "vehicle", "soc0")
     assert spec.input_keys == ("vehicle", "cycle", "strategy", "soc0", "dt", "vehicle.mass_kg")
-    assert spec.points[0].overrides == {"vehicle.mass_kg": 1300}
+    assert parameter_overrides(spec.points[0].inputs) == {"vehicle.mass_kg": 1300}
 
 
 def test_every_input_has_its_default() -> None:
