@@ -57,7 +57,7 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
     row: ROW_KEYS, the inputs, the figures (ok) or the error (error), and TIMING_KEYS. With
     ``bag_dir`` the run is recorded there as a bag folder named by the point id."""
     from hybrid_sim.sim.headless import run_headless
-    from hybrid_sim.model import load_params
+    from hybrid_sim.model import ParameterWarning, load_params
     from hybrid_sim.sweep.spec import parameter_overrides
 
     row: dict[str, Any] = {"point_id": point_id, "index": index, "status": STATUS_OK, "error": None}
@@ -67,7 +67,7 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
     try:
         overrides = parameter_overrides(inputs)
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # plausibility warnings: the point's row says what it ran
+            warnings.simplefilter("ignore", ParameterWarning)  # the point's row says what it ran
             params = load_params(inputs["vehicle"], overrides=overrides or None)
         settings = _settings(inputs.get("strategy"))
         if bag_dir is not None:

@@ -11,17 +11,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-RUN_INPUTS: dict[str, str] = {
-    "vehicle": "shipped parameter set name or a vehicle YAML path (relative to the spec)",
-    "cycle": "shipped cycle or scenario name, or a cycle CSV path (relative to the spec)",
-    "strategy": "energy-management strategy name",
-    "soc0": "initial SOC 0..1 (default: the controller's target)",
-    "dt": "physics step, s (default 0.001, as the powertrain node)",
-}
-"""The input keys of a point that are not vehicle parameters."""
-
 DEFAULTS: dict[str, Any] = {"vehicle": "prius_gen2", "cycle": "udds", "strategy": None, "soc0": None, "dt": 0.001}
-"""Every run input's value when a spec does not give one (those of ``hybrid-sim run --headless``)."""
+"""The run inputs of a point, the input keys that are not vehicle parameters (docs/sweep.md, "The
+spec"), and each one's value when a spec does not give one (those of ``hybrid-sim run --headless``)."""
+
+RUN_INPUTS: tuple[str, ...] = tuple(DEFAULTS)
 
 SPEC_KEYS = ("base", "grid", "points", "plot", "bag")
 MAX_POINTS = 100_000
