@@ -191,10 +191,10 @@ def load_vehicle(name: str | None):
         return None
 
 
-def gear_from_bag(run: RunData) -> tuple[float | None, float | None, str | None]:
-    """(i, i_t, source) published in the bag: a diagnostics status "powertrain/params" with keys
-    ``gear_ratio`` (i = z4/z3) and ``final_ratio``/``final_drive`` (i_t), or the vehicle named there
-    or in the bag's metadata custom_data, loaded with ``hybrid_sim.model.load_params``."""
+def gear_from_bag(run: RunData, p: Any, vehicle_source: str) -> tuple[float | None, float | None, str | None]:
+    """(i, i_t, source) of the bag: a diagnostics status "powertrain/params" with keys
+    ``gear_ratio`` (i = z4/z3) and ``final_ratio``/``final_drive`` (i_t), else those of ``p``, the
+    bag's vehicle (its source ``vehicle_source``), if known."""
     for _, statuses in run.diagnostics:
         st = statuses.get("powertrain/params")
         if st and "gear_ratio" in st:
@@ -204,10 +204,8 @@ def gear_from_bag(run: RunData) -> tuple[float | None, float | None, str | None]
                 return i, (float(it) if it is not None else None), "diagnostics"
             except ValueError:
                 break
-    name = _vehicle_name(run)
-    p = load_vehicle(name)
     if p is not None:
-        return float(p.gear.i), float(p.gear.final_ratio), f"vehicle:{name}"
+        return float(p.gear.i), float(p.gear.final_ratio), vehicle_source
     return None, None, None
 
 
@@ -356,11 +354,13 @@ def compute(run: RunData) -> AnalysisResult:
     p = recorded_vehicle(run)
     if p is not None:
         res.vehicle, res.vehicle_source = p.name, "bag record"
+        gear_source = "bag record"  # the recorded set, not one of that name
     else:
         named = _vehicle_name(run)
         p = load_vehicle(named)
         res.vehicle = p.name if p is not None else named
         res.vehicle_source = "bag" if named else None
+        gear_source = f"vehicle:{named}"
 
     # kinematic residual of eq. (4) from the recorded shaft speeds
     j = run.joints
@@ -368,9 +368,7 @@ def compute(run: RunData) -> AnalysisResult:
         w1, w3, ww = j["velocity.engine"], j["velocity.mg1"], j["velocity.wheel"]
         ok = np.isfinite(w1) & np.isfinite(w3) & np.isfinite(ww)
         w1, w3, ww = w1[ok], w3[ok], ww[ok]
-        i, it, src = gear_from_bag(run)
-        if res.vehicle_source == "bag record" and src != "diagnostics":  # the recorded set, not one of that name
-            i, it, src = float(p.gear.i), float(p.gear.final_ratio), "bag record"
+        i, it, src = gear_from_bag(run, p, gear_source)
         if w1.size == 0:
             r = w1
         elif i is not None and it is not None:

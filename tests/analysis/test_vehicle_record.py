@@ -63,4 +63,7 @@ def test_overridden_parameters_record_the_name_only(tmp_path: Path) -> None:
     _run(params, tmp_path / "bag")
     custom = load_yaml_file(tmp_path / "bag" / "metadata.yaml")["rosbag2_bagfile_information"]["custom_data"]
     assert custom[VEHICLE_KEY] == "prius_gen2" and VEHICLE_YAML_KEY not in custom
-    assert analyze_bag(tmp_path / "bag").vehicle_source == "bag"
+    res = analyze_bag(tmp_path / "bag")
+    assert res.vehicle_source == "bag"
+    # the gear ratios of the set of that name (the bag's diagnostics carry none)
+    assert (res.final_ratio, res.gear_ratio_source) == (params.gear.final_ratio, "vehicle:prius_gen2")
