@@ -140,13 +140,17 @@ def _custom_data(run: RunData, key: str) -> Any:
     return custom.get(key) if isinstance(custom, dict) else None
 
 
+def _statuses(run: RunData, name: str) -> list[dict[str, str]]:
+    """The diagnostics status ``name`` ({key: value}) of each sampled message that has it, in time order."""
+    return [statuses[name] for _, statuses in run.diagnostics if name in statuses]
+
+
 def _vehicle_name(run: RunData) -> str | None:
     """The vehicle named in the bag: a ``powertrain/params`` status's ``vehicle``, else the
     metadata's ``custom_data`` ``hybrid_sim/vehicle`` (docs/analysis.md)."""
-    for _, statuses in run.diagnostics:
-        name = statuses.get("powertrain/params", {}).get("vehicle")
-        if name:
-            return name
+    for st in _statuses(run, "powertrain/params"):
+        if st.get("vehicle"):
+            return st["vehicle"]
     name = _custom_data(run, "hybrid_sim/vehicle")
     return str(name) if name else None
 
@@ -195,9 +199,8 @@ def gear_from_bag(run: RunData, p: Any, vehicle_source: str) -> tuple[float | No
     """(i, i_t, source) of the bag: a diagnostics status "powertrain/params" with keys
     ``gear_ratio`` (i = z4/z3) and ``final_ratio``/``final_drive`` (i_t), else those of ``p``, the
     bag's vehicle (its source ``vehicle_source``), if known."""
-    for _, statuses in run.diagnostics:
-        st = statuses.get("powertrain/params")
-        if st and "gear_ratio" in st:
+    for st in _statuses(run, "powertrain/params"):
+        if "gear_ratio" in st:
             try:
                 i = float(st["gear_ratio"])
                 it = st.get("final_ratio", st.get("final_drive"))
@@ -278,22 +281,17 @@ def _ledger(run: RunData) -> tuple[dict[str, float], dict[str, float]] | None:
     else the ``powertrain/ledger`` status of the diagnostics (bags before that topic)."""
     if run.ledger:
         return run.ledger[0][1], run.ledger[-1][1]
-    first = last = None
-    for _, statuses in run.diagnostics:
-        st = statuses.get("powertrain/ledger")
+    ledgers = []
+    for st in _statuses(run, "powertrain/ledger"):
+        vals = {}
+        for k, v in st.items():
+            try:
+                vals[k] = float(v)
+            except ValueError:
+                continue
         if st:
-            vals = {}
-            for k, v in st.items():
-                try:
-                    vals[k] = float(v)
-                except ValueError:
-                    continue
-            if first is None:
-                first = vals
-            last = vals
-    if first is None or last is None:
-        return None
-    return first, last
+            ledgers.append(vals)
+    return (ledgers[0], ledgers[-1]) if ledgers else None
 
 
 def operating_points(run: RunData) -> dict[str, np.ndarray] | None:
@@ -499,11 +497,9 @@ def compute(run: RunData) -> AnalysisResult:
         res.publish_periods = {
             t: {"mean_s": float(d.mean()), "std_s": float(d.std()), "min_s": float(d.min()), "max_s": float(d.max()), "count": int(d.size + 1)}
             for t, d in sorted(run.stamp_periods.items()) if d.size}
-    loop = None
-    for _, statuses in run.diagnostics:
-        if "powertrain/loop" in statuses:
-            loop = statuses["powertrain/loop"]
-    if loop is not None:
+    loops = _statuses(run, "powertrain/loop")
+    if loops:
+        loop = loops[-1]
         for key, attr in (("overruns", "loop_overruns"), ("steps", "loop_steps")):
             try:
                 setattr(res, attr, int(float(loop[key])))
