@@ -9,9 +9,9 @@ Q1 = M1 + (1+i)·M3 and Q4 = M4 − i·M3 (eq. 11), holding the carrier steady (
     M4 = T_ring − M1·i/(1+i)   (MG2 fills the rest)
 
 A carrier speed loop adds (Q1_loop)/(1+i) to M3 so MG1 also sets the engine speed; MG2 compensates
-whatever MG1 puts on the ring (M4 = T_ring + i·M3), so the wheels get the driver's torque; while
-the unfuelled engine is cranked or pulled down at α, also the carrier's inertial coupling on the
-ring (M4 += −B·α, eq. 32; B of the kinetic energy, eq. 30).
+whatever MG1 puts on the ring (M4 = T_ring + i·M3), so the wheels get the driver's torque, and
+the carrier's inertial coupling while it accelerates at α (M4 += −B·α, eq. 32; B of the kinetic
+energy, eq. 30): the unfuelled engine cranked or pulled down, the running one's speed reference.
 """
 
 from __future__ import annotations

@@ -842,6 +842,7 @@ def alloc_engine_on(LK, AK, AX, regime, obs, wheel_nm, sp_speed, sp_torque, hold
     blo, bhi = battery_limits(LK, soc)
     battery_limited = False
     w_ref = 0.0
+    dw_ref = 0.0
     q1 = 0.0
     m3_want = 0.0
     clipped = False
@@ -854,6 +855,8 @@ def alloc_engine_on(LK, AK, AX, regime, obs, wheel_nm, sp_speed, sp_torque, hold
         w_hi = (i * omega_ring + LK[L_M1 + M_MAX_SPEED] * 0.985) / (1.0 + i)
         if w_e > w_hi:
             q1 = py_min(q1, -j * AK[A_ACCEL_MAX])
+    ring_inertial = 0.0 if hold or lock else -AK[A_B_COUPLING] * dw_ref  # −B·α at the reference's rate (eq. 32)
+    t_ring += ring_inertial
     m3 = 0.0
     m2 = 0.0
     bus = 0.0
@@ -886,7 +889,7 @@ def alloc_engine_on(LK, AK, AX, regime, obs, wheel_nm, sp_speed, sp_torque, hold
         e = w_ref - w_e
         if not battery_limited and (not clipped or (e > 0.0) != (m3_want > m3)):
             _speed_loop(AK, AX, w_ref, w_e, dt, True)
-    ring_out = m2 * k2 + (t_e_eff * lock_ratio if lock else -i * m3)
+    ring_out = m2 * k2 + (t_e_eff * lock_ratio if lock else -i * m3) - ring_inertial
     delivered = ring_out * it
     max_brake = LK[L_V_MAX_BRAKE]
     if hold:

@@ -87,6 +87,23 @@ def test_power_split_speed_loop_moves_engine_toward_target(plant):
     assert fast.engine_nm + (1 + i) * fast.mg1_nm < 0.0        # ... or decelerates the engine
 
 
+@pytest.mark.parametrize("offset", [-30.0, 30.0])
+def test_power_split_mg2_holds_the_ring_against_the_engines_speed_change(plant, offset):
+    """While the speed reference ramps (at most engine_accel_max a period), MG2 also supplies −B·α
+    at the reference's rate (eq. 32), so the wheels get the driver's torque."""
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
+    v, p_e = 20.0, 15000.0
+    w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
+    sp = strategy(p, lim).operating_point(p_e, w4, 300.0 / p.gear.final_ratio)
+    w_e = sp.speed_rad_s + offset
+    a = al.engine_on(Regime.POWER_SPLIT, make_obs(p, v, w_e), 300.0, sp, False, 0.0, DT)
+    rate = (al.w_ref - w_e) / DT
+    assert rate == pytest.approx(-np.sign(offset) * al.a.engine_accel_max_rad_s2, rel=1e-9)
+    assert ring_torque(p, a) == pytest.approx(300.0 / p.gear.final_ratio - al.b_coupling * rate, rel=1e-9)
+    assert a.wheel_torque_nm == pytest.approx(300.0, rel=1e-9)
+
+
 def test_mg1_locked_balance(plant):
     p, lim = plant
     al = Allocator(p, lim, AllocationParams())
