@@ -25,6 +25,7 @@ __all__ = [
     "jsonable",
     "load_vehicle",
     "number_text",
+    "summary_rows",
 ]
 
 GASOLINE_DENSITY_KG_L = 0.745
@@ -519,9 +520,17 @@ def number_text(v, fmt: str = ".3f", unit: str = "") -> str:
     return f"{v:{fmt}}{(' ' + unit) if unit else ''}"
 
 
-def format_summary(res: AnalysisResult) -> str:
-    """The human-readable table of an AnalysisResult (what ``hybrid-sim analyze``, ``run`` and the
-    report print); the rows of figures a run or a bag cannot have (analysis.summary) are left out."""
+def format_summary(res: AnalysisResult, more: list[tuple[str, str]] | None = None) -> str:
+    """The human-readable table of an AnalysisResult (what ``hybrid-sim analyze`` and ``run``
+    print), with the rows ``more`` (label, text) at the end."""
+    rows = summary_rows(res) + (more or [])
+    width = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def summary_rows(res: AnalysisResult) -> list[tuple[str, str]]:
+    """The (label, text) rows of :func:`format_summary`'s table (and the report's); the rows of
+    figures a run or a bag cannot have (analysis.summary) are left out."""
     rows: list[tuple[str, str]] = []
     add = rows.append
     if res.bag:
@@ -584,8 +593,7 @@ def format_summary(res: AnalysisResult) -> str:
         add(("loop", f"overruns {res.loop_overruns if res.loop_overruns is not None else 'n/a'}, "
                      f"steps {res.loop_steps if res.loop_steps is not None else 'n/a'}, mode {res.loop_mode or 'n/a'}"))
         add(("messages", ", ".join(f"{t} {n}" for t, n in sorted(res.message_counts.items())) or "none"))
-    width = max(len(k) for k, _ in rows)
-    return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+    return rows
 
 
 def _speed_figures(run: RunData, p: Any, res: AnalysisResult) -> None:

@@ -13,7 +13,7 @@ import numpy as np
 from hybrid_sim.interface import topics as T
 
 from .errors import output_folder
-from .metrics import AnalysisResult, compute, format_summary, load_vehicle, number_text, regime_stays
+from .metrics import AnalysisResult, compute, load_vehicle, number_text, regime_stays, summary_rows
 from .series import RunData, load_run
 
 __all__ = ["PLOTS", "write_report"]
@@ -205,16 +205,22 @@ def plot_energy(res: AnalysisResult, path: Path) -> Path:
     return _save(plt, fig, path)
 
 
+def optimal_rows(o: dict) -> list[tuple[str, str]]:
+    """The (label, text) rows of the score against the fuel floor."""
+    return [
+        ("fuel vs optimal", f"{number_text(o['fuel_vs_optimal'], '.3f')}  (run {number_text(o['run_fuel_g_soc_corrected'], '.2f', 'g')} "
+                            f"SOC-corrected, floor {number_text(o['optimal_fuel_g'], '.2f', 'g')}: {o['optimal_source']})"),
+        ("charge balance", number_text(o['charge_balance_soc'], '+.4f', 'SOC')),
+        ("engine starts", f"{number_text(o['engine_starts_per_km'], '.2f', 'per km')}  "
+                          f"(optimum {number_text(o['optimal_engine_starts_per_km'], '.2f', 'per km')})"),
+        ("tracking error", f"RMS {number_text(o['tracking_error_rms_mps'], '.3f', 'm/s')}, "
+                           f"max {number_text(o['tracking_error_max_mps'], '.3f', 'm/s')}"),
+    ]
+
+
 def format_optimal(o: dict) -> str:
-    """The lines of the score against the fuel floor (as the summary table's)."""
-    return "\n".join([
-        f"fuel vs optimal    {number_text(o['fuel_vs_optimal'], '.3f')}  (run {number_text(o['run_fuel_g_soc_corrected'], '.2f', 'g')} "
-        f"SOC-corrected, floor {number_text(o['optimal_fuel_g'], '.2f', 'g')}: {o['optimal_source']})",
-        f"charge balance     {number_text(o['charge_balance_soc'], '+.4f', 'SOC')}",
-        f"engine starts      {number_text(o['engine_starts_per_km'], '.2f', 'per km')}  "
-        f"(optimum {number_text(o['optimal_engine_starts_per_km'], '.2f', 'per km')})",
-        f"tracking error     RMS {number_text(o['tracking_error_rms_mps'], '.3f', 'm/s')}, max {number_text(o['tracking_error_max_mps'], '.3f', 'm/s')}",
-    ])
+    """The lines of the score against the fuel floor (``analyze --optimal``)."""
+    return "\n".join(f"{label:<17}  {text}" for label, text in optimal_rows(o))
 
 
 def plot_vs_optimal(run: RunData, trajectory, path: Path) -> Path:
@@ -239,13 +245,8 @@ def plot_vs_optimal(run: RunData, trajectory, path: Path) -> Path:
 
 
 def _html(res: AnalysisResult, images: dict[str, Path], optimal: dict | None = None) -> str:
-    rows = []
-    text = format_summary(res)
-    if optimal:
-        text += "\n" + format_optimal(optimal)
-    for line in text.splitlines():
-        key, _, val = line.partition("  ")
-        rows.append(f"<tr><th>{html.escape(key.strip())}</th><td>{html.escape(val.strip())}</td></tr>")
+    rows = [f"<tr><th>{html.escape(label)}</th><td>{html.escape(text)}</td></tr>"
+            for label, text in summary_rows(res) + (optimal_rows(optimal) if optimal else [])]
     imgs = []
     for name, p in images.items():
         b64 = base64.b64encode(p.read_bytes()).decode("ascii")

@@ -79,14 +79,11 @@ def main(args: argparse.Namespace) -> int:
         figures.update(optimal[0] if optimal else {})
         print(json.dumps(figures, indent=2, sort_keys=False))
     else:
-        summary = format_summary(res)
-        print(summary)
-        width = len(summary.splitlines()[0]) - len(str(res.bag)) - 2  # the table's label column
         state = "n/a (no loss accounting)" if missing is None else (
             f"INCOMPLETE: {format_missing(missing)} missing" if missing else
             f"complete where verifiable (several publishers on {', '.join(unverified)})" if unverified else
             "complete (every published message recorded)")
-        print(f"{'completeness':<{width}}  {state}")
+        print(format_summary(res, [("completeness", state)]))
         if optimal is not None:
             from hybrid_sim.analysis.report import format_optimal
 
