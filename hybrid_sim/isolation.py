@@ -64,10 +64,9 @@ DEFEATING_PREFIXES = ("FASTDDS_", "FASTRTPS_")
 
 _FASTDDS_NS = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
 
-# ROS domain ids a run may get. 0 is left out (the default domain: a user's own ROS graph on this
-# machine). Fast DDS derives each participant's ports from the domain (RTPS 2.2 section 9.6.1.1,
-# Fast DDS defaults: port base 7400, domain gain 250, participant gain 2, unicast offsets 10/11) and
-# refuses a port above 65535, i.e. a domain above 232 (there: 63 participants, 0..62; at 231: 188).
+# ROS domain ids a run may get (docs/ros.md, "Network isolation"): not 0, and at most 232, the
+# highest whose Fast DDS ports (RTPS 2.2 section 9.6.1.1; Fast DDS defaults: port base 7400, domain
+# gain 250, participant gain 2, unicast offsets 10/11) stay within 65535 (there for 63 participants).
 # The SHM transport keeps those port numbers: /dev/shm/fastrtps_port<port>.
 DOMAIN_IDS = range(1, 233)
 PORT_BASE, DOMAIN_GAIN = 7400, 250
