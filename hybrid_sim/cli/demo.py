@@ -159,22 +159,12 @@ class _Progress:
             self.stream.flush()
 
 
-def _cycle_duration_s(cycle: str) -> float:
+def _loaded(option: str, value: str, load):
+    """``load(value)``, or DemoInputError naming ``option`` and why (one line)."""
     try:
-        from hybrid_sim.cycles import load_cycle
-
-        return float(load_cycle(cycle).duration_s)
-    except Exception as exc:  # noqa: BLE001 - reported as a clear demo error
-        raise DemoInputError(f"--cycle {bounded_repr(cycle)}: {exc}") from None
-
-
-def _check_vehicle(vehicle: str) -> None:
-    try:
-        from hybrid_sim.model.params import load_params
-
-        load_params(vehicle)
-    except Exception as exc:  # noqa: BLE001 - ParameterError and friends, reported as one line
-        raise DemoInputError(f"--vehicle {bounded_repr(vehicle)}: {exc}") from None
+        return load(value)
+    except Exception as exc:  # noqa: BLE001 - CycleError, ParameterError and friends, reported as one line
+        raise DemoInputError(f"{option} {bounded_repr(value)}: {exc}") from None
 
 
 def _bag_name(name: str) -> str:
@@ -215,8 +205,11 @@ def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
     """Start the graph, wait for the controller, stop the rest. Returns (bag path, sim s, wall s)."""
     if not str(args.out).strip():
         raise DemoInputError("--out must name a folder (it is empty)")
-    duration_s = _cycle_duration_s(args.cycle)
-    _check_vehicle(args.vehicle)
+    from hybrid_sim.cycles import load_cycle
+    from hybrid_sim.model.params import load_params
+
+    duration_s = float(_loaded("--cycle", args.cycle, load_cycle).duration_s)
+    _loaded("--vehicle", args.vehicle, load_params)
     if args.domain_id is not None and not 0 <= args.domain_id <= DOMAIN_IDS[-1]:
         raise DemoInputError(f"--domain-id {args.domain_id}: not a ROS domain id (0..{DOMAIN_IDS[-1]})")
     stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
