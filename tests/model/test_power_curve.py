@@ -33,16 +33,10 @@ def _without_curve(p):
 
 
 def _scalar_envelope(m, w):
-    """The envelope of a machine without a curve as the plant has always computed it."""
-    t = m.max_torque_nm
-    if abs(w) * t > m.max_power_w:
-        t = m.max_power_w / abs(w)
-    lo, hi = -t, t
-    if w >= m.max_speed_rad_s:
-        hi = min(hi, 0.0)
-    elif w <= -m.max_speed_rad_s:
-        lo = max(lo, 0.0)
-    return lo, hi
+    """The envelope of a machine without a curve, in closed form: the torque cap T below the corner
+    speed P/T, P/|ω| above it; no torque that drives it further past ±max speed."""
+    t = m.max_torque_nm if abs(w) * m.max_torque_nm <= m.max_power_w else m.max_power_w / abs(w)
+    return (0.0 if w <= -m.max_speed_rad_s else -t), (0.0 if w >= m.max_speed_rad_s else t)
 
 
 def test_torque_limit_is_the_curve_power_over_speed(gen4):
