@@ -60,7 +60,7 @@ def main(args: argparse.Namespace) -> int:
     print(f"fuel floor         {s['fuel_g']:.1f} g   {s['fuel_l_per_100km']:.3f} L/100 km   {s['mpg_us']:.2f} mpg (US)")
     print(f"SOC start / end    {s['soc_start'] * 100:.2f} % / {s['soc_end'] * 100:.2f} %  (fuel corrected to the start SOC "
           f"at the DP's marginal {s['marginal_g_per_soc']:.0f} g per unit SOC: {s['fuel_g'] - s['fuel_g_uncorrected']:+.2f} g)")
-    print(f"engine             {s['engine_starts']} starts, on {s['engine_on_s']:.0f} s (a start costs {s['start_energy_j'] / 1000:.2f} kJ of battery energy)")
+    print(f"engine             {s['engine_starts']} starts, on {s['engine_on_s']:.0f} s (at rest a start loses {s['start_loss_j'] / 1000:.2f} kJ, a stop {s['stop_loss_j'] / 1000:.2f})")
     print(f"grid               SOC step {g['soc_step']} ({g['n_soc']} nodes), {g['n_speed']} engine speeds x {g['n_torque']} torques, {g['step_s']:.0f} s steps")
     print(f"runtime            {s['runtime_s']:.1f} s")
     if args.out:

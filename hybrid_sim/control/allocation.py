@@ -153,6 +153,18 @@ class Allocator:
         allocation pulls it (``event_energy_j``)."""
         return self.event_energy_j(omega_ring, self._crank_target(omega_ring), self.engine_off_speed(omega_ring))
 
+    def start_loss_j(self, omega_ring: float = 0.0) -> float:
+        """``start_energy_j`` less its kinetic part (``kinetic_change_j``): the friction's work and
+        the machines' losses of one start with the ring at ``omega_ring`` (rad/s), J."""
+        w_off, w_on = self.engine_off_speed(omega_ring), self._crank_target(omega_ring)
+        return self.start_energy_j(omega_ring) - self.kinetic_change_j(omega_ring, w_off, w_on)
+
+    def stop_loss_j(self, omega_ring: float = 0.0) -> float:
+        """``stop_energy_j`` less its kinetic part: the friction's work and the machines' losses of
+        one stop with the ring at ``omega_ring`` (rad/s), J."""
+        w_off, w_on = self.engine_off_speed(omega_ring), self._crank_target(omega_ring)
+        return self.stop_energy_j(omega_ring) - self.kinetic_change_j(omega_ring, w_on, w_off)
+
     def kinetic_change_j(self, omega_ring: float, w_from: float, w_to: float) -> float:
         """Change of the gear set's kinetic energy, J, as the carrier goes from ``w_from`` to
         ``w_to`` (rad/s) with the ring at ``omega_ring``: ½A(w_to² − w_from²) − B·ω4·(w_to − w_from)

@@ -40,6 +40,9 @@ class DpGrid:
         return DpGrid(self.soc_step / factor, self.n_speed * factor, self.n_torque * factor, self.end_soc_weight_g)
 
 
+EVENT_RING_SPEEDS_RAD_S = np.linspace(0.0, 800.0, 41)  # the event tables' ring speeds (assumed grid)
+
+
 class _Plant:
     """The quasi-static plant of one parameter set, on arrays."""
 
@@ -64,7 +67,16 @@ class _Plant:
         self.W = np.repeat(self.w_e, len(frac))
         self.T = (t_full[:, None] * frac[None, :]).ravel()
         self.fuel_gps = e.fuel_rate_g_per_s(self.W, self.T)
-        self.start_energy_j = self.alloc.start_energy_j()
+        # a start's and a stop's friction work and machine losses at the ring speed (the allocation's
+        # crank and spin-down less their kinetic part, a state function: zero over a run from rest
+        # to rest), tabulated over EVENT_RING_SPEEDS_RAD_S and interpolated
+        self.start_loss_j = np.array([self.alloc.start_loss_j(w) for w in EVENT_RING_SPEEDS_RAD_S])
+        self.stop_loss_j = np.array([self.alloc.stop_loss_j(w) for w in EVENT_RING_SPEEDS_RAD_S])
+
+    def event_losses_j(self, w_r: float) -> tuple[float, float]:
+        """(start, stop) losses, J, with the ring at ``w_r`` rad/s (linear between the table's speeds)."""
+        x = EVENT_RING_SPEEDS_RAD_S
+        return float(np.interp(w_r, x, self.start_loss_j)), float(np.interp(w_r, x, self.stop_loss_j))
 
     def ring_demand(self, v0: float, v1: float, dt: float) -> tuple[float, float, float]:
         """(mean speed m/s, ring speed rad/s, machines' torque at the ring k·M_mg2 − i·M3, N·m)
@@ -189,7 +201,7 @@ def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None)
     v = np.asarray(cycle.speed_mps, dtype=float)
     n_steps = len(t) - 1
     q_c = b.capacity_c
-    ds_start = plant.start_energy_j / (q_c * b.ocv_v(soc_start))
+    to_soc = 1.0 / (q_c * b.ocv_v(soc_start))
 
     steps = []
     for k in range(n_steps):
@@ -197,7 +209,8 @@ def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None)
         vm, w_r, t_r = plant.ring_demand(v[k], v[k + 1], dt)
         off = plant.engine_off(vm, w_r, t_r)
         fuel, bus, idx = plant.engine_on(vm, w_r, t_r)
-        steps.append((dt, off, fuel * dt, bus, idx))
+        start_j, stop_j = plant.event_losses_j(w_r)
+        steps.append((dt, off, fuel * dt, bus, idx, start_j * to_soc, stop_j * to_soc))
 
     # forward: from (soc_start, engine off), with the battery's own current at the actual SOC
     soc = np.empty(n_steps + 1)
@@ -206,11 +219,11 @@ def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None)
     w_out, t_out, bus_out, fuel_out = (np.zeros(n_steps) for _ in range(4))
     e_prev = 0
     starts = 0
-    values = _backward(steps, plant, grid, soc_nodes, soc_start, ds_start)
+    values = _backward(steps, plant, grid, soc_nodes, soc_start)
     bt = plant.bat
     one_cost, one_arg = np.empty(1), np.empty(1, dtype=np.int64)
     for k in range(n_steps):
-        dt, off, fuel, bus, idx = steps[k]
+        dt, off, fuel, bus, idx, ds_start, ds_stop = steps[k]
         s = soc[k]
         nxt = values[k + 1]
         # the battery table's row at this (off-grid) SOC
@@ -219,8 +232,8 @@ def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None)
         row = (bt.current[r0] * (1.0 - (u - r0)) + bt.current[r0 + 1] * (u - r0))[None, :]
         best: tuple[float, tuple[str, float, float] | None] = (math.inf, None)  # (cost, (kind, bus W, extra))
         if off is not None:
-            _best_controls(np.array([s]), row, bt.p[0], bt.dp, np.zeros(1), np.array([off[0]]), dt / q_c, 0.0,
-                           nxt[0], soc_nodes[0], grid.soc_step, one_cost, one_arg)
+            _best_controls(np.array([s]), row, bt.p[0], bt.dp, np.zeros(1), np.array([off[0]]), dt / q_c,
+                           ds_stop if e_prev == 1 else 0.0, nxt[0], soc_nodes[0], grid.soc_step, one_cost, one_arg)
             if one_arg[0] >= 0:
                 best = (float(one_cost[0]), ("off", off[0], off[1]))
         if fuel.size:
@@ -247,6 +260,8 @@ def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None)
             e_prev = 1
         else:
             w_out[k] = extra  # the unfuelled engine's speed
+            if e_prev == 1:
+                soc[k + 1] -= ds_stop
             e_prev = 0
     runtime = time.perf_counter() - t0
     fuel_raw = float(fuel_out.sum())
@@ -263,7 +278,7 @@ def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None)
         "fuel_l_per_100km": l_per_100km, "mpg_us": mpg,
         "distance_m": dist, "soc_start": float(soc_start), "soc_end": float(soc[-1]),
         "marginal_g_per_soc": marginal, "engine_starts": int(starts), "engine_on_s": float(np.sum(np.diff(t)[on])),
-        "start_energy_j": plant.start_energy_j, "runtime_s": runtime,
+        "start_loss_j": float(plant.start_loss_j[0]), "stop_loss_j": float(plant.stop_loss_j[0]), "runtime_s": runtime,
         "grid": {**asdict(grid), "n_soc": n_soc, "step_s": float(np.median(np.diff(t)))},
     }
     per_step = {"engine_on": on.astype(float), "engine_speed_rad_s": w_out, "engine_torque_nm": t_out,
@@ -271,7 +286,7 @@ def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None)
     return Trajectory(summary, {"t_s": t, "speed_mps": v, "soc": soc, **{k: np.append(x, 0.0) for k, x in per_step.items()}})
 
 
-def _backward(steps, plant, grid, soc_nodes, soc_start, ds_start) -> list[np.ndarray]:
+def _backward(steps, plant, grid, soc_nodes, soc_start) -> list[np.ndarray]:
     """Value functions (g to the end) at every sample: ``out[k][e]`` over the SOC nodes, e = 0
     engine off, 1 engine on when the step into sample k ended."""
     b = plant.p.battery
@@ -281,22 +296,25 @@ def _backward(steps, plant, grid, soc_nodes, soc_start, ds_start) -> list[np.nda
     terminal = grid.end_soc_weight_g * np.abs(soc_nodes - soc_start)
     value = np.stack([terminal, terminal])
     out = [value]
-    c_off, c_run, c_start = (np.empty(n_soc) for _ in range(3))
+    c_off, c_stop, c_run, c_start = (np.empty(n_soc) for _ in range(4))
     arg = np.empty(n_soc, dtype=np.int64)
     for k in range(len(steps) - 1, -1, -1):
-        dt, off, fuel, bus, _ = steps[k]
+        dt, off, fuel, bus, _, ds_start, ds_stop = steps[k]
         c_off[:] = _INFEASIBLE
+        c_stop[:] = _INFEASIBLE
         c_run[:] = _INFEASIBLE
         c_start[:] = _INFEASIBLE
         if off is not None:
             _best_controls(soc_nodes, bt.current, bt.p[0], bt.dp, np.zeros(1), np.array([off[0]]), dt / q_c, 0.0,
                            value[0], soc_nodes[0], grid.soc_step, c_off, arg)
+            _best_controls(soc_nodes, bt.current, bt.p[0], bt.dp, np.zeros(1), np.array([off[0]]), dt / q_c, ds_stop,
+                           value[0], soc_nodes[0], grid.soc_step, c_stop, arg)
         if fuel.size:
             _best_controls(soc_nodes, bt.current, bt.p[0], bt.dp, fuel, bus, dt / q_c, 0.0,
                            value[1], soc_nodes[0], grid.soc_step, c_run, arg)
             _best_controls(soc_nodes, bt.current, bt.p[0], bt.dp, fuel, bus, dt / q_c, ds_start,
                            value[1], soc_nodes[0], grid.soc_step, c_start, arg)
-        value = np.stack([np.minimum(c_off, c_start), np.minimum(c_off, c_run)])
+        value = np.stack([np.minimum(c_off, c_start), np.minimum(c_stop, c_run)])
         out.append(value)
     out.reverse()
     return out

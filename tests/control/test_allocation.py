@@ -363,3 +363,18 @@ def test_spin_down_is_the_least_energy_rate_within_mg1s_torque(plant):
             assert mg1_exceeded(accel)
     fixed = Allocator(p, lim, AllocationParams(spin_down_accel_rad_s2=120.0))
     assert fixed.spin_down_accel_rad_s2 == 120.0
+
+
+@pytest.mark.parametrize("omega_ring", [0.0, 120.0, 300.0])
+def test_event_losses_are_the_energies_less_the_kinetic_state_function(plant, omega_ring):
+    """start_loss_j and stop_loss_j (the DP's event costs) are the events' energies less eq. 30's
+    kinetic change, which cancels over a start and a stop at one ring speed; both are costs (> 0:
+    friction's work and the machines' losses), less than the energies' magnitudes where the kinetic
+    part is given back."""
+    p, lim = plant
+    al = Allocator(p, lim, AllocationParams())
+    start, stop = al.start_loss_j(omega_ring), al.stop_loss_j(omega_ring)
+    round_trip = al.start_energy_j(omega_ring) + al.stop_energy_j(omega_ring)
+    assert start + stop == pytest.approx(round_trip, rel=1e-9)
+    assert start > 0.0 and stop > 0.0
+    assert start < al.start_energy_j(omega_ring) or stop < al.stop_energy_j(omega_ring)

@@ -53,12 +53,21 @@ def test_end_soc_is_the_start_soc_and_the_trajectory_is_consistent(gen4, base):
         assert e.min_running_speed_rad_s <= w <= e.max_speed_rad_s and 0.0 < t <= e.max_torque_nm(w)
     assert s["engine_starts"] == int(np.sum(on[1:] & ~on[:-1]) + on[0])
     assert 0.0 < s["marginal_g_per_soc"] < 1000.0
+    from hybrid_sim.control.allocation import AllocationParams, Allocator
+    from hybrid_sim.control.limits import LimitParams, Limits
+
+    al = Allocator(gen4, Limits(gen4, LimitParams()), AllocationParams())
+    assert (s["start_loss_j"], s["stop_loss_j"]) == (al.start_loss_j(0.0), al.stop_loss_j(0.0))
 
 
-def test_no_controller_burns_less_than_the_floor(gen4, window_cycle, base):
+@pytest.mark.parametrize("strategy", ["rule", "ecms"])
+def test_no_controller_burns_less_than_the_floor(gen4, window_cycle, base, strategy):
+    from hybrid_sim.control.controller import ControllerSettings
+    from hybrid_sim.control.energy import EnergyParams
     from hybrid_sim.sim.headless import run_headless
 
-    r = run_headless(gen4, window_cycle, dt_s=0.01)
+    settings = ControllerSettings(energy=EnergyParams(strategy=strategy))
+    r = run_headless(gen4, window_cycle, settings=settings, dt_s=0.01)
     s = r.summary
     # the run's fuel with its SOC change valued at the DP's own marginal cost
     corrected = s["fuel_g"] - base.summary["marginal_g_per_soc"] * (s["soc_end"] - s["soc_start"])
