@@ -28,8 +28,8 @@
 
 ``--compare DIR`` (another checkout, e.g. ``git archive main | tar -x -C /tmp/base``) adds to
 section 1 the same calls of that tree's package, in a child process that imports it, warms it up
-and runs each call when asked, interleaved with this tree's repeat by repeat; and to section 2 its
-processes.
+and runs each call when asked, interleaved with this tree's repeat by repeat; and to sections 2
+and 3 its processes.
 
 ``--only breakdown`` (not in the default set) splits section 1's call, per step size: its CPU time,
 the compiled loop's part of it (the ``compiled.run_periods`` calls) and the rest (Python: set-up,
@@ -217,35 +217,45 @@ def processes(vehicle: str, repeats: int, fastsim_python: str | None, compare: s
     print(f"# load {load_now()}")
 
 
-def bag_cost(vehicle: str, repeats: int, window_s: float | None) -> None:
+def bag_cost(vehicle: str, repeats: int, window_s: float | None, compare: str | None = None) -> None:
     cli = [str(Path(sys.executable).parent / "hybrid-sim"), "run", "--headless", "--quiet", "--vehicle", vehicle,
            "--cycle", "udds"]
     if window_s:
         cli += ["--window", "0", str(window_s)]
     what = f"the first {window_s:g} s of UDDS" if window_s else "UDDS"
     print(f"\n## 3. run --headless --out vs without, {what}, 1 ms, interleaved, median of {repeats} (load {load_now()})")
+    trees: list[tuple[str, dict[str, str] | None]] = [("", None)]
+    if compare:  # the same commands with another checkout first on the path
+        trees.append((" [--compare]", {**os.environ, "PYTHONPATH": compare}))
+        print(f"# [--compare]: PYTHONPATH={compare}")
     tmp = Path(tempfile.mkdtemp(prefix="bench_fast_runs_"))
-    without, with_out = [], []
-    cpu: dict[bool, list[float]] = {False: [], True: []}
-
-    def timed(argv: list[str], out: bool) -> float:
-        wall, cpu_s = timed_process(argv)
-        cpu[out].append(cpu_s)
-        return wall
-
+    walls: dict[tuple[str, bool], list[float]] = {(tag, out): [] for tag, _ in trees for out in (False, True)}
+    cpus: dict[tuple[str, bool], list[float]] = {key: [] for key in walls}
+    sizes: dict[str, int] = {}
     try:
+        if compare:
+            for _, env in trees:  # warm the other tree's numba cache and the page cache
+                timed_process([*cli, "--window", "0", "10"], env)
         for k in range(repeats):
-            without.append(timed(cli, False))
-            with_out.append(timed([*cli, "--out", str(tmp / f"bag{k}")], True))
-        size = sum(f.stat().st_size for f in (tmp / "bag0").iterdir())
+            for tag, env in trees:
+                for out in (False, True):
+                    argv = [*cli, "--out", str(tmp / f"bag{k}{tag.strip()}")] if out else cli
+                    wall, cpu_s = timed_process(argv, env)
+                    walls[tag, out].append(wall)
+                    cpus[tag, out].append(cpu_s)
+        for tag, _ in trees:
+            sizes[tag] = sum(f.stat().st_size for f in (tmp / f"bag0{tag.strip()}").iterdir())
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    print(f"without --out  median {median(without):6.2f} s  (min {min(without):.2f}, max {max(without):.2f}); "
-          f"CPU (user + sys) {median(cpu[False]):.2f} s")
-    print(f"with --out     median {median(with_out):6.2f} s  (min {min(with_out):.2f}, max {max(with_out):.2f}); "
-          f"CPU {median(cpu[True]):.2f} s; bag {size / 1e6:.1f} MB")
-    print(f"RATIO with / without = {median(with_out) / median(without):.2f} wall, "
-          f"{median(cpu[True]) / median(cpu[False]):.2f} CPU (target <= 1.3)")
+    for tag, _ in trees:
+        without, with_out = walls[tag, False], walls[tag, True]
+        cpu_without, cpu_with = median(cpus[tag, False]), median(cpus[tag, True])
+        print(f"without --out{tag}  median {median(without):6.2f} s  (min {min(without):.2f}, max {max(without):.2f}); "
+              f"CPU (user + sys) {cpu_without:.2f} s")
+        print(f"with --out{tag}     median {median(with_out):6.2f} s  (min {min(with_out):.2f}, max {max(with_out):.2f}); "
+              f"CPU {cpu_with:.2f} s; bag {sizes[tag] / 1e6:.1f} MB")
+        print(f"RATIO with / without{tag} = {median(with_out) / median(without):.2f} wall, "
+              f"{cpu_with / cpu_without:.2f} CPU (target <= 1.3); the CPU --out adds {cpu_with - cpu_without:.2f} s")
     print(f"# load {load_now()}")
 
 
@@ -388,7 +398,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="1 repeat; --out on the first 300 s of UDDS")
     ap.add_argument("--only", choices=("inprocess", "processes", "bag", "writer", "breakdown"), action="append")
     ap.add_argument("--no-python-loop", action="store_true", help="section 1 without the Python loop's figures")
-    ap.add_argument("--compare", metavar="DIR", help="sections 1 and 2 also run with PYTHONPATH=DIR "
+    ap.add_argument("--compare", metavar="DIR", help="sections 1, 2 and 3 also run with PYTHONPATH=DIR "
                                                       "(another checkout), interleaved")
     ap.add_argument("--bytecode", action="store_true", help="section 2's processes with a bytecode cache (in a temporary "
                                                             "PYTHONPYCACHEPREFIX), even where PYTHONDONTWRITEBYTECODE is set")
@@ -402,7 +412,7 @@ def main(argv: list[str] | None = None) -> int:
     if "processes" in only:
         processes(args.vehicle, repeats, args.fastsim_python, args.compare, args.bytecode)
     if "bag" in only:
-        bag_cost(args.vehicle, repeats, 300.0 if args.quick else None)
+        bag_cost(args.vehicle, repeats, 300.0 if args.quick else None, args.compare)
     if "writer" in only:
         writer_cost(args.vehicle, repeats)
     if "breakdown" in only:

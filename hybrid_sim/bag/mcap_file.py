@@ -314,13 +314,13 @@ class McapFile:
         messages stays open: its schema and channel records go into the next one)."""
         if not self._messages:
             return
-        data = bytes(self._chunk)
+        data = self._chunk  # compressed and checked in place (a new bytearray opens the next chunk)
         compressed = data if self._compress is None else self._compress(data)
         lo, hi = self._lo, self._hi
         chunk_start = self._stream.tell()
         record = _record_bytes(Chunk(message_start_time=lo, message_end_time=hi, uncompressed_size=len(data),
                                      uncompressed_crc=zlib.crc32(data), compression=self._compression, data=compressed))
-        self._stream.write(record)
+        self._stream.write(record)  # the chunk first: a full disk at its indexes still keeps it
         offset = self._stream.tell()
         indexes = []
         offsets = {}
