@@ -41,7 +41,7 @@ _INDEX_ENTRY = struct.Struct("<QQ")  # a message index entry: log time, offset i
 _MESSAGE_INDEX_HEAD = struct.Struct("<BQHI")
 
 
-def _zstd() -> Callable[[bytes], bytes]:
+def _zstd() -> Callable[[bytearray], bytes]:
     """zstandard's ``compress`` at its default level on one compressor, reused for every chunk
     (the bytes of ``zstandard.compress``, without a new compression context per call)."""
     import zstandard
@@ -49,7 +49,7 @@ def _zstd() -> Callable[[bytes], bytes]:
     return zstandard.ZstdCompressor().compress
 
 
-def _lz4() -> Callable[[bytes], bytes]:
+def _lz4() -> Callable[[bytearray], bytes]:
     import lz4.frame
 
     return lz4.frame.compress
@@ -315,7 +315,7 @@ class McapFile:
         if not self._messages:
             return
         data = self._chunk  # compressed and checked in place (a new bytearray opens the next chunk)
-        compressed = data if self._compress is None else self._compress(data)
+        compressed = bytes(data) if self._compress is None else self._compress(data)
         lo, hi = self._lo, self._hi
         chunk_start = self._stream.tell()
         record = _record_bytes(Chunk(message_start_time=lo, message_end_time=hi, uncompressed_size=len(data),
