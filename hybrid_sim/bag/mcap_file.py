@@ -39,9 +39,12 @@ assert _MESSAGE_HEAD_DTYPE.itemsize == _MESSAGE_HEAD.size
 _INDEX_ENTRY = struct.Struct("<QQ")  # a message index entry: log time, offset in the chunk
 # MessageIndex record head: opcode, record length, channel id, byte length of the entries
 _MESSAGE_INDEX_HEAD = struct.Struct("<BQHI")
+_MESSAGE_INDEX_HEAD_DTYPE = np.dtype([("opcode", "u1"), ("length", "<u8"), ("channel_id", "<u2"),
+                                      ("entries_length", "<u4")])
+assert _MESSAGE_INDEX_HEAD_DTYPE.itemsize == _MESSAGE_INDEX_HEAD.size
 
 
-def _zstd() -> Callable[[bytearray], bytes]:
+def _zstd() -> Callable[[Any], bytes]:
     """zstandard's ``compress`` at its default level on one compressor, reused for every chunk
     (the bytes of ``zstandard.compress``, without a new compression context per call)."""
     import zstandard
@@ -49,7 +52,7 @@ def _zstd() -> Callable[[bytearray], bytes]:
     return zstandard.ZstdCompressor().compress
 
 
-def _lz4() -> Callable[[bytearray], bytes]:
+def _lz4() -> Callable[[Any], bytes]:
     import lz4.frame
 
     return lz4.frame.compress
@@ -227,13 +230,67 @@ class McapFile:
         sizes = np.diff(byte_bounds)
         if len(self._chunk) + int(sizes[0]) > self._chunk_size or int(sizes.max()) > self._chunk_size:
             return False
-        for part, (first, stop) in enumerate(zip(bounds, bounds[1:])):
+        last = len(ends) - 1  # the part left open
+        for part in (0, last) if last else (0,):
             if part:
                 self._close_chunk()
-            at = byte_bounds[part]
+                if last > 1:  # the parts between: whole chunks, their message indexes built at once
+                    self._write_chunks(block, offsets, channel_ids, log_times, bounds[1:last + 1],
+                                       byte_bounds[1:last + 1])
+            first, stop, at = bounds[part], bounds[part + 1], byte_bounds[part]
             self._append_records(block[at:byte_bounds[part + 1]], offsets[first:stop] - at, channel_ids[first:stop],
                                  log_times[first:stop])
         return True
+
+    def _write_chunks(self, block: np.ndarray, offsets: np.ndarray, channel_ids: np.ndarray, log_times: np.ndarray,
+                      bounds: list[int], byte_bounds: list[int]) -> None:
+        """Messages ``bounds[p]..bounds[p + 1] - 1`` (records ``block[byte_bounds[p]:byte_bounds[p + 1]]``,
+        message ``m`` at ``offsets[m]``) as closed chunks, the open chunk empty: the records of
+        :meth:`_append_records` and :meth:`_close_chunk` per part (each chunk's channels in the
+        order of their first message, each channel's entries in message order), the MessageIndex
+        records of all parts packed at once (:func:`_copy_records`)."""
+        m0, m1 = bounds[0], bounds[-1]
+        counts = np.diff(bounds)
+        part_of = np.repeat(np.arange(len(counts)), counts)
+        ids, logs = channel_ids[m0:m1], log_times[m0:m1]
+        in_chunk = offsets[m0:m1] - np.repeat(np.asarray(byte_bounds[:-1], dtype=np.int64), counts)
+        key = part_of * (int(ids.max()) + 1) + ids  # a (part, channel) group
+        order = np.argsort(key, kind="stable")
+        group_starts = np.flatnonzero(np.r_[True, key[order][1:] != key[order][:-1]])
+        group_of = np.empty(len(order), dtype=np.int64)
+        group_of[order] = np.repeat(np.arange(len(group_starts)), np.diff(np.r_[group_starts, len(order)]))
+        firsts = order[group_starts]
+        rank = np.empty(len(firsts), dtype=np.int64)
+        rank[np.argsort(firsts)] = np.arange(len(firsts))  # groups by part, then by their first message
+        messages = np.argsort(rank[group_of], kind="stable")  # grouped so, each in message order
+        group_first = np.sort(firsts)
+        group_counts = np.bincount(rank[group_of], minlength=len(firsts))
+        entries = np.empty((len(messages), 2), dtype="<u8")
+        entries[:, 0] = logs[messages]
+        entries[:, 1] = in_chunk[messages]
+        heads = np.empty(len(firsts), dtype=_MESSAGE_INDEX_HEAD_DTYPE)
+        heads["opcode"] = Opcode.MESSAGE_INDEX
+        heads["length"] = 6 + _INDEX_ENTRY.size * group_counts
+        heads["channel_id"] = ids[group_first]
+        heads["entries_length"] = _INDEX_ENTRY.size * group_counts
+        sizes = _MESSAGE_INDEX_HEAD.size + _INDEX_ENTRY.size * group_counts
+        index_ends = np.cumsum(sizes)
+        index_block = np.empty(int(index_ends[-1]), dtype=np.uint8)
+        entry_lengths = _INDEX_ENTRY.size * group_counts
+        _copy_records_compiled()(index_block, index_ends - sizes,
+                                 heads.view(np.uint8).reshape(len(firsts), _MESSAGE_INDEX_HEAD.size),
+                                 entries.view(np.uint8).reshape(-1), np.cumsum(entry_lengths) - entry_lengths,
+                                 entry_lengths)
+        part_groups = np.searchsorted(part_of[group_first], np.arange(len(counts) + 1)).tolist()
+        index_bounds = np.r_[0, index_ends][part_groups].tolist()
+        starts = np.r_[0, np.cumsum(counts)[:-1]]
+        los, his = np.minimum.reduceat(logs, starts).tolist(), np.maximum.reduceat(logs, starts).tolist()
+        channels, index_sizes, channel_counts = ids[group_first].tolist(), sizes.tolist(), group_counts.tolist()
+        for p, count in enumerate(counts.tolist()):
+            g0, g1 = part_groups[p], part_groups[p + 1]
+            self._write_chunk(block[byte_bounds[p]:byte_bounds[p + 1]], los[p], his[p], count, channels[g0:g1],
+                              index_sizes[g0:g1], channel_counts[g0:g1],
+                              index_block[index_bounds[p]:index_bounds[p + 1]])
 
     def _append_records(self, block: np.ndarray, offsets: np.ndarray, channel_ids: np.ndarray,
                         log_times: np.ndarray) -> None:
@@ -309,41 +366,51 @@ class McapFile:
         if len(self._chunk) > self._chunk_size:
             self._close_chunk()
 
-    def _close_chunk(self) -> None:
-        """Write the open chunk and its message indexes, and count its messages (a chunk without
-        messages stays open: its schema and channel records go into the next one)."""
-        if not self._messages:
-            return
-        data = self._chunk  # compressed and checked in place (a new bytearray opens the next chunk)
+    def _write_chunk(self, data: Any, lo: int, hi: int, messages: int, channels: list[int], index_sizes: list[int],
+                     channel_counts: list[int], index_data: Any) -> None:
+        """Write a Chunk record of ``data`` (its ``messages`` records, log times ``lo..hi``), then its
+        MessageIndex records ``index_data`` (one per channel of ``channels``, ``index_sizes`` bytes
+        long, ``channel_counts`` entries), and count them."""
         compressed = bytes(data) if self._compress is None else self._compress(data)
-        lo, hi = self._lo, self._hi
         chunk_start = self._stream.tell()
         record = _record_bytes(Chunk(message_start_time=lo, message_end_time=hi, uncompressed_size=len(data),
                                      uncompressed_crc=zlib.crc32(data), compression=self._compression, data=compressed))
         self._stream.write(record)  # the chunk first: a full disk at its indexes still keeps it
         offset = self._stream.tell()
-        indexes = []
         offsets = {}
-        stats = self._stats
-        counts = stats.channel_message_counts
-        packed_index = self._packed_index
-        for channel_id, entries in self._index.items():
+        for channel_id, size in zip(channels, index_sizes):
             offsets[channel_id] = offset
-            packed = packed_index.get(channel_id)
-            packed_entries = _packed_entries(entries) if packed is None else b"".join(packed) + _packed_entries(entries)
-            indexes.append(_message_index(channel_id, packed_entries))
-            offset += len(indexes[-1])
-            counts[channel_id] += len(packed_entries) // _INDEX_ENTRY.size
-        index_data = b"".join(indexes)
+            offset += size
         self._chunk_indexes.append(ChunkIndex(
             message_start_time=lo, message_end_time=hi, chunk_start_offset=chunk_start, chunk_length=len(record),
             message_index_offsets=offsets, message_index_length=len(index_data), compression=self._compression,
             compressed_size=len(compressed), uncompressed_size=len(data)))
         self._stream.write(index_data)
+        stats = self._stats
+        for channel_id, count in zip(channels, channel_counts):
+            stats.channel_message_counts[channel_id] += count
         stats.chunk_count += 1
         stats.message_start_time = lo if stats.message_count == 0 else min(stats.message_start_time, lo)
         stats.message_end_time = max(stats.message_end_time, hi)
-        stats.message_count += self._messages
+        stats.message_count += messages
+
+    def _close_chunk(self) -> None:
+        """Write the open chunk and its message indexes, and count its messages (a chunk without
+        messages stays open: its schema and channel records go into the next one)."""
+        if not self._messages:
+            return
+        channels, index_sizes, channel_counts, indexes = [], [], [], []
+        packed_index = self._packed_index
+        for channel_id, entries in self._index.items():
+            packed = packed_index.get(channel_id)
+            packed_entries = _packed_entries(entries) if packed is None else b"".join(packed) + _packed_entries(entries)
+            indexes.append(_message_index(channel_id, packed_entries))
+            channels.append(channel_id)
+            index_sizes.append(len(indexes[-1]))
+            channel_counts.append(len(packed_entries) // _INDEX_ENTRY.size)
+        # compressed and checked in place (a new bytearray opens the next chunk)
+        self._write_chunk(self._chunk, self._lo, self._hi, self._messages, channels, index_sizes, channel_counts,
+                          b"".join(indexes))
         self._chunk = bytearray()
         self._index = {}
         self._packed_index = {}
