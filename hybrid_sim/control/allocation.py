@@ -247,7 +247,7 @@ class Allocator:
                     if w_run <= w_off:
                         continue
                     power, steps, m3, w3 = self._event_profile(w4, w_run, w_off, 200, True, accel)
-                    lo = np.array([self.lim.mg_limits(self.mg1, w)[0] for w in w3.tolist()])
+                    lo, _ = self.lim.mg_limits_many(self.mg1, w3)
                     if np.any(m3 < lo) or np.any(power > p_hi):
                         total = math.inf
                         break

@@ -230,6 +230,13 @@ def mg_limits(LK, block, omega):
 
 
 @jit.compile
+def mg_limits_many(LK, block, omegas, lo, hi):
+    """mg_limits at every omegas[k] into lo[k], hi[k] (for the allocation's build-time searches)."""
+    for k in range(len(omegas)):
+        lo[k], hi[k] = mg_limits(LK, block, omegas[k])
+
+
+@jit.compile
 def battery_limits(LK, soc):
     """(min, max) bus power, W, the controller allows, margins applied and tapered at the SOC window's edges."""
     m = LK[L_MARGIN]

@@ -108,13 +108,24 @@ class Limits:
         load, MG1 speed window and MG1 reaction torque)."""
         return ck.max_power_point(self.LK, float(omega_ring))
 
+    def _machine_block(self, machine) -> int:
+        """The offset of ``machine`` (this parameter set's MG1 or MG2) in the limits layout LK."""
+        if machine is self.mg1 or machine == self.mg1:
+            return ck.L_M1
+        if machine is self.mg2 or machine == self.mg2:
+            return ck.L_M2
+        raise ValueError("mg_limits: the machine is neither MG1 nor MG2 of this parameter set")
+
     def mg_limits(self, machine, omega: float) -> tuple[float, float]:
         """(min, max) torque of ``machine`` (this parameter set's MG1 or MG2) at ``omega``, with the margin."""
-        if machine is self.mg1 or machine == self.mg1:
-            return ck.mg_limits(self.LK, ck.L_M1, float(omega))
-        if machine is self.mg2 or machine == self.mg2:
-            return ck.mg_limits(self.LK, ck.L_M2, float(omega))
-        raise ValueError("mg_limits: the machine is neither MG1 nor MG2 of this parameter set")
+        return ck.mg_limits(self.LK, self._machine_block(machine), float(omega))
+
+    def mg_limits_many(self, machine, omegas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``mg_limits`` at every speed of ``omegas`` (rad/s): arrays of (min, max) torque, N·m."""
+        w = np.ascontiguousarray(omegas, dtype=float)
+        lo, hi = np.empty_like(w), np.empty_like(w)
+        ck.mg_limits_many(self.LK, self._machine_block(machine), w, lo, hi)
+        return lo, hi
 
     def battery_limits_w(self, soc: float) -> tuple[float, float]:
         """(min, max) bus power, W, the controller allows (negative = charging); margins applied,

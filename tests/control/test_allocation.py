@@ -46,6 +46,17 @@ def ring_torque(p, a, locked=False):
     return a.mg2_nm * g.mg2_ratio - (0.0 if locked else g.i * a.mg1_nm) + eng
 
 
+def test_mg_limits_many_is_mg_limits_at_every_speed(plant):
+    p, lim = plant
+    for machine in (p.mg1, p.mg2):
+        top = machine.max_speed_rad_s
+        speeds = np.array([-1.1 * top, -top, -300.0, -1.0, 0.0, 0.5, 120.0, 640.0, top, 1.1 * top])
+        lo, hi = lim.mg_limits_many(machine, speeds)
+        assert [(a, b) for a, b in zip(lo.tolist(), hi.tolist())] == [lim.mg_limits(machine, w) for w in speeds.tolist()]
+    with pytest.raises(ValueError, match="neither MG1 nor MG2"):
+        lim.mg_limits_many(replace(p.mg1, max_torque_nm=1.0), speeds)
+
+
 def test_steady_state_split_numbers():
     m3, m4 = steady_state_split(100.0, 300.0, 2.6)
     assert m3 == pytest.approx(-100.0 / 3.6)
