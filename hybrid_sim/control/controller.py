@@ -170,6 +170,16 @@ class Controller:
         the strategy is not a shipped one (its Python methods then run between the kernel's parts)."""
         return _STEP_CODES.get(type(self.strategy), -1)
 
+    def step_arrays(self) -> tuple[Any, Any, Any, Any, Any]:
+        """(SK, SX, EK, EX, RK) of ``kernel.control_step`` for this controller's shipped strategy
+        (``step_code`` ≥ 0): the rule strategy's tables and state, ECMS's, the DP replay's
+        trajectory; a placeholder array where the step reads none."""
+        step = self.step_code()
+        shipped: Any = self.strategy  # a RuleStrategy, or its subclasses EcmsStrategy, DpReplayStrategy
+        ek, ex = (shipped.EK, shipped.EX) if step == ck.STEP_ECMS else (self._unused, self._unused)
+        rk = shipped.RK if step == ck.STEP_DP else self._unused
+        return shipped.SK, shipped.SX, ek, ex, rk
+
     def command(self, obs: Observation):
         """The command for the period starting at ``obs.t_s``, and what was decided."""
         t = obs.t_s
@@ -179,10 +189,8 @@ class Controller:
         lk = self.limits.LK
         step = self.step_code()
         if step >= 0:
-            shipped: Any = st  # RuleStrategy, EcmsStrategy or DpReplayStrategy: their kernel arrays
-            ek, ex = (shipped.EK, shipped.EX) if step == ck.STEP_ECMS else (self._unused, self._unused)
-            rk = shipped.RK if step == ck.STEP_DP else self._unused
-            ck.control_step_from_python(step, lk, shipped.SK, shipped.SX, ek, ex, rk,
+            sk, sx, ek, ex, rk = self.step_arrays()
+            ck.control_step_from_python(step, lk, sk, sx, ek, ex, rk,
                                         al.AK, al.AX, self.driver.DK, self.driver.DX, self.VK, self.CK, self.CX, o,
                                         target, ref, ref_accel, al.AO, co)
             regime = REGIMES[int(co[ck.CO_REGIME])]

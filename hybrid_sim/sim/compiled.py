@@ -36,7 +36,6 @@ N_COUNTERS = 13
 # the plant's state between chunks (float64): stuck mask, last advance bits, the held command
 PS_MASK, PS_BITS, PS_ENGINE, PS_MG1, PS_MG2, PS_BRAKE, PS_LOCK = 0, 1, 2, 3, 4, 5, 6
 N_PS = 7
-STRATEGY_RULE, STRATEGY_ECMS, STRATEGY_DP = ck.STEP_RULE, ck.STEP_ECMS, ck.STEP_DP  # the controller step run_periods calls
 # a recorded period (snaps[k], for bags): the plant's buffers after the advance that ended at period
 # k (model.powertrain.Powertrain.recorded_state): Y[0], out[0:7] (applied torques, reactions),
 # out[OUT_SPEED_RATIO:+3], flags[0], dirs[0], the advance's bits
@@ -138,7 +137,7 @@ def periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
     the cycle is done, -2 - k when the gate refused the command of period k.
 
     Per period k: the observation of the state at k·period (the limit ratios of the states after
-    the first), the controller (``rule_control_step``, ``ecms_control_step`` or ``dp_control_step``) with the trace values trace[k] (target,
+    the first), the controller (``control.kernel.control_step`` of ``strategy``, a ``STEP_*``) with the trace values trace[k] (target,
     reference, reference slope), the series row (series[k - k0]) and the command; then the gate and ``advance`` of
     n_sub plant steps with the accepted command held, and with a bag (snaps of one row per period,
     else of none) the plant's buffers after it in snaps[k + 1]."""
@@ -235,12 +234,7 @@ def trace_arrays(cycle, lookahead_s: float, period_ns: int) -> np.ndarray:
     return np.ascontiguousarray(np.stack([np.interp(t, ts, vs), np.interp(t_ref, ts, vs), accel], axis=1))
 
 
-def strategy_code(ctrl) -> int:
-    """The controller step of this controller's strategy (STRATEGY_*), or -1 if it has none compiled."""
-    return ctrl.step_code()
-
-
 def available(ctrl, sink) -> bool:
     """The compiled loop runs this controller: a shipped strategy and both kernels compiled (with a
     sink the loop records every period and the messages are encoded after it)."""
-    return strategy_code(ctrl) >= 0 and ck.jit_enabled() and mk.jit_enabled()
+    return ctrl.step_code() >= 0 and ck.jit_enabled() and mk.jit_enabled()

@@ -312,11 +312,10 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
     snaps = np.zeros((n + 1 if sink is not None else 0, cl.N_SNAP))
     plant = np.zeros(cl.N_PS)
     plant[cl.PS_MASK] = (1 if s.engine_held else 0) | (2 if s.mg1_locked else 0) | (4 if s.wheel_held else 0)
-    st, al, dr = ctrl.strategy, ctrl.alloc, ctrl.driver
+    al, dr = ctrl.alloc, ctrl.driver
     obs, q = np.zeros(ck.N_OBS), np.zeros(cl.N_Q)
-    strategy = cl.strategy_code(ctrl)
-    ek, ex = (st.EK, st.EX) if strategy == cl.STRATEGY_ECMS else (np.zeros(ck.N_EK), np.zeros(ck.N_EX))
-    rk = st.RK if strategy == cl.STRATEGY_DP else np.zeros(ck.N_RK + 6)
+    strategy = ctrl.step_code()
+    sk, sx, ek, ex, rk = ctrl.step_arrays()
     P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, cbuf, out = pt.kernel_arrays()
     out[0:4] = 0.0  # the applied torques of the reset state
     bag = None if sink is None else _BagThread(
@@ -327,7 +326,7 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
         while k >= 0:
             k_next = cl.run_periods(k, min(k + cl.CHUNK_PERIODS, n), n_sub, config.period_ns, config.dt_s, ctrl.r,
                                     p.gear.i24, P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, cbuf, out, plant,
-                                    ctrl.limits.LK, st.SK, st.SX, ek, ex, rk, al.AK, al.AX, dr.DK, dr.DX, ctrl.VK,
+                                    ctrl.limits.LK, sk, sx, ek, ex, rk, al.AK, al.AX, dr.DK, dr.DX, ctrl.VK,
                                     ctrl.CK, ctrl.CX, obs, al.AO, ctrl.CO, q, strategy, trace, chunk, regime_codes,
                                     efforts, counters, ratios, snaps)
             if k_next <= -2 or k_next >= n:  # refused by the gate (or, impossibly, past the end of the trace)
