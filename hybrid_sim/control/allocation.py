@@ -157,13 +157,13 @@ class Allocator:
         """``start_energy_j`` less its kinetic part (``kinetic_change_j``): the friction's work and
         the machines' losses of one start with the ring at ``omega_ring`` (rad/s), J."""
         w_off, w_on = self.engine_off_speed(omega_ring), self._crank_target(omega_ring)
-        return self.start_energy_j(omega_ring) - self.kinetic_change_j(omega_ring, w_off, w_on)
+        return self.event_energy_j(omega_ring, w_off, w_on) - self.kinetic_change_j(omega_ring, w_off, w_on)
 
     def stop_loss_j(self, omega_ring: float = 0.0) -> float:
         """``stop_energy_j`` less its kinetic part: the friction's work and the machines' losses of
         one stop with the ring at ``omega_ring`` (rad/s), J."""
         w_off, w_on = self.engine_off_speed(omega_ring), self._crank_target(omega_ring)
-        return self.stop_energy_j(omega_ring) - self.kinetic_change_j(omega_ring, w_on, w_off)
+        return self.event_energy_j(omega_ring, w_on, w_off) - self.kinetic_change_j(omega_ring, w_on, w_off)
 
     def kinetic_change_j(self, omega_ring: float, w_from: float, w_to: float) -> float:
         """Change of the gear set's kinetic energy, J, as the carrier goes from ``w_from`` to
@@ -172,10 +172,9 @@ class Allocator:
         return 0.5 * self.j_carrier * (w_to**2 - w_from**2) - self.b_coupling * omega_ring * (w_to - w_from)
 
     def engine_off_speed(self, omega_ring: float) -> float:
-        """Speed, rad/s, of the unfuelled engine in EV at this ring speed: 0, or above MG1's speed
-        limit the floor + 10 rad/s (as alloc_electric, clear of the limit)."""
-        floor = self.lim.engine_off_speed_floor(omega_ring)
-        return floor + 10.0 if floor > 0.0 else 0.0
+        """Speed, rad/s, of the unfuelled engine in EV at this ring speed (``kernel.engine_off_speed``,
+        as ``alloc_electric`` holds it): 0, or above MG1's speed limit clear of it."""
+        return ck.engine_off_speed(self.lim.LK, float(omega_ring))
 
     def _crank_target(self, omega_ring: float) -> float:
         """Speed, rad/s, a start hands over at: firing × overshoot (or the engine-off speed above it)."""

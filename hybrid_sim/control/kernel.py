@@ -197,6 +197,18 @@ def engine_off_speed_floor(LK, omega_ring):
     return py_max(0.0, (i * omega_ring - LK[L_M1 + M_MAX_SPEED] * LK[L_MG1_SPEED_MARGIN]) / (1.0 + i))
 
 
+ENGINE_OFF_CLEARANCE_RAD_S = 10.0  # an unfuelled engine spun above the floor by this much (assumed)
+
+
+@jit.compile
+def engine_off_speed(LK, omega_ring):
+    """Speed, rad/s, at which the allocation holds the unfuelled engine in EV at this ring speed:
+    0 where it may stand still, else engine_off_speed_floor + ENGINE_OFF_CLEARANCE_RAD_S (clear of
+    MG1's speed limit)."""
+    floor = engine_off_speed_floor(LK, omega_ring)
+    return floor + ENGINE_OFF_CLEARANCE_RAD_S if floor > 0.0 else 0.0
+
+
 @jit.compile
 def engine_torque_cap(LK, omega_engine, omega_ring):
     """Largest engine torque the engine gives (full load, with margin) and MG1 can react, N·m."""
@@ -745,9 +757,7 @@ def alloc_electric(LK, AK, AX, regime, obs, wheel_nm, hold, hold_brake_nm, dt, o
     """EV_LAUNCH, REGEN_BRAKING, REVERSE (control.allocation.Allocator.electric)."""
     i, k2, it = LK[L_I], LK[L_K2], LK[L_IT]
     omega_ring = obs[O_W_MG2] / k2
-    floor = engine_off_speed_floor(LK, omega_ring)
-    if floor > 0.0:
-        floor += 10.0
+    floor = engine_off_speed(LK, omega_ring)
     m3 = 0.0
     ring_inertial = 0.0  # −B·α: the ring torque that holds the ring while the carrier accelerates at α (eq. 32)
     w_e = obs[O_W_ENGINE]
@@ -1482,6 +1492,7 @@ def control_step_from_python(strategy, LK, SK, SX, EK, EX, RK, AK, AX, DK, DX, V
     p, b = jit.pointer, jit.borrowed
     control_step(strategy, b(LK), p(SK), p(SX), p(EK), p(EX), p(RK), p(AK), p(AX), p(DK), p(DX), p(VK), p(CK), p(CX),
                  p(obs), target, ref, ref_accel, p(alloc), p(co))
+
 
 def as_array(values):
     """``values`` as the functions want them: a float64 numpy array when compiled, a list of

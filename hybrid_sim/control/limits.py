@@ -93,11 +93,6 @@ class Limits:
         engine within its running range."""
         return ck.engine_speed_window(self.LK, float(omega_ring))
 
-    def engine_off_speed_floor(self, omega_ring: float) -> float:
-        """Lowest speed, rad/s, of an unfuelled engine that keeps MG1 within its speed limit (0 when
-        the engine may stand still)."""
-        return ck.engine_off_speed_floor(self.LK, float(omega_ring))
-
     def engine_torque_cap_nm(self, omega_engine: float, omega_ring: float) -> float:
         """Largest engine torque at this speed that the engine gives (full load, with margin) and
         MG1 can react at the sun speed it implies (M3 = -M1/(1+i) within MG1's envelope)."""

@@ -97,9 +97,7 @@ class _Plant:
         """(bus power W, engine speed rad/s) with the engine unfuelled, or None if MG2 and the
         battery cannot give the wheels what they need."""
         i = self.i
-        w_e = self.lim.engine_off_speed_floor(w_r)
-        if w_e > 0.0:
-            w_e += 10.0  # as the allocation: clear of MG1's speed limit
+        w_e = self.alloc.engine_off_speed(w_r)
         m3 = self.p.engine.friction_torque_nm(w_e) / (1.0 + i) if w_e > 0.0 else 0.0
         w3 = w_e * (1.0 + i) - i * w_r
         w2 = w_r * self.k2
