@@ -14,6 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from hybrid_sim.interface.decoder import stamp_ns_of
 from hybrid_sim.interface.topics import JOINT_NAMES
 
 
@@ -118,11 +119,6 @@ def _fields(msg, names: tuple[str, ...]) -> dict:
     return out
 
 
-def _stamp_ns(msg: dict) -> int:
-    st = msg["header"]["stamp"]
-    return int(st["sec"]) * 1_000_000_000 + int(st["nanosec"])
-
-
 def observation_from_messages(joint_states, battery, wheel_radius_m: float) -> Observation:
     """Build the observation from a JointState and a BatteryState with the same stamp, given as
     rclpy messages or as the plain dicts of ``hybrid_sim.interface.messages.state_messages`` (the headless
@@ -131,9 +127,10 @@ def observation_from_messages(joint_states, battery, wheel_radius_m: float) -> O
         js, bat = joint_states, battery
     else:
         js, bat = _fields(joint_states, _JOINT_STATE_FIELDS), _fields(battery, _BATTERY_FIELDS)
-    stamp_ns = _stamp_ns(js)
-    if _stamp_ns(bat) != stamp_ns:
-        raise ValueError(f"joint_states stamp {stamp_ns} ns differs from battery stamp {_stamp_ns(bat)} ns")
+    stamp_ns = stamp_ns_of(js["header"]["stamp"])
+    battery_ns = stamp_ns_of(bat["header"]["stamp"])
+    if battery_ns != stamp_ns:
+        raise ValueError(f"joint_states stamp {stamp_ns} ns differs from battery stamp {battery_ns} ns")
     return observation_from_fields(
         stamp_ns=stamp_ns,
         names=js["name"],
