@@ -156,17 +156,6 @@ def _vehicle_name(run: RunData) -> str | None:
     return str(name) if name else None
 
 
-def _without_plausibility_warnings(load: Any, *args: Any, **kwargs: Any) -> Any:
-    """``load(*args, **kwargs)`` with the model's ParameterWarnings silenced (its business, not the analysis')."""
-    import warnings
-
-    from hybrid_sim.model.params import ParameterWarning
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ParameterWarning)
-        return load(*args, **kwargs)
-
-
 def recorded_vehicle(run: RunData):
     """The parameter set the bag records (``custom_data`` ``hybrid_sim/vehicle_yaml`` of its
     metadata.yaml, written by headless runs), or None (older bags, or a record that does not load)."""
@@ -174,12 +163,12 @@ def recorded_vehicle(run: RunData):
     if not isinstance(text, str) or not text:
         return None
     from hybrid_sim.model.errors import ModelError
-    from hybrid_sim.model.params import params_from_mapping
+    from hybrid_sim.model.params import parameter_warnings_ignored, params_from_mapping
     from hybrid_sim.safe_yaml import YamlError, load_yaml
 
     try:
-        return _without_plausibility_warnings(params_from_mapping, load_yaml(text, "the bag's vehicle record"),
-                                              source_path=f"{run.path} (custom_data)")
+        with parameter_warnings_ignored():  # the model's business, not the analysis'
+            return params_from_mapping(load_yaml(text, "the bag's vehicle record"), source_path=f"{run.path} (custom_data)")
     except (ModelError, YamlError, ValueError):
         return None
 
@@ -189,9 +178,11 @@ def load_vehicle(name: str | None):
     if not name:
         return None
     from hybrid_sim.model import load_params
+    from hybrid_sim.model.params import parameter_warnings_ignored
 
     try:
-        return _without_plausibility_warnings(load_params, name)
+        with parameter_warnings_ignored():
+            return load_params(name)
     except Exception:  # noqa: BLE001 - unknown vehicle name or a model error: figures fall back to the bag's data
         return None
 

@@ -8,8 +8,10 @@ that it is assumed. Two sets ship in the package: ``prius_gen2`` (default) and `
 
 from __future__ import annotations
 
+import contextlib
 import math
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
@@ -26,6 +28,14 @@ DEFAULT_VEHICLE = "prius_gen2"
 
 class ParameterWarning(UserWarning):
     """A parameter set is usable but suspicious (e.g. z4 ≠ z3 + 2·z2)."""
+
+
+@contextlib.contextmanager
+def parameter_warnings_ignored() -> Iterator[None]:
+    """Ignore ParameterWarning (and only it) inside the block: for loads whose caller reports the set its own way."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ParameterWarning)
+        yield
 
 
 @dataclass(frozen=True)

@@ -57,17 +57,15 @@ def bag_record(params: Any, settings: ControllerSettings | None = None) -> dict[
     """``custom_data`` saying what a run simulated (see ``VEHICLE_KEY``...); ``hybrid-sim analyze``
     takes the vehicle from it. A parameter set changed after loading (overrides) records its name only."""
     import dataclasses
-    import warnings
 
     import yaml
 
-    from hybrid_sim.model.params import ParameterWarning, params_from_mapping
+    from hybrid_sim.model.params import parameter_warnings_ignored, params_from_mapping
     from hybrid_sim.safe_yaml import YamlError, load_yaml_file
 
     record = {VEHICLE_KEY: str(params.name)}
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ParameterWarning)  # told once already, when it was loaded
+        with parameter_warnings_ignored():  # told once already, when it was loaded
             reloaded = params_from_mapping(load_yaml_file(params.source_path), source_path=params.source_path)
         if reloaded == params:
             record[VEHICLE_YAML_KEY] = Path(params.source_path).read_text(encoding="utf-8")

@@ -5,7 +5,6 @@ any error of the point is the row's ``error`` (``status`` "error"), never raised
 from __future__ import annotations
 
 import time
-import warnings
 from pathlib import Path
 from typing import Any
 
@@ -57,7 +56,8 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
     row: ROW_KEYS, the inputs, the figures (ok) or the error (error), and TIMING_KEYS. With
     ``bag_dir`` the run is recorded there as a bag folder named by the point id."""
     from hybrid_sim.sim.headless import run_headless
-    from hybrid_sim.model import ParameterWarning, load_params
+    from hybrid_sim.model import load_params
+    from hybrid_sim.model.params import parameter_warnings_ignored
     from hybrid_sim.sweep.spec import parameter_overrides
 
     row: dict[str, Any] = {"point_id": point_id, "index": index, "status": STATUS_OK, "error": None}
@@ -66,8 +66,7 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
     writer = None
     try:
         overrides = parameter_overrides(inputs)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ParameterWarning)  # the point's row says what it ran
+        with parameter_warnings_ignored():  # the point's row says what it ran
             params = load_params(inputs["vehicle"], overrides=overrides or None)
         settings = _settings(inputs.get("strategy"))
         if bag_dir is not None:

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from hybrid_sim.model import ParameterError, ParameterWarning, load_params, params_from_mapping
-from hybrid_sim.model.params import vehicle_path
+from hybrid_sim.model.params import parameter_warnings_ignored, vehicle_path
 
 
 def _raw(name="prius_gen2"):
@@ -41,6 +41,17 @@ def test_unmarked_profile_shifted_teeth_warn():
         warnings.simplefilter("always")
         params_from_mapping(raw, source_path="x.yaml")
     assert any(issubclass(w.category, ParameterWarning) and "z3 + 2·z2" in str(w.message) for w in caught)
+
+
+def test_parameter_warnings_ignored_silences_only_parameter_warnings_and_only_in_its_block():
+    raw = _set(_raw(), "gear.profile_shifted", False)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with parameter_warnings_ignored():
+            params_from_mapping(raw, source_path="x.yaml")
+            warnings.warn("another warning", UserWarning)
+        params_from_mapping(raw, source_path="x.yaml")
+    assert [w.category for w in caught] == [UserWarning, ParameterWarning]
 
 
 def test_fuel_economy_masses_are_the_epa_test_weights_and_aux_the_dyno_load():
