@@ -139,7 +139,7 @@ class _Sink:
                     what = "file size limit reached" if exc.errno == errno.EFBIG else "disk full"
                     raise DiskFullError(
                         f"{what} writing {self.path} at offset {self.offset + written}: "
-                        f"{exc.strerror}; data up to offset {self.good_offset} is intact"
+                        f"{exc.strerror} (a write of {len(view)} bytes); data up to offset {self.good_offset} is intact"
                     ) from None
                 raise BagWriteError(f"cannot write {self.path} at offset {self.offset + written}: {exc.strerror or exc}") from None
             written += n

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import time
@@ -158,7 +159,13 @@ def test_recorder_disk_full(probe, start_process, tmp_path: Path) -> None:
     assert "Traceback" not in rec.output(), rec.output()[-3000:]
     (mcap,) = out.glob("*.mcap")
     size = mcap.stat().st_size
-    assert 150_000 < size <= 256 * 1024
+    # exact: the file ends where the writer's last complete write ended, and the write that failed
+    # did not fit the 256 kB (so nothing written before it was lost, whatever the open chunk held)
+    reported = re.search(r"\(a write of (\d+) bytes\); data up to offset (\d+) is intact", error_lines[0])
+    assert reported, error_lines[0]
+    failed_write, intact = int(reported[1]), int(reported[2])
+    assert size == intact, (size, intact)
+    assert intact + failed_write > 256 * 1024 >= size, (intact, failed_write)
     stamps = _joint_stamps(out, allow_truncated=True)
     _assert_contiguous(stamps)
     rep = hybrid_sim("bag", "repair", str(out), timeout_s=120.0)
