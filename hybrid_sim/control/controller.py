@@ -16,13 +16,13 @@ from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.allocation import AllocationParams, Allocator
 from hybrid_sim.control.driver import Driver, DriverParams
 from hybrid_sim.control.ecms import EcmsStrategy
-from hybrid_sim.control.energy import EnergyParams, EngineSetpoint, RuleStrategy, Strategy
+from hybrid_sim.control.energy import EnergyParams, RuleStrategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.replay import DpReplayStrategy
 from hybrid_sim.control.strategies import make_strategy
-from hybrid_sim.control.regimes import ENGINE_ON, REGIME_CODE, REGIMES, Regime
-from hybrid_sim.control.supervisor import PlantFacts, SupervisorParams, supervisor_array, wanted_code
+from hybrid_sim.control.regimes import REGIME_CODE, REGIMES, Regime
+from hybrid_sim.control.supervisor import PlantFacts, SupervisorParams, supervisor_array
 from hybrid_sim.cycles import Cycle
 
 
@@ -87,9 +87,7 @@ class Controller:
 
     The arithmetic is :mod:`hybrid_sim.control.kernel`'s: with the ``rule`` strategy one call of
     ``rule_control_step`` (``ecms_control_step``, ``dp_control_step``) per period, the functions the
-    compiled closed loop calls; another strategy (a Strategy object of the caller's) gets the same
-    pieces around its Python methods. ``CK`` holds the controller's own
-    constants, ``CX`` its state (regime, entry time), ``CO`` what it decided in the last period
+    compiled closed loop calls. ``CK`` holds the controller's own constants, ``CX`` its state (regime, entry time), ``CO`` what it decided in the last period
     (slots ``ck.CO_*``); the parts keep theirs (``driver.DX``, ``alloc.AX``, ``strategy.SX``)."""
 
     def __init__(self, params, cycle: Cycle, settings: ControllerSettings | None = None, *, trajectory=None) -> None:
@@ -110,7 +108,7 @@ class Controller:
                              speed_limit_mps=v.max_speed_mps)
         self.alloc = Allocator(params, self.limits, s.allocation)
         try:
-            self.strategy: Strategy = make_strategy(s.energy.strategy, params, self.limits, s.energy,
+            self.strategy: RuleStrategy = make_strategy(s.energy.strategy, params, self.limits, s.energy,
                                                     mass_eq_kg=self.mass_eq_kg, dt_s=self.dt, trajectory=trajectory,
                                                     start_energy_j=self.alloc.start_energy_j(),
                                                     min_run_s=max(s.supervisor.min_dwell_s, self.dt), cycle=cycle,
@@ -166,14 +164,13 @@ class Controller:
                                  mg1_lock=alloc[ck.A_LOCK] != 0.0)
 
     def step_code(self) -> int:
-        """The compiled control step of this controller's strategy (``kernel.STEP_*``), or -1 when
-        the strategy is not a shipped one (its Python methods then run between the kernel's parts)."""
-        return _STEP_CODES.get(type(self.strategy), -1)
+        """The compiled control step of this controller's strategy (``kernel.STEP_*``)."""
+        return _STEP_CODES[type(self.strategy)]
 
     def step_arrays(self) -> tuple[Any, Any, Any, Any, Any]:
-        """(SK, SX, EK, EX, RK) of ``kernel.control_step`` for this controller's shipped strategy
-        (``step_code`` ≥ 0): the rule strategy's tables and state, ECMS's, the DP replay's
-        trajectory; a placeholder array where the step reads none."""
+        """(SK, SX, EK, EX, RK) of ``kernel.control_step`` for this controller's strategy: the rule
+        strategy's tables and state, ECMS's, the DP replay's trajectory; a placeholder array where
+        the step reads none."""
         step = self.step_code()
         shipped: Any = self.strategy  # a RuleStrategy, or its subclasses EcmsStrategy, DpReplayStrategy
         ek, ex = (shipped.EK, shipped.EX) if step == ck.STEP_ECMS else (self._unused, self._unused)
@@ -185,30 +182,11 @@ class Controller:
         t = obs.t_s
         o = self.alloc.observation_array(obs)
         target, ref, ref_accel = self.trace_at(t)
-        al, st, co = self.alloc, self.strategy, self.CO
-        lk = self.limits.LK
-        step = self.step_code()
-        if step >= 0:
-            sk, sx, ek, ex, rk = self.step_arrays()
-            ck.control_step_from_python(step, lk, sk, sx, ek, ex, rk,
-                                        al.AK, al.AX, self.driver.DK, self.driver.DX, self.VK, self.CK, self.CX, o,
-                                        target, ref, ref_accel, al.AO, co)
-            regime = REGIMES[int(co[ck.CO_REGIME])]
-        else:
-            full = ck.control_begin(lk, self.driver.DK, self.driver.DX, self.CK, self.CX, o, target, ref, ref_accel, co)
-            wheel_nm, wheel_w = float(co[ck.CO_WHEEL_NM]), float(co[ck.CO_WHEEL_POWER])
-            wanted = st.engine_wanted(obs, wheel_nm, self.regime in ENGINE_ON)
-            p_req = st.power_request_w(obs, wheel_w)
-            code, changed = ck.control_regime(lk, al.AX, self.VK, self.CX, o, co, bool(full), float(p_req),
-                                              wanted_code(wanted))
-            regime = REGIMES[int(code)]
-            w, tq = 0.0, 0.0
-            if regime not in ENGINE_ON:
-                st.reset()
-            else:
-                w, tq = st.setpoint(regime, obs, wheel_nm, wheel_w, bool(changed))
-            ck.control_allocate(lk, al.AK, al.AX, self.CK, o, co, int(code), float(w), float(tq), al.AO)
-            ck.control_end(al.AX, self.driver.DX, self.CK, o, co, int(code), al.AO)
+        al, co = self.alloc, self.CO
+        sk, sx, ek, ex, rk = self.step_arrays()
+        ck.control_step_from_python(self.step_code(), self.limits.LK, sk, sx, ek, ex, rk, al.AK, al.AX, self.driver.DK,
+                                    self.driver.DX, self.VK, self.CK, self.CX, o, target, ref, ref_accel, al.AO, co)
+        regime = REGIMES[int(co[ck.CO_REGIME])]
         a = al.AO
         out = ControllerOutput(
             t_s=t,
@@ -227,35 +205,16 @@ class Controller:
 
 
 def warm_up_kernel(params) -> None:
-    """Load (or compile) every compiled function of :mod:`hybrid_sim.control.kernel` that the
-    controller calls, so that a node's first control period does not stall on a compile: one
-    call of each regime's allocation and of the strategy's pieces, on a throw-away controller."""
-    from hybrid_sim.control import kernel as ck
+    """Load (or compile) the compiled control step of each shipped strategy, so that a node's first
+    control period does not stall on a compile: one period of each on a throw-away controller."""
     from hybrid_sim.cycles import load_cycle
 
     if not ck.jit_enabled():
         return
-    ctrl = Controller(params, load_cycle("udds"))
     obs = Observation(0, 150.0, 0.0, 0.0, 100.0, 10.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.6, 200.0, 0.0)
-    ctrl.command(obs)
+    Controller(params, load_cycle("udds")).command(obs)
     Controller(params, load_cycle("udds"), ControllerSettings(energy=EnergyParams(strategy="ecms"))).command(obs)
     trajectory = {"t_s": [0.0, 1.0], "engine_on": [1.0, 1.0], "engine_speed_rad_s": [150.0, 150.0],
                   "engine_torque_nm": [50.0, 50.0], "soc": [0.6, 0.6]}
     Controller(params, load_cycle("udds"), ControllerSettings(energy=EnergyParams(strategy="dp")),
                trajectory=trajectory).command(obs)
-    al, st, lim = ctrl.alloc, ctrl.strategy, ctrl.limits
-    al.electric(Regime.EV_LAUNCH, obs, 100.0, False, 0.0, ctrl.dt)
-    al.engine_start(obs, 100.0, False, 0.0, ctrl.dt)
-    if isinstance(st, RuleStrategy):
-        sp = st.setpoint(Regime.POWER_SPLIT, obs, 100.0, 1000.0, True)
-        st.filtered_power_w(1000.0, 1000.0, 0.6, False)
-        st.operating_point(1000.0, 100.0, 10.0)
-    else:
-        sp = EngineSetpoint(150.0, 50.0)
-    al.engine_on(Regime.POWER_SPLIT, obs, 100.0, sp, False, 0.0, ctrl.dt)
-    al.regen_fade(1.0)
-    al.engine_off_speed(100.0)
-    lim.max_power_point(100.0)
-    lim.mg_limits(params.mg1, 10.0)
-    lim.bus_power_w(0.0, 0.0, 0.0, 0.0)
-    lim.mg2_torque_for_bus_power(0.0, 0.0, 0.0, 0.0, 1.0)

@@ -1,36 +1,7 @@
-"""Adaptive equivalent-consumption minimisation (A-ECMS).
-
-At each decision (every ``setpoint_period_s``) the strategy compares, in steady state, the engine
-off (MG2 alone from the battery) with every engine operating point on a grid over MG1's speed
-window and up to the torque MG1 can react, and picks the least equivalent fuel power
-
-    P_eq = P_fuel(ω, T) + s · P_chem(P_bus)        (P_bus > 0 discharging, W)
-
-where P_chem = V_oc·I is the battery's chemical power for the bus power P_bus (``Battery.current_a``:
-the SOC pays the I²R loss, more when discharging, less back when charging),
-
-with the equivalence factor adapted on the SOC error e = SOC_target − SOC, proportional-integral
-(Onori/Serrao's A-ECMS): s = s0 · (1 + k · (e + ∫e dt / T_i)), the integral's share held within
-±``ecms_soc_integral_cap``. With a known trace (``ecms_soc_plan``) s0 and the target come from a
-plan over the whole trace: the same comparison, in steady state, at one constant factor, run over
-the trace with the engine's on/off by the preview's two-state programme over all of it
-(``kernel.ecms_plan``); s0 is the factor whose plan ends at its start SOC (bisection),
-the target at t the target at rest plus the plan's SOC change at t (it charges before the hills
-and leaves room before the stops the trace holds). Without a trace, or on one that no factor
-balances: s0 = ``equivalence_factor`` and the rule strategy's speed-dependent target.
-The on/off choice goes to the supervisor (``engine_wanted``, with a hysteresis of
-``ecms_switch_margin_w``), which keeps the engine start sequence and the dwell times; the operating
-point goes to the allocation as an ``EngineSetpoint``.
-
-The on/off choice looks ahead on the cycle the controller follows: at now and a sample every
-``PREVIEW_STEP_S`` of the next ``ecms_preview_s`` seconds, the same comparison (cost off − cost
-on) for the wheel torque the trace asks there (road load + m_eq·a) at the present equivalence
-factor and SOC; a two-state dynamic programme over those samples, where a start costs its battery
-energy at the same equivalence factor and a stop nothing, says whether running (or starting) now
-is the cheaper plan (``kernel.ecms_preview_margins``). The engine starts ahead of a launch that
-will want it, not ahead of a deceleration, and stays on through a dip that a restart would cost
-more than; the operating point stays the instant's. Without a preview, the instant's margin, a
-start's energy spread over the engine's minimum run.
+"""Adaptive equivalent-consumption minimisation (A-ECMS): at each decision the engine off against a
+grid of running points, least P_fuel + s·P_chem(P_bus), with the equivalence factor s adapted on the
+SOC error, its s0 and SOC target from a plan over the known trace, and the on/off choice from a
+preview of the trace (docs/control.md, "Energy management").
 """
 
 from __future__ import annotations

@@ -1,29 +1,14 @@
-"""Energy management: the strategy that decides the engine operating point (on or off, speed,
-torque). The allocation then turns that set point into torques within the limits; it never calls
-back into a strategy (the contract is one-way: strategy -> EngineSetpoint -> allocation).
-
-Strategies (``hybrid_sim.control.strategies.make_strategy``):
-
-- ``rule``: charge-sustaining rules. The engine starts and stops on the wheel power and the SOC
-  (the supervisor's thresholds, with hysteresis); once running its power is the wheel power plus a
-  charge power that drives the SOC toward a speed-dependent target (lower at speed, to leave room
-  for what the trace's next stop will bring back), and the engine speed for that power is chosen for the
-  system: fuel power plus the equivalent fuel of the bus power (engine, MG1, MG2 and their losses
-  together), so power recirculation (MG1 motoring, MG2 generating) is used only where it pays.
-- ``ecms``: adaptive equivalent-consumption minimisation (A-ECMS): at each decision the engine
-  state and operating point that minimise fuel power + s·battery power, with the equivalence
-  factor s adapted on the SOC error.
-- ``dp``: replays an optimal trajectory (``hybrid_sim.optimal``) through the same controller path.
-
-The on/off decision of ``ecms`` and ``dp`` reaches the supervisor as ``engine_wanted``; the
-supervisor keeps the sequencing (engine start, dwell, regeneration) for every strategy.
+"""Energy management: the strategy decides the engine operating point (on or off, speed, torque);
+the allocation turns that set point into torques within the limits and never calls back into a
+strategy. ``rule`` (here), ``ecms`` (``control.ecms``) and ``dp`` (``control.replay``) are described
+in docs/control.md, "Energy management".
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple, Protocol
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,47 +36,29 @@ class EnergyParams:
 
     strategy: str = "rule"                   # rule | ecms | dp
     soc_target: float = 0.60                 # charge-sustaining target at rest (Prius window centred near 60 %)
-    braking_recovery_fraction: float = 0.7   # share of a stop's braking energy expected back in the battery
-                                             # at first (assumed: MG2 and battery ≈ 0.85 each way, less the
-                                             # friction-braked end of a stop); then learnt from each braking
+    braking_recovery_fraction: float = 0.7   # share of a stop's braking energy expected back in the battery at
+                                             # first, then learnt (assumed: MG2 and battery ≈ 0.85 each way)
     recovery_learning_rate: float = 0.5      # weight of the latest braking in the learnt share (assumed)
-    stop_deceleration_mps2: float = 0.5      # the stop the target leaves room for: the road load takes
-                                             # ∫F_road·v dt of the kinetic energy at this deceleration
-                                             # (assumed: a gentle stop from speed; see docs/control.md).
-                                             # With stop_preview: only past the trace's last stop
-    stop_preview: bool = True                # rule: the room is for the trace's next stop, at the
-                                             # deceleration whose braking energy is that stop's
-                                             # (RuleStrategy.stops; the controller follows a known trace)
-    soc_gain_w: float = 500000.0             # charge power per unit SOC error, W (1 % -> 5 kW): the SOC
-                                             # follows its target with Q·V_oc / gain ≈ 10 s on a 6.5 A*h
-                                             # pack, quicker than a motorway acceleration (assumed)
-    soc_integral_time_s: float = 100.0       # integral time of the SOC controller, s: removes the offset
-                                             # the engine-off stretches leave (assumed)
+    stop_deceleration_mps2: float = 0.5      # the stop the SOC target leaves room for, m/s² (assumed; with
+                                             # stop_preview: only past the trace's last stop)
+    stop_preview: bool = True                # rule: the room is for the trace's next stop (RuleStrategy.stops)
+    soc_gain_w: float = 500000.0             # charge power per unit SOC error, W (1 % -> 5 kW; assumed)
+    soc_integral_time_s: float = 100.0       # integral time of the SOC controller, s (assumed)
     charge_power_max_w: float = 8000.0       # SOC controller output limit, W
     engine_min_power_w: float = 6000.0       # a running engine is loaded at least this much (efficiency)
     engine_power_tau_s: float = 0.5          # low-pass time constant of a rising engine power request, s
     engine_power_tau_down_s: float = 0.1     # ... and of a falling one (the battery absorbs the lag)
     drivetrain_loss_fraction: float = 0.08   # request margin for the electric path losses
-    equivalence_factor: float = 2.6          # W of fuel per W of battery power (1 / (engine × electric path
-                                             # marginal efficiency) ≈ 1 / (0.42 × 0.9), assumed)
+    equivalence_factor: float = 2.6          # W of fuel per W of battery power (assumed: 1 / (0.42 × 0.9))
     setpoint_period_s: float = 0.1           # the operating point is re-optimised this often, s
-    ecms_soc_gain: float = 8.0               # A-ECMS: s = s0 · (1 + gain · (target − SOC)) (assumed)
-    ecms_soc_integral_time_s: float = 100.0  # A-ECMS: s = s0 · (1 + gain · (e + ∫e dt / this)), s (0: none);
-                                             # removes the offset the proportional term leaves (assumed:
-                                             # the rule's soc_integral_time_s)
-    ecms_soc_integral_cap: float = 0.05      # A-ECMS: |∫e dt / integral time| held within this, SOC (assumed:
-                                             # against wind-up on a long stretch, above the ±0.02 of a cycle)
+    ecms_soc_gain: float = 8.0               # A-ECMS: s = s0 · (1 + gain · (e + ∫e dt / T_i)) (assumed)
+    ecms_soc_integral_time_s: float = 100.0  # A-ECMS: T_i, s (0: none; assumed: the rule's soc_integral_time_s)
+    ecms_soc_integral_cap: float = 0.05      # A-ECMS: |∫e dt / T_i| held within this, SOC (assumed)
     ecms_soc_plan: bool = True               # A-ECMS: s0 and the SOC target from a plan over the known trace
-                                             # (EcmsStrategy: the steady-state ECMS at the constant factor
-                                             # that ends it at its start SOC); false: equivalence_factor
-                                             # and the rule strategy's target
+                                             # (false: equivalence_factor and the rule strategy's target)
     ecms_switch_margin_w: float = 1500.0     # A-ECMS: hysteresis on the on/off cost comparison, W (assumed)
-    ecms_preview_s: float = 4.0              # A-ECMS: the on/off decision averages the cost margin over
-                                             # now and the cycle's next this many seconds, s (0: the
-                                             # instant). Assumed: about the engine's minimum run (2 s)
-                                             # and its start; 2-5 s give the same within 0.3 points of
-                                             # the floor ratio on the 8 pairs, 8 s is worse
-                                             # (benchmarks/README.md)
+    ecms_preview_s: float = 4.0              # A-ECMS: the on/off decision looks this far ahead on the cycle, s
+                                             # (0: the instant; assumed: about the engine's minimum run)
 
     def validate(self) -> None:
         if self.strategy not in STRATEGY_NAMES:
@@ -111,42 +78,6 @@ class EnergyParams:
                 raise ValueError(f"energy parameter {name} must be finite and >= 0, got {v!r}")
 
 
-class Strategy(Protocol):
-    """What the controller asks of a strategy once per control period."""
-
-    name: str
-
-    def power_request_w(self, obs: Observation, wheel_power_w: float) -> float:
-        """Engine power the strategy asks for now, W (the supervisor's thresholds read it)."""
-
-    def engine_wanted(self, obs: Observation, wheel_nm: float, engine_on: bool) -> bool | None:
-        """The strategy's on/off decision, or None to leave it to the supervisor's rules."""
-
-    def setpoint(self, regime: Regime, obs: Observation, wheel_nm: float, wheel_power_w: float, entered: bool) -> EngineSetpoint:
-        """The engine operating point for an engine-on regime."""
-
-    def reset(self) -> None:
-        """Forget the engine-on state: called in every period the engine is off."""
-
-
-class SystemCost:
-    """Equivalent fuel power of an engine operating point in steady state, W: fuel power plus
-    ``s`` × bus power, where MG1 reacts the engine (M3 = −T/(1+i)) and MG2 gives the rest of the
-    ring torque (the allocation's steady-state split); :mod:`hybrid_sim.control.kernel`'s arithmetic."""
-
-    def __init__(self, p, limits: Limits) -> None:
-        self.lim = limits
-        self.i = p.gear.i
-        self.k2 = p.gear.mg2_ratio
-
-    def bus_power_w(self, omega_engine: float, torque_nm: float, omega_ring: float, ring_nm: float) -> float:
-        """Bus power, W, of the steady-state split, or inf if MG1 or MG2 cannot give it."""
-        return ck.system_bus_power(self.lim.LK, float(omega_engine), float(torque_nm), float(omega_ring), float(ring_nm))
-
-    def cost_w(self, s: float, omega_engine: float, torque_nm: float, omega_ring: float, ring_nm: float) -> float:
-        return ck.system_cost(self.lim.LK, float(s), float(omega_engine), float(torque_nm), float(omega_ring), float(ring_nm))
-
-
 class RuleStrategy:
     """Charge-sustaining rules with a speed-dependent SOC target and a system-optimal engine speed.
 
@@ -164,14 +95,6 @@ class RuleStrategy:
         sv = supervisor or SupervisorParams()
         self.p = params
         self.lim = limits
-        self.cost = SystemCost(p, limits)
-        self.eng = p.engine
-        self.bat = p.battery
-        self.i = p.gear.i
-        self.k2 = p.gear.mg2_ratio
-        self.it = p.gear.final_ratio
-        self.aux_w = p.battery.aux_load_w
-        self.dt = dt_s
         self.mass_eq_kg = mass_eq_kg
         # stored energy per unit SOC at the target, J
         self.j_per_soc = p.battery.capacity_c * p.battery.ocv_v(params.soc_target)
@@ -245,20 +168,6 @@ class RuleStrategy:
     def reset(self) -> None:
         ck.rule_reset(self.SX)
 
-    @property
-    def recovery_fraction(self) -> float:
-        """The learnt share of the kinetic energy a braking brings back to the battery."""
-        return float(self.SX[ck.SX_RECOVERY])
-
-    @property
-    def _request_w(self) -> float:
-        """The last power request, W (the controller asks it first each period)."""
-        return float(self.SX[ck.SX_REQUEST])
-
-    @_request_w.setter
-    def _request_w(self, value: float) -> None:
-        self.SX[ck.SX_REQUEST] = float(value)
-
     # ---- charge sustaining -------------------------------------------------------------------
     def soc_target_at(self, speed_mps: float) -> float:
         """SOC target at this speed: the target at rest less the learnt share of the braking energy
@@ -266,9 +175,7 @@ class RuleStrategy:
         return ck.soc_target_at(self.SK, self.SX, float(speed_mps))
 
     def learn_recovery(self, obs: Observation, wheel_power_w: float) -> None:
-        """Learn the share of the kinetic energy that a braking brings back to the battery: over
-        each braking (negative wheel power), stored energy gained / kinetic energy lost (a braking
-        worth 2 % SOC is enough to measure)."""
+        """Learn the share of the braking energy a braking brings back to the battery."""
         ck.learn_recovery(self.SK, self.SX, float(obs.speed_mps), float(obs.soc), float(wheel_power_w))
 
     def power_request_w(self, obs: Observation, wheel_power_w: float) -> float:
@@ -283,26 +190,13 @@ class RuleStrategy:
         """Engine speed, rad/s, of the engine-alone best-efficiency line at this power (numpy.interp)."""
         return ck.line_speed(self.lim.LK, self.SK, float(power_w))
 
-    def system_speed(self, power_w: float, omega_ring: float, ring_nm: float) -> float:
-        """The engine speed in MG1's window that delivers ``power_w`` at the least equivalent fuel
-        power of the whole system (candidates spread over the window plus the line's own speed)."""
-        return ck.system_speed(self.lim.LK, self.SK, float(power_w), float(omega_ring), float(ring_nm))
-
-    def filtered_power_w(self, request_w: float, wheel_power_w: float, soc: float, entered: bool) -> float:
-        """The engine follows a low-pass filtered power request (no speed hunting on pedal noise),
-        never more than the wheels plus what the battery may absorb."""
-        return ck.filtered_power(self.lim.LK, self.SK, self.SX, float(request_w), float(wheel_power_w), float(soc),
-                                 bool(entered))
-
     def setpoint(self, regime: Regime, obs: Observation, wheel_nm: float, wheel_power_w: float, entered: bool) -> EngineSetpoint:
         return EngineSetpoint(*ck.rule_setpoint(self.lim.LK, self.SK, self.SX, REGIME_CODE[regime], float(obs.omega_mg2),
                                                 float(obs.omega_engine), float(obs.soc), float(wheel_nm),
                                                 float(wheel_power_w), bool(entered)))
 
     def operating_point(self, power_w: float, omega_ring: float, ring_nm: float) -> EngineSetpoint:
-        """The system-optimal set point for ``power_w`` at this ring speed and ring torque demand."""
-        return self._capped(self.system_speed(power_w, omega_ring, ring_nm), power_w, omega_ring)
-
-    def _capped(self, omega: float, power_w: float, omega_ring: float) -> EngineSetpoint:
-        """Speed kept in MG1's window, torque = power / speed capped to what MG1 can react."""
-        return EngineSetpoint(*ck.capped(self.lim.LK, float(omega), float(power_w), float(omega_ring)))
+        """The system-optimal set point for ``power_w`` at this ring speed and ring torque demand
+        (``kernel.system_speed``, kept in MG1's window and capped to what MG1 can react)."""
+        omega = ck.system_speed(self.lim.LK, self.SK, float(power_w), float(omega_ring), float(ring_nm))
+        return EngineSetpoint(*ck.capped(self.lim.LK, omega, float(power_w), float(omega_ring)))

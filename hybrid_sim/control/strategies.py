@@ -4,13 +4,13 @@
 from __future__ import annotations
 
 from hybrid_sim.control.ecms import EcmsStrategy
-from hybrid_sim.control.energy import STRATEGY_NAMES, EnergyParams, RuleStrategy, Strategy
+from hybrid_sim.control.energy import STRATEGY_NAMES, EnergyParams, RuleStrategy
 from hybrid_sim.control.limits import Limits
 from hybrid_sim.control.replay import DpReplayStrategy
 
 
 def make_strategy(name: str, p, limits: Limits, params: EnergyParams, *, mass_eq_kg: float, dt_s: float, trajectory=None,
-                  start_energy_j: float = 0.0, min_run_s: float = 2.0, cycle=None, supervisor=None) -> Strategy:
+                  start_energy_j: float = 0.0, min_run_s: float = 2.0, cycle=None, supervisor=None) -> RuleStrategy:
     """The strategy called ``name`` for parameter set ``p`` (``trajectory``: for ``dp``; ``start_energy_j``
     and ``min_run_s``: for ``ecms``; ``cycle``: for ``rule`` and ``ecms``; ``supervisor``
     (SupervisorParams): for ``rule``; see ``RuleStrategy`` and ``EcmsStrategy``)."""

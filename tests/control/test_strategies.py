@@ -11,7 +11,7 @@ import pytest
 
 from hybrid_sim.control.controller import ControlError, Controller, ControllerSettings, equivalent_mass_kg
 from hybrid_sim.control.ecms import EcmsStrategy
-from hybrid_sim.control.energy import EnergyParams, RuleStrategy, SystemCost
+from hybrid_sim.control.energy import EnergyParams, RuleStrategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control import kernel as ck
@@ -70,7 +70,7 @@ def test_soc_target_leaves_room_for_what_a_stop_brings_back_and_learns_the_share
     st.learn_recovery(obs_at(p, 5.0, soc=0.58), -5000.0)
     st.learn_recovery(obs_at(p, 5.0, soc=0.58), 1000.0)
     want = prm.braking_recovery_fraction + prm.recovery_learning_rate * (measured - prm.braking_recovery_fraction)
-    assert st.recovery_fraction == pytest.approx(want, rel=1e-6)
+    assert st.SX[ck.SX_RECOVERY] == pytest.approx(want, rel=1e-6)
 
 
 def test_soc_target_leaves_room_for_the_traces_next_stop_at_its_own_deceleration(plant):
@@ -192,7 +192,7 @@ def test_the_supervisors_request_starts_at_the_start_power_at_the_target_and_at_
                       (0.65, -0.5 * sv.engine_start_power_w), (0.40, cap), (0.80, -cap)):
         st = RuleStrategy(p, lim, prm, mass_eq_kg=equivalent_mass_kg(p), dt_s=DT, supervisor=sv)
         assert st.power_request_w(obs_at(p, 0.0, soc=soc), wheel) == pytest.approx(drive + term), soc
-        assert st._request_w == pytest.approx(drive + charge_w(st, soc), rel=1e-12)
+        assert st.SX[ck.SX_REQUEST] == pytest.approx(drive + charge_w(st, soc), rel=1e-12)
     # another supervisor's thresholds are read: half the start power, half the term
     half = replace(sv, engine_start_power_w=0.5 * sv.engine_start_power_w)
     st = RuleStrategy(p, lim, prm, mass_eq_kg=equivalent_mass_kg(p), dt_s=DT, supervisor=half)
@@ -203,15 +203,14 @@ def test_system_speed_is_never_worse_than_the_engine_alone_line(plant):
     p, lim = plant
     prm = EnergyParams()
     st = RuleStrategy(p, lim, prm, mass_eq_kg=equivalent_mass_kg(p), dt_s=DT)
-    cost = SystemCost(p, lim)
     for v, power in ((8.0, 8000.0), (20.0, 15000.0), (30.0, 20000.0), (36.0, 25000.0)):
         w_r = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
         ring = (p.vehicle.road_load_n(v) * p.vehicle.wheel_radius_m) / p.gear.final_ratio
         sp = st.operating_point(power, w_r, ring)
         lo, hi = lim.engine_speed_window(w_r)
         w_line = min(max(st.line_speed(power), lo), hi)
-        c_sys = cost.cost_w(prm.equivalence_factor, sp.speed_rad_s, sp.torque_nm, w_r, ring)
-        c_line = cost.cost_w(prm.equivalence_factor, w_line, power / w_line, w_r, ring)
+        c_sys = ck.system_cost(lim.LK, prm.equivalence_factor, sp.speed_rad_s, sp.torque_nm, w_r, ring)
+        c_line = ck.system_cost(lim.LK, prm.equivalence_factor, w_line, power / w_line, w_r, ring)
         assert c_sys <= c_line + 1e-9
         assert sp.speed_rad_s * sp.torque_nm == pytest.approx(power, rel=1e-9)
 
