@@ -1,10 +1,5 @@
-"""Analysis of recorded runs: read any rosbag2 MCAP bag with the simulator's topics (no ROS graph,
-no rclpy), load the topics into numpy arrays and compute the run's figures. Pure core.
-
->>> from hybrid_sim.analysis import analyze_bag
->>> result = analyze_bag("bags/sample")          # AnalysisResult
->>> result.fuel_l_per_100km, result.to_json_dict()["regime_time_s"]
-"""
+"""The figures of a recorded run from any rosbag2 MCAP bag with the simulator's topics, without
+rclpy (docs/analysis.md)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,5 @@
-"""Reading rosbag2 MCAP bags into per-topic arrays of raw messages (:class:`RawTopic`, log-time
-order) through :func:`hybrid_sim.bag.reader.iter_chunks`, the project's one MCAP reader
-(docs/analysis.md, "How a bag is read")."""
+"""A rosbag2 MCAP bag's topics as raw messages (:class:`RawTopic`, log-time order), read through
+:func:`hybrid_sim.bag.reader.iter_chunks` (docs/analysis.md, "How a bag is read")."""
 
 from __future__ import annotations
 
@@ -189,16 +188,11 @@ def read_bag(path: Path | str, topics: Iterable[str] | None = None,
              allow_truncated: bool = False) -> BagContents:
     """Read the messages of ``topics`` (default: all CDR topics) of the bag at ``path``.
 
-    ``sample_period_s``: topics of which only a time sample is kept (the first message of every
-    period of log time, the first and the last message), e.g. diagnostics for the analysis.
-    ``columnar``: topics decoded into columns while reading (``{topic: field prefixes or None}``): their
-    entries in ``BagContents.topics`` are :class:`~hybrid_sim.analysis.columns.ColumnTopic` (no
-    payload copies; the fastest path for long bags).
-    ``allow_truncated``: read a file without a valid summary (recorder killed) up to its last complete
-    chunk instead of refusing it.
-
-    Raises :class:`AnalysisError` (one line naming the file) for a missing, empty, non-MCAP,
-    non-``ros2``-profile, truncated or corrupt file.
+    ``sample_period_s``: topics of which only the first message of every period of log time (and the
+    last) is kept. ``columnar``: ``{topic: field prefixes or None}`` decoded into columns while reading
+    (:class:`~hybrid_sim.analysis.columns.ColumnTopic`, no payload copies). ``allow_truncated``: read a
+    file without a valid summary up to its last complete chunk. Raises :class:`AnalysisError` (one line
+    naming the file) for a missing, empty, non-MCAP, non-``ros2``, truncated or corrupt file.
     """
     path = Path(path)
     try:

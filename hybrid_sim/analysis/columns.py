@@ -1,8 +1,5 @@
-"""Columnar decoding of CDR messages: whole topics into numpy arrays, by one byte layout per
-message shape computed from the bag's schema and verified against ``mcap_ros2``'s decoder; the
-messages no verified layout covers are left over (``Columnar.leftover``) to decode one by one
-(docs/analysis.md, "How a bag is read").
-"""
+"""Columnar decoding of CDR messages into numpy arrays, one byte layout per message shape verified
+against ``mcap_ros2``'s decoder (docs/analysis.md, "How a bag is read")."""
 
 from __future__ import annotations
 
@@ -288,13 +285,9 @@ class SchemaCache:
 
 def decode_columns(raw: RawTopic, fields: Sequence[str] | None = None, *, max_templates: int = 64,
                    cache: SchemaCache | None = None) -> Columnar:
-    """Decode a topic's numeric fields into columns (see the module docstring).
-
-    ``fields``: path prefixes to extract (e.g. ``("header.stamp", "velocity")``); default all.
-    ``cache``: reuse parsed schemas and verified layouts (per topic). Raises AnalysisError if the
-    schema cannot be parsed. Templates that fail to lay out or verify are left over
-    (``Columnar.leftover``) for per-message decoding.
-    """
+    """Decode a topic's numeric fields (path prefixes ``fields``, e.g. ``("header.stamp", "velocity")``;
+    default all) into columns, reusing the topic's ``cache``; the messages of templates that fail to lay
+    out or verify are left over (``Columnar.leftover``). Raises AnalysisError if the schema cannot be built."""
     n = len(raw)
     if n == 0:
         return Columnar([], np.zeros(0, np.int64), 0)
@@ -359,12 +352,8 @@ def decode_columns(raw: RawTopic, fields: Sequence[str] | None = None, *, max_te
 
 
 class ColumnTopic(TopicView):
-    """A topic decoded into columns while reading (chunk by chunk, payloads never copied).
-
-    Duck-types the parts of :class:`RawTopic` the loaders use: ``channel``, ``type_name``, ``topic``,
-    ``log_time_ns``, ``publish_time_ns``, ``len()`` and ``message_bytes(i)`` (for left-over messages
-    only), plus ``columnar`` (global, log-time-ordered indices).
-    """
+    """A topic decoded into ``columnar`` (log-time-ordered indices) while reading, payloads never copied;
+    ``message_bytes(i)`` of the left-over messages only."""
 
     def __init__(self, channel, log, pub, columnar: Columnar, leftover_bytes: dict[int, bytes], total: int):
         self.channel = channel

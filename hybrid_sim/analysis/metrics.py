@@ -1,8 +1,5 @@
-"""The figures of a recorded run (:class:`AnalysisResult`), computed from :class:`RunData`.
-
-Definitions (see docs/analysis.md): every figure that needs a topic the bag lacks is ``None``
-("unavailable", ``null`` in JSON), never a crash.
-"""
+"""The figures of a recorded run (:class:`AnalysisResult`) from :class:`RunData`; definitions in
+docs/analysis.md. A figure that needs a topic the bag lacks is ``None``, never a crash."""
 
 from __future__ import annotations
 

@@ -1,7 +1,5 @@
-"""Performance and speed-limit figures from time series (SI units): top speed, 0–60 mph and
-0–100 km/h times, seconds above each member's maximum speed; one implementation for the bag
-analysis and the headless summary.
-"""
+"""Top speed, 0–60 mph and 0–100 km/h times and seconds above each member's maximum speed, from time
+series (SI units), for the bag analysis and the headless summary."""
 
 from __future__ import annotations
 

@@ -1,6 +1,5 @@
-"""What the bag reader hands the decoders: a bag's channels and the raw messages of one topic
-(times and CDR payloads). Its own module so that the reader (:mod:`.bagfile`) and the columnar
-decoder (:mod:`.columns`) both depend on it and not on each other."""
+"""A bag's channels and one topic's raw messages (times, CDR payloads): what :mod:`.bagfile` hands
+:mod:`.columns`, in a module of its own so that neither imports the other."""
 
 from __future__ import annotations
 
@@ -43,10 +42,7 @@ class TopicView:
 
 @dataclass
 class RawTopic(TopicView):
-    """All messages of one topic, in log-time order: times and raw CDR payloads.
-
-    Payload ``i`` is ``buffer[starts[i] : starts[i] + lengths[i]]``.
-    """
+    """All messages of one topic in log-time order; payload ``i`` is ``buffer[starts[i] : starts[i] + lengths[i]]``."""
 
     channel: ChannelInfo
     log_time_ns: np.ndarray  # int64, sorted

@@ -48,11 +48,8 @@ class Schedule:
 
 
 def offered_qos(metadata_text: str | None, topic: str = "") -> QosSpec:
-    """The first of a channel's ``offered_qos_profiles`` (parsed by :func:`hybrid_sim.bag.metadata.parse_qos_profiles`:
-    v9 strings or v8 enum numbers); defaults when absent or unreadable.
-
-    Transient-local topics (e.g. the latched regime) stay transient-local so late joiners get them.
-    """
+    """The first of a channel's ``offered_qos_profiles`` (:func:`hybrid_sim.bag.metadata.parse_qos_profiles`);
+    when absent or unreadable the defaults, transient-local for the latched regime (late joiners get it)."""
     latched = topic == "/controller/regime"
     default = QosSpec(transient_local=latched, depth=1 if latched else 10)
     try:

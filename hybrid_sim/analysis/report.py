@@ -276,7 +276,7 @@ def write_report(bag_or_run: RunData | str | Path, out_dir: str | Path, result: 
     if isinstance(bag_or_run, RunData):
         run = bag_or_run
     else:
-        run = load_run(bag_or_run, extra_topics=(T.TORQUE_CMD, T.DEMAND))
+        run = load_run(bag_or_run, extra_topics=(T.TORQUE_CMD,))
     res = result if result is not None else compute(run)
     out = output_folder(out_dir, "report")
     images = {

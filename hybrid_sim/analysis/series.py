@@ -23,13 +23,11 @@ if TYPE_CHECKING:
 __all__ = ["DIAGNOSTICS_SAMPLE_PERIOD_S", "RunData", "Series", "load_run"]
 
 DIAGNOSTICS_SAMPLE_PERIOD_S = 10.0
-"""Diagnostics carry their numbers as strings (slow to decode: ~0.3 ms a message); the analysis decodes
-one message per 10 s of log time plus the first and the last (the ledger and the loop counters are
-cumulative, so the totals need only the first and the last)."""
+"""s of log time per decoded diagnostics or ledger message (plus the first and the last: their totals are cumulative)."""
 
 ANALYSIS_TOPICS = (T.JOINT_STATES, T.BATTERY, T.ODOMETRY, T.FUEL, T.LEDGER, T.DIAGNOSTICS, T.LEGACY_DIAGNOSTICS,
                    T.REGIME, T.TARGET_SPEED)
-"""The topics the analysis reads; ``load_run(path, extra_topics=...)`` adds torque_cmd / demand."""
+"""The topics the analysis reads; ``load_run(path, extra_topics=...)`` adds torque_cmd."""
 
 
 @dataclass
@@ -54,14 +52,12 @@ class RunData:
     """Everything the analysis needs from a bag, as arrays (any member may be None: topic missing)."""
 
     path: Path
-    t0_ns: int
     joints: Series | None  # fields "position.<joint>", "velocity.<joint>", "effort.<joint>"
     joint_names: tuple[str, ...]
     battery: Series | None  # voltage_v, current_a (BatteryState sign: < 0 discharging), soc, charge_ah, capacity_ah
     odometry: Series | None  # distance_m, speed_mps
     fuel: Series | None  # fuel_g, fuel_rate_g_s, fuel_l
     target: Series | None  # speed_mps
-    demand: Series | None  # wheel_torque_nm, brake_nm
     torque_cmd: Series | None  # "effort.<name>"
     regime_t_s: np.ndarray | None
     regime_names: list[str] | None
@@ -192,9 +188,8 @@ def _check_type(bag: BagContents, topic: str) -> Any:
 def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncated: bool = False) -> RunData:
     """Read a bag and return its simulator topics as :class:`RunData` (raises AnalysisError).
 
-    ``extra_topics``: also load these of ``/powertrain/torque_cmd`` and ``/controller/demand``
-    (the summary does not need them; the report plots them). ``allow_truncated``: read a file
-    without a summary (recorder killed) up to its last complete chunk instead of refusing it.
+    ``extra_topics``: also ``/powertrain/torque_cmd`` (the report plots it, the summary does not need it).
+    ``allow_truncated``: read a file without a summary up to its last complete chunk instead of refusing it.
     """
     specs = {
         T.BATTERY: {"voltage_v": "voltage", "current_a": "current", "soc": "percentage", "charge_ah": "charge",
@@ -202,7 +197,6 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncat
         T.ODOMETRY: {"distance_m": "pose.pose.position.x", "speed_mps": "twist.twist.linear.x"},
         T.FUEL: {"fuel_g": "vector.x", "fuel_rate_g_s": "vector.y", "fuel_l": "vector.z"},
         T.TARGET_SPEED: {"speed_mps": "twist.linear.x"},
-        T.DEMAND: {"wheel_torque_nm": "wrench.torque.y", "brake_nm": "wrench.force.x"},
     }
     named = {T.JOINT_STATES: ("position", "velocity", "effort"), T.TORQUE_CMD: ("effort",)}
     columnar = {t: ("header.stamp", *spec.values()) for t, spec in specs.items()}
@@ -269,10 +263,10 @@ def load_run(path: Path | str, extra_topics: tuple[str, ...] = (), allow_truncat
 
     built = {topic: series(topic) for topic in (*specs, *named)}
     return RunData(
-        path=Path(path), t0_ns=t0,
+        path=Path(path),
         joints=built[T.JOINT_STATES], joint_names=tuple(joint_names),
         battery=built[T.BATTERY], odometry=built[T.ODOMETRY], fuel=built[T.FUEL],
-        target=built[T.TARGET_SPEED], demand=built[T.DEMAND], torque_cmd=built[T.TORQUE_CMD],
+        target=built[T.TARGET_SPEED], torque_cmd=built[T.TORQUE_CMD],
         regime_t_s=regime_t, regime_names=regime_names,
         diagnostics=[((st - t0) / 1e9, s) for st, s in diags],
         message_counts=dict(bag.message_counts),

@@ -45,7 +45,7 @@ def main(args: argparse.Namespace) -> int:
     from hybrid_sim.bag.loss import format_missing
 
     try:
-        extra = (topics.TORQUE_CMD, topics.DEMAND) if args.report else ()
+        extra = (topics.TORQUE_CMD,) if args.report else ()
         run = load_run(args.bag, extra_topics=extra, allow_truncated=args.allow_truncated)
         res = compute(run)
         optimal = None

@@ -1,8 +1,4 @@
-"""``hybrid-sim bag``: bag maintenance without ROS.
-
-    hybrid-sim bag repair BAG [--no-backup] [--force]   # rebuild summary/indexes + metadata.yaml
-    hybrid-sim bag info BAG [--json]                     # topics, counts, times, completeness
-"""
+"""``hybrid-sim bag repair|info BAG``: bag maintenance without ROS (docs/bags.md)."""
 
 from __future__ import annotations
 

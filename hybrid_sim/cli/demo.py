@@ -1,7 +1,5 @@
-"""``hybrid-sim demo``: run the ROS 2 graph (powertrain in lockstep, controller, recorder), each node
-its own process in one isolated environment, over a drive cycle, show the progress, and print the
-analysis of the recorded bag (docs/ros.md, "The demo").
-"""
+"""``hybrid-sim demo``: the ROS 2 graph (powertrain in lockstep, controller, recorder), a process each,
+isolated, over a drive cycle, then the analysis of its bag (docs/ros.md, "The demo")."""
 
 from __future__ import annotations
 
@@ -95,13 +93,10 @@ class _Proc:
     def __init__(self, name: str, argv: list[str], env: dict[str, str], log_path: Path, pipe: bool = False) -> None:
         self.name = name
         self.log_path = log_path
-        self._log = open(log_path, "w", buffering=1)  # noqa: SIM115 - closed in close()
+        self.log_file = open(log_path, "w", buffering=1)  # noqa: SIM115 - closed in close()
         self.proc = subprocess.Popen(argv, env=env, stdin=subprocess.DEVNULL, start_new_session=True,
-                                     stdout=subprocess.PIPE if pipe else self._log, stderr=subprocess.STDOUT,
+                                     stdout=subprocess.PIPE if pipe else self.log_file, stderr=subprocess.STDOUT,
                                      text=True, bufsize=1)
-
-    def poll(self) -> int | None:
-        return self.proc.poll()
 
     def interrupt(self, timeout_s: float = STOP_TIMEOUT_S) -> int:
         """SIGINT to the group, then SIGKILL if it does not end in time."""
@@ -122,12 +117,8 @@ class _Proc:
         except OSError:
             return ""
 
-    def log(self, line: str) -> None:
-        """Append ``line`` (with its newline) to the process's log file (a piped process's output)."""
-        self._log.write(line)
-
     def close(self) -> None:
-        self._log.close()
+        self.log_file.close()
 
 
 class _Progress:
@@ -194,7 +185,7 @@ def _follow_controller(proc: _Proc, progress: _Progress, state: dict) -> None:
     """Log the controller's output and follow its simulated time (``state["t_s"]``, s) on the bar."""
     assert proc.proc.stdout is not None
     for line in proc.proc.stdout:
-        proc.log(line)
+        proc.log_file.write(line)
         for m in (PROGRESS_RE.search(line), DONE_RE.search(line)):  # the done line's time last
             if m:
                 state["t_s"] = float(m.group(1))
@@ -259,18 +250,18 @@ def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
         progress = _Progress(f"demo {Path(args.cycle).stem}", duration_s)
         follower = threading.Thread(target=_follow_controller, args=(controller, progress, state), daemon=True)
         follower.start()
-        while controller.poll() is None:
+        while controller.proc.poll() is None:
             for p in procs[:2]:
-                if p.poll() is not None:
-                    raise DemoError(f"{p.name} exited with code {p.poll()} during the run:\n{p.tail()}")
+                if p.proc.poll() is not None:
+                    raise DemoError(f"{p.name} exited with code {p.proc.poll()} during the run:\n{p.tail()}")
             if time.monotonic() - t_start > timeout_s:
                 raise DemoError(f"the run took longer than {timeout_s:.0f} s (--timeout-s); stopped at "
                                 f"t = {state['t_s']:.1f} s of {duration_s:.0f} s")
             time.sleep(0.1)
         follower.join(timeout=5.0)
         progress.done()
-        if controller.poll() != 0:
-            raise DemoError(f"controller exited with code {controller.poll()}:\n{controller.tail()}")
+        if controller.proc.poll() != 0:
+            raise DemoError(f"controller exited with code {controller.proc.poll()}:\n{controller.tail()}")
         # the recorder may lag behind the graph: let it drain (the powertrain waits without a
         # controller, so nothing new arrives) before SIGINT closes the bag
         wait_until_quiet(bag, quiet_s=1.5, limit_s=120.0)
@@ -286,8 +277,8 @@ def run_graph(args: argparse.Namespace) -> tuple[Path, float, float]:
         if failed and _remove_if_empty(bag):
             print(f"hybrid-sim demo: removed the empty bag folder {bag}", file=sys.stderr)
     rec = next(p for p in procs if p.name == "recorder")
-    if rec.poll() not in (0, None):
-        raise DemoError(f"recorder exited with code {rec.poll()}:\n{rec.tail()}")
+    if rec.proc.poll() not in (0, None):
+        raise DemoError(f"recorder exited with code {rec.proc.poll()}:\n{rec.tail()}")
     return bag, state["t_s"] or duration_s, wall_s
 
 

@@ -1,10 +1,5 @@
-"""``hybrid-sim run``: run a drive cycle with the model and the controller.
-
-With ``--headless`` everything runs in this process without ROS (physics at 1 kHz, control at
-100 Hz, exactly as the lockstep ROS graph; ``--dt 0.01`` for batch work: one physics step per control
-period). Without it the ROS graph is needed: use
-``hybrid-sim demo``.
-"""
+"""``hybrid-sim run --headless``: a drive cycle with the model and the controller in this process,
+without ROS, as the lockstep graph runs it (docs/control.md); the ROS graph is ``hybrid-sim demo``."""
 
 from __future__ import annotations
 
@@ -70,10 +65,8 @@ _fail = functools.partial(fail, "run")
 
 @contextlib.contextmanager
 def _imports_frozen() -> Iterator[None]:
-    """The cyclic garbage collector paused during the run's imports (numpy's and numba's set-up:
-    ~10⁵ long-lived objects, ~400 of them garbage), which are then frozen (``gc.freeze``): the later
-    collections, the interpreter's at exit included, do not scan them again. ~0.1 s of a headless
-    process's CPU (benchmarks/README.md, session 9)."""
+    """The cyclic garbage collector paused during the run's imports (numpy's and numba's ~10⁵ long-lived
+    objects), which are then frozen (``gc.freeze``) so that later collections do not scan them again."""
     paused = gc.isenabled()
     gc.disable()
     try:
@@ -111,12 +104,10 @@ def main(args: argparse.Namespace) -> int:
     if args.out and args.soc_balance:
         return _fail("--out and --soc-balance cannot be combined (the bag records one run)")
 
-    from dataclasses import replace
-
     from hybrid_sim.control.controller import ControllerSettings
+    from hybrid_sim.control.energy import EnergyParams
 
-    base = ControllerSettings()
-    settings = replace(base, energy=replace(base.energy, strategy=args.strategy))
+    settings = ControllerSettings(energy=EnergyParams(strategy=args.strategy))
     trajectory = None
     if args.strategy == "dp":
         from hybrid_sim.optimal import Trajectory, TrajectoryError, solve
@@ -127,7 +118,7 @@ def main(args: argparse.Namespace) -> int:
             if args.optimal:
                 trajectory = Trajectory.read(args.optimal)
             else:
-                soc0 = base.energy.soc_target if args.soc0 is None else args.soc0
+                soc0 = settings.energy.soc_target if args.soc0 is None else args.soc0
                 trajectory = solve(params, cycle, soc_start=soc0)
         except (TrajectoryError, ValueError) as exc:
             return _fail(str(exc))
