@@ -18,7 +18,6 @@ __all__ = [
     "rclpy_available",
     "message_class",
     "encode",
-    "validate_dict",
     "begins_with_stamp",
     "typestore",
 ]
@@ -139,12 +138,6 @@ def _message(type_name: str, values: Mapping[str, Any], where: str) -> Any:
     args = {name: (_field(node, values[name], f"{where}.{name}" if where else name) if name in values else _default(node))
             for name, node in fields}
     return store.types[type_name](**args)
-
-
-def validate_dict(type_name: str, values: Mapping[str, Any]) -> None:
-    """Raise :class:`MessageEncodeError` naming the field if ``values`` does not fit ``type_name``
-    (unknown field, wrong kind of value, wrong fixed array length). Missing fields take defaults."""
-    _message(type_name, values, "")
 
 
 def encode(type_name: str, message: Any) -> bytes:

@@ -15,8 +15,8 @@ from mcap.records import Channel, Chunk, McapRecord, Message, Schema
 
 from hybrid_sim.bag.errors import BagReadError
 
-__all__ = ["MAX_CHUNK_RATIO", "MIN_CHUNK_CAP", "ChunkLimitError", "chunk_size_cap", "decompress_chunk", "chunk_records",
-           "record_frames", "records_in_chunk_data", "SCHEMA_AND_CHANNEL"]
+__all__ = ["MAX_CHUNK_RATIO", "MIN_CHUNK_CAP", "ChunkLimitError", "chunk_size_cap", "decompress_chunk", "record_frames",
+           "records_in_chunk_data", "SCHEMA_AND_CHANNEL"]
 
 MAX_CHUNK_RATIO = 1000
 """Largest accepted uncompressed/compressed size ratio of a chunk (zstd reaches ~10-20x on this
@@ -97,11 +97,6 @@ def decompress_chunk(chunk: Chunk, file_size: int, *, validate_crc: bool = True)
         if crc != chunk.uncompressed_crc:
             raise BagReadError(f"chunk CRC mismatch (stored {chunk.uncompressed_crc:#010x}, computed {crc:#010x})")
     return data
-
-
-def chunk_records(chunk: Chunk, file_size: int, *, validate_crc: bool = True) -> list[McapRecord]:
-    """Schema, Channel and Message records of a chunk (like ``mcap``'s ``breakup_chunk``, bounded)."""
-    return records_in_chunk_data(decompress_chunk(chunk, file_size, validate_crc=validate_crc))
 
 
 def record_frames(data: bytes) -> Iterator[tuple[int, int, int]]:

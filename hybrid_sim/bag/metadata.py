@@ -1,10 +1,5 @@
-"""rosbag2 metadata (version 9, as ROS 2 Jazzy writes it) and QoS profile serialization.
-
-rosbag2 serializes its ``BagMetadata`` with yaml-cpp (``rosbag2_storage/yaml.hpp``, ``qos.cpp``).
-Here the same mapping, keys in rosbag2's order, is written by :func:`hybrid_sim.safe_yaml.dump_yaml`
-(PyYAML's safe dumper: block style, sequences indented under their key). The same text (without the
-``rosbag2_bagfile_information`` wrapper) goes into the MCAP ``rosbag2`` metadata record as
-``serialized_metadata``, and the QoS list into each channel's ``offered_qos_profiles``. Pure Python.
+"""rosbag2 metadata (version 9, as ROS 2 Jazzy writes it) and QoS profile serialization: the keys
+and layout are in docs/bags.md ("Layout"). Pure Python.
 """
 
 from __future__ import annotations
@@ -53,11 +48,8 @@ def _duration_node(ns: int) -> dict[str, int]:
 
 @dataclass(frozen=True)
 class QosProfile:
-    """One offered QoS profile as rosbag2 v9 records it (strings for the policies).
-
-    Profiles read from the ROS graph carry ``history: unknown`` and ``depth: 0`` (DDS discovery
-    does not tell history), which is what ``ros2 bag record`` writes.
-    """
+    """One offered QoS profile as rosbag2 v9 records it (strings for the policies; from the graph,
+    ``history: unknown`` and ``depth: 0``, as ``ros2 bag record`` writes it)."""
 
     history: str = "unknown"
     depth: int = 0
@@ -196,7 +188,6 @@ class BagMetadata:
         self.message_count += 1
 
     def to_node(self) -> dict[str, Any]:
-        # rosbag2 has one FileInformation per file; this project writes a single file per bag.
         files = [
             {
                 "path": path,
@@ -333,12 +324,9 @@ def read_metadata_yaml(bag_dir: str | os.PathLike[str]) -> BagMetadata:
 
 
 def resolve_bag_files(bag_dir: str | os.PathLike[str], relative_paths: Sequence[Any]) -> list[Path]:
-    """The files a bag's metadata lists, each proven to lie inside ``bag_dir``.
-
-    Refused (:class:`BagReadError`, one line): a path that is not a non-empty string, an absolute
-    path, a ``..`` component, a path whose real location (symlinks followed) is outside the real
-    bag folder, and a file listed twice (which would count its messages twice).
-    """
+    """The files a bag's metadata lists, each proven to lie inside ``bag_dir``. Refused
+    (:class:`BagPathError`, one line): not a non-empty string, an absolute path, a ``..``
+    component, a real location (symlinks followed) outside the real bag folder, a file listed twice."""
     folder = Path(bag_dir)
     real_folder = folder.resolve()
     out: list[Path] = []

@@ -83,11 +83,9 @@ def _no_mcap(p: Path) -> BagReadError:
 
 def bag_files(path: str | os.PathLike[str]) -> tuple[list[Path], BagMetadata | None]:
     """Every MCAP file of a bag, in order, and its ``metadata.yaml`` (None for a bare file or a folder
-    without one, which is read through its ``*.mcap`` files).
-
-    Refused (one-line :class:`BagReadError`): a missing path, an unreadable metadata file, a storage
-    other than MCAP, rosbag2 file or message compression, listed files outside the folder or missing.
-    """
+    without one). Refused (one-line :class:`BagReadError`): a missing path, an unreadable metadata
+    file, a storage other than MCAP, rosbag2 file or message compression, listed files outside the
+    folder or missing."""
     p = Path(path)
     if p.is_file():
         return [p], None
@@ -293,23 +291,23 @@ def _lost_from_index(mm: Any, ci: ChunkIndex | None, limit: int) -> dict[int, in
     for channel_id, offset in ci.message_index_offsets.items():
         try:
             opcode, end = _framing(mm, offset, limit)
-            if opcode != _OP_MESSAGE_INDEX:
-                return {}
-            body = view[offset + 9 : end]
-            cid, records_length = struct.unpack_from("<HI", body, 0)
-            if cid != channel_id or 6 + records_length != len(body) or records_length % 16:
-                return {}
-            lost[channel_id] = records_length // 16
-        except (_Bad, struct.error):
+        except _Bad:
             return {}
+        body = view[offset + 9 : end]
+        count = _index_entries(body)
+        if opcode != _OP_MESSAGE_INDEX or count is None or int.from_bytes(body[:2], "little") != channel_id:
+            return {}
+        lost[channel_id] = count
     return lost
 
 
-def _message_index_ok(body: memoryview) -> bool:
+def _index_entries(body: memoryview) -> int | None:
+    """The entry count of a MessageIndex record's body (channel id, byte length, 16-byte entries),
+    None when its lengths disagree."""
     if len(body) < 6:
-        return False
-    _cid, records_length = struct.unpack_from("<HI", body, 0)
-    return 6 + records_length == len(body) and records_length % 16 == 0
+        return None
+    records_length = int.from_bytes(body[2:6], "little")
+    return records_length // 16 if 6 + records_length == len(body) and records_length % 16 == 0 else None
 
 
 def salvage_records(mm: Any, report: SalvageReport, *, stop_at_damage: bool = False, validate_crc: bool = True,
@@ -358,7 +356,7 @@ def salvage_records(mm: Any, report: SalvageReport, *, stop_at_damage: bool = Fa
             elif opcode == _OP_METADATA:
                 yield _parse(Metadata, body)
             elif opcode == _OP_MESSAGE_INDEX:
-                if not _message_index_ok(body):
+                if _index_entries(body) is None:
                     raise _Bad(f"corrupt MessageIndex record at offset {pos}")
             elif opcode == _OP_DATA_END:
                 report.data_end_seen = True

@@ -1,30 +1,5 @@
-"""Write rosbag2 (Jazzy, metadata version 9) bags with the MCAP storage, without ROS.
-
-A bag is a folder ``<bag_dir>/`` holding ``<name>_0.mcap`` (``name`` = the folder's name) and,
-once closed, ``metadata.yaml``. The MCAP file follows rosbag2_storage_mcap's conventions:
-
-* header profile ``ros2``; the library string names this writer (``hybrid_sim <version>;
-  mcap-python <version>``) the way rosbag2's names ``libmcap``;
-* one schema per type, named ``pkg/msg/Type``, encoding ``ros2msg``, its data the concatenated
-  definition rosbag2 builds (shipped in ``msg_defs/``);
-* one channel per topic, message encoding ``cdr``, metadata ``offered_qos_profiles`` (YAML, the
-  v9 list form) and ``topic_type_hash`` (``RIHS01_…``);
-* messages with log time = receive time, publish time = source time (header stamp), ns;
-* a ``rosbag2`` metadata record (``serialized_metadata``) right after opening and again before
-  closing, like rosbag2's SequentialWriter;
-* chunked, compressed (zstd by default, or lz4/none), with message indexes, chunk indexes,
-  statistics and summary offsets.
-
-Many messages at once (a headless run's, encoded into arrays): :class:`MessageArrays` and
-:meth:`BagWriter.write_messages`, the bytes of one :meth:`BagWriter.write_serialized` per message.
-
-Crash safety: a chunk is closed and written through to the kernel when it holds
-``chunk_duration_s`` (≤ 1 s) of log time or has been open that long on the wall clock
-(:meth:`BagWriter.flush_if_due`, called by the recorder from a timer), so a SIGKILL loses at most
-the open chunk (``wall_clock_chunks=False``, a headless run's bag: log time alone, so the same run
-gives the same bytes however fast the machine); :mod:`hybrid_sim.bag.repair` rebuilds the summary and ``metadata.yaml``. A full disk
-raises :class:`DiskFullError` once, truncates the file back to the last complete record and turns
-the writer off; what was written before stays readable (and repairable).
+"""Write rosbag2 (Jazzy, metadata version 9) bags with the MCAP storage, without ROS: the layout,
+the MCAP conventions and the crash safety (wall-clock flush, disk full) are in docs/bags.md.
 """
 
 from __future__ import annotations
@@ -53,7 +28,6 @@ from hybrid_sim.bag.metadata import (
     serialize_qos_profiles,
     write_metadata_yaml,
 )
-from hybrid_sim.bag.type_hashes import TYPE_HASHES
 
 __all__ = [
     "BagWriter",
@@ -64,6 +38,7 @@ __all__ = [
     "MESSAGE_ENCODING",
     "default_offered_qos",
     "type_hash",
+    "shipped_type_hash",
     "library_string",
     "mcap_file_name",
 ]
@@ -101,10 +76,8 @@ def default_offered_qos(topic: str) -> list[QosProfile]:
 
 
 def type_hash(type_name: str) -> str:
-    """RIHS01 hash of a type: rosbags' (:data:`~hybrid_sim.bag.type_hashes.TYPE_HASHES` for the shipped
-    types, the type store for the other standard ones), else the installed type description, else ``""``."""
-    if type_name in TYPE_HASHES:
-        return TYPE_HASHES[type_name]
+    """RIHS01 hash of a type: rosbags' (its ROS 2 Jazzy type store), else the installed type
+    description's, else ``""``."""
     store = cdr.typestore()
     if type_name in store.types:
         return store.hash_rihs01(type_name)
@@ -114,10 +87,14 @@ def type_hash(type_name: str) -> str:
         return ""
 
 
+def shipped_type_hash(type_name: str) -> str | None:
+    """:func:`type_hash` of a type whose definition ``msg_defs/`` ships (the topic contract's), else None."""
+    return type_hash(type_name) if type_name in topic_contract.TOPIC_TYPES.values() else None
+
+
 class _Sink:
-    """Unbuffered output for the MCAP writer: every write goes straight to the kernel (so a
-    SIGKILL cannot lose a chunk that was already handed over), ENOSPC/EDQUOT/EFBIG (file size limit) become
-    :class:`DiskFullError`, and the offset of the last complete write is remembered."""
+    """Unbuffered output (a SIGKILL cannot lose a chunk already handed over); ENOSPC/EDQUOT/EFBIG
+    become :class:`DiskFullError`; remembers the offset of the last complete write."""
 
     def __init__(self, path: Path) -> None:
         self.path = path
@@ -241,14 +218,8 @@ class _Topic:
 
 
 class BagWriter:
-    """Write one rosbag2 bag folder (see the module docstring for the conventions).
-
-    ``BagWriter(bag_dir, storage='mcap', compression='zstd', chunk_duration_s=0.5)``; then
-    :meth:`add_topic` (optional for the simulator's own topics), :meth:`write` for each message
-    (CDR bytes: :meth:`write_serialized`, or :meth:`write_batch` for messages that arrive together),
-    and :meth:`close` (or use it as a context manager); dicts are encoded by
-    :mod:`hybrid_sim.bag.cdr`.
-    """
+    """Write one rosbag2 bag folder: :meth:`add_topic` (optional for the contract's topics), a
+    ``write*`` method per message or batch, then :meth:`close` (or use it as a context manager)."""
 
     def __init__(
         self,
@@ -327,9 +298,13 @@ class BagWriter:
         try:
             return action()
         except BagWriteError as exc:
-            self._failed = exc
-            self._sink.truncate_to_good()
+            self._fail(exc)
             raise
+
+    def _fail(self, exc: BagWriteError) -> None:
+        """Turn the writer off after a write error; the file is cut back to its last complete write."""
+        self._failed = exc
+        self._sink.truncate_to_good()
 
     def _write_metadata_record(self) -> None:
         self._mcap.add_metadata(METADATA_RECORD, {"serialized_metadata": self.metadata.serialized()})
@@ -434,16 +409,11 @@ class BagWriter:
         self._append_all(messages, 0)
 
     def write_messages(self, messages: MessageArrays) -> None:
-        """:meth:`write_batch` for ``messages`` (:class:`MessageArrays`), the same bytes, chunks and
-        metadata counts, in bulk: the chunk ends (``chunk_duration_s`` of log time, the wall clock
-        read once for the call) found on the arrays and the records of all of them built at once
-        (:meth:`McapFile.add_chunks <hybrid_sim.bag.mcap_file.McapFile.add_chunks>`); where a chunk
-        would exceed ``chunk_size_bytes``, chunk by chunk (:meth:`McapFile.add_messages
-        <hybrid_sim.bag.mcap_file.McapFile.add_messages>`, which closes it by size).
-        Messages that :meth:`write_batch` would refuse, or log times that decrease, go through
-        :meth:`write_batch` itself (which raises at the first refused one)."""
-        if self._closed:
-            raise BagWriteError(f"bag {self.bag_dir} is already closed")
+        """:meth:`write_batch` for ``messages``, the same bytes, chunks and metadata counts, in bulk
+        (the chunk ends found on the arrays, the wall clock read once); where a chunk would exceed
+        ``chunk_size_bytes``, chunk by chunk. Messages :meth:`write_batch` would refuse, or log times
+        that decrease, go through :meth:`write_batch` itself (which raises at the first refused one)."""
+        self._check_open()
         n = len(messages)
         if self._failed is not None:
             self.dropped_messages += n
@@ -480,8 +450,7 @@ class BagWriter:
         try:
             added_in_chunks = self._mcap.add_chunks(channel_ids, log, publish, pool, starts, lengths, ends)
         except BagWriteError as exc:  # a chunk could not be written
-            self._failed = exc
-            sink.truncate_to_good()
+            self._fail(exc)
             raise
         if added_in_chunks:
             last = ends[-2] if len(ends) > 1 else 0  # the first message of the chunk left open
@@ -502,8 +471,7 @@ class BagWriter:
                 added = self._mcap.add_messages(channel_ids[i:end], log[i:end], publish[i:end], pool, starts[i:end],
                                                 lengths[i:end])
             except BagWriteError as exc:  # a chunk closed by size could not be written
-                self._failed = exc
-                sink.truncate_to_good()
+                self._fail(exc)
                 raise
             self._chunk_messages = 0 if sink.offset != before else self._chunk_messages + added
             i += added
@@ -524,8 +492,7 @@ class BagWriter:
         write_serialized checks; a chunk is closed before a message ``chunk_duration_s`` of log time
         after the chunk's first one, or when the chunk has been open that long on the wall clock
         (read once per call), and by the MCAP file when it exceeds ``chunk_size_bytes``."""
-        if self._closed:
-            raise BagWriteError(f"bag {self.bag_dir} is already closed")
+        self._check_open()
         if self._failed is not None:
             self.dropped_messages += len(messages)
             raise self._failed
@@ -556,8 +523,7 @@ class BagWriter:
             try:
                 self._mcap.add_message(entry.channel_id, log_time_ns, data, publish_time_ns, sequence)
             except BagWriteError as exc:  # a chunk closed by size could not be written
-                self._failed = exc
-                sink.truncate_to_good()
+                self._fail(exc)
                 raise
             self._chunk_messages = 0 if sink.offset != before else self._chunk_messages + 1
             entry.info.message_count += 1
@@ -601,8 +567,7 @@ class BagWriter:
                 self._write_metadata_record()
                 self._mcap.finish()
             except BagWriteError as exc:
-                self._failed = exc
-                self._sink.truncate_to_good()
+                self._fail(exc)
         self._sink.close()
         if self._failed is not None:
             raise self._failed

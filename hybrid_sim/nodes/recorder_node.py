@@ -28,8 +28,7 @@ from hybrid_sim.bag import cdr, msgdefs
 from hybrid_sim.bag.errors import BagError, DiskFullError
 from hybrid_sim.bag.loss import LossLedger, format_missing
 from hybrid_sim.bag.metadata import INFINITE_NS, QosProfile
-from hybrid_sim.bag.type_hashes import TYPE_HASHES
-from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offered_qos, type_hash
+from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offered_qos, shipped_type_hash, type_hash
 from hybrid_sim.nodes.executor import spin_until
 from hybrid_sim.nodes.lifecycle import run_node_process
 from hybrid_sim.nodes.parameters import Param, declare_parameters
@@ -231,7 +230,7 @@ class RecorderNode(Node):
         hashes = {str(i.topic_type_hash) for i in infos} - {"INVALID", ""}
         hash_string = sorted(hashes)[0] if len(hashes) == 1 else type_hash(type_name)
         definition = None
-        shipped_hash = TYPE_HASHES.get(type_name)
+        shipped_hash = shipped_type_hash(type_name)
         if shipped_hash is not None and hash_string != shipped_hash:
             # the publishers use another version of the type than msg_defs/ describes: store the
             # installed definition (what rosbag2 would), so schema and CDR agree

@@ -11,7 +11,7 @@ import pytest
 
 from hybrid_sim.bag import msgdefs
 from hybrid_sim.bag.errors import DefinitionNotFoundError
-from hybrid_sim.bag.type_hashes import TYPE_HASHES
+from hybrid_sim.bag.writer import shipped_type_hash
 from hybrid_sim.interface.topics import TOPIC_TYPES
 
 REPO = Path(__file__).resolve().parents[2]
@@ -33,8 +33,8 @@ def test_shipped_definition_equals_the_one_built_from_installed_msg_files(type_n
 
 @pytest.mark.parametrize("type_name", TYPES)
 def test_type_hash_table_equals_installed_type_description(type_name: str) -> None:
-    assert TYPE_HASHES[type_name] == msgdefs.installed_type_hash(type_name)
-    assert TYPE_HASHES[type_name].startswith("RIHS01_") and len(TYPE_HASHES[type_name]) == 7 + 64
+    assert shipped_type_hash(type_name) == msgdefs.installed_type_hash(type_name)
+    assert shipped_type_hash(type_name).startswith("RIHS01_") and len(shipped_type_hash(type_name)) == 7 + 64
 
 
 @pytest.mark.parametrize("type_name", TYPES)
@@ -44,7 +44,7 @@ def test_type_hash_recomputed_from_the_installed_description(type_name: str) -> 
 
     json_path = msgdefs.find_msg_file(type_name).with_suffix(".json")
     description = json.loads(json_path.read_text())["type_description_msg"]
-    assert calculate_type_hash(description) == TYPE_HASHES[type_name]
+    assert calculate_type_hash(description) == shipped_type_hash(type_name)
 
 
 def test_generator_check_mode_reports_no_difference() -> None:

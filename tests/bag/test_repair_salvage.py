@@ -48,11 +48,11 @@ def _chunk_messages(mcap_path: Path, ci) -> list[tuple[int, bytes]]:
     from mcap.data_stream import ReadDataStream
     from mcap.records import Chunk, Message
 
-    from hybrid_sim.bag.limits import chunk_records
+    from hybrid_sim.bag.limits import decompress_chunk, records_in_chunk_data
 
     data = mcap_path.read_bytes()[ci.chunk_start_offset + 9: ci.chunk_start_offset + ci.chunk_length]
     chunk = Chunk.read(ReadDataStream(io.BytesIO(data)))
-    return [(r.log_time, bytes(r.data)) for r in chunk_records(chunk, len(data)) if isinstance(r, Message)]
+    return [(r.log_time, bytes(r.data)) for r in records_in_chunk_data(decompress_chunk(chunk, len(data))) if isinstance(r, Message)]
 
 
 def _count_chunk(mcap_path: Path, ci) -> int:

@@ -14,8 +14,7 @@ from hybrid_sim.bag import cdr, msgdefs
 from hybrid_sim.bag.errors import BagWriteError, DiskFullError, UnknownTopicError
 from hybrid_sim.bag.metadata import QosProfile, parse_qos_profiles, read_metadata_yaml
 from hybrid_sim.bag.reader import iter_messages, read_bag_info
-from hybrid_sim.bag.type_hashes import TYPE_HASHES
-from hybrid_sim.bag.writer import BagWriter
+from hybrid_sim.bag.writer import BagWriter, shipped_type_hash
 
 
 def _write(bag: Path, periods: int = 300, **kwargs) -> list[tuple[str, bytes, int, int]]:
@@ -66,7 +65,7 @@ def test_mcap_follows_rosbag2_storage_mcap_conventions(tmp_path: Path) -> None:
         schema = summary.schemas[channel.schema_id]
         assert channel.message_encoding == "cdr"
         assert set(channel.metadata) == {"offered_qos_profiles", "topic_type_hash"}
-        assert channel.metadata["topic_type_hash"] == TYPE_HASHES[schema.name]
+        assert channel.metadata["topic_type_hash"] == shipped_type_hash(schema.name)
         qos = parse_qos_profiles(channel.metadata["offered_qos_profiles"])
         durability = "transient_local" if channel.topic == T.REGIME else "volatile"
         assert qos == [QosProfile(reliability="reliable", durability=durability)]
@@ -117,7 +116,7 @@ def test_metadata_yaml_has_every_field_jazzy_writes(tmp_path: Path) -> None:
     assert topics[T.REGIME]["message_count"] == 1
     tm = topics[T.BATTERY]["topic_metadata"]
     assert list(tm) == ["name", "type", "serialization_format", "offered_qos_profiles", "type_description_hash"]
-    assert tm["type_description_hash"] == TYPE_HASHES["sensor_msgs/msg/BatteryState"]
+    assert tm["type_description_hash"] == shipped_type_hash("sensor_msgs/msg/BatteryState")
     assert tm["offered_qos_profiles"][0]["deadline"] == {"sec": 9223372036, "nsec": 854775807}
     # yaml-cpp's layout: sequences indented under their key
     assert "  topics_with_message_count:\n    - topic_metadata:\n        name: " in text

@@ -18,7 +18,7 @@ from hybrid_sim.interface import topics as T
 from hybrid_sim.bag.metadata import INFINITE_NS, read_metadata_yaml
 from hybrid_sim.bag.reader import iter_messages, read_bag_info
 from hybrid_sim.bag.repair import repair_bag
-from hybrid_sim.bag.type_hashes import TYPE_HASHES
+from hybrid_sim.bag.writer import shipped_type_hash
 
 pytestmark = pytest.mark.ros
 
@@ -150,7 +150,7 @@ def test_sigterm_finishes_a_complete_bag_with_the_published_payloads(start_proce
     counts = {t.name: t.message_count for t in meta.topics}
     assert counts == {T.REGIME: 1, T.CLOCK: 200, T.BATTERY: 200, T.JOINT_STATES: 200}
     for topic in meta.topics:
-        assert topic.type_description_hash == TYPE_HASHES[topic.type]
+        assert topic.type_description_hash == shipped_type_hash(topic.type)
         assert len(topic.offered_qos_profiles) == 1
         profile = topic.offered_qos_profiles[0]
         # as the graph reports it (and `ros2 bag record` stores it): history unknown, depth 0
