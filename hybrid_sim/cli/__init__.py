@@ -1,7 +1,7 @@
 """``hybrid-sim`` command line: one subcommand per module in this package.
 
-Each subcommand module defines ``add_arguments(parser)`` and ``main(args) -> int``. Modules are
-imported lazily so that, e.g., ``hybrid-sim analyze`` never imports rclpy.
+Each subcommand module defines ``add_arguments(parser)`` and ``main(args) -> int`` (exit status 2 with
+a one-line error, :func:`fail`, on bad input). Modules are imported lazily: ``analyze`` never imports rclpy.
 """
 
 from __future__ import annotations

@@ -1,15 +1,10 @@
-"""``hybrid-sim analyze BAG [--json] [--report DIR]``: summarise a recorded run (no ROS graph needed).
-
-Exit status: 0 on success, 2 when the bag cannot be read (one-line error on stderr, no traceback).
-"""
+"""``hybrid-sim analyze BAG [--json] [--report DIR]``: summarise a recorded run (docs/analysis.md)."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-
-__all__ = ["add_arguments", "main"]
 
 from hybrid_sim.cli import fail
 

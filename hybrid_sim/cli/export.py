@@ -1,15 +1,10 @@
-"""``hybrid-sim export BAG --csv DIR [--topic T ...]``: one CSV per topic (flattened fields).
-
-Exit status: 0 on success, 2 when the bag cannot be read (one-line error on stderr, no traceback).
-"""
+"""``hybrid-sim export BAG --csv DIR [--topic T ...]``: one CSV per topic (docs/analysis.md, "Export")."""
 
 from __future__ import annotations
 
 import argparse
 
 from hybrid_sim.cli import fail
-
-__all__ = ["add_arguments", "main"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

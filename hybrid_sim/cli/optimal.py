@@ -1,7 +1,5 @@
-"""``hybrid-sim optimal``: the fuel floor of a drive cycle by dynamic programming on the
-quasi-static plant (the same component models and gear set, with an engine start cost), from a
-start SOC back to it. Prints the floor, the grid and the runtime; ``--out FILE`` writes the optimal
-trajectory (engine on/off, speed, torque, SOC) for the ``dp`` strategy and ``analyze --optimal``."""
+"""``hybrid-sim optimal``: the fuel floor of a drive cycle by dynamic programming, from a start SOC back
+to it (docs/control.md); ``--out FILE`` writes the trajectory for ``--strategy dp`` and ``analyze --optimal``."""
 
 from __future__ import annotations
 

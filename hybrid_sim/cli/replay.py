@@ -1,16 +1,10 @@
-"""``hybrid-sim replay BAG [--rate R] [--clock]``: republish a bag's messages on their topics with
-their recorded timing (no rosbag2 needed). Runs an rclpy node: use it inside the project's DDS
-isolation (``python -m hybrid_sim.isolation hybrid-sim replay ...``) when testing.
-
-Exit status: 0 on success, 2 when the bag cannot be read or the arguments are bad.
-"""
+"""``hybrid-sim replay BAG [--rate R] [--clock]``: republish a bag's messages on their topics with their
+recorded timing, from an rclpy node (run it under ``python -m hybrid_sim.isolation`` when testing)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
-
-__all__ = ["add_arguments", "main"]
 
 from hybrid_sim.cli import fail
 

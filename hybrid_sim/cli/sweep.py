@@ -1,8 +1,5 @@
-"""``hybrid-sim sweep SPEC.yaml --out DIR``: one headless run per point of a sweep spec on Dask
-distributed (an embedded ``LocalCluster`` or ``--scheduler ADDRESS``), one row per point in
-DIR/results.parquet and DIR/results.csv, and a plot; exit status 0, 1 (points failed), 2 (bad spec
-or option) or 130 (interrupted) (docs/sweep.md).
-"""
+"""``hybrid-sim sweep SPEC.yaml --out DIR``: one headless run per point on Dask, one row each in
+DIR/results.parquet and .csv, and a plot; exit status 0, 1 (points failed), 2 or 130 (interrupted) (docs/sweep.md)."""
 
 from __future__ import annotations
 
