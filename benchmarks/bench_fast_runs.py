@@ -16,7 +16,9 @@
    installed package has it) where the environment sets ``PYTHONDONTWRITEBYTECODE``;
    ``--compare DIR`` adds the same commands with ``PYTHONPATH=DIR`` (another checkout), interleaved;
 3. ``hybrid-sim run --headless --out DIR`` (writes the bag) against the same run without ``--out``
-   (wall, and the processes' CPU time, user + sys, which a loaded machine inflates less);
+   (wall, and the processes' CPU time, user + sys, which a loaded machine inflates less), one
+   ``--out`` run per ``--bag-compression`` asked for, with the bag's size; 3b. the same in-process,
+   with the bag thread's CPU; 3c. each zstd/lz4 level of mcap's C++ writer on a UDDS bag's chunks;
 4. the bag writer alone, in-process: the messages of the first 300 s of UDDS (recorded once from
    ``run_headless``) written into a new bag in one ``BagWriter.write_messages`` call (the arrays a
    ``BagSink`` given to ``run_headless`` gets: what ``--out`` does), through ``BagSink.write`` per
@@ -217,45 +219,143 @@ def processes(vehicle: str, repeats: int, fastsim_python: str | None, compare: s
     print(f"# load {load_now()}")
 
 
-def bag_cost(vehicle: str, repeats: int, window_s: float | None, compare: str | None = None) -> None:
+def bag_cost(vehicle: str, repeats: int, window_s: float | None, compare: str | None = None,
+             compressions: tuple[str, ...] = ("zstd_fast",)) -> None:
     cli = [str(Path(sys.executable).parent / "hybrid-sim"), "run", "--headless", "--quiet", "--vehicle", vehicle,
            "--cycle", "udds"]
     if window_s:
         cli += ["--window", "0", str(window_s)]
     what = f"the first {window_s:g} s of UDDS" if window_s else "UDDS"
     print(f"\n## 3. run --headless --out vs without, {what}, 1 ms, interleaved, median of {repeats} (load {load_now()})")
+    # (tag, env, --bag-compression or None: the tree's default) -> the --out runs; "" -> the runs without
     trees: list[tuple[str, dict[str, str] | None]] = [("", None)]
-    if compare:  # the same commands with another checkout first on the path
+    outs: list[tuple[str, dict[str, str] | None, str | None]] = [(f" {name}", None, name) for name in compressions]
+    if compare:  # the same commands with another checkout first on the path, its own default compression
         trees.append((" [--compare]", {**os.environ, "PYTHONPATH": compare}))
+        outs.append((" [--compare]", trees[1][1], None))
         print(f"# [--compare]: PYTHONPATH={compare}")
     tmp = Path(tempfile.mkdtemp(prefix="bench_fast_runs_"))
-    walls: dict[tuple[str, bool], list[float]] = {(tag, out): [] for tag, _ in trees for out in (False, True)}
+    walls: dict[tuple[str, bool], list[float]] = {(tag, False): [] for tag, _ in trees}
+    walls.update({(tag, True): [] for tag, _, _ in outs})
     cpus: dict[tuple[str, bool], list[float]] = {key: [] for key in walls}
     sizes: dict[str, int] = {}
     try:
-        if compare:
-            for _, env in trees:  # warm the other tree's numba cache and the page cache
-                timed_process([*cli, "--window", "0", "10"], env)
+        for _, env in trees:  # warm the trees' numba caches and the page cache
+            timed_process([*cli, "--window", "0", "10"], env)
         for k in range(repeats):
             for tag, env in trees:
-                for out in (False, True):
-                    argv = [*cli, "--out", str(tmp / f"bag{k}{tag.strip()}")] if out else cli
-                    wall, cpu_s = timed_process(argv, env)
-                    walls[tag, out].append(wall)
-                    cpus[tag, out].append(cpu_s)
-        for tag, _ in trees:
+                wall, cpu_s = timed_process(cli, env)
+                walls[tag, False].append(wall)
+                cpus[tag, False].append(cpu_s)
+                for out_tag, out_env, name in outs:
+                    if out_env is not env:
+                        continue
+                    argv = [*cli, "--out", str(tmp / f"bag{k}{out_tag.strip()}")]
+                    wall, cpu_s = timed_process(argv + (["--bag-compression", name] if name else []), env)
+                    walls[out_tag, True].append(wall)
+                    cpus[out_tag, True].append(cpu_s)
+        for tag, _, _ in outs:
             sizes[tag] = sum(f.stat().st_size for f in (tmp / f"bag0{tag.strip()}").iterdir())
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    for tag, _ in trees:
-        without, with_out = walls[tag, False], walls[tag, True]
-        cpu_without, cpu_with = median(cpus[tag, False]), median(cpus[tag, True])
-        print(f"without --out{tag}  median {median(without):6.2f} s  (min {min(without):.2f}, max {max(without):.2f}); "
+    for tag, env in trees:
+        without, cpu_without = walls[tag, False], median(cpus[tag, False])
+        print(f"without --out{tag:<14} median {median(without):6.2f} s  (min {min(without):.2f}, max {max(without):.2f}); "
               f"CPU (user + sys) {cpu_without:.2f} s")
-        print(f"with --out{tag}     median {median(with_out):6.2f} s  (min {min(with_out):.2f}, max {max(with_out):.2f}); "
-              f"CPU {cpu_with:.2f} s; bag {sizes[tag] / 1e6:.1f} MB")
-        print(f"RATIO with / without{tag} = {median(with_out) / median(without):.2f} wall, "
-              f"{cpu_with / cpu_without:.2f} CPU (target <= 1.3); the CPU --out adds {cpu_with - cpu_without:.2f} s")
+        for out_tag, out_env, _ in outs:
+            if out_env is not env:
+                continue
+            with_out, cpu_with = walls[out_tag, True], median(cpus[out_tag, True])
+            print(f"with --out{out_tag:<17} median {median(with_out):6.2f} s  (min {min(with_out):.2f}, max "
+                  f"{max(with_out):.2f}); CPU {cpu_with:.2f} s; bag {sizes[out_tag] / 1e6:.1f} MB; RATIO with / without "
+                  f"= {median(with_out) / median(without):.2f} wall, {cpu_with / cpu_without:.2f} CPU (target <= 1.3); "
+                  f"the CPU --out adds {cpu_with - cpu_without:.2f} s")
+    print(f"# load {load_now()}")
+
+
+def bag_thread_cost(vehicle: str, repeats: int, compressions: tuple[str, ...]) -> None:
+    """The bag thread's CPU in-process: ``time.thread_time()`` on that thread after each of its
+    ``BagSink.write_messages`` calls (the thread's whole work but ``close()``), UDDS, 1 ms."""
+    from hybrid_sim.sim.headless import BagSink, run_headless
+
+    warnings.simplefilter("ignore")
+    thread_cpu = [0.0]
+
+    class _Timed(BagSink):
+        def write_messages(self, messages) -> None:
+            super().write_messages(messages)
+            thread_cpu[0] = time.thread_time()
+
+    print(f"\n## 3b. the bag thread in-process, UDDS, 1 ms, median of {repeats} (load {load_now()})")
+    tmp = Path(tempfile.mkdtemp(prefix="bench_fast_runs_"))
+    run_headless(vehicle, "udds", dt_s=0.01)  # warm-up: imports, numba cache, cycle file
+    rows: dict[str, list[tuple[float, float, float]]] = {name: [] for name in ("no sink", *compressions)}
+    try:
+        for k in range(repeats):
+            for name in rows:
+                sink = None if name == "no sink" else _Timed(tmp / f"{name}{k}", compression=name)
+                t0, c0 = time.perf_counter(), time.process_time()
+                run_headless(vehicle, "udds", sink=sink)
+                if sink is not None:
+                    sink.close()
+                rows[name].append((time.perf_counter() - t0, time.process_time() - c0, thread_cpu[0]))
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    for name, runs in rows.items():
+        wall, cpu, bag = (median([r[i] for r in runs]) for i in range(3))
+        print(f"{name:<10} run_headless + close: wall {wall:.3f} s, CPU {cpu:.3f} s"
+              + ("" if name == "no sink" else f"; the bag thread's CPU {bag:.3f} s"))
+    print(f"# load {load_now()}")
+
+
+def compressor_levels(vehicle: str, repeats: int) -> None:
+    """The chunks of an uncompressed UDDS bag (``BagSink(compression="none")``) compressed by each
+    level mcap's C++ writer maps its CompressionLevel to (writer.inl), and decompressed: CPU, size."""
+    import zlib
+
+    import lz4.frame
+    import zstandard
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    from hybrid_sim.sim.headless import BagSink, run_headless
+
+    warnings.simplefilter("ignore")
+    tmp = Path(tempfile.mkdtemp(prefix="bench_fast_runs_"))
+    try:
+        sink = BagSink(tmp / "b", compression="none")
+        run_headless(vehicle, "udds", sink=sink)
+        sink.close()
+        with open(tmp / "b" / "b_0.mcap", "rb") as f:
+            chunks = [r.data for r in StreamReader(f, emit_chunks=True).records if isinstance(r, Chunk)]
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    print(f"\n## 3c. compressors on the {len(chunks)} chunks of a UDDS bag, {sum(map(len, chunks)) / 1e6:.1f} MB, "
+          f"CPU median of {repeats} (load {load_now()})")
+    codecs = {  # name: (compress, decompress one frame)
+        "zstd 3 (zstandard's default; --bag-compression zstd)": (zstandard.ZstdCompressor(level=3).compress, None),
+        "zstd 1 (mcap Default)": (zstandard.ZstdCompressor(level=1).compress, None),
+        "zstd -3 (mcap Fast)": (zstandard.ZstdCompressor(level=-3).compress, None),
+        "zstd -5 (mcap Fastest; zstd_fast)": (zstandard.ZstdCompressor(level=-5).compress, None),
+        "lz4 0 (mcap Fast; lz4)": (lambda d: lz4.frame.compress(d, compression_level=0), lz4.frame.decompress),
+        "lz4 -1 (mcap Fastest)": (lambda d: lz4.frame.compress(d, compression_level=-1), lz4.frame.decompress),
+    }
+    for name, (compress, decompress) in codecs.items():
+        decompress = decompress or zstandard.ZstdDecompressor().decompress
+        times, back = [], []
+        for _ in range(repeats):
+            c0 = time.process_time()
+            frames = [compress(d) for d in chunks]
+            times.append(time.process_time() - c0)
+            c0 = time.process_time()
+            assert [decompress(x) for x in frames] == chunks
+            back.append(time.process_time() - c0)
+        print(f"{name:<56} compress {median(times):.3f} s, {sum(map(len, frames)) / 1e6:5.1f} MB; decompress "
+              f"{median(back):.3f} s")
+    c0 = time.process_time()
+    for d in chunks:
+        zlib.crc32(d)
+    print(f"{'the CRCs (zlib.crc32, every compression)':<56} {time.process_time() - c0:.3f} s")
     print(f"# load {load_now()}")
 
 
@@ -396,7 +496,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--fastsim-python", help="interpreter with fastsim 3.1.0 installed")
     ap.add_argument("--quick", action="store_true", help="1 repeat; --out on the first 300 s of UDDS")
-    ap.add_argument("--only", choices=("inprocess", "processes", "bag", "writer", "breakdown"), action="append")
+    ap.add_argument("--only", choices=("inprocess", "processes", "bag", "bagthread", "levels", "writer", "breakdown"),
+                    action="append")
+    ap.add_argument("--bag-compression", action="append", metavar="NAME",
+                    help="sections 3 and 3b: a --bag-compression to run (repeatable; default zstd_fast)")
     ap.add_argument("--no-python-loop", action="store_true", help="section 1 without the Python loop's figures")
     ap.add_argument("--compare", metavar="DIR", help="sections 1, 2 and 3 also run with PYTHONPATH=DIR "
                                                       "(another checkout), interleaved")
@@ -406,13 +509,18 @@ def main(argv: list[str] | None = None) -> int:
     repeats = 1 if args.quick else args.repeats
     print("# bench_fast_runs: issue 12 single-run figures, side by side in one run")
     print(f"# machine: {machine()}")
-    only = set(args.only or ("inprocess", "processes", "bag", "writer"))
+    only = set(args.only or ("inprocess", "processes", "bag", "bagthread", "levels", "writer"))
+    compressions = tuple(args.bag_compression or ("zstd_fast",))
     if "inprocess" in only:
         in_process(args.vehicle, repeats, not args.no_python_loop, args.compare)
     if "processes" in only:
         processes(args.vehicle, repeats, args.fastsim_python, args.compare, args.bytecode)
     if "bag" in only:
-        bag_cost(args.vehicle, repeats, 300.0 if args.quick else None, args.compare)
+        bag_cost(args.vehicle, repeats, 300.0 if args.quick else None, args.compare, compressions)
+    if "bagthread" in only:
+        bag_thread_cost(args.vehicle, repeats, compressions)
+    if "levels" in only:
+        compressor_levels(args.vehicle, repeats)
     if "writer" in only:
         writer_cost(args.vehicle, repeats)
     if "breakdown" in only:

@@ -44,12 +44,16 @@ _MESSAGE_INDEX_HEAD_DTYPE = np.dtype([("opcode", "u1"), ("length", "<u8"), ("cha
 assert _MESSAGE_INDEX_HEAD_DTYPE.itemsize == _MESSAGE_INDEX_HEAD.size
 
 
-def _zstd() -> Callable[[Any], bytes]:
-    """zstandard's ``compress`` at its default level on one compressor, reused for every chunk
-    (the bytes of ``zstandard.compress``, without a new compression context per call)."""
-    import zstandard
+def _zstd(level: int) -> Callable[[], Callable[[Any], bytes]]:
+    """A maker of zstandard's ``compress`` at ``level`` on one compressor, reused for every chunk
+    (at 3, zstandard's default, the bytes of ``zstandard.compress``)."""
 
-    return zstandard.ZstdCompressor().compress
+    def make() -> Callable[[Any], bytes]:
+        import zstandard
+
+        return zstandard.ZstdCompressor(level=level).compress
+
+    return make
 
 
 def _lz4() -> Callable[[Any], bytes]:
@@ -58,8 +62,10 @@ def _lz4() -> Callable[[Any], bytes]:
     return lz4.frame.compress
 
 
-# a bag's compression -> (the Chunk record's compression name, a maker of its compress function)
-COMPRESSIONS = {"zstd": ("zstd", _zstd), "lz4": ("lz4", _lz4), "none": ("", None)}
+# a bag's compression -> (the Chunk record's compression name, a maker of its compress function);
+# zstd_fast: rosbag2's MCAP storage preset of that name, zstd at mcap's CompressionLevel::Fastest, -5
+COMPRESSIONS = {"zstd": ("zstd", _zstd(3)), "zstd_fast": ("zstd", _zstd(-5)), "lz4": ("lz4", _lz4),
+                "none": ("", None)}
 
 
 def _packed_entries(records: list[tuple[int, int]]) -> bytes:

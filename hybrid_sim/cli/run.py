@@ -23,6 +23,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="shipped parameter set (prius_gen2, prius_gen4) or a YAML path (default: prius_gen2)")
     parser.add_argument("--headless", action="store_true", help="run in-process without ROS")
     parser.add_argument("--out", metavar="DIR", help="write the run as a rosbag2 MCAP bag folder DIR")
+    parser.add_argument("--bag-compression", metavar="NAME",
+                        help="MCAP chunk compression of --out: zstd_fast (rosbag2's preset: zstd level -5), zstd "
+                             "(level 3, the recorder's), lz4 or none (default: zstd_fast)")
     parser.add_argument("--soc-balance", action="store_true",
                         help="re-run until |ΔSOC| < 0.5 %% (or correct the fuel) and report SOC-balanced economy")
     parser.add_argument("--strategy", choices=("rule", "ecms", "dp"), default="rule",
@@ -103,6 +106,8 @@ def main(args: argparse.Namespace) -> int:
     cycle, params = loaded
     if args.out and args.soc_balance:
         return _fail("--out and --soc-balance cannot be combined (the bag records one run)")
+    if args.bag_compression and not args.out:
+        return _fail("--bag-compression is for --out")
 
     from hybrid_sim.control.controller import ControllerSettings
     from hybrid_sim.control.energy import EnergyParams
@@ -134,10 +139,10 @@ def main(args: argparse.Namespace) -> int:
     writer = None
     if args.out:
         from hybrid_sim.bag.errors import BagError
-        from hybrid_sim.sim.headless import BagSink
+        from hybrid_sim.sim.headless import HEADLESS_COMPRESSION, BagSink
 
         try:
-            writer = BagSink(Path(args.out), params)
+            writer = BagSink(Path(args.out), params, compression=args.bag_compression or HEADLESS_COMPRESSION)
         except BagError as exc:
             return _fail(str(exc))
     try:

@@ -53,7 +53,7 @@ PARAMETERS: tuple[Param, ...] = (
     Param("name", "", "bag folder name (default rosbag2_<date>-<time>)", read_only=True),
     Param("topics", [""], "topics to record (default: all of the simulator's)", read_only=True),
     Param("topics_regex", "", "also record graph topics fully matching this regex", read_only=True),
-    Param("compression", "zstd", "MCAP chunk compression: zstd, lz4 or none", read_only=True),
+    Param("compression", "zstd", "MCAP chunk compression: zstd, zstd_fast, lz4 or none", read_only=True),
     Param("chunk_duration_s", 0.5, f"max data per chunk, s (<= {MAX_CHUNK_DURATION_S})", read_only=True),
     Param("discovery_period_s", 0.5, "graph discovery / flush period, s", read_only=True),
     Param("queue_depth", _DEPTH, "reader queue per topic (KEEP_LAST depth), messages", read_only=True),

@@ -75,19 +75,27 @@ def bag_record(params: Any, settings: ControllerSettings | None = None) -> dict[
     return record
 
 
+HEADLESS_COMPRESSION = "zstd_fast"
+"""A headless bag's MCAP chunk compression (:data:`~hybrid_sim.bag.mcap_file.COMPRESSIONS`): batch
+output, so rosbag2's ``zstd_fast`` preset, not the recorder's ``zstd`` (docs/bags.md)."""
+
+
 class BagSink:
     """A run's (topic, stamp_ns, CDR bytes) messages into a new bag folder ``path``: log and
     publish time = the stamp. ``run_headless(..., sink=BagSink(path))``, then ``close()``.
     With ``params`` (and ``settings``) the bag records what was simulated (:func:`bag_record`).
+    ``compression``: a :data:`~hybrid_sim.bag.mcap_file.COMPRESSIONS` name.
 
     The messages of one stamp (a control period's) are held and given to the writer in one
     :meth:`~hybrid_sim.bag.writer.BagWriter.write_batch` call when the next stamp's first message
     arrives, or by :meth:`close`: the bytes of one ``write_serialized`` call per message."""
 
-    def __init__(self, path: str | Path, params: Any = None, settings: ControllerSettings | None = None) -> None:
+    def __init__(self, path: str | Path, params: Any = None, settings: ControllerSettings | None = None,
+                 compression: str = HEADLESS_COMPRESSION) -> None:
         from hybrid_sim.bag.writer import BagWriter
 
         self.w = BagWriter(path, custom_data=bag_record(params, settings) if params is not None else None,
+                           compression=compression,
                            wall_clock_chunks=False)  # chunks on log time alone: the same run, the same bytes
         for topic in RECORDED_TOPICS:
             self.w.add_topic(topic)

@@ -153,6 +153,25 @@ def test_lz4_and_uncompressed_bags_read_back(tmp_path: Path) -> None:
         assert {c.compression for c in chunks} == {"lz4" if compression == "lz4" else ""}
 
 
+@pytest.mark.parametrize(("compression", "level"), [("zstd", 3), ("zstd_fast", -5)])
+def test_zstd_chunks_are_zstandards_frames_at_the_level_of_the_compression(tmp_path: Path, compression: str,
+                                                                           level: int) -> None:
+    """zstd: zstandard's default level 3; zstd_fast: rosbag2's preset, mcap's Fastest (-5)."""
+    import zstandard
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    bag = tmp_path / compression
+    written = _write(bag, periods=60, compression=compression)
+    assert [m.data for m in iter_messages(bag)] == [w[1] for w in written]
+    with open(bag / f"{compression}_0.mcap", "rb") as f:
+        chunks = [r for r in StreamReader(f, emit_chunks=True).records if isinstance(r, Chunk)]
+    assert len(chunks) >= 2 and {c.compression for c in chunks} == {"zstd"}
+    for chunk in chunks:
+        data = zstandard.ZstdDecompressor().decompress(chunk.data, max_output_size=chunk.uncompressed_size)
+        assert zstandard.ZstdCompressor(level=level).compress(data) == chunk.data
+
+
 def test_rclpy_messages_are_accepted_with_their_stamp_as_publish_time(tmp_path: Path) -> None:
     pytest.importorskip("rclpy")
     from sensor_msgs.msg import JointState

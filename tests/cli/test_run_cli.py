@@ -39,17 +39,22 @@ def test_headless_json_window():
                                        "REGEN_BRAKING", "REVERSE"}
 
 
-def test_headless_out_writes_a_bag(tmp_path: Path):
+@pytest.mark.parametrize(("option", "chunk_compression"), [((), "zstd"), (("--bag-compression", "lz4"), "lz4")])
+def test_headless_out_writes_a_bag(tmp_path: Path, option: tuple[str, ...], chunk_compression: str):
     bag = tmp_path / "run1"
-    r = run("--headless", "--quiet", "--cycle", "udds", "--vehicle", "prius_gen2", "--window", "0", "25", "--out", str(bag))
+    r = run("--headless", "--quiet", "--cycle", "udds", "--vehicle", "prius_gen2", "--window", "0", "25", "--out", str(bag),
+            *option)
     assert r.returncode == 0, r.stderr
     assert (bag / "metadata.yaml").is_file() and (bag / "run1_0.mcap").is_file()
     from mcap.reader import make_reader
 
     counts: dict[str, int] = {}
     with open(bag / "run1_0.mcap", "rb") as f:
-        for _schema, channel, _msg in make_reader(f).iter_messages():
+        reader = make_reader(f)
+        for _schema, channel, _msg in reader.iter_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
+        summary = reader.get_summary()
+    assert summary is not None and {c.compression for c in summary.chunk_indexes} == {chunk_compression}
     n = 25 * 100 + 1  # one state set and one command per control period
     for topic in ("/clock", "/powertrain/joint_states", "/powertrain/battery", "/powertrain/torque_cmd",
                   "/controller/target_speed", "/controller/demand"):
@@ -64,6 +69,7 @@ def test_headless_out_writes_a_bag(tmp_path: Path):
         (["--headless", "--cycle", "nope"], "no such cycle or file"),
         (["--headless", "--vehicle", "prius_gen9"], "prius_gen9"),
         (["--headless", "--soc0", "2"], "--soc0"),
+        (["--headless", "--bag-compression", "lz4"], "--bag-compression is for --out"),
     ],
 )
 def test_errors_are_one_line_exit_2(args, needle):

@@ -12,7 +12,7 @@ import pytest
 from hybrid_sim.bag import writer as writer_mod
 from hybrid_sim.bag.reader import iter_messages
 from hybrid_sim.cycles import load_cycle
-from hybrid_sim.sim.headless import RECORDED_TOPICS, BagSink, run_headless
+from hybrid_sim.sim.headless import HEADLESS_COMPRESSION, RECORDED_TOPICS, BagSink, run_headless
 
 pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.ParameterWarning")
 
@@ -31,7 +31,7 @@ def _assert_is_the_bag_of_one_write_serialized_per_message(written: Path, messag
     """``written``/b is byte for byte (MCAP file and metadata.yaml) the bag that one
     ``write_serialized`` per message of ``messages`` gives (written to ``single_dir``/b), and
     reads back as those messages."""
-    single = writer_mod.BagWriter(single_dir / "b", custom_data=custom_data)
+    single = writer_mod.BagWriter(single_dir / "b", custom_data=custom_data, compression=HEADLESS_COMPRESSION)
     for topic in RECORDED_TOPICS:
         single.add_topic(topic)
     for topic, stamp_ns, data in messages:
