@@ -295,9 +295,8 @@ def operating_points(run: RunData) -> dict[str, np.ndarray] | None:
     soc = np.interp(j.t_s, b.t_s, b["soc"])
     out = {"soc": soc}
     for n in names:
-        w, t = j[f"velocity.{n}"], j[f"effort.{n}"]
-        out[f"omega_{n}"] = np.nan_to_num(w)
-        out[f"{n}_nm"] = np.nan_to_num(t)
+        out[f"omega_{n}"] = np.nan_to_num(j[f"velocity.{n}"])
+        out[f"{n}_nm"] = np.nan_to_num(j[f"effort.{n}"])
     return out
 
 

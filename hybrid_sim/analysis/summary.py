@@ -1,6 +1,5 @@
-"""The figures of a headless run (:func:`summarize`, what ``run --json`` prints) and that summary as
-an :class:`~.metrics.AnalysisResult` (:func:`result_from_summary`), printed by the one
-:func:`~.metrics.format_summary`."""
+"""The figures of a headless run (:func:`summarize`, ``run --json``) and that summary as an
+:class:`~.metrics.AnalysisResult` for the one :func:`~.metrics.format_summary`."""
 
 from __future__ import annotations
 
