@@ -6,19 +6,19 @@ management, torque allocation. See docs/control.md.
 
 from __future__ import annotations
 
-from hybrid_sim.control.allocation import Allocation, AllocationParams, Allocator, steady_state_split
+from hybrid_sim.control.allocation import AllocationParams, Allocator, steady_state_split
 from hybrid_sim.control.controller import ControlError, Controller, ControllerOutput, ControllerSettings
-from hybrid_sim.control.driver import Driver, DriverOutput, DriverParams
+from hybrid_sim.control.driver import Driver, DriverParams
 from hybrid_sim.control.energy import STRATEGY_NAMES, EnergyParams, EngineSetpoint, RuleStrategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation, observation_from_fields, observation_from_messages
 from hybrid_sim.control.regimes import ENGINE_OFF, ENGINE_ON, Regime
 from hybrid_sim.control.strategies import make_strategy
-from hybrid_sim.control.supervisor import Demand, PlantFacts, SupervisorParams, next_regime
+from hybrid_sim.control.supervisor import SupervisorParams
 
 __all__ = [
-    "ENGINE_OFF", "ENGINE_ON", "Allocation", "AllocationParams", "Allocator", "ControlError", "Controller",
-    "ControllerOutput", "ControllerSettings", "Demand", "Driver", "DriverOutput", "DriverParams", "EngineSetpoint",
-    "EnergyParams", "LimitParams", "Limits", "RuleStrategy", "STRATEGY_NAMES", "make_strategy", "Observation", "PlantFacts", "Regime", "SupervisorParams", "next_regime",
+    "ENGINE_OFF", "ENGINE_ON", "AllocationParams", "Allocator", "ControlError", "Controller",
+    "ControllerOutput", "ControllerSettings", "Driver", "DriverParams", "EngineSetpoint",
+    "EnergyParams", "LimitParams", "Limits", "RuleStrategy", "STRATEGY_NAMES", "make_strategy", "Observation", "Regime", "SupervisorParams",
     "observation_from_fields", "observation_from_messages", "steady_state_split",
 ]

@@ -1,32 +1,19 @@
-"""Per-regime torque allocation, from the steady-state torque balance of the gear set.
-
-Signed torques (positive = motoring in the positive direction), the paper's members: M1 engine on
-the carrier, M3 MG1 on the sun, M4 MG2 on the ring (``mg2_ratio`` × its shaft torque). With
-Q1 = M1 + (1+i)·M3 and Q4 = M4 − i·M3 (eq. 11), holding the carrier steady (Q1 = 0) gives
-
-    M3 = −M1/(1+i)      (MG1 reacts the engine)
-    ring torque from the engine = −i·M3 = M1·i/(1+i)
-    M4 = T_ring − M1·i/(1+i)   (MG2 fills the rest)
-
-A carrier speed loop adds (Q1_loop)/(1+i) to M3 so MG1 also sets the engine speed; MG2 compensates
-whatever MG1 puts on the ring (M4 = T_ring + i·M3), so the wheels get the driver's torque, and
-the carrier's inertial coupling while it accelerates at α (M4 += −B·α, eq. 32; B of the kinetic
-energy, eq. 30): the unfuelled engine cranked or pulled down, the running one's speed reference.
+"""Per-regime torque allocation from the steady-state torque balance of the gear set (eq. 11:
+Q1 = M1 + (1+i)·M3, Q4 = M4 − i·M3): MG1 reacts the engine and sets its speed, MG2 fills the ring
+torque the driver asks and the carrier's inertial coupling −B·α (eq. 30, 32). Signed torques; M1
+engine on the carrier, M3 MG1 on the sun, M4 MG2 on the ring (docs/control.md, "Regimes").
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
-from hybrid_sim.control.energy import EngineSetpoint
 from hybrid_sim.control.limits import Limits
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control import kernel as ck
-from hybrid_sim.control.regimes import REGIME_CODE, Regime
 
 
 def steady_state_split(engine_nm: float, ring_demand_nm: float, i: float) -> tuple[float, float]:
@@ -66,27 +53,13 @@ STOP_RING_SPEEDS = (0.0, 0.25, 0.5, 0.75, 1.0)  # shares of the highest ring spe
 STOP_ENGINE_SPEEDS = (1.0, 1.5, 2.0)  # running speeds before a stop, × the crank's target (assumed grid)
 
 
-class Allocation(NamedTuple):  # immutable; built every control period (cheaper than a frozen dataclass)
-    """The actuator commands of one control period (shaft torques N·m, as ``hybrid_sim.model.Command``)."""
-
-    engine_nm: float
-    mg1_nm: float
-    mg2_nm: float                 # at the MG2 shaft (before its reduction)
-    brake_nm: float               # friction brake at the wheels, >= 0
-    mg1_lock: bool
-    engine_speed_target_rad_s: float
-    wheel_torque_nm: float        # what reaches the wheels in steady state (drive minus friction brake)
-    regen_wheel_nm: float         # the electric share of braking, N·m at the wheels (>= 0)
-    bus_power_w: float            # estimated battery terminal power
-
-
 class Allocator:
     """Holds the plant constants and the state of the carrier speed loop. Reads the limits; takes
     the engine set point from the strategy as an argument (never calls a strategy). The arithmetic
     is :mod:`hybrid_sim.control.kernel`'s (``alloc_*``); ``AK`` holds the parameters, ``AX`` the
     state (speed loop, lock engagement, machine speeds of the last period), ``AO`` the allocation
-    of the last period (slots ``ck.A_*``, written in place by the kernel, also by the controller's
-    and the compiled loop's steps)."""
+    of the last period (slots ``ck.A_*``, written in place by the controller's and the compiled
+    loop's steps)."""
 
     def __init__(self, p, limits: Limits, params: AllocationParams) -> None:
         params.validate()
@@ -95,7 +68,6 @@ class Allocator:
         g = p.gear
         self.i = g.i
         self.k2 = g.mg2_ratio
-        self.it = g.final_ratio
         self.lock_ratio = g.i / (1.0 + g.i)
         self.eng = p.engine
         self.mg1 = p.mg1
@@ -110,34 +82,12 @@ class Allocator:
             + (g.sun_inertia_kgm2 + p.mg1.inertia_kgm2) * (1.0 + i) ** 2
         )
         self.b_coupling = p.mass.b  # the carrier–ring coupling B of the kinetic energy (eq. 30), kg·m²
-        self.max_brake_nm = p.vehicle.max_brake_torque_nm
         self.spin_down_accel_rad_s2 = params.spin_down_accel_rad_s2 or self.least_energy_spin_down()
         self.AK = ck.fields_array(params, ck.ALLOCATION_FIELDS, self.j_carrier, self.lock_ratio, self.b_coupling,
                                   self.spin_down_accel_rad_s2)
         self.AX = ck.as_array([0.0] * ck.N_AX)
         self.AO = ck.as_array([0.0] * ck.N_ALLOC)
         self._obs = ck.as_array([0.0] * ck.N_OBS)
-
-    @property
-    def integral(self) -> float:
-        """The carrier speed loop's integrated speed error, rad."""
-        return float(self.AX[ck.AX_INTEGRAL])
-
-    @property
-    def w_ref(self) -> float | None:
-        """The engine speed reference of the last period, rad/s (None after a reset)."""
-        return float(self.AX[ck.AX_W_REF]) if self.AX[ck.AX_HAS_W_REF] else None
-
-    @property
-    def lock_engaged(self) -> bool:
-        return self.AX[ck.AX_LOCK_ENGAGED] != 0.0
-
-    @lock_engaged.setter
-    def lock_engaged(self, value: bool) -> None:
-        self.AX[ck.AX_LOCK_ENGAGED] = 1.0 if value else 0.0
-
-    def reset_loop(self) -> None:
-        ck.alloc_reset_loop(self.AX)
 
     def start_energy_j(self, omega_ring: float = 0.0) -> float:
         """Battery energy, J, of one engine start with the ring at ``omega_ring`` (rad/s): MG1 cranks
@@ -270,37 +220,3 @@ class Allocator:
          o[ck.O_MG1_NM], o[ck.O_MG2_NM], o[ck.O_BRAKE_NM], o[ck.O_SPEED], o[ck.O_SOC], o[ck.O_VOLTAGE],
          o[ck.O_CURRENT]) = obs
         return o
-
-    def _allocation(self) -> Allocation:
-        o = self.AO
-        return Allocation(float(o[ck.A_ENGINE_NM]), float(o[ck.A_MG1_NM]), float(o[ck.A_MG2_NM]), float(o[ck.A_BRAKE_NM]),
-                          o[ck.A_LOCK] != 0.0, float(o[ck.A_W_TARGET]), float(o[ck.A_WHEEL_NM]),
-                          float(o[ck.A_REGEN_NM]), float(o[ck.A_BUS_W]))
-
-    # -- regimes -----------------------------------------------------------------------------
-    def electric(self, regime: Regime, obs: Observation, wheel_nm: float, hold: bool, hold_brake_nm: float, dt: float) -> Allocation:
-        """EV_LAUNCH, REGEN_BRAKING, REVERSE: engine unfuelled and stopped (pulled down by MG1 if it
-        still turns, or kept at the lowest speed that keeps MG1 within its speed limit), MG1 free,
-        MG2 propels or regenerates, friction brakes blend in beyond the regeneration limits, at
-        low speed and to hold the car at rest."""
-        ck.alloc_electric(self.lim.LK, self.AK, self.AX, REGIME_CODE[regime], self.observation_array(obs), float(wheel_nm),
-                          bool(hold), float(hold_brake_nm), float(dt), self.AO)
-        return self._allocation()
-
-    def engine_start(self, obs: Observation, wheel_nm: float, hold: bool, hold_brake_nm: float, dt: float) -> Allocation:
-        """ENGINE_START: MG1 cranks the unfuelled engine to above its firing speed while MG2 keeps
-        propelling and compensates MG1's reaction on the ring (fuel comes on in the next regime).
-        The battery check uses the sun speed the crank reaches by the end of the period."""
-        ck.alloc_engine_start(self.lim.LK, self.AK, self.AX, self.observation_array(obs), float(wheel_nm), bool(hold),
-                              float(hold_brake_nm), float(dt), self.AO)
-        return self._allocation()
-
-    def engine_on(self, regime: Regime, obs: Observation, wheel_nm: float, setpoint: EngineSetpoint, hold: bool, hold_brake_nm: float, dt: float) -> Allocation:
-        """POWER_SPLIT, MAX_POWER and MG1_LOCKED. The engine at the strategy's set point (speed and
-        torque; with MG1 locked the speed is the lock's), capped to what the engine gives and MG1
-        can react now; MG1 reacts it and sets the engine speed (or is locked), MG2 fills the rest;
-        beyond the battery's limits MG1 takes less torque and the engine torque drops with it."""
-        ck.alloc_engine_on(self.lim.LK, self.AK, self.AX, REGIME_CODE[regime], self.observation_array(obs), float(wheel_nm),
-                           float(setpoint.speed_rad_s), float(setpoint.torque_nm), bool(hold), float(hold_brake_nm),
-                           float(dt), self.AO)
-        return self._allocation()

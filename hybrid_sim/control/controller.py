@@ -22,7 +22,7 @@ from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.replay import DpReplayStrategy
 from hybrid_sim.control.strategies import make_strategy
 from hybrid_sim.control.regimes import REGIME_CODE, REGIMES, Regime
-from hybrid_sim.control.supervisor import PlantFacts, SupervisorParams, supervisor_array
+from hybrid_sim.control.supervisor import SupervisorParams, supervisor_array
 from hybrid_sim.cycles import Cycle
 
 
@@ -98,13 +98,10 @@ class Controller:
         self.cycle = cycle
         self.dt = 1.0 / s.control_rate_hz
         v = params.vehicle
-        g = params.gear
         self.r = v.wheel_radius_m
         self.mass_eq_kg = equivalent_mass_kg(params)
         self.limits = Limits(params, s.limits)
-        lk = self.limits.LK
-        self.driver = Driver(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r,
-                             road_load_n=lambda speed: ck.road_load(lk, float(speed)), dt_s=self.dt,
+        self.driver = Driver(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r, dt_s=self.dt,
                              speed_limit_mps=v.max_speed_mps)
         self.alloc = Allocator(params, self.limits, s.allocation)
         try:
@@ -115,13 +112,7 @@ class Controller:
                                                     supervisor=s.supervisor)
         except ValueError as exc:
             raise ControlError(str(exc)) from None
-        self.facts = PlantFacts(
-            firing_speed_rad_s=params.engine.firing_speed_rad_s,
-            lock_ratio=g.i / (1.0 + g.i),
-            mg2_ratio=g.mg2_ratio,
-            engine_max_torque=params.engine.max_torque_nm,
-        )
-        self.VK = supervisor_array(s.supervisor, self.facts)
+        self.VK = supervisor_array(s.supervisor, params)
         values = [0.0] * ck.N_CK
         values[ck.C_R] = self.r
         values[ck.C_FULL_DEMAND] = 1.0 if cycle.full_demand else 0.0

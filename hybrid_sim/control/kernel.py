@@ -96,7 +96,7 @@ AX_INTEGRAL, AX_W_REF, AX_HAS_W_REF, AX_LOCK_ENGAGED = 0, 1, 2, 3
 AX_LAST1, AX_LAST2, AX_HAS_LAST, AX_PRED1, AX_PRED2, AX_HAS_PRED = 4, 5, 6, 7, 8, 9
 N_AX = 10
 
-# ---- out: an allocation (control.allocation.Allocation)
+# ---- out: an allocation (shaft torques N·m as model.Command, the lock, the speed target, wheel, regen, bus)
 A_ENGINE_NM, A_MG1_NM, A_MG2_NM, A_BRAKE_NM, A_LOCK, A_W_TARGET, A_WHEEL_NM, A_REGEN_NM, A_BUS_W = 0, 1, 2, 3, 4, 5, 6, 7, 8
 N_ALLOC = 9
 
@@ -568,7 +568,7 @@ def lock_ok(VK, speed, omega_mg2, ref_accel, power_request, t_max_at_lock, locke
 @jit.compile
 def next_regime(VK, current, speed, omega_engine, omega_mg2, soc, target_speed, ref_accel, wheel_nm,
                 power_request, full_demand, wanted, t_max_at_lock, dwell_s):
-    """The regime code for the next control period (control.supervisor.next_regime)."""
+    """The regime code for the next control period: a pure function (docs/control.md, "Supervisor")."""
     dwell_ok = dwell_s >= VK[V_MIN_DWELL]
     v = speed
     braking = wheel_nm < VK[V_REGEN_ENTER] and v > 0.0
@@ -754,7 +754,9 @@ def _write(out, engine_nm, mg1_nm, mg2_nm, brake_nm, lock, w_target, wheel_nm, r
 
 @jit.compile
 def alloc_electric(LK, AK, AX, regime, obs, wheel_nm, hold, hold_brake_nm, dt, out):
-    """EV_LAUNCH, REGEN_BRAKING, REVERSE (control.allocation.Allocator.electric)."""
+    """EV_LAUNCH, REGEN_BRAKING, REVERSE: the engine unfuelled (pulled down by MG1, or held at the
+    engine-off speed), MG2 propels or regenerates, friction brakes blend in beyond its limits, at low
+    speed and to hold the car at rest."""
     i, k2, it = LK[L_I], LK[L_K2], LK[L_IT]
     omega_ring = obs[O_W_MG2] / k2
     floor = engine_off_speed(LK, omega_ring)
@@ -805,7 +807,8 @@ def alloc_electric(LK, AK, AX, regime, obs, wheel_nm, hold, hold_brake_nm, dt, o
 
 @jit.compile
 def alloc_engine_start(LK, AK, AX, obs, wheel_nm, hold, hold_brake_nm, dt, out):
-    """ENGINE_START: MG1 cranks the unfuelled engine, MG2 keeps propelling (Allocator.engine_start)."""
+    """ENGINE_START: MG1 cranks the unfuelled engine, MG2 keeps propelling and compensates MG1's
+    reaction on the ring (the battery check at the sun speed the crank reaches by the period's end)."""
     i, k2, it = LK[L_I], LK[L_K2], LK[L_IT]
     w_e = obs[O_W_ENGINE]
     target = LK[L_E_FIRING] * AK[A_CRANK_OVERSHOOT]
@@ -830,7 +833,7 @@ def alloc_engine_start(LK, AK, AX, obs, wheel_nm, hold, hold_brake_nm, dt, out):
 
 @jit.compile
 def alloc_engine_on(LK, AK, AX, regime, obs, wheel_nm, sp_speed, sp_torque, hold, hold_brake_nm, dt, out):
-    """POWER_SPLIT, MAX_POWER and MG1_LOCKED (Allocator.engine_on): the engine at the set point,
+    """POWER_SPLIT, MAX_POWER and MG1_LOCKED: the engine at the set point,
     capped; MG1 reacts it and sets the engine speed (or is locked), MG2 fills the rest."""
     i, k2, it = LK[L_I], LK[L_K2], LK[L_IT]
     j = AK[A_J_CARRIER]

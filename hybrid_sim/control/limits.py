@@ -1,9 +1,6 @@
-"""The plant's limits as the controller applies them: MG1's speed window for the engine, the torque
-MG1 can react, the machines' and the battery's envelopes with margins, and the bus power of a pair of
-machine torques.
-
-Both sides of the strategy/allocation contract read these (a strategy to choose a feasible engine
-operating point, the allocation to keep every command inside them); neither calls the other here.
+"""The plant's limits as the controller applies them (MG1's speed window for the engine, the torque
+MG1 can react, the machines' and the battery's envelopes with margins), read by both the strategy
+and the allocation; the arithmetic is ``kernel``'s on ``Limits.LK``.
 """
 
 from __future__ import annotations
@@ -40,12 +37,8 @@ class Limits:
     def __init__(self, p, params: LimitParams) -> None:
         params.validate()
         self.p = params
-        self.eng = p.engine
-        self.gear = p.gear
         self.mg1 = p.mg1
         self.mg2 = p.mg2
-        self.bat = p.battery
-        self.i = p.gear.i
         e = p.engine
         self.omega_run_min = max(e.min_running_speed_rad_s, e.firing_speed_rad_s) * 1.05
         self.omega_run_max = e.max_speed_rad_s * 0.98
@@ -88,21 +81,6 @@ class Limits:
         mk.pack_power_curve(values, ck.L_M2, m2)
         return values
 
-    def engine_speed_window(self, omega_ring: float) -> tuple[float, float]:
-        """Engine speeds (rad/s) that keep MG1 within its speed limit at this ring speed and the
-        engine within its running range."""
-        return ck.engine_speed_window(self.LK, float(omega_ring))
-
-    def engine_torque_cap_nm(self, omega_engine: float, omega_ring: float) -> float:
-        """Largest engine torque at this speed that the engine gives (full load, with margin) and
-        MG1 can react at the sun speed it implies (M3 = -M1/(1+i) within MG1's envelope)."""
-        return ck.engine_torque_cap(self.LK, float(omega_engine), float(omega_ring))
-
-    def max_power_point(self, omega_ring: float) -> tuple[float, float]:
-        """(speed, torque) of the largest engine power reachable at this ring speed (engine full
-        load, MG1 speed window and MG1 reaction torque)."""
-        return ck.max_power_point(self.LK, float(omega_ring))
-
     def _machine_block(self, machine) -> int:
         """The offset of ``machine`` (this parameter set's MG1 or MG2) in the limits layout LK."""
         if machine is self.mg1 or machine == self.mg1:
@@ -127,13 +105,3 @@ class Limits:
         and tapered to zero over the last ``soc_taper`` of the SOC window so that the window is
         never crossed within a control period (the plant's limit drops to zero beyond it)."""
         return ck.battery_limits(self.LK, float(soc))
-
-    def bus_power_w(self, omega_mg1: float, mg1_nm: float, omega_mg2: float, mg2_nm: float) -> float:
-        """Battery terminal power, W, for these machine torques (aux load included)."""
-        return ck.bus_power(self.LK, float(omega_mg1), float(mg1_nm), float(omega_mg2), float(mg2_nm))
-
-    def mg2_torque_for_bus_power(self, target_w: float, omega_mg1: float, mg1_nm: float, omega_mg2: float, mg2_nm: float) -> float:
-        """The MG2 torque nearest ``mg2_nm`` (same sign side) at which the bus power equals ``target_w``
-        (bisection on the monotonic P_e(T) of MG2)."""
-        return ck.mg2_torque_for_bus_power(self.LK, float(target_w), float(omega_mg1), float(mg1_nm), float(omega_mg2),
-                                           float(mg2_nm))

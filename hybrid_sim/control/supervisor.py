@@ -1,35 +1,16 @@
-"""The supervisor: chooses the regime from vehicle speed, driver demand, SOC and engine state.
-
-``next_regime(current, observation, demand, params, dwell_s)`` is a pure function: same inputs, same
-regime. Hysteresis: every threshold comes as an enter/exit pair. Minimum dwell: discretionary switches
-(engine on/off, MG1 lock, maximum power) wait until the current regime has lasted ``min_dwell_s``;
-safety and event switches (braking, reverse, the end of an engine start) do not wait.
+"""The supervisor's parameters: the regime thresholds, each an enter/exit pair (hysteresis), and the
+minimum dwell of discretionary switches; the supervisor itself is ``kernel.next_regime``, a pure
+function (docs/control.md, "Supervisor").
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, fields
-from typing import NamedTuple
 
-from hybrid_sim.control.observation import Observation
 from hybrid_sim.control import kernel as ck
-from hybrid_sim.control.regimes import REGIME_CODE, REGIMES, Regime
 
 KMH = 1.0 / 3.6
-
-
-class Demand(NamedTuple):  # immutable; built every control period (cheaper than a frozen dataclass)
-    """What the driver and the energy manager ask for at one control instant (SI units)."""
-
-    target_speed_mps: float
-    ref_accel_mps2: float
-    wheel_torque_nm: float          # signed, at the wheels; negative = braking forward motion
-    wheel_power_w: float            # wheel_torque × wheel speed (negative when braking)
-    engine_power_request_w: float   # wheel power (if positive) + charge power + losses estimate
-    full_demand: bool = False       # the driver's pedal is floored (0-100 scenario)
-    engine_wanted: bool | None = None  # the strategy's on/off decision (None: the speed/power/SOC rules)
 
 
 @dataclass(frozen=True)
@@ -93,53 +74,9 @@ class SupervisorParams:
             raise ValueError("supervisor parameters min_dwell_s >= 0 and engine_start_timeout_s > 0 required")
 
 
-@dataclass(frozen=True)
-class PlantFacts:
-    """The few plant figures the supervisor needs (from the parameter set)."""
-
-    firing_speed_rad_s: float
-    lock_ratio: float            # carrier speed / ring speed with the sun locked: i / (1 + i)
-    mg2_ratio: float             # MG2 shaft / ring
-    engine_max_torque: Callable[[float], float]  # engine speed (rad/s) -> full-load torque (N·m)
-
-
-_ARRAYS: dict[tuple[int, int], tuple[SupervisorParams, PlantFacts, object]] = {}
-
-
-def supervisor_array(sp: SupervisorParams, pf: PlantFacts):
-    """The supervisor's parameters and plant facts in :mod:`hybrid_sim.control.kernel`'s ``VK``
-    layout (kept per pair of objects: they are frozen)."""
-    key = (id(sp), id(pf))
-    hit = _ARRAYS.get(key)
-    if hit is not None and hit[0] is sp and hit[1] is pf:
-        return hit[2]
-    array = ck.fields_array(sp, ck.SUPERVISOR_FIELDS, pf.firing_speed_rad_s, pf.lock_ratio, pf.mg2_ratio)
-    if len(_ARRAYS) > 64:
-        _ARRAYS.clear()
-    _ARRAYS[key] = (sp, pf, array)
-    return array
-
-
-def wanted_code(wanted: bool | None) -> int:
-    """``Demand.engine_wanted`` as the kernel's integer (WANTED_NONE, 0, 1)."""
-    return ck.WANTED_NONE if wanted is None else (1 if wanted else 0)
-
-
-def next_regime(
-    current: Regime,
-    obs: Observation,
-    demand: Demand,
-    params: tuple[SupervisorParams, PlantFacts],
-    dwell_s: float,
-) -> Regime:
-    """The regime for the next control period. ``dwell_s``: time spent in ``current`` so far.
-    (:func:`hybrid_sim.control.kernel.next_regime`; the MG1 lock compares the engine torque asked
-    with ``mg1_lock_max_torque_fraction`` of the full load at the lock's engine speed.)"""
-    sp, pf = params
-    omega_lock = obs.omega_mg2 / pf.mg2_ratio * pf.lock_ratio
-    code = ck.next_regime(supervisor_array(sp, pf), REGIME_CODE[current], float(obs.speed_mps), float(obs.omega_engine),
-                          float(obs.omega_mg2), float(obs.soc), float(demand.target_speed_mps),
-                          float(demand.ref_accel_mps2), float(demand.wheel_torque_nm),
-                          float(demand.engine_power_request_w), bool(demand.full_demand),
-                          wanted_code(demand.engine_wanted), float(pf.engine_max_torque(omega_lock)), float(dwell_s))
-    return REGIMES[code]
+def supervisor_array(sp: SupervisorParams, p):
+    """The supervisor's parameters and the plant facts it reads of parameter set ``p`` (the firing
+    speed, rad/s; the carrier/ring speed ratio with the sun locked, i/(1+i); MG2's ratio) in
+    :mod:`hybrid_sim.control.kernel`'s ``VK`` layout."""
+    g = p.gear
+    return ck.fields_array(sp, ck.SUPERVISOR_FIELDS, p.engine.firing_speed_rad_s, g.i / (1.0 + g.i), g.mg2_ratio)

@@ -5,20 +5,63 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 import pytest
 
+from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.allocation import AllocationParams, Allocator, steady_state_split
 from hybrid_sim.control.energy import EnergyParams, EngineSetpoint, RuleStrategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
-from hybrid_sim.control.regimes import Regime
+from hybrid_sim.control.regimes import REGIME_CODE, Regime
 
 warnings.simplefilter("ignore")
 from hybrid_sim.model import load_params  # noqa: E402
 
 DT = 0.01
+
+
+class Allocation(NamedTuple):
+    """The allocation the kernel writes (slots ``ck.A_*``): shaft torques N·m, as ``model.Command``."""
+
+    engine_nm: float
+    mg1_nm: float
+    mg2_nm: float
+    brake_nm: float
+    mg1_lock: bool
+    engine_speed_target_rad_s: float
+    wheel_torque_nm: float
+    regen_wheel_nm: float
+    bus_power_w: float
+
+
+def allocation(al: Allocator) -> Allocation:
+    o = al.AO
+    return Allocation(*(float(o[k]) for k in range(ck.A_LOCK)), o[ck.A_LOCK] != 0.0,
+                      *(float(o[k]) for k in range(ck.A_W_TARGET, ck.N_ALLOC)))
+
+
+def electric(al: Allocator, regime, obs, wheel_nm, hold, hold_brake_nm, dt) -> Allocation:
+    """EV_LAUNCH, REGEN_BRAKING, REVERSE: kernel.alloc_electric."""
+    ck.alloc_electric(al.lim.LK, al.AK, al.AX, REGIME_CODE[regime], al.observation_array(obs), float(wheel_nm), hold,
+                      float(hold_brake_nm), dt, al.AO)
+    return allocation(al)
+
+
+def engine_start(al: Allocator, obs, wheel_nm, hold, hold_brake_nm, dt) -> Allocation:
+    """ENGINE_START: kernel.alloc_engine_start."""
+    ck.alloc_engine_start(al.lim.LK, al.AK, al.AX, al.observation_array(obs), float(wheel_nm), hold, float(hold_brake_nm),
+                          dt, al.AO)
+    return allocation(al)
+
+
+def engine_on(al: Allocator, regime, obs, wheel_nm, setpoint: EngineSetpoint, hold, hold_brake_nm, dt) -> Allocation:
+    """POWER_SPLIT, MAX_POWER, MG1_LOCKED at the strategy's set point: kernel.alloc_engine_on."""
+    ck.alloc_engine_on(al.lim.LK, al.AK, al.AX, REGIME_CODE[regime], al.observation_array(obs), float(wheel_nm),
+                       float(setpoint.speed_rad_s), float(setpoint.torque_nm), hold, float(hold_brake_nm), dt, al.AO)
+    return allocation(al)
 
 
 @pytest.fixture(scope="module", params=["prius_gen2", "prius_gen4"])
@@ -72,7 +115,7 @@ def test_power_split_steady_state_balance(plant):
     w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
     w_t, t_e = strategy(p, lim).operating_point(p_e, w4, wheel_nm / p.gear.final_ratio)
     obs = make_obs(p, v, w_t)                    # engine already at its target speed
-    a = al.engine_on(Regime.POWER_SPLIT, obs, wheel_nm, EngineSetpoint(w_t, t_e), False, 0.0, DT)
+    a = engine_on(al, Regime.POWER_SPLIT, obs, wheel_nm, EngineSetpoint(w_t, t_e), False, 0.0, DT)
     i = p.gear.i
     assert a.engine_nm == pytest.approx(t_e) and t_e > 0
     assert a.mg1_nm == pytest.approx(-t_e / (1 + i), rel=1e-9)        # MG1 reacts the engine
@@ -90,9 +133,9 @@ def test_power_split_speed_loop_moves_engine_toward_target(plant):
     w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
     sp = strategy(p, lim).operating_point(p_e, w4, 300.0 / p.gear.final_ratio)
     w_t = sp.speed_rad_s
-    slow = al.engine_on(Regime.POWER_SPLIT, make_obs(p, v, w_t - 30.0), 300.0, sp, False, 0.0, DT)
-    al.reset_loop()
-    fast = al.engine_on(Regime.POWER_SPLIT, make_obs(p, v, w_t + 30.0), 300.0, sp, False, 0.0, DT)
+    slow = engine_on(al, Regime.POWER_SPLIT, make_obs(p, v, w_t - 30.0), 300.0, sp, False, 0.0, DT)
+    ck.alloc_reset_loop(al.AX)
+    fast = engine_on(al, Regime.POWER_SPLIT, make_obs(p, v, w_t + 30.0), 300.0, sp, False, 0.0, DT)
     i = p.gear.i
     assert slow.engine_nm + (1 + i) * slow.mg1_nm > 0.0        # net carrier torque accelerates
     assert fast.engine_nm + (1 + i) * fast.mg1_nm < 0.0        # ... or decelerates the engine
@@ -108,8 +151,8 @@ def test_power_split_mg2_holds_the_ring_against_the_engines_speed_change(plant, 
     w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
     sp = strategy(p, lim).operating_point(p_e, w4, 300.0 / p.gear.final_ratio)
     w_e = sp.speed_rad_s + offset
-    a = al.engine_on(Regime.POWER_SPLIT, make_obs(p, v, w_e), 300.0, sp, False, 0.0, DT)
-    rate = (al.w_ref - w_e) / DT
+    a = engine_on(al, Regime.POWER_SPLIT, make_obs(p, v, w_e), 300.0, sp, False, 0.0, DT)
+    rate = (al.AX[ck.AX_W_REF] - w_e) / DT
     assert rate == pytest.approx(-np.sign(offset) * al.a.engine_accel_max_rad_s2, rel=1e-9)
     assert ring_torque(p, a) == pytest.approx(300.0 / p.gear.final_ratio - al.b_coupling * rate, rel=1e-9)
     assert a.wheel_torque_nm == pytest.approx(300.0, rel=1e-9)
@@ -124,7 +167,7 @@ def test_mg1_locked_balance(plant):
     w_lock = g.i * w4 / (1 + g.i)
     obs = make_obs(p, v, w_lock)
     assert abs(obs.omega_mg1) < 1e-9                          # ω1 (1+i) = i ω4
-    a = al.engine_on(Regime.MG1_LOCKED, obs, wheel_nm, EngineSetpoint(w_lock, p_e / w_lock), False, 0.0, DT)
+    a = engine_on(al, Regime.MG1_LOCKED, obs, wheel_nm, EngineSetpoint(w_lock, p_e / w_lock), False, 0.0, DT)
     assert a.mg1_lock and a.mg1_nm == 0.0
     assert a.engine_nm == pytest.approx(p_e / w_lock, rel=1e-9)
     assert ring_torque(p, a, locked=True) * g.final_ratio == pytest.approx(wheel_nm, rel=1e-6)
@@ -137,7 +180,7 @@ def test_mg1_lock_waits_for_synchronous_speed(plant):
     v = 33.3
     w4 = v / p.vehicle.wheel_radius_m * g.final_ratio
     w_lock = g.i * w4 / (1 + g.i)
-    a = al.engine_on(Regime.MG1_LOCKED, make_obs(p, v, w_lock + 40.0), 500.0, EngineSetpoint(w_lock, 20000.0 / w_lock), False, 0.0, DT)
+    a = engine_on(al, Regime.MG1_LOCKED, make_obs(p, v, w_lock + 40.0), 500.0, EngineSetpoint(w_lock, 20000.0 / w_lock), False, 0.0, DT)
     assert not a.mg1_lock                                       # MG1 still turning: sync first
     assert a.engine_speed_target_rad_s == pytest.approx(g.i * w4 / (1 + g.i))
 
@@ -147,14 +190,14 @@ def test_max_power_uses_engine_full_load(plant):
     al = Allocator(p, lim, AllocationParams())
     v = 15.0
     w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
-    w_t, t_e = lim.max_power_point(w4)
-    a = al.engine_on(Regime.MAX_POWER, make_obs(p, v, w_t), 5000.0, EngineSetpoint(w_t, t_e), False, 0.0, DT)
+    w_t, t_e = ck.max_power_point(lim.LK, w4)
+    a = engine_on(al, Regime.MAX_POWER, make_obs(p, v, w_t), 5000.0, EngineSetpoint(w_t, t_e), False, 0.0, DT)
     assert a.engine_nm == pytest.approx(t_e)
     # no other engine speed in MG1's window gives more power that MG1 can react
-    lo_w, hi_w = lim.engine_speed_window(w4)
+    lo_w, hi_w = ck.engine_speed_window(lim.LK, w4)
     for w in np.linspace(lo_w, hi_w, 50):
-        assert lim.engine_torque_cap_nm(w, w4) * w <= t_e * w_t * 1.01
-    assert t_e == pytest.approx(lim.engine_torque_cap_nm(w_t, w4))   # at its cap: full load or MG1's reaction
+        assert ck.engine_torque_cap(lim.LK, w, w4) * w <= t_e * w_t * 1.01
+    assert t_e == pytest.approx(ck.engine_torque_cap(lim.LK, w_t, w4))   # at its cap: full load or MG1's reaction
     # a large share of the engine's peak: Gen 2 81 %; Gen 4 59.5 %, MG1's assumed 30 kW reacting
     # 42.2 kW of the 2ZR-FXE's 71.0 kW at 15 m/s
     assert t_e * w_t > 0.55 * lim.max_power_w
@@ -169,7 +212,7 @@ def test_ev_launch_mg2_only(plant):
     p, lim = plant
     al = Allocator(p, lim, AllocationParams())
     obs = make_obs(p, 5.0, 0.0)
-    a = al.electric(Regime.EV_LAUNCH, obs, 800.0, False, 1500.0, DT)
+    a = electric(al, Regime.EV_LAUNCH, obs, 800.0, False, 1500.0, DT)
     assert a.engine_nm == 0.0 and a.mg1_nm == 0.0 and a.brake_nm == 0.0   # engine held, MG1 free
     assert a.mg2_nm * p.gear.mg2_ratio * p.gear.final_ratio == pytest.approx(800.0)
     assert obs.omega_mg1 == pytest.approx(-p.gear.i * obs.omega_mg2 / p.gear.mg2_ratio)  # ω3 = -i ω4
@@ -179,7 +222,7 @@ def test_ev_pulls_a_spinning_engine_down_and_mg2_compensates(plant):
     p, lim = plant
     al = Allocator(p, lim, AllocationParams())
     g = p.gear
-    a = al.electric(Regime.EV_LAUNCH, make_obs(p, 10.0, 150.0), 400.0, False, 1500.0, DT)
+    a = electric(al, Regime.EV_LAUNCH, make_obs(p, 10.0, 150.0), 400.0, False, 1500.0, DT)
     assert a.engine_nm == 0.0 and a.mg1_nm < 0.0                # MG1 decelerates the carrier
     alpha = ((1.0 + g.i) * a.mg1_nm - p.engine.friction_torque_nm(150.0)) / al.j_carrier
     assert alpha == pytest.approx(-min(al.spin_down_accel_rad_s2, al.a.spin_down_kp_per_s * 150.0), rel=1e-9)
@@ -193,28 +236,28 @@ def test_regen_blending(plant):
     al = Allocator(p, lim, AllocationParams())
     g = p.gear
     # moderate braking at speed: all electric
-    a = al.electric(Regime.REGEN_BRAKING, make_obs(p, 15.0, 0.0), -300.0, False, 1500.0, DT)
+    a = electric(al, Regime.REGEN_BRAKING, make_obs(p, 15.0, 0.0), -300.0, False, 1500.0, DT)
     assert a.mg2_nm < 0.0 and a.brake_nm == pytest.approx(0.0, abs=1e-9)
     assert a.regen_wheel_nm == pytest.approx(300.0, rel=1e-6)
     # hard braking: friction takes what MG2 and the battery cannot
-    a = al.electric(Regime.REGEN_BRAKING, make_obs(p, 15.0, 0.0), -3000.0, False, 1500.0, DT)
+    a = electric(al, Regime.REGEN_BRAKING, make_obs(p, 15.0, 0.0), -3000.0, False, 1500.0, DT)
     assert a.brake_nm > 0.0 and a.regen_wheel_nm + a.brake_nm == pytest.approx(3000.0, rel=1e-6)
     assert a.bus_power_w >= lim.battery_limits_w(0.6)[0] - 1.0
     # low speed: friction only
-    a = al.electric(Regime.REGEN_BRAKING, make_obs(p, 0.5, 0.0), -500.0, False, 1500.0, DT)
+    a = electric(al, Regime.REGEN_BRAKING, make_obs(p, 0.5, 0.0), -500.0, False, 1500.0, DT)
     assert a.mg2_nm == pytest.approx(0.0, abs=1e-9) and a.brake_nm == pytest.approx(500.0)
     # at rest: held by the brake
-    a = al.electric(Regime.REGEN_BRAKING, make_obs(p, 0.0, 0.0), 0.0, True, 1500.0, DT)
+    a = electric(al, Regime.REGEN_BRAKING, make_obs(p, 0.0, 0.0), 0.0, True, 1500.0, DT)
     assert a.brake_nm == 1500.0 and a.mg2_nm == 0.0
     # full battery: no regeneration
-    a = al.electric(Regime.REGEN_BRAKING, make_obs(p, 15.0, 0.0, soc=p.battery.soc_max + 0.01), -300.0, False, 1500.0, DT)
+    a = electric(al, Regime.REGEN_BRAKING, make_obs(p, 15.0, 0.0, soc=p.battery.soc_max + 0.01), -300.0, False, 1500.0, DT)
     assert a.mg2_nm * g.mg2_ratio * g.final_ratio > -300.0 * 0.1 and a.brake_nm > 250.0
 
 
 def test_reverse_mg2_backwards(plant):
     p, lim = plant
     al = Allocator(p, lim, AllocationParams())
-    a = al.electric(Regime.REVERSE, make_obs(p, -1.0, 0.0), -400.0, False, 1500.0, DT)
+    a = electric(al, Regime.REVERSE, make_obs(p, -1.0, 0.0), -400.0, False, 1500.0, DT)
     assert a.engine_nm == 0.0 and a.mg1_nm == 0.0 and a.mg2_nm < 0.0
     assert a.mg2_nm * p.gear.mg2_ratio * p.gear.final_ratio == pytest.approx(-400.0)
 
@@ -222,7 +265,7 @@ def test_reverse_mg2_backwards(plant):
 def test_engine_start_cranks_with_mg1_and_mg2_compensates(plant):
     p, lim = plant
     al = Allocator(p, lim, AllocationParams())
-    a = al.engine_start(make_obs(p, 10.0, 0.0), 300.0, False, 1500.0, DT)
+    a = engine_start(al, make_obs(p, 10.0, 0.0), 300.0, False, 1500.0, DT)
     assert a.engine_nm == 0.0                                    # no fuel while cranking
     assert (1 + p.gear.i) * a.mg1_nm > p.engine.hold_capacity_nm  # breaks the engine loose
     alpha = ((1 + p.gear.i) * a.mg1_nm - p.engine.friction_torque_nm(0.0) - p.engine.hold_capacity_nm) / al.j_carrier
@@ -231,7 +274,7 @@ def test_engine_start_cranks_with_mg1_and_mg2_compensates(plant):
     assert ring_torque(p, a) == pytest.approx(300.0 / p.gear.final_ratio - al.b_coupling * alpha, rel=1e-6)
     assert a.wheel_torque_nm == pytest.approx(300.0, rel=1e-6)
     # near the firing speed the cranking torque eases off
-    b = al.engine_start(make_obs(p, 10.0, p.engine.firing_speed_rad_s * 1.15), 300.0, False, 1500.0, DT)
+    b = engine_start(al, make_obs(p, 10.0, p.engine.firing_speed_rad_s * 1.15), 300.0, False, 1500.0, DT)
     assert abs(b.mg1_nm) < abs(a.mg1_nm)
 
 
@@ -242,7 +285,7 @@ def test_commands_within_limits_for_random_states(plant):
     for _ in range(400):
         v = rng.uniform(0.0, 38.0)
         w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
-        lo_w, hi_w = lim.engine_speed_window(w4)
+        lo_w, hi_w = ck.engine_speed_window(lim.LK, w4)
         we = rng.uniform(max(lo_w, 0.0), max(hi_w, lo_w + 1.0))
         soc = rng.uniform(0.3, 0.9)
         obs = make_obs(p, v, we, soc)
@@ -250,20 +293,20 @@ def test_commands_within_limits_for_random_states(plant):
         wheel = rng.uniform(-4000.0, 4000.0)
         if regime is Regime.POWER_SPLIT:
             sp = strategy(p, lim).operating_point(rng.uniform(0, 60000.0), w4, wheel / p.gear.final_ratio)
-            a = al.engine_on(regime, obs, wheel, sp, False, 0.0, DT)
+            a = engine_on(al, regime, obs, wheel, sp, False, 0.0, DT)
         elif regime is Regime.MAX_POWER:
-            a = al.engine_on(regime, obs, wheel, EngineSetpoint(*lim.max_power_point(w4)), False, 0.0, DT)
+            a = engine_on(al, regime, obs, wheel, EngineSetpoint(*ck.max_power_point(lim.LK, w4)), False, 0.0, DT)
         elif regime is Regime.ENGINE_START:
-            a = al.engine_start(obs, wheel, False, 0.0, DT)
+            a = engine_start(al, obs, wheel, False, 0.0, DT)
         else:
-            a = al.electric(regime, obs, wheel, False, 0.0, DT)
+            a = electric(al, regime, obs, wheel, False, 0.0, DT)
         lo, hi = p.mg1.torque_limits_nm(obs.omega_mg1)
         assert lo - 1e-9 <= a.mg1_nm <= hi + 1e-9
         lo, hi = p.mg2.torque_limits_nm(obs.omega_mg2)
         assert lo - 1e-9 <= a.mg2_nm <= hi + 1e-9
         assert 0.0 <= a.engine_nm <= p.engine.max_torque_nm(we) + 1e-9 or (a.engine_nm >= 0 and we < p.engine.firing_speed_rad_s)
         blo, bhi = p.battery.power_limits_w(soc)
-        bus = lim.bus_power_w(obs.omega_mg1, a.mg1_nm, obs.omega_mg2, a.mg2_nm)
+        bus = ck.bus_power(lim.LK, obs.omega_mg1, a.mg1_nm, obs.omega_mg2, a.mg2_nm)
         # the aux load is served whatever the SOC: at the SOC floor the bus may still draw it
         assert blo - 1.0 <= bus <= max(bhi, p.battery.aux_load_w) + 1.0
         assert 0.0 <= a.brake_nm <= p.vehicle.max_brake_torque_nm

@@ -5,9 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.driver import Driver, DriverParams
 
 M, R, DT = 1500.0, 0.3, 0.01
+
+
+def update(d: Driver, speed, target, ref, ref_accel):
+    """One period of the driver law (kernel.driver_governed, kernel.driver_law) with the road load
+    at the governed reference: (wheel torque N·m, hold)."""
+    target, ref, ref_accel = ck.driver_governed(d.DK, target, ref, ref_accel)
+    wheel_nm, _, hold = ck.driver_law(d.DK, d.DX, speed, target, ref, ref_accel, road(ref))
+    return wheel_nm, hold
 
 
 def road(v):
@@ -15,13 +24,13 @@ def road(v):
 
 
 def simulate(target, accel, t_end, torque_max=1e9, params=DriverParams(lookahead_s=0.0)):
-    d = Driver(params, mass_eq_kg=M, wheel_radius_m=R, road_load_n=road, dt_s=DT)
+    d = Driver(params, mass_eq_kg=M, wheel_radius_m=R, dt_s=DT)
     v, vs, ts = 0.0, [], []
     for k in range(int(round(t_end / DT))):
         t = k * DT
-        out = d.update(v, target(t), target(t), accel(t))
-        tq = min(out.wheel_torque_nm, torque_max)
-        d.report_saturation(high=tq < out.wheel_torque_nm - 1.0, low=False)
+        wheel_nm, _ = update(d, v, target(t), target(t), accel(t))
+        tq = min(wheel_nm, torque_max)
+        d.DX[ck.DX_SAT_HIGH] = 1.0 if tq < wheel_nm - 1.0 else 0.0  # reported as the control step does
         for _ in range(10):  # 1 ms plant steps, command held
             v += (tq / R - road(v)) / M * (DT / 10)
         vs.append(v)
@@ -59,21 +68,21 @@ def test_anti_windup_limits_overshoot_after_saturation():
     # torque limited to 600 N·m: the car cannot follow a step to 20 m/s for a long time
     t, v, d = simulate(lambda t: 20.0, lambda t: 0.0, 60.0, torque_max=600.0)
     assert v.max() < 20.0 * 1.03
-    assert abs(d.integral_m) <= DriverParams().integral_limit_m
+    assert abs(d.DX[ck.DX_INTEGRAL]) <= DriverParams().integral_limit_m
 
 
 def test_hold_at_rest_with_zero_target():
-    d = Driver(DriverParams(), mass_eq_kg=M, wheel_radius_m=R, road_load_n=road, dt_s=DT)
-    out = d.update(0.0, 0.0, 0.0, 0.0)
-    assert out.hold and out.wheel_torque_nm == 0.0 and d.integral_m == 0.0
+    d = Driver(DriverParams(), mass_eq_kg=M, wheel_radius_m=R, dt_s=DT)
+    wheel_nm, hold = update(d, 0.0, 0.0, 0.0, 0.0)
+    assert hold and wheel_nm == 0.0 and d.DX[ck.DX_INTEGRAL] == 0.0
 
 
 def test_braking_demand():
-    d = Driver(DriverParams(), mass_eq_kg=M, wheel_radius_m=R, road_load_n=road, dt_s=DT)
-    out = d.update(10.0, 8.0, 8.0, -2.0)
-    assert out.wheel_torque_nm < 0.0 and out.brake_demand_nm == pytest.approx(-out.wheel_torque_nm)
+    d = Driver(DriverParams(), mass_eq_kg=M, wheel_radius_m=R, dt_s=DT)
+    wheel_nm, hold = update(d, 10.0, 8.0, 8.0, -2.0)
+    assert wheel_nm < 0.0 and not hold
 
 
 def test_params_validated():
     with pytest.raises(ValueError, match="kp_per_s"):
-        Driver(DriverParams(kp_per_s=-1.0), mass_eq_kg=M, wheel_radius_m=R, road_load_n=road, dt_s=DT)
+        Driver(DriverParams(kp_per_s=-1.0), mass_eq_kg=M, wheel_radius_m=R, dt_s=DT)

@@ -207,7 +207,7 @@ def test_system_speed_is_never_worse_than_the_engine_alone_line(plant):
         w_r = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
         ring = (p.vehicle.road_load_n(v) * p.vehicle.wheel_radius_m) / p.gear.final_ratio
         sp = st.operating_point(power, w_r, ring)
-        lo, hi = lim.engine_speed_window(w_r)
+        lo, hi = ck.engine_speed_window(lim.LK, w_r)
         w_line = min(max(st.line_speed(power), lo), hi)
         c_sys = ck.system_cost(lim.LK, prm.equivalence_factor, sp.speed_rad_s, sp.torque_nm, w_r, ring)
         c_line = ck.system_cost(lim.LK, prm.equivalence_factor, w_line, power / w_line, w_r, ring)

@@ -3,19 +3,46 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import NamedTuple
 
 import pytest
 
+from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.observation import Observation
-from hybrid_sim.control.regimes import Regime
-from hybrid_sim.control.supervisor import Demand, PlantFacts, SupervisorParams, next_regime
+from hybrid_sim.control.regimes import REGIME_CODE, REGIMES, Regime
+from hybrid_sim.control.supervisor import SupervisorParams
 
 R = Regime
 KMH = 1 / 3.6
 SP = SupervisorParams()
 I = 78 / 30
-PF = PlantFacts(firing_speed_rad_s=104.72, lock_ratio=I / (1 + I), mg2_ratio=1.0, engine_max_torque=lambda w: 110.0 if 90 < w < 530 else 0.0)
+FIRING, LOCK_RATIO, MG2_RATIO = 104.72, I / (1 + I), 1.0
 R_WHEEL, I_T = 0.297, 4.113
+
+
+def engine_max_torque(w):
+    return 110.0 if 90 < w < 530 else 0.0
+
+
+class Demand(NamedTuple):
+    """What the driver and the energy manager ask for at one control instant (SI units)."""
+
+    target_speed_mps: float
+    ref_accel_mps2: float
+    wheel_torque_nm: float
+    wheel_power_w: float
+    engine_power_request_w: float
+    full_demand: bool = False
+
+
+def next_regime(current, o, d, sp, dwell_s):
+    """kernel.next_regime on these plant facts, the full load read at the lock's engine speed."""
+    vk = ck.fields_array(sp, ck.SUPERVISOR_FIELDS, FIRING, LOCK_RATIO, MG2_RATIO)
+    t_max_at_lock = engine_max_torque(o.omega_mg2 / MG2_RATIO * LOCK_RATIO)
+    code = ck.next_regime(vk, REGIME_CODE[current], o.speed_mps, o.omega_engine, o.omega_mg2, o.soc, d.target_speed_mps,
+                          d.ref_accel_mps2, d.wheel_torque_nm, d.engine_power_request_w, d.full_demand, ck.WANTED_NONE,
+                          t_max_at_lock, dwell_s)
+    return REGIMES[code]
 
 
 def obs(v_kmh=0.0, soc=0.6, omega_engine=0.0):
@@ -93,17 +120,17 @@ PAPER_CASES = [  # the paper's speed rule (SupervisorParams.engine_speed_rule)
 
 @pytest.mark.parametrize(("current", "o", "d", "dwell", "expected"), [c[1:] for c in CASES], ids=[c[0] for c in CASES])
 def test_transition_table(current, o, d, dwell, expected):
-    assert next_regime(current, o, d, (SP, PF), dwell) is expected
+    assert next_regime(current, o, d, SP, dwell) is expected
 
 
 @pytest.mark.parametrize(("current", "o", "d", "dwell", "expected"), [c[1:] for c in PAPER_CASES], ids=[c[0] for c in PAPER_CASES])
 def test_transition_table_with_the_papers_speed_rule(current, o, d, dwell, expected):
-    assert next_regime(current, o, d, (SP_PAPER, PF), dwell) is expected
+    assert next_regime(current, o, d, SP_PAPER, dwell) is expected
 
 
 def test_pure_function_same_inputs_same_output():
     o, d = obs(30), dem(800, 12000, 30)
-    assert {next_regime(R.EV_LAUNCH, o, d, (SP, PF), LONG) for _ in range(5)} == {R.ENGINE_START}
+    assert {next_regime(R.EV_LAUNCH, o, d, SP, LONG) for _ in range(5)} == {R.ENGINE_START}
 
 
 def test_every_regime_reachable_in_the_table():
