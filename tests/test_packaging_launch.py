@@ -132,7 +132,7 @@ def test_launch_defaults_record_a_bag_on_sim_time_from_t0(ros_isolated, start_pr
     plans = graph_plan({"cycle": "reverse", "bag_dir": str(tmp_path)}, REPO)
     procs = {p.name: start_process(p.argv(find_executable(p.executable)), name=p.name) for p in plans}
     assert procs["controller"].wait(timeout_s=240) == 0, procs["controller"].output()[-3000:]
-    from hybrid_sim.bag import wait_until_quiet
+    from hybrid_sim.bag.watch import wait_until_quiet
 
     (bag,) = [p for p in tmp_path.iterdir() if p.is_dir() and p.name.startswith("rosbag2_")]
     wait_until_quiet(bag, quiet_s=1.0, limit_s=60.0)

@@ -62,12 +62,9 @@ def _lz4(data: bytes, limit: int) -> bytes:
 
 
 def decompress_chunk(chunk: Chunk, file_size: int, *, validate_crc: bool = True) -> bytes:
-    """The chunk's records area, decompressed within :func:`chunk_size_cap`.
-
-    Raises :class:`ChunkLimitError` when the claimed size exceeds the cap or the output is not
-    exactly the claimed size, :class:`BagReadError` on an unknown compression, a bad stream or a
-    CRC mismatch (checked when the chunk carries a CRC and ``validate_crc``).
-    """
+    """The chunk's records area, decompressed within :func:`chunk_size_cap`: :class:`ChunkLimitError`
+    when the claimed size exceeds the cap or the output differs from it, :class:`BagReadError` on an
+    unknown compression, a bad stream or a CRC mismatch (with ``validate_crc``, when it has a CRC)."""
     claimed = int(chunk.uncompressed_size)
     cap = chunk_size_cap(len(chunk.data), file_size)
     if claimed > cap:
@@ -100,11 +97,8 @@ def decompress_chunk(chunk: Chunk, file_size: int, *, validate_crc: bool = True)
 
 
 def record_frames(data: bytes) -> Iterator[tuple[int, int, int]]:
-    """``(opcode, start, body_end)`` of each record of a decompressed chunk, in order.
-
-    The record framing (opcode, u64 length) must end exactly at the end of the records area;
-    anything else is a :class:`BagReadError`.
-    """
+    """``(opcode, start, body_end)`` of each record of a decompressed chunk, in order; a framing that
+    does not end exactly at the end of the records area is a :class:`BagReadError`."""
     end = len(data)
     pos = 0
     while pos < end:

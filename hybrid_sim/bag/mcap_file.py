@@ -1,14 +1,6 @@
-"""The MCAP file of a bag, written on mcap-python's public records (``mcap.records``,
-``mcap.data_stream.RecordBuilder``).
-
-The bytes are those of mcap's ``Writer`` with the options rosbag2's files use (chunked and
-compressed, message and chunk indexes, schemas and channels repeated in the summary, statistics,
-summary offsets, CRCs; tests/bag/test_writer_fast_path.py compares the two byte for byte). The
-message path is this module's own: each Message record is one ``struct.pack`` and two appends to
-the open chunk, and the chunk's statistics are counted when it is closed. :meth:`McapFile.add_messages`
-appends many messages at once, the same records: their heads written as one numpy structured
-array, heads and data copied into the chunk by one compiled loop (:func:`_copy_records`), their
-message-index entries packed per channel.
+"""The MCAP file of a bag, written on mcap-python's public records: the bytes of mcap's ``Writer``
+with rosbag2's options (tests/bag/test_writer_fast_path.py compares them), on this module's own
+message path (one ``struct.pack`` per record; many at once as numpy arrays and a compiled copy).
 """
 
 from __future__ import annotations
@@ -81,8 +73,8 @@ def _message_index(channel_id: int, entries: bytes) -> bytes:
 def _copy_records(block: np.ndarray, offsets: np.ndarray, heads: np.ndarray, pool: np.ndarray, starts: np.ndarray,
                   lengths: np.ndarray) -> None:
     """Message record ``m`` into ``block`` at ``offsets[m]``: its head (row ``m`` of ``heads``), then
-    its data ``pool[starts[m]:starts[m] + lengths[m]]``. Byte loops on slice views: compiled, ~10×
-    faster than numba's slice-to-slice assignment (which copies element by element with checks)."""
+    its data ``pool[starts[m]:starts[m] + lengths[m]]`` (byte loops: faster compiled than numba's
+    slice assignment)."""
     head = heads.shape[1]
     for m in range(len(offsets)):
         at = offsets[m]
@@ -252,9 +244,8 @@ class McapFile:
                       bounds: list[int], byte_bounds: list[int]) -> None:
         """Messages ``bounds[p]..bounds[p + 1] - 1`` (records ``block[byte_bounds[p]:byte_bounds[p + 1]]``,
         message ``m`` at ``offsets[m]``) as closed chunks, the open chunk empty: the records of
-        :meth:`_append_records` and :meth:`_close_chunk` per part (each chunk's channels in the
-        order of their first message, each channel's entries in message order), the MessageIndex
-        records of all parts packed at once (:func:`_copy_records`)."""
+        :meth:`_append_records` and :meth:`_close_chunk` per part, the MessageIndex records of all
+        parts packed at once."""
         m0, m1 = bounds[0], bounds[-1]
         counts = np.diff(bounds)
         part_of = np.repeat(np.arange(len(counts)), counts)

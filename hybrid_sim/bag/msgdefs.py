@@ -93,10 +93,8 @@ def find_msg_file(type_name: str, prefixes: Iterable[Path] | None = None) -> Pat
 
 
 def build_full_text(root_type: str, load_text: Callable[[str], str]) -> str:
-    """rosbag2's concatenated ``ros2msg`` definition of ``root_type``.
-
-    ``load_text(type_name)`` returns the verbatim ``.msg`` text of ``pkg/Type`` or ``pkg/msg/Type``.
-    """
+    """rosbag2's concatenated ``ros2msg`` definition of ``root_type`` (``load_text``: the verbatim
+    ``.msg`` text of ``pkg/Type`` or ``pkg/msg/Type``)."""
     seen: set[str] = set()
 
     def append_recursive(type_name: str, depth: int) -> str:
@@ -147,13 +145,9 @@ def definition_file_name(type_name: str) -> str:
 
 
 def msg_defs_dirs() -> list[Path]:
-    """Candidate ``msg_defs`` folders, in search order.
-
-    1. the checkout's top-level ``msg_defs/`` (editable installs, running from the source tree);
-    2. ``<prefix>/share/hybrid_sim/msg_defs`` for the prefix this package is installed in, then
-       ``sys.prefix``, the user scheme and every ``$AMENT_PREFIX_PATH`` entry (``pip install .``,
-       ``pip install --prefix`` and colcon put the data files there).
-    """
+    """Candidate ``msg_defs`` folders, in the search order of docs/bags.md: the checkout's, then
+    ``<prefix>/share/hybrid_sim/msg_defs`` of the install prefix, ``sys.prefix``, the user scheme
+    and every ``$AMENT_PREFIX_PATH`` entry."""
     here = Path(__file__).resolve()
     dirs = [here.parents[2] / "msg_defs"]
     prefixes = []

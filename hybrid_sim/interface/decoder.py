@@ -1,14 +1,9 @@
-"""Reading the fields a node needs from a serialized JointState or BatteryState, and source times:
-of any serialized message that begins with a Header or a Time, and of a Time dict or message. ROS-free.
+"""The fields a node needs from a serialized JointState or BatteryState (into the dicts of
+:mod:`hybrid_sim.interface.messages`, without rclpy's message object), and source times. ROS-free.
 
-The nodes subscribe to their inputs as serialized bytes (rclpy's ``raw=True``) and read only the
-fields they use, into the plain dicts of :mod:`hybrid_sim.interface.messages` (what
-``observation_from_messages`` and the powertrain's command path take), without building rclpy's
-whole message object (figures: benchmarks/README.md). Any sender's layout is read, not only
-:mod:`hybrid_sim.interface.encoder`'s: frame id, names and array lengths as they come, little- or
-big-endian plain CDR (XCDR1, what ROS 2 Jazzy's rmw implementations send). Other encapsulations raise :class:`UnsupportedEncoding` (the
-caller then falls back to rclpy's deserializer); a truncated or inconsistent message raises
-:class:`MalformedMessage`.
+Any sender's layout is read: plain CDR (XCDR1) of either byte order. Other encapsulations raise
+:class:`UnsupportedEncoding` (the caller falls back to rclpy); a truncated or inconsistent message
+raises :class:`MalformedMessage`.
 """
 
 from __future__ import annotations

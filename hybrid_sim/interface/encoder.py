@@ -1,20 +1,9 @@
-"""The one CDR encoder of the topic contract's fixed-shape messages. ROS-free.
+"""The one CDR encoder of the topic contract's fixed-shape messages (docs/topics.md). ROS-free.
 
-:class:`Encoder` writes each message straight from a ``State`` (powertrain topics) or from the
-controller's command and output (controller topics) as serialized CDR, with the values of
-:mod:`hybrid_sim.interface.messages`: the bytes the powertrain and controller nodes publish
-(``Publisher.publish(bytes)``) and the bytes headless runs write to their bags, so one State gives
-one payload whichever path wrote it. The fixed parts (frame ids, names, constant fields, zero
-covariances, sequence counts) are laid out once per message type; per call only the varying fields
-are packed into a copy of that template. Why hand-laid templates and not a generic serializer: a
-generic one (rosbags, mcap_ros2, rclpy) walks the definition per message, several times the CPU
-(``benchmarks/experiments/publish_cost.py``). The tests decode every template with rosbags' serde
-and compare with rclpy's serialization.
-
-The ``*_rows`` methods encode many messages of a topic at once from arrays of the same values (a
-run's recorded periods, for a headless bag): the same template copied into the rows of a 2-D
-``uint8`` array, each slot's fields written for all rows as numpy columns, so row ``k`` is the
-bytes of the per-message method for the values of row ``k`` (tests/interface/test_encoder.py).
+Each message type is laid out once as a template (frame ids, names, constant fields); per call only
+the varying fields are packed into a copy, with the values of :mod:`hybrid_sim.interface.messages`
+(a generic serializer walks the definition per message: several times the CPU). The ``*_rows``
+methods encode many messages at once: row ``k`` is the per-message bytes for the values of row ``k``.
 """
 
 from __future__ import annotations
@@ -47,15 +36,9 @@ from hybrid_sim.interface.messages import (
 __all__ = ["Encoder"]
 
 
-# --------------------------------------------------------------------------- serialized CDR
-# XCDR1 (plain CDR), little endian, as rmw_fastrtps serializes ROS 2 messages: a 4-byte
-# encapsulation header (0x0001 = CDR_LE, options 0), then the fields in definition order, each
-# primitive aligned to its size relative to the end of the header; a string is a uint32 byte
-# count (terminating NUL included), the UTF-8 bytes and the NUL; a sequence a uint32 count, then
-# the elements; a fixed array just the elements. Padding bytes are written as zeros (rclpy leaves
-# them uninitialised, so its bytes are not reproducible; a reader ignores them). Every message is
-# zero-padded to a whole number of 4 bytes, as Fast DDS delivers it (so that what a recorder gets
-# from the graph and what a headless run writes are the same bytes).
+# XCDR1 (plain CDR), little endian, as rmw_fastrtps serializes: the encapsulation header, then the
+# fields in order, each aligned to its size from the end of the header; zero padding, and every
+# message zero-padded to a multiple of 4 bytes as Fast DDS delivers it (docs/bags.md, "CDR").
 _ENCAPSULATION = b"\x00\x01\x00\x00"
 _U32 = struct.Struct("<I").pack
 _ZEROS = tuple(bytes(n) for n in range(8))
@@ -203,13 +186,8 @@ class _Memo(dict):
 
 
 class Encoder:
-    """Serialized CDR of the topic contract's messages (``params``: the vehicle parameter set).
-
-    Each method returns the CDR of the corresponding :mod:`hybrid_sim.interface.messages` dict (same
-    fields, values and stamp; float32 fields rounded as every CDR writer rounds them): powertrain
-    ``clock``, ``battery``, ``odometry``, ``fuel``, ``ledger``, ``diagnostics``, ``joint_states``; controller
-    ``torque_cmd``, ``regime``, ``target_speed``, ``demand``.
-    """
+    """Serialized CDR of the topic contract's messages (``params``: the vehicle parameter set): each
+    method gives the CDR of the corresponding :mod:`hybrid_sim.interface.messages` dict."""
 
     def __init__(self, params: Any) -> None:
         self.params = params
@@ -408,10 +386,8 @@ class Encoder:
         return _pad4(stamped + tail)
 
     def _statuses_ascii(self, statuses: list, size: int) -> bytes:
-        """The DiagnosticStatus array when every string is ASCII (the usual case: float reprs, ints,
-        names): built as one latin-1 ``str`` (length prefixes as characters 0-255) and encoded once
-        (the 47 KeyValues: ~13 instead of ~18 us for bytes string by string). Raises _NotAscii
-        otherwise."""
+        """The DiagnosticStatus array when every string is ASCII: built as one latin-1 ``str``
+        (length prefixes as characters 0-255) and encoded once. Raises _NotAscii otherwise."""
         u32 = _U32_TEXT
         key = self._key_texts
         parts = []

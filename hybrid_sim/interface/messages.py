@@ -1,15 +1,6 @@
-"""The values of every message of the topic contract, and validation of torque commands. ROS-free.
-
-Each message's values are computed once, here: from a ``State`` (the powertrain topics) or from
-the controller's command and output (the controller topics). Two forms are built from them:
-
-* plain dicts in the rosidl shape (field names as in the ``.msg`` definitions, nested messages as
-  dicts, arrays as lists, ``header = {"stamp": {"sec", "nanosec"}, "frame_id"}``, ``byte`` fields
-  as ``int``), for the observation builder, tests and anything generic;
-* serialized CDR, by :class:`hybrid_sim.interface.encoder.Encoder`, which packs the same values into
-  fixed templates: what the nodes publish and what headless runs write to their bags.
-
-Field meanings, units and signs are documented in ``docs/topics.md``.
+"""The values of every message of the topic contract (field meanings, units and signs:
+docs/topics.md), as rosidl-shaped dicts and as the tuples :mod:`hybrid_sim.interface.encoder`
+packs, and validation of torque commands. ROS-free.
 """
 
 from __future__ import annotations
@@ -26,8 +17,7 @@ from hybrid_sim.model.errors import CommandError
 from hybrid_sim.safe_yaml import bounded_repr
 
 MAX_NAME_SHOWN = 40
-"""A command's joint name is shown in errors (and so in logs and /diagnostics) cut to this many
-characters: a 1 000 000-character name made every later diagnostics message 1 MB."""
+"""Characters of a command's joint name shown in errors (and so in logs and /diagnostics)."""
 
 __all__ = [
     "BATTERY_FRAME",
@@ -38,8 +28,6 @@ __all__ = [
     "battery_values",
     "clock_message",
     "command_efforts",
-    "command_message",
-    "demand_message",
     "diagnostic_statuses",
     "fuel_columns",
     "fuel_vector",
@@ -50,11 +38,9 @@ __all__ = [
     "ledger_values",
     "ledger_message",
     "parse_torque_command",
-    "regime_message",
     "stamp",
     "sec_nanosec",
     "state_messages",
-    "target_speed_message",
     "wheel_effort_nm",
 ]
 
@@ -73,7 +59,7 @@ _HEALTH_GOOD = 1
 BATTERY_HEALTH = _HEALTH_GOOD  # power_supply_health published (GOOD)
 _TECHNOLOGY = {"nimh": 1, "lion": 2, "li-ion": 2, "liion": 2}
 # diagnostic_msgs/DiagnosticStatus levels
-DIAG_OK, DIAG_WARN, DIAG_ERROR = 0, 1, 2
+DIAG_OK, DIAG_WARN = 0, 1
 _ZERO_COV = [0.0] * 36
 _IDLE_CURRENT_A = 1e-6  # |current| below this: NOT_CHARGING
 # the powertrain/limits status: the locks' states and their reaction torques, N·m
@@ -104,11 +90,8 @@ def _vec(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> dict[str, float]:
 
 
 def wheel_effort_nm(state: State) -> float:
-    """Signed friction-brake torque acting on the wheel shaft, N·m (JointState effort of ``wheel``).
-
-    Opposes the motion: ``-brake_nm`` when rolling forward, ``+brake_nm`` backward; when the brake
-    holds the car at rest it is the holding (reaction) torque the brake actually exerts.
-    """
+    """Signed friction-brake torque on the wheel shaft, N·m (JointState effort of ``wheel``): opposes
+    the motion; at rest under the brake, the holding (reaction) torque it exerts."""
     if state.wheel_held:
         return float(state.brake_reaction_nm)
     brake = float(state.brake_nm)
@@ -204,10 +187,8 @@ def fuel_message(state: State, params: Any, stamp_ns: int) -> dict[str, Any]:
     return {"header": _header(stamp_ns), "vector": {"x": x, "y": y, "z": z}}
 
 
-# --------------------------------------------------------------------------- many periods at once
-# The values of the functions above for many recorded periods, from the columns of their States
-# (``Powertrain.recorded_fields``: a dict of arrays named as the State's fields): one row per period,
-# element by element the same floats (tests/interface/test_messages.py checks them against them).
+# The values of the functions above for many periods, from ``Powertrain.recorded_fields`` (arrays
+# named as the State's fields): one row per period, the same floats.
 def joint_columns(fields: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`joint_arrays` of every period: ``position``, ``velocity``, ``effort``, each ``(n, 5)``."""
     held, brake, omega = np.asarray(fields["wheel_held"]), np.asarray(fields["brake_nm"]), fields["omega_wheel"]
@@ -303,12 +284,8 @@ def ledger_message(state: State, stamp_ns: int) -> dict[str, Any]:
 
 
 def diagnostics_message(state: State, stamp_ns: int, diagnostics: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """DiagnosticArray with the statuses ``powertrain/ledger``, ``powertrain/loop``, ``powertrain/limits``.
-
-    ``diagnostics``: loop statistics of the producer (e.g. ``mode``, ``steps``, ``overruns``,
-    ``rejected_commands``, ``safe_state``...), published as the values of ``powertrain/loop``; the
-    level is WARN when ``overruns`` > 0 or ``safe_state`` is true.
-    """
+    """DiagnosticArray of :func:`diagnostic_statuses` (``diagnostics``: the producer's loop
+    statistics, the values of ``powertrain/loop``)."""
     return {
         "header": _header(stamp_ns),
         "status": [
@@ -321,9 +298,8 @@ def diagnostics_message(state: State, stamp_ns: int, diagnostics: Mapping[str, A
 
 def state_messages(state: State, params: Any, stamp_ns: int,
                    diagnostics: Mapping[str, Any] | None = None) -> dict[str, dict[str, Any]]:
-    """The powertrain state topics for one state, as plain dicts, in the lockstep publication order
-    (battery, odometry, fuel, ledger, ``/diagnostics`` — which a publisher sends at
-    diagnostics_rate_hz, not every period —, then joint_states last). ``stamp_ns``: sim time, int ns."""
+    """The powertrain state topics of one state as dicts, in the publication order (docs/topics.md;
+    ``/diagnostics`` goes out at diagnostics_rate_hz only). ``stamp_ns``: sim time, int ns."""
     return {
         topics.BATTERY: battery_message(state, params, stamp_ns),
         topics.ODOMETRY: odometry_message(state, stamp_ns),
@@ -384,31 +360,7 @@ def parse_torque_command(names: Sequence[str], efforts: Sequence[float],
     )
 
 
-# --------------------------------------------------------------------------- controller topics
 def command_efforts(cmd: Command) -> list[float]:
     """Efforts of ``/powertrain/torque_cmd`` in the order of ``topics.COMMAND_NAMES`` (N·m; mg1_lock
     1.0 engaged / 0.0 released)."""
     return [float(cmd.engine_nm), float(cmd.mg1_nm), float(cmd.mg2_nm), float(cmd.brake_nm), 1.0 if cmd.mg1_lock else 0.0]
-
-
-def command_message(cmd: Command, stamp_ns: int) -> dict[str, Any]:
-    """sensor_msgs/JointState on /powertrain/torque_cmd, stamped with the state it answers."""
-    return {"header": _header(stamp_ns), "name": list(topics.COMMAND_NAMES), "position": [], "velocity": [],
-            "effort": command_efforts(cmd)}
-
-
-def regime_message(out: Any) -> dict[str, Any]:
-    """std_msgs/String on /controller/regime (``out``: a ControllerOutput)."""
-    return {"data": out.regime.value}
-
-
-def target_speed_message(out: Any, stamp_ns: int) -> dict[str, Any]:
-    """geometry_msgs/TwistStamped on /controller/target_speed: twist.linear.x = target speed, m/s."""
-    return {"header": _header(stamp_ns), "twist": {"linear": _vec(out.target_speed_mps), "angular": _vec()}}
-
-
-def demand_message(out: Any, stamp_ns: int) -> dict[str, Any]:
-    """geometry_msgs/WrenchStamped on /controller/demand: wrench.torque.y = wheel torque demand
-    (N·m at the axle, signed), wrench.force.x = friction brake demand (N·m at the wheels, >= 0)."""
-    return {"header": _header(stamp_ns),
-            "wrench": {"force": _vec(out.friction_brake_demand_nm), "torque": _vec(0.0, out.wheel_torque_demand_nm)}}

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from hybrid_sim.bag import wait_until_quiet
+from hybrid_sim.bag.watch import wait_until_quiet
 from hybrid_sim.bag.reader import iter_messages
 from hybrid_sim.interface import topics
 from hybrid_sim.sim.headless import RECORDED_TOPICS, run_headless
