@@ -18,25 +18,6 @@ import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-__all__ = [
-    "DOMAIN_ENV",
-    "DOMAIN_IDS",
-    "IsolationError",
-    "PROFILE_PATH",
-    "assert_isolated",
-    "domains_in_use",
-    "defeating_variables",
-    "in_private_netns",
-    "inet_sockets",
-    "isolated_env",
-    "isolation_status",
-    "main",
-    "non_loopback_interfaces",
-    "reserve_domain",
-    "shm_only_profile_active",
-    "unshare_available",
-]
-
 PROFILE_PATH: Path = Path(__file__).resolve().parent / "dds" / "shm_only.xml"
 """The packaged SHM-only Fast DDS participant profile."""
 
@@ -56,18 +37,14 @@ DEFEATING_ENV = (
     "CYCLONEDDS_URI",
 )
 """Variables removed by :func:`isolated_env`: each makes the middleware ignore or override the
-SHM-only profile (measured: ``ROS_LOCALHOST_ONLY=1`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``
-open 4 UDP sockets on 0.0.0.0 per participant). Every other ``FASTDDS_*`` / ``FASTRTPS_*``
-variable (``FASTDDS_BUILTIN_TRANSPORTS``, ``FASTDDS_ENVIRONMENT_FILE``, ...) is removed too, and
-``RMW_IMPLEMENTATION`` is forced to ``rmw_fastrtps_cpp``."""
+SHM-only profile; so does every other ``FASTDDS_*`` / ``FASTRTPS_*`` variable (removed too)."""
 DEFEATING_PREFIXES = ("FASTDDS_", "FASTRTPS_")
 
 _FASTDDS_NS = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
 
 # ROS domain ids a run may get (docs/ros.md, "Network isolation"): not 0, and at most 232, the
-# highest whose Fast DDS ports (RTPS 2.2 section 9.6.1.1; Fast DDS defaults: port base 7400, domain
-# gain 250, participant gain 2, unicast offsets 10/11) stay within 65535 (there for 63 participants).
-# The SHM transport keeps those port numbers: /dev/shm/fastrtps_port<port>.
+# highest whose Fast DDS ports (RTPS 2.2 section 9.6.1.1: port base 7400, domain gain 250) stay
+# within 65535; the SHM transport names its files by those ports: /dev/shm/fastrtps_port<port>.
 DOMAIN_IDS = range(1, 233)
 PORT_BASE, DOMAIN_GAIN = 7400, 250
 SHM_DIR = Path("/dev/shm")
@@ -82,11 +59,9 @@ class IsolationError(RuntimeError):
 
 
 def isolated_env(base: Mapping[str, str] | None = None, *, fresh_domain: bool = False) -> dict[str, str]:
-    """The environment for an isolated ROS 2 run, from ``base`` (default ``os.environ``): the SHM-only
-    profile, ``rmw_fastrtps_cpp``, ``AMENT_PREFIX_PATH`` with ``sys.prefix``, the defeating variables
-    removed (``DEFEATING_ENV``) and a ``ROS_DOMAIN_ID`` that :func:`reserve_domain` holds for this
-    process's lifetime, unless one is set already and ``fresh_domain`` is false (children of a run
-    share its domain; a self-contained graph such as the demo's takes its own)."""
+    """The environment for an isolated ROS 2 run, from ``base`` (default ``os.environ``; docs/ros.md),
+    with a ``ROS_DOMAIN_ID`` that :func:`reserve_domain` holds for this process's lifetime, unless one
+    is set already and ``fresh_domain`` is false (children of a run share its domain)."""
     env = {k: v for k, v in (os.environ if base is None else base).items() if not _defeats(k)}
     for name in PROFILE_ENVS:
         env[name] = str(PROFILE_PATH)
@@ -104,10 +79,9 @@ def isolated_env(base: Mapping[str, str] | None = None, *, fresh_domain: bool = 
 
 
 def domains_in_use(shm_dir: Path = SHM_DIR, locks_path: Path = Path("/proc/locks")) -> tuple[set[int], set[int]]:
-    """``(with_files, live)``: the ROS domains that have Fast DDS SHM port files in ``shm_dir``
-    (``fastrtps_port<port>``, ``_el``/``_sl`` lock files included; stale ones stay after a crash), and
-    those among them with a live participant: one of their port files is locked (``flock``) by a
-    process, as ``/proc/locks`` lists it. Only names, inodes and ``/proc/locks`` are read."""
+    """``(with_files, live)``: the ROS domains that have Fast DDS SHM port files in ``shm_dir`` (stale
+    ones stay after a crash), and those among them with a live participant: one of their port files
+    is locked (``flock``) by a process, as ``/proc/locks`` lists it."""
     with_files: set[int] = set()
     inode_domain: dict[int, int] = {}
     try:
@@ -157,10 +131,9 @@ def _domains_by_preference(shm_dir: Path, locks_path: Path, ids: Sequence[int]) 
 
 def reserve_domain(shm_dir: Path = SHM_DIR, locks_path: Path = Path("/proc/locks"),
                    lock_dir: Path | None = None, ids: Sequence[int] = DOMAIN_IDS) -> tuple[int, int]:
-    """``(domain, fd)``: a ``ROS_DOMAIN_ID`` of ``ids`` for a new isolated run, chosen as docs/ros.md,
-    "Network isolation", says and held by an exclusive ``flock`` on ``lock_dir/<domain>.lock`` through
-    ``fd`` (-1, and the domain unreserved, when the lock folder cannot be used). Raises
-    :class:`IsolationError` when every domain of ``ids`` is held."""
+    """``(domain, fd)``: a ``ROS_DOMAIN_ID`` of ``ids`` for a new isolated run (docs/ros.md), held by an
+    exclusive ``flock`` on ``lock_dir/<domain>.lock`` through ``fd`` (-1, unreserved, when the lock
+    folder cannot be used). Raises :class:`IsolationError` when every domain of ``ids`` is held."""
     folder = DOMAIN_LOCK_DIR if lock_dir is None else lock_dir
     order = _domains_by_preference(shm_dir, locks_path, ids)
     try:
@@ -215,11 +188,8 @@ def _hex_address(text: str, v6: bool) -> tuple[str, int]:
 
 
 def inet_sockets(pid: int | str = "self") -> list[dict[str, object]]:
-    """The TCP/UDP sockets (v4 and v6) process ``pid`` holds, with their local addresses.
-
-    Attributed through the socket inodes of ``/proc/<pid>/fd``, matched against
-    ``/proc/<pid>/net/{tcp,tcp6,udp,udp6}`` (per network namespace).
-    """
+    """The TCP/UDP sockets (v4 and v6) process ``pid`` holds, with their local addresses: the socket
+    inodes of ``/proc/<pid>/fd`` matched against ``/proc/<pid>/net/{tcp,tcp6,udp,udp6}``."""
     inodes = set()
     for fd in Path(f"/proc/{pid}/fd").iterdir():
         try:
@@ -243,12 +213,8 @@ def inet_sockets(pid: int | str = "self") -> list[dict[str, object]]:
 
 
 def non_loopback_interfaces() -> list[str]:
-    """Network interfaces of the current process's network namespace other than ``lo``.
-
-    Read from ``/proc/self/net/dev`` (per network namespace). ``/sys/class/net`` is NOT used: it
-    shows the namespace of whoever mounted sysfs, i.e. the host's interfaces inside ``unshare -n``.
-    Falls back to ``ip -o link`` when /proc is unavailable.
-    """
+    """Network interfaces of this process's network namespace other than ``lo``, from
+    ``/proc/self/net/dev`` (``/sys/class/net`` shows the host's inside ``unshare -n``), else ``ip -o link``."""
     try:
         lines = Path("/proc/self/net/dev").read_text().splitlines()[2:]
         names = [line.split(":", 1)[0].strip() for line in lines if ":" in line]
@@ -300,13 +266,9 @@ def shm_only_profile_active(env: Mapping[str, str] | None = None) -> bool:
 
 
 def isolation_status() -> dict[str, object]:
-    """What protects this process, verified rather than intended.
-
-    ``netns``: no interface besides ``lo``; ``shm_profile``: the SHM-only profile is configured,
-    nothing in the environment defeats it (``defeating``) *and* the process holds no TCP/UDP socket
-    (``inet_sockets``, read from /proc now: call it after the node is created to verify the
-    participant); ``domain_id``.
-    """
+    """What protects this process, verified rather than intended: ``netns`` (no interface besides
+    ``lo``), ``shm_profile`` (the SHM-only profile is configured, nothing defeats it and the process
+    holds no TCP/UDP socket now: call it after the node is created), ``domain_id``."""
     sockets = inet_sockets()
     return {
         "netns": in_private_netns(),

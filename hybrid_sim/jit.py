@@ -1,25 +1,7 @@
-"""The one numba switch of every compiled module, and their one on-disk cache.
-
-The compiled modules (:data:`KERNEL_SOURCES`) are plain Python functions that numba compiles with
-``njit(cache=True)`` when it is importable and ``HYBRID_SIM_JIT`` is not ``0``; otherwise the same
-functions run as Python, with the same floats.
-
-Array arguments cost at every call between compiled functions: numba passes an array as its
-whole structure (data, shape, strides and the reference-counting runtime's (NRT) meminfo) and counts
-a reference on it at the callee's entry and exit. The entry points called from Python therefore pass
-their arrays down as :func:`pointer` (the data's address: one word, nothing to count; for arrays the
-kernels only index) or :func:`borrowed` (an array that owns no memory: its counts are a null check; for
-arrays whose length or rows the kernels read). The kernels allocate nothing and work on the arrays
-their Python caller passes and keeps alive.
-
-numba's cache invalidates a compiled function only when *its own* source file changes, but a
-kernel function compiles in the functions it calls from the other kernel files: after an edit of
-``model/kernel.py``, a cached ``control/kernel.py`` or ``sim/compiled.py`` would still run the old
-plant. So every function compiled here is cached in one directory keyed by the contents of all the
-kernel sources and of this module (the compile options), and numba's and Python's versions
-(:func:`cache_dir`): any edit selects a new,
-empty directory. The base is ``NUMBA_CACHE_DIR`` when set, else ``$XDG_CACHE_HOME/hybrid_sim``
-(``~/.cache/hybrid_sim``); where it cannot be written, numba falls back to its own locations.
+"""The one numba switch of every compiled module (:data:`KERNEL_SOURCES`), their one on-disk cache
+keyed by all the kernel sources (docs/control.md), and the :func:`pointer` / :func:`borrowed`
+argument passing of their entry points (docs/performance.md, "1. The model step"). Without numba,
+or with ``HYBRID_SIM_JIT=0``, the same functions run as Python, with the same floats.
 
 Imports nothing of hybrid_sim (``nodes.kernel_cache`` reads it before the model is imported).
 """
@@ -35,9 +17,6 @@ import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar, cast
-
-__all__ = ["KERNEL_SOURCES", "borrowed", "cache_base", "cache_dir", "compile", "compile_inline", "enabled", "pointer",
-           "requested", "source_key"]
 
 _PACKAGE = Path(__file__).resolve().parent
 # every module that compiles functions through :func:`compile` (tests/test_jit.py checks the list)
@@ -106,14 +85,10 @@ def _hidden(module: str) -> Iterator[None]:
 
 @functools.cache
 def _numba() -> Any:
-    """numba, imported with ``coverage`` hidden, and its array-math module with ``scipy.linalg``
-    hidden, each unless imported already.
-
-    numba imports ``coverage`` where it is installed (a test tool: 34 ms of a headless process) to
-    report compiled lines to a coverage run, which has imported it before. The array-math module
-    imports ``scipy.linalg`` (0.13 s of CPU, a quarter of numba's import and set-up before the first
-    call) only to choose how ``np.correlate``/``np.convolve`` compile (BLAS or a plain loop); no
-    kernel calls them. Later imports of either are unaffected."""
+    """numba, imported with ``coverage`` hidden (a test tool numba imports to report compiled lines
+    to a coverage run, which has imported it before), and its array-math module with
+    ``scipy.linalg`` hidden (imported only to compile ``np.correlate``/``np.convolve``, which no
+    kernel calls), each unless imported already. Later imports of either are unaffected."""
     with _hidden("coverage"):
         import numba
     with _hidden("scipy.linalg"):
@@ -183,7 +158,6 @@ def compile(fn: F, inline: bool = False, nogil: bool = False) -> F:  # noqa: A00
 
 
 def compile_inline(fn: F) -> F:
-    """:func:`compile` with the function inlined into its compiled callers (small functions called
-    per RK4 stage, whose bodies cost less than a call that passes their array arguments field by
-    field)."""
+    """:func:`compile` with the function inlined into its compiled callers (small functions whose
+    bodies cost less than a call)."""
     return compile(fn, inline=True)

@@ -1,21 +1,11 @@
-"""The project's YAML loader, bounded for untrusted input, and its YAML writer.
+"""The project's YAML loader, bounded for untrusted input (every YAML the project reads; RELIABILITY.md),
+and its YAML writer (``metadata.yaml``, docs/bags.md).
 
-Every YAML the project reads (vehicle parameter files, bag ``metadata.yaml`` and the MCAP
-``rosbag2`` record, QoS strings, sweep specs) goes through :func:`load_yaml`:
-
-- safe tags only (``yaml.SafeLoader`` semantics, libyaml when available);
-- at most :data:`MAX_YAML_BYTES` of text;
-- aliases are allowed, but the document *as expanded* may hold at most :data:`MAX_YAML_NODES` nodes,
-  counted on the composed node graph before anything is constructed: a "billion laughs" bomb of a
-  few kB is refused in microseconds; a recursive alias is refused;
-- YAML 1.2 numbers: ``1_0`` is the string ``"1_0"``, not 10 (PyYAML's YAML 1.1 resolver accepts
-  ``_`` in numbers and sexagesimal ``1:30``).
-
-:func:`dump_yaml` writes ``metadata.yaml`` and the QoS strings of a bag (docs/bags.md).
-
-Errors are :class:`YamlError` (a ``ValueError``) with one line that names the source and never
-formats the document's values; :func:`bounded_repr` is the helper for error messages elsewhere
-that must show a value of unknown size. Pure Python, no rclpy.
+:func:`load_yaml`: safe tags only, at most :data:`MAX_YAML_BYTES` of text, at most
+:data:`MAX_YAML_NODES` nodes with every alias expanded (counted on the composed graph before
+anything is constructed, so an alias bomb is refused in microseconds; a recursive alias is refused),
+YAML 1.2 numbers (``1_0`` is the string ``"1_0"``; no sexagesimal ``1:30``). Errors are
+:class:`YamlError` with one line that names the source and never formats the document's values.
 """
 
 from __future__ import annotations
@@ -27,9 +17,6 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-
-__all__ = ["MAX_YAML_BYTES", "MAX_YAML_NODES", "FileLimitError", "YamlError", "bounded_repr", "dump_yaml", "load_yaml",
-           "load_yaml_file", "read_limited_file"]
 
 MAX_YAML_BYTES = 4 << 20
 """Largest YAML text accepted (4 MiB; the project's own files are below 50 kB)."""
@@ -47,11 +34,8 @@ class YamlError(ValueError):
 
 
 def bounded_repr(value: Any, limit: int = _REPR_LIMIT) -> str:
-    """``repr(value)`` of at most about ``limit`` characters, at a cost bounded by ``limit``.
-
-    ``reprlib`` shows the first few items of a container, two levels deep, and cuts long strings
-    and numbers; a cut string also says how long it was.
-    """
+    """``repr(value)`` of at most about ``limit`` characters, at a cost bounded by ``limit``: the first
+    items of a container, two levels deep; a cut string also says how long it was."""
     shown = reprlib.Repr()  # Python 3.11: limits are attributes, not constructor arguments
     shown.maxlevel, shown.maxdict = 2, 4
     shown.maxtuple = shown.maxlist = shown.maxarray = shown.maxset = shown.maxfrozenset = shown.maxdeque = 6

@@ -19,8 +19,6 @@ import numpy as np
 
 from .params import Params
 
-__all__ = ["LaunchCeiling", "launch_ceiling", "wheel_force_ceiling_n"]
-
 ENGINE_SPEEDS = 60  # engine speeds tried across MG1's window at each step
 MG2_TORQUES = 401  # MG2 torques tried from 0 to its maximum
 

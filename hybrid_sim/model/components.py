@@ -1,11 +1,7 @@
-"""Components of the power-split powertrain: gear set, engine, electric machines, battery, vehicle.
-
-Each component is a frozen dataclass of validated SI parameters with the small pure functions the
-integrator and the controllers need (limits, losses, fuel). Torques are signed: positive = motoring
-in the positive direction of rotation of the shaft it acts on. Speeds in rad/s, powers in W.
-
-Scalar calls stay on floats (the controllers call them several times per period); the maps are
-evaluated by the kernel's compiled functions, and the fuel and loss functions also take arrays.
+"""Components of the power-split powertrain (docs/model.md, "Components"): frozen dataclasses of
+validated SI parameters with the functions the integrator and the controllers need. Torques are
+signed (positive = motoring in the shaft's positive direction), speeds rad/s, powers W. The maps are
+evaluated by the kernel's functions; the functions take floats or numpy arrays (broadcast).
 """
 
 from __future__ import annotations
@@ -92,14 +88,8 @@ class GearSet:
 
 @dataclass(frozen=True)
 class Engine:
-    """Spark-ignition engine on the carrier.
-
-    Fuel use is a map: fuel rate (g/s) over speed × brake torque, interpolated smoothly (bicubic
-    Hermite, :mod:`.maps`; the same function the integrator uses). The friction torque
-    T_f(ω) = c0 + c1·|ω| + c2·ω² is the drag torque when not fuelled.
-
-    The fuel functions accept floats or numpy arrays (broadcast), for optimisers that evaluate a grid.
-    """
+    """Spark-ignition engine on the carrier: a fuel map, g/s over speed × brake torque (:mod:`.maps`),
+    and the friction torque T_f(ω) = c0 + c1·|ω| + c2·ω² it drags with when not fuelled."""
 
     inertia_kgm2: float
     max_torque_speed_rad_s: tuple[float, ...]
@@ -140,9 +130,7 @@ class Engine:
 
     def fuel_rate_g_per_s(self, omega_rad_s, torque_nm):
         """Fuel mass rate, g/s, of a fuelled engine at (ω, T) from the map (floats or arrays)."""
-        if _scalars(omega_rad_s, torque_nm):
-            return kernel.map2(self._fuel_map, 0, float(omega_rad_s), float(torque_nm))
-        return _on_arrays(kernel.map2_many, self._fuel_map, omega_rad_s, torque_nm)
+        return _on_map(kernel.map2, kernel.map2_many, self._fuel_map, omega_rad_s, torque_nm)
 
     def fuel_power_w(self, omega_rad_s, torque_nm):
         """Fuel chemical power, W, of a fuelled engine delivering torque_nm at ω (floats or arrays)."""
@@ -171,9 +159,11 @@ def _scalars(a, b) -> bool:
     return (type(a) is float and type(b) is float) or (np.ndim(a) == 0 and np.ndim(b) == 0)
 
 
-def _on_arrays(many, M, a, b):
-    """``many(M, 0, xs, ys, out)`` (a kernel's map function over arrays) on ``a`` and ``b`` broadcast
-    together: the result in their broadcast shape."""
+def _on_map(one, many, M, a, b):
+    """A kernel map function at (a, b): ``one(M, 0, a, b)`` for scalars, else ``many(M, 0, xs, ys, out)``
+    on ``a`` and ``b`` broadcast together, the result in their broadcast shape."""
+    if _scalars(a, b):
+        return one(M, 0, float(a), float(b))
     x, y = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
     out = np.empty(x.size)
     xs, ys = np.ascontiguousarray(x).reshape(-1), np.ascontiguousarray(y).reshape(-1)
@@ -186,16 +176,9 @@ def _on_arrays(many, M, a, b):
 
 @dataclass(frozen=True)
 class ElectricMachine:
-    """Permanent-magnet motor/generator with its inverter.
-
-    Envelope: |T| ≤ min(max_torque, P(|ω|)/|ω|) with P the maximum-power curve (linear, held beyond
-    its ends) when the machine has one, else max_power; no motoring torque beyond max_speed (the
-    inverter cuts out; braking torque remains). Losses from an efficiency map η(|ω|, |T|) (mirror-
-    symmetric, as the sources give it): motoring loss |Tω|(1/η − 1), generating loss |Tω|(1 − η),
-    none at zero torque; below the map's lowest speed the loss is held (copper loss depends on the
-    torque, not the speed). The loss table is interpolated smoothly (:mod:`.maps`), so electrical
-    power P_e = T·ω + P_loss holds in both quadrants. Functions accept floats or numpy arrays.
-    """
+    """Permanent-magnet motor/generator with its inverter: the torque envelope |T| ≤ min(max_torque,
+    P(|ω|)/|ω|) with no motoring torque beyond max_speed, and the losses of an efficiency map
+    η(|ω|, |T|): motoring |Tω|(1/η − 1), generating |Tω|(1 − η), P_e = T·ω + loss (docs/model.md)."""
 
     inertia_kgm2: float
     max_torque_nm: float
@@ -260,9 +243,7 @@ class ElectricMachine:
 
     def loss_w(self, omega_rad_s, torque_nm):
         """Machine + inverter losses, W, ≥ 0 (floats or arrays)."""
-        if _scalars(omega_rad_s, torque_nm):
-            return kernel.loss_map_w(self._loss_map, 0, float(omega_rad_s), float(torque_nm))
-        return _on_arrays(kernel.loss_map_many, self._loss_map, omega_rad_s, torque_nm)
+        return _on_map(kernel.loss_map_w, kernel.loss_map_many, self._loss_map, omega_rad_s, torque_nm)
 
     def electric_power_w(self, omega_rad_s, torque_nm):
         """Electrical power drawn from the DC bus, W (negative when generating; floats or arrays)."""
@@ -294,12 +275,6 @@ class Battery:
     def ocv_v(self, soc):
         """Open-circuit voltage, V, at state of charge soc (0–1) (a float or an array)."""
         return interp(soc, self.ocv_soc, self.ocv_v_table)
-
-    def power_limits_w(self, soc: float) -> tuple[float, float]:
-        """(min, max) terminal power, W (negative = charging), allowed at soc; zero beyond the window."""
-        p_min = -self.max_charge_power_w if soc < self.soc_max else 0.0
-        p_max = self.max_discharge_power_w if soc > self.soc_min else 0.0
-        return p_min, p_max
 
     def current_a(self, soc, terminal_power_w):
         """Current, A (positive = discharge), that delivers terminal_power_w: P = V_oc·I − R·I².

@@ -1,13 +1,6 @@
-"""The 1 ms step of :class:`~hybrid_sim.model.powertrain.Powertrain`: one implementation, compiled.
-
-Every equation the integrator evaluates lives here once, as plain functions on floats and flat
-arrays: the applied-torque limits, the contact (stick/slip) resolution with its reactions, the
-rates of eq. (28)/(32) with the ledger powers, classical RK4, and the zero-crossing events
-(regula falsi and the impulse snap). When numba is importable they are compiled with
-``numba.njit(cache=True)`` (about 200× faster than CPython on this code); otherwise, or with
-``HYBRID_SIM_JIT=0`` in the environment, the very same functions run as Python. Both give the same
-floats: the functions use only IEEE operations in a fixed order (no fastmath, no reassociation),
-and ``py_min`` / ``py_max`` reproduce Python's ``min`` / ``max`` tie rules.
+"""The 1 ms step of :class:`~hybrid_sim.model.powertrain.Powertrain`: every equation the integrator
+evaluates, once, as plain functions on floats and flat arrays, compiled with numba or run as Python
+with the same floats (docs/model.md, "One implementation of the step, compiled").
 
 Data layout (built by ``Powertrain``; see ``pack_params``):
     P      float[N_P]      constants of the car (indices ``P_*`` below), SI units
@@ -323,9 +316,17 @@ def machine_limits_nm(P, block, omega_rad_s):
 
 
 @jit.compile_inline
+def machine_power_w(P, block, omega_rad_s, torque_nm):
+    """(electrical power drawn from the bus, W, = T·ω + loss; the loss, W) of the machine at P[block:],
+    from its loss map (components.ElectricMachine)."""
+    loss = loss_map_w(P, int(P[block + M_MAP]), omega_rad_s, torque_nm)
+    return torque_nm * omega_rad_s + loss, loss
+
+
+@jit.compile_inline
 def machine_electric_w(P, block, omega_rad_s, torque_nm):
-    """Electrical power drawn from the bus, W: T·ω + loss map (components.ElectricMachine)."""
-    return torque_nm * omega_rad_s + loss_map_w(P, int(P[block + M_MAP]), omega_rad_s, torque_nm)
+    """Electrical power drawn from the bus, W, of :func:`machine_power_w`."""
+    return machine_power_w(P, block, omega_rad_s, torque_nm)[0]
 
 
 @jit.compile
@@ -337,10 +338,8 @@ def battery_limited(P, soc, w3, w_mg2, t3, t_mg2):
     pushing past the violated limit are scaled (by bisection on one common factor)."""
     p_min = -P[P_B_P_CHG] if soc < P[P_B_SOC_MAX] else 0.0
     p_max = P[P_B_P_DIS] if soc > P[P_B_SOC_MIN] else 0.0
-    loss1 = loss_map_w(P, int(P[P_M1 + M_MAP]), w3, t3)
-    loss2 = loss_map_w(P, int(P[P_M2 + M_MAP]), w_mg2, t_mg2)
-    e1 = t3 * w3 + loss1  # machine_electric_w
-    e2 = t_mg2 * w_mg2 + loss2
+    e1, loss1 = machine_power_w(P, P_M1, w3, t3)
+    e2, loss2 = machine_power_w(P, P_M2, w_mg2, t_mg2)
     p_bus = P[P_B_AUX] + e1 + e2
     if p_min <= p_bus <= p_max:
         return t3, t_mg2, False, loss1, loss2

@@ -1,25 +1,6 @@
-"""The power-split powertrain and the car: Lagrange dynamics with locks, and an energy ledger.
-
-Generalized coordinates θ1 (carrier = engine) and θ4 (ring); eq. (30)–(33) with the errata applied:
-
-    [[A, −B], [−B, C]] · [θ̈1, θ̈4] = [Q1, Q4] + Gᵀλ                                  (32)
-    Q1 = M1 + (1 + i)·M3                                                              (28)
-    Q4 = k·M_mg2 − i·M3 − (r_r/i_t)·(F_aero + F_grade) + τ_wheel                      (28)
-
-with signed torques (erratum 3), F_aero = ½ρc_xA·v|v| (erratum 1), one total ratio i_t (erratum 2)
-and MG2 acting through its reduction k. Three friction elements can stick (erratum 7): the stopped
-engine (ω1 = 0, static friction ``hold_capacity_nm``, optionally a one-way clutch), the commanded
-sun lock (ω3 = 0, "MG1 blocked") and the wheels (ω4 = 0: friction brakes plus rolling resistance,
-which opposes motion and is zero at rest unless something pushes, erratum 4). A stuck element is a
-constraint with reaction λ (computed and exposed); a slipping one applies Coulomb friction. Sticking
-is an event located inside the step where the slip speed crosses zero; release happens when the
-reaction needed to hold exceeds the capacity. There are no penalty springs, so no chatter.
-
-Integration: classical RK4 with the nominal step dt; the command is held over a step; every power
-in the ledger is integrated with the same RK4 stages as the state, so the ledger closes to the
-integrator's accuracy. The step itself is :mod:`.kernel` (compiled with numba when available, the
-same functions as Python otherwise); this class packs the parameters, checks commands and builds
-the :class:`State`.
+"""The power-split powertrain and the car: Lagrange dynamics with locks, eq. (28)–(33) with the
+errata applied, RK4 with an energy ledger (docs/model.md). The step is :mod:`.kernel`; this class
+packs the parameters, checks commands and builds the :class:`State`.
 """
 
 from __future__ import annotations
@@ -34,8 +15,6 @@ from . import kernel
 from .errors import CommandError, ModelError
 from .params import Params
 
-# the members whose speed the plant checks against a maximum, with their overspeed bits
-OVERSPEED_MEMBERS = (("engine", kernel.OVERSPEED_ENGINE), ("mg1", kernel.OVERSPEED_MG1), ("mg2", kernel.OVERSPEED_MG2))
 # names of the clamp bits of kernel.advance, in the sorted order State.clamped lists them
 CLAMP_NAMES = (
     ("battery_power", kernel.CLAMP_BATTERY),
@@ -56,7 +35,7 @@ LEDGER_KEYS: tuple[str, ...] = (
 def _square(x):
     """x², by Python's float power (libm ``pow``) for each element of an array as for a float:
     ``x * x`` (numpy's square) differs from it in the last bit for ~0.1 % of speeds."""
-    if type(x) is float or np.ndim(x) == 0:  # a float without np.ndim (~1 µs a call on the node's path)
+    if type(x) is float or np.ndim(x) == 0:  # np.ndim costs ~1 µs: floats first
         return x**2
     return np.array([v**2 for v in np.asarray(x, dtype=float).tolist()])
 
@@ -120,10 +99,7 @@ class State:
     mg1_lock_reaction_nm: float  # reaction torque on the sun of the sun lock
     brake_reaction_nm: float  # holding torque at the wheels (brakes + rolling static friction)
     clamped: tuple[str, ...]  # command fields clamped this step
-    # overspeed: the member turned faster than its maximum speed (engine.max_speed_rad_s,
-    # mg1/mg2.max_speed_rad_s) at the end of some step of the last advance. The plant does not prevent
-    # it (a car pushed downhill overspeeds its machines); it reports it. No machine makes motoring
-    # torque above its maximum speed and the engine is not fuelled above its rev limit.
+    # above the member's maximum speed at the end of some step of the last advance (docs/model.md)
     engine_overspeed: bool
     mg1_overspeed: bool
     mg2_overspeed: bool
@@ -143,14 +119,7 @@ def ledger_residual_rel(ledger: Mapping[str, float]) -> float:
 
 
 class Powertrain:
-    """Fixed-step integrator of the power-split powertrain and car (see module docstring).
-
-    >>> pt = Powertrain(load_params("prius_gen2"), dt_s=1e-3)
-    >>> s = pt.reset(speed_mps=0.0, soc=0.6)
-    >>> s = pt.step(Command(0.0, 0.0, 150.0))
-    """
-
-    MAX_EVENTS_PER_STEP = kernel.MAX_EVENTS_PER_STEP
+    """Fixed-step integrator of the power-split powertrain and car (see module docstring)."""
 
     def __init__(self, params: Params, dt_s: float = 1e-3) -> None:
         if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and 0.0 < dt_s <= 0.1):
@@ -288,10 +257,7 @@ class Powertrain:
 
     def kinetic_energy_j(self, omega_carrier, omega_ring):
         """T = ½(A ω1² − 2B ω1ω4 + C ω4²), J, eq. (31) (floats or arrays)."""
-        if type(omega_carrier) is float and type(omega_ring) is float:
-            carrier2, ring2 = omega_carrier**2, omega_ring**2
-        else:
-            carrier2, ring2 = _square(omega_carrier), _square(omega_ring)
+        carrier2, ring2 = _square(omega_carrier), _square(omega_ring)
         return 0.5 * (self._a * carrier2 - 2.0 * self._b * omega_carrier * omega_ring + self._c * ring2)
 
     # ------------------------------------------------------------------ stepping

@@ -161,6 +161,3 @@ def default_plot(spec: SweepSpec) -> PlotSpec | None:
     if not spec.swept:
         return None
     return PlotSpec(DEFAULT_FIGURE, spec.swept[0], spec.swept[1] if len(spec.swept) > 1 else None)
-
-
-__all__ = ["DEFAULT_FIGURE", "STATUS_ERROR", "STATUS_OK", "SweepOutcome", "default_plot", "run_sweep"]

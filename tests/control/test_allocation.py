@@ -305,7 +305,8 @@ def test_commands_within_limits_for_random_states(plant):
         lo, hi = p.mg2.torque_limits_nm(obs.omega_mg2)
         assert lo - 1e-9 <= a.mg2_nm <= hi + 1e-9
         assert 0.0 <= a.engine_nm <= p.engine.max_torque_nm(we) + 1e-9 or (a.engine_nm >= 0 and we < p.engine.firing_speed_rad_s)
-        blo, bhi = p.battery.power_limits_w(soc)
+        blo = -p.battery.max_charge_power_w if soc < p.battery.soc_max else 0.0  # the terminal power limits
+        bhi = p.battery.max_discharge_power_w if soc > p.battery.soc_min else 0.0
         bus = ck.bus_power(lim.LK, obs.omega_mg1, a.mg1_nm, obs.omega_mg2, a.mg2_nm)
         # the aux load is served whatever the SOC: at the SOC floor the bus may still draw it
         assert blo - 1.0 <= bus <= max(bhi, p.battery.aux_load_w) + 1.0
