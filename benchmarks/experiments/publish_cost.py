@@ -4,7 +4,7 @@ three ways of producing the 6 messages of a period, A/B/C in the same run (the o
 rotates every period, so none is systematically first):
 
 * ``dicts``: the node's path before commit 13d037f — the state dicts
-  (``hybrid_sim.interface.messages.state_messages``), ``fill_message`` (now ``tests/rclpy_messages.py``) into
+  (``tests/message_dicts.py``, ``state_messages``), ``fill_message`` (now ``tests/rclpy_messages.py``) into
   preallocated rclpy messages, ``publish(msg)`` (rclpy converts the Python message to C and
   serializes it);
 * ``cdr.encode``: the same dicts encoded by the bag's generic encoder (``hybrid_sim.bag.cdr``),
@@ -82,13 +82,13 @@ def main() -> int:
 
     from hybrid_sim.interface import topics
     from hybrid_sim.bag import cdr
-    from hybrid_sim.interface.messages import clock_message, state_messages
     from hybrid_sim.model import Command, Powertrain, load_params
     from hybrid_sim.nodes import qos
     from hybrid_sim.interface.encoder import Encoder as StateEncoder
     from hybrid_sim.bag.cdr import message_class
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
+    from message_dicts import clock_message, state_messages
     from rclpy_messages import fill_message, to_dict
     from hybrid_sim.sim.loop import LoopConfig, PowertrainLoop
 

@@ -121,8 +121,8 @@ def _fields(msg, names: tuple[str, ...]) -> dict:
 
 def observation_from_messages(joint_states, battery, wheel_radius_m: float) -> Observation:
     """Build the observation from a JointState and a BatteryState with the same stamp, given as
-    rclpy messages or as the plain dicts of ``hybrid_sim.interface.messages.state_messages`` (the headless
-    runner). Raises ValueError if the stamps differ."""
+    rclpy messages or as the plain dicts of ``hybrid_sim.interface.messages.joint_state_message`` and
+    ``battery_message`` (the headless runner). Raises ValueError if the stamps differ."""
     if isinstance(joint_states, dict) and isinstance(battery, dict):  # headless: read the dicts directly
         js, bat = joint_states, battery
     else:

@@ -26,7 +26,6 @@ __all__ = [
     "ODOM_FRAME",
     "battery_columns",
     "battery_values",
-    "clock_message",
     "command_efforts",
     "diagnostic_statuses",
     "fuel_columns",
@@ -36,11 +35,9 @@ __all__ = [
     "ledger_arrays",
     "ledger_columns",
     "ledger_values",
-    "ledger_message",
     "parse_torque_command",
     "stamp",
     "sec_nanosec",
-    "state_messages",
     "wheel_effort_nm",
 ]
 
@@ -60,7 +57,6 @@ BATTERY_HEALTH = _HEALTH_GOOD  # power_supply_health published (GOOD)
 _TECHNOLOGY = {"nimh": 1, "lion": 2, "li-ion": 2, "liion": 2}
 # diagnostic_msgs/DiagnosticStatus levels
 DIAG_OK, DIAG_WARN = 0, 1
-_ZERO_COV = [0.0] * 36
 _IDLE_CURRENT_A = 1e-6  # |current| below this: NOT_CHARGING
 # the powertrain/limits status: the locks' states and their reaction torques, N·m
 _LIMIT_FLAGS = ("engine_fuelled", "engine_held", "mg1_locked", "wheel_held")
@@ -83,10 +79,6 @@ def stamp(stamp_ns: int) -> dict[str, int]:
 
 def _header(stamp_ns: int, frame_id: str = POWERTRAIN_FRAME) -> dict[str, Any]:
     return {"stamp": stamp(stamp_ns), "frame_id": frame_id}
-
-
-def _vec(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> dict[str, float]:
-    return {"x": float(x), "y": float(y), "z": float(z)}
 
 
 def wheel_effort_nm(state: State) -> float:
@@ -164,27 +156,10 @@ def battery_message(state: State, params: Any, stamp_ns: int) -> dict[str, Any]:
     }
 
 
-def odometry_message(state: State, stamp_ns: int) -> dict[str, Any]:
-    return {
-        "header": _header(stamp_ns, ODOM_FRAME),
-        "child_frame_id": ODOM_CHILD_FRAME,
-        "pose": {
-            "pose": {"position": _vec(state.distance_m), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
-            "covariance": list(_ZERO_COV),
-        },
-        "twist": {"twist": {"linear": _vec(state.speed_mps), "angular": _vec()}, "covariance": list(_ZERO_COV)},
-    }
-
-
 def fuel_vector(state: State, params: Any) -> tuple[float, float, float]:
     """``/powertrain/fuel`` vector: (fuel used g, fuel rate g/s, fuel used L)."""
     density_g_per_l = float(params.engine.fuel_density_kg_per_l) * 1000.0
     return float(state.fuel_g), float(state.fuel_rate_g_per_s), float(state.fuel_g) / density_g_per_l
-
-
-def fuel_message(state: State, params: Any, stamp_ns: int) -> dict[str, Any]:
-    x, y, z = fuel_vector(state, params)
-    return {"header": _header(stamp_ns), "vector": {"x": x, "y": y, "z": z}}
 
 
 # The values of the functions above for many periods, from ``Powertrain.recorded_fields`` (arrays
@@ -241,7 +216,7 @@ def value_text(value: Any) -> str:
 def diagnostic_statuses(state: State, diagnostics: Mapping[str, Any] | None = None
                         ) -> list[tuple[int, str, str, list[tuple[str, str]]]]:
     """The three DiagnosticStatus of ``/diagnostics`` as ``(level, name, message,
-    [(key, value text), ...])``, hardware_id ``HARDWARE_ID`` (see ``diagnostics_message``)."""
+    [(key, value text), ...])``, hardware_id ``HARDWARE_ID`` (docs/topics.md)."""
     loop = diagnostics or {}
     ledger = [(str(k), repr(float(v))) for k, v in state.ledger.items()]
     loop_level = DIAG_WARN if (int(loop.get("overruns", 0) or 0) > 0 or bool(loop.get("safe_state", False))) else DIAG_OK
@@ -276,43 +251,6 @@ def ledger_arrays(state: State) -> tuple[list[str], list[float]]:
 def ledger_values(state: State) -> list[float]:
     """The values of :func:`ledger_arrays` alone (J since reset, in the order of the entries)."""
     return [float(v) for v in state.ledger.values()]
-
-
-def ledger_message(state: State, stamp_ns: int) -> dict[str, Any]:
-    names, values = ledger_arrays(state)
-    return {"header": _header(stamp_ns), "name": names, "position": values, "velocity": [], "effort": []}
-
-
-def diagnostics_message(state: State, stamp_ns: int, diagnostics: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """DiagnosticArray of :func:`diagnostic_statuses` (``diagnostics``: the producer's loop
-    statistics, the values of ``powertrain/loop``)."""
-    return {
-        "header": _header(stamp_ns),
-        "status": [
-            {"level": int(level), "name": name, "message": message, "hardware_id": HARDWARE_ID,
-             "values": [{"key": k, "value": v} for k, v in values]}
-            for level, name, message, values in diagnostic_statuses(state, diagnostics)
-        ],
-    }
-
-
-def state_messages(state: State, params: Any, stamp_ns: int,
-                   diagnostics: Mapping[str, Any] | None = None) -> dict[str, dict[str, Any]]:
-    """The powertrain state topics of one state as dicts, in the publication order (docs/topics.md;
-    ``/diagnostics`` goes out at diagnostics_rate_hz only). ``stamp_ns``: sim time, int ns."""
-    return {
-        topics.BATTERY: battery_message(state, params, stamp_ns),
-        topics.ODOMETRY: odometry_message(state, stamp_ns),
-        topics.FUEL: fuel_message(state, params, stamp_ns),
-        topics.LEDGER: ledger_message(state, stamp_ns),
-        topics.DIAGNOSTICS: diagnostics_message(state, stamp_ns, diagnostics),
-        topics.JOINT_STATES: joint_state_message(state, stamp_ns),
-    }
-
-
-def clock_message(stamp_ns: int) -> dict[str, Any]:
-    """``rosgraph_msgs/Clock`` as a dict."""
-    return {"clock": stamp(stamp_ns)}
 
 
 def parse_torque_command(names: Sequence[str], efforts: Sequence[float],

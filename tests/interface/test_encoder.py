@@ -15,9 +15,10 @@ from rosbags.typesys import Stores, get_typestore
 from hybrid_sim.control.regimes import Regime
 from hybrid_sim.interface import topics
 from hybrid_sim.interface.encoder import Encoder
-from hybrid_sim.interface.messages import clock_message, command_efforts, stamp, state_messages
 from hybrid_sim.model import Command, Powertrain, load_params
 from hybrid_sim.sim.loop import LoopConfig, PowertrainLoop
+from message_dicts import (clock_message, command_message, demand_message, regime_message, state_messages,
+                           target_speed_message)
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 COMMANDS = (Command(0.0, 0.0, 150.0), Command(80.0, -30.0, 20.0), Command(0.0, 0.0, 0.0, 4000.0),
@@ -46,33 +47,6 @@ def _cases():
 
 CASES = _cases()
 
-
-def _vec(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> dict[str, float]:
-    return {"x": float(x), "y": float(y), "z": float(z)}
-
-
-def command_message(cmd: Command, stamp_ns: int) -> dict:
-    """sensor_msgs/JointState on /powertrain/torque_cmd as a dict."""
-    return {"header": {"stamp": stamp(stamp_ns), "frame_id": ""}, "name": list(topics.COMMAND_NAMES),
-            "position": [], "velocity": [], "effort": command_efforts(cmd)}
-
-
-def regime_message(out) -> dict:
-    """std_msgs/String on /controller/regime as a dict."""
-    return {"data": out.regime.value}
-
-
-def target_speed_message(out, stamp_ns: int) -> dict:
-    """geometry_msgs/TwistStamped on /controller/target_speed: twist.linear.x = target speed, m/s."""
-    return {"header": {"stamp": stamp(stamp_ns), "frame_id": ""},
-            "twist": {"linear": _vec(out.target_speed_mps), "angular": _vec()}}
-
-
-def demand_message(out, stamp_ns: int) -> dict:
-    """geometry_msgs/WrenchStamped on /controller/demand: wrench.torque.y = wheel torque demand
-    (N·m at the axle, signed), wrench.force.x = friction brake demand (N·m at the wheels, >= 0)."""
-    return {"header": {"stamp": stamp(stamp_ns), "frame_id": ""},
-            "wrench": {"force": _vec(out.friction_brake_demand_nm), "torque": _vec(0.0, out.wheel_torque_demand_nm)}}
 
 
 def _encoded_and_dicts(enc, params, state, stamp_ns, diag, cmd, output):

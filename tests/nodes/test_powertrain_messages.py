@@ -8,16 +8,10 @@ import math
 import pytest
 
 from hybrid_sim.interface import topics
-from hybrid_sim.interface.messages import (
-    CommandError,
-    clock_message,
-    parse_torque_command,
-    stamp,
-    state_messages,
-    wheel_effort_nm,
-)
+from hybrid_sim.interface.messages import CommandError, parse_torque_command, stamp, wheel_effort_nm
 from hybrid_sim.interface.decoder import stamp_ns_of
 from hybrid_sim.model import Command, Powertrain, load_params
+from message_dicts import clock_message, state_messages
 
 PARAMS = load_params("prius_gen2")
 
