@@ -289,9 +289,6 @@ class BagWriter:
     def message_count(self) -> int:
         return self.metadata.message_count
 
-    def topic_names(self) -> list[str]:
-        return list(self._topics)
-
     def _guard(self, action):
         if self._failed is not None:
             raise self._failed

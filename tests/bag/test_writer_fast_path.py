@@ -49,8 +49,7 @@ def _write_scenario(bag: Path, *, compression: str, chunk_size_bytes: int) -> in
             elif i % 3 == 1:
                 w.write(topic, data, log_time_ns=log_ns, publish_time_ns=stamp_ns, sequence=i)
             else:
-                if topic not in w.topic_names():
-                    w.add_topic(topic)
+                w.add_topic(topic)  # nothing for a topic already added
                 w.write_serialized(topic, data, log_ns, stamp_ns if i % 2 else None)
             count += 1
             if i == 333:
