@@ -91,16 +91,13 @@ class Allocator:
 
     def start_energy_j(self, omega_ring: float = 0.0) -> float:
         """Battery energy, J, of one engine start with the ring at ``omega_ring`` (rad/s): MG1 cranks
-        the carrier at the crank acceleration from the engine-off speed floor to the firing speed ×
-        overshoot, against friction (and the hold torque while breaking loose); at rest the brake
-        holds the ring, at speed MG2 holds it (``event_energy_j``)."""
+        the carrier from the engine-off speed to firing × overshoot (``event_energy_j``)."""
         return self.event_energy_j(omega_ring, self.engine_off_speed(omega_ring), self._crank_target(omega_ring))
 
     def stop_energy_j(self, omega_ring: float = 0.0) -> float:
         """Battery energy, J (< 0: recovered), of one engine stop with the ring at ``omega_ring``
-        (rad/s), from the speed a start hands over at (firing × overshoot; assumed: the quasi-static
-        model has no running speed before a stop) down to the engine-off speed floor, as the
-        allocation pulls it (``event_energy_j``)."""
+        (rad/s), from firing × overshoot (assumed: the quasi-static model has no running speed before
+        a stop) down to the engine-off speed (``event_energy_j``)."""
         return self.event_energy_j(omega_ring, self._crank_target(omega_ring), self.engine_off_speed(omega_ring))
 
     def start_loss_j(self, omega_ring: float = 0.0) -> float:

@@ -1,10 +1,6 @@
-"""The supervisory controller: driver + supervisor + energy management + allocation.
-
-``Controller(params, cycle, settings).command(observation) -> (Command, ControllerOutput)`` is
-called once per control period with the observation built from the state at t; the command is held
-until the next period. The ROS node and the headless runner call exactly this code, with
-observations built by the same pure function (``observation_from_fields``), so both give identical
-command sequences.
+"""The supervisory controller: driver + supervisor + energy management + allocation, one call of
+``Controller.command(observation) -> (Command, ControllerOutput)`` per control period; the ROS node
+and the headless runner call exactly this code (docs/control.md).
 """
 
 from __future__ import annotations
@@ -24,6 +20,7 @@ from hybrid_sim.control.strategies import make_strategy
 from hybrid_sim.control.regimes import REGIME_CODE, REGIMES, Regime
 from hybrid_sim.control.supervisor import SupervisorParams, supervisor_array
 from hybrid_sim.cycles import Cycle
+from hybrid_sim.model import Command
 
 
 _STEP_CODES = {RuleStrategy: ck.STEP_RULE, EcmsStrategy: ck.STEP_ECMS, DpReplayStrategy: ck.STEP_DP}
@@ -124,7 +121,6 @@ class Controller:
         self.CX[ck.CX_REGIME] = REGIME_CODE[Regime.EV_LAUNCH]
         self.CO = ck.as_array([0.0] * ck.N_CO)
         self._unused = ck.as_array([0.0])  # EK, EX, RK of the steps that do not read them
-        self._command_cls = None
 
     @property
     def regime(self) -> Regime:
@@ -145,14 +141,10 @@ class Controller:
         t_ref = t_s + self.settings.driver.lookahead_s
         return cyc.speed_at(t_s), cyc.speed_at(t_ref), cyc.accel_at(t_ref)
 
-    def _command(self, alloc):
-        if self._command_cls is None:
-            from hybrid_sim.model import Command
-
-            self._command_cls = Command
-        return self._command_cls(engine_nm=float(alloc[ck.A_ENGINE_NM]), mg1_nm=float(alloc[ck.A_MG1_NM]),
-                                 mg2_nm=float(alloc[ck.A_MG2_NM]), brake_nm=float(alloc[ck.A_BRAKE_NM]),
-                                 mg1_lock=alloc[ck.A_LOCK] != 0.0)
+    def _command(self, alloc) -> Command:
+        return Command(engine_nm=float(alloc[ck.A_ENGINE_NM]), mg1_nm=float(alloc[ck.A_MG1_NM]),
+                       mg2_nm=float(alloc[ck.A_MG2_NM]), brake_nm=float(alloc[ck.A_BRAKE_NM]),
+                       mg1_lock=alloc[ck.A_LOCK] != 0.0)
 
     def step_code(self) -> int:
         """The compiled control step of this controller's strategy (``kernel.STEP_*``)."""

@@ -42,10 +42,9 @@ class EcmsStrategy(RuleStrategy):
         the instant, the assumed stop)."""
         super().__init__(p, limits, params, mass_eq_kg=mass_eq_kg, dt_s=dt_s, cycle=cycle)
         m = limits.p.limit_margin
-        self.engine_table = EngineTable(p.engine)
-        self.mg1_table = MachineTable(p.mg1, m)
-        self.mg2_table = MachineTable(p.mg2, m)
-        self._frac = np.linspace(1.0 / _N_TORQUE, 1.0, _N_TORQUE)
+        engine_table = EngineTable(p.engine)
+        mg1_table = MachineTable(p.mg1, m)
+        mg2_table = MachineTable(p.mg2, m)
         values = [0.0] * ck.N_EK
         values[ck.E_N_SPEED] = float(_N_SPEED)
         values[ck.E_N_TORQUE] = float(_N_TORQUE)
@@ -59,11 +58,11 @@ class EcmsStrategy(RuleStrategy):
         values[ck.E_PREVIEW_STEP] = PREVIEW_STEP_S
         values[ck.E_MASS_EQ] = mass_eq_kg
         values[ck.E_R_WHEEL] = p.vehicle.wheel_radius_m
-        values[ck.E_MARGIN_CAP] = float(np.max(self.engine_table.fuel.values))
+        values[ck.E_MARGIN_CAP] = float(np.max(engine_table.fuel.values))
         values[ck.E_FRAC] = float(len(values))
-        values.extend(self._frac.tolist())
-        for slot, table in ((ck.E_FUEL, self.engine_table.fuel), (ck.E_MG1_POWER, self.mg1_table.power),
-                            (ck.E_MG2_POWER, self.mg2_table.power)):
+        values.extend(np.linspace(1.0 / _N_TORQUE, 1.0, _N_TORQUE).tolist())
+        for slot, table in ((ck.E_FUEL, engine_table.fuel), (ck.E_MG1_POWER, mg1_table.power),
+                            (ck.E_MG2_POWER, mg2_table.power)):
             values[slot] = float(len(values))
             values.extend([table.x0, table.dx, float(table.nx), table.y0, table.dy, float(table.ny)])
             values.extend(np.asarray(table.values, dtype=float).ravel().tolist())
@@ -74,8 +73,7 @@ class EcmsStrategy(RuleStrategy):
         socs, volts = np.asarray(b.ocv_soc, dtype=float), np.asarray(b.ocv_v_table, dtype=float)
         for column in (socs, volts, np.diff(volts) / np.diff(socs)):
             values.extend(column.tolist())
-        mg2 = self.mg2_table
-        w, lo, hi = mg2.limit_speeds, mg2.limit_lower_nm, mg2.limit_upper_nm
+        w, lo, hi = mg2_table.limit_speeds, mg2_table.limit_lower_nm, mg2_table.limit_upper_nm
         values[ck.E_MG2_LIM] = float(len(values))
         values[ck.E_MG2_LIM_N] = float(len(w))
         for column in (w, lo, hi, np.diff(lo) / np.diff(w), np.diff(hi) / np.diff(w)):
@@ -118,15 +116,6 @@ class EcmsStrategy(RuleStrategy):
         s = 0.5 * (lo + hi)
         ck.ecms_plan(LK, self.EK, s, soc0)
         return s
-
-    def equivalence_factor(self, obs: Observation) -> float:
-        return ck.ecms_equivalence(self.SK, self.SX, self.EK, self.EX, float(obs.t_s), float(obs.speed_mps), float(obs.soc))
-
-    def decide(self, obs: Observation, wheel_nm: float) -> tuple[bool, float, float, float]:
-        """(engine on is cheaper, ω, T of the best running point, cost off − cost on in W)."""
-        on, w, t, margin = ck.ecms_decide(self.lim.LK, self.SK, self.SX, self.EK, self.EX, float(obs.t_s), float(obs.omega_mg2),
-                                          float(obs.speed_mps), float(obs.soc), float(wheel_nm))
-        return bool(on), float(w), float(t), float(margin)
 
     def power_request_w(self, obs: Observation, wheel_power_w: float) -> float:
         return ck.ecms_power_request(self.SK, self.SX, self.EK, self.EX, float(obs.t_s), float(obs.speed_mps), float(obs.soc),

@@ -1,15 +1,7 @@
-"""The controller's arithmetic, once: plain functions on floats and flat arrays, compiled with numba.
-
-The shipped controller (driver, supervisor, the ``rule`` strategy, the limits and the per-regime
-allocation) is written here as functions on flat parameter arrays (``*_K``, packed once by the
-classes that own the parameters) and flat state arrays (``*_X``). The classes of :mod:`hybrid_sim.control` are thin adapters that pack their
-parameters, keep their state arrays and call these functions, so the ROS controller node, the
-tests and the compiled batch loop (:mod:`hybrid_sim.sim.compiled`) run the same code.
-
-As :mod:`hybrid_sim.model.kernel`: compiled with ``numba.njit(cache=True)`` when numba is
-importable and ``HYBRID_SIM_JIT`` is not 0, otherwise the very same functions run as Python, with
-the same floats (IEEE operations in a fixed order, no fastmath; ``py_min`` / ``py_max`` keep
-Python's tie rules). The machine, engine-map and interpolation functions are the plant kernel's own.
+"""The controller's arithmetic, once: plain functions on floats and flat arrays, compiled with numba
+as :mod:`hybrid_sim.model.kernel` (docs/control.md, "One implementation, compiled"). The classes of
+:mod:`hybrid_sim.control` pack their parameters (``*K``) and keep their state (``*X``) in flat arrays;
+the ROS controller node, the tests and the compiled loop (:mod:`hybrid_sim.sim.compiled`) run these.
 
 Layouts (indices below): ``LK`` limits and plant constants (+ packed maps and tables), ``SK`` rule
 strategy, ``SX`` its state, ``AK`` allocation, ``AX`` its state, ``DK`` driver, ``DX`` its state,
@@ -1058,7 +1050,7 @@ def _clip(x, lo, hi):
 
 @jit.compile
 def grid_table(EK, b, x, y):
-    """Bilinear interpolation of the grid table at EK[b:] (control.tables.GridTable.__call__)."""
+    """Bilinear interpolation of the grid table at EK[b:] (the arithmetic of control.tables.GridTable)."""
     x0, dx, nx, y0, dy, ny = EK[b], EK[b + 1], EK[b + 2], EK[b + 3], EK[b + 4], EK[b + 5]
     u = _clip((x - x0) / dx, 0.0, nx - 1.000001)
     v = _clip((y - y0) / dy, 0.0, ny - 1.000001)
@@ -1119,14 +1111,6 @@ def ecms_bus_w(EK, w3, m3, w2, m2, aux):
     """Bus power, W (> 0 discharging), of MG1 at (w3, m3) and MG2 at (w2, m2) (rad/s, N·m) and the
     aux load aux (W), from the tabulated loss maps."""
     return grid_table(EK, int(EK[E_MG1_POWER]), w3, m3) + grid_table(EK, int(EK[E_MG2_POWER]), w2, m2) + aux
-
-
-@jit.compile
-def ecms_decide(LK, SK, SX, EK, EX, t_s, omega_mg2, speed, soc, wheel_nm):
-    """(engine on is cheaper, ω, T of the best running point, cost off − cost on in W)
-    (control.ecms.EcmsStrategy.decide: the engine off against a grid of running points) at the
-    adapted equivalence factor."""
-    return ecms_compare(LK, EK, ecms_equivalence(SK, SX, EK, EX, t_s, speed, soc), omega_mg2, soc, wheel_nm)
 
 
 @jit.compile
@@ -1204,16 +1188,12 @@ def ecms_compare(LK, EK, s, omega_mg2, soc, wheel_nm):
 
 @jit.compile
 def ecms_plan(LK, EK, s, soc0):
-    """The SOC change over the trace at E_PREVIEW of the ECMS at the constant equivalence factor s,
-    in steady state (the quasi-static plant of ecms_compare), from soc0; writes the change at each
-    sample and the segments' slopes at E_PLAN and returns the change at the end. Each segment of
-    the trace at its mean speed and the wheel torque of its slope (road load + m_eq·a). The engine's
-    on/off over the whole trace is the two-state programme of ecms_preview_margins (each segment's
-    margin cost off − cost on at soc0, held within ±E_MARGIN_CAP, for its duration; a start costs
-    s × E_START_COST, a stop nothing; off at rest). Running: ecms_compare's best point at the
-    plan's SOC (its bus power, MG1 reacting the engine and MG2 the rest, eq. 11); off: MG2 alone
-    within its envelope and the battery's charge limit (friction takes the rest). The SOC moves by
-    the battery's chemical power V_oc·I at the segment's start."""
+    """The SOC change over the trace at E_PREVIEW of the steady-state ECMS at the constant
+    equivalence factor s, from soc0 (docs/control.md, "Energy management"): the on/off by the two-state
+    programme of ecms_preview_margins over the whole trace, each segment at its mean speed and the
+    wheel torque of its slope; running at ecms_compare's best point (eq. 11), off MG2 alone within
+    its envelope and the charge limit; the SOC moved by V_oc·I. Writes the change at each sample
+    and the segments' slopes at E_PLAN; returns the change at the end."""
     b, n = int(EK[E_PREVIEW]), int(EK[E_PREVIEW_N])
     out = int(EK[E_PLAN])
     i, k2 = LK[L_I], LK[L_K2]
@@ -1283,18 +1263,12 @@ def on_off_step_back(v_on, v_off, margin, dt, start):
 @jit.compile
 def ecms_preview_margins(LK, EK, s, t_s, soc, margin_now):
     """(keep-on margin, start margin), W, of the on/off choice over now and the cycle's next
-    E_PREVIEW_S seconds, a sample every E_PREVIEW_STEP seconds. At each sample the cost margin
-    m_j = cost off − cost on (ecms_compare at the equivalence factor s and the present SOC, for the
-    wheel torque the trace asks there: road load + m_eq·a, the driver's feedforward), held within
-    ±E_MARGIN_CAP (an infeasible side's infinity). A two-state dynamic programme over the samples
-    (each held for one step; a start costs s × the start's battery energy E_START_COST, a stop
-    nothing, the state free at the end) gives the least cost from now with the engine on, V_on, and
-    with it off, V_off (which may start later); the margins are (V_off − V_on) / step and
-    (V_off − s·E_start − V_on) / step, the saving of the cheaper plan per second of the decision's
-    own step (what the instant's margin is without a preview): positive where running (or starting)
-    now is the cheaper plan. Without a preview: the instant's margin, the start's cost
-    spread over the minimum run E_MIN_RUN. An infinite margin now (one side infeasible now) decides
-    alone."""
+    E_PREVIEW_S seconds, a sample every E_PREVIEW_STEP seconds (docs/control.md, "Energy
+    management"): each sample's cost margin off − on (ecms_compare at s and the present SOC for the
+    trace's wheel torque), held within ±E_MARGIN_CAP; a two-state programme (a start costs
+    s × E_START_COST, a stop nothing) gives V_on and V_off; the margins are (V_off − V_on) / step
+    and (V_off − s·E_start − V_on) / step. Without a preview: the instant's margin, the start's
+    cost spread over E_MIN_RUN. An infinite margin now decides alone."""
     start = s * EK[E_START_COST]
     n = int(EK[E_PREVIEW_S] / EK[E_PREVIEW_STEP] + 0.5) if EK[E_PREVIEW_N] > 0.0 else 0
     if not math.isfinite(margin_now):

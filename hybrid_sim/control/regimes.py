@@ -1,8 +1,5 @@
-"""The operating regimes of the power-split hybrid (paper, "The functioning ways of the hybrid system").
-
-The paper describes seven ways of running; the product brief counts six regimes, engine start being
-the transition between EV launch and the engine-on regimes. It is kept as its own member here because
-it has its own torque allocation (MG1 cranks the engine, MG2 compensates the reaction, then fuel).
+"""The operating regimes of the power-split hybrid (paper, "The functioning ways of the hybrid
+system"; docs/control.md, "Regimes"): the engine start has its own member, for its own allocation.
 """
 
 from __future__ import annotations
@@ -20,18 +17,6 @@ class Regime(Enum):
     MAX_POWER = "MAX_POWER"            # engine at full power, MG2 and the battery at their limits
     REGEN_BRAKING = "REGEN_BRAKING"    # MG2 generates, engine stopped, MG1 free, friction blends in
     REVERSE = "REVERSE"                # MG2 turns backwards, engine stopped, MG1 free
-
-    @property
-    def engine_fuelled(self) -> bool:
-        """True for the regimes in which the engine burns fuel."""
-        return self in ENGINE_ON
-
-    @classmethod
-    def parse(cls, text: str) -> Regime:
-        try:
-            return cls[text.strip().upper()]
-        except KeyError:
-            raise ValueError(f"unknown regime {text!r} (known: {', '.join(r.value for r in cls)})") from None
 
 
 ENGINE_ON: frozenset[Regime] = frozenset({Regime.POWER_SPLIT, Regime.MG1_LOCKED, Regime.MAX_POWER})

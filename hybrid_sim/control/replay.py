@@ -1,10 +1,6 @@
-"""The ``dp`` strategy: follow an optimal trajectory (``hybrid_sim.optimal``) on the dynamic plant,
-through the normal controller path (supervisor, engine start sequence, allocation and limits).
-
-At time t the engine is wanted when the trajectory runs it at t + ``crank_lead_s`` (so that it is
-fuelled when the trajectory fuels it), and runs at the trajectory's speed and torque. The SOC is
-held on the trajectory's SOC by the rule strategy's charge-power gain on the difference (the
-dynamic plant's transients and losses differ a little from the quasi-static ones).
+"""The ``dp`` strategy: follow an optimal trajectory (``hybrid_sim.optimal``) through the normal
+controller path, the engine wanted ``CRANK_LEAD_S`` ahead of the trajectory's, the SOC held on its
+SOC (docs/control.md, "Energy management").
 """
 
 from __future__ import annotations

@@ -1,10 +1,6 @@
-"""Vectorised evaluation of the plant's component functions (for ECMS and the dynamic programme).
-
-The components (``hybrid_sim.model.components``) are written for scalar floats. ECMS and the DP
-need them on arrays, so each function is evaluated once per solve on a grid of its own arguments and
-interpolated from that table (bilinear in two arguments, linear in one). This is the one place that
-turns the scalar component API into array functions; the tables are built from the component
-methods themselves, never from copies of their constants.
+"""The plant's component functions tabulated once per solve on a grid of their own arguments (for
+ECMS and the dynamic programme), from the component methods themselves, never from copies of their
+constants; bilinear in two arguments, linear in one.
 """
 
 from __future__ import annotations
@@ -22,14 +18,11 @@ def on_grid(fn, *axes: np.ndarray) -> np.ndarray:
 
 class GridTable:
     """Bilinear interpolation on a uniform grid (held at the edges): the table of ``fn`` over
-    x ∈ [x0, x1], y ∈ [y0, y1]. scipy's RegularGridInterpolator gives the same numbers (within
-    3e-10 W); this is 4x cheaper per call on the few hundred points ECMS asks for each decision
-    (200 points: 0.54 ms vs 2.2 ms, measured at load 15 on 2 cores)."""
+    x ∈ [x0, x1], y ∈ [y0, y1]; ``fn`` takes the whole grid at once (a component function whose
+    array path gives its scalar calls' floats: the fuel and machine power maps, kernel.map2_many)."""
 
-    def __init__(self, fn, x: np.ndarray, y: np.ndarray, *, arrays: bool = False) -> None:
-        # arrays: fn takes the whole grid at once (a component function whose array path gives its
-        # scalar calls' floats: the fuel and machine power maps, evaluated by kernel.map2_many)
-        self.values = np.asarray(fn(*np.meshgrid(x, y, indexing="ij")), dtype=float) if arrays else on_grid(fn, x, y)
+    def __init__(self, fn, x: np.ndarray, y: np.ndarray) -> None:
+        self.values = np.asarray(fn(*np.meshgrid(x, y, indexing="ij")), dtype=float)
         self.x0, self.dx, self.nx = float(x[0]), float(x[1] - x[0]), len(x)
         self.y0, self.dy, self.ny = float(y[0]), float(y[1] - y[0]), len(y)
 
@@ -47,10 +40,9 @@ class MachineTable:
     """Electric power P_e(ω, T) and the torque envelope of one machine, on arrays."""
 
     def __init__(self, machine, margin: float, n_speed: int = 241, n_torque: int = 241) -> None:
-        self.max_speed = machine.max_speed_rad_s
         w = np.linspace(-machine.max_speed_rad_s, machine.max_speed_rad_s, n_speed)
         t = np.linspace(-machine.max_torque_nm, machine.max_torque_nm, n_torque)
-        self.power = GridTable(machine.electric_power_w, w, t, arrays=True)
+        self.power = GridTable(machine.electric_power_w, w, t)
         wl = np.linspace(-machine.max_speed_rad_s, machine.max_speed_rad_s, 4001)
         lim = np.array([machine.torque_limits_nm(float(x)) for x in wl])
         # the envelope × margin, tabulated: speeds rad/s, lower and upper torque N·m
@@ -65,21 +57,14 @@ class MachineTable:
 
 
 class EngineTable:
-    """Fuel power P_f(ω, T) and full-load torque of the engine, on arrays."""
+    """Fuel power P_f(ω, T) of the engine over its running speeds and up to its full load."""
 
     def __init__(self, engine, n_speed: int = 81, n_torque: int = 81) -> None:
         w_lo = max(engine.min_running_speed_rad_s, engine.firing_speed_rad_s)
-        wl = np.linspace(w_lo, engine.max_speed_rad_s, 801)
-        self._w_full, self._t_full = wl, np.array([engine.max_torque_nm(float(x)) for x in wl])
+        t_full = max(engine.max_torque_nm(float(x)) for x in np.linspace(w_lo, engine.max_speed_rad_s, 801))
         w = np.linspace(w_lo, engine.max_speed_rad_s, n_speed)
-        t = np.linspace(0.0, float(np.max(self._t_full)), n_torque)
-        self.fuel = GridTable(engine.fuel_power_w, w, t, arrays=True)
-
-    def fuel_power_w(self, omega: np.ndarray, torque: np.ndarray) -> np.ndarray:
-        return self.fuel(*np.broadcast_arrays(omega, torque))
-
-    def max_torque_nm(self, omega: np.ndarray) -> np.ndarray:
-        return np.interp(omega, self._w_full, self._t_full)
+        t = np.linspace(0.0, float(t_full), n_torque)
+        self.fuel = GridTable(engine.fuel_power_w, w, t)
 
 
 class BatteryTable:

@@ -36,9 +36,6 @@ class DpGrid:
         if not (4 <= self.n_speed <= 400 and 4 <= self.n_torque <= 400):
             raise ValueError("DP n_speed and n_torque must be in [4, 400]")
 
-    def refined(self, factor: int = 2) -> DpGrid:
-        return DpGrid(self.soc_step / factor, self.n_speed * factor, self.n_torque * factor, self.end_soc_weight_g)
-
 
 EVENT_RING_SPEEDS_RAD_S = np.linspace(0.0, 800.0, 41)  # the event tables' ring speeds (assumed grid)
 
@@ -130,7 +127,7 @@ class _Plant:
         W, T = self.W, self.T
         w3 = W * (1.0 + i) - i * w_r
         m3 = -T / (1.0 + i)
-        lo1, hi1 = self.mg1.torque_limits_nm(w3)
+        lo1, _ = self.mg1.torque_limits_nm(w3)
         w2 = w_r * self.k2
         m2 = (t_r + i * m3) / self.k2
         lo2, hi2 = self.mg2.torque_limits_nm(np.array(w2))

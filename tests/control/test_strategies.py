@@ -25,6 +25,17 @@ from hybrid_sim.model import load_params  # noqa: E402
 DT = 0.01
 
 
+def equivalence_factor(st: EcmsStrategy, obs: Observation) -> float:
+    """The adapted equivalence factor at ``obs`` (kernel.ecms_equivalence)."""
+    return ck.ecms_equivalence(st.SK, st.SX, st.EK, st.EX, obs.t_s, obs.speed_mps, obs.soc)
+
+
+def decide(st: EcmsStrategy, obs: Observation, wheel_nm: float):
+    """(engine on is cheaper, ω, T of the best running point, cost off − cost on in W) at the adapted
+    equivalence factor (kernel.ecms_compare)."""
+    return ck.ecms_compare(st.lim.LK, st.EK, equivalence_factor(st, obs), obs.omega_mg2, obs.soc, wheel_nm)
+
+
 @pytest.fixture(scope="module", params=["prius_gen2", "prius_gen4"])
 def plant(request):
     p = load_params(request.param)
@@ -148,7 +159,7 @@ def test_ecms_soc_plan_balances_the_trace_and_is_the_target(plant):
     for t_s in (0.0, 100.0, 333.5, 1369.0):
         want = 0.6 + np.interp(t_s, cycle.time_s, plan)
         assert ck.ecms_soc_target(st.SK, st.SX, st.EK, t_s, 10.0) == pytest.approx(want, abs=1e-12)
-    assert st.equivalence_factor(obs_at(p, 0.0, soc=0.6, t_s=0.0)) == pytest.approx(s0)
+    assert equivalence_factor(st, obs_at(p, 0.0, soc=0.6, t_s=0.0)) == pytest.approx(s0)
     rev = Controller(p, load_cycle("reverse"), ControllerSettings(energy=EnergyParams(strategy="ecms"))).strategy
     assert rev.EK[ck.E_PLAN] == 0.0 and rev.EK[ck.E_S0] == EnergyParams().equivalence_factor
 
@@ -220,11 +231,11 @@ def test_ecms_runs_the_engine_when_the_battery_is_low_and_not_when_it_is_high(pl
     st = EcmsStrategy(p, lim, EnergyParams(strategy="ecms"), mass_eq_kg=equivalent_mass_kg(p), dt_s=DT)
     v = 12.0
     wheel = p.vehicle.road_load_n(v) * p.vehicle.wheel_radius_m  # cruising at 43 km/h
-    low = st.decide(obs_at(p, v, soc=p.battery.soc_min + 0.06), wheel)
-    high = st.decide(obs_at(p, v, soc=p.battery.soc_max - 0.02), wheel)
+    low = decide(st, obs_at(p, v, soc=p.battery.soc_min + 0.06), wheel)
+    high = decide(st, obs_at(p, v, soc=p.battery.soc_max - 0.02), wheel)
     assert low[0] and low[1] * low[2] > 0.0
     assert not high[0]
-    assert st.equivalence_factor(obs_at(p, v, soc=0.5)) > st.equivalence_factor(obs_at(p, v, soc=0.7))
+    assert equivalence_factor(st, obs_at(p, v, soc=0.5)) > equivalence_factor(st, obs_at(p, v, soc=0.7))
 
 
 def test_ecms_equivalence_factor_is_proportional_integral_on_the_soc_error(plant):
@@ -237,12 +248,12 @@ def test_ecms_equivalence_factor_is_proportional_integral_on_the_soc_error(plant
     o = obs_at(p, v, soc=soc)
     e = st.soc_target_at(v) - soc
     assert e == pytest.approx(0.02)
-    assert st.equivalence_factor(o) == pytest.approx(prm.equivalence_factor * (1.0 + prm.ecms_soc_gain * e))
+    assert equivalence_factor(st, o) == pytest.approx(prm.equivalence_factor * (1.0 + prm.ecms_soc_gain * e))
     for k in range(1, 4):
         st.power_request_w(o, 0.0)
         assert st.EX[ck.EX_INTEGRAL] == pytest.approx(k * e * DT, rel=1e-12)
     i_share = st.EX[ck.EX_INTEGRAL] / prm.ecms_soc_integral_time_s
-    assert st.equivalence_factor(o) == pytest.approx(prm.equivalence_factor * (1.0 + prm.ecms_soc_gain * (e + i_share)))
+    assert equivalence_factor(st, o) == pytest.approx(prm.equivalence_factor * (1.0 + prm.ecms_soc_gain * (e + i_share)))
     bound = prm.ecms_soc_integral_cap * prm.ecms_soc_integral_time_s
     st.EX[ck.EX_INTEGRAL] = bound - 1e-6
     st.power_request_w(o, 0.0)
@@ -253,7 +264,7 @@ def test_ecms_equivalence_factor_is_proportional_integral_on_the_soc_error(plant
                          dt_s=DT)
     plain.power_request_w(o, 0.0)
     assert plain.EX[ck.EX_INTEGRAL] == 0.0
-    assert plain.equivalence_factor(o) == pytest.approx(prm.equivalence_factor * (1.0 + prm.ecms_soc_gain * e))
+    assert equivalence_factor(plain, o) == pytest.approx(prm.equivalence_factor * (1.0 + prm.ecms_soc_gain * e))
 
 
 def test_dp_replay_follows_the_trajectory_with_the_crank_lead(plant):
@@ -308,7 +319,7 @@ def test_ecms_starts_the_engine_only_where_the_start_pays_for_itself(plant):
     assert st.EK[ck.E_MIN_RUN] == min_run
     v, soc = 12.0, 0.6
     o = obs_at(p, v, soc=soc)
-    s = st.equivalence_factor(o)
+    s = equivalence_factor(st, o)
     m = st.p.ecms_switch_margin_w
     for instant in (-0.5 * m, m + 0.5 * s * start_j / min_run, m + 1.5 * s * start_j / min_run):
         keep, start = ck.ecms_preview_margins(lim.LK, st.EK, s, 0.0, soc, instant)
@@ -326,9 +337,9 @@ def test_ecms_wants_the_engine_for_a_demand_beyond_the_battery_alone(plant):
     p, lim = plant
     st = EcmsStrategy(p, lim, EnergyParams(strategy="ecms"), mass_eq_kg=equivalent_mass_kg(p), dt_s=DT)
     for v in (3.0, 12.0, 30.0):
-        on, _, _, margin = st.decide(obs_at(p, v, soc=0.6), 1.0e5)
+        on, _, _, margin = decide(st, obs_at(p, v, soc=0.6), 1.0e5)
         assert on and margin == np.inf
-    on, _, _, _ = st.decide(obs_at(p, 12.0, soc=0.6), 0.0)  # coasting: no reason to run
+    on, _, _, _ = decide(st, obs_at(p, 12.0, soc=0.6), 0.0)  # coasting: no reason to run
     assert not on
 
 
@@ -392,8 +403,8 @@ def test_ecms_preview_plan_is_the_cheapest_of_every_on_off_plan(plant):
             v = cycle.speed_at(t)
             o = obs_at(p, v, soc=0.6, t_s=t)
             wheel = (p.vehicle.road_load_n(v) + st.EK[ck.E_MASS_EQ] * cycle.accel_at(t)) * p.vehicle.wheel_radius_m
-            s = st.equivalence_factor(o)
-            instant = st.decide(o, wheel)[3]
+            s = equivalence_factor(st, o)
+            instant = decide(st, o, wheel)[3]
             got = ck.ecms_preview_margins(lim.LK, st.EK, s, t, 0.6, instant)
             want = _preview_by_enumeration(lim, st, s, t, 0.6, instant)
             assert got == pytest.approx(want, rel=1e-9, abs=1e-6), (cycle.name, t)

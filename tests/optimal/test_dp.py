@@ -36,7 +36,7 @@ def base(gen4, window_cycle):
 
 
 def test_refining_the_grid_changes_the_floor_by_less_than_half_a_percent(gen4, window_cycle, base):
-    fine = solve(gen4, window_cycle, grid=DpGrid().refined(2))
+    fine = solve(gen4, window_cycle, grid=DpGrid(soc_step=0.001, n_speed=80, n_torque=80))  # twice as fine
     assert fine.summary["fuel_g"] == pytest.approx(base.summary["fuel_g"], rel=0.005)
     assert fine.summary["fuel_g"] > 0.0
 
