@@ -10,11 +10,9 @@ import math
 
 import numpy as np
 
-from hybrid_sim.control.energy import EngineSetpoint, EnergyParams, RuleStrategy
+from hybrid_sim.control.energy import EnergyParams, RuleStrategy
 from hybrid_sim.control.limits import Limits
-from hybrid_sim.control.observation import Observation
 from hybrid_sim.control import kernel as ck
-from hybrid_sim.control.regimes import REGIME_CODE, Regime
 from hybrid_sim.control.tables import EngineTable, MachineTable
 from hybrid_sim.cycles import Cycle
 
@@ -116,15 +114,3 @@ class EcmsStrategy(RuleStrategy):
         s = 0.5 * (lo + hi)
         ck.ecms_plan(LK, self.EK, s, soc0)
         return s
-
-    def power_request_w(self, obs: Observation, wheel_power_w: float) -> float:
-        return ck.ecms_power_request(self.SK, self.SX, self.EK, self.EX, float(obs.t_s), float(obs.speed_mps), float(obs.soc),
-                                     float(wheel_power_w))
-
-    def engine_wanted(self, obs: Observation, wheel_nm: float, engine_on: bool) -> bool | None:
-        return bool(ck.ecms_engine_wanted(self.lim.LK, self.SK, self.SX, self.EK, self.EX, float(obs.t_s), float(obs.omega_mg2),
-                                          float(obs.speed_mps), float(obs.soc), float(wheel_nm), bool(engine_on)))
-
-    def setpoint(self, regime: Regime, obs: Observation, wheel_nm: float, wheel_power_w: float, entered: bool) -> EngineSetpoint:
-        return EngineSetpoint(*ck.ecms_setpoint(self.lim.LK, self.SK, self.EX, REGIME_CODE[regime], float(obs.omega_mg2),
-                                                float(obs.omega_engine), float(wheel_nm), float(wheel_power_w)))

@@ -13,9 +13,7 @@ from typing import NamedTuple
 import numpy as np
 
 from hybrid_sim.control.limits import Limits
-from hybrid_sim.control.observation import Observation
 from hybrid_sim.control import kernel as ck
-from hybrid_sim.control.regimes import REGIME_CODE, Regime
 from hybrid_sim.control.supervisor import SupervisorParams
 from hybrid_sim.cycles import Cycle
 from hybrid_sim.cycles.interp import segment_slopes
@@ -164,39 +162,3 @@ class RuleStrategy:
             best_w.append(float(ws[int(np.argmin(fuel))]) if np.isfinite(fuel).any() else lim.max_power_omega)
         self.line_power_w = tuple(float(x) for x in powers)
         self.line_omega = tuple(float(x) for x in np.maximum.accumulate(np.array(best_w)))  # monotonic set point
-
-    def reset(self) -> None:
-        ck.rule_reset(self.SX)
-
-    # ---- charge sustaining -------------------------------------------------------------------
-    def soc_target_at(self, speed_mps: float) -> float:
-        """SOC target at this speed: the target at rest less the learnt share of the braking energy
-        of a stop from this speed at the next stop's deceleration (the last period's)."""
-        return ck.soc_target_at(self.SK, self.SX, float(speed_mps))
-
-    def learn_recovery(self, obs: Observation, wheel_power_w: float) -> None:
-        """Learn the share of the braking energy a braking brings back to the battery."""
-        ck.learn_recovery(self.SK, self.SX, float(obs.speed_mps), float(obs.soc), float(wheel_power_w))
-
-    def power_request_w(self, obs: Observation, wheel_power_w: float) -> float:
-        return ck.rule_power_request(self.lim.LK, self.SK, self.SX, float(obs.t_s), float(obs.speed_mps),
-                                     float(obs.soc), float(wheel_power_w))
-
-    def engine_wanted(self, obs: Observation, wheel_nm: float, engine_on: bool) -> bool | None:
-        return None
-
-    # ---- operating point ---------------------------------------------------------------------
-    def line_speed(self, power_w: float) -> float:
-        """Engine speed, rad/s, of the engine-alone best-efficiency line at this power (numpy.interp)."""
-        return ck.line_speed(self.lim.LK, self.SK, float(power_w))
-
-    def setpoint(self, regime: Regime, obs: Observation, wheel_nm: float, wheel_power_w: float, entered: bool) -> EngineSetpoint:
-        return EngineSetpoint(*ck.rule_setpoint(self.lim.LK, self.SK, self.SX, REGIME_CODE[regime], float(obs.omega_mg2),
-                                                float(obs.omega_engine), float(obs.soc), float(wheel_nm),
-                                                float(wheel_power_w), bool(entered)))
-
-    def operating_point(self, power_w: float, omega_ring: float, ring_nm: float) -> EngineSetpoint:
-        """The system-optimal set point for ``power_w`` at this ring speed and ring torque demand
-        (``kernel.system_speed``, kept in MG1's window and capped to what MG1 can react)."""
-        omega = ck.system_speed(self.lim.LK, self.SK, float(power_w), float(omega_ring), float(ring_nm))
-        return EngineSetpoint(*ck.capped(self.lim.LK, omega, float(power_w), float(omega_ring)))

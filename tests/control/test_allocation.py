@@ -16,6 +16,7 @@ from hybrid_sim.control.energy import EnergyParams, EngineSetpoint, RuleStrategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.regimes import REGIME_CODE, Regime
+from strategy_calls import operating_point
 
 warnings.simplefilter("ignore")
 from hybrid_sim.model import load_params  # noqa: E402
@@ -113,7 +114,7 @@ def test_power_split_steady_state_balance(plant):
     al = Allocator(p, lim, AllocationParams())
     v, wheel_nm, p_e = 20.0, 300.0, 15000.0
     w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
-    w_t, t_e = strategy(p, lim).operating_point(p_e, w4, wheel_nm / p.gear.final_ratio)
+    w_t, t_e = operating_point(strategy(p, lim), p_e, w4, wheel_nm / p.gear.final_ratio)
     obs = make_obs(p, v, w_t)                    # engine already at its target speed
     a = engine_on(al, Regime.POWER_SPLIT, obs, wheel_nm, EngineSetpoint(w_t, t_e), False, 0.0, DT)
     i = p.gear.i
@@ -131,7 +132,7 @@ def test_power_split_speed_loop_moves_engine_toward_target(plant):
     al = Allocator(p, lim, AllocationParams())
     v, p_e = 20.0, 15000.0
     w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
-    sp = strategy(p, lim).operating_point(p_e, w4, 300.0 / p.gear.final_ratio)
+    sp = operating_point(strategy(p, lim), p_e, w4, 300.0 / p.gear.final_ratio)
     w_t = sp.speed_rad_s
     slow = engine_on(al, Regime.POWER_SPLIT, make_obs(p, v, w_t - 30.0), 300.0, sp, False, 0.0, DT)
     ck.alloc_reset_loop(al.AX)
@@ -149,7 +150,7 @@ def test_power_split_mg2_holds_the_ring_against_the_engines_speed_change(plant, 
     al = Allocator(p, lim, AllocationParams())
     v, p_e = 20.0, 15000.0
     w4 = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
-    sp = strategy(p, lim).operating_point(p_e, w4, 300.0 / p.gear.final_ratio)
+    sp = operating_point(strategy(p, lim), p_e, w4, 300.0 / p.gear.final_ratio)
     w_e = sp.speed_rad_s + offset
     a = engine_on(al, Regime.POWER_SPLIT, make_obs(p, v, w_e), 300.0, sp, False, 0.0, DT)
     rate = (al.AX[ck.AX_W_REF] - w_e) / DT
@@ -292,7 +293,7 @@ def test_commands_within_limits_for_random_states(plant):
         regime = rng.choice([Regime.POWER_SPLIT, Regime.MAX_POWER, Regime.EV_LAUNCH, Regime.REGEN_BRAKING, Regime.ENGINE_START])
         wheel = rng.uniform(-4000.0, 4000.0)
         if regime is Regime.POWER_SPLIT:
-            sp = strategy(p, lim).operating_point(rng.uniform(0, 60000.0), w4, wheel / p.gear.final_ratio)
+            sp = operating_point(strategy(p, lim), rng.uniform(0, 60000.0), w4, wheel / p.gear.final_ratio)
             a = engine_on(al, regime, obs, wheel, sp, False, 0.0, DT)
         elif regime is Regime.MAX_POWER:
             a = engine_on(al, regime, obs, wheel, EngineSetpoint(*ck.max_power_point(lim.LK, w4)), False, 0.0, DT)

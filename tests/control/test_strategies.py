@@ -18,6 +18,7 @@ from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.regimes import Regime
 from hybrid_sim.control.replay import CRANK_LEAD_S, DpReplayStrategy
 from hybrid_sim.cycles import load_cycle
+from strategy_calls import dp_setpoint, engine_wanted, learn_recovery, operating_point, power_request_w, soc_target_at
 
 pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.ParameterWarning")  # plausibility notes
 from hybrid_sim.model import load_params  # noqa: E402
@@ -64,22 +65,22 @@ def test_soc_target_leaves_room_for_what_a_stop_brings_back_and_learns_the_share
     prm = EnergyParams()
     m_eq = equivalent_mass_kg(p)
     st = RuleStrategy(p, lim, prm, mass_eq_kg=m_eq, dt_s=DT)
-    assert st.soc_target_at(0.0) == pytest.approx(0.60)
+    assert soc_target_at(st, 0.0) == pytest.approx(0.60)
     v = 20.0
     j_per_soc = p.battery.capacity_c * p.battery.ocv_v(0.60)
     w20 = braking_energy_j(p, m_eq, v, prm.stop_deceleration_mps2)
     assert 0.0 < w20 < 0.5 * m_eq * v * v  # the road takes part of the kinetic energy
-    assert st.soc_target_at(v) == pytest.approx(0.60 - prm.braking_recovery_fraction * w20 / j_per_soc)
+    assert soc_target_at(st, v) == pytest.approx(0.60 - prm.braking_recovery_fraction * w20 / j_per_soc)
     # the drop grows less than v² at speed: aerodynamic drag takes a larger share of a faster stop
     w35 = braking_energy_j(p, m_eq, 35.0, prm.stop_deceleration_mps2)
-    assert (0.60 - st.soc_target_at(35.0)) / (0.60 - st.soc_target_at(v)) == pytest.approx(w35 / w20)
+    assert (0.60 - soc_target_at(st, 35.0)) / (0.60 - soc_target_at(st, v)) == pytest.approx(w35 / w20)
     assert w35 / w20 < (35.0 / v) ** 2
     # a braking from 20 m/s to 5 m/s that gave back 0.03 SOC: the share moves toward what it measured
     measured = 0.03 * j_per_soc / (w20 - braking_energy_j(p, m_eq, 5.0, prm.stop_deceleration_mps2))
-    st.learn_recovery(obs_at(p, v, soc=0.55), 1000.0)
-    st.learn_recovery(obs_at(p, 19.0, soc=0.55), -20000.0)
-    st.learn_recovery(obs_at(p, 5.0, soc=0.58), -5000.0)
-    st.learn_recovery(obs_at(p, 5.0, soc=0.58), 1000.0)
+    learn_recovery(st, obs_at(p, v, soc=0.55), 1000.0)
+    learn_recovery(st, obs_at(p, 19.0, soc=0.55), -20000.0)
+    learn_recovery(st, obs_at(p, 5.0, soc=0.58), -5000.0)
+    learn_recovery(st, obs_at(p, 5.0, soc=0.58), 1000.0)
     want = prm.braking_recovery_fraction + prm.recovery_learning_rate * (measured - prm.braking_recovery_fraction)
     assert st.SX[ck.SX_RECOVERY] == pytest.approx(want, rel=1e-6)
 
@@ -107,15 +108,15 @@ def test_soc_target_leaves_room_for_the_traces_next_stop_at_its_own_deceleration
     j_per_soc = p.battery.capacity_c * p.battery.ocv_v(0.60)
     expected = {10.0: decels[0], 120.0: decels[1], 190.0: prm.stop_deceleration_mps2}
     for t_s, decel in expected.items():
-        st.power_request_w(obs_at(p, v0, soc=0.6, t_s=t_s), 1000.0)
+        power_request_w(st, obs_at(p, v0, soc=0.6, t_s=t_s), 1000.0)
         want = 0.60 - prm.braking_recovery_fraction * braking_energy_j(p, m_eq, v0, decel) / j_per_soc
-        assert st.soc_target_at(v0) == pytest.approx(want, rel=1e-9), t_s
+        assert soc_target_at(st, v0) == pytest.approx(want, rel=1e-9), t_s
     # a later, harder stop leaves more room: the road takes less of its kinetic energy
     assert braking_energy_j(p, m_eq, v0, 1.5) > braking_energy_j(p, m_eq, v0, 0.8)
     # without the preview the assumed deceleration holds everywhere
     off = RuleStrategy(p, lim, replace(prm, stop_preview=False), mass_eq_kg=m_eq, dt_s=DT, cycle=cycle)
-    off.power_request_w(obs_at(p, v0, soc=0.6, t_s=10.0), 1000.0)
-    assert off.soc_target_at(v0) == pytest.approx(
+    power_request_w(off, obs_at(p, v0, soc=0.6, t_s=10.0), 1000.0)
+    assert soc_target_at(off, v0) == pytest.approx(
         0.60 - prm.braking_recovery_fraction * braking_energy_j(p, m_eq, v0, prm.stop_deceleration_mps2) / j_per_soc)
 
 
@@ -131,11 +132,11 @@ def test_ecms_without_a_plan_shares_the_rule_strategys_soc_target_with_its_stop_
     for t_s in (0.0, 20.0, 100.0, 180.0, 400.0, 800.0, 1360.0, 1369.0):
         v = cycle.speed_at(t_s)
         o = obs_at(p, v, soc=0.6, t_s=t_s)
-        rule.power_request_w(o, 0.0)
-        ecms.engine_wanted(o, 0.0, False)
+        power_request_w(rule, o, 0.0)
+        engine_wanted(ecms, o, 0.0, False)
         assert ecms.SX[ck.SX_STOP_DECEL] == rule.SX[ck.SX_STOP_DECEL], t_s
-        assert ecms.soc_target_at(20.0) == rule.soc_target_at(20.0)
-        assert ck.ecms_soc_target(ecms.SK, ecms.SX, ecms.EK, t_s, 20.0) == rule.soc_target_at(20.0)
+        assert soc_target_at(ecms, 20.0) == soc_target_at(rule, 20.0)
+        assert ck.ecms_soc_target(ecms.SK, ecms.SX, ecms.EK, t_s, 20.0) == soc_target_at(rule, 20.0)
         decels.add(float(ecms.SX[ck.SX_STOP_DECEL]))
     assert len(decels) > 3  # the stops differ, and the target follows them
 
@@ -176,13 +177,13 @@ def test_soc_controller_integrates_the_error_and_does_not_wind_up(plant):
     assert charge_w(st, 0.59) == pytest.approx(prm.soc_gain_w * 0.01)  # proportional at first
     wheel = 0.0
     for _ in range(100):  # 1 s at 0.01 below the target, car at rest
-        st.power_request_w(obs_at(p, 0.0, soc=0.59), wheel)
+        power_request_w(st, obs_at(p, 0.0, soc=0.59), wheel)
     assert charge_w(st, 0.59) == pytest.approx(prm.soc_gain_w * 0.01 * (1.0 + 1.0 / prm.soc_integral_time_s), rel=1e-6)
     for _ in range(200000):  # far longer than the limit needs: the integral is held at the limit
-        st.power_request_w(obs_at(p, 0.0, soc=0.50), wheel)
+        power_request_w(st, obs_at(p, 0.0, soc=0.50), wheel)
     assert charge_w(st, 0.60) == pytest.approx(prm.charge_power_max_w)
     for _ in range(100):  # back at the target: the integral was held at the limit, not beyond it,
-        st.power_request_w(obs_at(p, 0.0, soc=0.60), wheel)  # so an error the other way acts at once
+        power_request_w(st, obs_at(p, 0.0, soc=0.60), wheel)  # so an error the other way acts at once
     assert charge_w(st, 0.60) == pytest.approx(prm.charge_power_max_w)
     assert charge_w(st, 0.61) == pytest.approx(prm.charge_power_max_w - prm.soc_gain_w * 0.01, rel=1e-3)
 
@@ -202,12 +203,12 @@ def test_the_supervisors_request_starts_at_the_start_power_at_the_target_and_at_
     for soc, term in ((0.60, 0.0), (0.55, 0.5 * sv.engine_start_power_w), (sv.soc_start, min(cap, sv.engine_start_power_w)),
                       (0.65, -0.5 * sv.engine_start_power_w), (0.40, cap), (0.80, -cap)):
         st = RuleStrategy(p, lim, prm, mass_eq_kg=equivalent_mass_kg(p), dt_s=DT, supervisor=sv)
-        assert st.power_request_w(obs_at(p, 0.0, soc=soc), wheel) == pytest.approx(drive + term), soc
+        assert power_request_w(st, obs_at(p, 0.0, soc=soc), wheel) == pytest.approx(drive + term), soc
         assert st.SX[ck.SX_REQUEST] == pytest.approx(drive + charge_w(st, soc), rel=1e-12)
     # another supervisor's thresholds are read: half the start power, half the term
     half = replace(sv, engine_start_power_w=0.5 * sv.engine_start_power_w)
     st = RuleStrategy(p, lim, prm, mass_eq_kg=equivalent_mass_kg(p), dt_s=DT, supervisor=half)
-    assert st.power_request_w(obs_at(p, 0.0, soc=0.55), wheel) == pytest.approx(drive + 0.25 * sv.engine_start_power_w)
+    assert power_request_w(st, obs_at(p, 0.0, soc=0.55), wheel) == pytest.approx(drive + 0.25 * sv.engine_start_power_w)
 
 
 def test_system_speed_is_never_worse_than_the_engine_alone_line(plant):
@@ -217,9 +218,9 @@ def test_system_speed_is_never_worse_than_the_engine_alone_line(plant):
     for v, power in ((8.0, 8000.0), (20.0, 15000.0), (30.0, 20000.0), (36.0, 25000.0)):
         w_r = v / p.vehicle.wheel_radius_m * p.gear.final_ratio
         ring = (p.vehicle.road_load_n(v) * p.vehicle.wheel_radius_m) / p.gear.final_ratio
-        sp = st.operating_point(power, w_r, ring)
+        sp = operating_point(st, power, w_r, ring)
         lo, hi = ck.engine_speed_window(lim.LK, w_r)
-        w_line = min(max(st.line_speed(power), lo), hi)
+        w_line = min(max(ck.line_speed(lim.LK, st.SK, power), lo), hi)
         c_sys = ck.system_cost(lim.LK, prm.equivalence_factor, sp.speed_rad_s, sp.torque_nm, w_r, ring)
         c_line = ck.system_cost(lim.LK, prm.equivalence_factor, w_line, power / w_line, w_r, ring)
         assert c_sys <= c_line + 1e-9
@@ -246,23 +247,23 @@ def test_ecms_equivalence_factor_is_proportional_integral_on_the_soc_error(plant
     st = EcmsStrategy(p, lim, prm, mass_eq_kg=equivalent_mass_kg(p), dt_s=DT)
     v, soc = 0.0, 0.58
     o = obs_at(p, v, soc=soc)
-    e = st.soc_target_at(v) - soc
+    e = soc_target_at(st, v) - soc
     assert e == pytest.approx(0.02)
     assert equivalence_factor(st, o) == pytest.approx(prm.equivalence_factor * (1.0 + prm.ecms_soc_gain * e))
     for k in range(1, 4):
-        st.power_request_w(o, 0.0)
+        power_request_w(st, o, 0.0)
         assert st.EX[ck.EX_INTEGRAL] == pytest.approx(k * e * DT, rel=1e-12)
     i_share = st.EX[ck.EX_INTEGRAL] / prm.ecms_soc_integral_time_s
     assert equivalence_factor(st, o) == pytest.approx(prm.equivalence_factor * (1.0 + prm.ecms_soc_gain * (e + i_share)))
     bound = prm.ecms_soc_integral_cap * prm.ecms_soc_integral_time_s
     st.EX[ck.EX_INTEGRAL] = bound - 1e-6
-    st.power_request_w(o, 0.0)
+    power_request_w(st, o, 0.0)
     assert st.EX[ck.EX_INTEGRAL] == bound
-    st.power_request_w(obs_at(p, v, soc=0.9), 0.0)  # above the target: the integral comes back down
+    power_request_w(st, obs_at(p, v, soc=0.9), 0.0)  # above the target: the integral comes back down
     assert st.EX[ck.EX_INTEGRAL] == pytest.approx(bound - 0.3 * DT)
     plain = EcmsStrategy(p, lim, EnergyParams(strategy="ecms", ecms_soc_integral_time_s=0.0), mass_eq_kg=equivalent_mass_kg(p),
                          dt_s=DT)
-    plain.power_request_w(o, 0.0)
+    power_request_w(plain, o, 0.0)
     assert plain.EX[ck.EX_INTEGRAL] == 0.0
     assert equivalence_factor(plain, o) == pytest.approx(prm.equivalence_factor * (1.0 + prm.ecms_soc_gain * e))
 
@@ -274,11 +275,11 @@ def test_dp_replay_follows_the_trajectory_with_the_crank_lead(plant):
     traj = {"t_s": t, "engine_on": on.astype(float), "engine_speed_rad_s": np.where(on, 200.0, 0.0),
             "engine_torque_nm": np.where(on, 60.0, 0.0), "soc": np.full(t.size, 0.6)}
     st = DpReplayStrategy(p, lim, EnergyParams(strategy="dp"), traj, mass_eq_kg=equivalent_mass_kg(p), dt_s=DT)
-    assert not st.engine_wanted(obs_at(p, 10.0, t_s=4.0), 100.0, False)
-    assert st.engine_wanted(obs_at(p, 10.0, t_s=5.0 - CRANK_LEAD_S + 0.01), 100.0, False)
-    assert st.engine_wanted(obs_at(p, 10.0, 200.0, t_s=7.5), 100.0, True)
-    assert not st.engine_wanted(obs_at(p, 10.0, 200.0, t_s=8.2), 100.0, True)
-    sp = st.setpoint(Regime.POWER_SPLIT, obs_at(p, 10.0, 200.0, t_s=6.0), 100.0, 1000.0, False)
+    assert not engine_wanted(st, obs_at(p, 10.0, t_s=4.0), 100.0, False)
+    assert engine_wanted(st, obs_at(p, 10.0, t_s=5.0 - CRANK_LEAD_S + 0.01), 100.0, False)
+    assert engine_wanted(st, obs_at(p, 10.0, 200.0, t_s=7.5), 100.0, True)
+    assert not engine_wanted(st, obs_at(p, 10.0, 200.0, t_s=8.2), 100.0, True)
+    sp = dp_setpoint(st, Regime.POWER_SPLIT, obs_at(p, 10.0, 200.0, t_s=6.0), 100.0)
     assert sp.speed_rad_s == pytest.approx(200.0) and sp.torque_nm == pytest.approx(60.0)  # SOC on the reference
 
 
@@ -327,8 +328,8 @@ def test_ecms_starts_the_engine_only_where_the_start_pays_for_itself(plant):
     for keep, start, off_wants, on_wants in ((-0.5 * m, -2 * m, False, True), (-1.5 * m, 0.5 * m, False, False),
                                              (2 * m, 1.5 * m, True, True)):
         st.EX[ck.EX_AGE], st.EX[ck.EX_MARGIN], st.EX[ck.EX_START_MARGIN] = -1e9, keep, start  # not refreshed
-        assert st.engine_wanted(o, 0.0, False) is off_wants
-        assert st.engine_wanted(o, 0.0, True) is on_wants
+        assert engine_wanted(st, o, 0.0, False) is off_wants
+        assert engine_wanted(st, o, 0.0, True) is on_wants
 
 
 def test_ecms_wants_the_engine_for_a_demand_beyond_the_battery_alone(plant):
