@@ -475,13 +475,8 @@ class BagWriter:
         for entry, count in zip(entries, np.bincount(topic_index, minlength=len(entries)).tolist()):
             entry.info.message_count += count
         md = self.metadata
-        first, last = int(log[0]), int(log[-1])
-        if md.message_count and first >= md.starting_time_ns:
-            md.duration_ns = max(md.duration_ns, first - md.starting_time_ns)
-            md.message_count += 1
-        else:
-            md.observe(first)
-        md.duration_ns = max(md.duration_ns, last - md.starting_time_ns)
+        md.observe(int(log[0]))  # the log times do not decrease: the others only extend the duration
+        md.duration_ns = max(md.duration_ns, int(log[-1]) - md.starting_time_ns)
         md.message_count += n - 1
 
     def _append_all(self, messages: Sequence[tuple[str, bytes, int, int | None]], sequence: int) -> None:

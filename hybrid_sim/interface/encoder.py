@@ -145,22 +145,22 @@ def _filled(template: bytes, stamp: tuple[int, Any], stamp_ns: int, *fields: tup
     return bytes(buf)
 
 
-def _joint_values_template(names: tuple[str, ...], field: int) -> tuple[bytes, tuple[int, Any], tuple[int, Any]]:
-    """sensor_msgs/JointState with these names and one array of values: position (``field`` 0),
-    velocity (1) or effort (2), the others empty. Returns (template, stamp slot, values slot)."""
+def _joint_state_template(names: tuple[str, ...], filled: tuple[int, ...]
+                          ) -> tuple[bytes, tuple[int, Any], list[tuple[int, Any]]]:
+    """sensor_msgs/JointState with these names; of position, velocity and effort (0, 1, 2), those in
+    ``filled`` hold a value per name, the others are empty. Returns (template, stamp slot, the
+    filled arrays' slots)."""
     t = _Template()
     stamp = t.header(POWERTRAIN_FRAME)
     t.pack("I", 4, len(names))
     for name in names:
         t.string(name)
-    values: tuple[int, Any] = (0, None)
+    slots = []
     for k in range(3):
-        if k == field:
-            t.pack("I", 4, len(names))
-            values = t.slot(f"{len(names)}d", 8)
-        else:
-            t.pack("I", 4, 0)
-    return t.done(), stamp, values
+        t.pack("I", 4, len(names) if k in filled else 0)
+        if k in filled:
+            slots.append(t.slot(f"{len(names)}d", 8))
+    return t.done(), stamp, slots
 
 
 def _string(data: bytes) -> bytes:
@@ -195,19 +195,7 @@ class Encoder:
         t = _Template()
         self._clock_stamp = t.slot("iI", 4)
         self._clock = t.done()
-        # sensor_msgs/JointState
-        t = _Template()
-        self._js_stamp = t.header(POWERTRAIN_FRAME)
-        names = topics.JOINT_NAMES
-        n = len(names)
-        t.pack("I", 4, n)
-        for name in names:
-            t.string(name)
-        self._js_arrays = []
-        for _ in range(3):  # position, velocity, effort
-            t.pack("I", 4, n)
-            self._js_arrays.append(t.slot(f"{n}d", 8))
-        self._js = t.done()
+        self._js, self._js_stamp, self._js_arrays = _joint_state_template(topics.JOINT_NAMES, (0, 1, 2))
         # sensor_msgs/BatteryState
         t = _Template()
         self._bat_stamp = t.header(BATTERY_FRAME)
@@ -248,9 +236,9 @@ class Encoder:
         self._keys = _Memo(lambda key: _padded_string(key.encode()))  # KeyValue.key -> CDR string
         self._key_texts = _Memo(_ascii_key_text)  # the same as latin-1 text (ASCII keys)
         # ledger entry names -> (template, stamp slot, values slot): JointState, position = the energies
-        self._ledgers = _Memo(lambda names: _joint_values_template(names, 0))
+        self._ledgers = _Memo(lambda names: _joint_state_template(names, (0,)))
         # sensor_msgs/JointState on torque_cmd: the command names, their efforts
-        self._cmd, self._cmd_stamp, self._cmd_effort = _joint_values_template(topics.COMMAND_NAMES, 2)
+        self._cmd, self._cmd_stamp, (self._cmd_effort,) = _joint_state_template(topics.COMMAND_NAMES, (2,))
         # geometry_msgs/TwistStamped: twist.linear.x = target speed
         t = _Template()
         self._target_stamp = t.header(POWERTRAIN_FRAME)
@@ -282,7 +270,7 @@ class Encoder:
 
     def ledger(self, state: Any, stamp_ns: int) -> bytes:
         names, values = ledger_arrays(state)
-        template, stamp, values_slot = self._ledgers[tuple(names)]
+        template, stamp, (values_slot,) = self._ledgers[tuple(names)]
         return _filled(template, stamp, stamp_ns, (values_slot, values))
 
     def fuel(self, state: Any, stamp_ns: int) -> bytes:
@@ -353,7 +341,7 @@ class Encoder:
     def ledger_rows(self, names: Sequence[str], stamps_ns: Any, values: Any) -> np.ndarray:
         """``names``: the ledger's entries (:func:`ledger_arrays`), the same in every message;
         ``values``: ``(n, len(names))``."""
-        template, stamp, values_slot = self._ledgers[tuple(names)]
+        template, stamp, (values_slot,) = self._ledgers[tuple(names)]
         return _stamped_rows(template, stamp, stamps_ns, (values_slot, (values,)))
 
     def torque_efforts_rows(self, stamps_ns: Any, efforts: Any) -> np.ndarray:
