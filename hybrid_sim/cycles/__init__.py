@@ -14,13 +14,6 @@ Any other name is read as a CSV path with columns ``time_s,speed_mps``.
 
 from __future__ import annotations
 
-from hybrid_sim.cycles.cycle import (
-    CYCLE_NAMES,
-    SCENARIO_NAMES,
-    Cycle,
-    CycleError,
-    load_cycle,
-    scenario,
-)
+from hybrid_sim.cycles.cycle import CYCLE_NAMES, SCENARIO_NAMES, Cycle, CycleError, load_cycle
 
-__all__ = ["CYCLE_NAMES", "SCENARIO_NAMES", "Cycle", "CycleError", "load_cycle", "scenario"]
+__all__ = ["CYCLE_NAMES", "SCENARIO_NAMES", "Cycle", "CycleError", "load_cycle"]

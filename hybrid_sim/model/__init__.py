@@ -8,46 +8,23 @@ Pure Python + numpy; imports without rclpy.
 >>> s = pt.step(Command(engine_nm=0.0, mg1_nm=0.0, mg2_nm=150.0))
 """
 
-from .components import Battery, ElectricMachine, Engine, GearSet, Vehicle
+from .components import GearSet
 from .errors import CommandError, ModelError, ParameterError
-from .params import (
-    DEFAULT_VEHICLE,
-    SHIPPED_VEHICLES,
-    Locks,
-    MassMatrix,
-    ParameterWarning,
-    Params,
-    acceleration_test_params,
-    apply_overrides,
-    load_params,
-    params_from_mapping,
-    params_to_mapping,
-)
+from .params import ParameterWarning, acceleration_test_params, load_params, params_from_mapping
 from .powertrain import LEDGER_KEYS, Command, Powertrain, State, ledger_residual_rel
 
 __all__ = [
-    "Battery",
     "Command",
     "CommandError",
-    "DEFAULT_VEHICLE",
-    "ElectricMachine",
-    "Engine",
     "GearSet",
     "LEDGER_KEYS",
-    "Locks",
-    "MassMatrix",
     "ModelError",
     "ParameterError",
     "ParameterWarning",
-    "acceleration_test_params",
-    "apply_overrides",
-    "Params",
     "Powertrain",
-    "SHIPPED_VEHICLES",
     "State",
-    "Vehicle",
+    "acceleration_test_params",
     "ledger_residual_rel",
     "load_params",
     "params_from_mapping",
-    "params_to_mapping",
 ]

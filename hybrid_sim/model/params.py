@@ -12,7 +12,7 @@ import contextlib
 import math
 import warnings
 from collections.abc import Iterator
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -433,12 +433,3 @@ def mass_matrix(gear: GearSet, engine: Engine, mg1: ElectricMachine, mg2: Electr
     b = -j2 * i24 * (1.0 - i24) + j3 * i * (1.0 + i)
     c = j2 * i24**2 + j3 * i**2 + j4 + vehicle.mass_kg * r * r / it**2 + wheels / it**2
     return MassMatrix(a=a, b=b, c=c)
-
-
-def params_to_mapping(params: Params) -> dict[str, dict[str, Any]]:
-    """Plain values of a parameter set by section (for reports and for writing YAML back)."""
-    out: dict[str, dict[str, Any]] = {}
-    for section in SCHEMA:
-        obj = getattr(params, section)
-        out[section] = {f.name: getattr(obj, f.name) for f in fields(obj)}
-    return out

@@ -247,8 +247,7 @@ class Powertrain:
         o = kernel.OUT_SPEED_RATIO
         out[o] = out[o + 1] = out[o + 2] = 0.0
         bits = kernel.overspeed(self._P, y, out)
-        self._state = self._make_state(Command(0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0), (), mask, (out[4], out[5], out[6]),
-                                       bits)
+        self._state = self._make_state((0.0, 0.0, 0.0, 0.0), mask << 8 | bits, out[4:7], out[o:o + 3])
         return self._state
 
     @property
@@ -292,10 +291,9 @@ class Powertrain:
         (here, or in the compiled closed loop of ``hybrid_sim.sim.compiled``), ``command`` held in the
         last of them and ``bits`` its answer."""
         self._steps += steps
-        out = self._out
-        clamped = tuple(name for name, bit in CLAMP_NAMES if bits & bit)
-        self._state = self._make_state(command, (out[0], out[1], out[2], out[3]), clamped, bits >> 8,
-                                       (out[4], out[5], out[6]), bits & 0xFF)
+        out, o = self._out, kernel.OUT_SPEED_RATIO
+        self._state = self._make_state((out[0], out[1], out[2], out[3]), bits, (out[4], out[5], out[6]),
+                                       (out[o], out[o + 1], out[o + 2]))
         return self._state
 
     def recorded_state(self, snapshot, steps: int) -> State:
@@ -305,11 +303,8 @@ class Powertrain:
         periods of the compiled closed loop, for a bag. This object is not changed."""
         values = snapshot.tolist()
         n = kernel.N_Y
-        out = values[n:n + 7] + [0.0] * (kernel.OUT_SPEED_RATIO - 7) + values[n + 7:n + 10]
-        bits = int(values[n + 12])
-        clamped = tuple(name for name, bit in CLAMP_NAMES if bits & bit)
-        return self._make_state(None, out[0:4], clamped, bits >> 8, out[4:7], bits & 0xFF,
-                                buffers=(values[:n], out, values[n + 10] != 0.0, int(values[n + 11]), steps))
+        return self._make_state(values[n:n + 4], int(values[n + 12]), values[n + 4:n + 7], values[n + 7:n + 10],
+                                buffers=(values[:n], values[n + 10] != 0.0, int(values[n + 11]), steps))
 
     @staticmethod
     def _check_command(c: Command) -> None:
@@ -347,34 +342,19 @@ class Powertrain:
                               zip(w1[dragging].tolist(), snaps[dragging, n + 11].astype(np.int64).tolist())], dtype=np.int64)
             engine_nm[dragging] = -signs * p.engine.friction_torque_nm(w1[dragging])
         fuel_rate = np.where(fuelled, p.engine.fuel_rate_g_per_s(w1, engine_nm), 0.0)
-        fields = self._derived({}, values, engine_nm, applied[1], applied[2], fuel_rate)
-        fields.update(
-            t_s=np.asarray(steps) * self.dt_s,
-            steps=np.asarray(steps),
-            brake_nm=applied[3],
-            engine_fuelled=fuelled,
-            engine_held=stuck_mask & 1 != 0,
-            mg1_locked=stuck_mask & 2 != 0,
-            wheel_held=stuck_mask & 4 != 0,
-            engine_hold_reaction_nm=reactions[0],
-            mg1_lock_reaction_nm=reactions[1],
-            brake_reaction_nm=reactions[2],
-            engine_overspeed=overspeed_bits & kernel.OVERSPEED_ENGINE != 0,
-            mg1_overspeed=overspeed_bits & kernel.OVERSPEED_MG1 != 0,
-            mg2_overspeed=overspeed_bits & kernel.OVERSPEED_MG2 != 0,
-            engine_speed_ratio_peak=ratios[0],
-            mg1_speed_ratio_peak=ratios[1],
-            mg2_speed_ratio_peak=ratios[2],
-        )
-        return fields
+        return self._derived({}, values, (engine_nm, applied[1], applied[2], applied[3]), fuel_rate, fuelled,
+                             stuck_mask, reactions, ratios, overspeed_bits, np.asarray(steps))
 
-    def _derived(self, fields: dict, values, engine_nm, mg1_nm, mg2_nm, fuel_rate) -> dict:
-        """The State's fields that follow from Y[0] (``values``: θ1, θ4, ω1, ω4, SOC, the accumulators)
-        and the applied torques: kinematics (eq. 4–6), machine electric powers (loss maps), battery
-        current and voltage, odometer, fuel and the energy ledger. Floats or arrays alike: one
-        arithmetic for the State of a period (:meth:`_make_state`) and for many (:meth:`recorded_fields`).
-        Written into ``fields`` (returned)."""
+    def _derived(self, fields: dict, values, applied, fuel_rate, fuelled, stuck_mask, reactions, ratios, overspeed_bits,
+                 steps) -> dict:
+        """The State's fields (all but ``clamped``) from Y[0] (``values``: θ1, θ4, ω1, ω4, SOC, the
+        accumulators), the applied torques (engine, MG1, MG2, brake N·m), the fuel rate, the stuck
+        mask, the reactions, the peak speed ratios, the overspeed bits and the step count: kinematics
+        (eq. 4–6), machine electric powers (loss maps), battery current and voltage, odometer, fuel
+        and the energy ledger. Floats or arrays alike: one arithmetic for the State of a period
+        (:meth:`_make_state`) and for many (:meth:`recorded_fields`). Written into ``fields`` (returned)."""
         p = self.params
+        engine_nm, mg1_nm, mg2_nm, brake_nm = applied
         i, i24, k, it, r = self._i, self._i24, self._k, self._it, self._r
         th1, th4, w1, w4, soc = values[:5]
         (fuel_chemical, engine_shaft, mg1_shaft, mg1_electric, mg2_shaft, mg2_electric, battery_chemical,
@@ -444,46 +424,47 @@ class Powertrain:
             mg1_electric_w=pe1,
             mg2_electric_w=pe2,
             ledger=ledger,
+            t_s=steps * self.dt_s,
+            steps=steps,
+            brake_nm=brake_nm,
+            engine_fuelled=fuelled,
+            engine_held=stuck_mask & 1 != 0,
+            mg1_locked=stuck_mask & 2 != 0,
+            wheel_held=stuck_mask & 4 != 0,
+            engine_hold_reaction_nm=reactions[0],
+            mg1_lock_reaction_nm=reactions[1],
+            brake_reaction_nm=reactions[2],
+            engine_overspeed=overspeed_bits & kernel.OVERSPEED_ENGINE != 0,
+            mg1_overspeed=overspeed_bits & kernel.OVERSPEED_MG1 != 0,
+            mg2_overspeed=overspeed_bits & kernel.OVERSPEED_MG2 != 0,
+            engine_speed_ratio_peak=ratios[0],
+            mg1_speed_ratio_peak=ratios[1],
+            mg2_speed_ratio_peak=ratios[2],
         )
         return fields
 
-    def _make_state(self, command, applied, clamped, stuck_mask, reactions, overspeed_bits, buffers=None) -> State:
-        """The State after a step from the kernel's buffers (Python floats only), or from
-        ``buffers`` = (Y[0] values, out, fuelled, dirs[0], steps) recorded then.
+    def _make_state(self, applied, bits, reactions, ratios, buffers=None) -> State:
+        """The State after a step: the applied torques, ``bits`` (clamp and overspeed bits | stuck mask
+        << 8, as ``kernel.advance`` answers), reactions and peak speed ratios, with the state in the
+        kernel's buffers, or in ``buffers`` = (Y[0] values, fuelled, dirs[0], steps) recorded then.
 
         Built once per ``advance`` call, so it is written for speed: plain locals, the fields of
         :meth:`_derived`, and the frozen dataclass filled through its ``__dict__`` (it has no
         ``__post_init__``; every field is set here)."""
         p = self.params
         if buffers is None:
-            out, fuelled, direction, steps = self._out, bool(self._flags[0]), int(self._dirs[0]), self._steps
+            fuelled, direction, steps = bool(self._flags[0]), int(self._dirs[0]), self._steps
             values = self._Y[0].tolist() if self._jit else list(self._Y[0])
         else:
-            values, out, fuelled, direction, steps = buffers
+            values, fuelled, direction, steps = buffers
+        stuck_mask = bits >> 8
         w1 = values[2]
         engine_nm, mg1_nm, mg2_nm, brake_nm = (float(v) for v in applied)
         if not fuelled:  # the friction drag of the unfuelled engine (0 while it is held)
             engine_nm = 0.0 if stuck_mask & 1 else float(-kernel.direction(w1, direction) * p.engine.friction_torque_nm(w1))
         fuel_rate = p.engine.fuel_rate_g_per_s(w1, engine_nm) if fuelled else 0.0
         state = object.__new__(State)
-        fields = self._derived(state.__dict__, values, engine_nm, mg1_nm, mg2_nm, fuel_rate)
-        fields.update(
-            t_s=steps * self.dt_s,
-            steps=steps,
-            brake_nm=brake_nm,
-            engine_fuelled=fuelled,
-            engine_held=bool(stuck_mask & 1),
-            mg1_locked=bool(stuck_mask & 2),
-            wheel_held=bool(stuck_mask & 4),
-            engine_hold_reaction_nm=float(reactions[0]),
-            mg1_lock_reaction_nm=float(reactions[1]),
-            brake_reaction_nm=float(reactions[2]),
-            clamped=clamped,
-            engine_overspeed=bool(overspeed_bits & kernel.OVERSPEED_ENGINE),
-            mg1_overspeed=bool(overspeed_bits & kernel.OVERSPEED_MG1),
-            mg2_overspeed=bool(overspeed_bits & kernel.OVERSPEED_MG2),
-            engine_speed_ratio_peak=float(out[kernel.OUT_SPEED_RATIO]),
-            mg1_speed_ratio_peak=float(out[kernel.OUT_SPEED_RATIO + 1]),
-            mg2_speed_ratio_peak=float(out[kernel.OUT_SPEED_RATIO + 2]),
-        )
+        self._derived(state.__dict__, values, (engine_nm, mg1_nm, mg2_nm, brake_nm), fuel_rate, fuelled, stuck_mask,
+                      tuple(map(float, reactions)), tuple(map(float, ratios)), bits & 0xFF, steps)
+        state.__dict__["clamped"] = tuple(name for name, bit in CLAMP_NAMES if bits & bit)
         return state

@@ -6,10 +6,8 @@ on Dask distributed, one table row per point (Parquet and CSV) and a plot. ROS-f
 >>> outcome = run_sweep(load_spec("examples/sweep.yaml"), "/tmp/sweep")   # doctest: +SKIP
 """
 
-from hybrid_sim.sweep.point import figures, run_point
-from hybrid_sim.sweep.runner import SweepOutcome, run_sweep
-from hybrid_sim.sweep.spec import PlotSpec, Point, SpecError, SweepSpec, load_spec, parse_spec
+from hybrid_sim.sweep.runner import run_sweep
+from hybrid_sim.sweep.spec import load_spec, parse_spec
 from hybrid_sim.sweep.table import read_table
 
-__all__ = ["PlotSpec", "Point", "SpecError", "SweepOutcome", "SweepSpec", "figures", "load_spec", "parse_spec",
-           "read_table", "run_point", "run_sweep"]
+__all__ = ["load_spec", "parse_spec", "read_table", "run_sweep"]
