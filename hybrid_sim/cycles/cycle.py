@@ -209,23 +209,18 @@ def scenario(name: str) -> Cycle:
       level road (the car's speed governor caps it at its published top speed), then a 2 m/s² stop.
       Gives the 0–60 mph, 0–100 km/h and top-speed figures.
     """
-    v100, v120 = 100.0 * KMH, 120.0 * KMH
-    if name == "accel_0_100":
-        pts = [(0, 0), (2, 0), (2.01, v100), (27, v100), (27 + v100 / 2.0, 0), (34 + v100 / 2.0, 0)]
-        full = True
-    elif name == "cruise_120":
-        t1 = 2 + v120 / 1.2
-        pts = [(0, 0), (2, 0), (t1, v120), (t1 + 60, v120), (t1 + 60 + v120 / 2.0, 0), (t1 + 63 + v120 / 2.0, 0)]
-        full = False
-    elif name == "wot":
-        v_wot = 250.0 * KMH
-        pts = [(0, 0), (2, 0), (2.01, v_wot), (122, v_wot), (122 + v_wot / 2.0, 0), (125 + v_wot / 2.0, 0)]
-        full = True
-    elif name == "reverse":
-        pts = [(0, 0), (2, 0), (5, -2.5), (11, -2.5), (14, 0), (17, 0)]
-        full = False
-    else:
+    v100, v120, v_wot = 100.0 * KMH, 120.0 * KMH, 250.0 * KMH
+    t1 = 2 + v120 / 1.2
+    shapes = {  # name: (time s, speed m/s) points, full demand
+        "accel_0_100": ([(0, 0), (2, 0), (2.01, v100), (27, v100), (27 + v100 / 2.0, 0), (34 + v100 / 2.0, 0)], True),
+        "cruise_120": ([(0, 0), (2, 0), (t1, v120), (t1 + 60, v120), (t1 + 60 + v120 / 2.0, 0), (t1 + 63 + v120 / 2.0, 0)],
+                       False),
+        "wot": ([(0, 0), (2, 0), (2.01, v_wot), (122, v_wot), (122 + v_wot / 2.0, 0), (125 + v_wot / 2.0, 0)], True),
+        "reverse": ([(0, 0), (2, 0), (5, -2.5), (11, -2.5), (14, 0), (17, 0)], False),
+    }
+    if name not in shapes:
         raise CycleError(f"unknown scenario {name!r} (known: {', '.join(SCENARIO_NAMES)})")
+    pts, full = shapes[name]
     t, v = zip(*pts)
     return Cycle(name, np.array(t, float), np.array(v, float), full_demand=full)
 

@@ -1,10 +1,6 @@
-"""Scalar piecewise-linear interpolation with exactly the arithmetic of ``numpy.interp``.
-
-``numpy.interp`` costs a few microseconds per scalar call (argument conversion, array result);
-the controller interpolates several times per control period. ``interp_scalar`` gives the same
-float for the same inputs (same segment search, same operations in the same order, same special
-cases: held end values, a sample hit exactly returns the sample, NaN in gives NaN out), on tables
-kept as Python tuples.
+"""Scalar piecewise-linear interpolation with exactly the arithmetic of ``numpy.interp`` (the same
+segment search, operations and special cases), on tables kept as Python tuples: ``numpy.interp``'s
+per-call cost is larger than the lookup, and the controller interpolates several times per period.
 """
 
 from __future__ import annotations

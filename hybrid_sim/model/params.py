@@ -1,18 +1,16 @@
-"""Vehicle parameter sets: loading from YAML and validating once, with errors naming the parameter.
-
-A parameter file has sections ``gear``, ``engine``, ``mg1``, ``mg2``, ``battery``, ``vehicle``,
-``locks``; every leaf is ``{value, unit, source}``. The unit must be the one the schema expects
-(a guard against a value entered in rpm or kW), and the source says where the value comes from or
-that it is assumed. Two sets ship in the package: ``prius_gen2`` (default) and ``prius_gen4``.
+"""Vehicle parameter sets (docs/model.md, "Parameter sets"): loaded from YAML and validated once
+against the schema below (every leaf ``{value, unit, source}``, the unit the schema's), with errors
+naming the parameter.
 """
 
 from __future__ import annotations
 
 import contextlib
+import copy
 import math
 import warnings
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -200,8 +198,6 @@ def load_params(name_or_path: str | Path = DEFAULT_VEHICLE, overrides: Mapping[s
 
 def apply_overrides(raw: Any, overrides: Mapping[str, Any]) -> dict[str, Any]:
     """A copy of the parsed parameter mapping with dotted-name values replaced (source: 'override')."""
-    import copy
-
     if not isinstance(raw, Mapping):
         raise ParameterError("a parameter file must be a mapping of sections")
     out = copy.deepcopy(dict(raw))
@@ -410,8 +406,6 @@ def _build(raw: Mapping[str, Any], values: dict[str, dict[str, Any]], where: str
 def acceleration_test_params(params: Params) -> Params:
     """The parameter set at its acceleration test mass (``vehicle.acceleration_mass_kg``: curb +
     driver, as a road test), instead of the fuel-economy test mass ``vehicle.mass_kg``."""
-    from dataclasses import replace
-
     v = params.vehicle
     if v.acceleration_mass_kg == v.mass_kg:
         return params
