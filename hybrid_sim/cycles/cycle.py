@@ -211,7 +211,7 @@ def scenario(name: str) -> Cycle:
     """
     v100, v120, v_wot = 100.0 * KMH, 120.0 * KMH, 250.0 * KMH
     t1 = 2 + v120 / 1.2
-    shapes = {  # name: (time s, speed m/s) points, full demand
+    shapes: dict[str, tuple[list[tuple[float, float]], bool]] = {  # name: (time s, speed m/s) points, full demand
         "accel_0_100": ([(0, 0), (2, 0), (2.01, v100), (27, v100), (27 + v100 / 2.0, 0), (34 + v100 / 2.0, 0)], True),
         "cruise_120": ([(0, 0), (2, 0), (t1, v120), (t1 + 60, v120), (t1 + 60 + v120 / 2.0, 0), (t1 + 63 + v120 / 2.0, 0)],
                        False),
