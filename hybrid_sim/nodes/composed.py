@@ -28,16 +28,14 @@ from hybrid_sim.nodes.recorder_node import RecorderNode
 __all__ = ["SPIN_PERIOD_S", "main", "run_direct"]
 
 
-# in the direct transport, the executor is spun (services, parameter changes, the recorder's
-# timers) when this much wall time has passed since the last spin, s: a spin costs 30-120 us of CPU
-# (with the recorder's timers), a period 0.3-0.4 ms; every 10 periods it was 12 us per period
+# in the direct transport, the executor is spun (services, parameters, the recorder's timers) when
+# this much wall time has passed since the last spin, s (a spin costs 30-120 µs, a period 0.3-0.4 ms)
 SPIN_PERIOD_S = 0.01
 
 
 def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor) -> None:
-    """Lockstep with the in-process path: answer each state by a call, integrate, publish (see the
-    module docstring). Returns when the cycle is done and the controller's ``exit_when_done``
-    holds, else when the context is shut down (the nodes stay on the graph until then)."""
+    """Lockstep with the in-process path: answer each state by a call, integrate, publish. Returns
+    when the cycle is done and ``exit_when_done`` holds, else when the context is shut down."""
     loop = powertrain.loop
     powertrain.get_logger().info(
         f"composed (direct): waiting for {powertrain.start_recorders} subscriber(s) on every topic")

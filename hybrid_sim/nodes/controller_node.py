@@ -1,11 +1,6 @@
-"""``ros2 run hybrid_sim controller``: the supervisory controller as a ROS 2 node.
-
-Subscribes to ``/powertrain/joint_states`` and ``/powertrain/battery``; when it holds both with the
-same stamp it builds the observation (``observation_from_messages``, the same pure function the
-headless runner uses), asks :class:`hybrid_sim.control.Controller` for the command, and publishes
-``/powertrain/torque_cmd`` stamped with that state's stamp, plus ``/controller/target_speed``,
-``/controller/demand`` and, on every change, ``/controller/regime`` (transient-local).
-Parameters: :data:`PARAMETERS` (docs/ros.md).
+"""``ros2 run hybrid_sim controller``: the supervisory controller as a ROS 2 node: each state (the
+JointState and BatteryState of one stamp) answered with a torque command of that stamp and the
+controller topics (docs/control.md, "The node").
 """
 
 from __future__ import annotations
@@ -41,7 +36,7 @@ from hybrid_sim.nodes.outlet import senders
 from hybrid_sim.nodes.parameters import Param, declare_parameters
 
 # when the cycle is done, how long the torque commands may wait for their readers' acknowledgements
-# before the publisher is withdrawn, s (well inside the powertrain's lockstep_timeout_s, 2 s by default)
+# before the publisher is withdrawn, s (inside the powertrain's lockstep_timeout_s, 2 s by default)
 COMMAND_ACK_BUDGET_S = 1.0
 
 PARAMETERS: tuple[Param, ...] = (
@@ -104,7 +99,6 @@ class ControllerNode(Node):
         self.finished = False
         self.done = Future()  # completed once the cycle is over
         self.commands = 0
-        self.last_efforts: list[float] | None = None
         self.start_subscribers = int(values["start_subscribers"])
         self._started = self.start_subscribers == 0
         self._ready_since: float | None = None
@@ -116,7 +110,9 @@ class ControllerNode(Node):
         self.pub_regime = self.create_publisher(String, topics.REGIME, qos.LATCHED)
         self.pub_target = self.create_publisher(TwistStamped, topics.TARGET_SPEED, state_qos)
         self.pub_demand = self.create_publisher(WrenchStamped, topics.DEMAND, state_qos)
-        self._send = senders(self._publishers_by_topic())  # see record_into
+        self._topic_publishers = {topics.TORQUE_CMD: self.pub_cmd, topics.REGIME: self.pub_regime,
+                                  topics.TARGET_SPEED: self.pub_target, topics.DEMAND: self.pub_demand}
+        self._send = senders(self._topic_publishers)  # see record_into
         # the start handshake on the wall clock: with use_sim_time a timer on the node's clock would
         # wait for sim time, which a lockstep powertrain advances only on an answer (it then integrated
         # two held-command periods on its lockstep timeout before the cycle began, at t = 0.02 s)
@@ -132,20 +128,14 @@ class ControllerNode(Node):
             f"controller: vehicle {self.params.name}, cycle {self.cycle.name} ({self.cycle.duration_s:.0f} s), "
             f"{settings.control_rate_hz:g} Hz")
 
-    def _publishers_by_topic(self) -> dict:
-        return {topics.TORQUE_CMD: self.pub_cmd, topics.REGIME: self.pub_regime, topics.TARGET_SPEED: self.pub_target,
-                topics.DEMAND: self.pub_demand}
-
     def record_into(self, recorder) -> None:
-        """Hand every published message also to ``recorder`` (a RecorderNode in this process,
-        :meth:`~hybrid_sim.nodes.recorder_node.RecorderNode.local_sink`); over DDS then only the
-        topics with a reader, and the latched regime (:func:`hybrid_sim.nodes.outlet.tee`)."""
-        self._send = senders(self._publishers_by_topic(), recorder)
+        """Hand every published message also to ``recorder``, a RecorderNode in this process
+        (:func:`hybrid_sim.nodes.outlet.senders`)."""
+        self._send = senders(self._topic_publishers, recorder)
 
-    def _on_state(self, data: Any, read, message_type, held: dict) -> None:  # data: the serialized bytes (raw=True)
-        """Keep a JointState or BatteryState by its stamp (``held``) and answer the state once both
-        halves are in: its fields as a dict (interface.decoder), an rclpy message for an encoding
-        the decoder does not read; bytes that are no valid message are warned about and dropped."""
+    def _on_state(self, data: Any, read, message_type, held: dict) -> None:  # data: bytes (raw=True)
+        """Keep a serialized JointState or BatteryState by its stamp (``held``; a dict, or an rclpy
+        message for an encoding the decoder does not read) and answer the state once both halves are in."""
         try:
             msg = read(data)
         except UnsupportedEncoding:
@@ -159,8 +149,7 @@ class ControllerNode(Node):
         self._try(stamp_ns)
 
     def _on_set_parameters(self, params: list) -> SetParametersResult:
-        """The writable parameters, ``exit_when_done`` and ``progress_period_s`` (their types and range
-        are the descriptors', checked by rclpy before this): they apply from the next period."""
+        """``exit_when_done`` and ``progress_period_s`` (checked by rclpy against their descriptors)."""
         for p in params:
             if p.name == "exit_when_done":
                 self.exit_when_done = bool(p.value)
@@ -196,36 +185,32 @@ class ControllerNode(Node):
         for d in (self._joint, self._battery):  # forget older unmatched halves
             for k in [k for k in d if k < stamp_ns]:
                 del d[k]
-        self._answer(joint, battery, stamp_ns)
+        self.answer(joint, battery, stamp_ns)
 
     def answer(self, joint, battery, stamp_ns: int) -> list[float] | None:
-        """Answer a state handed in directly (the composed deployment's in-process path) instead of
-        received on the topics: ``joint``/``battery`` are JointState/BatteryState messages or the
-        dicts of :mod:`hybrid_sim.interface.messages`. Publishes the command and the controller topics as
-        usual; returns the published command's efforts (``last_efforts``), None if none was published."""
-        if self.finished or not self._answer(joint, battery, stamp_ns):
+        """Answer a state (JointState/BatteryState messages or the dicts of
+        :mod:`hybrid_sim.interface.messages`; the composed deployment hands them in directly):
+        publish the command and the controller topics; the command's efforts, None if none."""
+        if self.finished:
             return None
-        return self.last_efforts
-
-    def _answer(self, joint, battery, stamp_ns: int) -> bool:
         if stamp_ns < self._last_state_ns:  # sim time went back (a rewinding reset)
             self._next_ns = None
             self._start_cycle(stamp_ns)
         self._last_state_ns = stamp_ns
         if self._next_ns is not None and stamp_ns < self._next_ns:
-            return False  # faster than control_rate_hz: act on every n-th state only
+            return None  # faster than control_rate_hz: act on every n-th state only
         self._next_ns = stamp_ns + self._period_ns - self._period_ns // 100
         try:
             obs = observation_from_messages(joint, battery, self.controller.wheel_radius_m)
         except ValueError as exc:
             self.get_logger().warning(f"ignoring state at {stamp_ns} ns: {exc}", throttle_duration_sec=5.0)
-            return False
+            return None
         origin_ns = self._origin_ns
         if origin_ns is None:
             self._start_cycle(stamp_ns)
             origin_ns = stamp_ns
         cmd, out = self.controller.command(obs._replace(stamp_ns=stamp_ns - origin_ns))
-        self._publish(cmd, out, stamp_ns)
+        efforts = self._publish(cmd, out, stamp_ns)
         if self.progress_period_s > 0 and out.t_s >= self._next_progress_s:
             self._next_progress_s += self.progress_period_s
             print(f"controller: t = {out.t_s:7.1f} / {self.cycle.duration_s:.0f} s, {out.regime.value}, "
@@ -236,12 +221,11 @@ class ControllerNode(Node):
             self.done.set_result(True)
             print(f"controller: cycle {self.cycle.name} done at t = {out.t_s:.2f} s after {self.commands} commands",
                   flush=True)
-        return True
+        return efforts
 
     def _start_cycle(self, stamp_ns: int) -> None:
-        """Cycle time 0 is the first state this node answers (a powertrain already running, or
-        reset without rewinding sim time, is at some t > 0), and again after sim time went back (a
-        ``~/reset`` that rewound it): then the controller starts over with fresh state."""
+        """Cycle time 0 is the first state this node answers, and again after sim time went back (a
+        rewinding ``~/reset``): then the controller starts over with fresh state."""
         if self._origin_ns is not None:
             self.controller = Controller(self.params, self.cycle, self._settings, trajectory=self._trajectory)
             self._next_progress_s = 0.0
@@ -253,11 +237,10 @@ class ControllerNode(Node):
                                    "(cycle time 0)")
         self._origin_ns = stamp_ns
 
-    def _publish(self, cmd, out, stamp_ns: int) -> None:
+    def _publish(self, cmd, out, stamp_ns: int) -> list[float]:
         """The command and the controller topics, as the interface encoder's bytes (the payloads
-        headless runs record)."""
+        headless runs record); returns the command's efforts."""
         efforts = command_efforts(cmd)
-        self.last_efforts = efforts
         enc = self._encoder
         send = self._send
         send[topics.TORQUE_CMD](enc.torque_cmd(cmd, stamp_ns))
@@ -269,19 +252,17 @@ class ControllerNode(Node):
             send[topics.REGIME](enc.regime(out))
         send[topics.TARGET_SPEED](enc.target_speed(out, stamp_ns))
         send[topics.DEMAND](enc.demand(out, stamp_ns))
+        return efforts
 
     def leave_lockstep(self, budget_s: float = COMMAND_ACK_BUDGET_S) -> None:
-        """The cycle is done: once the torque commands are acknowledged by their readers (the
-        powertrain, a recorder), withdraw the torque_cmd publisher, so that a lockstep powertrain
-        sees the controller leave (it then waits) rather than a controller that stopped answering
-        (it would integrate on its lockstep timeout) while the other topics wait for slower readers."""
+        """The cycle is done: once its readers acknowledged the torque commands, withdraw the
+        torque_cmd publisher, so that a lockstep powertrain waits (docs/ros.md, lockstep protocol, 6)."""
         self.pub_cmd.wait_for_all_acked(Duration(nanoseconds=int(budget_s * 1e9)))
         self.destroy_publisher(self.pub_cmd)
 
     def wait_for_delivery(self, timeout_s: float) -> bool:
-        """Wait until every reliable reader (the recorder) has acknowledged every message published:
-        a writer that exits first takes its unacknowledged history with it (the bag then lacks the
-        last messages of the run). True when all were acknowledged within ``timeout_s``."""
+        """Wait until every reliable reader (the recorder) has acknowledged every message published
+        (:func:`~hybrid_sim.nodes.lifecycle.wait_for_readers`); True when all were, within ``timeout_s``."""
         start = time.monotonic()
         acked = wait_for_readers([self], timeout_s)
         if not acked:

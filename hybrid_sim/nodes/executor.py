@@ -11,13 +11,10 @@ from hybrid_sim.nodes.signals import POLL_S, stop_requested
 
 
 def make_executor() -> Any:
-    """rclpy's EventsExecutor (C++ event queue): less CPU per message than the SingleThreadedExecutor
-    (``benchmarks/bench_roundtrip.py`` runs both; figures in benchmarks/README.md).
-
-    Caveats of the PyPI rclpy 7.1.x: drive it with ``spin_once`` / ``spin_until_future_complete``
-    (its ``spin()`` dispatches nothing), and shut it down before destroying its nodes.
-    Falls back to the SingleThreadedExecutor on an rclpy without it.
-    """
+    """rclpy's EventsExecutor (less CPU per message than the SingleThreadedExecutor,
+    ``benchmarks/bench_roundtrip.py``), else the SingleThreadedExecutor. In rclpy 7.1 drive it with
+    ``spin_once`` / ``spin_until_future_complete`` (its ``spin()`` dispatches nothing) and shut it
+    down before destroying its nodes."""
     try:
         from rclpy.experimental import EventsExecutor
     except ImportError:  # pragma: no cover - older rclpy
@@ -28,11 +25,9 @@ def make_executor() -> Any:
 
 
 def spin_until(executor: Any, done: Future | None = None, poll_s: float = POLL_S) -> None:
-    """Dispatch in C++ until ``done`` completes (``None``: until shutdown), SIGINT/SIGTERM arrive
-    (:func:`~hybrid_sim.nodes.signals.stop_requested`, looked at every ``poll_s``) or the context
-    is shut down: one ``spin_until_future_complete`` per ``poll_s`` instead of a Python loop step
-    per message (EventsExecutor's ``spin_once`` costs ~30-40 µs of CPU per call). A context shut
-    down while a callback runs ends the spin quietly."""
+    """Dispatch in C++ until ``done`` completes (``None``: until shutdown), a stop request (looked
+    at every ``poll_s``) or the context's shutdown (quietly, also while a callback runs): one
+    ``spin_until_future_complete`` per ``poll_s``, not a ``spin_once`` (~30-40 µs) per message."""
     while rclpy.ok() and not stop_requested() and not (done is not None and done.done()):
         try:
             # a fresh future when there is none to wait for: each call adds a done-callback to it

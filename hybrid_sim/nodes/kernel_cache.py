@@ -15,20 +15,15 @@ from pathlib import Path
 
 from hybrid_sim import jit
 
-__all__ = ["choice", "compile_into_cache", "prepare", "ready_stamp", "stamp_dir", "warm_up"]
+__all__ = ["choice", "compile_into_cache", "prepare", "ready_stamp", "warm_up"]
 
 BACKGROUND_NICE = 10
 choice = ""  # what prepare() chose, for the node's start-up log line
 
 
-def stamp_dir() -> Path:
-    """Where the stamps live: beside the compiled functions' cache base (``hybrid_sim.jit.cache_base``:
-    ``NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/hybrid_sim``)."""
-    return jit.cache_base()
-
-
 def ready_stamp(directory: Path) -> Path:
-    """The stamp file that says the compiled kernels of these sources are in the cache."""
+    """The stamp file that says the compiled kernels of these sources are in the cache (beside
+    ``hybrid_sim.jit.cache_base``)."""
     return directory / f"hybrid_sim_kernel_{jit.source_key()}.ready"
 
 
@@ -43,7 +38,7 @@ def prepare() -> str:
 def _choose() -> str:
     if not jit.requested():
         return "interpreted kernel (HYBRID_SIM_JIT=0)"
-    directory = stamp_dir()
+    directory = jit.cache_base()
     try:
         directory.mkdir(parents=True, exist_ok=True)
         ready = ready_stamp(directory).exists()
@@ -71,7 +66,7 @@ def warm_up() -> None:
     Powertrain(params, dt_s=1e-3)  # loads (or compiles) the kernel with one step
     warm_up_kernel(params)  # and the controller's (hybrid_sim.control.kernel)
     try:
-        _write_stamp(ready_stamp(stamp_dir()))
+        _write_stamp(ready_stamp(jit.cache_base()))
     except OSError:
         pass  # no stamp: the next start runs interpreted once more and compiles again
 
@@ -96,7 +91,7 @@ def _start_background_compile() -> int:
 def compile_into_cache() -> bool:
     """Compile the kernel into numba's cache and write the stamp (one compiler at a time: returns
     False if another holds the lock)."""
-    directory = stamp_dir()
+    directory = jit.cache_base()
     directory.mkdir(parents=True, exist_ok=True)
     with open(directory / "hybrid_sim_kernel.lock", "w") as lock:
         try:

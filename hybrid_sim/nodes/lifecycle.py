@@ -9,8 +9,8 @@ from typing import Any
 
 from hybrid_sim.nodes.signals import POLL_S, StopRequested, install_signal_handlers, stop_requested
 
-__all__ = ["ACK_BUDGET_S", "POLL_S", "keep_running", "ros_arguments_problem", "run_node_process", "stop_requested",
-           "user_arguments", "wait_for_readers"]
+__all__ = ["ACK_BUDGET_S", "POLL_S", "keep_running", "ros_arguments_problem", "run_node_process", "user_arguments",
+           "wait_for_readers"]
 
 # At the end, how long the nodes' publishers may wait for their readers' acknowledgements, s (launch
 # sends SIGTERM 5 s after SIGINT and SIGKILL 5 s later: the drain and this stay within that)
@@ -27,9 +27,8 @@ def keep_running() -> bool:
 
 def wait_for_readers(nodes: Sequence[Any], budget_s: float = ACK_BUDGET_S) -> bool:
     """Wait (at most ``budget_s`` in all) until every reliable publisher of ``nodes`` has its
-    messages acknowledged by its readers: destroying a writer discards what a slow reader (the
-    recorder, behind by a few hundred messages at full lockstep speed) has not taken yet. Returns
-    whether all were acknowledged in time."""
+    messages acknowledged (destroying a writer discards what a slow reader has not taken yet);
+    whether all were, in time."""
     import time
 
     from rclpy.duration import Duration
@@ -46,8 +45,7 @@ def wait_for_readers(nodes: Sequence[Any], budget_s: float = ACK_BUDGET_S) -> bo
 
 def ros_arguments_problem(exc: BaseException) -> str:
     """One line for a ROS argument rcl refused (a ``--params-file`` it cannot parse, a malformed
-    ``-p``): rcl's reason without its source locations, plus what to do for YAML aliases, which
-    rcl's parameter-file parser refuses (``Will not support aliasing``) as it does for every ROS node."""
+    ``-p``): rcl's reason without its source locations, and what to do for YAML aliases."""
     text = " ".join(str(exc).split())
     for prefix in ("failed to initialize rcl: ", "Failed to parse ROS arguments: "):
         text = text.replace(prefix, "")
@@ -75,17 +73,13 @@ def run_node_process(name: str, argv: Sequence[str] | None,
                      start_errors: tuple[type[BaseException], ...] = (),
                      report_start_error: Callable[[BaseException], None] | None = None,
                      before_init: Callable[[], None] | None = None) -> int:
-    """The ``main()`` of a node process, one implementation for every hybrid_sim executable.
+    """The ``main()`` of every hybrid_sim node process (docs/ros.md, "Start and stop").
 
-    ``before_init()`` (e.g. loading the compiled model kernel) runs before the process joins the
-    ROS graph. ROS arguments rcl refuses (e.g. a parameter file with YAML aliases) are a one-line
-    error, exit code 2. ``build()`` creates the nodes (after ``rclpy.init`` without rclpy's signal handlers); one of
-    ``start_errors`` from it is a bad configuration: ``report_start_error(exc)`` says so (default:
-    a FATAL log line naming it), exit code 2.
-    ``run(executor, nodes)`` spins until done or :func:`stop_requested` and returns the exit code
-    (``None`` = 0). Afterwards, whatever happened: the executor is shut down, the publishers wait
-    for their readers (:func:`wait_for_readers`), each node's ``finish()`` (if it has one: finish
-    the bag, close files) is called and the node destroyed, then rclpy is shut down. Exit code 0 on SIGINT/SIGTERM in any phase."""
+    ``before_init()`` runs before the process joins the graph; ``build()`` creates the nodes (one of
+    ``start_errors`` from it: ``report_start_error(exc)``, default a FATAL line, exit code 2);
+    ``run(executor, nodes)`` spins and returns the exit code (``None`` = 0). Then, whatever happened:
+    the executor shut down, :func:`wait_for_readers`, each node's ``finish()`` (if any) and
+    ``destroy_node``, ``rclpy.try_shutdown``. Refused ROS arguments: exit code 2; SIGINT/SIGTERM: 0."""
     stop = install_signal_handlers()
     import rclpy
     from rclpy.executors import ExternalShutdownException

@@ -1,12 +1,6 @@
-"""``powertrain`` node: the model behind ROS 2 topics, at a fixed rate, in ``realtime`` or ``lockstep``.
-
-    ros2 run hybrid_sim powertrain --ros-args -p mode:=lockstep -p vehicle:=prius_gen4
-
-Publishes the state topics of :mod:`hybrid_sim.interface.topics` (the values of :mod:`hybrid_sim.interface.messages`, the
-same the headless runner records, serialized by
-:class:`~hybrid_sim.interface.encoder.Encoder`) and ``/clock`` (the node owns sim time in both modes), subscribes
-to ``/powertrain/torque_cmd``. Services: ``~/reset`` (Trigger), ``~/pause`` (SetBool), ``~/step``
-(Trigger, one control period while paused). Parameters, protocol and QoS: docs/ros.md.
+"""``powertrain`` node: the model behind ROS 2 topics, at a fixed rate, in ``realtime`` or ``lockstep``
+(``ros2 run hybrid_sim powertrain``). The state topics and ``/clock`` as the interface encoder's bytes;
+services ``~/reset``, ``~/pause``, ``~/step``; parameters, protocol and QoS: docs/ros.md, "The powertrain node".
 """
 
 from __future__ import annotations
@@ -111,12 +105,14 @@ class PowertrainNode(Node):
         self._answering_alive = False  # lockstep: a silent controller was found alive (reset by its next answer)
         self.last_publish_wall = time.monotonic()
 
-        self._state_pubs = {name: self.create_publisher(message_class(topics.TOPIC_TYPES[name]), name, qos.STATE)
-                            for name in (topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.LEDGER, topics.DIAGNOSTICS,
-                                         topics.JOINT_STATES)}
+        self._topic_publishers = {
+            name: self.create_publisher(message_class(topics.TOPIC_TYPES[name]), name, qos.STATE)
+            for name in (topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.LEDGER, topics.DIAGNOSTICS,
+                         topics.JOINT_STATES)}
+        if self.publish_clock:
+            self._topic_publishers[topics.CLOCK] = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK)
         self._encoder = Encoder(self.loop.params)
-        self._clock_pub = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK) if self.publish_clock else None
-        self._send = senders(self._publishers_by_topic())  # see record_into
+        self._send = senders(self._topic_publishers)  # see record_into
         self._command_type = message_class(topics.TOPIC_TYPES[topics.TORQUE_CMD])
         self._read_command = JointStateReader()
         # serialized: only the fields a command uses are read (interface.decoder)
@@ -162,17 +158,10 @@ class PowertrainNode(Node):
         return SetParametersResult(successful=True)
 
     # --------------------------------------------------------------- publication
-    def _publishers_by_topic(self) -> dict[str, Any]:
-        pubs = dict(self._state_pubs)
-        if self._clock_pub is not None:
-            pubs[topics.CLOCK] = self._clock_pub
-        return pubs
-
     def record_into(self, recorder: Any) -> None:
-        """Hand every published message also to ``recorder`` (a RecorderNode in this process,
-        :meth:`~hybrid_sim.nodes.recorder_node.RecorderNode.local_sink`); over DDS then only the
-        topics with a reader (:func:`hybrid_sim.nodes.outlet.tee`)."""
-        self._send = senders(self._publishers_by_topic(), recorder)
+        """Hand every published message also to ``recorder``, a RecorderNode in this process
+        (:func:`hybrid_sim.nodes.outlet.senders`)."""
+        self._send = senders(self._topic_publishers, recorder)
 
     def publish_state(self) -> None:
         """The current state's messages (:meth:`Encoder.state_payloads
@@ -182,7 +171,7 @@ class PowertrainNode(Node):
         diagnostics = loop.diagnostics() if loop.period_index % self.diagnostics_every == 0 else None
         send = self._send
         for topic, data in self._encoder.state_payloads(loop.state, loop.stamp_ns, diagnostics,
-                                                        clock=self._clock_pub is not None):
+                                                        clock=self.publish_clock):
             send[topic](data)
         self.last_publish_wall = time.monotonic()
 
@@ -278,7 +267,7 @@ class PowertrainNode(Node):
         every topic this node publishes has ``lockstep_start_recorders`` readers; then, if anything
         was waited for (``settle`` or recorders), ``qos.HANDSHAKE_SETTLE_S`` more for the readers'
         side of the matching."""
-        publishers = [*self._state_pubs.values(), *([self._clock_pub] if self._clock_pub is not None else [])]
+        publishers = self._topic_publishers.values()
         while keep_running() and not (peers_ready()
                                 and all(p.get_subscription_count() >= self.start_recorders for p in publishers)):
             executor.spin_once(timeout_sec=0.05)

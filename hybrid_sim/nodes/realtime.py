@@ -1,15 +1,7 @@
-"""Realtime scheduling of the calling thread: SCHED_FIFO priority, CPU affinity, locked memory.
-
-What ros2_control and other realtime ROS loops do on Linux, for the powertrain's realtime loop:
-a SCHED_FIFO priority so the loop preempts ordinary processes the moment its deadline comes, an
-optional CPU set (e.g. a core kept free of other work), and ``mlockall`` so no page fault stalls a
-period. Each needs privileges (root, CAP_SYS_NICE / an ``rtprio`` limit, CAP_IPC_LOCK / a
-``memlock`` limit); a request that cannot be granted raises :class:`RealtimeSetupError` naming the
-parameter and the fix, instead of running silently without it.
-
-The priority applies to the calling thread only (Linux semantics of ``sched_setscheduler(0, …)``):
-the DDS threads rclpy started keep ordinary scheduling. The kernel's RT throttling (by default
-95 % of each second) keeps a runaway FIFO thread from freezing the machine.
+"""Realtime scheduling of the calling thread (the powertrain's ``realtime_*`` parameters, docs/ros.md):
+SCHED_FIFO priority, CPU affinity, locked memory, as ros2_control's loops do on Linux. A request the
+OS refuses raises :class:`RealtimeSetupError` naming the parameter and the fix. The priority applies
+to the calling thread only: the DDS threads keep ordinary scheduling.
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
 
 from hybrid_sim.interface import topics as contract
-from hybrid_sim.interface.decoder import UnsupportedEncoding, source_stamp_ns
+from hybrid_sim.interface.decoder import UnsupportedEncoding, source_stamp_ns, stamp_ns_of
 from hybrid_sim.bag import cdr, msgdefs
 from hybrid_sim.bag.errors import BagError, DiskFullError
 from hybrid_sim.bag.loss import LossLedger, format_missing
@@ -35,18 +35,10 @@ from hybrid_sim.nodes.parameters import Param, declare_parameters
 
 __all__ = ["RecorderNode", "main", "qos_from_rclpy", "subscription_qos"]
 
-# Reader queue per topic (KEEP_LAST depth): ~1 s of a 20 kmsg/s stream (docs/ros.md, "QoS").
-_DEPTH = 20000
-# drain at the stop: how long no message may come before the queues count as drained, s (samples of
-# the period in hand reach the reader queues within a few ms here)
-DRAIN_SETTLE_S = 0.2
-# ... and how long while a topic is still behind the period in hand (a reader queue fed late on a
-# loaded machine), s
-DRAIN_LAG_S = 1.0
-
-# The subscriptions live on a second node that no executor spins (rclpy 7.1's EventsExecutor cannot
-# call a callback with message info): a timer of this period takes everything queued in them.
-_POLL_S = 0.005
+_DEPTH = 20000  # reader queue per topic (KEEP_LAST depth): ~1 s of a 20 kmsg/s stream (docs/ros.md, "QoS")
+DRAIN_SETTLE_S = 0.2  # drain: how long no message may come before the queues count as drained, s
+DRAIN_LAG_S = 1.0  # ... and while a topic is still behind the period in hand, s
+_POLL_S = 0.005  # period of the timer that takes what the reader node's subscriptions queued, s (docs/bags.md)
 
 PARAMETERS: tuple[Param, ...] = (
     Param("bag_dir", "bags", "folder that receives the bag folder", read_only=True),
@@ -104,10 +96,7 @@ def subscription_qos(topic: str, offered: list[QoSProfile], depth: int = _DEPTH)
 
 
 class _StampReader:
-    """Source time, ns, of a raw message of ``type_name`` (docs/bags.md, "The recorder node"):
-    :func:`~hybrid_sim.interface.decoder.source_stamp_ns` for a type that begins with a Header or a
-    Time (:func:`~hybrid_sim.bag.cdr.begins_with_stamp`), rclpy's deserializer for an encapsulation
-    other than CDR/CDR2; None for another type, a short or malformed buffer or a negative time."""
+    """Source time, ns, of a raw message of ``type_name``, or None (docs/bags.md, "The recorder node")."""
 
     def __init__(self, type_name: str) -> None:
         self.stamped = cdr.begins_with_stamp(type_name)
@@ -125,10 +114,9 @@ class _StampReader:
         from builtin_interfaces.msg import Time
 
         try:
-            stamp = deserialize_message(data, Time)
+            ns = stamp_ns_of(deserialize_message(data, Time))
         except Exception:  # noqa: BLE001 - a malformed message: fall back to the receive time
             return None
-        ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
         return ns if ns >= 0 else None
 
 
@@ -175,10 +163,8 @@ class RecorderNode(Node):
         self.newest_stamp_ns = -1  # newest source stamp recorded (the drain completes its period)
         self.last_stamp_ns: dict[str, int] = {}  # per topic, the source stamp of the last message recorded
         self._disk_full_logged = False
-        # receive time: the node's ROS clock (sim time when use_sim_time is set) read through its
-        # handle, 0.8 µs instead of 6 µs for get_clock().now() (which builds a Time each call)
-        self._clock_handle = self.get_clock().handle
-        # never added to an executor: its subscriptions are read by _take_queued (see _POLL_S)
+        self._clock_handle = self.get_clock().handle  # receive time: the node's ROS clock, without a Time per call
+        # never added to an executor: its subscriptions are read by _take_queued
         self._reader = Node("recorder_reader", context=self.context, use_global_arguments=False,
                             start_parameter_services=False, enable_rosout=False)
         self._discover()
@@ -188,22 +174,15 @@ class RecorderNode(Node):
         self.get_logger().info(f"recording to {self.bag_path} ({', '.join(wanted) or '-'}; regex {regex_text or '-'})")
 
     # --- subscriptions -------------------------------------------------------------------------
-    def _graph_type(self, topic: str) -> str | None:
-        for name, types in self.get_topic_names_and_types():
-            if name == topic and types:
-                return types[0]
-        return None
-
     def _discover(self) -> None:
+        graph = {name: types[0] for name, types in self.get_topic_names_and_types() if types}
         candidates = list(self._pending)
         if self._regex is not None:
-            candidates += [n for n, _ in self.get_topic_names_and_types()
-                           if self._regex.fullmatch(n) and n not in self._subs and n not in self._local]
+            candidates += [n for n in graph if self._regex.fullmatch(n)]
         for topic in dict.fromkeys(candidates):
             if topic in self._subs or topic in self._local:
                 continue
-            type_name = (contract.TOPIC_TYPES.get(topic) or contract.LEGACY_TOPIC_TYPES.get(topic)
-                         or self._graph_type(topic))
+            type_name = contract.TOPIC_TYPES.get(topic) or contract.LEGACY_TOPIC_TYPES.get(topic) or graph.get(topic)
             if type_name is None:
                 continue  # not on the graph yet: try again at the next discovery
             try:
@@ -338,17 +317,21 @@ class RecorderNode(Node):
             self._not_written(topic, exc)
 
     def _not_written(self, topic: str, exc: BagError) -> None:
-        """A message the bag refused: counted as dropped and logged (a full disk once, with what to do)."""
+        """A message the bag refused: counted as dropped and logged."""
         self.dropped += 1
         if isinstance(exc, DiskFullError):
-            if not self._disk_full_logged:
-                self._disk_full_logged = True
-                self.get_logger().error(
-                    f"{exc}. Recording stopped, the node keeps running; messages until now are kept in "
-                    f"{self.writer.mcap_path} — free space, stop the recorder and run `hybrid-sim bag repair {self.bag_path}`"
-                )
+            self._disk_full(exc)
         else:
             self.get_logger().error(f"message on {topic} not recorded: {exc}", throttle_duration_sec=5.0)
+
+    def _disk_full(self, exc: DiskFullError) -> None:
+        """Logged once, with what to do."""
+        if not self._disk_full_logged:
+            self._disk_full_logged = True
+            self.get_logger().error(
+                f"{exc}. Recording stopped, the node keeps running; messages until now are kept in "
+                f"{self.writer.mcap_path} — free space, stop the recorder and run `hybrid-sim bag repair {self.bag_path}`"
+            )
 
     def _on_timer(self) -> None:
         if not self.context.ok():
@@ -356,9 +339,7 @@ class RecorderNode(Node):
         try:
             self.writer.flush_if_due()
         except DiskFullError as exc:
-            if not self._disk_full_logged:
-                self._disk_full_logged = True
-                self.get_logger().error(f"{exc}. Recording stopped, the node keeps running.")
+            self._disk_full(exc)
         except BagError as exc:
             self.get_logger().error(f"flush failed: {exc}", throttle_duration_sec=5.0)
         if self._pending or self._regex is not None:

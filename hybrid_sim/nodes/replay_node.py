@@ -1,9 +1,7 @@
 """Replay a bag onto its topics with the recorded timing (``hybrid-sim replay``), for machines
-without rosbag2. Publishes the recorded serialized payloads as they are (``Publisher.publish(bytes)``),
-so nothing is decoded or re-encoded. Time base: the messages' log times; message k goes out at
-``start + (log_k − log_0) / rate`` on the wall (monotonic) clock. With ``clock=True`` the node
-publishes ``/clock`` = the log time of each message before sending it (the bag's own ``/clock``
-messages are then not replayed).
+without rosbag2: the recorded serialized payloads as they are, message k at ``start + (log_k − log_0)
+/ rate`` on the monotonic clock; with ``clock=True`` ``/clock`` = each message's log time before it
+(the bag's own ``/clock`` is then not replayed).
 """
 
 from __future__ import annotations
@@ -13,7 +11,6 @@ from collections.abc import Callable
 from pathlib import Path
 
 import rclpy
-from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -21,6 +18,7 @@ from hybrid_sim.bag.cdr import message_class
 from hybrid_sim.bag.errors import MessageEncodeError
 from hybrid_sim.interface import topics as T
 from hybrid_sim.nodes import qos
+from hybrid_sim.nodes.lifecycle import wait_for_readers
 from hybrid_sim.analysis.replay import QosSpec, Schedule, build_schedule
 
 __all__ = ["ReplayNode", "replay"]
@@ -71,15 +69,6 @@ class ReplayNode:
             time.sleep(0.02)
         return False
 
-    def wait_for_delivery(self, timeout_s: float) -> bool:
-        """Wait until every subscriber acknowledged every reliable message (or ``timeout_s``)."""
-        deadline = time.monotonic() + timeout_s
-        for pub in (p for p in (*self.publishers, self.clock_pub) if p is not None):
-            left = max(0.0, deadline - time.monotonic())
-            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
-                return False
-        return True
-
     def run(self, rate: float = 1.0) -> int:
         """Publish every message at its recorded time (scaled by ``1/rate``); returns the count sent."""
         s = self.schedule
@@ -123,7 +112,7 @@ def replay(bag: str | Path, rate: float = 1.0, clock: bool = False, topics: list
         if wait_subscribers_s > 0:
             node.wait_for_subscribers(wait_subscribers_s)
         sent = node.run(rate)
-        node.wait_for_delivery(delivery_timeout_s)  # reliable writers deliver the last messages before shutdown
+        wait_for_readers([node.node], delivery_timeout_s)  # reliable writers deliver the last messages before shutdown
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

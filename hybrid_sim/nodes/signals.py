@@ -12,9 +12,8 @@ from typing import Any
 
 __all__ = ["POLL_S", "STOP", "StopRequested", "StopSignals", "install_signal_handlers", "stop_requested"]
 
-# Longest a loop waits in the executor before it looks at the stop flag again, s: the delay between
-# a signal and the start of the shutdown (a Python signal handler only runs between bytecodes, not
-# while the executor waits in C++).
+# Longest a loop waits in the executor (in C++, where no Python signal handler runs) before it looks
+# at the stop flag again, s
 POLL_S = 0.1
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -44,7 +43,7 @@ class StopSignals:
             self.installed = True
         return self
 
-    def _on_signal(self, signum: int, frame: Any) -> None:
+    def _on_signal(self, signum: int, _frame: Any) -> None:
         self.count += 1
         if self.first is None:
             self.first = signum
