@@ -1,18 +1,7 @@
-"""The compiled closed loop of headless runs: the plant kernel and the controller kernel in one
-compiled loop over the control periods, with the ``rule`` strategy.
-
-It runs exactly what :func:`hybrid_sim.sim.headless.run_headless` runs period by period (the
-observation from the state as the JointState and BatteryState carry it, float32 battery fields
-included; the controller; the lockstep command gate; ``advance`` of the plant kernel), calling the
-same functions: :mod:`hybrid_sim.model.kernel` and :mod:`hybrid_sim.control.kernel`. Only the
-bookkeeping is here (the series at the control rate, the commands, the limit ratios and the clamp
-counts), so a compiled run gives the same floats as the Python one (tests/sim/test_compiled.py).
-
-``run_headless`` uses it when it applies: a shipped strategy and the kernels compiled. With a
-message sink (a bag) the loop also records the plant's buffers after every period, and the messages
-are built from those after the loop: the same States (``Powertrain.recorded_state``), the same
-encoder, the same bytes as the Python loop's (tests/sim/test_compiled.py). A command the gate would refuse (a non-finite torque) stops the compiled run,
-and ``run_headless`` runs the Python path instead (the gate's counters and messages are its own).
+"""The compiled closed loop of headless runs (docs/control.md, "Headless runs"): the plant kernel and
+the controller kernel (:mod:`hybrid_sim.model.kernel`, :mod:`hybrid_sim.control.kernel`) in one loop
+over the control periods, the same floats as the Python loop of :func:`hybrid_sim.sim.headless.run_headless`
+(tests/sim/test_compiled.py); only the bookkeeping is here.
 """
 
 from __future__ import annotations
@@ -42,8 +31,10 @@ N_PS = 7
 SN_Y, SN_OUT, SN_RATIO = 0, mk.N_Y, mk.N_Y + 7
 SN_FUELLED, SN_DIR, SN_BITS = mk.N_Y + 10, mk.N_Y + 11, mk.N_Y + 12
 N_SNAP = mk.N_Y + 13
-# limit ratios (sim.headless._Limits, in its order)
-N_RATIOS = 9
+# the limit ratios of check_limits, in its order
+RATIO_NAMES = ("mg1_speed", "mg2_speed", "engine_speed", "mg1_torque", "mg2_torque", "battery_discharge",
+               "battery_charge", "soc_low", "soc_high")
+N_RATIOS = len(RATIO_NAMES)
 # the observed state quantities (State fields the messages carry)
 Q_ENGINE_NM, Q_MG1_NM, Q_MG2_NM, Q_BRAKE_NM, Q_VOLTS, Q_CURRENT, Q_W3 = 0, 1, 2, 3, 4, 5, 6
 N_Q = 7
@@ -105,21 +96,20 @@ def observe(P, ocv_s, ocv_v, Y, dirs, flags, mout, mask, r_wheel, i24, t_s, obs,
 
 
 @jit.compile
-def check_limits(P, y, q, ratios):
-    """The largest value/limit ratios seen (sim.headless._Limits.check), for the state y, q."""
-    w1, w4, soc = y[2], y[3], y[4]
-    pw = q[Q_VOLTS] * q[Q_CURRENT]
-    values = (abs(q[Q_W3]) / P[mk.P_M1 + mk.M_MAX_SPEED], abs(P[mk.P_K] * w4) / P[mk.P_M2 + mk.M_MAX_SPEED],
-              abs(w1) / P[mk.P_E_MAX_SPEED], abs(q[Q_MG1_NM]) / P[mk.P_M1 + mk.M_MAX_T],
-              abs(q[Q_MG2_NM]) / P[mk.P_M2 + mk.M_MAX_T])
+def check_limits(P, omega_engine, omega_mg1, omega_mg2, mg1_nm, mg2_nm, battery_w, soc, ratios):
+    """The largest value/limit ratios seen (:data:`RATIO_NAMES`; 1.0 = at the limit, NaN ignored),
+    updated in ``ratios`` by one state: speeds rad/s, torques N·m, battery power W (> 0 discharging)."""
+    values = (abs(omega_mg1) / P[mk.P_M1 + mk.M_MAX_SPEED], abs(omega_mg2) / P[mk.P_M2 + mk.M_MAX_SPEED],
+              abs(omega_engine) / P[mk.P_E_MAX_SPEED], abs(mg1_nm) / P[mk.P_M1 + mk.M_MAX_T],
+              abs(mg2_nm) / P[mk.P_M2 + mk.M_MAX_T])
     for j in range(5):
         if values[j] > ratios[j]:
             ratios[j] = values[j]
-    if pw > 0:
-        if pw / P[mk.P_B_P_DIS] > ratios[5]:
-            ratios[5] = pw / P[mk.P_B_P_DIS]
-    elif -pw / P[mk.P_B_P_CHG] > ratios[6]:
-        ratios[6] = -pw / P[mk.P_B_P_CHG]
+    if battery_w > 0:
+        if battery_w / P[mk.P_B_P_DIS] > ratios[5]:
+            ratios[5] = battery_w / P[mk.P_B_P_DIS]
+    elif -battery_w / P[mk.P_B_P_CHG] > ratios[6]:
+        ratios[6] = -battery_w / P[mk.P_B_P_CHG]
     low = (1.0 - soc) / (1.0 - P[mk.P_B_SOC_MIN])
     if low > ratios[7]:
         ratios[7] = low
@@ -145,7 +135,8 @@ def periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
         observe(P, ocv_s, ocv_v, Y, dirs, flags, mout, int(PS[PS_MASK]), r_wheel, i24, (k * period_ns) * 1e-9, obs, q)
         y = Y[0]
         if k > 0:
-            check_limits(P, y, q, ratios)
+            check_limits(P, y[2], q[Q_W3], P[mk.P_K] * y[3], q[Q_MG1_NM], q[Q_MG2_NM], q[Q_VOLTS] * q[Q_CURRENT], y[4],
+                         ratios)
         ck.control_step(strategy, LK, SK, SX, EK, EX, RK, AK, AX, DK, DX, VK, CK, CX, obs, trace[k, 0], trace[k, 1],
                         trace[k, 2], alloc, co)
         engine, mg1, mg2, brake = alloc[ck.A_ENGINE_NM], alloc[ck.A_MG1_NM], alloc[ck.A_MG2_NM], alloc[ck.A_BRAKE_NM]
@@ -235,6 +226,6 @@ def trace_arrays(cycle, lookahead_s: float, period_ns: int) -> np.ndarray:
 
 
 def available(ctrl, sink) -> bool:
-    """The compiled loop runs this controller: a shipped strategy and both kernels compiled (with a
-    sink the loop records every period and the messages are encoded after it)."""
+    """The compiled loop runs this controller (with or without a ``sink``): its strategy's compiled
+    step and both kernels compiled."""
     return ctrl.step_code() >= 0 and ck.jit_enabled() and mk.jit_enabled()

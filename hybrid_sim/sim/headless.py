@@ -1,12 +1,7 @@
-"""Headless runs: the model and the controller in one process, without ROS, as the lockstep ROS graph
-runs them. The plant goes through the powertrain node's own :class:`~hybrid_sim.sim.loop.PowertrainLoop`
-(the same command gate: validation, stale stamps, the ``cmd_timeout_s`` safe state; the same loop
-statistics), the controller sees the observation built from the same message values, and with a
-``sink`` every message is the powertrain and controller nodes' bytes (:mod:`hybrid_sim.interface.encoder`).
-
->>> from hybrid_sim.sim.headless import run_headless
->>> r = run_headless("prius_gen4", "udds")           # doctest: +SKIP
->>> r.summary["mpg_us"]                               # doctest: +SKIP
+"""Headless runs: the model and the controller in one process, without ROS, as the lockstep graph
+runs them: the plant through the powertrain node's :class:`~hybrid_sim.sim.loop.PowertrainLoop`, the
+observation from the same message values, with a ``sink`` the nodes' bytes (docs/control.md,
+"Headless runs").
 """
 
 from __future__ import annotations
@@ -18,7 +13,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, NamedTuple
+from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 
@@ -32,9 +28,7 @@ from hybrid_sim.cycles import Cycle, load_cycle
 from hybrid_sim.sim.loop import LoopConfig, PowertrainLoop
 
 DEFAULT_DT_S = 0.001
-"""The physics step of headless runs, s: the powertrain node's 1 kHz. A coarser step (``--dt``, down
-to one step per control period) is licensed by tests/sim/test_dt.py: the plant has no compliant
-shafts, so 10 ms changes fuel, SOC and the regime sequence by < 0.01 % on every shipped cycle."""
+"""The physics step of headless runs, s: the powertrain node's 1 kHz (coarser steps: tests/sim/test_dt.py)."""
 
 MIN_DT_S = 1e-5
 """The finest step accepted, s (bounds the cost of a run: 100 000 steps per simulated second)."""
@@ -54,8 +48,8 @@ YAML file the run loaded, when it gives exactly the run's parameters) and the co
 
 
 def bag_record(params: Any, settings: ControllerSettings | None = None) -> dict[str, str]:
-    """``custom_data`` saying what a run simulated (see ``VEHICLE_KEY``...); ``hybrid-sim analyze``
-    takes the vehicle from it. A parameter set changed after loading (overrides) records its name only."""
+    """``custom_data`` saying what a run simulated (``VEHICLE_KEY``...), for ``hybrid-sim analyze``; a
+    parameter set changed after loading (overrides) records its name only."""
     import dataclasses
 
     import yaml
@@ -157,8 +151,7 @@ class RunResult:
 
     @cached_property
     def commands(self) -> list[tuple[int, tuple[float, ...]]]:
-        """(stamp ns, efforts) of every command, built when first asked for (~275 000 objects for
-        a UDDS, which a run's caller seldom reads)."""
+        """(stamp ns, efforts) of every command, built when first asked for."""
         return _without_gc(lambda: list(zip(self.command_stamps_ns.tolist(), map(tuple, self.command_efforts.tolist()))))
 
 
@@ -188,11 +181,10 @@ def run_headless(
 ) -> RunResult:
     """Run ``cycle`` with ``vehicle`` (a name, a YAML path or a loaded parameter set).
 
-    ``soc0``: initial SOC (default: the controller's SOC target). ``dt_s``: the physics step, a whole
-    fraction of the control period (:func:`steps_per_period`). ``sink`` receives every message
-    (the powertrain topics and the controller's) as the CDR bytes the nodes publish, for a bag (in a
-    compiled run from a second thread, one call at a time, until this returns).
-    ``progress(t_s, duration_s)`` is called about once per simulated 10 s. ``trajectory``: the optimal trajectory the ``dp`` strategy follows.
+    ``soc0``: initial SOC (default: the controller's SOC target). ``dt_s``: the physics step, s, a
+    whole fraction of the control period. ``sink`` receives every message as the CDR bytes the nodes
+    publish (in a compiled run from a second thread, one call at a time, until this returns).
+    ``progress(t_s, duration_s)``: about once per simulated 10 s. ``trajectory``: for the ``dp`` strategy.
     """
     from hybrid_sim.model import Powertrain
 
@@ -223,13 +215,14 @@ def run_headless(
         ctrl = Controller(p, c, base, trajectory=trajectory)  # afresh: the compiled loop ran them
         loop = PowertrainLoop(Powertrain(p, dt_s=config.dt_s), config)
         s = loop.state
-    cols: dict[str, list[float]] = {k: [] for k in SERIES_KEYS}
+    cols: dict[str, list[float]] = {k: [] for k in SERIES_KEYS}  # float lists, not rows: no containers for the GC
     col_appends = tuple(cols[k].append for k in SERIES_KEYS)
     regime_codes: list[int] = []
     stamps: list[int] = []
     effort_rows: list[list[float]] = []
     clamped: Counter[str] = Counter()
-    lim = _Limits(p)
+    ratios = np.zeros(compiled.N_RATIOS)
+    P = loop.model.kernel_arrays()[0]
     next_progress = 0.0
     last_regime: int | None = None
     enc = Encoder(p) if sink is not None else None
@@ -237,9 +230,10 @@ def run_headless(
     while True:
         stamp_ns = loop.stamp_ns
         recording = len(stamps) >= given
-        if sink is not None and enc is not None and recording:
-            _send_state(sink, enc, s, stamp_ns,
-                        loop.diagnostics() if loop.period_index % diagnostics_every == 0 else None)
+        if sink is not None and enc is not None and recording:  # the powertrain node's publication
+            diagnostics = loop.diagnostics() if loop.period_index % diagnostics_every == 0 else None
+            for topic, data in enc.state_payloads(s, stamp_ns, diagnostics):
+                sink(topic, stamp_ns, data)
         obs = observation_from_messages(joint_state_message(s, stamp_ns), battery_message(s, p, stamp_ns), r)
         cmd, out = ctrl.command(obs)
         efforts = command_efforts(cmd)
@@ -247,11 +241,15 @@ def run_headless(
         effort_rows.append(efforts)
         regime = REGIME_CODE[out.regime]
         regime_codes.append(regime)
-        if sink is not None and enc is not None and recording:
-            _send_answer(sink, enc, stamp_ns, enc.regime(out) if regime != last_regime else None, out,
-                         enc.torque_cmd(cmd, stamp_ns))
+        if sink is not None and enc is not None and recording:  # the controller node's answer
+            if regime != last_regime:
+                sink(topics.REGIME, stamp_ns, enc.regime(out))
+            sink(topics.TARGET_SPEED, stamp_ns, enc.target_speed(out, stamp_ns))
+            sink(topics.DEMAND, stamp_ns, enc.demand(out, stamp_ns))
+            sink(topics.TORQUE_CMD, stamp_ns, enc.torque_cmd(cmd, stamp_ns))
         last_regime = regime
-        _append(col_appends, s, out, ctrl)
+        for append, value in zip(col_appends, _series_row(s, out, ctrl)):
+            append(value)
         if progress is not None and s.t_s >= next_progress:
             progress(s.t_s, c.duration_s)
             next_progress += 10.0
@@ -262,13 +260,14 @@ def run_headless(
         if not loop.offer_command(topics.COMMAND_NAMES, efforts, stamp_ns).accepted:
             loop.lockstep_timeouts += 1
         s, _ = loop.advance_period()
-        lim.check(s)
+        compiled.check_limits(P, s.omega_engine, s.omega_mg1, s.omega_mg2, s.mg1_nm, s.mg2_nm,
+                              s.battery_voltage_v * s.battery_current_a, s.soc, ratios)
         if s.clamped:
             clamped.update(s.clamped)
     series = {k: np.asarray(v) for k, v in cols.items()}
     efforts_array = np.array(effort_rows, dtype=float).reshape(-1, len(topics.COMMAND_NAMES))
     return _result(p, c, series, np.array(regime_codes, dtype=np.int64), np.array(stamps, dtype=np.int64), efforts_array,
-                   clamped, lim.ratios, s, loop, dt_s, control_rate_hz, wall0)
+                   clamped, ratios, s, loop, dt_s, control_rate_hz, wall0)
 
 
 def _result(p, c, series, regime_codes, stamps, efforts, clamped, ratios, s, loop, dt_s, control_rate_hz,
@@ -277,11 +276,12 @@ def _result(p, c, series, regime_codes, stamps, efforts, clamped, ratios, s, loo
     loop's counters; ``stamps`` (int64 ns) and ``efforts`` (one row each): the commands."""
     wall = time.perf_counter() - wall0
     from hybrid_sim.analysis.summary import summarize
+    from hybrid_sim.sim.compiled import RATIO_NAMES
 
     summary = summarize(p, c, series, regime_codes, 1.0 / control_rate_hz)
     summary["ledger_j"] = {k: float(v) for k, v in s.ledger.items()}
     summary["clamped_steps"] = dict(clamped)
-    summary["limit_ratio_max"] = ratios
+    summary["limit_ratio_max"] = dict(zip(RATIO_NAMES, ratios.tolist()))
     summary["loop"] = loop.diagnostics()
     summary["dt_s"] = dt_s
     summary.update(soc_correction_of(p, series, summary).as_dict())
@@ -289,14 +289,12 @@ def _result(p, c, series, regime_codes, stamps, efforts, clamped, ratios, s, loo
     return RunResult(p.name, c.name, summary, series, stamps, efforts, regime_codes, wall)
 
 def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = None) -> tuple[
-        dict[str, Any], np.ndarray, np.ndarray, np.ndarray, Counter[str], dict[str, float], Any] | int:
-    """The periods of a run in the compiled closed loop (:mod:`hybrid_sim.sim.compiled`): the same
-    floats as the loop of :func:`run_headless`. Returns (series, regime codes, command stamps and efforts, clamped, limit
-    ratios, final state), or, if the gate refused a command, the number of first periods whose
-    messages ``sink`` was given (the Python path then runs from the start, with the same floats, and
-    gives the sink the messages of the periods after those). With a ``sink`` the loop records every
-    period and :class:`_BagThread` gives the sink the messages of the Python loop, a block of
-    :data:`BAG_BLOCK_PERIODS` periods as soon as the loop has recorded them."""
+        dict[str, Any], np.ndarray, np.ndarray, np.ndarray, Counter[str], np.ndarray, Any] | int:
+    """The periods of a run in the compiled closed loop (:mod:`hybrid_sim.sim.compiled`). Returns
+    (series, regime codes, command stamps and efforts, clamped, limit ratios, final state), or, if
+    the gate refused a command, the number of first periods whose messages ``sink`` was given (the
+    Python loop then runs from the start and gives it the rest). With a ``sink`` the loop records
+    every period and :class:`_BagThread` gives their messages to the sink, a block at a time."""
     from hybrid_sim.control import kernel as ck
     from hybrid_sim.model import Command
     from hybrid_sim.model.powertrain import CLAMP_NAMES
@@ -368,14 +366,12 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
             clamped[name] = int(counters[cl.N_CLAMP_BITS + bit.bit_length() - 1])
     cols = dict(zip(SERIES_KEYS, series))
     stamps = np.arange(n, dtype=np.int64) * config.period_ns
-    return cols, regime_codes, stamps, efforts, clamped, dict(zip(_Limits.NAMES, ratios.tolist())), s
+    return cols, regime_codes, stamps, efforts, clamped, ratios, s
 
 
 def _without_gc(build: Callable[[], Any]) -> Any:
-    """``build()`` with the cyclic garbage collector paused: a run's command list is ~275 000 new
-    tuples (two per period, UDDS), which trigger hundreds of collections that each scan the whole
-    heap (numba's and numpy's objects): most of the list's cost (benchmarks/README.md). Tuples of
-    numbers hold no cycles; the collector untracks them later."""
+    """``build()`` with the cyclic garbage collector paused: many new tuples of numbers (no cycles)
+    would trigger collections that each scan the whole heap."""
     import gc
 
     paused = gc.isenabled()
@@ -393,16 +389,12 @@ the arrays of a block are ~2 MB, not the whole run's ~250 MB (UDDS)."""
 
 
 class _BagThread:
-    """``emit(blocks)`` (:func:`_emit`) on a second thread while the compiled loop, which releases
-    the GIL, computes the next periods: the bag's encoding and writing (zstd releases the GIL too)
-    overlap the simulation instead of following it, the wall time of ``run --headless --out`` on
-    two free cores (benchmarks/README.md). The queue holds block bounds, not messages: the thread
-    encodes a block once the loop has recorded all its periods and holds nothing else.
+    """``emit(blocks)`` (:func:`_emit`) on a second thread while the compiled loop (without the GIL)
+    computes the next periods; the queue holds the bounds of blocks the loop has recorded whole.
 
-    :meth:`recorded` (from the loop) queues the blocks of the periods recorded so far, whole blocks
-    of :data:`BAG_BLOCK_PERIODS` until ``final``; :meth:`finish` waits for the thread and returns the
-    periods given, or raises its error (e.g. a full disk's ``DiskFullError``); :meth:`stop` ends it
-    without raising (after an error of the loop)."""
+    :meth:`recorded` (from the loop) queues the blocks recorded so far (whole ones of
+    :data:`BAG_BLOCK_PERIODS` until ``final``); :meth:`finish` waits for the thread and returns the
+    periods given, or raises its error (e.g. ``DiskFullError``); :meth:`stop` ends it without raising."""
 
     def __init__(self, emit: Callable[[Any], None]) -> None:
         import queue
@@ -457,15 +449,11 @@ def _emit(sink: Sink, enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarra
 
 def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarray, regime_codes: np.ndarray,
                        efforts: np.ndarray, diagnostics0: dict[str, Any], config: LoopConfig, n_sub: int, blocks):
-    """The messages of the recorded periods of a compiled run, as one
-    :class:`~hybrid_sim.bag.writer.MessageArrays` per block ``(first, stop)`` of ``blocks`` (the
-    periods ``first..stop - 1``, recorded; the blocks consecutive from period 0), in the
-    order of the Python loop of :func:`run_headless`: per period the powertrain's state topics (the
-    values of the States derived on a block's recorded buffers at once, ``Powertrain.recorded_fields``;
-    ``s0`` at period 0), then the
-    controller's answer (series, regimes, commands). Each topic is encoded for a block's periods at
-    once (the encoder's ``*_rows``), but ``/diagnostics`` (1 Hz, strings) and
-    ``/controller/regime`` (on a change) per message."""
+    """The messages of the recorded periods of a compiled run, one
+    :class:`~hybrid_sim.bag.writer.MessageArrays` per block ``(first, stop)`` of ``blocks``
+    (consecutive from period 0), in the order of the Python loop: per period the state topics (of
+    ``Powertrain.recorded_fields``; ``s0`` at period 0), then the controller's answer. Each topic is
+    encoded for a block at once (the encoder's ``*_rows``), ``/diagnostics`` and the regime per message."""
     from hybrid_sim.bag.writer import MessageArrays
     from hybrid_sim.interface.messages import (battery_columns, battery_values, fuel_columns, fuel_vector, joint_arrays,
                                                joint_columns, ledger_arrays, ledger_columns, ledger_values)
@@ -517,7 +505,7 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
         codes = regime_codes[max(first - 1, 0):stop]  # from the period before the block's
         changes = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]] if first == 0 else codes[1:] != codes[:-1])
         for code in set(codes.tolist()) - regime_bytes.keys():
-            regime_bytes[code] = enc.regime(_Answer(REGIMES[code], 0.0, 0.0, 0.0))
+            regime_bytes[code] = enc.regime(SimpleNamespace(regime=REGIMES[code]))  # all it reads of an answer
         topic_blocks: dict[str, tuple[np.ndarray, Any]] = {  # topic -> (the block's periods that publish it, their messages)
             topics.CLOCK: (periods, enc.clock_rows(stamps)),
             topics.BATTERY: (periods, enc.battery_rows(stamps, battery)),
@@ -531,33 +519,8 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
             topics.DEMAND: (periods, enc.demand_rows(stamps, efforts[first:stop, 3], series[14, first:stop])),
             topics.TORQUE_CMD: (periods, enc.torque_efforts_rows(stamps, efforts[first:stop])),  # lock 1.0 / 0.0
         }
-        # a period's messages in the graph's order (_send_state, _send_answer): RECORDED_TOPICS
+        # a period's messages in the graph's order (the Python loop's): RECORDED_TOPICS
         yield MessageArrays.interleave(stamps, [(topic, *topic_blocks[topic]) for topic in RECORDED_TOPICS])
-
-
-def _send_state(sink: Sink, enc: Encoder, s, stamp: int, diagnostics: dict[str, Any] | None) -> None:
-    """The powertrain node's publication of state ``s``; /diagnostics when ``diagnostics`` is given
-    (at DIAGNOSTICS_RATE_HZ, as the node)."""
-    for topic, data in enc.state_payloads(s, stamp, diagnostics):
-        sink(topic, stamp, data)
-
-
-def _send_answer(sink: Sink, enc: Encoder, stamp: int, regime: bytes | None, answer, torque_cmd: bytes) -> None:
-    """The controller node's answer: /regime (when it changed: ``regime``), target speed, demand, command."""
-    if regime is not None:
-        sink(topics.REGIME, stamp, regime)
-    sink(topics.TARGET_SPEED, stamp, enc.target_speed(answer, stamp))
-    sink(topics.DEMAND, stamp, enc.demand(answer, stamp))
-    sink(topics.TORQUE_CMD, stamp, torque_cmd)
-
-
-class _Answer(NamedTuple):
-    """What the encoder reads of a ControllerOutput (a recorded period's controller answer)."""
-
-    regime: Any
-    target_speed_mps: float
-    wheel_torque_demand_nm: float
-    friction_brake_demand_nm: float
 
 
 def steps_per_period(dt_s: float, control_rate_hz: float = 100.0) -> int:
@@ -580,65 +543,15 @@ SERIES_KEYS: tuple[str, ...] = (
     "saturated")
 
 
-def _append(col_appends, s, out, ctrl) -> None:
-    """Append the values of SERIES_KEYS at one control instant to their columns (float lists:
-    rows of tuples would be containers the garbage collector keeps scanning)."""
-    (t_s, speed, target, soc, fuel, distance, omega_engine, omega_mg1, omega_mg2, engine_nm, mg1_nm,
-     mg2_nm, brake_nm, battery_power, wheel_demand, saturated) = col_appends
-    t_s(s.t_s)
-    speed(s.speed_mps)
-    target(out.target_speed_mps)
-    soc(s.soc)
-    fuel(s.fuel_g)
-    distance(s.distance_m)
-    omega_engine(s.omega_engine)
-    omega_mg1(s.omega_mg1)
-    omega_mg2(s.omega_mg2)
-    engine_nm(s.engine_nm)
-    mg1_nm(s.mg1_nm)
-    mg2_nm(s.mg2_nm)
-    brake_nm(s.brake_nm)
-    battery_power(s.battery_voltage_v * s.battery_current_a)
-    wheel_demand(out.wheel_torque_demand_nm)
-    saturated(1.0 if ctrl.driver.saturated_high else 0.0)
-
-
-class _Limits:
-    """Largest ratio value/limit seen over a run, for each hard limit (1.0 = at the limit)."""
-
-    NAMES = ("mg1_speed", "mg2_speed", "engine_speed", "mg1_torque", "mg2_torque", "battery_discharge",
-             "battery_charge", "soc_low", "soc_high")
-
-    def __init__(self, p) -> None:
-        self.ratios: dict[str, float] = dict.fromkeys(self.NAMES, 0.0)
-        b = p.battery
-        self._mg1_speed, self._mg2_speed = p.mg1.max_speed_rad_s, p.mg2.max_speed_rad_s
-        self._engine_speed = p.engine.max_speed_rad_s
-        self._mg1_torque, self._mg2_torque = p.mg1.max_torque_nm, p.mg2.max_torque_nm
-        self._discharge_w, self._charge_w = b.max_discharge_power_w, b.max_charge_power_w
-        self._soc_low_span, self._soc_max = 1.0 - b.soc_min, b.soc_max
-
-    def check(self, s) -> None:
-        r = self.ratios
-        pw = s.battery_voltage_v * s.battery_current_a
-        # SOC window: 1.0 means at the bound, > 1 beyond it
-        for key, ratio in (
-            ("mg1_speed", abs(s.omega_mg1) / self._mg1_speed),
-            ("mg2_speed", abs(s.omega_mg2) / self._mg2_speed),
-            ("engine_speed", abs(s.omega_engine) / self._engine_speed),
-            ("mg1_torque", abs(s.mg1_nm) / self._mg1_torque),
-            ("mg2_torque", abs(s.mg2_nm) / self._mg2_torque),
-            ("battery_discharge", pw / self._discharge_w) if pw > 0 else ("battery_charge", -pw / self._charge_w),
-            ("soc_low", (1.0 - s.soc) / self._soc_low_span),
-            ("soc_high", s.soc / self._soc_max),
-        ):
-            if ratio > r[key]:  # = max(r[key], ratio), NaN ignored as max() does
-                r[key] = ratio
+def _series_row(s, out, ctrl) -> tuple[float, ...]:
+    """The values of SERIES_KEYS at one control instant."""
+    return (s.t_s, s.speed_mps, out.target_speed_mps, s.soc, s.fuel_g, s.distance_m, s.omega_engine, s.omega_mg1,
+            s.omega_mg2, s.engine_nm, s.mg1_nm, s.mg2_nm, s.brake_nm, s.battery_voltage_v * s.battery_current_a,
+            out.wheel_torque_demand_nm, 1.0 if ctrl.driver.saturated_high else 0.0)
 
 
 def soc_correction_of(p, series: dict[str, np.ndarray], summary: dict[str, Any]):
-    """The run's SOC correction (``hybrid_sim.analysis.soc``), its stored-energy change from the
-    energy ledger (the battery's chemical energy)."""
+    """The run's SOC correction (``hybrid_sim.analysis.soc``), the stored-energy change from the ledger."""
     from hybrid_sim.analysis.soc import correct_series
 
     drawn = summary.get("ledger_j", {}).get("battery_chemical_j")

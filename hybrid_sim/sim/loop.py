@@ -1,10 +1,6 @@
 """The powertrain node's loop logic, free of rclpy: fixed-rate stepping with the nominal dt, the
-command gate (validation, stale stamps, ``cmd_timeout_s`` safe state) and the loop statistics.
-
-The node (``powertrain_node``) only moves messages and paces this object: in ``lockstep`` from the
-answering command, in ``realtime`` from a wall-clock deadline loop. Sim time is an integer number
-of nanoseconds, ``stamp_ns = epoch_ns + steps · dt_ns`` (monotonic across resets), so stamps compare
-exactly.
+command gate (validation, stale stamps, ``cmd_timeout_s`` safe state) and the loop statistics; the
+node and headless runs pace it. Sim time is integer ns, so stamps compare exactly.
 """
 
 from __future__ import annotations
@@ -73,6 +69,10 @@ class LoopConfig:
     @property
     def period_ns(self) -> int:
         return self.dt_ns * self.steps_per_period
+
+    @property
+    def cmd_timeout_ns(self) -> int:
+        return int(self.cmd_timeout_s * NS_PER_S)
 
 
 @dataclass(frozen=True)
@@ -159,7 +159,7 @@ class PowertrainLoop:
                     warn_once = "torque command with a zero stamp: taken as received now (warned once)"
                 self._zero_stamp_seen = True
                 stamp_ns = now
-            timeout_ns = int(self.config.cmd_timeout_s * NS_PER_S)
+            timeout_ns = self.config.cmd_timeout_ns
             if timeout_ns and stamp_ns < now - timeout_ns:
                 self.stale_commands += 1
                 self.last_problem = (f"stale stamp {stamp_ns / NS_PER_S:.9f} s is older than cmd_timeout_s = "
@@ -178,10 +178,6 @@ class PowertrainLoop:
         self.source_lost = False
         return CommandOutcome(True, self.config.mode == "lockstep", "", warn_once)
 
-    def command_timed_out(self) -> bool:
-        timeout_ns = int(self.config.cmd_timeout_s * NS_PER_S)
-        return self.source_lost or (bool(timeout_ns) and self.stamp_ns - self.last_cmd_ns > timeout_ns)
-
     def command_source_lost(self) -> bool:
         """The command source is dead or not answering (lockstep): the safe command applies from
         the next period until a good command arrives. True if this entered the safe state now."""
@@ -196,16 +192,14 @@ class PowertrainLoop:
         self.safe_state = True
         return entered
 
-    def effective_command(self) -> tuple[Command, bool]:
-        """The command for the next period and whether it entered the safe state just now."""
-        if self.command_timed_out():
-            return safe_command(self.params, self.state.speed_mps), self._enter_safe_state()
-        return self.command, False
-
     # --------------------------------------------------------------- stepping
     def advance_period(self) -> tuple[State, bool]:
-        """Integrate one control period; returns (state, entered_safe_state)."""
-        command, entered = self.effective_command()
+        """Integrate one control period with the held command, or the safe command once the source is
+        lost or silent for ``cmd_timeout_s``; returns (state, whether the safe state was entered now)."""
+        command, entered = self.command, False
+        timeout_ns = self.config.cmd_timeout_ns
+        if self.source_lost or (timeout_ns and self.stamp_ns - self.last_cmd_ns > timeout_ns):
+            command, entered = safe_command(self.params, self.state.speed_mps), self._enter_safe_state()
         self.state = self.model.advance(command, self.config.steps_per_period)
         self.steps += self.config.steps_per_period
         self.period_index += 1
