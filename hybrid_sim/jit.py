@@ -86,10 +86,11 @@ def _hidden(module: str) -> Iterator[None]:
 @functools.cache
 def _numba() -> Any:
     """numba, imported with ``coverage`` hidden (a test tool numba imports to report compiled lines
-    to a coverage run, which has imported it before), and its array-math module with
-    ``scipy.linalg`` hidden (imported only to compile ``np.correlate``/``np.convolve``, which no
-    kernel calls), each unless imported already. Later imports of either are unaffected."""
-    with _hidden("coverage"):
+    to a coverage run, which has imported it before) and ``scipy`` hidden (imported only to check
+    its version), and its array-math module with ``scipy.linalg`` hidden (imported only to compile
+    ``np.correlate``/``np.convolve``, which no kernel calls), each unless imported already. Later
+    imports of each are unaffected."""
+    with _hidden("coverage"), _hidden("scipy"):
         import numba
     with _hidden("scipy.linalg"):
         import numba.np.arraymath  # noqa: F401

@@ -121,7 +121,7 @@ def ledger_residual_rel(ledger: Mapping[str, float]) -> float:
 class Powertrain:
     """Fixed-step integrator of the power-split powertrain and car (see module docstring)."""
 
-    def __init__(self, params: Params, dt_s: float = 1e-3) -> None:
+    def __init__(self, params: Params, dt_s: float = 1e-3, warm_up: bool = True) -> None:
         if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and 0.0 < dt_s <= 0.1):
             raise ModelError(f"dt_s = {dt_s!r} must be a finite step within (0, 0.1] s")
         self.params = params
@@ -158,12 +158,13 @@ class Powertrain:
         self._cbuf = pack(np.zeros(kernel.N_C))
         self._out = pack(np.zeros(kernel.N_OUT))
         self.reset()
-        if jit:
+        if jit and warm_up:
             self._warm_up()
 
     def _warm_up(self) -> None:
         """Load the compiled kernel now (from numba's cache, or compile it) with one step on copies
-        of the buffers: a realtime loop must not stall ~0.5 s at its first period."""
+        of the buffers: a realtime loop must not stall ~0.5 s at its first period (``warm_up``
+        False: at the first step instead, e.g. a headless run, whose compiled loop does not call it)."""
         eng_w, eng_t, ocv_s, ocv_v = self._tables
         kernel.advance_from_python(self._P, self._S, eng_w, eng_t, ocv_s, ocv_v, 0.0, 0.0, 0.0, 0.0, False, 1,
                                    self._Y.copy(), self._dirs.copy(), self._flags.copy(), self._wk.copy(), self._cbuf.copy(),

@@ -199,7 +199,7 @@ def run_headless(
     config = LoopConfig(mode="lockstep", rate_hz=int(round(control_rate_hz)) * n_sub,
                         publish_rate_hz=int(round(control_rate_hz)),
                         initial_soc=base.energy.soc_target if soc0 is None else soc0)
-    loop = PowertrainLoop(Powertrain(p, dt_s=config.dt_s), config)
+    loop = PowertrainLoop(Powertrain(p, dt_s=config.dt_s, warm_up=False), config)
     s = loop.state
     r = ctrl.wheel_radius_m
 
@@ -213,7 +213,7 @@ def run_headless(
             return _result(p, c, *done, loop, dt_s, control_rate_hz, wall0)
         given = done
         ctrl = Controller(p, c, base, trajectory=trajectory)  # afresh: the compiled loop ran them
-        loop = PowertrainLoop(Powertrain(p, dt_s=config.dt_s), config)
+        loop = PowertrainLoop(Powertrain(p, dt_s=config.dt_s, warm_up=False), config)
         s = loop.state
     cols: dict[str, list[float]] = {k: [] for k in SERIES_KEYS}  # float lists, not rows: no containers for the GC
     col_appends = tuple(cols[k].append for k in SERIES_KEYS)
