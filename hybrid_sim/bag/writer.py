@@ -484,7 +484,8 @@ class BagWriter:
         write_serialized checks; a chunk is closed before a message ``chunk_duration_s`` of log time
         after the chunk's first one, or when the chunk has been open that long on the wall clock
         (read once per call), and by the MCAP file when it exceeds ``chunk_size_bytes``."""
-        self._check_open()
+        if self._closed:  # inline (not _check_open): the recorder's per-message path
+            raise BagWriteError(f"bag {self.bag_dir} is already closed")
         if self._failed is not None:
             self.dropped_messages += len(messages)
             raise self._failed
