@@ -130,14 +130,11 @@ class Allocator:
     def event_energy_j(self, omega_ring: float, w_from: float, w_to: float, n: int = 200, *, electric: bool = True,
                        spin_down_accel: float | None = None) -> float:
         """Battery energy, J, of taking the unfuelled engine from ``w_from`` to ``w_to`` (rad/s)
-        with the ring held at ``omega_ring``: up at the crank acceleration, down as the spin-down
-        (``stop_energy_j``; at most ``spin_down_accel`` rad/s², default the allocation's). On the
-        carrier, Q1 = A·α + T_friction (eq. 32 with ω̇4 = 0; A, B of the kinetic energy, eq. 30),
-        M3 = Q1/(1+i); the ring needs i·M3 − B·α more (eq. 11, 32), from MG2 at speed (its electric
-        power with that torque less that at none), from the brake at rest. Both machines' electric
-        powers from their loss maps; the energy's mechanical part is ``kinetic_change_j`` plus the
-        friction's work. ``electric`` False: the machines' mechanical work in place of their
-        electric energy (no losses)."""
+        with the ring held at ``omega_ring``: up at the crank acceleration, down as the spin-down (at
+        most ``spin_down_accel`` rad/s², default the allocation's). Q1 = A·α + T_friction (eq. 32
+        with ω̇4 = 0; A, B of eq. 30), M3 = Q1/(1+i); the ring's i·M3 − B·α (eq. 11, 32) from MG2 at
+        speed, the brake at rest; electric powers from the loss maps (``electric`` False: the
+        machines' mechanical work, no losses)."""
         if w_to == w_from:  # the engine spun unfuelled (above MG1's speed limit): no event
             return 0.0
         power, steps, _, _ = self._event_profile(omega_ring, w_from, w_to, n, electric, spin_down_accel)

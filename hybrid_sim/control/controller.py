@@ -131,20 +131,12 @@ class Controller:
     def wheel_radius_m(self) -> float:
         return self.r
 
-    def done(self, t_s: float) -> bool:
-        return t_s >= self.cycle.duration_s - 1e-9
-
     def trace_at(self, t_s: float) -> tuple[float, float, float]:
         """What the driver reads of the trace at ``t_s``: the target speed at t, the reference speed
         and its slope at t + lookahead (m/s, m/s, m/s²)."""
         cyc = self.cycle
         t_ref = t_s + self.settings.driver.lookahead_s
         return cyc.speed_at(t_s), cyc.speed_at(t_ref), cyc.accel_at(t_ref)
-
-    def _command(self, alloc) -> Command:
-        return Command(engine_nm=float(alloc[ck.A_ENGINE_NM]), mg1_nm=float(alloc[ck.A_MG1_NM]),
-                       mg2_nm=float(alloc[ck.A_MG2_NM]), brake_nm=float(alloc[ck.A_BRAKE_NM]),
-                       mg1_lock=alloc[ck.A_LOCK] != 0.0)
 
     def step_code(self) -> int:
         """The compiled control step of this controller's strategy (``kernel.STEP_*``)."""
@@ -184,7 +176,9 @@ class Controller:
             bus_power_w=float(a[ck.A_BUS_W]),
             done=co[ck.CO_DONE] != 0.0,
         )
-        return self._command(a), out
+        command = Command(engine_nm=float(a[ck.A_ENGINE_NM]), mg1_nm=float(a[ck.A_MG1_NM]), mg2_nm=float(a[ck.A_MG2_NM]),
+                          brake_nm=float(a[ck.A_BRAKE_NM]), mg1_lock=a[ck.A_LOCK] != 0.0)
+        return command, out
 
 
 def warm_up_kernel(params) -> None:

@@ -31,13 +31,10 @@ class EcmsStrategy(RuleStrategy):
 
     def __init__(self, p, limits: Limits, params: EnergyParams, *, mass_eq_kg: float, dt_s: float,
                  start_energy_j: float = 0.0, min_run_s: float = 2.0, cycle: Cycle | None = None) -> None:
-        """``start_energy_j``: the battery energy of one engine start, J (the controller's
-        ``Allocator.start_energy_j``); ``min_run_s``: the engine's minimum run, s (the supervisor's
-        ``min_dwell_s``: a start's cost is spread over it when there is no preview);
-        ``cycle``: the trace the controller follows, whose next ``ecms_preview_s`` the on/off
-        decision looks at and over which the SOC plan is made (without the plan: whose next stop
-        the SOC target leaves room for, as the rule strategy's; None: no preview, the decision of
-        the instant, the assumed stop)."""
+        """``start_energy_j``: the battery energy of one engine start, J (``Allocator.start_energy_j``);
+        ``min_run_s``: the engine's minimum run, s (a start's cost is spread over it without a
+        preview); ``cycle``: the trace the on/off decision previews and the SOC plan covers (None: no
+        preview, no plan, the assumed stop)."""
         super().__init__(p, limits, params, mass_eq_kg=mass_eq_kg, dt_s=dt_s, cycle=cycle)
         m = limits.p.limit_margin
         engine_table = EngineTable(p.engine)

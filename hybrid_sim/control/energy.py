@@ -86,10 +86,9 @@ class RuleStrategy:
 
     def __init__(self, p, limits: Limits, params: EnergyParams, *, mass_eq_kg: float, dt_s: float,
                  cycle: Cycle | None = None, supervisor: SupervisorParams | None = None) -> None:
-        """``cycle``: the trace the controller follows; with ``params.stop_preview`` the SOC target
-        leaves room for its next stop (:meth:`stops`); None: for the assumed stop everywhere.
-        ``supervisor``: the supervisor's thresholds the power request is read against (its start
-        power and low-SOC start; None: the defaults)."""
+        """``cycle``: the trace whose next stop the SOC target leaves room for (``params.stop_preview``;
+        None: the assumed stop); ``supervisor``: whose start power and low-SOC start the power
+        request is read against (None: the defaults)."""
         sv = supervisor or SupervisorParams()
         self.p = params
         self.lim = limits
@@ -113,11 +112,10 @@ class RuleStrategy:
 
     def stops(self, cycle: Cycle) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """The trace's stops: (end times s, decelerations m/s²). A stop is a run of non-increasing
-        speed from v0 >= 1 m/s that ends at rest (<= 0.01 m/s); its deceleration is the one at which
-        the braking-energy model (:func:`~hybrid_sim.control.kernel.braking_energy`) gives the
-        stop's own braking energy E, the negative wheel power of the trace over the run
-        ((m_eq·a + F(v))·v per segment, at its mean speed): a = R(v0) / (½·m_eq·v0² − E), R(v0) the
-        road-load work factor F_0·v0²/2 + B·v0³/3 + c·v0⁴/4; held within 0.05-10 m/s²."""
+        speed from v0 >= 1 m/s to rest (<= 0.01 m/s); its deceleration a = R(v0) / (½·m_eq·v0² − E)
+        is the one at which ``kernel.braking_energy`` gives the stop's own braking energy E (the
+        trace's negative wheel power over the run), R(v0) = F_0·v0²/2 + B·v0³/3 + c·v0⁴/4; held
+        within 0.05-10 m/s² (docs/control.md, "Energy management")."""
         t, v = cycle.time_s, cycle.speed_mps
         f0, b, c = self.road
         m = self.mass_eq_kg

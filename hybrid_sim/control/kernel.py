@@ -104,7 +104,6 @@ N_DX = 3
  V_START_TIMEOUT, V_LOCK_SPEED, V_UNLOCK_SPEED, V_LOCK_MAX_ACCEL, V_LOCK_MAX_TORQUE_FRACTION, V_MAX_POWER_ENTER,
  V_MAX_POWER_EXIT, V_REGEN_ENTER, V_REGEN_EXIT, V_REGEN_MIN_DWELL, V_START_ABORT, V_REVERSE_SPEED, V_MIN_DWELL,
  V_SPEED_RULE, V_FIRING, V_LOCK_RATIO, V_MG2_RATIO) = range(24)
-N_VK = 24
 SUPERVISOR_FIELDS = ("engine_start_speed_mps", "engine_stop_speed_mps", "engine_start_power_w", "engine_stop_power_w",
                      "soc_start", "soc_stop", "strategy_soc_floor", "engine_start_timeout_s", "mg1_lock_speed_mps",
                      "mg1_unlock_speed_mps", "mg1_lock_max_accel_mps2", "mg1_lock_max_torque_fraction",
@@ -255,27 +254,21 @@ def battery_limits(LK, soc):
     return py_max(lo, plo), py_min(hi, phi)
 
 
-@jit.compile_inline
-def electric(LK, block, omega, torque):
-    """Electrical power the machine at LK[block:] draws, W (ElectricMachine.electric_power_w)."""
-    return machine_electric_w(LK, block, omega, torque)
-
-
 @jit.compile
 def bus_power(LK, omega_mg1, mg1_nm, omega_mg2, mg2_nm):
     """Battery terminal power, W, for these machine torques (aux load included)."""
-    return electric(LK, L_M1, omega_mg1, mg1_nm) + electric(LK, L_M2, omega_mg2, mg2_nm) + LK[L_B_AUX]
+    return machine_electric_w(LK, L_M1, omega_mg1, mg1_nm) + machine_electric_w(LK, L_M2, omega_mg2, mg2_nm) + LK[L_B_AUX]
 
 
 @jit.compile_inline
 def _bus_error(LK, fixed, omega_mg2, t, target):
-    return fixed + electric(LK, L_M2, omega_mg2, t) - target
+    return fixed + machine_electric_w(LK, L_M2, omega_mg2, t) - target
 
 
 @jit.compile
 def mg2_torque_for_bus_power(LK, target_w, omega_mg1, mg1_nm, omega_mg2, mg2_nm):
     """The MG2 torque nearest ``mg2_nm`` (same sign side) at which the bus power equals ``target_w``."""
-    fixed = electric(LK, L_M1, omega_mg1, mg1_nm) + LK[L_B_AUX]
+    fixed = machine_electric_w(LK, L_M1, omega_mg1, mg1_nm) + LK[L_B_AUX]
     if mg2_nm >= 0.0:
         lo, hi = 0.0, mg2_nm
     else:
@@ -310,7 +303,7 @@ def system_bus_power(LK, omega_engine, torque, omega_ring, ring_nm):
     lo, hi = mg_limits(LK, L_M2, w2)
     if not (lo <= m2 <= hi):
         return math.inf
-    return electric(LK, L_M1, w3, m3) + electric(LK, L_M2, w2, m2) + LK[L_B_AUX]
+    return machine_electric_w(LK, L_M1, w3, m3) + machine_electric_w(LK, L_M2, w2, m2) + LK[L_B_AUX]
 
 
 @jit.compile
@@ -1372,17 +1365,9 @@ N_RK = 2
 
 @jit.compile_inline
 def dp_step(RK, t_s):
-    """Index of the trajectory step holding time t_s (the lookup of control.replay.DpReplayStrategy)."""
+    """Index of the trajectory step holding time t_s (numpy.searchsorted(side="right") − 1, held in range)."""
     n = int(RK[T_N])
-    b = T_COLUMNS
-    lo, hi = 0, n
-    while lo < hi:  # numpy.searchsorted(side="right")
-        mid = (lo + hi) // 2
-        if t_s < RK[b + mid]:
-            hi = mid
-        else:
-            lo = mid + 1
-    return py_min(py_max(lo - 1, 0), n - 1)
+    return py_min(py_max(bisect_right(t_s, RK, T_COLUMNS, n) - 1, 0), n - 1)
 
 
 @jit.compile

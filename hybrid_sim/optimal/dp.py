@@ -65,8 +65,7 @@ class _Plant:
         self.T = (t_full[:, None] * frac[None, :]).ravel()
         self.fuel_gps = e.fuel_rate_g_per_s(self.W, self.T)
         # a start's and a stop's friction work and machine losses at the ring speed (the allocation's
-        # crank and spin-down less their kinetic part, a state function: zero over a run from rest
-        # to rest), tabulated over EVENT_RING_SPEEDS_RAD_S and interpolated
+        # crank and spin-down less their kinetic part), tabulated over EVENT_RING_SPEEDS_RAD_S
         self.start_loss_j = np.array([self.alloc.start_loss_j(w) for w in EVENT_RING_SPEEDS_RAD_S])
         self.stop_loss_j = np.array([self.alloc.stop_loss_j(w) for w in EVENT_RING_SPEEDS_RAD_S])
 
