@@ -1,7 +1,5 @@
-"""CDR encoding of messages for the bag writer (docs/bags.md, "CDR"): bytes stored unchanged, rclpy
-messages serialized by rclpy, dicts in the rosidl shape checked field by field
-(:class:`MessageEncodeError` naming the field) and serialized by rosbags' serde. rclpy is imported
-lazily, so this module works without ROS.
+"""CDR encoding of messages for the bag writer (docs/bags.md, "CDR"): bytes, rclpy messages, rosidl
+dicts checked field by field. rclpy is imported lazily, so this module works without ROS.
 """
 
 from __future__ import annotations

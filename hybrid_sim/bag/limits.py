@@ -1,7 +1,5 @@
 """Bounded decoding of MCAP chunks from a file that may be corrupt or hostile (docs/bags.md, "Reading
-and repair"): a chunk's claimed ``uncompressed_size`` is checked against a cap (``MAX_CHUNK_RATIO``
-times its compressed size, at least ``MIN_CHUNK_CAP``) and against what it decompresses to; every
-reader of chunks decompresses through :func:`decompress_chunk`. Pure Python.
+and repair"): every reader of chunks decompresses through :func:`decompress_chunk`. Pure Python.
 """
 
 from __future__ import annotations

@@ -1,8 +1,6 @@
-"""Message-loss accounting of a recording, from the publishers' own sequence numbers
-(docs/bags.md, "The recorder node"): a publisher's messages that never reached the bag show as holes
-in the numbers recorded, and as numbers before the first one. The result goes into ``metadata.yaml``
-``custom_data`` (:data:`COMPLETE_KEY`, :data:`MISSING_KEY`, :data:`UNVERIFIED_KEY`) and
-:func:`missing_messages` reads it back. Pure Python, no rclpy.
+"""Message-loss accounting of a recording from the publishers' sequence numbers (docs/bags.md, "The
+recorder node"), into ``metadata.yaml`` ``custom_data`` and read back by :func:`missing_messages`.
+Pure Python, no rclpy.
 """
 
 from __future__ import annotations
