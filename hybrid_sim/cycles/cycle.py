@@ -84,10 +84,6 @@ class Cycle:
         t, v = self.time_s, self.speed_mps
         return float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(t)))
 
-    @property
-    def max_speed_mps(self) -> float:
-        return float(np.max(np.abs(self.speed_mps)))
-
     def speed_at(self, t_s: float) -> float:
         """Target speed at ``t_s`` (m/s); held at the end values outside the trace (the value of
         ``numpy.interp``, bit for bit)."""

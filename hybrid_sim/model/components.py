@@ -80,11 +80,6 @@ class GearSet:
         i24 = self.i24
         return omega_carrier * (1.0 - i24) + i24 * omega_ring
 
-    def omega_carrier_for(self, omega_sun: float, omega_ring: float) -> float:
-        """Carrier (engine) speed, rad/s, that gives the sun speed ω3 at ring speed ω4 (eq. 4 solved)."""
-        i = self.i
-        return (omega_sun + i * omega_ring) / (1.0 + i)
-
 
 @dataclass(frozen=True)
 class Engine:

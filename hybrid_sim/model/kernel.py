@@ -563,13 +563,11 @@ def interval_constants(P, S, ocv_s, ocv_v, y0, dirs, engine_nm, mg1_nm, mg2_nm, 
 
 @jit.compile_inline
 def rates(P, c, w1, w4, out, o, near, at_start):
-    """Rates at (ω1, ω4) into out[o:o+N_R]: θ̈1, θ̈4 (eq. 32 with the contact set of c), dSOC/dt,
+    """Rates at (ω1, ω4) into out[o:o+N_R]: θ̈1, θ̈4 (eq. 32 with the contact set of c; eq. 28 of
+    ``generalized_forces`` inlined with the interval constants, a test checks both agree), dSOC/dt,
     then the ledger powers in the order of ACCUMULATORS (W, m/s for distance, g/s for fuel).
     ``at_start``: (ω1, ω4) is the interval's start, whose machine losses are in c. ``near``: the map
-    cells (i, j) of the last stage's MG1, MG2 and fuel map evaluations (-1: none), a search hint;
-    returns this stage's.
-
-    Inlines eq. (28) of ``generalized_forces`` with the interval constants (a test checks both agree)."""
+    cells (i, j) of the last stage's MG1, MG2 and fuel map evaluations (-1: none); returns this stage's."""
     i = P[P_I]
     v = w4 * P[P_R_IT]
     aero_n = P[P_V_AERO] * v * abs(v)
@@ -792,7 +790,6 @@ def one_step(P, S, eng_w, eng_t, ocv_s, ocv_v, engine_cmd, mg1_cmd, mg2_cmd, bra
             break
     y[4] = py_min(py_max(y[4], 0.0), 1.0)
     return clamp | overspeed(P, y, out)
-
 
 
 @jit.compile

@@ -281,10 +281,8 @@ class Powertrain:
         return self.adopt(command, steps, bits)
 
     def kernel_arrays(self) -> tuple:
-        """The kernel's packed parameters and working arrays, in ``kernel.advance``'s argument order
-        (P, S, the four torque and OCV tables, Y, dirs, flags, wk, cbuf, out): for a compiled loop
-        that advances this plant in place (``hybrid_sim.sim.compiled``); :meth:`adopt` then builds
-        the State."""
+        """The kernel's packed parameters and working arrays in ``kernel.advance``'s argument order, for a
+        compiled loop that advances this plant in place (``hybrid_sim.sim.compiled``; then :meth:`adopt`)."""
         return (self._P, self._S, *self._tables, self._Y, self._dirs, self._flags, self._wk, self._cbuf, self._out)
 
     def adopt(self, command: Command, steps: int, bits: int) -> State:
@@ -349,11 +347,10 @@ class Powertrain:
     def _derived(self, fields: dict, values, applied, fuel_rate, fuelled, stuck_mask, reactions, ratios, overspeed_bits,
                  steps) -> dict:
         """The State's fields (all but ``clamped``) from Y[0] (``values``: θ1, θ4, ω1, ω4, SOC, the
-        accumulators), the applied torques (engine, MG1, MG2, brake N·m), the fuel rate, the stuck
-        mask, the reactions, the peak speed ratios, the overspeed bits and the step count: kinematics
-        (eq. 4–6), machine electric powers (loss maps), battery current and voltage, odometer, fuel
-        and the energy ledger. Floats or arrays alike: one arithmetic for the State of a period
-        (:meth:`_make_state`) and for many (:meth:`recorded_fields`). Written into ``fields`` (returned)."""
+        accumulators), the applied torques (engine, MG1, MG2, brake N·m) and the step's status:
+        kinematics (eq. 4–6), electric powers, battery current and voltage, fuel and the energy ledger.
+        Floats or arrays alike: one arithmetic for the State of a period (:meth:`_make_state`) and for
+        many (:meth:`recorded_fields`). Written into ``fields`` (returned)."""
         p = self.params
         engine_nm, mg1_nm, mg2_nm, brake_nm = applied
         i, i24, k, it, r = self._i, self._i24, self._k, self._it, self._r
@@ -445,13 +442,10 @@ class Powertrain:
         return fields
 
     def _make_state(self, applied, bits, reactions, ratios, buffers=None) -> State:
-        """The State after a step: the applied torques, ``bits`` (clamp and overspeed bits | stuck mask
-        << 8, as ``kernel.advance`` answers), reactions and peak speed ratios, with the state in the
-        kernel's buffers, or in ``buffers`` = (Y[0] values, fuelled, dirs[0], steps) recorded then.
-
-        Built once per ``advance`` call, so it is written for speed: plain locals, the fields of
-        :meth:`_derived`, and the frozen dataclass filled through its ``__dict__`` (it has no
-        ``__post_init__``; every field is set here)."""
+        """The State after a step: the applied torques, ``bits`` (as ``kernel.advance`` answers), reactions
+        and peak speed ratios, with the state in the kernel's buffers, or in ``buffers`` = (Y[0] values,
+        fuelled, dirs[0], steps) recorded then. Built once per ``advance`` call, so written for speed:
+        the frozen dataclass filled through its ``__dict__`` (it has no ``__post_init__``)."""
         p = self.params
         if buffers is None:
             fuelled, direction, steps = bool(self._flags[0]), int(self._dirs[0]), self._steps

@@ -9,6 +9,12 @@ import pytest
 
 from hybrid_sim.cycles import CYCLE_NAMES, SCENARIO_NAMES, Cycle, CycleError, load_cycle
 
+
+def max_speed_mps(c: Cycle) -> float:
+    """The largest target speed magnitude of a cycle, m/s."""
+    return float(np.max(np.abs(c.speed_mps)))
+
+
 # (name, points, duration s, distance m, max speed m/s) from hybrid_sim/cycles/data/README.md
 README = [
     ("udds", 1370, 1369.0, 11990.2, 25.347168),
@@ -24,7 +30,7 @@ def test_shipped_cycle_matches_readme(name, points, duration, distance, vmax):
     assert c.time_s.size == points
     assert c.duration_s == duration
     assert c.distance_m == pytest.approx(distance, abs=0.06)
-    assert c.max_speed_mps == pytest.approx(vmax, abs=1e-4)
+    assert max_speed_mps(c) == pytest.approx(vmax, abs=1e-4)
     assert c.speed_mps[0] == 0.0 and c.speed_mps[-1] == 0.0
 
 
@@ -67,14 +73,14 @@ def test_scenarios(name):
     c = load_cycle(name)
     assert c.speed_mps[0] == 0.0 and c.speed_mps[-1] == 0.0
     if name == "accel_0_100":
-        assert c.full_demand and c.max_speed_mps == pytest.approx(100 / 3.6)
+        assert c.full_demand and max_speed_mps(c) == pytest.approx(100 / 3.6)
     elif name == "wot":
         # full demand from rest toward a target above every governed top speed, long enough to reach it
-        assert c.full_demand and c.max_speed_mps == pytest.approx(250 / 3.6)
-        assert np.sum(np.diff(c.time_s)[c.speed_mps[:-1] == c.max_speed_mps]) >= 100.0
+        assert c.full_demand and max_speed_mps(c) == pytest.approx(250 / 3.6)
+        assert np.sum(np.diff(c.time_s)[c.speed_mps[:-1] == max_speed_mps(c)]) >= 100.0
     elif name == "cruise_120":
-        assert c.max_speed_mps == pytest.approx(120 / 3.6)
-        assert np.sum(c.speed_mps == c.max_speed_mps) >= 2
+        assert max_speed_mps(c) == pytest.approx(120 / 3.6)
+        assert np.sum(c.speed_mps == max_speed_mps(c)) >= 2
     else:
         assert c.speed_mps.min() < 0.0 and c.distance_m < 0.0
 

@@ -11,7 +11,6 @@ def test_paper_worked_example_gear_set_turns_as_a_block():
     gear = GearSet(10, 5, 23, 0, 0, 0, 0, 0, 0, 1.0, 1.0)
     assert gear.i == pytest.approx(2.3, abs=0)
     assert gear.omega_sun(150.0, 150.0) == pytest.approx(150.0, abs=1e-12)
-    assert gear.omega_carrier_for(150.0, 150.0) == pytest.approx(150.0, abs=1e-12)
     assert gear.omega_planet(150.0, 150.0) == pytest.approx(150.0, abs=1e-12)
 
 

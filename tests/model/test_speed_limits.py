@@ -62,7 +62,7 @@ def test_full_mg2_torque_at_top_speed_makes_no_motoring_torque_and_is_reported(v
     # MG1 stays inside its own limit
     w_ring = 1.03 * limits["mg2"] / p.gear.mg2_ratio
     speed = w_ring / p.gear.final_ratio * p.vehicle.wheel_radius_m
-    pt.reset(speed_mps=speed, soc=0.6, omega_engine=p.gear.omega_carrier_for(0.0, w_ring))
+    pt.reset(speed_mps=speed, soc=0.6, omega_engine=p.gear.i * w_ring / (1.0 + p.gear.i))  # sun at rest
     over = _drive(pt, [Command(0.0, 0.0, p.mg2.max_torque_nm)] * 200, limits)
     assert over["mg2"] == 200  # above the limit all the time (coasting down slowly), reported each step
     assert "mg2_nm" in pt.state.clamped and pt.state.mg2_nm <= 0.0
