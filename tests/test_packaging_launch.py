@@ -15,13 +15,24 @@ from pathlib import Path
 import pytest
 import yaml
 
-from hybrid_sim.nodes.launch_plan import ARGUMENT_DEFAULTS, graph_plan
+from hybrid_sim.nodes.launch_plan import ARGUMENT_DEFAULTS, NodePlan, graph_plan
 
 REPO = Path(__file__).resolve().parents[1]
 LAUNCH_FILE = REPO / "launch" / "sim.launch.py"
 SCRIPTS = set(tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"])
 DATA_FILES = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["data-files"]
 ARGUMENTS = ("vehicle", "cycle", "mode", "strategy", "use_sim_time", "record", "bag_dir", "params_file")
+
+
+def ros_run_argv(plan: NodePlan, executable_path: str) -> list[str]:
+    """The command line ``ros2 run`` would use for ``plan``'s node (``--params-file``, then ``-p``)."""
+    args = [executable_path, "--ros-args"]
+    if plan.params_file:
+        args += ["--params-file", plan.params_file]
+    for key, value in plan.parameters.items():
+        text = ("true" if value else "false") if isinstance(value, bool) else str(value)
+        args += ["-p", f"{key}:={text}"]
+    return args
 
 
 def declared_arguments() -> dict[str, dict[str, object]]:
@@ -130,7 +141,7 @@ def test_launch_defaults_record_a_bag_on_sim_time_from_t0(ros_isolated, start_pr
     from hybrid_sim.interface import topics as T
 
     plans = graph_plan({"cycle": "reverse", "bag_dir": str(tmp_path)}, REPO)
-    procs = {p.name: start_process(p.argv(find_executable(p.executable)), name=p.name) for p in plans}
+    procs = {p.name: start_process(ros_run_argv(p, find_executable(p.executable)), name=p.name) for p in plans}
     assert procs["controller"].wait(timeout_s=240) == 0, procs["controller"].output()[-3000:]
     from hybrid_sim.bag.watch import wait_until_quiet
 

@@ -1,9 +1,5 @@
-"""Console-script entry points of the node executables (``powertrain``, ``controller``,
-``recorder``, ``composed``).
-
-Each installs the SIGINT/SIGTERM handlers of :mod:`hybrid_sim.nodes.signals` before it imports
-its node module (rclpy, numba and the model take seconds to import): a signal during those imports
-ends the process with exit code 0 instead of a ``KeyboardInterrupt`` traceback.
+"""Console-script entry points of the node executables: each installs the SIGINT/SIGTERM handlers
+before it imports its node module (seconds of rclpy, numba and the model), so a signal then exits 0.
 """
 
 from __future__ import annotations

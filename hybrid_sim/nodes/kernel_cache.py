@@ -1,8 +1,6 @@
-"""First start without a compile in the way (docs/ros.md, "Start and stop", first start): when a
-stamp file (keyed by :func:`hybrid_sim.jit.source_key`) says the compiled kernel is in numba's
-cache, the node loads it (:func:`warm_up`) before it joins the graph; otherwise it runs the
-interpreted kernel and a detached, niced ``python -m hybrid_sim.nodes.kernel_cache`` compiles it
-for the next start.
+"""First start without a compile in the way (docs/ros.md, "Start and stop"): the compiled kernel when a
+stamp file (keyed by :func:`hybrid_sim.jit.source_key`) says it is in numba's cache, else the
+interpreted one while a detached, niced ``python -m hybrid_sim.nodes.kernel_cache`` compiles it.
 """
 
 from __future__ import annotations
@@ -54,9 +52,8 @@ def _choose() -> str:
 
 
 def warm_up() -> None:
-    """Load the kernel now if this process runs it compiled (from numba's cache, or compiling it:
-    then the stamp is written), so that the node joins the graph ready. Nothing to do when it runs
-    interpreted."""
+    """Load (or compile, then write the stamp) the kernel now if this process runs it compiled, so
+    that the node joins the graph ready."""
     from hybrid_sim.control.controller import warm_up_kernel
     from hybrid_sim.model import Powertrain, kernel, load_params
 

@@ -1,9 +1,6 @@
-"""What ``launch/sim.launch.py`` starts, as plain data: one function from the launch arguments to
-the node processes and their parameters. Free of ``launch`` and rclpy (``launch`` is not on PyPI),
-so tests start exactly these processes without it (``NodePlan.argv``).
-
-The launch arguments (all strings, as launch hands them over) and their defaults:
-:data:`ARGUMENT_DEFAULTS`; their meanings: docs/ros.md, "The launch file".
+"""What ``launch/sim.launch.py`` starts, as plain data: the node processes and their parameters for
+the launch arguments (strings; defaults :data:`ARGUMENT_DEFAULTS`, meanings: docs/ros.md, "The launch
+file"). Free of ``launch`` (not on PyPI) and rclpy, so tests start exactly these processes without it.
 """
 
 from __future__ import annotations
@@ -43,16 +40,6 @@ class NodePlan:
     name: str
     params_file: str | None
     parameters: dict[str, Any] = field(default_factory=dict)
-
-    def argv(self, executable_path: str) -> list[str]:
-        """The command line ``ros2 run`` would use for this node (``--params-file``, then ``-p``)."""
-        args = [executable_path, "--ros-args"]
-        if self.params_file:
-            args += ["--params-file", self.params_file]
-        for key, value in self.parameters.items():
-            text = ("true" if value else "false") if isinstance(value, bool) else str(value)
-            args += ["-p", f"{key}:={text}"]
-        return args
 
 
 def default_bag_dir(environ: Mapping[str, str] | None = None) -> str:

@@ -1,7 +1,5 @@
-"""Where a node's serialized messages go: its DDS publisher and, in a process that records itself
-(the composed deployment's ``--record``), an in-process recorder's sink; a teed topic goes over DDS
-only while it has a reader, looked at every ``READER_CHECK_S`` (docs/ros.md, "The composed
-deployment"), a transient-local one always.
+"""Where a node's serialized messages go: its DDS publisher and, in a process that records itself,
+an in-process recorder's sink (docs/ros.md, "The composed deployment").
 """
 
 from __future__ import annotations

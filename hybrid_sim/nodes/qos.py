@@ -5,19 +5,21 @@ from __future__ import annotations
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 
-def _reliable(depth: int, durability: DurabilityPolicy = DurabilityPolicy.VOLATILE) -> QoSProfile:
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=durability)
+def keep_last(depth: int, reliable: bool = True, transient_local: bool = False) -> QoSProfile:
+    """A KEEP_LAST ``depth`` profile: reliable or best-effort, transient-local or volatile."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if transient_local else DurabilityPolicy.VOLATILE)
 
 
 # Each profile's reason, and the losses the depths were chosen against: docs/ros.md, "QoS". A depth of
 # 20 000 (200 s of sim time, the recorder's reader queue) is a slow subscriber's slack.
-STATE = _reliable(20000)  # joint_states, battery, odometry, fuel, ledger, diagnostics: every period
-COMMAND = _reliable(20000)  # torque_cmd: the answering command must arrive; as `ros2 topic pub` offers
-CLOCK = _reliable(20000)  # /clock: also serves rclpy's sim-time subscription (best-effort, depth 1)
+STATE = keep_last(20000)  # joint_states, battery, odometry, fuel, ledger, diagnostics: every period
+COMMAND = keep_last(20000)  # torque_cmd: the answering command must arrive; as `ros2 topic pub` offers
+CLOCK = keep_last(20000)  # /clock: also serves rclpy's sim-time subscription (best-effort, depth 1)
 # latched status (/controller/regime): a late joiner gets the current value; 100 so a lagging recorder
 # does not lose changes
-LATCHED = _reliable(100, DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = keep_last(100, transient_local=True)
 
 # The start handshakes wait this long, s, after the reader counts are met: a writer matches a reader
 # before the reader has matched the writer, and a VOLATILE reader drops what came before that.

@@ -18,7 +18,7 @@ from typing import Any
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
 
@@ -29,6 +29,7 @@ from hybrid_sim.bag.errors import BagError, DiskFullError
 from hybrid_sim.bag.loss import LossLedger, format_missing
 from hybrid_sim.bag.metadata import INFINITE_NS, QosProfile
 from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offered_qos, shipped_type_hash, type_hash
+from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.executor import spin_until
 from hybrid_sim.nodes.lifecycle import run_node_process
 from hybrid_sim.nodes.parameters import Param, declare_parameters
@@ -87,12 +88,7 @@ def subscription_qos(topic: str, offered: list[QoSProfile], depth: int = _DEPTH)
         latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
     else:
         reliable, latched = True, topic == contract.REGIME
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
-    )
+    return qos.keep_last(depth, reliable, latched)
 
 
 class _StampReader:

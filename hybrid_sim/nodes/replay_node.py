@@ -12,24 +12,15 @@ from pathlib import Path
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hybrid_sim.bag.cdr import message_class
 from hybrid_sim.bag.errors import MessageEncodeError
 from hybrid_sim.interface import topics as T
 from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.lifecycle import wait_for_readers
-from hybrid_sim.analysis.replay import QosSpec, Schedule, build_schedule
+from hybrid_sim.analysis.replay import Schedule, build_schedule
 
 __all__ = ["ReplayNode", "replay"]
-
-
-def _profile(q: QosSpec) -> QoSProfile:
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=max(q.depth, 1),
-        reliability=ReliabilityPolicy.RELIABLE if q.reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if q.transient_local else DurabilityPolicy.VOLATILE,
-    )
 
 
 class ReplayNode:
@@ -48,13 +39,12 @@ class ReplayNode:
                 self.skipped.append(topic)
                 log(f"replay: {topic}: type {type_name} is not installed, not replayed")
                 continue
-            self.publishers.append(self.node.create_publisher(cls, topic, _profile(q)))
+            self.publishers.append(self.node.create_publisher(cls, topic, qos.keep_last(max(q.depth, 1), q.reliable, q.transient_local)))
         self.clock_pub = None
         if clock:
             from rosgraph_msgs.msg import Clock
 
-            self.clock_pub = self.node.create_publisher(
-                Clock, T.CLOCK, QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+            self.clock_pub = self.node.create_publisher(Clock, T.CLOCK, qos.keep_last(1))
             self._clock_msg = Clock()
 
     def wait_for_subscribers(self, timeout_s: float) -> bool:

@@ -1,8 +1,6 @@
-"""SIGINT/SIGTERM in a hybrid_sim node process: the stop request every node loop looks at.
-
-While **starting** the first signal raises :class:`StopRequested` (exit code 0); while **running**
-it sets :attr:`StopSignals.requested`, which the loop notices within :data:`POLL_S`; while
-**stopping** signals are ignored (docs/ros.md, "Start and stop"). Free of rclpy.
+"""SIGINT/SIGTERM in a hybrid_sim node process, free of rclpy: while starting the first signal raises
+:class:`StopRequested`, while running it sets the flag the loops poll, while stopping signals are
+ignored (docs/ros.md, "Start and stop").
 """
 
 from __future__ import annotations

@@ -275,6 +275,7 @@ def _result(p, c, series, regime_codes, stamps, efforts, clamped, ratios, s, loo
     """The finished run: its summary from the series, the regimes (codes), the final state and the
     loop's counters; ``stamps`` (int64 ns) and ``efforts`` (one row each): the commands."""
     wall = time.perf_counter() - wall0
+    from hybrid_sim.analysis.soc import correct_series
     from hybrid_sim.analysis.summary import summarize
     from hybrid_sim.sim.compiled import RATIO_NAMES
 
@@ -284,7 +285,8 @@ def _result(p, c, series, regime_codes, stamps, efforts, clamped, ratios, s, loo
     summary["limit_ratio_max"] = dict(zip(RATIO_NAMES, ratios.tolist()))
     summary["loop"] = loop.diagnostics()
     summary["dt_s"] = dt_s
-    summary.update(soc_correction_of(p, series, summary).as_dict())
+    drawn = summary["ledger_j"].get("battery_chemical_j")  # the stored-energy change, from the ledger
+    summary.update(correct_series(p, series, summary["fuel_g"], None if drawn is None else -drawn).as_dict())
     summary["wall_s"] = wall
     return RunResult(p.name, c.name, summary, series, stamps, efforts, regime_codes, wall)
 
@@ -361,7 +363,7 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
     loop.clamped_periods += int(counters[cl.N_CLAMPED_PERIODS])
     clamped: Counter[str] = Counter()  # in the order the Python loop counts them: first period, then CLAMP_NAMES
     first = {name: int(counters[cl.N_CLAMP_FIRST + bit.bit_length() - 1]) for name, bit in CLAMP_NAMES}
-    for rank, (name, bit) in sorted(enumerate(CLAMP_NAMES), key=lambda e: (first[e[1][0]], e[0])):
+    for name, bit in sorted(CLAMP_NAMES, key=lambda name_bit: first[name_bit[0]]):  # a stable sort
         if first[name] >= 0:
             clamped[name] = int(counters[cl.N_CLAMP_BITS + bit.bit_length() - 1])
     cols = dict(zip(SERIES_KEYS, series))
@@ -548,14 +550,6 @@ def _series_row(s, out, ctrl) -> tuple[float, ...]:
     return (s.t_s, s.speed_mps, out.target_speed_mps, s.soc, s.fuel_g, s.distance_m, s.omega_engine, s.omega_mg1,
             s.omega_mg2, s.engine_nm, s.mg1_nm, s.mg2_nm, s.brake_nm, s.battery_voltage_v * s.battery_current_a,
             out.wheel_torque_demand_nm, 1.0 if ctrl.driver.saturated_high else 0.0)
-
-
-def soc_correction_of(p, series: dict[str, np.ndarray], summary: dict[str, Any]):
-    """The run's SOC correction (``hybrid_sim.analysis.soc``), the stored-energy change from the ledger."""
-    from hybrid_sim.analysis.soc import correct_series
-
-    drawn = summary.get("ledger_j", {}).get("battery_chemical_j")
-    return correct_series(p, series, summary["fuel_g"], None if drawn is None else -drawn)
 
 
 def soc_balanced(
