@@ -1,14 +1,9 @@
 """The quasi-static launch ceiling of a parameter set: the shortest time from rest to a speed that the
-plant's limits allow, whatever the controller (SI units; docs/model.md, "Measured: performance").
-
-At each speed the engine runs at full load at the speed in MG1's window that gives the most wheel
-force, MG1 reacts it inside its envelope (M3 = −T_e/(1 + i), eq. 28 at a steady engine speed), MG2
-gives the most torque its envelope and the battery's discharge power leave (bus: P_MG1 + P_MG2 +
-aux ≤ the battery's terminal limit, the machines' loss maps counted), the transaxle's mesh
-efficiency and spin drag and the road load are taken off, and the car accelerates with the
-ring-referenced inertia C of the mass matrix (eq. 30). Left out, so that the ceiling bounds every
-run from below: the engine start, the spin-up of the engine and MG1 (their inertia A), every
-controller margin.
+plant's limits allow, whatever the controller (SI units; the method in docs/model.md, "Measured:
+performance"). Engine at full load inside MG1's window (M3 = −T_e/(1 + i), eq. 28 at a steady
+engine speed), MG2 at what its envelope and the battery leave, the ring-referenced inertia C (eq. 30);
+left out, so that it bounds every run from below: the engine start, the spin-up of the engine and
+MG1, every controller margin.
 """
 
 from __future__ import annotations

@@ -1,11 +1,7 @@
-"""Two-dimensional maps (engine fuel rate, machine losses): packing for the kernel and evaluation.
-
-A map z(x, y) on a grid is interpolated by a bicubic Hermite patch per cell (C¹: no kinks that
-would create false optima for an optimiser). The node slopes are monotone piecewise-cubic (PCHIP,
-Fritsch–Carlson) along each grid line, so the interpolant does not overshoot between monotone
-samples, and the cross slope ∂²z/∂x∂y is the centred difference of ∂z/∂y along x. Outside the grid
-the argument is held at the grid's edge. The evaluation itself is :func:`kernel.map2` (compiled with
-numba, or the same function in Python), used by the integrator and by the component API alike.
+"""Two-dimensional maps (engine fuel rate, machine losses) packed for the kernel, whose
+:func:`kernel.map2` evaluates them (docs/model.md, "Components"): a bicubic Hermite patch per cell
+(C¹) with monotone PCHIP (Fritsch–Carlson) node slopes along each grid line and the cross slope
+∂²z/∂x∂y the centred difference of ∂z/∂y along x; the argument held at the grid's edges.
 
 Packed layout (floats): [nx, ny, x[nx], y[ny], z[nx·ny], z_x, z_y, z_xy] (row-major, x outer).
 """
