@@ -20,12 +20,11 @@ from hybrid_sim.interface.messages import battery_message, joint_state_message
 from hybrid_sim.bag.errors import BagError
 from hybrid_sim.nodes.controller_node import ControllerNode
 from hybrid_sim.nodes import kernel_cache
-from hybrid_sim.nodes.lifecycle import POLL_S, keep_running, run_node_process, user_arguments
+from hybrid_sim.nodes.lifecycle import keep_running, run_node_process, user_arguments
+from hybrid_sim.nodes.signals import POLL_S
 from hybrid_sim.nodes.parameters import ConfigError
 from hybrid_sim.nodes.powertrain_node import PowertrainNode
 from hybrid_sim.nodes.recorder_node import RecorderNode
-
-__all__ = ["SPIN_PERIOD_S", "main", "run_direct"]
 
 
 # in the direct transport, the executor is spun (services, parameters, the recorder's timers) when

@@ -8,8 +8,6 @@ import importlib
 
 from hybrid_sim.nodes.signals import StopRequested, install_signal_handlers
 
-__all__ = ["composed", "controller", "powertrain", "recorder"]
-
 
 def _main_of(module: str, compiled_kernel: bool = False) -> int:
     install_signal_handlers()

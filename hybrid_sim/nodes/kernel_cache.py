@@ -13,7 +13,6 @@ from pathlib import Path
 
 from hybrid_sim import jit
 
-__all__ = ["choice", "compile_into_cache", "prepare", "ready_stamp", "warm_up"]
 
 BACKGROUND_NICE = 10
 choice = ""  # what prepare() chose, for the node's start-up log line

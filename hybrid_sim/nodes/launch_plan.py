@@ -11,7 +11,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ARGUMENT_DEFAULTS", "NodePlan", "default_bag_dir", "graph_plan"]
 
 PACKAGE = "hybrid_sim"
 ARGUMENT_DEFAULTS: dict[str, str] = {

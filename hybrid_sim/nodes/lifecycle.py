@@ -7,10 +7,8 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from hybrid_sim.nodes.signals import POLL_S, StopRequested, install_signal_handlers, stop_requested
+from hybrid_sim.nodes.signals import StopRequested, install_signal_handlers, stop_requested
 
-__all__ = ["ACK_BUDGET_S", "POLL_S", "keep_running", "ros_arguments_problem", "run_node_process", "user_arguments",
-           "wait_for_readers"]
 
 # At the end, how long the nodes' publishers may wait for their readers' acknowledgements, s (launch
 # sends SIGTERM 5 s after SIGINT and SIGKILL 5 s later: the drain and this stay within that)

@@ -10,7 +10,6 @@ from typing import Any
 
 from rclpy.qos import DurabilityPolicy
 
-__all__ = ["READER_CHECK_S", "senders", "tee"]
 
 READER_CHECK_S = 0.01  # wall time between two looks at a teed topic's reader count, s
 

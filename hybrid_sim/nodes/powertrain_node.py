@@ -30,10 +30,10 @@ from hybrid_sim.nodes import kernel_cache, qos
 from hybrid_sim.nodes.outlet import senders
 from hybrid_sim.nodes.parameters import ConfigError, Param, declare_parameters
 from hybrid_sim.sim.loop import MODES, LoopConfig, LoopConfigError, PowertrainLoop
-from hybrid_sim.nodes.lifecycle import POLL_S, keep_running, run_node_process
+from hybrid_sim.nodes.lifecycle import keep_running, run_node_process
+from hybrid_sim.nodes.signals import POLL_S
 from hybrid_sim.nodes.realtime import RealtimeSettings, RealtimeSetupError, apply_realtime, cpu_set
 
-__all__ = ["ConfigError", "PARAMETERS", "PowertrainNode", "main"]
 
 WARN_THROTTLE_S = 1.0
 _LOOP_FIELDS = frozenset(f.name for f in dataclasses.fields(LoopConfig))

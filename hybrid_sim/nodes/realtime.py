@@ -11,7 +11,6 @@ import ctypes.util
 import os
 from dataclasses import dataclass
 
-__all__ = ["RealtimeSettings", "RealtimeSetupError", "apply_realtime", "cpu_set"]
 
 _MCL_CURRENT, _MCL_FUTURE = 1, 2
 

@@ -34,7 +34,6 @@ from hybrid_sim.nodes.executor import spin_until
 from hybrid_sim.nodes.lifecycle import run_node_process
 from hybrid_sim.nodes.parameters import Param, declare_parameters
 
-__all__ = ["RecorderNode", "main", "qos_from_rclpy", "subscription_qos"]
 
 _DEPTH = 20000  # reader queue per topic (KEEP_LAST depth): ~1 s of a 20 kmsg/s stream (docs/ros.md, "QoS")
 DRAIN_SETTLE_S = 0.2  # drain: how long no message may come before the queues count as drained, s

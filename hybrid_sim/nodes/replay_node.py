@@ -20,8 +20,6 @@ from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.lifecycle import wait_for_readers
 from hybrid_sim.analysis.replay import Schedule, build_schedule
 
-__all__ = ["ReplayNode", "replay"]
-
 
 class ReplayNode:
     """Owns the rclpy node and one publisher per replayed topic."""

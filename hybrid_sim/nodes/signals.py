@@ -8,7 +8,6 @@ from __future__ import annotations
 import signal
 from typing import Any
 
-__all__ = ["POLL_S", "STOP", "StopRequested", "StopSignals", "install_signal_handlers", "stop_requested"]
 
 # Longest a loop waits in the executor (in C++, where no Python signal handler runs) before it looks
 # at the stop flag again, s

@@ -13,7 +13,6 @@ from hybrid_sim.interface.messages import parse_torque_command
 from hybrid_sim.model import Command, Powertrain, State
 from hybrid_sim.model.errors import CommandError
 
-__all__ = ["CommandOutcome", "LoopConfig", "LoopConfigError", "MODES", "PowertrainLoop", "safe_command"]
 
 MODES = ("realtime", "lockstep")
 NS_PER_S = 1_000_000_000
