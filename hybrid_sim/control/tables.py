@@ -74,10 +74,3 @@ class BatteryTable:
         self.p = np.linspace(p_min_w, p_max_w, n_power)
         self.dp = self.p[1] - self.p[0]
         self.current = on_grid(battery.current_a, soc_nodes, self.p)  # (n_soc, n_power)
-
-    def current_a(self, power_w: np.ndarray) -> np.ndarray:
-        """Current at every SOC node for each power in ``power_w`` (shape (n_soc, len(power_w)))."""
-        x = np.clip((np.asarray(power_w) - self.p[0]) / self.dp, 0.0, len(self.p) - 1.000001)
-        k = x.astype(int)
-        f = x - k
-        return self.current[:, k] * (1.0 - f) + self.current[:, k + 1] * f
