@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import replace
 from typing import NamedTuple
 
@@ -16,10 +15,10 @@ from hybrid_sim.control.energy import EnergyParams, EngineSetpoint, RuleStrategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.regimes import REGIME_CODE, Regime
+from hybrid_sim.model import load_params
 from strategy_calls import operating_point
 
-warnings.simplefilter("ignore")
-from hybrid_sim.model import load_params  # noqa: E402
+pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.ParameterWarning")  # plausibility notes
 
 DT = 0.01
 

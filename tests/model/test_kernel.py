@@ -16,8 +16,9 @@ from hybrid_sim.model import kernel
 
 SCRIPT = r'''
 import dataclasses, json, random, sys, warnings
-warnings.filterwarnings("ignore")
 from hybrid_sim.model import Command, Powertrain, kernel, load_params
+from hybrid_sim.model.params import ParameterWarning
+warnings.simplefilter("ignore", ParameterWarning)
 
 def commands(seed, periods):
     rng = random.Random(seed)
