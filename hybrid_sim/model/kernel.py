@@ -88,7 +88,7 @@ C_Q1, C_Q4, C_P11, C_P12, C_P21, C_P22 = 0, 1, 2, 3, 4, 5
 C_D_ENGINE, C_FUELLED, C_ENGINE_NM, C_MG1_NM, C_MG2_NM = 6, 7, 8, 9, 10
 C_TX_MESH = 11  # transaxle mesh loss torque at the ring, N·m, signed: −d_wheel·(1 − η)·|k·M_mg2 − i·M3|
 C_LOSS_MG1, C_LOSS_MG2 = 12, 13  # the machines' losses at the interval's start, W (the first RK4 stage's)
-C_OCV, C_OCV2 = 15, 16
+C_OCV = 15
 C_SUN_FRICTION, C_D_WHEEL, C_WHEEL_CAP, C_BRAKE_PER_V = 18, 19, 20, 21
 N_C = 22
 
@@ -329,6 +329,16 @@ def machine_electric_w(P, block, omega_rad_s, torque_nm):
     return machine_power_w(P, block, omega_rad_s, torque_nm)[0]
 
 
+@jit.compile_inline
+def battery_current_a(P, ocv_v, p_bus_w):
+    """(current, A, positive = discharge; the internal resistance it flows through, Ω) that delivers
+    p_bus_w at the terminals: P = V_oc·I − R·I² (components.Battery.current_a), the current at the
+    maximum power V_oc²/(4R) beyond it."""
+    r_int = P[P_B_R_DIS] if p_bus_w > 0.0 else P[P_B_R_CHG]
+    disc = ocv_v * ocv_v - 4.0 * r_int * p_bus_w
+    return 2.0 * p_bus_w / (ocv_v + math.sqrt(disc if disc > 0.0 else 0.0)), r_int
+
+
 @jit.compile
 def battery_limited(P, soc, w3, w_mg2, t3, t_mg2):
     """Scale the machine torques that push the bus power beyond the battery's power limits.
@@ -552,7 +562,7 @@ def interval_constants(P, S, ocv_s, ocv_v, y0, dirs, engine_nm, mg1_nm, mg2_nm, 
     c[C_D_ENGINE] = d_engine
     c[C_FUELLED] = 1.0 if fuelled else 0.0
     c[C_ENGINE_NM], c[C_MG1_NM], c[C_MG2_NM] = engine_nm, mg1_nm, mg2_nm
-    c[C_OCV], c[C_OCV2] = ocv, ocv * ocv
+    c[C_OCV] = ocv
     c[C_SUN_FRICTION] = sun_friction_nm
     c[C_D_WHEEL] = d_wheel
     c[C_WHEEL_CAP] = cap_w
@@ -597,10 +607,8 @@ def rates(P, c, w1, w4, out, o, near, at_start):
     pe2 = pm2 + loss2
     aux = P[P_B_AUX]
     p_bus = pe1 + pe2 + aux
-    r_int = P[P_B_R_DIS] if p_bus > 0.0 else P[P_B_R_CHG]
     ocv = c[C_OCV]
-    disc = c[C_OCV2] - 4.0 * r_int * p_bus
-    current = 2.0 * p_bus / (ocv + math.sqrt(disc if disc > 0.0 else 0.0))
+    current, r_int = battery_current_a(P, ocv, p_bus)
     if fuelled:
         fuel_g, i0, j0 = map2_near(P, int(P[P_MAP_FUEL]), w1, engine_nm, near[4], near[5])
     else:

@@ -62,11 +62,7 @@ def observe(P, ocv_s, ocv_v, Y, dirs, flags, mout, mask, r_wheel, i24, t_s, obs,
     pe2 = mk.machine_electric_w(P, mk.P_M2, k * w4, mg2_nm)
     p_bus = pe1 + pe2 + P[mk.P_B_AUX]
     ocv = mk.interp(soc, ocv_s, ocv_v)
-    r_int = P[mk.P_B_R_DIS] if p_bus > 0.0 else P[mk.P_B_R_CHG]
-    disc = ocv * ocv - 4.0 * r_int * p_bus
-    if disc < 0.0:
-        disc = 0.0
-    current = 2.0 * p_bus / (ocv + math.sqrt(disc))
+    current = mk.battery_current_a(P, ocv, p_bus)[0]
     volts = ocv - (P[mk.P_B_R_DIS] if current > 0.0 else P[mk.P_B_R_CHG]) * current
     omega_wheel = w4 / it
     if mask & 4:
