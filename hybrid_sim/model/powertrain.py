@@ -278,17 +278,17 @@ class Powertrain:
                                           float(command.engine_nm), float(command.mg1_nm), float(command.mg2_nm),
                                           float(command.brake_nm), bool(command.mg1_lock), steps,
                                           self._Y, self._dirs, self._flags, self._wk, self._cbuf, self._out)
-        return self.adopt(command, steps, bits)
+        return self.adopt(steps, bits)
 
     def kernel_arrays(self) -> tuple:
         """The kernel's packed parameters and working arrays in ``kernel.advance``'s argument order, for a
         compiled loop that advances this plant in place (``hybrid_sim.sim.compiled``; then :meth:`adopt`)."""
         return (self._P, self._S, *self._tables, self._Y, self._dirs, self._flags, self._wk, self._cbuf, self._out)
 
-    def adopt(self, command: Command, steps: int, bits: int) -> State:
+    def adopt(self, steps: int, bits: int) -> State:
         """The state after ``steps`` steps that ``kernel.advance`` integrated on this object's buffers
-        (here, or in the compiled closed loop of ``hybrid_sim.sim.compiled``), ``command`` held in the
-        last of them and ``bits`` its answer."""
+        (here, or in the compiled closed loop of ``hybrid_sim.sim.compiled``), ``bits`` the answer to
+        the command held in the last of them."""
         self._steps += steps
         out, o = self._out, kernel.OUT_SPEED_RATIO
         self._state = self._make_state((out[0], out[1], out[2], out[3]), bits, (out[4], out[5], out[6]),

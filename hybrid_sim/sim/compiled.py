@@ -22,9 +22,9 @@ N_ACCEPTED, N_CLAMPED_PERIODS, N_REJECTED = 0, 1, 2
 N_CLAMP_BITS = 3  # then one count per clamp bit (model.kernel CLAMP_*: 1, 2, 4, 8, 16)
 N_CLAMP_FIRST = 8  # then the first period each clamp bit was reported in (-1: never)
 N_COUNTERS = 13
-# the plant's state between chunks (float64): stuck mask, last advance bits, the held command
-PS_MASK, PS_BITS, PS_ENGINE, PS_MG1, PS_MG2, PS_BRAKE, PS_LOCK = 0, 1, 2, 3, 4, 5, 6
-N_PS = 7
+# the plant's state between chunks (float64): stuck mask, last advance bits
+PS_MASK, PS_BITS = 0, 1
+N_PS = 2
 # a recorded period (snaps[k], for bags): the plant's buffers after the advance that ended at period
 # k (model.powertrain.Powertrain.recorded_state): Y[0], out[0:7] (applied torques, reactions),
 # out[OUT_SPEED_RATIO:+3], flags[0], dirs[0], the advance's bits
@@ -162,7 +162,6 @@ def periods(k0, k1, n_sub, period_ns, dt_s, r_wheel, i24,
             counters[N_REJECTED] += 1
             return -2 - k
         counters[N_ACCEPTED] += 1
-        PS[PS_ENGINE], PS[PS_MG1], PS[PS_MG2], PS[PS_BRAKE], PS[PS_LOCK] = engine, mg1, mg2, brake, lock
         bits = mk.advance(P, S, eng_w, eng_t, ocv_s, ocv_v, engine, mg1, mg2, brake, lock == 1.0, n_sub,
                           Y, dirs, flags, wk, c, mout)
         PS[PS_MASK] = bits >> 8

@@ -298,7 +298,6 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
     Python loop then runs from the start and gives it the rest). With a ``sink`` the loop records
     every period and :class:`_BagThread` gives their messages to the sink, a block at a time."""
     from hybrid_sim.control import kernel as ck
-    from hybrid_sim.model import Command
     from hybrid_sim.model.powertrain import CLAMP_NAMES
     from hybrid_sim.sim import compiled as cl
 
@@ -353,9 +352,7 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
         if bag is not None:
             bag.stop()
     if advances:
-        command = Command(float(plant[cl.PS_ENGINE]), float(plant[cl.PS_MG1]), float(plant[cl.PS_MG2]),
-                          float(plant[cl.PS_BRAKE]), plant[cl.PS_LOCK] != 0.0)
-        s = pt.adopt(command, advances * n_sub, int(plant[cl.PS_BITS]))
+        s = pt.adopt(advances * n_sub, int(plant[cl.PS_BITS]))
     loop.state = s
     loop.steps += advances * n_sub
     loop.period_index += advances
