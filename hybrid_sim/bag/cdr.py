@@ -9,8 +9,9 @@ import importlib
 from collections.abc import Mapping
 from typing import Any
 
+from hybrid_sim.interface import topics as topic_contract
 from hybrid_sim.bag import msgdefs
-from hybrid_sim.bag.errors import MessageEncodeError
+from hybrid_sim.bag.errors import DefinitionNotFoundError, MessageEncodeError
 
 __all__ = [
     "rclpy_available",
@@ -18,6 +19,8 @@ __all__ = [
     "encode",
     "begins_with_stamp",
     "typestore",
+    "shipped_typestore",
+    "typestore_for",
 ]
 
 @functools.lru_cache(maxsize=1)
@@ -67,6 +70,28 @@ def typestore() -> Any:
     from rosbags.typesys import Stores, get_typestore
 
     return get_typestore(Stores.ROS2_JAZZY)
+
+
+@functools.lru_cache(maxsize=1)
+def shipped_typestore() -> Any:
+    """rosbags' type store of the topic contract's types (and their fields' types) only, parsed
+    from the shipped ``msg_defs/`` definitions: their hashes without loading :func:`typestore`."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.EMPTY)
+    for type_name in sorted(set(topic_contract.TOPIC_TYPES.values())):
+        store.register(get_types_from_msg(msgdefs.shipped_full_text(type_name), type_name))
+    return store
+
+
+def typestore_for(type_name: str) -> Any:
+    """:func:`shipped_typestore` for a topic contract's type (if ``msg_defs/`` is found), else :func:`typestore`."""
+    if type_name in topic_contract.TOPIC_TYPES.values():
+        try:
+            return shipped_typestore()
+        except DefinitionNotFoundError:
+            pass
+    return typestore()
 
 
 def _primitive(base: str, value: Any, where: str) -> Any:

@@ -76,9 +76,9 @@ def default_offered_qos(topic: str) -> list[QosProfile]:
 
 
 def type_hash(type_name: str) -> str:
-    """RIHS01 hash of a type: rosbags' (its ROS 2 Jazzy type store), else the installed type
-    description's, else ``""``."""
-    store = cdr.typestore()
+    """RIHS01 hash of a type: rosbags' (:func:`~hybrid_sim.bag.cdr.typestore_for`), else the
+    installed type description's, else ``""``."""
+    store = cdr.typestore_for(type_name)
     if type_name in store.types:
         return store.hash_rihs01(type_name)
     try:
@@ -241,7 +241,6 @@ class BagWriter:
             raise BagWriteError(f"chunk_duration_s must be in (0, {MAX_CHUNK_DURATION_S}] s, got {chunk_duration_s!r}")
         if chunk_size_bytes <= 0:
             raise BagWriteError(f"chunk_size_bytes must be > 0, got {chunk_size_bytes!r}")
-        cdr.typestore()  # loaded now (~0.3 s), not in a recorder's first message callback (type hashes)
         self.bag_dir = Path(bag_dir)
         if self.bag_dir.exists():
             raise BagWriteError(f"bag directory already exists ({self.bag_dir}), can't overwrite an existing bag")

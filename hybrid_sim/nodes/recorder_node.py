@@ -146,6 +146,8 @@ class RecorderNode(Node):
             compression=str(values["compression"]),
             chunk_duration_s=float(values["chunk_duration_s"]),
         )
+        cdr.shipped_typestore()  # the type stores loaded now, not in a first message callback (type hashes)
+        cdr.typestore()
         self._pending = list(wanted)  # topics not subscribed yet (type unknown until seen)
         self._subs: dict[str, Subscription] = {}
         self._local: set[str] = set()  # topics recorded in-process (local_sink)

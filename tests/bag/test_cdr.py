@@ -147,3 +147,17 @@ def test_source_stamp_of_a_dict_is_read_from_its_cdr() -> None:
     data = cdr.encode("sensor_msgs/msg/JointState", {"header": {"stamp": {"sec": 2, "nanosec": 5}, "frame_id": "x"}})
     assert source_stamp_ns(data) == 2_000_000_005
     assert source_stamp_ns(cdr.encode("rosgraph_msgs/msg/Clock", {"clock": {"sec": 1, "nanosec": 0}})) == 1_000_000_000
+
+
+def test_shipped_type_store_gives_the_jazzy_store_hashes_and_fields() -> None:
+    from rosbags.typesys import Stores, get_typestore
+
+    from hybrid_sim.interface.topics import TOPIC_TYPES
+
+    jazzy = get_typestore(Stores.ROS2_JAZZY)
+    shipped = cdr.shipped_typestore()
+    for type_name in sorted(set(TOPIC_TYPES.values())):
+        assert cdr.typestore_for(type_name) is shipped
+        assert shipped.hash_rihs01(type_name) == jazzy.hash_rihs01(type_name)
+        assert shipped.fielddefs[type_name] == jazzy.fielddefs[type_name]
+    assert cdr.typestore_for("std_msgs/msg/Empty") is cdr.typestore()
