@@ -78,9 +78,15 @@ def shipped_typestore() -> Any:
     from the shipped ``msg_defs/`` definitions: their hashes without loading :func:`typestore`."""
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-    store = get_typestore(Stores.EMPTY)
+    texts: dict[str, str] = {}
     for type_name in sorted(set(topic_contract.TOPIC_TYPES.values())):
-        store.register(get_types_from_msg(msgdefs.shipped_full_text(type_name), type_name))
+        for name, text in msgdefs.split_full_text(msgdefs.shipped_full_text(type_name), type_name).items():
+            texts.setdefault(name, text)
+    types: dict[str, Any] = {}
+    for name, text in texts.items():  # each type parsed once, not once per definition that holds it
+        types.update(get_types_from_msg(text, name))
+    store = get_typestore(Stores.EMPTY)
+    store.register(types)
     return store
 
 

@@ -24,6 +24,7 @@ __all__ = [
     "share_prefixes",
     "find_msg_file",
     "build_full_text",
+    "split_full_text",
     "installed_full_text",
     "installed_type_hash",
     "definition_file_name",
@@ -110,6 +111,17 @@ def build_full_text(root_type: str, load_text: Callable[[str], str]) -> str:
         return result
 
     return append_recursive(root_type, 50)
+
+
+def split_full_text(text: str, root_type: str) -> dict[str, str]:
+    """The ``.msg`` text of each type of a concatenated definition (:func:`build_full_text`'s):
+    ``root_type``'s, then each ``MSG:`` section's, by type name."""
+    root, *sections = text.split(f"\n{SEPARATOR}\nMSG: ")
+    texts = {root_type: root}
+    for section in sections:
+        name, _, body = section.partition("\n")
+        texts.setdefault(name, body)
+    return texts
 
 
 def _read_verbatim(path: Path) -> str:

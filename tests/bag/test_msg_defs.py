@@ -120,3 +120,12 @@ def test_matches_rosbag2s_own_expectation_for_its_test_fixture(tmp_path: Path) -
         "MSG: rosbag2_test_msgdefs/BasicMsg\n"
         "float32 c\n"
     )
+
+
+@pytest.mark.parametrize("type_name", TYPES)
+def test_split_full_text_inverts_build_full_text(type_name: str) -> None:
+    text = msgdefs.shipped_full_text(type_name)
+    texts = msgdefs.split_full_text(text, type_name)
+    assert next(iter(texts)) == type_name and len(texts) == text.count("\nMSG: ") + 1
+    by_type = {msgdefs.split_type_name(name): body for name, body in texts.items()}
+    assert msgdefs.build_full_text(type_name, lambda t: by_type[msgdefs.split_type_name(t)]) == text
