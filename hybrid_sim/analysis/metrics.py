@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_sim.interface.topics import LEDGER_STATUS, LOOP_STATUS
+
 from .series import RunData
 from .soc import correct_series, stored_energy_change_j
 
@@ -271,7 +273,7 @@ def _ledger(run: RunData) -> tuple[dict[str, float], dict[str, float]] | None:
     if run.ledger:
         return run.ledger[0][1], run.ledger[-1][1]
     ledgers = []
-    for st in _statuses(run, "powertrain/ledger"):
+    for st in _statuses(run, LEDGER_STATUS):
         vals = {}
         for k, v in st.items():
             try:
@@ -485,7 +487,7 @@ def compute(run: RunData) -> AnalysisResult:
         res.publish_periods = {
             t: {"mean_s": float(d.mean()), "std_s": float(d.std()), "min_s": float(d.min()), "max_s": float(d.max()), "count": int(d.size + 1)}
             for t, d in sorted(run.stamp_periods.items()) if d.size}
-    loops = _statuses(run, "powertrain/loop")
+    loops = _statuses(run, LOOP_STATUS)
     if loops:
         loop = loops[-1]
         for key, attr in (("overruns", "loop_overruns"), ("steps", "loop_steps")):

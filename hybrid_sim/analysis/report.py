@@ -199,7 +199,7 @@ def plot_energy(res: AnalysisResult, path: Path) -> Path:
             ax.text(v, k, f" {v:.1f}", va="center", ha="left" if v >= 0 else "right", fontsize=8)
         ax.axvline(0, color="k", lw=0.8)
     else:
-        _no_data(ax, "powertrain/ledger")
+        _no_data(ax, T.LEDGER_STATUS)
     ax.set(xlabel="energy over the run [kJ]", title="Energy by component (ledger)")
     ax.grid(alpha=0.3, axis="x")
     return _save(plt, fig, path)

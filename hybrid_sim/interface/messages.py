@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from hybrid_sim.interface import topics
+from hybrid_sim.interface.topics import LEDGER_STATUS, LIMITS_STATUS, LOOP_STATUS
 from hybrid_sim.model import Command, State
 from hybrid_sim.model.errors import CommandError
 from hybrid_sim.safe_yaml import bounded_repr
@@ -47,7 +48,6 @@ BATTERY_FRAME = "traction_battery"
 POWERTRAIN_FRAME = ""  # JointState, fuel and diagnostics carry no spatial frame
 BATTERY_LOCATION = "traction"
 HARDWARE_ID = "powertrain"  # DiagnosticStatus.hardware_id
-LEDGER_STATUS, LOOP_STATUS, LIMITS_STATUS = "powertrain/ledger", "powertrain/loop", "powertrain/limits"
 LEDGER_MESSAGE = "energy ledger, J since reset"
 
 # sensor_msgs/BatteryState constants

@@ -44,6 +44,9 @@ TOPIC_TYPES: dict[str, str] = {
     DEMAND: "geometry_msgs/msg/WrenchStamped",
 }
 
+# The statuses (DiagnosticStatus.name) of /diagnostics that the analysis reads
+LEDGER_STATUS, LOOP_STATUS, LIMITS_STATUS = "powertrain/ledger", "powertrain/loop", "powertrain/limits"
+
 # Bags recorded before /diagnostics: the same DiagnosticArray at every state (the analysis reads it)
 LEGACY_DIAGNOSTICS = "/powertrain/diagnostics"
 LEGACY_TOPIC_TYPES: dict[str, str] = {LEGACY_DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray"}
