@@ -1,13 +1,11 @@
-import warnings
-
 import pytest
 
-from hybrid_sim.model import ParameterWarning, load_params
+from hybrid_sim.model import load_params
+from hybrid_sim.model.params import parameter_warnings_ignored
 
 
 def _load(name="prius_gen2", overrides=None):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ParameterWarning)
+    with parameter_warnings_ignored():
         return load_params(name, overrides)
 
 
