@@ -129,7 +129,7 @@ def in_process(vehicle: str, repeats: int, python_loop: bool, compare: str | Non
         print(f"# [--compare]: {worker.stdout.readline().strip()}; this checkout: {sys.modules['hybrid_sim'].__file__}")
     loops = [("compiled loop", compiled.available)]
     if python_loop:
-        loops.append(("Python loop", lambda ctrl, sink: False))  # the loop run_headless keeps for bags, ecms, dp
+        loops.append(("Python loop", lambda: False))  # the loop run_headless keeps for bags, ecms, dp
     available = compiled.available
 
     def row(name: str, dt: float, walls: list[float], cpus: list[float], fuel: str, soc: str) -> None:

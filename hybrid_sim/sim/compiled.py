@@ -220,7 +220,7 @@ def trace_arrays(cycle, lookahead_s: float, period_ns: int) -> np.ndarray:
     return np.ascontiguousarray(np.stack([np.interp(t, ts, vs), np.interp(t_ref, ts, vs), accel], axis=1))
 
 
-def available(ctrl, sink) -> bool:
-    """The compiled loop runs this controller (with or without a ``sink``): its strategy's compiled
-    step and both kernels compiled."""
-    return ctrl.step_code() >= 0 and ck.jit_enabled() and mk.jit_enabled()
+def available() -> bool:
+    """The compiled loop runs headless runs (every shipped strategy has its compiled step,
+    ``Controller.step_code``): both kernels compiled, with or without a bag."""
+    return ck.jit_enabled() and mk.jit_enabled()

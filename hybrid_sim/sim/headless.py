@@ -207,7 +207,7 @@ def run_headless(
 
     wall0 = time.perf_counter()
     given = 0  # the periods whose messages the sink was given before the Python loop runs
-    if compiled.available(ctrl, sink):
+    if compiled.available():
         done = _run_compiled(p, c, ctrl, loop, n_sub, progress, sink)
         if not isinstance(done, int):
             return _result(p, c, *done, loop, dt_s, control_rate_hz, wall0)

@@ -45,7 +45,7 @@ def ecms():
 
 def _python_run(monkeypatch, *args, **kw):
     with monkeypatch.context() as m:
-        m.setattr(compiled, "available", lambda ctrl, sink: False)
+        m.setattr(compiled, "available", lambda: False)
         return headless.run_headless(*args, **kw)
 
 
@@ -53,11 +53,13 @@ def test_the_compiled_loop_is_what_headless_runs_use():
     from hybrid_sim.control.controller import Controller
     from hybrid_sim.model import load_params
 
+    from hybrid_sim.control import kernel as ck
+
     p, c = load_params("prius_gen4"), load_cycle("udds")
-    assert compiled.available(Controller(p, c), None)
-    assert compiled.available(Controller(p, c), lambda topic, stamp_ns, data: None)  # a bag: recorded, encoded after
-    assert compiled.available(Controller(p, c, ecms()), None)
-    assert compiled.available(Controller(p, c, dp(), trajectory=TRAJECTORY), None)
+    assert compiled.available()  # with or without a bag: recorded, encoded after
+    assert Controller(p, c).step_code() == ck.STEP_RULE
+    assert Controller(p, c, ecms()).step_code() == ck.STEP_ECMS
+    assert Controller(p, c, dp(), trajectory=TRAJECTORY).step_code() == ck.STEP_DP
 
 
 @pytest.mark.parametrize("vehicle, cycle, end_s, dt_s, strategy",
