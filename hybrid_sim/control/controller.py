@@ -82,11 +82,10 @@ class Controller:
     """Supervisory controller for one parameter set ``params`` following ``cycle``. ``trajectory``:
     the optimal trajectory the ``dp`` strategy follows (``hybrid_sim.optimal.Trajectory``).
 
-    The arithmetic is :mod:`hybrid_sim.control.kernel`'s: with the ``rule`` strategy one call of
-    ``rule_control_step`` (``ecms_control_step``, ``dp_control_step``) per period, the functions the
-    compiled closed loop calls. ``CK`` holds the controller's own constants, ``CX`` its state (regime,
-    entry time), ``CO`` what it decided in the last period (slots ``ck.CO_*``); the parts keep theirs
-    (``driver.DX``, ``alloc.AX``, ``strategy.SX``)."""
+    The arithmetic is :mod:`hybrid_sim.control.kernel`'s: one call of ``control_step`` per period,
+    the function the compiled closed loop calls. ``CK`` holds the controller's own constants, ``CX``
+    its state (regime, entry time), ``CO`` what it decided in the last period (slots ``ck.CO_*``);
+    the parts keep theirs (``driver.DX``, ``alloc.AX``, ``strategy.SX``)."""
 
     def __init__(self, params, cycle: Cycle, settings: ControllerSettings | None = None, *, trajectory=None) -> None:
         self.settings = settings or ControllerSettings()

@@ -990,23 +990,6 @@ def control_end(AX, DX, CK, obs, co, regime, alloc):
     co[CO_DONE] = 1.0 if obs[O_T] >= CK[C_DURATION] - 1e-9 else 0.0
 
 
-@jit.compile
-def rule_control_step(LK, SK, SX, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co):
-    """One control period of the controller with the ``rule`` strategy (Controller.command): the
-    driver, the strategy's power request, the supervisor, the set point and the allocation."""
-    full = control_begin(LK, DK, DX, CK, CX, obs, target, ref, ref_accel, co)
-    p_req = rule_power_request(LK, SK, SX, obs[O_T], obs[O_SPEED], obs[O_SOC], co[CO_WHEEL_POWER])
-    regime, changed = control_regime(LK, AX, VK, CX, obs, co, full, p_req, WANTED_NONE)
-    w, t = 0.0, 0.0
-    if not _engine_on(regime):
-        rule_reset(SX)
-    else:
-        w, t = rule_setpoint(LK, SK, SX, regime, obs[O_W_MG2], obs[O_W_ENGINE], obs[O_SOC], co[CO_WHEEL_NM],
-                             co[CO_WHEEL_POWER], changed)
-    control_allocate(LK, AK, AX, CK, obs, co, regime, w, t, alloc)
-    control_end(AX, DX, CK, obs, co, regime, alloc)
-
-
 # =============================================================================== A-ECMS
 # ---- EK: the ECMS tables (control.tables, control.ecms); grid tables at T_* offsets hold
 # x0, dx, nx, y0, dy, ny, then the nx·ny values (row-major, x outer)
@@ -1338,23 +1321,6 @@ def ecms_setpoint(LK, SK, EX, regime, omega_mg2, omega_engine, wheel_nm, wheel_p
     return capped(LK, w, w * t, omega_ring)
 
 
-@jit.compile
-def ecms_control_step(LK, SK, SX, EK, EX, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co):
-    """One control period with the ``ecms`` strategy (Controller.command)."""
-    full = control_begin(LK, DK, DX, CK, CX, obs, target, ref, ref_accel, co)
-    wanted = ecms_engine_wanted(LK, SK, SX, EK, EX, obs[O_T], obs[O_W_MG2], obs[O_SPEED], obs[O_SOC], co[CO_WHEEL_NM],
-                                _engine_on(int(CX[CX_REGIME])))
-    p_req = ecms_power_request(SK, SX, EK, EX, obs[O_T], obs[O_SPEED], obs[O_SOC], co[CO_WHEEL_POWER])
-    regime, changed = control_regime(LK, AX, VK, CX, obs, co, full, p_req, 1 if wanted else 0)
-    w, t = 0.0, 0.0
-    if not _engine_on(regime):
-        rule_reset(SX)
-    else:
-        w, t = ecms_setpoint(LK, SK, EX, regime, obs[O_W_MG2], obs[O_W_ENGINE], co[CO_WHEEL_NM], co[CO_WHEEL_POWER])
-    control_allocate(LK, AK, AX, CK, obs, co, regime, w, t, alloc)
-    control_end(AX, DX, CK, obs, co, regime, alloc)
-
-
 # =============================================================================== dp replay
 # ---- RK: the optimal trajectory the ``dp`` strategy follows (control.replay): n steps, then the
 # columns t_s, engine_on (0/1), engine speed, engine torque, SOC and the SOC's segment slopes
@@ -1414,36 +1380,40 @@ def dp_setpoint(LK, SK, RK, regime, t_s, omega_mg2, omega_engine, soc, wheel_nm)
     return capped(LK, w, power, omega_ring)
 
 
-@jit.compile
-def dp_control_step(LK, SK, SX, RK, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co):
-    """One control period with the ``dp`` strategy (Controller.command)."""
-    full = control_begin(LK, DK, DX, CK, CX, obs, target, ref, ref_accel, co)
-    t_s = obs[O_T]
-    wanted = dp_engine_wanted(RK, t_s, _engine_on(int(CX[CX_REGIME])))
-    p_req = dp_power_request(RK, SX, t_s)
-    regime, changed = control_regime(LK, AX, VK, CX, obs, co, full, p_req, 1 if wanted else 0)
-    w, t = 0.0, 0.0
-    if not _engine_on(regime):
-        rule_reset(SX)
-    else:
-        w, t = dp_setpoint(LK, SK, RK, regime, t_s, obs[O_W_MG2], obs[O_W_ENGINE], obs[O_SOC], co[CO_WHEEL_NM])
-    control_allocate(LK, AK, AX, CK, obs, co, regime, w, t, alloc)
-    control_end(AX, DX, CK, obs, co, regime, alloc)
-
-
 STEP_RULE, STEP_ECMS, STEP_DP = 0, 1, 2  # the strategy whose step control_step runs
 
 
 @jit.compile
 def control_step(strategy, LK, SK, SX, EK, EX, RK, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co):
-    """One control period with the step of ``strategy`` (STEP_*: ``rule_control_step``,
-    ``ecms_control_step`` or ``dp_control_step``; EK, EX are ECMS's, RK the DP replay's)."""
+    """One control period (Controller.command) with the strategy ``strategy`` (STEP_*; EK, EX are
+    ECMS's, RK the DP replay's): the driver, the strategy's power request (and with ``ecms`` and
+    ``dp`` its on/off decision), the supervisor, the set point and the allocation."""
+    full = control_begin(LK, DK, DX, CK, CX, obs, target, ref, ref_accel, co)
+    t_s = obs[O_T]
+    wanted = WANTED_NONE
     if strategy == STEP_ECMS:
-        ecms_control_step(LK, SK, SX, EK, EX, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co)
+        on = ecms_engine_wanted(LK, SK, SX, EK, EX, t_s, obs[O_W_MG2], obs[O_SPEED], obs[O_SOC], co[CO_WHEEL_NM],
+                                _engine_on(int(CX[CX_REGIME])))
+        wanted = 1 if on else 0
+        p_req = ecms_power_request(SK, SX, EK, EX, t_s, obs[O_SPEED], obs[O_SOC], co[CO_WHEEL_POWER])
     elif strategy == STEP_DP:
-        dp_control_step(LK, SK, SX, RK, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co)
+        wanted = 1 if dp_engine_wanted(RK, t_s, _engine_on(int(CX[CX_REGIME]))) else 0
+        p_req = dp_power_request(RK, SX, t_s)
     else:
-        rule_control_step(LK, SK, SX, AK, AX, DK, DX, VK, CK, CX, obs, target, ref, ref_accel, alloc, co)
+        p_req = rule_power_request(LK, SK, SX, t_s, obs[O_SPEED], obs[O_SOC], co[CO_WHEEL_POWER])
+    regime, changed = control_regime(LK, AX, VK, CX, obs, co, full, p_req, wanted)
+    w, t = 0.0, 0.0
+    if not _engine_on(regime):
+        rule_reset(SX)
+    elif strategy == STEP_ECMS:
+        w, t = ecms_setpoint(LK, SK, EX, regime, obs[O_W_MG2], obs[O_W_ENGINE], co[CO_WHEEL_NM], co[CO_WHEEL_POWER])
+    elif strategy == STEP_DP:
+        w, t = dp_setpoint(LK, SK, RK, regime, t_s, obs[O_W_MG2], obs[O_W_ENGINE], obs[O_SOC], co[CO_WHEEL_NM])
+    else:
+        w, t = rule_setpoint(LK, SK, SX, regime, obs[O_W_MG2], obs[O_W_ENGINE], obs[O_SOC], co[CO_WHEEL_NM],
+                             co[CO_WHEEL_POWER], changed)
+    control_allocate(LK, AK, AX, CK, obs, co, regime, w, t, alloc)
+    control_end(AX, DX, CK, obs, co, regime, alloc)
 
 
 @jit.compile
