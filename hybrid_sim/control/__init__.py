@@ -12,13 +12,12 @@ from hybrid_sim.control.driver import Driver, DriverParams
 from hybrid_sim.control.energy import STRATEGY_NAMES, EnergyParams, EngineSetpoint, RuleStrategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation, observation_from_fields, observation_from_messages
-from hybrid_sim.control.regimes import ENGINE_OFF, ENGINE_ON, Regime
-from hybrid_sim.control.strategies import make_strategy
+from hybrid_sim.control.regimes import Regime
 from hybrid_sim.control.supervisor import SupervisorParams
 
 __all__ = [
-    "ENGINE_OFF", "ENGINE_ON", "AllocationParams", "Allocator", "ControlError", "Controller",
-    "ControllerOutput", "ControllerSettings", "Driver", "DriverParams", "EngineSetpoint",
-    "EnergyParams", "LimitParams", "Limits", "RuleStrategy", "STRATEGY_NAMES", "make_strategy", "Observation", "Regime", "SupervisorParams",
+    "AllocationParams", "Allocator", "ControlError", "Controller", "ControllerOutput", "ControllerSettings",
+    "Driver", "DriverParams", "EngineSetpoint", "EnergyParams", "LimitParams", "Limits", "RuleStrategy",
+    "STRATEGY_NAMES", "Observation", "Regime", "SupervisorParams",
     "observation_from_fields", "observation_from_messages", "steady_state_split",
 ]

@@ -16,14 +16,10 @@ from hybrid_sim.control.energy import EnergyParams, RuleStrategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.replay import DpReplayStrategy
-from hybrid_sim.control.strategies import make_strategy
 from hybrid_sim.control.regimes import REGIME_CODE, REGIMES, Regime
 from hybrid_sim.control.supervisor import SupervisorParams, supervisor_array
 from hybrid_sim.cycles import Cycle
 from hybrid_sim.model import Command
-
-
-_STEP_CODES = {RuleStrategy: ck.STEP_RULE, EcmsStrategy: ck.STEP_ECMS, DpReplayStrategy: ck.STEP_DP}
 
 
 class ControlError(ValueError):
@@ -101,14 +97,29 @@ class Controller:
         self.driver = Driver(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r, dt_s=self.dt,
                              speed_limit_mps=v.max_speed_mps)
         self.alloc = Allocator(params, self.limits, s.allocation)
+        e = s.energy
+        ek = ex = rk = ck.as_array([0.0])  # EK, EX, RK of the steps that do not read them
         try:
-            self.strategy: RuleStrategy = make_strategy(s.energy.strategy, params, self.limits, s.energy,
-                                                    mass_eq_kg=self.mass_eq_kg, dt_s=self.dt, trajectory=trajectory,
-                                                    start_energy_j=self.alloc.start_energy_j(),
-                                                    min_run_s=max(s.supervisor.min_dwell_s, self.dt), cycle=cycle,
-                                                    supervisor=s.supervisor)
+            if e.strategy == "ecms":
+                ecms = EcmsStrategy(params, self.limits, e, mass_eq_kg=self.mass_eq_kg, dt_s=self.dt,
+                                    start_energy_j=self.alloc.start_energy_j(),
+                                    min_run_s=max(s.supervisor.min_dwell_s, self.dt), cycle=cycle)
+                self.strategy: RuleStrategy = ecms
+                self.step_code, ek, ex = ck.STEP_ECMS, ecms.EK, ecms.EX
+            elif e.strategy == "dp":
+                if trajectory is None:
+                    raise ValueError("strategy 'dp' needs an optimal trajectory (hybrid-sim optimal --out FILE)")
+                replay = DpReplayStrategy(params, self.limits, e, trajectory, mass_eq_kg=self.mass_eq_kg, dt_s=self.dt)
+                self.strategy = replay
+                self.step_code, rk = ck.STEP_DP, replay.RK
+            else:
+                self.strategy = RuleStrategy(params, self.limits, e, mass_eq_kg=self.mass_eq_kg, dt_s=self.dt,
+                                             cycle=cycle, supervisor=s.supervisor)
+                self.step_code = ck.STEP_RULE
         except ValueError as exc:
             raise ControlError(str(exc)) from None
+        # (SK, SX, EK, EX, RK) of kernel.control_step for the strategy of step_code (a kernel.STEP_*)
+        self.step_arrays = (self.strategy.SK, self.strategy.SX, ek, ex, rk)
         self.VK = supervisor_array(s.supervisor, params)
         values = [0.0] * ck.N_CK
         values[ck.C_R] = self.r
@@ -120,7 +131,6 @@ class Controller:
         self.CX = ck.as_array([0.0] * ck.N_CX)
         self.CX[ck.CX_REGIME] = REGIME_CODE[Regime.EV_LAUNCH]
         self.CO = ck.as_array([0.0] * ck.N_CO)
-        self._unused = ck.as_array([0.0])  # EK, EX, RK of the steps that do not read them
 
     @property
     def regime(self) -> Regime:
@@ -138,28 +148,14 @@ class Controller:
         t_ref = t_s + self.settings.driver.lookahead_s
         return cyc.speed_at(t_s), cyc.speed_at(t_ref), cyc.accel_at(t_ref)
 
-    def step_code(self) -> int:
-        """The compiled control step of this controller's strategy (``kernel.STEP_*``)."""
-        return _STEP_CODES[type(self.strategy)]
-
-    def step_arrays(self) -> tuple[Any, Any, Any, Any, Any]:
-        """(SK, SX, EK, EX, RK) of ``kernel.control_step`` for this controller's strategy: the rule
-        strategy's tables and state, ECMS's, the DP replay's trajectory; a placeholder array where
-        the step reads none."""
-        step = self.step_code()
-        shipped: Any = self.strategy  # a RuleStrategy, or its subclasses EcmsStrategy, DpReplayStrategy
-        ek, ex = (shipped.EK, shipped.EX) if step == ck.STEP_ECMS else (self._unused, self._unused)
-        rk = shipped.RK if step == ck.STEP_DP else self._unused
-        return shipped.SK, shipped.SX, ek, ex, rk
-
     def command(self, obs: Observation):
         """The command for the period starting at ``obs.t_s``, and what was decided."""
         t = obs.t_s
         o = self.alloc.observation_array(obs)
         target, ref, ref_accel = self.trace_at(t)
         al, co = self.alloc, self.CO
-        sk, sx, ek, ex, rk = self.step_arrays()
-        ck.control_step_from_python(self.step_code(), self.limits.LK, sk, sx, ek, ex, rk, al.AK, al.AX, self.driver.DK,
+        sk, sx, ek, ex, rk = self.step_arrays
+        ck.control_step_from_python(self.step_code, self.limits.LK, sk, sx, ek, ex, rk, al.AK, al.AX, self.driver.DK,
                                     self.driver.DX, self.VK, self.CK, self.CX, o, target, ref, ref_accel, al.AO, co)
         regime = REGIMES[int(co[ck.CO_REGIME])]
         a = al.AO

@@ -19,9 +19,6 @@ class Regime(Enum):
     REVERSE = "REVERSE"                # MG2 turns backwards, engine stopped, MG1 free
 
 
-ENGINE_ON: frozenset[Regime] = frozenset({Regime.POWER_SPLIT, Regime.MG1_LOCKED, Regime.MAX_POWER})
-ENGINE_OFF: frozenset[Regime] = frozenset({Regime.EV_LAUNCH, Regime.REGEN_BRAKING, Regime.REVERSE})
-
 REGIME_CODE: dict[Regime, int] = {r: k for k, r in enumerate(Regime)}
 """Each regime's integer code in :mod:`hybrid_sim.control.kernel` (``R_*``: the order of the members)."""
 REGIMES: tuple[Regime, ...] = tuple(Regime)

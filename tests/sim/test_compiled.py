@@ -57,9 +57,9 @@ def test_the_compiled_loop_is_what_headless_runs_use():
 
     p, c = load_params("prius_gen4"), load_cycle("udds")
     assert compiled.available()  # with or without a bag: recorded, encoded after
-    assert Controller(p, c).step_code() == ck.STEP_RULE
-    assert Controller(p, c, ecms()).step_code() == ck.STEP_ECMS
-    assert Controller(p, c, dp(), trajectory=TRAJECTORY).step_code() == ck.STEP_DP
+    assert Controller(p, c).step_code == ck.STEP_RULE
+    assert Controller(p, c, ecms()).step_code == ck.STEP_ECMS
+    assert Controller(p, c, dp(), trajectory=TRAJECTORY).step_code == ck.STEP_DP
 
 
 @pytest.mark.parametrize("vehicle, cycle, end_s, dt_s, strategy",
