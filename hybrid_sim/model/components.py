@@ -70,16 +70,6 @@ class GearSet:
         """i24 = z4 / z2, eq. (5)."""
         return self.ring_teeth / self.planet_teeth
 
-    def omega_sun(self, omega_carrier: float, omega_ring: float) -> float:
-        """Sun (MG1) speed, rad/s, eq. (4): ω3 = ω1(1 + i) − i·ω4."""
-        i = self.i
-        return omega_carrier * (1.0 + i) - i * omega_ring
-
-    def omega_planet(self, omega_carrier: float, omega_ring: float) -> float:
-        """Planet pinion absolute speed, rad/s, eq. (6): ω2 = ω1(1 − i24) + i24·ω4."""
-        i24 = self.i24
-        return omega_carrier * (1.0 - i24) + i24 * omega_ring
-
 
 @dataclass(frozen=True)
 class Engine:

@@ -78,8 +78,8 @@ def strategy(p, lim):
 def make_obs(p, v_mps, omega_engine, soc=0.6):
     g = p.gear
     w4 = v_mps / p.vehicle.wheel_radius_m * g.final_ratio
-    w3 = g.omega_sun(omega_engine, w4)
-    return Observation(0, omega_engine, g.omega_planet(omega_engine, w4), w3, w4 * g.mg2_ratio, w4 / g.final_ratio,
+    w2, w3 = omega_engine * (1.0 - g.i24) + g.i24 * w4, omega_engine * (1.0 + g.i) - g.i * w4  # eq. (6), (4)
+    return Observation(0, omega_engine, w2, w3, w4 * g.mg2_ratio, w4 / g.final_ratio,
                        0.0, 0.0, 0.0, 0.0, v_mps, soc, 201.6, 0.0)
 
 

@@ -46,8 +46,8 @@ def plant(request):
 def obs_at(p, v_mps, omega_engine=0.0, soc=0.6, t_s=0.0):
     g = p.gear
     w4 = v_mps / p.vehicle.wheel_radius_m * g.final_ratio
-    return Observation(int(t_s * 1e9), omega_engine, g.omega_planet(omega_engine, w4), g.omega_sun(omega_engine, w4),
-                       w4 * g.mg2_ratio, w4 / g.final_ratio, 0.0, 0.0, 0.0, 0.0, v_mps, soc, 201.6, 0.0)
+    w2, w3 = omega_engine * (1.0 - g.i24) + g.i24 * w4, omega_engine * (1.0 + g.i) - g.i * w4  # eq. (6), (4)
+    return Observation(int(t_s * 1e9), omega_engine, w2, w3, w4 * g.mg2_ratio, w4 / g.final_ratio, 0.0, 0.0, 0.0, 0.0, v_mps, soc, 201.6, 0.0)
 
 
 def braking_energy_j(p, m_eq: float, v: float, decel: float) -> float:

@@ -6,17 +6,22 @@ import pytest
 from hybrid_sim.model import Command, GearSet, Powertrain
 
 
-def test_paper_worked_example_gear_set_turns_as_a_block():
-    # i = 2.3, ω1 = ω4 = 150 rad/s ⇒ ω3 = 150 rad/s
-    gear = GearSet(10, 5, 23, 0, 0, 0, 0, 0, 0, 1.0, 1.0)
-    assert gear.i == pytest.approx(2.3, abs=0)
-    assert gear.omega_sun(150.0, 150.0) == pytest.approx(150.0, abs=1e-12)
-    assert gear.omega_planet(150.0, 150.0) == pytest.approx(150.0, abs=1e-12)
+def test_paper_worked_example_gear_set_turns_as_a_block(gen2):
+    # i = z4/z3 = 2.3 for the paper's example; carrier and ring at one speed ⇒ the sun and the
+    # pinions turn with them, eq. (4) and (6) (here at Gen 2's i = 2.6)
+    assert GearSet(10, 5, 23, 0, 0, 0, 0, 0, 0, 1.0, 1.0).i == pytest.approx(2.3, abs=0)
+    g = gen2.gear
+    s = Powertrain(gen2, dt_s=1e-3).reset(speed_mps=150.0 / g.final_ratio * gen2.vehicle.wheel_radius_m,
+                                          omega_engine=150.0)
+    assert s.omega_ring == pytest.approx(150.0, rel=1e-12)
+    assert s.omega_mg1 == pytest.approx(150.0, rel=1e-12)
+    assert s.omega_planet == pytest.approx(150.0, rel=1e-12)
 
 
 def test_ev_launch_kinematics_mg1_turns_backwards(gen2):
     # engine stopped: ω3 = −i·ω4
-    assert gen2.gear.omega_sun(0.0, 100.0) == pytest.approx(-2.6 * 100.0, rel=1e-15)
+    s = Powertrain(gen2, dt_s=1e-3).reset(speed_mps=10.0)
+    assert s.omega_mg1 == pytest.approx(-2.6 * s.omega_ring, rel=1e-15)
 
 
 def test_willis_relations_hold_at_every_step(gen2):
