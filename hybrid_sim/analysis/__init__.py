@@ -22,22 +22,15 @@ __all__ = [
     "Series",
     "format_summary",
     "analyze_bag",
-    "analyze_run",
     "compute",
     "load_run",
 ]
 
 
 @reraise_corrupt
-def analyze_run(path: Path | str, allow_truncated: bool = False) -> tuple[AnalysisResult, RunData]:
-    """Load the bag at ``path`` and compute its figures; returns (result, the loaded series)."""
-    run = load_run(path, allow_truncated=allow_truncated)
-    return compute(run), run
-
-
 def analyze_bag(path: Path | str, allow_truncated: bool = False) -> AnalysisResult:
     """The figures of the bag at ``path`` (a rosbag2 folder or a bare .mcap). Raises AnalysisError.
 
     ``allow_truncated``: analyse a file without a summary (recorder killed) up to its last complete
     chunk instead of refusing it (``AnalysisResult.truncated`` is then true)."""
-    return analyze_run(path, allow_truncated)[0]
+    return compute(load_run(path, allow_truncated=allow_truncated))

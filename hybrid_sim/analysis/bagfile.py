@@ -13,7 +13,7 @@ from hybrid_sim.bag.errors import BagReadError
 from hybrid_sim.bag.reader import RawChunk, ScanState, bag_files, iter_chunks
 
 from .errors import AnalysisError, reraise_corrupt
-from .raw import ChannelInfo, RawTopic
+from .columns import ChannelInfo, ColumnAccumulator, RawTopic
 
 __all__ = ["BagContents", "ChannelInfo", "RawTopic", "read_bag"]
 
@@ -135,8 +135,6 @@ def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, C
             return
         if info.topic not in accs:
             if info.topic in columnar:
-                from .columns import ColumnAccumulator
-
                 accs[info.topic] = ColumnAccumulator(info, columnar[info.topic])
             else:
                 accs[info.topic] = _Accumulator(sample.get(info.topic))

@@ -9,17 +9,64 @@ from typing import Any
 
 import numpy as np
 
-from .raw import RawTopic, TopicView
 from .errors import AnalysisError
 
-__all__ = ["ColumnAccumulator", "ColumnTopic", "Columnar", "Layout", "LayoutError", "Leaf", "Segment", "decode_columns", "decoder_for", "flatten_message",
-           "get_path", "layout_of", "SchemaCache"]
+__all__ = ["ChannelInfo", "ColumnAccumulator", "ColumnTopic", "Columnar", "Layout", "LayoutError", "Leaf", "RawTopic", "Segment",
+           "SchemaCache", "TopicView", "decode_columns", "decoder_for", "flatten_message", "get_path", "layout_of"]
 
 _PRIM = {
     "bool": ("u1", 1), "byte": ("u1", 1), "char": ("i1", 1), "int8": ("i1", 1), "uint8": ("u1", 1),
     "int16": ("i2", 2), "uint16": ("u2", 2), "int32": ("i4", 4), "uint32": ("u4", 4),
     "int64": ("i8", 8), "uint64": ("u8", 8), "float32": ("f4", 4), "float64": ("f8", 8),
 }
+
+
+@dataclass(frozen=True)
+class ChannelInfo:
+    """A channel of the bag (merged by topic over channels and files)."""
+
+    topic: str
+    type_name: str  # schema name, e.g. "sensor_msgs/msg/JointState"
+    schema_encoding: str  # "ros2msg" expected
+    schema_data: bytes  # the concatenated message definition
+    message_encoding: str  # "cdr" expected
+    metadata: dict[str, str]
+
+
+class TopicView:
+    """What a topic's reader hands the loaders besides payloads: its channel and log times."""
+
+    channel: ChannelInfo
+    log_time_ns: np.ndarray
+
+    @property
+    def topic(self) -> str:
+        return self.channel.topic
+
+    @property
+    def type_name(self) -> str:
+        return self.channel.type_name
+
+    def __len__(self) -> int:
+        return int(self.log_time_ns.size)
+
+
+@dataclass
+class RawTopic(TopicView):
+    """All messages of one topic in log-time order; payload ``i`` is ``buffer[starts[i] : starts[i] + lengths[i]]``."""
+
+    channel: ChannelInfo
+    log_time_ns: np.ndarray  # int64, sorted
+    publish_time_ns: np.ndarray  # int64
+    buffer: np.ndarray  # uint8, the payloads back to back
+    starts: np.ndarray  # int64
+    lengths: np.ndarray  # int64
+    total_count: int = 0  # messages of the topic in the bag (> len(self) when sampled)
+
+    def message_bytes(self, i: int) -> bytes:
+        """The serialized payload of message ``i`` (log-time order)."""
+        s = int(self.starts[i])
+        return self.buffer[s : s + int(self.lengths[i])].tobytes()
 
 
 EMPTY_STRUCT_MEMBER = "structure_needs_at_least_one_member"  # rosbags' name for an empty message's one byte

@@ -13,9 +13,8 @@ import numpy as np
 from hybrid_sim.interface import topics as T
 from hybrid_sim.interface.decoder import stamp_ns_of
 
-from .columns import ColumnTopic, decoder_for, get_path
+from .columns import ColumnTopic, RawTopic, decoder_for, get_path
 from .errors import AnalysisError, reraise_corrupt
-from .raw import RawTopic
 
 if TYPE_CHECKING:
     from .bagfile import BagContents

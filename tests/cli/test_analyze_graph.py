@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybrid_sim.analysis import analyze_run
+from hybrid_sim.analysis import compute, load_run
 
 pytestmark = pytest.mark.ros
 
@@ -48,8 +48,8 @@ def test_recorded_lockstep_graph_matches_the_model(tmp_path, start_process, ros_
     time.sleep(0.5)
     assert rec.stop(signal.SIGINT, timeout_s=20) == 0, rec.output()
 
-    res, run = analyze_run(tmp_path / "graph")
-    _, model = analyze_run(tmp_path / "headless")
+    run, model = load_run(tmp_path / "graph"), load_run(tmp_path / "headless")
+    res = compute(run)
     # every recorded state equals the model's at the same stamp (the recorder may miss the first
     # messages of a lockstep start: a known start-up loss, so compare where both have data)
     for name in ("odometry", "battery", "fuel"):

@@ -195,12 +195,12 @@ REPRO = Path(__file__).resolve().parent / "repro"
 def test_saved_fuzz_mutants_give_one_analysis_error(mutant: str, tmp_path: Path) -> None:
     """Byte-flip mutants that once crashed the analysis deep in numpy/struct/mcap_ros2 (AttributeError,
     MemoryError, struct.error, UnicodeDecodeError, ValueError) now raise AnalysisError naming the file."""
-    from hybrid_sim.analysis import AnalysisError, analyze_run
+    from hybrid_sim.analysis import AnalysisError, analyze_bag
     from hybrid_sim.analysis.export import export_csv
 
     path = REPRO / mutant
     with pytest.raises(AnalysisError, match=re.escape(str(path))):
-        analyze_run(path)
+        analyze_bag(path)
     try:  # export decodes less than the analysis: it may succeed, but only AnalysisError may escape
         export_csv(path, tmp_path / "csv")
     except AnalysisError as exc:
