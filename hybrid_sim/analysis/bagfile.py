@@ -15,8 +15,6 @@ from hybrid_sim.bag.reader import RawChunk, ScanState, bag_files, iter_chunks
 from .errors import AnalysisError, reraise_corrupt
 from .columns import ChannelInfo, ColumnAccumulator, RawTopic
 
-__all__ = ["BagContents", "ChannelInfo", "RawTopic", "read_bag"]
-
 
 @dataclass
 class BagContents:

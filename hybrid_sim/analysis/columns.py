@@ -11,9 +11,6 @@ import numpy as np
 
 from .errors import AnalysisError
 
-__all__ = ["ChannelInfo", "ColumnAccumulator", "ColumnTopic", "Columnar", "Layout", "LayoutError", "Leaf", "RawTopic", "Segment",
-           "SchemaCache", "TopicView", "decode_columns", "decoder_for", "flatten_message", "get_path", "layout_of"]
-
 _PRIM = {
     "bool": ("u1", 1), "byte": ("u1", 1), "char": ("i1", 1), "int8": ("i1", 1), "uint8": ("u1", 1),
     "int16": ("i2", 2), "uint16": ("u2", 2), "int32": ("i4", 4), "uint32": ("u4", 4),

@@ -6,8 +6,6 @@ import functools
 import struct
 from pathlib import Path
 
-__all__ = ["AnalysisError", "DECODE_ERRORS", "output_folder", "reraise_corrupt"]
-
 
 class AnalysisError(Exception):
     """A bag cannot be read or analysed; the message (one line) names the file and what is wrong."""

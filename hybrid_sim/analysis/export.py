@@ -13,8 +13,6 @@ from .bagfile import RawTopic, read_bag
 from .columns import decode_columns, decoder_for, flatten_message
 from .errors import output_folder, reraise_corrupt
 
-__all__ = ["csv_names", "export_csv"]
-
 
 def csv_names(topics: list[str]) -> dict[str, str]:
     """Topic -> file name (``/a/b``: ``a__b.csv``), unique: names that collide (``/a/b``, ``/a__b``)

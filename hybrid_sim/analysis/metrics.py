@@ -14,19 +14,6 @@ from hybrid_sim.interface.topics import LEDGER_STATUS, LOOP_STATUS
 from .series import RunData
 from .soc import correct_series, stored_energy_change_j
 
-__all__ = [
-    "AnalysisResult",
-    "GASOLINE_DENSITY_KG_L",
-    "compute",
-    "format_summary",
-    "fuel_economy",
-    "gear_from_bag",
-    "jsonable",
-    "load_vehicle",
-    "number_text",
-    "summary_rows",
-]
-
 GASOLINE_DENSITY_KG_L = 0.745
 """Gasoline density (EPA test fuel), kg/L, used when the bag does not say otherwise (the fuel
 topic's g/L ratio, then the vehicle's parameters, take precedence)."""

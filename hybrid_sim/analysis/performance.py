@@ -8,9 +8,6 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["MPH_MPS", "OVERSPEED_MEMBERS", "REST_SPEED_MPS", "max_speeds_rad_s", "overspeed_seconds",
-           "performance_figures", "time_to_speed_s"]
-
 MPH_MPS = 0.44704  # m/s per mile per hour (exact)
 KMH_MPS = 1.0 / 3.6
 REST_SPEED_MPS = 0.05  # at or below this the car counts as at rest (the timing starts when it leaves)

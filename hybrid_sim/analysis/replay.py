@@ -15,8 +15,6 @@ from hybrid_sim.bag.metadata import parse_qos_profiles
 from .bagfile import BagContents, read_bag
 from .errors import reraise_corrupt
 
-__all__ = ["QosSpec", "Schedule", "build_schedule", "offered_qos"]
-
 
 @dataclass(frozen=True)
 class QosSpec:

@@ -16,8 +16,6 @@ from .errors import output_folder
 from .metrics import AnalysisResult, compute, load_vehicle, number_text, regime_stays, summary_rows
 from .series import RunData, load_run
 
-__all__ = ["PLOTS", "write_report"]
-
 PLOTS = ("speed", "shafts", "torques", "battery", "regimes", "engine_map", "energy")
 MAX_POINTS = 20_000  # per line: longer series are decimated by a stride for plotting
 

@@ -19,8 +19,6 @@ from .errors import AnalysisError, reraise_corrupt
 if TYPE_CHECKING:
     from .bagfile import BagContents
 
-__all__ = ["DIAGNOSTICS_SAMPLE_PERIOD_S", "RunData", "Series", "load_run"]
-
 DIAGNOSTICS_SAMPLE_PERIOD_S = 10.0
 """s of log time per decoded diagnostics or ledger message (plus the first and the last: their totals are cumulative)."""
 

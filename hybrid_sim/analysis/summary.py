@@ -13,8 +13,6 @@ from hybrid_sim.control.regimes import REGIME_CODE, REGIMES, Regime
 from .metrics import AnalysisResult, fuel_economy, ledger_figures, regime_times
 from .performance import OVERSPEED_MEMBERS, max_speeds_rad_s, overspeed_seconds, performance_figures
 
-__all__ = ["able_mask", "economy", "result_from_summary", "short_stays", "summarize"]
-
 
 def economy(p: Any, fuel_g: float, distance_m: float) -> tuple[float, float]:
     """(L/100 km, US mpg) of ``fuel_g`` grams of the vehicle ``p``'s fuel over ``|distance_m|``

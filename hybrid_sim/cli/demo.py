@@ -20,8 +20,6 @@ from hybrid_sim.bag.watch import wait_until_quiet
 from hybrid_sim.isolation import DOMAIN_ENV, DOMAIN_IDS, in_private_netns, isolated_env
 from hybrid_sim.safe_yaml import bounded_repr
 
-__all__ = ["add_arguments", "main", "find_param_file", "DemoError", "DemoInputError", "EXIT_INCOMPLETE"]
-
 PROGRESS_RE = re.compile(r"t\s*=\s*([0-9.]+)\s*/\s*([0-9.]+)\s*s")
 DONE_RE = re.compile(r"done at t = ([0-9.]+)")
 STOP_TIMEOUT_S = 20.0
