@@ -7,8 +7,9 @@ rotates every period, so none is systematically first):
   (``tests/message_dicts.py``, ``state_messages``), ``fill_message`` (now ``tests/rclpy_messages.py``) into
   preallocated rclpy messages, ``publish(msg)`` (rclpy converts the Python message to C and
   serializes it);
-* ``cdr.encode``: the same dicts encoded by the bag's generic encoder (``hybrid_sim.bag.cdr``),
-  ``publish(bytes)``;
+* ``cdr.encode``: the same dicts encoded by rosbags' serde (``tests/bag/bag_samples.encode``; the
+  bag's generic encoder ``hybrid_sim.bag.cdr.encode`` until it was removed, which also checked each
+  field), ``publish(bytes)``;
 * ``StateEncoder`` (the node's path now): the interface encoder (``hybrid_sim.interface.encoder.Encoder``,
   the one nodes, headless runs and bags use) writes the CDR straight from the State into a
   per-topic template, ``publish(bytes)``.
@@ -81,13 +82,14 @@ def main() -> int:
     from rclpy.serialization import deserialize_message, serialize_message
 
     from hybrid_sim.interface import topics
-    from hybrid_sim.bag import cdr
     from hybrid_sim.model import Command, Powertrain, load_params
     from hybrid_sim.nodes import qos
     from hybrid_sim.interface.encoder import Encoder as StateEncoder
     from hybrid_sim.bag.cdr import message_class
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests" / "bag"))
+    from bag_samples import encode
     from message_dicts import clock_message, state_messages
     from rclpy_messages import fill_message, to_dict
     from hybrid_sim.sim.loop import LoopConfig, PowertrainLoop
@@ -147,7 +149,7 @@ def main() -> int:
         share = (t1 - t0) / len(all_topics)
         for t in all_topics:
             a = pc()
-            raw = cdr.encode(topics.TOPIC_TYPES[t], data[t])
+            raw = encode(topics.TOPIC_TYPES[t], data[t])
             b = pc()
             pubs[t].publish(raw)
             c = pc()

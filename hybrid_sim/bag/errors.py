@@ -48,4 +48,4 @@ class UnknownTopicError(BagWriteError):
 
 
 class MessageEncodeError(BagWriteError):
-    """A message (object, dict or bytes) could not be encoded as CDR for its topic's type."""
+    """A message is not CDR of its topic's type (shorter than the header), or its type has no rclpy class."""

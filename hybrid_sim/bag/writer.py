@@ -17,7 +17,6 @@ from typing import Any
 import numpy as np
 
 from hybrid_sim.interface import topics as topic_contract
-from hybrid_sim.interface.decoder import source_stamp_ns
 from hybrid_sim.bag import cdr, msgdefs
 from hybrid_sim.bag.errors import BagWriteError, DiskFullError, MessageEncodeError, UnknownTopicError
 from hybrid_sim.bag.mcap_file import COMPRESSIONS, McapFile
@@ -356,45 +355,11 @@ class BagWriter:
         self.metadata.topics.append(info)
 
     # --- messages ------------------------------------------------------------------------------
-    def write(
-        self,
-        topic: str,
-        message: Any,
-        *,
-        log_time_ns: int,
-        publish_time_ns: int | None = None,
-        sequence: int = 0,
-    ) -> None:
-        """Append one message. ``message``: CDR bytes, an rclpy message or a rosidl-shaped dict.
-        ``log_time_ns``: receive time (ROS clock, ns); ``publish_time_ns``: source time, by default
-        that of an rclpy message or a dict (``header.stamp``, a Clock's ``clock``; read from its CDR
-        by :func:`~hybrid_sim.interface.decoder.source_stamp_ns`), else ``log_time_ns``."""
-        self._check_open()
-        if self._failed is not None:
-            self.dropped_messages += 1
-            raise self._failed
-        entry = self._topics.get(topic)
-        if entry is None:
-            if isinstance(message, (bytes, bytearray, memoryview)) and topic not in topic_contract.TOPIC_TYPES:
-                raise UnknownTopicError(f"topic {topic!r} was not added; call add_topic(topic, type) first")
-            self.add_topic(topic)
-            entry = self._topics[topic]
-        log_time_ns = int(log_time_ns)
-        if log_time_ns < 0:
-            raise BagWriteError(f"log_time_ns must be >= 0, got {log_time_ns} on {topic}")
-        data = cdr.encode(entry.info.type, message)
-        encoded_here = not isinstance(message, (bytes, bytearray, memoryview))
-        if publish_time_ns is None and encoded_here and cdr.begins_with_stamp(entry.info.type):
-            publish_time_ns = source_stamp_ns(data)
-        if publish_time_ns is None:
-            publish_time_ns = log_time_ns
-        self._append_all(((topic, data, log_time_ns, int(publish_time_ns)),), int(sequence))
-
     def write_serialized(self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int | None = None) -> None:
-        """The recorder's per-message call: :meth:`write` for CDR ``bytes`` of a topic already added
-        (:class:`UnknownTopicError` otherwise), ``log_time_ns`` an int >= 0, ``publish_time_ns``
-        an int or None (= ``log_time_ns``), sequence 0; no per-call conversions."""
-        self._append_all(((topic, data, log_time_ns, publish_time_ns),), 0)
+        """Append one message: CDR ``data`` on a topic already added (:class:`UnknownTopicError`
+        otherwise), received at ``log_time_ns`` (ROS clock, an int >= 0), stamped ``publish_time_ns``
+        (an int, or None: ``log_time_ns``), sequence 0; no per-call conversions (the recorder's call)."""
+        self._append_all(((topic, data, log_time_ns, publish_time_ns),))
 
     def write_batch(self, messages: Sequence[tuple[str, bytes, int, int | None]]) -> None:
         """:meth:`write_serialized` for each ``(topic, data, log_time_ns, publish_time_ns)`` of
@@ -402,7 +367,7 @@ class BagWriter:
         raises, after the messages before it were written), the same chunks and metadata counts.
         The wall clock of the chunk-duration rule is read once per batch: give it messages that
         arrive together (e.g. one control period's), not a backlog."""
-        self._append_all(messages, 0)
+        self._append_all(messages)
 
     def write_messages(self, messages: MessageArrays) -> None:
         """:meth:`write_batch` for ``messages``, the same bytes, chunks and metadata counts, in bulk
@@ -422,7 +387,7 @@ class BagWriter:
         lengths = np.asarray(messages.lengths, dtype=np.int64)
         if (None in found or int(log[0]) < 0 or int(publish.min()) < 0 or int(lengths.min()) < 4
                 or np.any(np.diff(log) < 0) or (self._chunk_messages and int(log[0]) < self._chunk_first_log_ns)):
-            self._append_all(list(messages), 0)
+            self._append_all(list(messages))
             return
         entries = [entry for entry in found if entry is not None]
         topic_index = np.asarray(messages.topic_index, dtype=np.int64)
@@ -478,7 +443,7 @@ class BagWriter:
         md.duration_ns = max(md.duration_ns, int(log[-1]) - md.starting_time_ns)
         md.message_count += n - 1
 
-    def _append_all(self, messages: Sequence[tuple[str, bytes, int, int | None]], sequence: int) -> None:
+    def _append_all(self, messages: Sequence[tuple[str, bytes, int, int | None]]) -> None:
         """Append ``messages`` (topic, CDR bytes, log time, publish time or None), each with the
         write_serialized checks; a chunk is closed before a message ``chunk_duration_s`` of log time
         after the chunk's first one, or when the chunk has been open that long on the wall clock
@@ -513,7 +478,7 @@ class BagWriter:
                 self._chunk_opened_s = now
             before = sink.offset
             try:
-                self._mcap.add_message(entry.channel_id, log_time_ns, data, publish_time_ns, sequence)
+                self._mcap.add_message(entry.channel_id, log_time_ns, data, publish_time_ns)
             except BagWriteError as exc:  # a chunk closed by size could not be written
                 self._fail(exc)
                 raise

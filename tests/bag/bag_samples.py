@@ -1,12 +1,15 @@
 """Sample data for the bag tests: a deterministic stream of rosidl-shaped dicts on every topic of the
 contract, in the lockstep order (battery, odometry, fuel, diagnostics, joint_states, clock, then
-the controller's topics and the command), 100 Hz."""
+the controller's topics and the command), 100 Hz, and their CDR by rosbags' serde (:func:`encode`)."""
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from typing import Any
+
+import numpy as np
 
 from hybrid_sim.interface import topics as T
 
@@ -74,12 +77,69 @@ def message_stream(periods: int, t0_ns: int = 0) -> Iterator[tuple[str, dict[str
         yield from period_messages(k, t0_ns)
 
 
+@functools.lru_cache(maxsize=1)
+def _typestore() -> Any:
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+_ARRAY_DTYPES = {"bool": "bool", "byte": "uint8", "char": "uint8", "int8": "int8", "uint8": "uint8", "int16": "int16",
+                 "uint16": "uint16", "int32": "int32", "uint32": "uint32", "int64": "int64", "uint64": "uint64",
+                 "float32": "float32", "float64": "float64"}
+
+
+def _field_value(node: tuple, value: Any) -> Any:
+    """A dict's value (None: left out) as rosbags' message classes take it for a field of kind ``node``."""
+    from rosbags.interfaces import Nodetype
+
+    kind, detail = node
+    if kind == Nodetype.BASE:
+        if value is not None:
+            return value
+        return "" if detail[0] in ("string", "wstring") else (False if detail[0] == "bool" else 0)
+    if kind == Nodetype.NAME:
+        return _ros_message(detail, value or {})
+    element, size = detail
+    if value is None:
+        value = [None] * (size if kind == Nodetype.ARRAY else 0)
+    items = [_field_value(element, item) for item in value]
+    if element[0] == Nodetype.BASE and element[1][0] in _ARRAY_DTYPES:
+        return np.array(items, dtype=_ARRAY_DTYPES[element[1][0]])
+    return items
+
+
+def _ros_message(type_name: str, values: Mapping[str, Any]) -> Any:
+    store = _typestore()
+    fields = store.fielddefs[type_name][1]
+    unknown = set(values) - {name for name, _ in fields}
+    assert not unknown, f"{type_name} has no field {sorted(unknown)}"
+    return store.types[type_name](**{name: _field_value(node, values.get(name)) for name, node in fields})
+
+
+def encode(type_name: str, msg: Mapping[str, Any]) -> bytes:
+    """CDR of a rosidl-shaped dict as ``type_name`` (fields left out: their defaults), by rosbags' serde
+    (zero padding: the same bytes in every process)."""
+    return bytes(_typestore().serialize_cdr(_ros_message(type_name, msg), type_name))
+
+
+def write_stream(writer: Any, messages: Iterable[tuple[str, Mapping[str, Any], int]]) -> None:
+    """Each ``(topic, dict, stamp_ns)`` of ``messages`` through ``writer.write_serialized`` as
+    :func:`encode`'s bytes, log and publish time = the stamp; a contract topic is added when it
+    first appears."""
+    added: set[str] = set()
+    for topic, msg, stamp_ns in messages:
+        if topic not in added:
+            writer.add_topic(topic)
+            added.add(topic)
+        writer.write_serialized(topic, encode(T.TOPIC_TYPES[topic], msg), stamp_ns, stamp_ns)
+
+
 def write_sample_bag(bag: Any, periods: int, t0_ns: int = 0, **writer_kwargs: Any) -> Any:
-    """A bag of ``periods`` control periods of :func:`message_stream` (log time = stamp) written by
+    """A bag of ``periods`` control periods of :func:`message_stream` (:func:`write_stream`) written by
     ``BagWriter(bag, **writer_kwargs)``; returns ``bag``."""
     from hybrid_sim.bag.writer import BagWriter
 
     with BagWriter(bag, **writer_kwargs) as writer:
-        for topic, msg, stamp_ns in message_stream(periods, t0_ns):
-            writer.write(topic, msg, log_time_ns=stamp_ns)
+        write_stream(writer, message_stream(periods, t0_ns))
     return bag

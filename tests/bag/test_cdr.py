@@ -1,4 +1,5 @@
-"""CDR from rclpy's serialize_message and from rosbags' serde (the no-ROS path for dicts).
+"""CDR from rclpy's serialize_message and from rosbags' serde (the tests' encoder of dicts,
+bag_samples.encode), and hybrid_sim.bag.cdr's type lookups.
 
 Measured here (rclpy 7.1 / Fast-CDR 2.2): the two agree on every value byte, but rclpy leaves
 alignment padding uninitialized (different garbage per process) and may add alignment bytes after a
@@ -18,7 +19,7 @@ import pytest
 from hybrid_sim.bag import cdr, msgdefs
 from hybrid_sim.interface.topics import TOPIC_TYPES
 
-from bag_samples import period_messages
+from bag_samples import encode, period_messages
 
 rclpy_serialization = pytest.importorskip("rclpy.serialization")
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
@@ -65,7 +66,7 @@ def _assert_fields_equal(decoded: Any, expected: Any, path: str = "") -> None:
 @pytest.mark.parametrize("topic,type_name,msg", _samples(), ids=lambda x: x if isinstance(x, str) else "")
 def test_rclpy_and_rosbags_bytes_agree_except_padding(topic: str, type_name: str, msg: dict[str, Any]) -> None:
     via_rclpy = _rclpy_bytes(type_name, msg)
-    via_rosbags = cdr.encode(type_name, msg)
+    via_rosbags = encode(type_name, msg)
     assert via_rclpy[:4] == via_rosbags[:4] == b"\x00\x01\x00\x00"  # CDR little endian, no options
     assert len(via_rclpy) >= len(via_rosbags)
     differing = [i for i in range(len(via_rosbags)) if via_rclpy[i] != via_rosbags[i]]
@@ -79,7 +80,7 @@ def test_each_side_decodes_the_others_bytes(topic: str, type_name: str, msg: dic
 
     cls = cdr.message_class(type_name)
     via_rclpy = _rclpy_bytes(type_name, msg)
-    via_rosbags = cdr.encode(type_name, msg)
+    via_rosbags = encode(type_name, msg)
     _assert_fields_equal(deserialize_message(via_rosbags, cls), msg)
     schema = Schema(id=1, name=type_name, encoding="ros2msg", data=msgdefs.shipped_full_text(type_name).encode())
     decode = DecoderFactory().decoder_for("cdr", schema)
@@ -95,43 +96,7 @@ def test_each_side_decodes_the_others_bytes(topic: str, type_name: str, msg: dic
                                           "vector": {"x": 1.0, "y": -2.0, "z": 3.5}}),
 ])
 def test_identical_bytes_when_no_padding_is_involved(type_name: str, msg: dict[str, Any]) -> None:
-    assert _rclpy_bytes(type_name, msg) == cdr.encode(type_name, msg)
-
-
-def test_rclpy_message_objects_are_serialized_by_rclpy() -> None:
-    from std_msgs.msg import String
-
-    obj = String(data="regen")
-    assert cdr.encode("std_msgs/msg/String", obj) == serialize_message(obj)
-
-
-def test_dicts_give_reproducible_zero_padded_bytes() -> None:
-    from rosbags.typesys import Stores, get_typestore
-
-    _, msg, _ = period_messages(3)[4]  # joint_states: has padding
-    a = cdr.encode("sensor_msgs/msg/JointState", msg)
-    assert a == cdr.encode("sensor_msgs/msg/JointState", dict(msg))
-    store = get_typestore(Stores.ROS2_JAZZY)
-    assert bytes(store.serialize_cdr(store.deserialize_cdr(a, "sensor_msgs/msg/JointState"), "sensor_msgs/msg/JointState")) == a
-
-
-def test_bad_inputs_name_the_problem() -> None:
-    from hybrid_sim.bag.errors import MessageEncodeError
-
-    with pytest.raises(MessageEncodeError, match="unknown field 'nope'"):
-        cdr.encode("std_msgs/msg/String", {"nope": 1})
-    with pytest.raises(MessageEncodeError, match="data: int 5 is not a valid string"):
-        cdr.encode("std_msgs/msg/String", {"data": 5})
-    with pytest.raises(MessageEncodeError, match=r"unknown field 'vectr'"):
-        cdr.encode("geometry_msgs/msg/Vector3Stamped", {"vectr": {"x": 1.0}})
-    with pytest.raises(MessageEncodeError, match=r"pose\.covariance: expected 36 elements, got 3"):
-        cdr.encode("nav_msgs/msg/Odometry", {"pose": {"covariance": [0.0] * 3}})
-    with pytest.raises(MessageEncodeError, match=r"name: expected a list"):
-        cdr.encode("sensor_msgs/msg/JointState", {"name": "engine"})
-    with pytest.raises(MessageEncodeError, match="cannot encode a int"):
-        cdr.encode("std_msgs/msg/String", 5)
-    with pytest.raises(MessageEncodeError, match="shorter than a CDR header"):
-        cdr.encode("std_msgs/msg/String", b"\x00")
+    assert _rclpy_bytes(type_name, msg) == encode(type_name, msg)
 
 
 def test_types_that_begin_with_a_stamp() -> None:
@@ -144,9 +109,9 @@ def test_types_that_begin_with_a_stamp() -> None:
 def test_source_stamp_of_a_dict_is_read_from_its_cdr() -> None:
     from hybrid_sim.interface.decoder import source_stamp_ns
 
-    data = cdr.encode("sensor_msgs/msg/JointState", {"header": {"stamp": {"sec": 2, "nanosec": 5}, "frame_id": "x"}})
+    data = encode("sensor_msgs/msg/JointState", {"header": {"stamp": {"sec": 2, "nanosec": 5}, "frame_id": "x"}})
     assert source_stamp_ns(data) == 2_000_000_005
-    assert source_stamp_ns(cdr.encode("rosgraph_msgs/msg/Clock", {"clock": {"sec": 1, "nanosec": 0}})) == 1_000_000_000
+    assert source_stamp_ns(encode("rosgraph_msgs/msg/Clock", {"clock": {"sec": 1, "nanosec": 0}})) == 1_000_000_000
 
 
 def test_shipped_type_store_gives_the_jazzy_store_hashes_and_fields() -> None:

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from bag_samples import message_stream
+from bag_samples import message_stream, write_stream
 
 from hybrid_sim.interface import topics as T
 from hybrid_sim.bag.writer import BagWriter
@@ -18,8 +18,7 @@ PERIODS = 120
 def _write(bag: Path) -> list[tuple[str, dict, int]]:
     stream = list(message_stream(PERIODS))
     with BagWriter(bag) as writer:
-        for topic, msg, stamp_ns in stream:
-            writer.write(topic, msg, log_time_ns=stamp_ns)
+        write_stream(writer, stream)
     return stream
 
 

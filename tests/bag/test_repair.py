@@ -138,11 +138,11 @@ def test_info_and_cli_on_a_truncated_bag(complete_bag: Path, tmp_path: Path) -> 
 _WRITER_SCRIPT = textwrap.dedent("""
     import sys, time
     sys.path.insert(0, {tests!r})
-    from bag_samples import message_stream
+    from bag_samples import message_stream, write_stream
     from hybrid_sim.bag.writer import BagWriter
     w = BagWriter(sys.argv[1], chunk_duration_s=0.2)
-    for i, (topic, msg, stamp_ns) in enumerate(message_stream(100000)):
-        w.write(topic, msg, log_time_ns=stamp_ns)
+    for i, message in enumerate(message_stream(100000)):
+        write_stream(w, [message])
         if i == 2000:
             print("running", flush=True)
         if i % 9 == 0:

@@ -1,6 +1,6 @@
 """The bag core works without ROS: with rclpy and every ROS message package made unimportable, a
-bag is written from dicts (mcap_ros2's encoder, definitions from msg_defs/) and read back, and its
-payloads equal those of the same bag written in this (ROS-capable) process."""
+bag is written (definitions and hashes from msg_defs/) and read back, and its payloads equal those
+of the same bag written in this (ROS-capable) process."""
 
 from __future__ import annotations
 
@@ -25,14 +25,9 @@ class Block(importlib.abc.MetaPathFinder):
             raise ImportError(f"{name} blocked for this test")
 sys.meta_path.insert(0, Block())
 sys.path.insert(0, sys.argv[2])
-from bag_samples import message_stream
-from hybrid_sim.bag import cdr
+from bag_samples import write_sample_bag
 from hybrid_sim.bag.reader import iter_messages
-from hybrid_sim.bag.writer import BagWriter
-assert not cdr.rclpy_available()
-with BagWriter(sys.argv[1]) as w:
-    for topic, msg, stamp_ns in message_stream(60):
-        w.write(topic, msg, log_time_ns=stamp_ns)
+write_sample_bag(sys.argv[1], 60)
 msgs = list(iter_messages(sys.argv[1]))
 print(json.dumps({"n": len(msgs), "data": [m.data.hex() for m in msgs],
                   "rclpy_loaded": any(k.split(".")[0] in BLOCKED for k in sys.modules)}))

@@ -6,11 +6,11 @@ from pathlib import Path
 
 import pytest
 import yaml
-from bag_samples import PERIOD_NS, message_stream
+from bag_samples import PERIOD_NS, encode, message_stream
 from mcap.reader import make_reader
 
 from hybrid_sim.interface import topics as T
-from hybrid_sim.bag import cdr, msgdefs
+from hybrid_sim.bag import msgdefs
 from hybrid_sim.bag.errors import BagWriteError, DiskFullError, UnknownTopicError
 from hybrid_sim.bag.metadata import QosProfile, parse_qos_profiles, read_metadata_yaml
 from hybrid_sim.bag.reader import iter_messages, read_bag_info
@@ -22,12 +22,12 @@ def _write(bag: Path, periods: int = 300, **kwargs) -> list[tuple[str, bytes, in
     written = []
     with BagWriter(bag, **kwargs) as writer:
         for i, (topic, msg, stamp_ns) in enumerate(message_stream(periods)):
-            data = cdr.encode(T.TOPIC_TYPES[topic], msg)
+            data = encode(T.TOPIC_TYPES[topic], msg)
             log_ns = stamp_ns + 1000 + i  # receive time a little after the stamp
-            writer.write(topic, data if i % 2 else msg, log_time_ns=log_ns,
-                         publish_time_ns=stamp_ns if i % 2 else None)
-            has_stamp = topic != T.REGIME or i % 2  # a String has no stamp: publish time = log time
-            written.append((topic, data, log_ns, stamp_ns if has_stamp else log_ns))
+            publish_ns = None if topic == T.REGIME else stamp_ns  # a String has no stamp: publish time = log time
+            writer.add_topic(topic)
+            writer.write_serialized(topic, data, log_ns, publish_ns)
+            written.append((topic, data, log_ns, log_ns if publish_ns is None else publish_ns))
     return written
 
 
@@ -172,20 +172,6 @@ def test_zstd_chunks_are_zstandards_frames_at_the_level_of_the_compression(tmp_p
         assert zstandard.ZstdCompressor(level=level).compress(data) == chunk.data
 
 
-def test_rclpy_messages_are_accepted_with_their_stamp_as_publish_time(tmp_path: Path) -> None:
-    pytest.importorskip("rclpy")
-    from sensor_msgs.msg import JointState
-
-    msg = JointState()
-    msg.header.stamp.sec, msg.header.stamp.nanosec = 4, 250
-    msg.name, msg.velocity = ["engine"], [12.5]
-    with BagWriter(tmp_path / "obj") as writer:
-        writer.write(T.JOINT_STATES, msg, log_time_ns=5_000_000_000)
-    (read,) = iter_messages(tmp_path / "obj")
-    assert read.publish_time_ns == 4_000_000_250 and read.log_time_ns == 5_000_000_000
-    assert list(read.message.velocity) == [12.5]
-
-
 def test_foreign_topic_needs_a_type_and_bad_arguments_are_refused(tmp_path: Path) -> None:
     with pytest.raises(BagWriteError, match="chunk_duration_s must be in"):
         BagWriter(tmp_path / "a", chunk_duration_s=2.0)
@@ -194,18 +180,21 @@ def test_foreign_topic_needs_a_type_and_bad_arguments_are_refused(tmp_path: Path
     (tmp_path / "exists").mkdir()
     with pytest.raises(BagWriteError, match="already exists"):
         BagWriter(tmp_path / "exists")
+    string_x = encode("std_msgs/msg/String", {"data": "x"})
     with BagWriter(tmp_path / "c") as writer:
+        with pytest.raises(UnknownTopicError, match="'/other' is not in"):
+            writer.add_topic("/other")
         with pytest.raises(UnknownTopicError, match="'/other' was not added"):
-            writer.write("/other", b"\x00\x01\x00\x00\x00\x00\x00\x00", log_time_ns=1)
+            writer.write_serialized("/other", string_x, 1)
         writer.add_topic("/other", "std_msgs/msg/String")
-        writer.write("/other", {"data": "x"}, log_time_ns=2)
+        writer.write_serialized("/other", string_x, 2)
         with pytest.raises(BagWriteError, match="already added with type"):
             writer.add_topic("/other", "sensor_msgs/msg/JointState")
         with pytest.raises(BagWriteError, match="log_time_ns must be >= 0"):
-            writer.write("/other", {"data": "x"}, log_time_ns=-1)
+            writer.write_serialized("/other", string_x, -1)
     assert read_bag_info(tmp_path / "c").message_counts == {"/other": 1}
     with pytest.raises(BagWriteError, match="already closed"):
-        writer.write("/other", {"data": "y"}, log_time_ns=3)
+        writer.write_serialized("/other", string_x, 3)
 
 
 def test_disk_full_keeps_what_was_written_and_stops_writing(tmp_path: Path, monkeypatch) -> None:
@@ -227,14 +216,15 @@ def test_disk_full_keeps_what_was_written_and_stops_writing(tmp_path: Path, monk
         if accepted == 200 and disk.left is None:
             disk.left = 3000  # about one more chunk fits
         try:
-            writer.write(topic, msg, log_time_ns=stamp_ns)
+            writer.add_topic(topic)
+            writer.write_serialized(topic, encode(T.TOPIC_TYPES[topic], msg), stamp_ns, stamp_ns)
             accepted += 1
         except DiskFullError as exc:
             error = exc
             break
     assert error is not None and "disk full writing" in str(error) and "full_0.mcap" in str(error)
     with pytest.raises(DiskFullError):
-        writer.write(T.CLOCK, {"clock": {"sec": 9, "nanosec": 0}}, log_time_ns=9)
+        writer.write_serialized(T.CLOCK, encode(T.TOPIC_TYPES[T.CLOCK], {"clock": {"sec": 9, "nanosec": 0}}), 9)
     assert writer.dropped_messages == 1
     with pytest.raises(DiskFullError):
         writer.close()

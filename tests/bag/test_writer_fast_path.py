@@ -8,11 +8,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from bag_samples import message_stream
+from bag_samples import encode, message_stream
 from mcap.writer import CompressionType, IndexType, Writer
 
 from hybrid_sim.interface import topics as T
-from hybrid_sim.bag import cdr, writer as writer_mod
+from hybrid_sim.bag import writer as writer_mod
 from hybrid_sim.bag.errors import BagWriteError, UnknownTopicError
 from hybrid_sim.bag.reader import iter_messages
 from hybrid_sim.bag.writer import BagWriter
@@ -41,22 +41,20 @@ def _write_scenario(bag: Path, *, compression: str, chunk_size_bytes: int) -> in
     count = 0
     with BagWriter(bag, compression=compression, chunk_size_bytes=chunk_size_bytes, chunk_duration_s=0.25) as w:
         for i, (topic, msg, stamp_ns) in enumerate(message_stream(120)):
-            data = cdr.encode(T.TOPIC_TYPES[topic], msg)
+            data = encode(T.TOPIC_TYPES[topic], msg)
             # log times mostly increasing, every 7th a little in the past (reordered delivery)
             log_ns = 10_000_000 + stamp_ns + 1000 + i - (3_000_000 if i % 7 == 0 else 0)
+            w.add_topic(topic)  # nothing for a topic already added
             if i % 3 == 0:
-                w.write(topic, msg, log_time_ns=log_ns)  # dict, stamp read from it
-            elif i % 3 == 1:
-                w.write(topic, data, log_time_ns=log_ns, publish_time_ns=stamp_ns, sequence=i)
+                w.write_batch([(topic, data, log_ns, stamp_ns)])
             else:
-                w.add_topic(topic)  # nothing for a topic already added
                 w.write_serialized(topic, data, log_ns, stamp_ns if i % 2 else None)
             count += 1
             if i == 333:
                 # a topic discovered late: its channel record lands in the middle of a chunk
                 w.add_topic(LATE, "std_msgs/msg/String")
             if i > 333 and i % 5 == 0:
-                w.write(LATE, {"data": f"late {i}"}, log_time_ns=log_ns)
+                w.write_serialized(LATE, encode("std_msgs/msg/String", {"data": f"late {i}"}), log_ns)
                 count += 1
             if i == 500:
                 w.flush()

@@ -31,13 +31,17 @@ def test_a_huge_joint_name_is_cut_in_the_error_and_the_diagnostics() -> None:
 
 
 def test_export_gives_colliding_topics_their_own_files(tmp_path: Path) -> None:
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
     bag = tmp_path / "bag"
     topics = ["/a/b", "/a__b", "/a/b/", "/c"]
     with BagWriter(bag) as writer:
         for k, topic in enumerate(topics):
             writer.add_topic(topic, "std_msgs/msg/String")
             for i in range(k + 1):  # a different row count per topic
-                writer.write(topic, {"data": f"{topic} {i}"}, log_time_ns=1_000 * (10 * k + i + 1))
+                data = store.serialize_cdr(store.types["std_msgs/msg/String"](data=f"{topic} {i}"), "std_msgs/msg/String")
+                writer.write_serialized(topic, bytes(data), 1_000 * (10 * k + i + 1))
     written = export_csv(bag, tmp_path / "csv")
     assert sorted(written) == sorted(topics)
     assert len({p.name for p in written.values()}) == 4

@@ -103,15 +103,9 @@ def small_bag(tmp_path_factory) -> Path:
     import sys
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bag"))
-    from bag_samples import message_stream
+    from bag_samples import write_sample_bag
 
-    from hybrid_sim.bag.writer import BagWriter
-
-    bag = tmp_path_factory.mktemp("bags") / "small"
-    with BagWriter(bag) as writer:
-        for topic, msg, stamp_ns in message_stream(20):
-            writer.write(topic, msg, log_time_ns=stamp_ns)
-    return bag
+    return write_sample_bag(tmp_path_factory.mktemp("bags") / "small", 20)
 
 
 def test_an_alias_bomb_in_metadata_custom_data_is_refused(small_bag: Path, tmp_path: Path) -> None:
