@@ -12,8 +12,6 @@ from hybrid_sim.interface import topics as topic_contract
 from hybrid_sim.bag import msgdefs
 from hybrid_sim.bag.errors import DefinitionNotFoundError, MessageEncodeError
 
-__all__ = ["message_class", "begins_with_stamp", "typestore", "shipped_typestore", "typestore_for"]
-
 
 @functools.lru_cache(maxsize=None)
 def message_class(type_name: str) -> type:

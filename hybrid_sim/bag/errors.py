@@ -2,18 +2,6 @@
 
 from __future__ import annotations
 
-__all__ = [
-    "BagError",
-    "BagWriteError",
-    "BagReadError",
-    "BagRepairError",
-    "BagPathError",
-    "DefinitionNotFoundError",
-    "UnknownTopicError",
-    "MessageEncodeError",
-    "DiskFullError",
-]
-
 
 class BagError(Exception):
     """Base class of every error raised by :mod:`hybrid_sim.bag`."""

@@ -13,9 +13,6 @@ from mcap.records import Channel, Chunk, McapRecord, Message, Schema
 
 from hybrid_sim.bag.errors import BagReadError
 
-__all__ = ["MAX_CHUNK_RATIO", "MIN_CHUNK_CAP", "ChunkLimitError", "chunk_size_cap", "decompress_chunk", "record_frames",
-           "records_in_chunk_data", "SCHEMA_AND_CHANNEL"]
-
 MAX_CHUNK_RATIO = 1000
 """Largest accepted uncompressed/compressed size ratio of a chunk (zstd reaches ~10-20x on this
 project's messages; 1000x is only reached by long runs of identical bytes)."""

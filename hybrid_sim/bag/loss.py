@@ -9,9 +9,6 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["COMPLETE_KEY", "MISSING_KEY", "UNVERIFIED_KEY", "LossLedger", "missing_messages", "unverified_topics",
-           "format_missing"]
-
 COMPLETE_KEY = "hybrid_sim.complete"
 MISSING_KEY = "hybrid_sim.missing_messages"
 UNVERIFIED_KEY = "hybrid_sim.unverified_topics"

@@ -13,20 +13,6 @@ from typing import Any
 from hybrid_sim.bag.errors import BagPathError, BagReadError
 from hybrid_sim.safe_yaml import YamlError, bounded_repr, dump_yaml, load_yaml, load_yaml_file
 
-__all__ = [
-    "METADATA_VERSION",
-    "METADATA_FILE",
-    "INFINITE_NS",
-    "QosProfile",
-    "TopicInfo",
-    "BagMetadata",
-    "serialize_qos_profiles",
-    "parse_qos_profiles",
-    "write_metadata_yaml",
-    "read_metadata_yaml",
-    "resolve_bag_files",
-]
-
 METADATA_VERSION = 9
 METADATA_FILE = "metadata.yaml"
 # rosbag2's "not set" starting time (std::chrono::nanoseconds::max()) and RMW_DURATION_INFINITE.

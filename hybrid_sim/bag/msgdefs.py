@@ -16,23 +16,6 @@ from pathlib import Path
 
 from hybrid_sim.bag.errors import DefinitionNotFoundError
 
-__all__ = [
-    "SEPARATOR",
-    "PRIMITIVE_TYPES",
-    "split_type_name",
-    "parse_msg_dependencies",
-    "share_prefixes",
-    "find_msg_file",
-    "build_full_text",
-    "split_full_text",
-    "installed_full_text",
-    "installed_type_hash",
-    "definition_file_name",
-    "msg_defs_dirs",
-    "shipped_full_text",
-    "full_text",
-]
-
 SEPARATOR = "=" * 80
 
 # rosbag2_cpp local_message_definition_source.cpp: MSG_FIELD_TYPE_REGEX and PRIMITIVE_TYPES.

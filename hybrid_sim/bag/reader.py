@@ -27,22 +27,6 @@ from hybrid_sim.bag.errors import BagReadError
 from hybrid_sim.bag.limits import SCHEMA_AND_CHANNEL, decompress_chunk, record_frames, records_in_chunk_data
 from hybrid_sim.bag.metadata import METADATA_FILE, BagMetadata, read_metadata_yaml, resolve_bag_files
 
-__all__ = [
-    "BagMessage",
-    "BagInfo",
-    "RawChunk",
-    "ScanState",
-    "bag_files",
-    "iter_chunks",
-    "resolve_mcap_path",
-    "DroppedRegion",
-    "SalvageReport",
-    "salvage_records",
-    "open_mapped",
-    "iter_messages",
-    "read_bag_info",
-]
-
 
 @dataclass(frozen=True)
 class BagMessage:

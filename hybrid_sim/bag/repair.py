@@ -22,8 +22,6 @@ from hybrid_sim.bag.metadata import METADATA_FILE, BagMetadata, TopicInfo, parse
 from hybrid_sim.bag.reader import DroppedRegion, SalvageReport, close_mapped, open_mapped, resolve_mcap_path, salvage_records
 from hybrid_sim.safe_yaml import YamlError, load_yaml
 
-__all__ = ["MAX_BACKUPS", "RepairResult", "repair_bag"]
-
 _CHUNK_DURATION_NS = 500_000_000
 MAX_BACKUPS = 100
 """Numbered backups ``.orig``, ``.orig.1`` ... ``.orig.99``; beyond that repair refuses."""

@@ -5,8 +5,6 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-__all__ = ["bag_size_bytes", "wait_until_quiet"]
-
 
 def bag_size_bytes(bag: Path) -> int:
     """Total size of the bag folder's .mcap files, bytes (-1 if the folder cannot be read)."""

@@ -28,20 +28,6 @@ from hybrid_sim.bag.metadata import (
     write_metadata_yaml,
 )
 
-__all__ = [
-    "BagWriter",
-    "MessageArrays",
-    "MAX_CHUNK_DURATION_S",
-    "PROFILE",
-    "SCHEMA_ENCODING",
-    "MESSAGE_ENCODING",
-    "default_offered_qos",
-    "type_hash",
-    "shipped_type_hash",
-    "library_string",
-    "mcap_file_name",
-]
-
 PROFILE = "ros2"
 SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"

@@ -13,8 +13,6 @@ import struct
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["JointStateReader", "MalformedMessage", "UnsupportedEncoding", "battery_state", "source_stamp_ns", "stamp_ns_of"]
-
 
 class MalformedMessage(ValueError):
     """The bytes are not a valid plain-CDR message of the expected type."""

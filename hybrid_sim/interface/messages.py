@@ -20,28 +20,6 @@ from hybrid_sim.safe_yaml import bounded_repr
 MAX_NAME_SHOWN = 40
 """Characters of a command's joint name shown in errors (and so in logs and /diagnostics)."""
 
-__all__ = [
-    "BATTERY_FRAME",
-    "CommandError",
-    "ODOM_CHILD_FRAME",
-    "ODOM_FRAME",
-    "battery_columns",
-    "battery_values",
-    "command_efforts",
-    "diagnostic_statuses",
-    "fuel_columns",
-    "fuel_vector",
-    "joint_arrays",
-    "joint_columns",
-    "ledger_arrays",
-    "ledger_columns",
-    "ledger_values",
-    "parse_torque_command",
-    "stamp",
-    "sec_nanosec",
-    "wheel_effort_nm",
-]
-
 ODOM_FRAME = "odom"
 ODOM_CHILD_FRAME = "base_link"
 BATTERY_FRAME = "traction_battery"
