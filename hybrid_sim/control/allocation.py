@@ -16,13 +16,6 @@ from hybrid_sim.control.observation import Observation
 from hybrid_sim.control import kernel as ck
 
 
-def steady_state_split(engine_nm: float, ring_demand_nm: float, i: float) -> tuple[float, float]:
-    """(M3 MG1 torque, M4 ring torque from MG2), N·m, that hold the carrier steady with the engine
-    at ``engine_nm`` and deliver ``ring_demand_nm`` at the ring."""
-    m3 = -engine_nm / (1.0 + i)
-    return m3, ring_demand_nm + i * m3
-
-
 @dataclass(frozen=True)
 class AllocationParams:
     """Allocation parameters (declared; defaults assumed)."""

@@ -54,38 +54,29 @@ class EcmsStrategy(RuleStrategy):
         values[ck.E_MASS_EQ] = mass_eq_kg
         values[ck.E_R_WHEEL] = p.vehicle.wheel_radius_m
         values[ck.E_MARGIN_CAP] = float(np.max(engine_table.fuel.values))
-        values[ck.E_FRAC] = float(len(values))
-        values.extend(np.linspace(1.0 / _N_TORQUE, 1.0, _N_TORQUE).tolist())
+        ck.append_columns(values, ck.E_FRAC, np.linspace(1.0 / _N_TORQUE, 1.0, _N_TORQUE))
         for slot, table in ((ck.E_FUEL, engine_table.fuel), (ck.E_MG1_POWER, mg1_table.power),
                             (ck.E_MG2_POWER, mg2_table.power)):
-            values[slot] = float(len(values))
-            values.extend([table.x0, table.dx, float(table.nx), table.y0, table.dy, float(table.ny)])
-            values.extend(np.asarray(table.values, dtype=float).ravel().tolist())
+            ck.append_columns(values, slot, [table.x0, table.dx, table.nx, table.y0, table.dy, table.ny],
+                              np.asarray(table.values, dtype=float).ravel())
         b = p.battery
         values[ck.E_R_DIS], values[ck.E_R_CHG] = b.resistance_discharge_ohm, b.resistance_charge_ohm
-        values[ck.E_OCV] = float(len(values))
         values[ck.E_OCV_N] = float(len(b.ocv_soc))
         socs, volts = np.asarray(b.ocv_soc, dtype=float), np.asarray(b.ocv_v_table, dtype=float)
-        for column in (socs, volts, np.diff(volts) / np.diff(socs)):
-            values.extend(column.tolist())
+        ck.append_columns(values, ck.E_OCV, socs, volts, np.diff(volts) / np.diff(socs))
         w, lo, hi = mg2_table.limit_speeds, mg2_table.limit_lower_nm, mg2_table.limit_upper_nm
-        values[ck.E_MG2_LIM] = float(len(values))
         values[ck.E_MG2_LIM_N] = float(len(w))
-        for column in (w, lo, hi, np.diff(lo) / np.diff(w), np.diff(hi) / np.diff(w)):
-            values.extend(np.asarray(column, dtype=float).tolist())
+        ck.append_columns(values, ck.E_MG2_LIM, w, lo, hi, np.diff(lo) / np.diff(w), np.diff(hi) / np.diff(w))
         if cycle is not None and len(cycle.time_s) > 1:
             ts, vs = np.asarray(cycle.time_s, dtype=float), np.asarray(cycle.speed_mps, dtype=float)
-            values[ck.E_PREVIEW] = float(len(values))
             values[ck.E_PREVIEW_N] = float(len(ts))
-            for column in (ts, vs, np.diff(vs) / np.diff(ts)):
-                values.extend(column.tolist())
+            ck.append_columns(values, ck.E_PREVIEW, ts, vs, np.diff(vs) / np.diff(ts))
         values[ck.E_S0] = params.equivalence_factor
         values[ck.E_CAPACITY] = b.capacity_c
         n_trace = int(values[ck.E_PREVIEW_N])
         plan = params.ecms_soc_plan and n_trace > 0
         if plan:
-            values[ck.E_PLAN] = float(len(values))
-            values.extend([0.0] * (2 * n_trace - 1))
+            ck.append_columns(values, ck.E_PLAN, [0.0] * (2 * n_trace - 1))
         self.EK = ck.as_array(values)
         if plan:
             self.EK[ck.E_S0] = self._balanced_factor(limits.LK, params.equivalence_factor, params.soc_target)

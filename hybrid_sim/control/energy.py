@@ -7,8 +7,7 @@ in docs/control.md, "Energy management".
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import NamedTuple
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -19,13 +18,6 @@ from hybrid_sim.cycles import Cycle
 from hybrid_sim.cycles.interp import segment_slopes
 
 STRATEGY_NAMES: tuple[str, ...] = ("rule", "ecms", "dp")
-
-
-class EngineSetpoint(NamedTuple):
-    """The engine operating point a strategy asks for: speed rad/s, brake torque N·m (>= 0)."""
-
-    speed_rad_s: float
-    torque_nm: float
 
 
 @dataclass(frozen=True)
@@ -67,13 +59,10 @@ class EnergyParams:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise ValueError(f"energy parameter {name} must be finite and > 0, got {v!r}")
-        for name in ("braking_recovery_fraction", "recovery_learning_rate", "soc_gain_w", "charge_power_max_w", "engine_min_power_w",
-                     "engine_power_tau_s", "engine_power_tau_down_s", "drivetrain_loss_fraction",
-                     "equivalence_factor", "setpoint_period_s", "ecms_soc_gain", "ecms_soc_integral_time_s",
-                     "ecms_soc_integral_cap", "ecms_switch_margin_w", "ecms_preview_s"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
-                raise ValueError(f"energy parameter {name} must be finite and >= 0, got {v!r}")
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.type == "float" and not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"energy parameter {f.name} must be finite and >= 0, got {v!r}")
 
 
 class RuleStrategy:

@@ -1435,6 +1435,14 @@ def as_array(values):
     return array if jit.enabled() else array.tolist()
 
 
+def append_columns(values, slot, *columns) -> None:
+    """Append ``columns`` (sequences of numbers) to the layout ``values`` as floats, one after
+    another, their offset at values[slot] (a table of an ``*K`` layout)."""
+    values[slot] = float(len(values))
+    for column in columns:
+        values.extend(float(x) for x in column)
+
+
 def fields_array(params, names, *extra):
     """A parameter layout (``AK``, ``DK``, ``VK``): the attributes ``names`` of ``params`` in that
     order, then ``extra``, as :func:`as_array`."""

@@ -71,12 +71,9 @@ class Limits:
         values[ck.L_MAX_POWER_OMEGA] = self.max_power_omega
         for slot, packed in ((ck.L_MAP_FUEL, e.fuel_map_packed), (ck.L_M1 + M_MAP, m1.loss_map_packed),
                              (ck.L_M2 + M_MAP, m2.loss_map_packed)):
-            values[slot] = float(len(values))
-            values.extend(float(x) for x in packed)
-        values[ck.L_E_FULL] = float(len(values))
+            ck.append_columns(values, slot, packed)
         values[ck.L_E_FULL_N] = float(len(e.max_torque_speed_rad_s))
-        values.extend(float(x) for x in e.max_torque_speed_rad_s)
-        values.extend(float(x) for x in e.max_torque_nm_table)
+        ck.append_columns(values, ck.L_E_FULL, e.max_torque_speed_rad_s, e.max_torque_nm_table)
         mk.pack_power_curve(values, ck.L_M1, m1)
         mk.pack_power_curve(values, ck.L_M2, m2)
         return values

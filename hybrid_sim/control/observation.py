@@ -103,41 +103,25 @@ def observation_from_fields(
     )
 
 
-_JOINT_STATE_FIELDS = ("header", "name", "velocity", "effort")
-_BATTERY_FIELDS = ("header", "percentage", "voltage", "current")
-
-
 def _get(msg, name: str):
     return msg[name] if isinstance(msg, dict) else getattr(msg, name)
-
-
-def _fields(msg, names: tuple[str, ...]) -> dict:
-    """The fields ``names`` of an rclpy message (or a dict), the header's stamp as a dict."""
-    out = {n: _get(msg, n) for n in names}
-    st = _get(out["header"], "stamp")
-    out["header"] = {"stamp": {"sec": _get(st, "sec"), "nanosec": _get(st, "nanosec")}}
-    return out
 
 
 def observation_from_messages(joint_states, battery, wheel_radius_m: float) -> Observation:
     """Build the observation from a JointState and a BatteryState with the same stamp, given as
     rclpy messages or as the plain dicts of ``hybrid_sim.interface.messages.joint_state_message`` and
     ``battery_message`` (the headless runner). Raises ValueError if the stamps differ."""
-    if isinstance(joint_states, dict) and isinstance(battery, dict):  # headless: read the dicts directly
-        js, bat = joint_states, battery
-    else:
-        js, bat = _fields(joint_states, _JOINT_STATE_FIELDS), _fields(battery, _BATTERY_FIELDS)
-    stamp_ns = stamp_ns_of(js["header"]["stamp"])
-    battery_ns = stamp_ns_of(bat["header"]["stamp"])
+    stamp_ns = stamp_ns_of(_get(_get(joint_states, "header"), "stamp"))
+    battery_ns = stamp_ns_of(_get(_get(battery, "header"), "stamp"))
     if battery_ns != stamp_ns:
         raise ValueError(f"joint_states stamp {stamp_ns} ns differs from battery stamp {battery_ns} ns")
     return observation_from_fields(
         stamp_ns=stamp_ns,
-        names=js["name"],
-        velocity=js["velocity"],
-        effort=js["effort"],
-        percentage=float(bat["percentage"]),
-        voltage=float(bat["voltage"]),
-        current=float(bat["current"]),
+        names=_get(joint_states, "name"),
+        velocity=_get(joint_states, "velocity"),
+        effort=_get(joint_states, "effort"),
+        percentage=float(_get(battery, "percentage")),
+        voltage=float(_get(battery, "voltage")),
+        current=float(_get(battery, "current")),
         wheel_radius_m=wheel_radius_m,
     )

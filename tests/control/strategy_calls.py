@@ -3,12 +3,21 @@ Observation, as the control step calls them, for the tests of one strategy at a 
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.ecms import EcmsStrategy
-from hybrid_sim.control.energy import EngineSetpoint, RuleStrategy
+from hybrid_sim.control.energy import RuleStrategy
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.regimes import REGIME_CODE, Regime
 from hybrid_sim.control.replay import DpReplayStrategy
+
+
+class EngineSetpoint(NamedTuple):
+    """The engine operating point a strategy's set point gives: speed rad/s, brake torque N·m (>= 0)."""
+
+    speed_rad_s: float
+    torque_nm: float
 
 
 def power_request_w(st: RuleStrategy, obs: Observation, wheel_power_w: float) -> float:

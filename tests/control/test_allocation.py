@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 
 from hybrid_sim.control import kernel as ck
-from hybrid_sim.control.allocation import AllocationParams, Allocator, steady_state_split
-from hybrid_sim.control.energy import EnergyParams, EngineSetpoint, RuleStrategy
+from hybrid_sim.control.allocation import AllocationParams, Allocator
+from hybrid_sim.control.energy import EnergyParams, RuleStrategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.regimes import REGIME_CODE, Regime
 from hybrid_sim.model import load_params
-from strategy_calls import operating_point
+from strategy_calls import EngineSetpoint, operating_point
 
 pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.ParameterWarning")  # plausibility notes
 
@@ -98,14 +98,6 @@ def test_mg_limits_many_is_mg_limits_at_every_speed(plant):
         assert [(a, b) for a, b in zip(lo.tolist(), hi.tolist())] == [lim.mg_limits(machine, w) for w in speeds.tolist()]
     with pytest.raises(ValueError, match="neither MG1 nor MG2"):
         lim.mg_limits_many(replace(p.mg1, max_torque_nm=1.0), speeds)
-
-
-def test_steady_state_split_numbers():
-    m3, m4 = steady_state_split(100.0, 300.0, 2.6)
-    assert m3 == pytest.approx(-100.0 / 3.6)
-    assert -2.6 * m3 == pytest.approx(100.0 * 2.6 / 3.6)        # engine torque reaching the ring
-    assert m4 - 2.6 * m3 == pytest.approx(300.0)                # MG2 fills the rest
-    assert 100.0 + 3.6 * m3 == pytest.approx(0.0)               # carrier balance Q1 = 0
 
 
 def test_power_split_steady_state_balance(plant):
