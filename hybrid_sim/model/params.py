@@ -257,15 +257,13 @@ def _leaf(sec: Mapping[str, Any], section: str, key: str, unit: str, check: Chec
     value = leaf["value"]
     if check is None:
         return value
-    if check is BOOL:
-        if not isinstance(value, bool):
-            raise ParameterError(f"{where}: parameter '{full}' = {bounded_repr(value)} must be true or false")
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if check is not BOOL and (isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)):
         raise ParameterError(f"{where}: parameter '{full}' = {bounded_repr(value)} must be a finite number")
     predicate, requirement = check
     if not predicate(value):
         raise ParameterError(f"{where}: parameter '{full}' = {bounded_repr(value)} {requirement}")
+    if check is BOOL:
+        return value
     return int(value) if check is TEETH else float(value)
 
 

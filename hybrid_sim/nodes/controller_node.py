@@ -30,8 +30,7 @@ from hybrid_sim.interface.encoder import Encoder
 from hybrid_sim.interface.messages import command_efforts
 from hybrid_sim.cycles import CycleError, load_cycle
 from hybrid_sim.nodes import kernel_cache, qos
-from hybrid_sim.nodes.executor import spin_until
-from hybrid_sim.nodes.lifecycle import run_node_process, wait_for_readers
+from hybrid_sim.nodes.lifecycle import run_node_process, spin_until, wait_for_readers
 from hybrid_sim.nodes.outlet import senders
 from hybrid_sim.nodes.parameters import Param, declare_parameters
 

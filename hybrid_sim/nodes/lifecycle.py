@@ -1,5 +1,5 @@
-"""The shared ``main`` of every hybrid_sim node process: start, run until done or a stop request,
-and a quiet, complete shutdown (signals: :mod:`hybrid_sim.nodes.signals`)."""
+"""The shared ``main`` of every hybrid_sim node process: start, run on one executor until done or a
+stop request, and a quiet, complete shutdown (signals: :mod:`hybrid_sim.nodes.signals`)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from hybrid_sim.nodes.signals import StopRequested, install_signal_handlers, stop_requested
+from hybrid_sim.nodes.signals import POLL_S, StopRequested, install_signal_handlers, stop_requested
 
 
 # At the end, how long the nodes' publishers may wait for their readers' acknowledgements, s (launch
@@ -39,6 +39,37 @@ def wait_for_readers(nodes: Sequence[Any], budget_s: float = ACK_BUDGET_S) -> bo
             if left <= 0 or not publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
                 acked = False
     return acked
+
+
+def make_executor() -> Any:
+    """rclpy's EventsExecutor (less CPU per message than the SingleThreadedExecutor,
+    ``benchmarks/bench_roundtrip.py``), else the SingleThreadedExecutor. In rclpy 7.1 drive it with
+    ``spin_once`` / ``spin_until_future_complete`` (its ``spin()`` dispatches nothing) and shut it
+    down before destroying its nodes."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:  # pragma: no cover - older rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        return SingleThreadedExecutor()
+    return EventsExecutor()
+
+
+def spin_until(executor: Any, done: Any = None) -> None:
+    """Dispatch in C++ until the future ``done`` completes (``None``: until shutdown), a stop request
+    (looked at every ``POLL_S``) or the context's shutdown (quietly, also while a callback runs): one
+    ``spin_until_future_complete`` per ``POLL_S``, not a ``spin_once`` (~30-40 µs) per message."""
+    import rclpy
+    from rclpy.task import Future
+
+    while rclpy.ok() and not stop_requested() and not (done is not None and done.done()):
+        try:
+            # a fresh future when there is none to wait for: each call adds a done-callback to it
+            executor.spin_until_future_complete(done if done is not None else Future(), timeout_sec=POLL_S)
+        except Exception:
+            if rclpy.ok():
+                raise
+            return
 
 
 def ros_arguments_problem(exc: BaseException) -> str:
@@ -82,8 +113,6 @@ def run_node_process(name: str, argv: Sequence[str] | None,
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
-
-    from hybrid_sim.nodes.executor import make_executor
 
     args = list(sys.argv if argv is None else argv)
     if user_arguments(name, args) is None:  # refused ROS arguments: before any slow start-up work

@@ -30,8 +30,7 @@ from hybrid_sim.bag.loss import LossLedger, format_missing
 from hybrid_sim.bag.metadata import INFINITE_NS, QosProfile
 from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offered_qos, shipped_type_hash, type_hash
 from hybrid_sim.nodes import qos
-from hybrid_sim.nodes.executor import spin_until
-from hybrid_sim.nodes.lifecycle import run_node_process
+from hybrid_sim.nodes.lifecycle import run_node_process, spin_until
 from hybrid_sim.nodes.parameters import Param, declare_parameters
 
 
