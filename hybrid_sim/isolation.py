@@ -116,26 +116,17 @@ def domains_in_use(shm_dir: Path = SHM_DIR, locks_path: Path = Path("/proc/locks
     return with_files, live
 
 
-def _domains_by_preference(shm_dir: Path, locks_path: Path, ids: Sequence[int]) -> list[int]:
-    """``ids`` in the order a new run should try them: the domains without any SHM port file first,
-    then those without a live participant, then the rest; random within each tier."""
-    with_files, live = domains_in_use(shm_dir, locks_path)
-    rng = random.SystemRandom()
-    tiers: list[list[int]] = [[], [], []]
-    for d in ids:
-        tiers[0 if d not in with_files and d not in live else 1 if d not in live else 2].append(d)
-    for tier in tiers:
-        rng.shuffle(tier)
-    return [d for tier in tiers for d in tier]
-
-
 def reserve_domain(shm_dir: Path = SHM_DIR, locks_path: Path = Path("/proc/locks"),
                    lock_dir: Path | None = None, ids: Sequence[int] = DOMAIN_IDS) -> tuple[int, int]:
     """``(domain, fd)``: a ``ROS_DOMAIN_ID`` of ``ids`` for a new isolated run (docs/ros.md), held by an
     exclusive ``flock`` on ``lock_dir/<domain>.lock`` through ``fd`` (-1, unreserved, when the lock
     folder cannot be used). Raises :class:`IsolationError` when every domain of ``ids`` is held."""
     folder = DOMAIN_LOCK_DIR if lock_dir is None else lock_dir
-    order = _domains_by_preference(shm_dir, locks_path, ids)
+    with_files, live = domains_in_use(shm_dir, locks_path)  # live ⊆ with_files
+    rng = random.SystemRandom()
+    # the domains without any SHM port file first, then those without a live participant, then the
+    # rest; random within each tier
+    order = sorted(ids, key=lambda d: (2 if d in live else 1 if d in with_files else 0, rng.random()))
     try:
         folder.mkdir()
         folder.chmod(0o1777)  # as /tmp: every user's runs reserve here (the umask would drop o+w)

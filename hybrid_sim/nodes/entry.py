@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import importlib
 
-from hybrid_sim.nodes.signals import StopRequested, install_signal_handlers
+from hybrid_sim.nodes.signals import STOP, StopRequested
 
 
 def _main_of(module: str, compiled_kernel: bool = False) -> int:
-    install_signal_handlers()
+    STOP.install()
     try:
         if compiled_kernel:
             from hybrid_sim.nodes import kernel_cache

@@ -7,7 +7,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from hybrid_sim.nodes.signals import POLL_S, StopRequested, install_signal_handlers, stop_requested
+from hybrid_sim.nodes.signals import POLL_S, STOP, StopRequested
 
 
 # At the end, how long the nodes' publishers may wait for their readers' acknowledgements, s (launch
@@ -20,7 +20,7 @@ def keep_running() -> bool:
     loop finishes the control period in hand and returns)."""
     import rclpy
 
-    return not stop_requested() and rclpy.ok()
+    return not STOP.requested and rclpy.ok()
 
 
 def wait_for_readers(nodes: Sequence[Any], budget_s: float = ACK_BUDGET_S) -> bool:
@@ -62,7 +62,7 @@ def spin_until(executor: Any, done: Any = None) -> None:
     import rclpy
     from rclpy.task import Future
 
-    while rclpy.ok() and not stop_requested() and not (done is not None and done.done()):
+    while rclpy.ok() and not STOP.requested and not (done is not None and done.done()):
         try:
             # a fresh future when there is none to wait for: each call adds a done-callback to it
             executor.spin_until_future_complete(done if done is not None else Future(), timeout_sec=POLL_S)
@@ -109,7 +109,7 @@ def run_node_process(name: str, argv: Sequence[str] | None,
     ``run(executor, nodes)`` spins and returns the exit code (``None`` = 0). Then, whatever happened:
     the executor shut down, :func:`wait_for_readers`, each node's ``finish()`` (if any) and
     ``destroy_node``, ``rclpy.try_shutdown``. Refused ROS arguments: exit code 2; SIGINT/SIGTERM: 0."""
-    stop = install_signal_handlers()
+    stop = STOP.install()
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions

@@ -31,9 +31,12 @@ class StopSignals:
 
     @property
     def requested(self) -> bool:
+        """True once SIGINT/SIGTERM arrived (always False where the handlers are not installed, e.g.
+        nodes built inside a test process: their loops end with the context as before)."""
         return self.count > 0
 
     def install(self) -> StopSignals:
+        """Install the handlers (idempotent)."""
         if not self.installed:
             for sig in STOP_SIGNALS:
                 signal.signal(sig, self._on_signal)
@@ -66,14 +69,3 @@ class StopSignals:
 
 
 STOP = StopSignals()
-
-
-def install_signal_handlers() -> StopSignals:
-    """Install the handlers (idempotent) and return the process's :data:`STOP`."""
-    return STOP.install()
-
-
-def stop_requested() -> bool:
-    """True once SIGINT/SIGTERM arrived (always False where the handlers are not installed, e.g.
-    nodes built inside a test process: their loops end with the context as before)."""
-    return STOP.count > 0
