@@ -172,6 +172,12 @@ def bytecode_env(prefix: Path) -> dict[str, str]:
     return {**env, "PYTHONPYCACHEPREFIX": str(prefix)}
 
 
+def _bytecode_note(bytecode: bool) -> str:
+    """How sections 2 and 3 run their processes' bytecode (``--bytecode``)."""
+    return ("bytecode cached (PYTHONPYCACHEPREFIX, a warm-up writes it)" if bytecode else
+            f"PYTHONDONTWRITEBYTECODE={os.environ.get('PYTHONDONTWRITEBYTECODE', '')!r} as inherited")
+
+
 def processes(vehicle: str, repeats: int, fastsim_python: str | None, compare: str | None, bytecode: bool) -> None:
     cli = [str(Path(sys.executable).parent / "hybrid-sim"), "run", "--headless", "--quiet", "--vehicle", vehicle,
            "--cycle", "udds"]
@@ -180,9 +186,8 @@ def processes(vehicle: str, repeats: int, fastsim_python: str | None, compare: s
     trees = [("", env)]
     if compare:  # the same commands with another checkout first on the path
         trees.append((" [--compare]", {**(env or os.environ), "PYTHONPATH": compare}))
-    bytecode_note = ("bytecode cached (PYTHONPYCACHEPREFIX, a warm-up writes it)" if bytecode else
-                     f"PYTHONDONTWRITEBYTECODE={os.environ.get('PYTHONDONTWRITEBYTECODE', '')!r} as inherited")
-    print(f"\n## 2. whole processes, UDDS, interleaved, median of {repeats}, {bytecode_note} (load {load_now()})")
+    print(f"\n## 2. whole processes, UDDS, interleaved, median of {repeats}, {_bytecode_note(bytecode)} "
+          f"(load {load_now()})")
     if compare:
         print(f"# [--compare]: PYTHONPATH={compare}")
     commands: dict[str, tuple[list[str], dict[str, str] | None]] = {}
@@ -220,18 +225,21 @@ def processes(vehicle: str, repeats: int, fastsim_python: str | None, compare: s
 
 
 def bag_cost(vehicle: str, repeats: int, window_s: float | None, compare: str | None = None,
-             compressions: tuple[str, ...] = ("zstd_fast",)) -> None:
+             compressions: tuple[str, ...] = ("zstd_fast",), bytecode: bool = False) -> None:
     cli = [str(Path(sys.executable).parent / "hybrid-sim"), "run", "--headless", "--quiet", "--vehicle", vehicle,
            "--cycle", "udds"]
     if window_s:
         cli += ["--window", "0", str(window_s)]
     what = f"the first {window_s:g} s of UDDS" if window_s else "UDDS"
-    print(f"\n## 3. run --headless --out vs without, {what}, 1 ms, interleaved, median of {repeats} (load {load_now()})")
+    cache = Path(tempfile.mkdtemp(prefix="bench_fast_runs_pyc_"))
+    env0 = bytecode_env(cache) if bytecode else None
+    print(f"\n## 3. run --headless --out vs without, {what}, 1 ms, interleaved, median of {repeats}, "
+          f"{_bytecode_note(bytecode)} (load {load_now()})")
     # (tag, env, --bag-compression or None: the tree's default) -> the --out runs; "" -> the runs without
-    trees: list[tuple[str, dict[str, str] | None]] = [("", None)]
-    outs: list[tuple[str, dict[str, str] | None, str | None]] = [(f" {name}", None, name) for name in compressions]
+    trees: list[tuple[str, dict[str, str] | None]] = [("", env0)]
+    outs: list[tuple[str, dict[str, str] | None, str | None]] = [(f" {name}", env0, name) for name in compressions]
     if compare:  # the same commands with another checkout first on the path, its own default compression
-        trees.append((" [--compare]", {**os.environ, "PYTHONPATH": compare}))
+        trees.append((" [--compare]", {**(env0 or os.environ), "PYTHONPATH": compare}))
         outs.append((" [--compare]", trees[1][1], None))
         print(f"# [--compare]: PYTHONPATH={compare}")
     tmp = Path(tempfile.mkdtemp(prefix="bench_fast_runs_"))
@@ -240,8 +248,9 @@ def bag_cost(vehicle: str, repeats: int, window_s: float | None, compare: str | 
     cpus: dict[tuple[str, bool], list[float]] = {key: [] for key in walls}
     sizes: dict[str, int] = {}
     try:
-        for _, env in trees:  # warm the trees' numba caches and the page cache
+        for t, (_, env) in enumerate(trees):  # warm the trees' numba caches, bytecode and the page cache
             timed_process([*cli, "--window", "0", "10"], env)
+            timed_process([*cli, "--window", "0", "10", "--out", str(tmp / f"warm{t}")], env)
         for k in range(repeats):
             for tag, env in trees:
                 wall, cpu_s = timed_process(cli, env)
@@ -258,6 +267,7 @@ def bag_cost(vehicle: str, repeats: int, window_s: float | None, compare: str | 
             sizes[tag] = sum(f.stat().st_size for f in (tmp / f"bag0{tag.strip()}").iterdir())
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+        shutil.rmtree(cache, ignore_errors=True)
     for tag, env in trees:
         without, cpu_without = walls[tag, False], median(cpus[tag, False])
         print(f"without --out{tag:<14} median {median(without):6.2f} s  (min {min(without):.2f}, max {max(without):.2f}); "
@@ -503,7 +513,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-python-loop", action="store_true", help="section 1 without the Python loop's figures")
     ap.add_argument("--compare", metavar="DIR", help="sections 1, 2 and 3 also run with PYTHONPATH=DIR "
                                                       "(another checkout), interleaved")
-    ap.add_argument("--bytecode", action="store_true", help="section 2's processes with a bytecode cache (in a temporary "
+    ap.add_argument("--bytecode", action="store_true", help="sections 2 and 3's processes with a bytecode cache (in a temporary "
                                                             "PYTHONPYCACHEPREFIX), even where PYTHONDONTWRITEBYTECODE is set")
     args = ap.parse_args(argv)
     repeats = 1 if args.quick else args.repeats
@@ -516,7 +526,7 @@ def main(argv: list[str] | None = None) -> int:
     if "processes" in only:
         processes(args.vehicle, repeats, args.fastsim_python, args.compare, args.bytecode)
     if "bag" in only:
-        bag_cost(args.vehicle, repeats, 300.0 if args.quick else None, args.compare, compressions)
+        bag_cost(args.vehicle, repeats, 300.0 if args.quick else None, args.compare, compressions, args.bytecode)
     if "bagthread" in only:
         bag_thread_cost(args.vehicle, repeats, compressions)
     if "levels" in only:
