@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex,
+from mcap.records import (Channel, DataEnd, Footer, Header, Metadata, MetadataIndex,
                           McapRecord, Schema, Statistics, SummaryOffset)
 
 __all__ = ["COMPRESSIONS", "McapFile"]
@@ -34,6 +34,10 @@ _MESSAGE_INDEX_HEAD = struct.Struct("<BQHI")
 _MESSAGE_INDEX_HEAD_DTYPE = np.dtype([("opcode", "u1"), ("length", "<u8"), ("channel_id", "<u2"),
                                       ("entries_length", "<u4")])
 assert _MESSAGE_INDEX_HEAD_DTYPE.itemsize == _MESSAGE_INDEX_HEAD.size
+# Chunk record head: opcode, record length, start and end time, uncompressed size and CRC; then the
+# compression (a prefixed string) and the records (a u64-prefixed byte array), as mcap's Chunk.write
+_CHUNK_HEAD = struct.Struct("<BQQQQI")
+_U32, _U64 = struct.Struct("<I").pack, struct.Struct("<Q").pack
 
 
 def _zstd(level: int) -> Callable[[], Callable[[Any], bytes]]:
@@ -93,13 +97,14 @@ _compiled_copy_records: Any = None
 
 
 def _copy_records_compiled() -> Any:
-    """:func:`_copy_records` compiled (numba, hybrid_sim.jit), on the first bulk write: a process
-    that writes per message (the recorder) does not import numba for it."""
+    """:func:`_copy_records` compiled (numba, hybrid_sim.jit, without the GIL: a headless run's loop
+    goes on meanwhile), on the first bulk write: a process that writes per message (the recorder)
+    does not import numba for it."""
     global _compiled_copy_records
     if _compiled_copy_records is None:
         from hybrid_sim import jit
 
-        _compiled_copy_records = jit.compile(_copy_records)
+        _compiled_copy_records = jit.compile(_copy_records, nogil=True)
     return _compiled_copy_records
 
 
@@ -124,6 +129,15 @@ def _message_records(channel_ids: np.ndarray, log_times: np.ndarray, publish_tim
     return block, offsets
 
 
+def _chunk_index(lo: int, hi: int, chunk_start: int, chunk_length: int, offsets: list[tuple[int, int]],
+                 index_length: int, compression: bytes, compressed_size: int, uncompressed_size: int) -> bytes:
+    """mcap's ChunkIndex record (``offsets``: (channel id, offset of its MessageIndex record))."""
+    body = struct.pack(f"<QQQQI{'HQ' * len(offsets)}Q", lo, hi, chunk_start, chunk_length, 10 * len(offsets),
+                       *chain.from_iterable(offsets), index_length)
+    body += _U32(len(compression)) + compression + struct.pack("<QQ", compressed_size, uncompressed_size)
+    return struct.pack("<BQ", Opcode.CHUNK_INDEX, len(body)) + body
+
+
 def _record_bytes(*records: McapRecord) -> bytes:
     builder = RecordBuilder()
     for record in records:
@@ -139,10 +153,11 @@ class McapFile:
         self._stream = stream
         self._chunk_size = chunk_size
         self._compression, make_compress = COMPRESSIONS[compression]
+        self._compression_bytes = self._compression.encode()
         self._compress = None if make_compress is None else make_compress()
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
-        self._chunk_indexes: list[ChunkIndex] = []
+        self._chunk_indexes = bytearray()  # the ChunkIndex records of the summary
         self._metadata_indexes: list[MetadataIndex] = []
         self._stats = Statistics(message_count=0, schema_count=0, channel_count=0, attachment_count=0,
                                  metadata_count=0, chunk_count=0, message_start_time=0, message_end_time=0,
@@ -338,12 +353,15 @@ class McapFile:
         offsets: list[SummaryOffset] = []
         groups: tuple[tuple[int, list[Any]], ...] = (
             (Opcode.SCHEMA, self._schemas), (Opcode.CHANNEL, self._channels), (Opcode.STATISTICS, [self._stats]),
-            (Opcode.CHUNK_INDEX, self._chunk_indexes), (Opcode.ATTACHMENT_INDEX, []),
+            (Opcode.CHUNK_INDEX, [self._chunk_indexes]), (Opcode.ATTACHMENT_INDEX, []),
             (Opcode.METADATA_INDEX, self._metadata_indexes))
         for opcode, records in groups:
             group_start = summary.count
             for record in records:
-                record.write(summary)
+                if isinstance(record, bytearray):  # records packed already
+                    summary.write(record)
+                else:
+                    record.write(summary)
             offsets.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + group_start,
                                          group_length=summary.count - group_start))
         summary_offset_start = summary_start + summary.count
@@ -370,18 +388,18 @@ class McapFile:
         long, ``channel_counts`` entries), and count them."""
         compressed = bytes(data) if self._compress is None else self._compress(data)
         chunk_start = self._stream.tell()
-        record = _record_bytes(Chunk(message_start_time=lo, message_end_time=hi, uncompressed_size=len(data),
-                                     uncompressed_crc=zlib.crc32(data), compression=self._compression, data=compressed))
+        compression = self._compression_bytes
+        size = len(data)
+        record = (_CHUNK_HEAD.pack(Opcode.CHUNK, 40 + len(compression) + len(compressed), lo, hi, size, zlib.crc32(data))
+                  + _U32(len(compression)) + compression + _U64(len(compressed)) + compressed)
         self._stream.write(record)  # the chunk first: a full disk at its indexes still keeps it
         offset = self._stream.tell()
-        offsets = {}
-        for channel_id, size in zip(channels, index_sizes):
-            offsets[channel_id] = offset
-            offset += size
-        self._chunk_indexes.append(ChunkIndex(
-            message_start_time=lo, message_end_time=hi, chunk_start_offset=chunk_start, chunk_length=len(record),
-            message_index_offsets=offsets, message_index_length=len(index_data), compression=self._compression,
-            compressed_size=len(compressed), uncompressed_size=len(data)))
+        offsets = []
+        for channel_id, index_size in zip(channels, index_sizes):
+            offsets.append((channel_id, offset))
+            offset += index_size
+        self._chunk_indexes += _chunk_index(lo, hi, chunk_start, len(record), offsets, len(index_data), compression,
+                                            len(compressed), size)
         self._stream.write(index_data)
         stats = self._stats
         for channel_id, count in zip(channels, channel_counts):
