@@ -8,8 +8,9 @@ from typing import Any
 import numpy as np
 
 from .errors import AnalysisError
-from .metrics import AnalysisResult
+from .metrics import AnalysisResult, load_vehicle, operating_points
 from .series import RunData
+from .soc import correct_series
 
 
 def driven_cycle(run: RunData):
@@ -32,64 +33,11 @@ def onsets(on: np.ndarray) -> int:
     return int(np.sum(on[1:] & ~on[:-1]) + (1 if on.size and on[0] else 0))
 
 
-def engine_starts(run: RunData) -> int | None:
-    """Engine starts in the run: onsets of positive engine torque (the joint states' effort)."""
-    j = run.joints
-    if j is None or "effort.engine" not in j.fields:
-        return None
-    return onsets(np.nan_to_num(j["effort.engine"]) > 0.0)
-
-
-def score(run: RunData, res: AnalysisResult, params, trajectory=None) -> tuple[dict[str, Any], Any]:
-    """(figures, trajectory): the run scored against ``trajectory`` (a
-    ``hybrid_sim.optimal.Trajectory``), computed for the driven trace when None."""
-    from hybrid_sim.optimal import solve
-
-    if res.fuel_g is None or res.soc_start is None:
-        raise AnalysisError(f"{run.path}: --optimal needs the fuel and battery topics")
-    driven = driven_cycle(run)
-    if trajectory is None:
-        soc0 = min(max(res.soc_start, params.battery.soc_min + 0.01), params.battery.soc_max - 0.01)
-        trajectory = solve(params, driven, soc_start=soc0)
-    elif abs(float(trajectory["t_s"][-1]) - driven.duration_s) > 2.0:
-        raise AnalysisError(f"{run.path}: the optimal trajectory lasts {float(trajectory['t_s'][-1]):.0f} s, "
-                            f"the run {driven.duration_s:.0f} s (compute it for the same cycle or window)")
-    floor = float(trajectory.summary["fuel_g"])
-    fuel = res.fuel_soc_corrected_g
-    if fuel is None:  # the bag did not name the vehicle: the one SOC correction with the given one
-        from .metrics import operating_points
-        from .soc import correct_series
-
-        points = operating_points(run)
-        if points is None or res.soc_end is None:
-            raise AnalysisError(f"{run.path}: --optimal needs the joint states and the battery to correct the fuel for the SOC")
-        fuel = correct_series(params, points, res.fuel_g).fuel_g
-    km = (res.distance_m or 0.0) / 1000.0
-    starts = engine_starts(run)
-    opt_starts = onsets(trajectory["engine_on"] > 0.5)
-    opt_km = float(trajectory.summary.get("distance_m", 0.0)) / 1000.0
-    out = {
-        "fuel_vs_optimal": fuel / floor if floor > 0 else None,
-        "optimal_fuel_g": floor,
-        "optimal_fuel_l_per_100km": trajectory.summary.get("fuel_l_per_100km"),
-        "optimal_source": trajectory.summary.get("source", "computed for the driven trace"),
-        "run_fuel_g_soc_corrected": fuel,
-        "charge_balance_soc": (res.soc_end - res.soc_start) if res.soc_end is not None else None,
-        "engine_starts": starts,
-        "engine_starts_per_km": (starts / km) if (starts is not None and km > 0) else None,
-        "optimal_engine_starts_per_km": (opt_starts / opt_km) if opt_km > 0 else None,
-        "tracking_error_rms_mps": res.speed_error_rms_mps,
-        "tracking_error_max_mps": res.speed_error_max_mps,
-    }
-    return out, trajectory
-
-
-def score_bag(run: RunData, res: AnalysisResult, file: str, vehicle: str | None = None) -> tuple[dict[str, Any], Any]:
-    """``score`` for ``analyze --optimal [FILE]``: the vehicle named in the bag (or ``vehicle``),
-    the trajectory FILE or, with an empty FILE, the DP for the driven trace. AnalysisError otherwise."""
-    from hybrid_sim.optimal import Trajectory, TrajectoryError
-
-    from .metrics import load_vehicle
+def score(run: RunData, res: AnalysisResult, file: str, vehicle: str | None = None) -> tuple[dict[str, Any], Any]:
+    """(figures, trajectory) of ``analyze --optimal [FILE]``: the run scored against the trajectory FILE
+    or, with an empty FILE, the DP computed for the driven trace, with the vehicle named in the bag
+    (or ``vehicle``). AnalysisError when any of these is missing."""
+    from hybrid_sim.optimal import Trajectory, TrajectoryError, solve
 
     params = load_vehicle(vehicle or res.vehicle)
     if params is None:
@@ -103,6 +51,40 @@ def score_bag(run: RunData, res: AnalysisResult, file: str, vehicle: str | None 
             raise AnalysisError(str(exc)) from None
         trajectory.summary.setdefault("source", file)
     try:
-        return score(run, res, params, trajectory)
+        if res.fuel_g is None or res.soc_start is None:
+            raise AnalysisError(f"{run.path}: --optimal needs the fuel and battery topics")
+        driven = driven_cycle(run)
+        if trajectory is None:
+            soc0 = min(max(res.soc_start, params.battery.soc_min + 0.01), params.battery.soc_max - 0.01)
+            trajectory = solve(params, driven, soc_start=soc0)
+        elif abs(float(trajectory["t_s"][-1]) - driven.duration_s) > 2.0:
+            raise AnalysisError(f"{run.path}: the optimal trajectory lasts {float(trajectory['t_s'][-1]):.0f} s, "
+                                f"the run {driven.duration_s:.0f} s (compute it for the same cycle or window)")
+        floor = float(trajectory.summary["fuel_g"])
+        fuel = res.fuel_soc_corrected_g
+        if fuel is None:  # the bag did not name the vehicle: the one SOC correction with the given one
+            points = operating_points(run)
+            if points is None or res.soc_end is None:
+                raise AnalysisError(f"{run.path}: --optimal needs the joint states and the battery to correct the "
+                                    "fuel for the SOC")
+            fuel = correct_series(params, points, res.fuel_g).fuel_g
+        km = (res.distance_m or 0.0) / 1000.0
+        j = run.joints  # engine starts: onsets of positive engine torque (the joint states' effort)
+        starts = onsets(np.nan_to_num(j["effort.engine"]) > 0.0) if j is not None and "effort.engine" in j.fields else None
+        opt_starts = onsets(trajectory["engine_on"] > 0.5)
+        opt_km = float(trajectory.summary.get("distance_m", 0.0)) / 1000.0
+        return {
+            "fuel_vs_optimal": fuel / floor if floor > 0 else None,
+            "optimal_fuel_g": floor,
+            "optimal_fuel_l_per_100km": trajectory.summary.get("fuel_l_per_100km"),
+            "optimal_source": trajectory.summary.get("source", "computed for the driven trace"),
+            "run_fuel_g_soc_corrected": fuel,
+            "charge_balance_soc": (res.soc_end - res.soc_start) if res.soc_end is not None else None,
+            "engine_starts": starts,
+            "engine_starts_per_km": (starts / km) if (starts is not None and km > 0) else None,
+            "optimal_engine_starts_per_km": (opt_starts / opt_km) if opt_km > 0 else None,
+            "tracking_error_rms_mps": res.speed_error_rms_mps,
+            "tracking_error_max_mps": res.speed_error_max_mps,
+        }, trajectory
     except ValueError as exc:
         raise AnalysisError(f"{run.path}: {exc}") from None

@@ -16,7 +16,6 @@ from .errors import output_folder
 from .metrics import AnalysisResult, compute, load_vehicle, number_text, regime_stays, summary_rows
 from .series import RunData, load_run
 
-PLOTS = ("speed", "shafts", "torques", "battery", "regimes", "engine_map", "energy")
 MAX_POINTS = 20_000  # per line: longer series are decimated by a stride for plotting
 
 
@@ -26,17 +25,15 @@ def _dec(*arrays: np.ndarray) -> list[np.ndarray]:
     return [a[::step] for a in arrays]
 
 
-def _figure(nrows: int = 1, height: float = 4.0):
+def _plot(path: Path, draw, *data, nrows: int, height: float) -> Path:
+    """Draw ``draw(axes, *data)`` on ``nrows`` stacked axes and save the figure as PNG ``path``."""
     import matplotlib
 
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(nrows, 1, figsize=(10, height * nrows), sharex=nrows > 1, squeeze=False)
-    return plt, fig, [a[0] for a in axes]
-
-
-def _save(plt, fig, path: Path) -> Path:
+    draw([a[0] for a in axes], *data)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -47,8 +44,8 @@ def _no_data(ax, what: str) -> None:
     ax.text(0.5, 0.5, f"no data: {what}", ha="center", va="center", transform=ax.transAxes, color="0.4")
 
 
-def plot_speed(run: RunData, path: Path) -> Path:
-    plt, fig, (ax,) = _figure()
+def _speed(axes, run: RunData, res: AnalysisResult) -> None:
+    (ax,) = axes
     if run.odometry is not None:
         t, v = _dec(run.odometry.t_s, run.odometry["speed_mps"])
         ax.plot(t, v * 3.6, label="speed", lw=1.2)
@@ -60,11 +57,10 @@ def plot_speed(run: RunData, path: Path) -> Path:
     ax.set(xlabel="time [s]", ylabel="speed [km/h]", title="Vehicle speed and target")
     ax.grid(alpha=0.3)
     ax.legend(loc="best")
-    return _save(plt, fig, path)
 
 
-def plot_shafts(run: RunData, path: Path) -> Path:
-    plt, fig, (ax,) = _figure()
+def _shafts(axes, run: RunData, res: AnalysisResult) -> None:
+    (ax,) = axes
     j = run.joints
     if j is not None:
         for name in run.joint_names:
@@ -77,11 +73,10 @@ def plot_shafts(run: RunData, path: Path) -> Path:
         _no_data(ax, T.JOINT_STATES)
     ax.set(xlabel="time [s]", ylabel="shaft speed [rpm]", title="Shaft speeds of the members")
     ax.grid(alpha=0.3)
-    return _save(plt, fig, path)
 
 
-def plot_torques(run: RunData, path: Path) -> Path:
-    plt, fig, (ax, axb) = _figure(2, 3.0)
+def _torques(axes, run: RunData, res: AnalysisResult) -> None:
+    ax, axb = axes
     j = run.joints
     c = run.torque_cmd
     lines = [0, 0]
@@ -104,11 +99,9 @@ def plot_torques(run: RunData, path: Path) -> Path:
         target.grid(alpha=0.3)
     ax.set(ylabel="machine torque [N·m]", title="Torques: engine (carrier), MG1 (sun), MG2 (its shaft); brakes at the wheels")
     axb.set(ylabel="brake torque [N·m]\n(wheel: signed, applied)", xlabel="time [s]")
-    return _save(plt, fig, path)
 
 
-def plot_battery(run: RunData, path: Path) -> Path:
-    plt, fig, axes = _figure(3, 2.4)
+def _battery(axes, run: RunData, res: AnalysisResult) -> None:
     b = run.battery
     if b is not None:
         t, soc, cur, volt = _dec(b.t_s, b["soc"], b["current_a"], b["voltage_v"])
@@ -123,16 +116,18 @@ def plot_battery(run: RunData, path: Path) -> Path:
     axes[2].set(ylabel="voltage [V]", xlabel="time [s]")
     for ax in axes:
         ax.grid(alpha=0.3)
-    return _save(plt, fig, path)
 
 
-def plot_regimes(run: RunData, res: AnalysisResult, path: Path) -> Path:
-    plt, fig, (ax,) = _figure(height=3.2)
+def _regimes(axes, run: RunData, res: AnalysisResult) -> None:
+    import matplotlib
+    from matplotlib.patches import Patch
+
+    (ax,) = axes
     end_s = res.duration_s or 0.0
     stays = regime_stays(run.regime_t_s, run.regime_names, end_s) if run.regime_names else []
     iv = [(a, b, n) for a, b, n in stays if b > a]
     names = sorted({n for _, _, n in iv})
-    cmap = plt.get_cmap("tab10")
+    cmap = matplotlib.colormaps["tab10"]
     colours = {n: cmap(k % 10) for k, n in enumerate(names)}
     for a, b, n in iv:
         ax.axvspan(a, b, color=colours[n], alpha=0.35, lw=0)
@@ -141,8 +136,6 @@ def plot_regimes(run: RunData, res: AnalysisResult, path: Path) -> Path:
         ax.plot(t, v * 3.6, color="k", lw=1.0, label="speed")
     if not iv:
         _no_data(ax, T.REGIME)
-    from matplotlib.patches import Patch
-
     handles = [Patch(color=colours[n], alpha=0.5, label=n) for n in names]
     if handles:
         ax.legend(handles=handles, loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=8,
@@ -150,11 +143,10 @@ def plot_regimes(run: RunData, res: AnalysisResult, path: Path) -> Path:
     ax.set_xlim(0, max(end_s, 1e-9))
     ax.set(xlabel="time [s]", ylabel="speed [km/h]")
     ax.set_title("Regime timeline", loc="left")
-    return _save(plt, fig, path)
 
 
-def plot_engine_map(run: RunData, res: AnalysisResult, path: Path) -> Path:
-    plt, fig, (ax,) = _figure(height=5.0)
+def _engine_map(axes, run: RunData, res: AnalysisResult) -> None:
+    (ax,) = axes
     p = load_vehicle(res.vehicle)
     if p is not None:
         e = p.engine
@@ -183,11 +175,10 @@ def plot_engine_map(run: RunData, res: AnalysisResult, path: Path) -> Path:
     ax.grid(alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="lower right")
-    return _save(plt, fig, path)
 
 
-def plot_energy(res: AnalysisResult, path: Path) -> Path:
-    plt, fig, (ax,) = _figure(height=4.5)
+def _energy(axes, run: RunData, res: AnalysisResult) -> None:
+    (ax,) = axes
     if res.energy_j:
         labels, vals = list(res.energy_j), np.array(list(res.energy_j.values())) / 1e3
         colours = ["tab:green" if v >= 0 else "tab:red" for v in vals]
@@ -200,7 +191,17 @@ def plot_energy(res: AnalysisResult, path: Path) -> Path:
         _no_data(ax, T.LEDGER_STATUS)
     ax.set(xlabel="energy over the run [kJ]", title="Energy by component (ledger)")
     ax.grid(alpha=0.3, axis="x")
-    return _save(plt, fig, path)
+
+
+PLOTS = {  # file name: (drawer, rows of axes, height of a row, inches)
+    "speed": (_speed, 1, 4.0),
+    "shafts": (_shafts, 1, 4.0),
+    "torques": (_torques, 2, 3.0),
+    "battery": (_battery, 3, 2.4),
+    "regimes": (_regimes, 1, 3.2),
+    "engine_map": (_engine_map, 1, 5.0),
+    "energy": (_energy, 1, 4.5),
+}
 
 
 def optimal_rows(o: dict) -> list[tuple[str, str]]:
@@ -221,9 +222,9 @@ def format_optimal(o: dict) -> str:
     return "\n".join(f"{label:<17}  {text}" for label, text in optimal_rows(o))
 
 
-def plot_vs_optimal(run: RunData, trajectory, path: Path) -> Path:
+def _vs_optimal(axes, run: RunData, trajectory) -> None:
     """SOC and engine power of the run beside the optimum's."""
-    plt, fig, (ax_soc, ax_p) = _figure(2, 3.2)
+    ax_soc, ax_p = axes
     t_opt = trajectory["t_s"]
     if run.battery is not None:
         ax_soc.plot(run.battery.t_s, run.battery["soc"] * 100.0, label="run", lw=1.0)
@@ -239,7 +240,6 @@ def plot_vs_optimal(run: RunData, trajectory, path: Path) -> Path:
               label="optimum (DP)", lw=0.8)
     ax_p.set(ylabel="engine power, kW", xlabel="time, s")
     ax_p.legend(loc="best")
-    return _save(plt, fig, path)
 
 
 def _html(res: AnalysisResult, images: dict[str, Path], optimal: dict | None = None) -> str:
@@ -277,17 +277,10 @@ def write_report(bag_or_run: RunData | str | Path, out_dir: str | Path, result: 
         run = load_run(bag_or_run, extra_topics=(T.TORQUE_CMD,))
     res = result if result is not None else compute(run)
     out = output_folder(out_dir, "report")
-    images = {
-        "speed": plot_speed(run, out / "speed.png"),
-        "shafts": plot_shafts(run, out / "shafts.png"),
-        "torques": plot_torques(run, out / "torques.png"),
-        "battery": plot_battery(run, out / "battery.png"),
-        "regimes": plot_regimes(run, res, out / "regimes.png"),
-        "engine_map": plot_engine_map(run, res, out / "engine_map.png"),
-        "energy": plot_energy(res, out / "energy.png"),
-    }
+    images = {name: _plot(out / f"{name}.png", draw, run, res, nrows=nrows, height=height)
+              for name, (draw, nrows, height) in PLOTS.items()}
     if optimal is not None:
-        images["vs optimum (DP)"] = plot_vs_optimal(run, optimal[1], out / "optimal.png")
+        images["vs optimum (DP)"] = _plot(out / "optimal.png", _vs_optimal, run, optimal[1], nrows=2, height=3.2)
     page = out / "report.html"
     page.write_text(_html(res, images, optimal[0] if optimal is not None else None), encoding="utf-8")
     return page

@@ -45,9 +45,9 @@ def main(args: argparse.Namespace) -> int:
         res = compute(run)
         optimal = None
         if args.optimal is not None:
-            from hybrid_sim.analysis.optimal import score_bag
+            from hybrid_sim.analysis.optimal import score
 
-            optimal = score_bag(run, res, args.optimal, args.vehicle)
+            optimal = score(run, res, args.optimal, args.vehicle)
         report_path = None
         if args.report:
             from hybrid_sim.analysis.report import write_report
