@@ -8,6 +8,5 @@ on Dask distributed, one table row per point (Parquet and CSV) and a plot. ROS-f
 
 from hybrid_sim.sweep.runner import run_sweep
 from hybrid_sim.sweep.spec import load_spec, parse_spec
-from hybrid_sim.sweep.table import read_table
 
-__all__ = ["load_spec", "parse_spec", "read_table", "run_sweep"]
+__all__ = ["load_spec", "parse_spec", "run_sweep"]

@@ -42,19 +42,12 @@ def error_text(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
 
 
-def _settings(strategy: str | None):
-    """The default controller settings with ``strategy`` as the energy management's (validated by
-    the controller); None for the defaults."""
-    from hybrid_sim.control.controller import ControllerSettings
-    from hybrid_sim.control.energy import EnergyParams
-
-    return None if strategy is None else ControllerSettings(energy=EnergyParams(strategy=strategy))
-
-
 def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | None = None) -> dict[str, Any]:
     """Run one point (``inputs`` as :class:`hybrid_sim.sweep.spec.Point` holds them) and return its
     row: ROW_KEYS, the inputs, the figures (ok) or the error (error), and TIMING_KEYS. With
     ``bag_dir`` the run is recorded there as a bag folder named by the point id."""
+    from hybrid_sim.control.controller import ControllerSettings
+    from hybrid_sim.control.energy import EnergyParams
     from hybrid_sim.sim.headless import run_headless
     from hybrid_sim.model import load_params
     from hybrid_sim.model.params import parameter_warnings_ignored
@@ -68,7 +61,8 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
         overrides = parameter_overrides(inputs)
         with parameter_warnings_ignored():  # the point's row says what it ran
             params = load_params(inputs["vehicle"], overrides=overrides or None)
-        settings = _settings(inputs.get("strategy"))
+        strategy = inputs.get("strategy")  # validated by the controller; None: the default settings
+        settings = None if strategy is None else ControllerSettings(energy=EnergyParams(strategy=strategy))
         if bag_dir is not None:
             from hybrid_sim.sim.headless import BagSink
 

@@ -68,12 +68,3 @@ def write_table(rows: list[dict[str, Any]], input_keys: tuple[str, ...], out: Pa
         os.replace(tmp, path)
     return parquet, csv
 
-
-def read_table(path: str | Path) -> list[dict[str, Any]]:
-    """The rows of a sweep's Parquet table (a folder: its results.parquet)."""
-    import pyarrow.parquet as pq
-
-    path = Path(path)
-    if path.is_dir():
-        path = path / PARQUET_NAME
-    return pq.read_table(path).to_pylist()

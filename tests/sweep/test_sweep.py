@@ -15,7 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from hybrid_sim.sweep import load_spec, read_table, run_sweep
+from hybrid_sim.sweep import load_spec, run_sweep
+from hybrid_sim.sweep.table import PARQUET_NAME
 from hybrid_sim.sweep.point import TIMING_KEYS
 
 CLI = [sys.executable, "-c", "import sys; from hybrid_sim.cli import main; sys.exit(main())", "sweep"]
@@ -30,6 +31,13 @@ points:
   - {vehicle: prius_gen4, cycle: no_such_cycle}
 plot: {figure: fuel_l_per_100km, x: vehicle.mass_kg, by: vehicle}
 """
+
+
+def read_table(out: Path) -> list[dict]:
+    """The rows of a sweep's Parquet table, as a reader of the results would load them."""
+    import pyarrow.parquet as pq
+
+    return pq.read_table(out / PARQUET_NAME).to_pylist()
 
 
 @pytest.fixture(scope="module")
