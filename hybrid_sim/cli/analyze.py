@@ -22,22 +22,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="analyse a bag without a summary (recorder killed) up to its last complete chunk")
 
 
-def _loss_accounting(bag: str) -> tuple[dict[str, int] | None, list[str]]:
-    """The recorder's loss accounting in ``metadata.yaml``: the messages published but not recorded
-    (None: no accounting) and the topics with several publishers, whose loss could not be counted."""
-    from hybrid_sim.bag.errors import BagError
-    from hybrid_sim.bag.loss import missing_messages, unverified_topics
-
-    try:
-        return missing_messages(bag), unverified_topics(bag)
-    except BagError:
-        return None, []
-
-
 def main(args: argparse.Namespace) -> int:
     from hybrid_sim.interface import topics
     from hybrid_sim.analysis import AnalysisError, compute, format_summary, load_run
-    from hybrid_sim.bag.loss import format_missing
+    from hybrid_sim.bag.errors import BagError
+    from hybrid_sim.bag.loss import format_missing, missing_messages, unverified_topics
 
     try:
         extra = (topics.TORQUE_CMD,) if args.report else ()
@@ -60,7 +49,12 @@ def main(args: argparse.Namespace) -> int:
     if res.truncated:
         print(f"hybrid-sim analyze: warning: {args.bag}: truncated file read up to its last complete chunk",
               file=sys.stderr)
-    missing, unverified = _loss_accounting(args.bag)
+    # the recorder's loss accounting in metadata.yaml: the messages published but not recorded (None: no
+    # accounting) and the topics with several publishers, whose loss could not be counted
+    try:
+        missing, unverified = missing_messages(args.bag), unverified_topics(args.bag)
+    except BagError:
+        missing, unverified = None, []
     if missing:
         print(f"hybrid-sim analyze: warning: {args.bag}: INCOMPLETE bag: {sum(missing.values())} messages were "
               f"published but not recorded ({format_missing(missing)})", file=sys.stderr)
