@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
             inner()
 
         node.advance_and_publish = timed
-        from hybrid_sim.nodes.executor import make_executor
+        from hybrid_sim.nodes.lifecycle import make_executor
         ex = make_executor()
         ex.add_node(node)
         from hybrid_sim.nodes.realtime import RealtimeSettings, apply_realtime, cpu_set

@@ -120,7 +120,7 @@ jit_enabled = jit.enabled  # True when these functions run compiled
 # =============================================================================== plant facts
 @jit.compile_inline
 def omega_sun(LK, omega_carrier, omega_ring):
-    """Sun (MG1) speed, rad/s, eq. (4): ω3 = ω1(1 + i) − i·ω4 (GearSet.omega_sun)."""
+    """Sun (MG1) speed, rad/s, eq. (4): ω3 = ω1(1 + i) − i·ω4."""
     i = LK[L_I]
     return omega_carrier * (1.0 + i) - i * omega_ring
 
