@@ -10,7 +10,7 @@ from typing import Any, NamedTuple
 
 from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.allocation import AllocationParams, Allocator
-from hybrid_sim.control.driver import Driver, DriverParams
+from hybrid_sim.control.driver import DriverParams, driver_arrays
 from hybrid_sim.control.ecms import EcmsStrategy
 from hybrid_sim.control.energy import EnergyParams, RuleStrategy
 from hybrid_sim.control.limits import LimitParams, Limits
@@ -80,8 +80,8 @@ class Controller:
 
     The arithmetic is :mod:`hybrid_sim.control.kernel`'s: one call of ``control_step`` per period,
     the function the compiled closed loop calls. ``CK`` holds the controller's own constants, ``CX``
-    its state (regime, entry time), ``CO`` what it decided in the last period (slots ``ck.CO_*``);
-    the parts keep theirs (``driver.DX``, ``alloc.AX``, ``strategy.SX``)."""
+    its state (regime, entry time), ``CO`` what it decided in the last period (slots ``ck.CO_*``),
+    ``DK``/``DX`` the driver's (``driver_arrays``); the parts keep theirs (``alloc.AX``, ``strategy.SX``)."""
 
     def __init__(self, params, cycle: Cycle, settings: ControllerSettings | None = None, *, trajectory=None) -> None:
         self.settings = settings or ControllerSettings()
@@ -94,8 +94,8 @@ class Controller:
         self.r = v.wheel_radius_m
         self.mass_eq_kg = equivalent_mass_kg(params)
         self.limits = Limits(params, s.limits)
-        self.driver = Driver(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r, dt_s=self.dt,
-                             speed_limit_mps=v.max_speed_mps)
+        self.DK, self.DX = driver_arrays(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r, dt_s=self.dt,
+                                         speed_limit_mps=v.max_speed_mps)
         self.alloc = Allocator(params, self.limits, s.allocation)
         e = s.energy
         ek = ex = rk = ck.as_array([0.0])  # EK, EX, RK of the steps that do not read them
@@ -155,8 +155,8 @@ class Controller:
         target, ref, ref_accel = self.trace_at(t)
         al, co = self.alloc, self.CO
         sk, sx, ek, ex, rk = self.step_arrays
-        ck.control_step_from_python(self.step_code, self.limits.LK, sk, sx, ek, ex, rk, al.AK, al.AX, self.driver.DK,
-                                    self.driver.DX, self.VK, self.CK, self.CX, o, target, ref, ref_accel, al.AO, co)
+        ck.control_step_from_python(self.step_code, self.limits.LK, sk, sx, ek, ex, rk, al.AK, al.AX, self.DK, self.DX,
+                                    self.VK, self.CK, self.CX, o, target, ref, ref_accel, al.AO, co)
         regime = REGIMES[int(co[ck.CO_REGIME])]
         a = al.AO
         out = ControllerOutput(

@@ -30,19 +30,12 @@ class DriverParams:
                 raise ValueError(f"driver parameter {name} must be finite and >= 0, got {v!r}")
 
 
-class Driver:
-    """Speed-trace follower for one control period ``dt_s``. The arithmetic is
-    :mod:`hybrid_sim.control.kernel`'s (``driver_governed``, ``driver_law``); ``DK`` holds the
-    parameters, ``DX`` the state (integral, saturation flags)."""
-
-    def __init__(self, params: DriverParams, *, mass_eq_kg: float, wheel_radius_m: float, dt_s: float,
-                 speed_limit_mps: float = math.inf) -> None:
-        """``speed_limit_mps``: the forward speed governor, m/s (``vehicle.max_speed_mps``)."""
-        params.validate()
-        self.DK = ck.fields_array(params, ck.DRIVER_FIELDS, mass_eq_kg, wheel_radius_m, dt_s, speed_limit_mps)
-        self.DX = ck.as_array([0.0] * ck.N_DX)
-
-    @property
-    def saturated_high(self) -> bool:
-        """The powertrain could not deliver the last demand (reported by the allocation)."""
-        return self.DX[ck.DX_SAT_HIGH] != 0.0
+def driver_arrays(params: DriverParams, *, mass_eq_kg: float, wheel_radius_m: float, dt_s: float,
+                  speed_limit_mps: float = math.inf):
+    """(DK, DX) of the speed-trace follower for one control period ``dt_s``: the parameters and the
+    car's facts in :mod:`hybrid_sim.control.kernel`'s layout, the state (integral, saturation flags)
+    zeroed; the law is ``kernel.driver_governed`` and ``kernel.driver_law``. ``speed_limit_mps``: the
+    forward speed governor, m/s (``vehicle.max_speed_mps``)."""
+    params.validate()
+    return (ck.fields_array(params, ck.DRIVER_FIELDS, mass_eq_kg, wheel_radius_m, dt_s, speed_limit_mps),
+            ck.as_array([0.0] * ck.N_DX))

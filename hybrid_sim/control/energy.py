@@ -135,8 +135,7 @@ class RuleStrategy:
     def _best_line(self, e) -> None:
         """Engine-alone best-efficiency line: for each power the speed that burns the least fuel."""
         lim = self.lim
-        ws = np.linspace(lim.omega_run_min, lim.omega_run_max, 160)
-        tmax = np.array([e.max_torque_nm(w) for w in ws])
+        ws, tmax = lim.full_load_speeds, lim.full_load_nm
         powers = np.linspace(0.0, lim.max_power_w, 121)
         best_w = []
         for pw in powers:

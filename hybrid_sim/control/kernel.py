@@ -1,13 +1,6 @@
-"""The controller's arithmetic, once: plain functions on floats and flat arrays, compiled with numba
-as :mod:`hybrid_sim.model.kernel` (docs/control.md, "One implementation, compiled"). The classes of
-:mod:`hybrid_sim.control` pack their parameters (``*K``) and keep their state (``*X``) in flat arrays;
-the ROS controller node, the tests and the compiled loop (:mod:`hybrid_sim.sim.compiled`) run these.
-
-Layouts (indices below): ``LK`` limits and plant constants (+ packed maps and tables), ``SK`` rule
-strategy, ``SX`` its state, ``AK`` allocation, ``AX`` its state, ``DK`` driver, ``DX`` its state,
-``VK`` supervisor. Observations are ``obs`` float[N_OBS] (indices ``O_*``); regimes are the
-integer codes ``R_*`` (the order of :class:`~hybrid_sim.control.regimes.Regime`). An allocation is
-written to ``out`` float[N_ALLOC] (indices ``A_*``).
+"""The controller's arithmetic, once: plain functions on floats and flat arrays (layouts ``*K``
+parameters, ``*X`` state, indices below), compiled with numba as :mod:`hybrid_sim.model.kernel`
+(docs/control.md, "One implementation, compiled").
 """
 
 from __future__ import annotations
@@ -962,21 +955,6 @@ def control_regime(LK, AX, VK, CX, obs, co, full_demand, power_request, wanted):
 
 
 @jit.compile
-def control_allocate(LK, AK, AX, CK, obs, co, regime, sp_speed, sp_torque, alloc):
-    """The allocation of the regime (the set point is used by the engine-on regimes only)."""
-    hold = co[CO_HOLD] != 0.0
-    hb = CK[C_HOLD_BRAKE]
-    dt = CK[C_DT]
-    wheel_nm = co[CO_WHEEL_NM]
-    if regime == R_EV_LAUNCH or regime == R_REGEN_BRAKING or regime == R_REVERSE:
-        alloc_electric(LK, AK, AX, regime, obs, wheel_nm, hold, hb, dt, alloc)
-    elif regime == R_ENGINE_START:
-        alloc_engine_start(LK, AK, AX, obs, wheel_nm, hold, hb, dt, alloc)
-    else:
-        alloc_engine_on(LK, AK, AX, regime, obs, wheel_nm, sp_speed, sp_torque, hold, hb, dt, alloc)
-
-
-@jit.compile
 def control_end(AX, DX, CK, obs, co, regime, alloc):
     """Tell the driver what could not be delivered; the published wheel demand and the end of the cycle."""
     if regime != R_MG1_LOCKED:
@@ -1402,17 +1380,22 @@ def control_step(strategy, LK, SK, SX, EK, EX, RK, AK, AX, DK, DX, VK, CK, CX, o
     else:
         p_req = rule_power_request(LK, SK, SX, t_s, obs[O_SPEED], obs[O_SOC], co[CO_WHEEL_POWER])
     regime, changed = control_regime(LK, AX, VK, CX, obs, co, full, p_req, wanted)
-    w, t = 0.0, 0.0
-    if not _engine_on(regime):
-        rule_reset(SX)
-    elif strategy == STEP_ECMS:
-        w, t = ecms_setpoint(LK, SK, EX, regime, obs[O_W_MG2], obs[O_W_ENGINE], co[CO_WHEEL_NM], co[CO_WHEEL_POWER])
-    elif strategy == STEP_DP:
-        w, t = dp_setpoint(LK, SK, RK, regime, t_s, obs[O_W_MG2], obs[O_W_ENGINE], obs[O_SOC], co[CO_WHEEL_NM])
+    wheel_nm, hold = co[CO_WHEEL_NM], co[CO_HOLD] != 0.0
+    if _engine_on(regime):
+        if strategy == STEP_ECMS:
+            w, t = ecms_setpoint(LK, SK, EX, regime, obs[O_W_MG2], obs[O_W_ENGINE], wheel_nm, co[CO_WHEEL_POWER])
+        elif strategy == STEP_DP:
+            w, t = dp_setpoint(LK, SK, RK, regime, t_s, obs[O_W_MG2], obs[O_W_ENGINE], obs[O_SOC], wheel_nm)
+        else:
+            w, t = rule_setpoint(LK, SK, SX, regime, obs[O_W_MG2], obs[O_W_ENGINE], obs[O_SOC], wheel_nm,
+                                 co[CO_WHEEL_POWER], changed)
+        alloc_engine_on(LK, AK, AX, regime, obs, wheel_nm, w, t, hold, CK[C_HOLD_BRAKE], CK[C_DT], alloc)
     else:
-        w, t = rule_setpoint(LK, SK, SX, regime, obs[O_W_MG2], obs[O_W_ENGINE], obs[O_SOC], co[CO_WHEEL_NM],
-                             co[CO_WHEEL_POWER], changed)
-    control_allocate(LK, AK, AX, CK, obs, co, regime, w, t, alloc)
+        rule_reset(SX)
+        if regime == R_ENGINE_START:
+            alloc_engine_start(LK, AK, AX, obs, wheel_nm, hold, CK[C_HOLD_BRAKE], CK[C_DT], alloc)
+        else:
+            alloc_electric(LK, AK, AX, regime, obs, wheel_nm, hold, CK[C_HOLD_BRAKE], CK[C_DT], alloc)
     control_end(AX, DX, CK, obs, co, regime, alloc)
 
 

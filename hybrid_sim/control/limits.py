@@ -42,8 +42,9 @@ class Limits:
         e = p.engine
         self.omega_run_min = max(e.min_running_speed_rad_s, e.firing_speed_rad_s) * 1.05
         self.omega_run_max = e.max_speed_rad_s * 0.98
-        ws = np.linspace(self.omega_run_min, self.omega_run_max, 160)
-        power = ws * np.array([e.max_torque_nm(w) for w in ws])
+        self.full_load_speeds = ws = np.linspace(self.omega_run_min, self.omega_run_max, 160)  # rad/s
+        self.full_load_nm = np.array([e.max_torque_nm(w) for w in ws])  # N·m at each
+        power = ws * self.full_load_nm
         self.max_power_w = float(np.max(power))
         self.max_power_omega = float(ws[int(np.argmax(power))])
         self.LK = ck.as_array(self._pack(p))

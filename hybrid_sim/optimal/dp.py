@@ -294,20 +294,16 @@ def _backward(steps, plant, grid, soc_nodes, soc_start) -> list[np.ndarray]:
     arg = np.empty(n_soc, dtype=np.int64)
     for k in range(len(steps) - 1, -1, -1):
         dt, off, fuel, bus, _, ds_start, ds_stop = steps[k]
-        c_off[:] = _INFEASIBLE
-        c_stop[:] = _INFEASIBLE
-        c_run[:] = _INFEASIBLE
-        c_start[:] = _INFEASIBLE
-        if off is not None:
-            _best_controls(soc_nodes, bt.current, bt.p[0], bt.dp, np.zeros(1), np.array([off[0]]), dt / q_c, 0.0,
-                           value[0], soc_nodes[0], grid.soc_step, c_off, arg)
-            _best_controls(soc_nodes, bt.current, bt.p[0], bt.dp, np.zeros(1), np.array([off[0]]), dt / q_c, ds_stop,
-                           value[0], soc_nodes[0], grid.soc_step, c_stop, arg)
-        if fuel.size:
-            _best_controls(soc_nodes, bt.current, bt.p[0], bt.dp, fuel, bus, dt / q_c, 0.0,
-                           value[1], soc_nodes[0], grid.soc_step, c_run, arg)
-            _best_controls(soc_nodes, bt.current, bt.p[0], bt.dp, fuel, bus, dt / q_c, ds_start,
-                           value[1], soc_nodes[0], grid.soc_step, c_start, arg)
+        off_controls = (np.zeros(1), np.array([off[0]])) if off is not None else (np.zeros(0), np.zeros(0))
+        # each: its cost, the controls' fuel and bus power, the SOC a stop or start takes on top, the
+        # engine after the step (0 off, 1 on)
+        cases = ((c_off, off_controls, 0.0, 0), (c_stop, off_controls, ds_stop, 0),
+                 (c_run, (fuel, bus), 0.0, 1), (c_start, (fuel, bus), ds_start, 1))
+        for cost, (fuel_c, bus_c), shift, after in cases:
+            cost[:] = _INFEASIBLE
+            if fuel_c.size:
+                _best_controls(soc_nodes, bt.current, bt.p[0], bt.dp, fuel_c, bus_c, dt / q_c, shift,
+                               value[after], soc_nodes[0], grid.soc_step, cost, arg)
         value = np.stack([np.minimum(c_off, c_start), np.minimum(c_stop, c_run)])
         out.append(value)
     out.reverse()

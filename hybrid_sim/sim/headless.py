@@ -21,6 +21,7 @@ import numpy as np
 from hybrid_sim.interface import topics
 from hybrid_sim.interface.encoder import Encoder
 from hybrid_sim.interface.messages import battery_message, command_efforts, joint_state_message
+from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.controller import Controller, ControllerSettings
 from hybrid_sim.control.observation import observation_from_messages
 from hybrid_sim.control.regimes import REGIME_CODE, REGIMES
@@ -297,7 +298,6 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
     the gate refused a command, the number of first periods whose messages ``sink`` was given (the
     Python loop then runs from the start and gives it the rest). With a ``sink`` the loop records
     every period and :class:`_BagThread` gives their messages to the sink, a block at a time."""
-    from hybrid_sim.control import kernel as ck
     from hybrid_sim.model.powertrain import CLAMP_NAMES
     from hybrid_sim.sim import compiled as cl
 
@@ -317,7 +317,7 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
     snaps = np.zeros((n + 1 if sink is not None else 0, cl.N_SNAP))
     plant = np.zeros(cl.N_PS)
     plant[cl.PS_MASK] = (1 if s.engine_held else 0) | (2 if s.mg1_locked else 0) | (4 if s.wheel_held else 0)
-    al, dr = ctrl.alloc, ctrl.driver
+    al = ctrl.alloc
     obs, q = np.zeros(ck.N_OBS), np.zeros(cl.N_Q)
     strategy = ctrl.step_code
     sk, sx, ek, ex, rk = ctrl.step_arrays
@@ -331,7 +331,7 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
         while k >= 0:
             k_next = cl.run_periods(k, min(k + cl.CHUNK_PERIODS, n), n_sub, config.period_ns, config.dt_s, ctrl.r,
                                     p.gear.i24, P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, cbuf, out, plant,
-                                    ctrl.limits.LK, sk, sx, ek, ex, rk, al.AK, al.AX, dr.DK, dr.DX, ctrl.VK,
+                                    ctrl.limits.LK, sk, sx, ek, ex, rk, al.AK, al.AX, ctrl.DK, ctrl.DX, ctrl.VK,
                                     ctrl.CK, ctrl.CX, obs, al.AO, ctrl.CO, q, strategy, trace, chunk, regime_codes,
                                     efforts, counters, ratios, snaps)
             if k_next <= -2 or k_next >= n:  # refused by the gate (or, impossibly, past the end of the trace)
@@ -546,7 +546,7 @@ def _series_row(s, out, ctrl) -> tuple[float, ...]:
     """The values of SERIES_KEYS at one control instant."""
     return (s.t_s, s.speed_mps, out.target_speed_mps, s.soc, s.fuel_g, s.distance_m, s.omega_engine, s.omega_mg1,
             s.omega_mg2, s.engine_nm, s.mg1_nm, s.mg2_nm, s.brake_nm, s.battery_voltage_v * s.battery_current_a,
-            out.wheel_torque_demand_nm, 1.0 if ctrl.driver.saturated_high else 0.0)
+            out.wheel_torque_demand_nm, ctrl.DX[ck.DX_SAT_HIGH])
 
 
 def soc_balanced(

@@ -63,7 +63,7 @@ def test_compiled_and_interpreted_controller_give_identical_commands() -> None:
 def test_parameter_layouts_hold_each_field_at_its_index() -> None:
     """AK and DK are packed by field name (kernel.fields_array): every slot holds its own parameter."""
     from hybrid_sim.control.allocation import AllocationParams, Allocator
-    from hybrid_sim.control.driver import Driver, DriverParams
+    from hybrid_sim.control.driver import DriverParams, driver_arrays
     from hybrid_sim.control.limits import LimitParams, Limits
     from hybrid_sim.model import load_params
 
@@ -81,9 +81,9 @@ def test_parameter_layouts_hold_each_field_at_its_index() -> None:
     assert {k: float(al.AK[k]) for k in slots} == slots
 
     dp = DriverParams(kp_per_s=1.5, ki_per_s2=0.25, integral_limit_m=3.5, integral_zone_mps=1.25, stop_speed_mps=0.075)
-    drv = Driver(dp, mass_eq_kg=1400.0, wheel_radius_m=0.3, dt_s=0.02, speed_limit_mps=50.0)
+    dk, _ = driver_arrays(dp, mass_eq_kg=1400.0, wheel_radius_m=0.3, dt_s=0.02, speed_limit_mps=50.0)
     slots = {kernel.D_KP: 1.5, kernel.D_KI: 0.25, kernel.D_INTEGRAL_LIMIT: 3.5, kernel.D_INTEGRAL_ZONE: 1.25,
              kernel.D_STOP_SPEED: 0.075, kernel.D_MASS_EQ: 1400.0, kernel.D_R: 0.3, kernel.D_DT: 0.02,
              kernel.D_SPEED_LIMIT: 50.0}
-    assert len(drv.DK) == kernel.N_DK == len(slots)
-    assert {k: float(drv.DK[k]) for k in slots} == slots
+    assert len(dk) == kernel.N_DK == len(slots)
+    assert {k: float(dk[k]) for k in slots} == slots

@@ -2,16 +2,24 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
 from hybrid_sim.control import kernel as ck
-from hybrid_sim.control.driver import Driver, DriverParams
+from hybrid_sim.control.driver import DriverParams, driver_arrays
 
 M, R, DT = 1500.0, 0.3, 0.01
 
 
-def update(d: Driver, speed, target, ref, ref_accel):
+def driver(params: DriverParams) -> SimpleNamespace:
+    """The driver's arrays (``DK``, ``DX``) for the point-mass car."""
+    dk, dx = driver_arrays(params, mass_eq_kg=M, wheel_radius_m=R, dt_s=DT)
+    return SimpleNamespace(DK=dk, DX=dx)
+
+
+def update(d: SimpleNamespace, speed, target, ref, ref_accel):
     """One period of the driver law (kernel.driver_governed, kernel.driver_law) with the road load
     at the governed reference: (wheel torque N·m, hold)."""
     target, ref, ref_accel = ck.driver_governed(d.DK, target, ref, ref_accel)
@@ -24,7 +32,7 @@ def road(v):
 
 
 def simulate(target, accel, t_end, torque_max=1e9, params=DriverParams(lookahead_s=0.0)):
-    d = Driver(params, mass_eq_kg=M, wheel_radius_m=R, dt_s=DT)
+    d = driver(params)
     v, vs, ts = 0.0, [], []
     for k in range(int(round(t_end / DT))):
         t = k * DT
@@ -72,17 +80,17 @@ def test_anti_windup_limits_overshoot_after_saturation():
 
 
 def test_hold_at_rest_with_zero_target():
-    d = Driver(DriverParams(), mass_eq_kg=M, wheel_radius_m=R, dt_s=DT)
+    d = driver(DriverParams())
     wheel_nm, hold = update(d, 0.0, 0.0, 0.0, 0.0)
     assert hold and wheel_nm == 0.0 and d.DX[ck.DX_INTEGRAL] == 0.0
 
 
 def test_braking_demand():
-    d = Driver(DriverParams(), mass_eq_kg=M, wheel_radius_m=R, dt_s=DT)
+    d = driver(DriverParams())
     wheel_nm, hold = update(d, 10.0, 8.0, 8.0, -2.0)
     assert wheel_nm < 0.0 and not hold
 
 
 def test_params_validated():
     with pytest.raises(ValueError, match="kp_per_s"):
-        Driver(DriverParams(kp_per_s=-1.0), mass_eq_kg=M, wheel_radius_m=R, dt_s=DT)
+        driver(DriverParams(kp_per_s=-1.0))
