@@ -248,12 +248,7 @@ class Powertrain:
         o = kernel.OUT_SPEED_RATIO
         out[o] = out[o + 1] = out[o + 2] = 0.0
         bits = kernel.overspeed(self._P, y, out)
-        self._state = self._make_state((0.0, 0.0, 0.0, 0.0), mask << 8 | bits, out[4:7], out[o:o + 3])
-        return self._state
-
-    @property
-    def state(self) -> State:
-        return self._state
+        return self._make_state((0.0, 0.0, 0.0, 0.0), mask << 8 | bits, out[4:7], out[o:o + 3])
 
     def kinetic_energy_j(self, omega_carrier, omega_ring):
         """T = ½(A ω1² − 2B ω1ω4 + C ω4²), J, eq. (31) (floats or arrays)."""
@@ -291,9 +286,8 @@ class Powertrain:
         the command held in the last of them."""
         self._steps += steps
         out, o = self._out, kernel.OUT_SPEED_RATIO
-        self._state = self._make_state((out[0], out[1], out[2], out[3]), bits, (out[4], out[5], out[6]),
-                                       (out[o], out[o + 1], out[o + 2]))
-        return self._state
+        return self._make_state((out[0], out[1], out[2], out[3]), bits, (out[4], out[5], out[6]),
+                                (out[o], out[o + 1], out[o + 2]))
 
     def recorded_state(self, snapshot, steps: int) -> State:
         """The State that :meth:`adopt` built after ``steps`` steps, from a copy of the kernel's

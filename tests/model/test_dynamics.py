@@ -74,10 +74,10 @@ def test_coast_down_from_100_kmh_matches_solve_ivp(gen2):
     times = [5.0, 15.0, 30.0]
     ref = solve_ivp(ring_accel, (0, 30.0), [w0], t_eval=times, rtol=1e-12, atol=1e-12, method="DOP853")
     pt = Powertrain(gen2, dt_s=1e-3)
-    pt.reset(speed_mps=100 / 3.6, soc=0.6)
+    s = pt.reset(speed_mps=100 / 3.6, soc=0.6)
     got = []
     for t_end in times:
-        s = pt.advance(Command(0.0, 0.0, 0.0), int(round((t_end - pt.state.t_s) / 1e-3)))
+        s = pt.advance(Command(0.0, 0.0, 0.0), int(round((t_end - s.t_s) / 1e-3)))
         assert s.engine_held
         got.append(s.omega_ring)
     np.testing.assert_allclose(got, ref.y[0], rtol=1e-6)

@@ -7,11 +7,11 @@ import pytest
 from hybrid_sim.model import LEDGER_KEYS, Command, Powertrain, ledger_residual_rel
 
 
-def _drive(pt, duration_s, grade_controller=None):
-    """A 60 s pattern repeated: EV launch, engine start by MG1, power split, regen + friction brake, hold."""
+def _drive(pt, s, duration_s, grade_controller=None):
+    """A 60 s pattern repeated from state ``s``: EV launch, engine start by MG1, power split, regen +
+    friction brake, hold."""
     p = pt.params
     i = p.gear.i
-    s = pt.state
     while s.t_s < duration_s - 1e-9:
         phase = s.t_s % 60.0
         if phase < 12.0:
@@ -35,8 +35,7 @@ def _drive(pt, duration_s, grade_controller=None):
 def test_full_ledger_closes_over_twenty_minutes_with_all_losses(make_params):
     p = make_params(**{"vehicle.grade_rad": math.atan(0.01)})
     pt = Powertrain(p, dt_s=1e-3)
-    pt.reset(speed_mps=0.0, soc=0.6)
-    s = _drive(pt, 20 * 60.0)
+    s = _drive(pt, pt.reset(speed_mps=0.0, soc=0.6), 20 * 60.0)
     led = s.ledger
     assert set(led) == set(LEDGER_KEYS)
     for key in ("fuel_chemical_j", "rolling_j", "aero_j", "brake_j", "battery_loss_j", "mg1_loss_j", "mg2_loss_j", "engine_loss_j"):

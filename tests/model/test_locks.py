@@ -88,8 +88,7 @@ def test_sun_lock_keeps_mg1_at_rest_with_the_fixed_engine_ratio(gen2):
 
 def test_sun_lock_engaged_while_slipping_dissipates_then_sticks(gen2):
     pt = Powertrain(gen2, dt_s=1e-3)
-    pt.reset(speed_mps=30.0, soc=0.7, omega_engine=150.0)
-    s = pt.state
+    s = pt.reset(speed_mps=30.0, soc=0.7, omega_engine=150.0)
     assert s.omega_mg1 < -100.0
     for _ in range(500):
         s = pt.advance(Command(0.0, 0.0, 0.0, mg1_lock=True), 10)

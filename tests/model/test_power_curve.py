@@ -54,9 +54,8 @@ def test_plant_holds_mg2_to_the_curve_and_reports_the_clamp(gen4):
     p = _with_curve(gen4)
     w_ring = 400.0 / p.gear.mg2_ratio
     pt = Powertrain(p)
-    pt.reset(speed_mps=w_ring / p.gear.final_ratio * p.vehicle.wheel_radius_m, soc=0.6,
-             omega_engine=p.gear.i * w_ring / (1.0 + p.gear.i))  # sun at rest
-    start = pt.state.omega_mg2
+    start = pt.reset(speed_mps=w_ring / p.gear.final_ratio * p.vehicle.wheel_radius_m, soc=0.6,
+                     omega_engine=p.gear.i * w_ring / (1.0 + p.gear.i)).omega_mg2  # sun at rest
     s = pt.step(Command(0.0, 0.0, p.mg2.max_torque_nm))  # torques decided at the step's start speed
     assert s.mg2_nm == pytest.approx(p.mg2.torque_limits_nm(start)[1], rel=1e-12)
     assert s.mg2_nm == pytest.approx(22500.0 / 400.0, rel=1e-3) and "mg2_nm" in s.clamped

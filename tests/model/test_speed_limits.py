@@ -25,10 +25,10 @@ def _speed(state, member: str) -> float:
     return {"engine": state.omega_engine, "mg1": state.omega_mg1, "mg2": state.omega_mg2}[member]
 
 
-def _drive(pt: Powertrain, commands, limits):
-    """Step one physics step at a time; check every step; return the number of overspeed steps per member."""
+def _drive(pt: Powertrain, before, commands, limits):
+    """Step one physics step at a time from state ``before``; check every step; return the number of
+    overspeed steps per member and the last state."""
     over_steps = dict.fromkeys(MEMBERS, 0)
-    before = pt.state
     for cmd in commands:
         after = pt.step(cmd)
         for m in MEMBERS:
@@ -50,7 +50,7 @@ def _drive(pt: Powertrain, commands, limits):
         if before.omega_engine > limits["engine"]:
             assert not after.engine_fuelled  # fuel cut at the rev limit
         before = after
-    return over_steps
+    return over_steps, before
 
 
 @pytest.mark.parametrize("vehicle", ["gen2", "gen4"])
@@ -62,10 +62,10 @@ def test_full_mg2_torque_at_top_speed_makes_no_motoring_torque_and_is_reported(v
     # MG1 stays inside its own limit
     w_ring = 1.03 * limits["mg2"] / p.gear.mg2_ratio
     speed = w_ring / p.gear.final_ratio * p.vehicle.wheel_radius_m
-    pt.reset(speed_mps=speed, soc=0.6, omega_engine=p.gear.i * w_ring / (1.0 + p.gear.i))  # sun at rest
-    over = _drive(pt, [Command(0.0, 0.0, p.mg2.max_torque_nm)] * 200, limits)
+    s = pt.reset(speed_mps=speed, soc=0.6, omega_engine=p.gear.i * w_ring / (1.0 + p.gear.i))  # sun at rest
+    over, s = _drive(pt, s, [Command(0.0, 0.0, p.mg2.max_torque_nm)] * 200, limits)
     assert over["mg2"] == 200  # above the limit all the time (coasting down slowly), reported each step
-    assert "mg2_nm" in pt.state.clamped and pt.state.mg2_nm <= 0.0
+    assert "mg2_nm" in s.clamped and s.mg2_nm <= 0.0
 
 
 def test_engine_stopped_coasting_at_170_kmh_overspeeds_mg1_and_says_so(gen2):
@@ -73,11 +73,11 @@ def test_engine_stopped_coasting_at_170_kmh_overspeeds_mg1_and_says_so(gen2):
     pt = Powertrain(gen2)
     s = pt.reset(speed_mps=170.0 / 3.6, soc=0.6)
     assert s.mg1_overspeed and s.mg1_speed_ratio_peak > 1.5  # the gear set: ω3 = −i·ω4 ≈ −1.6 ω_max
-    over = _drive(pt, [Command(0.0, 0.0, 0.0)] * 500, limits)
+    over, s = _drive(pt, s, [Command(0.0, 0.0, 0.0)] * 500, limits)
     assert over["mg1"] == 500 and over["engine"] == 0
     # MG1 commanded to motor in its direction of rotation (negative) beyond its limit: no torque
-    over = _drive(pt, [Command(0.0, -p_max, 0.0) for p_max in [gen2.mg1.max_torque_nm] * 100], limits)
-    assert over["mg1"] == 100 and pt.state.mg1_nm >= 0.0 and "mg1_nm" in pt.state.clamped
+    over, s = _drive(pt, s, [Command(0.0, -p_max, 0.0) for p_max in [gen2.mg1.max_torque_nm] * 100], limits)
+    assert over["mg1"] == 100 and s.mg1_nm >= 0.0 and "mg1_nm" in s.clamped
 
 
 @pytest.mark.parametrize("vehicle", ["gen2", "gen4"])
@@ -87,12 +87,12 @@ def test_mg1_spun_past_its_limit_by_the_engine_is_reported_and_the_engine_cuts_f
     p = request.getfixturevalue(vehicle)
     limits = _limits(p)
     pt = Powertrain(p)
-    pt.reset(speed_mps=0.0, soc=0.6, omega_engine=1.1 * p.engine.firing_speed_rad_s)
-    over = _drive(pt, [Command(200.0, 0.0, 0.0, brake_nm=p.vehicle.max_brake_torque_nm)] * 3000, limits)
+    s = pt.reset(speed_mps=0.0, soc=0.6, omega_engine=1.1 * p.engine.firing_speed_rad_s)
+    over, s = _drive(pt, s, [Command(200.0, 0.0, 0.0, brake_nm=p.vehicle.max_brake_torque_nm)] * 3000, limits)
     assert over["mg1"] > 0
-    assert max(abs(pt.state.omega_engine) / limits["engine"], 0.0) < 1.05  # fuel cut holds it near the limit
+    assert max(abs(s.omega_engine) / limits["engine"], 0.0) < 1.05  # fuel cut holds it near the limit
     # MG1 commanded to motor it further: no torque past the limit
-    over = _drive(pt, [Command(200.0, p.mg1.max_torque_nm, 0.0, brake_nm=p.vehicle.max_brake_torque_nm)] * 200, limits)
+    over, s = _drive(pt, s, [Command(200.0, p.mg1.max_torque_nm, 0.0, brake_nm=p.vehicle.max_brake_torque_nm)] * 200, limits)
     assert over["mg1"] == 200
 
 

@@ -175,7 +175,7 @@ def test_pure_parse_and_model_fuzz(corpus) -> None:
     accepted ones drive the model without a non-finite value and within the machine limits."""
     params = load_params("prius_gen2")
     pt = Powertrain(params, dt_s=1e-3)
-    pt.reset(speed_mps=8.0, soc=0.6)
+    s = pt.reset(speed_mps=8.0, soc=0.6)
     counts = _Counts()
     counts.rejected = {}
     last = Command(0.0, 0.0, 0.0)
@@ -198,7 +198,7 @@ def test_pure_parse_and_model_fuzz(corpus) -> None:
                     assert getattr(cmd, field) == e
             counts.accepted += 1
             last = cmd
-            if counts.accepted % 4 == 0 and pt.state.speed_mps > 60.0:  # keep the car in a sane speed range
+            if counts.accepted % 4 == 0 and s.speed_mps > 60.0:  # keep the car in a sane speed range
                 pt.reset(speed_mps=8.0, soc=0.6)
             s = pt.advance(cmd, 2)
             for f in STATE_FLOATS:
