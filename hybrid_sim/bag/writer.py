@@ -203,23 +203,19 @@ class _Topic:
 
 
 class BagWriter:
-    """Write one rosbag2 bag folder: :meth:`add_topic` (optional for the contract's topics), a
-    ``write*`` method per message or batch, then :meth:`close` (or use it as a context manager)."""
+    """Write one rosbag2 bag folder: :meth:`add_topic` for each topic, a ``write*`` method per message
+    or batch, then :meth:`close` (or use it as a context manager)."""
 
     def __init__(
         self,
         bag_dir: str | os.PathLike[str],
         *,
-        storage: str = "mcap",
         compression: str = "zstd",
         chunk_duration_s: float = 0.5,
         chunk_size_bytes: int = DEFAULT_CHUNK_SIZE,
         custom_data: Mapping[str, str] | None = None,
-        ros_distro: str | None = None,
         wall_clock_chunks: bool = True,
     ) -> None:
-        if storage != "mcap":
-            raise BagWriteError(f"storage {storage!r} is not supported (only 'mcap')")
         if compression not in COMPRESSIONS:
             raise BagWriteError(f"compression must be one of {sorted(COMPRESSIONS)}, got {compression!r}")
         if not (0.0 < float(chunk_duration_s) <= MAX_CHUNK_DURATION_S):
@@ -239,8 +235,6 @@ class BagWriter:
         # without the rule (a headless run's bag) the chunks, and so the bytes, depend on log time alone
         self._chunk_duration_s = float(chunk_duration_s) if wall_clock_chunks else math.inf
         self.metadata = BagMetadata(relative_file_paths=[self.mcap_path.name], custom_data=dict(custom_data or {}))
-        if ros_distro is not None:
-            self.metadata.ros_distro = ros_distro
         self._topics: dict[str, _Topic] = {}
         self._schemas: dict[str, int] = {}
         self._chunk_messages = 0
