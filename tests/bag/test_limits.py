@@ -16,7 +16,7 @@ from mcap.reader import make_reader
 from mcap.records import Chunk
 
 from hybrid_sim.bag.errors import BagReadError
-from hybrid_sim.bag.limits import MAX_CHUNK_RATIO, ChunkLimitError, chunk_size_cap, decompress_chunk
+from hybrid_sim.bag.reader import MAX_CHUNK_RATIO, ChunkLimitError, chunk_size_cap, decompress_chunk
 from hybrid_sim.bag.reader import iter_messages, read_bag_info
 from hybrid_sim.bag.repair import repair_bag
 

@@ -48,7 +48,7 @@ def _chunk_messages(mcap_path: Path, ci) -> list[tuple[int, bytes]]:
     from mcap.data_stream import ReadDataStream
     from mcap.records import Chunk, Message
 
-    from hybrid_sim.bag.limits import decompress_chunk, records_in_chunk_data
+    from hybrid_sim.bag.reader import decompress_chunk, records_in_chunk_data
 
     data = mcap_path.read_bytes()[ci.chunk_start_offset + 9: ci.chunk_start_offset + ci.chunk_length]
     chunk = Chunk.read(ReadDataStream(io.BytesIO(data)))
