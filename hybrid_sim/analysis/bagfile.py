@@ -18,10 +18,9 @@ from .columns import ChannelInfo, ColumnAccumulator, RawTopic
 
 @dataclass
 class BagContents:
-    """What :func:`read_bag` found: the files read, the channels and the raw topics."""
+    """What :func:`read_bag` found: the channels and the raw topics."""
 
     path: Path
-    files: list[Path]
     metadata: dict | None  # parsed metadata.yaml (rosbag2_bagfile_information) if present
     topics: dict[str, RawTopic]
     all_topics: dict[str, ChannelInfo]  # every topic in the bag, read or not
@@ -210,5 +209,5 @@ def read_bag(path: Path | str, topics: Iterable[str] | None = None,
     raw = {topic: acc.finish(infos[topic]) for topic, acc in accs.items()}
     for topic, rt in raw.items():
         counts[topic] = rt.total_count
-    return BagContents(path=path, files=files, metadata=meta.to_node() if meta else None, topics=raw, all_topics=infos,
+    return BagContents(path=path, metadata=meta.to_node() if meta else None, topics=raw, all_topics=infos,
                        message_counts=counts, truncated_files=truncated_files)

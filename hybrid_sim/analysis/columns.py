@@ -89,7 +89,6 @@ class Layout:
     strings: dict[str, Any]  # path -> str or list[str] (constant for this template)
     struct_pos: np.ndarray  # byte positions that define the shape
     little_endian: bool
-    length: int
     struct_values: np.ndarray | None = None  # the template's bytes at struct_pos
 
 
@@ -264,7 +263,7 @@ def layout_of(data: bytes, defs: dict[str, Any], type_name: str, decoder: Callab
     except (UnicodeDecodeError, IndexError, ValueError) as exc:
         raise LayoutError(str(exc)) from None
     pos = np.asarray(sorted(set(w.struct)), dtype=np.int64)
-    lay = Layout(leaves=w.leaves, strings=w.strings, struct_pos=pos, little_endian=w.le, length=len(data),
+    lay = Layout(leaves=w.leaves, strings=w.strings, struct_pos=pos, little_endian=w.le,
                  struct_values=np.frombuffer(data, dtype=np.uint8)[pos].copy())
     try:
         ref = decoder(data)
@@ -399,10 +398,9 @@ class ColumnTopic(TopicView):
     """A topic decoded into ``columnar`` (log-time-ordered indices) while reading, payloads never copied;
     ``message_bytes(i)`` of the left-over messages only."""
 
-    def __init__(self, channel, log, pub, columnar: Columnar, leftover_bytes: dict[int, bytes], total: int):
+    def __init__(self, channel, log, columnar: Columnar, leftover_bytes: dict[int, bytes], total: int):
         self.channel = channel
         self.log_time_ns = log
-        self.publish_time_ns = pub
         self.columnar = columnar
         self._leftover = leftover_bytes
         self.total_count = total
@@ -423,7 +421,6 @@ class ColumnAccumulator:
         self.cache: SchemaCache | None = None
         self.parts: list[tuple[Columnar, int]] = []
         self.log: list[np.ndarray] = []
-        self.pub: list[np.ndarray] = []
         self.leftover: dict[int, bytes] = {}
         self.n = 0
 
@@ -441,12 +438,10 @@ class ColumnAccumulator:
             self.leftover[self.n + i] = view.message_bytes(i)
         self.parts.append((col, self.n))
         self.log.append(log)
-        self.pub.append(pub)
         self.n += len(view)
 
     def finish(self, channel) -> ColumnTopic:
         log = np.concatenate(self.log) if self.log else np.zeros(0, np.int64)
-        pub = np.concatenate(self.pub) if self.pub else np.zeros(0, np.int64)
         order = np.argsort(log, kind="stable")
         inverse = np.empty_like(order)
         inverse[order] = np.arange(order.size)
@@ -456,7 +451,7 @@ class ColumnAccumulator:
                 segments.append(Segment(indices=inverse[base + seg.indices], strings=seg.strings, columns=seg.columns))
         leftover = {int(inverse[i]): b for i, b in self.leftover.items()}
         columnar = Columnar(segments, np.array(sorted(leftover), dtype=np.int64), int(log.size))
-        return ColumnTopic(channel, log[order], pub[order], columnar, leftover, int(log.size))
+        return ColumnTopic(channel, log[order], columnar, leftover, int(log.size))
 
 
 def flatten_message(msg: Any, prefix: str = "") -> dict[str, Any]:
