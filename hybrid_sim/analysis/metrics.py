@@ -174,9 +174,8 @@ def load_vehicle(name: str | None):
 
 
 def gear_from_bag(run: RunData, p: Any, vehicle_source: str) -> tuple[float | None, float | None, str | None]:
-    """(i, i_t, source) of the bag: a diagnostics status "powertrain/params" with keys
-    ``gear_ratio`` (i = z4/z3) and ``final_ratio``/``final_drive`` (i_t), else those of ``p``, the
-    bag's vehicle (its source ``vehicle_source``), if known."""
+    """(i, i_t, source) of the bag: its ``powertrain/params`` status (docs/analysis.md, ``gear_ratio_i``),
+    else those of ``p``, the bag's vehicle (source ``vehicle_source``), if known."""
     for st in _statuses(run, "powertrain/params"):
         if "gear_ratio" in st:
             try:
@@ -207,10 +206,8 @@ def infer_vehicle(i: float | None, i_t: float | None, rel_tol: float = 1e-6):
 
 
 def _least_squares_gear(w1: np.ndarray, w3: np.ndarray, ww: np.ndarray) -> tuple[float | None, float | None, np.ndarray]:
-    """Fit ω3 = (1+i)·ω1 − (i·i_t)·ω_wheel (eq. 4 with ω4 = i_t·ω_wheel) by least squares, trimmed once:
-    samples with a residual above 10× the median absolute residual (at least 1e-9 rad/s) are dropped
-    and the fit repeated, so a few bad samples do not bias i. Returns (i, i_t, residuals); i and i_t
-    are None when the data cannot identify them (e.g. the engine never turned)."""
+    """(i, i_t, residuals) of ω3 = (1+i)·ω1 − (i·i_t)·ω_wheel (eq. 4, ω4 = i_t·ω_wheel) fitted by least
+    squares, trimmed once (docs/analysis.md, ``gear_ratio_i``); i, i_t None where not identifiable."""
     A = np.column_stack([w1, -ww])
     b = w3
     coef, *_ = np.linalg.lstsq(A, b, rcond=None)

@@ -155,10 +155,8 @@ def _parse_ledger(raw: RawTopic) -> list[tuple[int, dict[str, float]]]:
 
 def _log_to_stamp(log_ns: np.ndarray, ref_log: np.ndarray | None, ref_stamp: np.ndarray | None,
                   offset_ns: int) -> np.ndarray:
-    """Map log times of an unstamped topic onto the stamp clock through a stamped reference topic
-    recorded by the same recorder: the stamp of the latest reference message logged at or before
-    (so a recorder clock that lags, or a wall clock at any replay rate, cancels out). Before the
-    first reference message: the median offset (log − stamp)."""
+    """Log times of an unstamped topic on the stamp clock (docs/analysis.md, "Time axis"): the stamp of
+    the latest reference message logged at or before; before the first, log time − ``offset_ns``."""
     if ref_log is None or ref_stamp is None or ref_log.size == 0:
         return log_ns - offset_ns
     o = np.argsort(ref_log, kind="stable")

@@ -1,16 +1,5 @@
-"""Drive cycles (target speed traces) and synthetic scenarios. Pure Python, no rclpy.
-
->>> from hybrid_sim.cycles import load_cycle
->>> c = load_cycle("udds")
->>> round(c.distance_m)        # trapezoid integral of the trace, m
-11990
->>> c.speed_at(240.0)          # m/s, linear interpolation
-25.347168
-
-Shipped cycles (``hybrid_sim/cycles/data``, provenance in its README.md): ``udds``, ``hwfet``,
-``nedc``, ``wltc`` (= ``wltc_class3b``). Scenarios: ``accel_0_100``, ``cruise_120``, ``reverse``, ``wot``.
-Any other name is read as a CSV path with columns ``time_s,speed_mps``.
-"""
+"""Drive cycles (target speed traces) and synthetic scenarios, ROS-free (docs/control.md, "Cycles and
+scenarios"; the shipped traces' provenance: ``hybrid_sim/cycles/data/README.md``)."""
 
 from __future__ import annotations
 

@@ -195,16 +195,8 @@ def _read_cycle_file(path: Path, key: str) -> str:
 
 
 def scenario(name: str) -> Cycle:
-    """A synthetic scenario exercising regimes the cycles do not (speeds in m/s, times in s).
-
-    - ``accel_0_100``: 2 s at rest, then a target step to 100 km/h held 25 s (the driver at full
-      demand: maximum power), then a 2 m/s² stop.
-    - ``cruise_120``: 0 -> 120 km/h at 1.2 m/s², 60 s at 120 km/h (MG1 locked), 2 m/s² stop.
-    - ``reverse``: backs up at 2.5 m/s (9 km/h) for 6 s and stops (negative target speed).
-    - ``wot``: wide-open throttle: 2 s at rest, then full demand toward 250 km/h for 120 s on the
-      level road (the car's speed governor caps it at its published top speed), then a 2 m/s² stop.
-      Gives the 0–60 mph, 0–100 km/h and top-speed figures.
-    """
+    """A synthetic scenario exercising regimes the cycles do not (the table: docs/control.md, "Cycles and
+    scenarios"); speeds in m/s, times in s."""
     v100, v120, v_wot = 100.0 * KMH, 120.0 * KMH, 250.0 * KMH
     t1 = 2 + v120 / 1.2
     shapes: dict[str, tuple[list[tuple[float, float]], bool]] = {  # name: (time s, speed m/s) points, full demand
