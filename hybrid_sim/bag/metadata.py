@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -28,14 +28,11 @@ _RMW_ENUMS = {
 }
 
 
-def _duration_node(ns: int) -> dict[str, int]:
-    return {"sec": ns // 10**9, "nsec": ns % 10**9}
-
-
 @dataclass(frozen=True)
 class QosProfile:
     """One offered QoS profile as rosbag2 v9 records it (strings for the policies; from the graph,
-    ``history: unknown`` and ``depth: 0``, as ``ros2 bag record`` writes it)."""
+    ``history: unknown`` and ``depth: 0``, as ``ros2 bag record`` writes it). Its YAML mapping has
+    the fields in this order, each ``*_ns`` as ``<name>: {sec, nsec}``."""
 
     history: str = "unknown"
     depth: int = 0
@@ -56,43 +53,31 @@ class QosProfile:
             raise ValueError(f"QoS depth must be >= 0, got {self.depth}")
 
     def to_node(self) -> dict[str, Any]:
-        return {
-            "history": self.history,
-            "depth": int(self.depth),
-            "reliability": self.reliability,
-            "durability": self.durability,
-            "deadline": _duration_node(self.deadline_ns),
-            "lifespan": _duration_node(self.lifespan_ns),
-            "liveliness": self.liveliness,
-            "liveliness_lease_duration": _duration_node(self.liveliness_lease_duration_ns),
-            "avoid_ros_namespace_conventions": bool(self.avoid_ros_namespace_conventions),
-        }
+        node: dict[str, Any] = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name.endswith("_ns"):
+                node[f.name[:-3]] = {"sec": value // 10**9, "nsec": value % 10**9}
+            else:
+                node[f.name] = value
+        return node
 
     @classmethod
     def from_node(cls, node: Mapping[str, Any]) -> QosProfile:
         """From the v9 mapping; the policies may also be rmw enum numbers, as metadata version 8 wrote them."""
-        def ns(key: str) -> int:
-            value = node.get(key) or {"sec": 9223372036, "nsec": 854775807}
-            return int(value["sec"]) * 10**9 + int(value["nsec"])
-
-        def policy(key: str, default: str) -> str:
-            value = node.get(key, default)
-            if isinstance(value, int) or (isinstance(value, str) and value.isdigit()):
-                names = _RMW_ENUMS[key]
-                return names[int(value)] if int(value) < len(names) else "unknown"
-            return str(value).lower()
-
-        return cls(
-            history=policy("history", "unknown"),
-            depth=int(node.get("depth", 0)),
-            reliability=policy("reliability", "reliable"),
-            durability=policy("durability", "volatile"),
-            deadline_ns=ns("deadline"),
-            lifespan_ns=ns("lifespan"),
-            liveliness=policy("liveliness", "automatic"),
-            liveliness_lease_duration_ns=ns("liveliness_lease_duration"),
-            avoid_ros_namespace_conventions=bool(node.get("avoid_ros_namespace_conventions", False)),
-        )
+        values: dict[str, Any] = {}
+        for f in fields(cls):
+            if f.name.endswith("_ns"):
+                duration = node.get(f.name[:-3]) or {"sec": 9223372036, "nsec": 854775807}
+                values[f.name] = int(duration["sec"]) * 10**9 + int(duration["nsec"])
+            elif f.name in _RMW_ENUMS:
+                value = node.get(f.name, f.default)
+                if isinstance(value, int) or (isinstance(value, str) and value.isdigit()):
+                    names = _RMW_ENUMS[f.name]
+                    value = names[int(value)] if int(value) < len(names) else "unknown"
+                values[f.name] = str(value).lower()
+        return cls(depth=int(node.get("depth", 0)),
+                   avoid_ros_namespace_conventions=bool(node.get("avoid_ros_namespace_conventions", False)), **values)
 
 
 def serialize_qos_profiles(profiles: Iterable[QosProfile]) -> str:
