@@ -194,10 +194,6 @@ class Allocator:
                 best, best_energy = accel, total
         return float(best)
 
-    def regen_fade(self, speed: float) -> float:
-        """Share of the braking MG2 may regenerate at this speed, m/s (friction takes over when slow)."""
-        return ck.regen_fade(self.AK, float(speed))
-
     def observation_array(self, obs: Observation):
         """``obs`` as the kernel's observation array (slots ``ck.O_*``, t_s in place of the stamp),
         in one buffer the allocator reuses every period."""

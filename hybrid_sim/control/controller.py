@@ -55,7 +55,6 @@ class ControllerOutput(NamedTuple):  # immutable; built every control period (ch
 
     t_s: float
     regime: Regime
-    regime_changed: bool
     target_speed_mps: float
     wheel_torque_demand_nm: float      # the driver's signed demand at the wheels
     friction_brake_demand_nm: float    # the friction share of braking (commanded brake), >= 0
@@ -91,11 +90,11 @@ class Controller:
         self.cycle = cycle
         self.dt = 1.0 / s.control_rate_hz
         v = params.vehicle
-        self.r = v.wheel_radius_m
+        self.wheel_radius_m = v.wheel_radius_m
         self.mass_eq_kg = equivalent_mass_kg(params)
         self.limits = Limits(params, s.limits)
-        self.DK, self.DX = driver_arrays(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.r, dt_s=self.dt,
-                                         speed_limit_mps=v.max_speed_mps)
+        self.DK, self.DX = driver_arrays(s.driver, mass_eq_kg=self.mass_eq_kg, wheel_radius_m=self.wheel_radius_m,
+                                         dt_s=self.dt, speed_limit_mps=v.max_speed_mps)
         self.alloc = Allocator(params, self.limits, s.allocation)
         e = s.energy
         ek = ex = rk = ck.as_array([0.0])  # EK, EX, RK of the steps that do not read them
@@ -122,7 +121,7 @@ class Controller:
         self.step_arrays = (self.strategy.SK, self.strategy.SX, ek, ex, rk)
         self.VK = supervisor_array(s.supervisor, params)
         values = [0.0] * ck.N_CK
-        values[ck.C_R] = self.r
+        values[ck.C_R] = self.wheel_radius_m
         values[ck.C_FULL_DEMAND] = 1.0 if cycle.full_demand else 0.0
         values[ck.C_HOLD_BRAKE] = s.driver.hold_brake_nm
         values[ck.C_DT] = self.dt
@@ -131,15 +130,6 @@ class Controller:
         self.CX = ck.as_array([0.0] * ck.N_CX)
         self.CX[ck.CX_REGIME] = REGIME_CODE[Regime.EV_LAUNCH]
         self.CO = ck.as_array([0.0] * ck.N_CO)
-
-    @property
-    def regime(self) -> Regime:
-        """The regime of the last period (EV_LAUNCH before the first)."""
-        return REGIMES[int(self.CX[ck.CX_REGIME])]
-
-    @property
-    def wheel_radius_m(self) -> float:
-        return self.r
 
     def trace_at(self, t_s: float) -> tuple[float, float, float]:
         """What the driver reads of the trace at ``t_s``: the target speed at t, the reference speed
@@ -162,7 +152,6 @@ class Controller:
         out = ControllerOutput(
             t_s=t,
             regime=regime,
-            regime_changed=co[ck.CO_CHANGED] != 0.0,
             target_speed_mps=float(co[ck.CO_TARGET]),
             wheel_torque_demand_nm=float(co[ck.CO_WHEEL_DEMAND]),
             friction_brake_demand_nm=float(a[ck.A_BRAKE_NM]),

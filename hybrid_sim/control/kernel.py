@@ -904,9 +904,9 @@ N_CK = 5
 CX_REGIME, CX_ENTERED, CX_HAS_ENTERED = 0, 1, 2
 N_CX = 3
 # ---- co: what the controller decided (control.controller.ControllerOutput), after the allocation in ``alloc``
-(CO_REGIME, CO_CHANGED, CO_TARGET, CO_WHEEL_DEMAND, CO_POWER_REQUEST, CO_DONE, CO_WHEEL_NM, CO_HOLD,
- CO_REF_ACCEL, CO_WHEEL_POWER) = range(10)
-N_CO = 10
+(CO_REGIME, CO_TARGET, CO_WHEEL_DEMAND, CO_POWER_REQUEST, CO_DONE, CO_WHEEL_NM, CO_HOLD, CO_REF_ACCEL,
+ CO_WHEEL_POWER) = range(9)
+N_CO = 9
 
 
 @jit.compile
@@ -948,7 +948,6 @@ def control_regime(LK, AX, VK, CX, obs, co, full_demand, power_request, wanted):
         CX[CX_ENTERED] = t
         alloc_reset_loop(AX)
     co[CO_REGIME] = new
-    co[CO_CHANGED] = 1.0 if changed else 0.0
     co[CO_POWER_REQUEST] = power_request
     alloc_predict(AX, obs[O_W_MG1], obs[O_W_MG2])
     return new, changed

@@ -85,14 +85,11 @@ class Limits:
             return ck.L_M1
         if machine is self.mg2 or machine == self.mg2:
             return ck.L_M2
-        raise ValueError("mg_limits: the machine is neither MG1 nor MG2 of this parameter set")
-
-    def mg_limits(self, machine, omega: float) -> tuple[float, float]:
-        """(min, max) torque of ``machine`` (this parameter set's MG1 or MG2) at ``omega``, with the margin."""
-        return ck.mg_limits(self.LK, self._machine_block(machine), float(omega))
+        raise ValueError("mg_limits_many: the machine is neither MG1 nor MG2 of this parameter set")
 
     def mg_limits_many(self, machine, omegas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``mg_limits`` at every speed of ``omegas`` (rad/s): arrays of (min, max) torque, N·m."""
+        """``kernel.mg_limits`` of ``machine`` (this parameter set's MG1 or MG2) at every speed of
+        ``omegas`` (rad/s): arrays of (min, max) torque, N·m, with the margin."""
         w = np.ascontiguousarray(omegas, dtype=float)
         lo, hi = np.empty_like(w), np.empty_like(w)
         ck.mg_limits_many(self.LK, self._machine_block(machine), w, lo, hi)

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from hybrid_sim import jit
+from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.allocation import AllocationParams, Allocator
 from hybrid_sim.control.controller import equivalent_mass_kg
 from hybrid_sim.control.limits import LimitParams, Limits
@@ -101,7 +102,7 @@ class _Plant:
         lo_nm, hi_nm = self.mg2.torque_limits_nm(np.array(w2))
         lo, hi = float(lo_nm), float(hi_nm)
         if t_r < 0.0:
-            m2 = max(m2, lo * self.alloc.regen_fade(v))
+            m2 = max(m2, lo * ck.regen_fade(self.alloc.AK, float(v)))
         elif m2 > hi:
             return None
         pm1, pm2 = self.p.mg1.electric_power_w, self.p.mg2.electric_power_w

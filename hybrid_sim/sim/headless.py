@@ -329,7 +329,7 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
     try:
         k = 0
         while k >= 0:
-            k_next = cl.run_periods(k, min(k + cl.CHUNK_PERIODS, n), n_sub, config.period_ns, config.dt_s, ctrl.r,
+            k_next = cl.run_periods(k, min(k + cl.CHUNK_PERIODS, n), n_sub, config.period_ns, config.dt_s, ctrl.wheel_radius_m,
                                     p.gear.i24, P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, cbuf, out, plant,
                                     ctrl.limits.LK, sk, sx, ek, ex, rk, al.AK, al.AX, ctrl.DK, ctrl.DX, ctrl.VK,
                                     ctrl.CK, ctrl.CX, obs, al.AO, ctrl.CO, q, strategy, trace, chunk, regime_codes,

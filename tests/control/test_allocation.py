@@ -91,11 +91,11 @@ def ring_torque(p, a, locked=False):
 
 def test_mg_limits_many_is_mg_limits_at_every_speed(plant):
     p, lim = plant
-    for machine in (p.mg1, p.mg2):
+    for machine, block in ((p.mg1, ck.L_M1), (p.mg2, ck.L_M2)):
         top = machine.max_speed_rad_s
         speeds = np.array([-1.1 * top, -top, -300.0, -1.0, 0.0, 0.5, 120.0, 640.0, top, 1.1 * top])
         lo, hi = lim.mg_limits_many(machine, speeds)
-        assert [(a, b) for a, b in zip(lo.tolist(), hi.tolist())] == [lim.mg_limits(machine, w) for w in speeds.tolist()]
+        assert [(a, b) for a, b in zip(lo.tolist(), hi.tolist())] == [ck.mg_limits(lim.LK, block, w) for w in speeds.tolist()]
     with pytest.raises(ValueError, match="neither MG1 nor MG2"):
         lim.mg_limits_many(replace(p.mg1, max_torque_nm=1.0), speeds)
 
@@ -397,7 +397,7 @@ def test_spin_down_is_the_least_energy_rate_within_mg1s_torque(plant):
             w_off = al.engine_off_speed(w4)
             for w in np.linspace(w_off + al.a.engine_stopped_rad_s, w_run, 400):
                 m3 = (-al.j_carrier * min(accel, kp * (w - w_off)) + e.friction_torque_nm(w)) / (1 + g.i)
-                if m3 < lim.mg_limits(p.mg1, (1 + g.i) * w - g.i * w4)[0]:
+                if m3 < ck.mg_limits(lim.LK, ck.L_M1, float((1 + g.i) * w - g.i * w4))[0]:
                     return True
         return False
 
