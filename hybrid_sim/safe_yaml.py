@@ -137,15 +137,14 @@ def _one_line(exc: yaml.YAMLError) -> str:
 
 def load_yaml(text: str | bytes, what: str = "<yaml>") -> Any:
     """Parse one YAML document within the limits (see the module docstring); ``what`` names it in errors."""
+    if len(text) > MAX_YAML_BYTES:
+        unit = "bytes" if isinstance(text, bytes) else "characters"
+        raise YamlError(f"{what}: {len(text)} {unit} of YAML, over the limit of {MAX_YAML_BYTES}")
     if isinstance(text, bytes):
-        if len(text) > MAX_YAML_BYTES:
-            raise YamlError(f"{what}: {len(text)} bytes of YAML, over the limit of {MAX_YAML_BYTES}")
         try:
             text = text.decode("utf-8")
         except UnicodeDecodeError as exc:
             raise YamlError(f"{what}: not UTF-8 text (byte {exc.start})") from None
-    if len(text) > MAX_YAML_BYTES:
-        raise YamlError(f"{what}: {len(text)} characters of YAML, over the limit of {MAX_YAML_BYTES}")
     loader = _Loader(text)
     try:
         node = loader.get_single_node()

@@ -16,13 +16,9 @@ from . import kernel
 
 def pchip_slopes(x: np.ndarray, z: np.ndarray) -> np.ndarray:
     """Node slopes dz/dx of the monotone piecewise-cubic interpolant of z(x) along axis 0."""
-    h = np.diff(x)
-    delta = np.diff(z, axis=0) / h.reshape((-1,) + (1,) * (z.ndim - 1))
+    hk = np.diff(x).reshape((-1,) + (1,) * (z.ndim - 1))
+    delta = np.diff(z, axis=0) / hk
     d = np.zeros_like(z, dtype=float)
-    if len(x) == 2:
-        d[0] = d[1] = delta[0]
-        return d
-    hk = h.reshape((-1,) + (1,) * (z.ndim - 1))
     w1 = 2.0 * hk[1:] + hk[:-1]
     w2 = hk[1:] + 2.0 * hk[:-1]
     same = (delta[:-1] * delta[1:]) > 0.0
@@ -42,7 +38,7 @@ def pack(xs: ArrayLike, ys: ArrayLike, z: ArrayLike) -> np.ndarray:
         raise ValueError(f"map values have shape {zz.shape}, the grid is {x.size} x {y.size}")
     zx = pchip_slopes(x, zz)
     zy = pchip_slopes(y, zz.T).T
-    zxy = np.gradient(zy, x, axis=0) if x.size > 1 else np.zeros_like(zz)
+    zxy = np.gradient(zy, x, axis=0)  # x.size >= 2: pchip_slopes needs two nodes
     return np.concatenate(([float(x.size), float(y.size)], x, y, zz.ravel(), zx.ravel(), zy.ravel(), zxy.ravel()))
 
 
