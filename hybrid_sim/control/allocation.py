@@ -122,12 +122,10 @@ class Allocator:
 
     def event_energy_j(self, omega_ring: float, w_from: float, w_to: float, n: int = 200, *, electric: bool = True,
                        spin_down_accel: float | None = None) -> float:
-        """Battery energy, J, of taking the unfuelled engine from ``w_from`` to ``w_to`` (rad/s)
-        with the ring held at ``omega_ring``: up at the crank acceleration, down as the spin-down (at
-        most ``spin_down_accel`` rad/s², default the allocation's). Q1 = A·α + T_friction (eq. 32
-        with ω̇4 = 0; A, B of eq. 30), M3 = Q1/(1+i); the ring's i·M3 − B·α (eq. 11, 32) from MG2 at
-        speed, the brake at rest; electric powers from the loss maps (``electric`` False: the
-        machines' mechanical work, no losses)."""
+        """Battery energy, J, of taking the unfuelled engine from ``w_from`` to ``w_to`` (rad/s) with
+        the ring held at ``omega_ring``, as the allocation drives it (eq. 11, 30, 32; docs/control.md,
+        "Engine starts and stops"): the spin-down at most ``spin_down_accel`` rad/s² (default the
+        allocation's); ``electric`` False: the machines' mechanical work, no losses."""
         if w_to == w_from:  # the engine spun unfuelled (above MG1's speed limit): no event
             return 0.0
         power, steps, _, _ = self._event_profile(omega_ring, w_from, w_to, n, electric, spin_down_accel)
@@ -163,12 +161,10 @@ class Allocator:
         return power, steps, m3, w3
 
     def least_energy_spin_down(self) -> float:
-        """The stop's deceleration limit, rad/s², of least battery energy in ``event_energy_j``:
-        of the candidates SPIN_DOWN_CANDIDATES_RAD_S2 within MG1's torque limit and the battery's
-        discharge limit (at SOC 0.60, assumed) over every step, the one whose stops sum to the
-        least over STOP_RING_SPEEDS × STOP_ENGINE_SPEEDS (from the engine-off speed floor's ring
-        speeds in EV; assumed grids). Friction's work falls with a harder pull, the machines'
-        losses rise with it (docs/control.md, "Engine starts and stops")."""
+        """The stop's deceleration limit, rad/s², of least battery energy in ``event_energy_j``: of
+        SPIN_DOWN_CANDIDATES_RAD_S2 within MG1's torque limit and the battery's discharge limit (at
+        SOC 0.60, assumed), the one whose stops over STOP_RING_SPEEDS × STOP_ENGINE_SPEEDS sum to the
+        least (docs/control.md, "Engine starts and stops")."""
         _, p_hi = self.lim.battery_limits_w(0.6)
         w_crank = self.eng.firing_speed_rad_s * self.a.crank_overshoot
         w4_max = self.mg1.max_speed_rad_s * self.lim.p.mg1_speed_margin / self.i  # engine_off_speed_floor's zero

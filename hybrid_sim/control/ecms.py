@@ -1,7 +1,5 @@
-"""Adaptive equivalent-consumption minimisation (A-ECMS): at each decision the engine off against a
-grid of running points, least P_fuel + s·P_chem(P_bus), with the equivalence factor s adapted on the
-SOC error, its s0 and SOC target from a plan over the known trace, and the on/off choice from a
-preview of the trace (docs/control.md, "Energy management").
+"""Adaptive equivalent-consumption minimisation (A-ECMS), its tables and SOC plan (docs/control.md,
+"Energy management").
 """
 
 from __future__ import annotations

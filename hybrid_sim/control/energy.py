@@ -1,7 +1,6 @@
-"""Energy management: the strategy decides the engine operating point (on or off, speed, torque);
-the allocation turns that set point into torques within the limits and never calls back into a
-strategy. ``rule`` (here), ``ecms`` (``control.ecms``) and ``dp`` (``control.replay``) are described
-in docs/control.md, "Energy management".
+"""Energy management: the strategy decides the engine operating point, the allocation never calls
+back into it; ``rule`` here, ``ecms`` and ``dp`` in ``control.ecms`` and ``control.replay``
+(docs/control.md, "Energy management").
 """
 
 from __future__ import annotations
@@ -102,9 +101,8 @@ class RuleStrategy:
     def stops(self, cycle: Cycle) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """The trace's stops: (end times s, decelerations m/s²). A stop is a run of non-increasing
         speed from v0 >= 1 m/s to rest (<= 0.01 m/s); its deceleration a = R(v0) / (½·m_eq·v0² − E)
-        is the one at which ``kernel.braking_energy`` gives the stop's own braking energy E (the
-        trace's negative wheel power over the run), R(v0) = F_0·v0²/2 + B·v0³/3 + c·v0⁴/4; held
-        within 0.05-10 m/s² (docs/control.md, "Energy management")."""
+        gives ``kernel.braking_energy`` its own braking energy E, held within 0.05-10 m/s²
+        (docs/control.md, "Energy management")."""
         t, v = cycle.time_s, cycle.speed_mps
         f0, b, c = self.road
         m = self.mass_eq_kg

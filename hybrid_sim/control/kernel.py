@@ -377,10 +377,9 @@ def integrate_soc_error(SK, SX, soc, speed):
 def rule_power_request(LK, SK, SX, t_s, speed, soc, wheel_power):
     """The power request the supervisor reads (engine on/off, maximum power, the MG1 lock), W: the
     wheel power with the electric path's margin and the aux load, plus the start power × the SOC
-    error / (target − the low-SOC start), held within ±S_CHARGE_MAX: the start threshold falls from
-    the start power at the target to (nearly) zero at the low-SOC start, and the maximum-power and
-    lock thresholds see no more SOC term than the SOC controller's limit. The engine's own request (the SOC controller's charge
-    power in place of that term) is kept in SX_REQUEST for the set point."""
+    error / (target − the low-SOC start), held within ±S_CHARGE_MAX (docs/control.md, "Energy
+    management"). The engine's own request (the SOC controller's charge power in place of that
+    term) is kept in SX_REQUEST for the set point."""
     next_stop_deceleration(SK, SX, t_s)
     learn_recovery(SK, SX, speed, soc, wheel_power)
     integrate_soc_error(SK, SX, soc, speed)
@@ -1142,11 +1141,8 @@ def ecms_compare(LK, EK, s, omega_mg2, soc, wheel_nm):
 @jit.compile
 def ecms_plan(LK, EK, s, soc0):
     """The SOC change over the trace at E_PREVIEW of the steady-state ECMS at the constant
-    equivalence factor s, from soc0 (docs/control.md, "Energy management"): the on/off by the two-state
-    programme of ecms_preview_margins over the whole trace, each segment at its mean speed and the
-    wheel torque of its slope; running at ecms_compare's best point (eq. 11), off MG2 alone within
-    its envelope and the charge limit; the SOC moved by V_oc·I. Writes the change at each sample
-    and the segments' slopes at E_PLAN; returns the change at the end."""
+    equivalence factor s, from soc0 (the SOC plan, docs/control.md, "Energy management"; eq. 11):
+    writes the change at each sample and the segments' slopes at E_PLAN, returns the change at the end."""
     b, n = int(EK[E_PREVIEW]), int(EK[E_PREVIEW_N])
     out = int(EK[E_PLAN])
     i, k2 = LK[L_I], LK[L_K2]
@@ -1216,12 +1212,9 @@ def on_off_step_back(v_on, v_off, margin, dt, start):
 @jit.compile
 def ecms_preview_margins(LK, EK, s, t_s, soc, margin_now):
     """(keep-on margin, start margin), W, of the on/off choice over now and the cycle's next
-    E_PREVIEW_S seconds, a sample every E_PREVIEW_STEP seconds (docs/control.md, "Energy
-    management"): each sample's cost margin off − on (ecms_compare at s and the present SOC for the
-    trace's wheel torque), held within ±E_MARGIN_CAP; a two-state programme (a start costs
-    s × E_START_COST, a stop nothing) gives V_on and V_off; the margins are (V_off − V_on) / step
-    and (V_off − s·E_start − V_on) / step. Without a preview: the instant's margin, the start's
-    cost spread over E_MIN_RUN. An infinite margin now decides alone."""
+    E_PREVIEW_S seconds, a sample every E_PREVIEW_STEP seconds (the on/off preview, docs/control.md,
+    "Energy management"). Without a preview: the instant's margin, the start's cost spread over
+    E_MIN_RUN. An infinite margin now decides alone."""
     start = s * EK[E_START_COST]
     n = int(EK[E_PREVIEW_S] / EK[E_PREVIEW_STEP] + 0.5) if EK[E_PREVIEW_N] > 0.0 else 0
     if not math.isfinite(margin_now):

@@ -1,9 +1,5 @@
-"""What the controller sees: built by a pure function from the fields the topics carry.
-
-The lockstep ROS run and the headless run must give identical command sequences, so both build the
-observation the same way: shaft speeds and efforts as float64 (JointState), battery fields rounded
-to float32 exactly as ``sensor_msgs/BatteryState`` carries them, and the time from the integer
-nanosecond stamp.
+"""What the controller sees, built by pure functions from the fields the topics carry, the same in
+the lockstep graph and headless runs (docs/control.md, "Observation: identical ROS and headless runs").
 """
 
 from __future__ import annotations

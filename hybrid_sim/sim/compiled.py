@@ -1,7 +1,5 @@
-"""The compiled closed loop of headless runs (docs/control.md, "Headless runs"): the plant kernel and
-the controller kernel (:mod:`hybrid_sim.model.kernel`, :mod:`hybrid_sim.control.kernel`) in one loop
-over the control periods, the same floats as the Python loop of :func:`hybrid_sim.sim.headless.run_headless`
-(tests/sim/test_compiled.py); only the bookkeeping is here.
+"""The compiled closed loop of headless runs: both kernels in one loop over the control periods, the
+Python loop's floats (docs/control.md, "Headless runs"); only the bookkeeping is here.
 """
 
 from __future__ import annotations

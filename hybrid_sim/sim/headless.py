@@ -1,7 +1,5 @@
 """Headless runs: the model and the controller in one process, without ROS, as the lockstep graph
-runs them: the plant through the powertrain node's :class:`~hybrid_sim.sim.loop.PowertrainLoop`, the
-observation from the same message values, with a ``sink`` the nodes' bytes (docs/control.md,
-"Headless runs").
+runs them (docs/control.md, "Headless runs").
 """
 
 from __future__ import annotations
