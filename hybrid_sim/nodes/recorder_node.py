@@ -17,6 +17,7 @@ from typing import Any
 
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -51,28 +52,22 @@ PARAMETERS: tuple[Param, ...] = (
 )
 
 
-def _policy_name(value: object) -> str:
-    return getattr(value, "name", str(value)).lower()
-
-
-def _duration_ns(value: object) -> int:
-    ns = getattr(value, "nanoseconds", None)
-    if ns is None:
-        return INFINITE_NS
-    ns = int(ns)
+def _duration_ns(value: Duration) -> int:
+    ns = value.nanoseconds
     return INFINITE_NS if ns >= INFINITE_NS or ns < 0 else ns
 
 
 def qos_from_rclpy(profile: QoSProfile) -> QosProfile:
-    """An offered profile from the graph as rosbag2 v9 writes it."""
+    """An offered profile from the graph as rosbag2 v9 writes it (rclpy keeps its policies as enums,
+    its durations as Durations)."""
     return QosProfile(
-        history=_policy_name(profile.history),
+        history=profile.history.name.lower(),
         depth=int(profile.depth),
-        reliability=_policy_name(profile.reliability),
-        durability=_policy_name(profile.durability),
+        reliability=profile.reliability.name.lower(),
+        durability=profile.durability.name.lower(),
         deadline_ns=_duration_ns(profile.deadline),
         lifespan_ns=_duration_ns(profile.lifespan),
-        liveliness=_policy_name(profile.liveliness),
+        liveliness=profile.liveliness.name.lower(),
         liveliness_lease_duration_ns=_duration_ns(profile.liveliness_lease_duration),
         avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
     )
