@@ -3,7 +3,7 @@
 
 For every type in ``hybrid_sim.interface.topics.TOPIC_TYPES`` it writes ``msg_defs/<pkg>__msg__<Type>.msg``,
 the concatenated definition exactly as rosbag2 Jazzy builds it (see ``hybrid_sim.bag.msgdefs``).
-The RIHS01 hashes come from rosbags (``hybrid_sim.bag.writer.type_hash``).
+The RIHS01 hashes come from rosbags (``hybrid_sim.bag.msgdefs.type_hash``).
 The ``.msg`` files are found under ``$AMENT_PREFIX_PATH/share`` (a sourced ROS) or
 ``sys.prefix/share`` (the PyPI wheels).
 

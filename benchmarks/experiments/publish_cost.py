@@ -46,7 +46,7 @@ def sink_main() -> int:
 
     from hybrid_sim.interface import topics
     from hybrid_sim.nodes import qos
-    from hybrid_sim.bag.cdr import message_class
+    from hybrid_sim.bag.msgdefs import message_class
 
     rclpy.init()
     node = rclpy.create_node("bench_sink")
@@ -85,7 +85,7 @@ def main() -> int:
     from hybrid_sim.model import Command, Powertrain, load_params
     from hybrid_sim.nodes import qos
     from hybrid_sim.interface.encoder import Encoder as StateEncoder
-    from hybrid_sim.bag.cdr import message_class
+    from hybrid_sim.bag.msgdefs import message_class
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
     sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests" / "bag"))

@@ -1,11 +1,13 @@
-"""Message definitions as rosbag2 (Jazzy) stores them in a bag's schemas (docs/bags.md, "Message
-definitions"): rosbag2's ``get_full_text``, built from installed ``.msg`` files or loaded from the
-shipped ``msg_defs/``. Pure Python, no rclpy.
+"""Message types by name (docs/bags.md, "Message definitions"): their definitions as rosbag2 (Jazzy)
+stores them in a bag's schemas (rosbag2's ``get_full_text``, built from installed ``.msg`` files or
+loaded from the shipped ``msg_defs/``), their RIHS01 hashes and fields from rosbags' type stores,
+and rclpy's classes (imported lazily: this module works without ROS).
 """
 
 from __future__ import annotations
 
 import functools
+import importlib
 import json
 import os
 import re
@@ -13,8 +15,10 @@ import sys
 import sysconfig
 from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Any
 
-from hybrid_sim.bag.errors import DefinitionNotFoundError
+from hybrid_sim.interface import topics as topic_contract
+from hybrid_sim.bag.errors import DefinitionNotFoundError, MessageEncodeError
 
 SEPARATOR = "=" * 80
 
@@ -180,3 +184,82 @@ def full_text(type_name: str) -> str:
         return shipped_full_text(type_name)
     except DefinitionNotFoundError:
         return installed_full_text(type_name)
+
+
+@functools.lru_cache(maxsize=None)
+def message_class(type_name: str) -> type:
+    """The rclpy message class of ``pkg/msg/Type`` (needs the ROS message packages)."""
+    pkg, namespace, name = split_type_name(type_name)
+    try:
+        module = importlib.import_module(f"{pkg}.{namespace}")
+        return getattr(module, name)
+    except (ImportError, AttributeError) as exc:
+        raise MessageEncodeError(f"no Python message class for {type_name!r}: {exc}") from None
+
+
+@functools.lru_cache(maxsize=None)
+def begins_with_stamp(type_name: str) -> bool:
+    """True if the first field of ``type_name`` is a ``std_msgs/Header`` or a
+    ``builtin_interfaces/Time``: its CDR then begins with the source time
+    (:func:`hybrid_sim.interface.decoder.source_stamp_ns`). From rosbags' Jazzy type store, else
+    from the rclpy message class (:class:`MessageEncodeError` if neither knows the type)."""
+    definition = typestore().fielddefs.get(type_name)
+    if definition is not None:
+        fields = definition[1]
+        return bool(fields) and fields[0][1][1] in ("std_msgs/msg/Header", "builtin_interfaces/msg/Time")
+    rclpy_class: Any = message_class(type_name)
+    types = list(rclpy_class.get_fields_and_field_types().values())
+    return bool(types) and types[0] in ("std_msgs/Header", "builtin_interfaces/Time")
+
+
+@functools.lru_cache(maxsize=1)
+def typestore() -> Any:
+    """rosbags' type store of ROS 2 Jazzy: the definitions of every standard message type."""
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+@functools.lru_cache(maxsize=1)
+def shipped_typestore() -> Any:
+    """rosbags' type store of the topic contract's types (and their fields' types) only, parsed
+    from the shipped ``msg_defs/`` definitions: their hashes without loading :func:`typestore`."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    texts: dict[str, str] = {}
+    for type_name in sorted(set(topic_contract.TOPIC_TYPES.values())):
+        for name, text in split_full_text(shipped_full_text(type_name), type_name).items():
+            texts.setdefault(name, text)
+    types: dict[str, Any] = {}
+    for name, text in texts.items():  # each type parsed once, not once per definition that holds it
+        types.update(get_types_from_msg(text, name))
+    store = get_typestore(Stores.EMPTY)
+    store.register(types)
+    return store
+
+
+def typestore_for(type_name: str) -> Any:
+    """:func:`shipped_typestore` for a topic contract's type (if ``msg_defs/`` is found), else :func:`typestore`."""
+    if type_name in topic_contract.TOPIC_TYPES.values():
+        try:
+            return shipped_typestore()
+        except DefinitionNotFoundError:
+            pass
+    return typestore()
+
+
+def type_hash(type_name: str) -> str:
+    """RIHS01 hash of a type: rosbags' (:func:`typestore_for`), else the
+    installed type description's, else ``""``."""
+    store = typestore_for(type_name)
+    if type_name in store.types:
+        return store.hash_rihs01(type_name)
+    try:
+        return installed_type_hash(type_name)
+    except Exception:  # noqa: BLE001 - no description installed: rosbag2 would record "" as well
+        return ""
+
+
+def shipped_type_hash(type_name: str) -> str | None:
+    """:func:`type_hash` of a type whose definition ``msg_defs/`` ships (the topic contract's), else None."""
+    return type_hash(type_name) if type_name in topic_contract.TOPIC_TYPES.values() else None

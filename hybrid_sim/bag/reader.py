@@ -694,12 +694,6 @@ def _walk(mcap_path: Path, state: ScanState) -> Iterator[Any]:
         close_mapped(mm)
 
 
-def _decoder_factory():
-    from mcap_ros2.decoder import DecoderFactory
-
-    return DecoderFactory()
-
-
 def iter_messages(
     path: str | os.PathLike[str],
     topics: Iterable[str] | None = None,
@@ -714,7 +708,11 @@ def iter_messages(
     complete chunk, unless ``allow_truncated`` is True.
     """
     wanted = None if topics is None else set(topics)
-    factory = _decoder_factory() if decode else None
+    factory = None
+    if decode:
+        from mcap_ros2.decoder import DecoderFactory
+
+        factory = DecoderFactory()
     for mcap_path in bag_files(path)[0]:
         yield from _file_messages(mcap_path, wanted, factory, allow_truncated)
 

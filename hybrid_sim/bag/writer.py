@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from hybrid_sim.interface import topics as topic_contract
-from hybrid_sim.bag import cdr, msgdefs
+from hybrid_sim.bag import msgdefs
 from hybrid_sim.bag.errors import BagWriteError, DiskFullError, MessageEncodeError, UnknownTopicError
 from hybrid_sim.bag.mcap_file import COMPRESSIONS, McapFile
 from hybrid_sim.bag.metadata import (
@@ -58,23 +58,6 @@ def default_offered_qos(topic: str) -> list[QosProfile]:
     latched regime topic (see ``hybrid_sim/nodes/qos.py``)."""
     durability = "transient_local" if topic == topic_contract.REGIME else "volatile"
     return [QosProfile(reliability="reliable", durability=durability)]
-
-
-def type_hash(type_name: str) -> str:
-    """RIHS01 hash of a type: rosbags' (:func:`~hybrid_sim.bag.cdr.typestore_for`), else the
-    installed type description's, else ``""``."""
-    store = cdr.typestore_for(type_name)
-    if type_name in store.types:
-        return store.hash_rihs01(type_name)
-    try:
-        return msgdefs.installed_type_hash(type_name)
-    except Exception:  # noqa: BLE001 - no description installed: rosbag2 would record "" as well
-        return ""
-
-
-def shipped_type_hash(type_name: str) -> str | None:
-    """:func:`type_hash` of a type whose definition ``msg_defs/`` ships (the topic contract's), else None."""
-    return type_hash(type_name) if type_name in topic_contract.TOPIC_TYPES.values() else None
 
 
 class _Sink:
@@ -263,10 +246,6 @@ class BagWriter:
         """The write error that turned this writer off (e.g. :class:`DiskFullError`), or None."""
         return self._failed
 
-    @property
-    def message_count(self) -> int:
-        return self.metadata.message_count
-
     def _guard(self, action):
         if self._failed is not None:
             raise self._failed
@@ -295,7 +274,7 @@ class BagWriter:
         definition: str | None = None,
     ) -> None:
         """Create a topic (schema + channel). ``type_name`` defaults to the topic contract's type;
-        the QoS to :func:`default_offered_qos`, the hash to :func:`type_hash`, the definition to the
+        the QoS to :func:`default_offered_qos`, the hash to :func:`~hybrid_sim.bag.msgdefs.type_hash`, the definition to the
         shipped ``msg_defs`` one. Adding an existing topic with the same type does nothing."""
         self._check_open()
         if not topic.startswith("/"):
@@ -311,7 +290,7 @@ class BagWriter:
                 raise BagWriteError(f"topic {topic!r} already added with type {existing!r}, not {type_name!r}")
             return
         qos = list(default_offered_qos(topic) if offered_qos is None else offered_qos)
-        hash_string = type_hash(type_name) if type_description_hash is None else type_description_hash
+        hash_string = msgdefs.type_hash(type_name) if type_description_hash is None else type_description_hash
         info = TopicInfo(name=topic, type=type_name, offered_qos_profiles=qos, type_description_hash=hash_string)
 
         def register() -> int:

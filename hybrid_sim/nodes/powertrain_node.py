@@ -25,7 +25,7 @@ from hybrid_sim.model import Powertrain, load_params
 from hybrid_sim.model.errors import ModelError
 from hybrid_sim.interface.decoder import JointStateReader, MalformedMessage, UnsupportedEncoding, stamp_ns_of
 from hybrid_sim.interface.encoder import Encoder
-from hybrid_sim.bag.cdr import message_class
+from hybrid_sim.bag.msgdefs import message_class
 from hybrid_sim.nodes import kernel_cache, qos
 from hybrid_sim.nodes.outlet import senders
 from hybrid_sim.nodes.parameters import ConfigError, Param, declare_parameters

@@ -25,11 +25,11 @@ from rclpy.subscription import Subscription
 
 from hybrid_sim.interface import topics as contract
 from hybrid_sim.interface.decoder import UnsupportedEncoding, source_stamp_ns, stamp_ns_of
-from hybrid_sim.bag import cdr, msgdefs
+from hybrid_sim.bag import msgdefs
 from hybrid_sim.bag.errors import BagError, DiskFullError
 from hybrid_sim.bag.loss import LossLedger, format_missing
 from hybrid_sim.bag.metadata import INFINITE_NS, QosProfile
-from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offered_qos, shipped_type_hash, type_hash
+from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offered_qos
 from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.lifecycle import run_node_process, spin_until
 from hybrid_sim.nodes.parameters import Param, declare_parameters
@@ -88,7 +88,7 @@ class _StampReader:
     """Source time, ns, of a raw message of ``type_name``, or None (docs/bags.md, "The recorder node")."""
 
     def __init__(self, type_name: str) -> None:
-        self.stamped = cdr.begins_with_stamp(type_name)
+        self.stamped = msgdefs.begins_with_stamp(type_name)
 
     def __call__(self, data: bytes) -> int | None:
         if not self.stamped:
@@ -140,8 +140,8 @@ class RecorderNode(Node):
             compression=str(values["compression"]),
             chunk_duration_s=float(values["chunk_duration_s"]),
         )
-        cdr.shipped_typestore()  # the type stores loaded now, not in a first message callback (type hashes)
-        cdr.typestore()
+        msgdefs.shipped_typestore()  # the type stores loaded now, not in a first message callback (type hashes)
+        msgdefs.typestore()
         self._pending = list(wanted)  # topics not subscribed yet (type unknown until seen)
         self._subs: dict[str, Subscription] = {}
         self._local: set[str] = set()  # topics recorded in-process (local_sink)
@@ -177,7 +177,7 @@ class RecorderNode(Node):
             if type_name is None:
                 continue  # not on the graph yet: try again at the next discovery
             try:
-                msg_cls = cdr.message_class(type_name)
+                msg_cls = msgdefs.message_class(type_name)
             except BagError as exc:
                 self.get_logger().error(f"cannot record {topic}: {exc}")
                 self._pending = [t for t in self._pending if t != topic]
@@ -198,9 +198,9 @@ class RecorderNode(Node):
         infos = self.get_publishers_info_by_topic(topic)
         offered = [qos_from_rclpy(i.qos_profile) for i in infos] or default_offered_qos(topic)
         hashes = {str(i.topic_type_hash) for i in infos} - {"INVALID", ""}
-        hash_string = sorted(hashes)[0] if len(hashes) == 1 else type_hash(type_name)
+        hash_string = sorted(hashes)[0] if len(hashes) == 1 else msgdefs.type_hash(type_name)
         definition = None
-        shipped_hash = shipped_type_hash(type_name)
+        shipped_hash = msgdefs.shipped_type_hash(type_name)
         if shipped_hash is not None and hash_string != shipped_hash:
             # the publishers use another version of the type than msg_defs/ describes: store the
             # installed definition (what rosbag2 would), so schema and CDR agree

@@ -14,7 +14,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rosgraph_msgs.msg import Clock
 
-from hybrid_sim.bag.cdr import message_class
+from hybrid_sim.bag.msgdefs import message_class
 from hybrid_sim.bag.errors import MessageEncodeError
 from hybrid_sim.interface import topics as T
 from hybrid_sim.nodes import qos

@@ -1,5 +1,5 @@
 """CDR from rclpy's serialize_message and from rosbags' serde (the tests' encoder of dicts,
-bag_samples.encode), and hybrid_sim.bag.cdr's type lookups.
+bag_samples.encode), and hybrid_sim.bag.msgdefs' type lookups.
 
 Measured here (rclpy 7.1 / Fast-CDR 2.2): the two agree on every value byte, but rclpy leaves
 alignment padding uninitialized (different garbage per process) and may add alignment bytes after a
@@ -16,7 +16,7 @@ from typing import Any
 
 import pytest
 
-from hybrid_sim.bag import cdr, msgdefs
+from hybrid_sim.bag import msgdefs
 from hybrid_sim.interface.topics import TOPIC_TYPES
 
 from bag_samples import encode, period_messages
@@ -37,7 +37,7 @@ def _rclpy_bytes(type_name: str, msg: dict[str, Any]) -> bytes:
     """rclpy's serialization of the dict (filled into the rclpy message by the tests' fill_message)."""
     from rclpy_messages import fill_message
 
-    return serialize_message(fill_message(cdr.message_class(type_name)(), msg))
+    return serialize_message(fill_message(msgdefs.message_class(type_name)(), msg))
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -78,7 +78,7 @@ def test_each_side_decodes_the_others_bytes(topic: str, type_name: str, msg: dic
     from mcap.records import Schema
     from mcap_ros2.decoder import DecoderFactory
 
-    cls = cdr.message_class(type_name)
+    cls = msgdefs.message_class(type_name)
     via_rclpy = _rclpy_bytes(type_name, msg)
     via_rosbags = encode(type_name, msg)
     _assert_fields_equal(deserialize_message(via_rosbags, cls), msg)
@@ -101,9 +101,9 @@ def test_identical_bytes_when_no_padding_is_involved(type_name: str, msg: dict[s
 
 def test_types_that_begin_with_a_stamp() -> None:
     for stamped in ("sensor_msgs/msg/JointState", "rosgraph_msgs/msg/Clock", "diagnostic_msgs/msg/DiagnosticArray"):
-        assert cdr.begins_with_stamp(stamped)
+        assert msgdefs.begins_with_stamp(stamped)
     for unstamped in ("std_msgs/msg/String", "builtin_interfaces/msg/Duration", "std_msgs/msg/Empty"):
-        assert not cdr.begins_with_stamp(unstamped)
+        assert not msgdefs.begins_with_stamp(unstamped)
 
 
 def test_source_stamp_of_a_dict_is_read_from_its_cdr() -> None:
@@ -120,9 +120,9 @@ def test_shipped_type_store_gives_the_jazzy_store_hashes_and_fields() -> None:
     from hybrid_sim.interface.topics import TOPIC_TYPES
 
     jazzy = get_typestore(Stores.ROS2_JAZZY)
-    shipped = cdr.shipped_typestore()
+    shipped = msgdefs.shipped_typestore()
     for type_name in sorted(set(TOPIC_TYPES.values())):
-        assert cdr.typestore_for(type_name) is shipped
+        assert msgdefs.typestore_for(type_name) is shipped
         assert shipped.hash_rihs01(type_name) == jazzy.hash_rihs01(type_name)
         assert shipped.fielddefs[type_name] == jazzy.fielddefs[type_name]
-    assert cdr.typestore_for("std_msgs/msg/Empty") is cdr.typestore()
+    assert msgdefs.typestore_for("std_msgs/msg/Empty") is msgdefs.typestore()

@@ -11,7 +11,7 @@ import pytest
 
 from hybrid_sim.bag import msgdefs
 from hybrid_sim.bag.errors import DefinitionNotFoundError
-from hybrid_sim.bag.writer import shipped_type_hash
+from hybrid_sim.bag.msgdefs import shipped_type_hash
 from hybrid_sim.interface.topics import TOPIC_TYPES
 
 REPO = Path(__file__).resolve().parents[2]

@@ -125,4 +125,4 @@ def test_what_cannot_be_written_in_bulk_goes_through_write_batch(tmp_path: Path,
         w.add_topic(T.CLOCK)
         with pytest.raises(UnknownTopicError, match="was not added"):
             w.write_messages(_arrays(0, 5))
-        assert w.message_count == 1  # the clock of period 0, before the first joint state, as write_batch
+        assert w.metadata.message_count == 1  # the clock of period 0, before the first joint state, as write_batch

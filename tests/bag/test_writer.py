@@ -14,7 +14,8 @@ from hybrid_sim.bag import msgdefs
 from hybrid_sim.bag.errors import BagWriteError, DiskFullError, UnknownTopicError
 from hybrid_sim.bag.metadata import QosProfile, parse_qos_profiles, read_metadata_yaml
 from hybrid_sim.bag.reader import iter_messages, read_bag_info
-from hybrid_sim.bag.writer import BagWriter, shipped_type_hash
+from hybrid_sim.bag.msgdefs import shipped_type_hash
+from hybrid_sim.bag.writer import BagWriter
 
 
 def _write(bag: Path, periods: int = 300, **kwargs) -> list[tuple[str, bytes, int, int]]:

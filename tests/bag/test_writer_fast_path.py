@@ -95,7 +95,7 @@ def test_write_serialized_checks_its_input(tmp_path: Path) -> None:
         with pytest.raises(BagWriteError, match="publish_time_ns must be in"):
             w.write_serialized(T.JOINT_STATES, b"\x00\x01\x00\x00", 5, -3)
         w.write_serialized(T.JOINT_STATES, b"\x00\x01\x00\x00", 5, None)
-        assert w.message_count == 1  # the rejected ones were not counted, the writer still works
+        assert w.metadata.message_count == 1  # the rejected ones were not counted, the writer still works
     (m,) = list(iter_messages(tmp_path / "b", decode=False))
     assert (m.log_time_ns, m.publish_time_ns) == (5, 5)
 
@@ -109,7 +109,7 @@ def test_write_batch_checks_each_message_and_keeps_the_ones_before_a_refused_one
                            ((T.JOINT_STATES, header, 5, -3), "publish_time_ns must be in")):
             with pytest.raises(BagWriteError, match=match):
                 w.write_batch([(T.JOINT_STATES, header + bytes(4), 7, 6), bad, (T.JOINT_STATES, header, 8, None)])
-        assert w.message_count == 4  # the first message of each batch; the writer still works
+        assert w.metadata.message_count == 4  # the first message of each batch; the writer still works
         w.write_batch([(T.JOINT_STATES, header, 9, None), (T.JOINT_STATES, header, 10, 3)])
         w.write_batch([])
     got = [(m.log_time_ns, m.publish_time_ns, m.data) for m in iter_messages(tmp_path / "b", decode=False)]

@@ -128,7 +128,7 @@ def test_encoder_bytes_are_rclpy_messages_of_the_dicts() -> None:
 
     from rclpy_messages import fill_message, to_dict
 
-    from hybrid_sim.bag.cdr import message_class
+    from hybrid_sim.bag.msgdefs import message_class
 
     encoders: dict[str, Encoder] = {}
     for params, state, stamp_ns, loop_diag, cmd, output in CASES[::3]:

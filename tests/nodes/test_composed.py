@@ -79,7 +79,7 @@ def test_direct_transport_publishes_the_graph_and_serves_pause_step_and_sigint(s
     ns = lambda m: m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec  # noqa: E731
     node.create_subscription(JointState, topics.JOINT_STATES, lambda m: stamps.append(ns(m)), qos.STATE)
     node.create_subscription(JointState, topics.TORQUE_CMD, lambda m: commands.append(ns(m)), qos.COMMAND)
-    from hybrid_sim.bag.cdr import message_class
+    from hybrid_sim.bag.msgdefs import message_class
 
     for topic in (topics.CLOCK, topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.LEDGER, topics.DIAGNOSTICS,
                   topics.REGIME, topics.TARGET_SPEED, topics.DEMAND):

@@ -138,7 +138,7 @@ def test_command_error_is_the_model_domain_error() -> None:
 def test_fill_message_round_trips_every_state_topic(driving_state) -> None:
     from rclpy_messages import fill_message, to_dict
 
-    from hybrid_sim.bag.cdr import message_class
+    from hybrid_sim.bag.msgdefs import message_class
 
     msgs = state_messages(driving_state, PARAMS, 1_234_000_000, diagnostics={"steps": 12, "mode": "lockstep"})
     msgs[topics.CLOCK] = clock_message(1_234_000_000)

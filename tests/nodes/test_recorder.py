@@ -18,7 +18,7 @@ from hybrid_sim.interface import topics as T
 from hybrid_sim.bag.metadata import INFINITE_NS, read_metadata_yaml
 from hybrid_sim.bag.reader import iter_messages, read_bag_info
 from hybrid_sim.bag.repair import repair_bag
-from hybrid_sim.bag.writer import shipped_type_hash
+from hybrid_sim.bag.msgdefs import shipped_type_hash
 
 pytestmark = pytest.mark.ros
 
