@@ -13,8 +13,8 @@ import numpy as np
 from hybrid_sim.interface import topics as T
 
 from .errors import output_folder
-from .metrics import AnalysisResult, compute, load_vehicle, number_text, regime_stays, summary_rows
-from .series import RunData, load_run
+from .metrics import AnalysisResult, load_vehicle, number_text, regime_stays, summary_rows
+from .series import RunData
 
 MAX_POINTS = 20_000  # per line: longer series are decimated by a stride for plotting
 
@@ -266,16 +266,10 @@ img{{max-width:100%}}pre{{background:#f6f6f6;padding:8px;overflow:auto;font-size
 """
 
 
-def write_report(bag_or_run: RunData | str | Path, out_dir: str | Path, result: AnalysisResult | None = None,
-                 optimal: tuple[dict, object] | None = None) -> Path:
-    """Write the plots and ``report.html`` for a bag (or a loaded run) to ``out_dir``; returns the HTML path.
-    ``optimal``: (figures, trajectory) of ``hybrid_sim.analysis.optimal.score``, shown with a plot of
-    SOC and engine power beside the optimum."""
-    if isinstance(bag_or_run, RunData):
-        run = bag_or_run
-    else:
-        run = load_run(bag_or_run, extra_topics=(T.TORQUE_CMD,))
-    res = result if result is not None else compute(run)
+def write_report(run: RunData, out_dir: str | Path, res: AnalysisResult, optimal: tuple[dict, object] | None = None) -> Path:
+    """Write the plots and ``report.html`` of a loaded run (with ``/powertrain/torque_cmd``) and its figures
+    to ``out_dir``; returns the HTML path. ``optimal``: (figures, trajectory) of
+    ``hybrid_sim.analysis.optimal.score``, shown with a plot of SOC and engine power beside the optimum."""
     out = output_folder(out_dir, "report")
     images = {name: _plot(out / f"{name}.png", draw, run, res, nrows=nrows, height=height)
               for name, (draw, nrows, height) in PLOTS.items()}

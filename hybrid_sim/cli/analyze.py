@@ -41,7 +41,7 @@ def main(args: argparse.Namespace) -> int:
         if args.report:
             from hybrid_sim.analysis.report import write_report
 
-            report_path = write_report(run, args.report, result=res, optimal=optimal)
+            report_path = write_report(run, args.report, res, optimal)
     except AnalysisError as exc:
         return fail("analyze", str(exc))
     except OSError as exc:

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from hybrid_sim.analysis import analyze_bag
+from hybrid_sim.analysis import analyze_bag, load_run
+from hybrid_sim.interface import topics as T
 from hybrid_sim.analysis.report import PLOTS, write_report
 
 REPO = Path(__file__).resolve().parents[2]
@@ -75,7 +76,7 @@ def test_physics_checks(result):
 
 
 def test_sample_report_renders(tmp_path, result):
-    page = write_report(BAG, tmp_path / "rep", result=result)
+    page = write_report(load_run(BAG, extra_topics=(T.TORQUE_CMD,)), tmp_path / "rep", result)
     assert page.is_file() and page.stat().st_size > 50_000
     for name in PLOTS:
         data = (tmp_path / "rep" / f"{name}.png").read_bytes()
