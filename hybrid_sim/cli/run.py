@@ -87,19 +87,15 @@ def main(args: argparse.Namespace) -> int:
         return 2
     with _imports_frozen():
         from hybrid_sim.model import ModelError
-        from hybrid_sim.sim.headless import run_headless, soc_balanced
+        from hybrid_sim.sim.headless import DEFAULT_DT_S, run_headless, soc_balanced, steps_per_period
 
     if args.soc0 is not None and not (0.0 < args.soc0 < 1.0):
         return _fail(f"--soc0 must be between 0 and 1, got {args.soc0}")
-    step = {}
-    if args.dt is not None:
-        from hybrid_sim.sim.headless import steps_per_period
-
-        try:
-            steps_per_period(args.dt)
-        except ValueError as exc:
-            return _fail(f"--dt: {exc}")
-        step = {"dt_s": args.dt}
+    dt_s = DEFAULT_DT_S if args.dt is None else args.dt
+    try:
+        steps_per_period(dt_s)
+    except ValueError as exc:
+        return _fail(f"--dt: {exc}")
     loaded = load_cycle_and_vehicle(args, _fail)
     if isinstance(loaded, int):
         return loaded
@@ -147,10 +143,10 @@ def main(args: argparse.Namespace) -> int:
             return _fail(str(exc))
     try:
         if args.soc_balance:
-            result = soc_balanced(params, cycle, settings=settings, progress=progress, **step)
+            result = soc_balanced(params, cycle, settings=settings, progress=progress, dt_s=dt_s)
         else:
             result = run_headless(params, cycle, settings=settings, soc0=args.soc0, sink=writer, progress=progress,
-                                  trajectory=trajectory, **step)
+                                  trajectory=trajectory, dt_s=dt_s)
     except ModelError as exc:
         return _fail(str(exc).splitlines()[0])
     finally:
