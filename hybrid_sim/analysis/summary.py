@@ -87,12 +87,11 @@ def short_stays(codes: np.ndarray, changes: np.ndarray, dt_s: float, excepted: i
     return int(np.count_nonzero((durations[lengths - 1] < 1.0) & (codes[changes[1:-1]] != excepted)))
 
 
-def result_from_summary(s: dict[str, Any], bag: str = "") -> AnalysisResult:
-    """A headless run's summary (:func:`summarize`, with the SOC correction and the loop
-    statistics ``run_headless`` adds) as an AnalysisResult; ``bag``: where the run was recorded
-    ("" for none). Figures that need a recorded bag (publish periods, message counts) stay None."""
+def result_from_summary(s: dict[str, Any]) -> AnalysisResult:
+    """A headless run's summary (:func:`summarize`, with the SOC correction and the loop statistics
+    ``run_headless`` adds) as an AnalysisResult without a bag: figures that need one stay None."""
     names = {f.name for f in fields(AnalysisResult)}
-    res = AnalysisResult(bag=bag, vehicle_source="run", fuel_density_source=f"vehicle:{s['vehicle']}",
+    res = AnalysisResult(bag="", vehicle_source="run", fuel_density_source=f"vehicle:{s['vehicle']}",
                          fuel_soc_balanced_g=s.get("fuel_g_corrected"), **{k: v for k, v in s.items() if k in names})
     duration = s["duration_s"]
     res.regime_time_s = {k: v for k, v in s["regime_time_s"].items() if v > 0.0}

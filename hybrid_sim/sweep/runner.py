@@ -54,11 +54,6 @@ def _cost(point: Point) -> float:
     return duration * (1.0 + 0.0005 / dt)
 
 
-def _error_row(point: Point, error: str) -> dict[str, Any]:
-    return {"point_id": point.point_id, "index": point.index, "status": STATUS_ERROR, "error": error,
-            **point.inputs, **{k: None for k in TIMING_KEYS}}
-
-
 def _client(scheduler: str | None, workers: int | None):
     """(client, cluster or None, worker count)."""
     from distributed import Client, LocalCluster
@@ -126,7 +121,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
                 try:
                     row = future.result()
                 except Exception as exc:  # noqa: BLE001 - the worker died or the task was lost
-                    row = _error_row(point, error_text(exc))
+                    row = {"point_id": point.point_id, "index": point.index, "status": STATUS_ERROR,
+                           "error": error_text(exc), **point.inputs, **dict.fromkeys(TIMING_KEYS)}
                 save_point(out, row)
                 stored[point.point_id] = row
                 ran += 1
