@@ -142,8 +142,7 @@ class ControllerNode(Node):
         except MalformedMessage as exc:
             self.get_logger().warning(f"ignoring a malformed {message_type.__name__}: {exc}", throttle_duration_sec=5.0)
             return
-        header = msg["header"] if isinstance(msg, dict) else msg.header
-        stamp_ns = stamp_ns_of(header["stamp"] if isinstance(header, dict) else header.stamp)
+        stamp_ns = stamp_ns_of(msg["header"]["stamp"] if isinstance(msg, dict) else msg.header.stamp)
         held[stamp_ns] = msg
         self._try(stamp_ns)
 

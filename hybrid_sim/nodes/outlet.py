@@ -4,6 +4,7 @@ an in-process recorder's sink (docs/ros.md, "The composed deployment").
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -21,16 +22,11 @@ def tee(publisher: Any, sink: Callable[[bytes], None] | None) -> Callable[[bytes
     publish = publisher.publish
     if sink is None:
         return publish
-    if publisher.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL:
-        def send_always(data: bytes) -> None:
-            sink(data)
-            publish(data)
-
-        return send_always
     readers = publisher.get_subscription_count
     monotonic = time.monotonic
-    read = readers() > 0
-    next_check = monotonic() + READER_CHECK_S
+    latched = publisher.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    read = latched or readers() > 0
+    next_check = math.inf if latched else monotonic() + READER_CHECK_S  # latched: always sent, never checked
 
     def send(data: bytes) -> None:
         nonlocal read, next_check
