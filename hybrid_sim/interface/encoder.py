@@ -26,11 +26,12 @@ from hybrid_sim.interface.messages import (
     POWERTRAIN_FRAME,
     battery_values,
     command_efforts,
-    diagnostic_statuses,
+    diagnostic_columns,
     fuel_vector,
     joint_arrays,
     ledger_arrays,
     sec_nanosec,
+    state_diagnostic_fields,
 )
 
 __all__ = ["Encoder"]
@@ -232,9 +233,7 @@ class Encoder:
         self._diag_head = t
         self._diag_heads: dict[int, bytes] = {}
         self._hardware_id = _padded_string(HARDWARE_ID.encode())
-        self._hardware_id_text = _ascii_key_text(HARDWARE_ID)
-        self._keys = _Memo(lambda key: _padded_string(key.encode()))  # KeyValue.key -> CDR string
-        self._key_texts = _Memo(_ascii_key_text)  # the same as latin-1 text (ASCII keys)
+        self._keys = _Memo(lambda key: _padded_string(key.encode()))  # a status name, KeyValue.key -> CDR string
         # ledger entry names -> (template, stamp slot, values slot): JointState, position = the energies
         self._ledgers = _Memo(lambda names: _joint_state_template(names, (0,)))
         # sensor_msgs/JointState on torque_cmd: the command names, their efforts
@@ -359,76 +358,37 @@ class Encoder:
 
     # ------------------------------------------------------------------ diagnostics
     def diagnostics(self, state: Any, stamp_ns: int, diagnostics: Mapping[str, Any] | None = None) -> bytes:
-        statuses = diagnostic_statuses(state, diagnostics)
-        head = self._diag_heads.get(len(statuses))
+        """``/diagnostics`` of ``state`` (``diagnostics``: the loop's counters): the one message of
+        :meth:`diagnostics_rows`."""
+        return self.diagnostics_rows([stamp_ns], diagnostic_columns(*state_diagnostic_fields(state, diagnostics)))[0]
+
+    def diagnostics_rows(self, stamps_ns: Any, statuses: list) -> list[bytes]:
+        """DiagnosticArray messages of :func:`~hybrid_sim.interface.messages.diagnostic_columns`'
+        ``statuses`` (their value texts as UTF-8 strings), one per stamp: the strings of a column
+        serialized column by column, each message joined from them."""
+        stamp, count = self._diag_stamp, len(statuses)
+        head = self._diag_heads.get(count)
         if head is None:
             body = bytearray(self._diag_head.body)
-            body += bytes(-len(body) % 4) + _U32(len(statuses))
-            head = self._diag_heads[len(statuses)] = _ENCAPSULATION + bytes(body)
-        stamped = _filled(head, self._diag_stamp, stamp_ns)
-        size = len(stamped) - len(_ENCAPSULATION)  # offset in the CDR body
-        try:
-            tail = self._statuses_ascii(statuses, size)
-        except _NotAscii:
-            tail = self._statuses_utf8(statuses, size)
-        return _pad4(stamped + tail)
-
-    def _statuses_ascii(self, statuses: list, size: int) -> bytes:
-        """The DiagnosticStatus array when every string is ASCII: built as one latin-1 ``str``
-        (length prefixes as characters 0-255) and encoded once. Raises _NotAscii otherwise."""
-        u32 = _U32_TEXT
-        key = self._key_texts
-        parts = []
-        for level, name, message, values in statuses:
-            if not (name.isascii() and message.isascii()):
-                raise _NotAscii
-            # level (octet), then name, message, hardware_id, the count and the KeyValues, each
-            # 4-aligned: every string is followed by its NUL and the padding to the next uint32 ...
-            chunk = [chr(level), _PAD_TEXT[-(size + 1) & 3],
-                     u32[len(name) + 1], name, _NUL_PAD_TEXT[len(name) & 3],
-                     u32[len(message) + 1], message, _NUL_PAD_TEXT[len(message) & 3],
-                     self._hardware_id_text, u32[len(values)]]
-            for k, v in values:
-                if not v.isascii():
-                    raise _NotAscii
-                n = len(v)
-                chunk += (key[k], u32[n + 1], v, _NUL_PAD_TEXT[n & 3])
-            text = "".join(chunk)
+            body += bytes(-len(body) % 4) + _U32(count)
+            head = self._diag_heads[count] = _ENCAPSULATION + bytes(body)
+        rows = [[_filled(head, stamp, stamp_ns)] for stamp_ns in np.asarray(stamps_ns, dtype=np.int64).tolist()]
+        sizes = [len(head) - len(_ENCAPSULATION)] * len(rows)  # offsets in the CDR body
+        for levels, name, messages, values in statuses:
+            # name, message, hardware_id, the count and the KeyValues, each 4-aligned: every string is
+            # followed by its NUL and the padding to the next uint32 ...
+            columns: list[Any] = [[self._keys[name]] * len(rows), [_padded_string(m.encode()) for m in messages],
+                                  [self._hardware_id + _U32(len(values))] * len(rows)]
+            for key, texts in values:
+                columns += ([self._keys[key]] * len(rows), [_padded_string(text.encode()) for text in texts])
             if values:  # ... but the last: the next status starts with its level byte, unaligned
-                text = text[:len(text) - 3 + (len(values[-1][1]) & 3)]
-            parts.append(text)
-            size += len(text)
-        return "".join(parts).encode("latin-1")
-
-    def _statuses_utf8(self, statuses: list, size: int) -> bytes:
-        """The DiagnosticStatus array, any strings (UTF-8), bytes string by string."""
-        parts = []
-        for level, name, message, values in statuses:
-            status = [_LEVELS[level] + _ZEROS[-(size + 1) & 3], _padded_string(name.encode()),
-                      _padded_string(message.encode()), self._hardware_id, _U32(len(values))]
-            for k, v in values:
-                status.append(self._keys[k])
-                status.append(_padded_string(v.encode()))
-            if values:  # no padding after the last string: the next status starts with its level byte
-                status[-1] = _string(values[-1][1].encode())
-            chunk = b"".join(status)
-            parts.append(chunk)
-            size += len(chunk)
-        return b"".join(parts)
-
-
-class _NotAscii(Exception):
-    """A diagnostic string is not ASCII: encode the statuses as UTF-8 bytes instead."""
-
-
-def _ascii_key_text(key: str) -> str:
-    if not key.isascii():
-        raise _NotAscii
-    return _padded_string(key.encode()).decode("latin-1")
+                columns[-1] = [_string(text.encode()) for text in values[-1][1]]
+            for j, (level, parts) in enumerate(zip(levels, zip(*columns))):
+                status = _LEVELS[level] + _ZEROS[-(sizes[j] + 1) & 3] + b"".join(parts)
+                rows[j].append(status)
+                sizes[j] += len(status)
+        return [_pad4(b"".join(row)) for row in rows]
 
 
 _NAN = float("nan")
 _LEVELS = tuple(bytes([level]) for level in range(256))
-_U32_TEXT = _Memo(lambda n: _U32(n).decode("latin-1"))  # uint32 as 4 latin-1 characters
-_PAD_TEXT = ("", "\0", "\0\0", "\0\0\0")
-_NUL_PAD_TEXT = ("\0\0\0\0", "\0\0\0", "\0\0", "\0")  # after a string of n bytes: [n & 3]

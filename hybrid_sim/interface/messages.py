@@ -193,31 +193,60 @@ def value_text(value: Any) -> str:
 
 def diagnostic_statuses(state: State, diagnostics: Mapping[str, Any] | None = None
                         ) -> list[tuple[int, str, str, list[tuple[str, str]]]]:
-    """The three DiagnosticStatus of ``/diagnostics`` as ``(level, name, message,
-    [(key, value text), ...])``, hardware_id ``HARDWARE_ID`` (docs/topics.md)."""
-    loop = diagnostics or {}
-    ledger = [(str(k), repr(float(v))) for k, v in state.ledger.items()]
-    loop_level = DIAG_WARN if (int(loop.get("overruns", 0) or 0) > 0 or bool(loop.get("safe_state", False))) else DIAG_OK
-    loop_msg = "safe state (command timeout)" if loop.get("safe_state") else ("overruns" if loop_level else "ok")
-    clamped = tuple(state.clamped)
-    limits = [("clamped", ",".join(clamped))]
-    limits.extend((k, value_text(float(getattr(state, k)))) for k in ("engine_nm", "mg1_nm", "mg2_nm", "brake_nm"))
-    limits.extend((k, value_text(bool(getattr(state, k)))) for k in _LIMIT_FLAGS)
-    limits.extend((k, value_text(float(getattr(state, k)))) for k in _LIMIT_REACTIONS)
+    """The three DiagnosticStatus of ``/diagnostics`` of ``state`` as ``(level, name, message,
+    [(key, value text), ...])``, hardware_id ``HARDWARE_ID`` (docs/topics.md): the one message of
+    :func:`diagnostic_columns`."""
+    return [(levels[0], name, messages[0], [(k, texts[0]) for k, texts in values])
+            for levels, name, messages, values in diagnostic_columns(*state_diagnostic_fields(state, diagnostics))]
+
+
+def state_diagnostic_fields(state: State, diagnostics: Mapping[str, Any] | None = None) -> tuple[dict[str, Any], list, list]:
+    """The arguments of :func:`diagnostic_columns` for the one message of ``state``."""
+    fields: dict[str, Any] = {k: [getattr(state, k)] for k in (*_DIAGNOSTIC_FLOATS, *_DIAGNOSTIC_FLAGS)}
+    fields["ledger"] = {k: [v] for k, v in state.ledger.items()}
+    return fields, [tuple(state.clamped)], [diagnostics or {}]
+
+
+_OVERSPEED_MEMBERS = ("engine", "mg1", "mg2")
+# the State's fields that /diagnostics reads (besides ``ledger`` and ``clamped``): floats, then flags
+_DIAGNOSTIC_FLOATS = ("engine_nm", "mg1_nm", "mg2_nm", "brake_nm", *_LIMIT_REACTIONS,
+                      *(f"{m}_speed_ratio_peak" for m in _OVERSPEED_MEMBERS))
+_DIAGNOSTIC_FLAGS = (*_LIMIT_FLAGS, *(f"{m}_overspeed" for m in _OVERSPEED_MEMBERS))
+
+
+def diagnostic_columns(fields: Mapping[str, Any], clamped: Sequence[tuple[str, ...]], loops: Sequence[Mapping[str, Any]]
+                       ) -> list[tuple[list[int], str, list[str], list[tuple[str, list[str]]]]]:
+    """:func:`diagnostic_statuses` of ``n`` messages at once, each status as ``(levels, name,
+    messages, [(key, value texts), ...])`` with one entry per message in each list. ``fields``:
+    the State's fields of the messages (``fields[k]``: ``n`` values; ``ledger``: a mapping of
+    them), ``clamped``: their clamp names, ``loops``: the loop's counters of each (the same keys)."""
+    n = len(loops)
+    keys = list(loops[0]) if n else []
+    if any(list(loop) != keys for loop in loops):
+        raise ValueError("the loop counters of the messages have different keys")
+    ledger = [(str(k), list(map(repr, map(float, v)))) for k, v in fields["ledger"].items()]
+    loop_levels = [DIAG_WARN if (int(loop.get("overruns", 0) or 0) > 0 or bool(loop.get("safe_state", False))) else DIAG_OK
+                   for loop in loops]
+    loop_messages = ["safe state (command timeout)" if loop.get("safe_state") else ("overruns" if level else "ok")
+                     for loop, level in zip(loops, loop_levels)]
+    floats = {k: list(map(float, fields[k])) for k in _DIAGNOSTIC_FLOATS}
+    flags = {k: list(map(bool, fields[k])) for k in _DIAGNOSTIC_FLAGS}
+    limits = [("clamped", [",".join(names) for names in clamped])]
+    limits.extend((k, list(map(repr, floats[k]))) for k in ("engine_nm", "mg1_nm", "mg2_nm", "brake_nm"))
+    limits.extend((k, [value_text(flag) for flag in flags[k]]) for k in _LIMIT_FLAGS)
+    limits.extend((k, list(map(repr, floats[k]))) for k in _LIMIT_REACTIONS)
     # overspeed: WARN while a member is above its maximum speed, with its peak |ω|/ω_max this period
-    over = [(m, float(getattr(state, f"{m}_speed_ratio_peak"))) for m in ("engine", "mg1", "mg2")
-            if getattr(state, f"{m}_overspeed")]
-    limits.append(("overspeed", ",".join(m for m, _ in over)))
-    limits.extend((f"{m}_speed_ratio_peak", repr(float(getattr(state, f"{m}_speed_ratio_peak"))))
-                  for m in ("engine", "mg1", "mg2"))
-    problems = [f"overspeed: {m} at {ratio:.2f} of its maximum speed" for m, ratio in over]
-    if clamped:
-        problems.append("clamped: " + ",".join(clamped))
+    over = [[(m, floats[f"{m}_speed_ratio_peak"][j]) for m in _OVERSPEED_MEMBERS if flags[f"{m}_overspeed"][j]]
+            for j in range(n)]
+    limits.append(("overspeed", [",".join(m for m, _ in members) for members in over]))
+    limits.extend((f"{m}_speed_ratio_peak", list(map(repr, floats[f"{m}_speed_ratio_peak"]))) for m in _OVERSPEED_MEMBERS)
+    problems = [[f"overspeed: {m} at {ratio:.2f} of its maximum speed" for m, ratio in members]
+                + (["clamped: " + ",".join(names)] if names else []) for members, names in zip(over, clamped)]
     return [
-        (DIAG_OK, LEDGER_STATUS, LEDGER_MESSAGE, ledger),
-        (loop_level, LOOP_STATUS, loop_msg, [(str(k), value_text(v)) for k, v in loop.items()]),
-        (DIAG_WARN if problems else DIAG_OK, LIMITS_STATUS, "; ".join(problems) if problems else "within limits",
-         limits),
+        ([DIAG_OK] * n, LEDGER_STATUS, [LEDGER_MESSAGE] * n, ledger),
+        (loop_levels, LOOP_STATUS, loop_messages, [(str(k), [value_text(loop[k]) for loop in loops]) for k in keys]),
+        ([DIAG_WARN if p else DIAG_OK for p in problems], LIMITS_STATUS,
+         ["; ".join(p) if p else "within limits" for p in problems], limits),
     ]
 
 

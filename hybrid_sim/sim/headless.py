@@ -452,8 +452,10 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
     ``Powertrain.recorded_fields``; ``s0`` at period 0), then the controller's answer. Each topic is
     encoded for a block at once (the encoder's ``*_rows``), ``/diagnostics`` and the regime per message."""
     from hybrid_sim.bag.writer import MessageArrays
-    from hybrid_sim.interface.messages import (battery_columns, battery_values, fuel_columns, fuel_vector, joint_arrays,
-                                               joint_columns, ledger_arrays, ledger_columns, ledger_values)
+    from hybrid_sim.interface.messages import (battery_columns, battery_values, diagnostic_columns, fuel_columns,
+                                               fuel_vector, joint_arrays, joint_columns, ledger_arrays, ledger_columns,
+                                               ledger_values)
+    from hybrid_sim.model.powertrain import CLAMP_NAMES
     from hybrid_sim.sim import compiled as cl
 
     p = enc.params
@@ -463,11 +465,10 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
     regime_bytes: dict[int, bytes] = {}
     clamped_before = 0  # clamped periods before the block
 
-    def state_columns(first: int, stop: int) -> tuple[np.ndarray, ...]:
+    def state_columns(first: int, fields: dict[str, Any]) -> tuple[np.ndarray, ...]:
         """The JointState arrays ``(m, 3, 5)``, the battery values, the fuel vectors, the ledger's
-        values and distance and speed of the periods ``first..stop - 1``, computed on the block's
-        recorded arrays at once (period 0: the values of ``s0``)."""
-        fields = pt.recorded_fields(snaps[first:stop], np.arange(first, stop, dtype=np.int64) * n_sub)
+        values and distance and speed of the block from period ``first``, computed on its recorded
+        ``fields`` at once (period 0: the values of ``s0``)."""
         names, ledger = ledger_columns(fields)
         if tuple(names) != ledger_entries:
             raise ValueError(f"the ledger's entries changed: {tuple(names)} after {ledger_entries}")
@@ -480,23 +481,33 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
             distance[0], speed[0] = s0.distance_m, s0.speed_mps
         return joint, battery, fuel, ledger, distance, speed
 
-    def diagnostics_of(first: int, stop: int, clamped: list[int]) -> list[bytes]:
-        """The /diagnostics of the periods ``first..stop - 1`` that publish it (per message: strings);
-        ``clamped``: the clamped periods so far at each of them."""
-        messages = []
-        for k in range(first + (-first) % every, stop, every):
-            s = pt.recorded_state(snaps[k], k * n_sub) if k else s0
-            loop = dict(diagnostics0, steps=steps0 + k * n_sub, accepted_commands=accepted0 + k,
-                        clamped_periods=clamped0 + clamped[k - first])
-            messages.append(enc.diagnostics(s, k * config.period_ns, loop))
-        return messages
+    def diagnostics_of(first: int, fields: dict[str, Any], rows: np.ndarray, clamped: list[int]) -> list[bytes]:
+        """The /diagnostics of the block's periods ``rows`` (from period ``first``), from its recorded
+        ``fields`` (period 0: ``s0``); ``clamped``: the clamped periods so far at each of them."""
+        chosen: dict[str, Any] = {k: v[rows] for k, v in fields.items() if k != "ledger"}
+        chosen["ledger"] = {k: v[rows] for k, v in fields["ledger"].items()}
+        bits = snaps[first + rows, cl.SN_BITS].astype(np.int64).tolist()
+        names = [tuple(name for name, bit in CLAMP_NAMES if b & bit) for b in bits]
+        if first == 0 and len(rows) and rows[0] == 0:
+            for k, v in chosen.items():
+                if k != "ledger":
+                    v[0] = getattr(s0, k)
+            for k, v in chosen["ledger"].items():
+                v[0] = s0.ledger[k]
+            names[0] = tuple(s0.clamped)
+        periods = (first + rows).tolist()
+        loops = [dict(diagnostics0, steps=steps0 + k * n_sub, accepted_commands=accepted0 + k,
+                      clamped_periods=clamped0 + clamped[k - first]) for k in periods]
+        return enc.diagnostics_rows((first + rows) * config.period_ns, diagnostic_columns(chosen, names, loops))
 
     for first, stop in blocks:
         m = stop - first
         clamped = clamped_before + np.cumsum((snaps[first:stop, cl.SN_BITS].astype(np.int64) & 0x1F) != 0)
         clamped_before = int(clamped[-1])
-        diagnostics = diagnostics_of(first, stop, clamped.tolist())
-        joint, battery, fuel, ledger, distance, speed = state_columns(first, stop)
+        fields = pt.recorded_fields(snaps[first:stop], np.arange(first, stop, dtype=np.int64) * n_sub)
+        publishing = np.arange((-first) % every, m, every)  # the block's periods that publish /diagnostics
+        diagnostics = diagnostics_of(first, fields, publishing, clamped.tolist())
+        joint, battery, fuel, ledger, distance, speed = state_columns(first, fields)
         stamps = np.arange(first, stop, dtype=np.int64) * config.period_ns
         periods = np.arange(m)
         codes = regime_codes[max(first - 1, 0):stop]  # from the period before the block's
@@ -509,7 +520,7 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
             topics.ODOMETRY: (periods, enc.odometry_rows(stamps, distance, speed)),
             topics.FUEL: (periods, enc.fuel_rows(stamps, fuel)),
             topics.LEDGER: (periods, enc.ledger_rows(ledger_names, stamps, ledger)),
-            topics.DIAGNOSTICS: (periods[(periods + first) % every == 0], diagnostics),
+            topics.DIAGNOSTICS: (publishing, diagnostics),
             topics.JOINT_STATES: (periods, enc.joint_states_rows(stamps, joint[:, 0], joint[:, 1], joint[:, 2])),
             topics.REGIME: (changes, [regime_bytes[code] for code in regime_codes[first + changes].tolist()]),
             topics.TARGET_SPEED: (periods, enc.target_speed_rows(stamps, series[2, first:stop])),

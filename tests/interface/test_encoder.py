@@ -101,7 +101,7 @@ def _same(got, expected, where=""):
 def test_coverage_of_the_cases() -> None:
     assert any(s.clamped for _, s, *_ in CASES) and any(s.wheel_held or s.mg1_locked for _, s, *_ in CASES)
     non_ascii = sum(1 for *_, diag, _, _ in CASES if not diag["last_problem"].isascii())
-    assert 0 < non_ascii < len(CASES)  # both diagnostics encodings (ASCII text, UTF-8 bytes)
+    assert 0 < non_ascii < len(CASES)  # diagnostics with ASCII and with other UTF-8 text
 
 
 @pytest.mark.parametrize("diag_kind", ["loop", "none", "safe_state"])
