@@ -42,16 +42,11 @@ def wait_for_readers(nodes: Sequence[Any], budget_s: float = ACK_BUDGET_S) -> bo
 
 
 def make_executor() -> Any:
-    """rclpy's EventsExecutor (less CPU per message than the SingleThreadedExecutor,
-    ``benchmarks/bench_roundtrip.py``), else the SingleThreadedExecutor. In rclpy 7.1 drive it with
-    ``spin_once`` / ``spin_until_future_complete`` (its ``spin()`` dispatches nothing) and shut it
-    down before destroying its nodes."""
-    try:
-        from rclpy.experimental import EventsExecutor
-    except ImportError:  # pragma: no cover - older rclpy
-        from rclpy.executors import SingleThreadedExecutor
+    """rclpy's EventsExecutor (Jazzy's rclpy 7.1; less CPU per message than the SingleThreadedExecutor,
+    ``benchmarks/bench_roundtrip.py``). Drive it with ``spin_once`` / ``spin_until_future_complete``
+    (its ``spin()`` dispatches nothing) and shut it down before destroying its nodes."""
+    from rclpy.experimental import EventsExecutor
 
-        return SingleThreadedExecutor()
     return EventsExecutor()
 
 
