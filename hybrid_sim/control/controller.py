@@ -12,7 +12,7 @@ from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.allocation import AllocationParams, Allocator
 from hybrid_sim.control.driver import DriverParams, driver_arrays
 from hybrid_sim.control.ecms import EcmsStrategy
-from hybrid_sim.control.energy import EnergyParams, RuleStrategy
+from hybrid_sim.control.energy import STRATEGY_NAMES, EnergyParams, RuleStrategy
 from hybrid_sim.control.limits import LimitParams, Limits
 from hybrid_sim.control.observation import Observation
 from hybrid_sim.control.replay import DpReplayStrategy
@@ -41,11 +41,8 @@ class ControllerSettings:
         if not (self.control_rate_hz > 0.0):
             raise ControlError(f"control_rate_hz must be > 0, got {self.control_rate_hz!r}")
         try:
-            self.driver.validate()
-            self.supervisor.validate()
-            self.energy.validate()
-            self.limits.validate()
-            self.allocation.validate()
+            for group in (self.driver, self.supervisor, self.energy, self.limits, self.allocation):
+                group.validate()
         except ValueError as exc:
             raise ControlError(str(exc)) from None
 
@@ -174,9 +171,8 @@ def warm_up_kernel(params) -> None:
     if not ck.jit_enabled():
         return
     obs = Observation(0, 150.0, 0.0, 0.0, 100.0, 10.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.6, 200.0, 0.0)
-    Controller(params, load_cycle("udds")).command(obs)
-    Controller(params, load_cycle("udds"), ControllerSettings(energy=EnergyParams(strategy="ecms"))).command(obs)
     trajectory = {"t_s": [0.0, 1.0], "engine_on": [1.0, 1.0], "engine_speed_rad_s": [150.0, 150.0],
-                  "engine_torque_nm": [50.0, 50.0], "soc": [0.6, 0.6]}
-    Controller(params, load_cycle("udds"), ControllerSettings(energy=EnergyParams(strategy="dp")),
-               trajectory=trajectory).command(obs)
+                  "engine_torque_nm": [50.0, 50.0], "soc": [0.6, 0.6]}  # for dp; the others ignore it
+    for strategy in STRATEGY_NAMES:
+        settings = ControllerSettings(energy=EnergyParams(strategy=strategy))
+        Controller(params, load_cycle("udds"), settings, trajectory=trajectory).command(obs)

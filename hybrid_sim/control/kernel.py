@@ -1238,8 +1238,13 @@ def ecms_preview_margins(LK, EK, s, t_s, soc, margin_now):
 
 
 @jit.compile
-def ecms_refresh(LK, SK, SX, EK, EX, t_s, omega_mg2, speed, soc, wheel_nm):
-    """A new decision every setpoint_period_s (the margins over the preview, the operating point of now)."""
+def ecms_engine_wanted(LK, SK, SX, EK, EX, t_s, omega_mg2, speed, soc, wheel_nm, engine_on):
+    """The on/off decision at t_s (s) on the margins over the preview (refreshed every
+    setpoint_period_s with the operating point of now; the SOC target's next stop as the rule
+    strategy's), with the hysteresis ecms_switch_margin_w: a running engine stays on while its
+    keep-on margin is above −hysteresis, a stopped one starts when its start margin (the start's cost
+    counted) is above it."""
+    next_stop_deceleration(SK, SX, t_s)
     EX[EX_AGE] += SK[S_DT]
     if EX[EX_AGE] >= SK[S_PERIOD] - 1e-9:
         s = ecms_equivalence(SK, SX, EK, EX, t_s, speed, soc)
@@ -1248,16 +1253,6 @@ def ecms_refresh(LK, SK, SX, EK, EX, t_s, omega_mg2, speed, soc, wheel_nm):
         EX[EX_W], EX[EX_T] = w, t
         EX[EX_MARGIN], EX[EX_START_MARGIN] = ecms_preview_margins(LK, EK, s, t_s, soc, margin)
         EX[EX_AGE] = 0.0
-
-
-@jit.compile
-def ecms_engine_wanted(LK, SK, SX, EK, EX, t_s, omega_mg2, speed, soc, wheel_nm, engine_on):
-    """The on/off decision at t_s (s) on the margins over the preview (after refreshing them, and the
-    SOC target's next stop as the rule strategy does), with the hysteresis ecms_switch_margin_w: a
-    running engine stays on while its keep-on margin is above −hysteresis, a stopped one starts when
-    its start margin (the start's cost counted) is above it."""
-    next_stop_deceleration(SK, SX, t_s)
-    ecms_refresh(LK, SK, SX, EK, EX, t_s, omega_mg2, speed, soc, wheel_nm)
     m = EK[E_SWITCH_MARGIN]
     if engine_on:
         return EX[EX_MARGIN] > -m

@@ -225,27 +225,25 @@ def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None)
         u = min(max((s - soc_nodes[0]) / grid.soc_step, 0.0), n_soc - 1.000001)
         r0 = int(u)
         row = (bt.current[r0] * (1.0 - (u - r0)) + bt.current[r0 + 1] * (u - r0))[None, :]
-        best: tuple[float, tuple[str, float, float] | None] = (math.inf, None)  # (cost, (kind, bus W, extra))
+        cost_off = cost_on = math.inf  # the least cost to the end with the engine off / on over the step
         if off is not None:
             _best_controls(np.array([s]), row, bt.p[0], bt.dp, np.zeros(1), np.array([off[0]]), dt / q_c,
                            ds_stop if e_prev == 1 else 0.0, nxt[0], soc_nodes[0], grid.soc_step, one_cost, one_arg)
             if one_arg[0] >= 0:
-                best = (float(one_cost[0]), ("off", off[0], off[1]))
+                cost_off, off_bus, off_speed = float(one_cost[0]), off[0], off[1]
         if fuel.size:
-            shift = ds_start if e_prev == 0 else 0.0
-            _best_controls(np.array([s]), row, bt.p[0], bt.dp, fuel, bus, dt / q_c, shift,
+            _best_controls(np.array([s]), row, bt.p[0], bt.dp, fuel, bus, dt / q_c, ds_start if e_prev == 0 else 0.0,
                            nxt[1], soc_nodes[0], grid.soc_step, one_cost, one_arg)
-            if one_arg[0] >= 0 and one_cost[0] < best[0]:
-                j = int(one_arg[0])
-                best = (float(one_cost[0]), ("on", float(bus[j]), j))
-        if best[1] is None:
+            if one_arg[0] >= 0:
+                cost_on, j = float(one_cost[0]), int(one_arg[0])
+        if cost_off == cost_on == math.inf:
             raise ValueError(f"the cycle cannot be driven at t = {t[k]:.0f} s (demand beyond the plant's limits)")
-        kind, pb, extra = best[1]
+        running = cost_on < cost_off
+        pb = float(bus[j]) if running else off_bus
         bus_out[k] = pb
         i_now = b.current_a(s, pb)  # the battery's own current at the actual SOC
         soc[k + 1] = s - i_now * dt / q_c
-        if kind == "on":
-            j = int(extra)
+        if running:
             on[k] = True
             w_out[k], t_out[k] = plant.W[idx[j]], plant.T[idx[j]]
             fuel_out[k] = fuel[j]
@@ -254,7 +252,7 @@ def solve(params, cycle, *, soc_start: float = 0.60, grid: DpGrid | None = None)
                 soc[k + 1] -= ds_start
             e_prev = 1
         else:
-            w_out[k] = extra  # the unfuelled engine's speed
+            w_out[k] = off_speed  # the unfuelled engine's speed
             if e_prev == 1:
                 soc[k + 1] -= ds_stop
             e_prev = 0
