@@ -25,8 +25,6 @@ class EcmsStrategy(RuleStrategy):
     The arithmetic is :mod:`hybrid_sim.control.kernel`'s (``ecms_*``); ``EK`` holds the tables and
     the plan, ``EX`` the last decision and its age."""
 
-    name = "ecms"
-
     def __init__(self, p, limits: Limits, params: EnergyParams, *, mass_eq_kg: float, dt_s: float,
                  start_energy_j: float = 0.0, min_run_s: float = 2.0, cycle: Cycle | None = None) -> None:
         """``start_energy_j``: the battery energy of one engine start, J (``Allocator.start_energy_j``);

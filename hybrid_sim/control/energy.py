@@ -70,8 +70,6 @@ class RuleStrategy:
     The arithmetic is :mod:`hybrid_sim.control.kernel`'s (``rule_*``); ``SK`` holds the parameters
     and the best-efficiency line in its layout, ``SX`` the strategy's state."""
 
-    name = "rule"
-
     def __init__(self, p, limits: Limits, params: EnergyParams, *, mass_eq_kg: float, dt_s: float,
                  cycle: Cycle | None = None, supervisor: SupervisorParams | None = None) -> None:
         """``cycle``: the trace whose next stop the SOC target leaves room for (``params.stop_preview``;

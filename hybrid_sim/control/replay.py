@@ -18,8 +18,6 @@ class DpReplayStrategy(RuleStrategy):
     """Replays ``trajectory`` (a ``hybrid_sim.optimal.Trajectory`` or anything with the same columns).
     The arithmetic is :mod:`hybrid_sim.control.kernel`'s (``dp_*``); ``RK`` holds the trajectory."""
 
-    name = "dp"
-
     def __init__(self, p, limits: Limits, params: EnergyParams, trajectory, *, mass_eq_kg: float, dt_s: float) -> None:
         super().__init__(p, limits, params, mass_eq_kg=mass_eq_kg, dt_s=dt_s)
         t = np.asarray(trajectory["t_s"], dtype=float)
