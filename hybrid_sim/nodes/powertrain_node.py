@@ -95,7 +95,6 @@ class PowertrainNode(Node):
                                              lock_memory=bool(values["realtime_lock_memory"]))
         except ValueError as exc:
             raise ConfigError(f"parameter {exc}") from None
-        self._realtime_applied = False
         self.paused = False
         self.pending_answer = False
         self.started = False  # lockstep: first state published
@@ -252,14 +251,14 @@ class PowertrainNode(Node):
 
     # --------------------------------------------------------------- loops
     def apply_realtime(self) -> None:
-        """Apply the realtime_* parameters to the calling (loop) thread; a refusal is a ConfigError."""
-        if not self.realtime.requested or self._realtime_applied:
+        """Apply the realtime_* parameters to the calling (loop) thread (:meth:`run`, once); a refusal is
+        a ConfigError."""
+        if not self.realtime.requested:
             return
         try:
             applied = apply_realtime(self.realtime)
         except (RealtimeSetupError, ValueError) as exc:
             raise ConfigError(f"parameter {exc}") from None
-        self._realtime_applied = True
         self.get_logger().info(f"loop thread: {', '.join(applied)}")
 
     def wait_for_graph(self, executor: Any, peers_ready: Callable[[], bool], settle: bool) -> None:
@@ -280,7 +279,6 @@ class PowertrainNode(Node):
         """Wait for the graph, publish t = 0, then let the command callback drive; advance on a
         lockstep timeout so a dead controller cannot hang the node. Returns on a stop request, or
         once the future ``until`` is done (the composed process: its controller's ``done``)."""
-        self.apply_realtime()
         log = self.get_logger()
         log.info(f"lockstep: waiting for a {topics.TORQUE_CMD} publisher, {self.start_subscribers} "
                  f"{topics.JOINT_STATES} subscriber(s), {min(self.start_subscribers, 1)} {topics.BATTERY} subscriber(s) "
@@ -344,7 +342,6 @@ class PowertrainNode(Node):
         """Deadline loop against the monotonic wall clock: one control period per
         1/(publish_rate_hz · real_time_factor) s; a period that starts a full period late is an overrun
         (the loop catches up, or resynchronises beyond MAX_LAG_PERIODS). ``until`` as in :meth:`run_lockstep`."""
-        self.apply_realtime()
         self.started = True
         self.publish_state()
         next_deadline = time.monotonic() + self._period_wall()
