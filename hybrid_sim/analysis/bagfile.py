@@ -55,8 +55,7 @@ class _Accumulator:
 
     def add_records(self, data: bytes, log: np.ndarray, pub: np.ndarray, lengths: np.ndarray,
                     starts: np.ndarray) -> None:
-        if log.size == 0:
-            return
+        """Add a block of one topic's messages (never empty: _read_file passes those it found)."""
         self.seen += log.size
         mv = memoryview(data)
         if self.period:

@@ -426,9 +426,8 @@ class ColumnAccumulator:
 
     def add_records(self, data: bytes, log: np.ndarray, pub: np.ndarray, lengths: np.ndarray,
                     starts: np.ndarray) -> None:
-        """Decode one chunk's messages of the topic (payload ``i``: ``lengths[i]`` bytes at ``starts[i]``)."""
-        if log.size == 0:
-            return
+        """Decode one chunk's messages of the topic (payload ``i``: ``lengths[i]`` bytes at ``starts[i]``;
+        never none: the reader passes the messages it found)."""
         view = RawTopic(channel=self.channel, log_time_ns=log, publish_time_ns=pub,
                         buffer=np.frombuffer(data, dtype=np.uint8), starts=starts, lengths=lengths)
         if self.cache is None:

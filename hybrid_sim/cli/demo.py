@@ -67,14 +67,13 @@ def find_param_file(vehicle: str) -> Path | None:
             return candidate
     try:
         from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-
-        try:
-            candidate = Path(get_package_share_directory("hybrid_sim")) / "config" / name
-        except PackageNotFoundError:
-            return None
-        return candidate if candidate.is_file() else None
     except ImportError:
         return None
+    try:
+        candidate = Path(get_package_share_directory("hybrid_sim")) / "config" / name
+    except PackageNotFoundError:
+        return None
+    return candidate if candidate.is_file() else None
 
 
 def _executable(name: str) -> str:
