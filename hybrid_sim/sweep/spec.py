@@ -151,16 +151,12 @@ def parse_spec(raw: Any, spec_dir: Path | None = None) -> SweepSpec:
     if not isinstance(bag, bool):
         raise SpecError(f"bag = {bag!r} must be true or false")
 
-    param_keys: list[str] = []
-    for combo in [base, *combos]:
-        param_keys.extend(k for k in combo if k not in RUN_INPUTS and k not in param_keys)
+    param_keys = dict.fromkeys(k for combo in [base, *combos] for k in combo if k not in RUN_INPUTS)
     input_keys = (*RUN_INPUTS, *param_keys)
     points: list[Point] = []
     seen: dict[str, int] = {}
     for combo in combos:
-        inputs = {k: v for k, v in DEFAULTS.items()}
-        inputs.update(base)
-        inputs.update(combo)
+        inputs = {**DEFAULTS, **base, **combo}
         pid = point_id(inputs)
         if pid in seen:
             described = ", ".join(f"{k}={v}" for k, v in inputs.items() if v is not None)
