@@ -38,11 +38,8 @@ def _expand(strings: dict[str, Any], columns: dict[str, np.ndarray]) -> list[tup
 
 
 def _fmt(v: Any) -> Any:
-    if isinstance(v, float):
-        return repr(v)
-    if isinstance(v, (bytes, bytearray)):
-        return v.hex()
-    return v
+    """A cell: floats as their repr (round-trip exact), the rest (int, bool, str) as csv writes them."""
+    return repr(v) if isinstance(v, float) else v
 
 
 def _topic_rows(raw: RawTopic) -> tuple[list[str], list[dict[str, Any]]]:
