@@ -128,22 +128,17 @@ class Controller:
         self.CX[ck.CX_REGIME] = REGIME_CODE[Regime.EV_LAUNCH]
         self.CO = ck.as_array([0.0] * ck.N_CO)
 
-    def trace_at(self, t_s: float) -> tuple[float, float, float]:
-        """What the driver reads of the trace at ``t_s``: the target speed at t, the reference speed
-        and its slope at t + lookahead (m/s, m/s, m/s²)."""
-        cyc = self.cycle
-        t_ref = t_s + self.settings.driver.lookahead_s
-        return cyc.speed_at(t_s), cyc.speed_at(t_ref), cyc.accel_at(t_ref)
-
     def command(self, obs: Observation):
-        """The command for the period starting at ``obs.t_s``, and what was decided."""
+        """The command for the period starting at ``obs.t_s``, and what was decided; the driver reads
+        the trace's target speed at t, the reference speed and its slope at t + lookahead."""
         t = obs.t_s
+        t_ref = t + self.settings.driver.lookahead_s
         o = self.alloc.observation_array(obs)
-        target, ref, ref_accel = self.trace_at(t)
-        al, co = self.alloc, self.CO
+        al, co, cyc = self.alloc, self.CO, self.cycle
         sk, sx, ek, ex, rk = self.step_arrays
         ck.control_step_from_python(self.step_code, self.limits.LK, sk, sx, ek, ex, rk, al.AK, al.AX, self.DK, self.DX,
-                                    self.VK, self.CK, self.CX, o, target, ref, ref_accel, al.AO, co)
+                                    self.VK, self.CK, self.CX, o, cyc.speed_at(t), cyc.speed_at(t_ref),
+                                    cyc.accel_at(t_ref), al.AO, co)
         regime = REGIMES[int(co[ck.CO_REGIME])]
         a = al.AO
         out = ControllerOutput(

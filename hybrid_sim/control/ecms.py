@@ -11,7 +11,7 @@ import numpy as np
 from hybrid_sim.control.energy import EnergyParams, RuleStrategy
 from hybrid_sim.control.limits import Limits
 from hybrid_sim.control import kernel as ck
-from hybrid_sim.control.tables import EngineTable, MachineTable
+from hybrid_sim.control.tables import MachineTable, engine_fuel_table
 from hybrid_sim.cycles import Cycle
 
 _N_SPEED = 14
@@ -33,7 +33,7 @@ class EcmsStrategy(RuleStrategy):
         preview, no plan, the assumed stop)."""
         super().__init__(p, limits, params, mass_eq_kg=mass_eq_kg, dt_s=dt_s, cycle=cycle)
         m = limits.p.limit_margin
-        engine_table = EngineTable(p.engine)
+        fuel_table = engine_fuel_table(p.engine)
         mg1_table = MachineTable(p.mg1, m)
         mg2_table = MachineTable(p.mg2, m)
         values = [0.0] * ck.N_EK
@@ -49,9 +49,9 @@ class EcmsStrategy(RuleStrategy):
         values[ck.E_PREVIEW_STEP] = PREVIEW_STEP_S
         values[ck.E_MASS_EQ] = mass_eq_kg
         values[ck.E_R_WHEEL] = p.vehicle.wheel_radius_m
-        values[ck.E_MARGIN_CAP] = float(np.max(engine_table.fuel.values))
+        values[ck.E_MARGIN_CAP] = float(np.max(fuel_table.values))
         ck.append_columns(values, ck.E_FRAC, np.linspace(1.0 / _N_TORQUE, 1.0, _N_TORQUE))
-        for slot, table in ((ck.E_FUEL, engine_table.fuel), (ck.E_MG1_POWER, mg1_table.power),
+        for slot, table in ((ck.E_FUEL, fuel_table), (ck.E_MG1_POWER, mg1_table.power),
                             (ck.E_MG2_POWER, mg2_table.power)):
             ck.append_columns(values, slot, [table.x0, table.dx, table.nx, table.y0, table.dy, table.ny],
                               np.asarray(table.values, dtype=float).ravel())

@@ -56,15 +56,12 @@ class MachineTable:
                 np.interp(omega, self.limit_speeds, self.limit_upper_nm))
 
 
-class EngineTable:
-    """Fuel power P_f(ω, T) of the engine over its running speeds and up to its full load."""
-
-    def __init__(self, engine, n_speed: int = 81, n_torque: int = 81) -> None:
-        w_lo = max(engine.min_running_speed_rad_s, engine.firing_speed_rad_s)
-        t_full = max(engine.max_torque_nm(float(x)) for x in np.linspace(w_lo, engine.max_speed_rad_s, 801))
-        w = np.linspace(w_lo, engine.max_speed_rad_s, n_speed)
-        t = np.linspace(0.0, float(t_full), n_torque)
-        self.fuel = GridTable(engine.fuel_power_w, w, t)
+def engine_fuel_table(engine, n_speed: int = 81, n_torque: int = 81) -> GridTable:
+    """Fuel power P_f(ω, T), W, of the engine over its running speeds and up to its full load."""
+    w_lo = max(engine.min_running_speed_rad_s, engine.firing_speed_rad_s)
+    t_full = max(engine.max_torque_nm(float(x)) for x in np.linspace(w_lo, engine.max_speed_rad_s, 801))
+    w = np.linspace(w_lo, engine.max_speed_rad_s, n_speed)
+    return GridTable(engine.fuel_power_w, w, np.linspace(0.0, float(t_full), n_torque))
 
 
 class BatteryTable:

@@ -204,7 +204,7 @@ CHUNK_PERIODS = 1000  # periods per call of run_periods (the progress callback r
 
 def trace_arrays(cycle, lookahead_s: float, period_ns: int) -> np.ndarray:
     """float[n, 3]: what the driver reads of the trace at each control instant k·period until the
-    cycle is done (Controller.trace_at, vectorised with the same arithmetic: numpy.interp)."""
+    cycle is done (Controller.command's, vectorised with the same arithmetic: numpy.interp)."""
     t_end = cycle.duration_s - 1e-9
     n = int(math.ceil(max(t_end, 0.0) / (period_ns * 1e-9))) + 2
     t = np.arange(n, dtype=np.int64) * period_ns * 1e-9
