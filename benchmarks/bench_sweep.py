@@ -53,8 +53,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     args = ap.parse_args(argv)
 
-    from hybrid_sim.sweep import parse_spec, read_table, run_sweep
+    import pyarrow.parquet as pq
+
+    from hybrid_sim.sweep import parse_spec, run_sweep
     from hybrid_sim.sweep.point import TIMING_KEYS
+    from hybrid_sim.sweep.table import PARQUET_NAME
 
     print("# bench_sweep: hybrid-sim sweep on the embedded Dask LocalCluster")
     print(f"# machine: {machine()}")
@@ -75,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         outcome = run_sweep(spec, out, workers=n, progress=False)
         wall = time.perf_counter() - t0
         walls[n] = wall
-        rows = read_table(out)
+        rows = pq.read_table(out / PARQUET_NAME).to_pylist()  # the table as its reader loads it
         tables[n] = [{k: v for k, v in r.items() if k not in TIMING_KEYS} for r in rows]
         busy = sum(r["wall_s"] for r in rows) / (n * wall)
         cores = sum(r["cpu_s"] for r in rows) / wall
