@@ -17,8 +17,9 @@
    ``--compare DIR`` adds the same commands with ``PYTHONPATH=DIR`` (another checkout), interleaved;
 3. ``hybrid-sim run --headless --out DIR`` (writes the bag) against the same run without ``--out``
    (wall, and the processes' CPU time, user + sys, which a loaded machine inflates less), one
-   ``--out`` run per ``--bag-compression`` asked for, with the bag's size; 3b. the same in-process,
-   with the bag thread's CPU; 3c. each zstd/lz4 level of mcap's C++ writer on a UDDS bag's chunks;
+   ``--out`` run per ``--bag-compression`` asked for, with the bag's size (``--bytecode`` as in 2);
+   3b. the same in-process, with the bag thread's CPU; 3c. each zstd/lz4 level of mcap's C++ writer
+   on a UDDS bag's chunks;
 4. the bag writer alone, in-process: the messages of the first 300 s of UDDS (recorded once from
    ``run_headless``) written into a new bag in one ``BagWriter.write_messages`` call (the arrays a
    ``BagSink`` given to ``run_headless`` gets: what ``--out`` does), through ``BagSink.write`` per
