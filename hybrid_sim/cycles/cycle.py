@@ -181,19 +181,6 @@ def _read_csv(text: str, name: str) -> Cycle:
     return Cycle(name, np.array(times, dtype=float), np.array(speeds, dtype=float))  # validated by Cycle
 
 
-def _read_cycle_file(path: Path, key: str) -> str:
-    """The text of a cycle file: a regular file of at most MAX_CYCLE_BYTES, UTF-8."""
-    shown = bounded_repr(key)
-    try:
-        data = read_limited_file(path, MAX_CYCLE_BYTES, "MAX_CYCLE_BYTES")
-    except FileLimitError as exc:
-        raise CycleError(f"cannot read cycle file {shown}: {exc}") from None
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError:
-        raise CycleError(f"cannot read cycle file {shown}: not UTF-8 text") from None
-
-
 def scenario(name: str) -> Cycle:
     """A synthetic scenario exercising regimes the cycles do not (the table: docs/control.md, "Cycles and
     scenarios"); speeds in m/s, times in s."""
@@ -225,4 +212,10 @@ def load_cycle(name_or_path: str | Path) -> Cycle:
     if not path.exists():
         known = ", ".join(CYCLE_NAMES + SCENARIO_NAMES)
         raise CycleError(f"no such cycle or file: {bounded_repr(key)} (shipped: {known})")
-    return _read_csv(_read_cycle_file(path, key), path.stem)
+    try:  # a regular file of at most MAX_CYCLE_BYTES, UTF-8
+        text = read_limited_file(path, MAX_CYCLE_BYTES, "MAX_CYCLE_BYTES").decode("utf-8")
+    except FileLimitError as exc:
+        raise CycleError(f"cannot read cycle file {bounded_repr(key)}: {exc}") from None
+    except UnicodeDecodeError:
+        raise CycleError(f"cannot read cycle file {bounded_repr(key)}: not UTF-8 text") from None
+    return _read_csv(text, path.stem)
