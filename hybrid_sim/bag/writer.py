@@ -43,15 +43,6 @@ def _dist_version(name: str) -> str:
         return "unknown"
 
 
-def library_string() -> str:
-    return f"hybrid_sim {_dist_version('hybrid_sim')}; mcap-python {_dist_version('mcap')}"
-
-
-def mcap_file_name(bag_dir: str | os.PathLike[str]) -> str:
-    """rosbag2's name of the first storage file: ``<folder name>_0.mcap``."""
-    return f"{Path(bag_dir).name}_0.mcap"
-
-
 def default_offered_qos(topic: str) -> list[QosProfile]:
     """The QoS the simulator's publishers offer on ``topic``, as ``ros2 bag record`` records it
     from the graph (history unknown, depth 0): reliable everywhere, transient-local for the
@@ -212,7 +203,7 @@ class BagWriter:
             self.bag_dir.mkdir(parents=True)
         except OSError as exc:
             raise BagWriteError(f"cannot create bag directory {self.bag_dir}: {exc.strerror or exc}") from None
-        self.mcap_path = self.bag_dir / mcap_file_name(self.bag_dir)
+        self.mcap_path = self.bag_dir / f"{self.bag_dir.name}_0.mcap"  # rosbag2's name of the first storage file
         self.chunk_duration_ns = int(round(float(chunk_duration_s) * 1e9))
         # a chunk open this long on the wall clock is closed (a live recording's crash-safety);
         # without the rule (a headless run's bag) the chunks, and so the bytes, depend on log time alone
@@ -231,7 +222,8 @@ class BagWriter:
         self._mcap = McapFile(self._sink, chunk_size=self._chunk_size, compression=compression)
 
         def start() -> None:
-            self._mcap.start(profile=PROFILE, library=library_string())
+            library = f"hybrid_sim {_dist_version('hybrid_sim')}; mcap-python {_dist_version('mcap')}"
+            self._mcap.start(profile=PROFILE, library=library)
             self._write_metadata_record()
 
         self._guard(start)

@@ -41,11 +41,10 @@ def _order(data: bytes) -> str:
 class _Reader:
     """Sequential reads, each primitive aligned to its size relative to the end of the header."""
 
-    __slots__ = ("data", "pos", "order", "u32")
+    __slots__ = ("data", "pos", "order")
 
     def __init__(self, data: bytes, order: str) -> None:
         self.data, self.pos, self.order = data, _HEADER, order
-        self.u32 = _struct(order + "I")
 
     def take(self, fmt: str, size: int, align: int) -> tuple:
         """The fixed-format fields ``fmt``."""
