@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_sim.bag.errors import BagReadError
-from hybrid_sim.bag.reader import RawChunk, ScanState, bag_files, iter_chunks
+from hybrid_sim.bag.reader import RawChunk, SalvageReport, bag_files, iter_chunks
 
 from .errors import AnalysisError, reraise_corrupt
 from .columns import ChannelInfo, ColumnAccumulator, RawTopic
@@ -136,7 +136,7 @@ def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, C
                 accs[info.topic] = _Accumulator(sample.get(info.topic))
         wanted[channel.id] = info.topic
 
-    state = ScanState(path)
+    state = SalvageReport()
     for record in iter_chunks(path, state, want, allow_truncated=allow_truncated):
         if isinstance(record, RawChunk):
             by_topic: dict[str, list[np.ndarray]] = {}

@@ -40,19 +40,6 @@ class BagMessage:
     message: Any = None  # decoded (mcap_ros2 object with attribute access) when decode=True
 
 
-@dataclass
-class ScanState:
-    """Outcome of walking a file's records (filled in while iterating)."""
-
-    path: Path
-    file_size: int = 0
-    good_offset: int = 0  # end of the last complete, valid record
-    complete: bool = False  # the footer and closing magic were read
-    problem: str | None = None  # why the walk stopped early
-    chunks: int = 0
-    header: Header | None = None
-
-
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 _OP_MESSAGE, _OP_MESSAGE_INDEX = 0x05, 0x07
 _MESSAGE_HEADER = 2 + 4 + 8 + 8  # channel id, sequence, log time, publish time
@@ -266,7 +253,8 @@ class DroppedRegion:
 
 @dataclass
 class SalvageReport:
-    """What :func:`salvage_records` found (filled in while iterating)."""
+    """What a walk of a file's records found (:func:`salvage_records`, :func:`iter_chunks`): filled in
+    while iterating, ``complete`` and ``problem`` when the walk ends."""
 
     file_size: int = 0
     header: Header | None = None
@@ -278,18 +266,8 @@ class SalvageReport:
     chunks: int = 0  # chunks salvaged
     good_offset: int = 0  # end of the last record read before the first damage
     dropped: list[DroppedRegion] = field(default_factory=list)
-
-    @property
-    def complete(self) -> bool:
-        """Nothing dropped, the data section closed (DataEnd) and a readable footer."""
-        return self.footer_ok and self.data_end_seen and not self.dropped
-
-    @property
-    def problem(self) -> str | None:
-        """Why the file is not complete (the first dropped region), None when it is."""
-        if self.dropped:
-            return self.dropped[0].reason
-        return None if self.complete else "no footer or summary"
+    complete: bool = False  # nothing dropped, the data section closed (DataEnd) and a readable footer
+    problem: str | None = None  # why not complete: the first dropped region's reason, or the walk's error
 
 
 class _Bad(Exception):
@@ -434,6 +412,20 @@ def salvage_records(mm: Any, report: SalvageReport, *, stop_at_damage: bool = Fa
     except _Bad as exc:
         raise BagReadError(f"no MCAP header could be read ({exc})") from None
     yield report.header
+    try:
+        yield from _records_after_header(mm, report, pos, stop_at_damage, validate_crc, raw_chunks)
+    finally:
+        report.complete = report.footer_ok and report.data_end_seen and not report.dropped
+        if report.dropped:
+            report.problem = report.dropped[0].reason
+        elif not report.complete:
+            report.problem = "no footer or summary"
+
+
+def _records_after_header(mm: Any, report: SalvageReport, pos: int, stop_at_damage: bool, validate_crc: bool,
+                          raw_chunks: bool) -> Iterator[Any]:
+    size = len(mm)
+    view = memoryview(mm)
     limit, index = _read_summary(mm, size, report)
     while pos < limit:
         report.good_offset = pos
@@ -517,17 +509,12 @@ def close_mapped(mm: Any) -> None:
             pass
 
 
-def _scan(mm: Any, state: ScanState, *, validate_crc: bool = True, raw_chunks: bool = False) -> Iterator[Any]:
-    """:func:`salvage_records` up to the first damage; what it found goes into ``state``."""
-    report = SalvageReport(file_size=len(mm))
+def _scan(mm: Any, state: SalvageReport, *, validate_crc: bool = True, raw_chunks: bool = False) -> Iterator[Any]:
+    """:func:`salvage_records` up to the first damage, into ``state``."""
     try:
-        yield from salvage_records(mm, report, stop_at_damage=True, validate_crc=validate_crc, raw_chunks=raw_chunks)
-        state.problem = report.problem
+        yield from salvage_records(mm, state, stop_at_damage=True, validate_crc=validate_crc, raw_chunks=raw_chunks)
     except BagReadError as exc:  # no magic or header
         state.problem = str(exc)
-    finally:
-        state.file_size, state.header, state.chunks = report.file_size, report.header, report.chunks
-        state.complete, state.good_offset = report.complete, report.good_offset
 
 
 def _gather_u64(buf: np.ndarray, offsets: np.ndarray) -> np.ndarray:
@@ -621,7 +608,7 @@ def _open_checked(path: Path) -> IO[bytes]:
 
 def iter_chunks(
     path: Path,
-    state: ScanState,
+    state: SalvageReport,
     topics: set[str] | None = None,
     *,
     allow_truncated: bool = False,
@@ -682,7 +669,7 @@ def iter_chunks(
             yield RawChunk(index.chunk_start_offset, data, _indexed_offsets(handle, index, wanted, data))
 
 
-def _walk(mcap_path: Path, state: ScanState) -> Iterator[Any]:
+def _walk(mcap_path: Path, state: SalvageReport) -> Iterator[Any]:
     """:func:`_scan` of the file at ``mcap_path`` (one-line :class:`BagReadError` if it cannot be opened)."""
     try:
         mm = open_mapped(mcap_path)
@@ -721,7 +708,7 @@ def _file_messages(mcap_path: Path, wanted: set[str] | None, factory: Any, allow
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     decoders: dict[int, Any] = {}
-    state = ScanState(mcap_path)
+    state = SalvageReport()
     for record in _walk(mcap_path, state):
         if isinstance(record, Schema):
             schemas[record.id] = record
@@ -783,7 +770,7 @@ class BagInfo:
 def read_bag_info(path: str | os.PathLike[str]) -> BagInfo:
     """Walk the whole file and summarise it (works on truncated files too)."""
     mcap_path = resolve_mcap_path(path)
-    state = ScanState(mcap_path)
+    state = SalvageReport()
     topics: dict[str, str] = {}
     counts: dict[str, int] = {}
     schemas: dict[int, Schema] = {}
