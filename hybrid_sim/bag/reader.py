@@ -746,16 +746,13 @@ def _file_messages(mcap_path: Path, wanted: set[str] | None, factory: Any, allow
         )
 
 
-@dataclass
-class BagInfo:
+@dataclass(kw_only=True)
+class BagInfo(SalvageReport):
+    """:func:`read_bag_info`'s summary of one MCAP file: what the walk found, and its topics."""
+
     mcap_path: Path
-    complete: bool
-    problem: str | None
-    file_size: int
-    good_offset: int
-    chunks: int
-    profile: str
-    library: str
+    profile: str = ""
+    library: str = ""
     topics: dict[str, str] = field(default_factory=dict)  # topic -> type
     message_counts: dict[str, int] = field(default_factory=dict)
     start_ns: int | None = None
@@ -770,41 +767,25 @@ class BagInfo:
 def read_bag_info(path: str | os.PathLike[str]) -> BagInfo:
     """Walk the whole file and summarise it (works on truncated files too)."""
     mcap_path = resolve_mcap_path(path)
-    state = SalvageReport()
-    topics: dict[str, str] = {}
-    counts: dict[str, int] = {}
+    info = BagInfo(mcap_path=mcap_path)
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
-    start = end = None
-    for record in _walk(mcap_path, state):
+    for record in _walk(mcap_path, info):
         if isinstance(record, Schema):
             schemas[record.id] = record
         elif isinstance(record, Channel):
             channels[record.id] = record
             schema = schemas.get(record.schema_id)
-            topics[record.topic] = schema.name if schema else ""
-            counts.setdefault(record.topic, 0)
+            info.topics[record.topic] = schema.name if schema else ""
+            info.message_counts.setdefault(record.topic, 0)
         elif isinstance(record, Message):
             channel = channels.get(record.channel_id)
             if channel is not None:
-                counts[channel.topic] = counts.get(channel.topic, 0) + 1
-            start = record.log_time if start is None else min(start, record.log_time)
-            end = record.log_time if end is None else max(end, record.log_time)
-    folder = mcap_path.parent
-    meta_yaml = read_metadata_yaml(folder) if (folder / METADATA_FILE).is_file() else None
-    header = state.header
-    return BagInfo(
-        mcap_path=mcap_path,
-        complete=state.complete,
-        problem=state.problem,
-        file_size=state.file_size,
-        good_offset=state.good_offset,
-        chunks=state.chunks,
-        profile=header.profile if header else "",
-        library=header.library if header else "",
-        topics=topics,
-        message_counts=counts,
-        start_ns=start,
-        end_ns=end,
-        metadata_yaml=meta_yaml,
-    )
+                info.message_counts[channel.topic] = info.message_counts.get(channel.topic, 0) + 1
+            info.start_ns = record.log_time if info.start_ns is None else min(info.start_ns, record.log_time)
+            info.end_ns = record.log_time if info.end_ns is None else max(info.end_ns, record.log_time)
+    if info.header is not None:
+        info.profile, info.library = info.header.profile, info.header.library
+    if (mcap_path.parent / METADATA_FILE).is_file():
+        info.metadata_yaml = read_metadata_yaml(mcap_path.parent)
+    return info
