@@ -6,7 +6,7 @@ Pure Python, no rclpy.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 COMPLETE_KEY = "hybrid_sim.complete"
@@ -21,17 +21,14 @@ class _Segment:
     recorded: int = 1
 
 
-@dataclass
-class _Topic:
-    segments: list[_Segment] = field(default_factory=list)
-
-    def missing(self) -> int:
-        total = 0
-        for k, seg in enumerate(self.segments):
-            total += seg.last - seg.first + 1 - seg.recorded
-            if k == 0:
-                total += seg.first - 1  # published before the first one recorded
-        return max(total, 0)
+def _missing(segments: list[_Segment]) -> int:
+    """Messages published but not recorded in a topic's segments of sequence numbers."""
+    total = 0
+    for k, seg in enumerate(segments):
+        total += seg.last - seg.first + 1 - seg.recorded
+        if k == 0:
+            total += seg.first - 1  # published before the first one recorded
+    return max(total, 0)
 
 
 class LossLedger:
@@ -40,17 +37,16 @@ class LossLedger:
     numbers and is reported as not verifiable (:meth:`shared`)."""
 
     def __init__(self) -> None:
-        self._topics: dict[str, _Topic] = {}
+        self._topics: dict[str, list[_Segment]] = {}  # topic -> its segments
         self._shared: set[str] = set()
 
     def recorded(self, topic: str, sequence: int | None) -> None:
         """One message of ``topic`` with publication sequence number ``sequence`` was recorded."""
-        entry = self._topics.get(topic)
-        if entry is None:
-            entry = self._topics[topic] = _Topic()
+        segs = self._topics.get(topic)
+        if segs is None:
+            segs = self._topics[topic] = []
         if sequence is None or sequence <= 0:  # the middleware gave no sequence number
             return
-        segs = entry.segments
         if segs and sequence > segs[-1].last:
             segs[-1].last = sequence
             segs[-1].recorded += 1
@@ -64,10 +60,10 @@ class LossLedger:
     def missing(self) -> dict[str, int]:
         """Topic -> messages published but not recorded (only topics with a loss)."""
         out = {}
-        for topic, entry in self._topics.items():
+        for topic, segments in self._topics.items():
             if topic in self._shared:
                 continue
-            n = entry.missing()
+            n = _missing(segments)
             if n:
                 out[topic] = n
         return out

@@ -262,7 +262,7 @@ def _qos_from_yaml_value(value: Any) -> list[QosProfile]:
     return [_qos_profile(n) for n in _list(value, "offered_qos_profiles")]
 
 
-def write_metadata_yaml(bag_dir: str | os.PathLike[str], metadata: BagMetadata) -> Path:
+def write_metadata_yaml(bag_dir: str | os.PathLike[str], metadata: BagMetadata) -> None:
     """Write ``<bag_dir>/metadata.yaml`` atomically (temporary file, fsync, rename; the temporary
     file is removed when any step fails)."""
     path = Path(bag_dir) / METADATA_FILE
@@ -276,7 +276,6 @@ def write_metadata_yaml(bag_dir: str | os.PathLike[str], metadata: BagMetadata) 
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    return path
 
 
 def read_metadata_yaml(bag_dir: str | os.PathLike[str]) -> BagMetadata:

@@ -57,20 +57,16 @@ def parse_msg_dependencies(text: str, package_context: str) -> list[str]:
     return sorted(deps)  # std::set<std::string> order: byte-wise, like Python's str order
 
 
-def share_prefixes() -> list[Path]:
-    """Install prefixes to search for ``share/<pkg>``: ``$AMENT_PREFIX_PATH`` then ``sys.prefix``."""
-    prefixes = [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
-    for extra in (sys.prefix, sys.base_prefix):
-        if Path(extra) not in prefixes:
-            prefixes.append(Path(extra))
-    return prefixes
-
-
 def find_msg_file(type_name: str, prefixes: Iterable[Path] | None = None) -> Path:
-    """The installed ``share/<pkg>/<ns>/<Type>.msg`` of a type (first prefix that has it)."""
+    """The installed ``share/<pkg>/<ns>/<Type>.msg`` of a type, from the first of ``prefixes`` that has it."""
     pkg, namespace, name = split_type_name(type_name)
+    if prefixes is None:  # $AMENT_PREFIX_PATH's entries, then sys.prefix and sys.base_prefix
+        prefixes = [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+        for extra in (sys.prefix, sys.base_prefix):
+            if Path(extra) not in prefixes:
+                prefixes.append(Path(extra))
     searched = []
-    for prefix in share_prefixes() if prefixes is None else prefixes:
+    for prefix in prefixes:
         candidate = Path(prefix) / "share" / pkg / namespace / f"{name}.msg"
         if candidate.is_file():
             return candidate

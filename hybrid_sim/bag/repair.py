@@ -302,7 +302,6 @@ def repair_bag(
             except OSError:
                 pass
         close_mapped(mm)
-    dropped = list(report.dropped)
     return RepairResult(
         mcap_path=mcap_path,
         was_complete=was_complete,
@@ -312,7 +311,7 @@ def repair_bag(
         chunks_read=report.chunks,
         backup_path=backup,
         metadata=state.meta,
-        dropped=dropped,
+        dropped=list(report.dropped),
         orphan_messages=state.orphans,
         metadata_backup_path=meta_backup,
         summary_message_count=report.summary_message_count,
