@@ -68,8 +68,8 @@ class QosProfile:
         values: dict[str, Any] = {}
         for f in fields(cls):
             if f.name.endswith("_ns"):
-                duration = node.get(f.name[:-3]) or {"sec": 9223372036, "nsec": 854775807}
-                values[f.name] = int(duration["sec"]) * 10**9 + int(duration["nsec"])
+                duration = node.get(f.name[:-3])  # absent: the field's default, INFINITE_NS
+                values[f.name] = int(duration["sec"]) * 10**9 + int(duration["nsec"]) if duration else f.default
             elif f.name in _RMW_ENUMS:
                 value = node.get(f.name, f.default)
                 if isinstance(value, int) or (isinstance(value, str) and value.isdigit()):
