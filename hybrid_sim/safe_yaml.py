@@ -68,15 +68,58 @@ for _tag, _pattern, _first in _NUMBER_RESOLVERS:
     _Loader.add_implicit_resolver(_tag, _pattern, _first)
 
 
+_LINE_BREAKS = "\n\x85\u2028\u2029"
+_BREAK_RUNS = re.compile(f"([{_LINE_BREAKS}]+)")
+_ANALYSES: dict[tuple[str, bool], Any] = {}
+_ANALYSES_MAX_CHARS = 1 << 20
+"""The scalar analyses :class:`_Dumper` keeps (PyYAML's ``ScalarAnalysis`` by text), at most this many characters of text."""
+_analysed_chars = 0
+
+
 class _Dumper(yaml.SafeDumper):
     """Safe dumper that indents a sequence under its key (yaml-cpp's layout), writes no anchors and
-    quotes every string that YAML 1.1 or :class:`_Loader` would read as another type (``yes``, ``1e5``)."""
+    quotes every string that YAML 1.1 or :class:`_Loader` would read as another type (``yes``, ``1e5``).
+    A scalar's analysis is kept for the next dump of the same text, and a literal block is written line
+    by line (PyYAML's emitter does both character by character): the same text, at a cost that does not
+    grow with each dump of a long literal (a bag's ``custom_data``, dumped three times per bag)."""
 
     def ignore_aliases(self, data: Any) -> bool:
         return True
 
     def increase_indent(self, flow: bool = False, indentless: bool = False) -> None:
         super().increase_indent(flow, False)
+
+    def analyze_scalar(self, scalar: str) -> Any:
+        """PyYAML's analysis of ``scalar``, kept by text (it depends on the text and ``allow_unicode`` only)."""
+        global _analysed_chars
+        key = (scalar, bool(self.allow_unicode))
+        analysis = _ANALYSES.get(key)
+        if analysis is None:
+            analysis = super().analyze_scalar(scalar)
+            if _analysed_chars + len(scalar) > _ANALYSES_MAX_CHARS:
+                _ANALYSES.clear()
+                _analysed_chars = 0
+            _ANALYSES[key] = analysis
+            _analysed_chars += len(scalar)
+        return analysis
+
+    def write_literal(self, text: str) -> None:
+        """PyYAML's ``Emitter.write_literal``, a run of line breaks or of other characters at a time."""
+        hints = self.determine_block_hints(text)
+        self.write_indicator("|" + hints, True)
+        if hints[-1:] == "+":
+            self.open_ended = True
+        self.write_line_break()
+        parts = _BREAK_RUNS.split(text)  # lines and runs of breaks, alternating; the first and last are lines
+        for i, part in enumerate(parts):
+            if i % 2:
+                for br in part:
+                    self.write_line_break(None if br == "\n" else br)
+            elif part:
+                self.write_indent()
+                self.stream.write(part.encode(self.encoding) if self.encoding else part)
+                if i == len(parts) - 1:
+                    self.write_line_break()
 
     def represent_str(self, data: str) -> yaml.ScalarNode:
         """A multi-line string as a literal block (``|``) when it can be one, else quoted."""
@@ -179,11 +222,15 @@ def read_limited_file(path: Path, max_bytes: int, limit_name: str) -> bytes:
     return data
 
 
-def load_yaml_file(path: str | os.PathLike[str]) -> Any:
-    """:func:`load_yaml` of a regular file, reading at most ``MAX_YAML_BYTES + 1`` bytes of it."""
+def read_yaml_file(path: str | os.PathLike[str]) -> bytes:
+    """The bytes of the regular file ``path``, at most :data:`MAX_YAML_BYTES` (:class:`YamlError` otherwise)."""
     p = Path(path)
     try:
-        data = read_limited_file(p, MAX_YAML_BYTES, "MAX_YAML_BYTES")
+        return read_limited_file(p, MAX_YAML_BYTES, "MAX_YAML_BYTES")
     except FileLimitError as exc:
         raise YamlError(f"{p}: {exc}") from None
-    return load_yaml(data, str(p))
+
+
+def load_yaml_file(path: str | os.PathLike[str]) -> Any:
+    """:func:`load_yaml` of a regular file, reading at most ``MAX_YAML_BYTES + 1`` bytes of it."""
+    return load_yaml(read_yaml_file(path), str(Path(path)))

@@ -4,6 +4,7 @@ and layout are in docs/bags.md ("Layout"). Pure Python.
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
@@ -82,6 +83,12 @@ class QosProfile:
 
 def serialize_qos_profiles(profiles: Iterable[QosProfile]) -> str:
     """The ``offered_qos_profiles`` channel metadata string (rosbag2 ``serialize_rclcpp_qos_vector``)."""
+    return _serialized_qos_profiles(tuple(profiles))
+
+
+@functools.lru_cache(maxsize=64)
+def _serialized_qos_profiles(profiles: tuple[QosProfile, ...]) -> str:
+    """:func:`serialize_qos_profiles`, kept per set of (frozen) profiles: a bag's topics mostly share one."""
     return dump_yaml([p.to_node() for p in profiles])
 
 

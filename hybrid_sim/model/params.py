@@ -15,7 +15,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from hybrid_sim.safe_yaml import YamlError, bounded_repr, load_yaml_file
+from hybrid_sim.safe_yaml import YamlError, bounded_repr, load_yaml, read_yaml_file
 
 from .components import Battery, ElectricMachine, Engine, GearSet, Vehicle
 from .errors import ParameterError
@@ -188,12 +188,41 @@ def load_params(name_or_path: str | Path = DEFAULT_VEHICLE, overrides: Mapping[s
                 "nor an existing YAML file"
             )
     try:
-        raw = load_yaml_file(path)
+        data = read_yaml_file(path)
+        raw = load_yaml(data, str(path))
     except YamlError as exc:
         raise ParameterError(str(exc)) from None
     if overrides:
-        raw = apply_overrides(raw, overrides)
-    return params_from_mapping(raw, source_path=str(path))
+        return params_from_mapping(apply_overrides(raw, overrides), source_path=str(path))
+    params = params_from_mapping(raw, source_path=str(path))
+    if len(_LOADED) >= _LOADED_MAX:
+        _LOADED.clear()
+    _LOADED[str(path)] = (data, params)
+    return params
+
+
+_LOADED: dict[str, tuple[bytes, Params]] = {}
+"""The file's bytes and the parameter set of the latest :func:`load_params` without overrides, by path."""
+_LOADED_MAX = 16
+
+
+def source_text(params: Params) -> str | None:
+    """The text of the YAML file ``params`` came from (``source_path``, newlines as ``\\n``) if that file
+    as it is now gives exactly ``params``; else None (e.g. a set changed after loading, by overrides).
+    The file is read again; it is parsed again only if its bytes are not those :func:`load_params` parsed."""
+    try:
+        data = read_yaml_file(params.source_path)
+        loaded = _LOADED.get(params.source_path)
+        if loaded is not None and loaded[0] == data:
+            reloaded = loaded[1]
+        else:
+            with parameter_warnings_ignored():  # told once already, when it was loaded
+                reloaded = params_from_mapping(load_yaml(data, params.source_path), source_path=params.source_path)
+        if reloaded != params:
+            return None
+        return data.decode("utf-8").replace("\r\n", "\n").replace("\r", "\n")
+    except (YamlError, ValueError):
+        return None
 
 
 def apply_overrides(raw: Any, overrides: Mapping[str, Any]) -> dict[str, Any]:

@@ -53,17 +53,12 @@ def bag_record(params: Any, settings: ControllerSettings | None = None) -> dict[
 
     import yaml
 
-    from hybrid_sim.model.params import parameter_warnings_ignored, params_from_mapping
-    from hybrid_sim.safe_yaml import YamlError, load_yaml_file
+    from hybrid_sim.model.params import source_text
 
     record = {VEHICLE_KEY: str(params.name)}
-    try:
-        with parameter_warnings_ignored():  # told once already, when it was loaded
-            reloaded = params_from_mapping(load_yaml_file(params.source_path), source_path=params.source_path)
-        if reloaded == params:
-            record[VEHICLE_YAML_KEY] = Path(params.source_path).read_text(encoding="utf-8")
-    except (OSError, YamlError, ValueError):
-        pass
+    text = source_text(params)
+    if text is not None:
+        record[VEHICLE_YAML_KEY] = text
     record[CONTROLLER_KEY] = yaml.safe_dump(dataclasses.asdict(settings or ControllerSettings()), sort_keys=False)
     return record
 
