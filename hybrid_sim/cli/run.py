@@ -138,7 +138,8 @@ def main(args: argparse.Namespace) -> int:
         from hybrid_sim.sim.headless import HEADLESS_COMPRESSION, BagSink
 
         try:
-            writer = BagSink(Path(args.out), params, compression=args.bag_compression or HEADLESS_COMPRESSION)
+            writer = BagSink(Path(args.out), params, settings,
+                             compression=args.bag_compression or HEADLESS_COMPRESSION)
         except BagError as exc:
             return _fail(str(exc))
     try:

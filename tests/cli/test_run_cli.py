@@ -62,6 +62,20 @@ def test_headless_out_writes_a_bag(tmp_path: Path, option: tuple[str, ...], chun
     assert 1 <= counts["/controller/regime"] < 10  # published on change only
 
 
+def test_headless_out_records_the_run_strategy(tmp_path: Path):
+    """`run --strategy ecms --out` records the settings it ran with, not the default rule strategy."""
+    import yaml
+
+    from hybrid_sim.bag.metadata import read_metadata_yaml
+    from hybrid_sim.sim.headless import CONTROLLER_KEY
+
+    bag = tmp_path / "ecms"
+    r = run("--headless", "--quiet", "--strategy", "ecms", "--cycle", "udds", "--window", "0", "5", "--out", str(bag))
+    assert r.returncode == 0, r.stderr
+    controller = yaml.safe_load(read_metadata_yaml(bag).custom_data[CONTROLLER_KEY])
+    assert controller["energy"]["strategy"] == "ecms"
+
+
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
