@@ -4,13 +4,10 @@ window; the external-controller bag is in tests/nodes)."""
 from __future__ import annotations
 
 import json
-import warnings
 
 import pytest
 
 from hybrid_sim.cli import main
-
-warnings.simplefilter("ignore")
 
 
 @pytest.fixture(scope="module")

@@ -14,8 +14,7 @@ import sys
 from hybrid_sim.control import kernel
 
 SCRIPT = r'''
-import json, sys, warnings
-warnings.filterwarnings("ignore")
+import json, sys
 from hybrid_sim.control import kernel
 from hybrid_sim.cycles import load_cycle
 from hybrid_sim.sim.headless import run_headless

@@ -9,7 +9,6 @@ CODE = """
 import sys
 for name in ("rclpy", "sensor_msgs", "std_msgs", "geometry_msgs"):
     sys.modules[name] = None  # any import of them raises ImportError
-import warnings; warnings.simplefilter("ignore")
 from hybrid_sim.control import Controller, Regime
 from hybrid_sim.cycles import load_cycle
 from hybrid_sim.sim.headless import run_headless

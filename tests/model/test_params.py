@@ -55,9 +55,7 @@ def test_parameter_warnings_ignored_silences_only_parameter_warnings_and_only_in
 
 
 def test_fuel_economy_masses_are_the_epa_test_weights_and_aux_the_dyno_load():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        g2, g4 = load_params("prius_gen2"), load_params("prius_gen4")
+    g2, g4 = load_params("prius_gen2"), load_params("prius_gen4")
     assert g2.vehicle.mass_kg == 1474.2 and g4.vehicle.mass_kg == 1530.9  # ETW 3250 / 3375 lb
     assert g2.battery.aux_load_w == g4.battery.aux_load_w == 350.0
     assert g4.vehicle.wheel_radius_m == 0.3175 and g4.gear.mg2_ratio == 3.118
@@ -81,9 +79,7 @@ EPA_COASTDOWN = {"prius_gen2": (88.595, 1.3842, 0.36426), "prius_gen4": (81.278,
 def test_coasting_load_at_the_test_weight_is_the_epa_target_coast_down(name):
     """Rolling resistance, aero drag and the transaxle's spin drag (what resists a car coasting in
     neutral, machines without torque) add up to EPA's target coast-down at every speed."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        p = load_params(name)
+    p = load_params(name)
     v, g = p.vehicle, p.gear
     a, b, c = EPA_COASTDOWN[name]
     for speed_mps in (2.0, 10.0, 20.0, 30.0, 45.0):
@@ -94,9 +90,7 @@ def test_coasting_load_at_the_test_weight_is_the_epa_target_coast_down(name):
 
 
 def test_engine_maps_hold_their_sources_at_the_grid_nodes():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        e2, e4 = load_params("prius_gen2").engine, load_params("prius_gen4").engine
+    e2, e4 = load_params("prius_gen2").engine, load_params("prius_gen4").engine
     # ADVISOR FC_PRIUS_JPN: 1.8322 g/s at 3000 rpm, 68.9 lb-ft: its "Min bsfc = 224"
     w, t = 3000 * math.pi / 30, 68.9 * 1.356
     assert e2.fuel_rate_g_per_s(w, t) == pytest.approx(1.8322, rel=1e-4)
@@ -116,18 +110,14 @@ ORNL_MG2_POINTS = [(303, 109.5, 0.725), (703, 251.0, 0.751), (1104, 89.5, 0.887)
 
 
 def test_gen2_mg2_map_holds_ornls_measured_efficiency():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        mg2 = load_params("prius_gen2").mg2
+    mg2 = load_params("prius_gen2").mg2
     for rpm, torque_nm, measured in ORNL_MG2_POINTS:
         w = rpm * math.pi / 30
         assert w * torque_nm / mg2.electric_power_w(w, torque_nm) == pytest.approx(measured, abs=0.02), (rpm, torque_nm)
 
 
 def test_map_functions_take_arrays_and_agree_with_the_scalar_calls():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        p = load_params("prius_gen4")
+    p = load_params("prius_gen4")
     w = np.array([[150.0, 300.0], [420.0, 500.0]])
     t = np.array([[20.0, 60.0], [100.0, 130.0]])
     fuel = p.engine.fuel_rate_g_per_s(w, t)
