@@ -6,7 +6,7 @@ message path (one ``struct.pack`` per record; many at once as numpy arrays and a
 from __future__ import annotations
 
 import struct
-import zlib
+from isal.isal_zlib import crc32  # zlib.crc32 (the same values), ~5x faster on a bag (benchmarks/README.md)
 from collections import defaultdict
 from collections.abc import Callable
 from itertools import chain
@@ -368,8 +368,8 @@ class McapFile:
         for offset in offsets:
             offset.write(summary)
         summary_data = summary.end()
-        summary_crc = zlib.crc32(summary_data)
-        summary_crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 8 + 8 + 4, summary_start, summary_offset_start),
+        summary_crc = crc32(summary_data)
+        summary_crc = crc32(struct.pack("<BQQQ", Opcode.FOOTER, 8 + 8 + 4, summary_start, summary_offset_start),
                                  summary_crc)
         stream.write(summary_data)
         stream.write(_record_bytes(Footer(summary_start=summary_start, summary_offset_start=summary_offset_start,
@@ -390,7 +390,7 @@ class McapFile:
         chunk_start = self._stream.tell()
         compression = self._compression_bytes
         size = len(data)
-        record = (_CHUNK_HEAD.pack(Opcode.CHUNK, 40 + len(compression) + len(compressed), lo, hi, size, zlib.crc32(data))
+        record = (_CHUNK_HEAD.pack(Opcode.CHUNK, 40 + len(compression) + len(compressed), lo, hi, size, crc32(data))
                   + _U32(len(compression)) + compression + _U64(len(compressed)) + compressed)
         self._stream.write(record)  # the chunk first: a full disk at its indexes still keeps it
         offset = self._stream.tell()

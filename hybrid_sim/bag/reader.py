@@ -12,7 +12,7 @@ from __future__ import annotations
 import mmap
 import os
 import struct
-import zlib
+from isal.isal_zlib import crc32  # zlib.crc32 (the same values), ~5x faster on a bag (benchmarks/README.md)
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from io import BytesIO
@@ -191,7 +191,7 @@ def decompress_chunk(chunk: Chunk, file_size: int, *, validate_crc: bool = True)
         more = "more than" if len(data) > claimed else "only"
         raise ChunkLimitError(f"chunk decompresses to {more} {len(data)} bytes, not the {claimed} it claims")
     if validate_crc and chunk.uncompressed_crc != 0:
-        crc = zlib.crc32(data)
+        crc = crc32(data)
         if crc != chunk.uncompressed_crc:
             raise BagReadError(f"chunk CRC mismatch (stored {chunk.uncompressed_crc:#010x}, computed {crc:#010x})")
     return data

@@ -214,6 +214,11 @@ _DIAGNOSTIC_FLOATS = ("engine_nm", "mg1_nm", "mg2_nm", "brake_nm", *_LIMIT_REACT
 _DIAGNOSTIC_FLAGS = (*_LIMIT_FLAGS, *(f"{m}_overspeed" for m in _OVERSPEED_MEMBERS))
 
 
+def _floats(values: Any) -> list[float]:
+    """``values`` (an array or a sequence of numbers) as Python floats: ``float`` of each, at numpy's speed."""
+    return np.asarray(values, dtype=float).tolist()
+
+
 def diagnostic_columns(fields: Mapping[str, Any], clamped: Sequence[tuple[str, ...]], loops: Sequence[Mapping[str, Any]]
                        ) -> list[tuple[list[int], str, list[str], list[tuple[str, list[str]]]]]:
     """:func:`diagnostic_statuses` of ``n`` messages at once, each status as ``(levels, name,
@@ -224,13 +229,13 @@ def diagnostic_columns(fields: Mapping[str, Any], clamped: Sequence[tuple[str, .
     keys = list(loops[0]) if n else []
     if any(list(loop) != keys for loop in loops):
         raise ValueError("the loop counters of the messages have different keys")
-    ledger = [(str(k), list(map(repr, map(float, v)))) for k, v in fields["ledger"].items()]
+    ledger = [(str(k), list(map(repr, _floats(v)))) for k, v in fields["ledger"].items()]
     loop_levels = [DIAG_WARN if (int(loop.get("overruns", 0) or 0) > 0 or bool(loop.get("safe_state", False))) else DIAG_OK
                    for loop in loops]
     loop_messages = ["safe state (command timeout)" if loop.get("safe_state") else ("overruns" if level else "ok")
                      for loop, level in zip(loops, loop_levels)]
-    floats = {k: list(map(float, fields[k])) for k in _DIAGNOSTIC_FLOATS}
-    flags = {k: list(map(bool, fields[k])) for k in _DIAGNOSTIC_FLAGS}
+    floats = {k: _floats(fields[k]) for k in _DIAGNOSTIC_FLOATS}
+    flags = {k: np.asarray(fields[k], dtype=bool).tolist() for k in _DIAGNOSTIC_FLAGS}
     limits = [("clamped", [",".join(names) for names in clamped])]
     limits.extend((k, list(map(repr, floats[k]))) for k in ("engine_nm", "mg1_nm", "mg2_nm", "brake_nm"))
     limits.extend((k, [value_text(flag) for flag in flags[k]]) for k in _LIMIT_FLAGS)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from itertools import repeat
 from typing import Mapping
 
 import numpy as np
@@ -37,7 +38,8 @@ def _square(x):
     ``x * x`` (numpy's square) differs from it in the last bit for ~0.1 % of speeds."""
     if type(x) is float or np.ndim(x) == 0:  # np.ndim costs ~1 µs: floats first
         return x**2
-    return np.array([v**2 for v in np.asarray(x, dtype=float).tolist()])
+    values = np.asarray(x, dtype=float).tolist()
+    return np.fromiter(map(math.pow, values, repeat(2.0)), dtype=float, count=len(values))  # pow, as x**2 calls it
 
 
 @dataclass(frozen=True)
