@@ -1,6 +1,7 @@
 """The reference pages point at what exists: every relative Markdown link of README.md, RELIABILITY.md
 and docs/*.md, and every repository path they (and the vehicle files) cite (``hybrid_sim/...``, ``tests/...``, ...), names a
-file or folder of the checkout."""
+file or folder of the checkout; and README.md, RELIABILITY.md and docs/*.md are reference pages: no
+dates, machine loads, clock times or commit ids (those go to benchmarks/README.md and CHANGELOG.md)."""
 
 from __future__ import annotations
 
@@ -31,3 +32,26 @@ def test_links_and_cited_paths_exist(page: Path) -> None:
         if not (REPO / path).exists():
             missing.append(f"path {path}")
     assert not missing, f"{page.relative_to(REPO)}: {', '.join(sorted(missing))}"
+
+
+REFERENCE_PAGES = [REPO / "README.md", REPO / "RELIABILITY.md", *sorted((REPO / "docs").glob("*.md"))]
+JOURNAL = {
+    "a date": re.compile(r"\b20\d\d-\d\d-\d\d\b"),
+    "a machine load": re.compile(r"\bload (?:average )?~?\d"),
+    "a clock time": re.compile(r"\b\d\d:\d\d(?::\d\d)? UTC\b"),
+    "a commit id": re.compile(r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,40}\b"),
+}
+# (page, text): what the patterns match on a reference page that is not a journal entry
+NOT_JOURNAL = {
+    ("docs/analysis.md", "3f2a9c1d"): "an example of the SHA-1 suffix of a long column file name",
+}
+
+
+@pytest.mark.parametrize("page", REFERENCE_PAGES, ids=lambda p: str(p.relative_to(REPO)))
+def test_reference_pages_carry_no_dates_loads_clock_times_or_commit_ids(page: Path) -> None:
+    """Dated figures with their load go to benchmarks/README.md, history to CHANGELOG.md."""
+    name, text = str(page.relative_to(REPO)), page.read_text(encoding="utf-8")
+    found = [f"{what} {m.group(0)!r} (line {text.count(chr(10), 0, m.start()) + 1})"
+             for what, pattern in JOURNAL.items() for m in pattern.finditer(text)
+             if (name, m.group(0)) not in NOT_JOURNAL]
+    assert not found, f"{name}: {', '.join(found)}"
