@@ -1,14 +1,18 @@
 """The reference pages point at what exists: every relative Markdown link of README.md, RELIABILITY.md
 and docs/*.md, and every repository path they (and the vehicle files) cite (``hybrid_sim/...``, ``tests/...``, ...), names a
 file or folder of the checkout; and README.md, RELIABILITY.md and docs/*.md are reference pages: no
-dates, machine loads, clock times or commit ids (those go to benchmarks/README.md and CHANGELOG.md)."""
+dates, machine loads, clock times or commit ids (those go to benchmarks/README.md and CHANGELOG.md), and
+every ``hybrid_sim.x.y`` name they cite resolves (import, then getattr)."""
 
 from __future__ import annotations
 
+import importlib
 import re
 from pathlib import Path
 
 import pytest
+
+from hybrid_sim.bag import loss
 
 REPO = Path(__file__).resolve().parents[1]
 PAGES = [REPO / "README.md", REPO / "RELIABILITY.md", *sorted((REPO / "docs").glob("*.md")),
@@ -55,3 +59,32 @@ def test_reference_pages_carry_no_dates_loads_clock_times_or_commit_ids(page: Pa
              for what, pattern in JOURNAL.items() for m in pattern.finditer(text)
              if (name, m.group(0)) not in NOT_JOURNAL]
     assert not found, f"{name}: {', '.join(found)}"
+
+
+DOTTED = re.compile(r"\bhybrid_sim(?:\.[A-Za-z_][A-Za-z0-9_]*)+")
+# dotted strings the pages cite that are not Python names: the recorder's custom_data keys
+NOT_PYTHON_NAMES = {loss.COMPLETE_KEY, loss.MISSING_KEY, loss.UNVERIFIED_KEY}
+
+
+def _resolves(dotted: str) -> bool:
+    """Whether ``dotted`` is a module of the package, or an attribute (chain) of its longest importable module."""
+    parts = dotted.split(".")
+    for split in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:split]))
+        except ModuleNotFoundError:
+            continue
+        for attr in parts[split:]:
+            if not hasattr(obj, attr):
+                return False
+            obj = getattr(obj, attr)
+        return True
+    return False
+
+
+@pytest.mark.parametrize("page", REFERENCE_PAGES, ids=lambda p: str(p.relative_to(REPO)))
+def test_cited_dotted_names_resolve(page: Path) -> None:
+    """Every ``hybrid_sim.x.y`` a page cites imports (a module) or is an attribute of one."""
+    cited = set(DOTTED.findall(page.read_text(encoding="utf-8"))) - NOT_PYTHON_NAMES
+    stale = sorted(name for name in cited if not _resolves(name))
+    assert not stale, f"{page.relative_to(REPO)}: {', '.join(stale)}"
