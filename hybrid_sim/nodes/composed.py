@@ -28,7 +28,7 @@ from hybrid_sim.nodes.recorder_node import RecorderNode
 
 
 # in the direct transport, the executor is spun (services, parameters, the recorder's timers) when
-# this much wall time has passed since the last spin, s (a spin costs 30-120 µs, a period 0.3-0.4 ms)
+# this much wall time has passed since the last spin, s (a spin per period would cost a sizeable share of the period)
 SPIN_PERIOD_S = 0.01
 
 

@@ -53,7 +53,7 @@ def make_executor() -> Any:
 def spin_until(executor: Any, done: Any = None) -> None:
     """Dispatch in C++ until the future ``done`` completes (``None``: until shutdown), a stop request
     (looked at every ``POLL_S``) or the context's shutdown (quietly, also while a callback runs): one
-    ``spin_until_future_complete`` per ``POLL_S``, not a ``spin_once`` (~30-40 µs) per message."""
+    ``spin_until_future_complete`` per ``POLL_S``, not a ``spin_once`` per message (each call from Python has a fixed cost)."""
     import rclpy
     from rclpy.task import Future
 

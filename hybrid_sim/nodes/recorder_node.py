@@ -243,7 +243,7 @@ class RecorderNode(Node):
         added = False
 
         def sink(data: bytes) -> None:
-            # _on_message's work, without what only a DDS take needs (~20 -> ~8 us per message here)
+            # _on_message's work, without what only a DDS take needs
             nonlocal added
             number = sequence()
             self.received += 1
