@@ -19,7 +19,8 @@
    (wall, and the processes' CPU time, user + sys, which a loaded machine inflates less), one
    ``--out`` run per ``--bag-compression`` asked for, with the bag's size (``--bytecode`` as in 2);
    3b. the same in-process, with the bag thread's CPU; 3c. each zstd/lz4 level of mcap's C++ writer
-   on a UDDS bag's chunks;
+   on a UDDS bag's chunks; 3d. a bag's set-up and close (an empty ``BagSink`` with the vehicle record):
+   the first in a new process, as ``--out`` pays them, and again (``--compare`` as in 3);
 4. the bag writer alone, in-process: the messages of the first 300 s of UDDS (recorded once from
    ``run_headless``) written into a new bag in one ``BagWriter.write_messages`` call (the arrays a
    ``BagSink`` given to ``run_headless`` gets: what ``--out`` does), through ``BagSink.write`` per
@@ -319,6 +320,54 @@ def bag_thread_cost(vehicle: str, repeats: int, compressions: tuple[str, ...]) -
     print(f"# load {load_now()}")
 
 
+# section 3d's child: a bag's set-up and close in a new process (the first, as `run --out` pays them) and again
+SETUP_WORKER = """
+import sys, tempfile, time, warnings
+from pathlib import Path
+warnings.simplefilter("ignore")
+from hybrid_sim.model import load_params
+from hybrid_sim.sim.headless import BagSink
+print(sys.modules["hybrid_sim"].__file__, flush=True)
+params = load_params(sys.argv[1])
+folder = Path(tempfile.mkdtemp(prefix="bench_fast_runs_setup_"))
+for k in range(int(sys.argv[2])):
+    t0 = time.process_time()
+    sink = BagSink(folder / f"bag{k}", params=params)
+    t1 = time.process_time()
+    sink.close()
+    print(t1 - t0, time.process_time() - t1, flush=True)
+"""
+
+
+def setup_cost(vehicle: str, repeats: int, compare: str | None = None, warm: int = 5) -> None:
+    """A bag's fixed cost outside the run: ``BagSink(path, params=...)`` and ``close()`` of an empty bag,
+    CPU time, the first in a new process (imports, type store, vehicle record: what ``run --out`` pays)
+    and ``warm`` more in that process; one process per tree per repeat, interleaved."""
+    trees: list[tuple[str, dict[str, str] | None]] = [("", None)]
+    if compare:
+        trees.append((" [--compare]", {**os.environ, "PYTHONPATH": compare}))
+    print(f"\n## 3d. a bag's set-up (BagSink(path, params=...)) and close(), empty bag, CPU, median of {repeats} "
+          f"processes (load {load_now()})")
+    if compare:
+        print(f"# [--compare]: PYTHONPATH={compare}")
+    runs: dict[str, list[list[tuple[float, float]]]] = {tag: [] for tag, _ in trees}
+    packages: dict[str, str] = {}
+    for _ in range(repeats):
+        for tag, env in trees:
+            out = subprocess.run([sys.executable, "-c", SETUP_WORKER, vehicle, str(1 + warm)], capture_output=True,
+                                 text=True, env=env, check=True, cwd=tempfile.gettempdir()).stdout.split("\n")
+            packages[tag] = out[0]
+            runs[tag].append([(float(a), float(b)) for a, b in (line.split() for line in out[1:] if line)])
+    for tag, _ in trees:
+        first = [r[0] for r in runs[tag]]
+        again = [x for r in runs[tag] for x in r[1:]]
+        print(f"# {packages[tag]}")
+        print(f"set-up + close{tag:<14} first in a process {median([a for a, _ in first]) * 1e3:6.1f} + "
+              f"{median([b for _, b in first]) * 1e3:5.1f} ms; again {median([a for a, _ in again]) * 1e3:5.1f} + "
+              f"{median([b for _, b in again]) * 1e3:5.1f} ms")
+    print(f"# load {load_now()}")
+
+
 def compressor_levels(vehicle: str, repeats: int) -> None:
     """The chunks of an uncompressed UDDS bag (``BagSink(compression="none")``) compressed by each
     level mcap's C++ writer maps its CompressionLevel to (writer.inl), and decompressed: CPU, size."""
@@ -507,7 +556,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--fastsim-python", help="interpreter with fastsim 3.1.0 installed")
     ap.add_argument("--quick", action="store_true", help="1 repeat; --out on the first 300 s of UDDS")
-    ap.add_argument("--only", choices=("inprocess", "processes", "bag", "bagthread", "levels", "writer", "breakdown"),
+    ap.add_argument("--only", choices=("inprocess", "processes", "bag", "bagthread", "setup", "levels", "writer",
+                                       "breakdown"),
                     action="append")
     ap.add_argument("--bag-compression", action="append", metavar="NAME",
                     help="sections 3 and 3b: a --bag-compression to run (repeatable; default zstd_fast)")
@@ -520,7 +570,7 @@ def main(argv: list[str] | None = None) -> int:
     repeats = 1 if args.quick else args.repeats
     print("# bench_fast_runs: issue 12 single-run figures, side by side in one run")
     print(f"# machine: {machine()}")
-    only = set(args.only or ("inprocess", "processes", "bag", "bagthread", "levels", "writer"))
+    only = set(args.only or ("inprocess", "processes", "bag", "bagthread", "setup", "levels", "writer"))
     compressions = tuple(args.bag_compression or ("zstd_fast",))
     if "inprocess" in only:
         in_process(args.vehicle, repeats, not args.no_python_loop, args.compare)
@@ -530,6 +580,8 @@ def main(argv: list[str] | None = None) -> int:
         bag_cost(args.vehicle, repeats, 300.0 if args.quick else None, args.compare, compressions, args.bytecode)
     if "bagthread" in only:
         bag_thread_cost(args.vehicle, repeats, compressions)
+    if "setup" in only:
+        setup_cost(args.vehicle, repeats, args.compare)
     if "levels" in only:
         compressor_levels(args.vehicle, repeats)
     if "writer" in only:

@@ -10,6 +10,7 @@ YAML 1.2 numbers (``1_0`` is the string ``"1_0"``; no sexagesimal ``1:30``). Err
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import reprlib
@@ -79,9 +80,10 @@ _analysed_chars = 0
 class _Dumper(yaml.SafeDumper):
     """Safe dumper that indents a sequence under its key (yaml-cpp's layout), writes no anchors and
     quotes every string that YAML 1.1 or :class:`_Loader` would read as another type (``yes``, ``1e5``).
-    A scalar's analysis is kept for the next dump of the same text, and a literal block is written line
-    by line (PyYAML's emitter does both character by character): the same text, at a cost that does not
-    grow with each dump of a long literal (a bag's ``custom_data``, dumped three times per bag)."""
+    A scalar's analysis is kept for the next dump of the same text, and a plain scalar is written whole, a
+    literal block line by line (PyYAML's emitter does all three character by character): the same text, at
+    a cost that does not grow with each dump of a long literal (a bag's ``custom_data``, dumped three
+    times per bag)."""
 
     def ignore_aliases(self, data: Any) -> bool:
         return True
@@ -102,6 +104,22 @@ class _Dumper(yaml.SafeDumper):
             _ANALYSES[key] = analysis
             _analysed_chars += len(scalar)
         return analysis
+
+    def write_plain(self, text: str, split: bool = True) -> None:
+        """PyYAML's ``Emitter.write_plain`` in one write where it cannot fold a line (infinite width, no
+        line break in ``text``): the text, after a space unless one was just written."""
+        if self.best_width != math.inf or _BREAK_RUNS.search(text):
+            super().write_plain(text, split)
+            return
+        if self.root_context:
+            self.open_ended = True
+        if not text:
+            return
+        if not self.whitespace:
+            text = " " + text
+        self.whitespace = self.indention = False
+        self.column += len(text)
+        self.stream.write(text.encode(self.encoding) if self.encoding else text)
 
     def write_literal(self, text: str) -> None:
         """PyYAML's ``Emitter.write_literal``, a run of line breaks or of other characters at a time."""

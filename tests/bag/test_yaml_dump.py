@@ -1,4 +1,4 @@
-"""dump_yaml's kept scalar analyses and line-by-line literal blocks give PyYAML's own emitter's text:
+"""dump_yaml's kept scalar analyses, whole plain scalars and line-by-line literal blocks give PyYAML's own emitter's text:
 metadata.yaml and the MCAP ``rosbag2`` record of a bag byte for byte, custom_data literals included."""
 
 from __future__ import annotations
@@ -28,12 +28,16 @@ LITERALS = {
     "trailing_space": "space at the end \nnext\n",  # not a literal: double-quoted
     "crlf": "windows\r\nline\r\n",  # not a literal: double-quoted
 }
+PLAIN = ["one", "two  spaces inside", "a b c d e f g h i j k l m n o p q r s t u v w x y z " * 8 + "end", "-5",
+         "RIHS01_" + "0123456789abcdef" * 4, "ünïcödé ✓", "tab\tinside", "/hybrid_sim/vehicle", "", " leading",
+         "trailing ", "yes", "1e5", "0x1F", "~", "null", "key: value", "# comment", "- dash", "a #b", "x,y", "[flow]"]
 
 
 class _PyYamlDumper(safe_yaml._Dumper):
-    """The project's dumper with PyYAML's own scalar analysis and literal writer (character by character)."""
+    """The project's dumper with PyYAML's own scalar analysis and plain and literal writers (character by character)."""
 
     analyze_scalar = yaml.emitter.Emitter.analyze_scalar
+    write_plain = yaml.emitter.Emitter.write_plain
     write_literal = yaml.emitter.Emitter.write_literal
 
 
@@ -49,6 +53,13 @@ def test_each_literal_is_dumped_as_pyyaml_dumps_it_twice_over(name: str) -> None
         expected = _pyyaml_dump(value)
         assert safe_yaml.dump_yaml(value) == expected
         assert safe_yaml.dump_yaml(value) == expected  # the second dump uses the kept analyses
+
+
+def test_plain_and_quoted_scalars_are_dumped_as_pyyaml_dumps_them() -> None:
+    value = {"top": PLAIN, "map": {text or "empty": text for text in PLAIN}, "numbers": [0, -1, 2.5, 1e300, True, None]}
+    for item in (value, PLAIN, *PLAIN):
+        assert safe_yaml.dump_yaml(item) == _pyyaml_dump(item)
+    assert safe_yaml.load_yaml(safe_yaml.dump_yaml(value)) == value
 
 
 @pytest.mark.parametrize("vehicle", SHIPPED_VEHICLES)
