@@ -34,7 +34,7 @@ from hybrid_sim.interface.messages import (
     state_diagnostic_fields,
 )
 
-__all__ = ["Encoder"]
+__all__ = ["Encoder", "clock_payload"]
 
 
 # XCDR1 (plain CDR), little endian, as rmw_fastrtps serializes: the encapsulation header, then the
@@ -186,16 +186,27 @@ class _Memo(dict):
         return value
 
 
+def _clock_template() -> tuple[bytes, tuple[int, Any]]:
+    """rosgraph_msgs/Clock: the template and the slot of its stamp."""
+    t = _Template()
+    stamp = t.slot("iI", 4)
+    return t.done(), stamp
+
+
+_CLOCK, _CLOCK_STAMP = _clock_template()
+
+
+def clock_payload(stamp_ns: int) -> bytes:
+    """``/clock`` (rosgraph_msgs/Clock) at ``stamp_ns`` (int, ns): its CDR; needs no parameter set."""
+    return _filled(_CLOCK, _CLOCK_STAMP, stamp_ns)
+
+
 class Encoder:
     """Serialized CDR of the topic contract's messages (``params``: the vehicle parameter set): each
     method gives the CDR of the corresponding :mod:`hybrid_sim.interface.messages` dict."""
 
     def __init__(self, params: Any) -> None:
         self.params = params
-        # rosgraph_msgs/Clock
-        t = _Template()
-        self._clock_stamp = t.slot("iI", 4)
-        self._clock = t.done()
         self._js, self._js_stamp, self._js_arrays = _joint_state_template(topics.JOINT_NAMES, (0, 1, 2))
         # sensor_msgs/BatteryState
         t = _Template()
@@ -252,7 +263,7 @@ class Encoder:
 
     # ------------------------------------------------------------------ fixed layouts
     def clock(self, stamp_ns: int) -> bytes:
-        return _filled(self._clock, self._clock_stamp, stamp_ns)
+        return clock_payload(stamp_ns)
 
     def joint_states(self, state: Any, stamp_ns: int) -> bytes:
         return _filled(self._js, self._js_stamp, stamp_ns, *zip(self._js_arrays, joint_arrays(state)))
@@ -314,7 +325,7 @@ class Encoder:
     # Row k of each method's (n, size) uint8 result is the bytes of the per-message method above for
     # the values of row k (``stamps_ns``: int ns, one per message).
     def clock_rows(self, stamps_ns: Any) -> np.ndarray:
-        return _stamped_rows(self._clock, self._clock_stamp, stamps_ns)
+        return _stamped_rows(_CLOCK, _CLOCK_STAMP, stamps_ns)
 
     def joint_states_rows(self, stamps_ns: Any, position: Any, velocity: Any, effort: Any) -> np.ndarray:
         """``position``, ``velocity``, ``effort``: ``(n, 5)``, the columns of :func:`joint_arrays`."""

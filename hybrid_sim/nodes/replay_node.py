@@ -17,6 +17,7 @@ from rosgraph_msgs.msg import Clock
 from hybrid_sim.bag.msgdefs import message_class
 from hybrid_sim.bag.errors import MessageEncodeError
 from hybrid_sim.interface import topics as T
+from hybrid_sim.interface.encoder import clock_payload
 from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.lifecycle import wait_for_readers
 from hybrid_sim.analysis.replay import Schedule, build_schedule
@@ -50,7 +51,6 @@ def _publish_all(s: Schedule, publishers: list, clock_pub, rate: float) -> int:
     log time on ``clock_pub`` (if any); returns the count sent."""
     if len(s) == 0:
         return 0
-    clock_msg = Clock()
     t0_log = int(s.log_ns[0])
     start = time.monotonic()
     sent = 0
@@ -65,8 +65,7 @@ def _publish_all(s: Schedule, publishers: list, clock_pub, rate: float) -> int:
             time.sleep(delay)
         if clock_pub is not None and s.log_ns[k] != last_clock:
             last_clock = int(s.log_ns[k])
-            clock_msg.clock.sec, clock_msg.clock.nanosec = divmod(last_clock, 1_000_000_000)
-            clock_pub.publish(clock_msg)
+            clock_pub.publish(clock_payload(last_clock))
         pub.publish(s.payload(k))
         sent += 1
     return sent

@@ -14,7 +14,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from hybrid_sim.control.regimes import Regime
 from hybrid_sim.interface import topics
-from hybrid_sim.interface.encoder import Encoder
+from hybrid_sim.interface.encoder import Encoder, clock_payload
 from hybrid_sim.model import Command, Powertrain, load_params
 from hybrid_sim.sim.loop import LoopConfig, PowertrainLoop
 from message_dicts import (clock_message, command_message, demand_message, regime_message, state_messages,
@@ -57,7 +57,8 @@ def _encoded_and_dicts(enc, params, state, stamp_ns, diag, cmd, output):
     dicts[topics.REGIME] = regime_message(output)
     dicts[topics.TARGET_SPEED] = target_speed_message(output, stamp_ns)
     dicts[topics.DEMAND] = demand_message(output, stamp_ns)
-    ours = {topics.CLOCK: enc.clock(stamp_ns), topics.BATTERY: enc.battery(state, stamp_ns),
+    assert enc.clock(stamp_ns) == clock_payload(stamp_ns)  # replay's /clock, without a parameter set
+    ours = {topics.CLOCK: clock_payload(stamp_ns), topics.BATTERY: enc.battery(state, stamp_ns),
             topics.ODOMETRY: enc.odometry(state, stamp_ns), topics.FUEL: enc.fuel(state, stamp_ns),
             topics.LEDGER: enc.ledger(state, stamp_ns), topics.DIAGNOSTICS: enc.diagnostics(state, stamp_ns, diag),
             topics.JOINT_STATES: enc.joint_states(state, stamp_ns), topics.TORQUE_CMD: enc.torque_cmd(cmd, stamp_ns),
