@@ -13,6 +13,10 @@ CORE_MODULES = [
     "hybrid_sim.interface",
     "hybrid_sim.sim",
     "hybrid_sim.sweep",
+    "hybrid_sim.optimal",
+    "hybrid_sim.jit",
+    "hybrid_sim.safe_yaml",
+    "hybrid_sim.isolation",
 ]
 
 PROBE = """

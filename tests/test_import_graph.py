@@ -1,7 +1,8 @@
 """The package's import graph (every ``import`` statement of hybrid_sim/, also those inside
-functions) has no cycles and no back-edges: the analysis does not import the CLI, and nothing below
-the nodes (the ROS-free core and the sweep) imports ``hybrid_sim.nodes``. Static (ast), no imports
-are executed; ``tests/test_core_imports.py`` checks that the core imports without rclpy."""
+functions) has no cycles, between modules or between the core's packages, and no back-edges: the
+analysis does not import the CLI, and nothing below the nodes (the ROS-free core, the sweep and the
+top-level modules) imports ``hybrid_sim.nodes``. Static (ast), no imports are executed;
+``tests/test_core_imports.py`` checks that the core imports without rclpy."""
 
 from __future__ import annotations
 
@@ -9,7 +10,15 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "hybrid_sim"
-CORE = ("model", "control", "cycles", "interface", "sim", "bag", "analysis", "sweep")
+# the layers below the nodes: the core's packages and the package's top-level modules ("" is hybrid_sim itself)
+CORE_PACKAGES = ("model", "control", "cycles", "interface", "sim", "bag", "analysis", "optimal", "sweep")
+TOP_LEVEL = tuple(sorted(p.stem for p in PACKAGE.glob("*.py") if p.stem != "__init__"))
+CORE = (*CORE_PACKAGES, *TOP_LEVEL, "")
+
+
+def _layer(module: str) -> str:
+    """The package (or top-level module) of hybrid_sim a module belongs to: "" for hybrid_sim itself."""
+    return module.split(".")[1] if "." in module else ""
 
 
 def _modules() -> dict[str, Path]:
@@ -92,10 +101,25 @@ def test_no_import_cycles() -> None:
     assert _cycles(import_graph()) == []
 
 
+def test_no_cycles_between_the_core_packages() -> None:
+    """One package's modules may import another's, or the reverse, not both (e.g. analysis <-> optimal)."""
+    packages: dict[str, set[str]] = {layer: set() for layer in CORE}
+    for module, targets in import_graph().items():
+        if _layer(module) in packages:
+            packages[_layer(module)] |= {_layer(t) for t in targets if _layer(t) in packages and _layer(t) != _layer(module)}
+    assert _cycles(packages) == []
+
+
+def test_the_layers_cover_the_package() -> None:
+    """Every module is in a core layer, the CLI or the nodes: a new package or top-level module is not unchecked."""
+    assert {"jit", "safe_yaml", "isolation"} <= set(TOP_LEVEL)
+    assert {_layer(m) for m in import_graph()} - set(CORE) == {"cli", "nodes"}
+
+
 def test_no_back_edges() -> None:
     back = []
     for module, targets in sorted(import_graph().items()):
-        layer = module.split(".")[1] if "." in module else ""
+        layer = _layer(module)
         for target in sorted(targets):
             if layer == "analysis" and target.startswith("hybrid_sim.cli"):
                 back.append(f"{module} -> {target}")

@@ -269,7 +269,7 @@ img{{max-width:100%}}pre{{background:#f6f6f6;padding:8px;overflow:auto;font-size
 def write_report(run: RunData, out_dir: str | Path, res: AnalysisResult, optimal: tuple[dict, object] | None = None) -> Path:
     """Write the plots and ``report.html`` of a loaded run (with ``/powertrain/torque_cmd``) and its figures
     to ``out_dir``; returns the HTML path. ``optimal``: (figures, trajectory) of
-    ``hybrid_sim.analysis.optimal.score``, shown with a plot of SOC and engine power beside the optimum."""
+    ``hybrid_sim.optimal.score.score``, shown with a plot of SOC and engine power beside the optimum."""
     out = output_folder(out_dir, "report")
     images = {name: _plot(out / f"{name}.png", draw, run, res, nrows=nrows, height=height)
               for name, (draw, nrows, height) in PLOTS.items()}

@@ -34,7 +34,7 @@ def main(args: argparse.Namespace) -> int:
         res = compute(run)
         optimal = None
         if args.optimal is not None:
-            from hybrid_sim.analysis.optimal import score
+            from hybrid_sim.optimal.score import score
 
             optimal = score(run, res, args.optimal, args.vehicle)
         report_path = None

@@ -1,5 +1,5 @@
-"""Scoring a recorded run against the DP's fuel floor (``hybrid-sim analyze BAG --optimal [FILE]``;
-docs/control.md, "Scoring a run")."""
+"""Scoring a recorded run (its analysis) against the DP's fuel floor (``hybrid-sim analyze BAG
+--optimal [FILE]``; docs/control.md, "Scoring a run")."""
 
 from __future__ import annotations
 
@@ -7,10 +7,12 @@ from typing import Any
 
 import numpy as np
 
-from .errors import AnalysisError
-from .metrics import AnalysisResult, load_vehicle, operating_points
-from .series import RunData
-from .soc import correct_series
+from hybrid_sim.analysis.errors import AnalysisError
+from hybrid_sim.analysis.metrics import AnalysisResult, load_vehicle, operating_points
+from hybrid_sim.analysis.series import RunData
+from hybrid_sim.analysis.soc import correct_series
+from hybrid_sim.optimal.dp import solve
+from hybrid_sim.optimal.trajectory import Trajectory, TrajectoryError
 
 
 def driven_cycle(run: RunData):
@@ -37,8 +39,6 @@ def score(run: RunData, res: AnalysisResult, file: str, vehicle: str | None = No
     """(figures, trajectory) of ``analyze --optimal [FILE]``: the run scored against the trajectory FILE
     or, with an empty FILE, the DP computed for the driven trace, with the vehicle named in the bag
     (or ``vehicle``). AnalysisError when any of these is missing."""
-    from hybrid_sim.optimal import Trajectory, TrajectoryError, solve
-
     params = load_vehicle(vehicle or res.vehicle)
     if params is None:
         raise AnalysisError(f"{run.path}: --optimal needs the vehicle's parameters: "
