@@ -71,6 +71,12 @@ for _tag, _pattern, _first in _NUMBER_RESOLVERS:
 
 _LINE_BREAKS = "\n\x85\u2028\u2029"
 _BREAK_RUNS = re.compile(f"([{_LINE_BREAKS}]+)")
+_SPACE_BREAK = re.compile(f" [{_LINE_BREAKS}]")
+_BREAK_SPACE = re.compile(f"[{_LINE_BREAKS}] ")
+_NOT_PRINTABLE = {  # by allow_unicode: a character PyYAML's analyze_scalar calls special
+    True: re.compile(r"[^\n\x20-\x7e\x85\xa0-\ud7ff\ue000-\ufefe\uff00-\ufffd\U00010000-\U0010fffe]"),
+    False: re.compile(r"[^\n\x20-\x7e]"),
+}
 _ANALYSES: dict[tuple[str, bool], Any] = {}
 _ANALYSES_MAX_CHARS = 1 << 20
 """The scalar analyses :class:`_Dumper` keeps (PyYAML's ``ScalarAnalysis`` by text), at most this many characters of text."""
@@ -80,10 +86,10 @@ _analysed_chars = 0
 class _Dumper(yaml.SafeDumper):
     """Safe dumper that indents a sequence under its key (yaml-cpp's layout), writes no anchors and
     quotes every string that YAML 1.1 or :class:`_Loader` would read as another type (``yes``, ``1e5``).
-    A scalar's analysis is kept for the next dump of the same text, and a plain scalar is written whole, a
-    literal block line by line (PyYAML's emitter does all three character by character): the same text, at
-    a cost that does not grow with each dump of a long literal (a bag's ``custom_data``, dumped three
-    times per bag)."""
+    A scalar's analysis is kept for the next dump of the same text (that of a multi-line one found by
+    regular expressions), a plain scalar is written whole, a literal block line by line (PyYAML's emitter
+    does all three character by character): the same text, at a cost that does not grow with each dump
+    of a long literal (a bag's ``custom_data``, dumped three times per bag)."""
 
     def ignore_aliases(self, data: Any) -> bool:
         return True
@@ -97,13 +103,24 @@ class _Dumper(yaml.SafeDumper):
         key = (scalar, bool(self.allow_unicode))
         analysis = _ANALYSES.get(key)
         if analysis is None:
-            analysis = super().analyze_scalar(scalar)
+            analysis = self._analyze_lines(scalar) if _BREAK_RUNS.search(scalar) else super().analyze_scalar(scalar)
             if _analysed_chars + len(scalar) > _ANALYSES_MAX_CHARS:
                 _ANALYSES.clear()
                 _analysed_chars = 0
             _ANALYSES[key] = analysis
             _analysed_chars += len(scalar)
         return analysis
+
+    def _analyze_lines(self, scalar: str) -> Any:
+        """PyYAML's analysis of a scalar with a line break, from four searches: such a scalar is never plain;
+        single-quoted unless a space meets a break or a character is special, a block unless a space ends
+        it, a space precedes a break or a character is special."""
+        special = _NOT_PRINTABLE[bool(self.allow_unicode)].search(scalar) is not None
+        space_break = _SPACE_BREAK.search(scalar) is not None
+        return yaml.emitter.ScalarAnalysis(
+            scalar=scalar, empty=False, multiline=True, allow_flow_plain=False, allow_block_plain=False,
+            allow_single_quoted=not (special or space_break or _BREAK_SPACE.search(scalar)), allow_double_quoted=True,
+            allow_block=not (special or space_break or scalar.endswith(" ")))
 
     def write_plain(self, text: str, split: bool = True) -> None:
         """PyYAML's ``Emitter.write_plain`` in one write where it cannot fold a line (infinite width, no

@@ -3,6 +3,8 @@ metadata.yaml and the MCAP ``rosbag2`` record of a bag byte for byte, custom_dat
 
 from __future__ import annotations
 
+import io
+import random
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +62,21 @@ def test_plain_and_quoted_scalars_are_dumped_as_pyyaml_dumps_them() -> None:
     for item in (value, PLAIN, *PLAIN):
         assert safe_yaml.dump_yaml(item) == _pyyaml_dump(item)
     assert safe_yaml.load_yaml(safe_yaml.dump_yaml(value)) == value
+
+
+@pytest.mark.parametrize("allow_unicode", [True, False])
+def test_the_analysis_of_a_multi_line_scalar_is_pyyaml_s(allow_unicode: bool) -> None:
+    alphabet = [" ", "\n", "\x85", "\u2028", "\u2029", "\t", "\r", "\x00", "\x7f", "\xa0", "a", "#", ":", "-", "'",
+                '"', "é", "\ud7ff", "\ud800", "\ue000", "\ufeff", "\ufffd", "\ufffe", "\U0001f600", "\U0010ffff"]
+    rng = random.Random(12)
+    texts = [*LITERALS.values(), *(Path(load_params(v).source_path).read_text(encoding="utf-8") for v in SHIPPED_VEHICLES)]
+    texts += ["".join(rng.choices(alphabet, k=rng.randint(1, 10))) for _ in range(4000)]
+    ours = safe_yaml._Dumper(io.StringIO(), allow_unicode=allow_unicode)
+    pyyaml = yaml.emitter.Emitter(io.StringIO(), allow_unicode=allow_unicode)
+    multi_line = [text for text in texts if any(br in text for br in "\n\x85\u2028\u2029")]
+    assert len(multi_line) > 2000
+    for text in multi_line:
+        assert vars(ours.analyze_scalar(text)) == vars(pyyaml.analyze_scalar(text)), repr(text)
 
 
 @pytest.mark.parametrize("vehicle", SHIPPED_VEHICLES)
