@@ -177,7 +177,8 @@ def run_headless(
 
     ``soc0``: initial SOC (default: the controller's SOC target). ``dt_s``: the physics step, s, a
     whole fraction of the control period. ``sink`` receives every message as the CDR bytes the nodes
-    publish (in a compiled run from a second thread, one call at a time, until this returns).
+    publish (in a compiled run from a second thread, then, once the loop is done, from the caller's; one
+    call at a time, until this returns).
     ``progress(t_s, duration_s)``: about once per simulated 10 s. ``trajectory``: for the ``dp`` strategy.
     """
     from hybrid_sim.model import Powertrain
@@ -317,8 +318,9 @@ def _run_compiled(p, c, ctrl, loop, n_sub: int, progress, sink: Sink | None = No
     P, S, eng_w, eng_t, ocv_s, ocv_v, Y, dirs, flags, wk, cbuf, out = pt.kernel_arrays()
     out[0:4] = 0.0  # the applied torques of the reset state
     bag = None if sink is None else _BagThread(
-        lambda blocks: _emit(sink, Encoder(p), pt, s0, snaps, series, regime_codes, efforts, diagnostics0, config,
-                             n_sub, blocks))
+        lambda blocks: _recorded_messages(Encoder(p), pt, s0, snaps, series, regime_codes, efforts, diagnostics0,
+                                          config, n_sub, blocks),
+        lambda messages: _write_messages(sink, messages))
     try:
         k = 0
         while k >= 0:
@@ -381,30 +383,54 @@ the arrays of a block are ~2 MB, not the whole run's ~250 MB (UDDS)."""
 
 
 class _BagThread:
-    """``emit(blocks)`` (:func:`_emit`) on a second thread while the compiled loop (without the GIL)
-    computes the next periods; the queue holds the bounds of blocks the loop has recorded whole.
+    """The recorded blocks' messages (``encode(blocks)``, :func:`_recorded_messages`) encoded and
+    written (``write(messages)``, :func:`_write_messages`) on a second thread while the compiled loop
+    (without the GIL) computes the next periods; the queue holds the bounds of blocks the loop has
+    recorded whole. Once the loop is done (:meth:`finish`), its thread writes the blocks the bag thread
+    encodes from then on, in their order: the loop's core is free, and writing (zstd, the CRCs, the
+    file) releases the GIL.
 
     :meth:`recorded` (from the loop) queues the blocks recorded so far (whole ones of
-    :data:`BAG_BLOCK_PERIODS` until ``final``); :meth:`finish` waits for the thread and returns the
-    periods given, or raises its error (e.g. ``DiskFullError``); :meth:`stop` ends it without raising."""
+    :data:`BAG_BLOCK_PERIODS` until ``final``); :meth:`finish` writes and waits as above and returns
+    the periods given, or raises the first error (e.g. ``DiskFullError``); :meth:`stop` ends the
+    thread without raising."""
 
-    def __init__(self, emit: Callable[[Any], None]) -> None:
+    HANDED_OVER = 2
+    """Encoded blocks waiting for :meth:`finish` to write them, at most (each ~5 MB at 1 ms)."""
+
+    def __init__(self, encode: Callable[[Any], Any], write: Callable[[Any], None]) -> None:
         import queue
         import threading
 
         self._blocks: queue.SimpleQueue[tuple[int, int] | None] = queue.SimpleQueue()
+        self._write = write
+        self._lock = threading.Lock()  # held by a write on the thread, and to hand the writes over
+        self._handover: queue.Queue[Any] | None = None  # set by finish(): the thread's encoded blocks
+        self._done = False
         self.given = 0  # the end of the blocks queued, periods
         self.error: BaseException | None = None
-        self._thread = threading.Thread(target=self._run, args=(emit,), name="hybrid_sim bag", daemon=True)
+        self._thread = threading.Thread(target=self._run, args=(encode,), name="hybrid_sim bag", daemon=True)
         self._thread.start()
 
-    def _run(self, emit: Callable[[Any], None]) -> None:
+    def _run(self, encode: Callable[[Any], Any]) -> None:
         try:
-            emit(iter(self._blocks.get, None))
+            for messages in encode(iter(self._blocks.get, None)):
+                with self._lock:
+                    handover = self._handover
+                    if handover is None:
+                        self._write(messages)
+                if handover is not None:
+                    handover.put(messages)
         except BaseException as exc:  # noqa: BLE001 - re-raised by finish() in the caller's thread
             self.error = exc
             while self._blocks.get() is not None:  # the loop's later blocks, unread
                 pass
+        finally:
+            with self._lock:
+                self._done = True
+                handover = self._handover
+            if handover is not None:
+                handover.put(None)
 
     def recorded(self, periods: int, final: bool) -> None:
         if self.error is not None:
@@ -415,7 +441,22 @@ class _BagThread:
             self.given = stop
 
     def finish(self) -> int:
-        self.stop()
+        import queue
+
+        with self._lock:
+            if not self._done:
+                self._handover = queue.Queue(maxsize=self.HANDED_OVER)
+            handover = self._handover
+        self._blocks.put(None)
+        if handover is not None:
+            try:
+                for messages in iter(handover.get, None):  # encoded before any error of the thread's
+                    self._write(messages)
+            except BaseException as exc:
+                self.error = self.error or exc
+                while handover.get() is not None:  # the thread's later blocks, unwritten
+                    pass
+        self._thread.join()
         if self.error is not None:
             raise self.error
         return self.given
@@ -426,17 +467,14 @@ class _BagThread:
             self._thread.join()
 
 
-def _emit(sink: Sink, enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarray, regime_codes: np.ndarray,
-          efforts: np.ndarray, diagnostics0: dict[str, Any], config: LoopConfig, n_sub: int, blocks) -> None:
-    """The messages of the recorded periods of a compiled run (:func:`_recorded_messages`): to a
-    :class:`BagSink` in bulk, a block of periods per call, to any other sink one call per message."""
-    for messages in _recorded_messages(enc, pt, s0, snaps, series, regime_codes, efforts, diagnostics0, config, n_sub,
-                                       blocks):
-        if isinstance(sink, BagSink):
-            sink.write_messages(messages)
-        else:
-            for topic, data, stamp_ns, _ in messages:
-                sink(topic, stamp_ns, data)
+def _write_messages(sink: Sink, messages: Any) -> None:
+    """A block's messages (:func:`_recorded_messages`) to a :class:`BagSink` in bulk, to any other
+    sink one call per message."""
+    if isinstance(sink, BagSink):
+        sink.write_messages(messages)
+    else:
+        for topic, data, stamp_ns, _ in messages:
+            sink(topic, stamp_ns, data)
 
 
 def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarray, regime_codes: np.ndarray,

@@ -163,3 +163,73 @@ def test_a_full_disk_on_the_bag_thread_is_the_callers_error(tmp_path: Path, monk
                                                                       allow_truncated=True)]
     assert 1000 < len(kept) < len(messages)
     assert kept == [(topic, stamp_ns, data) for topic, stamp_ns, data in messages[:len(kept)]]
+
+
+def _blocks_thread(encode_waits_from: int, write_fails_at: tuple[int, str] | None = None,
+                   encode_fails_at: int | None = None):
+    """A ``headless._BagThread`` over 5 blocks of ``BAG_BLOCK_PERIODS`` whose encode of each block
+    from ``encode_waits_from`` on waits until :meth:`finish` has taken the writes over; returns
+    (the thread, the (block, thread name) of each write) once the thread wrote the blocks before."""
+    import threading
+    import time
+
+    from hybrid_sim.sim import headless
+
+    written: list[tuple[tuple[int, int], str]] = []
+    bag: headless._BagThread | None = None
+
+    def encode(blocks):
+        for block in blocks:
+            if block[0] // headless.BAG_BLOCK_PERIODS >= encode_waits_from:
+                deadline = time.monotonic() + 60.0
+                while bag is not None and bag._handover is None and time.monotonic() < deadline:
+                    time.sleep(0.001)
+            if block[0] // headless.BAG_BLOCK_PERIODS == encode_fails_at:
+                raise ValueError("the encode failed")
+            yield block
+
+    def write(block):
+        name = threading.current_thread().name
+        if write_fails_at == (block[0] // headless.BAG_BLOCK_PERIODS, name):
+            raise OSError("the write failed")
+        written.append((block, name))
+
+    bag = headless._BagThread(encode, write)
+    bag.recorded(5 * headless.BAG_BLOCK_PERIODS, final=True)
+    deadline = time.monotonic() + 60.0
+    while len(written) < encode_waits_from and time.monotonic() < deadline:  # the thread's own writes first
+        time.sleep(0.001)
+    return bag, written
+
+
+def test_the_bag_thread_hands_its_writes_to_finish_in_the_blocks_order() -> None:
+    import threading
+
+    from hybrid_sim.sim.headless import BAG_BLOCK_PERIODS
+
+    bag, written = _blocks_thread(encode_waits_from=2)
+    assert bag.finish() == 5 * BAG_BLOCK_PERIODS
+    assert [block for block, _ in written] == [(k * BAG_BLOCK_PERIODS, (k + 1) * BAG_BLOCK_PERIODS) for k in range(5)]
+    assert [name for _, name in written[2:]] == [threading.current_thread().name] * 3  # after the hand-over
+    assert written[0][1] == "hybrid_sim bag"
+    assert not [t for t in threading.enumerate() if t.name == "hybrid_sim bag"]
+
+
+def test_a_failed_write_after_the_hand_over_is_finishs_error_and_writes_nothing_after() -> None:
+    import threading
+
+    bag, written = _blocks_thread(encode_waits_from=2, write_fails_at=(3, threading.current_thread().name))
+    with pytest.raises(OSError, match="the write failed"):
+        bag.finish()
+    assert [block[0] for block, _ in written] == [0, 2000, 4000]
+    assert not [t for t in threading.enumerate() if t.name == "hybrid_sim bag"]
+
+
+def test_an_encode_error_after_the_hand_over_is_raised_once_the_blocks_before_it_are_written() -> None:
+    import threading
+
+    bag, written = _blocks_thread(encode_waits_from=2, encode_fails_at=4)
+    with pytest.raises(ValueError, match="the encode failed"):
+        bag.finish()
+    assert [block[0] for block, _ in written] == [0, 2000, 4000, 6000]
+    assert not [t for t in threading.enumerate() if t.name == "hybrid_sim bag"]

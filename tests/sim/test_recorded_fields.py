@@ -26,11 +26,11 @@ def _bits(value) -> bytes:
 
 
 def _recorded(monkeypatch, tmp_path, vehicle: str, end_s: float, dt_s: float):
-    """(plant, snapshots, plant steps per period) of a compiled run with a bag, as ``_emit`` got them."""
+    """(plant, snapshots, plant steps per period) of a compiled run with a bag, as ``_recorded_messages`` got them."""
     got = {}
-    emit = headless._emit
+    recorded_messages = headless._recorded_messages
 
-    def keep(sink, enc, pt, s0, snaps, *rest):
+    def keep(enc, pt, s0, snaps, *rest):
         *args, blocks = rest
         stops = []
 
@@ -39,10 +39,10 @@ def _recorded(monkeypatch, tmp_path, vehicle: str, end_s: float, dt_s: float):
                 stops.append(stop)
                 yield first, stop
 
-        emit(sink, enc, pt, s0, snaps, *args, seen())
+        yield from recorded_messages(enc, pt, s0, snaps, *args, seen())
         got.update(pt=pt, snaps=snaps[:stops[-1]].copy(), n_sub=args[-1])
 
-    monkeypatch.setattr(headless, "_emit", keep)
+    monkeypatch.setattr(headless, "_recorded_messages", keep)
     headless.run_headless(vehicle, load_cycle("udds").window(0.0, end_s), dt_s=dt_s,
                           sink=headless.BagSink(tmp_path / "bag"))
     return got["pt"], got["snaps"], got["n_sub"]
