@@ -485,9 +485,8 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
     ``Powertrain.recorded_fields``; ``s0`` at period 0), then the controller's answer. Each topic is
     encoded for a block at once (the encoder's ``*_rows``), ``/diagnostics`` and the regime per message."""
     from hybrid_sim.bag.writer import MessageArrays
-    from hybrid_sim.interface.messages import (battery_columns, battery_values, diagnostic_columns, fuel_columns,
-                                               fuel_vector, joint_arrays, joint_columns, ledger_arrays, ledger_columns,
-                                               ledger_values)
+    from hybrid_sim.interface.messages import (battery_columns, diagnostic_columns, fuel_columns, joint_columns,
+                                               ledger_arrays, ledger_columns)
     from hybrid_sim.model.powertrain import CLAMP_NAMES
     from hybrid_sim.sim import compiled as cl
 
@@ -501,32 +500,22 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
     def state_columns(first: int, fields: dict[str, Any]) -> tuple[np.ndarray, ...]:
         """The JointState arrays ``(m, 3, 5)``, the battery values, the fuel vectors, the ledger's
         values and distance and speed of the block from period ``first``, computed on its recorded
-        ``fields`` at once (period 0: the values of ``s0``)."""
+        ``fields`` at once."""
         names, ledger = ledger_columns(fields)
         if tuple(names) != ledger_entries:
             raise ValueError(f"the ledger's entries changed: {tuple(names)} after {ledger_entries}")
         joint = np.stack(joint_columns(fields), axis=1)
         battery, fuel = battery_columns(fields, p), fuel_columns(fields, p)
-        distance, speed = np.array(fields["distance_m"], dtype=float), np.array(fields["speed_mps"], dtype=float)  # copies
-        if first == 0:
-            joint[0] = joint_arrays(s0)
-            battery[0], fuel[0], ledger[0] = battery_values(s0, p), fuel_vector(s0, p), ledger_values(s0)
-            distance[0], speed[0] = s0.distance_m, s0.speed_mps
-        return joint, battery, fuel, ledger, distance, speed
+        return joint, battery, fuel, ledger, fields["distance_m"], fields["speed_mps"]
 
     def diagnostics_of(first: int, fields: dict[str, Any], rows: np.ndarray, clamped: list[int]) -> list[bytes]:
         """The /diagnostics of the block's periods ``rows`` (from period ``first``), from its recorded
-        ``fields`` (period 0: ``s0``); ``clamped``: the clamped periods so far at each of them."""
+        ``fields``; ``clamped``: the clamped periods so far at each of them."""
         chosen: dict[str, Any] = {k: v[rows] for k, v in fields.items() if k != "ledger"}
         chosen["ledger"] = {k: v[rows] for k, v in fields["ledger"].items()}
         bits = snaps[first + rows, cl.SN_BITS].astype(np.int64).tolist()
         names = [tuple(name for name, bit in CLAMP_NAMES if b & bit) for b in bits]
         if first == 0 and len(rows) and rows[0] == 0:
-            for k, v in chosen.items():
-                if k != "ledger":
-                    v[0] = getattr(s0, k)
-            for k, v in chosen["ledger"].items():
-                v[0] = s0.ledger[k]
             names[0] = tuple(s0.clamped)
         periods = (first + rows).tolist()
         loops = [dict(diagnostics0, steps=steps0 + k * n_sub, accepted_commands=accepted0 + k,
@@ -538,6 +527,15 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
         clamped = clamped_before + np.cumsum((snaps[first:stop, cl.SN_BITS].astype(np.int64) & 0x1F) != 0)
         clamped_before = int(clamped[-1])
         fields = pt.recorded_fields(snaps[first:stop], np.arange(first, stop, dtype=np.int64) * n_sub)
+        if first == 0:  # period 0 is the reset State s0, not a snapshot (copies: some fields are views of snaps)
+            fields = {k: ({name: np.array(v) for name, v in value.items()} if k == "ledger" else np.array(value))
+                      for k, value in fields.items()}
+            for k, value in fields.items():
+                if k == "ledger":
+                    for name, v in value.items():
+                        v[0] = s0.ledger[name]
+                else:
+                    value[0] = getattr(s0, k)
         publishing = np.arange((-first) % every, m, every)  # the block's periods that publish /diagnostics
         diagnostics = diagnostics_of(first, fields, publishing, clamped.tolist())
         joint, battery, fuel, ledger, distance, speed = state_columns(first, fields)
