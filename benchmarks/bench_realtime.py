@@ -18,7 +18,6 @@ in the launch file. Period error = actual period - nominal period. Runs under
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 import tempfile

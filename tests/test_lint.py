@@ -1,4 +1,4 @@
-"""``ruff check`` with the rule set of pyproject.toml ([tool.ruff.lint]: what would fail at run time)
+"""``ruff check`` with the rule set of pyproject.toml ([tool.ruff.lint]: what would fail at run time, and unused imports)
 passes on the package, the tests, the tools and the benchmarks; ``mypy`` with [tool.mypy] passes on
 the package."""
 

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_sim.bag.errors import BagReadError
-from hybrid_sim.bag.reader import RawChunk, SalvageReport, bag_files, iter_chunks
+from hybrid_sim.bag.reader import (Channel, Header, Message, RawChunk, SalvageReport, Schema, Statistics, bag_files,
+                                   iter_chunks)
 
 from .errors import AnalysisError, reraise_corrupt
 from .columns import ChannelInfo, ColumnAccumulator, RawTopic
@@ -110,8 +111,6 @@ def _read_file(path: Path, want: set[str] | None, accs: dict, infos: dict[str, C
                allow_truncated: bool = False) -> bool:
     """Add one MCAP file's messages to ``accs`` and its counts to ``counts``; True if it was read
     without a summary (truncated)."""
-    from mcap.records import Channel, Header, Message, Schema, Statistics
-
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     wanted: dict[int, str] = {}  # channel id -> topic, of the channels read

@@ -125,8 +125,9 @@ class Columnar:
 
 def decoder_for(raw: RawTopic) -> Callable[[bytes], Any]:
     """The ``mcap_ros2`` decoder for a topic's schema (raises AnalysisError if it cannot be built)."""
-    from mcap.records import Schema
     from mcap_ros2.decoder import DecoderFactory
+
+    from hybrid_sim.bag.reader import Schema
 
     ch = raw.channel
     try:

@@ -23,6 +23,7 @@ import numpy as np
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
+# the record types are also this module's (the analysis takes them from here: bag/ is the one MCAP code)
 from mcap.records import Channel, Chunk, ChunkIndex, Header, McapRecord, Message, Metadata, Schema, Statistics
 
 from hybrid_sim.bag.errors import BagReadError

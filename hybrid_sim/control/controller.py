@@ -6,7 +6,7 @@ and the headless runner call exactly this code (docs/control.md).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.allocation import AllocationParams, Allocator

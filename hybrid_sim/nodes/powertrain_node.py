@@ -37,7 +37,6 @@ from hybrid_sim.nodes.realtime import RealtimeSettings, RealtimeSetupError, appl
 
 WARN_THROTTLE_S = 1.0
 _LOOP_FIELDS = frozenset(f.name for f in dataclasses.fields(LoopConfig))
-_WRITABLE_FLOATS = ("cmd_timeout_s", "initial_speed_mps", "initial_soc", "real_time_factor", "lockstep_timeout_s")
 MAX_LAG_PERIODS = 100  # realtime: further behind than this -> resynchronise instead of catching up
 
 
@@ -75,6 +74,7 @@ PARAMETERS: tuple[Param, ...] = (
     Param("realtime_lock_memory", False, "lock the process's memory (mlockall) before the loop starts; needs "
           "CAP_IPC_LOCK or a memlock limit", read_only=True),
 )
+_WRITABLE_FLOATS = frozenset(p.name for p in PARAMETERS if not p.read_only and type(p.default) is float)
 
 
 class PowertrainNode(Node):

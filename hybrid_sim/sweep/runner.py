@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hybrid_sim.sweep.point import STATUS_ERROR, STATUS_OK, TIMING_KEYS, error_text, run_point
+from hybrid_sim.sweep.point import STATUS_ERROR, TIMING_KEYS, error_text, run_point
 from hybrid_sim.sweep.spec import PlotSpec, Point, SweepSpec
 from hybrid_sim.sweep.table import load_points, save_point, write_table
 

@@ -1,6 +1,5 @@
 """Energy conservation, steady cruise (factor 3 gone), coast-down vs solve_ivp, integrator order."""
 
-import math
 
 import numpy as np
 import pytest

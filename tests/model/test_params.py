@@ -1,6 +1,5 @@
 """Parameter sets: the shipped ones load; invalid ones fail with a message naming the parameter."""
 
-import copy
 import math
 import warnings
 

@@ -6,7 +6,6 @@ to 0, and the reset's answer says which of the two it did."""
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import pytest
 

@@ -4,7 +4,6 @@ the bag complete (one state per control period, none lost), the summary printed,
 from __future__ import annotations
 
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest

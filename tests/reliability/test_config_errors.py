@@ -19,7 +19,6 @@ from reliability_helpers import (
     bad_vehicle,
     bin_path,
     run_all,
-    hybrid_sim,
     ros_argv,
     ros_env,
     set_value,

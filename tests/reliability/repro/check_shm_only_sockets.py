@@ -11,7 +11,6 @@ Not a pytest test on purpose (it fails until hybrid_sim/isolation.py is fixed).
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path
