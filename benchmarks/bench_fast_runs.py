@@ -287,36 +287,47 @@ def bag_cost(vehicle: str, repeats: int, window_s: float | None, compare: str | 
 
 def bag_thread_cost(vehicle: str, repeats: int, compressions: tuple[str, ...]) -> None:
     """The bag thread's CPU in-process: ``time.thread_time()`` on that thread after each of its
-    ``BagSink.write_messages`` calls (the thread's whole work but ``close()``), UDDS, 1 ms."""
+    ``BagSink.write_messages`` calls (the thread's whole work but ``close()``), and the CPU of the
+    calls the loop's thread makes once the loop is done (it writes the blocks encoded from then on),
+    UDDS, 1 ms."""
+    import threading
+
     from hybrid_sim.sim.headless import BagSink, run_headless
 
     warnings.simplefilter("ignore")
-    thread_cpu = [0.0]
+    thread_cpu = [0.0, 0.0]  # the bag thread's, the loop thread's writes
 
     class _Timed(BagSink):
         def write_messages(self, messages) -> None:
+            on_loop_thread = threading.current_thread() is threading.main_thread()
+            start = time.thread_time()
             super().write_messages(messages)
-            thread_cpu[0] = time.thread_time()
+            if on_loop_thread:
+                thread_cpu[1] += time.thread_time() - start
+            else:
+                thread_cpu[0] = time.thread_time()
 
     print(f"\n## 3b. the bag thread in-process, UDDS, 1 ms, median of {repeats} (load {load_now()})")
     tmp = Path(tempfile.mkdtemp(prefix="bench_fast_runs_"))
     run_headless(vehicle, "udds", dt_s=0.01)  # warm-up: imports, numba cache, cycle file
-    rows: dict[str, list[tuple[float, float, float]]] = {name: [] for name in ("no sink", *compressions)}
+    rows: dict[str, list[tuple[float, ...]]] = {name: [] for name in ("no sink", *compressions)}
     try:
         for k in range(repeats):
             for name in rows:
                 sink = None if name == "no sink" else _Timed(tmp / f"{name}{k}", compression=name)
+                thread_cpu[:] = [0.0, 0.0]
                 t0, c0 = time.perf_counter(), time.process_time()
                 run_headless(vehicle, "udds", sink=sink)
                 if sink is not None:
                     sink.close()
-                rows[name].append((time.perf_counter() - t0, time.process_time() - c0, thread_cpu[0]))
+                rows[name].append((time.perf_counter() - t0, time.process_time() - c0, *thread_cpu))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     for name, runs in rows.items():
-        wall, cpu, bag = (median([r[i] for r in runs]) for i in range(3))
+        wall, cpu, bag, handed = (median([r[i] for r in runs]) for i in range(4))
         print(f"{name:<10} run_headless + close: wall {wall:.3f} s, CPU {cpu:.3f} s"
-              + ("" if name == "no sink" else f"; the bag thread's CPU {bag:.3f} s"))
+              + ("" if name == "no sink" else f"; the bag thread's CPU {bag:.3f} s, the loop thread's writes "
+                                               f"after the loop {handed:.3f} s"))
     print(f"# load {load_now()}")
 
 
