@@ -5,6 +5,7 @@ the MCAP conventions and the crash safety (wall-clock flush, disk full) are in d
 from __future__ import annotations
 
 import errno
+import functools
 import math
 import os
 import time
@@ -36,7 +37,9 @@ MAX_CHUNK_DURATION_S = 1.0
 DEFAULT_CHUNK_SIZE = 768 * 1024  # libmcap's default chunk size, which rosbag2 uses
 
 
+@functools.lru_cache(maxsize=None)
 def _dist_version(name: str) -> str:
+    """The installed version of distribution ``name`` (kept per process: the code imported is that version's)."""
     try:
         return version(name)
     except PackageNotFoundError:
