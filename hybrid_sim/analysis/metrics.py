@@ -22,10 +22,28 @@ METRES_PER_MILE = 1609.344
 LITRES_PER_US_GALLON = 3.785411784
 
 
+def accumulated(samples: np.ndarray) -> float:
+    """What a cumulative quantity (the odometer, m; the fuel used, g) gained over a run's samples:
+    the last minus the first."""
+    return float(samples[-1] - samples[0])
+
+
+def fuel_volume_l(fuel_g: float, density_kg_l: float) -> float:
+    """The volume, L, of ``fuel_g`` grams of a fuel of ``density_kg_l``."""
+    return fuel_g / (density_kg_l * 1000.0)
+
+
+def speed_error_figures(speed_mps: np.ndarray, target_mps: np.ndarray) -> tuple[float, float, float]:
+    """(max |e|, rms e, mean e), m/s, of the speed error e = speed − target over samples taken at the
+    same instants (at least one)."""
+    e = speed_mps - target_mps
+    return float(np.max(np.abs(e))), float(np.sqrt(np.mean(e * e))), float(np.mean(e))
+
+
 def fuel_economy(fuel_g: float, density_kg_l: float, distance_m: float) -> tuple[float | None, float | None]:
     """(L/100 km, US mpg) of ``fuel_g`` grams of a fuel of ``density_kg_l`` over ``distance_m``
     metres: L/100 km None without distance, mpg None without fuel (infinite)."""
-    fuel_l = fuel_g / (density_kg_l * 1000.0)
+    fuel_l = fuel_volume_l(fuel_g, density_kg_l)
     l_per_100km = 100.0 * fuel_l / (distance_m / 1000.0) if distance_m > 0 else None
     mpg = (distance_m / METRES_PER_MILE) / (fuel_l / LITRES_PER_US_GALLON) if fuel_l > 0 else None
     return l_per_100km, mpg
@@ -368,23 +386,20 @@ def compute(run: RunData) -> AnalysisResult:
     end_s = res.duration_s if res.duration_s is not None else 0.0
 
     if run.odometry is not None:
-        d = run.odometry["distance_m"]
-        res.distance_m = float(d[-1] - d[0])
+        res.distance_m = accumulated(run.odometry["distance_m"])
     else:
         na["distance_m"] = "no /powertrain/odometry"
 
     if run.fuel is not None:
-        fg = run.fuel["fuel_g"]
-        fl = run.fuel["fuel_l"]
-        res.fuel_g = float(fg[-1] - fg[0])
-        dl = float(fl[-1] - fl[0])
+        res.fuel_g = accumulated(run.fuel["fuel_g"])
+        dl = accumulated(run.fuel["fuel_l"])
         if dl > 0 and res.fuel_g > 0:
             res.fuel_density_kg_l, res.fuel_density_source = res.fuel_g / dl / 1000.0, "bag (fuel g / L)"
         elif p is not None:
             res.fuel_density_kg_l, res.fuel_density_source = float(p.engine.fuel_density_kg_per_l), f"vehicle:{p.name}"
         else:
             res.fuel_density_kg_l, res.fuel_density_source = GASOLINE_DENSITY_KG_L, "default"
-        res.fuel_l = res.fuel_g / (res.fuel_density_kg_l * 1000.0)
+        res.fuel_l = fuel_volume_l(res.fuel_g, res.fuel_density_kg_l)
         if res.distance_m is not None and res.distance_m > 0:
             res.fuel_l_per_100km, res.mpg_us = fuel_economy(res.fuel_g, res.fuel_density_kg_l, res.distance_m)
             if res.mpg_us is None:
@@ -453,10 +468,7 @@ def compute(run: RunData) -> AnalysisResult:
         k = np.searchsorted(tt, ts, side="right") - 1
         ok = k >= 0
         if ok.any():
-            e = v[ok] - vt[k[ok]]
-            res.speed_error_max_mps = float(np.max(np.abs(e)))
-            res.speed_error_rms_mps = float(np.sqrt(np.mean(e * e)))
-            res.speed_error_mean_mps = float(np.mean(e))
+            res.speed_error_max_mps, res.speed_error_rms_mps, res.speed_error_mean_mps = speed_error_figures(v[ok], vt[k[ok]])
     else:
         na["speed_error_max_mps"] = na["speed_error_rms_mps"] = "needs /powertrain/odometry and /controller/target_speed"
 

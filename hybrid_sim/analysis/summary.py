@@ -10,7 +10,8 @@ import numpy as np
 
 from hybrid_sim.control.regimes import REGIME_CODE, REGIMES, Regime
 
-from .metrics import AnalysisResult, fuel_economy, ledger_figures, regime_times
+from .metrics import (AnalysisResult, accumulated, fuel_economy, fuel_volume_l, ledger_figures, regime_times,
+                      speed_error_figures)
 from .performance import OVERSPEED_MEMBERS, max_speeds_rad_s, overspeed_seconds, performance_figures
 
 
@@ -25,11 +26,12 @@ def summarize(p: Any, cycle: Any, series: dict[str, np.ndarray], codes: np.ndarr
     """Distance, fuel (g, L/100 km, US mpg), SOC start/end, time per regime (as a bag's, to the
     last sample), speed error, transitions of a run sampled every ``dt_s`` (the control period), s;
     ``codes``: each sample's regime, its index in ``control.regimes.REGIMES`` (int64)."""
-    dist = float(series["distance_m"][-1])
-    fuel_g = float(series["fuel_g"][-1])
+    dist = accumulated(series["distance_m"])
+    fuel_g = accumulated(series["fuel_g"])
     density = p.engine.fuel_density_kg_per_l
     l100, mpg = economy(p, fuel_g, dist)
-    err = series["target_mps"] - series["speed_mps"]
+    speed, target = series["speed_mps"], series["target_mps"]
+    error_max, error_rms, _ = speed_error_figures(speed, target)
     sat = series["saturated"] > 0.5
     able = able_mask(sat, int(round(3.0 / dt_s)))
     names = [rg.value for rg in REGIMES]
@@ -49,7 +51,7 @@ def summarize(p: Any, cycle: Any, series: dict[str, np.ndarray], codes: np.ndarr
         "duration_s": float(series["t_s"][-1]),
         "distance_m": dist,
         "fuel_g": fuel_g,
-        "fuel_l": fuel_g / (density * 1000.0),
+        "fuel_l": fuel_volume_l(fuel_g, density),
         "fuel_density_kg_l": density,
         "fuel_l_per_100km": l100,
         "mpg_us": mpg,
@@ -60,9 +62,9 @@ def summarize(p: Any, cycle: Any, series: dict[str, np.ndarray], codes: np.ndarr
         "transitions": transitions,
         "engine_starts": int(np.count_nonzero(changed & (codes[1:] == start))),
         "short_stays": short,  # stays under 1 s (engine start excepted): regime chatter
-        "speed_error_max_mps": float(np.max(np.abs(err))),
-        "speed_error_rms_mps": float(np.sqrt(np.mean(err**2))),
-        "speed_error_max_able_mps": float(np.max(np.abs(err[able]))) if able.any() else 0.0,
+        "speed_error_max_mps": error_max,
+        "speed_error_rms_mps": error_rms,
+        "speed_error_max_able_mps": speed_error_figures(speed[able], target[able])[0] if able.any() else 0.0,
         "limited_time_s": float(np.sum(sat) * dt_s),
     }
 

@@ -57,3 +57,14 @@ def test_the_printed_rows_they_share_are_the_same(run_and_bag):
     assert {"fuel", "fuel economy", "SOC-corrected fuel", "regime: EV_LAUNCH", "energy: fuel", "loop"} <= shared
     assert {k: ran[k] for k in shared} == {k: recorded[k] for k in shared}
     assert "transitions" in ran and "messages" in recorded
+
+
+def test_the_shared_figure_definitions() -> None:
+    """The definitions both summaries call: a cumulative quantity's gain, the fuel's volume, the speed error's figures."""
+    import numpy as np
+
+    from hybrid_sim.analysis.metrics import accumulated, fuel_volume_l, speed_error_figures
+
+    assert accumulated(np.array([2.5, 3.0, 7.5])) == 5.0
+    assert fuel_volume_l(74.5, 0.745) == 0.1
+    assert speed_error_figures(np.array([1.0, 2.0, 6.0]), np.array([2.0, 2.0, 2.0])) == (4.0, np.sqrt(17.0 / 3.0), 1.0)
