@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_sim.bag.record import CONTROLLER_KEY, VEHICLE_KEY, VEHICLE_YAML_KEY
 from hybrid_sim.interface.topics import LEDGER_STATUS, LOOP_STATUS
 
 from .series import RunData
@@ -96,9 +97,11 @@ class AnalysisResult:
     kinematic_residual_rms_rad_s: float | None = None
     gear_ratio_i: float | None = None
     final_ratio: float | None = None
-    gear_ratio_source: str | None = None  # "vehicle:<name>", "diagnostics", "least_squares"
+    gear_ratio_source: str | None = None  # "diagnostics", "bag record", "vehicle:<name>", "least_squares"
     vehicle: str | None = None
     vehicle_source: str | None = None  # "bag record" (its parameter set), "bag" (named in it) or "gear ratios" (inferred)
+    strategy: str | None = None  # energy management of the bag's controller record ("rule", "ecms", "dp")
+    soc_target: float | None = None  # the charge-sustaining SOC target of the bag's controller record, 0..1
     loop_period_mean_s: float | None = None
     loop_period_std_s: float | None = None
     loop_period_min_s: float | None = None
@@ -156,14 +159,14 @@ def _vehicle_name(run: RunData) -> str | None:
     for st in _statuses(run, "powertrain/params"):
         if st.get("vehicle"):
             return st["vehicle"]
-    name = _custom_data(run, "hybrid_sim/vehicle")
+    name = _custom_data(run, VEHICLE_KEY)
     return str(name) if name else None
 
 
 def recorded_vehicle(run: RunData):
     """The parameter set the bag records (``custom_data`` ``hybrid_sim/vehicle_yaml`` of its
-    metadata.yaml, written by headless runs), or None (older bags, or a record that does not load)."""
-    text = _custom_data(run, "hybrid_sim/vehicle_yaml")
+    metadata.yaml: the run's ``/powertrain/vehicle``), or None (older bags, or a record that does not load)."""
+    text = _custom_data(run, VEHICLE_YAML_KEY)
     if not isinstance(text, str) or not text:
         return None
     from hybrid_sim.model.errors import ModelError
@@ -175,6 +178,22 @@ def recorded_vehicle(run: RunData):
             return params_from_mapping(load_yaml(text, "the bag's vehicle record"), source_path=f"{run.path} (custom_data)")
     except (ModelError, YamlError, ValueError):
         return None
+
+
+def recorded_controller(run: RunData) -> dict[str, Any] | None:
+    """The controller settings the bag records (``custom_data`` ``hybrid_sim/controller``: the run's
+    ``/controller/config``, the fields of ``ControllerSettings``), or None (older bags, or a record
+    that is not a mapping)."""
+    text = _custom_data(run, CONTROLLER_KEY)
+    if not isinstance(text, str) or not text:
+        return None
+    from hybrid_sim.safe_yaml import YamlError, load_yaml
+
+    try:
+        settings = load_yaml(text, "the bag's controller record")
+    except YamlError:
+        return None
+    return settings if isinstance(settings, dict) else None
 
 
 def load_vehicle(name: str | None):
@@ -341,6 +360,12 @@ def compute(run: RunData) -> AnalysisResult:
     """All figures of :class:`AnalysisResult` from a loaded run."""
     res = AnalysisResult(bag=str(run.path), message_counts=dict(run.message_counts), truncated=run.truncated)
     na = res.unavailable
+    controller = recorded_controller(run)
+    energy = controller.get("energy") if controller is not None else None
+    if isinstance(energy, dict):
+        strategy, soc_target = energy.get("strategy"), energy.get("soc_target")
+        res.strategy = strategy if isinstance(strategy, str) else None
+        res.soc_target = float(soc_target) if isinstance(soc_target, (int, float)) else None
     p = recorded_vehicle(run)
     if p is not None:
         res.vehicle, res.vehicle_source = p.name, "bag record"
@@ -522,6 +547,10 @@ def summary_rows(res: AnalysisResult) -> list[tuple[str, str]]:
         add(("bag", res.bag))
     if res.vehicle:
         add(("vehicle", res.vehicle))
+    if res.bag and res.vehicle_source:
+        add(("vehicle source", res.vehicle_source))
+    if res.strategy is not None:
+        add(("strategy", res.strategy + (f"  (SOC target {res.soc_target:g})" if res.soc_target is not None else "")))
     if res.cycle:
         add(("cycle", res.cycle))
     add(("duration", number_text(res.duration_s, ".2f", "s")))

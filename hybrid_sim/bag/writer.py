@@ -49,8 +49,8 @@ def _dist_version(name: str) -> str:
 def default_offered_qos(topic: str) -> list[QosProfile]:
     """The QoS the simulator's publishers offer on ``topic``, as ``ros2 bag record`` records it
     from the graph (history unknown, depth 0): reliable everywhere, transient-local for the
-    latched regime topic (see ``hybrid_sim/nodes/qos.py``)."""
-    durability = "transient_local" if topic == topic_contract.REGIME else "volatile"
+    latched topics (``LATCHED_TOPICS``; see ``hybrid_sim/nodes/qos.py``)."""
+    durability = "transient_local" if topic in topic_contract.LATCHED_TOPICS else "volatile"
     return [QosProfile(reliability="reliable", durability=durability)]
 
 

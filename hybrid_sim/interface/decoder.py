@@ -1,5 +1,6 @@
 """The fields a node needs from a serialized JointState or BatteryState (into the dicts of
-:mod:`hybrid_sim.interface.messages`, without rclpy's message object), and source times. ROS-free.
+:mod:`hybrid_sim.interface.messages`, without rclpy's message object), a String's text, and source
+times. ROS-free.
 
 Any sender's layout is read: plain CDR (XCDR1) of either byte order. Other encapsulations raise
 :class:`UnsupportedEncoding` (the caller falls back to rclpy); a truncated or inconsistent message
@@ -129,6 +130,11 @@ def battery_state(data: bytes) -> dict[str, Any]:
     return {"header": {"stamp": stamp, "frame_id": frame_id}, "voltage": voltage, "temperature": temperature,
             "current": current, "charge": charge, "capacity": capacity, "design_capacity": design_capacity,
             "percentage": percentage}
+
+
+def string_data(data: bytes) -> str:
+    """``std_msgs/String`` bytes as its ``data`` text (invalid UTF-8 replaced)."""
+    return _Reader(data, _order(data)).string()
 
 
 def source_stamp_ns(data: bytes) -> int | None:

@@ -26,12 +26,14 @@ from hybrid_sim.interface.messages import (
     POWERTRAIN_FRAME,
     battery_values,
     command_efforts,
+    controller_record,
     diagnostic_columns,
     fuel_vector,
     joint_arrays,
     ledger_arrays,
     sec_nanosec,
     state_diagnostic_fields,
+    vehicle_record,
 )
 
 __all__ = ["Encoder", "clock_payload"]
@@ -167,6 +169,11 @@ def _joint_state_template(names: tuple[str, ...], filled: tuple[int, ...]
 def _string(data: bytes) -> bytes:
     """A CDR string (starting 4-aligned), without trailing padding."""
     return _U32(len(data) + 1) + data + b"\0"
+
+
+def _text(text: str) -> bytes:
+    """A std_msgs/String message of ``text``."""
+    return _pad4(_ENCAPSULATION + _string(text.encode()))
 
 
 def _padded_string(data: bytes) -> bytes:
@@ -319,7 +326,22 @@ class Encoder:
     @staticmethod
     def regime(out: Any) -> bytes:
         """``/controller/regime`` (std_msgs/String): the regime's name."""
-        return _pad4(_ENCAPSULATION + _string(out.regime.value.encode()))
+        return _text(out.regime.value)
+
+    # ------------------------------------------------------------------ the run's record
+    def vehicle(self) -> bytes:
+        """``/powertrain/vehicle`` (std_msgs/String): :func:`vehicle_record` of the parameter set."""
+        return _text(vehicle_record(self.params))
+
+    @staticmethod
+    def controller_config(settings: Any) -> bytes:
+        """``/controller/config`` (std_msgs/String): :func:`controller_record` of ``settings``."""
+        return _text(controller_record(settings))
+
+    def record_payloads(self, settings: Any) -> list[tuple[str, bytes]]:
+        """The run's record, ``(topic, bytes)`` in ``topics.RECORD_TOPICS`` order: the vehicle (the
+        powertrain's) and the controller ``settings`` (the controller's)."""
+        return [(topics.VEHICLE, self.vehicle()), (topics.CONTROLLER_CONFIG, self.controller_config(settings))]
 
     # ------------------------------------------------------------------ many messages at once
     # Row k of each method's (n, size) uint8 result is the bytes of the per-message method above for

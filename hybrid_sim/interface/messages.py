@@ -314,3 +314,21 @@ def command_efforts(cmd: Command) -> list[float]:
     """Efforts of ``/powertrain/torque_cmd`` in the order of ``topics.COMMAND_NAMES`` (N·m; mg1_lock
     1.0 engaged / 0.0 released)."""
     return [float(cmd.engine_nm), float(cmd.mg1_nm), float(cmd.mg2_nm), float(cmd.brake_nm), 1.0 if cmd.mg1_lock else 0.0]
+
+
+def vehicle_record(params: Any) -> str:
+    """``/powertrain/vehicle``: the run's vehicle parameter set as YAML that ``params_from_mapping``
+    builds back into exactly ``params`` (:func:`hybrid_sim.model.params.params_text`)."""
+    from hybrid_sim.model.params import params_text
+
+    return params_text(params)
+
+
+def controller_record(settings: Any) -> str:
+    """``/controller/config``: the run's controller settings (a ``ControllerSettings``) as YAML, the
+    fields of its dataclasses in their order."""
+    import dataclasses
+
+    from hybrid_sim.safe_yaml import dump_yaml
+
+    return dump_yaml(dataclasses.asdict(settings))

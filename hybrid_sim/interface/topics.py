@@ -29,6 +29,10 @@ CLOCK = "/clock"
 REGIME = "/controller/regime"
 TARGET_SPEED = "/controller/target_speed"
 DEMAND = "/controller/demand"
+# what a run simulates, published once, latched (std_msgs/String of YAML): the vehicle parameter set
+# (the powertrain's) and the controller settings (the controller's); a bag keeps them in custom_data
+VEHICLE = "/powertrain/vehicle"
+CONTROLLER_CONFIG = "/controller/config"
 
 TOPIC_TYPES: dict[str, str] = {
     JOINT_STATES: "sensor_msgs/msg/JointState",
@@ -42,7 +46,14 @@ TOPIC_TYPES: dict[str, str] = {
     REGIME: "std_msgs/msg/String",
     TARGET_SPEED: "geometry_msgs/msg/TwistStamped",
     DEMAND: "geometry_msgs/msg/WrenchStamped",
+    VEHICLE: "std_msgs/msg/String",
+    CONTROLLER_CONFIG: "std_msgs/msg/String",
 }
+
+# the run's record: published once, before the first state (powertrain) or command (controller)
+RECORD_TOPICS: tuple[str, ...] = (VEHICLE, CONTROLLER_CONFIG)
+# transient-local topics: a subscriber that joins late gets the last value
+LATCHED_TOPICS: frozenset[str] = frozenset({REGIME, *RECORD_TOPICS})
 
 # The statuses (DiagnosticStatus.name) of /diagnostics that the analysis reads
 LEDGER_STATUS, LOOP_STATUS, LIMITS_STATUS = "powertrain/ledger", "powertrain/loop", "powertrain/limits"

@@ -15,7 +15,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from hybrid_sim.safe_yaml import YamlError, bounded_repr, load_yaml, read_yaml_file
+from hybrid_sim.safe_yaml import YamlError, bounded_repr, dump_yaml, load_yaml, read_yaml_file
 
 from .components import Battery, ElectricMachine, Engine, GearSet, Vehicle
 from .errors import ParameterError
@@ -223,6 +223,56 @@ def source_text(params: Params) -> str | None:
         return data.decode("utf-8").replace("\r\n", "\n").replace("\r", "\n")
     except (YamlError, ValueError):
         return None
+
+
+RECORDED_SOURCE = "the run's value (hybrid_sim.model.params.params_mapping)"
+"""The ``source`` of every leaf of :func:`params_mapping`: a record of what was run, not a citation."""
+
+# the fields of a table or map parameter: (section, key) -> the YAML keys and the dataclass fields they hold
+_TABLES: dict[tuple[str, str], tuple[tuple[str, str], ...]] = {
+    ("engine", "max_torque_curve"): (("speed_rad_s", "max_torque_speed_rad_s"), ("torque_nm", "max_torque_nm_table")),
+    ("engine", "fuel_map"): (("speed_rad_s", "fuel_map_speed_rad_s"), ("torque_nm", "fuel_map_torque_nm"),
+                             ("fuel_g_per_s", "fuel_map_g_per_s")),
+    ("battery", "ocv_curve"): (("soc", "ocv_soc"), ("voltage_v", "ocv_v_table")),
+    **{(m, "efficiency_map"): (("speed_rad_s", "efficiency_map_speed_rad_s"), ("torque_nm", "efficiency_map_torque_nm"),
+                               ("efficiency", "efficiency_map")) for m in ("mg1", "mg2")},
+    **{(m, "max_power_curve"): (("speed_rad_s", "max_power_curve_speed_rad_s"), ("power_w", "max_power_curve_w"))
+       for m in ("mg1", "mg2")},
+}
+
+
+def _listed(value: Any) -> Any:
+    """Tuples (of tuples) as lists, for YAML."""
+    return [_listed(v) for v in value] if isinstance(value, tuple) else value
+
+
+def params_mapping(params: Params) -> dict[str, Any]:
+    """A parameter mapping of ``params``' values (every leaf ``{value, unit, source}``, the source
+    :data:`RECORDED_SOURCE`) that :func:`params_from_mapping` builds back into a set equal to
+    ``params`` but for ``source_path``; an optional table that ``params`` lacks is left out."""
+    out: dict[str, Any] = {"name": params.name, "description": params.description}
+    for section, schema in SCHEMA.items():
+        component = getattr(params, section)
+        leaves: dict[str, Any] = {}
+        for key, (unit, _check) in schema.items():
+            columns = _TABLES.get((section, key))
+            if columns is None:
+                value = getattr(component, key)
+            else:
+                value = {name: _listed(getattr(component, attribute)) for name, attribute in columns}
+                if f"{section}.{key}" in OPTIONAL and not any(value.values()):
+                    continue
+            leaves[key] = {"value": value, "unit": unit, "source": RECORDED_SOURCE}
+        out[section] = leaves
+    return out
+
+
+def params_text(params: Params) -> str:
+    """YAML of exactly ``params`` (for a bag's record): the text of its file when that file gives
+    exactly ``params`` (:func:`source_text`, the file's sources kept), else :func:`params_mapping`
+    written out (a set changed after loading: overrides, the acceleration test mass)."""
+    text = source_text(params)
+    return dump_yaml(params_mapping(params)) if text is None else text
 
 
 def apply_overrides(raw: Any, overrides: Mapping[str, Any]) -> dict[str, Any]:

@@ -39,8 +39,7 @@ def run_direct(powertrain: PowertrainNode, controller: ControllerNode, executor)
     powertrain.get_logger().info(
         f"composed (direct): waiting for {powertrain.start_recorders} subscriber(s) on every topic")
     powertrain.wait_for_graph(executor, controller.ready, settle=controller.start_subscribers > 0)
-    powertrain.started = True
-    powertrain.publish_state()
+    powertrain.start_publishing()
     answered_ns = None
     next_spin = time.monotonic() + SPIN_PERIOD_S
     while keep_running():

@@ -109,8 +109,10 @@ class ControllerNode(Node):
         self.pub_regime = self.create_publisher(String, topics.REGIME, qos.LATCHED)
         self.pub_target = self.create_publisher(TwistStamped, topics.TARGET_SPEED, state_qos)
         self.pub_demand = self.create_publisher(WrenchStamped, topics.DEMAND, state_qos)
+        self.pub_config = self.create_publisher(String, topics.CONTROLLER_CONFIG, qos.RECORD)
         self._topic_publishers = {topics.TORQUE_CMD: self.pub_cmd, topics.REGIME: self.pub_regime,
-                                  topics.TARGET_SPEED: self.pub_target, topics.DEMAND: self.pub_demand}
+                                  topics.TARGET_SPEED: self.pub_target, topics.DEMAND: self.pub_demand,
+                                  topics.CONTROLLER_CONFIG: self.pub_config}
         self._send = senders(self._topic_publishers)  # see record_into
         # the start handshake on the wall clock: with use_sim_time a timer on the node's clock would
         # wait for sim time, which a lockstep powertrain advances only on an answer (it then integrated
@@ -222,8 +224,9 @@ class ControllerNode(Node):
         return efforts
 
     def _start_cycle(self, stamp_ns: int) -> None:
-        """Cycle time 0 is the first state this node answers, and again after sim time went back (a
-        rewinding ``~/reset``): then the controller starts over with fresh state."""
+        """Cycle time 0 is the first state this node answers (the settings then go out on
+        ``/controller/config``), and again after sim time went back (a rewinding ``~/reset``): then
+        the controller starts over with fresh state."""
         if self._origin_ns is not None:
             self.controller = Controller(self.params, self.cycle, self._settings, trajectory=self._trajectory)
             self._next_progress_s = 0.0
@@ -233,6 +236,7 @@ class ControllerNode(Node):
         else:
             self.get_logger().info(f"cycle {self.cycle.name} starts at sim time {stamp_ns / 1e9:.3f} s "
                                    "(cycle time 0)")
+            self._send[topics.CONTROLLER_CONFIG](self._encoder.controller_config(self._settings))  # once, latched
         self._origin_ns = stamp_ns
 
     def _publish(self, cmd, out, stamp_ns: int) -> list[float]:

@@ -110,6 +110,8 @@ class PowertrainNode(Node):
                          topics.JOINT_STATES)}
         if self.publish_clock:
             self._topic_publishers[topics.CLOCK] = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK)
+        self._topic_publishers[topics.VEHICLE] = self.create_publisher(
+            message_class(topics.TOPIC_TYPES[topics.VEHICLE]), topics.VEHICLE, qos.RECORD)
         self._encoder = Encoder(self.loop.params)
         self._send = senders(self._topic_publishers)  # see record_into
         self._command_type = message_class(topics.TOPIC_TYPES[topics.TORQUE_CMD])
@@ -161,6 +163,13 @@ class PowertrainNode(Node):
         """Hand every published message also to ``recorder``, a RecorderNode in this process
         (:func:`hybrid_sim.nodes.outlet.senders`)."""
         self._send = senders(self._topic_publishers, recorder)
+
+    def start_publishing(self) -> None:
+        """The first publication: the run's vehicle parameter set once (``/powertrain/vehicle``,
+        latched), then the current state (:meth:`publish_state`)."""
+        self.started = True
+        self._send[topics.VEHICLE](self._encoder.vehicle())
+        self.publish_state()
 
     def publish_state(self) -> None:
         """The current state's messages (:meth:`Encoder.state_payloads
@@ -263,10 +272,10 @@ class PowertrainNode(Node):
 
     def wait_for_graph(self, executor: Any, peers_ready: Callable[[], bool], settle: bool) -> None:
         """The lockstep start handshake: spin until ``peers_ready()`` (the answering side) holds and
-        every topic this node publishes has ``lockstep_start_recorders`` readers; then, if anything
+        every topic this node publishes (but the latched record) has ``lockstep_start_recorders`` readers; then, if anything
         was waited for (``settle`` or recorders), ``qos.HANDSHAKE_SETTLE_S`` more for the readers'
         side of the matching."""
-        publishers = self._topic_publishers.values()
+        publishers = [p for topic, p in self._topic_publishers.items() if topic not in topics.LATCHED_TOPICS]
         while keep_running() and not (peers_ready()
                                 and all(p.get_subscription_count() >= self.start_recorders for p in publishers)):
             executor.spin_once(timeout_sec=0.05)
@@ -291,9 +300,8 @@ class PowertrainNode(Node):
             settle=self.start_subscribers > 0)
         if not keep_running():
             return
-        self.started = True
         log.info("lockstep: graph ready, publishing the first state")
-        self.publish_state()
+        self.start_publishing()
         while keep_running() and not (until is not None and until.done()):
             remaining = self.last_publish_wall + self.lockstep_timeout_s - time.monotonic()
             if remaining > 0.0:
@@ -342,8 +350,7 @@ class PowertrainNode(Node):
         """Deadline loop against the monotonic wall clock: one control period per
         1/(publish_rate_hz · real_time_factor) s; a period that starts a full period late is an overrun
         (the loop catches up, or resynchronises beyond MAX_LAG_PERIODS). ``until`` as in :meth:`run_lockstep`."""
-        self.started = True
-        self.publish_state()
+        self.start_publishing()
         next_deadline = time.monotonic() + self._period_wall()
         self._resume_pacing = False
         while keep_running() and not (until is not None and until.done()):

@@ -20,6 +20,9 @@ CLOCK = keep_last(20000)  # /clock: also serves rclpy's sim-time subscription (b
 # latched status (/controller/regime): a late joiner gets the current value; 100 so a lagging recorder
 # does not lose changes
 LATCHED = keep_last(100, transient_local=True)
+# the run's record (/powertrain/vehicle, /controller/config): published once, the last value is all a
+# late joiner needs
+RECORD = keep_last(1, transient_local=True)
 
 # The start handshakes wait this long, s, after the reader counts are met: a writer matches a reader
 # before the reader has matched the writer, and a VOLATILE reader drops what came before that.

@@ -29,6 +29,7 @@ from hybrid_sim.bag import msgdefs
 from hybrid_sim.bag.errors import BagError, DiskFullError
 from hybrid_sim.bag.loss import LossLedger, format_missing
 from hybrid_sim.bag.metadata import INFINITE_NS, QosProfile
+from hybrid_sim.bag.record import RECORD_KEYS, record_updates
 from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter, default_offered_qos
 from hybrid_sim.nodes import qos
 from hybrid_sim.nodes.lifecycle import run_node_process, spin_until
@@ -80,7 +81,7 @@ def subscription_qos(topic: str, offered: list[QoSProfile], depth: int = _DEPTH)
         reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
         latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
     else:
-        reliable, latched = True, topic == contract.REGIME
+        reliable, latched = True, topic in contract.LATCHED_TOPICS
     return qos.keep_last(depth, reliable, latched)
 
 
@@ -153,6 +154,7 @@ class RecorderNode(Node):
         self.loss = LossLedger()  # publishers' sequence numbers recorded, per topic
         self.newest_stamp_ns = -1  # newest source stamp recorded (the drain completes its period)
         self.last_stamp_ns: dict[str, int] = {}  # per topic, the source stamp of the last message recorded
+        self.record: dict[str, bytes] = {}  # the last message recorded of each record topic (RECORD_KEYS)
         self._disk_full_logged = False
         self._clock_handle = self.get_clock().handle  # receive time: the node's ROS clock, without a Time per call
         # never added to an executor: its subscriptions are read by _take_queued
@@ -258,6 +260,8 @@ class RecorderNode(Node):
                 self._not_written(topic, exc)
                 return
             recorded(topic, number)
+            if topic in RECORD_KEYS:
+                self.record[topic] = data
             if publish_ns is not None and publish_ns > self.newest_stamp_ns:
                 self.newest_stamp_ns = publish_ns
 
@@ -304,6 +308,8 @@ class RecorderNode(Node):
                     self.newest_stamp_ns = publish_ns
             writer.write_serialized(topic, data, log_time_ns, publish_ns)
             self.loss.recorded(topic, sequence)
+            if topic in RECORD_KEYS:
+                self.record[topic] = data
         except BagError as exc:
             self._not_written(topic, exc)
 
@@ -426,7 +432,9 @@ class RecorderNode(Node):
             return
         logger = self.get_logger()  # the context is still valid (hybrid_sim.nodes.lifecycle)
         missing = self.loss.missing()
-        self.writer.metadata.custom_data.update(self.loss.custom_data())
+        custom = self.writer.metadata.custom_data
+        custom.update(self.loss.custom_data())
+        custom.update(record_updates(self.record, custom))  # the run's record, from its latched topics
         try:
             meta = self.writer.close()
             logger.info(f"bag closed: {meta.message_count} messages in {self.bag_path}")

@@ -32,35 +32,25 @@ DEFAULT_DT_S = 0.001
 MIN_DT_S = 1e-5
 """The finest step accepted, s (bounds the cost of a run: 100 000 steps per simulated second)."""
 
-# the topics a run gives its sink, in the order of the lockstep graph's first period
-RECORDED_TOPICS: tuple[str, ...] = (topics.CLOCK, topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.LEDGER,
-                                    topics.DIAGNOSTICS,
-                                    topics.JOINT_STATES, topics.REGIME, topics.TARGET_SPEED, topics.DEMAND,
-                                    topics.TORQUE_CMD)
+# the topics of a control period, in the order of the lockstep graph's first period
+PERIOD_TOPICS: tuple[str, ...] = (topics.CLOCK, topics.BATTERY, topics.ODOMETRY, topics.FUEL, topics.LEDGER,
+                                  topics.DIAGNOSTICS,
+                                  topics.JOINT_STATES, topics.REGIME, topics.TARGET_SPEED, topics.DEMAND,
+                                  topics.TORQUE_CMD)
+# the topics a run gives its sink: the run's record once, before the first period, then the periods'
+RECORDED_TOPICS: tuple[str, ...] = (*topics.RECORD_TOPICS, *PERIOD_TOPICS)
 # a message sink: (topic, stamp_ns, serialized CDR) -> None
 Sink = Callable[[str, int, bytes], None]
 
 
-VEHICLE_KEY, VEHICLE_YAML_KEY, CONTROLLER_KEY = "hybrid_sim/vehicle", "hybrid_sim/vehicle_yaml", "hybrid_sim/controller"
-"""The ``custom_data`` keys of a run's ``metadata.yaml``: the vehicle's name, its parameter set (the
-YAML file the run loaded, when it gives exactly the run's parameters) and the controller settings."""
-
-
 def bag_record(params: Any, settings: ControllerSettings | None = None) -> dict[str, str]:
-    """``custom_data`` saying what a run simulated (``VEHICLE_KEY``...), for ``hybrid-sim analyze``; a
-    parameter set changed after loading (overrides) records its name only."""
-    import dataclasses
+    """``custom_data`` saying what a run of ``params`` with ``settings`` simulates
+    (:func:`hybrid_sim.bag.record.run_record` of the texts of its record topics), for ``hybrid-sim analyze``."""
+    from hybrid_sim.bag.record import run_record
+    from hybrid_sim.interface.messages import controller_record, vehicle_record
 
-    import yaml
-
-    from hybrid_sim.model.params import source_text
-
-    record = {VEHICLE_KEY: str(params.name)}
-    text = source_text(params)
-    if text is not None:
-        record[VEHICLE_YAML_KEY] = text
-    record[CONTROLLER_KEY] = yaml.safe_dump(dataclasses.asdict(settings or ControllerSettings()), sort_keys=False)
-    return record
+    texts = {topics.VEHICLE: vehicle_record(params), topics.CONTROLLER_CONFIG: controller_record(settings or ControllerSettings())}
+    return run_record(texts, vehicle_name=str(params.name))
 
 
 HEADLESS_COMPRESSION = "zstd_fast"
@@ -71,8 +61,10 @@ output, so rosbag2's ``zstd_fast`` preset, not the recorder's ``zstd`` (docs/bag
 class BagSink:
     """A run's (topic, stamp_ns, CDR bytes) messages into a new bag folder ``path``: log and
     publish time = the stamp. ``run_headless(..., sink=BagSink(path))``, then ``close()``.
-    With ``params`` (and ``settings``) the bag records what was simulated (:func:`bag_record`).
-    ``compression``: a :data:`~hybrid_sim.bag.mcap_file.COMPRESSIONS` name.
+    With ``params`` (and ``settings``) ``metadata.yaml`` records what is simulated from the start
+    (:func:`bag_record`); at :meth:`close` the record is that of the record topics' messages the run
+    gave (``run_headless`` gives them first: its resolved parameter set, e.g. at the acceleration
+    test mass). ``compression``: a :data:`~hybrid_sim.bag.mcap_file.COMPRESSIONS` name.
 
     The messages of one stamp (a control period's) are held and given to the writer in one
     :meth:`~hybrid_sim.bag.writer.BagWriter.write_batch` call when the next stamp's first message
@@ -89,8 +81,11 @@ class BagSink:
             self.w.add_topic(topic)
         self._period: list[tuple[str, bytes, int, int]] = []
         self._period_stamp_ns: int | None = None
+        self._record: dict[str, bytes] = {}  # the last message of each record topic
 
     def write(self, topic: str, stamp_ns: int, data: bytes) -> None:
+        if topic in topics.RECORD_TOPICS:
+            self._record[topic] = data
         if stamp_ns != self._period_stamp_ns:
             self.flush()
             self._period_stamp_ns = stamp_ns
@@ -114,8 +109,12 @@ class BagSink:
             self.w.write_batch(period)
 
     def close(self) -> None:
+        from hybrid_sim.bag.record import record_updates
+
         try:
             self.flush()
+            custom = self.w.metadata.custom_data
+            custom.update(record_updates(self._record, custom))  # the run's own record, where it differs
         finally:
             self.w.close()
 
@@ -201,6 +200,9 @@ def run_headless(
     from hybrid_sim.sim import compiled
 
     wall0 = time.perf_counter()
+    if sink is not None:  # the run's record, once, as the nodes publish it before the first period
+        for topic, data in Encoder(p).record_payloads(base):
+            sink(topic, loop.stamp_ns, data)
     given = 0  # the periods whose messages the sink was given before the Python loop runs
     if compiled.available():
         done = _run_compiled(p, c, ctrl, loop, n_sub, progress, sink)
@@ -558,8 +560,8 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
             topics.DEMAND: (periods, enc.demand_rows(stamps, efforts[first:stop, 3], series[14, first:stop])),
             topics.TORQUE_CMD: (periods, enc.torque_efforts_rows(stamps, efforts[first:stop])),  # lock 1.0 / 0.0
         }
-        # a period's messages in the graph's order (the Python loop's): RECORDED_TOPICS
-        yield MessageArrays.interleave(stamps, [(topic, *topic_blocks[topic]) for topic in RECORDED_TOPICS])
+        # a period's messages in the graph's order (the Python loop's): PERIOD_TOPICS
+        yield MessageArrays.interleave(stamps, [(topic, *topic_blocks[topic]) for topic in PERIOD_TOPICS])
 
 
 def steps_per_period(dt_s: float, control_rate_hz: float = 100.0) -> int:

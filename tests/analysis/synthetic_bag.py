@@ -34,7 +34,7 @@ from hybrid_sim.interface import topics as T
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 _t = TYPESTORE.types
 
-ALL_TOPICS = tuple(T.TOPIC_TYPES)
+ALL_TOPICS = tuple(t for t in T.TOPIC_TYPES if t not in T.RECORD_TOPICS)  # the data topics: no run record
 
 
 @dataclass

@@ -43,8 +43,9 @@ def test_rosbags_anyreader_decodes_every_message(tmp_path: Path) -> None:
     bag = tmp_path / "anyreader"
     stream = _write(bag)
     with AnyReader([bag]) as reader:
-        # bag_samples writes every topic of the contract but the numeric ledger
-        assert {c.topic: c.msgtype for c in reader.connections} == {t: v for t, v in T.TOPIC_TYPES.items() if t != T.LEDGER}
+        # bag_samples writes every topic of the contract but the numeric ledger and the run's record
+        assert {c.topic: c.msgtype for c in reader.connections} == {
+            t: v for t, v in T.TOPIC_TYPES.items() if t != T.LEDGER and t not in T.RECORD_TOPICS}
         assert reader.message_count == len(stream)
         assert reader.start_time == 0 and reader.end_time == (PERIODS - 1) * 10_000_000 + 1
         seen = []

@@ -61,7 +61,7 @@ def test_mcap_follows_rosbag2_storage_mcap_conventions(tmp_path: Path) -> None:
     for schema in summary.schemas.values():
         assert schema.encoding == "ros2msg"
         assert schema.data.decode() == msgdefs.shipped_full_text(schema.name)
-    assert {c.topic for c in summary.channels.values()} == set(T.TOPIC_TYPES) - {T.LEDGER}  # bag_samples' topics
+    assert {c.topic for c in summary.channels.values()} == set(T.TOPIC_TYPES) - {T.LEDGER, *T.RECORD_TOPICS}  # bag_samples' topics
     for channel in summary.channels.values():
         schema = summary.schemas[channel.schema_id]
         assert channel.message_encoding == "cdr"

@@ -94,7 +94,7 @@ def test_export_csv(bag, tmp_path, capsys):
     out = tmp_path / "csv"
     assert cli(["export", str(path), "--csv", str(out)]) == 0
     files = {p.name for p in out.glob("*.csv")}
-    assert files == {t.strip("/").replace("/", "__") + ".csv" for t in T.TOPIC_TYPES}
+    assert files == {t.strip("/").replace("/", "__") + ".csv" for t in T.TOPIC_TYPES if t not in T.RECORD_TOPICS}  # synthetic: no record
     with open(out / "powertrain__joint_states.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == exp.counts[T.JOINT_STATES]

@@ -63,17 +63,21 @@ def test_headless_out_writes_a_bag(tmp_path: Path, option: tuple[str, ...], chun
 
 
 def test_headless_out_records_the_run_strategy(tmp_path: Path):
-    """`run --strategy ecms --out` records the settings it ran with, not the default rule strategy."""
+    """`run --strategy ecms --out` records the settings it ran with, not the default rule strategy;
+    `analyze --json` reports it."""
     import yaml
 
     from hybrid_sim.bag.metadata import read_metadata_yaml
-    from hybrid_sim.sim.headless import CONTROLLER_KEY
+    from hybrid_sim.bag.record import CONTROLLER_KEY
 
     bag = tmp_path / "ecms"
     r = run("--headless", "--quiet", "--strategy", "ecms", "--cycle", "udds", "--window", "0", "5", "--out", str(bag))
     assert r.returncode == 0, r.stderr
     controller = yaml.safe_load(read_metadata_yaml(bag).custom_data[CONTROLLER_KEY])
     assert controller["energy"]["strategy"] == "ecms"
+    analyzed = subprocess.run([*CLI[:-1], "analyze", "--json", str(bag)], capture_output=True, text=True, timeout=120)
+    assert analyzed.returncode == 0, analyzed.stderr
+    assert json.loads(analyzed.stdout)["strategy"] == "ecms"
 
 
 @pytest.mark.parametrize(

@@ -17,6 +17,9 @@ from hybrid_sim.interface import topics
 from hybrid_sim.interface.encoder import Encoder, clock_payload
 from hybrid_sim.model import Command, Powertrain, load_params
 from hybrid_sim.sim.loop import LoopConfig, PowertrainLoop
+from hybrid_sim.control.controller import ControllerSettings
+from hybrid_sim.control.energy import EnergyParams
+from hybrid_sim.interface.messages import controller_record, vehicle_record
 from message_dicts import (clock_message, command_message, demand_message, regime_message, state_messages,
                            target_speed_message)
 
@@ -58,12 +61,16 @@ def _encoded_and_dicts(enc, params, state, stamp_ns, diag, cmd, output):
     dicts[topics.TARGET_SPEED] = target_speed_message(output, stamp_ns)
     dicts[topics.DEMAND] = demand_message(output, stamp_ns)
     assert enc.clock(stamp_ns) == clock_payload(stamp_ns)  # replay's /clock, without a parameter set
+    settings = ControllerSettings(energy=EnergyParams(strategy="ecms", soc_target=0.5 + 1e-3 * (stamp_ns % 7)))
+    dicts[topics.VEHICLE] = {"data": vehicle_record(params)}
+    dicts[topics.CONTROLLER_CONFIG] = {"data": controller_record(settings)}
     ours = {topics.CLOCK: clock_payload(stamp_ns), topics.BATTERY: enc.battery(state, stamp_ns),
             topics.ODOMETRY: enc.odometry(state, stamp_ns), topics.FUEL: enc.fuel(state, stamp_ns),
             topics.LEDGER: enc.ledger(state, stamp_ns), topics.DIAGNOSTICS: enc.diagnostics(state, stamp_ns, diag),
             topics.JOINT_STATES: enc.joint_states(state, stamp_ns), topics.TORQUE_CMD: enc.torque_cmd(cmd, stamp_ns),
             topics.REGIME: enc.regime(output), topics.TARGET_SPEED: enc.target_speed(output, stamp_ns),
-            topics.DEMAND: enc.demand(output, stamp_ns)}
+            topics.DEMAND: enc.demand(output, stamp_ns), topics.VEHICLE: enc.vehicle(),
+            topics.CONTROLLER_CONFIG: enc.controller_config(settings)}
     assert set(ours) == set(topics.TOPIC_TYPES)
     return {topic: (ours[topic], dicts[topic]) for topic in ours}
 

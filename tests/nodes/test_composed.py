@@ -164,14 +164,20 @@ def test_composed_record_writes_the_headless_bytes_and_a_complete_bag(start_proc
     periods = int(WINDOW_S * 100) + 1
     assert len(recorded[topics.JOINT_STATES]) >= periods
     # /diagnostics carries each runner's own loop statistics (docs/topics.md); everything else is the same bytes
+    unstamped = (topics.REGIME, *topics.RECORD_TOPICS)  # Strings: their publish time is the receive time
     for topic in sorted(set(headless) | set(recorded)):
         if topic == topics.DIAGNOSTICS:
             continue
-        mine = [x for x in recorded[topic] if topic == topics.REGIME or x[0] <= last_ns]
-        theirs = [x for x in headless[topic] if topic == topics.REGIME or x[0] <= last_ns]
-        if topic == topics.REGIME:
+        mine = [x for x in recorded[topic] if topic in unstamped or x[0] <= last_ns]
+        theirs = [x for x in headless[topic] if topic in unstamped or x[0] <= last_ns]
+        if topic in unstamped:
             mine, theirs = [d for _, d in mine], [d for _, d in theirs]
         assert len(mine) == len(theirs), f"{topic}: {len(mine)} recorded vs {len(theirs)} headless"
         first = next((k for k, (a, b) in enumerate(zip(mine, theirs)) if a != b), None)
         assert first is None, f"{topic}: message {first} differs from the headless run's"
     assert len(recorded[topics.DIAGNOSTICS]) == len(headless[topics.DIAGNOSTICS]) > 0
+    assert [len(recorded[topic]) for topic in topics.RECORD_TOPICS] == [1, 1]
+    from hybrid_sim.analysis import analyze_bag
+
+    res = analyze_bag(bag)
+    assert (res.vehicle, res.vehicle_source, res.strategy) == ("prius_gen2", "bag record", "rule")

@@ -249,3 +249,51 @@ def test_bad_parameters_exit_2_with_a_clear_message(start_process, tmp_path: Pat
     rec = _recorder(start_process, tmp_path, "qd", "-p", "queue_depth:=0")
     assert rec.wait(timeout_s=20) == 2
     assert "queue_depth must be an integer >= 1, got 0" in rec.log_path.read_text()
+
+
+def test_a_late_recorder_gets_the_run_record_and_writes_it_into_custom_data(start_process, rclpy_context,
+                                                                          tmp_path: Path) -> None:
+    """The run's record (vehicle, controller settings) is published once, latched, before the recorder
+    exists: the recorder still records it, once per topic, and copies it into custom_data at the stop."""
+    import rclpy
+    from rclpy.duration import Duration
+    from std_msgs.msg import String
+
+    from hybrid_sim.bag.record import CONTROLLER_KEY, VEHICLE_KEY, VEHICLE_YAML_KEY
+    from hybrid_sim.control.controller import ControllerSettings
+    from hybrid_sim.control.energy import EnergyParams
+    from hybrid_sim.interface.encoder import Encoder
+    from hybrid_sim.interface.messages import controller_record, vehicle_record
+    from hybrid_sim.model import load_params
+    from hybrid_sim.model.params import params_from_mapping
+    from hybrid_sim.nodes import qos
+    from hybrid_sim.safe_yaml import load_yaml
+
+    params = load_params("prius_gen4", overrides={"vehicle.mass_kg": 1600.0})
+    settings = ControllerSettings(energy=EnergyParams(strategy="ecms"))
+    enc = Encoder(params)
+    node = rclpy.create_node("record_test_publisher", context=rclpy_context)
+    try:
+        pubs = {topic: node.create_publisher(String, topic, qos.RECORD) for topic in T.RECORD_TOPICS}
+        for topic, data in enc.record_payloads(settings):
+            pubs[topic].publish(data)
+        rec = _recorder(start_process, tmp_path, "late")
+        deadline = time.monotonic() + 30.0
+        while "recording to" not in rec.output():  # set up (a stop before would leave no bag to finish)
+            assert time.monotonic() < deadline, rec.output()
+            time.sleep(0.05)
+        for pub in pubs.values():  # the late reader acknowledged the sample it was given on joining
+            while not (pub.get_subscription_count() >= 1 and pub.wait_for_all_acked(Duration(seconds=1))):
+                assert time.monotonic() < deadline, rec.output()
+        assert rec.stop(signal.SIGTERM, timeout_s=15) == 0, rec.log_path.read_text()
+    finally:
+        node.destroy_node()
+    bag = tmp_path / "late"
+    counts = {t.name: t.message_count for t in read_metadata_yaml(bag).topics}
+    assert {topic: counts.get(topic) for topic in T.RECORD_TOPICS} == {T.VEHICLE: 1, T.CONTROLLER_CONFIG: 1}
+    custom = read_metadata_yaml(bag).custom_data
+    assert custom[VEHICLE_KEY] == "prius_gen4"
+    assert custom[VEHICLE_YAML_KEY] == vehicle_record(params)
+    assert custom[CONTROLLER_KEY] == controller_record(settings)
+    rebuilt = params_from_mapping(load_yaml(custom[VEHICLE_YAML_KEY]), source_path=params.source_path)
+    assert rebuilt == params and rebuilt.vehicle.mass_kg == 1600.0  # the overridden set, not the file's

@@ -12,6 +12,7 @@ import pytest
 from hybrid_sim.bag import writer as writer_mod
 from hybrid_sim.bag.reader import iter_messages
 from hybrid_sim.cycles import load_cycle
+from hybrid_sim.interface import topics
 from hybrid_sim.sim.headless import HEADLESS_COMPRESSION, RECORDED_TOPICS, BagSink, run_headless
 
 pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.ParameterWarning")
@@ -49,11 +50,16 @@ def test_a_headless_bag_is_the_bag_of_one_write_serialized_per_message(tmp_path:
     run_headless("prius_gen4", load_cycle("udds").window(0.0, 12.0), sink=lambda *m: messages.append(m))
     assert len(messages) > 10_000 and len({stamp for _, stamp, _ in messages}) > 1000
     monkeypatch.setattr(writer_mod, "time", _FrozenClock)
-    batched = BagSink(tmp_path / "batched" / "b")
+    from hybrid_sim.model import load_params
+
+    batched = BagSink(tmp_path / "batched" / "b", load_params("prius_gen4"))
     for message in messages:
         batched.write(*message)
     batched.close()
-    _assert_is_the_bag_of_one_write_serialized_per_message(tmp_path / "batched", messages, tmp_path / "single")
+    custom = batched.w.metadata.custom_data  # the run's record (docs/bags.md)
+    assert set(custom) == {"hybrid_sim/vehicle", "hybrid_sim/vehicle_yaml", "hybrid_sim/controller"}
+    _assert_is_the_bag_of_one_write_serialized_per_message(tmp_path / "batched", messages, tmp_path / "single",
+                                                           custom_data=custom)
     from mcap.reader import make_reader
 
     with open(tmp_path / "batched" / "b" / "b_0.mcap", "rb") as f:
@@ -78,9 +84,12 @@ def test_a_bag_written_in_bulk_is_the_bag_of_one_write_serialized_per_message(tm
     messages: list[tuple[str, int, bytes]] = []
     run_headless(params, window, dt_s=dt_s, sink=lambda *m: messages.append(m))
     bulk_sink = BagSink(tmp_path / "bulk" / "b", params)
+    write = BagSink.write
 
-    def per_message(*_):
-        raise AssertionError("a message given to the BagSink one by one, not in bulk")
+    def per_message(self, topic, stamp_ns, data):
+        if topic not in topics.RECORD_TOPICS:  # the run's record (two messages) comes first, on its own
+            raise AssertionError("a message given to the BagSink one by one, not in bulk")
+        write(self, topic, stamp_ns, data)
 
     monkeypatch.setattr(BagSink, "write", per_message)
     monkeypatch.setattr(BagSink, "__call__", per_message)

@@ -1,7 +1,9 @@
 """Headless is the lockstep graph, byte for byte: a headless run and the lockstep ROS graph
 (powertrain, controller, recorder as separate isolated processes), on the same cycle, vehicle and
-start, give identical message payloads on every powertrain and controller topic. The recorder is
-matched on every topic before t = 0 (the start handshake), so the bag holds every message."""
+start, give identical message payloads on every powertrain and controller topic, the run's record
+(vehicle and controller settings, once) included. The recorder is matched on every topic before
+t = 0 (the start handshake), so the bag holds every message; its metadata.yaml records the run, and
+``analyze`` takes the vehicle and the strategy from that record."""
 
 from __future__ import annotations
 
@@ -12,8 +14,12 @@ from pathlib import Path
 
 import pytest
 
+from hybrid_sim.analysis import analyze_bag
+from hybrid_sim.bag.metadata import read_metadata_yaml
+from hybrid_sim.bag.record import CONTROLLER_KEY, VEHICLE_KEY, VEHICLE_YAML_KEY
 from hybrid_sim.bag.watch import wait_until_quiet
 from hybrid_sim.bag.reader import iter_messages
+from hybrid_sim.interface.decoder import string_data
 from hybrid_sim.interface import topics
 from hybrid_sim.sim.headless import RECORDED_TOPICS, run_headless
 
@@ -57,7 +63,18 @@ def test_headless_and_lockstep_graph_write_the_same_payloads(tmp_path, start_pro
         want, got = headless[topic], graph[topic]
         assert want, topic
         # the powertrain publishes one more state, the answer to the controller's last command
-        extra = 1 if topic.startswith("/powertrain/") and topic != topics.TORQUE_CMD or topic == topics.CLOCK else 0
+        state_topic = topic.startswith("/powertrain/") and topic not in (topics.TORQUE_CMD, *topics.RECORD_TOPICS)
+        extra = 1 if state_topic or topic == topics.CLOCK else 0
         assert len(got) == len(want) + extra, (topic, len(got), len(want))
         first_difference = next((i for i, (a, b) in enumerate(zip(got, want)) if a != b), None)
         assert first_difference is None, f"{topic}: message {first_difference} differs"
+    for topic in topics.RECORD_TOPICS:
+        assert len(graph[topic]) == 1, topic
+
+    custom = read_metadata_yaml(tmp_path / "graph").custom_data
+    assert custom[VEHICLE_KEY] == VEHICLE
+    assert custom[VEHICLE_YAML_KEY] == string_data(headless[topics.VEHICLE][0])
+    assert custom[CONTROLLER_KEY] == string_data(headless[topics.CONTROLLER_CONFIG][0])
+    res = analyze_bag(tmp_path / "graph")
+    assert (res.vehicle, res.vehicle_source, res.gear_ratio_source) == (VEHICLE, "bag record", "bag record")
+    assert (res.strategy, res.soc_target) == ("rule", SOC0)
