@@ -19,6 +19,7 @@ from mcap.writer import Writer as McapWriter
 
 from hybrid_sim.bag.errors import BagError, BagPathError, BagReadError, BagRepairError
 from hybrid_sim.bag.metadata import METADATA_FILE, BagMetadata, TopicInfo, parse_qos_profiles
+from hybrid_sim.bag.record import RECORD_KEYS, record_updates
 from hybrid_sim.bag.reader import DroppedRegion, SalvageReport, close_mapped, open_mapped, resolve_mcap_path, salvage_records
 from hybrid_sim.safe_yaml import YamlError, load_yaml
 
@@ -113,6 +114,7 @@ class _Rebuild:
         self.messages = 0
         self.orphans = 0
         self.chunk_first: int | None = None
+        self.record: dict[str, bytes] = {}  # the last message of each of the run's record topics
 
     def _channel(self, channel_id: int) -> Channel | None:
         channel = self.channels.get(channel_id) or self.report.summary_channels.get(channel_id)
@@ -157,6 +159,8 @@ class _Rebuild:
                 self.orphans += 1  # its channel was lost with a damaged chunk and the summary
                 return
             self.topics[channel.topic].message_count += 1
+            if channel.topic in RECORD_KEYS:
+                self.record[channel.topic] = bytes(record.data)
             self.meta.observe(record.log_time)
             self.messages += 1
             if self.writer is not None:
@@ -176,6 +180,8 @@ class _Rebuild:
 
     def finish(self) -> None:
         _carried_metadata(self.rosbag2_record, self.meta)
+        # the run's record from its messages where the carried custom_data lacks it (a recorder killed before its close)
+        self.meta.custom_data.update(record_updates(self.record, self.meta.custom_data))
         if self.writer is not None:
             for md in self.other_metadata:
                 self.writer.add_metadata(md.name, dict(md.metadata))

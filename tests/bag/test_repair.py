@@ -171,3 +171,32 @@ def test_sigkill_of_a_writing_process_leaves_a_bag_readable_to_the_last_chunk(tm
     result = repair_bag(bag)
     assert result.messages == len(kept) and read_bag_info(bag).complete
     assert read_metadata_yaml(bag).message_count == len(kept)
+
+
+def test_repair_records_the_run_record_of_a_bag_cut_before_its_close(tmp_path: Path) -> None:
+    """A bag cut before its close (a recorder killed) has the run's record only as messages (its
+    first ``rosbag2`` metadata record, written at the start, has no custom_data): repair puts it into
+    custom_data, so that ``analyze`` finds the recorded vehicle."""
+    from hybrid_sim.analysis import analyze_bag
+    from hybrid_sim.bag.record import CONTROLLER_KEY, VEHICLE_KEY, VEHICLE_YAML_KEY
+    from hybrid_sim.cycles import load_cycle
+    from hybrid_sim.interface import topics
+    from hybrid_sim.interface.decoder import string_data
+    from hybrid_sim.sim.headless import BagSink, run_headless
+
+    whole = tmp_path / "run"
+    sink = BagSink(whole)  # no parameters: nothing recorded when the bag opens
+    try:
+        run_headless("prius_gen4", load_cycle("udds").window(0.0, 20.0), sink=sink, dt_s=0.01)
+    finally:
+        sink.close()
+    texts = {m.topic: string_data(m.data) for m in iter_messages(whole, decode=False) if m.topic in topics.RECORD_TOPICS}
+    ends = _chunk_ends(next(whole.glob("*.mcap")))
+    assert len(ends) >= 3
+    bag = _cut_copy(whole, tmp_path / "cut", ends[1][1])
+    result = repair_bag(bag)
+    assert not result.was_complete and result.messages == ends[1][2]
+    custom = read_metadata_yaml(bag).custom_data
+    assert custom[VEHICLE_KEY] == "prius_gen4"
+    assert (custom[VEHICLE_YAML_KEY], custom[CONTROLLER_KEY]) == (texts[topics.VEHICLE], texts[topics.CONTROLLER_CONFIG])
+    assert analyze_bag(bag).vehicle_source == "bag record"
