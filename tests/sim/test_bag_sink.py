@@ -56,8 +56,10 @@ def test_a_headless_bag_is_the_bag_of_one_write_serialized_per_message(tmp_path:
     for message in messages:
         batched.write(*message)
     batched.close()
+    from hybrid_sim.bag.record import CONTROLLER_KEY, VEHICLE_KEY, VEHICLE_YAML_KEY
+
     custom = batched.w.metadata.custom_data  # the run's record (docs/bags.md)
-    assert set(custom) == {"hybrid_sim/vehicle", "hybrid_sim/vehicle_yaml", "hybrid_sim/controller"}
+    assert set(custom) == {VEHICLE_KEY, VEHICLE_YAML_KEY, CONTROLLER_KEY}
     _assert_is_the_bag_of_one_write_serialized_per_message(tmp_path / "batched", messages, tmp_path / "single",
                                                            custom_data=custom)
     from mcap.reader import make_reader

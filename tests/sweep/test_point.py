@@ -40,6 +40,12 @@ def test_a_point_with_a_bag_matches_its_analysis(trace: str, tmp_path: Path) -> 
     assert res.fuel_g == pytest.approx(row["fuel_g"], rel=1e-6)
     assert res.distance_m == pytest.approx(row["distance_m"], rel=1e-6)
     assert res.soc_end == pytest.approx(row["soc_end"], rel=1e-6)
+    # the bag records the point's own parameter set (the override included) and its strategy
+    from hybrid_sim.analysis.metrics import recorded_vehicle
+    from hybrid_sim.analysis.series import load_run
+
+    assert res.vehicle_source == "bag record" and res.strategy == "rule"
+    assert recorded_vehicle(load_run(tmp_path / "abc")).vehicle.mass_kg == 1450.0
 
 
 @pytest.mark.parametrize("extra, needle", [
