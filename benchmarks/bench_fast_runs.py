@@ -282,6 +282,9 @@ def bag_cost(vehicle: str, repeats: int, window_s: float | None, compare: str | 
                   f"{max(with_out):.2f}); CPU {cpu_with:.2f} s; bag {sizes[out_tag] / 1e6:.1f} MB; RATIO with / without "
                   f"= {median(with_out) / median(without):.2f} wall, {cpu_with / cpu_without:.2f} CPU (target <= 1.3); "
                   f"the CPU --out adds {cpu_with - cpu_without:.2f} s")
+            paired = [w / wo for w, wo in zip(with_out, without)]  # each --out run over the run just before it
+            print(f"{'':<27} paired: median of the {len(paired)} ratios (an --out run / the run without before it) "
+                  f"{median(paired):.2f} (min {min(paired):.2f}, max {max(paired):.2f})")
     print(f"# load {load_now()}")
 
 
