@@ -229,6 +229,7 @@ RECORDED_SOURCE = "the run's value (hybrid_sim.model.params.params_mapping)"
 """The ``source`` of every leaf of :func:`params_mapping`: a record of what was run, not a citation."""
 
 # the fields of a table or map parameter: (section, key) -> the YAML keys and the dataclass fields they hold
+# (read by params_from_mapping, written by params_mapping)
 _TABLES: dict[tuple[str, str], tuple[tuple[str, str], ...]] = {
     ("engine", "max_torque_curve"): (("speed_rad_s", "max_torque_speed_rad_s"), ("torque_nm", "max_torque_nm_table")),
     ("engine", "fuel_map"): (("speed_rad_s", "fuel_map_speed_rad_s"), ("torque_nm", "fuel_map_torque_nm"),
@@ -239,6 +240,17 @@ _TABLES: dict[tuple[str, str], tuple[tuple[str, str], ...]] = {
     **{(m, "max_power_curve"): (("speed_rad_s", "max_power_curve_speed_rad_s"), ("power_w", "max_power_curve_w"))
        for m in ("mg1", "mg2")},
 }
+
+
+def _yaml_keys(section: str, key: str) -> tuple[str, ...]:
+    """The YAML keys of the table or map parameter ``section.key`` (:data:`_TABLES`), in order."""
+    return tuple(name for name, _ in _TABLES[section, key])
+
+
+def _fields(section: str, key: str, columns: tuple[Any, ...]) -> dict[str, Any]:
+    """The dataclass fields of the table or map parameter ``section.key`` (:data:`_TABLES`) holding its parsed
+    ``columns`` (in the order of its YAML keys)."""
+    return {attribute: column for (_, attribute), column in zip(_TABLES[section, key], columns, strict=True)}
 
 
 def _listed(value: Any) -> Any:
@@ -346,7 +358,10 @@ def _leaf(sec: Mapping[str, Any], section: str, key: str, unit: str, check: Chec
     return int(value) if check is TEETH else float(value)
 
 
-def _table(value: Any, full: str, x_key: str, y_key: str, where: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
+def _table(value: Any, section: str, key: str, where: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The table parameter ``section.key`` (its two YAML keys from :data:`_TABLES`) validated."""
+    full = f"{section}.{key}"
+    x_key, y_key = _yaml_keys(section, key)
     if not isinstance(value, Mapping) or x_key not in value or y_key not in value:
         raise ParameterError(f"{where}: parameter '{full}' must be a table with '{x_key}' and '{y_key}'")
     try:
@@ -365,23 +380,26 @@ def _table(value: Any, full: str, x_key: str, y_key: str, where: str) -> tuple[t
     return xs, ys
 
 
-def _map(value: Any, full: str, z_key: str, where: str, check: Callable[[float], bool], requirement: str
+def _map(value: Any, section: str, key: str, where: str, check: Callable[[float], bool], requirement: str
          ) -> tuple[tuple[float, ...], tuple[float, ...], tuple[tuple[float, ...], ...]]:
-    """A 2-D map {speed_rad_s: [...], torque_nm: [...], <z_key>: [[...] per speed]} validated."""
-    if not isinstance(value, Mapping) or not all(k in value for k in ("speed_rad_s", "torque_nm", z_key)):
-        raise ParameterError(f"{where}: parameter '{full}' must be a map with 'speed_rad_s', 'torque_nm' and '{z_key}'")
+    """The 2-D map parameter ``section.key`` validated: {x_key: [...], y_key: [...], z_key: [[...] per x]}, its
+    YAML keys from :data:`_TABLES` (speed, torque, the mapped value)."""
+    full = f"{section}.{key}"
+    x_key, y_key, z_key = _yaml_keys(section, key)
+    if not isinstance(value, Mapping) or not all(k in value for k in (x_key, y_key, z_key)):
+        raise ParameterError(f"{where}: parameter '{full}' must be a map with '{x_key}', '{y_key}' and '{z_key}'")
     try:
-        xs = tuple(float(x) for x in value["speed_rad_s"])
-        ys = tuple(float(y) for y in value["torque_nm"])
+        xs = tuple(float(x) for x in value[x_key])
+        ys = tuple(float(y) for y in value[y_key])
         zs = tuple(tuple(float(z) for z in row) for row in value[z_key])
     except (TypeError, ValueError):
         raise ParameterError(f"{where}: parameter '{full}' must hold lists of numbers") from None
     if len(xs) < 2 or len(ys) < 2 or len(zs) != len(xs) or any(len(row) != len(ys) for row in zs):
         raise ParameterError(f"{where}: parameter '{full}.{z_key}' must have one row of {len(ys)} values per speed "
                              f"({len(xs)} rows), with 2 or more speeds and torques")
-    for key, axis in (("speed_rad_s", xs), ("torque_nm", ys)):
+    for axis_key, axis in ((x_key, xs), (y_key, ys)):
         if not all(math.isfinite(v) for v in axis) or any(b <= a for a, b in zip(axis, axis[1:])):
-            raise ParameterError(f"{where}: parameter '{full}.{key}' = {list(axis)} must be finite and increase strictly")
+            raise ParameterError(f"{where}: parameter '{full}.{axis_key}' = {list(axis)} must be finite and increase strictly")
     for i, row in enumerate(zs):
         for j, z in enumerate(row):
             if not (math.isfinite(z) and check(z)):
@@ -405,7 +423,7 @@ def _build(raw: Mapping[str, Any], values: dict[str, dict[str, Any]], where: str
     gear = GearSet(**g)
 
     e = dict(values["engine"])
-    speeds, torques = _table(e.pop("max_torque_curve"), "engine.max_torque_curve", "speed_rad_s", "torque_nm", where)
+    speeds, torques = _table(e.pop("max_torque_curve"), "engine", "max_torque_curve", where)
     if not e["min_running_speed_rad_s"] <= e["firing_speed_rad_s"] < e["max_speed_rad_s"]:
         raise ParameterError(
             f"{where}: engine speeds must satisfy min_running_speed_rad_s ({e['min_running_speed_rad_s']}) <= "
@@ -416,29 +434,29 @@ def _build(raw: Mapping[str, Any], values: dict[str, dict[str, Any]], where: str
             f"{where}: parameter 'engine.hold_capacity_nm' = {e['hold_capacity_nm']} must be >= the kinetic "
             f"friction at rest 'engine.friction_nm' = {e['friction_nm']} (static friction >= kinetic)"
         )
-    fw, ft, fz = _map(e.pop("fuel_map"), "engine.fuel_map", "fuel_g_per_s", where, lambda v: v > 0.0, "must be > 0")
-    engine = Engine(max_torque_speed_rad_s=speeds, max_torque_nm_table=torques, fuel_map_speed_rad_s=fw,
-                    fuel_map_torque_nm=ft, fuel_map_g_per_s=fz, **e)
+    fuel_map = _map(e.pop("fuel_map"), "engine", "fuel_map", where, lambda v: v > 0.0, "must be > 0")
+    engine = Engine(**_fields("engine", "max_torque_curve", (speeds, torques)), **_fields("engine", "fuel_map", fuel_map),
+                    **e)
 
     machines = []
     for name in ("mg1", "mg2"):
         m = dict(values[name])
-        mw, mt, mz = _map(m.pop("efficiency_map"), f"{name}.efficiency_map", "efficiency", where,
-                          lambda v: 0.0 < v <= 1.0, "must be within (0, 1]")
+        mw, mt, mz = _map(m.pop("efficiency_map"), name, "efficiency_map", where, lambda v: 0.0 < v <= 1.0,
+                          "must be within (0, 1]")
         if mw[0] <= 0.0 or mt[0] <= 0.0:
             raise ParameterError(f"{where}: parameter '{name}.efficiency_map' must start above zero speed and torque "
                                  "(efficiency is undefined there)")
         curve = m.pop("max_power_curve")
-        cw, cp = ((), ()) if curve is None else _table(curve, f"{name}.max_power_curve", "speed_rad_s", "power_w", where)
+        cw, cp = ((), ()) if curve is None else _table(curve, name, "max_power_curve", where)
         if cp and not (min(cp) > 0.0 and max(cp) <= m["max_power_w"]):
             raise ParameterError(f"{where}: parameter '{name}.max_power_curve.power_w' = {bounded_repr(list(cp))} must be "
                                  f"> 0 and <= '{name}.max_power_w' = {m['max_power_w']}")
-        machines.append(ElectricMachine(efficiency_map_speed_rad_s=mw, efficiency_map_torque_nm=mt, efficiency_map=mz,
-                                        max_power_curve_speed_rad_s=cw, max_power_curve_w=cp, **m))
+        machines.append(ElectricMachine(**_fields(name, "efficiency_map", (mw, mt, mz)),
+                                        **_fields(name, "max_power_curve", (cw, cp)), **m))
     mg1, mg2 = machines
 
     b = dict(values["battery"])
-    socs, volts = _table(b.pop("ocv_curve"), "battery.ocv_curve", "soc", "voltage_v", where)
+    socs, volts = _table(b.pop("ocv_curve"), "battery", "ocv_curve", where)
     if socs[0] > 0.0 or socs[-1] < 1.0:
         raise ParameterError(f"{where}: parameter 'battery.ocv_curve.soc' = {bounded_repr(list(socs))} must span [0, 1]")
     if min(volts) <= 0.0:
@@ -447,7 +465,7 @@ def _build(raw: Mapping[str, Any], values: dict[str, dict[str, Any]], where: str
         raise ParameterError(
             f"{where}: parameter 'battery.soc_min' = {b['soc_min']} must be below 'battery.soc_max' = {b['soc_max']}"
         )
-    battery = Battery(ocv_soc=socs, ocv_v_table=volts, **b)
+    battery = Battery(**_fields("battery", "ocv_curve", (socs, volts)), **b)
     v_low = battery.ocv_v(battery.soc_min)
     p_deliverable = v_low * v_low / (4.0 * battery.resistance_discharge_ohm)
     if battery.max_discharge_power_w >= p_deliverable:
