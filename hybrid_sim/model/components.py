@@ -140,7 +140,7 @@ class Engine:
 
 def _scalars(a, b) -> bool:
     """Both arguments scalars (0-d): Python floats answered without numpy (``np.ndim`` converts its
-    argument to an array, ~1 µs, more than a map lookup costs)."""
+    argument to an array, which costs more than a map lookup)."""
     return (type(a) is float and type(b) is float) or (np.ndim(a) == 0 and np.ndim(b) == 0)
 
 

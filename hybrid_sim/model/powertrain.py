@@ -36,7 +36,7 @@ LEDGER_KEYS: tuple[str, ...] = (
 def _square(x):
     """x², by Python's float power (libm ``pow``) for each element of an array as for a float:
     ``x * x`` (numpy's square) differs from it in the last bit for ~0.1 % of speeds."""
-    if type(x) is float or np.ndim(x) == 0:  # np.ndim costs ~1 µs: floats first
+    if type(x) is float or np.ndim(x) == 0:  # floats first: np.ndim converts its argument to an array
         return x**2
     values = np.asarray(x, dtype=float).tolist()
     return np.fromiter(map(math.pow, values, repeat(2.0)), dtype=float, count=len(values))  # pow, as x**2 calls it
