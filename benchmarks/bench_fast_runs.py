@@ -436,7 +436,7 @@ def compressor_levels(vehicle: str, repeats: int) -> None:
 def writer_cost(vehicle: str, repeats: int) -> None:
     from hybrid_sim.bag.writer import BagWriter
     from hybrid_sim.cycles import load_cycle
-    from hybrid_sim.sim.headless import RECORDED_TOPICS, BagSink, run_headless
+    from hybrid_sim.sim.headless import PERIOD_TOPICS, RECORDED_TOPICS, BagSink, run_headless
 
     window = load_cycle("udds").window(0.0, 300.0)
     messages: list[tuple[str, int, bytes]] = []
@@ -494,7 +494,7 @@ def writer_cost(vehicle: str, repeats: int) -> None:
     for name, cpus in rows.items():
         if cpus:
             print(f"{name:<38} median {median(cpus):6.3f} s CPU ({median(cpus) / len(messages) * 1e6:.2f} us per message)")
-    periods = sum(1 for topic, _, _ in messages if topic == RECORDED_TOPICS[0])
+    periods = sum(1 for topic, _, _ in messages if topic == PERIOD_TOPICS[0])  # one per control period
     print(f"run_headless, 300 s: no sink {median(run['no sink']):.3f} s CPU, with a BagSink {median(run['BagSink']):.3f} s: "
           f"the bag {(median(run['BagSink']) - median(run['no sink'])) / periods * 1e6:.1f} us per period")
     print(f"# load {load_now()}")
