@@ -426,10 +426,13 @@ def compressor_levels(vehicle: str, repeats: int) -> None:
             back.append(time.process_time() - c0)
         print(f"{name:<56} compress {median(times):.3f} s, {sum(map(len, frames)) / 1e6:5.1f} MB; decompress "
               f"{median(back):.3f} s")
+    from hybrid_sim.bag import mcap_file
+
+    crc = getattr(mcap_file, "crc32", zlib.crc32)  # the writer's (a tree before python-isal: zlib's)
     c0 = time.process_time()
     for d in chunks:
-        zlib.crc32(d)
-    print(f"{'the CRCs (zlib.crc32, every compression)':<56} {time.process_time() - c0:.3f} s")
+        crc(d)
+    print(f"{f'the CRCs ({crc.__module__}.crc32, every compression)':<56} {time.process_time() - c0:.3f} s")
     print(f"# load {load_now()}")
 
 
