@@ -21,13 +21,15 @@ GRAVITY_MPS2 = 9.80665
 def interp(x, xs: tuple[float, ...], ys: tuple[float, ...]):
     """Piecewise-linear interpolation of the table (xs, ys) at x, held constant outside it (a float,
     or an array: element by element the same arithmetic, so the same floats)."""
-    if type(x) is not float and np.ndim(x) != 0:
-        x = np.asarray(x, dtype=float)
-        tx, ty = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
-        k = np.clip(np.searchsorted(tx, x, side="right"), 1, len(tx) - 1)
-        x0, x1 = tx[k - 1], tx[k]
-        inside = ty[k - 1] + (ty[k] - ty[k - 1]) * (x - x0) / (x1 - x0)
-        return np.where(x <= tx[0], ty[0], np.where(x >= tx[-1], ty[-1], inside))
+    if type(x) is not float and np.ndim(x) != 0:  # kernel.interp at each element
+        values = np.ascontiguousarray(x, dtype=float)
+        out = np.empty(values.shape)
+        if kernel.jit_enabled():
+            kernel.interp_many(values.reshape(-1), np.asarray(xs, dtype=float), np.asarray(ys, dtype=float),
+                               out.reshape(-1))
+        else:  # lists index faster in CPython
+            kernel.interp_many(values.ravel().tolist(), xs, ys, out.reshape(-1))
+        return out
     if x <= xs[0]:
         return ys[0]
     if x >= xs[-1]:

@@ -167,6 +167,14 @@ def interp(x, xs, ys):
     return ys[lo - 1] + (ys[lo] - ys[lo - 1]) * (x - x0) / (x1 - x0)
 
 
+@jit.compile
+def interp_many(values, xs, ys, out):
+    """:func:`interp` at every values[k] into out[k] (a NaN stays NaN)."""
+    for k in range(len(values)):
+        x = values[k]
+        out[k] = x if x != x else interp(x, xs, ys)
+
+
 @jit.compile_inline
 def segment(M, base, n, x):
     """Index lo in [0, n-2] of the grid segment M[base+lo] <= x < M[base+lo+1] (bisection)."""
@@ -252,16 +260,31 @@ def loss_map_w(M, b, omega_rad_s, torque_nm):
 
 @jit.compile
 def map2_many(M, b, xs, ys, out):
-    """map2 at every (xs[k], ys[k]) into out[k] (the vectorised component API)."""
+    """map2 at every (xs[k], ys[k]) into out[k] (the vectorised component API), each cell searched
+    first at the previous point's (:func:`map2_near`: the same cell, so the same value); the map
+    read through a ``jit.pointer`` (no index checks)."""
+    m = jit.pointer(M)
+    gi, gj = -1, -1
     for k in range(len(xs)):
-        out[k] = map2(M, b, xs[k], ys[k])
+        out[k], gi, gj = map2_near(m, b, xs[k], ys[k], gi, gj)
 
 
 @jit.compile
 def loss_map_many(M, b, omegas, torques, out):
-    """loss_map_w at every (omegas[k], torques[k]) into out[k]."""
+    """loss_map_w at every (omegas[k], torques[k]) into out[k], each cell searched first at the
+    previous point's (:func:`loss_map_near_w`), the map read as in :func:`map2_many`."""
+    m = jit.pointer(M)
+    gi, gj = -1, -1
     for k in range(len(omegas)):
-        out[k] = loss_map_w(M, b, omegas[k], torques[k])
+        out[k], gi, gj = loss_map_near_w(m, b, omegas[k], torques[k], gi, gj)
+
+
+@jit.compile
+def power_many(xs, y, out):
+    """``math.pow(xs[k], y)`` into out[k], as Python's ``x ** y`` (libm ``pow``): ``y`` comes at run
+    time, so the compiler cannot fold ``pow(x, 2.0)`` into ``x * x`` (which differs in the last bit)."""
+    for k in range(len(xs)):
+        out[k] = math.pow(xs[k], y)
 
 
 @jit.compile_inline
@@ -451,6 +474,13 @@ def direction(speed, held_dir):
     if speed < 0.0:
         return -1
     return held_dir
+
+
+@jit.compile
+def direction_many(speeds, held_dirs, out):
+    """:func:`direction` of every (speeds[k], held_dirs[k]) into out[k]."""
+    for k in range(len(speeds)):
+        out[k] = direction(speeds[k], held_dirs[k])
 
 
 @jit.compile_inline

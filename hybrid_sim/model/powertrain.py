@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from itertools import repeat
 from typing import Mapping
 
 import numpy as np
@@ -38,8 +37,10 @@ def _square(x):
     ``x * x`` (numpy's square) differs from it in the last bit for ~0.1 % of speeds."""
     if type(x) is float or np.ndim(x) == 0:  # floats first: np.ndim converts its argument to an array
         return x**2
-    values = np.asarray(x, dtype=float).tolist()
-    return np.fromiter(map(math.pow, values, repeat(2.0)), dtype=float, count=len(values))  # pow, as x**2 calls it
+    values = np.ascontiguousarray(x, dtype=float)
+    out = np.empty(values.shape)
+    kernel.power_many(values.reshape(-1) if kernel.jit_enabled() else values.ravel().tolist(), 2.0, out.reshape(-1))
+    return out
 
 
 @dataclass(frozen=True)
@@ -333,9 +334,10 @@ class Powertrain:
         engine_nm[~fuelled & (stuck_mask & 1 != 0)] = 0.0
         dragging = np.flatnonzero(~fuelled & (stuck_mask & 1 == 0))  # the friction drag of the unfuelled engine
         if dragging.size:
-            signs = np.array([kernel.direction(w, d) for w, d in
-                              zip(w1[dragging].tolist(), snaps[dragging, n + 11].astype(np.int64).tolist())], dtype=np.int64)
-            engine_nm[dragging] = -signs * p.engine.friction_torque_nm(w1[dragging])
+            speeds = w1[dragging]
+            signs = np.empty(dragging.size, dtype=np.int64)
+            kernel.direction_many(speeds, snaps[dragging, n + 11].astype(np.int64), signs)
+            engine_nm[dragging] = -signs * p.engine.friction_torque_nm(speeds)
         fuel_rate = np.where(fuelled, p.engine.fuel_rate_g_per_s(w1, engine_nm), 0.0)
         return self._derived({}, values, (engine_nm, applied[1], applied[2], applied[3]), fuel_rate, fuelled,
                              stuck_mask, reactions, ratios, overspeed_bits, np.asarray(steps))

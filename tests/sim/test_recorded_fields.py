@@ -15,6 +15,7 @@ from hybrid_sim.cycles import load_cycle
 from hybrid_sim.interface import messages
 from hybrid_sim.model import load_params
 from hybrid_sim.model.components import interp
+from hybrid_sim.model.powertrain import Powertrain
 from hybrid_sim.sim import headless
 
 pytestmark = pytest.mark.filterwarnings("ignore::hybrid_sim.model.params.ParameterWarning")
@@ -96,3 +97,30 @@ def test_interp_on_an_array_is_interp_of_each_element() -> None:
     soc = np.random.default_rng(14).uniform(0.3, 0.8, 2000)
     assert ([_bits(v) for v in battery.current_a(soc, power)]
             == [_bits(battery.current_a(s, w)) for s, w in zip(soc.tolist(), power.tolist())])
+
+
+def test_maps_on_arrays_are_the_maps_of_each_element() -> None:
+    """The array path of the fuel and loss maps (each cell tried first at the previous point's) gives
+    each point's scalar value, on a drive-like sequence and on points in random order."""
+    p = load_params("prius_gen4")
+    rng = np.random.default_rng(15)
+    sweep = np.linspace(-900.0, 900.0, 1500)
+    speeds = np.concatenate((sweep, rng.uniform(-1200.0, 1200.0, 1500)))
+    torques = np.concatenate((80.0 * np.sin(sweep / 50.0), rng.uniform(-250.0, 250.0, 1500)))
+    for machine in (p.mg1, p.mg2):
+        assert ([_bits(v) for v in machine.loss_w(speeds, torques)]
+                == [_bits(machine.loss_w(w, t)) for w, t in zip(speeds.tolist(), torques.tolist())])
+    engine_speeds, engine_torques = np.abs(speeds) / 2.0, np.abs(torques) / 2.0
+    assert ([_bits(v) for v in p.engine.fuel_rate_g_per_s(engine_speeds, engine_torques)]
+            == [_bits(p.engine.fuel_rate_g_per_s(w, t)) for w, t in zip(engine_speeds.tolist(), engine_torques.tolist())])
+
+
+def test_kinetic_energy_on_arrays_squares_as_python_floats_do() -> None:
+    """Speeds squared on arrays are Python's ``x ** 2`` (libm ``pow``), not ``x * x``: among these
+    speeds some differ in the last bit between the two, and the array answer is the float one."""
+    pt = Powertrain(load_params("prius_gen4"))
+    rng = np.random.default_rng(16)
+    carrier, ring = rng.uniform(-600.0, 600.0, 20000), rng.uniform(-600.0, 600.0, 20000)
+    assert np.count_nonzero(carrier * carrier != np.array([x**2 for x in carrier.tolist()])) > 0
+    assert ([_bits(v) for v in pt.kinetic_energy_j(carrier, ring)]
+            == [_bits(pt.kinetic_energy_j(a, b)) for a, b in zip(carrier.tolist(), ring.tolist())])
