@@ -200,3 +200,57 @@ def test_rows_are_the_bytes_of_the_per_message_methods(vehicle) -> None:
     assert len(set((stamps // 1_000_000_000).tolist())) > 5 and len(set((stamps % 1_000_000_000).tolist())) > 5
     with pytest.raises(ValueError, match="stamps_ns must be in"):
         enc.clock_rows(np.array([5, -1]))
+
+
+def test_diagnostics_rows_of_a_block_are_the_per_message_bytes() -> None:
+    """``diagnostics_rows`` of a block of ``diagnostic_columns`` (random values: non-finite and
+    extreme floats, flags, clamp names, loop counters of every kind with UTF-8 and NUL in texts)
+    gives, row by row, ``Encoder.diagnostics`` of each message, which rosbags reads as the dict and
+    writes back byte for byte."""
+    from hybrid_sim.interface.messages import DIAGNOSTIC_FIELDS, diagnostic_columns
+    from hybrid_sim.model.powertrain import CLAMP_NAMES, LEDGER_KEYS
+
+    rng = np.random.default_rng(12)
+    specials = [math.nan, math.inf, -math.inf, -0.0, 0.0, 1e16, 9999999999999998.0, 1e-5, 5e-324, 1.7976931348623157e308]
+    n = 40
+
+    def floats(size):
+        values = rng.normal(size=size) * 10.0 ** rng.integers(-30, 30, size)
+        special = rng.random(size) < 0.3
+        values[special] = rng.choice(specials, int(special.sum()))
+        return values.tolist()
+
+    params = load_params("prius_gen4")
+    enc = Encoder(params)
+    float_fields = [k for k in DIAGNOSTIC_FIELDS if not isinstance(getattr(CASES[0][1], k), bool)]
+    states = []
+    for j in range(n):
+        state = SimpleNamespace(**dict(zip(float_fields, floats(len(float_fields)))))
+        for k in DIAGNOSTIC_FIELDS:
+            if k not in float_fields:
+                setattr(state, k, bool(rng.random() < 0.4))
+        state.ledger = dict(zip(LEDGER_KEYS, floats(len(LEDGER_KEYS))))
+        state.clamped = tuple(name for name, _ in CLAMP_NAMES if rng.random() < 0.3)
+        states.append(state)
+    problems = ["", "torque command effort for 'mg1' is not finite (N·m)", "a\0b", "ok"]
+    loops = [{"mode": "lockstep", "steps": 1000 * j, "overruns": int(rng.integers(0, 2)), "rate_hz": 1000.5,
+              "safe_state": bool(rng.random() < 0.3), "last_problem": problems[j % len(problems)], "resets": None}
+             for j in range(n)]
+    stamps = (np.arange(n, dtype=np.int64) * 1_000_000_007 + 3).tolist()
+    fields = {k: [getattr(s, k) for s in states] for k in DIAGNOSTIC_FIELDS}
+    fields["ledger"] = {k: np.array([s.ledger[k] for s in states]) for k in LEDGER_KEYS}
+    columns = {k: [loop[k] for loop in loops] for k in loops[0]}
+    columns["mode"] = ["lockstep"] * n  # one object repeated
+    block = enc.diagnostics_rows(stamps, diagnostic_columns(fields, [s.clamped for s in states], columns))
+    assert block == [enc.diagnostics(s, t, loop) for s, t, loop in zip(states, stamps, loops)]
+    from message_dicts import diagnostics_message
+
+    for state, stamp_ns, loop, data in zip(states, stamps, loops, block):
+        msg = TYPESTORE.deserialize_cdr(data, topics.TOPIC_TYPES[topics.DIAGNOSTICS])
+        _same(_plain(msg), diagnostics_message(state, stamp_ns, loop), topics.DIAGNOSTICS)
+        reference = bytes(TYPESTORE.serialize_cdr(msg, topics.TOPIC_TYPES[topics.DIAGNOSTICS]))
+        assert data == reference + bytes(-len(reference) % 4)
+    levels = [status.level for data in block
+              for status in TYPESTORE.deserialize_cdr(data, topics.TOPIC_TYPES[topics.DIAGNOSTICS]).status]
+    assert set(levels) == {0, 1} and any(s.clamped for s in states) and any(s.engine_overspeed for s in states)
+    assert enc.diagnostics_rows([], diagnostic_columns({k: [] for k in fields} | {"ledger": {}}, [], {})) == []
