@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Parts of the bag thread of a recorded headless UDDS run (issue 12e), each timed on the inputs a
 run gives it (captured from ``run_headless(vehicle, "udds", sink=...)``), the minimum of
-``--repeats``, with a digest of the outputs (two checkouts must print the same digests):
+``--repeats`` of its thread's CPU time (what the bag thread spends; less sensitive to the load than the wall), with a digest of the outputs (two checkouts must print the same digests):
 
 - ``recorded_fields``: ``Powertrain.recorded_fields`` of every recorded block;
 - ``diagnostics``: ``diagnostic_columns`` + ``Encoder.diagnostics_rows`` of every block's /diagnostics;
@@ -17,6 +17,7 @@ import hashlib
 import os
 import subprocess
 import sys
+import time
 import timeit
 import zlib
 
@@ -95,7 +96,7 @@ def main() -> None:
 
     chunks = [os.urandom(114_000) for _ in range(2738)]  # a UDDS bag's chunks: 312 MB
     crc = getattr(mcap_file, "crc32", zlib.crc32)
-    best = {name: min(timeit.repeat(f, number=1, repeat=args.repeats)) for name, f in
+    best = {name: min(timeit.repeat(f, number=1, repeat=args.repeats, timer=time.thread_time)) for name, f in
             (("recorded_fields", fields), ("diagnostics", diagnostics),
              ("crc32 zlib", lambda: [zlib.crc32(c) for c in chunks]),
              (f"crc32 mcap_file ({crc.__module__})", lambda: [crc(c) for c in chunks]))}
