@@ -24,10 +24,7 @@ MAGIC = struct.pack("<8B", 137, 77, 67, 65, 80, 48, 13, 10)
 # Message record head: opcode, record length, channel id, sequence, log time, publish time
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 _MESSAGE_FIXED = _MESSAGE_HEAD.size - 9  # record length without the data
-# the same head as a numpy record (packed, little endian), for many messages at once
-_MESSAGE_HEAD_DTYPE = np.dtype([("opcode", "u1"), ("length", "<u8"), ("channel_id", "<u2"), ("sequence", "<u4"),
-                                ("log_time", "<u8"), ("publish_time", "<u8")])
-assert _MESSAGE_HEAD_DTYPE.itemsize == _MESSAGE_HEAD.size
+_MESSAGE_HEAD_SIZE = _MESSAGE_HEAD.size  # 31 bytes: 1 + 8 + 2 + 4 + 8 + 8, as _assemble_messages writes them
 _INDEX_ENTRY = struct.Struct("<QQ")  # a message index entry: log time, offset in the chunk
 # MessageIndex record head: opcode, record length, channel id, byte length of the entries
 _MESSAGE_INDEX_HEAD = struct.Struct("<BQHI")
@@ -76,9 +73,9 @@ def _message_index(channel_id: int, entries: bytes) -> bytes:
 
 def _copy_records(block: np.ndarray, offsets: np.ndarray, heads: np.ndarray, pool: np.ndarray, starts: np.ndarray,
                   lengths: np.ndarray) -> None:
-    """Message record ``m`` into ``block`` at ``offsets[m]``: its head (row ``m`` of ``heads``), then
-    its data ``pool[starts[m]:starts[m] + lengths[m]]`` (byte loops: faster compiled than numba's
-    slice assignment)."""
+    """Record ``m`` into ``block`` at ``offsets[m]``: its head (row ``m`` of ``heads``), then its data
+    ``pool[starts[m]:starts[m] + lengths[m]]`` (byte loops: faster compiled than numba's slice
+    assignment)."""
     head = heads.shape[1]
     for m in range(len(offsets)):
         at = offsets[m]
@@ -93,39 +90,68 @@ def _copy_records(block: np.ndarray, offsets: np.ndarray, heads: np.ndarray, poo
             target[k] = source[k]
 
 
-_compiled_copy_records: Any = None
+_OPCODE_MESSAGE = int(Opcode.MESSAGE)
 
 
-def _copy_records_compiled() -> Any:
-    """:func:`_copy_records` compiled (numba, hybrid_sim.jit, without the GIL: a headless run's loop
-    goes on meanwhile), on the first bulk write: a process that writes per message (the recorder)
-    does not import numba for it."""
-    global _compiled_copy_records
-    if _compiled_copy_records is None:
+def _assemble_messages(block: np.ndarray, offsets: np.ndarray, channel_ids: np.ndarray, sequence: int,
+                       log_times: np.ndarray, publish_times: np.ndarray, pools: tuple[np.ndarray, ...],
+                       pool_index: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> None:
+    """Message record ``m`` into ``block`` at ``offsets[m]``: its head (``_MESSAGE_HEAD``: opcode,
+    record length, channel id, ``sequence``, log and publish time, little endian), then its data
+    ``pools[pool_index[m]][starts[m]:starts[m] + lengths[m]]``; the same bytes as ``_MESSAGE_HEAD.pack``
+    and the data, written straight from the topics' arrays (byte loops, compiled)."""
+    for m in range(len(offsets)):
+        at = offsets[m]
+        length = lengths[m]
+        head = block[at:at + _MESSAGE_HEAD_SIZE]  # slices, not offsets into block: ~20x faster compiled
+        head[0] = _OPCODE_MESSAGE
+        value = length + _MESSAGE_FIXED
+        for k in range(8):
+            head[1 + k] = (value >> (8 * k)) & 0xFF
+        value = channel_ids[m]
+        for k in range(2):
+            head[9 + k] = (value >> (8 * k)) & 0xFF
+        for k in range(4):
+            head[11 + k] = (sequence >> (8 * k)) & 0xFF
+        value = log_times[m]
+        for k in range(8):
+            head[15 + k] = (value >> (8 * k)) & 0xFF
+        value = publish_times[m]
+        for k in range(8):
+            head[23 + k] = (value >> (8 * k)) & 0xFF
+        start = starts[m]
+        target = block[at + _MESSAGE_HEAD_SIZE:at + _MESSAGE_HEAD_SIZE + length]
+        source = pools[pool_index[m]][start:start + length]
+        for k in range(length):
+            target[k] = source[k]
+
+
+_compiled: dict[str, Any] = {}
+
+
+def _kernel(fn: Callable[..., None]) -> Callable[..., None]:
+    """``fn`` (:func:`_copy_records`, :func:`_assemble_messages`) compiled (numba, hybrid_sim.jit,
+    without the GIL: a headless run's loop goes on meanwhile), on its first call: a process that
+    writes per message (the recorder) does not import numba for it."""
+    compiled = _compiled.get(fn.__name__)
+    if compiled is None:
         from hybrid_sim import jit
 
-        _compiled_copy_records = jit.compile(_copy_records, nogil=True)
-    return _compiled_copy_records
+        compiled = _compiled[fn.__name__] = jit.compile(fn, nogil=True)
+    return compiled
 
 
-def _message_records(channel_ids: np.ndarray, log_times: np.ndarray, publish_times: np.ndarray, pool: np.ndarray,
-                     starts: np.ndarray, lengths: np.ndarray, sequence: int) -> tuple[np.ndarray, np.ndarray]:
-    """The Message records of messages ``m`` (data ``pool[starts[m]:starts[m] + lengths[m]]``) one
-    after another in one uint8 array, and the offset of each in it."""
-    count = len(lengths)
+def _message_records(channel_ids: np.ndarray, log_times: np.ndarray, publish_times: np.ndarray,
+                     pools: tuple[np.ndarray, ...], pool_index: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
+                     sequence: int) -> tuple[np.ndarray, np.ndarray]:
+    """The Message records of messages ``m`` (data ``pools[pool_index[m]][starts[m]:starts[m] + lengths[m]]``,
+    uint8 arrays) one after another in one uint8 array, and the offset of each in it."""
     sizes = lengths + _MESSAGE_HEAD.size
     ends = np.cumsum(sizes)
     offsets = ends - sizes
-    heads = np.empty(count, dtype=_MESSAGE_HEAD_DTYPE)
-    heads["opcode"] = Opcode.MESSAGE
-    heads["length"] = sizes - 9
-    heads["channel_id"] = channel_ids
-    heads["sequence"] = sequence
-    heads["log_time"] = log_times
-    heads["publish_time"] = publish_times
     block = np.empty(int(ends[-1]), dtype=np.uint8)
-    _copy_records_compiled()(block, offsets, heads.view(np.uint8).reshape(count, _MESSAGE_HEAD.size), pool, starts,
-                             lengths)
+    _kernel(_assemble_messages)(block, offsets, channel_ids, sequence, log_times, publish_times, pools, pool_index,
+                                starts, lengths)
     return block, offsets
 
 
@@ -216,28 +242,31 @@ class McapFile:
         if len(chunk) > self._chunk_size:
             self._close_chunk()
 
-    def add_messages(self, channel_ids: np.ndarray, log_times: np.ndarray, publish_times: np.ndarray, pool: np.ndarray,
-                     starts: np.ndarray, lengths: np.ndarray, sequence: int = 0) -> int:
-        """:meth:`add_message` for messages ``m`` in order (data ``pool[starts[m]:starts[m] + lengths[m]]``,
-        a uint8 array), the same records, until one closes the chunk by size: returns how many
+    def add_messages(self, channel_ids: np.ndarray, log_times: np.ndarray, publish_times: np.ndarray,
+                     pools: tuple[np.ndarray, ...], pool_index: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
+                     sequence: int = 0) -> int:
+        """:meth:`add_message` for messages ``m`` in order (data ``pools[pool_index[m]][starts[m]:starts[m] +
+        lengths[m]]``, uint8 arrays), the same records, until one closes the chunk by size: returns how many
         were added (all, or up to and including the one that closed the chunk)."""
         ends = np.cumsum(lengths + _MESSAGE_HEAD.size)
         count = min(int(np.searchsorted(ends, self._chunk_size - len(self._chunk), side="right")) + 1, len(ends))
-        block, offsets = _message_records(channel_ids[:count], log_times[:count], publish_times[:count], pool,
-                                          starts[:count], lengths[:count], sequence)
+        block, offsets = _message_records(channel_ids[:count], log_times[:count], publish_times[:count], pools,
+                                          pool_index[:count], starts[:count], lengths[:count], sequence)
         self._append_records(block, offsets, channel_ids[:count], log_times[:count])
         if len(self._chunk) > self._chunk_size:
             self._close_chunk()
         return count
 
-    def add_chunks(self, channel_ids: np.ndarray, log_times: np.ndarray, publish_times: np.ndarray, pool: np.ndarray,
-                   starts: np.ndarray, lengths: np.ndarray, ends: list[int], sequence: int = 0) -> bool:
+    def add_chunks(self, channel_ids: np.ndarray, log_times: np.ndarray, publish_times: np.ndarray,
+                   pools: tuple[np.ndarray, ...], pool_index: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
+                   ends: list[int], sequence: int = 0) -> bool:
         """:meth:`add_messages` for messages ``m`` split into chunks before each of ``ends`` (the
         messages before ``ends[0]`` continue the open chunk, those up to each next end open a new
         one, every chunk but the last is closed; each part holds at least one message), the same
         records, built at once. Adds nothing and returns False when a chunk would exceed the chunk
         size (which :meth:`add_messages` closes after the message that crosses it)."""
-        block, offsets = _message_records(channel_ids, log_times, publish_times, pool, starts, lengths, sequence)
+        block, offsets = _message_records(channel_ids, log_times, publish_times, pools, pool_index, starts, lengths,
+                                          sequence)
         bounds = [0, *ends]
         byte_bounds = np.append(offsets, len(block))[bounds].tolist()
         sizes = np.diff(byte_bounds)
@@ -289,7 +318,7 @@ class McapFile:
         index_ends = np.cumsum(sizes)
         index_block = np.empty(int(index_ends[-1]), dtype=np.uint8)
         entry_lengths = _INDEX_ENTRY.size * group_counts
-        _copy_records_compiled()(index_block, index_ends - sizes,
+        _kernel(_copy_records)(index_block, index_ends - sizes,
                                  heads.view(np.uint8).reshape(len(firsts), _MESSAGE_INDEX_HEAD.size),
                                  entries.view(np.uint8).reshape(-1), np.cumsum(entry_lengths) - entry_lengths,
                                  entry_lengths)

@@ -108,13 +108,15 @@ class _Sink:
 @dataclass(frozen=True)
 class MessageArrays:
     """Messages in order, as arrays: message ``m`` is on ``topics[topic_index[m]]``, its CDR bytes
-    ``pool[starts[m]:starts[m] + lengths[m]]`` (a uint8 array), received at ``log_time_ns[m]`` and
-    stamped ``publish_time_ns[m]`` (int64 ns). Built by :meth:`interleave`; iterating gives
-    ``(topic, bytes, log_time_ns, publish_time_ns)`` per message, as :meth:`BagWriter.write_batch` takes them."""
+    ``pools[pool_index[m]][starts[m]:starts[m] + lengths[m]]`` (uint8 arrays: a topic's messages stay
+    in the array they were encoded in), received at ``log_time_ns[m]`` and stamped
+    ``publish_time_ns[m]`` (int64 ns). Built by :meth:`interleave`; iterating gives ``(topic, bytes,
+    log_time_ns, publish_time_ns)`` per message, as :meth:`BagWriter.write_batch` takes them."""
 
     topics: tuple[str, ...]
     topic_index: np.ndarray
-    pool: np.ndarray
+    pools: tuple[np.ndarray, ...]
+    pool_index: np.ndarray
     starts: np.ndarray
     lengths: np.ndarray
     log_time_ns: np.ndarray
@@ -125,7 +127,8 @@ class MessageArrays:
         """The messages of periods ``0..len(stamps_ns) - 1`` in period order, within a period in
         the order of ``blocks``; log and publish time = the period's stamp. A block is ``(topic,
         periods, data)``: the periods (increasing) that have a message of it, and their data as a
-        ``(len(periods), size)`` uint8 array (one row per message) or a list of bytes."""
+        ``(len(periods), size)`` uint8 array (one row per message, kept as the block's pool) or a
+        list of bytes (joined into one)."""
         stamps = np.asarray(stamps_ns, dtype=np.int64)
         topics = tuple(dict.fromkeys(topic for topic, _, _ in blocks))
         present = np.zeros((len(stamps), len(blocks)), dtype=bool)
@@ -137,40 +140,38 @@ class MessageArrays:
         position = (np.cumsum(present.ravel()) - 1).reshape(present.shape)
         n = int(present.sum())
         topic_index = np.empty(n, dtype=np.int64)
+        pool_index = np.empty(n, dtype=np.int64)
         starts = np.empty(n, dtype=np.int64)
         lengths = np.empty(n, dtype=np.int64)
         period_of = np.empty(n, dtype=np.int64)
-        parts: list[np.ndarray] = []
-        base = 0
+        pools: list[np.ndarray] = []
         for b, (topic, periods, data) in enumerate(blocks):
             at = position[periods, b]
             topic_index[at] = topics.index(topic)
+            pool_index[at] = b
             period_of[at] = periods
             if isinstance(data, np.ndarray):
                 k, size = data.shape
-                part = data.reshape(-1)
-                starts[at] = base + np.arange(k, dtype=np.int64) * size
+                pools.append(np.ascontiguousarray(data, dtype=np.uint8).reshape(-1))
+                starts[at] = np.arange(k, dtype=np.int64) * size
                 lengths[at] = size
             else:
                 sizes = np.fromiter(map(len, data), dtype=np.int64, count=len(data))
-                part = np.frombuffer(b"".join(data), dtype=np.uint8)
-                starts[at] = base + np.cumsum(sizes) - sizes
+                pools.append(np.frombuffer(bytearray(b"".join(data)), dtype=np.uint8))  # writable: one array type
+                starts[at] = np.cumsum(sizes) - sizes
                 lengths[at] = sizes
-            parts.append(part)
-            base += len(part)
-        pool = np.concatenate(parts) if parts else np.zeros(0, dtype=np.uint8)
         times = stamps[period_of]
-        return cls(topics, topic_index, pool, starts, lengths, times, times)
+        return cls(topics, topic_index, tuple(pools), pool_index, starts, lengths, times, times)
 
     def __len__(self) -> int:
         return len(self.topic_index)
 
     def __iter__(self):
-        pool, topics = self.pool, self.topics
-        for index, start, length, log_ns, publish_ns in zip(
-                self.topic_index.tolist(), self.starts.tolist(), self.lengths.tolist(), self.log_time_ns.tolist(),
-                self.publish_time_ns.tolist()):
-            yield topics[index], pool[start:start + length].tobytes(), log_ns, publish_ns
+        pools, topics = self.pools, self.topics
+        for index, pool, start, length, log_ns, publish_ns in zip(
+                self.topic_index.tolist(), self.pool_index.tolist(), self.starts.tolist(), self.lengths.tolist(),
+                self.log_time_ns.tolist(), self.publish_time_ns.tolist()):
+            yield topics[index], pools[pool][start:start + length].tobytes(), log_ns, publish_ns
 
 
 @dataclass
@@ -347,7 +348,7 @@ class BagWriter:
         topic_index = np.asarray(messages.topic_index, dtype=np.int64)
         channel_ids = np.array([entry.channel_id for entry in entries], dtype=np.int64)[topic_index]
         starts = np.asarray(messages.starts, dtype=np.int64)
-        pool = messages.pool
+        pools, pool_index = messages.pools, np.asarray(messages.pool_index, dtype=np.int64)
         sink = self._sink
         now = time.monotonic()
         if self._chunk_messages and (int(log[0]) - self._chunk_first_log_ns >= self.chunk_duration_ns
@@ -363,7 +364,7 @@ class BagWriter:
             if end < n:
                 first_log = int(log[end])
         try:
-            added_in_chunks = self._mcap.add_chunks(channel_ids, log, publish, pool, starts, lengths, ends)
+            added_in_chunks = self._mcap.add_chunks(channel_ids, log, publish, pools, pool_index, starts, lengths, ends)
         except BagWriteError as exc:  # a chunk could not be written
             self._fail(exc)
             raise
@@ -383,8 +384,8 @@ class BagWriter:
             end = i + int(np.searchsorted(log[i:], self._chunk_first_log_ns + self.chunk_duration_ns, side="left"))
             before = sink.offset
             try:
-                added = self._mcap.add_messages(channel_ids[i:end], log[i:end], publish[i:end], pool, starts[i:end],
-                                                lengths[i:end])
+                added = self._mcap.add_messages(channel_ids[i:end], log[i:end], publish[i:end], pools, pool_index[i:end],
+                                                starts[i:end], lengths[i:end])
             except BagWriteError as exc:  # a chunk closed by size could not be written
                 self._fail(exc)
                 raise

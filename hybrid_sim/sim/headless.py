@@ -64,7 +64,10 @@ class BagSink:
     With ``params`` (and ``settings``) ``metadata.yaml`` records what is simulated from the start
     (:func:`bag_record`); at :meth:`close` the record is that of the record topics' messages the run
     gave (``run_headless`` gives them first: its resolved parameter set, e.g. at the acceleration
-    test mass). ``compression``: a :data:`~hybrid_sim.bag.mcap_file.COMPRESSIONS` name.
+    test mass). ``compression``: a :data:`~hybrid_sim.bag.mcap_file.COMPRESSIONS` name. Its chunks end
+    on log time alone and hold the writer's cap, :data:`~hybrid_sim.bag.writer.MAX_CHUNK_DURATION_S`
+    (the recorder's hold 0.5 s): batch output has no live run to lose, and half the chunk records
+    (each with its message indexes, CRC and writes) cost less.
 
     The messages of one stamp (a control period's) are held and given to the writer in one
     :meth:`~hybrid_sim.bag.writer.BagWriter.write_batch` call when the next stamp's first message
@@ -72,10 +75,10 @@ class BagSink:
 
     def __init__(self, path: str | Path, params: Any = None, settings: ControllerSettings | None = None,
                  compression: str = HEADLESS_COMPRESSION) -> None:
-        from hybrid_sim.bag.writer import BagWriter
+        from hybrid_sim.bag.writer import MAX_CHUNK_DURATION_S, BagWriter
 
         self.w = BagWriter(path, custom_data=bag_record(params, settings) if params is not None else None,
-                           compression=compression,
+                           compression=compression, chunk_duration_s=MAX_CHUNK_DURATION_S,
                            wall_clock_chunks=False)  # chunks on log time alone: the same run, the same bytes
         for topic in RECORDED_TOPICS:
             self.w.add_topic(topic)

@@ -107,8 +107,9 @@ def test_interleave_orders_a_periods_messages_as_its_blocks() -> None:
 def test_what_cannot_be_written_in_bulk_goes_through_write_batch(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.setattr(writer_mod, "time", _FrozenClock)
     backwards = _arrays(0, 30)
-    backwards = MessageArrays(backwards.topics, backwards.topic_index, backwards.pool, backwards.starts,
-                              backwards.lengths, backwards.log_time_ns[::-1].copy(), backwards.publish_time_ns)
+    backwards = MessageArrays(backwards.topics, backwards.topic_index, backwards.pools, backwards.pool_index,
+                              backwards.starts, backwards.lengths, backwards.log_time_ns[::-1].copy(),
+                              backwards.publish_time_ns)
     bags = {}
     for bulk in (True, False):
         bag = tmp_path / ("bulk" if bulk else "single") / "b"

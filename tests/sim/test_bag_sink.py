@@ -1,7 +1,7 @@
 """A headless bag (BagSink: one ``BagWriter.write_batch`` call per control period, or, given to
 ``run_headless`` itself, the compiled loop's recorded periods encoded and written in bulk) is byte
 for byte the bag of one ``write_serialized`` call per message, the recorder's call: the MCAP file
-and metadata.yaml, on a short window of UDDS whose chunks end by log time (0.5 s) many times."""
+and metadata.yaml, on a short window of UDDS whose chunks end by log time (1 s) many times."""
 
 from __future__ import annotations
 
@@ -32,7 +32,8 @@ def _assert_is_the_bag_of_one_write_serialized_per_message(written: Path, messag
     """``written``/b is byte for byte (MCAP file and metadata.yaml) the bag that one
     ``write_serialized`` per message of ``messages`` gives (written to ``single_dir``/b), and
     reads back as those messages."""
-    single = writer_mod.BagWriter(single_dir / "b", custom_data=custom_data, compression=HEADLESS_COMPRESSION)
+    single = writer_mod.BagWriter(single_dir / "b", custom_data=custom_data, compression=HEADLESS_COMPRESSION,
+                                  chunk_duration_s=writer_mod.MAX_CHUNK_DURATION_S)
     for topic in RECORDED_TOPICS:
         single.add_topic(topic)
     for topic, stamp_ns, data in messages:
@@ -65,7 +66,7 @@ def test_a_headless_bag_is_the_bag_of_one_write_serialized_per_message(tmp_path:
     from mcap.reader import make_reader
 
     with open(tmp_path / "batched" / "b" / "b_0.mcap", "rb") as f:
-        assert len(make_reader(f).get_summary().chunk_indexes) >= 20  # 12 s in chunks of 0.5 s
+        assert len(make_reader(f).get_summary().chunk_indexes) >= 12  # 12 s in chunks of 1 s
 
 
 @pytest.mark.parametrize("vehicle, dt_s, block_periods", [("prius_gen4", 0.001, None), ("prius_gen2", 0.01, 333)])
