@@ -28,9 +28,6 @@ _MESSAGE_HEAD_SIZE = _MESSAGE_HEAD.size  # 31 bytes: 1 + 8 + 2 + 4 + 8 + 8, as _
 _INDEX_ENTRY = struct.Struct("<QQ")  # a message index entry: log time, offset in the chunk
 # MessageIndex record head: opcode, record length, channel id, byte length of the entries
 _MESSAGE_INDEX_HEAD = struct.Struct("<BQHI")
-_MESSAGE_INDEX_HEAD_DTYPE = np.dtype([("opcode", "u1"), ("length", "<u8"), ("channel_id", "<u2"),
-                                      ("entries_length", "<u4")])
-assert _MESSAGE_INDEX_HEAD_DTYPE.itemsize == _MESSAGE_INDEX_HEAD.size
 # Chunk record head: opcode, record length, start and end time, uncompressed size and CRC; then the
 # compression (a prefixed string) and the records (a u64-prefixed byte array), as mcap's Chunk.write
 _CHUNK_HEAD = struct.Struct("<BQQQQI")
@@ -71,25 +68,6 @@ def _message_index(channel_id: int, entries: bytes) -> bytes:
     return _MESSAGE_INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + len(entries), channel_id, len(entries)) + entries
 
 
-def _copy_records(block: np.ndarray, offsets: np.ndarray, heads: np.ndarray, pool: np.ndarray, starts: np.ndarray,
-                  lengths: np.ndarray) -> None:
-    """Record ``m`` into ``block`` at ``offsets[m]``: its head (row ``m`` of ``heads``), then its data
-    ``pool[starts[m]:starts[m] + lengths[m]]`` (byte loops: faster compiled than numba's slice
-    assignment)."""
-    head = heads.shape[1]
-    for m in range(len(offsets)):
-        at = offsets[m]
-        target = block[at:at + head]
-        source = heads[m]
-        for k in range(head):
-            target[k] = source[k]
-        length = lengths[m]
-        target = block[at + head:at + head + length]
-        source = pool[starts[m]:starts[m] + length]
-        for k in range(length):
-            target[k] = source[k]
-
-
 _OPCODE_MESSAGE = int(Opcode.MESSAGE)
 
 
@@ -126,11 +104,75 @@ def _assemble_messages(block: np.ndarray, offsets: np.ndarray, channel_ids: np.n
             target[k] = source[k]
 
 
+_OPCODE_MESSAGE_INDEX = int(Opcode.MESSAGE_INDEX)
+_INDEX_HEAD_SIZE = _MESSAGE_INDEX_HEAD.size  # 15 bytes: 1 + 8 + 2 + 4, as _message_indexes writes them
+
+
+def _message_indexes(out: np.ndarray, group_channels: np.ndarray, group_sizes: np.ndarray, group_counts: np.ndarray,
+                     part_groups: np.ndarray, channel_ids: np.ndarray, log_times: np.ndarray, in_chunk: np.ndarray,
+                     bounds: np.ndarray) -> None:
+    """The MessageIndex records of the chunks of messages ``bounds[p]..bounds[p + 1] - 1`` (message
+    ``m`` at ``in_chunk[m]`` in its chunk), one after another into ``out``: per chunk one record
+    (``_MESSAGE_INDEX_HEAD``: opcode, record length, channel id, entries' length) per channel, in
+    the order of the channel's first message, its entries (``_INDEX_ENTRY``: log time, offset) in
+    message order. Group ``g`` (a record) is ``group_channels[g]``'s, ``group_sizes[g]`` bytes and
+    ``group_counts[g]`` entries long; chunk ``p``'s are ``part_groups[p]..part_groups[p + 1] - 1``."""
+    slot = np.full(channel_ids.max() + 1, -1, np.int64)  # a channel's group in the chunk, -1: none yet
+    order = np.empty(len(slot), np.int64)
+    counts = np.empty(len(slot), np.int64)
+    position = np.empty(len(slot), np.int64)
+    at = 0
+    g = 0
+    for p in range(len(bounds) - 1):
+        part_groups[p] = g
+        k = 0
+        for m in range(bounds[p], bounds[p + 1]):
+            c = channel_ids[m]
+            if slot[c] < 0:
+                slot[c] = k
+                order[k] = c
+                counts[k] = 0
+                k += 1
+            counts[slot[c]] += 1
+        for j in range(k):
+            size = _INDEX_HEAD_SIZE + 16 * counts[j]
+            head = out[at:at + _INDEX_HEAD_SIZE]
+            head[0] = _OPCODE_MESSAGE_INDEX
+            value = size - 9
+            for b in range(8):
+                head[1 + b] = (value >> (8 * b)) & 0xFF
+            value = order[j]
+            for b in range(2):
+                head[9 + b] = (value >> (8 * b)) & 0xFF
+            value = 16 * counts[j]
+            for b in range(4):
+                head[11 + b] = (value >> (8 * b)) & 0xFF
+            group_channels[g] = order[j]
+            group_sizes[g] = size
+            group_counts[g] = counts[j]
+            position[j] = at + _INDEX_HEAD_SIZE
+            at += size
+            g += 1
+        for m in range(bounds[p], bounds[p + 1]):
+            j = slot[channel_ids[m]]
+            entry = out[position[j]:position[j] + 16]
+            value = log_times[m]
+            for b in range(8):
+                entry[b] = (value >> (8 * b)) & 0xFF
+            value = in_chunk[m]
+            for b in range(8):
+                entry[8 + b] = (value >> (8 * b)) & 0xFF
+            position[j] += 16
+        for j in range(k):
+            slot[order[j]] = -1
+    part_groups[len(bounds) - 1] = g
+
+
 _compiled: dict[str, Any] = {}
 
 
 def _kernel(fn: Callable[..., None]) -> Callable[..., None]:
-    """``fn`` (:func:`_copy_records`, :func:`_assemble_messages`) compiled (numba, hybrid_sim.jit,
+    """``fn`` (:func:`_assemble_messages`, :func:`_message_indexes`) compiled (numba, hybrid_sim.jit,
     without the GIL: a headless run's loop goes on meanwhile), on its first call: a process that
     writes per message (the recorder) does not import numba for it."""
     compiled = _compiled.get(fn.__name__)
@@ -289,44 +331,25 @@ class McapFile:
         """Messages ``bounds[p]..bounds[p + 1] - 1`` (records ``block[byte_bounds[p]:byte_bounds[p + 1]]``,
         message ``m`` at ``offsets[m]``) as closed chunks, the open chunk empty: the records of
         :meth:`_append_records` and :meth:`_close_chunk` per part, the MessageIndex records of all
-        parts packed at once."""
+        parts built by one compiled loop (:func:`_message_indexes`)."""
         m0, m1 = bounds[0], bounds[-1]
         counts = np.diff(bounds)
-        part_of = np.repeat(np.arange(len(counts)), counts)
         ids, logs = channel_ids[m0:m1], log_times[m0:m1]
         in_chunk = offsets[m0:m1] - np.repeat(np.asarray(byte_bounds[:-1], dtype=np.int64), counts)
-        key = part_of * (int(ids.max()) + 1) + ids  # a (part, channel) group
-        order = np.argsort(key, kind="stable")
-        group_starts = np.flatnonzero(np.r_[True, key[order][1:] != key[order][:-1]])
-        group_of = np.empty(len(order), dtype=np.int64)
-        group_of[order] = np.repeat(np.arange(len(group_starts)), np.diff(np.r_[group_starts, len(order)]))
-        firsts = order[group_starts]
-        rank = np.empty(len(firsts), dtype=np.int64)
-        rank[np.argsort(firsts)] = np.arange(len(firsts))  # groups by part, then by their first message
-        messages = np.argsort(rank[group_of], kind="stable")  # grouped so, each in message order
-        group_first = np.sort(firsts)
-        group_counts = np.bincount(rank[group_of], minlength=len(firsts))
-        entries = np.empty((len(messages), 2), dtype="<u8")
-        entries[:, 0] = logs[messages]
-        entries[:, 1] = in_chunk[messages]
-        heads = np.empty(len(firsts), dtype=_MESSAGE_INDEX_HEAD_DTYPE)
-        heads["opcode"] = Opcode.MESSAGE_INDEX
-        heads["length"] = 6 + _INDEX_ENTRY.size * group_counts
-        heads["channel_id"] = ids[group_first]
-        heads["entries_length"] = _INDEX_ENTRY.size * group_counts
-        sizes = _MESSAGE_INDEX_HEAD.size + _INDEX_ENTRY.size * group_counts
-        index_ends = np.cumsum(sizes)
-        index_block = np.empty(int(index_ends[-1]), dtype=np.uint8)
-        entry_lengths = _INDEX_ENTRY.size * group_counts
-        _kernel(_copy_records)(index_block, index_ends - sizes,
-                                 heads.view(np.uint8).reshape(len(firsts), _MESSAGE_INDEX_HEAD.size),
-                                 entries.view(np.uint8).reshape(-1), np.cumsum(entry_lengths) - entry_lengths,
-                                 entry_lengths)
-        part_groups = np.searchsorted(part_of[group_first], np.arange(len(counts) + 1)).tolist()
-        index_bounds = np.r_[0, index_ends][part_groups].tolist()
-        starts = np.r_[0, np.cumsum(counts)[:-1]]
+        parts = np.asarray(bounds, dtype=np.int64) - m0
+        groups = min(len(ids), len(counts) * (int(ids.max()) + 1))  # at most a record per message, or per channel
+        group_channels, group_sizes, group_counts = (np.empty(groups, dtype=np.int64) for _ in range(3))
+        group_bounds = np.empty(len(counts) + 1, dtype=np.int64)
+        index_block = np.empty(_MESSAGE_INDEX_HEAD.size * groups + _INDEX_ENTRY.size * len(ids), dtype=np.uint8)
+        _kernel(_message_indexes)(index_block, group_channels, group_sizes, group_counts, group_bounds, ids, logs,
+                                  in_chunk, parts)
+        used = int(group_bounds[-1])
+        index_bounds = np.r_[0, np.cumsum(group_sizes[:used])][group_bounds].tolist()
+        part_groups = group_bounds.tolist()
+        starts = parts[:-1]
         los, his = np.minimum.reduceat(logs, starts).tolist(), np.maximum.reduceat(logs, starts).tolist()
-        channels, index_sizes, channel_counts = ids[group_first].tolist(), sizes.tolist(), group_counts.tolist()
+        channels, index_sizes = group_channels[:used].tolist(), group_sizes[:used].tolist()
+        channel_counts = group_counts[:used].tolist()
         for p, count in enumerate(counts.tolist()):
             g0, g1 = part_groups[p], part_groups[p + 1]
             self._write_chunk(block[byte_bounds[p]:byte_bounds[p + 1]], los[p], his[p], count, channels[g0:g1],
