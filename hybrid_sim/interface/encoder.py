@@ -8,6 +8,7 @@ methods encode many messages at once: row ``k`` is the per-message bytes for the
 
 from __future__ import annotations
 
+import functools
 import re
 import struct
 from collections.abc import Mapping, Sequence
@@ -36,7 +37,7 @@ from hybrid_sim.interface.messages import (
     vehicle_record,
 )
 
-__all__ = ["Encoder", "clock_payload"]
+__all__ = ["Encoder", "Stamps", "clock_payload"]
 
 
 # XCDR1 (plain CDR), little endian, as rmw_fastrtps serializes: the encapsulation header, then the
@@ -95,20 +96,27 @@ def _rows(template: bytes, n: int) -> np.ndarray:
     return np.tile(np.frombuffer(template, dtype=np.uint8), (n, 1))
 
 
+@functools.cache
+def _fields(fmt: str) -> tuple[tuple[int, np.dtype, int], ...]:
+    """A struct format's fields: (count, numpy type, offset from the slot's) of each, in order."""
+    fields, at = [], 0
+    for count_text, code in _FIELD.findall(fmt.lstrip("<")):
+        count, dtype = int(count_text or 1), np.dtype(_NUMPY_CODES[code])
+        fields.append((count, dtype, at))
+        at += dtype.itemsize * count
+    return tuple(fields)
+
+
 def _put(rows: np.ndarray, slot: tuple[int, Any], *columns: Any) -> None:
     """Write a slot's fields into every row: one column per field of its struct format, in order
     (``(n,)`` for a single value, ``(n, count)`` for ``"<count>code"``, a scalar for the same value
     in every row), converted as struct packs them (float32 fields rounded to nearest)."""
     offset, pack = slot
     n, size = rows.shape
-    at = offset
-    for (count, code), column in zip(_FIELD.findall(pack.__self__.format.lstrip("<")), columns, strict=True):
-        count = int(count or 1)
-        dtype = np.dtype(_NUMPY_CODES[code])
-        view = np.ndarray((n, count), dtype=dtype, buffer=rows, offset=at, strides=(size, dtype.itemsize))
+    for (count, dtype, at), column in zip(_fields(pack.__self__.format), columns, strict=True):
+        view = np.ndarray((n, count), dtype=dtype, buffer=rows, offset=offset + at, strides=(size, dtype.itemsize))
         values = np.asarray(column)
         view[...] = values[:, None] if values.ndim == 1 and count == 1 else values  # a scalar: every row
-        at += dtype.itemsize * count
 
 
 def _stamp_columns(stamps_ns: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -120,13 +128,23 @@ def _stamp_columns(stamps_ns: Any) -> tuple[np.ndarray, np.ndarray]:
     return np.divmod(stamps, _NS_PER_S)
 
 
+class Stamps:
+    """Integer-ns message stamps as the ``sec`` and ``nanosec`` columns of their headers, computed
+    once for the ``*_rows`` of several topics at the same stamps (ValueError as :func:`sec_nanosec`)."""
+
+    __slots__ = ("sec", "nanosec")
+
+    def __init__(self, stamps_ns: Any) -> None:
+        self.sec, self.nanosec = _stamp_columns(stamps_ns)
+
+
 def _stamped_rows(template: bytes, stamp_slot: tuple[int, Any], stamps_ns: Any,
                   *fields: tuple[tuple[int, Any], tuple[Any, ...]]) -> np.ndarray:
-    """One row of ``template`` per stamp, its header stamp written, and each ``(slot, columns)`` of
-    ``fields`` (:func:`_put`)."""
-    sec, nanosec = _stamp_columns(stamps_ns)
-    rows = _rows(template, len(sec))
-    _put(rows, stamp_slot, sec, nanosec)
+    """One row of ``template`` per stamp (int ns, or their :class:`Stamps`), its header stamp
+    written, and each ``(slot, columns)`` of ``fields`` (:func:`_put`)."""
+    stamps = stamps_ns if isinstance(stamps_ns, Stamps) else Stamps(stamps_ns)
+    rows = _rows(template, len(stamps.sec))
+    _put(rows, stamp_slot, stamps.sec, stamps.nanosec)
     for slot, columns in fields:
         _put(rows, slot, *columns)
     return rows
@@ -338,7 +356,7 @@ class Encoder:
 
     # ------------------------------------------------------------------ many messages at once
     # Row k of each method's (n, size) uint8 result is the bytes of the per-message method above for
-    # the values of row k (``stamps_ns``: int ns, one per message).
+    # the values of row k (``stamps_ns``: int ns, one per message, or their :class:`Stamps`).
     def clock_rows(self, stamps_ns: Any) -> np.ndarray:
         return _stamped_rows(_CLOCK, _CLOCK_STAMP, stamps_ns)
 

@@ -338,7 +338,9 @@ class Powertrain:
             signs = np.empty(dragging.size, dtype=np.int64)
             kernel.direction_many(speeds, snaps[dragging, n + 11].astype(np.int64), signs)
             engine_nm[dragging] = -signs * p.engine.friction_torque_nm(speeds)
-        fuel_rate = np.where(fuelled, p.engine.fuel_rate_g_per_s(w1, engine_nm), 0.0)
+        fuel_rate = np.zeros(len(w1))
+        running = np.flatnonzero(fuelled)  # the map where the engine is fuelled, 0 elsewhere
+        fuel_rate[running] = p.engine.fuel_rate_g_per_s(w1[running], engine_nm[running])
         return self._derived({}, values, (engine_nm, applied[1], applied[2], applied[3]), fuel_rate, fuelled,
                              stuck_mask, reactions, ratios, overspeed_bits, np.asarray(steps))
 

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from hybrid_sim.interface import topics
-from hybrid_sim.interface.encoder import Encoder
+from hybrid_sim.interface.encoder import Encoder, Stamps
 from hybrid_sim.interface.messages import battery_message, command_efforts, joint_state_message
 from hybrid_sim.control import kernel as ck
 from hybrid_sim.control.controller import Controller, ControllerSettings
@@ -504,14 +504,14 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
     clamp_mask = int(np.bitwise_or.reduce([bit for _, bit in CLAMP_NAMES]))
     clamp_names = [tuple(name for name, bit in CLAMP_NAMES if bits & bit) for bits in range(clamp_mask + 1)]  # of the bits
 
-    def state_columns(first: int, fields: dict[str, Any]) -> tuple[np.ndarray, ...]:
-        """The JointState arrays ``(m, 3, 5)``, the battery values, the fuel vectors, the ledger's
-        values and distance and speed of the block from period ``first``, computed on its recorded
-        ``fields`` at once."""
+    def state_columns(first: int, fields: dict[str, Any]) -> tuple[Any, ...]:
+        """The JointState arrays (position, velocity, effort, each ``(m, 5)``), the battery values,
+        the fuel vectors, the ledger's values and distance and speed of the block from period
+        ``first``, computed on its recorded ``fields`` at once."""
         names, ledger = ledger_columns(fields)
         if tuple(names) != ledger_entries:
             raise ValueError(f"the ledger's entries changed: {tuple(names)} after {ledger_entries}")
-        joint = np.stack(joint_columns(fields), axis=1)
+        joint = joint_columns(fields)
         battery, fuel = battery_columns(fields, p), fuel_columns(fields, p)
         return joint, battery, fuel, ledger, fields["distance_m"], fields["speed_mps"]
 
@@ -547,23 +547,24 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
         diagnostics = diagnostics_of(first, fields, publishing, clamped.tolist())
         joint, battery, fuel, ledger, distance, speed = state_columns(first, fields)
         stamps = np.arange(first, stop, dtype=np.int64) * config.period_ns
+        header_stamps = Stamps(stamps)  # their sec/nanosec, once for every topic
         periods = np.arange(m)
         codes = regime_codes[max(first - 1, 0):stop]  # from the period before the block's
         changes = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]] if first == 0 else codes[1:] != codes[:-1])
         for code in set(codes.tolist()) - regime_bytes.keys():
             regime_bytes[code] = enc.regime(SimpleNamespace(regime=REGIMES[code]))  # all it reads of an answer
         topic_blocks: dict[str, tuple[np.ndarray, Any]] = {  # topic -> (the block's periods that publish it, their messages)
-            topics.CLOCK: (periods, enc.clock_rows(stamps)),
-            topics.BATTERY: (periods, enc.battery_rows(stamps, battery)),
-            topics.ODOMETRY: (periods, enc.odometry_rows(stamps, distance, speed)),
-            topics.FUEL: (periods, enc.fuel_rows(stamps, fuel)),
-            topics.LEDGER: (periods, enc.ledger_rows(ledger_names, stamps, ledger)),
+            topics.CLOCK: (periods, enc.clock_rows(header_stamps)),
+            topics.BATTERY: (periods, enc.battery_rows(header_stamps, battery)),
+            topics.ODOMETRY: (periods, enc.odometry_rows(header_stamps, distance, speed)),
+            topics.FUEL: (periods, enc.fuel_rows(header_stamps, fuel)),
+            topics.LEDGER: (periods, enc.ledger_rows(ledger_names, header_stamps, ledger)),
             topics.DIAGNOSTICS: (publishing, diagnostics),
-            topics.JOINT_STATES: (periods, enc.joint_states_rows(stamps, joint[:, 0], joint[:, 1], joint[:, 2])),
+            topics.JOINT_STATES: (periods, enc.joint_states_rows(header_stamps, *joint)),
             topics.REGIME: (changes, [regime_bytes[code] for code in regime_codes[first + changes].tolist()]),
-            topics.TARGET_SPEED: (periods, enc.target_speed_rows(stamps, series[2, first:stop])),
-            topics.DEMAND: (periods, enc.demand_rows(stamps, efforts[first:stop, 3], series[14, first:stop])),
-            topics.TORQUE_CMD: (periods, enc.torque_efforts_rows(stamps, efforts[first:stop])),  # lock 1.0 / 0.0
+            topics.TARGET_SPEED: (periods, enc.target_speed_rows(header_stamps, series[2, first:stop])),
+            topics.DEMAND: (periods, enc.demand_rows(header_stamps, efforts[first:stop, 3], series[14, first:stop])),
+            topics.TORQUE_CMD: (periods, enc.torque_efforts_rows(header_stamps, efforts[first:stop])),  # lock 1.0 / 0.0
         }
         # a period's messages in the graph's order (the Python loop's): PERIOD_TOPICS
         yield MessageArrays.interleave(stamps, [(topic, *topic_blocks[topic]) for topic in PERIOD_TOPICS])

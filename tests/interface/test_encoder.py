@@ -14,7 +14,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from hybrid_sim.control.regimes import Regime
 from hybrid_sim.interface import topics
-from hybrid_sim.interface.encoder import Encoder, clock_payload
+from hybrid_sim.interface.encoder import Encoder, Stamps, clock_payload
 from hybrid_sim.model import Command, Powertrain, load_params
 from hybrid_sim.sim.loop import LoopConfig, PowertrainLoop
 from hybrid_sim.control.controller import ControllerSettings
@@ -200,6 +200,12 @@ def test_rows_are_the_bytes_of_the_per_message_methods(vehicle) -> None:
     assert len(set((stamps // 1_000_000_000).tolist())) > 5 and len(set((stamps % 1_000_000_000).tolist())) > 5
     with pytest.raises(ValueError, match="stamps_ns must be in"):
         enc.clock_rows(np.array([5, -1]))
+    header_stamps = Stamps(stamps)  # the stamps' header columns once, for several topics: the same rows
+    assert enc.clock_rows(header_stamps).tobytes() == rows["clock"][0].tobytes()
+    joint_rows = enc.joint_states_rows(header_stamps, joints[:, 0], joints[:, 1], joints[:, 2])
+    assert joint_rows.tobytes() == rows["joint_states"][0].tobytes()
+    with pytest.raises(ValueError, match="stamps_ns must be in"):
+        Stamps(np.array([5, -1]))
 
 
 def test_diagnostics_rows_of_a_block_are_the_per_message_bytes() -> None:
