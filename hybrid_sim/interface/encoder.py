@@ -93,7 +93,7 @@ _FIELD = re.compile(r"(\d*)([a-zA-Z?])")
 
 def _rows(template: bytes, n: int) -> np.ndarray:
     """``n`` copies of a message template: a C-contiguous ``(n, len(template))`` uint8 array."""
-    return np.tile(np.frombuffer(template, dtype=np.uint8), (n, 1))
+    return np.repeat(np.frombuffer(template, dtype=np.uint8)[None, :], n, axis=0)
 
 
 @functools.cache

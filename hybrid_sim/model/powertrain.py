@@ -322,13 +322,14 @@ class Powertrain:
         p = self.params
         n = kernel.N_Y
         snaps = np.asarray(snapshots, dtype=float)
-        values = snaps[:, :n].T
+        columns = np.ascontiguousarray(snaps.T)  # a row per snapshot entry: the arithmetic below on contiguous rows
+        values = columns[:n]
         w1 = values[2]
-        applied = snaps[:, n:n + 4].T
-        reactions = snaps[:, n + 4:n + 7].T
-        ratios = snaps[:, n + 7:n + 10].T
-        fuelled = snaps[:, n + 10] != 0.0
-        bits = snaps[:, n + 12].astype(np.int64)
+        applied = columns[n:n + 4]
+        reactions = columns[n + 4:n + 7]
+        ratios = columns[n + 7:n + 10]
+        fuelled = columns[n + 10] != 0.0
+        bits = columns[n + 12].astype(np.int64)
         stuck_mask, overspeed_bits = bits >> 8, bits & 0xFF
         engine_nm = applied[0].copy()
         engine_nm[~fuelled & (stuck_mask & 1 != 0)] = 0.0
@@ -336,7 +337,7 @@ class Powertrain:
         if dragging.size:
             speeds = w1[dragging]
             signs = np.empty(dragging.size, dtype=np.int64)
-            kernel.direction_many(speeds, snaps[dragging, n + 11].astype(np.int64), signs)
+            kernel.direction_many(speeds, columns[n + 11, dragging].astype(np.int64), signs)
             engine_nm[dragging] = -signs * p.engine.friction_torque_nm(speeds)
         fuel_rate = np.zeros(len(w1))
         running = np.flatnonzero(fuelled)  # the map where the engine is fuelled, 0 elsewhere
