@@ -301,12 +301,13 @@ class McapFile:
 
     def add_chunks(self, channel_ids: np.ndarray, log_times: np.ndarray, publish_times: np.ndarray,
                    pools: tuple[np.ndarray, ...], pool_index: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
-                   ends: list[int], sequence: int = 0) -> bool:
+                   ends: list[int], sequence: int = 0, close_last: bool = False) -> bool:
         """:meth:`add_messages` for messages ``m`` split into chunks before each of ``ends`` (the
         messages before ``ends[0]`` continue the open chunk, those up to each next end open a new
-        one, every chunk but the last is closed; each part holds at least one message), the same
-        records, built at once. Adds nothing and returns False when a chunk would exceed the chunk
-        size (which :meth:`add_messages` closes after the message that crosses it)."""
+        one, every chunk but the last is closed, and the last too if ``close_last``; each part holds
+        at least one message), the same records, built at once. Adds nothing and returns False when
+        a chunk would exceed the chunk size (which :meth:`add_messages` closes after the message
+        that crosses it)."""
         block, offsets = _message_records(channel_ids, log_times, publish_times, pools, pool_index, starts, lengths,
                                           sequence)
         bounds = [0, *ends]
@@ -314,16 +315,21 @@ class McapFile:
         sizes = np.diff(byte_bounds)
         if len(self._chunk) + int(sizes[0]) > self._chunk_size or int(sizes.max()) > self._chunk_size:
             return False
-        last = len(ends) - 1  # the part left open
-        for part in (0, last) if last else (0,):
-            if part:
+        closed = len(ends) if close_last else len(ends) - 1  # the parts before this one are closed here
+        first = 0  # the first part written as a chunk of its own
+        if len(self._chunk):  # the open chunk's records (messages, or only schemas and channels) come first
+            self._append_records(block[:byte_bounds[1]], offsets[:bounds[1]], channel_ids[:bounds[1]],
+                                 log_times[:bounds[1]])
+            first = 1
+            if closed:
                 self._close_chunk()
-                if last > 1:  # the parts between: whole chunks, their message indexes built at once
-                    self._write_chunks(block, offsets, channel_ids, log_times, bounds[1:last + 1],
-                                       byte_bounds[1:last + 1])
-            first, stop, at = bounds[part], bounds[part + 1], byte_bounds[part]
-            self._append_records(block[at:byte_bounds[part + 1]], offsets[first:stop] - at, channel_ids[first:stop],
-                                 log_times[first:stop])
+        if closed > first:  # whole chunks, their message indexes built at once
+            self._write_chunks(block, offsets, channel_ids, log_times, bounds[first:closed + 1],
+                               byte_bounds[first:closed + 1])
+        if first <= closed < len(ends):  # the last part, left open
+            m0, m1, at = bounds[closed], bounds[closed + 1], byte_bounds[closed]
+            self._append_records(block[at:byte_bounds[closed + 1]], offsets[m0:m1] - at, channel_ids[m0:m1],
+                                 log_times[m0:m1])
         return True
 
     def _write_chunks(self, block: np.ndarray, offsets: np.ndarray, channel_ids: np.ndarray, log_times: np.ndarray,

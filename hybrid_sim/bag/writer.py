@@ -110,8 +110,11 @@ class MessageArrays:
     """Messages in order, as arrays: message ``m`` is on ``topics[topic_index[m]]``, its CDR bytes
     ``pools[pool_index[m]][starts[m]:starts[m] + lengths[m]]`` (uint8 arrays: a topic's messages stay
     in the array they were encoded in), received at ``log_time_ns[m]`` and stamped
-    ``publish_time_ns[m]`` (int64 ns). Built by :meth:`interleave`; iterating gives ``(topic, bytes,
-    log_time_ns, publish_time_ns)`` per message, as :meth:`BagWriter.write_batch` takes them."""
+    ``publish_time_ns[m]`` (int64 ns). ``next_log_time_ns``: no message written after these has an
+    earlier log time (None: not known), so :meth:`BagWriter.write_messages` closes a last chunk that
+    is full by then at once, as the next message would (a later earlier message only ends that
+    chunk early). Built by :meth:`interleave`; iterating gives ``(topic, bytes, log_time_ns,
+    publish_time_ns)`` per message, as :meth:`BagWriter.write_batch` takes them."""
 
     topics: tuple[str, ...]
     topic_index: np.ndarray
@@ -121,9 +124,11 @@ class MessageArrays:
     lengths: np.ndarray
     log_time_ns: np.ndarray
     publish_time_ns: np.ndarray
+    next_log_time_ns: int | None = None
 
     @classmethod
-    def interleave(cls, stamps_ns: np.ndarray, blocks: Sequence[tuple[str, np.ndarray, Any]]) -> MessageArrays:
+    def interleave(cls, stamps_ns: np.ndarray, blocks: Sequence[tuple[str, np.ndarray, Any]],
+                   next_log_time_ns: int | None = None) -> MessageArrays:
         """The messages of periods ``0..len(stamps_ns) - 1`` in period order, within a period in
         the order of ``blocks``; log and publish time = the period's stamp. A block is ``(topic,
         periods, data)``: the periods (increasing) that have a message of it, and their data as a
@@ -161,7 +166,7 @@ class MessageArrays:
                 starts[at] = np.cumsum(sizes) - sizes
                 lengths[at] = sizes
         times = stamps[period_of]
-        return cls(topics, topic_index, tuple(pools), pool_index, starts, lengths, times, times)
+        return cls(topics, topic_index, tuple(pools), pool_index, starts, lengths, times, times, next_log_time_ns)
 
     def __len__(self) -> int:
         return len(self.topic_index)
@@ -363,12 +368,17 @@ class BagWriter:
             ends.append(end)
             if end < n:
                 first_log = int(log[end])
+        following = messages.next_log_time_ns  # the last chunk is full by then: closed now, as by that message
+        close_last = following is not None and following - first_log >= self.chunk_duration_ns
         try:
-            added_in_chunks = self._mcap.add_chunks(channel_ids, log, publish, pools, pool_index, starts, lengths, ends)
+            added_in_chunks = self._mcap.add_chunks(channel_ids, log, publish, pools, pool_index, starts, lengths, ends,
+                                                    close_last=close_last)
         except BagWriteError as exc:  # a chunk could not be written
             self._fail(exc)
             raise
-        if added_in_chunks:
+        if added_in_chunks and close_last:
+            self._chunk_messages = 0
+        elif added_in_chunks:
             last = ends[-2] if len(ends) > 1 else 0  # the first message of the chunk left open
             if len(ends) > 1 or self._chunk_messages == 0:
                 self._chunk_first_log_ns, self._chunk_opened_s = int(log[last]), now

@@ -567,7 +567,8 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
             topics.TORQUE_CMD: (periods, enc.torque_efforts_rows(header_stamps, efforts[first:stop])),  # lock 1.0 / 0.0
         }
         # a period's messages in the graph's order (the Python loop's): PERIOD_TOPICS
-        yield MessageArrays.interleave(stamps, [(topic, *topic_blocks[topic]) for topic in PERIOD_TOPICS])
+        yield MessageArrays.interleave(stamps, [(topic, *topic_blocks[topic]) for topic in PERIOD_TOPICS],
+                                       next_log_time_ns=stop * config.period_ns)  # the next block's first stamp
 
 
 def steps_per_period(dt_s: float, control_rate_hz: float = 100.0) -> int:

@@ -88,6 +88,40 @@ def test_bulk_writes_are_the_bytes_of_one_write_serialized_per_message(tmp_path:
     assert len(chunks) > (40 if chunk_size_bytes == 3000 else 14)
 
 
+@pytest.mark.parametrize("chunk_size_bytes", [3000, 768 * 1024])
+def test_bulk_writes_that_say_the_next_log_time_are_the_bytes_of_one_write_serialized_per_message(
+        tmp_path: Path, monkeypatch, chunk_size_bytes: int) -> None:
+    """``next_log_time_ns`` closes a last chunk that is full by then at once (the blocks of periods
+    75-99, 100-124 and 400-424 fill a chunk of 0.25 s, the others end inside one): the file grows by
+    that chunk at once; a message of the recorder's call at that time comes after it, as per message."""
+    monkeypatch.setattr(writer_mod, "time", _FrozenClock)
+    spans = [(0, 40), (40, 25), (65, 35), (100, 25), (125, 300)]
+    loose = {1: (T.CLOCK, _payload(1000, 12), 65 * PERIOD_NS, 7)}  # after part 1, at its next log time
+    bags, sizes = {}, {}
+    for mode in ("told", "bulk", "single"):
+        bag = tmp_path / mode / "b"
+        w = BagWriter(bag, chunk_size_bytes=chunk_size_bytes, chunk_duration_s=0.25)
+        for topic in TOPICS:
+            w.add_topic(topic)
+        sizes[mode] = []
+        for k, (first, periods) in enumerate(spans):
+            part = MessageArrays.interleave(np.arange(first, first + periods) * PERIOD_NS, _blocks(first, periods),
+                                            next_log_time_ns=(first + periods) * PERIOD_NS if mode == "told" else None)
+            if mode == "single":
+                for topic, data, log_ns, publish_ns in part:
+                    w.write_serialized(topic, data, log_ns, publish_ns)
+            else:
+                w.write_messages(part)
+            sizes[mode].append((bag / "b_0.mcap").stat().st_size)
+            if k in loose:
+                w.write_serialized(*loose[k])
+        w.close()
+        bags[mode] = _bag_bytes(bag)
+    assert bags["told"] == bags["bulk"] == bags["single"]
+    if chunk_size_bytes > 3000:  # (chunks of 3000 bytes end on size first)
+        assert [a > b for a, b in zip(sizes["told"], sizes["bulk"])] == [False, False, True, True, True]
+
+
 def test_interleave_orders_a_periods_messages_as_its_blocks() -> None:
     arrays = _arrays(0, 15)
     got = [(topic, log_ns, data) for topic, data, log_ns, _ in arrays]
