@@ -234,20 +234,51 @@ def shipped_typestore() -> Any:
     return store
 
 
-def typestore_for(type_name: str) -> Any:
-    """:func:`shipped_typestore` for a topic contract's type (if ``msg_defs/`` is found), else :func:`typestore`."""
-    if type_name in topic_contract.TOPIC_TYPES.values():
-        try:
-            return shipped_typestore()
-        except DefinitionNotFoundError:
-            pass
-    return typestore()
+@functools.lru_cache(maxsize=1)
+def shipped_type_hashes() -> dict[str, str]:
+    """The RIHS01 hashes of the topic contract's types (:func:`shipped_typestore`'s). Kept in a file
+    of the cache folder (``hybrid_sim.jit.cache_base()``) named by a digest of their shipped
+    definitions, and written there when it is missing or unreadable, so that a new process does not
+    parse and register the definitions for them (~40 ms of a bag's set-up; benchmarks/README.md).
+    The hash is REP 2011's, a function of the definitions alone. DefinitionNotFoundError without
+    ``msg_defs/``."""
+    import hashlib
+
+    from hybrid_sim import jit
+
+    names = sorted(set(topic_contract.TOPIC_TYPES.values()))
+    digest = hashlib.sha1()
+    for name in names:
+        digest.update(f"{name}\n{shipped_full_text(name)}\n".encode())
+    path = jit.cache_base() / f"type-hashes-{digest.hexdigest()[:16]}.json"
+    try:
+        kept = json.loads(path.read_text(encoding="utf-8"))
+        if (isinstance(kept, dict) and sorted(kept) == names
+                and all(isinstance(v, str) and v.startswith("RIHS01_") for v in kept.values())):
+            return kept
+    except (OSError, ValueError):
+        pass
+    store = shipped_typestore()
+    hashes = {name: store.hash_rihs01(name) for name in names}
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+        partial.write_text(json.dumps(hashes, sort_keys=True), encoding="utf-8")
+        os.replace(partial, path)  # whole or absent, for a process that reads it meanwhile
+    except OSError:
+        pass  # a read-only cache: computed again by the next process
+    return hashes
 
 
 def type_hash(type_name: str) -> str:
-    """RIHS01 hash of a type: rosbags' (:func:`typestore_for`), else the
-    installed type description's, else ``""``."""
-    store = typestore_for(type_name)
+    """RIHS01 hash of a type: the shipped one (:func:`shipped_type_hashes`), else rosbags' Jazzy
+    store's (:func:`typestore`), else the installed type description's, else ``""``."""
+    if type_name in topic_contract.TOPIC_TYPES.values():
+        try:
+            return shipped_type_hashes()[type_name]
+        except DefinitionNotFoundError:
+            pass
+    store = typestore()
     if type_name in store.types:
         return store.hash_rihs01(type_name)
     try:

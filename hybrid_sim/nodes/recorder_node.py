@@ -141,7 +141,7 @@ class RecorderNode(Node):
             compression=str(values["compression"]),
             chunk_duration_s=float(values["chunk_duration_s"]),
         )
-        msgdefs.shipped_typestore()  # the type stores loaded now, not in a first message callback (type hashes)
+        msgdefs.shipped_type_hashes()  # the type hashes loaded now, not in a first message callback
         msgdefs.typestore()
         self._pending = list(wanted)  # topics not subscribed yet (type unknown until seen)
         self._subs: dict[str, Subscription] = {}

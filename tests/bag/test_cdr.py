@@ -122,7 +122,29 @@ def test_shipped_type_store_gives_the_jazzy_store_hashes_and_fields() -> None:
     jazzy = get_typestore(Stores.ROS2_JAZZY)
     shipped = msgdefs.shipped_typestore()
     for type_name in sorted(set(TOPIC_TYPES.values())):
-        assert msgdefs.typestore_for(type_name) is shipped
-        assert shipped.hash_rihs01(type_name) == jazzy.hash_rihs01(type_name)
+        assert msgdefs.type_hash(type_name) == shipped.hash_rihs01(type_name) == jazzy.hash_rihs01(type_name)
         assert shipped.fielddefs[type_name] == jazzy.fielddefs[type_name]
-    assert msgdefs.typestore_for("std_msgs/msg/Empty") is msgdefs.typestore()
+    assert msgdefs.type_hash("std_msgs/msg/Empty") == jazzy.hash_rihs01("std_msgs/msg/Empty")
+
+
+def test_the_shipped_type_hashes_are_kept_in_the_cache_folder_and_a_bad_file_is_rewritten(tmp_path, monkeypatch) -> None:
+    from hybrid_sim.interface.topics import TOPIC_TYPES
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    msgdefs.shipped_type_hashes.cache_clear()
+    try:
+        hashes = msgdefs.shipped_type_hashes()
+        shipped = msgdefs.shipped_typestore()
+        assert hashes == {name: shipped.hash_rihs01(name) for name in sorted(set(TOPIC_TYPES.values()))}
+        (kept,) = tmp_path.glob("type-hashes-*.json")
+        msgdefs.shipped_type_hashes.cache_clear()
+        monkeypatch.setattr(msgdefs, "shipped_typestore", lambda: pytest.fail("parsed again"))
+        assert msgdefs.shipped_type_hashes() == hashes  # read from the file
+        kept.write_text('{"sensor_msgs/msg/JointState": 1}')
+        msgdefs.shipped_type_hashes.cache_clear()
+        monkeypatch.undo()
+        monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+        assert msgdefs.shipped_type_hashes() == hashes  # computed again, and the file rewritten
+        assert kept.read_text() != '{"sensor_msgs/msg/JointState": 1}'
+    finally:
+        msgdefs.shipped_type_hashes.cache_clear()
