@@ -22,7 +22,7 @@ _PACKAGE = Path(__file__).resolve().parent
 # every module that compiles functions through :func:`compile` (tests/test_jit.py checks the list)
 KERNEL_SOURCES = tuple(_PACKAGE / rel for rel in
                        ("model/kernel.py", "control/kernel.py", "sim/compiled.py", "optimal/dp.py",
-                        "bag/mcap_file.py", "interface/float_text.py"))
+                        "bag/mcap_file.py"))
 
 F = TypeVar("F", bound=Callable)
 

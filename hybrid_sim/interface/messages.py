@@ -12,7 +12,6 @@ from typing import Any
 import numpy as np
 
 from hybrid_sim.interface import topics
-from hybrid_sim.interface.float_text import float_texts
 from hybrid_sim.interface.topics import LEDGER_STATUS, LIMITS_STATUS, LOOP_STATUS
 from hybrid_sim.model import Command, State
 from hybrid_sim.model.errors import CommandError
@@ -224,10 +223,10 @@ def _floats(values: Any) -> list[float]:
 
 def _float_texts(columns: Sequence[Any]) -> list[list[str]]:
     """:func:`value_text` of each float of ``columns`` (sequences of numbers, all of one length):
-    ``repr`` of the Python float, all at once (:func:`~hybrid_sim.interface.float_text.float_texts`)."""
+    ``repr`` of the Python float, the elements' reprs that ``repr`` of one list of them joins."""
     floats = np.asarray(columns, dtype=float)
     n = floats.shape[1] if floats.ndim == 2 else 0
-    texts = float_texts(floats)
+    texts = repr(floats.ravel().tolist())[1:-1].split(", ") if floats.size else []
     return [texts[i:i + n] for i in range(0, len(columns) * n, n)] if n else [[] for _ in columns]
 
 

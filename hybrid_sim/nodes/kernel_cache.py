@@ -54,7 +54,6 @@ def warm_up() -> None:
     """Load (or compile, then write the stamp) the kernel now if this process runs it compiled, so
     that the node joins the graph ready."""
     from hybrid_sim.control.controller import warm_up_kernel
-    from hybrid_sim.interface.float_text import float_texts
     from hybrid_sim.model import Powertrain, kernel, load_params
 
     if not kernel.jit_enabled():
@@ -62,7 +61,6 @@ def warm_up() -> None:
     params = load_params("prius_gen2")
     Powertrain(params, dt_s=1e-3)  # loads (or compiles) the kernel with one step
     warm_up_kernel(params)  # and the controller's (hybrid_sim.control.kernel)
-    float_texts([0.0])  # and /diagnostics' float texts (hybrid_sim.interface.float_text)
     try:
         _write_stamp(ready_stamp(jit.cache_base()))
     except OSError:
