@@ -87,7 +87,7 @@ class _Template:
 
 
 # a slot's struct codes as numpy scalar types (little endian, unaligned: packed into the rows)
-_NUMPY_CODES = {"i": "<i4", "I": "<u4", "d": "<f8", "f": "<f4", "B": "u1", "?": "?"}
+_NUMPY_CODES = {"i": "<i4", "I": "<u4", "Q": "<u8", "d": "<f8", "f": "<f4", "B": "u1", "?": "?"}
 _FIELD = re.compile(r"(\d*)([a-zA-Z?])")
 
 
@@ -129,13 +129,18 @@ def _stamp_columns(stamps_ns: Any) -> tuple[np.ndarray, np.ndarray]:
 
 
 class Stamps:
-    """Integer-ns message stamps as the ``sec`` and ``nanosec`` columns of their headers, computed
-    once for the ``*_rows`` of several topics at the same stamps (ValueError as :func:`sec_nanosec`)."""
+    """Integer-ns message stamps as their headers' stamp slots (``iI``: sec, nanosec), computed once
+    for the ``*_rows`` of several topics at the same stamps (ValueError as :func:`sec_nanosec`):
+    ``slots``, one uint64 per stamp whose little-endian bytes are the slot's."""
 
-    __slots__ = ("sec", "nanosec")
+    __slots__ = ("slots",)
 
     def __init__(self, stamps_ns: Any) -> None:
-        self.sec, self.nanosec = _stamp_columns(stamps_ns)
+        sec, nanosec = _stamp_columns(stamps_ns)  # 0 <= sec < 2**31: its int32 bytes are its uint32's
+        self.slots = (nanosec.astype(np.uint64) << np.uint64(32)) | sec.astype(np.uint64)
+
+
+_STAMP_AS_U64 = struct.Struct("<Q").pack_into  # the 8 bytes of a stamp slot (iI) as one field
 
 
 def _stamped_rows(template: bytes, stamp_slot: tuple[int, Any], stamps_ns: Any,
@@ -143,8 +148,11 @@ def _stamped_rows(template: bytes, stamp_slot: tuple[int, Any], stamps_ns: Any,
     """One row of ``template`` per stamp (int ns, or their :class:`Stamps`), its header stamp
     written, and each ``(slot, columns)`` of ``fields`` (:func:`_put`)."""
     stamps = stamps_ns if isinstance(stamps_ns, Stamps) else Stamps(stamps_ns)
-    rows = _rows(template, len(stamps.sec))
-    _put(rows, stamp_slot, stamps.sec, stamps.nanosec)
+    rows = _rows(template, len(stamps.slots))
+    offset, pack = stamp_slot
+    if pack.__self__.format != "<iI":
+        raise ValueError(f"a header stamp slot is '<iI', not {pack.__self__.format!r}")
+    _put(rows, (offset, _STAMP_AS_U64), stamps.slots)
     for slot, columns in fields:
         _put(rows, slot, *columns)
     return rows

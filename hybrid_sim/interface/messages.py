@@ -178,7 +178,8 @@ def fuel_columns(fields: Mapping[str, Any], params: Any) -> np.ndarray:
 def ledger_columns(fields: Mapping[str, Any]) -> tuple[list[str], np.ndarray]:
     """:func:`ledger_arrays` of every period: the names, and the values ``(n, len(names))``."""
     ledger = fields["ledger"]
-    return [str(k) for k in ledger], np.column_stack([np.asarray(v, dtype=float) for v in ledger.values()])
+    # an entry per row, transposed (a view): faster to build and to encode than column_stack's copy
+    return [str(k) for k in ledger], np.array([np.asarray(v, dtype=float) for v in ledger.values()]).T
 
 
 def value_text(value: Any) -> str:
