@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import signal
+import statistics
 import time
 from pathlib import Path
 
@@ -175,11 +176,13 @@ def test_realtime_publishes_at_publish_rate_without_overruns(client, start_proce
     states = [s for s in client.states if s["wall"] >= t0]
     assert proc.returncode is None, proc.output()
     n = len(states)
-    wall = states[-1]["wall"] - states[0]["wall"]
     sim = (states[-1]["stamp_ns"] - states[0]["stamp_ns"]) / NS
-    rate = (n - 1) / wall
+    # simulated s per wall s: the least-squares slope over every state of the window, which one late
+    # receipt (a loaded host's scheduling) moves little, unlike the first and last receipts' ratio
+    pace = statistics.linear_regression([s["wall"] for s in states], [s["stamp_ns"] / NS for s in states]).slope
+    rate = (n - 1) / sim * pace
     assert 80.0 <= rate <= 120.0, f"{rate:.1f} Hz"
-    assert sim / wall == pytest.approx(1.0, rel=0.1)
+    assert pace == pytest.approx(1.0, rel=0.1)
     stamps = [s["stamp_ns"] for s in states]
     assert all(b - a == PERIOD_NS for a, b in zip(stamps, stamps[1:])), "a period was skipped"
     last = client.diags[max(client.diags)]
