@@ -13,11 +13,13 @@ times / sweep wall says how much CPU the sweep got (2.0 of 2 = both cores to its
 
     python benchmarks/bench_sweep.py
     python benchmarks/bench_sweep.py --points 20      # the first 20 points only
+    python benchmarks/bench_sweep.py --window-s 0 --repeats 5   # whole cycles, 5 interleaved rounds
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 import tempfile
 import time
@@ -51,6 +53,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--points", type=int, default=100)
     ap.add_argument("--dt", type=float, default=0.01)
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--repeats", type=int, default=1,
+                    help="run the worker counts this many times, interleaved: the scaling of each round and their median")
     args = ap.parse_args(argv)
 
     import pyarrow.parquet as pq
@@ -70,9 +74,10 @@ def main(argv: list[str] | None = None) -> int:
     what = f"{args.window_s:g} s windows" if args.window_s > 0 else "whole cycles"
     print(f"# {len(points)} points: {len(MASSES)} masses x {len(cycles)} cycles ({what}) x {len(SOC0)} SOC0, dt {args.dt} s")
     walls: dict[int, float] = {}
+    scalings: list[float] = []
     tables = {}
-    for n in args.workers:
-        out = tmp / f"w{n}"
+    for n, round_ in [(n, r) for r in range(args.repeats) for n in args.workers]:
+        out = tmp / f"w{n}_{round_}"
         load0 = load_now()
         t0 = time.perf_counter()
         outcome = run_sweep(spec, out, workers=n, progress=False)
@@ -87,8 +92,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{n} worker(s): {wall:7.1f} s wall, {len(rows) / wall:6.3f} points/s, {sim_s / wall:7.0f} sim s per wall s, "
               f"errors {outcome.errors}, busy {busy:.2f}, CPU {cpu_per_point:.2f} s per point, cores obtained "
               f"{cores:.2f} of {n}; load {load0} -> {load_now()}")
-    if 1 in walls and 2 in walls:
-        print(f"SCALING 1 -> 2 workers: {walls[1] / walls[2]:.2f}x (target >= 1.8 where two cores are free)")
+        if n == args.workers[-1] and 1 in walls and 2 in walls:  # a round done
+            scalings.append(walls[1] / walls[2])
+            print(f"SCALING 1 -> 2 workers: {scalings[-1]:.2f}x (target >= 1.8 where two cores are free)")
+    if len(scalings) > 1:
+        print(f"SCALING median of {len(scalings)} rounds: {statistics.median(scalings):.2f}x "
+              f"(min {min(scalings):.2f}, max {max(scalings):.2f})")
     same = all(t == tables[args.workers[0]] for t in tables.values())
     print(f"tables identical across worker counts (timing columns aside): {same}")
     print(f"# output in {tmp}")

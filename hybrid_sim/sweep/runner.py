@@ -8,6 +8,7 @@ import os
 import sys
 import time
 import uuid
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -104,6 +105,14 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     bag_dir = str(out / "bags") if (spec.bag if bag is None else bag) else None
     t0 = time.perf_counter()
     n_workers, interrupted, ran = 0, False, 0
+    chosen = plot or spec.plot or default_plot(spec)
+    if todo and chosen is not None:  # matplotlib imported while the points run (errors: the plot's own)
+        import threading
+
+        from hybrid_sim.sweep.plot import load_matplotlib
+
+        threading.Thread(target=_quietly, args=(load_matplotlib,), name="hybrid_sim sweep plot import",
+                         daemon=True).start()
     if todo:
         from distributed import as_completed
         from tqdm import tqdm
@@ -143,13 +152,20 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
         missing=[p.index for p in spec.points if p.point_id not in stored])
     if rows:
         outcome.parquet, outcome.csv = write_table(rows, spec.input_keys, out)
-        chosen = plot or spec.plot or default_plot(spec)
         if chosen is not None:
             from hybrid_sim.sweep.plot import plot_sweep
 
             outcome.plot = plot_sweep(rows, chosen.figure, chosen.x, out / f"{chosen.figure}.png",
                                       by=chosen.by, swept=spec.swept)
     return outcome
+
+
+def _quietly(call: Callable[[], Any]) -> None:
+    """``call()``, its exception dropped: a later call in the caller's thread raises it."""
+    try:
+        call()
+    except Exception:  # noqa: BLE001 - plot_sweep's own call reports it
+        pass
 
 
 def default_plot(spec: SweepSpec) -> PlotSpec | None:
