@@ -6,6 +6,7 @@ from __future__ import annotations
 import logging
 import os
 import sys
+import threading
 import time
 import uuid
 from collections.abc import Callable
@@ -106,9 +107,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     t0 = time.perf_counter()
     n_workers, interrupted, ran = 0, False, 0
     chosen = plot or spec.plot or default_plot(spec)
+    closing = None  # the embedded cluster's shut-down, while the table and the plot are written
     if todo and chosen is not None:  # matplotlib imported while the points run (errors: the plot's own)
-        import threading
-
         from hybrid_sim.sweep.plot import load_matplotlib
 
         threading.Thread(target=_quietly, args=(load_matplotlib,), name="hybrid_sim sweep plot import",
@@ -143,20 +143,28 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
             interrupted = True
         finally:
             bar.close()
-            _close(client, cluster)
+            if interrupted or sys.exc_info()[0] is not None:
+                _close(client, cluster)
+            else:
+                closing = threading.Thread(target=_close, args=(client, cluster), name="hybrid_sim sweep close")
+                closing.start()
     rows = [stored[p.point_id] for p in spec.points if p.point_id in stored]
     outcome = SweepOutcome(
         rows=rows, ran=ran, skipped=len(spec.points) - len(todo),
         errors=sum(r["status"] == STATUS_ERROR for r in rows), workers=n_workers,
         wall_s=time.perf_counter() - t0, interrupted=interrupted,
         missing=[p.index for p in spec.points if p.point_id not in stored])
-    if rows:
-        outcome.parquet, outcome.csv = write_table(rows, spec.input_keys, out)
-        if chosen is not None:
-            from hybrid_sim.sweep.plot import plot_sweep
+    try:
+        if rows:
+            outcome.parquet, outcome.csv = write_table(rows, spec.input_keys, out)
+            if chosen is not None:
+                from hybrid_sim.sweep.plot import plot_sweep
 
-            outcome.plot = plot_sweep(rows, chosen.figure, chosen.x, out / f"{chosen.figure}.png",
-                                      by=chosen.by, swept=spec.swept)
+                outcome.plot = plot_sweep(rows, chosen.figure, chosen.x, out / f"{chosen.figure}.png",
+                                          by=chosen.by, swept=spec.swept)
+    finally:
+        if closing is not None:
+            closing.join()
     return outcome
 
 
