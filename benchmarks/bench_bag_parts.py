@@ -40,7 +40,7 @@ def _capture(vehicle: str) -> tuple[list, list]:
 
     def spy_columns(fields, clamped, loops):
         diagnostics_inputs.append(({k: (dict(v) if k == "ledger" else np.array(v)) for k, v in fields.items()},
-                                   list(clamped), _copy_loops(loops)))
+                                   list(clamped), [dict(loop) for loop in loops]))
         return diagnostic_columns(fields, clamped, loops)
 
     Powertrain.recorded_fields, messages.diagnostic_columns = spy_fields, spy_columns
@@ -49,11 +49,6 @@ def _capture(vehicle: str) -> tuple[list, list]:
     finally:
         Powertrain.recorded_fields, messages.diagnostic_columns = recorded_fields, diagnostic_columns
     return fields_inputs, diagnostics_inputs
-
-
-def _copy_loops(loops):
-    """A copy of ``diagnostic_columns``' loop counters: a mapping of columns (a list of dicts in checkouts before)."""
-    return {k: list(v) for k, v in loops.items()} if isinstance(loops, dict) else [dict(loop) for loop in loops]
 
 
 def _digest(parts) -> str:
@@ -86,7 +81,7 @@ def main() -> None:
 
     def diagnostics():
         return [row for f, clamped, loops in diagnostics_inputs
-                for row in enc.diagnostics_rows(list(range(len(clamped))), diagnostic_columns(f, clamped, loops))]
+                for row in enc.diagnostics_rows(list(range(len(loops))), diagnostic_columns(f, clamped, loops))]
 
     def fields_bytes(out):
         for block in out:

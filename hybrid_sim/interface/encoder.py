@@ -202,6 +202,11 @@ def _text(text: str) -> bytes:
     return _pad4(_ENCAPSULATION + _string(text.encode()))
 
 
+def _padded_string(data: bytes) -> bytes:
+    """A CDR string (starting 4-aligned) followed by the padding that aligns the next uint32."""
+    return _U32(len(data) + 1) + data + _ZEROS[4 - (len(data) & 3)]
+
+
 class _Memo(dict):
     """A dict that computes a missing value with ``function(key)`` and keeps it (unless it raises)."""
 
@@ -265,12 +270,14 @@ class Encoder:
         self._fuel_stamp = t.header(POWERTRAIN_FRAME)
         self._fuel_vec = t.slot("3d", 8)
         self._fuel = t.done()
-        # diagnostic_msgs/DiagnosticArray: variable-length strings (diagnostics_rows); the header
+        # diagnostic_msgs/DiagnosticArray: variable-length strings, encoded per call; the header
         # and the status count are constant but for the stamp
         t = _Template()
         self._diag_stamp = t.header(POWERTRAIN_FRAME)
-        diag_head = _ENCAPSULATION + bytes(t.body) + bytes(-len(t.body) % 4)
-        self._diag_heads = _Memo(lambda count: diag_head + _U32(count))  # status count -> the header and count
+        self._diag_head = t
+        self._diag_heads: dict[int, bytes] = {}
+        self._hardware_id = _padded_string(HARDWARE_ID.encode())
+        self._keys = _Memo(lambda key: _padded_string(key.encode()))  # a status name, KeyValue.key -> CDR string
         # ledger entry names -> (template, stamp slot, values slot): JointState, position = the energies
         self._ledgers = _Memo(lambda names: _joint_state_template(names, (0,)))
         # sensor_msgs/JointState on torque_cmd: the command names, their efforts
@@ -416,56 +423,31 @@ class Encoder:
 
     def diagnostics_rows(self, stamps_ns: Any, statuses: list) -> list[bytes]:
         """DiagnosticArray messages of :func:`~hybrid_sim.interface.messages.diagnostic_columns`'
-        ``statuses`` (their value texts as UTF-8 strings), one per stamp, laid out all at once: each
-        status is its level byte, then its name, message, hardware_id (then the KeyValue count) and
-        KeyValues, each CDR string 4-aligned and NUL-ended; the next status's level byte follows the
-        NUL of the last string, and the message is zero-padded to a multiple of 4 bytes."""
-        if len(stamps_ns) == 0:
-            return []
-        heads = _stamped_rows(self._diag_heads[len(statuses)], self._diag_stamp, stamps_ns)
-        n, head_size = heads.shape
-        texts: list[str] = []  # the strings, column by column: a column is one string of every message
-        hardware_ids, counts, last_columns, levels = [], [], [], []  # per status
-        for status_levels, name, messages, values in statuses:
-            columns = [[name] * n, messages, [HARDWARE_ID] * n]
-            for key, value_texts in values:
-                columns += ([key] * n, value_texts)
-            if len(status_levels) != n or set(map(len, columns)) != {n}:
-                raise ValueError(f"status {name!r} must have {n} levels, messages and texts of each value")
-            hardware_ids.append(len(texts) // n + 2)
-            counts.append(len(values))
-            for column in columns:
-                texts += column
-            last_columns.append(len(texts) // n - 1)
-            levels.append(status_levels)
-        data = np.frombuffer(("\0".join(texts) + "\0").encode(), dtype=np.uint8)  # each string and its NUL
-        nuls = np.flatnonzero(data == 0)
-        if len(nuls) == len(texts):
-            sizes = np.diff(nuls, prepend=-1) - 1
-        else:  # a text with a NUL in it
-            sizes = np.fromiter((len(text.encode()) for text in texts), dtype=np.int64, count=len(texts))
-        sizes = sizes.reshape(-1, n)  # (column, message), bytes
-        ends = sizes + 5  # after the length, the bytes and the NUL
-        ends[hardware_ids] = (ends[hardware_ids] + 3 & ~3) + 4  # then the uint32 KeyValue count
-        level_after = np.zeros_like(sizes)
-        level_after[last_columns[:-1]] = 1  # the next status's level byte
-        strides = ends + level_after + 3 & ~3
-        lead = head_size + (4 if statuses else 0)  # the first status's level byte and padding
-        lengths = lead + strides.sum(axis=0)
-        starts = np.cumsum(lengths) - lengths  # of the messages in the block
-        at = starts + lead + np.cumsum(strides, axis=0) - strides  # of each string in the block
-        block = np.zeros(int(lengths.sum()), dtype=np.uint8)
-        block[(starts[:, None] + np.arange(head_size)).ravel()] = heads.ravel()
-        words = block.view("<u4")  # every string, count and message starts 4-aligned
-        words[at.ravel() // 4] = sizes.ravel() + 1
-        words[(at[hardware_ids] + ends[hardware_ids] - 4).ravel() // 4] = np.repeat(counts, n)
-        copied = sizes.ravel() + 1  # the bytes and the NUL
-        block[np.repeat(at.ravel() + 4 - (np.cumsum(copied) - copied), copied) + np.arange(len(data))] = data
-        if statuses:
-            block[np.concatenate([starts + head_size, *(at[c] + ends[c] for c in last_columns[:-1])])] = \
-                np.concatenate([np.asarray(status_levels, dtype=np.uint8) for status_levels in levels])
-        out = block.tobytes()
-        return [out[a:b] for a, b in zip(starts.tolist(), (starts + lengths).tolist())]
+        ``statuses`` (their value texts as UTF-8 strings), one per stamp: the strings of a column
+        serialized column by column, each message joined from them."""
+        stamp, count = self._diag_stamp, len(statuses)
+        head = self._diag_heads.get(count)
+        if head is None:
+            body = bytearray(self._diag_head.body)
+            body += bytes(-len(body) % 4) + _U32(count)
+            head = self._diag_heads[count] = _ENCAPSULATION + bytes(body)
+        rows = [[_filled(head, stamp, stamp_ns)] for stamp_ns in np.asarray(stamps_ns, dtype=np.int64).tolist()]
+        sizes = [len(head) - len(_ENCAPSULATION)] * len(rows)  # offsets in the CDR body
+        for levels, name, messages, values in statuses:
+            # name, message, hardware_id, the count and the KeyValues, each 4-aligned: every string is
+            # followed by its NUL and the padding to the next uint32 ...
+            columns: list[Any] = [[self._keys[name]] * len(rows), [_padded_string(m.encode()) for m in messages],
+                                  [self._hardware_id + _U32(len(values))] * len(rows)]
+            for key, texts in values:
+                columns += ([self._keys[key]] * len(rows), [_padded_string(text.encode()) for text in texts])
+            if values:  # ... but the last: the next status starts with its level byte, unaligned
+                columns[-1] = [_string(text.encode()) for text in values[-1][1]]
+            for j, (level, parts) in enumerate(zip(levels, zip(*columns))):
+                status = _LEVELS[level] + _ZEROS[-(sizes[j] + 1) & 3] + b"".join(parts)
+                rows[j].append(status)
+                sizes[j] += len(status)
+        return [_pad4(b"".join(row)) for row in rows]
 
 
 _NAN = float("nan")
+_LEVELS = tuple(bytes([level]) for level in range(256))

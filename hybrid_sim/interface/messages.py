@@ -201,20 +201,18 @@ def diagnostic_statuses(state: State, diagnostics: Mapping[str, Any] | None = No
             for levels, name, messages, values in diagnostic_columns(*state_diagnostic_fields(state, diagnostics))]
 
 
-def state_diagnostic_fields(state: State, diagnostics: Mapping[str, Any] | None = None
-                            ) -> tuple[dict[str, Any], list, dict[str, list]]:
+def state_diagnostic_fields(state: State, diagnostics: Mapping[str, Any] | None = None) -> tuple[dict[str, Any], list, list]:
     """The arguments of :func:`diagnostic_columns` for the one message of ``state``."""
-    fields: dict[str, Any] = {k: [getattr(state, k)] for k in DIAGNOSTIC_FIELDS}
+    fields: dict[str, Any] = {k: [getattr(state, k)] for k in (*_DIAGNOSTIC_FLOATS, *_DIAGNOSTIC_FLAGS)}
     fields["ledger"] = {k: [v] for k, v in state.ledger.items()}
-    return fields, [tuple(state.clamped)], {k: [v] for k, v in (diagnostics or {}).items()}
+    return fields, [tuple(state.clamped)], [diagnostics or {}]
 
 
 _OVERSPEED_MEMBERS = ("engine", "mg1", "mg2")
+# the State's fields that /diagnostics reads (besides ``ledger`` and ``clamped``): floats, then flags
 _DIAGNOSTIC_FLOATS = ("engine_nm", "mg1_nm", "mg2_nm", "brake_nm", *_LIMIT_REACTIONS,
                       *(f"{m}_speed_ratio_peak" for m in _OVERSPEED_MEMBERS))
 _DIAGNOSTIC_FLAGS = (*_LIMIT_FLAGS, *(f"{m}_overspeed" for m in _OVERSPEED_MEMBERS))
-DIAGNOSTIC_FIELDS = (*_DIAGNOSTIC_FLOATS, *_DIAGNOSTIC_FLAGS)
-"""The State's fields that /diagnostics reads besides ``ledger`` and ``clamped``: floats, then flags."""
 
 
 def _floats(values: Any) -> list[float]:
@@ -222,63 +220,37 @@ def _floats(values: Any) -> list[float]:
     return np.asarray(values, dtype=float).tolist()
 
 
-def _float_texts(columns: Sequence[Any]) -> list[list[str]]:
-    """:func:`value_text` of each float of ``columns`` (sequences of numbers, all of one length):
-    ``repr`` of the Python float, the elements' reprs that ``repr`` of one list of them joins."""
-    floats = np.asarray(columns, dtype=float)
-    n = floats.shape[1] if floats.ndim == 2 else 0
-    texts = repr(floats.ravel().tolist())[1:-1].split(", ") if floats.size else []
-    return [texts[i:i + n] for i in range(0, len(columns) * n, n)] if n else [[] for _ in columns]
-
-
-def _value_texts(values: Sequence[Any]) -> list[str]:
-    """:func:`value_text` of each of ``values`` (an array: of its Python scalars); of one object
-    repeated, or of ints, without a call per value."""
-    values = values.tolist() if isinstance(values, np.ndarray) else list(values)
-    if len(set(map(id, values))) == 1:
-        return [value_text(values[0])] * len(values)
-    if set(map(type, values)) == {int}:
-        return list(map(str, values))
-    return list(map(value_text, values))
-
-
-def diagnostic_columns(fields: Mapping[str, Any], clamped: Sequence[tuple[str, ...]], loops: Mapping[str, Sequence[Any]]
+def diagnostic_columns(fields: Mapping[str, Any], clamped: Sequence[tuple[str, ...]], loops: Sequence[Mapping[str, Any]]
                        ) -> list[tuple[list[int], str, list[str], list[tuple[str, list[str]]]]]:
-    """:func:`diagnostic_statuses` of ``n = len(clamped)`` messages at once, each status as ``(levels,
-    name, messages, [(key, value texts), ...])`` with one entry per message in each list. ``fields``:
-    the State's fields of the messages (``fields[k]``: ``n`` values; ``ledger``: a mapping of them),
-    ``clamped``: their clamp names, ``loops``: the loop's counters (each key's ``n`` values)."""
-    n = len(clamped)
-    if any(len(values) != n for values in loops.values()):
-        raise ValueError(f"the loop counters must have {n} values each")
-    ledger_names = [str(k) for k in fields["ledger"]]
-    texts = _float_texts([*fields["ledger"].values(), *(fields[k] for k in _DIAGNOSTIC_FLOATS)])
-    ledger = list(zip(ledger_names, texts))
-    float_texts = dict(zip(_DIAGNOSTIC_FLOATS, texts[len(ledger_names):]))
-    overruns, safe_states = loops.get("overruns", [0] * n), loops.get("safe_state", [False] * n)
-    loop_levels = [DIAG_WARN if (int(overrun or 0) > 0 or bool(safe)) else DIAG_OK
-                   for overrun, safe in zip(overruns, safe_states)]
-    loop_messages = ["safe state (command timeout)" if safe else ("overruns" if level else "ok")
-                     for safe, level in zip(safe_states, loop_levels)]
-    flag_text = (value_text(False), value_text(True))
+    """:func:`diagnostic_statuses` of ``n`` messages at once, each status as ``(levels, name,
+    messages, [(key, value texts), ...])`` with one entry per message in each list. ``fields``:
+    the State's fields of the messages (``fields[k]``: ``n`` values; ``ledger``: a mapping of
+    them), ``clamped``: their clamp names, ``loops``: the loop's counters of each (the same keys)."""
+    n = len(loops)
+    keys = list(loops[0]) if n else []
+    if any(list(loop) != keys for loop in loops):
+        raise ValueError("the loop counters of the messages have different keys")
+    ledger = [(str(k), list(map(repr, _floats(v)))) for k, v in fields["ledger"].items()]
+    loop_levels = [DIAG_WARN if (int(loop.get("overruns", 0) or 0) > 0 or bool(loop.get("safe_state", False))) else DIAG_OK
+                   for loop in loops]
+    loop_messages = ["safe state (command timeout)" if loop.get("safe_state") else ("overruns" if level else "ok")
+                     for loop, level in zip(loops, loop_levels)]
+    floats = {k: _floats(fields[k]) for k in _DIAGNOSTIC_FLOATS}
     flags = {k: np.asarray(fields[k], dtype=bool).tolist() for k in _DIAGNOSTIC_FLAGS}
     limits = [("clamped", [",".join(names) for names in clamped])]
-    limits.extend((k, float_texts[k]) for k in ("engine_nm", "mg1_nm", "mg2_nm", "brake_nm"))
-    limits.extend((k, [flag_text[flag] for flag in flags[k]]) for k in _LIMIT_FLAGS)
-    limits.extend((k, float_texts[k]) for k in _LIMIT_REACTIONS)
+    limits.extend((k, list(map(repr, floats[k]))) for k in ("engine_nm", "mg1_nm", "mg2_nm", "brake_nm"))
+    limits.extend((k, [value_text(flag) for flag in flags[k]]) for k in _LIMIT_FLAGS)
+    limits.extend((k, list(map(repr, floats[k]))) for k in _LIMIT_REACTIONS)
     # overspeed: WARN while a member is above its maximum speed, with its peak |ω|/ω_max this period
-    over: list[list[tuple[str, float]]] = [[] for _ in range(n)]
-    for m in _OVERSPEED_MEMBERS:
-        above = np.flatnonzero(flags[f"{m}_overspeed"]).tolist()
-        for j, ratio in zip(above, np.asarray(fields[f"{m}_speed_ratio_peak"], dtype=float)[above].tolist()):
-            over[j].append((m, ratio))
+    over = [[(m, floats[f"{m}_speed_ratio_peak"][j]) for m in _OVERSPEED_MEMBERS if flags[f"{m}_overspeed"][j]]
+            for j in range(n)]
     limits.append(("overspeed", [",".join(m for m, _ in members) for members in over]))
-    limits.extend((f"{m}_speed_ratio_peak", float_texts[f"{m}_speed_ratio_peak"]) for m in _OVERSPEED_MEMBERS)
+    limits.extend((f"{m}_speed_ratio_peak", list(map(repr, floats[f"{m}_speed_ratio_peak"]))) for m in _OVERSPEED_MEMBERS)
     problems = [[f"overspeed: {m} at {ratio:.2f} of its maximum speed" for m, ratio in members]
                 + (["clamped: " + ",".join(names)] if names else []) for members, names in zip(over, clamped)]
     return [
         ([DIAG_OK] * n, LEDGER_STATUS, [LEDGER_MESSAGE] * n, ledger),
-        (loop_levels, LOOP_STATUS, loop_messages, [(str(k), _value_texts(values)) for k, values in loops.items()]),
+        (loop_levels, LOOP_STATUS, loop_messages, [(str(k), [value_text(loop[k]) for loop in loops]) for k in keys]),
         ([DIAG_WARN if p else DIAG_OK for p in problems], LIMITS_STATUS,
          ["; ".join(p) if p else "within limits" for p in problems], limits),
     ]

@@ -490,8 +490,8 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
     ``Powertrain.recorded_fields``; ``s0`` at period 0), then the controller's answer. Each topic is
     encoded for a block at once (the encoder's ``*_rows``), ``/diagnostics`` and the regime per message."""
     from hybrid_sim.bag.writer import MessageArrays
-    from hybrid_sim.interface.messages import (DIAGNOSTIC_FIELDS, battery_columns, diagnostic_columns, fuel_columns,
-                                               joint_columns, ledger_arrays, ledger_columns)
+    from hybrid_sim.interface.messages import (battery_columns, diagnostic_columns, fuel_columns, joint_columns,
+                                               ledger_arrays, ledger_columns)
     from hybrid_sim.model.powertrain import CLAMP_NAMES
     from hybrid_sim.sim import compiled as cl
 
@@ -501,8 +501,6 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
     ledger_names, ledger_entries = ledger_arrays(s0)[0], tuple(s0.ledger)
     regime_bytes: dict[int, bytes] = {}
     clamped_before = 0  # clamped periods before the block
-    clamp_mask = int(np.bitwise_or.reduce([bit for _, bit in CLAMP_NAMES]))
-    clamp_names = [tuple(name for name, bit in CLAMP_NAMES if bits & bit) for bits in range(clamp_mask + 1)]  # of the bits
 
     def state_columns(first: int, fields: dict[str, Any]) -> tuple[Any, ...]:
         """The JointState arrays (position, velocity, effort, each ``(m, 5)``), the battery values,
@@ -518,16 +516,16 @@ def _recorded_messages(enc: Encoder, pt, s0, snaps: np.ndarray, series: np.ndarr
     def diagnostics_of(first: int, fields: dict[str, Any], rows: np.ndarray, clamped: list[int]) -> list[bytes]:
         """The /diagnostics of the block's periods ``rows`` (from period ``first``), from its recorded
         ``fields``; ``clamped``: the clamped periods so far at each of them."""
-        chosen: dict[str, Any] = {k: fields[k][rows] for k in DIAGNOSTIC_FIELDS}
+        chosen: dict[str, Any] = {k: v[rows] for k, v in fields.items() if k != "ledger"}
         chosen["ledger"] = {k: v[rows] for k, v in fields["ledger"].items()}
-        names = [clamp_names[b] for b in (snaps[first + rows, cl.SN_BITS].astype(np.int64) & clamp_mask).tolist()]
+        bits = snaps[first + rows, cl.SN_BITS].astype(np.int64).tolist()
+        names = [tuple(name for name, bit in CLAMP_NAMES if b & bit) for b in bits]
         if first == 0 and len(rows) and rows[0] == 0:
             names[0] = tuple(s0.clamped)
-        periods = first + rows
-        loops: dict[str, list] = {k: [v] * len(rows) for k, v in diagnostics0.items()}
-        loops.update(steps=(steps0 + periods * n_sub).tolist(), accepted_commands=(accepted0 + periods).tolist(),
-                     clamped_periods=[clamped0 + clamped[r] for r in rows.tolist()])
-        return enc.diagnostics_rows(periods * config.period_ns, diagnostic_columns(chosen, names, loops))
+        periods = (first + rows).tolist()
+        loops = [dict(diagnostics0, steps=steps0 + k * n_sub, accepted_commands=accepted0 + k,
+                      clamped_periods=clamped0 + clamped[k - first]) for k in periods]
+        return enc.diagnostics_rows((first + rows) * config.period_ns, diagnostic_columns(chosen, names, loops))
 
     for first, stop in blocks:
         m = stop - first
