@@ -23,17 +23,6 @@ def _label(v: Any) -> str:
     return "default" if v is None else f"{v:g}" if isinstance(v, float) else str(v)
 
 
-def load_matplotlib() -> Any:
-    """matplotlib's pyplot on the Agg backend, imported once (~0.5 s): ``run_sweep`` calls it on a
-    thread while the points run, so that the plot at the end does not wait for the import."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def plot_sweep(rows: list[dict[str, Any]], figure: str, x: str, path: Path, by: str | None = None,
                swept: tuple[str, ...] = ()) -> Path | None:
     """Write the plot to ``path`` (PNG); None when no successful point has the figure."""
@@ -41,7 +30,10 @@ def plot_sweep(rows: list[dict[str, Any]], figure: str, x: str, path: Path, by: 
             and r.get(x) is not None]  # a point that does not set x (e.g. a listed one) has no place
     if not good:
         return None
-    plt = load_matplotlib()
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
 
     # the other swept inputs that vary among the plotted points (a constant one would only clutter)
     others = [k for k in swept if k not in (x, by) and len({_label(r.get(k)) for r in good}) > 1]

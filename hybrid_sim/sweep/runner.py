@@ -9,7 +9,6 @@ import sys
 import threading
 import time
 import uuid
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -108,11 +107,6 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     n_workers, interrupted, ran = 0, False, 0
     chosen = plot or spec.plot or default_plot(spec)
     closing = None  # the embedded cluster's shut-down, while the table and the plot are written
-    if todo and chosen is not None:  # matplotlib imported while the points run (errors: the plot's own)
-        from hybrid_sim.sweep.plot import load_matplotlib
-
-        threading.Thread(target=_quietly, args=(load_matplotlib,), name="hybrid_sim sweep plot import",
-                         daemon=True).start()
     if todo:
         from distributed import as_completed
         from tqdm import tqdm
@@ -166,14 +160,6 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
         if closing is not None:
             closing.join()
     return outcome
-
-
-def _quietly(call: Callable[[], Any]) -> None:
-    """``call()``, its exception dropped: a later call in the caller's thread raises it."""
-    try:
-        call()
-    except Exception:  # noqa: BLE001 - plot_sweep's own call reports it
-        pass
 
 
 def default_plot(spec: SweepSpec) -> PlotSpec | None:
