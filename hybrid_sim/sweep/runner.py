@@ -105,7 +105,6 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     bag_dir = str(out / "bags") if (spec.bag if bag is None else bag) else None
     t0 = time.perf_counter()
     n_workers, interrupted, ran = 0, False, 0
-    chosen = plot or spec.plot or default_plot(spec)
     closing = None  # the embedded cluster's shut-down, while the table and the plot are written
     if todo:
         from distributed import as_completed
@@ -151,6 +150,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     try:
         if rows:
             outcome.parquet, outcome.csv = write_table(rows, spec.input_keys, out)
+            chosen = plot or spec.plot or default_plot(spec)
             if chosen is not None:
                 from hybrid_sim.sweep.plot import plot_sweep
 
