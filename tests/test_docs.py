@@ -88,3 +88,22 @@ def test_cited_dotted_names_resolve(page: Path) -> None:
     cited = set(DOTTED.findall(page.read_text(encoding="utf-8"))) - NOT_PYTHON_NAMES
     stale = sorted(name for name in cited if not _resolves(name))
     assert not stale, f"{page.relative_to(REPO)}: {', '.join(stale)}"
+
+
+def test_workspace_pip_lines_install_every_dependency_rosdep_does_not() -> None:
+    """README.md's and docs/ros.md's colcon-workspace ``pip install`` lines name every runtime
+    dependency of pyproject.toml that package.xml's rosdep keys (``python3-*``) do not bring."""
+    import tomllib
+
+    def name(requirement: str) -> str:
+        return re.split(r"[\[<>=!~; ]", requirement.strip().strip("'\""), maxsplit=1)[0].lower()
+
+    wanted = {name(r) for r in tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["dependencies"]}
+    rosdep = {{"yaml": "pyyaml"}.get(key, key)
+              for key in re.findall(r"<exec_depend>python3-([\w-]+)</exec_depend>", (REPO / "package.xml").read_text())}
+    for page in (REPO / "README.md", REPO / "docs" / "ros.md"):
+        lines = [line for line in page.read_text().splitlines() if "pip install mcap" in line]
+        assert lines, f"{page.name}: no workspace pip line"
+        for line in lines:
+            named = {name(word) for word in line.split("pip install", 1)[1].split("#", 1)[0].split()}
+            assert wanted - rosdep <= named, f"{page.name}: {sorted(wanted - rosdep - named)} missing from {line!r}"
