@@ -4,6 +4,7 @@ stored as it arrives, the table and the plot written at the end (docs/sweep.md, 
 from __future__ import annotations
 
 import logging
+import multiprocessing
 import os
 import sys
 import threading
@@ -26,6 +27,9 @@ CLOSE_TIMEOUT_S = 30.0
 WORKER_WAIT_S = 60.0
 """How long a sweep on an external scheduler waits for its first worker."""
 
+WORKER_PRELOAD = ("distributed", "hybrid_sim.sweep.worker_preload")
+"""What the embedded cluster's fork server imports before it forks the workers."""
+
 
 @dataclass
 class SweepOutcome:
@@ -42,21 +46,45 @@ class SweepOutcome:
     missing: list[int] = field(default_factory=list)  # indices of points without a row
 
 
-def _cost(point: Point) -> float:
-    """A rough cost of a point, to start the longest first (a shorter tail on several workers):
-    the cycle's duration (the controller's 100 Hz dominates), a little more for finer steps."""
+def _costs(points: list[Point]) -> dict[str, float]:
+    """A rough cost of each point by id, to start the longest first (a shorter tail on several
+    workers): the cycle's duration (the controller's 100 Hz dominates), a little more for finer
+    steps. Each distinct cycle is loaded once; one that does not load costs 0 (it fails fast on its
+    worker)."""
     from hybrid_sim.cycles import load_cycle
 
-    try:
-        duration = load_cycle(point.inputs["cycle"]).duration_s
-    except Exception:  # noqa: BLE001 - a bad cycle fails fast on its worker
-        return 0.0
-    dt = point.inputs.get("dt") or 0.001
-    return duration * (1.0 + 0.0005 / dt)
+    durations: dict[Any, float] = {}
+    costs = {}
+    for point in points:
+        cycle = point.inputs["cycle"]
+        if cycle not in durations:
+            try:
+                durations[cycle] = load_cycle(cycle).duration_s
+            except Exception:  # noqa: BLE001 - the point's own run reports it
+                durations[cycle] = 0.0
+        dt = point.inputs.get("dt") or 0.001
+        costs[point.point_id] = durations[cycle] * (1.0 + 0.0005 / dt)
+    return costs
 
 
-def _client(scheduler: str | None, workers: int | None):
-    """(client, cluster or None, worker count)."""
+def _start_fork_server() -> bool:
+    """Start multiprocessing's fork server with WORKER_PRELOAD imported (in its own process, beside
+    this one's start of the cluster), for the embedded cluster's nannies to fork warm workers from;
+    False where the platform has no fork server. A server already running in this process (an
+    earlier sweep's) is used as it is: its workers see the environment of its start."""
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return False
+    from multiprocessing import forkserver
+
+    multiprocessing.get_context("forkserver").set_forkserver_preload(list(WORKER_PRELOAD))
+    forkserver.ensure_running()
+    return True
+
+
+def _client(scheduler: str | None, workers: int | None, forked: bool = False):
+    """(client, cluster or None, worker count); ``forked``: the embedded cluster's nannies fork
+    their workers from the fork server (``_start_fork_server``)."""
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
@@ -70,9 +98,11 @@ def _client(scheduler: str | None, workers: int | None):
     n = workers or os.cpu_count() or 1
     # loopback only; no dashboard, and the scheduler's HTTP endpoint (always started) on a free port
     # rather than 8787, which another cluster on the machine may hold
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                           silence_logs=logging.ERROR)
+    method = {"distributed.worker.multiprocessing-method": "forkserver"} if forked else {}
+    with dask.config.set(method):  # read when a nanny starts its worker (a restarted one is spawned)
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                               silence_logs=logging.ERROR)
     return Client(cluster), cluster, n
 
 
@@ -101,16 +131,19 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     out.mkdir(parents=True, exist_ok=True)
     stored = load_points(out)
     done = {pid for pid, row in stored.items() if not (retry_failed and row.get("status") == STATUS_ERROR)}
-    todo = sorted((p for p in spec.points if p.point_id not in done), key=_cost, reverse=True)
-    bag_dir = str(out / "bags") if (spec.bag if bag is None else bag) else None
+    todo = [p for p in spec.points if p.point_id not in done]
     t0 = time.perf_counter()
+    forked = bool(todo) and scheduler is None and _start_fork_server()  # first: it loads beside the rest
+    costs = _costs(todo)
+    todo.sort(key=lambda p: costs[p.point_id], reverse=True)
+    bag_dir = str(out / "bags") if (spec.bag if bag is None else bag) else None
     n_workers, interrupted, ran = 0, False, 0
     closing = None  # the embedded cluster's shut-down, while the table and the plot are written
     if todo:
         from distributed import as_completed
         from tqdm import tqdm
 
-        client, cluster, n_workers = _client(scheduler, workers)
+        client, cluster, n_workers = _client(scheduler, workers, forked)
         run_id = uuid.uuid4().hex[:8]
         bar = tqdm(total=len(todo), unit="pt", desc=f"sweep ({n_workers} workers)", disable=not progress,
                    file=sys.stderr, dynamic_ncols=True)

@@ -156,3 +156,22 @@ def test_external_scheduler_with_two_workers_gives_the_same_table(embedded, spec
         executed = client.run(lambda dask_worker: dask_worker.state.executed_count)
     assert len(executed) == 2 and sum(executed.values()) == 8 and min(executed.values()) >= 1, executed
     assert all(w.returncode is None for w in workers), [w.output() for w in workers]
+
+
+def test_embedded_workers_are_forked_with_the_package_loaded() -> None:
+    """The embedded cluster's workers come from the fork server, which imported hybrid_sim and ran a
+    warm-up point before forking them: not children of this process (a nanny's spawned worker is)."""
+    import os
+
+    from hybrid_sim.sweep import runner
+
+    forked = runner._start_fork_server()
+    assert forked  # Linux has a fork server
+    client, cluster, n = runner._client(None, 2, forked)
+    try:
+        loaded = client.run(lambda: ("hybrid_sim.sweep.worker_preload" in sys.modules, os.getppid()))
+    finally:
+        runner._close(client, cluster)
+    assert n == 2 and len(loaded) == 2
+    assert all(preloaded for preloaded, _ in loaded.values()), loaded
+    assert all(parent != os.getpid() for _, parent in loaded.values()), loaded
