@@ -27,6 +27,7 @@ add /tmp/base main``), the two checkouts' order alternating from round to round.
     python -m hybrid_sim.isolation python benchmarks/bench_sweep.py
     python -m hybrid_sim.isolation python benchmarks/bench_sweep.py --points 20      # the first 20 points only
     python -m hybrid_sim.isolation python benchmarks/bench_sweep.py --window-s 0 --repeats 5 [--compare DIR]
+    python -m hybrid_sim.isolation python benchmarks/bench_sweep.py --window-s 0 --strategy ecms   # ~4x the CPU a point
 """
 
 from __future__ import annotations
@@ -84,6 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--window-s", type=float, default=200.0)
     ap.add_argument("--points", type=int, default=100)
     ap.add_argument("--dt", type=float, default=0.01)
+    ap.add_argument("--strategy", help="every point's energy-management strategy (default: the controller's, rule)")
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--repeats", type=int, default=1,
                     help="run the worker counts this many times, interleaved: the scaling of each round and their median")
@@ -101,14 +103,16 @@ def main(argv: list[str] | None = None) -> int:
     tmp = Path(tempfile.mkdtemp(prefix="bench_sweep_"))
     cycles = write_traces(tmp, args.window_s)
     grid = {"vehicle.mass_kg": MASSES, "cycle": cycles, "soc0": SOC0}
-    text = {"base": {"vehicle": "prius_gen4", "dt": args.dt}, "grid": grid}
+    base = {"vehicle": "prius_gen4", "dt": args.dt, **({"strategy": args.strategy} if args.strategy else {})}
+    text = {"base": base, "grid": grid}
     points = parse_spec(text).points[: args.points]
     if len(points) < len(MASSES) * len(cycles) * len(SOC0):  # a part of the grid: its points one by one
         text = {"points": [p.inputs for p in points], "plot": {"figure": "fuel_l_per_100km", "x": "vehicle.mass_kg", "by": "cycle"}}
     spec = tmp / "spec.yaml"
     spec.write_text(json.dumps(text))  # JSON is YAML
     what = f"{args.window_s:g} s windows" if args.window_s > 0 else "whole cycles"
-    print(f"# {len(points)} points: {len(MASSES)} masses x {len(cycles)} cycles ({what}) x {len(SOC0)} SOC0, dt {args.dt} s")
+    print(f"# {len(points)} points: {len(MASSES)} masses x {len(cycles)} cycles ({what}) x {len(SOC0)} SOC0, dt {args.dt} s, "
+          f"strategy {args.strategy or 'the default (rule)'}")
     trees = [("", str(REPO))] + ([(" [--compare]", str(Path(args.compare).resolve()))] if args.compare else [])
     for label, tree in trees:
         print(f"# checkout{label}: {tree}")
