@@ -1,7 +1,7 @@
 # A parameter sweep: hybrid-sim sweep examples/sweep.yaml --out sweeps/mass
-# 14 headless runs at a 10 ms physics step (218 s of CPU in all, measured, so under 2 minutes on 2 free cores): fuel
-# economy of both Priuses over UDDS and HWFET at three test masses, and the Gen 4 on UDDS from two
-# initial SOCs.
+# 14 headless runs at a 10 ms physics step (its wall time on the benchmark machine: benchmarks/README.md):
+# fuel economy of both Priuses over UDDS and HWFET at three test masses, and the Gen 4 on UDDS from
+# two initial SOCs.
 # Input keys: vehicle, cycle, strategy, soc0, dt, or a vehicle parameter as section.key (the
 # vehicle YAML's names, validated by the model: a bad value fails its point, not the sweep).
 base:                       # every point starts from these

@@ -4,6 +4,8 @@ any error of the point is the row's ``error`` (``status`` "error"), never raised
 
 from __future__ import annotations
 
+import os
+import socket
 import time
 from pathlib import Path
 from typing import Any
@@ -14,9 +16,10 @@ STATUS_ERROR = "error"
 ROW_KEYS = ("point_id", "index", "status", "error")
 """The columns every row starts with, before the inputs and the figures."""
 
-TIMING_KEYS = ("wall_s", "cpu_s")
+TIMING_KEYS = ("wall_s", "cpu_s", "started_unix_s", "worker")
 """Columns that depend on the machine and its load, not on the inputs (the rest of a row does not):
-the point's wall time and the CPU time of its worker process while it ran, s."""
+the point's wall time and the CPU time of its worker process while it ran, s; when it started (Unix
+time, s) and where (``host:pid`` of the worker process), which give a sweep's timeline."""
 
 
 def figures(summary: dict[str, Any]) -> dict[str, Any]:
@@ -55,7 +58,7 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
 
     row: dict[str, Any] = {"point_id": point_id, "index": index, "status": STATUS_OK, "error": None}
     row.update(inputs)
-    t0, cpu0 = time.perf_counter(), time.process_time()
+    started, t0, cpu0 = time.time(), time.perf_counter(), time.process_time()
     writer = None
     try:
         overrides = parameter_overrides(inputs)
@@ -80,4 +83,6 @@ def run_point(index: int, point_id: str, inputs: dict[str, Any], bag_dir: str | 
                 row["status"], row["error"] = STATUS_ERROR, error_text(exc)
     row["wall_s"] = time.perf_counter() - t0
     row["cpu_s"] = time.process_time() - cpu0
+    row["started_unix_s"] = started
+    row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     return row

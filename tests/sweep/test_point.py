@@ -62,3 +62,16 @@ def test_a_bad_point_is_an_error_row(trace: str, extra: dict, needle: str) -> No
     assert "fuel_g" not in row and row["wall_s"] >= 0.0
     for key, value in extra.items():
         assert row[key] == value
+
+
+def test_a_row_says_when_and_where_its_point_ran(trace: str) -> None:
+    import os
+    import socket
+    import time
+
+    before = time.time()
+    row = run_point(0, "when", inputs(trace))
+    after = time.time()
+    assert row["status"] == "ok", row["error"]
+    assert before <= row["started_unix_s"] <= after - row["wall_s"] + 1e-3
+    assert row["worker"] == f"{socket.gethostname()}:{os.getpid()}"
