@@ -30,6 +30,11 @@ WORKER_WAIT_S = 60.0
 WORKER_PRELOAD = ("distributed", "hybrid_sim.sweep.worker_preload")
 """What the embedded cluster's fork server imports before it forks the workers."""
 
+EMBEDDED_CONFIG = {"distributed.worker.profile.enabled": False}
+"""Dask settings of the embedded cluster: no statistical profiler in the workers. It samples the
+task's thread every 10 ms for a dashboard this cluster does not start, and took 2-5 % of a worker's
+CPU during a point (benchmarks/README.md, session 14)."""
+
 
 @dataclass
 class SweepOutcome:
@@ -99,7 +104,9 @@ def _client(scheduler: str | None, workers: int | None, forked: bool = False):
     # loopback only; no dashboard, and the scheduler's HTTP endpoint (always started) on a free port
     # rather than 8787, which another cluster on the machine may hold
     method = {"distributed.worker.multiprocessing-method": "forkserver"} if forked else {}
-    with dask.config.set(method):  # read when a nanny starts its worker (a restarted one is spawned)
+    # the nannies keep the settings for their workers; the method is read when a nanny starts its
+    # worker, so a restarted one is spawned
+    with dask.config.set({**EMBEDDED_CONFIG, **method}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                                dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                                silence_logs=logging.ERROR)

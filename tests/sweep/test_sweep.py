@@ -158,9 +158,10 @@ def test_external_scheduler_with_two_workers_gives_the_same_table(embedded, spec
     assert all(w.returncode is None for w in workers), [w.output() for w in workers]
 
 
-def test_embedded_workers_are_forked_with_the_package_loaded() -> None:
+def test_embedded_workers_are_forked_with_the_package_loaded_and_no_profiler() -> None:
     """The embedded cluster's workers come from the fork server, which imported hybrid_sim and ran a
-    warm-up point before forking them: not children of this process (a nanny's spawned worker is)."""
+    warm-up point before forking them: not children of this process (a nanny's spawned worker is).
+    They run without Dask's statistical profiler."""
     import os
 
     from hybrid_sim.sweep import runner
@@ -169,9 +170,11 @@ def test_embedded_workers_are_forked_with_the_package_loaded() -> None:
     assert forked  # Linux has a fork server
     client, cluster, n = runner._client(None, 2, forked)
     try:
-        loaded = client.run(lambda: ("hybrid_sim.sweep.worker_preload" in sys.modules, os.getppid()))
+        loaded = client.run(lambda dask_worker: ("hybrid_sim.sweep.worker_preload" in sys.modules, os.getppid(),
+                                                 "profile" in dask_worker.periodic_callbacks))
     finally:
         runner._close(client, cluster)
     assert n == 2 and len(loaded) == 2
-    assert all(preloaded for preloaded, _ in loaded.values()), loaded
-    assert all(parent != os.getpid() for _, parent in loaded.values()), loaded
+    assert all(preloaded for preloaded, _, _ in loaded.values()), loaded
+    assert all(parent != os.getpid() for _, parent, _ in loaded.values()), loaded
+    assert not any(profiling for _, _, profiling in loaded.values()), loaded
