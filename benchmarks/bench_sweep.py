@@ -19,7 +19,10 @@ average is printed before and after each sweep, and "busy" = sum of the points' 
 sum of the points' CPU times / sweep wall says how much CPU the points got (2.0 of 2 = both cores).
 
 ``--repeats R`` runs R rounds, the worker counts interleaved (the host's speed drifts between two
-sweeps run one after the other), and prints each round's scaling and their median. ``--compare DIR``
+sweeps run one after the other), and prints each round's scaling and their median. "At equal CPU per
+point" divides each sweep's wall time by its CPU per point first: the scaling had the host run at one
+speed through both sweeps of a round. It also hides any slowdown of a point's own CPU with two
+workers busy (shared caches, say), so the wall-time figure is the one the target counts. ``--compare DIR``
 runs every sweep of a round also with another checkout first on ``PYTHONPATH`` (e.g. ``git worktree
 add /tmp/base main``), the two checkouts' order alternating from round to round. Run under
 ``python -m hybrid_sim.isolation`` (the clusters listen on loopback).
@@ -117,10 +120,12 @@ def main(argv: list[str] | None = None) -> int:
     for label, tree in trees:
         print(f"# checkout{label}: {tree}")
     scalings: dict[str, list[float]] = {label: [] for label, _ in trees}
+    at_equal_cpu: dict[str, list[float]] = {label: [] for label, _ in trees}
     tables: list[list[dict]] = []
     for round_ in range(args.repeats):
         for label, tree in trees if round_ % 2 == 0 else trees[::-1]:
             walls: dict[int, float] = {}
+            cpus: dict[int, float] = {}
             for n in args.workers:
                 out = tmp / f"w{n}_{round_}{'_compare' if label else ''}"
                 load0 = load_now()
@@ -132,17 +137,22 @@ def main(argv: list[str] | None = None) -> int:
                 busy = sum(r["wall_s"] for r in rows) / (n * wall)
                 cores = sum(r["cpu_s"] for r in rows) / wall
                 cpu_per_point = sum(r["cpu_s"] for r in rows) / len(rows)
+                cpus[n] = cpu_per_point
                 sim_s = sum(r["duration_s"] or 0.0 for r in rows)
                 print(f"{n} worker(s){label}: {wall:7.1f} s wall, {len(rows) / wall:6.3f} points/s, {sim_s / wall:7.0f} sim s "
                       f"per wall s, errors {errors}, busy {busy:.2f}, CPU {cpu_per_point:.2f} s per point, cores obtained "
                       f"{cores:.2f} of {n}; load {load0} -> {load_now()}", flush=True)
             if 1 in walls and 2 in walls:
                 scalings[label].append(walls[1] / walls[2])
-                print(f"SCALING{label} 1 -> 2 workers: {scalings[label][-1]:.2f}x (target >= 1.8 where two cores are free)")
+                at_equal_cpu[label].append(walls[1] / cpus[1] / (walls[2] / cpus[2]))
+                print(f"SCALING{label} 1 -> 2 workers: {scalings[label][-1]:.2f}x (target >= 1.8 where two cores are "
+                      f"free); at equal CPU per point {at_equal_cpu[label][-1]:.2f}x")
     for label, values in scalings.items():
         if len(values) > 1:
             print(f"SCALING{label} median of {len(values)} rounds: {statistics.median(values):.2f}x "
-                  f"(min {min(values):.2f}, max {max(values):.2f})")
+                  f"(min {min(values):.2f}, max {max(values):.2f}); at equal CPU per point "
+                  f"{statistics.median(at_equal_cpu[label]):.2f}x (min {min(at_equal_cpu[label]):.2f}, "
+                  f"max {max(at_equal_cpu[label]):.2f})")
     same = all(t == tables[0] for t in tables)
     print(f"tables identical across worker counts{' and checkouts' if args.compare else ''} (timing columns aside): {same}")
     print(f"# output in {tmp}")
