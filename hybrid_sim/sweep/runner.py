@@ -32,8 +32,8 @@ WORKER_PRELOAD = ("distributed", "hybrid_sim.sweep.worker_preload")
 
 EMBEDDED_CONFIG = {"distributed.worker.profile.enabled": False}
 """Dask settings of the embedded cluster: no statistical profiler in the workers. It samples the
-task's thread every 10 ms for a dashboard this cluster does not start, and took 2-5 % of a worker's
-CPU during a point (benchmarks/README.md, session 14)."""
+task's thread every 10 ms for a dashboard this cluster does not start, and took a few percent of a
+worker's CPU during a point (measured: benchmarks/README.md)."""
 
 
 @dataclass
