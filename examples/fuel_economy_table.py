@@ -1,16 +1,16 @@
 #!/usr/bin/env python3
-"""Reproduce the fuel-economy and tracking table of docs/control.md (headless, SOC-balanced).
+"""Fuel economy and speed tracking per vehicle and cycle, headless and SOC-balanced, against the
+EPA and FASTSim references (a Markdown table).
 
     python examples/fuel_economy_table.py [--vehicles prius_gen2 prius_gen4] [--cycles udds hwfet nedc wltc]
                                           [--json results.json]
 
 Each cycle is re-run from the previous run's final SOC until |ΔSOC| < 0.5 % (hybrid_sim.sim.headless.
-soc_balanced). Takes about 1-2 minutes of CPU per cycle and run.
+soc_balanced).
 """
 
 import argparse
 import json
-import warnings
 
 from hybrid_sim.sim.headless import soc_balanced
 
@@ -28,7 +28,6 @@ def main() -> None:
     ap.add_argument("--cycles", nargs="+", default=["udds", "hwfet", "nedc", "wltc"])
     ap.add_argument("--json", help="also write the rows to this JSON file")
     args = ap.parse_args()
-    warnings.simplefilter("ignore")
     rows = []
     print("| vehicle | cycle | L/100 km | mpg | reference | Δ | runs | ΔSOC % | err max able m/s | RMS m/s | transitions | engine starts |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
