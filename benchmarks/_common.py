@@ -19,6 +19,17 @@ if str(REPO) not in sys.path:
 
 ISOLATED_FLAG = "HYBRID_SIM_BENCH_ISOLATED"
 
+CLI = [sys.executable, "-c", "import sys; from hybrid_sim.cli import main; sys.exit(main())"]
+"""The ``hybrid-sim`` console script's body as a command: with ``-c`` the package comes from
+PYTHONPATH (this checkout, or another one's with ``first_on_path``), not the installed script's."""
+
+
+def first_on_path(tree: Path | str = REPO, env: dict[str, str] | None = None) -> dict[str, str]:
+    """A copy of ``env`` (default: this process's environment) with ``tree`` first on PYTHONPATH."""
+    env = dict(os.environ if env is None else env)
+    env["PYTHONPATH"] = os.pathsep.join([str(tree)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    return env
+
 
 def machine() -> str:
     """One line: CPU model, cores, Python, load average (these machines are shared)."""
@@ -63,9 +74,8 @@ def ensure_isolated(argv: list[str] | None = None) -> None:
 
         assert_isolated()
         return
-    env = dict(os.environ)
+    env = first_on_path()
     env[ISOLATED_FLAG] = "1"
-    env["PYTHONPATH"] = os.pathsep.join([str(REPO)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
     cmd = [sys.executable, "-m", "hybrid_sim.isolation", sys.executable, *(argv if argv is not None else sys.argv)]
     sys.stdout.flush()
     os.execvpe(cmd[0], cmd, env)
@@ -73,8 +83,7 @@ def ensure_isolated(argv: list[str] | None = None) -> None:
 
 def child_env() -> dict[str, str]:
     """Environment for ROS child processes of an isolated benchmark (same domain and profile)."""
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(REPO)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    env = first_on_path()
     env.setdefault("PYTHONUNBUFFERED", "1")
     return env
 

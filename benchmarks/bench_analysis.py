@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import REPO, child_env, machine  # noqa: E402
+from _common import CLI, REPO, child_env, machine  # noqa: E402
 
 
 def ensure_bag(cache: Path, duration_s: float) -> tuple[Path, float | None, int | None]:
@@ -46,7 +46,7 @@ def ensure_bag(cache: Path, duration_s: float) -> tuple[Path, float | None, int 
 
 
 def time_cli(bag: Path, extra: list[str]) -> tuple[float, int, str]:
-    cmd = [sys.executable, "-c", "import sys; from hybrid_sim.cli import main; sys.exit(main())", "analyze", str(bag), *extra]
+    cmd = [*CLI, "analyze", str(bag), *extra]
     t0 = time.perf_counter()
     r = subprocess.run(cmd, env=child_env(), capture_output=True, text=True, timeout=600)
     return time.perf_counter() - t0, r.returncode, (r.stdout + r.stderr)[-600:]

@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import subprocess
 import sys
@@ -46,13 +45,11 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import REPO, load_now, machine  # noqa: E402
+from _common import CLI, REPO, first_on_path, load_now, machine  # noqa: E402
 
 MASSES = [1300, 1400, 1500, 1600]
 SOC0 = [0.5, 0.55, 0.6, 0.65, 0.7]
 WINDOWS = [("udds", 0.0), ("udds", 600.0), ("hwfet", 100.0), ("nedc", 800.0), ("wltc", 600.0)]
-SWEEP = "import sys; from hybrid_sim.cli import main; sys.exit(main())"
-"""The ``hybrid-sim`` console script's body, run with ``-c`` so that PYTHONPATH picks the checkout."""
 
 
 def write_traces(folder: Path, window_s: float) -> list[str]:
@@ -71,12 +68,11 @@ def write_traces(folder: Path, window_s: float) -> list[str]:
 
 def sweep(spec: Path, out: Path, workers: int, tree: str) -> float:
     """Run one sweep process with ``tree`` first on PYTHONPATH; its wall time, s."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([tree, *[p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]])}
     errors = out.with_name(out.name + ".stderr")
     with errors.open("w") as stderr:  # a file, not a pipe: the wait ends when the process does, as a shell's
         t0 = time.perf_counter()
-        done = subprocess.run([sys.executable, "-c", SWEEP, "sweep", str(spec), "--out", str(out), "--workers",
-                               str(workers), "--quiet"], env=env, cwd=tree, stdout=subprocess.DEVNULL, stderr=stderr)
+        done = subprocess.run([*CLI, "sweep", str(spec), "--out", str(out), "--workers", str(workers), "--quiet"],
+                              env=first_on_path(tree), cwd=tree, stdout=subprocess.DEVNULL, stderr=stderr)
         wall = time.perf_counter() - t0
     if done.returncode != 0:
         raise SystemExit(f"bench_sweep: the sweep in {tree} failed ({done.returncode}): {errors.read_text().strip()[-500:]}")
